@@ -1,0 +1,114 @@
+cmake_minimum_required(VERSION 3.16)
+project(interaction_lane_grid)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+set(ILG_ROS_DEPS
+  roscpp nodelet pluginlib std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs diagnostic_msgs
+  diagnostic_updater tf2 tf2_ros tf2_geometry_msgs rosbag)
+
+find_package(catkin REQUIRED COMPONENTS ${ILG_ROS_DEPS} message_generation)
+find_package(Eigen3 REQUIRED)
+find_package(GEOS REQUIRED)
+find_package(pugixml REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_path(GeographicLib_INCLUDE_DIR GeographicLib/LocalCartesian.hpp REQUIRED)
+find_library(GeographicLib_LIBRARY NAMES GeographicLib REQUIRED)
+
+# ---------------------------------------------------------------- messages
+# Every .msg in msg/ is generated; after changing a message's dependencies re-run cmake.
+add_message_files(DIRECTORY msg)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs sensor_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES interaction_lane_grid_core interaction_lane_grid_ros
+  CATKIN_DEPENDS ${ILG_ROS_DEPS} message_runtime
+  DEPENDS EIGEN3)
+
+# ---------------------------------------------------------------- core (no ROS)
+file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+add_library(interaction_lane_grid_core ${ILG_CORE_SOURCES})
+target_include_directories(interaction_lane_grid_core PUBLIC include)
+target_include_directories(interaction_lane_grid_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIR})
+target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pugixml yaml-cpp ${GeographicLib_LIBRARY})
+
+# ---------------------------------------------------------------- ROS glue
+include_directories(include)
+include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
+file(GLOB ILG_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
+add_library(interaction_lane_grid_ros ${ILG_ROS_SOURCES})
+target_link_libraries(interaction_lane_grid_ros interaction_lane_grid_core ${catkin_LIBRARIES})
+add_dependencies(interaction_lane_grid_ros ${PROJECT_NAME}_generate_messages_cpp)
+
+# One thin nodelet per file, all in one plugin library (listed in nodelet_plugins.xml).
+file(GLOB ILG_NODELET_SOURCES CONFIGURE_DEPENDS src/nodelets/*.cpp)
+add_library(interaction_lane_grid_nodelets ${ILG_NODELET_SOURCES})
+target_link_libraries(interaction_lane_grid_nodelets interaction_lane_grid_ros ${catkin_LIBRARIES})
+add_dependencies(interaction_lane_grid_nodelets ${PROJECT_NAME}_generate_messages_cpp)
+
+# Command-line tools: src/tools/NAME.cpp becomes the executable NAME.
+file(GLOB ILG_TOOL_SOURCES CONFIGURE_DEPENDS src/tools/*.cpp)
+foreach(tool_src ${ILG_TOOL_SOURCES})
+  get_filename_component(tool ${tool_src} NAME_WE)
+  add_executable(${tool} ${tool_src})
+  target_link_libraries(${tool} interaction_lane_grid_ros interaction_lane_grid_core ${catkin_LIBRARIES})
+  add_dependencies(${tool} ${PROJECT_NAME}_generate_messages_cpp)
+  install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endforeach()
+
+install(TARGETS interaction_lane_grid_core interaction_lane_grid_ros interaction_lane_grid_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config rviz scenarios DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------- tests
+# The shared data folder sits beside the repository (resolve the workspace's links to it first).
+get_filename_component(ILG_PACKAGE_XML_REAL ${CMAKE_CURRENT_SOURCE_DIR}/package.xml REALPATH)
+get_filename_component(ILG_REPO_REAL ${ILG_PACKAGE_XML_REAL} DIRECTORY)
+get_filename_component(ILG_SHARED_DATA_DIR ${ILG_REPO_REAL}/../shared/data ABSOLUTE)
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  file(GLOB ILG_UNIT_TESTS CONFIGURE_DEPENDS test/unit/*_test.cpp)
+  foreach(test_src ${ILG_UNIT_TESTS})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+    target_link_libraries(${test_name} interaction_lane_grid_core)
+    target_compile_definitions(${test_name} PRIVATE
+      ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")
+  endforeach()
+
+  # test/rostest/NAME.test runs test/rostest/NAME.cpp (a gtest ROS node) when that file exists.
+  file(GLOB ILG_ROSTESTS CONFIGURE_DEPENDS test/rostest/*.test)
+  foreach(launch_file ${ILG_ROSTESTS})
+    get_filename_component(rt_name ${launch_file} NAME_WE)
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/rostest/${rt_name}.cpp)
+      add_rostest_gtest(rostest_${rt_name} ${launch_file} test/rostest/${rt_name}.cpp)
+      target_link_libraries(rostest_${rt_name} interaction_lane_grid_ros ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
+      add_dependencies(rostest_${rt_name} ${PROJECT_NAME}_generate_messages_cpp interaction_lane_grid_nodelets)
+    else()
+      add_rostest(${launch_file})
+    endif()
+  endforeach()
+endif()
+
+# ---------------------------------------------------------------- benchmarks (Google Benchmark, not tests)
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  file(GLOB ILG_BENCHES CONFIGURE_DEPENDS bench/*_bench.cpp)
+  foreach(bench_src ${ILG_BENCHES})
+    get_filename_component(bench_name ${bench_src} NAME_WE)
+    add_executable(${bench_name} ${bench_src})
+    target_link_libraries(${bench_name} interaction_lane_grid_core benchmark::benchmark)
+    target_compile_definitions(${bench_name} PRIVATE ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}")
+  endforeach()
+endif()

@@ -1,0 +1,27 @@
+# interaction_lane_grid: the two commands that work on a fresh Debian bookworm machine.
+#   make demo   install what is needed, build, run the main job on the embedded default scenario
+#   make test   install, build, run every gtest and rostest; ends with "N passed, N failed"
+.PHONY: all deps build test demo bench clean format
+
+all: build
+
+deps:
+	@scripts/install_deps.sh
+
+build: deps
+	@scripts/build.sh
+
+test: deps
+	@scripts/run_tests.sh
+
+demo: build
+	@scripts/demo.sh
+
+bench: build
+	@scripts/bench.sh
+
+format:
+	@find include src test bench -name '*.hpp' -o -name '*.cpp' -o -name '*.h' | xargs clang-format -i
+
+clean:
+	rm -rf build

@@ -1,0 +1,195 @@
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "interaction_lane_grid/core/geometry.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+/// Lane identifier. A lane is one lanelet driven in one direction: the lanelet id for its own direction, the
+/// negated id for a two-way (`one_way=no`) lanelet driven against the direction of its bounds.
+using LaneId = int64_t;
+
+/// Lanelet subtype, as tagged in the map.
+enum class LaneSubtype : uint8_t { Road, Highway, PlayStreet, Exit, BusLane, BicycleLane, Crosswalk, Walkway, Stairs, Other };
+
+/// How two overlapping lanes share space (section III-A: merging and crossing are interactions, diverging is not).
+enum class ConflictType : uint8_t { Merging = 0, Diverging = 1, Crossing = 2 };
+
+/// Which lane changes a boundary permits, relative to the lane that owns it (Lanelet2's vehicle rules).
+enum class LaneChangeType : uint8_t { None, ToLeft, ToRight, Both };
+
+const char* toString(LaneSubtype s);
+const char* toString(ConflictType t);
+
+/// A lane boundary oriented in the lane's driving direction, with the tags that decide lane changes.
+struct LaneBound {
+  int64_t way_id = 0;
+  bool inverted = false;      ///< the way's node order runs against the lane's direction
+  std::string type;           ///< e.g. line_thin, curbstone, virtual
+  std::string subtype;        ///< e.g. dashed, solid, dashed_solid
+  std::string lane_change;    ///< the way's `lane_change` tag ("yes"/"no"/"")
+  std::string lane_change_left, lane_change_right;  ///< `lane_change:left` / `lane_change:right` tags
+  Polyline line;              ///< 2D geometry in the lane's direction [m]
+  std::vector<double> z;      ///< elevation of every vertex of `line` [m] (0 where the map has none)
+};
+
+/// One lane: geometry and attributes of a lanelet in one driving direction.
+struct Lane {
+  LaneId id = 0;
+  int64_t lanelet_id = 0;
+  bool reversed = false;  ///< driven against the bounds' direction (a two-way lanelet's second lane)
+  LaneSubtype subtype = LaneSubtype::Road;
+  std::string subtype_name;
+  std::string location;   ///< urban / nonurban / ""
+  bool vehicle = true;    ///< vehicles may drive it (drives the lane graph); crosswalks etc. are kept but not routed
+  bool one_way = true;
+  LaneBound left, right;
+  Polyline centerline;         ///< resampled at LaneMapOptions::centerline_step [m]
+  std::vector<double> width;   ///< lane width at every centerline vertex [m]
+  Ring2 polygon;               ///< right bound forward then left bound backward (counter-clockwise)
+  Box2 bbox;
+  std::optional<double> speed_limit_mps;  ///< from the lanelet's speed_limit tag, when tagged [m/s]
+
+  double length() const { return centerline.length(); }
+  /// The two bound points paired with centerline station s [m] (same normalised arc length on each bound).
+  std::pair<Point2, Point2> boundsAt(double s) const;
+  /// Polygon of the lane between stations s0 < s1 [m], bounded by the real bounds: consecutive slices tile the lane.
+  Ring2 slicePolygon(double s0, double s1) const;
+
+  // Normalised bound parameter t in [0,1] at every centerline vertex (built with the centerline).
+  std::vector<double> t_at_vertex;
+};
+
+/// A same-direction neighbour sharing a bound.
+struct Neighbour {
+  LaneId id = 0;
+  bool lane_change_allowed = false;  ///< from this lane into the neighbour
+};
+
+/// Overlap of two lanes' polygons.
+struct Conflict {
+  LaneId other = 0;
+  ConflictType type = ConflictType::Crossing;
+  double area = 0.0;                        ///< overlap area [m^2]
+  double s_begin = 0.0, s_end = 0.0;        ///< station range of the overlap on this lane [m]
+  double other_s_begin = 0.0, other_s_end = 0.0;  ///< the same on the other lane [m]
+};
+
+struct LaneRelations {
+  std::vector<LaneId> successors;
+  std::vector<LaneId> predecessors;
+  std::optional<Neighbour> left, right;
+  std::vector<Conflict> conflicts;
+};
+
+/// Where the map loader found a problem. Warnings keep the element; errors skip it.
+struct LoadIssue {
+  enum class Severity : uint8_t { Warning, Error };
+  Severity severity = Severity::Warning;
+  std::string element;  ///< "node", "way", "lanelet", "relation", "regulatory_element", "map"
+  int64_t id = 0;
+  std::string message;
+};
+
+/// Geographic origin of the local metric frame [deg].
+struct GeoOrigin {
+  double lat = 0.0;
+  double lon = 0.0;
+};
+
+enum class Projection : uint8_t { Auto, LatLon, LocalXY };
+
+/// What loading a map did.
+struct LoadReport {
+  std::string source;
+  GeoOrigin origin;
+  std::string origin_source;   ///< "parameter", "map geoReference", "first node (rounded)", "none (local_x/local_y)"
+  Projection projection_used = Projection::LatLon;
+  std::size_t lanelets_total = 0;
+  std::size_t lanelets_loaded = 0;
+  std::vector<int64_t> lanelets_skipped;
+  std::vector<LoadIssue> issues;
+
+  std::size_t count(LoadIssue::Severity s) const;
+};
+
+/// Lane-graph construction parameters.
+struct LaneGraphOptions {
+  double connect_tolerance = 0.25;  ///< bound end/start points closer than this connect lanes [m]
+  double conflict_min_area = 0.5;   ///< overlaps smaller than this are slivers of touching lanes, not conflicts [m^2]
+};
+
+/// The HD map's lanes and their graph (successors, neighbours, conflicts), built once per map.
+class LaneMap {
+ public:
+  LaneMap() = default;
+  /// Builds the graph. Lane ids must be unique. @throws InvalidArgument on a duplicate id.
+  LaneMap(std::vector<Lane> lanes, LoadReport report, const LaneGraphOptions& options = {});
+
+  const std::vector<Lane>& lanes() const { return lanes_; }
+  std::size_t size() const { return lanes_.size(); }
+  bool empty() const { return lanes_.empty(); }
+  /// nullptr when the id is unknown.
+  const Lane* find(LaneId id) const;
+  /// @throws InvalidArgument when the id is unknown.
+  const Lane& lane(LaneId id) const;
+  /// @throws InvalidArgument when the id is unknown.
+  const LaneRelations& relations(LaneId id) const;
+  const LoadReport& report() const { return report_; }
+  LoadReport& mutableReport() { return report_; }
+
+  /// Can a vehicle change from `from` into its neighbour `to` (same direction, shared bound, bound permits it)?
+  bool laneChangeAllowed(LaneId from, LaneId to) const;
+
+  /// Vehicle lanes whose polygon contains p.
+  std::vector<LaneId> lanesContaining(const Point2& p) const;
+
+  /// Result of matching a pose to a lane.
+  struct Match {
+    LaneId lane = 0;
+    double s = 0.0;               ///< station of the pose on the lane's centerline [m]
+    double lateral = 0.0;         ///< signed offset from the centerline, left positive [m]
+    double heading_error = 0.0;   ///< pose yaw minus lane heading [rad]
+  };
+  /// The vehicle lane containing p whose direction agrees with yaw within max_heading_error [rad] (best heading
+  /// agreement first, then smallest lateral offset). std::nullopt when the pose is on no lane.
+  std::optional<Match> matchPose(const Point2& p, double yaw, double max_heading_error = M_PI / 3) const;
+
+ private:
+  void buildGraph(const LaneGraphOptions& options);
+  std::vector<Lane> lanes_;
+  std::vector<LaneRelations> relations_;
+  std::unordered_map<LaneId, std::size_t> index_;
+  LoadReport report_;
+};
+
+/// Map loading options.
+struct LaneMapOptions {
+  std::optional<GeoOrigin> origin;       ///< else the map's geoReference, else its first node rounded to 0.01 deg
+  Projection projection = Projection::Auto;  ///< Auto: lat/lon unless missing or zero, then local_x/local_y
+  double centerline_step = 0.5;          ///< centerline resampling step [m]
+  LaneGraphOptions graph;
+};
+
+/// Loads a Lanelet2 OSM map. Bad elements are skipped and listed in the report.
+/// @throws MapLoadError if the file is missing, unreadable, not XML, or has no usable coordinates.
+LaneMap loadLaneMap(const std::string& path, const LaneMapOptions& options = {});
+/// Same from an XML string (source names it in messages).
+LaneMap loadLaneMapFromString(const std::string& xml, const LaneMapOptions& options = {},
+                              const std::string& source = "<string>");
+
+/// Builds a lane from two bounds given in its driving direction (for maps made in code and for the loader).
+/// @throws InvalidArgument when a bound has < 2 points or the lane is degenerate.
+Lane makeLane(LaneId id, LaneBound left, LaneBound right, double centerline_step = 0.5);
+
+/// Lanelet2's lane-change permission of a bound, seen from the lane that owns it.
+LaneChangeType laneChangeType(const LaneBound& bound);
+
+}  // namespace core
+}  // namespace interaction_lane_grid

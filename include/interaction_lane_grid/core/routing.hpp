@@ -1,0 +1,52 @@
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "interaction_lane_grid/core/lane_map.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+/// How the route enters a lane.
+enum class Transition : uint8_t { Start = 0, Follow = 1, ChangeLeft = 2, ChangeRight = 3 };
+const char* toString(Transition t);
+
+struct RouteStep {
+  LaneId lane = 0;
+  Transition via = Transition::Start;
+};
+
+/// The ego's intended path on the lane graph (the strategic level of section III-A).
+struct Route {
+  std::vector<RouteStep> steps;
+  double cost = 0.0;       ///< driven length plus lane-change penalties [m]
+  double length = 0.0;     ///< driven length along centerlines, start lane's remainder included [m]
+  int lane_changes = 0;
+  double start_s = 0.0;    ///< ego station on the first lane [m]
+
+  std::vector<LaneId> laneIds() const;
+  bool contains(LaneId id) const;
+};
+
+struct RoutingOptions {
+  double lane_change_penalty = 30.0;  ///< added cost of one lane change [m]
+};
+
+/// Why a route was not found (a clear result, not an exception).
+struct RouteFailure {
+  std::string reason;
+};
+
+/// Shortest route (length + lane-change penalties) from station start_s of `from` to lane `to`.
+/// Returns the failure reason when `to` cannot be reached or a lane is unknown / not a vehicle lane.
+std::optional<Route> planRoute(const LaneMap& map, LaneId from, LaneId to, const RoutingOptions& options = {},
+                               double start_s = 0.0, RouteFailure* failure = nullptr);
+
+/// Does p lie on the route's lanes (within their polygons)? Returns the step index, or nullopt.
+std::optional<std::size_t> locateOnRoute(const LaneMap& map, const Route& route, const Point2& p, double yaw,
+                                         double max_heading_error = M_PI / 3);
+
+}  // namespace core
+}  // namespace interaction_lane_grid

@@ -1,0 +1,35 @@
+#pragma once
+
+// Core lane map / route -> ROS messages and RViz markers.
+
+#include <string>
+
+#include <nav_msgs/Path.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "interaction_lane_grid/IntendedPath.h"
+#include "interaction_lane_grid/LaneMap.h"
+#include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/routing.hpp"
+
+namespace interaction_lane_grid {
+namespace ros_glue {
+
+/// Full LaneMap message (status from the load report).
+void toMsg(const core::LaneMap& map, LaneMap& msg);
+
+/// IntendedPath fields of a route (status and header are left to the caller).
+void toMsg(const core::Route& route, IntendedPath& msg);
+
+/// The route's centerline from the ego station on, as a nav_msgs/Path (header copied from `header`).
+void routeToPath(const core::LaneMap& map, const core::Route& route, const std_msgs::Header& header,
+                 nav_msgs::Path& path);
+
+/// Markers of the whole map: filled vehicle lanes, bounds, centerlines, optional lane-id labels.
+visualization_msgs::MarkerArray mapMarkers(const core::LaneMap& map, const std::string& frame, bool lane_ids);
+
+/// Filled polygon strip of a lane between two stations, appended to a TRIANGLE_LIST marker.
+void appendLaneTriangles(const core::Lane& lane, double s0, double s1, visualization_msgs::Marker& marker);
+
+}  // namespace ros_glue
+}  // namespace interaction_lane_grid

@@ -1,0 +1,20 @@
+# One lane: a Lanelet2 lanelet in one driving direction. id = lanelet id, or -lanelet id for a two-way
+# lanelet driven against its bounds' direction. Geometry in the LaneMap header's frame [m].
+int64 id
+int64 lanelet_id
+string subtype              # road, highway, crosswalk, bicycle_lane, ...
+string location             # urban, nonurban or empty
+bool vehicle                # vehicles drive it (part of the lane graph)
+float64 length              # centerline length [m]
+float64 speed_limit         # [m/s]; 0 when the map does not tag one
+geometry_msgs/Point[] left_bound   # in driving direction, z = map elevation [m]
+geometry_msgs/Point[] right_bound
+geometry_msgs/Point[] centerline   # resampled at a fixed step
+float32[] width             # lane width at each centerline point [m]
+int64[] successors
+int64[] predecessors
+int64 left_neighbour        # same-direction neighbour sharing the left bound; 0 = none
+bool lane_change_left       # a lane change into left_neighbour is allowed
+int64 right_neighbour
+bool lane_change_right
+LaneConflict[] conflicts

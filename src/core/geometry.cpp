@@ -1,0 +1,137 @@
+#include "interaction_lane_grid/core/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "interaction_lane_grid/core/errors.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+double signedArea(const Ring2& ring) {
+  double a = 0.0;
+  const std::size_t n = ring.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Point2& p = ring[i];
+    const Point2& q = ring[(i + 1) % n];
+    a += p.x() * q.y() - q.x() * p.y();
+  }
+  return 0.5 * a;
+}
+
+bool pointInRing(const Ring2& ring, const Point2& p) {
+  bool inside = false;
+  const std::size_t n = ring.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Point2& a = ring[i];
+    const Point2& b = ring[j];
+    if ((a.y() > p.y()) != (b.y() > p.y())) {
+      const double x = a.x() + (p.y() - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      if (p.x() < x) inside = !inside;
+    }
+  }
+  return inside;
+}
+
+double wrapAngle(double a) {
+  a = std::fmod(a + M_PI, 2.0 * M_PI);
+  if (a <= 0.0) a += 2.0 * M_PI;
+  return a - M_PI;
+}
+
+Polyline::Polyline(std::vector<Point2> points) : points_(std::move(points)) {
+  if (points_.size() < 2) {
+    throw InvalidArgument("a polyline needs at least 2 points, got " + std::to_string(points_.size()));
+  }
+  s_.resize(points_.size());
+  s_[0] = 0.0;
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (!points_[i].allFinite()) throw InvalidArgument("polyline point " + std::to_string(i) + " is not finite");
+    if (i > 0) s_[i] = s_[i - 1] + (points_[i] - points_[i - 1]).norm();
+  }
+}
+
+std::size_t Polyline::segmentAt(double s) const {
+  // Index i of the segment [i, i+1] containing s.
+  auto it = std::upper_bound(s_.begin(), s_.end(), s);
+  std::size_t i = it == s_.begin() ? 0 : static_cast<std::size_t>(it - s_.begin()) - 1;
+  return std::min(i, points_.size() - 2);
+}
+
+Point2 Polyline::pointAt(double s) const {
+  if (s <= 0.0) return points_.front();
+  if (s >= length()) return points_.back();
+  const std::size_t i = segmentAt(s);
+  const double seg = s_[i + 1] - s_[i];
+  const double t = seg > 0.0 ? (s - s_[i]) / seg : 0.0;
+  return points_[i] + t * (points_[i + 1] - points_[i]);
+}
+
+double Polyline::headingAt(double s) const {
+  std::size_t i = segmentAt(std::clamp(s, 0.0, length()));
+  // Skip zero-length segments so a duplicated vertex does not give a heading of 0.
+  std::size_t j = i;
+  while (j + 1 < points_.size() && (points_[j + 1] - points_[j]).squaredNorm() < 1e-18) ++j;
+  if (j + 1 >= points_.size()) {
+    j = i;
+    while (j > 0 && (points_[j + 1] - points_[j]).squaredNorm() < 1e-18) --j;
+  }
+  const Point2 d = points_[j + 1] - points_[j];
+  return std::atan2(d.y(), d.x());
+}
+
+PolylineProjection Polyline::project(const Point2& p) const {
+  PolylineProjection best;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
+    const Point2 a = points_[i];
+    const Point2 d = points_[i + 1] - a;
+    const double len2 = d.squaredNorm();
+    double t = len2 > 0.0 ? (p - a).dot(d) / len2 : 0.0;
+    t = std::clamp(t, 0.0, 1.0);
+    const Point2 foot = a + t * d;
+    const double d2 = (p - foot).squaredNorm();
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best.segment = i;
+      best.s = s_[i] + t * std::sqrt(len2);
+      const double cross = d.x() * (p.y() - a.y()) - d.y() * (p.x() - a.x());
+      best.distance = std::sqrt(d2);
+      best.lateral = cross >= 0.0 ? best.distance : -best.distance;
+    }
+  }
+  return best;
+}
+
+std::vector<Point2> Polyline::slice(double s0, double s1) const {
+  s0 = std::clamp(s0, 0.0, length());
+  s1 = std::clamp(s1, 0.0, length());
+  std::vector<Point2> out;
+  if (s1 < s0) return out;
+  out.push_back(pointAt(s0));
+  for (std::size_t i = 0; i < points_.size(); ++i) {
+    if (s_[i] > s0 + 1e-9 && s_[i] < s1 - 1e-9) out.push_back(points_[i]);
+  }
+  out.push_back(pointAt(s1));
+  return out;
+}
+
+Polyline Polyline::resampled(double step) const {
+  if (!(step > 0.0)) throw InvalidArgument("resampling step must be > 0, got " + std::to_string(step));
+  const double len = length();
+  const auto n = static_cast<std::size_t>(std::max(1.0, std::ceil(len / step - 1e-9)));
+  std::vector<Point2> pts;
+  pts.reserve(n + 1);
+  for (std::size_t k = 0; k <= n; ++k) pts.push_back(pointAt(len * static_cast<double>(k) / static_cast<double>(n)));
+  return Polyline(std::move(pts));
+}
+
+Polyline Polyline::reversed() const {
+  std::vector<Point2> pts(points_.rbegin(), points_.rend());
+  return Polyline(std::move(pts));
+}
+
+}  // namespace core
+}  // namespace interaction_lane_grid

@@ -1,0 +1,353 @@
+#include "interaction_lane_grid/core/lane_map.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <string>
+
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/geos.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+const char* toString(LaneSubtype s) {
+  switch (s) {
+    case LaneSubtype::Road: return "road";
+    case LaneSubtype::Highway: return "highway";
+    case LaneSubtype::PlayStreet: return "play_street";
+    case LaneSubtype::Exit: return "exit";
+    case LaneSubtype::BusLane: return "bus_lane";
+    case LaneSubtype::BicycleLane: return "bicycle_lane";
+    case LaneSubtype::Crosswalk: return "crosswalk";
+    case LaneSubtype::Walkway: return "walkway";
+    case LaneSubtype::Stairs: return "stairs";
+    case LaneSubtype::Other: return "other";
+  }
+  return "other";
+}
+
+const char* toString(ConflictType t) {
+  switch (t) {
+    case ConflictType::Merging: return "MERGING";
+    case ConflictType::Diverging: return "DIVERGING";
+    case ConflictType::Crossing: return "CROSSING";
+  }
+  return "CROSSING";
+}
+
+std::size_t LoadReport::count(LoadIssue::Severity s) const {
+  return static_cast<std::size_t>(
+      std::count_if(issues.begin(), issues.end(), [s](const LoadIssue& i) { return i.severity == s; }));
+}
+
+// ------------------------------------------------------------------------------------------------ Lane
+
+namespace {
+
+// Normalised bound parameter at centerline station s, interpolated between centerline vertices.
+double tAtStation(const Lane& lane, double s) {
+  const auto& st = lane.centerline.stations();
+  if (s <= 0.0) return 0.0;
+  if (s >= st.back()) return 1.0;
+  auto it = std::upper_bound(st.begin(), st.end(), s);
+  const std::size_t i = static_cast<std::size_t>(it - st.begin()) - 1;
+  const double seg = st[i + 1] - st[i];
+  const double f = seg > 0.0 ? (s - st[i]) / seg : 0.0;
+  return lane.t_at_vertex[i] + f * (lane.t_at_vertex[i + 1] - lane.t_at_vertex[i]);
+}
+
+}  // namespace
+
+std::pair<Point2, Point2> Lane::boundsAt(double s) const {
+  const double t = tAtStation(*this, s);
+  return {left.line.pointAt(t * left.line.length()), right.line.pointAt(t * right.line.length())};
+}
+
+Ring2 Lane::slicePolygon(double s0, double s1) const {
+  if (!(s1 > s0)) throw InvalidArgument("slicePolygon needs s0 < s1, got " + std::to_string(s0) + ", " + std::to_string(s1));
+  const double t0 = tAtStation(*this, s0), t1 = tAtStation(*this, s1);
+  Ring2 ring = right.line.slice(t0 * right.line.length(), t1 * right.line.length());
+  const std::vector<Point2> l = left.line.slice(t0 * left.line.length(), t1 * left.line.length());
+  ring.insert(ring.end(), l.rbegin(), l.rend());
+  return ring;
+}
+
+Lane makeLane(LaneId id, LaneBound left, LaneBound right, double centerline_step) {
+  if (left.line.size() < 2 || right.line.size() < 2) {
+    throw InvalidArgument("lane " + std::to_string(id) + ": a bound has fewer than 2 points");
+  }
+  if (!(centerline_step > 0.0)) throw InvalidArgument("centerline step must be > 0");
+  const double len_l = left.line.length(), len_r = right.line.length();
+  if (len_l < 1e-3 || len_r < 1e-3) throw InvalidArgument("lane " + std::to_string(id) + ": a bound has zero length");
+  if (left.z.size() != left.line.size()) left.z.assign(left.line.size(), 0.0);
+  if (right.z.size() != right.line.size()) right.z.assign(right.line.size(), 0.0);
+
+  // Pair the bounds at equal normalised arc length (robust on curves, unlike Lanelet2's vertex pairing), take
+  // midpoints, then resample that raw centre at a fixed step.
+  const auto m = static_cast<std::size_t>(std::max(1.0, std::ceil(std::max(len_l, len_r) / (0.5 * centerline_step))));
+  std::vector<Point2> raw;
+  std::vector<double> raw_t;
+  raw.reserve(m + 1);
+  for (std::size_t k = 0; k <= m; ++k) {
+    const double t = static_cast<double>(k) / static_cast<double>(m);
+    const Point2 c = 0.5 * (left.line.pointAt(t * len_l) + right.line.pointAt(t * len_r));
+    if (!raw.empty() && (c - raw.back()).norm() < 1e-6 && k != m) continue;
+    if (!raw.empty() && (c - raw.back()).norm() < 1e-6) {
+      raw.back() = c;
+      raw_t.back() = t;
+      continue;
+    }
+    raw.push_back(c);
+    raw_t.push_back(t);
+  }
+  if (raw.size() < 2) throw InvalidArgument("lane " + std::to_string(id) + ": degenerate (zero-length) centerline");
+  const Polyline raw_line(raw);
+  const Polyline centre = raw_line.resampled(centerline_step);
+
+  Lane lane;
+  lane.id = id;
+  lane.lanelet_id = id < 0 ? -id : id;
+  lane.reversed = id < 0;
+  lane.centerline = centre;
+  lane.t_at_vertex.reserve(centre.size());
+  const auto& rs = raw_line.stations();
+  for (double s : centre.stations()) {
+    auto it = std::upper_bound(rs.begin(), rs.end(), s);
+    std::size_t i = it == rs.begin() ? 0 : static_cast<std::size_t>(it - rs.begin()) - 1;
+    i = std::min(i, rs.size() - 2);
+    const double seg = rs[i + 1] - rs[i];
+    const double f = seg > 0.0 ? std::clamp((s - rs[i]) / seg, 0.0, 1.0) : 0.0;
+    lane.t_at_vertex.push_back(raw_t[i] + f * (raw_t[i + 1] - raw_t[i]));
+  }
+  lane.t_at_vertex.front() = 0.0;
+  lane.t_at_vertex.back() = 1.0;
+  lane.left = std::move(left);
+  lane.right = std::move(right);
+  lane.width.reserve(centre.size());
+  for (double s : centre.stations()) {
+    const auto b = lane.boundsAt(s);
+    lane.width.push_back((b.first - b.second).norm());
+  }
+  lane.polygon = lane.right.line.points();
+  const auto& lp = lane.left.line.points();
+  lane.polygon.insert(lane.polygon.end(), lp.rbegin(), lp.rend());
+  for (const auto& p : lane.polygon) lane.bbox.extend(p);
+  return lane;
+}
+
+LaneChangeType laneChangeType(const LaneBound& bound) {
+  LaneChangeType t = LaneChangeType::None;
+  auto yes = [](const std::string& v) { return v == "yes" || v == "true"; };
+  if (!bound.lane_change.empty()) {
+    t = yes(bound.lane_change) ? LaneChangeType::Both : LaneChangeType::None;
+  } else if (!bound.lane_change_left.empty() || !bound.lane_change_right.empty()) {
+    const bool l = yes(bound.lane_change_left), r = yes(bound.lane_change_right);
+    t = l && r ? LaneChangeType::Both : l ? LaneChangeType::ToLeft : r ? LaneChangeType::ToRight : LaneChangeType::None;
+  } else if (bound.type == "line_thin" || bound.type == "line_thick") {
+    // Lanelet2 vehicle rules: dashed both ways; dashed_solid from the way's left side to its right only.
+    if (bound.subtype == "dashed") t = LaneChangeType::Both;
+    else if (bound.subtype == "dashed_solid") t = LaneChangeType::ToRight;
+    else if (bound.subtype == "solid_dashed") t = LaneChangeType::ToLeft;
+  }
+  // Tags describe the way in its own direction; a bound used against it swaps left and right.
+  if (bound.inverted) {
+    if (t == LaneChangeType::ToLeft) return LaneChangeType::ToRight;
+    if (t == LaneChangeType::ToRight) return LaneChangeType::ToLeft;
+  }
+  return t;
+}
+
+// ------------------------------------------------------------------------------------------------ LaneMap
+
+LaneMap::LaneMap(std::vector<Lane> lanes, LoadReport report, const LaneGraphOptions& options)
+    : lanes_(std::move(lanes)), report_(std::move(report)) {
+  for (std::size_t i = 0; i < lanes_.size(); ++i) {
+    if (!index_.emplace(lanes_[i].id, i).second) {
+      throw InvalidArgument("duplicate lane id " + std::to_string(lanes_[i].id));
+    }
+  }
+  relations_.resize(lanes_.size());
+  buildGraph(options);
+}
+
+const Lane* LaneMap::find(LaneId id) const {
+  auto it = index_.find(id);
+  return it == index_.end() ? nullptr : &lanes_[it->second];
+}
+
+const Lane& LaneMap::lane(LaneId id) const {
+  const Lane* l = find(id);
+  if (l == nullptr) throw InvalidArgument("unknown lane id " + std::to_string(id));
+  return *l;
+}
+
+const LaneRelations& LaneMap::relations(LaneId id) const {
+  auto it = index_.find(id);
+  if (it == index_.end()) throw InvalidArgument("unknown lane id " + std::to_string(id));
+  return relations_[it->second];
+}
+
+bool LaneMap::laneChangeAllowed(LaneId from, LaneId to) const {
+  const LaneRelations& r = relations(from);
+  if (r.left && r.left->id == to) return r.left->lane_change_allowed;
+  if (r.right && r.right->id == to) return r.right->lane_change_allowed;
+  return false;
+}
+
+std::vector<LaneId> LaneMap::lanesContaining(const Point2& p) const {
+  std::vector<LaneId> out;
+  for (const Lane& l : lanes_) {
+    if (l.vehicle && l.bbox.contains(p) && pointInRing(l.polygon, p)) out.push_back(l.id);
+  }
+  return out;
+}
+
+std::optional<LaneMap::Match> LaneMap::matchPose(const Point2& p, double yaw, double max_heading_error) const {
+  std::optional<Match> best;
+  for (const Lane& l : lanes_) {
+    if (!l.vehicle || !l.bbox.contains(p) || !pointInRing(l.polygon, p)) continue;
+    const PolylineProjection pr = l.centerline.project(p);
+    const double err = wrapAngle(yaw - l.centerline.headingAt(pr.s));
+    if (std::abs(err) > max_heading_error) continue;
+    // Prefer heading agreement; among similar headings (overlapping junction lanes), the nearer centerline.
+    const bool better = !best || std::abs(err) + 0.2 * std::abs(pr.lateral) <
+                                     std::abs(best->heading_error) + 0.2 * std::abs(best->lateral);
+    if (better) best = Match{l.id, pr.s, pr.lateral, err};
+  }
+  return best;
+}
+
+namespace {
+
+bool near(const Point2& a, const Point2& b, double tol) { return (a - b).squaredNorm() <= tol * tol; }
+
+bool sameLine(const Polyline& a, const Polyline& b, double tol) {
+  if (!near(a.front(), b.front(), tol) || !near(a.back(), b.back(), tol)) return false;
+  if (std::abs(a.length() - b.length()) > std::max(tol, 0.02 * a.length())) return false;
+  // The midpoints must agree too, so two different curves between the same end points are not one bound.
+  return near(a.pointAt(0.5 * a.length()), b.pointAt(0.5 * b.length()), std::max(tol, 0.05 * a.length()));
+}
+
+bool shareAny(const std::vector<LaneId>& a, const std::vector<LaneId>& b) {
+  for (LaneId x : a)
+    if (std::find(b.begin(), b.end(), x) != b.end()) return true;
+  return false;
+}
+
+}  // namespace
+
+void LaneMap::buildGraph(const LaneGraphOptions& options) {
+  const double tol = options.connect_tolerance;
+  const std::size_t n = lanes_.size();
+
+  // Successors: a lane's end edge equals the next lane's start edge (both bound points). Hash the start edges.
+  const double cell = std::max(1.0, 4.0 * tol);
+  auto key = [cell](const Point2& p) {
+    return std::make_pair(static_cast<int64_t>(std::floor(p.x() / cell)), static_cast<int64_t>(std::floor(p.y() / cell)));
+  };
+  std::map<std::pair<int64_t, int64_t>, std::vector<std::size_t>> starts;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!lanes_[i].vehicle) continue;
+    starts[key(0.5 * (lanes_[i].left.line.front() + lanes_[i].right.line.front()))].push_back(i);
+  }
+  for (std::size_t a = 0; a < n; ++a) {
+    const Lane& la = lanes_[a];
+    if (!la.vehicle) continue;
+    const Point2 end = 0.5 * (la.left.line.back() + la.right.line.back());
+    const auto k = key(end);
+    for (int64_t dx = -1; dx <= 1; ++dx) {
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        auto it = starts.find({k.first + dx, k.second + dy});
+        if (it == starts.end()) continue;
+        for (std::size_t b : it->second) {
+          const Lane& lb = lanes_[b];
+          if (b == a || lb.lanelet_id == la.lanelet_id) continue;
+          if (near(la.left.line.back(), lb.left.line.front(), tol) &&
+              near(la.right.line.back(), lb.right.line.front(), tol)) {
+            relations_[a].successors.push_back(lb.id);
+            relations_[b].predecessors.push_back(la.id);
+          }
+        }
+      }
+    }
+  }
+
+  // Neighbours: the same way used as A's left and B's right bound in the same orientation; when ways are not
+  // shared (maps drawn with duplicated lines), identical geometry within the tolerance.
+  for (std::size_t a = 0; a < n; ++a) {
+    const Lane& la = lanes_[a];
+    if (!la.vehicle) continue;
+    for (std::size_t b = 0; b < n; ++b) {
+      const Lane& lb = lanes_[b];
+      if (b == a || !lb.vehicle || lb.lanelet_id == la.lanelet_id || !la.bbox.intersects(lb.bbox, tol)) continue;
+      // Both lines run in their lane's direction, so sameLine() also rejects opposite-direction lanes.
+      const bool shared = la.left.way_id != 0 && la.left.way_id == lb.right.way_id
+                              ? la.left.inverted == lb.right.inverted
+                              : sameLine(la.left.line, lb.right.line, tol);
+      if (!shared) continue;
+      const LaneChangeType t = laneChangeType(la.left);
+      const LaneChangeType tb = laneChangeType(lb.right);
+      relations_[a].left = Neighbour{lb.id, t == LaneChangeType::ToLeft || t == LaneChangeType::Both};
+      relations_[b].right = Neighbour{la.id, tb == LaneChangeType::ToRight || tb == LaneChangeType::Both};
+    }
+  }
+
+  // Conflicts: polygon overlaps above a sliver threshold, excluding lanes that merely touch by construction.
+  geos::Context ctx;
+  std::vector<geos::Geometry> polys(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!lanes_[i].vehicle) continue;
+    polys[i] = geos::makePolygon(ctx, lanes_[i].polygon);
+    // The loader keeps lanes with a tiny self-intersection; GEOS overlays need the repaired shape.
+    if (!geos::isValid(ctx, polys[i])) polys[i] = geos::makeValid(ctx, polys[i]);
+  }
+  auto related = [this](std::size_t a, std::size_t b) {
+    const LaneRelations& r = relations_[a];
+    const LaneId idb = lanes_[b].id;
+    if (std::find(r.successors.begin(), r.successors.end(), idb) != r.successors.end()) return true;
+    if (std::find(r.predecessors.begin(), r.predecessors.end(), idb) != r.predecessors.end()) return true;
+    if ((r.left && r.left->id == idb) || (r.right && r.right->id == idb)) return true;
+    return false;
+  };
+  for (std::size_t a = 0; a < n; ++a) {
+    if (!polys[a]) continue;
+    for (std::size_t b = a + 1; b < n; ++b) {
+      if (!polys[b] || lanes_[a].lanelet_id == lanes_[b].lanelet_id) continue;
+      if (!lanes_[a].bbox.intersects(lanes_[b].bbox) || related(a, b)) continue;
+      double area = 0.0;
+      geos::Geometry inter;
+      try {
+        inter = geos::intersection(ctx, polys[a], polys[b]);
+        area = geos::area(ctx, inter);
+      } catch (const GeometryError& e) {
+        report_.issues.push_back({LoadIssue::Severity::Warning, "lanelet", lanes_[a].lanelet_id,
+                                  "overlap with lane " + std::to_string(lanes_[b].id) + " not computed: " + e.what()});
+        continue;
+      }
+      if (area < options.conflict_min_area) continue;
+      ConflictType type = ConflictType::Crossing;
+      if (shareAny(relations_[a].successors, relations_[b].successors)) {
+        type = ConflictType::Merging;
+      } else if (shareAny(relations_[a].predecessors, relations_[b].predecessors)) {
+        type = ConflictType::Diverging;
+      }
+      Conflict ca{lanes_[b].id, type, area, 1e300, -1e300, 1e300, -1e300};
+      for (const Point2& v : geos::vertices(ctx, inter)) {
+        const double sa = lanes_[a].centerline.project(v).s;
+        const double sb = lanes_[b].centerline.project(v).s;
+        ca.s_begin = std::min(ca.s_begin, sa);
+        ca.s_end = std::max(ca.s_end, sa);
+        ca.other_s_begin = std::min(ca.other_s_begin, sb);
+        ca.other_s_end = std::max(ca.other_s_end, sb);
+      }
+      Conflict cb{lanes_[a].id, type, area, ca.other_s_begin, ca.other_s_end, ca.s_begin, ca.s_end};
+      relations_[a].conflicts.push_back(ca);
+      relations_[b].conflicts.push_back(cb);
+    }
+  }
+}
+
+}  // namespace core
+}  // namespace interaction_lane_grid

@@ -1,0 +1,312 @@
+// Lane-map server: loads the HD map once, publishes it latched, and keeps the ego's intended path up to date
+// from tf (strategic level of the paper, section III-A).
+
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <boost/make_shared.hpp>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/Path.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <tf2/utils.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "interaction_lane_grid/IntendedPath.h"
+#include "interaction_lane_grid/LaneMap.h"
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+#include "interaction_lane_grid/ros/params.hpp"
+
+namespace interaction_lane_grid {
+
+class LaneMapServerNodelet : public nodelet::Nodelet {
+ public:
+  struct Params {
+    std::string map_path;           // file path or builtin:NAME
+    double origin_lat_deg = std::numeric_limits<double>::quiet_NaN();  // NaN: the map's default origin
+    double origin_lon_deg = std::numeric_limits<double>::quiet_NaN();
+    std::string projection = "auto";  // auto | latlon | local_xy
+    double centerline_step_m = 0.5;
+    int goal_lanelet = 0;             // 0: no goal until one arrives on ~goal
+    double route_update_rate_hz = 10.0;
+    std::string map_frame = "map";
+    std::string base_frame = "base_link";
+    double lane_change_penalty_m = 30.0;
+    double max_heading_error_deg = 60.0;  // ego yaw vs lane direction when matching the ego to a lane
+    bool marker_lane_ids = false;
+  };
+
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    try {
+      params_ = loadParams(pnh);
+    } catch (const ros_glue::ParamError& e) {
+      NODELET_ERROR("lane_map_server not started: %s", e.what());
+      return;
+    }
+    map_pub_ = nh.advertise<LaneMap>("lane_map", 1, true);
+    markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("lane_map_markers", 1, true);
+    path_pub_ = nh.advertise<IntendedPath>("intended_path", 5);
+    nav_path_pub_ = nh.advertise<nav_msgs::Path>("intended_path_centerline", 1, true);
+
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
+    loadMap();
+    if (params_.goal_lanelet != 0) goal_lane_ = params_.goal_lanelet;
+
+    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    diagnostics_->setHardwareID("lane_map_server");
+    diagnostics_->add("lane map", this, &LaneMapServerNodelet::diagnoseMap);
+    diagnostics_->add("intended path", this, &LaneMapServerNodelet::diagnosePath);
+
+    goal_sub_ = nh.subscribe("goal", 1, &LaneMapServerNodelet::onGoal, this);
+    timer_ = nh.createTimer(ros::Duration(1.0 / params_.route_update_rate_hz), &LaneMapServerNodelet::onTimer, this);
+  }
+
+  static Params loadParams(const ros::NodeHandle& pnh) {
+    Params p;
+    p.map_path = ros_glue::param<std::string>(pnh, "map_path", "");
+    ros_glue::requireNonEmpty(pnh, "map_path", p.map_path);
+    p.origin_lat_deg = ros_glue::param(pnh, "origin_lat", p.origin_lat_deg);
+    p.origin_lon_deg = ros_glue::param(pnh, "origin_lon", p.origin_lon_deg);
+    if (std::isfinite(p.origin_lat_deg) != std::isfinite(p.origin_lon_deg)) {
+      throw ros_glue::ParamError("parameters " + pnh.resolveName("origin_lat") + " and " +
+                                 pnh.resolveName("origin_lon") + " must be given together");
+    }
+    if (std::isfinite(p.origin_lat_deg)) {
+      ros_glue::requireInRange(pnh, "origin_lat", p.origin_lat_deg, -90.0, 90.0);
+      ros_glue::requireInRange(pnh, "origin_lon", p.origin_lon_deg, -180.0, 180.0);
+    }
+    p.projection = ros_glue::param<std::string>(pnh, "projection", p.projection);
+    if (p.projection != "auto" && p.projection != "latlon" && p.projection != "local_xy") {
+      throw ros_glue::ParamError("parameter " + pnh.resolveName("projection") + " = '" + p.projection +
+                                 "' must be auto, latlon or local_xy");
+    }
+    p.centerline_step_m = ros_glue::param(pnh, "centerline_step", p.centerline_step_m);
+    ros_glue::requireInRange(pnh, "centerline_step", p.centerline_step_m, 0.05, 10.0);
+    p.goal_lanelet = ros_glue::param(pnh, "goal_lanelet", p.goal_lanelet);
+    p.route_update_rate_hz = ros_glue::param(pnh, "route_update_rate", p.route_update_rate_hz);
+    ros_glue::requireInRange(pnh, "route_update_rate", p.route_update_rate_hz, 0.1, 100.0);
+    p.map_frame = ros_glue::param(pnh, "map_frame", p.map_frame);
+    ros_glue::requireNonEmpty(pnh, "map_frame", p.map_frame);
+    p.base_frame = ros_glue::param(pnh, "base_frame", p.base_frame);
+    ros_glue::requireNonEmpty(pnh, "base_frame", p.base_frame);
+    p.lane_change_penalty_m = ros_glue::param(pnh, "lane_change_penalty", p.lane_change_penalty_m);
+    ros_glue::requireNonNegative(pnh, "lane_change_penalty", p.lane_change_penalty_m);
+    p.max_heading_error_deg = ros_glue::param(pnh, "max_heading_error_deg", p.max_heading_error_deg);
+    ros_glue::requireInRange(pnh, "max_heading_error_deg", p.max_heading_error_deg, 1.0, 180.0);
+    p.marker_lane_ids = ros_glue::param(pnh, "marker_lane_ids", p.marker_lane_ids);
+    return p;
+  }
+
+  void loadMap() {
+    core::LaneMapOptions opt;
+    if (std::isfinite(params_.origin_lat_deg)) opt.origin = core::GeoOrigin{params_.origin_lat_deg, params_.origin_lon_deg};
+    opt.projection = params_.projection == "latlon"     ? core::Projection::LatLon
+                     : params_.projection == "local_xy" ? core::Projection::LocalXY
+                                                        : core::Projection::Auto;
+    opt.centerline_step = params_.centerline_step_m;
+    auto msg = boost::make_shared<LaneMap>();
+    msg->header.stamp = ros::Time::now();
+    msg->header.frame_id = params_.map_frame;
+    try {
+      map_ = std::make_shared<const core::LaneMap>(core::loadMapSource(params_.map_path, opt));
+      ros_glue::toMsg(*map_, *msg);
+      const core::LoadReport& r = map_->report();
+      NODELET_INFO("lane map %s: %s; origin lat %.6f lon %.6f (%s); %zu error(s), %zu warning(s)",
+                   params_.map_path.c_str(), msg->status_message.c_str(), r.origin.lat, r.origin.lon,
+                   r.origin_source.c_str(), r.count(core::LoadIssue::Severity::Error),
+                   r.count(core::LoadIssue::Severity::Warning));
+      for (const std::string& i : msg->issues) NODELET_WARN("map %s: %s", params_.map_path.c_str(), i.c_str());
+      if (map_->empty()) {
+        map_error_ = "the map " + params_.map_path + " contains no usable lane";
+        NODELET_ERROR("%s", map_error_.c_str());
+      }
+      markers_pub_.publish(
+          boost::make_shared<visualization_msgs::MarkerArray>(ros_glue::mapMarkers(*map_, params_.map_frame,
+                                                                                   params_.marker_lane_ids)));
+    } catch (const core::Error& e) {
+      // An unusable map leaves the server running and saying why.
+      map_.reset();
+      map_error_ = e.what();
+      msg->status = LaneMap::FAILED;
+      msg->status_message = map_error_;
+      msg->source = params_.map_path;
+      NODELET_ERROR("cannot load the lane map: %s", e.what());
+    }
+    map_pub_.publish(msg);
+  }
+
+  void onGoal(const geometry_msgs::PoseStamped::ConstPtr& goal) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!map_ || map_->empty()) {
+      NODELET_WARN_THROTTLE(5.0, "goal ignored: no lane map (%s)", map_error_.c_str());
+      return;
+    }
+    geometry_msgs::PoseStamped g;
+    try {
+      g = goal->header.frame_id.empty() || goal->header.frame_id == params_.map_frame
+              ? *goal
+              : tf_buffer_->transform(*goal, params_.map_frame, ros::Duration(0.2));
+    } catch (const tf2::TransformException& e) {
+      NODELET_WARN_THROTTLE(2.0, "goal ignored: cannot transform it from '%s' to '%s': %s",
+                            goal->header.frame_id.c_str(), params_.map_frame.c_str(), e.what());
+      return;
+    }
+    const core::Point2 p(g.pose.position.x, g.pose.position.y);
+    if (!p.allFinite()) {
+      NODELET_WARN_THROTTLE(2.0, "goal ignored: its position is not finite");
+      return;
+    }
+    auto m = map_->matchPose(p, tf2::getYaw(g.pose.orientation), M_PI / 2);
+    if (!m) {
+      const auto lanes = map_->lanesContaining(p);
+      if (lanes.empty()) {
+        NODELET_WARN("goal (%.1f, %.1f) is on no vehicle lane; ignored", p.x(), p.y());
+        return;
+      }
+      m = core::LaneMap::Match{lanes.front(), 0.0, 0.0, 0.0};
+    }
+    goal_lane_ = m->lane;
+    route_.reset();
+    NODELET_INFO("new goal: lane %lld", static_cast<long long>(*goal_lane_));
+  }
+
+  void onTimer(const ros::TimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto out = boost::make_shared<IntendedPath>();
+    out->header.frame_id = params_.map_frame;
+    out->header.stamp = ros::Time::now();
+    out->goal_lane = goal_lane_.value_or(0);
+    updatePath(*out);
+    path_status_ = out->status;
+    path_message_ = out->status_message;
+    path_pub_.publish(out);
+    diagnostics_->update();
+  }
+
+  void updatePath(IntendedPath& out) {
+    if (!map_ || map_->empty()) {
+      out.status = IntendedPath::NO_MAP;
+      out.status_message = "no lane map: " + map_error_;
+      return;
+    }
+    geometry_msgs::TransformStamped tf;
+    try {
+      tf = tf_buffer_->lookupTransform(params_.map_frame, params_.base_frame, ros::Time(0));
+    } catch (const tf2::TransformException& e) {
+      out.status = IntendedPath::NO_EGO_POSE;
+      out.status_message = "no transform " + params_.map_frame + " -> " + params_.base_frame + ": " + e.what();
+      NODELET_WARN_THROTTLE(5.0, "%s", out.status_message.c_str());
+      return;
+    }
+    out.header.stamp = tf.header.stamp;
+    out.ego_pose.position.x = tf.transform.translation.x;
+    out.ego_pose.position.y = tf.transform.translation.y;
+    out.ego_pose.position.z = tf.transform.translation.z;
+    out.ego_pose.orientation = tf.transform.rotation;
+    const core::Point2 ego(tf.transform.translation.x, tf.transform.translation.y);
+    const double yaw = tf2::getYaw(tf.transform.rotation);
+    if (!goal_lane_) {
+      out.status = IntendedPath::NO_GOAL;
+      out.status_message = "no goal: set ~goal_lanelet or publish a goal pose";
+      return;
+    }
+    const double max_err = params_.max_heading_error_deg * M_PI / 180.0;
+    // Keep following the current route while the ego is on it; re-plan only when it leaves it.
+    if (route_) {
+      if (auto idx = core::locateOnRoute(*map_, *route_, ego, yaw, max_err)) {
+        route_->steps.erase(route_->steps.begin(), route_->steps.begin() + static_cast<std::ptrdiff_t>(*idx));
+        route_->steps.front().via = core::Transition::Start;
+        route_->start_s = map_->lane(route_->steps.front().lane).centerline.project(ego).s;
+      } else {
+        NODELET_INFO_THROTTLE(2.0, "ego left the route; re-planning");
+        route_.reset();
+      }
+    }
+    if (!route_) {
+      const auto m = map_->matchPose(ego, yaw, max_err);
+      if (!m) {
+        out.status = IntendedPath::EGO_OFF_MAP;
+        out.status_message = "the ego at (" + std::to_string(ego.x()) + ", " + std::to_string(ego.y()) +
+                             ") is on no vehicle lane in its direction";
+        NODELET_WARN_THROTTLE(5.0, "%s", out.status_message.c_str());
+        return;
+      }
+      core::RoutingOptions ro;
+      ro.lane_change_penalty = params_.lane_change_penalty_m;
+      core::RouteFailure why;
+      route_ = core::planRoute(*map_, m->lane, *goal_lane_, ro, m->s, &why);
+      if (!route_) {
+        out.status = IntendedPath::NO_ROUTE;
+        out.status_message = why.reason;
+        NODELET_WARN_THROTTLE(5.0, "no route: %s", why.reason.c_str());
+        return;
+      }
+      publishCenterline(out.header);
+    }
+    ros_glue::toMsg(*route_, out);
+    out.goal_lane = *goal_lane_;
+    out.status = IntendedPath::OK;
+    out.status_message = "route of " + std::to_string(route_->steps.size()) + " lanes";
+  }
+
+  void publishCenterline(const std_msgs::Header& header) {
+    auto path = boost::make_shared<nav_msgs::Path>();
+    ros_glue::routeToPath(*map_, *route_, header, *path);
+    nav_path_pub_.publish(path);
+  }
+
+  void diagnoseMap(diagnostic_updater::DiagnosticStatusWrapper& s) {
+    if (!map_ || map_->empty()) {
+      s.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "no usable map: " + map_error_);
+      return;
+    }
+    const auto& r = map_->report();
+    s.summary(r.lanelets_skipped.empty() ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN,
+              std::to_string(map_->size()) + " lanes");
+    s.add("source", r.source);
+    s.add("lanelets skipped", r.lanelets_skipped.size());
+    s.add("load errors", r.count(core::LoadIssue::Severity::Error));
+    s.add("load warnings", r.count(core::LoadIssue::Severity::Warning));
+  }
+
+  void diagnosePath(diagnostic_updater::DiagnosticStatusWrapper& s) {
+    s.summary(path_status_ == IntendedPath::OK ? diagnostic_msgs::DiagnosticStatus::OK
+                                               : diagnostic_msgs::DiagnosticStatus::WARN,
+              path_message_);
+  }
+
+  Params params_;
+  std::mutex mutex_;
+  std::shared_ptr<const core::LaneMap> map_;
+  std::string map_error_;
+  std::optional<core::LaneId> goal_lane_;
+  std::optional<core::Route> route_;
+  uint8_t path_status_ = IntendedPath::NO_MAP;
+  std::string path_message_ = "starting";
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_;
+  ros::Subscriber goal_sub_;
+  ros::Timer timer_;
+};
+
+}  // namespace interaction_lane_grid
+
+PLUGINLIB_EXPORT_CLASS(interaction_lane_grid::LaneMapServerNodelet, nodelet::Nodelet)

@@ -1,0 +1,253 @@
+// lane_map_tool: check Lanelet2 maps without a roscore.
+//   lane_map_tool validate MAP [options]
+//   lane_map_tool graph MAP --json [options]
+//   lane_map_tool route MAP --from ID --to ID [--json] [options]
+// Options: --origin LAT,LON   --projection auto|latlon|local_xy   --lane-change-penalty M
+
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/routing.hpp"
+
+namespace core = interaction_lane_grid::core;
+
+namespace {
+
+void usage(std::ostream& os) {
+  os << "usage: lane_map_tool validate MAP [options]\n"
+        "       lane_map_tool graph MAP --json [options]\n"
+        "       lane_map_tool route MAP --from LANE_ID --to LANE_ID [--json] [options]\n"
+        "options:\n"
+        "  --origin LAT,LON          origin of the local metric frame [deg] (default: the map's geoReference,\n"
+        "                            else its first node rounded to 0.01 deg)\n"
+        "  --projection MODE         auto | latlon | local_xy (default auto: lat/lon unless missing or zero)\n"
+        "  --lane-change-penalty M   routing cost of a lane change [m] (default 30)\n"
+        "Lane ids are lanelet ids; a two-way lanelet driven backwards is the negated id.\n";
+}
+
+std::string num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.3f", v);
+  return buf;
+}
+
+std::string quote(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    if (c == '\n') {
+      o += "\\n";
+      continue;
+    }
+    o += c;
+  }
+  return o + "\"";
+}
+
+const char* projectionName(core::Projection p) {
+  return p == core::Projection::LocalXY ? "local_xy" : p == core::Projection::LatLon ? "latlon" : "auto";
+}
+
+void printReport(const core::LaneMap& map) {
+  const core::LoadReport& r = map.report();
+  std::printf("map: %s\n", r.source.c_str());
+  std::printf("projection: %s, origin: lat %.6f lon %.6f (%s)\n", projectionName(r.projection_used), r.origin.lat,
+              r.origin.lon, r.origin_source.c_str());
+  std::printf("lanelets: %zu in the file, %zu loaded, %zu skipped; lanes (directed): %zu\n", r.lanelets_total,
+              r.lanelets_loaded, r.lanelets_skipped.size(), map.size());
+  std::size_t succ = 0, nb = 0, lc = 0, conf[3] = {0, 0, 0};
+  for (const core::Lane& l : map.lanes()) {
+    const core::LaneRelations& rel = map.relations(l.id);
+    succ += rel.successors.size();
+    for (const auto* n : {&rel.left, &rel.right}) {
+      if (*n) {
+        ++nb;
+        lc += (*n)->lane_change_allowed ? 1 : 0;
+      }
+    }
+    for (const core::Conflict& c : rel.conflicts) ++conf[static_cast<int>(c.type)];
+  }
+  std::printf("graph: %zu successor links, %zu neighbour links (%zu allow a lane change), conflicts: %zu merging, "
+              "%zu diverging, %zu crossing (each counted from both lanes)\n",
+              succ, nb, lc, conf[0], conf[1], conf[2]);
+  std::printf("issues: %zu error(s), %zu warning(s)\n", r.count(core::LoadIssue::Severity::Error),
+              r.count(core::LoadIssue::Severity::Warning));
+  for (const core::LoadIssue& i : r.issues) {
+    std::printf("  %s %s %lld: %s\n", i.severity == core::LoadIssue::Severity::Error ? "ERROR" : "warning",
+                i.element.c_str(), static_cast<long long>(i.id), i.message.c_str());
+  }
+}
+
+void printGraphJson(const core::LaneMap& map) {
+  const core::LoadReport& r = map.report();
+  std::ostringstream o;
+  o << "{\"map\":" << quote(r.source) << ",\"origin\":{\"lat\":" << r.origin.lat << ",\"lon\":" << r.origin.lon
+    << ",\"source\":" << quote(r.origin_source) << "},\"projection\":" << quote(projectionName(r.projection_used))
+    << ",\"skipped_lanelets\":[";
+  for (std::size_t i = 0; i < r.lanelets_skipped.size(); ++i) o << (i ? "," : "") << r.lanelets_skipped[i];
+  o << "],\"lanes\":[";
+  bool first = true;
+  for (const core::Lane& l : map.lanes()) {
+    const core::LaneRelations& rel = map.relations(l.id);
+    o << (first ? "" : ",") << "\n{\"id\":" << l.id << ",\"lanelet\":" << l.lanelet_id
+      << ",\"subtype\":" << quote(l.subtype_name) << ",\"vehicle\":" << (l.vehicle ? "true" : "false")
+      << ",\"length\":" << num(l.length());
+    if (l.speed_limit_mps) o << ",\"speed_limit\":" << num(*l.speed_limit_mps);
+    auto ids = [&o](const char* k, const std::vector<core::LaneId>& v) {
+      o << ",\"" << k << "\":[";
+      for (std::size_t i = 0; i < v.size(); ++i) o << (i ? "," : "") << v[i];
+      o << "]";
+    };
+    ids("successors", rel.successors);
+    ids("predecessors", rel.predecessors);
+    auto nb = [&o](const char* k, const std::optional<core::Neighbour>& n) {
+      o << ",\"" << k << "\":";
+      if (n) {
+        o << "{\"id\":" << n->id << ",\"lane_change\":" << (n->lane_change_allowed ? "true" : "false") << "}";
+      } else {
+        o << "null";
+      }
+    };
+    nb("left", rel.left);
+    nb("right", rel.right);
+    o << ",\"conflicts\":[";
+    for (std::size_t i = 0; i < rel.conflicts.size(); ++i) {
+      const core::Conflict& c = rel.conflicts[i];
+      o << (i ? "," : "") << "{\"id\":" << c.other << ",\"type\":" << quote(core::toString(c.type))
+        << ",\"area\":" << num(c.area) << ",\"s\":[" << num(c.s_begin) << "," << num(c.s_end) << "],\"other_s\":["
+        << num(c.other_s_begin) << "," << num(c.other_s_end) << "]}";
+    }
+    o << "]}";
+    first = false;
+  }
+  o << "\n]}\n";
+  std::cout << o.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+    usage(args.empty() ? std::cerr : std::cout);
+    return args.empty() ? 2 : 0;
+  }
+  const std::string cmd = args[0];
+  if (args.size() < 2) {
+    usage(std::cerr);
+    return 2;
+  }
+  const std::string path = args[1];
+  core::LaneMapOptions opt;
+  core::RoutingOptions ropt;
+  bool json = false;
+  long long from = 0, to = 0;
+  bool has_from = false, has_to = false;
+  for (std::size_t i = 2; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    auto value = [&](const char* name) -> std::string {
+      if (i + 1 >= args.size()) {
+        std::cerr << "lane_map_tool: " << name << " needs a value\n";
+        std::exit(2);
+      }
+      return args[++i];
+    };
+    try {
+      if (a == "--json") {
+        json = true;
+      } else if (a == "--origin") {
+        const std::string v = value("--origin");
+        const auto comma = v.find(',');
+        if (comma == std::string::npos) throw std::invalid_argument("--origin takes LAT,LON");
+        opt.origin = core::GeoOrigin{std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1))};
+      } else if (a == "--projection") {
+        const std::string v = value("--projection");
+        if (v == "auto") opt.projection = core::Projection::Auto;
+        else if (v == "latlon") opt.projection = core::Projection::LatLon;
+        else if (v == "local_xy") opt.projection = core::Projection::LocalXY;
+        else throw std::invalid_argument("--projection takes auto, latlon or local_xy");
+      } else if (a == "--lane-change-penalty") {
+        ropt.lane_change_penalty = std::stod(value("--lane-change-penalty"));
+      } else if (a == "--from") {
+        from = std::stoll(value("--from"));
+        has_from = true;
+      } else if (a == "--to") {
+        to = std::stoll(value("--to"));
+        has_to = true;
+      } else {
+        throw std::invalid_argument("unknown option " + a);
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "lane_map_tool: " << e.what() << "\n";
+      return 2;
+    }
+  }
+
+  core::LaneMap map;
+  try {
+    map = core::loadLaneMap(path, opt);
+  } catch (const core::Error& e) {
+    std::cerr << "lane_map_tool: " << e.what() << "\n";
+    return 1;
+  }
+
+  if (cmd == "validate") {
+    printReport(map);
+    // Fatal: nothing usable. Skipped lanelets are reported errors but the rest of the map is usable.
+    if (map.empty()) {
+      std::cerr << "lane_map_tool: no lane could be loaded\n";
+      return 1;
+    }
+    return map.report().count(core::LoadIssue::Severity::Error) > 0 ? 3 : 0;
+  }
+  if (cmd == "graph") {
+    if (json) {
+      printGraphJson(map);
+    } else {
+      printReport(map);
+    }
+    return 0;
+  }
+  if (cmd == "route") {
+    if (!has_from || !has_to) {
+      std::cerr << "lane_map_tool: route needs --from and --to\n";
+      return 2;
+    }
+    core::RouteFailure why;
+    const auto route = core::planRoute(map, from, to, ropt, 0.0, &why);
+    if (!route) {
+      if (json) {
+        std::cout << "{\"found\":false,\"reason\":" << quote(why.reason) << "}\n";
+      } else {
+        std::cout << "no route: " << why.reason << "\n";
+      }
+      return 4;
+    }
+    if (json) {
+      std::cout << "{\"found\":true,\"length\":" << num(route->length) << ",\"cost\":" << num(route->cost)
+                << ",\"lane_changes\":" << route->lane_changes << ",\"steps\":[";
+      for (std::size_t i = 0; i < route->steps.size(); ++i) {
+        std::cout << (i ? "," : "") << "{\"lane\":" << route->steps[i].lane << ",\"via\":"
+                  << quote(core::toString(route->steps[i].via)) << "}";
+      }
+      std::cout << "]}\n";
+    } else {
+      std::cout << "route: " << route->steps.size() << " lanes, " << num(route->length) << " m, "
+                << route->lane_changes << " lane change(s)\n";
+      for (const auto& s : route->steps) {
+        std::cout << "  " << core::toString(s.via) << " -> lane " << s.lane << " (" << num(map.lane(s.lane).length())
+                  << " m)\n";
+      }
+    }
+    return 0;
+  }
+  std::cerr << "lane_map_tool: unknown command '" << cmd << "'\n";
+  usage(std::cerr);
+  return 2;
+}
