@@ -82,7 +82,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(test_src ${ILG_UNIT_TESTS})
     get_filename_component(test_name ${test_src} NAME_WE)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-    target_link_libraries(${test_name} interaction_lane_grid_core)
+    target_link_libraries(${test_name} interaction_lane_grid_core GTest::gtest_main)
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")
   endforeach()

@@ -274,23 +274,32 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
     }
   }
 
-  // Neighbours: the same way used as A's left and B's right bound in the same orientation; when ways are not
-  // shared (maps drawn with duplicated lines), identical geometry within the tolerance.
-  for (std::size_t a = 0; a < n; ++a) {
-    const Lane& la = lanes_[a];
-    if (!la.vehicle) continue;
-    for (std::size_t b = 0; b < n; ++b) {
-      const Lane& lb = lanes_[b];
-      if (b == a || !lb.vehicle || lb.lanelet_id == la.lanelet_id || !la.bbox.intersects(lb.bbox, tol)) continue;
-      // Both lines run in their lane's direction, so sameLine() also rejects opposite-direction lanes.
-      const bool shared = la.left.way_id != 0 && la.left.way_id == lb.right.way_id
-                              ? la.left.inverted == lb.right.inverted
-                              : sameLine(la.left.line, lb.right.line, tol);
-      if (!shared) continue;
-      const LaneChangeType t = laneChangeType(la.left);
-      const LaneChangeType tb = laneChangeType(lb.right);
-      relations_[a].left = Neighbour{lb.id, t == LaneChangeType::ToLeft || t == LaneChangeType::Both};
-      relations_[b].right = Neighbour{la.id, tb == LaneChangeType::ToRight || tb == LaneChangeType::Both};
+  // Neighbours: the same way used as A's left and B's right bound in the same orientation. Maps drawn with
+  // duplicated lines instead of shared ways get a second, geometric pass, only for sides still free, so a
+  // shared way always wins over a look-alike.
+  auto link = [this](std::size_t a, std::size_t b) {
+    const LaneChangeType t = laneChangeType(lanes_[a].left);
+    const LaneChangeType tb = laneChangeType(lanes_[b].right);
+    relations_[a].left = Neighbour{lanes_[b].id, t == LaneChangeType::ToLeft || t == LaneChangeType::Both};
+    relations_[b].right = Neighbour{lanes_[a].id, tb == LaneChangeType::ToRight || tb == LaneChangeType::Both};
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    for (std::size_t a = 0; a < n; ++a) {
+      const Lane& la = lanes_[a];
+      if (!la.vehicle || relations_[a].left) continue;
+      for (std::size_t b = 0; b < n; ++b) {
+        const Lane& lb = lanes_[b];
+        if (b == a || !lb.vehicle || lb.lanelet_id == la.lanelet_id || relations_[b].right) continue;
+        if (!la.bbox.intersects(lb.bbox, tol)) continue;
+        // Both lines run in their lane's direction, so sameLine() also rejects opposite-direction lanes.
+        const bool shared = pass == 0 ? la.left.way_id != 0 && la.left.way_id == lb.right.way_id &&
+                                            la.left.inverted == lb.right.inverted
+                                      : sameLine(la.left.line, lb.right.line, tol);
+        if (shared) {
+          link(a, b);
+          break;
+        }
+      }
     }
   }
 

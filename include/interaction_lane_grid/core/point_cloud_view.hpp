@@ -1,0 +1,54 @@
+#pragma once
+
+// A non-owning, strided view of point records, so the core can read a sensor_msgs/PointCloud2 buffer (or any
+// array of structs) in place: no copy, no conversion, no ROS types.
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace interaction_lane_grid {
+namespace core {
+
+/// Strided view over packed point records. x, y, z are float32 at fixed byte offsets; ring and time are optional.
+struct PointCloudView {
+  const uint8_t* data = nullptr;
+  std::size_t count = 0;        ///< number of points (width * height of a PointCloud2)
+  std::size_t stride = 0;       ///< bytes from one point to the next (PointCloud2 point_step)
+  std::size_t x_offset = 0, y_offset = 4, z_offset = 8;
+  int ring_offset = -1;         ///< byte offset of a uint16 ring field, -1 when absent
+  int time_offset = -1;         ///< byte offset of a float32 time field [s from scan start], -1 when absent
+  int intensity_offset = -1;    ///< byte offset of a float32 intensity field, -1 when absent
+
+  float x(std::size_t i) const { return read<float>(i, x_offset); }
+  float y(std::size_t i) const { return read<float>(i, y_offset); }
+  float z(std::size_t i) const { return read<float>(i, z_offset); }
+  bool hasRing() const { return ring_offset >= 0; }
+  uint16_t ring(std::size_t i) const { return read<uint16_t>(i, static_cast<std::size_t>(ring_offset)); }
+  bool hasTime() const { return time_offset >= 0; }
+  float time(std::size_t i) const { return read<float>(i, static_cast<std::size_t>(time_offset)); }
+
+  /// View over an array of structs with float members x, y, z (e.g. LidarPoint).
+  template <typename T>
+  static PointCloudView of(const T* points, std::size_t n) {
+    PointCloudView v;
+    v.data = reinterpret_cast<const uint8_t*>(points);
+    v.count = n;
+    v.stride = sizeof(T);
+    v.x_offset = offsetof(T, x);
+    v.y_offset = offsetof(T, y);
+    v.z_offset = offsetof(T, z);
+    return v;
+  }
+
+ private:
+  template <typename V>
+  V read(std::size_t i, std::size_t off) const {
+    V v;
+    std::memcpy(&v, data + i * stride + off, sizeof(V));  // unaligned-safe; compiles to a plain load
+    return v;
+  }
+};
+
+}  // namespace core
+}  // namespace interaction_lane_grid

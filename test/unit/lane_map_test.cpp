@@ -1,0 +1,594 @@
+// Lane map core: geometry, loader (good and bad input), lane graph relations, routing.
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "interaction_lane_grid/core/case_study_maps.hpp"
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/routing.hpp"
+
+namespace core = interaction_lane_grid::core;
+using core::LaneId;
+using core::Point2;
+
+namespace {
+
+// ------------------------------------------------------------------ an OSM map written in code (local_x/local_y)
+class OsmBuilder {
+ public:
+  int64_t node(double x, double y) {
+    const int64_t id = next_node_++;
+    nodes_ << "  <node id=\"" << id << "\" lat=\"0\" lon=\"0\"><tag k=\"local_x\" v=\"" << x
+           << "\"/><tag k=\"local_y\" v=\"" << y << "\"/></node>\n";
+    return id;
+  }
+  int64_t way(const std::vector<int64_t>& nodes, const std::string& type = "line_thin",
+              const std::string& subtype = "solid", const std::string& extra_tags = "") {
+    const int64_t id = next_way_++;
+    ways_ << "  <way id=\"" << id << "\">";
+    for (int64_t n : nodes) ways_ << "<nd ref=\"" << n << "\"/>";
+    ways_ << "<tag k=\"type\" v=\"" << type << "\"/><tag k=\"subtype\" v=\"" << subtype << "\"/>" << extra_tags
+          << "</way>\n";
+    return id;
+  }
+  int64_t line(std::vector<Point2> pts, const std::string& type = "line_thin", const std::string& subtype = "solid") {
+    std::vector<int64_t> ids;
+    for (const auto& p : pts) ids.push_back(node(p.x(), p.y()));
+    return way(ids, type, subtype);
+  }
+  void lanelet(int64_t id, int64_t left, int64_t right, const std::string& extra_tags = "") {
+    rels_ << "  <relation id=\"" << id << "\"><member type=\"way\" ref=\"" << left
+          << "\" role=\"left\"/><member type=\"way\" ref=\"" << right
+          << "\" role=\"right\"/><tag k=\"type\" v=\"lanelet\"/><tag k=\"subtype\" v=\"road\"/>" << extra_tags
+          << "</relation>\n";
+  }
+  void raw(const std::string& xml) { rels_ << xml << "\n"; }
+  std::string xml() const {
+    return "<?xml version=\"1.0\"?>\n<osm version=\"0.6\">\n" + nodes_.str() + ways_.str() + rels_.str() + "</osm>\n";
+  }
+
+ private:
+  int64_t next_node_ = 1, next_way_ = 10000;
+  std::ostringstream nodes_, ways_, rels_;
+};
+
+bool hasSuccessor(const core::LaneMap& m, LaneId a, LaneId b) {
+  const auto& s = m.relations(a).successors;
+  return std::find(s.begin(), s.end(), b) != s.end();
+}
+
+const core::Conflict* conflict(const core::LaneMap& m, LaneId a, LaneId b) {
+  for (const auto& c : m.relations(a).conflicts)
+    if (c.other == b) return &c;
+  return nullptr;
+}
+
+// Every relation has its mirror: successor/predecessor, left/right, conflicts with the same type.
+void expectSymmetric(const core::LaneMap& m) {
+  for (const core::Lane& l : m.lanes()) {
+    const auto& r = m.relations(l.id);
+    for (LaneId s : r.successors) {
+      const auto& p = m.relations(s).predecessors;
+      EXPECT_NE(std::find(p.begin(), p.end(), l.id), p.end()) << l.id << " -> " << s;
+    }
+    for (LaneId s : r.predecessors) EXPECT_TRUE(hasSuccessor(m, s, l.id)) << s << " -> " << l.id;
+    if (r.left) {
+      ASSERT_TRUE(m.relations(r.left->id).right.has_value()) << l.id;
+      EXPECT_EQ(m.relations(r.left->id).right->id, l.id);
+    }
+    if (r.right) {
+      ASSERT_TRUE(m.relations(r.right->id).left.has_value()) << l.id;
+      EXPECT_EQ(m.relations(r.right->id).left->id, l.id);
+    }
+    for (const auto& c : r.conflicts) {
+      const core::Conflict* back = conflict(m, c.other, l.id);
+      ASSERT_NE(back, nullptr) << l.id << " / " << c.other;
+      EXPECT_EQ(back->type, c.type);
+      EXPECT_NEAR(back->area, c.area, 1e-6);
+    }
+  }
+}
+
+// A 3-lane junction fixture: lanes P -> A -> C straight along +x (y in [-1.75, 1.75]), a left lane L beside A
+// sharing a dashed bound, a right lane R beside A sharing a solid bound, a lane M merging into C from the
+// south-west, a lane D diverging from P's end, and a lane X crossing A at x = 25 from south to north.
+std::string junctionXml() {
+  OsmBuilder b;
+  const double w = 1.75;
+  // Shared points so connections are exact.
+  const int64_t p0l = b.node(-50, w), p0r = b.node(-50, -w);
+  const int64_t a0l = b.node(0, w), a0r = b.node(0, -w);
+  const int64_t c0l = b.node(50, w), c0r = b.node(50, -w);
+  const int64_t c1l = b.node(100, w), c1r = b.node(100, -w);
+  b.lanelet(1, b.way({p0l, a0l}), b.way({p0r, a0r}));
+  const int64_t a_left = b.way({a0l, c0l}, "line_thin", "dashed");
+  const int64_t a_right = b.way({a0r, c0r}, "line_thin", "solid");
+  b.lanelet(2, a_left, a_right);
+  b.lanelet(3, b.way({c0l, c1l}), b.way({c0r, c1r}));
+  // Left neighbour of A (lane change allowed through the dashed way), right neighbour (solid: forbidden).
+  b.lanelet(4, b.line({{0, 3 * w}, {50, 3 * w}}), a_left);
+  b.lanelet(5, a_right, b.line({{0, -3 * w}, {50, -3 * w}}));
+  // M: from (0,-20) to the start edge of C, overlapping A near x = 50.
+  b.lanelet(6, b.way({b.node(0, -20 + w), b.node(40, -1), c0l}), b.way({b.node(0, -20 - w), b.node(42, -4), c0r}));
+  // D: starts on A's start edge, heads north-east away from A.
+  b.lanelet(7, b.way({a0l, b.node(10, 4), b.node(40, 40 + w)}), b.way({a0r, b.node(12, 1), b.node(42, 40 - w)}));
+  // X: crosses A at x = 25 from south to north.
+  b.lanelet(8, b.line({{25 - w, -30}, {25 - w, 30}}), b.line({{25 + w, -30}, {25 + w, 30}}));
+  return b.xml();
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ geometry
+
+TEST(Polyline, StationsProjectionAndResampling) {
+  core::Polyline l({{0, 0}, {10, 0}, {10, 10}});
+  EXPECT_DOUBLE_EQ(l.length(), 20.0);
+  EXPECT_TRUE(l.pointAt(15.0).isApprox(Point2(10, 5)));
+  EXPECT_NEAR(l.headingAt(15.0), M_PI / 2, 1e-12);
+  const auto pr = l.project({5, 2});
+  EXPECT_NEAR(pr.s, 5.0, 1e-12);
+  EXPECT_NEAR(pr.lateral, 2.0, 1e-12);  // left of +x is positive
+  EXPECT_NEAR(l.project({5, -3}).lateral, -3.0, 1e-12);
+  // Resampling keeps the end points, puts every vertex on the original curve, and spaces them by <= step.
+  const core::Polyline r = l.resampled(0.7);
+  EXPECT_TRUE(r.front().isApprox(l.front()));
+  EXPECT_TRUE(r.back().isApprox(l.back()));
+  for (const auto& p : r.points()) EXPECT_LT(l.project(p).distance, 1e-9);
+  for (std::size_t i = 1; i < r.size(); ++i) EXPECT_LE(r.stations()[i] - r.stations()[i - 1], 0.7 + 1e-9);
+  EXPECT_NEAR(core::Polyline({{0, 0}, {20, 0}}).resampled(0.7).length(), 20.0, 1e-9);
+  const auto sl = l.slice(5.0, 15.0);
+  ASSERT_EQ(sl.size(), 3u);
+  EXPECT_TRUE(sl[1].isApprox(Point2(10, 0)));
+}
+
+TEST(Polyline, RejectsBadInput) {
+  EXPECT_THROW(core::Polyline({{0, 0}}), core::InvalidArgument);
+  EXPECT_THROW(core::Polyline({{0, 0}, {NAN, 1}}), core::InvalidArgument);
+  core::Polyline l({{0, 0}, {1, 0}});
+  EXPECT_THROW(l.resampled(0.0), core::InvalidArgument);
+  EXPECT_THROW(l.resampled(-1.0), core::InvalidArgument);
+}
+
+TEST(Lane, CenterlineWidthAndSlicesTileTheLane) {
+  core::LaneBound left, right;
+  // A curved lane of width 3.5: quarter annulus between radii 10 and 13.5, counter-clockwise.
+  std::vector<Point2> lp, rp;
+  for (int i = 0; i <= 45; ++i) {
+    const double a = M_PI / 2 * i / 45.0;
+    lp.emplace_back(10.0 * std::cos(a), 10.0 * std::sin(a));
+    rp.emplace_back(13.5 * std::cos(a), 13.5 * std::sin(a));
+  }
+  left.line = core::Polyline(lp);
+  right.line = core::Polyline(rp);
+  const core::Lane lane = core::makeLane(7, left, right, 0.5);
+  EXPECT_NEAR(lane.length(), 11.75 * M_PI / 2, 0.05);
+  for (double w : lane.width) EXPECT_NEAR(w, 3.5, 1e-3);  // bounds are polygons, not circles
+  for (std::size_t i = 1; i < lane.centerline.size(); ++i) {
+    EXPECT_LE(lane.centerline.stations()[i] - lane.centerline.stations()[i - 1], 0.5 + 1e-9);
+  }
+  const double total = core::signedArea(lane.polygon);
+  EXPECT_NEAR(total, (13.5 * 13.5 - 100.0) * M_PI / 4, 0.1);
+  double sum = 0.0;
+  for (double s = 0.0; s < lane.length(); s += 1.0) {
+    const core::Ring2 cell = lane.slicePolygon(s, std::min(s + 1.0, lane.length()));
+    const double a = core::signedArea(cell);
+    EXPECT_GT(a, 0.0) << "cells are counter-clockwise";
+    sum += a;
+  }
+  EXPECT_NEAR(sum, total, 1e-6 * total);
+  EXPECT_THROW(lane.slicePolygon(3.0, 2.0), core::InvalidArgument);
+}
+
+// ------------------------------------------------------------------ lane graph on a map built in code
+
+TEST(LaneGraph, JunctionRelationsAreExact) {
+  const core::LaneMap m = core::loadLaneMapFromString(junctionXml());
+  ASSERT_EQ(m.size(), 8u);
+  EXPECT_EQ(m.report().projection_used, core::Projection::LocalXY);
+  EXPECT_TRUE(hasSuccessor(m, 1, 2));
+  EXPECT_TRUE(hasSuccessor(m, 2, 3));
+  EXPECT_TRUE(hasSuccessor(m, 6, 3));
+  EXPECT_TRUE(hasSuccessor(m, 1, 7));
+  EXPECT_FALSE(hasSuccessor(m, 2, 1));
+  EXPECT_EQ(m.relations(3).predecessors.size(), 2u);
+
+  // Neighbours and lane-change permission from the shared ways' line types.
+  ASSERT_TRUE(m.relations(2).left.has_value());
+  EXPECT_EQ(m.relations(2).left->id, 4);
+  EXPECT_TRUE(m.laneChangeAllowed(2, 4));
+  EXPECT_TRUE(m.laneChangeAllowed(4, 2));
+  ASSERT_TRUE(m.relations(2).right.has_value());
+  EXPECT_EQ(m.relations(2).right->id, 5);
+  EXPECT_FALSE(m.laneChangeAllowed(2, 5));
+  EXPECT_FALSE(m.laneChangeAllowed(5, 2));
+
+  const core::Conflict* merge = conflict(m, 6, 2);
+  ASSERT_NE(merge, nullptr);
+  EXPECT_EQ(merge->type, core::ConflictType::Merging);
+  EXPECT_GT(merge->s_begin, 20.0);
+  const core::Conflict* diverge = conflict(m, 7, 2);
+  ASSERT_NE(diverge, nullptr);
+  EXPECT_EQ(diverge->type, core::ConflictType::Diverging);
+  EXPECT_LT(diverge->other_s_begin, 1e-6);
+  const core::Conflict* cross = conflict(m, 8, 2);
+  ASSERT_NE(cross, nullptr);
+  EXPECT_EQ(cross->type, core::ConflictType::Crossing);
+  EXPECT_NEAR(cross->area, 3.5 * 3.5, 0.01);
+  EXPECT_NEAR(cross->other_s_begin, 25.0 - 1.75, 0.05);  // on lane 2
+  EXPECT_NEAR(cross->other_s_end, 25.0 + 1.75, 0.05);
+  EXPECT_NEAR(cross->s_begin, 30.0 - 1.75, 0.05);        // on lane 8, which starts at y = -30
+  // Neighbours and successors touch but are not conflicts.
+  EXPECT_EQ(conflict(m, 2, 4), nullptr);
+  EXPECT_EQ(conflict(m, 2, 3), nullptr);
+  expectSymmetric(m);
+}
+
+TEST(LaneGraph, MatchPoseUsesHeading) {
+  const core::LaneMap m = core::loadLaneMapFromString(junctionXml());
+  auto fwd = m.matchPose({10, 0}, 0.0);
+  ASSERT_TRUE(fwd.has_value());
+  EXPECT_EQ(fwd->lane, 2);
+  EXPECT_NEAR(fwd->s, 10.0, 0.05);
+  EXPECT_FALSE(m.matchPose({10, 0}, M_PI).has_value()) << "driving against the lane";
+  EXPECT_FALSE(m.matchPose({10, 30}, 0.0).has_value()) << "off the map";
+  auto cross = m.matchPose({25, -20}, M_PI / 2);
+  ASSERT_TRUE(cross.has_value());
+  EXPECT_EQ(cross->lane, 8);
+}
+
+TEST(LaneGraph, LaneChangeTypesFollowLanelet2Rules) {
+  core::LaneBound b;
+  b.type = "line_thin";
+  b.subtype = "dashed";
+  EXPECT_EQ(core::laneChangeType(b), core::LaneChangeType::Both);
+  b.subtype = "solid";
+  EXPECT_EQ(core::laneChangeType(b), core::LaneChangeType::None);
+  b.subtype = "dashed_solid";
+  EXPECT_EQ(core::laneChangeType(b), core::LaneChangeType::ToRight);
+  b.inverted = true;
+  EXPECT_EQ(core::laneChangeType(b), core::LaneChangeType::ToLeft);
+  b.inverted = false;
+  b.lane_change = "yes";  // an explicit tag wins over the line type
+  EXPECT_EQ(core::laneChangeType(b), core::LaneChangeType::Both);
+  b.lane_change = "";
+  b.subtype = "dashed";
+  b.lane_change_left = "no";
+  b.lane_change_right = "yes";
+  EXPECT_EQ(core::laneChangeType(b), core::LaneChangeType::ToRight);
+  b.type = "curbstone";
+  b.lane_change_left = b.lane_change_right = "";
+  EXPECT_EQ(core::laneChangeType(b), core::LaneChangeType::None);
+}
+
+// ------------------------------------------------------------------ loader: attributes and projections
+
+TEST(Loader, TwoWayLaneletsGiveTwoLanesAndTagsAreRead) {
+  OsmBuilder b;
+  b.lanelet(11, b.line({{0, 2}, {30, 2}}), b.line({{0, -2}, {30, -2}}),
+            "<tag k=\"one_way\" v=\"no\"/><tag k=\"speed_limit\" v=\"30 km/h\"/><tag k=\"location\" v=\"urban\"/>");
+  b.lanelet(12, b.line({{0, 10}, {30, 10}}), b.line({{0, 8}, {30, 8}}), "<tag k=\"speed_limit\" v=\"20 mph\"/>");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_EQ(m.size(), 3u);
+  const core::Lane* fwd = m.find(11);
+  const core::Lane* back = m.find(-11);
+  ASSERT_NE(fwd, nullptr);
+  ASSERT_NE(back, nullptr);
+  EXPECT_TRUE(back->reversed);
+  EXPECT_EQ(back->lanelet_id, 11);
+  EXPECT_NEAR(back->centerline.headingAt(1.0), M_PI, 1e-9);
+  EXPECT_NEAR(*fwd->speed_limit_mps, 30.0 / 3.6, 1e-9);
+  EXPECT_NEAR(*m.find(12)->speed_limit_mps, 20 * 0.44704, 1e-9);
+  EXPECT_EQ(fwd->location, "urban");
+  EXPECT_TRUE(m.matchPose({5, 0}, M_PI).has_value());
+  EXPECT_EQ(m.matchPose({5, 0}, M_PI)->lane, -11);
+}
+
+TEST(Loader, ReversedRightBoundIsUsedInverted) {
+  OsmBuilder b;
+  b.lanelet(1, b.line({{0, 1.5}, {20, 1.5}}), b.line({{20, -1.5}, {0, -1.5}}));
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_TRUE(m.lane(1).right.inverted);
+  EXPECT_NEAR(m.lane(1).length(), 20.0, 1e-6);
+  EXPECT_NEAR(m.lane(1).width.front(), 3.0, 1e-6);
+}
+
+TEST(Loader, LatLonProjectionAndOrigins) {
+  const std::string xml =
+      "<osm><geoReference lat=\"49.0\" lon=\"8.4\"/>"
+      "<node id=\"1\" lat=\"49.0\" lon=\"8.4\"><tag k=\"ele\" v=\"112.5\"/></node>"
+      "<node id=\"2\" lat=\"49.0\" lon=\"8.401\"/><node id=\"3\" lat=\"49.00003\" lon=\"8.4\"/>"
+      "<node id=\"4\" lat=\"49.00003\" lon=\"8.401\"/>"
+      "<way id=\"10\"><nd ref=\"3\"/><nd ref=\"4\"/></way><way id=\"11\"><nd ref=\"1\"/><nd ref=\"2\"/></way>"
+      "<relation id=\"100\"><member type=\"way\" ref=\"10\" role=\"left\"/><member type=\"way\" ref=\"11\" "
+      "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation></osm>";
+  const core::LaneMap m = core::loadLaneMapFromString(xml);
+  EXPECT_EQ(m.report().origin_source, "map geoReference");
+  ASSERT_EQ(m.size(), 1u);
+  const core::Lane& l = m.lane(100);
+  EXPECT_NEAR(l.right.line.front().x(), 0.0, 1e-6);
+  EXPECT_NEAR(l.right.line.back().x(), 73.0, 0.2);  // 0.001 deg of longitude at 49 deg north
+  EXPECT_NEAR(l.left.line.front().y(), 3.34, 0.02);
+  EXPECT_DOUBLE_EQ(l.right.z.front(), 112.5);
+
+  core::LaneMapOptions opt;
+  opt.origin = core::GeoOrigin{49.0, 8.401};
+  const core::LaneMap shifted = core::loadLaneMapFromString(xml, opt);
+  EXPECT_EQ(shifted.report().origin_source, "parameter");
+  EXPECT_NEAR(shifted.lane(100).right.line.back().x(), 0.0, 1e-6);
+
+  // Without a geoReference: the first node, rounded.
+  std::string no_geo = xml;
+  no_geo.erase(no_geo.find("<geoReference"), std::string("<geoReference lat=\"49.0\" lon=\"8.4\"/>").size());
+  const core::LaneMap rounded = core::loadLaneMapFromString(no_geo);
+  EXPECT_NE(rounded.report().origin_source.find("first node"), std::string::npos);
+  EXPECT_DOUBLE_EQ(rounded.report().origin.lat, 49.0);
+  EXPECT_DOUBLE_EQ(rounded.report().origin.lon, 8.4);
+}
+
+TEST(Loader, LocalXyIsUsedWhenLatLonAreZeroAndCanBeForced) {
+  OsmBuilder b;
+  b.lanelet(1, b.line({{100, 1.5}, {120, 1.5}}), b.line({{100, -1.5}, {120, -1.5}}));
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  EXPECT_EQ(m.report().projection_used, core::Projection::LocalXY);
+  EXPECT_NEAR(m.lane(1).centerline.front().x(), 100.0, 1e-9);
+  core::LaneMapOptions opt;
+  opt.projection = core::Projection::LatLon;
+  EXPECT_THROW(core::loadLaneMapFromString(b.xml(), opt), core::MapLoadError);
+}
+
+// ------------------------------------------------------------------ loader: bad input
+
+TEST(LoaderBadInput, FatalErrorsThrowMapLoadError) {
+  EXPECT_THROW(core::loadLaneMap("/nonexistent/dir/map.osm"), core::MapLoadError);
+  EXPECT_THROW(core::loadLaneMapFromString("<osm><node id='1' lat='1'"), core::MapLoadError);
+  EXPECT_THROW(core::loadLaneMapFromString("<notosm/>"), core::MapLoadError);
+  EXPECT_THROW(core::loadLaneMapFromString("<osm></osm>"), core::MapLoadError) << "no coordinates at all";
+  EXPECT_THROW(core::loadLaneMapFromString("<osm><node id='1'/><node id='2'/></osm>"), core::MapLoadError);
+  EXPECT_THROW(core::loadMapSource("builtin:no_such_map"), core::MapLoadError);
+  try {
+    core::loadLaneMap("/nonexistent/dir/map.osm");
+  } catch (const core::MapLoadError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/map.osm"), std::string::npos);
+  }
+}
+
+TEST(LoaderBadInput, BadLaneletsAreSkippedAndNamedTheRestLoads) {
+  OsmBuilder b;
+  b.lanelet(1, b.line({{0, 1.5}, {20, 1.5}}), b.line({{0, -1.5}, {20, -1.5}}));      // good
+  b.lanelet(2, 99999, b.line({{0, 5}, {20, 5}}));                                      // missing way
+  b.lanelet(3, b.way({b.node(0, 9)}), b.line({{0, 7}, {20, 7}}));                      // bound with 1 point
+  b.lanelet(4, b.way({b.node(0, 12), 424242}), b.line({{0, 10}, {20, 10}}));           // missing node
+  b.lanelet(5, b.line({{0, 16}, {20, 13}}), b.line({{0, 13}, {20, 16}}));              // bow-tie
+  b.lanelet(1, b.line({{0, 30}, {20, 30}}), b.line({{0, 27}, {20, 27}}));              // duplicate id
+  b.raw("<relation id=\"6\"><member type=\"way\" ref=\"10000\" role=\"left\"/><tag k=\"type\" v=\"lanelet\"/></relation>");
+  b.raw("<relation id=\"7\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"detection_area\"/></relation>");
+  b.raw("<relation id=\"8\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"detection_area\"/></relation>");
+  b.raw("<relation id=\"9\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"traffic_light\"/></relation>");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_NE(m.find(1), nullptr);
+  const core::LoadReport& r = m.report();
+  EXPECT_EQ(r.lanelets_total, 7u);
+  EXPECT_EQ(r.lanelets_loaded, 1u);
+  EXPECT_EQ(std::set<int64_t>(r.lanelets_skipped.begin(), r.lanelets_skipped.end()),
+            (std::set<int64_t>{1, 2, 3, 4, 5, 6}));
+  auto message = [&r](int64_t id) {
+    std::string all;
+    for (const auto& i : r.issues)
+      if (i.element == "lanelet" && i.id == id) all += i.message + "\n";
+    return all;
+  };
+  EXPECT_NE(message(2).find("99999"), std::string::npos) << message(2);
+  EXPECT_NE(message(3).find("fewer than 2"), std::string::npos) << message(3);
+  EXPECT_NE(message(4).find("424242"), std::string::npos) << message(4);
+  EXPECT_NE(message(5).find("not simple"), std::string::npos) << message(5);
+  EXPECT_NE(message(1).find("duplicate"), std::string::npos) << message(1);
+  EXPECT_NE(message(6).find("left"), std::string::npos) << message(6);
+  int regelem_warnings = 0;
+  for (const auto& i : r.issues) regelem_warnings += i.element == "regulatory_element" ? 1 : 0;
+  EXPECT_EQ(regelem_warnings, 1) << "one warning per unknown regulatory element kind; traffic lights are known";
+}
+
+// ------------------------------------------------------------------ routing
+
+TEST(Routing, ShortestRouteWithLaneChangesAndFailures) {
+  const core::LaneMap m = core::loadLaneMapFromString(junctionXml());
+  core::RouteFailure why;
+  auto r = core::planRoute(m, 1, 3, {}, 10.0, &why);
+  ASSERT_TRUE(r.has_value()) << why.reason;
+  EXPECT_EQ(r->laneIds(), (std::vector<LaneId>{1, 2, 3}));
+  EXPECT_NEAR(r->length, 40.0 + 50.0 + 50.0, 0.1);
+  EXPECT_EQ(r->lane_changes, 0);
+  auto to_left = core::planRoute(m, 2, 4);
+  ASSERT_TRUE(to_left.has_value());
+  EXPECT_EQ(to_left->steps.back().via, core::Transition::ChangeLeft);
+  EXPECT_EQ(to_left->lane_changes, 1);
+  EXPECT_FALSE(core::planRoute(m, 2, 5, {}, 0.0, &why).has_value()) << "solid line";
+  EXPECT_NE(why.reason.find("no route"), std::string::npos);
+  EXPECT_FALSE(core::planRoute(m, 3, 1, {}, 0.0, &why).has_value()) << "goal behind";
+  EXPECT_FALSE(core::planRoute(m, 12345, 1, {}, 0.0, &why).has_value());
+  EXPECT_NE(why.reason.find("12345"), std::string::npos);
+  auto single = core::planRoute(m, 2, 2);
+  ASSERT_TRUE(single.has_value());
+  EXPECT_EQ(single->steps.size(), 1u);
+  EXPECT_EQ(core::locateOnRoute(m, *r, {60, 0}, 0.0).value_or(99), 2u);
+  EXPECT_FALSE(core::locateOnRoute(m, *r, {25, 20}, M_PI / 2).has_value());
+}
+
+// ------------------------------------------------------------------ the generated case-study maps
+
+TEST(CaseStudyMaps, TIntersectionRelations) {
+  namespace t = core::case_study::t_intersection;
+  const core::LaneMap m = core::loadMapSource("builtin:t_intersection");
+  EXPECT_TRUE(m.report().issues.empty());
+  EXPECT_TRUE(hasSuccessor(m, t::kRightTurnLane, t::kRightTurnConnector));
+  EXPECT_TRUE(hasSuccessor(m, t::kRightTurnConnector, t::kEastboundEast));
+  EXPECT_TRUE(hasSuccessor(m, t::kApproach, t::kRightTurnLaneEntry));
+  EXPECT_TRUE(hasSuccessor(m, t::kApproach, t::kLeftTurnTaper));
+  // Solid line between the two turn lanes: neighbours, no lane change.
+  ASSERT_TRUE(m.relations(t::kRightTurnLane).left.has_value());
+  EXPECT_EQ(m.relations(t::kRightTurnLane).left->id, t::kLeftTurnLane);
+  EXPECT_FALSE(m.laneChangeAllowed(t::kRightTurnLane, t::kLeftTurnLane));
+  const core::Conflict* merge = conflict(m, t::kRightTurnConnector, t::kEastboundJunction);
+  ASSERT_NE(merge, nullptr);
+  EXPECT_EQ(merge->type, core::ConflictType::Merging);
+  const core::Conflict* cross = conflict(m, t::kLeftTurnConnector, t::kEastboundJunction);
+  ASSERT_NE(cross, nullptr);
+  EXPECT_EQ(cross->type, core::ConflictType::Crossing);
+  const core::Conflict* div = conflict(m, t::kEastboundToStem, t::kEastboundJunction);
+  ASSERT_NE(div, nullptr);
+  EXPECT_EQ(div->type, core::ConflictType::Diverging);
+  EXPECT_EQ(conflict(m, t::kRightTurnConnector, t::kLeftTurnConnector), nullptr);
+  const auto demo = core::caseStudyDemo(core::CaseStudy::TIntersection);
+  const auto start = m.matchPose({demo.x, demo.y}, demo.yaw);
+  ASSERT_TRUE(start.has_value());
+  EXPECT_EQ(start->lane, demo.start_lanelet_id);
+  auto r = core::planRoute(m, start->lane, demo.goal_lanelet_id, {}, start->s);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->laneIds(), (std::vector<LaneId>{t::kRightTurnLane, t::kRightTurnConnector, t::kEastboundEast}));
+  expectSymmetric(m);
+}
+
+TEST(CaseStudyMaps, OvertakingAndRoundabout) {
+  namespace o = core::case_study::overtaking;
+  namespace ra = core::case_study::roundabout;
+  const core::LaneMap ov = core::loadMapSource("builtin:overtaking");
+  for (int i = 0; i < o::kSegmentCount; ++i) {
+    EXPECT_TRUE(ov.laneChangeAllowed(o::kMiddleLane[i], o::kLeftLane[i]));
+    EXPECT_TRUE(ov.laneChangeAllowed(o::kMiddleLane[i], o::kRightLane[i]));
+    EXPECT_FALSE(ov.relations(o::kLeftLane[i]).left.has_value());
+    if (i + 1 < o::kSegmentCount) {
+      EXPECT_TRUE(hasSuccessor(ov, o::kMiddleLane[i], o::kMiddleLane[i + 1]));
+    }
+  }
+  auto r = core::planRoute(ov, o::kRightLane[0], o::kLeftLane[4]);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->lane_changes, 2);
+  expectSymmetric(ov);
+
+  const core::LaneMap rb = core::loadMapSource("builtin:roundabout");
+  for (int i = 0; i < ra::kArmCount; ++i) {
+    int merges = 0;
+    for (const auto& c : rb.relations(ra::kEntryConnector[i]).conflicts) {
+      merges += c.type == core::ConflictType::Merging ? 1 : 0;
+      EXPECT_NE(c.type, core::ConflictType::Crossing);
+    }
+    EXPECT_EQ(merges, 1) << "entry " << ra::kEntryConnector[i] << " merges into the outer ring";
+  }
+  for (int i = 0; i < ra::kRingSegmentCount; ++i) {
+    EXPECT_TRUE(rb.laneChangeAllowed(ra::kOuterRing[i], ra::kInnerRing[i]));
+  }
+  const auto demo = core::caseStudyDemo(core::CaseStudy::Roundabout);
+  auto rr = core::planRoute(rb, demo.start_lanelet_id, demo.goal_lanelet_id);
+  ASSERT_TRUE(rr.has_value());
+  EXPECT_GE(rr->steps.size(), 5u);
+  expectSymmetric(rb);
+}
+
+// ------------------------------------------------------------------ the real maps in ../shared/data/maps
+
+namespace {
+std::string sharedMaps() {
+#ifdef ILG_SHARED_DATA_DIR
+  return std::string(ILG_SHARED_DATA_DIR) + "/maps";
+#else
+  return "../shared/data/maps";
+#endif
+}
+
+std::set<int64_t> laneletIdsInFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  std::set<int64_t> ids;
+  // A relation's id attribute, then (within the same relation) the lanelet type tag.
+  const std::regex rel(R"(<relation\s+id=['"](-?\d+)['"][^>]*>([\s\S]*?)</relation>)");
+  const std::regex lanelet_tag(R"(k=['"]type['"]\s+v=['"]lanelet['"])");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), rel); it != std::sregex_iterator(); ++it) {
+    if (std::regex_search((*it)[2].str(), lanelet_tag)) ids.insert(std::stoll((*it)[1].str()));
+  }
+  return ids;
+}
+}  // namespace
+
+class RealMaps : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RealMaps, EveryLaneletAccountedForGeometryFiniteRelationsSymmetric) {
+  const std::string path = sharedMaps() + "/" + GetParam();
+  if (!std::ifstream(path).good()) GTEST_SKIP() << "shared data not present: " << path;
+  const core::LaneMap m = core::loadLaneMap(path);
+  const std::set<int64_t> in_file = laneletIdsInFile(path);
+  ASSERT_FALSE(in_file.empty());
+  std::set<int64_t> seen(m.report().lanelets_skipped.begin(), m.report().lanelets_skipped.end());
+  for (const core::Lane& l : m.lanes()) seen.insert(l.lanelet_id);
+  EXPECT_EQ(seen, in_file) << "every lanelet is loaded or reported";
+  EXPECT_EQ(m.report().lanelets_total, in_file.size());
+  for (const core::Lane& l : m.lanes()) {
+    EXPECT_GT(l.length(), 0.0) << l.id;
+    for (const auto& p : l.centerline.points()) ASSERT_TRUE(p.allFinite()) << l.id;
+    for (double w : l.width) ASSERT_TRUE(std::isfinite(w)) << l.id;
+    for (double z : l.left.z) ASSERT_TRUE(std::isfinite(z)) << l.id;
+  }
+  expectSymmetric(m);
+  // Plenty of vehicle lanes are connected: the graph is not empty.
+  std::size_t linked = 0;
+  for (const core::Lane& l : m.lanes()) linked += m.relations(l.id).successors.empty() ? 0 : 1;
+  EXPECT_GT(linked, m.size() / 3);
+  std::printf("[ info ] %s: %zu lanelets, %zu lanes, %zu skipped, %zu issues, %zu lanes with successors\n",
+              GetParam().c_str(), in_file.size(), m.size(), m.report().lanelets_skipped.size(),
+              m.report().issues.size(), linked);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedData, RealMaps,
+                         ::testing::Values("lanelet2_mapping_example_karlsruhe.osm", "kashiwanoha_lanelet2_map.osm",
+                                           "ss2v2_four_track_highway_lanelet2_map.osm",
+                                           "autoware_core_vm03_right_hand_intersection.osm"),
+                         [](const auto& info) {
+                           std::string n = info.param.substr(0, info.param.find('.'));
+                           for (char& c : n)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return n;
+                         });
+
+TEST(RealMapsRouting, KarlsruheRoutesExist) {
+  const std::string path = sharedMaps() + "/lanelet2_mapping_example_karlsruhe.osm";
+  if (!std::ifstream(path).good()) GTEST_SKIP() << "shared data not present: " << path;
+  const core::LaneMap m = core::loadLaneMap(path);
+  std::vector<LaneId> vehicle;
+  for (const auto& l : m.lanes())
+    if (l.vehicle) vehicle.push_back(l.id);
+  int found = 0, tried = 0;
+  for (std::size_t i = 0; i < vehicle.size(); i += 7) {
+    for (std::size_t j = 3; j < vehicle.size(); j += 11) {
+      ++tried;
+      auto r = core::planRoute(m, vehicle[i], vehicle[j]);
+      if (!r) continue;
+      ++found;
+      // A route is connected: each step follows or changes lane from the previous one.
+      for (std::size_t k = 1; k < r->steps.size(); ++k) {
+        const auto& rel = m.relations(r->steps[k - 1].lane);
+        const LaneId cur = r->steps[k].lane;
+        const bool ok = r->steps[k].via == core::Transition::Follow
+                            ? std::find(rel.successors.begin(), rel.successors.end(), cur) != rel.successors.end()
+                            : m.laneChangeAllowed(r->steps[k - 1].lane, cur);
+        ASSERT_TRUE(ok) << "step " << k << " of route " << vehicle[i] << " -> " << vehicle[j];
+      }
+    }
+  }
+  // The mapping example is an extract with dead ends (measured: ~5% of these pairs connect); a broken graph or
+  // router finds next to none.
+  EXPECT_GT(found, 50) << "of " << tried;
+}
