@@ -4,3 +4,14 @@ route_update_rate: 10.0       # intended-path updates [Hz]
 lane_change_penalty: 30.0     # routing cost of one lane change [m]
 max_heading_error_deg: 60.0   # ego yaw vs lane direction when matching the ego to a lane [deg]
 marker_lane_ids: false        # label every lane with its id in the map markers
+aoi:                          # area of interest (section III-B)
+  horizon: 100.0              # path length of interest ahead of the ego [m] (the paper's value)
+  behind: 20.0                # path kept behind the ego [m]
+  horizon_time: 0.0           # > 0: horizon = max(horizon, ego speed * horizon_time) [s]
+  lane_change_rear: 50.0      # rear span of lane-change neighbours, for traffic from behind [m]
+  interaction_upstream: -1.0  # span upstream of a merge/crossing point [m]; < 0: the horizon
+  secondary_upstream: 30.0    # upstream span of secondary-order lanes [m] ("pruned very early")
+  include_forbidden_lane_changes: false  # also adjacent lanes a lane change into is not allowed
+  cell_length: 1.0            # cell length along the centerline [m] (the paper's value)
+  cell_growth: 0.0            # > 0: cells grow with distance, step = cell_length * (1 + growth * d / horizon)
+  cell_borders: true          # draw cell borders in the AOI markers

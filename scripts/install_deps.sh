@@ -10,6 +10,8 @@ PACKAGES=(
   libgeometry-msgs-dev libvisualization-msgs-dev libdiagnostic-msgs-dev libdiagnostic-updater-dev
   libtf2-dev libtf2-ros-dev libtf2-geometry-msgs-dev libtf2-msgs-dev
   librosbag-dev python3-rosbag python3-rostest python3-roslaunch python3-rostopic python3-rosnode rosout rosbash
+  python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs python3-visualization-msgs
+  python3-tf2-msgs python3-diagnostic-msgs
   libeigen3-dev libgeos-dev libgeographiclib-dev libpugixml-dev libyaml-cpp-dev libopencv-dev
   libgtest-dev googletest libbenchmark-dev
 )

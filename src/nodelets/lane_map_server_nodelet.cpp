@@ -1,5 +1,6 @@
-// Lane-map server: loads the HD map once, publishes it latched, and keeps the ego's intended path up to date
-// from tf (strategic level of the paper, section III-A).
+// Lane-map server: loads the HD map once, publishes it latched, keeps the ego's intended path up to date from tf
+// (strategic level of the paper, section III-A) and publishes the area of interest around it (tactical level,
+// section III-B) at every update.
 
 #include <cmath>
 #include <limits>
@@ -21,11 +22,14 @@
 #include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "interaction_lane_grid/AreaOfInterest.h"
 #include "interaction_lane_grid/IntendedPath.h"
 #include "interaction_lane_grid/LaneMap.h"
+#include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 
@@ -46,6 +50,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     double lane_change_penalty_m = 30.0;
     double max_heading_error_deg = 60.0;  // ego yaw vs lane direction when matching the ego to a lane
     bool marker_lane_ids = false;
+    core::AoiParams aoi;              // horizon, spans and cell size [m]; see config/lane_map_server.yaml
+    bool aoi_cell_borders = true;     // draw cell borders in the AOI markers
   };
 
  private:
@@ -62,6 +68,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("lane_map_markers", 1, true);
     path_pub_ = nh.advertise<IntendedPath>("intended_path", 5);
     nav_path_pub_ = nh.advertise<nav_msgs::Path>("intended_path_centerline", 1, true);
+    aoi_pub_ = nh.advertise<AreaOfInterest>("area_of_interest", 5);
+    aoi_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("area_of_interest_markers", 1);
 
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
@@ -110,6 +118,25 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     p.max_heading_error_deg = ros_glue::param(pnh, "max_heading_error_deg", p.max_heading_error_deg);
     ros_glue::requireInRange(pnh, "max_heading_error_deg", p.max_heading_error_deg, 1.0, 180.0);
     p.marker_lane_ids = ros_glue::param(pnh, "marker_lane_ids", p.marker_lane_ids);
+    core::AoiParams& a = p.aoi;
+    a.horizon = ros_glue::param(pnh, "aoi/horizon", a.horizon);
+    a.behind = ros_glue::param(pnh, "aoi/behind", a.behind);
+    a.horizon_time = ros_glue::param(pnh, "aoi/horizon_time", a.horizon_time);
+    a.lane_change_rear = ros_glue::param(pnh, "aoi/lane_change_rear", a.lane_change_rear);
+    const double upstream = ros_glue::param(pnh, "aoi/interaction_upstream", -1.0);
+    if (upstream >= 0.0) a.interaction_upstream = upstream;
+    a.secondary_upstream = ros_glue::param(pnh, "aoi/secondary_upstream", a.secondary_upstream);
+    a.include_forbidden_lane_changes =
+        ros_glue::param(pnh, "aoi/include_forbidden_lane_changes", a.include_forbidden_lane_changes);
+    a.cell_length = ros_glue::param(pnh, "aoi/cell_length", a.cell_length);
+    a.cell_growth = ros_glue::param(pnh, "aoi/cell_growth", a.cell_growth);
+    a.max_heading_error = p.max_heading_error_deg * M_PI / 180.0;
+    try {
+      a.validate();
+    } catch (const core::InvalidArgument& e) {
+      throw ros_glue::ParamError(std::string("parameter ") + pnh.resolveName("aoi") + ": " + e.what());
+    }
+    p.aoi_cell_borders = ros_glue::param(pnh, "aoi/cell_borders", p.aoi_cell_borders);
     return p;
   }
 
@@ -195,6 +222,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     updatePath(*out);
     path_status_ = out->status;
     path_message_ = out->status_message;
+    // Without a pose there is no AOI to give; the characterizer reports the AOI as missing.
+    if (out->status != IntendedPath::NO_EGO_POSE) publishAoi(*out);
     path_pub_.publish(out);
     diagnostics_->update();
   }
@@ -221,6 +250,17 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     out.ego_pose.orientation = tf.transform.rotation;
     const core::Point2 ego(tf.transform.translation.x, tf.transform.translation.y);
     const double yaw = tf2::getYaw(tf.transform.rotation);
+    // Ego speed from successive poses: only the AOI's optional time horizon uses it.
+    const double t = tf.header.stamp.toSec();
+    if (have_ego_ && t > ego_stamp_ + 1e-3) {
+      ego_speed_ = (ego - ego_xy_).norm() / (t - ego_stamp_);
+    } else if (have_ego_ && t < ego_stamp_) {
+      ego_speed_ = 0.0;  // time went backwards (bag loop)
+    }
+    have_ego_ = true;
+    ego_xy_ = ego;
+    ego_yaw_ = yaw;
+    ego_stamp_ = t;
     if (!goal_lane_) {
       out.status = IntendedPath::NO_GOAL;
       out.status_message = "no goal: set ~goal_lanelet or publish a goal pose";
@@ -265,6 +305,28 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     out.status_message = "route of " + std::to_string(route_->steps.size()) + " lanes";
   }
 
+  void publishAoi(const IntendedPath& path) {
+    auto msg = boost::make_shared<AreaOfInterest>();
+    msg->header = path.header;
+    if (!map_ || map_->empty()) {
+      msg->status = AreaOfInterest::NO_MAP;
+      msg->status_message = path.status_message;
+      aoi_pub_.publish(msg);
+      return;
+    }
+    // Without a route the AOI still covers the lanes ahead of the ego (best effort, status NO_ROUTE).
+    static const core::Route kNoRoute;
+    const core::AreaOfInterest aoi = core::computeAreaOfInterest(*map_, route_ ? *route_ : kNoRoute, ego_xy_,
+                                                                 ego_yaw_, ego_speed_, params_.aoi);
+    ros_glue::toMsg(aoi, *msg);
+    aoi_status_ = aoi.message;
+    aoi_pub_.publish(msg);
+    if (aoi_markers_pub_.getNumSubscribers() > 0) {
+      aoi_markers_pub_.publish(boost::make_shared<visualization_msgs::MarkerArray>(
+          ros_glue::aoiMarkers(*map_, aoi, path.header, params_.aoi_cell_borders)));
+    }
+  }
+
   void publishCenterline(const std_msgs::Header& header) {
     auto path = boost::make_shared<nav_msgs::Path>();
     ros_glue::routeToPath(*map_, *route_, header, *path);
@@ -289,6 +351,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     s.summary(path_status_ == IntendedPath::OK ? diagnostic_msgs::DiagnosticStatus::OK
                                                : diagnostic_msgs::DiagnosticStatus::WARN,
               path_message_);
+    s.add("area of interest", aoi_status_);
   }
 
   Params params_;
@@ -298,11 +361,15 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::optional<core::LaneId> goal_lane_;
   std::optional<core::Route> route_;
   uint8_t path_status_ = IntendedPath::NO_MAP;
+  std::string aoi_status_ = "none yet";
+  bool have_ego_ = false;
+  core::Point2 ego_xy_{0.0, 0.0};
+  double ego_yaw_ = 0.0, ego_stamp_ = 0.0, ego_speed_ = 0.0;
   std::string path_message_ = "starting";
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
-  ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_;
+  ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_;
   ros::Subscriber goal_sub_;
   ros::Timer timer_;
 };

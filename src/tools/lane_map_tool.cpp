@@ -2,17 +2,21 @@
 //   lane_map_tool validate MAP [options]
 //   lane_map_tool graph MAP --json [options]
 //   lane_map_tool route MAP --from ID --to ID [--json] [options]
+//   lane_map_tool aoi MAP --pose X,Y,YAW --goal ID [--json] [--horizon M] [--cell M] [options]
 // Options: --origin LAT,LON   --projection auto|latlon|local_xy   --lane-change-penalty M
 
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 
 namespace core = interaction_lane_grid::core;
@@ -23,11 +27,16 @@ void usage(std::ostream& os) {
   os << "usage: lane_map_tool validate MAP [options]\n"
         "       lane_map_tool graph MAP --json [options]\n"
         "       lane_map_tool route MAP --from LANE_ID --to LANE_ID [--json] [options]\n"
+        "       lane_map_tool aoi MAP --pose X,Y,YAW --goal LANE_ID [--json] [--horizon M] [--cell M] [options]\n"
         "options:\n"
         "  --origin LAT,LON          origin of the local metric frame [deg] (default: the map's geoReference,\n"
         "                            else its first node rounded to 0.01 deg)\n"
         "  --projection MODE         auto | latlon | local_xy (default auto: lat/lon unless missing or zero)\n"
         "  --lane-change-penalty M   routing cost of a lane change [m] (default 30)\n"
+        "  --pose X,Y,YAW            ego pose in the map frame [m, m, rad] (aoi)\n"
+        "  --goal LANE_ID            goal lane of the intended path (aoi)\n"
+        "  --horizon M, --cell M     AOI horizon ahead and cell length [m] (defaults 100, 1)\n"
+        "MAP is a Lanelet2 OSM file or builtin:t_intersection|overtaking|roundabout.\n"
         "Lane ids are lanelet ids; a two-way lanelet driven backwards is the negated id.\n";
 }
 
@@ -147,8 +156,10 @@ int main(int argc, char** argv) {
   core::LaneMapOptions opt;
   core::RoutingOptions ropt;
   bool json = false;
-  long long from = 0, to = 0;
-  bool has_from = false, has_to = false;
+  long long from = 0, to = 0, goal = 0;
+  bool has_from = false, has_to = false, has_pose = false, has_goal = false;
+  double pose[3] = {0.0, 0.0, 0.0};
+  core::AoiParams aoi_params;
   for (std::size_t i = 2; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](const char* name) -> std::string {
@@ -177,6 +188,20 @@ int main(int argc, char** argv) {
       } else if (a == "--from") {
         from = std::stoll(value("--from"));
         has_from = true;
+      } else if (a == "--pose") {
+        std::stringstream ss(value("--pose"));
+        std::string item;
+        int k = 0;
+        while (std::getline(ss, item, ',') && k < 3) pose[k++] = std::stod(item);
+        if (k != 3) throw std::invalid_argument("--pose takes X,Y,YAW");
+        has_pose = true;
+      } else if (a == "--goal") {
+        goal = std::stoll(value("--goal"));
+        has_goal = true;
+      } else if (a == "--horizon") {
+        aoi_params.horizon = std::stod(value("--horizon"));
+      } else if (a == "--cell") {
+        aoi_params.cell_length = std::stod(value("--cell"));
       } else if (a == "--to") {
         to = std::stoll(value("--to"));
         has_to = true;
@@ -191,7 +216,7 @@ int main(int argc, char** argv) {
 
   core::LaneMap map;
   try {
-    map = core::loadLaneMap(path, opt);
+    map = core::loadMapSource(path, opt);
   } catch (const core::Error& e) {
     std::cerr << "lane_map_tool: " << e.what() << "\n";
     return 1;
@@ -245,6 +270,69 @@ int main(int argc, char** argv) {
                   << " m)\n";
       }
     }
+    return 0;
+  }
+  if (cmd == "aoi") {
+    if (!has_pose || !has_goal) {
+      std::cerr << "lane_map_tool: aoi needs --pose and --goal\n";
+      return 2;
+    }
+    try {
+      aoi_params.validate();
+    } catch (const core::Error& e) {
+      std::cerr << "lane_map_tool: " << e.what() << "\n";
+      return 2;
+    }
+    const core::Point2 ego(pose[0], pose[1]);
+    std::optional<core::Route> route;
+    core::RouteFailure why;
+    if (const auto m = map.matchPose(ego, pose[2])) route = core::planRoute(map, m->lane, goal, ropt, m->s, &why);
+    const core::Route no_route;
+    const core::AreaOfInterest aoi = core::computeAreaOfInterest(map, route ? *route : no_route, ego, pose[2], 0.0,
+                                                                 aoi_params);
+    if (!json) {
+      std::cout << "status: " << core::toString(aoi.status) << " (" << aoi.message << ")\n";
+      std::cout << "ego lane " << aoi.ego_lane << " at s = " << num(aoi.ego_s) << " m; path:";
+      for (const auto& p : aoi.path) std::cout << " " << p.lane << " [" << num(p.s_begin) << ", " << num(p.s_end) << "]";
+      std::cout << "\n";
+      for (const auto& l : aoi.lanes) {
+        std::cout << "  lane " << l.lane << ": order " << l.order << ", " << core::toString(l.type) << ", s ["
+                  << num(l.s_begin) << ", " << num(l.s_end) << "], " << l.cells.size() << " cells, interaction at s "
+                  << num(l.interaction.s) << " (ego distance " << num(l.interaction.distance) << " m)\n";
+      }
+      return 0;
+    }
+    std::ostringstream o;
+    o << "{\"status\":" << quote(core::toString(aoi.status)) << ",\"message\":" << quote(aoi.message)
+      << ",\"ego_lane\":" << aoi.ego_lane << ",\"ego_s\":" << num(aoi.ego_s) << ",\"horizon\":" << num(aoi.horizon)
+      << ",\"path\":[";
+    for (std::size_t i = 0; i < aoi.path.size(); ++i) {
+      const auto& p = aoi.path[i];
+      o << (i ? "," : "") << "{\"lane\":" << p.lane << ",\"s\":[" << num(p.s_begin) << "," << num(p.s_end)
+        << "],\"distance_begin\":" << num(p.distance_begin) << "}";
+    }
+    o << "],\"lanes\":[";
+    for (std::size_t i = 0; i < aoi.lanes.size(); ++i) {
+      const auto& l = aoi.lanes[i];
+      o << (i ? "," : "") << "\n{\"lane\":" << l.lane << ",\"order\":" << l.order << ",\"type\":"
+        << quote(core::toString(l.type)) << ",\"interacts_with\":[";
+      for (std::size_t k = 0; k < l.interacts_with.size(); ++k) o << (k ? "," : "") << l.interacts_with[k];
+      o << "],\"interaction\":{\"s\":" << num(l.interaction.s) << ",\"other\":" << l.interaction.other
+        << ",\"other_s\":" << num(l.interaction.other_s) << ",\"distance\":" << num(l.interaction.distance)
+        << "},\"s\":[" << num(l.s_begin) << "," << num(l.s_end) << "],\"cells\":[";
+      for (std::size_t k = 0; k < l.cells.size(); ++k) {
+        const auto& c = l.cells[k];
+        o << (k ? "," : "") << "{\"s\":[" << num(c.s_begin) << "," << num(c.s_end) << "],\"distance\":"
+          << num(c.distance) << ",\"polygon\":[";
+        for (std::size_t q = 0; q < c.polygon.size(); ++q) {
+          o << (q ? "," : "") << "[" << num(c.polygon[q].x()) << "," << num(c.polygon[q].y()) << "]";
+        }
+        o << "]}";
+      }
+      o << "]}";
+    }
+    o << "\n]}\n";
+    std::cout << o.str();
     return 0;
   }
   std::cerr << "lane_map_tool: unknown command '" << cmd << "'\n";

@@ -9,6 +9,7 @@
 #include <ros/ros.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "interaction_lane_grid/AreaOfInterest.h"
 #include "interaction_lane_grid/IntendedPath.h"
 #include "interaction_lane_grid/LaneMap.h"
 
@@ -109,6 +110,40 @@ TEST(LaneMapServer, PublishesMapMarkersAndPath) {
     ros::WallDuration(0.01).sleep();
   }
   EXPECT_GE(path.count() - before, 12);
+}
+
+TEST(LaneMapServer, PublishesTheAreaOfInterest) {
+  ros::NodeHandle nh;
+  Latest<ilg::AreaOfInterest> aoi(nh, "/area_of_interest");
+  const auto a = aoi.waitFor([](const ilg::AreaOfInterest& x) { return x.status == ilg::AreaOfInterest::OK; });
+  ASSERT_TRUE(a) << "no OK AreaOfInterest";
+  EXPECT_EQ(a->ego_lane, 1004);
+  auto lane = [&a](int64_t id) -> const ilg::AoiLane* {
+    for (const auto& l : a->lanes)
+      if (l.lane == id) return &l;
+    return nullptr;
+  };
+  // The paper's T-intersection: keeping on the right turn, merging from the left, the left-turn lane secondary.
+  ASSERT_NE(lane(1031), nullptr);
+  EXPECT_EQ(lane(1031)->type, ilg::AoiLane::KEEPING);
+  ASSERT_NE(lane(1012), nullptr);
+  EXPECT_EQ(lane(1012)->type, ilg::AoiLane::MERGING);
+  EXPECT_EQ(lane(1012)->order, 1);
+  ASSERT_NE(lane(1032), nullptr);
+  EXPECT_EQ(lane(1032)->type, ilg::AoiLane::CROSSING);
+  EXPECT_EQ(lane(1032)->order, 2);
+  for (const auto& l : a->lanes) {
+    EXPECT_FALSE(l.cells.empty()) << l.lane;
+    for (const auto& c : l.cells) EXPECT_GE(c.polygon.size(), 4u);
+  }
+  // At least 10 Hz while the ego is there.
+  const int before = aoi.count();
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(2.0);
+  while (ros::WallTime::now() < end) {
+    ros::spinOnce();
+    ros::WallDuration(0.01).sleep();
+  }
+  EXPECT_GE(aoi.count() - before, 15);
 }
 
 TEST(LaneMapServer, NewGoalsReplanOrSayWhy) {

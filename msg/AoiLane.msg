@@ -1,0 +1,18 @@
+# A lane of the area of interest (tactical level, section III-B, Table I).
+uint8 KEEPING=0
+uint8 CHANGING=1
+uint8 MERGING=2
+uint8 CROSSING=3
+
+int64 lane
+uint8 order                       # 1: AOI(1), interacts with the path; 2: AOI(2), interacts with AOI(1)
+uint8 type                        # KEEPING, CHANGING, MERGING or CROSSING
+int64[] interacts_with            # path lanes (order 1) or AOI(1) lanes (order 2) it interacts with
+int64 leads_into                  # for an upstream predecessor: the lane it leads into (0 otherwise)
+int64 interaction_other           # the lane of the interaction point on the other side
+float64 interaction_s             # interaction point: station on this lane [m]
+float64 interaction_other_s       # ... and on interaction_other [m]
+float64 interaction_distance      # ego's distance to the interaction point along the path [m]
+float64 s_begin                   # pruned station range [m]
+float64 s_end
+AoiCell[] cells

@@ -1,0 +1,13 @@
+# The interacting lane grid: every AOI cell Free, Occupied, Protected, Safety, Hidden or Unknown.
+uint8 OK=0
+uint8 DEGRADED=1                  # produced, but an input is missing or stale (see status_message / missing)
+uint8 NO_OUTPUT=2                 # no area of interest or no grid: lanes is empty
+
+Header header                     # stamp: the occupancy grid's stamp; frame: the map frame
+uint8 status
+string status_message
+string[] missing                  # inputs missing or older than the tolerance: area_of_interest, grid, fov, objects, tf
+float64 aoi_age                   # grid stamp minus input stamps [s]
+float64 fov_age
+float64 objects_age
+LaneGridLane[] lanes

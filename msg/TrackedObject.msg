@@ -1,0 +1,21 @@
+# One road user: a tracked cluster, a simulator's ground truth, or any other detector's output. This message is
+# the contract between detectors and the grid characterizer: fill every field you can; pose and dimensions are
+# required, velocity may be zero with quality saying how much to trust it.
+uint8 CLASS_UNKNOWN=0
+uint8 CLASS_CAR=1
+uint8 CLASS_TRUCK=2
+uint8 CLASS_TWO_WHEELER=3
+uint8 CLASS_PEDESTRIAN=4
+
+int32 id                          # stable across frames while the track lives
+uint8 classification              # CLASS_*, a guess from size for the LiDAR tracker
+geometry_msgs/Pose pose           # footprint centre (z = box bottom) and heading (yaw about z) in header.frame_id
+geometry_msgs/Vector3 dimensions  # oriented box: x = length along the heading, y = width, z = height [m]
+geometry_msgs/Vector3 velocity    # in header.frame_id [m/s]
+float32 speed                     # |velocity| [m/s]
+float32 yaw_rate                  # [rad/s]
+float32[16] covariance            # row-major 4x4 of (x, y, vx, vy) [m, m/s]; zeros when unknown
+float32 quality                   # 0..1, confidence in the track (1 for ground truth)
+float32 age                       # time since the track was born [s]
+uint32 hits                       # frames with a matched detection
+bool moving                       # speed above the tracker's moving threshold

@@ -1,0 +1,145 @@
+#include "interaction_lane_grid/ros/aoi_conversions.hpp"
+
+#include <cmath>
+
+#include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+
+namespace interaction_lane_grid {
+namespace ros_glue {
+
+std_msgs::ColorRGBA interactionColour(core::InteractionType type, int order, float alpha) {
+  std_msgs::ColorRGBA c;
+  switch (type) {
+    case core::InteractionType::Keeping: c.r = 0.1f, c.g = 0.35f, c.b = 1.0f; break;
+    case core::InteractionType::Changing: c.r = 0.0f, c.g = 0.85f, c.b = 0.9f; break;
+    case core::InteractionType::Merging: c.r = 0.95f, c.g = 0.1f, c.b = 0.1f; break;
+    case core::InteractionType::Crossing: c.r = 1.0f, c.g = 0.55f, c.b = 0.0f; break;
+  }
+  if (order >= 2) {  // secondary order: paler
+    c.r = 0.5f * (c.r + 1.0f);
+    c.g = 0.5f * (c.g + 1.0f);
+    c.b = 0.5f * (c.b + 1.0f);
+  }
+  c.a = alpha;
+  return c;
+}
+
+void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg) {
+  msg.status = static_cast<uint8_t>(aoi.status);
+  msg.status_message = aoi.message;
+  msg.ego_pose.position.x = aoi.ego_xy.x();
+  msg.ego_pose.position.y = aoi.ego_xy.y();
+  msg.ego_pose.orientation.z = std::sin(0.5 * aoi.ego_yaw);
+  msg.ego_pose.orientation.w = std::cos(0.5 * aoi.ego_yaw);
+  msg.ego_lane = aoi.ego_lane;
+  msg.ego_s = aoi.ego_s;
+  msg.horizon = aoi.horizon;
+  msg.path_length_ahead = aoi.path_length_ahead;
+  msg.path_lanes.clear();
+  msg.path_s_begin.clear();
+  msg.path_s_end.clear();
+  for (const auto& p : aoi.path) {
+    msg.path_lanes.push_back(p.lane);
+    msg.path_s_begin.push_back(p.s_begin);
+    msg.path_s_end.push_back(p.s_end);
+  }
+  msg.lanes.clear();
+  msg.lanes.reserve(aoi.lanes.size());
+  for (const auto& l : aoi.lanes) {
+    AoiLane m;
+    m.lane = l.lane;
+    m.order = static_cast<uint8_t>(l.order);
+    m.type = static_cast<uint8_t>(l.type);
+    m.interacts_with = l.interacts_with;
+    m.leads_into = l.leads_into;
+    m.interaction_other = l.interaction.other;
+    m.interaction_s = l.interaction.s;
+    m.interaction_other_s = l.interaction.other_s;
+    m.interaction_distance = l.interaction.distance;
+    m.s_begin = l.s_begin;
+    m.s_end = l.s_end;
+    m.cells.reserve(l.cells.size());
+    for (const auto& c : l.cells) {
+      AoiCell cm;
+      cm.index = static_cast<uint32_t>(c.index);
+      cm.s_begin = c.s_begin;
+      cm.s_end = c.s_end;
+      cm.distance = c.distance;
+      cm.center.x = c.center.x();
+      cm.center.y = c.center.y();
+      cm.polygon.reserve(c.polygon.size());
+      for (const auto& p : c.polygon) {
+        geometry_msgs::Point32 q;
+        q.x = static_cast<float>(p.x());
+        q.y = static_cast<float>(p.y());
+        cm.polygon.push_back(q);
+      }
+      m.cells.push_back(std::move(cm));
+    }
+    msg.lanes.push_back(std::move(m));
+  }
+}
+
+visualization_msgs::MarkerArray aoiMarkers(const core::LaneMap& map, const core::AreaOfInterest& aoi,
+                                           const std_msgs::Header& header, bool cell_borders) {
+  visualization_msgs::MarkerArray arr;
+  visualization_msgs::Marker fill;
+  fill.header = header;
+  fill.ns = "aoi_lanes";
+  fill.id = 0;
+  fill.type = visualization_msgs::Marker::TRIANGLE_LIST;
+  fill.action = visualization_msgs::Marker::ADD;
+  fill.pose.orientation.w = 1.0;
+  fill.scale.x = fill.scale.y = fill.scale.z = 1.0;
+  fill.color.a = 1.0f;
+  visualization_msgs::Marker borders = fill;
+  borders.ns = "aoi_cells";
+  borders.type = visualization_msgs::Marker::LINE_LIST;
+  borders.scale.x = 0.05;
+  borders.color.r = borders.color.g = borders.color.b = 0.1f;
+  borders.color.a = 0.8f;
+  visualization_msgs::Marker points = fill;
+  points.ns = "interaction_points";
+  points.type = visualization_msgs::Marker::SPHERE_LIST;
+  points.scale.x = points.scale.y = points.scale.z = 1.0;
+  points.color.r = points.color.g = points.color.b = 1.0f;
+  // Secondary lanes first, so primary ones are drawn over them where they overlap.
+  for (int order : {2, 1}) {
+    for (const auto& l : aoi.lanes) {
+      if (l.order != order) continue;
+      const core::Lane* lane = map.find(l.lane);
+      if (lane == nullptr || !(l.s_end > l.s_begin)) continue;
+      const std::size_t before = fill.points.size();
+      appendLaneTriangles(*lane, l.s_begin, l.s_end, fill);
+      const std_msgs::ColorRGBA c = interactionColour(l.type, l.order, 0.75f);
+      fill.colors.insert(fill.colors.end(), fill.points.size() - before, c);
+      if (cell_borders) {
+        for (const auto& cell : l.cells) {
+          const auto a = lane->boundsAt(cell.s_begin);
+          for (const core::Point2& p : {a.first, a.second}) {
+            geometry_msgs::Point q;
+            q.x = p.x();
+            q.y = p.y();
+            q.z = 0.02;
+            borders.points.push_back(q);
+          }
+        }
+      }
+      if (l.type == core::InteractionType::Merging || l.type == core::InteractionType::Crossing) {
+        geometry_msgs::Point q;
+        const core::Point2 p = lane->centerline.pointAt(l.interaction.s);
+        q.x = p.x();
+        q.y = p.y();
+        q.z = 0.3;
+        points.points.push_back(q);
+      }
+    }
+  }
+  arr.markers.push_back(fill);
+  arr.markers.push_back(borders);
+  arr.markers.push_back(points);
+  return arr;
+}
+
+}  // namespace ros_glue
+}  // namespace interaction_lane_grid

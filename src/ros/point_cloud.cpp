@@ -1,0 +1,103 @@
+#include "interaction_lane_grid/ros/point_cloud.hpp"
+
+#include <cstring>
+
+namespace interaction_lane_grid {
+namespace ros_glue {
+namespace {
+
+const sensor_msgs::PointField* field(const sensor_msgs::PointCloud2& msg, const std::string& name) {
+  for (const auto& f : msg.fields)
+    if (f.name == name) return &f;
+  return nullptr;
+}
+
+}  // namespace
+
+std::optional<core::PointCloudView> makeView(const sensor_msgs::PointCloud2& msg, std::string* error) {
+  auto fail = [error](const std::string& why) -> std::optional<core::PointCloudView> {
+    if (error != nullptr) *error = why;
+    return std::nullopt;
+  };
+  if (msg.is_bigendian) return fail("big-endian point data is not supported");
+  core::PointCloudView v;
+  const char* names[3] = {"x", "y", "z"};
+  std::size_t* offsets[3] = {&v.x_offset, &v.y_offset, &v.z_offset};
+  for (int i = 0; i < 3; ++i) {
+    const auto* f = field(msg, names[i]);
+    if (f == nullptr) return fail(std::string("no '") + names[i] + "' field (fields x, y, z are required)");
+    if (f->datatype != sensor_msgs::PointField::FLOAT32 || f->count != 1) {
+      return fail(std::string("field '") + names[i] + "' is not a single float32");
+    }
+    if (f->offset + 4 > msg.point_step) return fail(std::string("field '") + names[i] + "' lies beyond point_step");
+    *offsets[i] = f->offset;
+  }
+  const std::size_t n = static_cast<std::size_t>(msg.width) * msg.height;
+  if (msg.data.size() != n * msg.point_step || (n > 0 && msg.row_step < msg.width * msg.point_step)) {
+    return fail("data size " + std::to_string(msg.data.size()) + " does not match width*height*point_step = " +
+                std::to_string(n * msg.point_step));
+  }
+  if (const auto* r = field(msg, "ring"); r != nullptr && r->datatype == sensor_msgs::PointField::UINT16 &&
+                                          r->offset + 2 <= msg.point_step) {
+    v.ring_offset = static_cast<int>(r->offset);
+  }
+  if (const auto* t = field(msg, "time"); t != nullptr && t->datatype == sensor_msgs::PointField::FLOAT32 &&
+                                          t->offset + 4 <= msg.point_step) {
+    v.time_offset = static_cast<int>(t->offset);
+  }
+  if (const auto* in = field(msg, "intensity"); in != nullptr && in->datatype == sensor_msgs::PointField::FLOAT32 &&
+                                                in->offset + 4 <= msg.point_step) {
+    v.intensity_offset = static_cast<int>(in->offset);
+  }
+  v.data = msg.data.data();
+  v.count = n;
+  v.stride = msg.point_step;
+  return v;
+}
+
+void selectPoints(const sensor_msgs::PointCloud2& in, const std::vector<uint8_t>& labels, uint8_t wanted,
+                  sensor_msgs::PointCloud2& out) {
+  out.header = in.header;
+  out.fields = in.fields;
+  out.is_bigendian = in.is_bigendian;
+  out.point_step = in.point_step;
+  out.is_dense = in.is_dense;
+  std::size_t k = 0;
+  for (uint8_t l : labels) k += l == wanted ? 1 : 0;
+  out.data.resize(k * in.point_step);
+  uint8_t* dst = out.data.data();
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] != wanted) continue;
+    std::memcpy(dst, in.data.data() + i * in.point_step, in.point_step);
+    dst += in.point_step;
+  }
+  out.height = 1;
+  out.width = static_cast<uint32_t>(k);
+  out.row_step = out.width * out.point_step;
+}
+
+void labelledCloud(const sensor_msgs::PointCloud2& in, const std::vector<uint8_t>& labels,
+                   sensor_msgs::PointCloud2& out) {
+  out.header = in.header;
+  out.fields = in.fields;
+  sensor_msgs::PointField lf;
+  lf.name = "label";
+  lf.offset = in.point_step;
+  lf.datatype = sensor_msgs::PointField::UINT8;
+  lf.count = 1;
+  out.fields.push_back(lf);
+  out.is_bigendian = in.is_bigendian;
+  out.is_dense = in.is_dense;
+  out.point_step = in.point_step + 1;
+  out.height = 1;
+  out.width = static_cast<uint32_t>(labels.size());
+  out.row_step = out.width * out.point_step;
+  out.data.resize(labels.size() * out.point_step);
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    std::memcpy(out.data.data() + i * out.point_step, in.data.data() + i * in.point_step, in.point_step);
+    out.data[i * out.point_step + in.point_step] = labels[i];
+  }
+}
+
+}  // namespace ros_glue
+}  // namespace interaction_lane_grid
