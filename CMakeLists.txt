@@ -17,6 +17,7 @@ find_package(Eigen3 REQUIRED)
 find_package(GEOS REQUIRED)
 find_package(pugixml REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 find_path(GeographicLib_INCLUDE_DIR GeographicLib/LocalCartesian.hpp REQUIRED)
 find_library(GeographicLib_LIBRARY NAMES GeographicLib REQUIRED)
 
@@ -36,7 +37,9 @@ file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(interaction_lane_grid_core ${ILG_CORE_SOURCES})
 target_include_directories(interaction_lane_grid_core PUBLIC include)
 target_include_directories(interaction_lane_grid_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIR})
-target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pugixml yaml-cpp ${GeographicLib_LIBRARY})
+target_include_directories(interaction_lane_grid_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pugixml yaml-cpp ${GeographicLib_LIBRARY}
+                      PRIVATE opencv_core opencv_imgproc)
 
 # ---------------------------------------------------------------- ROS glue
 include_directories(include)
@@ -109,6 +112,7 @@ if(benchmark_FOUND)
     get_filename_component(bench_name ${bench_src} NAME_WE)
     add_executable(${bench_name} ${bench_src})
     target_link_libraries(${bench_name} interaction_lane_grid_core benchmark::benchmark)
-    target_compile_definitions(${bench_name} PRIVATE ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}")
+    target_compile_definitions(${bench_name} PRIVATE
+      ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")
   endforeach()
 endif()

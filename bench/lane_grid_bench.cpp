@@ -1,0 +1,139 @@
+// Grid characterizer benchmark (target: 2,000 cells on the default 0.2 m grid with 20 objects, <= 1 ms median).
+
+#include <cmath>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "interaction_lane_grid/core/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study_maps.hpp"
+#include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/routing.hpp"
+
+namespace core = interaction_lane_grid::core;
+
+namespace {
+
+struct Scene {
+  core::LaneMap map;
+  core::AreaOfInterest aoi;
+  std::vector<int8_t> data;
+  core::GridView grid;
+  core::Ring2 fov;
+  std::vector<core::TrackedObject> objects;
+};
+
+// 2D visibility from the ego: occupied inside a box, unknown in a box's shadow and beyond 100 m, else free.
+bool rayHits(const core::Point2& a, const core::Point2& b, const core::OrientedBox2& box) {
+  const double c = std::cos(box.yaw), s = std::sin(box.yaw);
+  auto local = [&](const core::Point2& p) {
+    const core::Point2 d = p - box.centre;
+    return core::Point2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+  };
+  const core::Point2 p0 = local(a), d = local(b) - p0;
+  double t0 = 0.0, t1 = 1.0;
+  const double h[2] = {0.5 * box.length, 0.5 * box.width};
+  for (int k = 0; k < 2; ++k) {
+    if (std::abs(d[k]) < 1e-12) {
+      if (std::abs(p0[k]) > h[k]) return false;
+      continue;
+    }
+    double ta = (-h[k] - p0[k]) / d[k], tb = (h[k] - p0[k]) / d[k];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+// The default free-space grid (200 m x 200 m at 0.2 m) centred on the ego, made by exact 2D visibility around
+// the scene's cars (so it has the spatial structure of a real one), a 100 m field of view, and 20 cars on the
+// AOI's lanes, half of them moving.
+void fillScene(Scene& sc, const core::Point2& ego) {
+  std::vector<const core::AoiLane*> lanes;
+  for (const auto& l : sc.aoi.lanes)
+    if (!l.cells.empty()) lanes.push_back(&l);
+  for (int i = 0; i < 20; ++i) {
+    const core::AoiLane& l = *lanes[static_cast<std::size_t>(i) % lanes.size()];
+    const core::Lane& lane = sc.map.lane(l.lane);
+    const double s = l.s_begin + (l.s_end - l.s_begin) * (0.1 + 0.8 * ((i * 7) % 20) / 20.0);
+    core::TrackedObject ob;
+    ob.id = i + 1;
+    const double yaw = lane.centerline.headingAt(s);
+    ob.box = core::OrientedBox2{lane.centerline.pointAt(s), yaw, 4.5, 1.8};
+    ob.velocity = (i % 2 ? 12.0 : 0.0) * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+    sc.objects.push_back(ob);
+  }
+  sc.grid.resolution = 0.2;
+  sc.grid.width = sc.grid.height = 1000;
+  sc.grid.origin = ego - core::Point2(100.0, 100.0);
+  sc.data.assign(1000000, -1);
+  for (int r = 0; r < 1000; ++r) {
+    for (int c = 0; c < 1000; ++c) {
+      const core::Point2 p = sc.grid.origin + core::Point2((c + 0.5) * 0.2, (r + 0.5) * 0.2);
+      if ((p - ego).norm() > 100.0) continue;
+      int8_t v = 0;
+      for (const auto& o : sc.objects) {
+        if (o.box.contains(p)) {
+          v = 100;
+          break;
+        }
+        if (std::abs(p.x() - ego.x()) + std::abs(p.y() - ego.y()) > 2.0 && rayHits(ego, p, o.box)) v = -1;
+      }
+      sc.data[static_cast<std::size_t>(r) * 1000 + c] = v;
+    }
+  }
+  sc.grid.data = sc.data.data();
+  for (int k = 0; k < 720; ++k) sc.fov.emplace_back(ego.x() + 100 * std::cos(k * M_PI / 360), ego.y() + 100 * std::sin(k * M_PI / 360));
+}
+
+void run(benchmark::State& state, Scene& sc) {
+  core::LaneGridCharacterizer ch;
+  std::size_t cells = 0;
+  for (auto _ : state) {
+    core::LaneGridResult r = ch.characterize(sc.map, sc.aoi, sc.grid, sc.fov, sc.objects);
+    cells = r.cellCount();
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["cells"] = static_cast<double>(cells);
+  state.counters["objects"] = static_cast<double>(sc.objects.size());
+}
+
+// The figure: 2,000 cells. Three lanes over 200 m around the ego in 0.3 m cells (all inside the grid).
+void BM_Characterize2000Cells20Objects(benchmark::State& state) {
+  namespace o = core::case_study::overtaking;
+  Scene sc;
+  sc.map = core::loadMapSource("builtin:overtaking");
+  const core::Point2 ego(150.0, 0.0);
+  const auto m = sc.map.matchPose(ego, 0.0);
+  const core::Route route = *core::planRoute(sc.map, m->lane, o::kMiddleLane[4], {}, m->s);
+  core::AoiParams p;
+  p.horizon = 100.0;
+  p.behind = 95.0;
+  p.lane_change_rear = 95.0;
+  p.cell_length = 0.3;
+  sc.aoi = core::computeAreaOfInterest(sc.map, route, ego, 0.0, 10.0, p);
+  fillScene(sc, ego);
+  run(state, sc);
+}
+BENCHMARK(BM_Characterize2000Cells20Objects)->Unit(benchmark::kMillisecond);
+
+// The paper's T-intersection with the default AOI (100 m horizon, 1 m cells).
+void BM_CharacterizeTIntersectionDefaults(benchmark::State& state) {
+  namespace t = core::case_study::t_intersection;
+  Scene sc;
+  sc.map = core::loadMapSource("builtin:t_intersection");
+  const core::Point2 ego(3.5, -22.0);
+  const auto m = sc.map.matchPose(ego, M_PI / 2);
+  const core::Route route = *core::planRoute(sc.map, m->lane, t::kEastboundEast, {}, m->s);
+  sc.aoi = core::computeAreaOfInterest(sc.map, route, ego, M_PI / 2, 0.0);
+  fillScene(sc, ego);
+  run(state, sc);
+}
+BENCHMARK(BM_CharacterizeTIntersectionDefaults)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,423 @@
+#include "interaction_lane_grid/core/lane_grid.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "interaction_lane_grid/core/errors.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+const char* toString(CellState s) {
+  switch (s) {
+    case CellState::Free: return "free";
+    case CellState::Occupied: return "occupied";
+    case CellState::Protected: return "protected";
+    case CellState::Safety: return "safety";
+    case CellState::Hidden: return "hidden";
+    case CellState::Unknown: return "unknown";
+  }
+  return "unknown";
+}
+
+void CharacterizerParams::validate() const {
+  auto bad = [](const std::string& field, double v, const std::string& rule) {
+    throw InvalidArgument("characterizer parameter " + field + " = " + std::to_string(v) + " " + rule);
+  };
+  if (occupied_threshold < 1 || occupied_threshold > 100) bad("occupied_threshold", occupied_threshold, "must be in [1, 100]");
+  if (free_threshold < 0 || free_threshold >= occupied_threshold) {
+    bad("free_threshold", free_threshold, "must be in [0, occupied_threshold)");
+  }
+  if (!(occupied_min_grid_cells >= 0.0)) bad("occupied_min_grid_cells", occupied_min_grid_cells, "must be >= 0");
+  if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
+  if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
+  if (!(moving_speed >= 0.0)) bad("moving_speed", moving_speed, "must be >= 0");
+  if (!(lane_match_margin >= 0.0)) bad("lane_match_margin", lane_match_margin, "must be >= 0");
+  if (!(lane_match_heading > 0.0 && lane_match_heading <= M_PI)) {
+    bad("lane_match_heading", lane_match_heading, "must be in (0, pi]");
+  }
+  if (!(default_speed_limit > 0.0)) bad("default_speed_limit", default_speed_limit, "must be > 0");
+}
+
+std::size_t LaneGridResult::cellCount() const {
+  std::size_t n = 0;
+  for (const auto& l : lanes) n += l.cells.size();
+  return n;
+}
+
+const GridLane* LaneGridResult::find(LaneId id) const {
+  for (const auto& l : lanes)
+    if (l.lane == id) return &l;
+  return nullptr;
+}
+
+LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) : params_(params) {
+  params_.validate();
+  // Grid value -> 0 free, 1 occupied, 2 unknown: one table lookup per grid cell instead of a chain of branches.
+  for (int b = 0; b < 256; ++b) {
+    const int v = static_cast<int8_t>(static_cast<uint8_t>(b));
+    value_class_[static_cast<std::size_t>(b)] =
+        v >= params_.occupied_threshold ? 1 : (v >= 0 && v <= params_.free_threshold) ? 0 : 2;
+  }
+}
+
+namespace {
+
+// Field of view as per-row spans (even-odd rule on each grid row's centre line), built edge by edge in one pass
+// per frame (a row-by-row build would test every edge once per row).
+class FovRows {
+ public:
+  FovRows(const Ring2& fov, const GridView& g, std::vector<double>& xs, std::vector<int>& start)
+      : fov_(fov), g_(g), xs_(xs), start_(start) {
+    for (const auto& p : fov_) box_.extend(p);
+    const int h = std::max(g.height, 0);
+    start_.assign(static_cast<std::size_t>(h) + 1, 0);
+    xs_.clear();
+    if (fov_.size() < 3 || h == 0 || !(g.resolution > 0.0)) return;
+    // Count the crossings per row, then fill them (CSR layout), then sort each row's few crossings.
+    const std::size_t n = fov_.size();
+    auto rowsOf = [&](const Point2& a, const Point2& b, int* r0, int* r1) {
+      const double lo = std::min(a.y(), b.y()), hi = std::max(a.y(), b.y());
+      // Rows whose centre y = origin + (r + 0.5) res lies in [lo, hi).
+      *r0 = std::max(0, static_cast<int>(std::ceil((lo - g.origin.y()) / g.resolution - 0.5)));
+      *r1 = std::min(h - 1, static_cast<int>(std::ceil((hi - g.origin.y()) / g.resolution - 0.5)) - 1);
+    };
+    for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+      int r0, r1;
+      rowsOf(fov_[i], fov_[j], &r0, &r1);
+      for (int r = r0; r <= r1; ++r) ++start_[static_cast<std::size_t>(r) + 1];
+    }
+    for (int r = 0; r < h; ++r) start_[static_cast<std::size_t>(r) + 1] += start_[static_cast<std::size_t>(r)];
+    xs_.resize(static_cast<std::size_t>(start_.back()));
+    std::vector<int>& fill = fill_;
+    fill.assign(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+      const Point2& a = fov_[i];
+      const Point2& b = fov_[j];
+      int r0, r1;
+      rowsOf(a, b, &r0, &r1);
+      for (int r = r0; r <= r1; ++r) {
+        const double y = g.origin.y() + (r + 0.5) * g.resolution;
+        xs_[static_cast<std::size_t>(fill[static_cast<std::size_t>(r)]++)] =
+            a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      }
+    }
+    for (int r = 0; r < h; ++r) {
+      std::sort(xs_.begin() + start_[static_cast<std::size_t>(r)], xs_.begin() + start_[static_cast<std::size_t>(r) + 1]);
+    }
+  }
+  bool inside(int col, int row) {
+    if (fov_.size() < 3) return false;  // no field of view: nothing unknown is in view
+    if (row < 0 || row >= g_.height) return pointInRing(fov_, cellCentre(col, row));
+    return inRow(row, g_.origin.x() + (col + 0.5) * g_.resolution);
+  }
+  bool inside(const Point2& p) {
+    if (fov_.size() < 3 || !box_.contains(p)) return false;
+    const double row = std::floor((p.y() - g_.origin.y()) / g_.resolution);
+    if (row >= 0 && row < g_.height && g_.resolution > 0.0) return inRow(static_cast<int>(row), p.x());
+    return pointInRing(fov_, p);
+  }
+
+ private:
+  bool inRow(int row, double x) const {
+    const int b = start_[static_cast<std::size_t>(row)], e = start_[static_cast<std::size_t>(row) + 1];
+    for (int i = b; i + 1 < e; i += 2) {
+      if (x >= xs_[static_cast<std::size_t>(i)] && x < xs_[static_cast<std::size_t>(i) + 1]) return true;
+    }
+    return false;
+  }
+  Point2 cellCentre(int col, int row) const {
+    return g_.origin + Point2((col + 0.5) * g_.resolution, (row + 0.5) * g_.resolution);
+  }
+  const Ring2& fov_;
+  const GridView& g_;
+  std::vector<double>& xs_;
+  std::vector<int>& start_;
+  std::vector<int> fill_;
+  Box2 box_;
+};
+
+bool segmentsCross(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  auto cross = [](const Point2& o, const Point2& p, const Point2& q) {
+    return (p.x() - o.x()) * (q.y() - o.y()) - (p.y() - o.y()) * (q.x() - o.x());
+  };
+  const double d1 = cross(c, d, a), d2 = cross(c, d, b), d3 = cross(a, b, c), d4 = cross(a, b, d);
+  return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0));
+}
+
+// Do a box footprint and a cell polygon share area (or touch)?
+bool overlaps(const OrientedBox2& box, const Ring2& box_corners, const Ring2& cell) {
+  for (const auto& p : cell)
+    if (box.contains(p)) return true;
+  for (const auto& p : box_corners)
+    if (pointInRing(cell, p)) return true;
+  for (std::size_t i = 0; i < cell.size(); ++i) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (segmentsCross(cell[i], cell[(i + 1) % cell.size()], box_corners[k], box_corners[(k + 1) % 4])) return true;
+    }
+  }
+  return false;
+}
+
+double angleDiff(double a, double b) { return std::abs(wrapAngle(a - b)); }
+
+}  // namespace
+
+LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                                   const Ring2& fov, const std::vector<TrackedObject>& objects) {
+  LaneGridResult out;
+  out.lanes.resize(aoi.lanes.size());
+  std::unordered_map<LaneId, std::size_t> lane_index;
+  const double grid_cell_area = grid.resolution * grid.resolution;
+  const double occupied_min = params_.occupied_min_grid_cells * grid_cell_area;
+  const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
+  FovRows fov_rows(fov, grid, fov_xs_, fov_start_);
+
+  // ---- 1. Coverage and base state of every cell (operational level, section III-C).
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    GridLane& gl = out.lanes[li];
+    lane_index[al.lane] = li;
+    gl.lane = al.lane;
+    gl.order = al.order;
+    gl.type = al.type;
+    gl.interaction_distance = al.interaction.distance;
+    const Lane* lane = map.find(al.lane);
+    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params_.default_speed_limit;
+    gl.cells.resize(al.cells.size());
+    for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+      const AoiCell& ac = al.cells[ci];
+      GridCell& c = gl.cells[ci];
+      c.index = ac.index;
+      c.s_begin = ac.s_begin;
+      c.s_end = ac.s_end;
+      c.distance = ac.distance;
+      double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
+      const double area = have_grid ? gridCoverage(grid, ac.polygon, coverage_) : std::abs(signedArea(ac.polygon));
+      if (have_grid) {
+        // Accumulators in registers, selected without branches (an array indexed by class stalls on stores).
+        double unknown_a = 0.0;
+        for (const CellCoverage& cc : coverage_) {
+          const uint8_t k = value_class_[static_cast<uint8_t>(grid.at(cc.col, cc.row))];
+          free_a += k == 0 ? cc.area : 0.0;
+          occ_a += k == 1 ? cc.area : 0.0;
+          if (k == 2) {
+            unknown_a += cc.area;
+            if (fov_rows.inside(cc.col, cc.row)) hid_a += cc.area;
+          }
+        }
+        unk_a = unknown_a - hid_a;
+        covered = free_a + occ_a + unknown_a;
+      }
+      // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
+      const double rest = area - covered;
+      if (rest > 1e-6 * area) (fov_rows.inside(ac.center) ? hid_a : unk_a) += rest;
+      const double inv = area > 0.0 ? 1.0 / area : 0.0;
+      c.free = free_a * inv;
+      c.occupied = occ_a * inv;
+      c.hidden = hid_a * inv;
+      c.unknown = unk_a * inv;
+      if (occ_a >= occupied_min && occ_a > 0.0) {
+        c.base_state = CellState::Occupied;
+      } else if (c.free >= params_.free_fraction) {
+        c.base_state = CellState::Free;
+      } else if (hid_a >= unk_a) {
+        c.base_state = CellState::Hidden;
+      } else {
+        c.base_state = CellState::Unknown;
+      }
+      c.state = c.base_state;
+    }
+  }
+
+  // ---- 2. Objects on AOI lanes (section IV). Objects outside the AOI are ignored.
+  std::vector<std::vector<uint8_t>> safety(out.lanes.size()), protect(out.lanes.size());
+  std::vector<std::vector<int32_t>> safety_by(out.lanes.size()), protect_by(out.lanes.size());
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    safety[li].assign(out.lanes[li].cells.size(), 0);
+    protect[li].assign(out.lanes[li].cells.size(), 0);
+    safety_by[li].assign(out.lanes[li].cells.size(), -1);
+    protect_by[li].assign(out.lanes[li].cells.size(), -1);
+  }
+  auto markRange = [&](std::size_t li, double s0, double s1, std::vector<std::vector<uint8_t>>& flags,
+                       std::vector<std::vector<int32_t>>& by, int32_t id) {
+    auto& cells = out.lanes[li].cells;
+    for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+      if (cells[ci].s_end > s0 && cells[ci].s_begin < s1 && !flags[li][ci]) {
+        flags[li][ci] = 1;
+        by[li][ci] = id;
+      }
+    }
+  };
+  // Upstream of station s on lane li, then every AOI lane feeding it (against the direction of travel).
+  auto protectUpstream = [&](std::size_t li, double s, int32_t id) {
+    std::vector<std::pair<std::size_t, double>> stack{{li, s}};
+    std::unordered_set<std::size_t> seen;
+    while (!stack.empty()) {
+      auto [l, upto] = stack.back();
+      stack.pop_back();
+      if (!seen.insert(l).second) continue;
+      markRange(l, -1e300, upto, protect, protect_by, id);
+      for (LaneId p : map.relations(out.lanes[l].lane).predecessors) {
+        auto it = lane_index.find(p);
+        if (it != lane_index.end()) stack.push_back({it->second, 1e300});
+      }
+    }
+  };
+
+  for (const TrackedObject& o : objects) {
+    if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) continue;
+    const bool moving = o.speed() > params_.moving_speed;
+    const double heading = moving ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
+    // The lane it drives on: centre on the lane (within a margin), heading along it, inside the pruned range.
+    std::size_t best = out.lanes.size();
+    double best_score = std::numeric_limits<double>::infinity(), best_s = 0.0;
+    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+      const AoiLane& al = aoi.lanes[li];
+      const Lane* lane = map.find(al.lane);
+      if (lane == nullptr || !lane->bbox.contains(o.box.centre, 5.0)) continue;
+      const PolylineProjection pr = lane->centerline.project(o.box.centre);
+      if (pr.s < al.s_begin - 0.5 * o.box.length || pr.s > al.s_end + 0.5 * o.box.length) continue;
+      const auto bounds = lane->boundsAt(pr.s);
+      const double half_width = 0.5 * (bounds.first - bounds.second).norm();
+      if (std::abs(pr.lateral) > half_width + params_.lane_match_margin) continue;
+      double dh = angleDiff(heading, lane->centerline.headingAt(pr.s));
+      if (!moving) dh = std::min(dh, M_PI - dh);  // a stopped box's heading is ambiguous by pi
+      if (dh > params_.lane_match_heading) continue;
+      const double score = dh + 0.3 * std::abs(pr.lateral);
+      if (score < best_score) {
+        best_score = score;
+        best = li;
+        best_s = pr.s;
+      }
+    }
+    if (best == out.lanes.size()) continue;
+    ObjectUse use;
+    use.id = o.id;
+    use.lane = out.lanes[best].lane;
+    use.s = best_s;
+    use.moving = moving;
+    const Ring2 corners = o.box.corners();
+
+    // Occupying object of occupied cells under the footprint (any lane).
+    for (auto& gl : out.lanes) {
+      const AoiLane& al = aoi.lanes[lane_index[gl.lane]];
+      for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
+        GridCell& c = gl.cells[ci];
+        if (c.base_state != CellState::Occupied || c.occupying_object >= 0) continue;
+        if ((al.cells[ci].center - o.box.centre).norm() > 0.5 * (o.box.length + o.box.width) + 4.0) continue;
+        if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+      }
+    }
+
+    // Safety area S (IV-A): d = V^2 / (2|a|) in front of a moving object, along its lane and successors.
+    if (moving) {
+      const double d = o.speed() * o.speed() / (2.0 * std::abs(params_.deceleration));
+      use.safety_length = d;
+      std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{use.lane, {best_s + 0.5 * o.box.length, d}}};
+      std::unordered_set<LaneId> seen;
+      while (!stack.empty()) {
+        const auto [lid, rest] = stack.back();
+        stack.pop_back();
+        const double from = rest.first, left = rest.second;
+        if (left <= 0.0 || !seen.insert(lid).second) continue;
+        const Lane* lane = map.find(lid);
+        if (lane == nullptr) continue;
+        auto it = lane_index.find(lid);
+        if (it != lane_index.end()) markRange(it->second, from, from + left, safety, safety_by, o.id);
+        const double beyond = left - (lane->length() - from);
+        if (beyond > 0.0) {
+          for (LaneId s : map.relations(lid).successors) stack.push_back({s, {0.0, beyond}});
+        }
+      }
+    }
+
+    // Protected area P (IV-B): an object of an AOI(2) lane standing on an AOI(1) lane protects the AOI(1) lane
+    // upstream of it: nothing there reaches the ego without going through the blocker.
+    const bool blocker = aoi.lanes[best].order == 2 || (params_.protect_with_primary_stopped && !moving);
+    if (blocker) {
+      for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+        const AoiLane& al = aoi.lanes[li];
+        // Protection is about traffic that could reach the ego: not the ego's own path lanes.
+        if (al.order != 1 || li == best || al.type == InteractionType::Keeping) continue;
+        double first = std::numeric_limits<double>::infinity();
+        for (const AoiCell& ac : al.cells) {
+          if ((ac.center - o.box.centre).norm() > 0.5 * (o.box.length + o.box.width) + 4.0) continue;
+          if (overlaps(o.box, corners, ac.polygon)) first = std::min(first, ac.s_begin);
+        }
+        if (!std::isfinite(first)) continue;
+        use.blocks.push_back(al.lane);
+        protectUpstream(li, first, o.id);
+      }
+    }
+    out.objects.push_back(std::move(use));
+  }
+
+  // ---- 3. Final state: Free > Occupied > Protected > Safety > Hidden > Unknown.
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    for (std::size_t ci = 0; ci < out.lanes[li].cells.size(); ++ci) {
+      GridCell& c = out.lanes[li].cells[ci];
+      if (c.base_state == CellState::Free || c.base_state == CellState::Occupied) continue;
+      if (protect[li][ci]) {
+        c.state = CellState::Protected;
+        c.cause_object = protect_by[li][ci];
+      } else if (safety[li][ci]) {
+        c.state = CellState::Safety;
+        c.cause_object = safety_by[li][ci];
+      }
+    }
+  }
+
+  // ---- 4. Per-lane summary for the planner: how far can it see from the interaction point, and what is there.
+  std::unordered_map<int32_t, double> speed_of;
+  for (const auto& o : objects) speed_of[o.id] = o.speed();
+  std::vector<double> unseen(out.lanes.size(), std::numeric_limits<double>::infinity());
+  std::vector<double> reach(out.lanes.size(), -std::numeric_limits<double>::infinity());
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    for (const GridCell& c : gl.cells) {
+      gl.length_by_state[static_cast<int>(c.state)] += c.s_end - c.s_begin;
+      const double half = 0.5 * (c.s_end - c.s_begin);
+      if (c.distance + half < gl.interaction_distance) continue;  // behind the ego on the path
+      if (c.state == CellState::Hidden || c.state == CellState::Unknown) {
+        unseen[li] = std::min(unseen[li], std::max(gl.interaction_distance, c.distance - half));
+      }
+      reach[li] = std::max(reach[li], c.distance + half);
+    }
+  }
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    if (gl.order != 1) continue;
+    // An upstream lane continues the lane it leads into: what is unseen there hides it too.
+    double first_unseen = unseen[li];
+    LaneId next = aoi.lanes[li].leads_into;
+    for (int guard = 0; next != 0 && guard < 64; ++guard) {
+      auto it = lane_index.find(next);
+      if (it == lane_index.end()) break;
+      first_unseen = std::min(first_unseen, unseen[it->second]);
+      next = aoi.lanes[it->second].leads_into;
+    }
+    gl.visible_distance = std::isfinite(first_unseen) ? first_unseen - gl.interaction_distance
+                                                      : std::max(0.0, reach[li] - gl.interaction_distance);
+    const bool give_way = gl.type == InteractionType::Merging || gl.type == InteractionType::Crossing;
+    if (give_way && std::isfinite(first_unseen)) gl.worst_case_arrival = gl.visible_distance / gl.speed_limit;
+    for (const GridCell& c : gl.cells) {
+      if (c.distance + 0.5 * (c.s_end - c.s_begin) < gl.interaction_distance) continue;
+      if (c.state != CellState::Occupied) continue;
+      gl.first_occupied_index = static_cast<int>(c.index);
+      gl.first_occupied_object = c.occupying_object;
+      gl.first_occupied_distance = std::max(0.0, c.distance - gl.interaction_distance);
+      auto sp = speed_of.find(c.occupying_object);
+      gl.first_occupied_speed = sp == speed_of.end() ? 0.0 : sp->second;
+      break;
+    }
+  }
+  return out;
+}
+
+}  // namespace core
+}  // namespace interaction_lane_grid

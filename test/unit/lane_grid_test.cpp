@@ -1,0 +1,429 @@
+// Grid characterizer: exact coverage against GEOS, and the paper's case studies on constructed inputs.
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "interaction_lane_grid/core/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study_maps.hpp"
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/geos.hpp"
+#include "interaction_lane_grid/core/grid_coverage.hpp"
+#include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/routing.hpp"
+
+namespace core = interaction_lane_grid::core;
+using core::CellState;
+using core::Point2;
+
+namespace {
+
+// A grid made by exact 2D visibility from a sensor: inside a box occupied, behind a box (from the sensor) unknown,
+// else free up to the range; beyond the range unknown. This plays the free-space nodelet's part.
+struct SceneGrid {
+  std::vector<int8_t> data;
+  core::GridView view;
+  core::Ring2 fov;
+};
+
+bool rayHitsBox(const Point2& a, const Point2& b, const core::OrientedBox2& box) {
+  // Slab test in the box frame.
+  const double c = std::cos(box.yaw), s = std::sin(box.yaw);
+  auto local = [&](const Point2& p) {
+    const Point2 d = p - box.centre;
+    return Point2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
+  };
+  const Point2 p0 = local(a), p1 = local(b), d = p1 - p0;
+  double t0 = 0.0, t1 = 1.0;
+  const double h[2] = {0.5 * box.length, 0.5 * box.width};
+  for (int k = 0; k < 2; ++k) {
+    if (std::abs(d[k]) < 1e-12) {
+      if (std::abs(p0[k]) > h[k]) return false;
+      continue;
+    }
+    double ta = (-h[k] - p0[k]) / d[k], tb = (h[k] - p0[k]) / d[k];
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta);
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+SceneGrid visibilityGrid(const Point2& sensor, double range, const std::vector<core::OrientedBox2>& boxes,
+                         double half = 100.0, double res = 0.2) {
+  SceneGrid g;
+  const int n = static_cast<int>(std::round(2 * half / res));
+  g.data.assign(static_cast<std::size_t>(n) * n, -1);
+  g.view.width = g.view.height = n;
+  g.view.resolution = res;
+  g.view.origin = Point2(std::floor((sensor.x() - half) / res) * res, std::floor((sensor.y() - half) / res) * res);
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) {
+      const Point2 p = g.view.origin + Point2((c + 0.5) * res, (r + 0.5) * res);
+      if ((p - sensor).norm() > range) continue;
+      int8_t v = 0;
+      for (const auto& b : boxes) {
+        if (b.contains(p)) {
+          v = 100;
+          break;
+        }
+        if (rayHitsBox(sensor, p, b)) v = -1;
+      }
+      g.data[static_cast<std::size_t>(r) * n + c] = v;
+    }
+  }
+  g.view.data = g.data.data();
+  for (int k = 0; k < 360; ++k) {
+    const double a = 2 * M_PI * k / 360;
+    g.fov.emplace_back(sensor.x() + range * std::cos(a), sensor.y() + range * std::sin(a));
+  }
+  return g;
+}
+
+core::TrackedObject car(int id, const Point2& c, double yaw, double speed) {
+  core::TrackedObject o;
+  o.id = id;
+  o.cls = core::ObjectClass::Car;
+  o.box = core::OrientedBox2{c, yaw, 4.5, 1.8};
+  o.height = 1.5;
+  o.velocity = speed * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+  o.moving = speed > 0.1;
+  return o;
+}
+
+struct Case {
+  core::LaneMap map;
+  core::Route route;
+  core::AreaOfInterest aoi;
+};
+
+Case makeCase(core::CaseStudy which, double x, double y, double yaw, core::LaneId goal) {
+  Case c{core::loadLaneMapFromString(core::caseStudyMapXml(which)), {}, {}};
+  const auto m = c.map.matchPose({x, y}, yaw);
+  EXPECT_TRUE(m.has_value());
+  c.route = *core::planRoute(c.map, m->lane, goal, {}, m->s);
+  c.aoi = core::computeAreaOfInterest(c.map, c.route, {x, y}, yaw, 0.0);
+  return c;
+}
+
+// Position on a lane's centerline at station s, and the heading there.
+std::pair<Point2, double> onLane(const core::LaneMap& m, core::LaneId id, double s) {
+  const core::Lane& l = m.lane(id);
+  return {l.centerline.pointAt(s), l.centerline.headingAt(s)};
+}
+
+int countState(const core::GridLane& l, CellState s) {
+  int n = 0;
+  for (const auto& c : l.cells) n += c.state == s ? 1 : 0;
+  return n;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ coverage against GEOS
+
+TEST(GridCoverage, MatchesGeosOnRandomCellsAndGrids) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  core::geos::Context ctx;
+  std::vector<core::CellCoverage> cov;
+  for (int trial = 0; trial < 200; ++trial) {
+    core::GridView g;
+    const double res = 0.1 + 0.3 * (0.5 + 0.5 * u(rng));
+    g.resolution = res;
+    g.width = static_cast<int>(std::ceil(10.0 / res));  // 10 m x 9 m: the polygon always lies inside
+    g.height = static_cast<int>(std::ceil(9.0 / res));
+    g.origin = Point2(u(rng), u(rng));
+    std::vector<int8_t> dummy(static_cast<std::size_t>(g.width * g.height), 0);
+    g.data = dummy.data();
+    // A lane-cell-like quad (possibly slightly non-convex), rotated and placed anywhere on the grid.
+    const Point2 c = g.origin + Point2(2 + 4 * (0.5 + 0.5 * u(rng)), 2 + 3 * (0.5 + 0.5 * u(rng)));
+    const double a = M_PI * u(rng), len = 0.5 + 0.5 * (1 + u(rng)), wid = 2.5 + u(rng);
+    const Point2 f(std::cos(a), std::sin(a)), l(-f.y(), f.x());
+    core::Ring2 poly{c - 0.5 * len * f - 0.5 * wid * l, c + 0.5 * len * f - 0.5 * wid * l,
+                     c + 0.5 * len * f + 0.05 * u(rng) * f, c + 0.5 * len * f + 0.5 * wid * l,
+                     c - 0.5 * len * f + 0.5 * wid * l};
+    const double total = core::gridCoverage(g, poly, cov);
+    core::geos::Geometry gp = core::geos::makePolygon(ctx, poly);
+    EXPECT_NEAR(total, core::geos::area(ctx, gp), 1e-9);
+    double sum = 0.0;
+    for (const auto& cc : cov) {
+      const Point2 o = g.origin + Point2(cc.col * res, cc.row * res);
+      core::geos::Geometry sq = core::geos::makePolygon(ctx, {o, o + Point2(res, 0), o + Point2(res, res), o + Point2(0, res)});
+      ASSERT_NEAR(cc.area, core::geos::intersectionArea(ctx, gp, sq), 1e-9) << "trial " << trial;
+      sum += cc.area;
+    }
+    EXPECT_NEAR(sum, total, 1e-9) << "the polygon lies inside the grid";
+  }
+}
+
+TEST(GridCoverage, StateFractionsWithinTwoPercentOfGeos) {
+  // Random grid values under the T-intersection's AOI; the characterizer's fractions against GEOS overlays.
+  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, 1013);
+  std::mt19937_64 rng(11);
+  std::uniform_int_distribution<int> pick(0, 9);
+  core::GridView g;
+  g.resolution = 0.2;
+  g.width = g.height = 1000;
+  g.origin = Point2(-96.5, -122.0);
+  std::vector<int8_t> data(1000000);
+  for (auto& v : data) {
+    const int k = pick(rng);
+    v = k < 5 ? 0 : k < 7 ? 100 : k < 8 ? 50 : -1;  // 50 counts as unknown with the default thresholds
+  }
+  g.data = data.data();
+  // A field of view that leaves the far west of the main road out of view.
+  core::Ring2 fov;
+  for (int k = 0; k < 360; ++k) fov.emplace_back(3.5 + 60 * std::cos(k * M_PI / 180), -22 + 60 * std::sin(k * M_PI / 180));
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g, fov, {});
+  core::geos::Context ctx;
+  core::geos::Geometry gfov = core::geos::makePolygon(ctx, fov);
+  int checked = 0, split_checked = 0;
+  for (std::size_t li = 0; li < c.aoi.lanes.size(); ++li) {
+    for (std::size_t ci = 0; ci < c.aoi.lanes[li].cells.size(); ci += 3) {
+      const core::AoiCell& ac = c.aoi.lanes[li].cells[ci];
+      const core::GridCell& gc = r.lanes[li].cells[ci];
+      core::geos::Geometry cell = core::geos::makePolygon(ctx, ac.polygon);
+      const double area = core::geos::area(ctx, cell);
+      core::Box2 bb;
+      for (const auto& p : ac.polygon) bb.extend(p);
+      double fr = 0, oc = 0, un = 0;
+      for (int row = static_cast<int>((bb.min.y() - g.origin.y()) / 0.2); row <= (bb.max.y() - g.origin.y()) / 0.2; ++row) {
+        for (int col = static_cast<int>((bb.min.x() - g.origin.x()) / 0.2); col <= (bb.max.x() - g.origin.x()) / 0.2; ++col) {
+          const Point2 o = g.origin + Point2(col * 0.2, row * 0.2);
+          core::geos::Geometry sq =
+              core::geos::makePolygon(ctx, {o, o + Point2(0.2, 0), o + Point2(0.2, 0.2), o + Point2(0, 0.2)});
+          const double a = core::geos::intersectionArea(ctx, cell, sq);
+          const int8_t v = g.at(col, row);
+          (v == 0 ? fr : v == 100 ? oc : un) += a;
+        }
+      }
+      EXPECT_NEAR(gc.free, fr / area, 0.02) << "lane " << ac.lane << " cell " << ci;
+      EXPECT_NEAR(gc.occupied, oc / area, 0.02) << "lane " << ac.lane << " cell " << ci;
+      EXPECT_NEAR(gc.hidden + gc.unknown, un / area, 0.02) << "lane " << ac.lane << " cell " << ci;
+      // Hidden vs out of view: exact where the cell is wholly inside or outside the field of view.
+      const double in_fov = core::geos::intersectionArea(ctx, cell, gfov) / area;
+      if (in_fov > 0.999) {
+        EXPECT_NEAR(gc.unknown, 0.0, 1e-9);
+        ++split_checked;
+      } else if (in_fov < 0.001) {
+        EXPECT_NEAR(gc.hidden, 0.0, 1e-9);
+        ++split_checked;
+      }
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 80);
+  EXPECT_GT(split_checked, 60);
+}
+
+// ------------------------------------------------------------------ the paper's case studies
+
+TEST(LaneGrid, TIntersectionBlockersProtectTheMergingLane) {
+  namespace t = core::case_study::t_intersection;
+  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  // Two stopped cars on the left-turn connector, standing across the eastbound lane (figure 4).
+  const core::Conflict* across = nullptr;
+  for (const auto& k : c.map.relations(t::kLeftTurnConnector).conflicts)
+    if (k.other == t::kEastboundJunction) across = &k;
+  ASSERT_NE(across, nullptr);
+  const double s_mid = 0.5 * (across->s_begin + across->s_end);
+  const auto p1 = onLane(c.map, t::kLeftTurnConnector, s_mid);
+  const auto p2 = onLane(c.map, t::kLeftTurnConnector, std::max(0.5, s_mid - 5.5));
+  const std::vector<core::TrackedObject> objects{car(1, p1.first, p1.second, 0.0), car(2, p2.first, p2.second, 0.0)};
+  // A 70 m field of view, so that much of the lane from the left lies out of range, and a building on the
+  // south-west corner that hides the rest of it from the ego, as at a real T-junction.
+  const Point2 sensor(3.5, -21.0);
+  const core::OrientedBox2 building{Point2(-27.0, -24.0), 0.0, 26.0, 32.0};
+  SceneGrid g = visibilityGrid(sensor, 70.0, {objects[0].box, objects[1].box, building});
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
+
+  ASSERT_EQ(r.objects.size(), 2u);
+  double overlap_start = 1e9;  // first station of 1012 under a blocker
+  for (const auto& u : r.objects) {
+    EXPECT_EQ(u.lane, t::kLeftTurnConnector);
+    EXPECT_FALSE(u.moving);
+  }
+  bool blocks = false;
+  for (const auto& u : r.objects) {
+    blocks |= std::find(u.blocks.begin(), u.blocks.end(), t::kEastboundJunction) != u.blocks.end();
+  }
+  EXPECT_TRUE(blocks) << "the front blocker stands across the eastbound lane";
+  const core::GridLane* junction = r.find(t::kEastboundJunction);
+  const core::GridLane* west = r.find(t::kEastboundWest);
+  ASSERT_NE(junction, nullptr);
+  ASSERT_NE(west, nullptr);
+  for (const auto& cell : junction->cells) {
+    if (cell.occupying_object > 0) overlap_start = std::min(overlap_start, cell.s_begin);
+  }
+  ASSERT_LT(overlap_start, 1e8) << "a blocker occupies cells of the eastbound lane";
+  // Upstream of the blocker nothing is Hidden or Unknown any more: it is Protected, also out of the field of view.
+  EXPECT_EQ(countState(*west, CellState::Hidden) + countState(*west, CellState::Unknown), 0);
+  int protected_out_of_view = 0, protected_in_view = 0;
+  for (const auto& cell : west->cells) {
+    if (cell.state == CellState::Protected) {
+      (cell.base_state == CellState::Unknown ? protected_out_of_view : protected_in_view)++;
+      EXPECT_TRUE(cell.cause_object == 1 || cell.cause_object == 2);
+    }
+  }
+  EXPECT_GT(protected_out_of_view, 10) << "protection reaches beyond the field of view";
+  EXPECT_GT(protected_in_view, 10) << "hidden by the building, in view but protected";
+  for (const auto& cell : junction->cells) {
+    if (cell.s_end <= overlap_start - 1e-6) {
+      EXPECT_TRUE(cell.state == CellState::Free || cell.state == CellState::Protected) << "s " << cell.s_begin;
+    }
+  }
+  // The left-turn connector beyond the blockers is in their shadow: Hidden (it is AOI(2), nothing protects it).
+  const core::GridLane* connector = r.find(t::kLeftTurnConnector);
+  ASSERT_NE(connector, nullptr);
+  EXPECT_GT(countState(*connector, CellState::Hidden), 0);
+  EXPECT_EQ(countState(*connector, CellState::Protected), 0);
+  // The planner's figures on the merging lane: whatever is unseen lies between the blocker and the merge point.
+  if (junction->worst_case_arrival >= 0.0) {
+    EXPECT_LE(junction->visible_distance, 16.3 - overlap_start + 1e-6);
+  }
+  EXPECT_GT(countState(*junction, CellState::Occupied), 0);
+}
+
+TEST(LaneGrid, TIntersectionWithoutBlockersIsFreeThenUnknownOutOfRange) {
+  namespace t = core::case_study::t_intersection;
+  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  const Point2 sensor(3.5, -21.0);
+  SceneGrid g = visibilityGrid(sensor, 100.0, {});
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g.view, g.fov, {});
+  const core::GridLane* west = r.find(t::kEastboundWest);
+  ASSERT_NE(west, nullptr);
+  EXPECT_EQ(countState(*west, CellState::Protected), 0);
+  // The eastbound lane from the left: free while in range, unknown beyond 100 m from the sensor.
+  const core::Lane& lane = c.map.lane(t::kEastboundWest);
+  for (const auto& cell : west->cells) {
+    const Point2 p = lane.centerline.pointAt(0.5 * (cell.s_begin + cell.s_end));
+    const double d = (p - sensor).norm();
+    if (d < 97.0) {
+      EXPECT_EQ(cell.state, CellState::Free) << "s " << cell.s_begin;
+    } else if (d > 103.0) {
+      EXPECT_EQ(cell.state, CellState::Unknown) << "s " << cell.s_begin;
+    }
+  }
+  // The planner's figures: visible up to the edge of the range, a hidden car could arrive in distance / limit.
+  const core::GridLane* junction = r.find(t::kEastboundJunction);
+  ASSERT_NE(junction, nullptr);
+  EXPECT_GT(west->visible_distance, 60.0);
+  EXPECT_LT(west->visible_distance, 110.0);
+  EXPECT_NEAR(west->worst_case_arrival, west->visible_distance / west->speed_limit, 1e-9);
+  EXPECT_EQ(junction->first_occupied_index, -1);
+}
+
+namespace {
+struct Overtaking {
+  Case c;
+  core::LaneGridResult r;
+  std::vector<core::TrackedObject> objects;
+};
+
+Overtaking overtaking(double right_car_speed) {
+  namespace o = core::case_study::overtaking;
+  Overtaking out{makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]), {}, {}};
+  // A car on the right lane 20 m ahead; one on the left lane, its front beside the ego, moving at 8 m/s (fig. 5).
+  const auto right = onLane(out.c.map, o::kRightLane[1], 20.0);
+  const auto left = onLane(out.c.map, o::kLeftLane[0], 97.0);
+  out.objects = {car(7, right.first, right.second, right_car_speed), car(8, left.first, left.second, 8.0)};
+  SceneGrid g = visibilityGrid(Point2(1.0, 0.0), 100.0, {out.objects[0].box, out.objects[1].box});
+  core::LaneGridCharacterizer ch;
+  out.r = ch.characterize(out.c.map, out.c.aoi, g.view, g.fov, out.objects);
+  return out;
+}
+
+// Final states of the right lane's cells between stations [a, b] of the lanelet `id`.
+std::vector<CellState> statesBetween(const core::LaneGridResult& r, core::LaneId id, double a, double b) {
+  std::vector<CellState> v;
+  if (const auto* l = r.find(id)) {
+    for (const auto& c : l->cells)
+      if (c.s_begin >= a && c.s_end <= b) v.push_back(c.state);
+  }
+  return v;
+}
+}  // namespace
+
+TEST(LaneGrid, OvertakingStoppedCarLeavesItsShadowHidden) {
+  namespace o = core::case_study::overtaking;
+  const Overtaking ov = overtaking(0.0);
+  // In front of the stopped car (its shadow from the ego) the right lane is Hidden, and no Safety anywhere.
+  const auto ahead = statesBetween(ov.r, o::kRightLane[1], 22.5, 30.0);
+  ASSERT_FALSE(ahead.empty());
+  int hidden = 0;
+  for (auto s : ahead) hidden += s == CellState::Hidden ? 1 : 0;
+  EXPECT_GE(hidden, static_cast<int>(ahead.size()) - 1);
+  // Only the moving car on the left has a safety area, and its cells are visible: no Safety anywhere.
+  for (const auto& l : ov.r.lanes) EXPECT_EQ(countState(l, CellState::Safety), 0) << l.lane;
+}
+
+TEST(LaneGrid, OvertakingMovingCarGivesSafetyThenHidden) {
+  namespace o = core::case_study::overtaking;
+  const Overtaking ov = overtaking(10.0);
+  const double d = 10.0 * 10.0 / 12.0;  // V^2 / (2 |a|), a = -6 m/s^2
+  const double front = 20.0 + 2.25;
+  int safety = 0, hidden_after = 0, safety_after = 0;
+  const core::GridLane* l = ov.r.find(o::kRightLane[1]);
+  ASSERT_NE(l, nullptr);
+  for (const auto& c : l->cells) {
+    if (c.s_begin >= front + 0.5 && c.s_end <= front + d - 0.5 && c.base_state == CellState::Hidden) {
+      EXPECT_EQ(c.state, CellState::Safety) << "s " << c.s_begin;
+      EXPECT_EQ(c.cause_object, 7);
+      ++safety;
+    }
+    if (c.s_begin >= front + d + 0.5 && c.s_end <= front + d + 8.0) {
+      hidden_after += c.state == CellState::Hidden ? 1 : 0;
+      safety_after += c.state == CellState::Safety ? 1 : 0;
+    }
+  }
+  EXPECT_GE(safety, 5);
+  EXPECT_GT(hidden_after, 3) << "beyond the safety distance the shadow is Hidden again";
+  EXPECT_EQ(safety_after, 0);
+  // The car on the left: the cells in front of it are visible, so they stay Free (more informative than Safety).
+  const core::GridLane* left = ov.r.find(o::kLeftLane[1]);
+  ASSERT_NE(left, nullptr);
+  int free_front = 0;
+  for (const auto& c : left->cells) {
+    if (c.s_end <= 99.25 + 64.0 / 12.0 - 100.0) {
+      EXPECT_EQ(c.state, CellState::Free) << "s " << c.s_begin;
+      free_front += c.state == CellState::Free ? 1 : 0;
+    }
+  }
+  EXPECT_GE(free_front, 3);
+  bool left_has_safety_length = false;
+  for (const auto& u : ov.r.objects) left_has_safety_length |= u.id == 8 && std::abs(u.safety_length - 64.0 / 12.0) < 1e-9;
+  EXPECT_TRUE(left_has_safety_length);
+}
+
+TEST(LaneGrid, ObjectsOutsideTheAoiAreIgnoredAndBadParamsThrow) {
+  namespace t = core::case_study::t_intersection;
+  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  SceneGrid g = visibilityGrid(Point2(3.5, -21.0), 100.0, {});
+  core::LaneGridCharacterizer ch;
+  const auto r = ch.characterize(c.map, c.aoi, g.view, g.fov, {car(5, Point2(60, 60), 0.0, 10.0)});
+  EXPECT_TRUE(r.objects.empty());
+  for (const auto& l : r.lanes) EXPECT_EQ(countState(l, CellState::Safety), 0);
+  // No grid at all: everything unknown, in or out of view by the cell centre.
+  const auto none = ch.characterize(c.map, c.aoi, core::GridView{}, g.fov, {});
+  for (const auto& l : none.lanes) {
+    for (const auto& cell : l.cells) EXPECT_TRUE(cell.state == CellState::Hidden || cell.state == CellState::Unknown);
+  }
+
+  core::CharacterizerParams p;
+  p.deceleration = 6.0;
+  EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+  p = {};
+  p.free_fraction = 1.5;
+  EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+  p = {};
+  p.free_threshold = 80;
+  EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+}
