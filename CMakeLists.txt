@@ -86,8 +86,14 @@ if(CATKIN_ENABLE_TESTING)
     get_filename_component(test_name ${test_src} NAME_WE)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     target_link_libraries(${test_name} interaction_lane_grid_core GTest::gtest_main)
+    # *_ros_test.cpp: unit tests of the ROS glue and tools (no roscore either), with the ROS libraries.
+    if(test_name MATCHES "_ros_test$")
+      target_link_libraries(${test_name} interaction_lane_grid_ros ${catkin_LIBRARIES})
+      add_dependencies(${test_name} ${PROJECT_NAME}_generate_messages_cpp simulate_scenario)
+    endif()
     target_compile_definitions(${test_name} PRIVATE
-      ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")
+      ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"
+      ILG_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
   endforeach()
 
   # test/rostest/NAME.test runs test/rostest/NAME.cpp (a gtest ROS node) when that file exists.
