@@ -3,4 +3,12 @@
          base_class_type="nodelet::Nodelet">
     <description>Loads a Lanelet2 map, publishes it (LaneMap, markers) latched, and the ego's intended path from tf.</description>
   </class>
+  <class name="interaction_lane_grid/GridCharacterizer" type="interaction_lane_grid::GridCharacterizerNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Characterizes the AOI's cells from the occupancy grid, field of view and objects; publishes LaneGrid.</description>
+  </class>
+  <class name="interaction_lane_grid/GroundSegmentation" type="interaction_lane_grid::GroundSegmentationNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Splits Velodyne clouds into ground and non-ground clouds (polar-grid plane fits, gravity from tf).</description>
+  </class>
 </library>

@@ -25,6 +25,8 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_geometry_msgs</depend>
+  <depend>tf2_eigen</depend>
+  <depend>tf2_msgs</depend>
   <depend>rosbag</depend>
   <depend>eigen</depend>
   <depend>geos</depend>

@@ -172,6 +172,19 @@ LaneMap::LaneMap(std::vector<Lane> lanes, LoadReport report, const LaneGraphOpti
   buildGraph(options);
 }
 
+LaneMap::LaneMap(std::vector<Lane> lanes, std::vector<LaneRelations> relations, LoadReport report)
+    : lanes_(std::move(lanes)), relations_(std::move(relations)), report_(std::move(report)) {
+  if (relations_.size() != lanes_.size()) {
+    throw InvalidArgument("LaneMap: " + std::to_string(relations_.size()) + " relations for " +
+                          std::to_string(lanes_.size()) + " lanes");
+  }
+  for (std::size_t i = 0; i < lanes_.size(); ++i) {
+    if (!index_.emplace(lanes_[i].id, i).second) {
+      throw InvalidArgument("duplicate lane id " + std::to_string(lanes_[i].id));
+    }
+  }
+}
+
 const Lane* LaneMap::find(LaneId id) const {
   auto it = index_.find(id);
   return it == index_.end() ? nullptr : &lanes_[it->second];

@@ -80,6 +80,57 @@ void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg) {
   }
 }
 
+core::AreaOfInterest fromMsg(const AreaOfInterest& msg) {
+  core::AreaOfInterest a;
+  a.status = static_cast<core::AoiStatus>(msg.status <= 6 ? msg.status : 0);
+  a.message = msg.status_message;
+  a.ego_xy = core::Point2(msg.ego_pose.position.x, msg.ego_pose.position.y);
+  const auto& q = msg.ego_pose.orientation;
+  a.ego_yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+  a.ego_lane = msg.ego_lane;
+  a.ego_s = msg.ego_s;
+  a.horizon = msg.horizon;
+  a.path_length_ahead = msg.path_length_ahead;
+  for (std::size_t i = 0; i < msg.path_lanes.size(); ++i) {
+    core::PathPiece p;
+    p.lane = msg.path_lanes[i];
+    p.s_begin = i < msg.path_s_begin.size() ? msg.path_s_begin[i] : 0.0;
+    p.s_end = i < msg.path_s_end.size() ? msg.path_s_end[i] : 0.0;
+    a.path.push_back(p);
+  }
+  a.lanes.reserve(msg.lanes.size());
+  for (const auto& m : msg.lanes) {
+    core::AoiLane l;
+    l.lane = m.lane;
+    l.order = m.order;
+    l.type = static_cast<core::InteractionType>(m.type <= 3 ? m.type : 0);
+    l.interacts_with = m.interacts_with;
+    l.leads_into = m.leads_into;
+    l.interaction.lane = m.lane;
+    l.interaction.s = m.interaction_s;
+    l.interaction.other = m.interaction_other;
+    l.interaction.other_s = m.interaction_other_s;
+    l.interaction.distance = m.interaction_distance;
+    l.s_begin = m.s_begin;
+    l.s_end = m.s_end;
+    l.cells.reserve(m.cells.size());
+    for (const auto& c : m.cells) {
+      core::AoiCell cell;
+      cell.lane = m.lane;
+      cell.index = c.index;
+      cell.s_begin = c.s_begin;
+      cell.s_end = c.s_end;
+      cell.distance = c.distance;
+      cell.center = core::Point2(c.center.x, c.center.y);
+      cell.polygon.reserve(c.polygon.size());
+      for (const auto& p : c.polygon) cell.polygon.emplace_back(p.x, p.y);
+      l.cells.push_back(std::move(cell));
+    }
+    a.lanes.push_back(std::move(l));
+  }
+  return a;
+}
+
 visualization_msgs::MarkerArray aoiMarkers(const core::LaneMap& map, const core::AreaOfInterest& aoi,
                                            const std_msgs::Header& header, bool cell_borders) {
   visualization_msgs::MarkerArray arr;

@@ -85,6 +85,49 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
   }
 }
 
+core::LaneMap fromMsg(const LaneMap& msg, double centerline_step) {
+  std::vector<core::Lane> lanes;
+  std::vector<core::LaneRelations> relations;
+  lanes.reserve(msg.lanes.size());
+  relations.reserve(msg.lanes.size());
+  auto bound = [](const std::vector<geometry_msgs::Point>& pts) {
+    core::LaneBound b;
+    std::vector<core::Point2> xy;
+    xy.reserve(pts.size());
+    for (const auto& p : pts) {
+      xy.emplace_back(p.x, p.y);
+      b.z.push_back(p.z);
+    }
+    b.line = core::Polyline(std::move(xy));
+    return b;
+  };
+  for (const Lane& m : msg.lanes) {
+    core::Lane l = core::makeLane(m.id, bound(m.left_bound), bound(m.right_bound), centerline_step);
+    l.lanelet_id = m.lanelet_id;
+    l.reversed = m.id < 0;
+    l.subtype_name = m.subtype;
+    l.location = m.location;
+    l.vehicle = m.vehicle;
+    if (m.speed_limit > 0.0) l.speed_limit_mps = m.speed_limit;
+    core::LaneRelations r;
+    r.successors = m.successors;
+    r.predecessors = m.predecessors;
+    if (m.left_neighbour != 0) r.left = core::Neighbour{m.left_neighbour, m.lane_change_left};
+    if (m.right_neighbour != 0) r.right = core::Neighbour{m.right_neighbour, m.lane_change_right};
+    for (const auto& c : m.conflicts) {
+      r.conflicts.push_back({c.other, static_cast<core::ConflictType>(c.type), c.area, c.s_begin, c.s_end,
+                             c.other_s_begin, c.other_s_end});
+    }
+    lanes.push_back(std::move(l));
+    relations.push_back(std::move(r));
+  }
+  core::LoadReport report;
+  report.source = msg.source;
+  report.origin = core::GeoOrigin{msg.origin_lat, msg.origin_lon};
+  report.origin_source = msg.origin_source;
+  return core::LaneMap(std::move(lanes), std::move(relations), std::move(report));
+}
+
 void toMsg(const core::Route& route, IntendedPath& msg) {
   msg.lanes.clear();
   msg.transitions.clear();

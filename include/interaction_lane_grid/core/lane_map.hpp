@@ -131,6 +131,9 @@ class LaneMap {
   LaneMap() = default;
   /// Builds the graph. Lane ids must be unique. @throws InvalidArgument on a duplicate id.
   LaneMap(std::vector<Lane> lanes, LoadReport report, const LaneGraphOptions& options = {});
+  /// Restores a map whose graph was built elsewhere (e.g. received as a LaneMap message): relations[i] belongs
+  /// to lanes[i]. @throws InvalidArgument on a duplicate id or a size mismatch.
+  LaneMap(std::vector<Lane> lanes, std::vector<LaneRelations> relations, LoadReport report);
 
   const std::vector<Lane>& lanes() const { return lanes_; }
   std::size_t size() const { return lanes_.size(); }

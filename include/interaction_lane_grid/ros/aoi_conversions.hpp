@@ -15,6 +15,8 @@ namespace interaction_lane_grid {
 namespace ros_glue {
 
 void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg);
+/// The core AOI back from a message (what the characterizer needs: lanes, interactions, cells).
+core::AreaOfInterest fromMsg(const AreaOfInterest& msg);
 
 /// Lanes filled by interaction type (keeping blue, changing cyan, merging red, crossing orange; secondary order
 /// paler), optional cell borders, and the interaction points.

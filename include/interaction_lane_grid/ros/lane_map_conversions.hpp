@@ -18,6 +18,10 @@ namespace ros_glue {
 /// Full LaneMap message (status from the load report).
 void toMsg(const core::LaneMap& map, LaneMap& msg);
 
+/// The core map back from a message (geometry rebuilt from the bounds, relations as received).
+/// @throws core::Error when a lane's bounds are unusable.
+core::LaneMap fromMsg(const LaneMap& msg, double centerline_step = 0.5);
+
 /// IntendedPath fields of a route (status and header are left to the caller).
 void toMsg(const core::Route& route, IntendedPath& msg);
 

@@ -1,0 +1,295 @@
+// Grid characterizer: on every occupancy grid, characterizes the latest area of interest's cells Free, Occupied,
+// Protected, Safety, Hidden or Unknown (sections III-C, IV of the paper) and publishes the LaneGrid.
+
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <boost/make_shared.hpp>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/PolygonStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <tf2/utils.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "interaction_lane_grid/AreaOfInterest.h"
+#include "interaction_lane_grid/LaneGrid.h"
+#include "interaction_lane_grid/LaneMap.h"
+#include "interaction_lane_grid/TrackedObjectArray.h"
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/ros/aoi_conversions.hpp"
+#include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
+#include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+#include "interaction_lane_grid/ros/object_conversions.hpp"
+#include "interaction_lane_grid/ros/params.hpp"
+
+namespace interaction_lane_grid {
+
+class GridCharacterizerNodelet : public nodelet::Nodelet {
+ public:
+  struct Params {
+    double input_tolerance_s = 0.25;  // inputs older than this relative to the grid's stamp are missing [s]
+    bool require_objects = false;     // without objects the grid is still characterized (status DEGRADED)
+    double marker_alpha = 0.8;
+    core::CharacterizerParams core;
+  };
+
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    try {
+      params_ = loadParams(pnh);
+      characterizer_ = std::make_unique<core::LaneGridCharacterizer>(params_.core);
+    } catch (const std::exception& e) {
+      NODELET_ERROR("grid_characterizer not started: %s", e.what());
+      return;
+    }
+    grid_pub_ = nh.advertise<LaneGrid>("lane_grid", 5);
+    markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("lane_grid_markers", 1);
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
+    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    diagnostics_->setHardwareID("grid_characterizer");
+    diagnostics_->add("lane grid", this, &GridCharacterizerNodelet::diagnose);
+    map_sub_ = nh.subscribe("lane_map", 1, &GridCharacterizerNodelet::onMap, this);
+    aoi_sub_ = nh.subscribe("area_of_interest", 2, &GridCharacterizerNodelet::onAoi, this);
+    fov_sub_ = nh.subscribe("field_of_view", 2, &GridCharacterizerNodelet::onFov, this);
+    objects_sub_ = nh.subscribe("objects", 2, &GridCharacterizerNodelet::onObjects, this);
+    grid_sub_ = nh.subscribe("occupancy_grid", 2, &GridCharacterizerNodelet::onGrid, this);
+  }
+
+  static Params loadParams(const ros::NodeHandle& pnh) {
+    Params p;
+    p.input_tolerance_s = ros_glue::param(pnh, "input_tolerance", p.input_tolerance_s);
+    ros_glue::requireInRange(pnh, "input_tolerance", p.input_tolerance_s, 0.0, 10.0);
+    p.require_objects = ros_glue::param(pnh, "require_objects", p.require_objects);
+    p.marker_alpha = ros_glue::param(pnh, "marker_alpha", p.marker_alpha);
+    ros_glue::requireInRange(pnh, "marker_alpha", p.marker_alpha, 0.0, 1.0);
+    core::CharacterizerParams& c = p.core;
+    c.occupied_threshold = static_cast<int8_t>(ros_glue::param(pnh, "occupied_threshold", int{c.occupied_threshold}));
+    c.free_threshold = static_cast<int8_t>(ros_glue::param(pnh, "free_threshold", int{c.free_threshold}));
+    c.occupied_min_grid_cells = ros_glue::param(pnh, "occupied_min_grid_cells", c.occupied_min_grid_cells);
+    c.free_fraction = ros_glue::param(pnh, "free_fraction", c.free_fraction);
+    c.deceleration = ros_glue::param(pnh, "deceleration", c.deceleration);
+    c.moving_speed = ros_glue::param(pnh, "moving_speed", c.moving_speed);
+    c.lane_match_margin = ros_glue::param(pnh, "lane_match_margin", c.lane_match_margin);
+    c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);
+    c.protect_with_primary_stopped = ros_glue::param(pnh, "protect_with_primary_stopped", c.protect_with_primary_stopped);
+    c.default_speed_limit = ros_glue::param(pnh, "default_speed_limit", c.default_speed_limit);
+    try {
+      c.validate();
+    } catch (const core::InvalidArgument& e) {
+      throw ros_glue::ParamError(std::string("in ") + pnh.getNamespace() + ": " + e.what());
+    }
+    return p;
+  }
+
+  void onMap(const LaneMap::ConstPtr& msg) {
+    if (msg->status == LaneMap::FAILED) {
+      NODELET_WARN("lane map from %s is unusable: %s", msg->source.c_str(), msg->status_message.c_str());
+      return;
+    }
+    try {
+      auto m = std::make_shared<const core::LaneMap>(ros_glue::fromMsg(*msg));
+      std::lock_guard<std::mutex> lock(mutex_);
+      map_ = std::move(m);
+      NODELET_INFO("lane map %s: %zu lanes", msg->source.c_str(), map_->size());
+    } catch (const std::exception& e) {
+      NODELET_ERROR("lane map %s rejected (the previous one is kept): %s", msg->source.c_str(), e.what());
+    }
+  }
+  void onAoi(const AreaOfInterest::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    aoi_msg_ = msg;
+  }
+  void onFov(const geometry_msgs::PolygonStamped::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    fov_msg_ = msg;
+  }
+  void onObjects(const TrackedObjectArray::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    objects_msg_ = msg;
+  }
+
+  // Latest input not older (or newer) than the tolerance around the grid's stamp.
+  template <typename M>
+  bool fresh(const M& msg, const ros::Time& stamp, double* age) const {
+    if (!msg) return false;
+    *age = (stamp - msg->header.stamp).toSec();
+    return std::abs(*age) <= params_.input_tolerance_s;
+  }
+
+  void onGrid(const nav_msgs::OccupancyGrid::ConstPtr& grid) {
+    const ros::WallTime start = ros::WallTime::now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto out = boost::make_shared<LaneGrid>();
+    out->header.stamp = grid->header.stamp;
+    out->header.frame_id = grid->header.frame_id;
+    const ros::Time stamp = grid->header.stamp;
+    // Bad grids are dropped with a reason; nothing already received is lost.
+    const std::size_t cells = static_cast<std::size_t>(grid->info.width) * grid->info.height;
+    if (grid->data.size() != cells || !(grid->info.resolution > 0.0f) ||
+        std::abs(tf2::getYaw(grid->info.origin.orientation)) > 1e-6) {
+      NODELET_ERROR_THROTTLE(2.0, "occupancy grid on %s dropped: %zu cells for %ux%u, resolution %.3f, or rotated",
+                             grid_sub_.getTopic().c_str(), grid->data.size(), grid->info.width, grid->info.height,
+                             grid->info.resolution);
+      ++dropped_;
+      return;
+    }
+    double aoi_age = 0.0, fov_age = 0.0, obj_age = 0.0;
+    std::vector<std::string> missing;
+    const bool have_aoi = fresh(aoi_msg_, stamp, &aoi_age);
+    const bool have_fov = fresh(fov_msg_, stamp, &fov_age);
+    const bool have_objects = fresh(objects_msg_, stamp, &obj_age);
+    if (!map_) missing.push_back("lane_map");
+    if (!have_aoi) missing.push_back("area_of_interest");
+    if (!have_fov) missing.push_back("field_of_view");
+    if (!have_objects) missing.push_back("objects");
+    out->aoi_age = aoi_age;
+    out->fov_age = fov_age;
+    out->objects_age = obj_age;
+    out->missing = missing;
+    if (!map_ || !have_aoi || (params_.require_objects && !have_objects)) {
+      out->status = LaneGrid::NO_OUTPUT;
+      out->status_message = "missing: " + join(missing);
+      NODELET_WARN_THROTTLE(5.0, "lane grid not computed, %s", out->status_message.c_str());
+      publish(out, start);
+      return;
+    }
+    const std::string frame = grid->header.frame_id;
+    core::Ring2 fov;
+    if (have_fov && !toFrame(*fov_msg_, frame, fov)) {
+      out->missing.push_back("tf(field_of_view)");
+    }
+    std::vector<core::TrackedObject> objects;
+    if (have_objects) {
+      objects = ros_glue::fromMsg(*objects_msg_);
+      if (!objectsToFrame(objects_msg_->header, frame, objects)) {
+        objects.clear();
+        out->missing.push_back("tf(objects)");
+      }
+    }
+    if (aoi_msg_->header.frame_id != frame) {
+      NODELET_ERROR_THROTTLE(2.0, "area of interest in frame '%s' but grid in '%s': both must be the map frame",
+                             aoi_msg_->header.frame_id.c_str(), frame.c_str());
+      out->status = LaneGrid::NO_OUTPUT;
+      out->status_message = "AOI and grid frames differ";
+      publish(out, start);
+      return;
+    }
+    core::GridView view;
+    view.data = grid->data.data();
+    view.width = static_cast<int>(grid->info.width);
+    view.height = static_cast<int>(grid->info.height);
+    view.resolution = grid->info.resolution;
+    view.origin = core::Point2(grid->info.origin.position.x, grid->info.origin.position.y);
+    const core::AreaOfInterest aoi = ros_glue::fromMsg(*aoi_msg_);
+    try {
+      const core::LaneGridResult r = characterizer_->characterize(*map_, aoi, view, fov, objects);
+      ros_glue::toMsg(r, aoi, *out);
+    } catch (const core::Error& e) {
+      NODELET_ERROR_THROTTLE(2.0, "characterization failed, frame dropped: %s", e.what());
+      ++dropped_;
+      return;
+    }
+    out->status = out->missing.empty() ? LaneGrid::OK : LaneGrid::DEGRADED;
+    out->status_message = out->missing.empty() ? "ok" : "degraded, missing: " + join(out->missing);
+    if (!out->missing.empty()) NODELET_WARN_THROTTLE(5.0, "lane grid %s", out->status_message.c_str());
+    publish(out, start);
+  }
+
+  void publish(const boost::shared_ptr<LaneGrid>& out, const ros::WallTime& start) {
+    last_status_ = out->status_message;
+    last_ms_ = (ros::WallTime::now() - start).toSec() * 1e3;
+    ++published_;
+    grid_pub_.publish(out);
+    if (markers_pub_.getNumSubscribers() > 0) {
+      markers_pub_.publish(
+          boost::make_shared<visualization_msgs::MarkerArray>(ros_glue::laneGridMarkers(*out, params_.marker_alpha)));
+    }
+    diagnostics_->update();
+  }
+
+  static std::string join(const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+    return s;
+  }
+
+  bool lookup(const std::string& target, const std_msgs::Header& h, Eigen::Isometry3d* T) {
+    if (h.frame_id == target || h.frame_id.empty()) {
+      *T = Eigen::Isometry3d::Identity();
+      return true;
+    }
+    try {
+      *T = tf2::transformToEigen(tf_buffer_->lookupTransform(target, h.frame_id, h.stamp, ros::Duration(0.05)));
+      return true;
+    } catch (const tf2::TransformException& e) {
+      NODELET_WARN_THROTTLE(2.0, "no transform %s -> %s: %s", h.frame_id.c_str(), target.c_str(), e.what());
+      return false;
+    }
+  }
+
+  bool toFrame(const geometry_msgs::PolygonStamped& poly, const std::string& frame, core::Ring2& out) {
+    Eigen::Isometry3d T;
+    if (!lookup(frame, poly.header, &T)) return false;
+    out.clear();
+    for (const auto& p : poly.polygon.points) {
+      const Eigen::Vector3d q = T * Eigen::Vector3d(p.x, p.y, p.z);
+      out.emplace_back(q.x(), q.y());
+    }
+    return true;
+  }
+
+  bool objectsToFrame(const std_msgs::Header& h, const std::string& frame, std::vector<core::TrackedObject>& objects) {
+    Eigen::Isometry3d T;
+    if (!lookup(frame, h, &T)) return false;
+    if (T.isApprox(Eigen::Isometry3d::Identity())) return true;
+    const double dyaw = std::atan2(T.rotation()(1, 0), T.rotation()(0, 0));
+    for (auto& o : objects) {
+      const Eigen::Vector3d c = T * Eigen::Vector3d(o.box.centre.x(), o.box.centre.y(), o.z_bottom);
+      o.box.centre = core::Point2(c.x(), c.y());
+      o.box.yaw += dyaw;
+      o.velocity = T.rotation().topLeftCorner<2, 2>() * o.velocity;
+    }
+    return true;
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& s) {
+    s.summary(last_status_ == "ok" ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN,
+              last_status_);
+    s.add("published", published_);
+    s.add("dropped grids", dropped_);
+    s.add("last processing time [ms]", last_ms_);
+  }
+
+  Params params_;
+  std::unique_ptr<core::LaneGridCharacterizer> characterizer_;
+  std::mutex mutex_;
+  std::shared_ptr<const core::LaneMap> map_;
+  AreaOfInterest::ConstPtr aoi_msg_;
+  geometry_msgs::PolygonStamped::ConstPtr fov_msg_;
+  TrackedObjectArray::ConstPtr objects_msg_;
+  std::string last_status_ = "no grid yet";
+  double last_ms_ = 0.0;
+  uint64_t published_ = 0, dropped_ = 0;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  ros::Publisher grid_pub_, markers_pub_;
+  ros::Subscriber map_sub_, aoi_sub_, fov_sub_, objects_sub_, grid_sub_;
+};
+
+}  // namespace interaction_lane_grid
+
+PLUGINLIB_EXPORT_CLASS(interaction_lane_grid::GridCharacterizerNodelet, nodelet::Nodelet)
