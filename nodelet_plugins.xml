@@ -11,4 +11,8 @@
          base_class_type="nodelet::Nodelet">
     <description>Splits Velodyne clouds into ground and non-ground clouds (polar-grid plane fits, gravity from tf).</description>
   </class>
+  <class name="interaction_lane_grid/FreeSpace" type="interaction_lane_grid::FreeSpaceNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Occupancy grid, free-space polygon and field of view from the ground / non-ground clouds.</description>
+  </class>
 </library>

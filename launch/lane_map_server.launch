@@ -9,6 +9,7 @@
   <arg name="base_frame" default="base_link"/>
   <arg name="manager" default="ilg_manager"/>
   <arg name="start_manager" default="true"/>
+  <arg name="sync_topic" default="" doc="also compute the AOI at the stamp of every message on this topic (the cloud)"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
   <node pkg="nodelet" type="nodelet" name="lane_map_server"
@@ -21,6 +22,7 @@
     <param name="goal_lanelet" value="$(arg goal_lanelet)" type="int"/>
     <param name="map_frame" value="$(arg map_frame)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
+    <param name="sync_topic" value="$(arg sync_topic)"/>
     <remap from="goal" to="/move_base_simple/goal"/>
   </node>
 </launch>

@@ -15,6 +15,7 @@
 #include <nav_msgs/Path.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
+#include <sensor_msgs/PointCloud2.h>
 #include <ros/ros.h>
 #include <tf2/utils.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
@@ -52,6 +53,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     bool marker_lane_ids = false;
     core::AoiParams aoi;              // horizon, spans and cell size [m]; see config/lane_map_server.yaml
     bool aoi_cell_borders = true;     // draw cell borders in the AOI markers
+    std::string sync_topic;           // non-empty: the AOI is computed at the stamp of each cloud on this topic
   };
 
  private:
@@ -82,6 +84,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     diagnostics_->add("intended path", this, &LaneMapServerNodelet::diagnosePath);
 
     goal_sub_ = nh.subscribe("goal", 1, &LaneMapServerNodelet::onGoal, this);
+    // In one manager the cloud arrives as a shared pointer: following the scans costs only the header read.
+    if (!params_.sync_topic.empty()) {
+      sync_sub_ = nh.subscribe(params_.sync_topic, 2, &LaneMapServerNodelet::onSync, this);
+    }
     timer_ = nh.createTimer(ros::Duration(1.0 / params_.route_update_rate_hz), &LaneMapServerNodelet::onTimer, this);
   }
 
@@ -137,6 +143,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       throw ros_glue::ParamError(std::string("parameter ") + pnh.resolveName("aoi") + ": " + e.what());
     }
     p.aoi_cell_borders = ros_glue::param(pnh, "aoi/cell_borders", p.aoi_cell_borders);
+    p.sync_topic = ros_glue::param(pnh, "sync_topic", p.sync_topic);
     return p;
   }
 
@@ -214,21 +221,32 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   }
 
   void onTimer(const ros::TimerEvent&) {
+    // With a sync topic the AOI follows the scans; the timer keeps the path (and the AOI until scans arrive).
+    const bool scans_active = !params_.sync_topic.empty() && (ros::WallTime::now() - last_sync_).toSec() < 1.0;
+    update(ros::Time(0), !scans_active);
+  }
+
+  void onSync(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
+    last_sync_ = ros::WallTime::now();
+    update(cloud->header.stamp, true);
+  }
+
+  void update(const ros::Time& at, bool with_aoi) {
     std::lock_guard<std::mutex> lock(mutex_);
     auto out = boost::make_shared<IntendedPath>();
     out->header.frame_id = params_.map_frame;
     out->header.stamp = ros::Time::now();
     out->goal_lane = goal_lane_.value_or(0);
-    updatePath(*out);
+    updatePath(*out, at);
     path_status_ = out->status;
     path_message_ = out->status_message;
     // Without a pose there is no AOI to give; the characterizer reports the AOI as missing.
-    if (out->status != IntendedPath::NO_EGO_POSE) publishAoi(*out);
+    if (with_aoi && out->status != IntendedPath::NO_EGO_POSE) publishAoi(*out);
     path_pub_.publish(out);
     diagnostics_->update();
   }
 
-  void updatePath(IntendedPath& out) {
+  void updatePath(IntendedPath& out, const ros::Time& at) {
     if (!map_ || map_->empty()) {
       out.status = IntendedPath::NO_MAP;
       out.status_message = "no lane map: " + map_error_;
@@ -236,7 +254,9 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
     geometry_msgs::TransformStamped tf;
     try {
-      tf = tf_buffer_->lookupTransform(params_.map_frame, params_.base_frame, ros::Time(0));
+      // At a scan's stamp when following scans (the pose may arrive a little later), else the latest.
+      tf = tf_buffer_->lookupTransform(params_.map_frame, params_.base_frame, at,
+                                       at.isZero() ? ros::Duration(0) : ros::Duration(0.05));
     } catch (const tf2::TransformException& e) {
       out.status = IntendedPath::NO_EGO_POSE;
       out.status_message = "no transform " + params_.map_frame + " -> " + params_.base_frame + ": " + e.what();
@@ -370,7 +390,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
   ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_;
-  ros::Subscriber goal_sub_;
+  ros::Subscriber goal_sub_, sync_sub_;
+  ros::WallTime last_sync_;
   ros::Timer timer_;
 };
 

@@ -1,0 +1,14 @@
+# Grid characterizer (section IV; units in names or comments).
+input_tolerance: 0.25         # AOI / field of view / objects older than this vs the grid's stamp are missing [s]
+require_objects: false        # without objects: characterize anyway, status DEGRADED
+occupied_threshold: 65        # grid values >= this are occupied evidence
+free_threshold: 25            # grid values in [0, this] are free evidence
+occupied_min_grid_cells: 0.25 # Occupied when this many grid cells' worth of the cell is occupied ("any")
+free_fraction: 0.9            # Free when this share of the cell is free
+deceleration: -6.0            # safety distance d = V^2 / (2 |a|) [m/s^2] (the paper's value)
+moving_speed: 0.5             # objects faster than this get a safety area [m/s]
+lane_match_margin: 0.5        # object centre may be this far outside its lane [m]
+lane_match_heading: 0.6       # max heading difference to be on a lane [rad]
+protect_with_primary_stopped: false  # stopped objects on AOI(1) lanes also protect upstream
+default_speed_limit: 13.9     # worst-case arrival speed when a lane has no limit [m/s]
+marker_alpha: 0.8

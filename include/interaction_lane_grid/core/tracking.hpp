@@ -1,0 +1,147 @@
+#pragma once
+
+/// @file
+/// Multi-object tracker of road users in a fixed frame (odom or map): a constant-velocity Kalman filter per track on
+/// (x, y, vx, vy) with a separate heading filter (yaw, yaw rate), gated greedy association (confirmed tracks first),
+/// birth after N hits, death after M misses, and a reset when time jumps. Its input is the Clusterer's detections, its
+/// output the TrackedObject list the grid characterisation consumes (paper section IV: footprint, speed of every road
+/// user).
+///
+/// The box centre is not measured as the detection's centre: a partly seen car's cluster is re-grown with the
+/// track's own size estimate from the corner the sensor saw, so the centre stays put while the visible part changes.
+/// Units: metres, radians, seconds; stamps int64 nanoseconds.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/objects.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+/// Parameters of Tracker.
+struct TrackingParams {
+  double accel_sigma = 1.5;      ///< white-acceleration noise of the constant-velocity model [m/s^2], > 0
+  double position_sigma = 0.15;  ///< noise of a measured box centre when the whole box was seen [m], > 0
+  /// Extra centre noise per metre of box grown beyond the points (unseen sides are guessed) [m/m], >= 0.
+  double unseen_sigma_per_m = 0.25;
+  double init_velocity_sigma = 15.0;     ///< velocity prior of a new track [m/s], > 0 (covers an unknown speed)
+  double gate_chi2 = 9.21;               ///< Mahalanobis gate on the centre innovation (2 dof: 9.21 = 99 %), > 0
+  double max_gate_distance = 5.0;        ///< no association beyond this centre distance [m], > 0
+  uint32_t birth_hits = 3;               ///< hits that confirm a track (it is reported from then on), >= 1
+  uint32_t max_misses_tentative = 2;     ///< consecutive misses that delete an unconfirmed track, >= 1
+  uint32_t max_misses = 5;               ///< consecutive misses that delete a confirmed track, >= 1
+  int64_t max_time_gap_ns = 1000000000;  ///< a longer gap between updates clears every track [ns], > 0
+  double moving_speed = 1.0;             ///< a track becomes moving above this speed (and 2 sigma above 0) [m/s], > 0
+  double stopped_speed = 0.5;  ///< a moving track becomes stopped below this speed [m/s], in [0, moving_speed]
+  double heading_speed = 3.0;  ///< above this speed the velocity's direction also measures the heading [m/s], > 0
+  double fit_heading_sigma = 3.0 * M_PI / 180.0;  ///< heading noise of an L-shape fit [rad], > 0
+  double yaw_accel_sigma = 1.0;  ///< random walk of the yaw rate: how fast turning may start [rad/s^2], > 0
+  double merge_distance = 1.0;   ///< confirmed tracks with centres closer than this are one (fewer hits go) [m], 0: off
+  /// Smoothing gains of the seen size: growth is quick (seen extents are lower bounds of the real size), shrinking
+  /// slow (recovers from a frame where two objects merged). In [0, 1].
+  double size_grow_gain = 0.5;
+  double size_shrink_gain = 0.02;
+
+  /// @throws InvalidArgument naming the first field out of its documented domain.
+  void validate() const;
+};
+
+/// What an update did with time.
+enum class TrackerStatus : uint8_t {
+  Ok = 0,
+  FirstUpdate,         ///< no previous stamp (construction or reset())
+  ResetTimeBackwards,  ///< stamp earlier than the previous one (bag loop, clock reset): every track was cleared
+  ResetTimeGap,        ///< gap above max_time_gap_ns: every track was cleared
+};
+const char* toString(TrackerStatus s);
+
+/// Summary of one update, for diagnostics and logging.
+struct TrackerReport {
+  TrackerStatus status = TrackerStatus::Ok;
+  double dt = 0.0;                 ///< since the previous update [s] (0 after a reset)
+  std::size_t cleared_tracks = 0;  ///< tracks dropped by a reset
+  std::size_t associated = 0;      ///< detections matched to a track
+  std::size_t created = 0;         ///< new tentative tracks
+  std::size_t confirmed = 0;       ///< tracks confirmed in this update
+  std::size_t deleted = 0;         ///< tracks deleted (misses, merges)
+  std::size_t ignored = 0;         ///< detections with non-finite fields, skipped
+};
+
+/// Tracks road users from one detection list per scan. Not thread-safe. After warm-up, update() does not allocate
+/// unless the number of tracks or detections grows beyond what it has seen.
+class Tracker {
+ public:
+  /// @throws InvalidArgument if @p params is invalid.
+  explicit Tracker(const TrackingParams& params = TrackingParams());
+
+  const TrackingParams& params() const { return params_; }
+
+  /// Predicts every track to @p stamp_ns, associates @p detections (fixed frame, from one scan whose stamp is
+  /// @p stamp_ns) and updates, creates and deletes tracks. An empty list just ages the tracks. Time going backwards
+  /// or jumping forward by more than max_time_gap_ns clears the tracks first (see the report's status). Stamps equal
+  /// to the previous one are accepted (no prediction).
+  TrackerReport update(int64_t stamp_ns, const std::vector<Detection>& detections);
+
+  /// Confirmed tracks at the last update's stamp, fixed frame. Ids are unique over the tracker's life. The box is
+  /// the track's (heading from the fit and the velocity, front = direction of motion once it moved; size = the
+  /// largest seen, at least the class's default); covariance is the filter's on (x, y, vx, vy); quality =
+  /// min(1, hits / (2 birth_hits)) * (1 - misses / max_misses); moving has hysteresis (moving_speed / stopped_speed).
+  const std::vector<TrackedObject>& objects() const { return objects_; }
+
+  /// Forgets every track and the last stamp (ids keep counting up).
+  void reset();
+
+  /// Tracks including unconfirmed ones.
+  std::size_t numTracks() const { return tracks_.size(); }
+
+ private:
+  struct Track {
+    Eigen::Vector4d x = Eigen::Vector4d::Zero();  // x, y, vx, vy
+    Eigen::Matrix4d p = Eigen::Matrix4d::Identity();
+    double yaw = 0.0, yaw_rate = 0.0;                     // heading filter state [rad, rad/s]
+    Eigen::Matrix2d yaw_p = Eigen::Matrix2d::Identity();  // its covariance
+    double seen_length = 0.0, seen_width = 0.0;           // largest extents seen along / across yaw, smoothed
+    double z_bottom = 0.0, height = 0.0;
+    ObjectClass cls = ObjectClass::Unknown;
+    int32_t id = 0;  // 0 until confirmed
+    uint32_t hits = 0, misses = 0;
+    int64_t birth_ns = 0;
+    bool moving = false;
+    bool matched = false;
+  };
+  struct Candidate {
+    double cost;
+    uint32_t track, detection;
+    bool confirmed;
+  };
+  struct Measurement {
+    Eigen::Vector2d z;
+    Eigen::Matrix2d r;
+    OrientedBox2 aligned;  // the detection's observed box on the track's axes
+  };
+
+  void predict(Track& t, double dt) const;
+  Eigen::Vector2d boxSize(const Track& t) const;
+  Measurement measure(const Track& t, const Detection& d) const;
+  void correct(Track& t, const Detection& d, const Measurement& m) const;
+  void correctHeading(Track& t, const Detection& d) const;
+  void startTrack(const Detection& d, int64_t stamp_ns);
+  void publish(int64_t stamp_ns);
+
+  TrackingParams params_;
+  std::vector<Track> tracks_;
+  std::vector<Candidate> candidates_;
+  std::vector<char> detection_used_;
+  std::vector<TrackedObject> objects_;
+  int64_t last_stamp_ns_ = 0;
+  bool has_stamp_ = false;
+  int32_t next_id_ = 1;
+};
+
+}  // namespace core
+}  // namespace interaction_lane_grid

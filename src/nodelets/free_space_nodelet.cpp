@@ -1,0 +1,204 @@
+// Free space: from the ground and non-ground clouds of one scan, the occupancy grid around the ego in the fixed
+// frame (0 free, 100 occupied, -1 unknown), the free-space polygon and the field of view (section III-C).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <boost/make_shared.hpp>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/PolygonStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/free_space.hpp"
+#include "interaction_lane_grid/ros/frame_stats.hpp"
+#include "interaction_lane_grid/ros/params.hpp"
+#include "interaction_lane_grid/ros/point_cloud.hpp"
+
+namespace interaction_lane_grid {
+
+class FreeSpaceNodelet : public nodelet::Nodelet {
+ public:
+  struct Params {
+    std::string fixed_frame = "map";
+    double tf_timeout_s = 0.05;
+    double expected_rate_hz = 10.0;
+    core::FreeSpaceParams core;
+  };
+
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    try {
+      params_ = loadParams(pnh);
+      estimator_ = std::make_unique<core::FreeSpaceEstimator>(params_.core);
+    } catch (const std::exception& e) {
+      NODELET_ERROR("free_space not started: %s", e.what());
+      return;
+    }
+    stats_ = std::make_unique<ros_glue::FrameStats>(params_.expected_rate_hz);
+    grid_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("occupancy_grid", 2);
+    free_pub_ = nh.advertise<geometry_msgs::PolygonStamped>("free_space", 2);
+    fov_pub_ = nh.advertise<geometry_msgs::PolygonStamped>("field_of_view", 2);
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
+    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    diagnostics_->setHardwareID("free_space");
+    diagnostics_->add("free space", stats_.get(), &ros_glue::FrameStats::diagnose);
+    ground_sub_ = nh.subscribe("points_ground", 2, &FreeSpaceNodelet::onGround, this);
+    obstacle_sub_ = nh.subscribe("points_nonground", 2, &FreeSpaceNodelet::onObstacles, this);
+  }
+
+  static Params loadParams(const ros::NodeHandle& pnh) {
+    Params p;
+    p.fixed_frame = ros_glue::param(pnh, "fixed_frame", p.fixed_frame);
+    ros_glue::requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
+    p.tf_timeout_s = ros_glue::param(pnh, "tf_timeout", p.tf_timeout_s);
+    ros_glue::requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
+    p.expected_rate_hz = ros_glue::param(pnh, "expected_rate", p.expected_rate_hz);
+    core::FreeSpaceParams& c = p.core;
+    c.window_size_x_m = ros_glue::param(pnh, "window_size_x", c.window_size_x_m);
+    c.window_size_y_m = ros_glue::param(pnh, "window_size_y", c.window_size_y_m);
+    c.resolution_m = ros_glue::param(pnh, "resolution", c.resolution_m);
+    const double step_deg = ros_glue::param(pnh, "azimuth_step_deg", c.azimuth_step_rad * 180.0 / M_PI);
+    c.azimuth_step_rad = step_deg * M_PI / 180.0;
+    c.min_obstacle_height_m = ros_glue::param(pnh, "min_obstacle_height", c.min_obstacle_height_m);
+    c.max_obstacle_height_m = ros_glue::param(pnh, "max_obstacle_height", c.max_obstacle_height_m);
+    c.fallback_sensor_height_m = ros_glue::param(pnh, "sensor_height", c.fallback_sensor_height_m);
+    c.min_range_m = ros_glue::param(pnh, "min_range", c.min_range_m);
+    c.max_range_m = ros_glue::param(pnh, "max_range", c.max_range_m);
+    std::vector<double> blind = ros_glue::param(pnh, "blind_sectors_deg", std::vector<double>{});
+    if (blind.size() % 2 != 0) {
+      throw ros_glue::ParamError("parameter " + pnh.resolveName("blind_sectors_deg") +
+                                 " needs pairs [start, end, start, end, ...] in degrees");
+    }
+    for (std::size_t i = 0; i + 1 < blind.size(); i += 2) {
+      c.blind_sectors.push_back({blind[i] * M_PI / 180.0, blind[i + 1] * M_PI / 180.0});
+    }
+    c.speckle_kernel_cells = ros_glue::param(pnh, "speckle_kernel", c.speckle_kernel_cells);
+    c.temporal_fusion = ros_glue::param(pnh, "temporal_fusion", c.temporal_fusion);
+    c.fusion_decay_time_s = ros_glue::param(pnh, "fusion_decay_time", c.fusion_decay_time_s);
+    try {
+      c.validate();
+    } catch (const core::InvalidArgument& e) {
+      throw ros_glue::ParamError(std::string("in ") + pnh.getNamespace() + ": " + e.what());
+    }
+    return p;
+  }
+
+  // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
+  void onGround(const sensor_msgs::PointCloud2::ConstPtr& c) {
+    ground_ = c;
+    tryProcess();
+  }
+  void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& c) {
+    obstacles_ = c;
+    tryProcess();
+  }
+
+  void tryProcess() {
+    if (!ground_ || !obstacles_ || ground_->header.stamp != obstacles_->header.stamp) return;
+    const sensor_msgs::PointCloud2::ConstPtr ground = ground_, obstacles = obstacles_;
+    ground_.reset();
+    obstacles_.reset();
+    process(*ground, *obstacles);
+  }
+
+  void process(const sensor_msgs::PointCloud2& ground, const sensor_msgs::PointCloud2& obstacles) {
+    const ros::WallTime start = ros::WallTime::now();
+    stats_->received();
+    std::string why;
+    const auto gv = ros_glue::makeView(ground, &why);
+    const auto ov = gv ? ros_glue::makeView(obstacles, &why) : std::nullopt;
+    if (!gv || !ov) {
+      NODELET_ERROR_THROTTLE(2.0, "clouds on %s / %s dropped: %s", ground_sub_.getTopic().c_str(),
+                             obstacle_sub_.getTopic().c_str(), why.c_str());
+      stats_->dropped("bad field layout: " + why);
+      return;
+    }
+    if (ground.header.frame_id != obstacles.header.frame_id) {
+      NODELET_ERROR_THROTTLE(2.0, "ground cloud in '%s' but non-ground cloud in '%s': dropped",
+                             ground.header.frame_id.c_str(), obstacles.header.frame_id.c_str());
+      stats_->dropped("frames differ");
+      return;
+    }
+    if (ground.header.stamp < last_stamp_) {
+      NODELET_WARN("clouds went back in time by %.3f s (bag loop?): temporal state reset",
+                   (last_stamp_ - ground.header.stamp).toSec());
+      estimator_->reset();
+    }
+    last_stamp_ = ground.header.stamp;
+    Eigen::Isometry3d sensor_in_map;
+    try {
+      sensor_in_map = tf2::transformToEigen(tf_buffer_->lookupTransform(
+          params_.fixed_frame, ground.header.frame_id, ground.header.stamp, ros::Duration(params_.tf_timeout_s)));
+    } catch (const tf2::TransformException& e) {
+      NODELET_ERROR_THROTTLE(2.0, "scan dropped: no transform %s -> %s: %s", ground.header.frame_id.c_str(),
+                             params_.fixed_frame.c_str(), e.what());
+      stats_->dropped("no transform");
+      return;
+    }
+    try {
+      estimator_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()));
+    } catch (const core::Error& e) {
+      NODELET_ERROR_THROTTLE(2.0, "scan dropped: %s", e.what());
+      stats_->dropped(e.what());
+      return;
+    }
+    const core::LocalOccupancyGrid& g = estimator_->grid();
+    auto grid = boost::make_shared<nav_msgs::OccupancyGrid>();
+    grid->header.stamp = ground.header.stamp;
+    grid->header.frame_id = params_.fixed_frame;
+    grid->info.map_load_time = ground.header.stamp;
+    grid->info.resolution = static_cast<float>(g.resolution_m);
+    grid->info.width = g.width;
+    grid->info.height = g.height;
+    grid->info.origin.position.x = g.origin_x_m;
+    grid->info.origin.position.y = g.origin_y_m;
+    grid->info.origin.orientation.w = 1.0;
+    grid->data.assign(g.cells.begin(), g.cells.end());
+    grid_pub_.publish(nav_msgs::OccupancyGrid::ConstPtr(grid));
+    free_pub_.publish(polygon(estimator_->freeSpacePolygon(), ground.header.stamp));
+    fov_pub_.publish(polygon(estimator_->fieldOfView(), ground.header.stamp));
+    stats_->processed((ros::WallTime::now() - start).toSec() * 1e3);
+    diagnostics_->update();
+  }
+
+  geometry_msgs::PolygonStamped::ConstPtr polygon(const core::Ring2& ring, const ros::Time& stamp) const {
+    auto p = boost::make_shared<geometry_msgs::PolygonStamped>();
+    p->header.stamp = stamp;
+    p->header.frame_id = params_.fixed_frame;
+    p->polygon.points.reserve(ring.size());
+    for (const auto& v : ring) {
+      geometry_msgs::Point32 q;
+      q.x = static_cast<float>(v.x());
+      q.y = static_cast<float>(v.y());
+      p->polygon.points.push_back(q);
+    }
+    return p;
+  }
+
+  Params params_;
+  std::unique_ptr<core::FreeSpaceEstimator> estimator_;
+  sensor_msgs::PointCloud2::ConstPtr ground_, obstacles_;
+  ros::Time last_stamp_;
+  std::unique_ptr<ros_glue::FrameStats> stats_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  ros::Publisher grid_pub_, free_pub_, fov_pub_;
+  ros::Subscriber ground_sub_, obstacle_sub_;
+};
+
+}  // namespace interaction_lane_grid
+
+PLUGINLIB_EXPORT_CLASS(interaction_lane_grid::FreeSpaceNodelet, nodelet::Nodelet)
