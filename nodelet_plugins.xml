@@ -15,4 +15,8 @@
          base_class_type="nodelet::Nodelet">
     <description>Occupancy grid, free-space polygon and field of view from the ground / non-ground clouds.</description>
   </class>
+  <class name="interaction_lane_grid/Objects" type="interaction_lane_grid::ObjectsNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Clusters the non-ground cloud and tracks road users; publishes TrackedObjectArray.</description>
+  </class>
 </library>

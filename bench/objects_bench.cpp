@@ -1,0 +1,125 @@
+// Clustering + tracking of one VLP-32C scan of a street: 20 cars (most of them driving), two building facades.
+// The scans are simulated once; the timed loop runs Clusterer::cluster() and Tracker::update() on them in turn.
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/lidar_model.hpp"
+#include "interaction_lane_grid/core/lidar_world.hpp"
+#include "interaction_lane_grid/core/tracking.hpp"
+
+namespace ilg = interaction_lane_grid::core;
+
+namespace {
+
+constexpr int kScans = 20;
+constexpr int64_t kScanNs = 100000000;
+
+struct Scan {
+  std::vector<ilg::LidarPoint> points;
+  ilg::SweepPose pose;
+};
+
+/// kScans consecutive scans at 10 Hz; the ego drives at @p ego_speed [m/s]. @p non_ground_only keeps the points the
+/// tracker would get from a ground segmentation (truth labels); otherwise the ground stays in (the height band drops
+/// it), the worst case for the per-point loop.
+std::vector<Scan> streetScans(double ego_speed, bool non_ground_only) {
+  const ilg::LidarSpec spec = ilg::LidarSpec::vlp32c();
+  const ilg::LidarMount mount;
+  std::mt19937_64 layout(2024);
+  std::uniform_real_distribution<double> jitter(-1.5, 1.5);
+  std::vector<ilg::BoxObstacle> cars;
+  for (int i = 0; i < 20; ++i) {
+    ilg::BoxObstacle car;
+    const bool oncoming = i % 2 == 1;
+    car.center_xy = {-60.0 + 6.0 * i + jitter(layout), oncoming ? 1.75 : -1.75};
+    if (i % 5 == 0) car.center_xy.y() = oncoming ? 4.6 : -4.6;  // parked
+    car.yaw_rad = oncoming ? 3.14159265358979 : 0.0;
+    car.velocity_xy = {i % 5 == 0 ? 0.0 : (oncoming ? -12.0 : 12.0), 0.0};
+    car.object_id = i + 1;
+    if (std::abs(car.center_xy.x()) < 6.0 && std::abs(car.center_xy.y()) < 3.0) continue;  // the ego's own lane
+    cars.push_back(car);
+  }
+  std::vector<Scan> scans(kScans);
+  std::mt19937_64 rng(7);
+  std::vector<ilg::LidarPoint> all;
+  for (int k = 0; k < kScans; ++k) {
+    const double t = 0.1 * k;
+    ilg::LidarWorld world;
+    for (ilg::BoxObstacle car : cars) {
+      car.center_xy += t * car.velocity_xy;
+      world.addBox(car);
+    }
+    world.addPrism(ilg::PrismObstacle::wall({-100.0, 10.0}, {100.0, 10.0}, 0.5, 15.0, -1.0, 1001));
+    world.addPrism(ilg::PrismObstacle::wall({-100.0, -10.0}, {100.0, -10.0}, 0.5, 15.0, -1.0, 1002));
+    const Eigen::Isometry3d start = mount.sensorInWorld(ilg::planarPose(ego_speed * t, 0.0, 0.0, 0.0));
+    const Eigen::Isometry3d end = mount.sensorInWorld(ilg::planarPose(ego_speed * (t + 0.1), 0.0, 0.0, 0.0));
+    ilg::scan(spec, ilg::linearSweep(start, end, spec.sweepPeriod()), world, rng, all);
+    for (const ilg::LidarPoint& p : all) {
+      if (!non_ground_only || p.label != ilg::PointLabel::kGround) scans[k].points.push_back(p);
+    }
+    scans[k].pose.sensor_in_base = mount.baseToSensor();
+    scans[k].pose.sensor_in_fixed = start;
+    scans[k].pose.sensor_in_fixed_end = end;
+    scans[k].pose.sweep_duration = spec.sweepPeriod();
+  }
+  return scans;
+}
+
+ilg::PointCloudView viewOf(const std::vector<ilg::LidarPoint>& points) {
+  ilg::PointCloudView view = ilg::PointCloudView::of(points.data(), points.size());
+  view.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
+  return view;
+}
+
+enum Stage { kClusterOnly = 0, kClusterAndTrack = 1 };
+
+void BM_Objects(benchmark::State& state) {
+  const bool non_ground_only = state.range(0) != 0;
+  const double ego_speed = static_cast<double>(state.range(1));
+  const Stage stage = static_cast<Stage>(state.range(2));
+  const std::vector<Scan> scans = streetScans(ego_speed, non_ground_only);
+  ilg::Clusterer clusterer;
+  ilg::Tracker tracker;
+  std::size_t points = 0, objects = 0, statics = 0, tracks = 0, runs = 0;
+  int k = 0;
+  int64_t stamp = 0;
+  for (auto _ : state) {
+    if (k == kScans) {
+      k = 0;  // the scene jumps back: start over as a fresh sequence would
+      tracker.reset();
+    }
+    const Scan& scan = scans[static_cast<std::size_t>(k++)];
+    const ilg::ClusteringResult& res = clusterer.cluster(viewOf(scan.points), scan.pose);
+    if (stage == kClusterAndTrack) tracker.update(stamp, res.objects);
+    stamp += kScanNs;
+    benchmark::DoNotOptimize(tracker.objects().data());
+    points += scan.points.size();
+    objects += res.objects.size();
+    statics += res.statics.size();
+    tracks += tracker.objects().size();
+    ++runs;
+  }
+  const double n = runs > 0 ? static_cast<double>(runs) : 1.0;
+  state.counters["points"] = static_cast<double>(points) / n;
+  state.counters["objects"] = static_cast<double>(objects) / n;
+  state.counters["statics"] = static_cast<double>(statics) / n;
+  state.counters["tracks"] = static_cast<double>(tracks) / n;
+}
+
+}  // namespace
+
+// Args: non-ground only (1) or the full scan with ground (0); ego speed [m/s]; cluster only (0) or + tracking (1).
+BENCHMARK(BM_Objects)
+    ->ArgNames({"non_ground", "ego_speed", "track"})
+    ->Args({1, 0, 1})
+    ->Args({1, 15, 1})
+    ->Args({0, 15, 1})
+    ->Args({0, 15, 0})
+    ->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_MAIN();

@@ -1,0 +1,157 @@
+// Objects: clusters the non-ground cloud into road users and tracks them (constant-velocity Kalman filters);
+// publishes a TrackedObjectArray in the fixed frame, the contract the characterizer shares with any detector.
+
+#include <memory>
+#include <string>
+
+#include <boost/make_shared.hpp>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <tf2_eigen/tf2_eigen.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "interaction_lane_grid/TrackedObjectArray.h"
+#include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/ros/frame_stats.hpp"
+#include "interaction_lane_grid/ros/object_conversions.hpp"
+#include "interaction_lane_grid/ros/params.hpp"
+#include "interaction_lane_grid/ros/point_cloud.hpp"
+
+namespace interaction_lane_grid {
+
+class ObjectsNodelet : public nodelet::Nodelet {
+ public:
+  struct Params {
+    std::string fixed_frame = "map";
+    std::string base_frame = "base_link";
+    double tf_timeout_s = 0.05;
+    double expected_rate_hz = 10.0;
+    core::ClusteringParams clustering;
+    core::TrackingParams tracking;
+  };
+
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    try {
+      params_ = loadParams(pnh);
+      clusterer_ = std::make_unique<core::Clusterer>(params_.clustering);
+      tracker_ = std::make_unique<core::Tracker>(params_.tracking);
+    } catch (const std::exception& e) {
+      NODELET_ERROR("objects not started: %s", e.what());
+      return;
+    }
+    stats_ = std::make_unique<ros_glue::FrameStats>(params_.expected_rate_hz);
+    objects_pub_ = nh.advertise<TrackedObjectArray>("objects", 2);
+    markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("objects_markers", 1);
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
+    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+    diagnostics_->setHardwareID("objects");
+    diagnostics_->add("objects", stats_.get(), &ros_glue::FrameStats::diagnose);
+    sub_ = nh.subscribe("points_nonground", 2, &ObjectsNodelet::onCloud, this);
+  }
+
+  static Params loadParams(const ros::NodeHandle& pnh) {
+    Params p;
+    p.fixed_frame = ros_glue::param(pnh, "fixed_frame", p.fixed_frame);
+    p.base_frame = ros_glue::param(pnh, "base_frame", p.base_frame);
+    ros_glue::requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
+    ros_glue::requireNonEmpty(pnh, "base_frame", p.base_frame);
+    p.tf_timeout_s = ros_glue::param(pnh, "tf_timeout", p.tf_timeout_s);
+    ros_glue::requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
+    core::ClusteringParams& c = p.clustering;
+    c.cell_size = ros_glue::param(pnh, "cell_size", c.cell_size);
+    c.min_height = ros_glue::param(pnh, "min_height", c.min_height);
+    c.max_height = ros_glue::param(pnh, "max_height", c.max_height);
+    c.max_range = ros_glue::param(pnh, "max_range", c.max_range);
+    c.max_length = ros_glue::param(pnh, "max_length", c.max_length);
+    c.max_width = ros_glue::param(pnh, "max_width", c.max_width);
+    core::TrackingParams& t = p.tracking;
+    t.birth_hits = static_cast<uint32_t>(ros_glue::param(pnh, "birth_hits", static_cast<int>(t.birth_hits)));
+    t.max_misses = static_cast<uint32_t>(ros_glue::param(pnh, "max_misses", static_cast<int>(t.max_misses)));
+    t.moving_speed = ros_glue::param(pnh, "moving_speed", t.moving_speed);
+    t.stopped_speed = ros_glue::param(pnh, "stopped_speed", t.stopped_speed);
+    t.max_gate_distance = ros_glue::param(pnh, "max_gate_distance", t.max_gate_distance);
+    const double gap = ros_glue::param(pnh, "max_time_gap", static_cast<double>(t.max_time_gap_ns) * 1e-9);
+    t.max_time_gap_ns = static_cast<int64_t>(gap * 1e9);
+    try {
+      c.validate();
+      t.validate();
+    } catch (const core::InvalidArgument& e) {
+      throw ros_glue::ParamError(std::string("in ") + pnh.getNamespace() + ": " + e.what());
+    }
+    return p;
+  }
+
+  void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
+    const ros::WallTime start = ros::WallTime::now();
+    stats_->received();
+    std::string why;
+    const auto view = ros_glue::makeView(*cloud, &why);
+    if (!view) {
+      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
+      stats_->dropped("bad field layout: " + why);
+      return;
+    }
+    core::SweepPose pose;
+    try {
+      pose.sensor_in_base = tf2::transformToEigen(tf_buffer_->lookupTransform(
+          params_.base_frame, cloud->header.frame_id, cloud->header.stamp, ros::Duration(params_.tf_timeout_s)));
+      pose.sensor_in_fixed = tf2::transformToEigen(tf_buffer_->lookupTransform(
+          params_.fixed_frame, cloud->header.frame_id, cloud->header.stamp, ros::Duration(params_.tf_timeout_s)));
+    } catch (const tf2::TransformException& e) {
+      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), e.what());
+      stats_->dropped("no transform");
+      return;
+    }
+    try {
+      const core::ClusteringResult& r = clusterer_->cluster(*view, pose);
+      const core::TrackerReport rep = tracker_->update(static_cast<int64_t>(cloud->header.stamp.toNSec()), r.objects);
+      if (rep.status == core::TrackerStatus::ResetTimeBackwards || rep.status == core::TrackerStatus::ResetTimeGap) {
+        NODELET_WARN("tracks reset (%s): %zu cleared", core::toString(rep.status), rep.cleared_tracks);
+      }
+    } catch (const core::Error& e) {
+      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), e.what());
+      stats_->dropped(e.what());
+      return;
+    }
+    auto out = boost::make_shared<TrackedObjectArray>();
+    out->header.stamp = cloud->header.stamp;
+    out->header.frame_id = params_.fixed_frame;
+    out->source = "lidar_tracker";
+    for (const auto& o : tracker_->objects()) {
+      TrackedObject m;
+      ros_glue::toMsg(o, m);
+      out->objects.push_back(m);
+    }
+    if (markers_pub_.getNumSubscribers() > 0) {
+      markers_pub_.publish(boost::make_shared<visualization_msgs::MarkerArray>(ros_glue::objectMarkers(*out)));
+    }
+    objects_pub_.publish(TrackedObjectArray::ConstPtr(out));
+    stats_->processed((ros::WallTime::now() - start).toSec() * 1e3);
+    diagnostics_->update();
+  }
+
+  Params params_;
+  std::unique_ptr<core::Clusterer> clusterer_;
+  std::unique_ptr<core::Tracker> tracker_;
+  std::unique_ptr<ros_glue::FrameStats> stats_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  ros::Publisher objects_pub_, markers_pub_;
+  ros::Subscriber sub_;
+};
+
+}  // namespace interaction_lane_grid
+
+PLUGINLIB_EXPORT_CLASS(interaction_lane_grid::ObjectsNodelet, nodelet::Nodelet)
