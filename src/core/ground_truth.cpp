@@ -26,6 +26,16 @@ bool cross(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
 
 }  // namespace
 
+double groundVisibleRange(const std::vector<double>& elevations_rad, double height, double max_range) {
+  double best = 0.0;
+  for (double e : elevations_rad) {
+    if (e >= 0.0) continue;
+    const double r = height / std::tan(-e);  // horizontal distance of the beam's ground hit
+    if (std::hypot(r, height) <= max_range) best = std::max(best, r);
+  }
+  return best > 0.0 ? best : max_range;
+}
+
 TruthLaneGrid::TruthLaneGrid(const TruthParams& params) : params_(params), characterizer_(params.characterizer) {
   if (!(params_.resolution > 0.0)) throw InvalidArgument("truth resolution must be > 0");
   if (!(params_.range > params_.min_range) || params_.min_range < 0.0) {
@@ -99,7 +109,7 @@ LaneGridResult TruthLaneGrid::compute(const LaneMap& map, const AreaOfInterest& 
       if (!needed_[idx]) continue;
       const Point2 p = view_.origin + Point2((k + 0.5) * res, (r + 0.5) * res);
       const double d = (p - sensor).norm();
-      int8_t v = d <= params_.range && d >= params_.min_range ? 0 : -1;
+      int8_t v = d <= params_.ground_visible_range && d <= params_.range && d >= params_.min_range ? 0 : -1;
       const double a = std::atan2(p.y() - sensor.y(), p.x() - sensor.x());
       for (const Occluder& o : occ) {
         if (pointInRing(o.ring, p)) {

@@ -151,6 +151,8 @@ int main(int argc, char** argv) {
     const core::Route route = routeOf(map, scenario.ego.route, scenario.ego.start_station_m);
     core::TruthParams tp;
     tp.range = sim.lidarSpec().max_range_m;
+    tp.ground_visible_range =
+        core::groundVisibleRange(sim.lidarSpec().elevations_rad, sim.mount().z_m, sim.lidarSpec().max_range_m);
     core::TruthLaneGrid truth(tp);
 
     ros::Time::init();

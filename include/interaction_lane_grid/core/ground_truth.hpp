@@ -18,11 +18,19 @@ namespace core {
 struct TruthParams {
   double resolution = 0.2;       ///< visibility raster [m] (the free-space grid's default)
   double range = 100.0;          ///< field of view: the sensor's range [m]
+  /// Farthest ground the sensor's beams reach within `range` [m] (the lowest-angle beam's ground hit): beyond it
+  /// the road surface cannot be observed, so it is unknown inside the field of view (Hidden), as it is to the
+  /// free-space estimator. See groundVisibleRange().
+  double ground_visible_range = 100.0;
   double min_range = 0.0;        ///< no view closer than this [m]
   double occluder_max_bottom = 2.5;  ///< obstacles starting higher above the ground do not block (branches) [m]
   double occluder_min_top = 0.3;     ///< obstacles lower than this do not block (kerbs) [m]
   CharacterizerParams characterizer;  ///< same thresholds and deceleration as the stack
 };
+
+/// Farthest ground hit of any beam within max_range [m], for a sensor `height` above flat ground [m] and its
+/// beam elevations [rad] (negative: down). max_range when no downward beam reaches the ground in range.
+double groundVisibleRange(const std::vector<double>& elevations_rad, double height, double max_range);
 
 /// Exact 2D visibility of the AOI's cells, then the characterizer on the true road users.
 class TruthLaneGrid {

@@ -1,0 +1,178 @@
+// rostest node for end_to_end.test: generates the scenario's bag with simulate_scenario, plays it with
+// rosbag play --clock into the running stack, and compares what the stack publishes with the ground truth.
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <unordered_set>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include "interaction_lane_grid/LaneGrid.h"
+#include "interaction_lane_grid/TrackedObjectArray.h"
+#include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+
+namespace fs = std::filesystem;
+namespace ilg = interaction_lane_grid;
+
+namespace {
+
+struct Key {
+  float x, y, z;
+  bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct KeyHash {
+  std::size_t operator()(const Key& k) const {
+    uint32_t a, b, c;
+    std::memcpy(&a, &k.x, 4);
+    std::memcpy(&b, &k.y, 4);
+    std::memcpy(&c, &k.z, 4);
+    return (static_cast<std::size_t>(a) * 73856093u) ^ (static_cast<std::size_t>(b) * 19349663u) ^ (c * 83492791u);
+  }
+};
+
+struct Collector {
+  std::mutex m;
+  std::map<uint64_t, ilg::LaneGrid::ConstPtr> grids, truth_grids;
+  std::map<uint64_t, ilg::TrackedObjectArray::ConstPtr> objects, truth_objects;
+  std::map<uint64_t, sensor_msgs::PointCloud2::ConstPtr> ground, labelled;
+};
+
+float readF(const sensor_msgs::PointCloud2& c, std::size_t i, uint32_t off) {
+  float v;
+  std::memcpy(&v, c.data.data() + i * c.point_step + off, 4);
+  return v;
+}
+
+}  // namespace
+
+TEST(EndToEnd, StackAgreesWithGroundTruth) {
+  ros::NodeHandle nh, pnh("~");
+  std::string scenario;
+  ASSERT_TRUE(pnh.getParam("scenario", scenario));
+  const fs::path dir = fs::temp_directory_path() / ("ilg_e2e_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path bag = dir / "scenario.bag";
+  const std::string gen = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + bag.string();
+  ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
+
+  Collector col;
+  auto keep = [&col](auto& where) {
+    return [&col, &where](const auto& msg) {
+      std::lock_guard<std::mutex> l(col.m);
+      where[msg->header.stamp.toNSec()] = msg;
+    };
+  };
+  auto s1 = nh.subscribe<ilg::LaneGrid>("/lane_grid", 50, keep(col.grids));
+  auto s2 = nh.subscribe<ilg::LaneGrid>("/ground_truth/lane_grid", 50, keep(col.truth_grids));
+  auto s3 = nh.subscribe<ilg::TrackedObjectArray>("/objects", 50, keep(col.objects));
+  auto s4 = nh.subscribe<ilg::TrackedObjectArray>("/ground_truth/objects", 50, keep(col.truth_objects));
+  auto s5 = nh.subscribe<sensor_msgs::PointCloud2>("/points_ground", 50, keep(col.ground));
+  auto s6 = nh.subscribe<sensor_msgs::PointCloud2>("/ground_truth/labelled_points", 50, keep(col.labelled));
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  // Give the stack time to load the map and connect before the first scan.
+  ros::WallDuration(3.0).sleep();
+  const std::string play = "rosbag play --clock -q -d 1 " + bag.string() + " > " + (dir / "play.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(play.c_str()), 0) << play;
+  ros::WallDuration(2.0).sleep();
+  spinner.stop();
+
+  std::lock_guard<std::mutex> l(col.m);
+  // ---- Lane grid against the truth, frame by frame.
+  ilg::ros_glue::GridAgreement total;
+  int frames = 0, frames_with_protected = 0, frames_truth_protected = 0;
+  // A track is reported after birth_hits scans: before that no detector output can protect anything.
+  int birth_hits = 3;
+  nh.param("/objects/birth_hits", birth_hits, birth_hits);
+  int index = 0;
+  for (const auto& [stamp, truth] : col.truth_grids) {
+    auto it = col.grids.find(stamp);
+    const bool warm_up = index++ < birth_hits - 1;
+    if (it == col.grids.end()) continue;
+    ++frames;
+    total.add(ilg::ros_glue::compare(*it->second, *truth));
+    auto protectedOn = [](const ilg::LaneGrid& g) {
+      for (const auto& lane : g.lanes)
+        if (lane.lane == 1011 || lane.lane == 1012)
+          for (const auto& c : lane.cells)
+            if (c.state == ilg::LaneGridCell::PROTECTED) return true;
+      return false;
+    };
+    if (warm_up) continue;
+    frames_truth_protected += protectedOn(*truth) ? 1 : 0;
+    frames_with_protected += protectedOn(*truth) && protectedOn(*it->second) ? 1 : 0;
+  }
+  std::printf("[ report ] lane grid: %d frames, %llu cells compared, agreement %.4f\n%s", frames,
+              static_cast<unsigned long long>(total.compared), total.rate(), total.table().c_str());
+  EXPECT_GE(frames, static_cast<int>(0.75 * col.truth_grids.size())) << "LaneGrid published for most scans";
+  EXPECT_GE(total.rate(), 0.95) << "cell-state agreement over the whole run";
+  EXPECT_GT(frames_truth_protected, 60);
+  EXPECT_EQ(frames_with_protected, frames_truth_protected)
+      << "Protected behind the blockers in every frame once the tracker has confirmed them";
+  std::printf("[ report ] protected behind the blockers in %d of %d frames after the %d-scan track warm-up\n",
+              frames_with_protected, frames_truth_protected, birth_hits - 1);
+
+  // ---- Ground segmentation precision / recall against the labelled truth (points matched by coordinates).
+  uint64_t tp = 0, fp = 0, fn = 0;
+  for (const auto& [stamp, truth] : col.labelled) {
+    auto g = col.ground.find(stamp);
+    if (g == col.ground.end()) continue;
+    std::unordered_set<Key, KeyHash> ground;
+    for (std::size_t i = 0; i < g->second->width; ++i) {
+      ground.insert({readF(*g->second, i, 0), readF(*g->second, i, 4), readF(*g->second, i, 8)});
+    }
+    for (std::size_t i = 0; i < truth->width; ++i) {
+      const bool is_ground = truth->data[i * truth->point_step + 22] == 1;
+      const bool said = ground.count({readF(*truth, i, 0), readF(*truth, i, 4), readF(*truth, i, 8)}) > 0;
+      tp += is_ground && said;
+      fp += !is_ground && said;
+      fn += is_ground && !said;
+    }
+  }
+  const double precision = tp + fp > 0 ? static_cast<double>(tp) / (tp + fp) : 0.0;
+  const double recall = tp + fn > 0 ? static_cast<double>(tp) / (tp + fn) : 0.0;
+  std::printf("[ report ] ground segmentation: precision %.4f recall %.4f\n", precision, recall);
+  EXPECT_GE(precision, 0.97);
+  EXPECT_GE(recall, 0.97);
+
+  // ---- Object speeds against the truth (nearest truth object within 2 m).
+  double se = 0.0;
+  int matched = 0;
+  for (const auto& [stamp, truth] : col.truth_objects) {
+    auto o = col.objects.find(stamp);
+    if (o == col.objects.end()) continue;
+    for (const auto& t : truth->objects) {
+      const ilg::TrackedObject* best = nullptr;
+      double bd = 2.0;
+      for (const auto& d : o->second->objects) {
+        const double dist = std::hypot(d.pose.position.x - t.pose.position.x, d.pose.position.y - t.pose.position.y);
+        if (dist < bd) {
+          bd = dist;
+          best = &d;
+        }
+      }
+      if (best == nullptr) continue;
+      se += std::pow(best->speed - t.speed, 2);
+      ++matched;
+    }
+  }
+  std::printf("[ report ] objects: %d matches, speed error RMS %.3f m/s\n", matched,
+              matched > 0 ? std::sqrt(se / matched) : 0.0);
+  EXPECT_GT(matched, 0);
+  fs::remove_all(dir);
+}
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "end_to_end_test");
+  return RUN_ALL_TESTS();
+}
