@@ -1,20 +1,24 @@
-<!-- Demo on the embedded T-intersection map: lane-map server, a fixed ego pose, and a printed summary of the
-     map and the intended path. The launch ends when the summary has been printed. -->
+<!-- The demo: plays a simulated scenario bag (generated if needed) through the whole stack with simulated time,
+     writes a text report of the lane grid over time, and opens RViz (rviz:=false for headless). -->
 <launch>
+  <arg name="scenario" default="t_intersection" doc="a file name in scenarios/ without .yaml"/>
+  <arg name="bag" default="$(env HOME)/.ros/interaction_lane_grid/$(arg scenario).bag"
+       doc="generated from the scenario when missing or older than it"/>
   <arg name="map" default="builtin:t_intersection"/>
-  <arg name="ego_x" default="3.5" doc="ego position in the map frame [m]"/>
-  <arg name="ego_y" default="-22.0"/>
-  <arg name="ego_yaw" default="1.5708" doc="ego heading [rad]"/>
   <arg name="goal_lanelet" default="1013"/>
+  <arg name="rviz" default="true"/>
+  <arg name="report" default="" doc="file for the text report (also printed)"/>
+  <arg name="rate" default="1.0" doc="playback rate"/>
 
-  <include file="$(find interaction_lane_grid)/launch/lane_map_server.launch">
+  <param name="use_sim_time" value="true"/>
+  <include file="$(find interaction_lane_grid)/launch/stack.launch">
     <arg name="map" value="$(arg map)"/>
     <arg name="goal_lanelet" value="$(arg goal_lanelet)"/>
   </include>
-  <node pkg="interaction_lane_grid" type="ego_pose_publisher" name="ego_pose">
-    <param name="x" value="$(arg ego_x)"/>
-    <param name="y" value="$(arg ego_y)"/>
-    <param name="yaw" value="$(arg ego_yaw)"/>
+  <node pkg="interaction_lane_grid" type="play_scenario.sh" name="player" required="true" output="screen"
+        args="$(find interaction_lane_grid)/scenarios/$(arg scenario).yaml $(arg bag) --clock -d 2 -r $(arg rate)"/>
+  <node pkg="interaction_lane_grid" type="lane_grid_report" name="report" output="screen">
+    <param name="output" value="$(arg report)"/>
   </node>
-  <node pkg="interaction_lane_grid" type="lane_map_summary" name="summary" output="screen" required="true"/>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find interaction_lane_grid)/rviz/demo.rviz"/>
 </launch>

@@ -1,0 +1,113 @@
+// lane_grid_report: listens to /lane_grid (and /ground_truth/lane_grid when a simulator bag plays) and, when the
+// node shuts down, writes a short text report: per AOI lane over time, the visible distance and the protected,
+// hidden and unknown stretches; overall agreement with the truth. For people without RViz.
+//   ~output  report file (default: stdout only)
+//   ~period  seconds between report rows (default 1.0)
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <string>
+
+#include <ros/ros.h>
+
+#include "interaction_lane_grid/LaneGrid.h"
+#include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+
+namespace ilg = interaction_lane_grid;
+
+namespace {
+const char* typeName(uint8_t t) {
+  switch (t) {
+    case 0: return "keeping";
+    case 1: return "changing";
+    case 2: return "merging";
+    case 3: return "crossing";
+  }
+  return "?";
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "lane_grid_report");
+  ros::NodeHandle nh, pnh("~");
+  const std::string output = pnh.param<std::string>("output", "");
+  const double period = pnh.param("period", 1.0);
+  std::mutex m;
+  std::ostringstream rows;
+  std::map<uint64_t, ilg::LaneGrid::ConstPtr> grids, truths;
+  ros::Time first, last_row;
+  int frames = 0, degraded = 0;
+  std::map<std::string, int> missing_count;
+  auto on_grid = [&](const ilg::LaneGrid::ConstPtr& g) {
+    std::lock_guard<std::mutex> l(m);
+    ++frames;
+    if (g->status != ilg::LaneGrid::OK) {
+      ++degraded;
+      for (const auto& x : g->missing) ++missing_count[x];
+    }
+    grids[g->header.stamp.toNSec()] = g;
+    if (first.isZero()) first = g->header.stamp;
+    if (!last_row.isZero() && (g->header.stamp - last_row).toSec() < period - 1e-3) return;
+    last_row = g->header.stamp;
+    char buf[256];
+    std::snprintf(buf, sizeof(buf), "t = %5.1f s  status: %s\n", (g->header.stamp - first).toSec(),
+                  g->status_message.c_str());
+    rows << buf;
+    for (const auto& l : g->lanes) {
+      if (l.order != 1 || l.type == 0) continue;  // the lanes that interact with the path
+      std::snprintf(buf, sizeof(buf),
+                    "  lane %6lld %-9s visible %5.1f m | protected %5.1f m  hidden %5.1f m  unknown %5.1f m  "
+                    "safety %4.1f m | %s\n",
+                    static_cast<long long>(l.lane), typeName(l.type), l.visible_distance, l.protected_length,
+                    l.hidden_length, l.unknown_length, l.safety_length,
+                    l.worst_case_arrival >= 0.0
+                        ? ("a hidden car could arrive in " + std::to_string(l.worst_case_arrival).substr(0, 4) + " s")
+                              .c_str()
+                        : "nothing unseen up to the horizon");
+      rows << buf;
+    }
+  };
+  auto on_truth = [&](const ilg::LaneGrid::ConstPtr& g) {
+    std::lock_guard<std::mutex> l(m);
+    truths[g->header.stamp.toNSec()] = g;
+  };
+  auto s1 = nh.subscribe<ilg::LaneGrid>("lane_grid", 20, on_grid);
+  auto s2 = nh.subscribe<ilg::LaneGrid>("ground_truth/lane_grid", 20, on_truth);
+  ros::spin();
+
+  std::lock_guard<std::mutex> l(m);
+  std::ostringstream rep;
+  rep << "=== interacting lane grid report\n";
+  rep << frames << " LaneGrid messages";
+  if (degraded > 0) {
+    rep << ", " << degraded << " degraded (missing:";
+    for (const auto& [k, v] : missing_count) rep << " " << k << " x" << v;
+    rep << ")";
+  }
+  rep << "\n" << rows.str();
+  ilg::ros_glue::GridAgreement total;
+  int compared = 0;
+  for (const auto& [stamp, t] : truths) {
+    auto it = grids.find(stamp);
+    if (it == grids.end()) continue;
+    total.add(ilg::ros_glue::compare(*it->second, *t));
+    ++compared;
+  }
+  if (compared > 0) {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "=== against the simulator's ground truth: %d frames, %llu cells, agreement %.1f %%\n",
+                  compared, static_cast<unsigned long long>(total.compared), 100.0 * total.rate());
+    rep << buf << total.table();
+  }
+  std::fputs(rep.str().c_str(), stdout);
+  if (!output.empty()) {
+    std::ofstream f(output);
+    f << rep.str();
+    std::printf("report written to %s\n", output.c_str());
+  }
+  return 0;
+}
