@@ -197,21 +197,23 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
       c.s_end = ac.s_end;
       c.distance = ac.distance;
       double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
-      const double area = have_grid ? gridCoverage(grid, ac.polygon, coverage_) : std::abs(signedArea(ac.polygon));
+      double area = 0.0;
       if (have_grid) {
-        // Accumulators in registers, selected without branches (an array indexed by class stalls on stores).
+        // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
         double unknown_a = 0.0;
-        for (const CellCoverage& cc : coverage_) {
-          const uint8_t k = value_class_[static_cast<uint8_t>(grid.at(cc.col, cc.row))];
-          free_a += k == 0 ? cc.area : 0.0;
-          occ_a += k == 1 ? cc.area : 0.0;
+        area = forEachCellCoverage(grid, ac.polygon, scratch_, [&](int col, int row, double a) {
+          const uint8_t k = value_class_[static_cast<uint8_t>(grid.at(col, row))];
+          free_a += k == 0 ? a : 0.0;
+          occ_a += k == 1 ? a : 0.0;
           if (k == 2) {
-            unknown_a += cc.area;
-            if (fov_rows.inside(cc.col, cc.row)) hid_a += cc.area;
+            unknown_a += a;
+            if (fov_rows.inside(col, row)) hid_a += a;
           }
-        }
+        });
         unk_a = unknown_a - hid_a;
         covered = free_a + occ_a + unknown_a;
+      } else {
+        area = std::abs(signedArea(ac.polygon));
       }
       // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
       const double rest = area - covered;

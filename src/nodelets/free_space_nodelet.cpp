@@ -87,11 +87,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     c.speckle_kernel_cells = ros_glue::param(pnh, "speckle_kernel", c.speckle_kernel_cells);
     c.temporal_fusion = ros_glue::param(pnh, "temporal_fusion", c.temporal_fusion);
     c.fusion_decay_time_s = ros_glue::param(pnh, "fusion_decay_time", c.fusion_decay_time_s);
-    try {
-      c.validate();
-    } catch (const core::InvalidArgument& e) {
-      throw ros_glue::ParamError(std::string("in ") + pnh.getNamespace() + ": " + e.what());
-    }
+    ros_glue::validateCore(pnh, c);
     return p;
   }
 

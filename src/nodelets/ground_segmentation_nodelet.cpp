@@ -79,11 +79,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     c.ground_threshold_m = ros_glue::param(pnh, "ground_threshold", c.ground_threshold_m);
     c.max_slope = ros_glue::param(pnh, "max_slope", c.max_slope);
     c.pillar_step_m = ros_glue::param(pnh, "pillar_step", c.pillar_step_m);
-    try {
-      c.validate();
-    } catch (const core::InvalidArgument& e) {
-      throw ros_glue::ParamError(std::string("in ") + pnh.getNamespace() + ": " + e.what());
-    }
+    ros_glue::validateCore(pnh, c);
     return p;
   }
 

@@ -83,12 +83,8 @@ class ObjectsNodelet : public nodelet::Nodelet {
     t.max_gate_distance = ros_glue::param(pnh, "max_gate_distance", t.max_gate_distance);
     const double gap = ros_glue::param(pnh, "max_time_gap", static_cast<double>(t.max_time_gap_ns) * 1e-9);
     t.max_time_gap_ns = static_cast<int64_t>(gap * 1e9);
-    try {
-      c.validate();
-      t.validate();
-    } catch (const core::InvalidArgument& e) {
-      throw ros_glue::ParamError(std::string("in ") + pnh.getNamespace() + ": " + e.what());
-    }
+    ros_glue::validateCore(pnh, c);
+    ros_glue::validateCore(pnh, t);
     return p;
   }
 

@@ -94,7 +94,7 @@ class LaneGridCharacterizer {
 
  private:
   CharacterizerParams params_;
-  std::vector<CellCoverage> coverage_;
+  CoverageScratch scratch_;
   std::array<uint8_t, 256> value_class_{};  // grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
   std::vector<double> fov_xs_;     // field-of-view row spans, reused across frames
   std::vector<int> fov_start_;

@@ -47,5 +47,16 @@ inline void requireNonEmpty(const ros::NodeHandle& nh, const std::string& name, 
   if (v.empty()) throw ParamError("parameter " + nh.resolveName(name) + " must not be empty");
 }
 
+/// Runs a core parameter struct's validate() and reports its InvalidArgument as a ParamError naming the node's
+/// namespace (the core message names the field).
+template <typename CoreParams>
+void validateCore(const ros::NodeHandle& pnh, const CoreParams& params) {
+  try {
+    params.validate();
+  } catch (const std::exception& e) {
+    throw ParamError(std::string("in ") + pnh.getNamespace() + ": " + e.what());
+  }
+}
+
 }  // namespace ros_glue
 }  // namespace interaction_lane_grid
