@@ -88,38 +88,64 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
 
   std::lock_guard<std::mutex> l(col.m);
   // ---- Lane grid against the truth, frame by frame.
-  ilg::ros_glue::GridAgreement total;
-  int frames = 0, frames_with_protected = 0, frames_truth_protected = 0;
-  // A track is reported after birth_hits scans: before that no detector output can protect anything.
+  // Key cells (~key_cells: "state:lane" items): in every frame after the warm-up, the output has that state on
+  // that lane exactly when the truth does (e.g. Protected behind the blockers; Safety in front of a moving car and
+  // none in front of a stopped one).
+  std::vector<std::string> key_cells;
+  pnh.param("key_cells", key_cells, key_cells);
+  std::vector<std::pair<uint8_t, int64_t>> keys;
+  const std::map<std::string, uint8_t> state_of{{"protected", ilg::LaneGridCell::PROTECTED},
+                                                {"safety", ilg::LaneGridCell::SAFETY},
+                                                {"hidden", ilg::LaneGridCell::HIDDEN},
+                                                {"occupied", ilg::LaneGridCell::OCCUPIED}};
+  for (const auto& k : key_cells) {
+    const auto colon = k.find(':');
+    ASSERT_NE(colon, std::string::npos) << k;
+    ASSERT_TRUE(state_of.count(k.substr(0, colon))) << k;
+    keys.emplace_back(state_of.at(k.substr(0, colon)), std::stoll(k.substr(colon + 1)));
+  }
+  // A track is reported after birth_hits scans: before that no detector output can protect anything; a moving
+  // track's speed needs a few more scans to settle (~warm_up_frames).
   int birth_hits = 3;
   nh.param("/objects/birth_hits", birth_hits, birth_hits);
-  int index = 0;
+  int warm_up = birth_hits - 1;
+  pnh.param("warm_up_frames", warm_up, warm_up);
+  ilg::ros_glue::GridAgreement total;
+  int frames = 0, index = 0, key_frames = 0, key_frames_ok = 0, key_present = 0;
+  auto has = [](const ilg::LaneGrid& g, uint8_t state, int64_t lane) {
+    for (const auto& l : g.lanes)
+      if (l.lane == lane)
+        for (const auto& c : l.cells)
+          if (c.state == state) return true;
+    return false;
+  };
   for (const auto& [stamp, truth] : col.truth_grids) {
     auto it = col.grids.find(stamp);
-    const bool warm_up = index++ < birth_hits - 1;
+    const bool warming = index++ < warm_up;
     if (it == col.grids.end()) continue;
     ++frames;
     total.add(ilg::ros_glue::compare(*it->second, *truth));
-    auto protectedOn = [](const ilg::LaneGrid& g) {
-      for (const auto& lane : g.lanes)
-        if (lane.lane == 1011 || lane.lane == 1012)
-          for (const auto& c : lane.cells)
-            if (c.state == ilg::LaneGridCell::PROTECTED) return true;
-      return false;
-    };
-    if (warm_up) continue;
-    frames_truth_protected += protectedOn(*truth) ? 1 : 0;
-    frames_with_protected += protectedOn(*truth) && protectedOn(*it->second) ? 1 : 0;
+    if (warming || keys.empty()) continue;
+    ++key_frames;
+    bool ok = true;
+    for (const auto& [state, lane] : keys) {
+      const bool t = has(*truth, state, lane), o = has(*it->second, state, lane);
+      key_present += t ? 1 : 0;
+      if (t != o) {
+        ok = false;
+        ADD_FAILURE() << "frame " << index - 1 << ": state " << int{state} << " on lane " << lane
+                      << (t ? " in the truth but not in the output" : " in the output but not in the truth");
+      }
+    }
+    key_frames_ok += ok ? 1 : 0;
   }
   std::printf("[ report ] lane grid: %d frames, %llu cells compared, agreement %.4f\n%s", frames,
               static_cast<unsigned long long>(total.compared), total.rate(), total.table().c_str());
+  std::printf("[ report ] key cells right in %d of %d frames after a %d-frame warm-up (%d key states present)\n",
+              key_frames_ok, key_frames, warm_up, key_present);
   EXPECT_GE(frames, static_cast<int>(0.75 * col.truth_grids.size())) << "LaneGrid published for most scans";
   EXPECT_GE(total.rate(), 0.95) << "cell-state agreement over the whole run";
-  EXPECT_GT(frames_truth_protected, 60);
-  EXPECT_EQ(frames_with_protected, frames_truth_protected)
-      << "Protected behind the blockers in every frame once the tracker has confirmed them";
-  std::printf("[ report ] protected behind the blockers in %d of %d frames after the %d-scan track warm-up\n",
-              frames_with_protected, frames_truth_protected, birth_hits - 1);
+  EXPECT_EQ(key_frames_ok, key_frames);
 
   // ---- Ground segmentation precision / recall against the labelled truth (points matched by coordinates).
   uint64_t tp = 0, fp = 0, fn = 0;
