@@ -19,6 +19,7 @@
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/free_space.hpp"
+#include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/frame_stats.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -54,6 +55,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     diagnostics_->setHardwareID("free_space");
     diagnostics_->add("free space", stats_.get(), &ros_glue::FrameStats::diagnose);
+    addresses_.init(pnh);
     ground_sub_ = nh.subscribe("points_ground", 2, &FreeSpaceNodelet::onGround, this);
     obstacle_sub_ = nh.subscribe("points_nonground", 2, &FreeSpaceNodelet::onObstacles, this);
   }
@@ -93,10 +95,12 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
 
   // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
   void onGround(const sensor_msgs::PointCloud2::ConstPtr& c) {
+    addresses_.log("received", ground_sub_.getTopic(), c->header.stamp, c.get());
     ground_ = c;
     tryProcess();
   }
   void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& c) {
+    addresses_.log("received", obstacle_sub_.getTopic(), c->header.stamp, c.get());
     obstacles_ = c;
     tryProcess();
   }
@@ -162,6 +166,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     grid->info.origin.position.y = g.origin_y_m;
     grid->info.origin.orientation.w = 1.0;
     grid->data.assign(g.cells.begin(), g.cells.end());
+    addresses_.log("published", grid_pub_.getTopic(), grid->header.stamp, grid.get());
     grid_pub_.publish(nav_msgs::OccupancyGrid::ConstPtr(grid));
     free_pub_.publish(polygon(estimator_->freeSpacePolygon(), ground.header.stamp));
     fov_pub_.publish(polygon(estimator_->fieldOfView(), ground.header.stamp));
@@ -188,6 +193,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
   sensor_msgs::PointCloud2::ConstPtr ground_, obstacles_;
   ros::Time last_stamp_;
   std::unique_ptr<ros_glue::FrameStats> stats_;
+  ros_glue::AddressLog addresses_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;

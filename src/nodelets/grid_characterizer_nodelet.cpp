@@ -26,6 +26,7 @@
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
@@ -65,6 +66,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     aoi_sub_ = nh.subscribe("area_of_interest", 2, &GridCharacterizerNodelet::onAoi, this);
     fov_sub_ = nh.subscribe("field_of_view", 2, &GridCharacterizerNodelet::onFov, this);
     objects_sub_ = nh.subscribe("objects", 2, &GridCharacterizerNodelet::onObjects, this);
+    addresses_.init(pnh);
     grid_sub_ = nh.subscribe("occupancy_grid", 2, &GridCharacterizerNodelet::onGrid, this);
   }
 
@@ -127,6 +129,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
 
   void onGrid(const nav_msgs::OccupancyGrid::ConstPtr& grid) {
     const ros::WallTime start = ros::WallTime::now();
+    addresses_.log("received", grid_sub_.getTopic(), grid->header.stamp, grid.get());
     std::lock_guard<std::mutex> lock(mutex_);
     auto out = boost::make_shared<LaneGrid>();
     out->header.stamp = grid->header.stamp;
@@ -271,6 +274,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
 
   Params params_;
   std::unique_ptr<core::LaneGridCharacterizer> characterizer_;
+  ros_glue::AddressLog addresses_;
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   AreaOfInterest::ConstPtr aoi_msg_;

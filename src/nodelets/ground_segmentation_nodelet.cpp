@@ -17,6 +17,7 @@
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/ground_segmentation.hpp"
+#include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/frame_stats.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -54,6 +55,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     diagnostics_->setHardwareID("ground_segmentation");
     diagnostics_->add("ground segmentation", stats_.get(), &ros_glue::FrameStats::diagnose);
+    addresses_.init(pnh);
     sub_ = nh.subscribe("velodyne_points", 2, &GroundSegmentationNodelet::onCloud, this);
   }
 
@@ -86,6 +88,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     const ros::WallTime start = ros::WallTime::now();
     stats_->received();
+    addresses_.log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
     std::string why;
     const auto view = ros_glue::makeView(*cloud, &why);
     if (!view) {
@@ -127,6 +130,8 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     auto nonground = boost::make_shared<sensor_msgs::PointCloud2>();
     ros_glue::selectPoints(*cloud, labels_, static_cast<uint8_t>(core::GroundLabel::kGround), *ground);
     ros_glue::selectPoints(*cloud, labels_, static_cast<uint8_t>(core::GroundLabel::kNonGround), *nonground);
+    addresses_.log("published", ground_pub_.getTopic(), ground->header.stamp, ground.get());
+    addresses_.log("published", nonground_pub_.getTopic(), nonground->header.stamp, nonground.get());
     ground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(ground));
     nonground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(nonground));
     if (params_.publish_labelled && labelled_pub_.getNumSubscribers() > 0) {
@@ -143,6 +148,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
   std::vector<uint8_t> labels_;
   ros::Time last_stamp_;
   std::unique_ptr<ros_glue::FrameStats> stats_;
+  ros_glue::AddressLog addresses_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;

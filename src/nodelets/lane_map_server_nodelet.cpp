@@ -30,6 +30,7 @@
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
@@ -85,6 +86,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
 
     goal_sub_ = nh.subscribe("goal", 1, &LaneMapServerNodelet::onGoal, this);
     // In one manager the cloud arrives as a shared pointer: following the scans costs only the header read.
+    addresses_.init(pnh);
     if (!params_.sync_topic.empty()) {
       sync_sub_ = nh.subscribe(params_.sync_topic, 2, &LaneMapServerNodelet::onSync, this);
     }
@@ -228,6 +230,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
 
   void onSync(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     last_sync_ = ros::WallTime::now();
+    addresses_.log("received", sync_sub_.getTopic(), cloud->header.stamp, cloud.get());
     update(cloud->header.stamp, true);
   }
 
@@ -392,6 +395,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_;
   ros::Subscriber goal_sub_, sync_sub_;
   ros::WallTime last_sync_;
+  ros_glue::AddressLog addresses_;
   ros::Timer timer_;
 };
 

@@ -19,6 +19,7 @@
 #include "interaction_lane_grid/core/clustering.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/frame_stats.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
@@ -57,6 +58,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
     diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
     diagnostics_->setHardwareID("objects");
     diagnostics_->add("objects", stats_.get(), &ros_glue::FrameStats::diagnose);
+    addresses_.init(pnh);
     sub_ = nh.subscribe("points_nonground", 2, &ObjectsNodelet::onCloud, this);
   }
 
@@ -91,6 +93,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     const ros::WallTime start = ros::WallTime::now();
     stats_->received();
+    addresses_.log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
     std::string why;
     const auto view = ros_glue::makeView(*cloud, &why);
     if (!view) {
@@ -141,6 +144,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
   std::unique_ptr<core::Clusterer> clusterer_;
   std::unique_ptr<core::Tracker> tracker_;
   std::unique_ptr<ros_glue::FrameStats> stats_;
+  ros_glue::AddressLog addresses_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
