@@ -1,6 +1,7 @@
 # Grid characterizer (section IV; units in names or comments).
 input_tolerance: 0.25         # AOI / field of view / objects older than this vs the grid's stamp are missing [s]
 require_objects: false        # without objects: characterize anyway, status DEGRADED
+grid_timeout: 0.3             # no grid for this long: publish status NO_OUTPUT, missing occupancy_grid [s]; 0: off
 occupied_threshold: 65        # grid values >= this are occupied evidence
 free_threshold: 25            # grid values in [0, this] are free evidence
 occupied_min_grid_cells: 0.25 # Occupied when this many grid cells' worth of the cell is occupied ("any")

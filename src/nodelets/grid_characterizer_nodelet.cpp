@@ -41,6 +41,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     double input_tolerance_s = 0.25;  // inputs older than this relative to the grid's stamp are missing [s]
     bool require_objects = false;     // without objects the grid is still characterized (status DEGRADED)
     double marker_alpha = 0.8;
+    // Without grids for this long, a LaneGrid with status NO_OUTPUT says the grid is missing [s] (0: off).
+    double grid_timeout_s = 0.3;
     core::CharacterizerParams core;
   };
 
@@ -68,6 +70,9 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     objects_sub_ = nh.subscribe("objects", 2, &GridCharacterizerNodelet::onObjects, this);
     addresses_.init(pnh);
     grid_sub_ = nh.subscribe("occupancy_grid", 2, &GridCharacterizerNodelet::onGrid, this);
+    if (params_.grid_timeout_s > 0.0) {
+      watchdog_ = nh.createTimer(ros::Duration(0.5 * params_.grid_timeout_s), &GridCharacterizerNodelet::onWatchdog, this);
+    }
   }
 
   static Params loadParams(const ros::NodeHandle& pnh) {
@@ -76,6 +81,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     ros_glue::requireInRange(pnh, "input_tolerance", p.input_tolerance_s, 0.0, 10.0);
     p.require_objects = ros_glue::param(pnh, "require_objects", p.require_objects);
     p.marker_alpha = ros_glue::param(pnh, "marker_alpha", p.marker_alpha);
+    p.grid_timeout_s = ros_glue::param(pnh, "grid_timeout", p.grid_timeout_s);
+    ros_glue::requireInRange(pnh, "grid_timeout", p.grid_timeout_s, 0.0, 60.0);
     ros_glue::requireInRange(pnh, "marker_alpha", p.marker_alpha, 0.0, 1.0);
     core::CharacterizerParams& c = p.core;
     c.occupied_threshold = static_cast<int8_t>(ros_glue::param(pnh, "occupied_threshold", int{c.occupied_threshold}));
@@ -131,6 +138,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     const ros::WallTime start = ros::WallTime::now();
     addresses_.log("received", grid_sub_.getTopic(), grid->header.stamp, grid.get());
     std::lock_guard<std::mutex> lock(mutex_);
+    last_grid_wall_ = ros::Time::now();
     auto out = boost::make_shared<LaneGrid>();
     out->header.stamp = grid->header.stamp;
     out->header.frame_id = grid->header.frame_id;
@@ -207,6 +215,23 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     publish(out, start);
   }
 
+  // No grid for a while (no scans, no transform, the front end down): say so rather than stay silent.
+  void onWatchdog(const ros::TimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const ros::Time now = ros::Time::now();
+    if (now < last_grid_wall_) last_grid_wall_ = now;  // time jumped back (bag loop)
+    if (last_grid_wall_.isZero() || (now - last_grid_wall_).toSec() < params_.grid_timeout_s) return;
+    auto out = boost::make_shared<LaneGrid>();
+    out->header.stamp = now;
+    out->header.frame_id = aoi_msg_ ? aoi_msg_->header.frame_id : std::string();
+    out->status = LaneGrid::NO_OUTPUT;
+    out->missing = {"occupancy_grid"};
+    out->status_message = "missing: occupancy_grid (none for " + std::to_string((now - last_grid_wall_).toSec()) +
+                          " s on " + grid_sub_.getTopic() + ")";
+    NODELET_WARN_THROTTLE(2.0, "lane grid: %s", out->status_message.c_str());
+    publish(out, ros::WallTime::now());
+  }
+
   void publish(const boost::shared_ptr<LaneGrid>& out, const ros::WallTime& start) {
     last_status_ = out->status_message;
     last_ms_ = (ros::WallTime::now() - start).toSec() * 1e3;
@@ -281,6 +306,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   geometry_msgs::PolygonStamped::ConstPtr fov_msg_;
   TrackedObjectArray::ConstPtr objects_msg_;
   std::string last_status_ = "no grid yet";
+  ros::Time last_grid_wall_;  // (ROS) time the last grid arrived
+  ros::Timer watchdog_;
   double last_ms_ = 0.0;
   uint64_t published_ = 0, dropped_ = 0;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
