@@ -1,14 +1,23 @@
 #!/usr/bin/env bash
-# make bench: runs every Google Benchmark in bench/ (built by the catkin workspace) and prints the medians.
+# make bench: every Google Benchmark in bench/ (medians), then the end-to-end latency run on the T-intersection.
 # Figures go into docs/performance.md by hand, with this command and the machine they ran on.
-set -euo pipefail
+set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BIN="$ROOT/build/ws/devel/lib/interaction_lane_grid"
 REPS="${BENCH_REPETITIONS:-5}"
-echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load $(cut -d' ' -f1-3 /proc/loadavg)"
 shopt -s nullglob
 for b in "$BIN"/*_bench; do
+  [ "$(basename "$b")" = latency_bench ] && continue
   echo "== $(basename "$b")"
   "$b" --benchmark_repetitions="$REPS" --benchmark_report_aggregates_only=true ${BENCH_FILTER:+--benchmark_filter="$BENCH_FILTER"} 2>&1 \
-    | grep -E "_median|_p99|ERROR|SKIPPED|error" || true
+    | grep -E "_median|ERROR|SKIPPED|error" || true
 done
+export PATH="/usr/bin:$PATH" ROS_HOME="${ROS_HOME:-$ROOT/build/ros_home}"
+# shellcheck disable=SC1091
+source "$ROOT/build/ws/devel/setup.bash"
+mkdir -p "$ROOT/build/bench"
+"$BIN/simulate_scenario" - "$ROOT/scenarios/t_intersection.yaml" "$ROOT/build/bench/t_intersection.bag" --no-truth-grid
+PORT="${BENCH_MASTER_PORT:-11511}"
+ROS_MASTER_URI="http://localhost:$PORT" roslaunch -p "$PORT" interaction_lane_grid latency.launch \
+  bag:="$ROOT/build/bench/t_intersection.bag" 2>&1 | grep -A2 "^latency_bench" || true

@@ -1,0 +1,142 @@
+// latency_bench BAG [--frames N]: replays a simulate_scenario bag into a running stack as live data (stamps moved
+// to now), and reports the end-to-end latency from publishing each cloud to receiving its LaneGrid (p50, p99, max)
+// and the nodelet manager's CPU use over the run (from /proc). Run with launch/latency.launch.
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <ros/ros.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <tf2_msgs/TFMessage.h>
+#include <xmlrpcpp/XmlRpcClient.h>
+
+#include "interaction_lane_grid/LaneGrid.h"
+
+namespace ilg = interaction_lane_grid;
+
+namespace {
+
+// CPU seconds (user + system) of a process so far.
+double cpuSeconds(int pid) {
+  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
+  std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  const auto close = s.rfind(')');
+  if (close == std::string::npos) return -1.0;
+  std::istringstream rest(s.substr(close + 2));
+  std::string field;
+  double utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i == 14) utime = std::stod(field);
+    if (i == 15) stime = std::stod(field);
+  }
+  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// PID of a ROS node through its XML-RPC getPid.
+int nodePid(const std::string& node) {
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  args[1] = node;
+  if (!ros::master::execute("lookupNode", args, result, payload, true)) return -1;
+  std::string uri = payload;
+  const auto host_begin = uri.find("://") + 3;
+  const auto port_sep = uri.find(':', host_begin);
+  const std::string host = uri.substr(host_begin, port_sep - host_begin);
+  const int port = std::stoi(uri.substr(port_sep + 1));
+  XmlRpc::XmlRpcClient client(host.c_str(), port, "/");
+  XmlRpc::XmlRpcValue req, res;
+  req[0] = ros::this_node::getName();
+  if (!client.execute("getPid", req, res) || res.size() < 3) return -1;
+  return static_cast<int>(res[2]);
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t i = static_cast<std::size_t>(std::min<double>(v.size() - 1, p * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "latency_bench");
+  ros::NodeHandle nh, pnh("~");
+  std::string bag_path = pnh.param<std::string>("bag", "");
+  if (argc > 1 && argv[1][0] != '_') bag_path = argv[1];
+  const std::string manager = pnh.param<std::string>("manager", "/ilg_manager");
+  if (bag_path.empty()) {
+    std::fprintf(stderr, "usage: latency_bench BAG (or ~bag)\n");
+    return 2;
+  }
+  ros::Publisher cloud_pub = nh.advertise<sensor_msgs::PointCloud2>("velodyne_points", 2);
+  ros::Publisher tf_pub = nh.advertise<tf2_msgs::TFMessage>("/tf", 100);
+  ros::Publisher static_pub = nh.advertise<tf2_msgs::TFMessage>("/tf_static", 1, true);
+  std::mutex m;
+  std::map<uint64_t, ros::WallTime> sent;
+  std::vector<double> latency_ms;
+  auto sub = nh.subscribe<ilg::LaneGrid>("lane_grid", 20, [&](const ilg::LaneGrid::ConstPtr& g) {
+    const ros::WallTime now = ros::WallTime::now();
+    std::lock_guard<std::mutex> l(m);
+    auto it = sent.find(g->header.stamp.toNSec());
+    if (it != sent.end() && g->status != ilg::LaneGrid::NO_OUTPUT) latency_ms.push_back((now - it->second).toSec() * 1e3);
+  });
+  ros::AsyncSpinner spinner(1);
+  spinner.start();
+
+  rosbag::Bag bag(bag_path);
+  rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{"/velodyne_points", "/tf", "/tf_static"}));
+  ros::WallDuration(2.0).sleep();  // connections
+  const int pid = nodePid(manager);
+  const ros::Time bag_start = view.getBeginTime();
+  const ros::Time t0 = ros::Time::now() + ros::Duration(0.5);
+  const ros::WallTime w0 = ros::WallTime::now() + ros::WallDuration(0.5);
+  const double cpu0 = pid > 0 ? cpuSeconds(pid) : -1.0;
+  int clouds = 0;
+  for (const rosbag::MessageInstance& msg : view) {
+    const ros::Duration rel = msg.getTime() - bag_start;
+    const ros::WallTime due = w0 + ros::WallDuration(rel.toSec());
+    const ros::WallTime now = ros::WallTime::now();
+    if (due > now) (due - now).sleep();
+    if (!ros::ok()) break;
+    if (auto c = msg.instantiate<sensor_msgs::PointCloud2>()) {
+      auto out = boost::make_shared<sensor_msgs::PointCloud2>(*c);
+      out->header.stamp = t0 + (c->header.stamp - bag_start);
+      {
+        std::lock_guard<std::mutex> l(m);
+        sent[out->header.stamp.toNSec()] = ros::WallTime::now();
+      }
+      cloud_pub.publish(out);
+      ++clouds;
+    } else if (auto tf = msg.instantiate<tf2_msgs::TFMessage>()) {
+      for (auto& t : tf->transforms) t.header.stamp = t0 + (t.header.stamp - bag_start);
+      (msg.getTopic() == "/tf_static" ? static_pub : tf_pub).publish(*tf);
+    }
+  }
+  ros::WallDuration(1.0).sleep();
+  const double wall = (ros::WallTime::now() - w0).toSec();
+  const double cpu = pid > 0 ? cpuSeconds(pid) - cpu0 : -1.0;
+  spinner.stop();
+  std::lock_guard<std::mutex> l(m);
+  double mean = 0.0;
+  for (double x : latency_ms) mean += x / std::max<std::size_t>(1, latency_ms.size());
+  std::printf("latency_bench %s: %d clouds at 10 Hz, %zu lane grids\n", bag_path.c_str(), clouds, latency_ms.size());
+  std::printf("  cloud published -> LaneGrid received [ms]: p50 %.2f  p99 %.2f  max %.2f  mean %.2f\n",
+              percentile(latency_ms, 0.5), percentile(latency_ms, 0.99),
+              latency_ms.empty() ? 0.0 : *std::max_element(latency_ms.begin(), latency_ms.end()), mean);
+  if (cpu >= 0.0) {
+    std::printf("  nodelet manager %s (pid %d) CPU: %.1f %% of one core over %.1f s\n", manager.c_str(), pid,
+                100.0 * cpu / wall, wall);
+  } else {
+    std::printf("  nodelet manager %s not found: no CPU figure\n", manager.c_str());
+  }
+  return latency_ms.empty() ? 1 : 0;
+}
