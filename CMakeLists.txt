@@ -89,7 +89,7 @@ if(CATKIN_ENABLE_TESTING)
     # *_ros_test.cpp: unit tests of the ROS glue and tools (no roscore either), with the ROS libraries.
     if(test_name MATCHES "_ros_test$")
       target_link_libraries(${test_name} interaction_lane_grid_ros ${catkin_LIBRARIES})
-      add_dependencies(${test_name} ${PROJECT_NAME}_generate_messages_cpp simulate_scenario)
+      add_dependencies(${test_name} ${PROJECT_NAME}_generate_messages_cpp simulate_scenario offline_lane_grid)
     endif()
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"
