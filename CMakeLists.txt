@@ -65,13 +65,26 @@ foreach(tool_src ${ILG_TOOL_SOURCES})
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
+# RViz display plugin (listed in rviz_plugins.xml). Qt's moc runs for this target only.
+find_package(rviz REQUIRED)
+find_package(Qt5 REQUIRED COMPONENTS Widgets)
+file(GLOB ILG_RVIZ_SOURCES CONFIGURE_DEPENDS src/rviz/*.cpp src/rviz/*.h)
+add_library(interaction_lane_grid_rviz ${ILG_RVIZ_SOURCES})
+set_target_properties(interaction_lane_grid_rviz PROPERTIES AUTOMOC ON)
+target_include_directories(interaction_lane_grid_rviz SYSTEM PRIVATE ${rviz_INCLUDE_DIRS})
+target_link_libraries(interaction_lane_grid_rviz ${rviz_LIBRARIES} Qt5::Widgets ${catkin_LIBRARIES})
+# Ogre's and Qt's headers are not -Wpedantic clean.
+target_compile_options(interaction_lane_grid_rviz PRIVATE -Wno-pedantic -Wno-unused-parameter)
+add_dependencies(interaction_lane_grid_rviz ${PROJECT_NAME}_generate_messages_cpp)
+
 install(TARGETS interaction_lane_grid_core interaction_lane_grid_ros interaction_lane_grid_nodelets
+        interaction_lane_grid_rviz
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY launch config rviz scenarios DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml rviz_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------- tests
 # The shared data folder sits beside the repository (resolve the workspace's links to it first).
@@ -90,6 +103,11 @@ if(CATKIN_ENABLE_TESTING)
     if(test_name MATCHES "_ros_test$")
       target_link_libraries(${test_name} interaction_lane_grid_ros ${catkin_LIBRARIES})
       add_dependencies(${test_name} ${PROJECT_NAME}_generate_messages_cpp simulate_scenario offline_lane_grid)
+    endif()
+    if(test_name STREQUAL "plugins_ros_test")
+      target_include_directories(${test_name} SYSTEM PRIVATE ${rviz_INCLUDE_DIRS})
+      target_link_libraries(${test_name} ${rviz_LIBRARIES} Qt5::Widgets)
+      add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz)
     endif()
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"

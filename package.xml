@@ -33,6 +33,7 @@
   <depend>geographiclib</depend>
   <depend>pugixml</depend>
   <depend>yaml-cpp</depend>
+  <depend>rviz</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
@@ -44,5 +45,6 @@
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+    <rviz plugin="${prefix}/rviz_plugins.xml"/>
   </export>
 </package>

@@ -10,6 +10,34 @@
 #include <gtest/gtest.h>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_loader.hpp>
+#include <rviz/display.h>
+
+namespace {
+std::vector<std::string> declaredClasses(const std::string& file) {
+  std::ifstream in(std::string(ILG_SOURCE_DIR) + "/" + file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string xml = ss.str();
+  std::vector<std::string> declared;
+  const std::regex name_re(R"re(<class\s+name="([^"]+)")re");
+  for (auto it = std::sregex_iterator(xml.begin(), xml.end(), name_re); it != std::sregex_iterator(); ++it) {
+    declared.push_back((*it)[1]);
+  }
+  return declared;
+}
+}  // namespace
+
+// RViz displays need a running RViz to be constructed; here: exported and their library loads.
+TEST(Plugins, EveryDeclaredRvizDisplayIsExported) {
+  const std::vector<std::string> declared = declaredClasses("rviz_plugins.xml");
+  ASSERT_GE(declared.size(), 1u);
+  pluginlib::ClassLoader<rviz::Display> loader("rviz", "rviz::Display");
+  for (const std::string& c : declared) {
+    ASSERT_TRUE(loader.isClassAvailable(c)) << c << " is not exported through package.xml";
+    EXPECT_NO_THROW(loader.loadLibraryForClass(c)) << c;
+    EXPECT_TRUE(loader.isClassLoaded(c)) << c;
+  }
+}
 
 TEST(Plugins, EveryDeclaredNodeletLoads) {
   std::ifstream in(std::string(ILG_SOURCE_DIR) + "/nodelet_plugins.xml");

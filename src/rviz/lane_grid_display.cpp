@@ -1,0 +1,73 @@
+#include "lane_grid_display.h"
+
+#include <OgreSceneManager.h>
+#include <OgreSceneNode.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <rviz/frame_manager.h>
+#include <rviz/properties/bool_property.h>
+#include <rviz/properties/float_property.h>
+
+namespace interaction_lane_grid {
+namespace rviz_plugin {
+
+LaneGridDisplay::LaneGridDisplay() {
+  alpha_ = new rviz::FloatProperty("Alpha", 0.8f, "Opacity of the cells.", this, SLOT(updateStyle()));
+  alpha_->setMin(0.0f);
+  alpha_->setMax(1.0f);
+  static const char* names[6] = {"Free", "Occupied", "Protected", "Safety", "Hidden", "Unknown"};
+  for (int s = 0; s < 6; ++s) {
+    show_[s] = new rviz::BoolProperty(QString("Show ") + names[s], true,
+                                      QString("Draw cells in state ") + names[s] + ".", this, SLOT(updateStyle()));
+  }
+  outlines_ = new rviz::BoolProperty("Lane outlines", true,
+                                     "Cell borders coloured by interaction type (keeping blue, changing cyan, "
+                                     "merging red, crossing orange; secondary order paler).",
+                                     this, SLOT(updateStyle()));
+  summaries_ = new rviz::BoolProperty("Lane summaries", true,
+                                      "Visible distance and worst-case arrival at the interaction point.", this,
+                                      SLOT(updateStyle()));
+}
+
+LaneGridDisplay::~LaneGridDisplay() = default;
+
+void LaneGridDisplay::onInitialize() { MFDClass::onInitialize(); }
+
+void LaneGridDisplay::reset() {
+  MFDClass::reset();
+  visual_.reset();
+  last_.reset();
+}
+
+void LaneGridDisplay::updateStyle() {
+  if (last_) processMessage(last_);
+}
+
+void LaneGridDisplay::processMessage(const interaction_lane_grid::LaneGrid::ConstPtr& msg) {
+  Ogre::Quaternion orientation;
+  Ogre::Vector3 position;
+  if (!context_->getFrameManager()->getTransform(msg->header.frame_id, msg->header.stamp, position, orientation)) {
+    setStatus(rviz::StatusProperty::Error, "Transform",
+              QString("no transform from '") + msg->header.frame_id.c_str() + "' to the fixed frame");
+    return;
+  }
+  setStatus(rviz::StatusProperty::Ok, "Transform", "ok");
+  std::size_t cells = 0;
+  for (const auto& l : msg->lanes) cells += l.cells.size();
+  setStatus(msg->status == LaneGrid::OK ? rviz::StatusProperty::Ok : rviz::StatusProperty::Warn, "Lane grid",
+            QString::fromStdString(msg->status_message) + QString(" (%1 lanes, %2 cells)").arg(msg->lanes.size()).arg(cells));
+  if (!visual_) visual_ = std::make_unique<LaneGridVisual>(context_->getSceneManager(), scene_node_);
+  LaneGridStyle style;
+  style.alpha = alpha_->getFloat();
+  for (int s = 0; s < 6; ++s) style.show[static_cast<std::size_t>(s)] = show_[s]->getBool();
+  style.outlines = outlines_->getBool();
+  style.summaries = summaries_->getBool();
+  visual_->setMessage(*msg, style);
+  visual_->setFramePosition(position);
+  visual_->setFrameOrientation(orientation);
+  last_ = msg;
+}
+
+}  // namespace rviz_plugin
+}  // namespace interaction_lane_grid
+
+PLUGINLIB_EXPORT_CLASS(interaction_lane_grid::rviz_plugin::LaneGridDisplay, rviz::Display)

@@ -1,0 +1,48 @@
+#pragma once
+
+// RViz display of LaneGrid messages (the grid_map way: this class holds the properties and the subscription, a
+// LaneGridVisual the Ogre objects of the latest message; RViz calls processMessage on the GUI thread).
+
+#include <memory>
+
+#ifndef Q_MOC_RUN
+#include <rviz/message_filter_display.h>
+
+#include "interaction_lane_grid/LaneGrid.h"
+#include "lane_grid_visual.h"
+#endif
+
+namespace rviz {
+class BoolProperty;
+class FloatProperty;
+}  // namespace rviz
+
+namespace interaction_lane_grid {
+namespace rviz_plugin {
+
+class LaneGridDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid::LaneGrid> {
+  Q_OBJECT
+ public:
+  LaneGridDisplay();
+  ~LaneGridDisplay() override;
+
+ protected:
+  void onInitialize() override;
+  void reset() override;
+
+ private Q_SLOTS:
+  void updateStyle();
+
+ private:
+  void processMessage(const interaction_lane_grid::LaneGrid::ConstPtr& msg) override;
+
+  std::unique_ptr<LaneGridVisual> visual_;
+  interaction_lane_grid::LaneGrid::ConstPtr last_;
+  rviz::FloatProperty* alpha_;
+  rviz::BoolProperty* show_[6];
+  rviz::BoolProperty* outlines_;
+  rviz::BoolProperty* summaries_;
+};
+
+}  // namespace rviz_plugin
+}  // namespace interaction_lane_grid

@@ -1,0 +1,142 @@
+#include "lane_grid_visual.h"
+
+#include <cstdio>
+
+#include <OgreManualObject.h>
+#include <OgreMaterialManager.h>
+#include <OgreSceneManager.h>
+#include <OgreSceneNode.h>
+#include <OgreTechnique.h>
+#include <rviz/ogre_helpers/movable_text.h>
+
+namespace interaction_lane_grid {
+namespace rviz_plugin {
+
+namespace {
+// One unlit, vertex-coloured, alpha-blended material shared by every visual.
+const std::string& material() {
+  static const std::string name = "interaction_lane_grid/LaneGridCells";
+  if (!Ogre::MaterialManager::getSingleton().resourceExists(name)) {
+    Ogre::MaterialPtr m = Ogre::MaterialManager::getSingleton().create(
+        name, Ogre::ResourceGroupManager::DEFAULT_RESOURCE_GROUP_NAME);
+    m->setReceiveShadows(false);
+    m->getTechnique(0)->setLightingEnabled(false);
+    m->getTechnique(0)->setCullingMode(Ogre::CULL_NONE);
+    m->getTechnique(0)->setSceneBlending(Ogre::SBT_TRANSPARENT_ALPHA);
+    m->getTechnique(0)->setDepthWriteEnabled(false);
+    m->getTechnique(0)->getPass(0)->setVertexColourTracking(Ogre::TVC_DIFFUSE);
+  }
+  return name;
+}
+
+Ogre::ColourValue interactionColour(uint8_t type) {
+  switch (type) {
+    case AoiLane::KEEPING: return Ogre::ColourValue(0.1f, 0.35f, 1.0f, 1.0f);
+    case AoiLane::CHANGING: return Ogre::ColourValue(0.0f, 0.85f, 0.9f, 1.0f);
+    case AoiLane::MERGING: return Ogre::ColourValue(0.95f, 0.1f, 0.1f, 1.0f);
+    case AoiLane::CROSSING: return Ogre::ColourValue(1.0f, 0.55f, 0.0f, 1.0f);
+  }
+  return Ogre::ColourValue(1.0f, 1.0f, 1.0f, 1.0f);
+}
+}  // namespace
+
+Ogre::ColourValue LaneGridVisual::stateColour(uint8_t state, float alpha) {
+  switch (state) {
+    case LaneGridCell::FREE: return Ogre::ColourValue(0.30f, 0.80f, 0.35f, alpha);
+    case LaneGridCell::OCCUPIED: return Ogre::ColourValue(0.55f, 0.35f, 0.15f, alpha);
+    case LaneGridCell::PROTECTED: return Ogre::ColourValue(0.60f, 0.30f, 0.85f, alpha);
+    case LaneGridCell::SAFETY: return Ogre::ColourValue(1.00f, 0.65f, 0.10f, alpha);
+    case LaneGridCell::HIDDEN: return Ogre::ColourValue(0.90f, 0.15f, 0.15f, alpha);
+  }
+  return Ogre::ColourValue(0.05f, 0.05f, 0.05f, alpha);
+}
+
+LaneGridVisual::LaneGridVisual(Ogre::SceneManager* scene_manager, Ogre::SceneNode* parent)
+    : scene_manager_(scene_manager), node_(parent->createChildSceneNode()) {
+  cells_ = scene_manager_->createManualObject();
+  cells_->setDynamic(true);
+  outlines_ = scene_manager_->createManualObject();
+  outlines_->setDynamic(true);
+  node_->attachObject(cells_);
+  node_->attachObject(outlines_);
+}
+
+LaneGridVisual::~LaneGridVisual() {
+  for (Ogre::SceneNode* n : text_nodes_) scene_manager_->destroySceneNode(n);
+  texts_.clear();
+  scene_manager_->destroyManualObject(cells_);
+  scene_manager_->destroyManualObject(outlines_);
+  scene_manager_->destroySceneNode(node_);
+}
+
+void LaneGridVisual::setMessage(const LaneGrid& msg, const LaneGridStyle& style) {
+  cells_->clear();
+  outlines_->clear();
+  for (Ogre::SceneNode* n : text_nodes_) scene_manager_->destroySceneNode(n);
+  text_nodes_.clear();
+  texts_.clear();
+  // Cells: fan triangulation (cells are slices of a lane: convex or nearly so), lifted a little off the ground.
+  cells_->begin(material(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
+  for (const auto& lane : msg.lanes) {
+    for (const auto& c : lane.cells) {
+      if (c.state > 5 || !style.show[c.state] || c.polygon.size() < 3) continue;
+      const Ogre::ColourValue col = stateColour(c.state, style.alpha);
+      for (std::size_t k = 1; k + 1 < c.polygon.size(); ++k) {
+        for (const auto* p : {&c.polygon[0], &c.polygon[k], &c.polygon[k + 1]}) {
+          cells_->position(p->x, p->y, 0.05f);
+          cells_->colour(col);
+        }
+      }
+    }
+  }
+  cells_->end();
+  // Lane outlines coloured by interaction type (the cells' outer borders), paler for secondary order.
+  if (style.outlines) {
+    outlines_->begin(material(), Ogre::RenderOperation::OT_LINE_LIST);
+    for (const auto& lane : msg.lanes) {
+      Ogre::ColourValue col = interactionColour(lane.type);
+      if (lane.order >= 2) col = Ogre::ColourValue(0.5f * (col.r + 1), 0.5f * (col.g + 1), 0.5f * (col.b + 1), 1.0f);
+      for (const auto& c : lane.cells) {
+        const std::size_t n = c.polygon.size();
+        for (std::size_t k = 0; k < n; ++k) {
+          outlines_->position(c.polygon[k].x, c.polygon[k].y, 0.08f);
+          outlines_->colour(col);
+          outlines_->position(c.polygon[(k + 1) % n].x, c.polygon[(k + 1) % n].y, 0.08f);
+          outlines_->colour(col);
+        }
+      }
+    }
+    outlines_->end();
+  }
+  // The planner's per-lane summary at the interaction point (the lane's first cell in walk order).
+  if (style.summaries) {
+    for (const auto& lane : msg.lanes) {
+      if (lane.order != 1 || (lane.type != AoiLane::MERGING && lane.type != AoiLane::CROSSING) || lane.cells.empty() ||
+          lane.cells.front().polygon.empty()) {
+        continue;
+      }
+      char buf[160];
+      if (lane.worst_case_arrival >= 0.0) {
+        std::snprintf(buf, sizeof(buf), "%lld: visible %.0f m, hidden car in %.1f s", static_cast<long long>(lane.lane),
+                      lane.visible_distance, lane.worst_case_arrival);
+      } else {
+        std::snprintf(buf, sizeof(buf), "%lld: visible %.0f m, all seen", static_cast<long long>(lane.lane),
+                      lane.visible_distance);
+      }
+      auto text = std::make_unique<rviz::MovableText>(buf, "Liberation Sans", 1.0f);
+      text->setTextAlignment(rviz::MovableText::H_CENTER, rviz::MovableText::V_CENTER);
+      Ogre::SceneNode* tn = node_->createChildSceneNode();
+      const auto& p = lane.cells.front().polygon.front();
+      tn->setPosition(p.x, p.y, 2.0f);
+      tn->attachObject(text.get());
+      text_nodes_.push_back(tn);
+      texts_.push_back(std::move(text));
+    }
+  }
+}
+
+void LaneGridVisual::setFramePosition(const Ogre::Vector3& position) { node_->setPosition(position); }
+void LaneGridVisual::setFrameOrientation(const Ogre::Quaternion& orientation) { node_->setOrientation(orientation); }
+
+}  // namespace rviz_plugin
+}  // namespace interaction_lane_grid
