@@ -5,4 +5,9 @@
       the per-lane summaries.</description>
     <message_type>interaction_lane_grid/LaneGrid</message_type>
   </class>
+  <class name="interaction_lane_grid/AreaOfInterest" type="interaction_lane_grid::rviz_plugin::AoiDisplay"
+         base_class_type="rviz::Display">
+    <description>Lanes of the area of interest by interaction type and order, optional cell borders.</description>
+    <message_type>interaction_lane_grid/AreaOfInterest</message_type>
+  </class>
 </library>

@@ -7,6 +7,7 @@
   <arg name="map" default="builtin:t_intersection"/>
   <arg name="goal_lanelet" default="1013"/>
   <arg name="rviz" default="true"/>
+  <arg name="four_panel" default="true" doc="the paper's four-panel view (else one RViz window)"/>
   <arg name="report" default="" doc="file for the text report (also printed)"/>
   <arg name="rate" default="1.0" doc="playback rate"/>
 
@@ -20,5 +21,8 @@
   <node pkg="interaction_lane_grid" type="lane_grid_report" name="report" output="screen">
     <param name="output" value="$(arg report)"/>
   </node>
-  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find interaction_lane_grid)/rviz/demo.rviz"/>
+  <group if="$(arg rviz)">
+    <include if="$(arg four_panel)" file="$(find interaction_lane_grid)/launch/four_panel.launch"/>
+    <node unless="$(arg four_panel)" pkg="rviz" type="rviz" name="rviz" args="-d $(find interaction_lane_grid)/rviz/demo.rviz"/>
+  </group>
 </launch>

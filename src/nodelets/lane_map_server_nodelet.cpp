@@ -21,6 +21,7 @@
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
+#include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include "interaction_lane_grid/AreaOfInterest.h"
@@ -73,6 +74,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     nav_path_pub_ = nh.advertise<nav_msgs::Path>("intended_path_centerline", 1, true);
     aoi_pub_ = nh.advertise<AreaOfInterest>("area_of_interest", 5);
     aoi_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("area_of_interest_markers", 1);
+    ego_marker_pub_ = nh.advertise<visualization_msgs::Marker>("ego_marker", 1);
 
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
@@ -284,6 +286,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ego_xy_ = ego;
     ego_yaw_ = yaw;
     ego_stamp_ = t;
+    publishEgo(out.header.stamp);
     if (!goal_lane_) {
       out.status = IntendedPath::NO_GOAL;
       out.status_message = "no goal: set ~goal_lanelet or publish a goal pose";
@@ -350,6 +353,29 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
   }
 
+  // The ego drawn in blue (the paper's figures), a ZOE-sized box on base_link.
+  void publishEgo(const ros::Time& stamp) {
+    if (ego_marker_pub_.getNumSubscribers() == 0) return;
+    auto m = boost::make_shared<visualization_msgs::Marker>();
+    m->header.frame_id = params_.base_frame;
+    m->header.stamp = stamp;
+    m->ns = "ego";
+    m->type = visualization_msgs::Marker::CUBE;
+    m->action = visualization_msgs::Marker::ADD;
+    m->pose.position.x = 1.3;  // base_link is the rear axle; the ZOE is 4.1 m long
+    m->pose.position.z = 0.8;
+    m->pose.orientation.w = 1.0;
+    m->scale.x = 4.1;
+    m->scale.y = 1.8;
+    m->scale.z = 1.6;
+    m->color.r = 0.1f;
+    m->color.g = 0.3f;
+    m->color.b = 1.0f;
+    m->color.a = 1.0f;
+    m->frame_locked = true;
+    ego_marker_pub_.publish(m);
+  }
+
   void publishCenterline(const std_msgs::Header& header) {
     auto path = boost::make_shared<nav_msgs::Path>();
     ros_glue::routeToPath(*map_, *route_, header, *path);
@@ -392,7 +418,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
-  ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_;
+  ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_, ego_marker_pub_;
   ros::Subscriber goal_sub_, sync_sub_;
   ros::WallTime last_sync_;
   ros_glue::AddressLog addresses_;

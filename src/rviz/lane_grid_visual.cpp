@@ -12,9 +12,7 @@
 namespace interaction_lane_grid {
 namespace rviz_plugin {
 
-namespace {
-// One unlit, vertex-coloured, alpha-blended material shared by every visual.
-const std::string& material() {
+const std::string& LaneGridVisual::materialName() {
   static const std::string name = "interaction_lane_grid/LaneGridCells";
   if (!Ogre::MaterialManager::getSingleton().resourceExists(name)) {
     Ogre::MaterialPtr m = Ogre::MaterialManager::getSingleton().create(
@@ -29,7 +27,7 @@ const std::string& material() {
   return name;
 }
 
-Ogre::ColourValue interactionColour(uint8_t type) {
+Ogre::ColourValue LaneGridVisual::interactionColour(uint8_t type) {
   switch (type) {
     case AoiLane::KEEPING: return Ogre::ColourValue(0.1f, 0.35f, 1.0f, 1.0f);
     case AoiLane::CHANGING: return Ogre::ColourValue(0.0f, 0.85f, 0.9f, 1.0f);
@@ -38,7 +36,6 @@ Ogre::ColourValue interactionColour(uint8_t type) {
   }
   return Ogre::ColourValue(1.0f, 1.0f, 1.0f, 1.0f);
 }
-}  // namespace
 
 Ogre::ColourValue LaneGridVisual::stateColour(uint8_t state, float alpha) {
   switch (state) {
@@ -76,7 +73,7 @@ void LaneGridVisual::setMessage(const LaneGrid& msg, const LaneGridStyle& style)
   text_nodes_.clear();
   texts_.clear();
   // Cells: fan triangulation (cells are slices of a lane: convex or nearly so), lifted a little off the ground.
-  cells_->begin(material(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
+  cells_->begin(materialName(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
   for (const auto& lane : msg.lanes) {
     for (const auto& c : lane.cells) {
       if (c.state > 5 || !style.show[c.state] || c.polygon.size() < 3) continue;
@@ -92,7 +89,7 @@ void LaneGridVisual::setMessage(const LaneGrid& msg, const LaneGridStyle& style)
   cells_->end();
   // Lane outlines coloured by interaction type (the cells' outer borders), paler for secondary order.
   if (style.outlines) {
-    outlines_->begin(material(), Ogre::RenderOperation::OT_LINE_LIST);
+    outlines_->begin(materialName(), Ogre::RenderOperation::OT_LINE_LIST);
     for (const auto& lane : msg.lanes) {
       Ogre::ColourValue col = interactionColour(lane.type);
       if (lane.order >= 2) col = Ogre::ColourValue(0.5f * (col.r + 1), 0.5f * (col.g + 1), 0.5f * (col.b + 1), 1.0f);

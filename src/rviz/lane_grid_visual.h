@@ -5,6 +5,7 @@
 
 #include <array>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <OgreColourValue.h>
@@ -46,6 +47,10 @@ class LaneGridVisual {
 
   /// The paper's palette (Free green, Occupied brown, Protected purple, Safety orange, Hidden red, Unknown black).
   static Ogre::ColourValue stateColour(uint8_t state, float alpha);
+  /// Keeping blue, changing cyan, merging red, crossing orange.
+  static Ogre::ColourValue interactionColour(uint8_t type);
+  /// The unlit, vertex-coloured, alpha-blended material the plugin's visuals share.
+  static const std::string& materialName();
 
  private:
   Ogre::SceneManager* scene_manager_;

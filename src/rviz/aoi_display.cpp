@@ -1,0 +1,52 @@
+#include "aoi_display.h"
+
+#include <pluginlib/class_list_macros.hpp>
+#include <rviz/frame_manager.h>
+#include <rviz/properties/bool_property.h>
+#include <rviz/properties/float_property.h>
+
+namespace interaction_lane_grid {
+namespace rviz_plugin {
+
+AoiDisplay::AoiDisplay() {
+  alpha_ = new rviz::FloatProperty("Alpha", 0.75f, "Opacity of the lanes.", this, SLOT(updateStyle()));
+  alpha_->setMin(0.0f);
+  alpha_->setMax(1.0f);
+  borders_ = new rviz::BoolProperty("Cell borders", false, "Draw the 1 m cells' borders.", this, SLOT(updateStyle()));
+}
+
+AoiDisplay::~AoiDisplay() = default;
+
+void AoiDisplay::reset() {
+  MFDClass::reset();
+  visual_.reset();
+  last_.reset();
+}
+
+void AoiDisplay::updateStyle() {
+  if (last_) processMessage(last_);
+}
+
+void AoiDisplay::processMessage(const interaction_lane_grid::AreaOfInterest::ConstPtr& msg) {
+  Ogre::Quaternion orientation;
+  Ogre::Vector3 position;
+  if (!context_->getFrameManager()->getTransform(msg->header.frame_id, msg->header.stamp, position, orientation)) {
+    setStatus(rviz::StatusProperty::Error, "Transform",
+              QString("no transform from '") + msg->header.frame_id.c_str() + "' to the fixed frame");
+    return;
+  }
+  setStatus(rviz::StatusProperty::Ok, "Transform", "ok");
+  setStatus(msg->status == AreaOfInterest::OK ? rviz::StatusProperty::Ok : rviz::StatusProperty::Warn,
+            "Area of interest",
+            QString::fromStdString(msg->status_message) + QString(" (%1 lanes)").arg(msg->lanes.size()));
+  if (!visual_) visual_ = std::make_unique<AoiVisual>(context_->getSceneManager(), scene_node_);
+  visual_->setMessage(*msg, alpha_->getFloat(), borders_->getBool());
+  visual_->setFramePosition(position);
+  visual_->setFrameOrientation(orientation);
+  last_ = msg;
+}
+
+}  // namespace rviz_plugin
+}  // namespace interaction_lane_grid
+
+PLUGINLIB_EXPORT_CLASS(interaction_lane_grid::rviz_plugin::AoiDisplay, rviz::Display)

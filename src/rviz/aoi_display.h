@@ -1,0 +1,45 @@
+#pragma once
+
+// RViz display of AreaOfInterest messages: lanes coloured by interaction type and order (keeping blue, merging red,
+// crossing orange, changing cyan; secondary paler), optional cell borders.
+
+#include <memory>
+
+#ifndef Q_MOC_RUN
+#include <rviz/message_filter_display.h>
+
+#include "aoi_visual.h"
+#include "interaction_lane_grid/AreaOfInterest.h"
+#endif
+
+namespace rviz {
+class BoolProperty;
+class FloatProperty;
+}  // namespace rviz
+
+namespace interaction_lane_grid {
+namespace rviz_plugin {
+
+class AoiDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid::AreaOfInterest> {
+  Q_OBJECT
+ public:
+  AoiDisplay();
+  ~AoiDisplay() override;
+
+ protected:
+  void reset() override;
+
+ private Q_SLOTS:
+  void updateStyle();
+
+ private:
+  void processMessage(const interaction_lane_grid::AreaOfInterest::ConstPtr& msg) override;
+
+  std::unique_ptr<AoiVisual> visual_;
+  interaction_lane_grid::AreaOfInterest::ConstPtr last_;
+  rviz::FloatProperty* alpha_;
+  rviz::BoolProperty* borders_;
+};
+
+}  // namespace rviz_plugin
+}  // namespace interaction_lane_grid
