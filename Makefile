@@ -1,7 +1,7 @@
 # interaction_lane_grid: the two commands that work on a fresh Debian bookworm machine.
 #   make demo   install what is needed, build, run the main job on the embedded default scenario
 #   make test   install, build, run every gtest and rostest; ends with "N passed, N failed"
-.PHONY: all deps build test demo bench clean format
+.PHONY: all deps build test demo bench snapshot clean format
 
 all: build
 
@@ -19,6 +19,13 @@ demo: build
 
 bench: build
 	@scripts/bench.sh
+
+# Pictures of the four-panel view under Xvfb, one per case-study scenario, into docs/snapshots/.
+snapshot: build
+	@scripts/snapshot.sh t_intersection builtin:t_intersection 1013
+	@scripts/snapshot.sh overtaking_stopped builtin:overtaking 2015
+	@scripts/snapshot.sh overtaking_moving builtin:overtaking 2015
+	@scripts/snapshot.sh roundabout builtin:roundabout 3032
 
 format:
 	@find include src test bench -name '*.hpp' -o -name '*.cpp' -o -name '*.h' | xargs clang-format -i

@@ -186,9 +186,11 @@ visualization_msgs::MarkerArray aoiMarkers(const core::LaneMap& map, const core:
       }
     }
   }
-  arr.markers.push_back(fill);
-  arr.markers.push_back(borders);
-  arr.markers.push_back(points);
+  // RViz rejects list markers without points: an empty one deletes what an earlier message drew instead.
+  for (visualization_msgs::Marker* m : {&fill, &borders, &points}) {
+    if (m->points.empty()) m->action = visualization_msgs::Marker::DELETE;
+    arr.markers.push_back(*m);
+  }
   return arr;
 }
 
