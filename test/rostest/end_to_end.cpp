@@ -104,8 +104,8 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
     ASSERT_TRUE(state_of.count(k.substr(0, colon))) << k;
     keys.emplace_back(state_of.at(k.substr(0, colon)), std::stoll(k.substr(colon + 1)));
   }
-  // A track is reported after birth_hits scans: before that no detector output can protect anything; a moving
-  // track's speed needs a few more scans to settle (~warm_up_frames).
+  // A track is reported after birth_hits processed scans: before that no detector output can protect anything
+  // (~warm_up_frames overrides).
   int birth_hits = 3;
   nh.param("/objects/birth_hits", birth_hits, birth_hits);
   int warm_up = birth_hits - 1;
@@ -121,8 +121,9 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
   };
   for (const auto& [stamp, truth] : col.truth_grids) {
     auto it = col.grids.find(stamp);
-    const bool warming = index++ < warm_up;
     if (it == col.grids.end()) continue;
+    // The warm-up counts scans the stack processed (the first may arrive before its transforms and be dropped).
+    const bool warming = index++ < warm_up;
     ++frames;
     total.add(ilg::ros_glue::compare(*it->second, *truth));
     if (warming || keys.empty()) continue;
