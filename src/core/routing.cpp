@@ -114,5 +114,14 @@ std::optional<std::size_t> locateOnRoute(const LaneMap& map, const Route& route,
   return std::nullopt;
 }
 
+bool advanceRoute(const LaneMap& map, Route& route, const Point2& ego, double yaw, double max_heading_error) {
+  const auto idx = locateOnRoute(map, route, ego, yaw, max_heading_error);
+  if (!idx) return false;
+  route.steps.erase(route.steps.begin(), route.steps.begin() + static_cast<std::ptrdiff_t>(*idx));
+  route.steps.front().via = Transition::Start;
+  route.start_s = map.lane(route.steps.front().lane).centerline.project(ego).s;
+  return true;
+}
+
 }  // namespace core
 }  // namespace interaction_lane_grid

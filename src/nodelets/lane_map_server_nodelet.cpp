@@ -294,15 +294,9 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
     const double max_err = params_.max_heading_error_deg * M_PI / 180.0;
     // Keep following the current route while the ego is on it; re-plan only when it leaves it.
-    if (route_) {
-      if (auto idx = core::locateOnRoute(*map_, *route_, ego, yaw, max_err)) {
-        route_->steps.erase(route_->steps.begin(), route_->steps.begin() + static_cast<std::ptrdiff_t>(*idx));
-        route_->steps.front().via = core::Transition::Start;
-        route_->start_s = map_->lane(route_->steps.front().lane).centerline.project(ego).s;
-      } else {
-        NODELET_INFO_THROTTLE(2.0, "ego left the route; re-planning");
-        route_.reset();
-      }
+    if (route_ && !core::advanceRoute(*map_, *route_, ego, yaw, max_err)) {
+      NODELET_INFO_THROTTLE(2.0, "ego left the route; re-planning");
+      route_.reset();
     }
     if (!route_) {
       const auto m = map_->matchPose(ego, yaw, max_err);

@@ -112,15 +112,7 @@ int main(int argc, char** argv) {
       // Intended path and AOI at the scan's ego pose, as the lane-map server does with ~sync_topic.
       const core::Point2 ego(base_in_map.translation().x(), base_in_map.translation().y());
       const double yaw = std::atan2(base_in_map.rotation()(1, 0), base_in_map.rotation()(0, 0));
-      if (route) {
-        if (auto idx = core::locateOnRoute(map, *route, ego, yaw)) {
-          route->steps.erase(route->steps.begin(), route->steps.begin() + static_cast<std::ptrdiff_t>(*idx));
-          route->steps.front().via = core::Transition::Start;
-          route->start_s = map.lane(route->steps.front().lane).centerline.project(ego).s;
-        } else {
-          route.reset();
-        }
-      }
+      if (route && !core::advanceRoute(map, *route, ego, yaw)) route.reset();
       if (!route) {
         if (const auto mp = map.matchPose(ego, yaw)) route = core::planRoute(map, mp->lane, goal, {}, mp->s);
       }

@@ -424,6 +424,13 @@ TEST(Routing, ShortestRouteWithLaneChangesAndFailures) {
   ASSERT_TRUE(single.has_value());
   EXPECT_EQ(single->steps.size(), 1u);
   EXPECT_EQ(core::locateOnRoute(m, *r, {60, 0}, 0.0).value_or(99), 2u);
+  core::Route followed = *r;
+  ASSERT_TRUE(core::advanceRoute(m, followed, {60, 0}, 0.0));
+  EXPECT_EQ(followed.laneIds(), (std::vector<LaneId>{3}));
+  EXPECT_EQ(followed.steps.front().via, core::Transition::Start);
+  EXPECT_NEAR(followed.start_s, 10.0, 0.05);
+  EXPECT_FALSE(core::advanceRoute(m, followed, {25, 20}, M_PI / 2)) << "off the route";
+  EXPECT_EQ(followed.laneIds(), (std::vector<LaneId>{3})) << "left unchanged";
   EXPECT_FALSE(core::locateOnRoute(m, *r, {25, 20}, M_PI / 2).has_value());
 }
 

@@ -44,6 +44,10 @@ struct RouteFailure {
 std::optional<Route> planRoute(const LaneMap& map, LaneId from, LaneId to, const RoutingOptions& options = {},
                                double start_s = 0.0, RouteFailure* failure = nullptr);
 
+/// Follows the ego along its route: drops the steps it has passed and updates start_s. Returns false (route left
+/// unchanged) when the ego is on none of the route's lanes, i.e. it left the route and a new one must be planned.
+bool advanceRoute(const LaneMap& map, Route& route, const Point2& ego, double yaw, double max_heading_error = M_PI / 3);
+
 /// Does p lie on the route's lanes (within their polygons)? Returns the step index, or nullopt.
 std::optional<std::size_t> locateOnRoute(const LaneMap& map, const Route& route, const Point2& p, double yaw,
                                          double max_heading_error = M_PI / 3);
