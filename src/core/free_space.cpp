@@ -368,6 +368,26 @@ double FreeSpaceEstimator::binAzimuth(std::size_t bin) const {
   return -kPi + (static_cast<double>(bin) + 0.5) * bin_step_;
 }
 
+// A scan comes column by column: the previous point's bin, tested against its two edges, saves the atan.
+struct FreeSpaceEstimator::BinCache {
+  explicit BinCache(const FreeSpaceEstimator& e) : est(e), last(e.bins_) {}
+  std::size_t binOf(float dx, float dy) {
+    const bool same = static_cast<double>(dy) * cos_lo - static_cast<double>(dx) * sin_lo >= 0.0 &&
+                      static_cast<double>(dy) * cos_hi - static_cast<double>(dx) * sin_hi < 0.0;
+    if (same) return last;
+    last = est.binOf(fastAtan2(dy, dx));
+    const std::size_t hi = last + 1 == est.bins_ ? 0 : last + 1;
+    cos_lo = est.edge_cos_[last];
+    sin_lo = est.edge_sin_[last];
+    cos_hi = est.edge_cos_[hi];
+    sin_hi = est.edge_sin_[hi];
+    return last;
+  }
+  const FreeSpaceEstimator& est;
+  std::size_t last;
+  double cos_lo = 0.0, sin_lo = 0.0, cos_hi = 0.0, sin_hi = 0.0;  // edges of `last` (none yet: all zero fails)
+};
+
 std::size_t FreeSpaceEstimator::binOf(double azimuth_rad) const {
   const auto b = static_cast<long>((azimuth_rad + kPi) * inv_bin_step_);
   if (b < 0) return 0;
@@ -455,8 +475,7 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
   std::uint16_t* slice_count = slice_count_.data();
   std::uint64_t* slice_bits = slice_bits_.data();
   std::size_t ignored = 0, used = 0, near_count = 0;
-  std::size_t last_bin = bins_;
-  double cos_lo = 0.0, sin_lo = 0.0, cos_hi = 0.0, sin_hi = 0.0;  // edges of last_bin (none yet: all zero fails)
+  BinCache bin_cache(*this);
   double near_sum = 0.0;
   for (std::size_t i = 0; i < ground.count; ++i) {
     float dx = 0.0f, dy = 0.0f, pz = 0.0f;
@@ -469,18 +488,7 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
       ++ignored;
       continue;
     }
-    // A scan comes column by column: the previous point's bin, tested against its two edges, saves the atan.
-    const bool same_bin = static_cast<double>(dy) * cos_lo - static_cast<double>(dx) * sin_lo >= 0.0 &&
-                          static_cast<double>(dy) * cos_hi - static_cast<double>(dx) * sin_hi < 0.0;
-    const std::size_t b = same_bin ? last_bin : binOf(fastAtan2(dy, dx));
-    if (b != last_bin) {
-      last_bin = b;
-      const std::size_t hi_edge = b + 1 == bins_ ? 0 : b + 1;
-      cos_lo = edge_cos_[b];
-      sin_lo = edge_sin_[b];
-      cos_hi = edge_cos_[hi_edge];
-      sin_hi = edge_sin_[hi_edge];
-    }
+    const std::size_t b = bin_cache.binOf(dx, dy);
     if (blind[b] != 0) {
       ++ignored;
       continue;
@@ -539,8 +547,7 @@ void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eig
   const std::uint8_t* blind = blind_.data();
   float* obstacle_range = obstacle_range_.data();
   std::size_t ignored = 0, below = 0, above = 0, in_band = 0;
-  std::size_t last_bin = bins_;
-  double cos_lo = 0.0, sin_lo = 0.0, cos_hi = 0.0, sin_hi = 0.0;  // edges of last_bin (none yet: all zero fails)
+  BinCache bin_cache(*this);
   std::size_t cached_bin = bins_;
   std::uint32_t cached_slice = kNoKey;
   float cached_ground = 0.0f;
@@ -555,18 +562,7 @@ void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eig
       ++ignored;
       continue;
     }
-    // A scan comes column by column: the previous point's bin, tested against its two edges, saves the atan.
-    const bool same_bin = static_cast<double>(dy) * cos_lo - static_cast<double>(dx) * sin_lo >= 0.0 &&
-                          static_cast<double>(dy) * cos_hi - static_cast<double>(dx) * sin_hi < 0.0;
-    const std::size_t b = same_bin ? last_bin : binOf(fastAtan2(dy, dx));
-    if (b != last_bin) {
-      last_bin = b;
-      const std::size_t hi_edge = b + 1 == bins_ ? 0 : b + 1;
-      cos_lo = edge_cos_[b];
-      sin_lo = edge_sin_[b];
-      cos_hi = edge_cos_[hi_edge];
-      sin_hi = edge_sin_[hi_edge];
-    }
+    const std::size_t b = bin_cache.binOf(dx, dy);
     if (blind[b] != 0) {
       ++ignored;
       continue;

@@ -229,6 +229,7 @@ class FreeSpaceEstimator {
   };
 
   std::size_t binOf(double azimuth_rad) const;
+  struct BinCache;  // bin of consecutive points without an atan per point (free_space.cpp)
   float localGround(std::size_t bin, float range_m, double x_m, double y_m) const;
   void prepareFrame(const Eigen::Isometry3d& sensor_in_map);
   void binGround(const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map);
