@@ -23,6 +23,7 @@
 #include "interaction_lane_grid/ros/frame_stats.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
+#include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
 
@@ -137,16 +138,14 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       estimator_->reset();
     }
     last_stamp_ = ground.header.stamp;
-    Eigen::Isometry3d sensor_in_map;
-    try {
-      sensor_in_map = tf2::transformToEigen(tf_buffer_->lookupTransform(
-          params_.fixed_frame, ground.header.frame_id, ground.header.stamp, ros::Duration(params_.tf_timeout_s)));
-    } catch (const tf2::TransformException& e) {
-      NODELET_ERROR_THROTTLE(2.0, "scan dropped: no transform %s -> %s: %s", ground.header.frame_id.c_str(),
-                             params_.fixed_frame.c_str(), e.what());
+    const auto T = ros_glue::lookupIsometry(*tf_buffer_, params_.fixed_frame, ground.header.frame_id,
+                                            ground.header.stamp, params_.tf_timeout_s, &why);
+    if (!T) {
+      NODELET_ERROR_THROTTLE(2.0, "scan dropped: %s", why.c_str());
       stats_->dropped("no transform");
       return;
     }
+    const Eigen::Isometry3d& sensor_in_map = *T;
     try {
       estimator_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()));
     } catch (const core::Error& e) {

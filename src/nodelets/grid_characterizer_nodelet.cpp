@@ -32,6 +32,7 @@
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
+#include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
 
@@ -251,17 +252,16 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   }
 
   bool lookup(const std::string& target, const std_msgs::Header& h, Eigen::Isometry3d* T) {
-    if (h.frame_id == target || h.frame_id.empty()) {
-      *T = Eigen::Isometry3d::Identity();
-      return true;
-    }
-    try {
-      *T = tf2::transformToEigen(tf_buffer_->lookupTransform(target, h.frame_id, h.stamp, ros::Duration(0.05)));
-      return true;
-    } catch (const tf2::TransformException& e) {
-      NODELET_WARN_THROTTLE(2.0, "no transform %s -> %s: %s", h.frame_id.c_str(), target.c_str(), e.what());
+    // No frame: take it as the target frame (detectors that leave it empty).
+    std::string why;
+    const auto found = ros_glue::lookupIsometry(*tf_buffer_, target, h.frame_id.empty() ? target : h.frame_id,
+                                                h.stamp, 0.05, &why);
+    if (!found) {
+      NODELET_WARN_THROTTLE(2.0, "%s", why.c_str());
       return false;
     }
+    *T = *found;
+    return true;
   }
 
   bool toFrame(const geometry_msgs::PolygonStamped& poly, const std::string& frame, core::Ring2& out) {

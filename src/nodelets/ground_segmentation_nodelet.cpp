@@ -21,6 +21,7 @@
 #include "interaction_lane_grid/ros/frame_stats.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
+#include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
 
@@ -103,15 +104,14 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     last_stamp_ = cloud->header.stamp;
     Eigen::Isometry3d sensor_to_base = params_.core.sensorToBase();
     if (params_.use_tf) {
-      try {
-        sensor_to_base = tf2::transformToEigen(tf_buffer_->lookupTransform(
-            params_.base_frame, cloud->header.frame_id, cloud->header.stamp, ros::Duration(params_.tf_timeout_s)));
-      } catch (const tf2::TransformException& e) {
-        NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: no transform %s -> %s: %s", sub_.getTopic().c_str(),
-                               cloud->header.frame_id.c_str(), params_.base_frame.c_str(), e.what());
+      const auto T = ros_glue::lookupIsometry(*tf_buffer_, params_.base_frame, cloud->header.frame_id,
+                                              cloud->header.stamp, params_.tf_timeout_s, &why);
+      if (!T) {
+        NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
         stats_->dropped("no transform");
         return;
       }
+      sensor_to_base = *T;
     }
     try {
       segmenter_->segment(*view, sensor_to_base, labels_);

@@ -24,6 +24,7 @@
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
+#include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
 
@@ -101,17 +102,20 @@ class ObjectsNodelet : public nodelet::Nodelet {
       stats_->dropped("bad field layout: " + why);
       return;
     }
-    core::SweepPose pose;
-    try {
-      pose.sensor_in_base = tf2::transformToEigen(tf_buffer_->lookupTransform(
-          params_.base_frame, cloud->header.frame_id, cloud->header.stamp, ros::Duration(params_.tf_timeout_s)));
-      pose.sensor_in_fixed = tf2::transformToEigen(tf_buffer_->lookupTransform(
-          params_.fixed_frame, cloud->header.frame_id, cloud->header.stamp, ros::Duration(params_.tf_timeout_s)));
-    } catch (const tf2::TransformException& e) {
-      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), e.what());
+    const auto& h = cloud->header;
+    const auto in_base = ros_glue::lookupIsometry(*tf_buffer_, params_.base_frame, h.frame_id, h.stamp,
+                                                  params_.tf_timeout_s, &why);
+    const auto in_fixed = in_base ? ros_glue::lookupIsometry(*tf_buffer_, params_.fixed_frame, h.frame_id, h.stamp,
+                                                             params_.tf_timeout_s, &why)
+                                  : std::nullopt;
+    if (!in_fixed) {
+      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
       stats_->dropped("no transform");
       return;
     }
+    core::SweepPose pose;
+    pose.sensor_in_base = *in_base;
+    pose.sensor_in_fixed = *in_fixed;
     try {
       const core::ClusteringResult& r = clusterer_->cluster(*view, pose);
       const core::TrackerReport rep = tracker_->update(static_cast<int64_t>(cloud->header.stamp.toNSec()), r.objects);
