@@ -112,8 +112,8 @@ core::LaneMap fromMsg(const LaneMap& msg, double centerline_step) {
     core::LaneRelations r;
     r.successors = m.successors;
     r.predecessors = m.predecessors;
-    if (m.left_neighbour != 0) r.left = core::Neighbour{m.left_neighbour, m.lane_change_left};
-    if (m.right_neighbour != 0) r.right = core::Neighbour{m.right_neighbour, m.lane_change_right};
+    if (m.left_neighbour != 0) r.left = core::Neighbour{m.left_neighbour, m.lane_change_left != 0};
+    if (m.right_neighbour != 0) r.right = core::Neighbour{m.right_neighbour, m.lane_change_right != 0};
     for (const auto& c : m.conflicts) {
       r.conflicts.push_back({c.other, static_cast<core::ConflictType>(c.type), c.area, c.s_begin, c.s_end,
                              c.other_s_begin, c.other_s_end});
