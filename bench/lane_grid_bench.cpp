@@ -3,6 +3,7 @@
 #include <cmath>
 #include <vector>
 
+#include <Eigen/Geometry>
 #include <benchmark/benchmark.h>
 
 #include "interaction_lane_grid/core/area_of_interest.hpp"
@@ -101,24 +102,50 @@ void run(benchmark::State& state, Scene& sc) {
   state.counters["objects"] = static_cast<double>(sc.objects.size());
 }
 
-// The figure: 2,000 cells. Three lanes over 200 m around the ego in 0.3 m cells (all inside the grid).
+// The map turned by `angle` [rad] about the origin (the grid stays axis-aligned): lanes at an angle to the grid cost
+// more than axis-aligned ones, since their cell edges cross more grid rows and columns.
+core::LaneMap rotatedMap(const core::LaneMap& m, double angle) {
+  const Eigen::Rotation2Dd rot(angle);
+  auto turn = [&](const core::Polyline& line) {
+    std::vector<core::Point2> pts;
+    for (const auto& p : line.points()) pts.push_back(rot * p);
+    return core::Polyline(std::move(pts));
+  };
+  std::vector<core::Lane> lanes;
+  std::vector<core::LaneRelations> relations;
+  for (const core::Lane& l : m.lanes()) {
+    core::LaneBound left = l.left, right = l.right;
+    left.line = turn(l.left.line);
+    right.line = turn(l.right.line);
+    core::Lane t = core::makeLane(l.id, left, right);
+    t.lanelet_id = l.lanelet_id;
+    t.speed_limit_mps = l.speed_limit_mps;
+    lanes.push_back(std::move(t));
+    relations.push_back(m.relations(l.id));
+  }
+  return core::LaneMap(std::move(lanes), std::move(relations), m.report());
+}
+
+// The figure: 2,000 cells. Three lanes over 200 m around the ego in 0.3 m cells (all inside the grid), the
+// road along the grid's x axis (argument 0) or at 30 degrees to it (argument 30).
 void BM_Characterize2000Cells20Objects(benchmark::State& state) {
   namespace o = core::case_study::overtaking;
+  const double angle = static_cast<double>(state.range(0)) * M_PI / 180.0;
   Scene sc;
-  sc.map = core::loadMapSource("builtin:overtaking");
-  const core::Point2 ego(150.0, 0.0);
-  const auto m = sc.map.matchPose(ego, 0.0);
+  sc.map = rotatedMap(core::loadMapSource("builtin:overtaking"), angle);
+  const core::Point2 ego = Eigen::Rotation2Dd(angle) * core::Point2(150.0, 0.0);
+  const auto m = sc.map.matchPose(ego, angle);
   const core::Route route = *core::planRoute(sc.map, m->lane, o::kMiddleLane[4], {}, m->s);
   core::AoiParams p;
   p.horizon = 100.0;
   p.behind = 95.0;
   p.lane_change_rear = 95.0;
   p.cell_length = 0.3;
-  sc.aoi = core::computeAreaOfInterest(sc.map, route, ego, 0.0, 10.0, p);
+  sc.aoi = core::computeAreaOfInterest(sc.map, route, ego, angle, 10.0, p);
   fillScene(sc, ego);
   run(state, sc);
 }
-BENCHMARK(BM_Characterize2000Cells20Objects)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Characterize2000Cells20Objects)->Arg(0)->Arg(30)->Unit(benchmark::kMillisecond);
 
 // The paper's T-intersection with the default AOI (100 m horizon, 1 m cells).
 void BM_CharacterizeTIntersectionDefaults(benchmark::State& state) {

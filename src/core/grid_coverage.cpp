@@ -1,18 +1,149 @@
 #include "interaction_lane_grid/core/grid_coverage.hpp"
 
+#include <string>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include "interaction_lane_grid/core/errors.hpp"
+
 namespace interaction_lane_grid {
 namespace core {
 
 double gridCoverage(const GridView& grid, const Ring2& polygon, std::vector<CellCoverage>& out,
                     CoverageScratch& scratch) {
   out.clear();
-  return forEachCellCoverage(grid, polygon, scratch,
-                             [&out](int col, int row, double area) { out.push_back(CellCoverage{col, row, area}); });
+  return forEachCellCoverage(grid, polygon, scratch, [&out](int col, int row, double area) {
+    out.push_back(CellCoverage{col, row, area});
+  });
 }
 
 double gridCoverage(const GridView& grid, const Ring2& polygon, std::vector<CellCoverage>& out) {
   CoverageScratch scratch;
   return gridCoverage(grid, polygon, out, scratch);
+}
+
+void ClassAreaIntegrator::begin(const GridView& grid) {
+  grid_ = grid;
+  const std::size_t h = static_cast<std::size_t>(std::max(grid.height, 0));
+  if (lo_.size() != h) {
+    lo_.assign(h, 1);
+    hi_.assign(h, 0);
+    row_base_.assign(h, 0);
+  } else {
+    for (int r = row_min_; r <= row_max_; ++r) {
+      lo_[static_cast<std::size_t>(r)] = 1;
+      hi_[static_cast<std::size_t>(r)] = 0;
+    }
+  }
+  row_min_ = grid.height;
+  row_max_ = -1;
+  points_.clear();
+  starts_.assign(1, 0);
+  boxes_.clear();
+  built_ = false;
+  prev_index_ = -1;
+}
+
+int ClassAreaIntegrator::add(const Ring2& polygon) {
+  const GridView& g = grid_;
+  if (polygon.size() < 3 || !(g.resolution > 0.0) || g.data == nullptr) return -1;
+  const double inv = 1.0 / g.resolution;
+  double vmin = 1e300, vmax = -1e300, umin = 1e300, umax = -1e300;
+  const std::size_t first = points_.size();
+  bool finite = true;
+  for (const Point2& p : polygon) {
+    finite = finite && p.allFinite();  // min/max below would skip a NaN
+    points_.push_back((p - g.origin) * inv);
+    vmin = std::min(vmin, points_.back().y());
+    vmax = std::max(vmax, points_.back().y());
+    umin = std::min(umin, points_.back().x());
+    umax = std::max(umax, points_.back().x());
+  }
+  if (!finite || !(vmin >= 0.0 && umin >= 0.0 && vmax < g.height && umax < g.width)) {
+    points_.resize(first);
+    return -1;
+  }
+  const GridBox b{detail::floorInt(vmin), detail::floorInt(vmax), detail::floorInt(umin), detail::floorInt(umax)};
+  for (int r = b.r0; r <= b.r1; ++r) {
+    int& lo = lo_[static_cast<std::size_t>(r)];
+    int& hi = hi_[static_cast<std::size_t>(r)];
+    if (lo > hi) {
+      lo = b.c0;
+      hi = b.c1;
+    } else {
+      lo = std::min(lo, b.c0);
+      hi = std::max(hi, b.c1);
+    }
+  }
+  row_min_ = std::min(row_min_, b.r0);
+  row_max_ = std::max(row_max_, b.r1);
+  starts_.push_back(points_.size());
+  boxes_.push_back(b);
+  built_ = false;
+  return static_cast<int>(boxes_.size()) - 1;
+}
+
+double ClassAreaIntegrator::areas(int index, Areas& out) {
+  if (index < 0 || static_cast<std::size_t>(index) >= boxes_.size() || !built_) {
+    throw InvalidArgument("ClassAreaIntegrator::areas: polygon " + std::to_string(index) +
+                          (built_ ? " is not in this batch" : ": build() has not run since the last add()"));
+  }
+  const GridBox& b = boxes_[static_cast<std::size_t>(index)];
+  const Point2* poly = points_.data() + starts_[static_cast<std::size_t>(index)];
+  const std::size_t n = starts_[static_cast<std::size_t>(index) + 1] - starts_[static_cast<std::size_t>(index)];
+  const Counts* counts = counts_.data();
+  const std::ptrdiff_t* row_base = row_base_.data();
+  if (prev_index_ < 0 || index != prev_index_ + 1) prev_edges_.clear();
+  double sum[4] = {0.0, 0.0, 0.0, 0.0};
+  edges_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    EdgeSums e{poly[i], poly[(i + 1) % n], {0.0, 0.0, 0.0, 0.0}};
+    // Neighbouring cells share their cut: an edge the previous polygon had the other way round contributes the
+    // opposite (the sums are linear in the edge and the counts are the batch's).
+    const EdgeSums* shared = nullptr;
+    for (const EdgeSums& o : prev_edges_) {
+      if (o.q == e.p && o.p == e.q) {
+        shared = &o;
+        break;
+      }
+    }
+    if (shared != nullptr) {
+      for (int c = 0; c < 4; ++c) e.s[c] = -shared->s[c];
+    } else {
+#if defined(__SSE2__)
+      // Two lanes at a time by hand: the compiler keeps this loop scalar, and it is the innermost one.
+      __m128d s01 = _mm_setzero_pd(), s23 = _mm_setzero_pd();
+      detail::walkEdge(e.p, e.q, b.r0, b.r1, 0.0, grid_.width, [&](int r, int k, double dy, double xm) {
+        // The piece adds a = dy * f at column k and dy - a from k + 1 on: weigh by the prefix counts there.
+        const double a = dy * (static_cast<double>(k + 1) - xm);
+        const __m128d va = _mm_set1_pd(a), vr = _mm_set1_pd(dy - a);
+        const double* p = counts[row_base[r] + k].n;  // p[4..7]: column k + 1
+        s01 = _mm_add_pd(s01, _mm_add_pd(_mm_mul_pd(va, _mm_loadu_pd(p)), _mm_mul_pd(vr, _mm_loadu_pd(p + 4))));
+        s23 = _mm_add_pd(s23, _mm_add_pd(_mm_mul_pd(va, _mm_loadu_pd(p + 2)), _mm_mul_pd(vr, _mm_loadu_pd(p + 6))));
+      });
+      _mm_storeu_pd(e.s, s01);
+      _mm_storeu_pd(e.s + 2, s23);
+#else
+      detail::walkEdge(e.p, e.q, b.r0, b.r1, 0.0, grid_.width, [&](int r, int k, double dy, double xm) {
+        const double a = dy * (static_cast<double>(k + 1) - xm), rest = dy - a;
+        const Counts* p = counts + (row_base[r] + k);
+        for (int c = 0; c < 4; ++c) e.s[c] += a * p[0].n[c] + rest * p[1].n[c];
+      });
+#endif
+    }
+    for (int c = 0; c < 4; ++c) sum[c] += e.s[c];
+    edges_.push_back(e);
+  }
+  prev_edges_.swap(edges_);
+  prev_index_ = index;
+  // Rows sum to zero, so sum(coverage * class) = -sum(contribution * cells left of it); counter-clockwise rings
+  // accumulate negative coverage, and the all-cells lane gives the orientation.
+  const double cell_area = grid_.resolution * grid_.resolution;
+  const double sign = sum[3] > 0.0 ? 1.0 : -1.0;
+  for (int c = 0; c < kClasses; ++c) out[static_cast<std::size_t>(c)] = std::max(0.0, sign * sum[c]) * cell_area;
+  return std::abs(sum[3]) * cell_area;
 }
 
 }  // namespace core

@@ -14,12 +14,18 @@ namespace core {
 
 const char* toString(CellState s) {
   switch (s) {
-    case CellState::Free: return "free";
-    case CellState::Occupied: return "occupied";
-    case CellState::Protected: return "protected";
-    case CellState::Safety: return "safety";
-    case CellState::Hidden: return "hidden";
-    case CellState::Unknown: return "unknown";
+    case CellState::Free:
+      return "free";
+    case CellState::Occupied:
+      return "occupied";
+    case CellState::Protected:
+      return "protected";
+    case CellState::Safety:
+      return "safety";
+    case CellState::Hidden:
+      return "hidden";
+    case CellState::Unknown:
+      return "unknown";
   }
   return "unknown";
 }
@@ -28,7 +34,8 @@ void CharacterizerParams::validate() const {
   auto bad = [](const std::string& field, double v, const std::string& rule) {
     throw InvalidArgument("characterizer parameter " + field + " = " + std::to_string(v) + " " + rule);
   };
-  if (occupied_threshold < 1 || occupied_threshold > 100) bad("occupied_threshold", occupied_threshold, "must be in [1, 100]");
+  if (occupied_threshold < 1 || occupied_threshold > 100)
+    bad("occupied_threshold", occupied_threshold, "must be in [1, 100]");
   if (free_threshold < 0 || free_threshold >= occupied_threshold) {
     bad("free_threshold", free_threshold, "must be in [0, occupied_threshold)");
   }
@@ -60,8 +67,9 @@ LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) 
   // Grid value -> 0 free, 1 occupied, 2 unknown: one table lookup per grid cell instead of a chain of branches.
   for (int b = 0; b < 256; ++b) {
     const int v = static_cast<int8_t>(static_cast<uint8_t>(b));
-    value_class_[static_cast<std::size_t>(b)] =
-        v >= params_.occupied_threshold ? 1 : (v >= 0 && v <= params_.free_threshold) ? 0 : 2;
+    value_class_[static_cast<std::size_t>(b)] = v >= params_.occupied_threshold           ? 1
+                                                : (v >= 0 && v <= params_.free_threshold) ? 0
+                                                                                          : 2;
   }
 }
 
@@ -107,13 +115,34 @@ class FovRows {
       }
     }
     for (int r = 0; r < h; ++r) {
-      std::sort(xs_.begin() + start_[static_cast<std::size_t>(r)], xs_.begin() + start_[static_cast<std::size_t>(r) + 1]);
+      std::sort(xs_.begin() + start_[static_cast<std::size_t>(r)],
+                xs_.begin() + start_[static_cast<std::size_t>(r) + 1]);
     }
   }
   bool inside(int col, int row) {
     if (fov_.size() < 3) return false;  // no field of view: nothing unknown is in view
     if (row < 0 || row >= g_.height) return pointInRing(fov_, cellCentre(col, row));
     return inRow(row, g_.origin.x() + (col + 0.5) * g_.resolution);
+  }
+  /// Columns [lo, hi] of a grid row: every class `from` whose cell centre is out of view becomes `to`. One merge
+  /// along the row's sorted crossings instead of a search per cell.
+  void markOutOfView(int row, int lo, int hi, uint8_t* cls, uint8_t from, uint8_t to) const {
+    if (fov_.size() < 3 || row < 0 || row >= g_.height) {
+      for (int c = lo; c <= hi; ++c) {
+        if (cls[c - lo] == from && !(fov_.size() >= 3 && pointInRing(fov_, cellCentre(c, row)))) cls[c - lo] = to;
+      }
+      return;
+    }
+    int i = start_[static_cast<std::size_t>(row)];
+    const int e = start_[static_cast<std::size_t>(row) + 1];
+    const double* xs = xs_.data();  // locals: byte stores may alias members
+    const double x0 = g_.origin.x() + 0.5 * g_.resolution, res = g_.resolution;
+    for (int c = lo; c <= hi; ++c) {
+      if (cls[c - lo] != from) continue;
+      const double x = x0 + c * res;
+      while (i + 1 < e && x >= xs[i + 1]) i += 2;  // spans ending left of x
+      if (!(i + 1 < e && x >= xs[i])) cls[c - lo] = to;
+    }
   }
   bool inside(const Point2& p) {
     if (fov_.size() < 3 || !box_.contains(p)) return false;
@@ -189,50 +218,75 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     const Lane* lane = map.find(al.lane);
     gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params_.default_speed_limit;
     gl.cells.resize(al.cells.size());
-    for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
-      const AoiCell& ac = al.cells[ci];
-      GridCell& c = gl.cells[ci];
-      c.index = ac.index;
-      c.s_begin = ac.s_begin;
-      c.s_end = ac.s_end;
-      c.distance = ac.distance;
-      double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
-      double area = 0.0;
+    // The lane's cells in stretches of kBatchCells: neighbours share rows and columns, so one set of per-row class
+    // counts serves the stretch and each cell costs only its edges. Cells reaching outside the grid take the
+    // per-grid-cell path.
+    for (std::size_t b0 = 0; b0 < al.cells.size(); b0 += kBatchCells) {
+      const std::size_t b1 = std::min(al.cells.size(), b0 + kBatchCells);
       if (have_grid) {
-        // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
-        double unknown_a = 0.0;
-        area = forEachCellCoverage(grid, ac.polygon, scratch_, [&](int col, int row, double a) {
-          const uint8_t k = value_class_[static_cast<uint8_t>(grid.at(col, row))];
-          free_a += k == 0 ? a : 0.0;
-          occ_a += k == 1 ? a : 0.0;
-          if (k == 2) {
-            unknown_a += a;
-            if (fov_rows.inside(col, row)) hid_a += a;
-          }
+        integrator_.begin(grid);
+        for (std::size_t ci = b0; ci < b1; ++ci) in_batch_[ci - b0] = integrator_.add(al.cells[ci].polygon);
+        // Classes free 0, occupied 1, hidden 2 (unknown in view) and 3 (unknown out of view, not counted).
+        integrator_.build([&](int row, int lo, int hi, uint8_t* cls) {
+          const int8_t* values = grid.data + static_cast<std::size_t>(row) * static_cast<std::size_t>(grid.width);
+          const uint8_t* table = value_class_.data();  // local: byte stores may alias the member
+          for (int c = lo; c <= hi; ++c) cls[c - lo] = table[static_cast<uint8_t>(values[c])];
+          fov_rows.markOutOfView(row, lo, hi, cls, 2, 3);
         });
-        unk_a = unknown_a - hid_a;
-        covered = free_a + occ_a + unknown_a;
-      } else {
-        area = std::abs(signedArea(ac.polygon));
       }
-      // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
-      const double rest = area - covered;
-      if (rest > 1e-6 * area) (fov_rows.inside(ac.center) ? hid_a : unk_a) += rest;
-      const double inv = area > 0.0 ? 1.0 / area : 0.0;
-      c.free = free_a * inv;
-      c.occupied = occ_a * inv;
-      c.hidden = hid_a * inv;
-      c.unknown = unk_a * inv;
-      if (occ_a >= occupied_min && occ_a > 0.0) {
-        c.base_state = CellState::Occupied;
-      } else if (c.free >= params_.free_fraction) {
-        c.base_state = CellState::Free;
-      } else if (hid_a >= unk_a) {
-        c.base_state = CellState::Hidden;
-      } else {
-        c.base_state = CellState::Unknown;
+      for (std::size_t ci = b0; ci < b1; ++ci) {
+        const AoiCell& ac = al.cells[ci];
+        GridCell& c = gl.cells[ci];
+        c.index = ac.index;
+        c.s_begin = ac.s_begin;
+        c.s_end = ac.s_end;
+        c.distance = ac.distance;
+        double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
+        double area = 0.0;
+        if (have_grid && in_batch_[ci - b0] >= 0) {
+          ClassAreaIntegrator::Areas a;
+          area = integrator_.areas(in_batch_[ci - b0], a);
+          free_a = a[0];
+          occ_a = a[1];
+          hid_a = std::min(a[2], std::max(0.0, area - free_a - occ_a));
+          unk_a = std::max(0.0, area - free_a - occ_a - hid_a);
+          covered = area;
+        } else if (have_grid) {
+          // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
+          double unknown_a = 0.0;
+          area = forEachCellCoverage(grid, ac.polygon, scratch_, [&](int col, int row, double a) {
+            const uint8_t k = value_class_[static_cast<uint8_t>(grid.at(col, row))];
+            free_a += k == 0 ? a : 0.0;
+            occ_a += k == 1 ? a : 0.0;
+            if (k == 2) {
+              unknown_a += a;
+              if (fov_rows.inside(col, row)) hid_a += a;
+            }
+          });
+          unk_a = unknown_a - hid_a;
+          covered = free_a + occ_a + unknown_a;
+        } else {
+          area = std::abs(signedArea(ac.polygon));
+        }
+        // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
+        const double rest = area - covered;
+        if (rest > 1e-6 * area) (fov_rows.inside(ac.center) ? hid_a : unk_a) += rest;
+        const double inv = area > 0.0 ? 1.0 / area : 0.0;
+        c.free = free_a * inv;
+        c.occupied = occ_a * inv;
+        c.hidden = hid_a * inv;
+        c.unknown = unk_a * inv;
+        if (occ_a >= occupied_min && occ_a > 0.0) {
+          c.base_state = CellState::Occupied;
+        } else if (c.free >= params_.free_fraction) {
+          c.base_state = CellState::Free;
+        } else if (hid_a >= unk_a) {
+          c.base_state = CellState::Hidden;
+        } else {
+          c.base_state = CellState::Unknown;
+        }
+        c.state = c.base_state;
       }
-      c.state = c.base_state;
     }
   }
 

@@ -222,6 +222,98 @@ TEST(GridCoverage, StateFractionsWithinTwoPercentOfGeos) {
   EXPECT_GT(split_checked, 60);
 }
 
+namespace {
+// Class areas the slow way: every grid cell's covered area times its class.
+core::ClassAreaIntegrator::Areas classAreasByCell(const core::GridView& g, const core::Ring2& poly,
+                                                  const std::vector<uint8_t>& cls, double* total) {
+  core::ClassAreaIntegrator::Areas a{0.0, 0.0, 0.0};
+  std::vector<core::CellCoverage> cov;
+  *total = core::gridCoverage(g, poly, cov);
+  for (const auto& c : cov) {
+    const uint8_t k = cls[static_cast<std::size_t>(c.row) * static_cast<std::size_t>(g.width) + c.col];
+    if (k < 3) a[k] += c.area;
+  }
+  return a;
+}
+}  // namespace
+
+TEST(GridCoverage, ClassAreasFromEdgesMatchPerCellCoverage) {
+  // Random classes (0..3, 3 not counted) on a random grid; batches of strip slices like a lane's cells (they share
+  // their cuts), at any angle, some with a kinked bound, and near-vertical cuts; against the per-cell coverage.
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 3);
+  core::ClassAreaIntegrator integrator;
+  int compared = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    core::GridView g;
+    g.resolution = 0.1 + 0.15 * (1.0 + u(rng));
+    g.width = static_cast<int>(std::ceil(40.0 / g.resolution));
+    g.height = static_cast<int>(std::ceil(30.0 / g.resolution));
+    g.origin = Point2(10 * u(rng), 10 * u(rng));
+    std::vector<int8_t> dummy(static_cast<std::size_t>(g.width) * g.height, 0);
+    g.data = dummy.data();
+    std::vector<uint8_t> cls(dummy.size());
+    for (auto& k : cls) k = static_cast<uint8_t>(pick(rng));
+    // A strip of `n` slices from p0 along f, width w; trial % 4 == 0: cuts within 1e-9 rad of the grid's y axis.
+    const double angle = trial % 4 == 0 ? 1e-9 * u(rng) : M_PI * u(rng);
+    const Point2 f(std::cos(angle), std::sin(angle)), l(-f.y(), f.x());
+    const int n = 30;
+    const double w = 2.5 + u(rng), len = 0.2 + 0.15 * (1 + u(rng));  // at most 15 m long: inside the grid
+    const Point2 p0 = g.origin + Point2(20 + 3 * u(rng), 15 + 3 * u(rng)) - 0.5 * n * len * f;
+    std::vector<core::Ring2> polys;
+    for (int i = 0; i < n; ++i) {
+      const Point2 a = p0 + i * len * f, b = p0 + (i + 1) * len * f;
+      core::Ring2 poly{a - 0.5 * w * l, b - 0.5 * w * l, b + 0.5 * w * l};
+      if (trial % 3 == 1) poly.push_back(0.5 * (a + b) + (0.5 * w + 0.1 * u(rng)) * l);  // a kinked bound
+      poly.push_back(a + 0.5 * w * l);
+      polys.push_back(poly);
+    }
+    integrator.begin(g);
+    std::vector<int> ids;
+    for (const auto& p : polys) ids.push_back(integrator.add(p));
+    integrator.build([&](int row, int lo, int hi, uint8_t* out) {
+      for (int c = lo; c <= hi; ++c) out[c - lo] = cls[static_cast<std::size_t>(row) * g.width + c];
+    });
+    for (int i = 0; i < n; ++i) {
+      ASSERT_GE(ids[static_cast<std::size_t>(i)], 0) << "the strip lies inside the grid";
+      core::ClassAreaIntegrator::Areas fast;
+      const double total = integrator.areas(ids[static_cast<std::size_t>(i)], fast);
+      double slow_total = 0.0;
+      const auto slow = classAreasByCell(g, polys[static_cast<std::size_t>(i)], cls, &slow_total);
+      ASSERT_NEAR(total, slow_total, 1e-9) << "trial " << trial << " slice " << i;
+      for (int k = 0; k < 3; ++k) ASSERT_NEAR(fast[k], slow[k], 1e-9) << "trial " << trial << " slice " << i;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 60 * 30);
+}
+
+TEST(GridCoverage, ClassAreaIntegratorRefusesWhatItCannotAnswer) {
+  core::GridView g;
+  g.resolution = 0.5;
+  g.width = g.height = 20;
+  std::vector<int8_t> dummy(400, 0);
+  g.data = dummy.data();
+  core::ClassAreaIntegrator integrator;
+  integrator.begin(g);
+  EXPECT_EQ(integrator.add({Point2(9, 1), Point2(11, 1), Point2(11, 2)}), -1) << "leaves the grid";
+  EXPECT_EQ(integrator.add({Point2(1, 1), Point2(NAN, 1), Point2(2, 2)}), -1) << "NaN";
+  EXPECT_EQ(integrator.add({Point2(1, 1), Point2(2, 1)}), -1) << "degenerate";
+  const int id = integrator.add({Point2(1, 1), Point2(3, 1), Point2(3, 2), Point2(1, 2)});
+  ASSERT_EQ(id, 0);
+  core::ClassAreaIntegrator::Areas a;
+  EXPECT_THROW(integrator.areas(id, a), core::InvalidArgument) << "before build()";
+  integrator.build([](int, int lo, int hi, uint8_t* out) {
+    for (int c = lo; c <= hi; ++c) out[c - lo] = 1;
+  });
+  EXPECT_THROW(integrator.areas(1, a), core::InvalidArgument);
+  EXPECT_THROW(integrator.areas(-1, a), core::InvalidArgument);
+  EXPECT_NEAR(integrator.areas(id, a), 2.0, 1e-12);
+  EXPECT_NEAR(a[1], 2.0, 1e-12);
+  EXPECT_NEAR(a[0] + a[2], 0.0, 1e-12);
+}
+
 // ------------------------------------------------------------------ the paper's case studies
 
 TEST(LaneGrid, TIntersectionBlockersProtectTheMergingLane) {

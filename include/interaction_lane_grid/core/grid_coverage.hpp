@@ -1,6 +1,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -14,10 +15,10 @@ namespace core {
 /// +y, int8 cells (0 free .. 100 occupied, -1 unknown).
 struct GridView {
   const int8_t* data = nullptr;
-  int width = 0;               ///< cells along x
-  int height = 0;              ///< cells along y
-  double resolution = 0.2;     ///< cell size [m]
-  Point2 origin{0.0, 0.0};     ///< corner of cell (0, 0) in the fixed frame [m]
+  int width = 0;            ///< cells along x
+  int height = 0;           ///< cells along y
+  double resolution = 0.2;  ///< cell size [m]
+  Point2 origin{0.0, 0.0};  ///< corner of cell (0, 0) in the fixed frame [m]
 
   int8_t at(int col, int row) const { return data[static_cast<std::size_t>(row) * width + col]; }
 };
@@ -45,6 +46,60 @@ double gridCoverage(const GridView& grid, const Ring2& polygon, std::vector<Cell
                     CoverageScratch& scratch);
 double gridCoverage(const GridView& grid, const Ring2& polygon, std::vector<CellCoverage>& out);
 
+/// Areas of many nearby polygons per class of grid cell, from their edges alone. A grid cell's coverage is the prefix
+/// sum of edge contributions along its row (see forEachCellCoverage), so a polygon's area in class c is minus the sum
+/// of its contributions at column k times the number of class-c cells left of k. With per-row prefix counts built
+/// once for a batch of polygons (one stretch of a lane's cells), each polygon costs its edge pieces instead of every
+/// grid cell of its bounding box. Reuse one per caller: it keeps its buffers.
+class ClassAreaIntegrator {
+ public:
+  static constexpr int kClasses = 3;  ///< classes 0, 1, 2 are counted
+  using Areas = std::array<double, kClasses>;
+
+  /// Starts a batch on `grid` (its data must live until the batch's last areas() call).
+  void begin(const GridView& grid);
+  /// Adds a polygon to the batch and returns its index there; -1 when it is degenerate or its box leaves the grid
+  /// (use forEachCellCoverage for it).
+  int add(const Ring2& polygon);
+  /// Counts the batch's grid cells per class: classify_row(row, first_col, last_col, uint8_t* classes) writes the
+  /// class of every column of the span (0..kClasses-1 are counted, anything else is not). A whole row at a time, so
+  /// the caller can merge its own per-row structures (e.g. field-of-view spans) along it.
+  template <typename ClassifyRow>
+  void build(ClassifyRow&& classify_row);
+  /// Area [m^2] of the batch's polygon `index` in each class; returns its total area [m^2]. Evaluating neighbours in
+  /// turn is cheaper: an edge shared with the previously evaluated polygon is walked once.
+  /// @throws InvalidArgument if `index` is not a polygon of the batch or build() has not run since it was added.
+  double areas(int index, Areas& out);
+
+ private:
+  GridView grid_;
+  std::vector<int> lo_, hi_;              // per grid row: the batch's columns [lo, hi]; lo > hi when unused
+  std::vector<std::ptrdiff_t> row_base_;  // per grid row: index of column 0's prefix count (may be negative)
+  // Per used row, hi - lo + 2 prefix counts (cells of each class left of column k), as doubles: converted once
+  // when built rather than at every edge piece that reads them. The fourth lane counts every cell (two SSE2 pairs):
+  // it yields the polygon's signed area.
+  struct Counts {
+    double n[4];
+  };
+  static_assert(sizeof(Counts) == 4 * sizeof(double), "Counts are read as a flat array of doubles");
+  std::vector<Counts> counts_;
+  struct GridBox {
+    int r0, r1, c0, c1;  // rows and columns of grid cells the polygon's box touches
+  };
+  std::vector<Point2> points_;       // the batch's polygons in grid units, one after the other
+  std::vector<std::size_t> starts_;  // polygon i is points_[starts_[i], starts_[i + 1])
+  std::vector<GridBox> boxes_;
+  bool built_ = false;
+  int prev_index_ = -1;           // the polygon prev_edges_ belong to
+  std::vector<uint8_t> classes_;  // scratch, one row's classes
+  struct EdgeSums {
+    Point2 p, q;  // grid units
+    double s[4];  // the edge's share of each class sum
+  };
+  std::vector<EdgeSums> edges_, prev_edges_;  // of the current and the previous polygon (same batch)
+  int row_min_ = 0, row_max_ = -1;
+};
+
 // ------------------------------------------------------------------------------------------------ implementation
 
 namespace detail {
@@ -61,6 +116,71 @@ inline void accumulate(double* row, int k, double dy, double xm) {
   row[k] += dy * f;
   row[k + 1] += dy * (1.0 - f);
 }
+// Walks one edge p -> q (grid units) through the rows [vr0, vr1] it crosses, split at column boundaries:
+// emit(row, k, dy, xm) for each piece, k its column relative to `shift`, dy its signed height, xm its mean x
+// relative to `shift`. x - shift must be >= 0 along the edge (up to rounding), and the pieces' columns are clamped
+// to [0, cols).
+template <typename Emit>
+void walkEdge(const Point2& p, const Point2& q, int vr0, int vr1, double shift, int cols, Emit&& emit) {
+  if (p.y() == q.y()) return;  // horizontal edges cover nothing
+  const double dir = q.y() > p.y() ? 1.0 : -1.0;
+  const Point2& lo = q.y() > p.y() ? p : q;
+  const Point2& hi = q.y() > p.y() ? q : p;
+  const int rs = std::max(vr0, floorInt(lo.y()));
+  const int re = std::min(vr1, floorInt(hi.y()));
+  if (rs > re) return;
+  // x >= 0, so truncation floors it (a rounding below 0 lands in column 0 either way).
+  auto column = [cols](double x) { return std::min(cols - 1, std::max(0, static_cast<int>(x))); };
+  if (lo.x() == hi.x()) {
+    // Vertical: one column and one mean x for every row; only the end rows are partial.
+    const double xm = lo.x() - shift;
+    const int k = column(xm);
+    for (int r = rs; r <= re; ++r) {
+      const double ya = std::max(lo.y(), static_cast<double>(r)), yb = std::min(hi.y(), static_cast<double>(r + 1));
+      if (yb > ya) emit(r, k, (yb - ya) * dir, xm);
+    }
+    return;
+  }
+  const double dxdy = (hi.x() - lo.x()) / (hi.y() - lo.y());
+  const double dy_per_x = dir / std::abs(dxdy);  // hoisted: a division per piece cost more
+  // Walk the rows the edge crosses (only those visited matter), x advancing by dxdy per unit of y.
+  double ya = std::max(lo.y(), static_cast<double>(rs));
+  double xa = lo.x() - shift + (ya - lo.y()) * dxdy;
+  for (int r = rs; r <= re; ++r) {
+    const double yb = std::min(hi.y(), static_cast<double>(r + 1));
+    if (!(yb > ya)) break;
+    const double xb = xa + (yb - ya) * dxdy;
+    const double xl = std::min(xa, xb), xr = std::max(xa, xb);
+    const int jl = column(xl), jr = column(xr);
+    if (jl == jr) {
+      emit(r, jl, (yb - ya) * dir, 0.5 * (xl + xr));
+    } else {
+      // Split the row's piece at column boundaries: x is linear in y, so dy is shared in proportion to x. The last
+      // share is what is left of the row's height: on a near-vertical edge xr - xl cancels, and the shares must
+      // still add up.
+      double left = (yb - ya) * dir;
+      for (int j = jl; j < jr; ++j) {
+        const double x0 = std::max(xl, static_cast<double>(j)), x1 = static_cast<double>(j + 1);
+        if (!(x1 > x0)) continue;
+        const double share = dy_per_x * (x1 - x0);
+        emit(r, j, share, 0.5 * (x0 + x1));
+        left -= share;
+      }
+      const double x0 = std::max(xl, static_cast<double>(jr));
+      if (xr > x0) emit(r, jr, left, 0.5 * (x0 + xr));
+    }
+    ya = yb;
+    xa = xb;
+  }
+}
+
+// walkEdge over every edge of a ring.
+template <typename Emit>
+void walkEdges(const std::vector<Point2>& poly, int vr0, int vr1, double shift, int cols, Emit&& emit) {
+  const std::size_t n = poly.size();
+  for (std::size_t i = 0; i < n; ++i) walkEdge(poly[i], poly[(i + 1) % n], vr0, vr1, shift, cols, emit);
+}
+
 }  // namespace detail
 
 template <typename Visit>
@@ -94,42 +214,9 @@ double forEachCellCoverage(const GridView& grid, const Ring2& polygon, CoverageS
   std::vector<double>& acc = scratch.accumulator;
   const std::size_t needed = static_cast<std::size_t>(r1 - r0 + 1) * stride;
   if (acc.size() < needed) acc.resize(needed, 0.0);
-  const double shift = static_cast<double>(c0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Point2& p = poly[i];
-    const Point2& q = poly[(i + 1) % n];
-    if (p.y() == q.y()) continue;  // horizontal edges cover nothing
-    const double dir = q.y() > p.y() ? 1.0 : -1.0;
-    const Point2& lo = q.y() > p.y() ? p : q;
-    const Point2& hi = q.y() > p.y() ? q : p;
-    const double dxdy = (hi.x() - lo.x()) / (hi.y() - lo.y());
-    const double dy_per_x = dxdy != 0.0 ? dir / std::abs(dxdy) : 0.0;  // hoisted: a division per piece cost more
-    const int rs = std::max(vr0, detail::floorInt(lo.y()));
-    const int re = std::min(vr1, detail::floorInt(hi.y()));
-    // Walk the rows the edge crosses (only those visited matter), x advancing by dxdy per unit of y.
-    double ya = std::max(lo.y(), static_cast<double>(rs));
-    double xa = lo.x() - shift + (ya - lo.y()) * dxdy;
-    for (int r = rs; r <= re; ++r) {
-      const double yb = std::min(hi.y(), static_cast<double>(r + 1));
-      if (!(yb > ya)) break;
-      const double xb = xa + (yb - ya) * dxdy;
-      const double d = (yb - ya) * dir;
-      double* row = acc.data() + static_cast<std::size_t>(r - r0) * stride;
-      const double xl = std::min(xa, xb), xr = std::max(xa, xb);
-      const int jl = std::max(0, detail::floorInt(xl)), jr = std::min(cols - 1, detail::floorInt(xr));
-      if (jl == jr || !(xr > xl)) {
-        detail::accumulate(row, jl, d, 0.5 * (xl + xr));
-      } else {
-        // Split the row's piece at column boundaries: x is linear in y, so dy is shared in proportion to x.
-        for (int j = jl; j <= jr; ++j) {
-          const double x0 = std::max(xl, static_cast<double>(j)), x1 = std::min(xr, static_cast<double>(j + 1));
-          if (x1 > x0) detail::accumulate(row, j, dy_per_x * (x1 - x0), 0.5 * (x0 + x1));
-        }
-      }
-      ya = yb;
-      xa = xb;
-    }
-  }
+  detail::walkEdges(poly, vr0, vr1, static_cast<double>(c0), cols, [&](int r, int k, double dy, double xm) {
+    detail::accumulate(acc.data() + static_cast<std::size_t>(r - r0) * stride, k, dy, xm);
+  });
   for (int r = vr0; r <= vr1; ++r) {
     double* row = acc.data() + static_cast<std::size_t>(r - r0) * stride;
     double cum = 0.0;
@@ -144,6 +231,37 @@ double forEachCellCoverage(const GridView& grid, const Ring2& polygon, CoverageS
     row[cols] = 0.0;
   }
   return total;
+}
+
+template <typename ClassifyRow>
+void ClassAreaIntegrator::build(ClassifyRow&& classify_row) {
+  std::ptrdiff_t total = 0;
+  for (int r = row_min_; r <= row_max_; ++r) {
+    const std::size_t ri = static_cast<std::size_t>(r);
+    row_base_[ri] = total - lo_[ri];
+    if (lo_[ri] <= hi_[ri]) total += hi_[ri] - lo_[ri] + 2;  // columns lo..hi + 1
+  }
+  counts_.resize(static_cast<std::size_t>(total));
+  prev_index_ = -1;  // edge sums belong to the counts they were made with
+  built_ = true;
+  for (int r = row_min_; r <= row_max_; ++r) {
+    const int lo = lo_[static_cast<std::size_t>(r)], hi = hi_[static_cast<std::size_t>(r)];
+    if (lo > hi) continue;
+    Counts* p = counts_.data() + (row_base_[static_cast<std::size_t>(r)] + lo);
+    classes_.resize(static_cast<std::size_t>(hi - lo + 1));
+    classify_row(r, lo, hi, classes_.data());
+    // Counters in registers, incremented without branches (an indexed increment would chain through memory).
+    double n0 = 0.0, n1 = 0.0, n2 = 0.0, n3 = 0.0;
+    p[0] = Counts{{0.0, 0.0, 0.0, 0.0}};
+    for (int c = lo; c <= hi; ++c) {
+      const int k = classes_[static_cast<std::size_t>(c - lo)];
+      n0 += k == 0 ? 1.0 : 0.0;
+      n1 += k == 1 ? 1.0 : 0.0;
+      n2 += k == 2 ? 1.0 : 0.0;
+      n3 += 1.0;
+      p[c - lo + 1] = Counts{{n0, n1, n2, n3}};
+    }
+  }
 }
 
 }  // namespace core

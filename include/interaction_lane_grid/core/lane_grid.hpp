@@ -27,14 +27,14 @@ struct CharacterizerParams {
   /// Occupied when the occupied area passes this fraction of one grid cell's area: default a quarter of one
   /// grid cell, i.e. "any occupied grid cell inside" while ignoring a sliver touching the border.
   double occupied_min_grid_cells = 0.25;
-  double free_fraction = 0.9;      ///< Free when the free share of the cell passes this [0..1]
-  double deceleration = -6.0;      ///< emergency braking of the safety distance d = V^2 / (2|a|) [m/s^2] (< 0)
-  double moving_speed = 0.5;       ///< objects faster than this have a safety area [m/s]
-  double lane_match_margin = 0.5;  ///< an object's centre may lie this far outside a lane and still be on it [m]
-  double lane_match_heading = 0.6; ///< max heading difference to be on a lane [rad] (stopped: either direction)
+  double free_fraction = 0.9;       ///< Free when the free share of the cell passes this [0..1]
+  double deceleration = -6.0;       ///< emergency braking of the safety distance d = V^2 / (2|a|) [m/s^2] (< 0)
+  double moving_speed = 0.5;        ///< objects faster than this have a safety area [m/s]
+  double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
+  double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
   bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells
   double default_speed_limit = 50.0 / 3.6;    ///< for the worst-case arrival when a lane has none [m/s]
-  void validate() const;  ///< @throws InvalidArgument naming the field
+  void validate() const;                      ///< @throws InvalidArgument naming the field
 };
 
 struct GridCell {
@@ -42,9 +42,9 @@ struct GridCell {
   CellState state = CellState::Unknown;
   CellState base_state = CellState::Unknown;  ///< Free, Occupied, Hidden or Unknown before object reasoning
   double free = 0.0, occupied = 0.0, hidden = 0.0, unknown = 0.0;  ///< fractions of the cell's area [0..1]
-  double s_begin = 0.0, s_end = 0.0, distance = 0.0;              ///< [m]
-  int32_t occupying_object = -1;  ///< object overlapping an Occupied cell
-  int32_t cause_object = -1;      ///< object whose safety area / protection made it Safety / Protected
+  double s_begin = 0.0, s_end = 0.0, distance = 0.0;               ///< [m]
+  int32_t occupying_object = -1;                                   ///< object overlapping an Occupied cell
+  int32_t cause_object = -1;  ///< object whose safety area / protection made it Safety / Protected
 };
 
 struct GridLane {
@@ -54,12 +54,12 @@ struct GridLane {
   double interaction_distance = 0.0;  ///< [m]
   double speed_limit = 0.0;           ///< [m/s]
   // Summary for AOI(1) lanes (section "Per lane, for the planner").
-  double visible_distance = 0.0;      ///< from the interaction point upstream to the first Hidden/Unknown cell [m]
+  double visible_distance = 0.0;  ///< from the interaction point upstream to the first Hidden/Unknown cell [m]
   int first_occupied_index = -1;
   int32_t first_occupied_object = -1;
-  double first_occupied_speed = 0.0;      ///< [m/s]
-  double first_occupied_distance = 0.0;   ///< from the interaction point [m]
-  double worst_case_arrival = -1.0;       ///< [s]; -1 when nothing is unseen
+  double first_occupied_speed = 0.0;               ///< [m/s]
+  double first_occupied_distance = 0.0;            ///< from the interaction point [m]
+  double worst_case_arrival = -1.0;                ///< [s]; -1 when nothing is unseen
   double length_by_state[6] = {0, 0, 0, 0, 0, 0};  ///< [m], indexed by CellState
   std::vector<GridCell> cells;
 };
@@ -67,11 +67,11 @@ struct GridLane {
 /// Which objects the characterizer used, and how (for tests and markers).
 struct ObjectUse {
   int32_t id = 0;
-  LaneId lane = 0;          ///< AOI lane it drives on (0: none, ignored)
-  double s = 0.0;           ///< its centre's station on that lane [m]
+  LaneId lane = 0;  ///< AOI lane it drives on (0: none, ignored)
+  double s = 0.0;   ///< its centre's station on that lane [m]
   bool moving = false;
-  double safety_length = 0.0;         ///< [m]
-  std::vector<LaneId> blocks;         ///< AOI(1) lanes it stands across (protected area)
+  double safety_length = 0.0;  ///< [m]
+  std::vector<LaneId> blocks;  ///< AOI(1) lanes it stands across (protected area)
 };
 
 struct LaneGridResult {
@@ -95,8 +95,11 @@ class LaneGridCharacterizer {
  private:
   CharacterizerParams params_;
   CoverageScratch scratch_;
-  std::array<uint8_t, 256> value_class_{};  // grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
-  std::vector<double> fov_xs_;     // field-of-view row spans, reused across frames
+  ClassAreaIntegrator integrator_;
+  static constexpr std::size_t kBatchCells = 64;  // cells of a lane sharing one set of class counts
+  std::array<int, kBatchCells> in_batch_{};       // each cell's index in the integrator's batch (-1: not held)
+  std::array<uint8_t, 256> value_class_{};        // grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
+  std::vector<double> fov_xs_;                    // field-of-view row spans, reused across frames
   std::vector<int> fov_start_;
 };
 
