@@ -99,6 +99,7 @@ if(CATKIN_ENABLE_TESTING)
     get_filename_component(test_name ${test_src} NAME_WE)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     target_link_libraries(${test_name} interaction_lane_grid_core GTest::gtest_main)
+    target_include_directories(${test_name} PRIVATE test)  # test/support/
     # *_ros_test.cpp: unit tests of the ROS glue and tools (no roscore either), with the ROS libraries.
     if(test_name MATCHES "_ros_test$")
       target_link_libraries(${test_name} interaction_lane_grid_ros ${catkin_LIBRARIES})
@@ -141,6 +142,7 @@ if(benchmark_FOUND)
     get_filename_component(bench_name ${bench_src} NAME_WE)
     add_executable(${bench_name} ${bench_src})
     target_link_libraries(${bench_name} interaction_lane_grid_core benchmark::benchmark)
+    target_include_directories(${bench_name} PRIVATE test)  # test/support/
     target_compile_definitions(${bench_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")
   endforeach()

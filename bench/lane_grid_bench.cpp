@@ -11,6 +11,7 @@
 #include "interaction_lane_grid/core/lane_grid.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
+#include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;
 
@@ -19,35 +20,9 @@ namespace {
 struct Scene {
   core::LaneMap map;
   core::AreaOfInterest aoi;
-  std::vector<int8_t> data;
-  core::GridView grid;
-  core::Ring2 fov;
+  interaction_lane_grid::test_support::VisibilityGrid visibility;
   std::vector<core::TrackedObject> objects;
 };
-
-// 2D visibility from the ego: occupied inside a box, unknown in a box's shadow and beyond 100 m, else free.
-bool rayHits(const core::Point2& a, const core::Point2& b, const core::OrientedBox2& box) {
-  const double c = std::cos(box.yaw), s = std::sin(box.yaw);
-  auto local = [&](const core::Point2& p) {
-    const core::Point2 d = p - box.centre;
-    return core::Point2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
-  };
-  const core::Point2 p0 = local(a), d = local(b) - p0;
-  double t0 = 0.0, t1 = 1.0;
-  const double h[2] = {0.5 * box.length, 0.5 * box.width};
-  for (int k = 0; k < 2; ++k) {
-    if (std::abs(d[k]) < 1e-12) {
-      if (std::abs(p0[k]) > h[k]) return false;
-      continue;
-    }
-    double ta = (-h[k] - p0[k]) / d[k], tb = (h[k] - p0[k]) / d[k];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-    if (t0 > t1) return false;
-  }
-  return true;
-}
 
 // The default free-space grid (200 m x 200 m at 0.2 m) centred on the ego, made by exact 2D visibility around
 // the scene's cars (so it has the spatial structure of a real one), a 100 m field of view, and 20 cars on the
@@ -67,34 +42,16 @@ void fillScene(Scene& sc, const core::Point2& ego) {
     ob.velocity = (i % 2 ? 12.0 : 0.0) * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
     sc.objects.push_back(ob);
   }
-  sc.grid.resolution = 0.2;
-  sc.grid.width = sc.grid.height = 1000;
-  sc.grid.origin = ego - core::Point2(100.0, 100.0);
-  sc.data.assign(1000000, -1);
-  for (int r = 0; r < 1000; ++r) {
-    for (int c = 0; c < 1000; ++c) {
-      const core::Point2 p = sc.grid.origin + core::Point2((c + 0.5) * 0.2, (r + 0.5) * 0.2);
-      if ((p - ego).norm() > 100.0) continue;
-      int8_t v = 0;
-      for (const auto& o : sc.objects) {
-        if (o.box.contains(p)) {
-          v = 100;
-          break;
-        }
-        if (std::abs(p.x() - ego.x()) + std::abs(p.y() - ego.y()) > 2.0 && rayHits(ego, p, o.box)) v = -1;
-      }
-      sc.data[static_cast<std::size_t>(r) * 1000 + c] = v;
-    }
-  }
-  sc.grid.data = sc.data.data();
-  for (int k = 0; k < 720; ++k) sc.fov.emplace_back(ego.x() + 100 * std::cos(k * M_PI / 360), ego.y() + 100 * std::sin(k * M_PI / 360));
+  std::vector<core::OrientedBox2> boxes;
+  for (const auto& o : sc.objects) boxes.push_back(o.box);
+  sc.visibility = interaction_lane_grid::test_support::visibilityGrid(ego, 100.0, boxes, 100.0, 0.2, 720);
 }
 
 void run(benchmark::State& state, Scene& sc) {
   core::LaneGridCharacterizer ch;
   std::size_t cells = 0;
   for (auto _ : state) {
-    core::LaneGridResult r = ch.characterize(sc.map, sc.aoi, sc.grid, sc.fov, sc.objects);
+    core::LaneGridResult r = ch.characterize(sc.map, sc.aoi, sc.visibility.view, sc.visibility.fov, sc.objects);
     cells = r.cellCount();
     benchmark::DoNotOptimize(r);
   }

@@ -5,22 +5,19 @@
 #include <string>
 #include <vector>
 
-#include <boost/make_shared.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/PolygonStamped.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
+#include <boost/make_shared.hpp>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/free_space.hpp"
-#include "interaction_lane_grid/ros/address_log.hpp"
-#include "interaction_lane_grid/ros/frame_stats.hpp"
+#include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
@@ -47,16 +44,11 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       NODELET_ERROR("free_space not started: %s", e.what());
       return;
     }
-    stats_ = std::make_unique<ros_glue::FrameStats>(params_.expected_rate_hz);
     grid_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("occupancy_grid", 2);
     free_pub_ = nh.advertise<geometry_msgs::PolygonStamped>("free_space", 2);
     fov_pub_ = nh.advertise<geometry_msgs::PolygonStamped>("field_of_view", 2);
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
-    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-    diagnostics_->setHardwareID("free_space");
-    diagnostics_->add("free space", stats_.get(), &ros_glue::FrameStats::diagnose);
-    addresses_.init(pnh);
+    common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "free_space");
+    common_->addFrameStats("free space", params_.expected_rate_hz);
     ground_sub_ = nh.subscribe("points_ground", 2, &FreeSpaceNodelet::onGround, this);
     obstacle_sub_ = nh.subscribe("points_nonground", 2, &FreeSpaceNodelet::onObstacles, this);
   }
@@ -96,12 +88,12 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
 
   // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
   void onGround(const sensor_msgs::PointCloud2::ConstPtr& c) {
-    addresses_.log("received", ground_sub_.getTopic(), c->header.stamp, c.get());
+    common_->addresses().log("received", ground_sub_.getTopic(), c->header.stamp, c.get());
     ground_ = c;
     tryProcess();
   }
   void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& c) {
-    addresses_.log("received", obstacle_sub_.getTopic(), c->header.stamp, c.get());
+    common_->addresses().log("received", obstacle_sub_.getTopic(), c->header.stamp, c.get());
     obstacles_ = c;
     tryProcess();
   }
@@ -116,33 +108,31 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
 
   void process(const sensor_msgs::PointCloud2& ground, const sensor_msgs::PointCloud2& obstacles) {
     const ros::WallTime start = ros::WallTime::now();
-    stats_->received();
+    common_->stats().received();
     std::string why;
     const auto gv = ros_glue::makeView(ground, &why);
     const auto ov = gv ? ros_glue::makeView(obstacles, &why) : std::nullopt;
     if (!gv || !ov) {
       NODELET_ERROR_THROTTLE(2.0, "clouds on %s / %s dropped: %s", ground_sub_.getTopic().c_str(),
                              obstacle_sub_.getTopic().c_str(), why.c_str());
-      stats_->dropped("bad field layout: " + why);
+      common_->stats().dropped("bad field layout: " + why);
       return;
     }
     if (ground.header.frame_id != obstacles.header.frame_id) {
       NODELET_ERROR_THROTTLE(2.0, "ground cloud in '%s' but non-ground cloud in '%s': dropped",
                              ground.header.frame_id.c_str(), obstacles.header.frame_id.c_str());
-      stats_->dropped("frames differ");
+      common_->stats().dropped("frames differ");
       return;
     }
-    if (ground.header.stamp < last_stamp_) {
-      NODELET_WARN("clouds went back in time by %.3f s (bag loop?): temporal state reset",
-                   (last_stamp_ - ground.header.stamp).toSec());
+    if (const auto back = common_->wentBack(ground.header.stamp)) {
+      NODELET_WARN("clouds went back in time by %.3f s (bag loop?): temporal state reset", *back);
       estimator_->reset();
     }
-    last_stamp_ = ground.header.stamp;
-    const auto T = ros_glue::lookupIsometry(*tf_buffer_, params_.fixed_frame, ground.header.frame_id,
+    const auto T = ros_glue::lookupIsometry(common_->tf(), params_.fixed_frame, ground.header.frame_id,
                                             ground.header.stamp, params_.tf_timeout_s, &why);
     if (!T) {
       NODELET_ERROR_THROTTLE(2.0, "scan dropped: %s", why.c_str());
-      stats_->dropped("no transform");
+      common_->stats().dropped("no transform");
       return;
     }
     const Eigen::Isometry3d& sensor_in_map = *T;
@@ -150,7 +140,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       estimator_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()));
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "scan dropped: %s", e.what());
-      stats_->dropped(e.what());
+      common_->stats().dropped(e.what());
       return;
     }
     const core::LocalOccupancyGrid& g = estimator_->grid();
@@ -165,12 +155,12 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     grid->info.origin.position.y = g.origin_y_m;
     grid->info.origin.orientation.w = 1.0;
     grid->data.assign(g.cells.begin(), g.cells.end());
-    addresses_.log("published", grid_pub_.getTopic(), grid->header.stamp, grid.get());
+    common_->addresses().log("published", grid_pub_.getTopic(), grid->header.stamp, grid.get());
     grid_pub_.publish(nav_msgs::OccupancyGrid::ConstPtr(grid));
     free_pub_.publish(polygon(estimator_->freeSpacePolygon(), ground.header.stamp));
     fov_pub_.publish(polygon(estimator_->fieldOfView(), ground.header.stamp));
-    stats_->processed((ros::WallTime::now() - start).toSec() * 1e3);
-    diagnostics_->update();
+    common_->stats().processed((ros::WallTime::now() - start).toSec() * 1e3);
+    common_->diagnostics().update();
   }
 
   geometry_msgs::PolygonStamped::ConstPtr polygon(const core::Ring2& ring, const ros::Time& stamp) const {
@@ -190,12 +180,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
   Params params_;
   std::unique_ptr<core::FreeSpaceEstimator> estimator_;
   sensor_msgs::PointCloud2::ConstPtr ground_, obstacles_;
-  ros::Time last_stamp_;
-  std::unique_ptr<ros_glue::FrameStats> stats_;
-  ros_glue::AddressLog addresses_;
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros::Publisher grid_pub_, free_pub_, fov_pub_;
   ros::Subscriber ground_sub_, obstacle_sub_;
 };

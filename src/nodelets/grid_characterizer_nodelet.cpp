@@ -7,18 +7,16 @@
 #include <string>
 #include <vector>
 
-#include <boost/make_shared.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/PolygonStamped.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <tf2/utils.h>
 #include <tf2_eigen/tf2_eigen.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <boost/make_shared.hpp>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/AreaOfInterest.h"
 #include "interaction_lane_grid/LaneGrid.h"
@@ -26,10 +24,10 @@
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/lane_grid.hpp"
-#include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+#include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
@@ -60,19 +58,16 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     }
     grid_pub_ = nh.advertise<LaneGrid>("lane_grid", 5);
     markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("lane_grid_markers", 1);
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
-    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-    diagnostics_->setHardwareID("grid_characterizer");
-    diagnostics_->add("lane grid", this, &GridCharacterizerNodelet::diagnose);
+    common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "grid_characterizer");
+    common_->diagnostics().add("lane grid", this, &GridCharacterizerNodelet::diagnose);
     map_sub_ = nh.subscribe("lane_map", 1, &GridCharacterizerNodelet::onMap, this);
     aoi_sub_ = nh.subscribe("area_of_interest", 2, &GridCharacterizerNodelet::onAoi, this);
     fov_sub_ = nh.subscribe("field_of_view", 2, &GridCharacterizerNodelet::onFov, this);
     objects_sub_ = nh.subscribe("objects", 2, &GridCharacterizerNodelet::onObjects, this);
-    addresses_.init(pnh);
     grid_sub_ = nh.subscribe("occupancy_grid", 2, &GridCharacterizerNodelet::onGrid, this);
     if (params_.grid_timeout_s > 0.0) {
-      watchdog_ = nh.createTimer(ros::Duration(0.5 * params_.grid_timeout_s), &GridCharacterizerNodelet::onWatchdog, this);
+      watchdog_ =
+          nh.createTimer(ros::Duration(0.5 * params_.grid_timeout_s), &GridCharacterizerNodelet::onWatchdog, this);
     }
   }
 
@@ -94,7 +89,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     c.moving_speed = ros_glue::param(pnh, "moving_speed", c.moving_speed);
     c.lane_match_margin = ros_glue::param(pnh, "lane_match_margin", c.lane_match_margin);
     c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);
-    c.protect_with_primary_stopped = ros_glue::param(pnh, "protect_with_primary_stopped", c.protect_with_primary_stopped);
+    c.protect_with_primary_stopped =
+        ros_glue::param(pnh, "protect_with_primary_stopped", c.protect_with_primary_stopped);
     c.default_speed_limit = ros_glue::param(pnh, "default_speed_limit", c.default_speed_limit);
     ros_glue::validateCore(pnh, c);
     return p;
@@ -137,7 +133,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
 
   void onGrid(const nav_msgs::OccupancyGrid::ConstPtr& grid) {
     const ros::WallTime start = ros::WallTime::now();
-    addresses_.log("received", grid_sub_.getTopic(), grid->header.stamp, grid.get());
+    common_->addresses().log("received", grid_sub_.getTopic(), grid->header.stamp, grid.get());
     std::lock_guard<std::mutex> lock(mutex_);
     last_grid_wall_ = ros::Time::now();
     auto out = boost::make_shared<LaneGrid>();
@@ -242,7 +238,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       markers_pub_.publish(
           boost::make_shared<visualization_msgs::MarkerArray>(ros_glue::laneGridMarkers(*out, params_.marker_alpha)));
     }
-    diagnostics_->update();
+    common_->diagnostics().update();
   }
 
   static std::string join(const std::vector<std::string>& v) {
@@ -254,8 +250,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   bool lookup(const std::string& target, const std_msgs::Header& h, Eigen::Isometry3d* T) {
     // No frame: take it as the target frame (detectors that leave it empty).
     std::string why;
-    const auto found = ros_glue::lookupIsometry(*tf_buffer_, target, h.frame_id.empty() ? target : h.frame_id,
-                                                h.stamp, 0.05, &why);
+    const auto found =
+        ros_glue::lookupIsometry(common_->tf(), target, h.frame_id.empty() ? target : h.frame_id, h.stamp, 0.05, &why);
     if (!found) {
       NODELET_WARN_THROTTLE(2.0, "%s", why.c_str());
       return false;
@@ -299,7 +295,6 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
 
   Params params_;
   std::unique_ptr<core::LaneGridCharacterizer> characterizer_;
-  ros_glue::AddressLog addresses_;
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   AreaOfInterest::ConstPtr aoi_msg_;
@@ -310,9 +305,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   ros::Timer watchdog_;
   double last_ms_ = 0.0;
   uint64_t published_ = 0, dropped_ = 0;
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros::Publisher grid_pub_, markers_pub_;
   ros::Subscriber map_sub_, aoi_sub_, fov_sub_, objects_sub_, grid_sub_;
 };

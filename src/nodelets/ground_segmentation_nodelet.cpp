@@ -5,20 +5,17 @@
 #include <string>
 #include <vector>
 
-#include <boost/make_shared.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
+#include <boost/make_shared.hpp>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/ground_segmentation.hpp"
-#include "interaction_lane_grid/ros/address_log.hpp"
-#include "interaction_lane_grid/ros/frame_stats.hpp"
+#include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
@@ -47,16 +44,11 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
       NODELET_ERROR("ground_segmentation not started: %s", e.what());
       return;
     }
-    stats_ = std::make_unique<ros_glue::FrameStats>(params_.expected_rate_hz);
     ground_pub_ = nh.advertise<sensor_msgs::PointCloud2>("points_ground", 2);
     nonground_pub_ = nh.advertise<sensor_msgs::PointCloud2>("points_nonground", 2);
     if (params_.publish_labelled) labelled_pub_ = nh.advertise<sensor_msgs::PointCloud2>("points_labelled", 2);
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
-    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-    diagnostics_->setHardwareID("ground_segmentation");
-    diagnostics_->add("ground segmentation", stats_.get(), &ros_glue::FrameStats::diagnose);
-    addresses_.init(pnh);
+    common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "ground_segmentation");
+    common_->addFrameStats("ground segmentation", params_.expected_rate_hz);
     sub_ = nh.subscribe("velodyne_points", 2, &GroundSegmentationNodelet::onCloud, this);
   }
 
@@ -88,27 +80,25 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     const ros::WallTime start = ros::WallTime::now();
-    stats_->received();
-    addresses_.log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
+    common_->stats().received();
+    common_->addresses().log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
     std::string why;
     const auto view = ros_glue::makeView(*cloud, &why);
     if (!view) {
       NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
-      stats_->dropped("bad field layout: " + why);
+      common_->stats().dropped("bad field layout: " + why);
       return;
     }
-    if (cloud->header.stamp < last_stamp_) {
-      NODELET_WARN("cloud on %s went back in time (%.3f s); continuing (bag loop?)", sub_.getTopic().c_str(),
-                   (last_stamp_ - cloud->header.stamp).toSec());
+    if (const auto back = common_->wentBack(cloud->header.stamp)) {
+      NODELET_WARN("cloud on %s went back in time (%.3f s); continuing (bag loop?)", sub_.getTopic().c_str(), *back);
     }
-    last_stamp_ = cloud->header.stamp;
     Eigen::Isometry3d sensor_to_base = params_.core.sensorToBase();
     if (params_.use_tf) {
-      const auto T = ros_glue::lookupIsometry(*tf_buffer_, params_.base_frame, cloud->header.frame_id,
+      const auto T = ros_glue::lookupIsometry(common_->tf(), params_.base_frame, cloud->header.frame_id,
                                               cloud->header.stamp, params_.tf_timeout_s, &why);
       if (!T) {
         NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
-        stats_->dropped("no transform");
+        common_->stats().dropped("no transform");
         return;
       }
       sensor_to_base = *T;
@@ -117,7 +107,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
       segmenter_->segment(*view, sensor_to_base, labels_);
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), e.what());
-      stats_->dropped(e.what());
+      common_->stats().dropped(e.what());
       return;
     }
     if (view->count == 0) NODELET_WARN_THROTTLE(5.0, "empty cloud on %s", sub_.getTopic().c_str());
@@ -130,8 +120,8 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     auto nonground = boost::make_shared<sensor_msgs::PointCloud2>();
     ros_glue::selectPoints(*cloud, labels_, static_cast<uint8_t>(core::GroundLabel::kGround), *ground);
     ros_glue::selectPoints(*cloud, labels_, static_cast<uint8_t>(core::GroundLabel::kNonGround), *nonground);
-    addresses_.log("published", ground_pub_.getTopic(), ground->header.stamp, ground.get());
-    addresses_.log("published", nonground_pub_.getTopic(), nonground->header.stamp, nonground.get());
+    common_->addresses().log("published", ground_pub_.getTopic(), ground->header.stamp, ground.get());
+    common_->addresses().log("published", nonground_pub_.getTopic(), nonground->header.stamp, nonground.get());
     ground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(ground));
     nonground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(nonground));
     if (params_.publish_labelled && labelled_pub_.getNumSubscribers() > 0) {
@@ -139,19 +129,14 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
       ros_glue::labelledCloud(*cloud, labels_, *labelled);
       labelled_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(labelled));
     }
-    stats_->processed((ros::WallTime::now() - start).toSec() * 1e3);
-    diagnostics_->update();
+    common_->stats().processed((ros::WallTime::now() - start).toSec() * 1e3);
+    common_->diagnostics().update();
   }
 
   Params params_;
   std::unique_ptr<core::GroundSegmenter> segmenter_;
   std::vector<uint8_t> labels_;
-  ros::Time last_stamp_;
-  std::unique_ptr<ros_glue::FrameStats> stats_;
-  ros_glue::AddressLog addresses_;
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros::Publisher ground_pub_, nonground_pub_, labelled_pub_;
   ros::Subscriber sub_;
 };

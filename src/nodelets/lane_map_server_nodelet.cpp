@@ -9,20 +9,18 @@
 #include <optional>
 #include <string>
 
-#include <boost/make_shared.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <nav_msgs/Path.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
-#include <sensor_msgs/PointCloud2.h>
 #include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
 #include <tf2/utils.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <boost/make_shared.hpp>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/AreaOfInterest.h"
 #include "interaction_lane_grid/IntendedPath.h"
@@ -31,9 +29,9 @@
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
-#include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+#include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 
 namespace interaction_lane_grid {
@@ -41,21 +39,21 @@ namespace interaction_lane_grid {
 class LaneMapServerNodelet : public nodelet::Nodelet {
  public:
   struct Params {
-    std::string map_path;           // file path or builtin:NAME
+    std::string map_path;                                              // file path or builtin:NAME
     double origin_lat_deg = std::numeric_limits<double>::quiet_NaN();  // NaN: the map's default origin
     double origin_lon_deg = std::numeric_limits<double>::quiet_NaN();
     std::string projection = "auto";  // auto | latlon | local_xy
     double centerline_step_m = 0.5;
-    int goal_lanelet = 0;             // 0: no goal until one arrives on ~goal
+    int goal_lanelet = 0;  // 0: no goal until one arrives on ~goal
     double route_update_rate_hz = 10.0;
     std::string map_frame = "map";
     std::string base_frame = "base_link";
     double lane_change_penalty_m = 30.0;
     double max_heading_error_deg = 60.0;  // ego yaw vs lane direction when matching the ego to a lane
     bool marker_lane_ids = false;
-    core::AoiParams aoi;              // horizon, spans and cell size [m]; see config/lane_map_server.yaml
-    bool aoi_cell_borders = true;     // draw cell borders in the AOI markers
-    std::string sync_topic;           // non-empty: the AOI is computed at the stamp of each cloud on this topic
+    core::AoiParams aoi;           // horizon, spans and cell size [m]; see config/lane_map_server.yaml
+    bool aoi_cell_borders = true;  // draw cell borders in the AOI markers
+    std::string sync_topic;        // non-empty: the AOI is computed at the stamp of each cloud on this topic
   };
 
  private:
@@ -76,19 +74,15 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     aoi_markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("area_of_interest_markers", 1);
     ego_marker_pub_ = nh.advertise<visualization_msgs::Marker>("ego_marker", 1);
 
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
+    common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "lane_map_server");
     loadMap();
     if (params_.goal_lanelet != 0) goal_lane_ = params_.goal_lanelet;
 
-    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-    diagnostics_->setHardwareID("lane_map_server");
-    diagnostics_->add("lane map", this, &LaneMapServerNodelet::diagnoseMap);
-    diagnostics_->add("intended path", this, &LaneMapServerNodelet::diagnosePath);
+    common_->diagnostics().add("lane map", this, &LaneMapServerNodelet::diagnoseMap);
+    common_->diagnostics().add("intended path", this, &LaneMapServerNodelet::diagnosePath);
 
     goal_sub_ = nh.subscribe("goal", 1, &LaneMapServerNodelet::onGoal, this);
     // In one manager the cloud arrives as a shared pointer: following the scans costs only the header read.
-    addresses_.init(pnh);
     if (!params_.sync_topic.empty()) {
       sync_sub_ = nh.subscribe(params_.sync_topic, 2, &LaneMapServerNodelet::onSync, this);
     }
@@ -153,7 +147,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
 
   void loadMap() {
     core::LaneMapOptions opt;
-    if (std::isfinite(params_.origin_lat_deg)) opt.origin = core::GeoOrigin{params_.origin_lat_deg, params_.origin_lon_deg};
+    if (std::isfinite(params_.origin_lat_deg))
+      opt.origin = core::GeoOrigin{params_.origin_lat_deg, params_.origin_lon_deg};
     opt.projection = params_.projection == "latlon"     ? core::Projection::LatLon
                      : params_.projection == "local_xy" ? core::Projection::LocalXY
                                                         : core::Projection::Auto;
@@ -174,9 +169,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
         map_error_ = "the map " + params_.map_path + " contains no usable lane";
         NODELET_ERROR("%s", map_error_.c_str());
       }
-      markers_pub_.publish(
-          boost::make_shared<visualization_msgs::MarkerArray>(ros_glue::mapMarkers(*map_, params_.map_frame,
-                                                                                   params_.marker_lane_ids)));
+      markers_pub_.publish(boost::make_shared<visualization_msgs::MarkerArray>(
+          ros_glue::mapMarkers(*map_, params_.map_frame, params_.marker_lane_ids)));
     } catch (const core::Error& e) {
       // An unusable map leaves the server running and saying why.
       map_.reset();
@@ -199,7 +193,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     try {
       g = goal->header.frame_id.empty() || goal->header.frame_id == params_.map_frame
               ? *goal
-              : tf_buffer_->transform(*goal, params_.map_frame, ros::Duration(0.2));
+              : common_->tf().transform(*goal, params_.map_frame, ros::Duration(0.2));
     } catch (const tf2::TransformException& e) {
       NODELET_WARN_THROTTLE(2.0, "goal ignored: cannot transform it from '%s' to '%s': %s",
                             goal->header.frame_id.c_str(), params_.map_frame.c_str(), e.what());
@@ -232,7 +226,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
 
   void onSync(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     last_sync_ = ros::WallTime::now();
-    addresses_.log("received", sync_sub_.getTopic(), cloud->header.stamp, cloud.get());
+    common_->addresses().log("received", sync_sub_.getTopic(), cloud->header.stamp, cloud.get());
     update(cloud->header.stamp, true);
   }
 
@@ -248,7 +242,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     // Without a pose there is no AOI to give; the characterizer reports the AOI as missing.
     if (with_aoi && out->status != IntendedPath::NO_EGO_POSE) publishAoi(*out);
     path_pub_.publish(out);
-    diagnostics_->update();
+    common_->diagnostics().update();
   }
 
   void updatePath(IntendedPath& out, const ros::Time& at) {
@@ -260,8 +254,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     geometry_msgs::TransformStamped tf;
     try {
       // At a scan's stamp when following scans (the pose may arrive a little later), else the latest.
-      tf = tf_buffer_->lookupTransform(params_.map_frame, params_.base_frame, at,
-                                       at.isZero() ? ros::Duration(0) : ros::Duration(0.05));
+      tf = common_->tf().lookupTransform(params_.map_frame, params_.base_frame, at,
+                                         at.isZero() ? ros::Duration(0) : ros::Duration(0.05));
     } catch (const tf2::TransformException& e) {
       out.status = IntendedPath::NO_EGO_POSE;
       out.status_message = "no transform " + params_.map_frame + " -> " + params_.base_frame + ": " + e.what();
@@ -336,8 +330,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
     // Without a route the AOI still covers the lanes ahead of the ego (best effort, status NO_ROUTE).
     static const core::Route kNoRoute;
-    const core::AreaOfInterest aoi = core::computeAreaOfInterest(*map_, route_ ? *route_ : kNoRoute, ego_xy_,
-                                                                 ego_yaw_, ego_speed_, params_.aoi);
+    const core::AreaOfInterest aoi =
+        core::computeAreaOfInterest(*map_, route_ ? *route_ : kNoRoute, ego_xy_, ego_yaw_, ego_speed_, params_.aoi);
     ros_glue::toMsg(aoi, *msg);
     aoi_status_ = aoi.message;
     aoi_pub_.publish(msg);
@@ -382,8 +376,9 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       return;
     }
     const auto& r = map_->report();
-    s.summary(r.lanelets_skipped.empty() ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN,
-              std::to_string(map_->size()) + " lanes");
+    s.summary(
+        r.lanelets_skipped.empty() ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN,
+        std::to_string(map_->size()) + " lanes");
     s.add("source", r.source);
     s.add("lanelets skipped", r.lanelets_skipped.size());
     s.add("load errors", r.count(core::LoadIssue::Severity::Error));
@@ -409,13 +404,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   core::Point2 ego_xy_{0.0, 0.0};
   double ego_yaw_ = 0.0, ego_stamp_ = 0.0, ego_speed_ = 0.0;
   std::string path_message_ = "starting";
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_, ego_marker_pub_;
   ros::Subscriber goal_sub_, sync_sub_;
   ros::WallTime last_sync_;
-  ros_glue::AddressLog addresses_;
   ros::Timer timer_;
 };
 

@@ -4,23 +4,20 @@
 #include <memory>
 #include <string>
 
-#include <boost/make_shared.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_eigen/tf2_eigen.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <boost/make_shared.hpp>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/clustering.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
-#include "interaction_lane_grid/ros/address_log.hpp"
-#include "interaction_lane_grid/ros/frame_stats.hpp"
+#include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -51,15 +48,10 @@ class ObjectsNodelet : public nodelet::Nodelet {
       NODELET_ERROR("objects not started: %s", e.what());
       return;
     }
-    stats_ = std::make_unique<ros_glue::FrameStats>(params_.expected_rate_hz);
     objects_pub_ = nh.advertise<TrackedObjectArray>("objects", 2);
     markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("objects_markers", 1);
-    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
-    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
-    diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-    diagnostics_->setHardwareID("objects");
-    diagnostics_->add("objects", stats_.get(), &ros_glue::FrameStats::diagnose);
-    addresses_.init(pnh);
+    common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "objects");
+    common_->addFrameStats("objects", params_.expected_rate_hz);
     sub_ = nh.subscribe("points_nonground", 2, &ObjectsNodelet::onCloud, this);
   }
 
@@ -93,24 +85,24 @@ class ObjectsNodelet : public nodelet::Nodelet {
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     const ros::WallTime start = ros::WallTime::now();
-    stats_->received();
-    addresses_.log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
+    common_->stats().received();
+    common_->addresses().log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
     std::string why;
     const auto view = ros_glue::makeView(*cloud, &why);
     if (!view) {
       NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
-      stats_->dropped("bad field layout: " + why);
+      common_->stats().dropped("bad field layout: " + why);
       return;
     }
     const auto& h = cloud->header;
-    const auto in_base = ros_glue::lookupIsometry(*tf_buffer_, params_.base_frame, h.frame_id, h.stamp,
-                                                  params_.tf_timeout_s, &why);
-    const auto in_fixed = in_base ? ros_glue::lookupIsometry(*tf_buffer_, params_.fixed_frame, h.frame_id, h.stamp,
+    const auto in_base =
+        ros_glue::lookupIsometry(common_->tf(), params_.base_frame, h.frame_id, h.stamp, params_.tf_timeout_s, &why);
+    const auto in_fixed = in_base ? ros_glue::lookupIsometry(common_->tf(), params_.fixed_frame, h.frame_id, h.stamp,
                                                              params_.tf_timeout_s, &why)
                                   : std::nullopt;
     if (!in_fixed) {
       NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
-      stats_->dropped("no transform");
+      common_->stats().dropped("no transform");
       return;
     }
     core::SweepPose pose;
@@ -124,7 +116,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
       }
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), e.what());
-      stats_->dropped(e.what());
+      common_->stats().dropped(e.what());
       return;
     }
     auto out = boost::make_shared<TrackedObjectArray>();
@@ -140,18 +132,14 @@ class ObjectsNodelet : public nodelet::Nodelet {
       markers_pub_.publish(boost::make_shared<visualization_msgs::MarkerArray>(ros_glue::objectMarkers(*out)));
     }
     objects_pub_.publish(TrackedObjectArray::ConstPtr(out));
-    stats_->processed((ros::WallTime::now() - start).toSec() * 1e3);
-    diagnostics_->update();
+    common_->stats().processed((ros::WallTime::now() - start).toSec() * 1e3);
+    common_->diagnostics().update();
   }
 
   Params params_;
   std::unique_ptr<core::Clusterer> clusterer_;
   std::unique_ptr<core::Tracker> tracker_;
-  std::unique_ptr<ros_glue::FrameStats> stats_;
-  ros_glue::AddressLog addresses_;
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros::Publisher objects_pub_, markers_pub_;
   ros::Subscriber sub_;
 };

@@ -14,75 +14,16 @@
 #include "interaction_lane_grid/core/lane_grid.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
+#include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;
+namespace test_support = interaction_lane_grid::test_support;
 using core::CellState;
 using core::Point2;
 
 namespace {
 
-// A grid made by exact 2D visibility from a sensor: inside a box occupied, behind a box (from the sensor) unknown,
-// else free up to the range; beyond the range unknown. This plays the free-space nodelet's part.
-struct SceneGrid {
-  std::vector<int8_t> data;
-  core::GridView view;
-  core::Ring2 fov;
-};
-
-bool rayHitsBox(const Point2& a, const Point2& b, const core::OrientedBox2& box) {
-  // Slab test in the box frame.
-  const double c = std::cos(box.yaw), s = std::sin(box.yaw);
-  auto local = [&](const Point2& p) {
-    const Point2 d = p - box.centre;
-    return Point2(c * d.x() + s * d.y(), -s * d.x() + c * d.y());
-  };
-  const Point2 p0 = local(a), p1 = local(b), d = p1 - p0;
-  double t0 = 0.0, t1 = 1.0;
-  const double h[2] = {0.5 * box.length, 0.5 * box.width};
-  for (int k = 0; k < 2; ++k) {
-    if (std::abs(d[k]) < 1e-12) {
-      if (std::abs(p0[k]) > h[k]) return false;
-      continue;
-    }
-    double ta = (-h[k] - p0[k]) / d[k], tb = (h[k] - p0[k]) / d[k];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-    if (t0 > t1) return false;
-  }
-  return true;
-}
-
-SceneGrid visibilityGrid(const Point2& sensor, double range, const std::vector<core::OrientedBox2>& boxes,
-                         double half = 100.0, double res = 0.2) {
-  SceneGrid g;
-  const int n = static_cast<int>(std::round(2 * half / res));
-  g.data.assign(static_cast<std::size_t>(n) * n, -1);
-  g.view.width = g.view.height = n;
-  g.view.resolution = res;
-  g.view.origin = Point2(std::floor((sensor.x() - half) / res) * res, std::floor((sensor.y() - half) / res) * res);
-  for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < n; ++c) {
-      const Point2 p = g.view.origin + Point2((c + 0.5) * res, (r + 0.5) * res);
-      if ((p - sensor).norm() > range) continue;
-      int8_t v = 0;
-      for (const auto& b : boxes) {
-        if (b.contains(p)) {
-          v = 100;
-          break;
-        }
-        if (rayHitsBox(sensor, p, b)) v = -1;
-      }
-      g.data[static_cast<std::size_t>(r) * n + c] = v;
-    }
-  }
-  g.view.data = g.data.data();
-  for (int k = 0; k < 360; ++k) {
-    const double a = 2 * M_PI * k / 360;
-    g.fov.emplace_back(sensor.x() + range * std::cos(a), sensor.y() + range * std::sin(a));
-  }
-  return g;
-}
+using test_support::visibilityGrid;
 
 core::TrackedObject car(int id, const Point2& c, double yaw, double speed) {
   core::TrackedObject o;
@@ -332,7 +273,7 @@ TEST(LaneGrid, TIntersectionBlockersProtectTheMergingLane) {
   // south-west corner that hides the rest of it from the ego, as at a real T-junction.
   const Point2 sensor(3.5, -21.0);
   const core::OrientedBox2 building{Point2(-27.0, -24.0), 0.0, 26.0, 32.0};
-  SceneGrid g = visibilityGrid(sensor, 70.0, {objects[0].box, objects[1].box, building});
+  const auto g = visibilityGrid(sensor, 70.0, {objects[0].box, objects[1].box, building});
   core::LaneGridCharacterizer ch;
   const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
 
@@ -387,7 +328,7 @@ TEST(LaneGrid, TIntersectionWithoutBlockersIsFreeThenUnknownOutOfRange) {
   namespace t = core::case_study::t_intersection;
   Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
   const Point2 sensor(3.5, -21.0);
-  SceneGrid g = visibilityGrid(sensor, 100.0, {});
+  const auto g = visibilityGrid(sensor, 100.0, {});
   core::LaneGridCharacterizer ch;
   const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g.view, g.fov, {});
   const core::GridLane* west = r.find(t::kEastboundWest);
@@ -427,7 +368,7 @@ Overtaking overtaking(double right_car_speed) {
   const auto right = onLane(out.c.map, o::kRightLane[1], 20.0);
   const auto left = onLane(out.c.map, o::kLeftLane[0], 97.0);
   out.objects = {car(7, right.first, right.second, right_car_speed), car(8, left.first, left.second, 8.0)};
-  SceneGrid g = visibilityGrid(Point2(1.0, 0.0), 100.0, {out.objects[0].box, out.objects[1].box});
+  const auto g = visibilityGrid(Point2(1.0, 0.0), 100.0, {out.objects[0].box, out.objects[1].box});
   core::LaneGridCharacterizer ch;
   out.r = ch.characterize(out.c.map, out.c.aoi, g.view, g.fov, out.objects);
   return out;
@@ -498,7 +439,7 @@ TEST(LaneGrid, OvertakingMovingCarGivesSafetyThenHidden) {
 TEST(LaneGrid, ObjectsOutsideTheAoiAreIgnoredAndBadParamsThrow) {
   namespace t = core::case_study::t_intersection;
   Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
-  SceneGrid g = visibilityGrid(Point2(3.5, -21.0), 100.0, {});
+  const auto g = visibilityGrid(Point2(3.5, -21.0), 100.0, {});
   core::LaneGridCharacterizer ch;
   const auto r = ch.characterize(c.map, c.aoi, g.view, g.fov, {car(5, Point2(60, 60), 0.0, 10.0)});
   EXPECT_TRUE(r.objects.empty());
