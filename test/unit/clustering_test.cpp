@@ -18,19 +18,10 @@
 #include "interaction_lane_grid/core/geometry.hpp"
 #include "interaction_lane_grid/core/lidar_model.hpp"
 #include "interaction_lane_grid/core/lidar_world.hpp"
+#include "support/allocation_counter.hpp"
 
-// Counts heap allocations, to check that clustering a scan of a size seen before allocates nothing.
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
-// Not inlined: the compiler would otherwise see free() on memory from operator new and warn about a mismatch.
-[[gnu::noinline]] void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
-[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+// Heap allocations are counted, to check that clustering a scan of a size seen before allocates nothing.
+using interaction_lane_grid::test_support::g_allocations;
 
 namespace ilg = interaction_lane_grid::core;
 using ilg::Clusterer;
