@@ -370,7 +370,22 @@ double FreeSpaceEstimator::binAzimuth(std::size_t bin) const {
 
 // A scan comes column by column: the previous point's bin, tested against its two edges, saves the atan.
 struct FreeSpaceEstimator::BinCache {
-  explicit BinCache(const FreeSpaceEstimator& e) : est(e), last(e.bins_) {}
+  explicit BinCache(const FreeSpaceEstimator& e)
+      : est(e),
+        last(e.bins_),
+        blind(e.blind_.data()),
+        min_r(static_cast<float>(e.params_.min_range_m)),
+        max_r(static_cast<float>(e.params_.max_range_m)) {}
+  /// Point i from the polar origin: offsets, height, horizontal range [m] and bin. False when it has no finite
+  /// transform, lies outside [min_range, max_range] or in a blind bin: the caller ignores it.
+  bool locate(const XyzReader& in, const PointTransform& tf, std::size_t i, float* dx, float* dy, float* pz,
+              float* range, std::size_t* bin) {
+    if (!tf.apply(in, i, dx, dy, pz)) return false;
+    *range = std::sqrt(*dx * *dx + *dy * *dy);
+    if (!(*range >= min_r && *range <= max_r)) return false;
+    *bin = binOf(*dx, *dy);
+    return blind[*bin] == 0;
+  }
   std::size_t binOf(float dx, float dy) {
     const bool same = static_cast<double>(dy) * cos_lo - static_cast<double>(dx) * sin_lo >= 0.0 &&
                       static_cast<double>(dy) * cos_hi - static_cast<double>(dx) * sin_hi < 0.0;
@@ -385,6 +400,8 @@ struct FreeSpaceEstimator::BinCache {
   }
   const FreeSpaceEstimator& est;
   std::size_t last;
+  const std::uint8_t* blind;
+  float min_r, max_r;  // [m]
   double cos_lo = 0.0, sin_lo = 0.0, cos_hi = 0.0, sin_hi = 0.0;  // edges of `last` (none yet: all zero fails)
 };
 
@@ -464,12 +481,10 @@ void FreeSpaceEstimator::prepareFrame(const Eigen::Isometry3d& sensor_in_map) {
 void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map) {
   const XyzReader in(ground);
   const PointTransform tf(sensor_in_map, polar_origin_);
-  const float min_r = static_cast<float>(params_.min_range_m), max_r = static_cast<float>(params_.max_range_m);
   const float inv_slice = static_cast<float>(inv_ground_slice_);
   const float near_r = static_cast<float>(params_.near_ground_radius_m);
   const std::size_t last_slice = slices_ - 1, slices = slices_;
   const bool estimate = !ground_height_;
-  const std::uint8_t* blind = blind_.data();
   float* ground_range = ground_range_.data();
   float* slice_sum = slice_sum_.data();
   std::uint16_t* slice_count = slice_count_.data();
@@ -478,18 +493,9 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
   BinCache bin_cache(*this);
   double near_sum = 0.0;
   for (std::size_t i = 0; i < ground.count; ++i) {
-    float dx = 0.0f, dy = 0.0f, pz = 0.0f;
-    if (!tf.apply(in, i, &dx, &dy, &pz)) {
-      ++ignored;
-      continue;
-    }
-    const float range = std::sqrt(dx * dx + dy * dy);
-    if (!(range >= min_r && range <= max_r)) {
-      ++ignored;
-      continue;
-    }
-    const std::size_t b = bin_cache.binOf(dx, dy);
-    if (blind[b] != 0) {
+    float dx = 0.0f, dy = 0.0f, pz = 0.0f, range = 0.0f;
+    std::size_t b = 0;
+    if (!bin_cache.locate(in, tf, i, &dx, &dy, &pz, &range, &b)) {
       ++ignored;
       continue;
     }
@@ -530,7 +536,6 @@ float FreeSpaceEstimator::localGround(std::size_t bin, float range_m, double x_m
 void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eigen::Isometry3d& sensor_in_map) {
   const XyzReader in(obstacles);
   const PointTransform tf(sensor_in_map, polar_origin_);
-  const float min_r = static_cast<float>(params_.min_range_m), max_r = static_cast<float>(params_.max_range_m);
   const float min_h = static_cast<float>(params_.min_obstacle_height_m);
   const float max_h = static_cast<float>(params_.max_obstacle_height_m);
   const float inv_res = static_cast<float>(1.0 / params_.resolution_m);
@@ -544,7 +549,6 @@ void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eig
   if (occupied_cells_.size() < obstacles.count) occupied_cells_.resize(obstacles.count);  // a bigger cloud only
   std::uint32_t* occupied = occupied_cells_.data();
   std::size_t n_occupied = 0;
-  const std::uint8_t* blind = blind_.data();
   float* obstacle_range = obstacle_range_.data();
   std::size_t ignored = 0, below = 0, above = 0, in_band = 0;
   BinCache bin_cache(*this);
@@ -552,18 +556,9 @@ void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eig
   std::uint32_t cached_slice = kNoKey;
   float cached_ground = 0.0f;
   for (std::size_t i = 0; i < obstacles.count; ++i) {
-    float dx = 0.0f, dy = 0.0f, pz = 0.0f;
-    if (!tf.apply(in, i, &dx, &dy, &pz)) {
-      ++ignored;
-      continue;
-    }
-    const float range = std::sqrt(dx * dx + dy * dy);
-    if (!(range >= min_r && range <= max_r)) {
-      ++ignored;
-      continue;
-    }
-    const std::size_t b = bin_cache.binOf(dx, dy);
-    if (blind[b] != 0) {
+    float dx = 0.0f, dy = 0.0f, pz = 0.0f, range = 0.0f;
+    std::size_t b = 0;
+    if (!bin_cache.locate(in, tf, i, &dx, &dy, &pz, &range, &b)) {
       ++ignored;
       continue;
     }
