@@ -401,7 +401,7 @@ struct FreeSpaceEstimator::BinCache {
   const FreeSpaceEstimator& est;
   std::size_t last;
   const std::uint8_t* blind;
-  float min_r, max_r;  // [m]
+  float min_r, max_r;                                             // [m]
   double cos_lo = 0.0, sin_lo = 0.0, cos_hi = 0.0, sin_hi = 0.0;  // edges of `last` (none yet: all zero fails)
 };
 
