@@ -3,8 +3,8 @@
 #include <cmath>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <benchmark/benchmark.h>
+#include <Eigen/Geometry>
 
 #include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/case_study_maps.hpp"

@@ -61,9 +61,7 @@ void runScans(benchmark::State& state, const ilg::LidarSpec& spec, Ground ground
 }
 
 void BM_Vlp32cStreet(benchmark::State& state) { runScans(state, ilg::LidarSpec::vlp32c(), Ground::kFlat, false); }
-void BM_Vlp32cStreetMoving(benchmark::State& state) {
-  runScans(state, ilg::LidarSpec::vlp32c(), Ground::kFlat, true);
-}
+void BM_Vlp32cStreetMoving(benchmark::State& state) { runScans(state, ilg::LidarSpec::vlp32c(), Ground::kFlat, true); }
 void BM_Vlp32cStreetCamberKerb(benchmark::State& state) {
   runScans(state, ilg::LidarSpec::vlp32c(), Ground::kCamberKerb, true);
 }

@@ -14,33 +14,48 @@ namespace core {
 
 int importanceRank(InteractionType t) {
   switch (t) {
-    case InteractionType::Keeping: return 0;
-    case InteractionType::Merging: return 1;
-    case InteractionType::Crossing: return 2;
-    case InteractionType::Changing: return 3;
+    case InteractionType::Keeping:
+      return 0;
+    case InteractionType::Merging:
+      return 1;
+    case InteractionType::Crossing:
+      return 2;
+    case InteractionType::Changing:
+      return 3;
   }
   return 4;
 }
 
 const char* toString(InteractionType t) {
   switch (t) {
-    case InteractionType::Keeping: return "keeping";
-    case InteractionType::Changing: return "changing";
-    case InteractionType::Merging: return "merging";
-    case InteractionType::Crossing: return "crossing";
+    case InteractionType::Keeping:
+      return "keeping";
+    case InteractionType::Changing:
+      return "changing";
+    case InteractionType::Merging:
+      return "merging";
+    case InteractionType::Crossing:
+      return "crossing";
   }
   return "keeping";
 }
 
 const char* toString(AoiStatus s) {
   switch (s) {
-    case AoiStatus::Ok: return "ok";
-    case AoiStatus::EgoOffMap: return "ego_off_map";
-    case AoiStatus::NoRoute: return "no_route";
-    case AoiStatus::RouteInvalid: return "route_invalid";
-    case AoiStatus::EgoOffRoute: return "ego_off_route";
-    case AoiStatus::RouteShorterThanHorizon: return "route_shorter_than_horizon";
-    case AoiStatus::DegenerateLane: return "degenerate_lane";
+    case AoiStatus::Ok:
+      return "ok";
+    case AoiStatus::EgoOffMap:
+      return "ego_off_map";
+    case AoiStatus::NoRoute:
+      return "no_route";
+    case AoiStatus::RouteInvalid:
+      return "route_invalid";
+    case AoiStatus::EgoOffRoute:
+      return "ego_off_route";
+    case AoiStatus::RouteShorterThanHorizon:
+      return "route_shorter_than_horizon";
+    case AoiStatus::DegenerateLane:
+      return "degenerate_lane";
   }
   return "ok";
 }
@@ -97,13 +112,20 @@ constexpr double kEps = 1e-6;
 /// Severity used to pick the status to report when several problems occur (higher wins).
 int severity(AoiStatus s) {
   switch (s) {
-    case AoiStatus::Ok: return 0;
-    case AoiStatus::DegenerateLane: return 1;
-    case AoiStatus::RouteShorterThanHorizon: return 2;
-    case AoiStatus::EgoOffRoute: return 3;
-    case AoiStatus::RouteInvalid: return 4;
-    case AoiStatus::NoRoute: return 5;
-    case AoiStatus::EgoOffMap: return 6;
+    case AoiStatus::Ok:
+      return 0;
+    case AoiStatus::DegenerateLane:
+      return 1;
+    case AoiStatus::RouteShorterThanHorizon:
+      return 2;
+    case AoiStatus::EgoOffRoute:
+      return 3;
+    case AoiStatus::RouteInvalid:
+      return 4;
+    case AoiStatus::NoRoute:
+      return 5;
+    case AoiStatus::EgoOffMap:
+      return 6;
   }
   return 0;
 }
@@ -197,8 +219,8 @@ class Builder {
 
     const std::optional<LaneMap::Match> m = map_.matchPose(out_.ego_xy, out_.ego_yaw, p_.max_heading_error);
     if (!m) {
-      report(AoiStatus::EgoOffMap, "no vehicle lane contains the ego pose with a heading within " +
-                                       fmt(p_.max_heading_error) + " rad");
+      report(AoiStatus::EgoOffMap,
+             "no vehicle lane contains the ego pose with a heading within " + fmt(p_.max_heading_error) + " rad");
       return false;
     }
     out_.ego_lane = m->lane;
@@ -220,8 +242,8 @@ class Builder {
       for (std::size_t k = j + 1; k < usable; ++k) plan.push_back({route_.steps[k].lane, route_.steps[k].via});
     };
     const LaneRelations& r0 = map_.relations(start);
-    for (const auto& nb : {std::make_pair(r0.left, Transition::ChangeLeft),
-                           std::make_pair(r0.right, Transition::ChangeRight)}) {
+    for (const auto& nb :
+         {std::make_pair(r0.left, Transition::ChangeLeft), std::make_pair(r0.right, Transition::ChangeRight)}) {
       if (!nb.first) continue;
       auto it = route_index_.find(nb.first->id);
       if (it != route_index_.end()) {
@@ -264,8 +286,9 @@ class Builder {
     for (LaneId id : candidates) {
       if (skip.count(id)) continue;
       const Lane& l = map_.lane(id);
-      const double hl = l.centerline.size() < 2 ? h : forward ? l.centerline.headingAt(0.0)
-                                                              : l.centerline.headingAt(l.length());
+      const double hl = l.centerline.size() < 2 ? h
+                        : forward               ? l.centerline.headingAt(0.0)
+                                                : l.centerline.headingAt(l.length());
       const double err = std::abs(wrapAngle(hl - h));
       if (err < best_err) {
         best_err = err;
@@ -285,7 +308,7 @@ class Builder {
   void buildPath(const std::vector<PlanStep>& plan) {
     const double H = out_.horizon;
     std::vector<PathPiece> ahead;
-    double d = 0.0;          // path distance of the current lane's entry station
+    double d = 0.0;  // path distance of the current lane's entry station
     double entry = out_.ego_s;
     bool reached = false;
     for (std::size_t i = 0; i < plan.size(); ++i) {
@@ -293,12 +316,12 @@ class Builder {
       if (path_index_.count(l.id)) break;  // a best-effort plan may loop; never a lane twice
       const double len = l.length();
       if (len < kAoiDegenerateLength) {
-        report(AoiStatus::DegenerateLane, "path lane " + std::to_string(l.id) + " has (near) zero length " +
-                                              fmt(len) + " m; passed through");
+        report(AoiStatus::DegenerateLane,
+               "path lane " + std::to_string(l.id) + " has (near) zero length " + fmt(len) + " m; passed through");
       }
       entry = clampd(entry, 0.0, len);
       const bool change_next = i + 1 < plan.size() && (plan[i + 1].via == Transition::ChangeLeft ||
-                                                      plan[i + 1].via == Transition::ChangeRight);
+                                                       plan[i + 1].via == Transition::ChangeRight);
       PathPiece piece;
       piece.lane = l.id;
       piece.via = plan[i].via;
@@ -543,7 +566,7 @@ class Builder {
     const double span = p_.secondary_upstream;
     const std::size_t n_primary = out_.lanes.size();
     for (std::size_t i = 0; i < n_primary; ++i) {
-      const AoiLane& a = out_.lanes[i];  // out_.lanes only grows in resolve(2), after this loop
+      const AoiLane& a = out_.lanes[i];                  // out_.lanes only grows in resolve(2), after this loop
       if (a.type == InteractionType::Keeping) continue;  // the path's interactions are primary by definition
       const Lane& al = map_.lane(a.lane);
       const LaneRelations& rel = map_.relations(a.lane);

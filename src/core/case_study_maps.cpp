@@ -1,7 +1,7 @@
 #include "interaction_lane_grid/core/case_study_maps.hpp"
 
-#include <GeographicLib/LocalCartesian.hpp>
 #include <Eigen/Core>
+#include <GeographicLib/LocalCartesian.hpp>
 #include <pugixml.hpp>
 
 #include <algorithm>
@@ -292,12 +292,12 @@ std::string buildTIntersection() {
   namespace ids = case_study::t_intersection;
   const double w = kCaseStudyLaneWidth;
   const double half = w / 2.0;
-  const double road_end = 150.0;  // main road spans x in [-150, 150]
-  const double junction = 12.0;   // junction segments span x in [-12, 12]
+  const double road_end = 150.0;   // main road spans x in [-150, 150]
+  const double junction = 12.0;    // junction segments span x in [-12, 12]
   const double stem_edge = -10.0;  // stem lanes end on y = -10
   const double stem_end = -120.0;
-  const double split = -40.0;      // approach ends, right-turn lane and left-turn taper begin
-  const double pocket = -25.0;     // taper done, the two turn lanes run side by side
+  const double split = -40.0;   // approach ends, right-turn lane and left-turn taper begin
+  const double pocket = -25.0;  // taper done, the two turn lanes run side by side
   const double north = kHalfPi;
   const double south = -kHalfPi;
   const double east = 0.0;
@@ -328,9 +328,8 @@ std::string buildTIntersection() {
   b.lanelet(ids::kLeftTurnTaper, transition({half, split}, north, {-half, pocket}, north), LineKind::Solid,
             transition({half + w, split}, north, {half, pocket}, north), LineKind::Virtual, kRoadSpeedKmh);
   const int64_t turn_lanes_separator = b.line(straight({half, pocket}, {half, stem_edge}), LineKind::Solid);
-  b.lanelet(ids::kRightTurnLane, turn_lanes_separator, b.line(straight({half + w, pocket}, {half + w, stem_edge}),
-                                                              LineKind::Curb),
-            kRoadSpeedKmh);
+  b.lanelet(ids::kRightTurnLane, turn_lanes_separator,
+            b.line(straight({half + w, pocket}, {half + w, stem_edge}), LineKind::Curb), kRoadSpeedKmh);
   b.lanelet(ids::kLeftTurnLane, b.line(straight({-half, pocket}, {-half, stem_edge}), LineKind::Solid),
             turn_lanes_separator, kRoadSpeedKmh);
   // Stem, southbound exit.
@@ -384,8 +383,7 @@ std::string buildRoundabout() {
     const double a0 = ringSplitAngle(k);
     const double a1 = ringSplitAngle(k + 1);
     const int64_t dashes = b.line(arc(ids::kMiddleRadius, a0, a1), LineKind::Dashed);
-    const int64_t outer =
-        b.line(arc(ids::kOuterRadius, a0, a1), k % 2 == 0 ? LineKind::Virtual : LineKind::Curb);
+    const int64_t outer = b.line(arc(ids::kOuterRadius, a0, a1), k % 2 == 0 ? LineKind::Virtual : LineKind::Curb);
     const int64_t island = b.line(arc(ids::kInnerRadius, a0, a1), LineKind::Curb);
     b.lanelet(ids::kOuterRing[k], dashes, outer, kSlowSpeedKmh);
     b.lanelet(ids::kInnerRing[k], island, dashes, kSlowSpeedKmh);

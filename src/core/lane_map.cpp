@@ -14,25 +14,38 @@ namespace core {
 
 const char* toString(LaneSubtype s) {
   switch (s) {
-    case LaneSubtype::Road: return "road";
-    case LaneSubtype::Highway: return "highway";
-    case LaneSubtype::PlayStreet: return "play_street";
-    case LaneSubtype::Exit: return "exit";
-    case LaneSubtype::BusLane: return "bus_lane";
-    case LaneSubtype::BicycleLane: return "bicycle_lane";
-    case LaneSubtype::Crosswalk: return "crosswalk";
-    case LaneSubtype::Walkway: return "walkway";
-    case LaneSubtype::Stairs: return "stairs";
-    case LaneSubtype::Other: return "other";
+    case LaneSubtype::Road:
+      return "road";
+    case LaneSubtype::Highway:
+      return "highway";
+    case LaneSubtype::PlayStreet:
+      return "play_street";
+    case LaneSubtype::Exit:
+      return "exit";
+    case LaneSubtype::BusLane:
+      return "bus_lane";
+    case LaneSubtype::BicycleLane:
+      return "bicycle_lane";
+    case LaneSubtype::Crosswalk:
+      return "crosswalk";
+    case LaneSubtype::Walkway:
+      return "walkway";
+    case LaneSubtype::Stairs:
+      return "stairs";
+    case LaneSubtype::Other:
+      return "other";
   }
   return "other";
 }
 
 const char* toString(ConflictType t) {
   switch (t) {
-    case ConflictType::Merging: return "MERGING";
-    case ConflictType::Diverging: return "DIVERGING";
-    case ConflictType::Crossing: return "CROSSING";
+    case ConflictType::Merging:
+      return "MERGING";
+    case ConflictType::Diverging:
+      return "DIVERGING";
+    case ConflictType::Crossing:
+      return "CROSSING";
   }
   return "CROSSING";
 }
@@ -66,7 +79,8 @@ std::pair<Point2, Point2> Lane::boundsAt(double s) const {
 }
 
 Ring2 Lane::slicePolygon(double s0, double s1) const {
-  if (!(s1 > s0)) throw InvalidArgument("slicePolygon needs s0 < s1, got " + std::to_string(s0) + ", " + std::to_string(s1));
+  if (!(s1 > s0))
+    throw InvalidArgument("slicePolygon needs s0 < s1, got " + std::to_string(s0) + ", " + std::to_string(s1));
   const double t0 = tAtStation(*this, s0), t1 = tAtStation(*this, s1);
   Ring2 ring = right.line.slice(t0 * right.line.length(), t1 * right.line.length());
   const std::vector<Point2> l = left.line.slice(t0 * left.line.length(), t1 * left.line.length());
@@ -147,9 +161,12 @@ LaneChangeType laneChangeType(const LaneBound& bound) {
     t = l && r ? LaneChangeType::Both : l ? LaneChangeType::ToLeft : r ? LaneChangeType::ToRight : LaneChangeType::None;
   } else if (bound.type == "line_thin" || bound.type == "line_thick") {
     // Lanelet2 vehicle rules: dashed both ways; dashed_solid from the way's left side to its right only.
-    if (bound.subtype == "dashed") t = LaneChangeType::Both;
-    else if (bound.subtype == "dashed_solid") t = LaneChangeType::ToRight;
-    else if (bound.subtype == "solid_dashed") t = LaneChangeType::ToLeft;
+    if (bound.subtype == "dashed")
+      t = LaneChangeType::Both;
+    else if (bound.subtype == "dashed_solid")
+      t = LaneChangeType::ToRight;
+    else if (bound.subtype == "solid_dashed")
+      t = LaneChangeType::ToLeft;
   }
   // Tags describe the way in its own direction; a bound used against it swaps left and right.
   if (bound.inverted) {
@@ -258,7 +275,8 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
   // Successors: a lane's end edge equals the next lane's start edge (both bound points). Hash the start edges.
   const double cell = std::max(1.0, 4.0 * tol);
   auto key = [cell](const Point2& p) {
-    return std::make_pair(static_cast<int64_t>(std::floor(p.x() / cell)), static_cast<int64_t>(std::floor(p.y() / cell)));
+    return std::make_pair(static_cast<int64_t>(std::floor(p.x() / cell)),
+                          static_cast<int64_t>(std::floor(p.y() / cell)));
   };
   std::map<std::pair<int64_t, int64_t>, std::vector<std::size_t>> starts;
   for (std::size_t i = 0; i < n; ++i) {

@@ -103,10 +103,9 @@ LidarSpec LidarSpec::fromDegrees(std::string name, std::vector<double> elevation
 LidarSpec LidarSpec::vlp32c() {
   // VLP-32C user manual table. Firing offsets inside a column (pairs every 2.304 us) are left at 0: they move a
   // point by ~1 mm at 20 m/s.
-  return fromDegrees("VLP-32C",
-                     {-25.0,  -15.639, -11.31, -8.843, -7.254, -6.148, -5.333, -4.667, -4.0,  -3.667, -3.333,
-                      -3.0,   -2.667,  -2.333, -2.0,   -1.667, -1.333, -1.0,   -0.667, -0.333, 0.0,   0.333,
-                      0.667,  1.0,     1.333,  1.667,  2.333,  3.333,  4.667,  7.0,    10.333, 15.0},
+  return fromDegrees("VLP-32C", {-25.0, -15.639, -11.31, -8.843, -7.254, -6.148, -5.333, -4.667, -4.0,   -3.667, -3.333,
+                                 -3.0,  -2.667,  -2.333, -2.0,   -1.667, -1.333, -1.0,   -0.667, -0.333, 0.0,    0.333,
+                                 0.667, 1.0,     1.333,  1.667,  2.333,  3.333,  4.667,  7.0,    10.333, 15.0},
                      0.2, 10.0, 0.5, 100.0);
 }
 
@@ -161,10 +160,10 @@ Eigen::Isometry3d planarPose(double x_m, double y_m, double z_m, double yaw_rad)
 Eigen::Isometry3d LidarMount::baseToSensor() const {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.translation() = Eigen::Vector3d(x_m, y_m, z_m);
-  pose.linear() = (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) *
-                   Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
-                      .toRotationMatrix();
+  pose.linear() =
+      (Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch_rad, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(roll_rad, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   return pose;
 }
 

@@ -137,9 +137,9 @@ GroundModel GroundModel::flat(double z_m) {
 
 GroundModel GroundModel::slope(double grade, double uphill_direction_rad, double z_at_origin_m,
                                const Eigen::Vector2d& origin) {
-  require(std::isfinite(grade) && std::isfinite(uphill_direction_rad) && std::isfinite(z_at_origin_m) &&
-              finite2(origin),
-          "GroundModel::slope: arguments must be finite");
+  require(
+      std::isfinite(grade) && std::isfinite(uphill_direction_rad) && std::isfinite(z_at_origin_m) && finite2(origin),
+      "GroundModel::slope: arguments must be finite");
   GroundModel g;
   g.z0_ = z_at_origin_m;
   g.origin_ = origin;
@@ -225,9 +225,9 @@ PrismObstacle PrismObstacle::wall(const Eigen::Vector2d& a, const Eigen::Vector2
 }
 
 std::size_t LidarWorld::addBox(const BoxObstacle& box) {
-  require(finite2(box.center_xy) && finite2(box.velocity_xy) && std::isfinite(box.z_bottom_m) &&
-              std::isfinite(box.yaw_rad),
-          "LidarWorld::addBox: pose and velocity must be finite");
+  require(
+      finite2(box.center_xy) && finite2(box.velocity_xy) && std::isfinite(box.z_bottom_m) && std::isfinite(box.yaw_rad),
+      "LidarWorld::addBox: pose and velocity must be finite");
   require(std::isfinite(box.length_m) && std::isfinite(box.width_m) && std::isfinite(box.height_m) &&
               box.length_m > 0.0 && box.width_m > 0.0 && box.height_m > 0.0,
           "LidarWorld::addBox: length, width and height must be > 0");
@@ -255,8 +255,8 @@ void LidarWorld::clearObstacles() {
   prisms_.clear();
 }
 
-std::optional<RayHit> LidarWorld::castRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
-                                          double max_range_m, double time_s) const {
+std::optional<RayHit> LidarWorld::castRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double max_range_m,
+                                          double time_s) const {
   require(origin.allFinite() && dir.allFinite() && std::fabs(dir.norm() - 1.0) < 1e-6,
           "LidarWorld::castRay: origin must be finite and dir a unit vector");
   require(std::isfinite(time_s) && time_s >= 0.0, "LidarWorld::castRay: time must be >= 0");
@@ -348,8 +348,8 @@ struct SweepRayCaster::Impl {
       intervals.push_back(polygonInterval(corners, 4, m, rho));
     }
     for (const PrismObstacle& p : world.prisms()) {
-      Prism c{p.ring, p.z_bottom_m, p.z_bottom_m + p.height_m, kInf, kInf, -kInf, -kInf, p.label, p.object_id,
-              p.reflectivity};
+      Prism c{p.ring,      p.z_bottom_m,  p.z_bottom_m + p.height_m, kInf, kInf, -kInf, -kInf, p.label,
+              p.object_id, p.reflectivity};
       for (const Eigen::Vector2d& v : c.v) {
         c.min_x = std::min(c.min_x, v.x());
         c.min_y = std::min(c.min_y, v.y());
@@ -521,8 +521,8 @@ struct SweepRayCaster::Impl {
       *found = true;
       Eigen::Vector3d n_local = Eigen::Vector3d::Zero();
       n_local[axis] = v[axis] > 0.0 ? -1.0 : 1.0;
-      hit->normal = Eigen::Vector3d(b.c * n_local.x() - b.s * n_local.y(), b.s * n_local.x() + b.c * n_local.y(),
-                                    n_local.z());
+      hit->normal =
+          Eigen::Vector3d(b.c * n_local.x() - b.s * n_local.y(), b.s * n_local.x() + b.c * n_local.y(), n_local.z());
       hit->label = b.label;
       hit->object_id = b.id;
       hit->reflectivity = b.refl;
@@ -701,9 +701,7 @@ bool SweepRayCaster::cast(const Eigen::Vector3d& dir, double max_range_m, RayHit
   return impl_->cast(dir, max_range_m, hit);
 }
 
-std::size_t SweepRayCaster::candidateObstacles() const {
-  return impl_->cand_boxes.size() + impl_->cand_prisms.size();
-}
+std::size_t SweepRayCaster::candidateObstacles() const { return impl_->cand_boxes.size() + impl_->cand_prisms.size(); }
 
 }  // namespace core
 }  // namespace interaction_lane_grid

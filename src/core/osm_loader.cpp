@@ -56,7 +56,8 @@ bool parseId(const char* s, int64_t* out) {
 
 std::map<std::string, std::string> tagsOf(const pugi::xml_node& n) {
   std::map<std::string, std::string> t;
-  for (const pugi::xml_node& tag : n.children("tag")) t[tag.attribute("k").as_string()] = tag.attribute("v").as_string();
+  for (const pugi::xml_node& tag : n.children("tag"))
+    t[tag.attribute("k").as_string()] = tag.attribute("v").as_string();
   return t;
 }
 
@@ -75,12 +76,16 @@ std::optional<double> parseSpeed(const std::string& v) {
 }
 
 LaneSubtype subtypeOf(const std::string& s) {
-  static const std::map<std::string, LaneSubtype> kMap{
-      {"road", LaneSubtype::Road},           {"highway", LaneSubtype::Highway},
-      {"play_street", LaneSubtype::PlayStreet}, {"exit", LaneSubtype::Exit},
-      {"bus_lane", LaneSubtype::BusLane},    {"bicycle_lane", LaneSubtype::BicycleLane},
-      {"crosswalk", LaneSubtype::Crosswalk}, {"walkway", LaneSubtype::Walkway},
-      {"stairs", LaneSubtype::Stairs},       {"", LaneSubtype::Road}};
+  static const std::map<std::string, LaneSubtype> kMap{{"road", LaneSubtype::Road},
+                                                       {"highway", LaneSubtype::Highway},
+                                                       {"play_street", LaneSubtype::PlayStreet},
+                                                       {"exit", LaneSubtype::Exit},
+                                                       {"bus_lane", LaneSubtype::BusLane},
+                                                       {"bicycle_lane", LaneSubtype::BicycleLane},
+                                                       {"crosswalk", LaneSubtype::Crosswalk},
+                                                       {"walkway", LaneSubtype::Walkway},
+                                                       {"stairs", LaneSubtype::Stairs},
+                                                       {"", LaneSubtype::Road}};
   auto it = kMap.find(s);
   return it == kMap.end() ? LaneSubtype::Other : it->second;
 }
@@ -112,13 +117,14 @@ class Loader {
     for (const pugi::xml_node& n : osm.children("node")) {
       int64_t id = 0;
       if (!parseId(n.attribute("id").value(), &id)) {
-        issue(LoadIssue::Severity::Error, "node", 0, std::string("node without a valid id ('") +
-                                                           n.attribute("id").value() + "'), ignored");
+        issue(LoadIssue::Severity::Error, "node", 0,
+              std::string("node without a valid id ('") + n.attribute("id").value() + "'), ignored");
         continue;
       }
       RawNode r;
-      r.has_latlon = parseDouble(n.attribute("lat").value(), &r.lat) && parseDouble(n.attribute("lon").value(), &r.lon) &&
-                     !(r.lat == 0.0 && r.lon == 0.0) && std::abs(r.lat) <= 90.0 && std::abs(r.lon) <= 180.0;
+      r.has_latlon = parseDouble(n.attribute("lat").value(), &r.lat) &&
+                     parseDouble(n.attribute("lon").value(), &r.lon) && !(r.lat == 0.0 && r.lon == 0.0) &&
+                     std::abs(r.lat) <= 90.0 && std::abs(r.lon) <= 180.0;
       const auto tags = tagsOf(n);
       r.has_local = parseDouble(tagOr(tags, "local_x").c_str(), &r.local_x) &&
                     parseDouble(tagOr(tags, "local_y").c_str(), &r.local_y);
@@ -219,7 +225,8 @@ class Loader {
           break;
         }
         // Drop consecutive duplicates (same node or same position), which carry no geometry.
-        if (!r.nodes.empty() && (r.nodes.back() == ref || (nodes_.at(r.nodes.back()).xy - it->second.xy).norm() < 1e-6)) {
+        if (!r.nodes.empty() &&
+            (r.nodes.back() == ref || (nodes_.at(r.nodes.back()).xy - it->second.xy).norm() < 1e-6)) {
           continue;
         }
         r.nodes.push_back(ref);
@@ -240,8 +247,9 @@ class Loader {
       return false;
     }
     if (!it->second.problem.empty()) {
-      issue(LoadIssue::Severity::Error, "lanelet", lanelet,
-            std::string(role) + " bound way " + std::to_string(way_id) + " " + it->second.problem + "; lanelet skipped");
+      issue(
+          LoadIssue::Severity::Error, "lanelet", lanelet,
+          std::string(role) + " bound way " + std::to_string(way_id) + " " + it->second.problem + "; lanelet skipped");
       return false;
     }
     std::vector<Point2> pts;
@@ -313,7 +321,8 @@ class Loader {
       for (const pugi::xml_node& m : rel.children("member")) {
         const std::string role = m.attribute("role").as_string();
         int64_t ref = 0;
-        if (std::string(m.attribute("type").as_string()) != "way" || !parseId(m.attribute("ref").value(), &ref)) continue;
+        if (std::string(m.attribute("type").as_string()) != "way" || !parseId(m.attribute("ref").value(), &ref))
+          continue;
         if (role == "left") {
           left_id = ref;
           ++n_left;
@@ -334,15 +343,18 @@ class Loader {
         (void)before;
         continue;
       }
-      const double same = (left.line.front() - right.line.front()).norm() + (left.line.back() - right.line.back()).norm();
-      const double cross = (left.line.front() - right.line.back()).norm() + (left.line.back() - right.line.front()).norm();
+      const double same =
+          (left.line.front() - right.line.front()).norm() + (left.line.back() - right.line.back()).norm();
+      const double cross =
+          (left.line.front() - right.line.back()).norm() + (left.line.back() - right.line.front()).norm();
       // Lanelet2 requires both bounds to follow the driving direction (the left bound's); like its loader, use the
       // right way inverted when it is stored the other way round (common in JOSM-drawn maps, not an error).
       if (cross < same) right = inverted(right);
       const std::string sub = tagOr(tags, "subtype", "road");
       const LaneSubtype subtype = subtypeOf(sub);
       if (subtype == LaneSubtype::Other) {
-        warnOnce("subtype:" + sub, "lanelet", id, "lanelet subtype '" + sub + "' is unknown; kept as a non-vehicle lane");
+        warnOnce("subtype:" + sub, "lanelet", id,
+                 "lanelet subtype '" + sub + "' is unknown; kept as a non-vehicle lane");
       }
       const std::string pv = tagOr(tags, "participant:vehicle");
       bool vehicle = subtype == LaneSubtype::Road || subtype == LaneSubtype::Highway ||

@@ -12,10 +12,14 @@ namespace core {
 
 const char* toString(Transition t) {
   switch (t) {
-    case Transition::Start: return "start";
-    case Transition::Follow: return "follow";
-    case Transition::ChangeLeft: return "change_left";
-    case Transition::ChangeRight: return "change_right";
+    case Transition::Start:
+      return "start";
+    case Transition::Follow:
+      return "follow";
+    case Transition::ChangeLeft:
+      return "change_left";
+    case Transition::ChangeRight:
+      return "change_right";
   }
   return "follow";
 }
@@ -76,7 +80,8 @@ std::optional<Route> planRoute(const LaneMap& map, LaneId from, LaneId to, const
     const double rest = u.length() - (e.lane == from ? start_s : 0.0);
     for (LaneId v : r.successors) relax(v, rest, Transition::Follow);
     if (r.left && r.left->lane_change_allowed) relax(r.left->id, options.lane_change_penalty, Transition::ChangeLeft);
-    if (r.right && r.right->lane_change_allowed) relax(r.right->id, options.lane_change_penalty, Transition::ChangeRight);
+    if (r.right && r.right->lane_change_allowed)
+      relax(r.right->id, options.lane_change_penalty, Transition::ChangeRight);
   }
   if (!dist.count(to)) {
     return fail("no route from lane " + std::to_string(from) + " to lane " + std::to_string(to));

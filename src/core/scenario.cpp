@@ -349,8 +349,8 @@ GroundSpec parseGround(const Field& f) {
 SensorSpec parseSensor(const Field& f) {
   SensorSpec s;
   if (!f.defined()) return s;
-  f.allowOnly({"model", "range_noise_sigma", "dropout_probability", "min_range", "max_range", "rotation_rate",
-               "mount"});
+  f.allowOnly(
+      {"model", "range_noise_sigma", "dropout_probability", "min_range", "max_range", "rotation_rate", "mount"});
   s.model = f.child("model").string(s.model);
   if (s.model == "vlp32c") {
     s.spec = LidarSpec::vlp32c();
@@ -398,8 +398,8 @@ std::string resolveMap(const std::string& map, const std::string& base_dir) {
 }
 
 /// Checks one lane sequence against the map (see validateScenario()).
-void checkLaneSequence(const Scenario& s, const LaneMap& map, const std::vector<LaneId>& lanes,
-                       const std::string& path, double start_station, const std::string& station_path) {
+void checkLaneSequence(const Scenario& s, const LaneMap& map, const std::vector<LaneId>& lanes, const std::string& path,
+                       double start_station, const std::string& station_path) {
   for (std::size_t i = 0; i < lanes.size(); ++i) {
     const std::string field = path + "[" + std::to_string(i) + "]";
     if (map.find(lanes[i]) == nullptr) {
@@ -418,8 +418,8 @@ void checkLaneSequence(const Scenario& s, const LaneMap& map, const std::vector<
   const double length = map.lane(lanes.front()).length();
   if (start_station < 0.0 || start_station > length) {
     failAt(s, station_path,
-           "station " + formatNumber(start_station) + " m is off lane " + std::to_string(lanes.front()) +
-               " (length " + formatNumber(length) + " m)");
+           "station " + formatNumber(start_station) + " m is off lane " + std::to_string(lanes.front()) + " (length " +
+               formatNumber(length) + " m)");
   }
 }
 
@@ -429,9 +429,12 @@ void checkLaneSequence(const Scenario& s, const LaneMap& map, const std::vector<
 
 const char* toString(SpeedProfile::Type type) {
   switch (type) {
-    case SpeedProfile::Type::kStopped: return "stopped";
-    case SpeedProfile::Type::kConstant: return "constant";
-    case SpeedProfile::Type::kBraking: return "braking";
+    case SpeedProfile::Type::kStopped:
+      return "stopped";
+    case SpeedProfile::Type::kConstant:
+      return "constant";
+    case SpeedProfile::Type::kBraking:
+      return "braking";
   }
   return "?";
 }
@@ -439,8 +442,10 @@ const char* toString(SpeedProfile::Type type) {
 double SpeedProfile::speedAt(double t_s) const {
   const double t = std::max(0.0, t_s);
   switch (type) {
-    case Type::kStopped: return 0.0;
-    case Type::kConstant: return speed_mps;
+    case Type::kStopped:
+      return 0.0;
+    case Type::kConstant:
+      return speed_mps;
     case Type::kBraking:
       return t <= start_time_s ? speed_mps : std::max(0.0, speed_mps - deceleration_mps2 * (t - start_time_s));
   }
@@ -450,8 +455,10 @@ double SpeedProfile::speedAt(double t_s) const {
 double SpeedProfile::distanceAt(double t_s) const {
   const double t = std::max(0.0, t_s);
   switch (type) {
-    case Type::kStopped: return 0.0;
-    case Type::kConstant: return speed_mps * t;
+    case Type::kStopped:
+      return 0.0;
+    case Type::kConstant:
+      return speed_mps * t;
     case Type::kBraking: {
       if (t <= start_time_s) return speed_mps * t;
       // Integrate the ramp only until the stop: the speed is clamped at 0, never negative.
@@ -562,8 +569,7 @@ void validateScenario(const Scenario& s, const LaneMap& map) {
   checkLaneSequence(s, map, s.ego.route, "ego.route", s.ego.start_station_m, "ego.start_station");
   for (std::size_t i = 0; i < s.actors.size(); ++i) {
     const std::string base = "actors[" + std::to_string(i) + "]";
-    checkLaneSequence(s, map, s.actors[i].lanes, base + ".lanes", s.actors[i].start_station_m,
-                      base + ".start_station");
+    checkLaneSequence(s, map, s.actors[i].lanes, base + ".lanes", s.actors[i].start_station_m, base + ".start_station");
   }
   for (std::size_t i = 0; i < s.static_obstacles.size(); ++i) {
     const StaticObstacleSpec& o = s.static_obstacles[i];

@@ -333,8 +333,7 @@ Simulator::Simulator(Scenario scenario, const LaneMap& map) : scenario_(std::mov
   }
 }
 
-void Simulator::footprintHeights(const OrientedBox2& box, double height, double* z_bottom,
-                                 double* box_height) const {
+void Simulator::footprintHeights(const OrientedBox2& box, double height, double* z_bottom, double* box_height) const {
   std::vector<Point2> pts = box.corners();
   pts.push_back(box.centre);
   const auto [lo, hi] = groundRange(static_world_.ground(), pts);

@@ -10,10 +10,18 @@ namespace ros_glue {
 std_msgs::ColorRGBA interactionColour(core::InteractionType type, int order, float alpha) {
   std_msgs::ColorRGBA c;
   switch (type) {
-    case core::InteractionType::Keeping: c.r = 0.1f, c.g = 0.35f, c.b = 1.0f; break;
-    case core::InteractionType::Changing: c.r = 0.0f, c.g = 0.85f, c.b = 0.9f; break;
-    case core::InteractionType::Merging: c.r = 0.95f, c.g = 0.1f, c.b = 0.1f; break;
-    case core::InteractionType::Crossing: c.r = 1.0f, c.g = 0.55f, c.b = 0.0f; break;
+    case core::InteractionType::Keeping:
+      c.r = 0.1f, c.g = 0.35f, c.b = 1.0f;
+      break;
+    case core::InteractionType::Changing:
+      c.r = 0.0f, c.g = 0.85f, c.b = 0.9f;
+      break;
+    case core::InteractionType::Merging:
+      c.r = 0.95f, c.g = 0.1f, c.b = 0.1f;
+      break;
+    case core::InteractionType::Crossing:
+      c.r = 1.0f, c.g = 0.55f, c.b = 0.0f;
+      break;
   }
   if (order >= 2) {  // secondary order: paler
     c.r = 0.5f * (c.r + 1.0f);

@@ -10,7 +10,8 @@ void toMsg(const core::LaneGridResult& grid, const core::AreaOfInterest& aoi, La
   msg.lanes.reserve(grid.lanes.size());
   for (std::size_t li = 0; li < grid.lanes.size(); ++li) {
     const core::GridLane& gl = grid.lanes[li];
-    const core::AoiLane* al = li < aoi.lanes.size() && aoi.lanes[li].lane == gl.lane ? &aoi.lanes[li] : aoi.find(gl.lane);
+    const core::AoiLane* al =
+        li < aoi.lanes.size() && aoi.lanes[li].lane == gl.lane ? &aoi.lanes[li] : aoi.find(gl.lane);
     LaneGridLane m;
     m.lane = gl.lane;
     m.order = static_cast<uint8_t>(gl.order);
@@ -64,12 +65,23 @@ std_msgs::ColorRGBA stateColour(uint8_t state, float alpha) {
   std_msgs::ColorRGBA c;
   c.a = alpha;
   switch (state) {
-    case LaneGridCell::FREE: c.r = 0.30f, c.g = 0.80f, c.b = 0.35f; break;
-    case LaneGridCell::OCCUPIED: c.r = 0.55f, c.g = 0.35f, c.b = 0.15f; break;
-    case LaneGridCell::PROTECTED: c.r = 0.60f, c.g = 0.30f, c.b = 0.85f; break;
-    case LaneGridCell::SAFETY: c.r = 1.00f, c.g = 0.65f, c.b = 0.10f; break;
-    case LaneGridCell::HIDDEN: c.r = 0.90f, c.g = 0.15f, c.b = 0.15f; break;
-    default: c.r = c.g = c.b = 0.05f;
+    case LaneGridCell::FREE:
+      c.r = 0.30f, c.g = 0.80f, c.b = 0.35f;
+      break;
+    case LaneGridCell::OCCUPIED:
+      c.r = 0.55f, c.g = 0.35f, c.b = 0.15f;
+      break;
+    case LaneGridCell::PROTECTED:
+      c.r = 0.60f, c.g = 0.30f, c.b = 0.85f;
+      break;
+    case LaneGridCell::SAFETY:
+      c.r = 1.00f, c.g = 0.65f, c.b = 0.10f;
+      break;
+    case LaneGridCell::HIDDEN:
+      c.r = 0.90f, c.g = 0.15f, c.b = 0.15f;
+      break;
+    default:
+      c.r = c.g = c.b = 0.05f;
   }
   return c;
 }

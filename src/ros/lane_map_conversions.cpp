@@ -17,7 +17,8 @@ geometry_msgs::Point point(const core::Point2& p, double z = 0.0) {
 
 void boundToMsg(const core::LaneBound& b, std::vector<geometry_msgs::Point>& out) {
   out.reserve(b.line.size());
-  for (std::size_t i = 0; i < b.line.size(); ++i) out.push_back(point(b.line.points()[i], i < b.z.size() ? b.z[i] : 0.0));
+  for (std::size_t i = 0; i < b.line.size(); ++i)
+    out.push_back(point(b.line.points()[i], i < b.z.size() ? b.z[i] : 0.0));
 }
 
 std_msgs::ColorRGBA color(float r, float g, float b, float a) {

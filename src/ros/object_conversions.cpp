@@ -21,7 +21,8 @@ void toMsg(const core::TrackedObject& o, TrackedObject& m) {
   m.speed = static_cast<float>(o.speed());
   m.yaw_rate = static_cast<float>(o.yaw_rate);
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) m.covariance[static_cast<std::size_t>(4 * r + c)] = static_cast<float>(o.covariance(r, c));
+    for (int c = 0; c < 4; ++c)
+      m.covariance[static_cast<std::size_t>(4 * r + c)] = static_cast<float>(o.covariance(r, c));
   m.quality = static_cast<float>(o.quality);
   m.age = static_cast<float>(o.age);
   m.hits = o.hits;
@@ -66,11 +67,20 @@ visualization_msgs::MarkerArray objectMarkers(const TrackedObjectArray& objects)
   auto colour = [](uint8_t cls, std_msgs::ColorRGBA& c) {
     c.a = 0.8f;
     switch (cls) {
-      case TrackedObject::CLASS_CAR: c.r = 1.0f, c.g = 0.55f, c.b = 0.0f; break;
-      case TrackedObject::CLASS_TRUCK: c.r = 0.8f, c.g = 0.3f, c.b = 0.1f; break;
-      case TrackedObject::CLASS_TWO_WHEELER: c.r = 0.9f, c.g = 0.9f, c.b = 0.1f; break;
-      case TrackedObject::CLASS_PEDESTRIAN: c.r = 0.9f, c.g = 0.2f, c.b = 0.9f; break;
-      default: c.r = c.g = c.b = 0.7f;
+      case TrackedObject::CLASS_CAR:
+        c.r = 1.0f, c.g = 0.55f, c.b = 0.0f;
+        break;
+      case TrackedObject::CLASS_TRUCK:
+        c.r = 0.8f, c.g = 0.3f, c.b = 0.1f;
+        break;
+      case TrackedObject::CLASS_TWO_WHEELER:
+        c.r = 0.9f, c.g = 0.9f, c.b = 0.1f;
+        break;
+      case TrackedObject::CLASS_PEDESTRIAN:
+        c.r = 0.9f, c.g = 0.2f, c.b = 0.9f;
+        break;
+      default:
+        c.r = c.g = c.b = 0.7f;
     }
   };
   int id = 0;

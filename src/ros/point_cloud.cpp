@@ -34,19 +34,19 @@ std::optional<core::PointCloudView> makeView(const sensor_msgs::PointCloud2& msg
   }
   const std::size_t n = static_cast<std::size_t>(msg.width) * msg.height;
   if (msg.data.size() != n * msg.point_step || (n > 0 && msg.row_step < msg.width * msg.point_step)) {
-    return fail("data size " + std::to_string(msg.data.size()) + " does not match width*height*point_step = " +
-                std::to_string(n * msg.point_step));
+    return fail("data size " + std::to_string(msg.data.size()) +
+                " does not match width*height*point_step = " + std::to_string(n * msg.point_step));
   }
-  if (const auto* r = field(msg, "ring"); r != nullptr && r->datatype == sensor_msgs::PointField::UINT16 &&
-                                          r->offset + 2 <= msg.point_step) {
+  if (const auto* r = field(msg, "ring");
+      r != nullptr && r->datatype == sensor_msgs::PointField::UINT16 && r->offset + 2 <= msg.point_step) {
     v.ring_offset = static_cast<int>(r->offset);
   }
-  if (const auto* t = field(msg, "time"); t != nullptr && t->datatype == sensor_msgs::PointField::FLOAT32 &&
-                                          t->offset + 4 <= msg.point_step) {
+  if (const auto* t = field(msg, "time");
+      t != nullptr && t->datatype == sensor_msgs::PointField::FLOAT32 && t->offset + 4 <= msg.point_step) {
     v.time_offset = static_cast<int>(t->offset);
   }
-  if (const auto* in = field(msg, "intensity"); in != nullptr && in->datatype == sensor_msgs::PointField::FLOAT32 &&
-                                                in->offset + 4 <= msg.point_step) {
+  if (const auto* in = field(msg, "intensity");
+      in != nullptr && in->datatype == sensor_msgs::PointField::FLOAT32 && in->offset + 4 <= msg.point_step) {
     v.intensity_offset = static_cast<int>(in->offset);
   }
   v.data = msg.data.data();

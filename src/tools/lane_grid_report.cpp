@@ -22,10 +22,14 @@ namespace ilg = interaction_lane_grid;
 namespace {
 const char* typeName(uint8_t t) {
   switch (t) {
-    case 0: return "keeping";
-    case 1: return "changing";
-    case 2: return "merging";
-    case 3: return "crossing";
+    case 0:
+      return "keeping";
+    case 1:
+      return "changing";
+    case 2:
+      return "merging";
+    case 3:
+      return "crossing";
   }
   return "?";
 }
@@ -59,15 +63,15 @@ int main(int argc, char** argv) {
     rows << buf;
     for (const auto& l : g->lanes) {
       if (l.order != 1 || l.type == 0) continue;  // the lanes that interact with the path
-      std::snprintf(buf, sizeof(buf),
-                    "  lane %6lld %-9s visible %5.1f m | protected %5.1f m  hidden %5.1f m  unknown %5.1f m  "
-                    "safety %4.1f m | %s\n",
-                    static_cast<long long>(l.lane), typeName(l.type), l.visible_distance, l.protected_length,
-                    l.hidden_length, l.unknown_length, l.safety_length,
-                    l.worst_case_arrival >= 0.0
-                        ? ("a hidden car could arrive in " + std::to_string(l.worst_case_arrival).substr(0, 4) + " s")
-                              .c_str()
-                        : "nothing unseen up to the horizon");
+      std::snprintf(
+          buf, sizeof(buf),
+          "  lane %6lld %-9s visible %5.1f m | protected %5.1f m  hidden %5.1f m  unknown %5.1f m  "
+          "safety %4.1f m | %s\n",
+          static_cast<long long>(l.lane), typeName(l.type), l.visible_distance, l.protected_length, l.hidden_length,
+          l.unknown_length, l.safety_length,
+          l.worst_case_arrival >= 0.0
+              ? ("a hidden car could arrive in " + std::to_string(l.worst_case_arrival).substr(0, 4) + " s").c_str()
+              : "nothing unseen up to the horizon");
       rows << buf;
     }
   };
@@ -99,8 +103,9 @@ int main(int argc, char** argv) {
   }
   if (compared > 0) {
     char buf[160];
-    std::snprintf(buf, sizeof(buf), "=== against the simulator's ground truth: %d frames, %llu cells, agreement %.1f %%\n",
-                  compared, static_cast<unsigned long long>(total.compared), 100.0 * total.rate());
+    std::snprintf(buf, sizeof(buf),
+                  "=== against the simulator's ground truth: %d frames, %llu cells, agreement %.1f %%\n", compared,
+                  static_cast<unsigned long long>(total.compared), 100.0 * total.rate());
     rep << buf << total.table();
   }
   std::fputs(rep.str().c_str(), stdout);

@@ -15,10 +15,14 @@ namespace ilg = interaction_lane_grid;
 namespace {
 const char* transitionName(uint8_t t) {
   switch (t) {
-    case ilg::IntendedPath::START: return "start on";
-    case ilg::IntendedPath::FOLLOW: return "follow into";
-    case ilg::IntendedPath::CHANGE_LEFT: return "change left into";
-    case ilg::IntendedPath::CHANGE_RIGHT: return "change right into";
+    case ilg::IntendedPath::START:
+      return "start on";
+    case ilg::IntendedPath::FOLLOW:
+      return "follow into";
+    case ilg::IntendedPath::CHANGE_LEFT:
+      return "change left into";
+    case ilg::IntendedPath::CHANGE_RIGHT:
+      return "change right into";
   }
   return "?";
 }
@@ -59,14 +63,17 @@ int main(int argc, char** argv) {
   }
   std::printf("=== lane map: %s\n", map->source.c_str());
   std::printf("status: %s (%s)\n",
-              map->status == ilg::LaneMap::OK ? "OK" : map->status == ilg::LaneMap::PARTIAL ? "PARTIAL" : "FAILED",
+              map->status == ilg::LaneMap::OK        ? "OK"
+              : map->status == ilg::LaneMap::PARTIAL ? "PARTIAL"
+                                                     : "FAILED",
               map->status_message.c_str());
   std::printf("origin: lat %.6f lon %.6f (%s), projection %s\n", map->origin_lat, map->origin_lon,
               map->origin_source.c_str(), map->projection.c_str());
   std::printf("lanes: %zu (%zu for vehicles, %.0f m of vehicle lanes)\n", map->lanes.size(), vehicle, total);
-  std::printf("graph: %zu successor links, %zu permitted lane changes, conflicts %zu merging / %zu diverging / "
-              "%zu crossing (counted from both lanes)\n",
-              succ, lc, conflicts[0], conflicts[1], conflicts[2]);
+  std::printf(
+      "graph: %zu successor links, %zu permitted lane changes, conflicts %zu merging / %zu diverging / "
+      "%zu crossing (counted from both lanes)\n",
+      succ, lc, conflicts[0], conflicts[1], conflicts[2]);
   for (const auto& i : map->issues) std::printf("  %s\n", i.c_str());
   if (!path) {
     std::printf("no IntendedPath received within %.0f s\n", timeout);

@@ -82,9 +82,10 @@ void printReport(const core::LaneMap& map) {
     }
     for (const core::Conflict& c : rel.conflicts) ++conf[static_cast<int>(c.type)];
   }
-  std::printf("graph: %zu successor links, %zu neighbour links (%zu allow a lane change), conflicts: %zu merging, "
-              "%zu diverging, %zu crossing (each counted from both lanes)\n",
-              succ, nb, lc, conf[0], conf[1], conf[2]);
+  std::printf(
+      "graph: %zu successor links, %zu neighbour links (%zu allow a lane change), conflicts: %zu merging, "
+      "%zu diverging, %zu crossing (each counted from both lanes)\n",
+      succ, nb, lc, conf[0], conf[1], conf[2]);
   std::printf("issues: %zu error(s), %zu warning(s)\n", r.count(core::LoadIssue::Severity::Error),
               r.count(core::LoadIssue::Severity::Warning));
   for (const core::LoadIssue& i : r.issues) {
@@ -179,10 +180,14 @@ int main(int argc, char** argv) {
         opt.origin = core::GeoOrigin{std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1))};
       } else if (a == "--projection") {
         const std::string v = value("--projection");
-        if (v == "auto") opt.projection = core::Projection::Auto;
-        else if (v == "latlon") opt.projection = core::Projection::LatLon;
-        else if (v == "local_xy") opt.projection = core::Projection::LocalXY;
-        else throw std::invalid_argument("--projection takes auto, latlon or local_xy");
+        if (v == "auto")
+          opt.projection = core::Projection::Auto;
+        else if (v == "latlon")
+          opt.projection = core::Projection::LatLon;
+        else if (v == "local_xy")
+          opt.projection = core::Projection::LocalXY;
+        else
+          throw std::invalid_argument("--projection takes auto, latlon or local_xy");
       } else if (a == "--lane-change-penalty") {
         ropt.lane_change_penalty = std::stod(value("--lane-change-penalty"));
       } else if (a == "--from") {
@@ -258,13 +263,13 @@ int main(int argc, char** argv) {
       std::cout << "{\"found\":true,\"length\":" << num(route->length) << ",\"cost\":" << num(route->cost)
                 << ",\"lane_changes\":" << route->lane_changes << ",\"steps\":[";
       for (std::size_t i = 0; i < route->steps.size(); ++i) {
-        std::cout << (i ? "," : "") << "{\"lane\":" << route->steps[i].lane << ",\"via\":"
-                  << quote(core::toString(route->steps[i].via)) << "}";
+        std::cout << (i ? "," : "") << "{\"lane\":" << route->steps[i].lane
+                  << ",\"via\":" << quote(core::toString(route->steps[i].via)) << "}";
       }
       std::cout << "]}\n";
     } else {
-      std::cout << "route: " << route->steps.size() << " lanes, " << num(route->length) << " m, "
-                << route->lane_changes << " lane change(s)\n";
+      std::cout << "route: " << route->steps.size() << " lanes, " << num(route->length) << " m, " << route->lane_changes
+                << " lane change(s)\n";
       for (const auto& s : route->steps) {
         std::cout << "  " << core::toString(s.via) << " -> lane " << s.lane << " (" << num(map.lane(s.lane).length())
                   << " m)\n";
@@ -288,12 +293,13 @@ int main(int argc, char** argv) {
     core::RouteFailure why;
     if (const auto m = map.matchPose(ego, pose[2])) route = core::planRoute(map, m->lane, goal, ropt, m->s, &why);
     const core::Route no_route;
-    const core::AreaOfInterest aoi = core::computeAreaOfInterest(map, route ? *route : no_route, ego, pose[2], 0.0,
-                                                                 aoi_params);
+    const core::AreaOfInterest aoi =
+        core::computeAreaOfInterest(map, route ? *route : no_route, ego, pose[2], 0.0, aoi_params);
     if (!json) {
       std::cout << "status: " << core::toString(aoi.status) << " (" << aoi.message << ")\n";
       std::cout << "ego lane " << aoi.ego_lane << " at s = " << num(aoi.ego_s) << " m; path:";
-      for (const auto& p : aoi.path) std::cout << " " << p.lane << " [" << num(p.s_begin) << ", " << num(p.s_end) << "]";
+      for (const auto& p : aoi.path)
+        std::cout << " " << p.lane << " [" << num(p.s_begin) << ", " << num(p.s_end) << "]";
       std::cout << "\n";
       for (const auto& l : aoi.lanes) {
         std::cout << "  lane " << l.lane << ": order " << l.order << ", " << core::toString(l.type) << ", s ["
@@ -314,16 +320,16 @@ int main(int argc, char** argv) {
     o << "],\"lanes\":[";
     for (std::size_t i = 0; i < aoi.lanes.size(); ++i) {
       const auto& l = aoi.lanes[i];
-      o << (i ? "," : "") << "\n{\"lane\":" << l.lane << ",\"order\":" << l.order << ",\"type\":"
-        << quote(core::toString(l.type)) << ",\"interacts_with\":[";
+      o << (i ? "," : "") << "\n{\"lane\":" << l.lane << ",\"order\":" << l.order
+        << ",\"type\":" << quote(core::toString(l.type)) << ",\"interacts_with\":[";
       for (std::size_t k = 0; k < l.interacts_with.size(); ++k) o << (k ? "," : "") << l.interacts_with[k];
       o << "],\"interaction\":{\"s\":" << num(l.interaction.s) << ",\"other\":" << l.interaction.other
         << ",\"other_s\":" << num(l.interaction.other_s) << ",\"distance\":" << num(l.interaction.distance)
         << "},\"s\":[" << num(l.s_begin) << "," << num(l.s_end) << "],\"cells\":[";
       for (std::size_t k = 0; k < l.cells.size(); ++k) {
         const auto& c = l.cells[k];
-        o << (k ? "," : "") << "{\"s\":[" << num(c.s_begin) << "," << num(c.s_end) << "],\"distance\":"
-          << num(c.distance) << ",\"polygon\":[";
+        o << (k ? "," : "") << "{\"s\":[" << num(c.s_begin) << "," << num(c.s_end)
+          << "],\"distance\":" << num(c.distance) << ",\"polygon\":[";
         for (std::size_t q = 0; q < c.polygon.size(); ++q) {
           o << (q ? "," : "") << "[" << num(c.polygon[q].x()) << "," << num(c.polygon[q].y()) << "]";
         }

@@ -87,7 +87,8 @@ int main(int argc, char** argv) {
     const ros::WallTime now = ros::WallTime::now();
     std::lock_guard<std::mutex> l(m);
     auto it = sent.find(g->header.stamp.toNSec());
-    if (it != sent.end() && g->status != ilg::LaneGrid::NO_OUTPUT) latency_ms.push_back((now - it->second).toSec() * 1e3);
+    if (it != sent.end() && g->status != ilg::LaneGrid::NO_OUTPUT)
+      latency_ms.push_back((now - it->second).toSec() * 1e3);
   });
   ros::AsyncSpinner spinner(1);
   spinner.start();

@@ -43,11 +43,16 @@ int main(int argc, char** argv) {
   core::LaneId goal = 0;
   for (std::size_t i = 0; i < args.size(); ++i) {
     auto value = [&]() { return i + 1 < args.size() ? args[++i] : std::string(); };
-    if (args[i] == "--map") map_source = value();
-    else if (args[i] == "--goal") goal = std::stoll(value());
-    else if (args[i] == "--cloud-topic") cloud_topic = value();
-    else if (in_path.empty()) in_path = args[i];
-    else if (out_path.empty()) out_path = args[i];
+    if (args[i] == "--map")
+      map_source = value();
+    else if (args[i] == "--goal")
+      goal = std::stoll(value());
+    else if (args[i] == "--cloud-topic")
+      cloud_topic = value();
+    else if (in_path.empty())
+      in_path = args[i];
+    else if (out_path.empty())
+      out_path = args[i];
   }
   if (in_path.empty() || out_path.empty() || map_source.empty() || goal == 0) {
     std::fprintf(stderr, "usage: offline_lane_grid IN.bag OUT.bag --map MAP --goal LANE_ID [--cloud-topic T]\n");
@@ -59,7 +64,8 @@ int main(int argc, char** argv) {
     rosbag::Bag in(in_path);
     // tf of the whole recording (the INS's map -> base_link and the mounting).
     tf2::BufferCore tf(ros::Duration(1e6));
-    for (const rosbag::MessageInstance& m : rosbag::View(in, rosbag::TopicQuery(std::vector<std::string>{"/tf", "/tf_static"}))) {
+    for (const rosbag::MessageInstance& m :
+         rosbag::View(in, rosbag::TopicQuery(std::vector<std::string>{"/tf", "/tf_static"}))) {
       if (auto t = m.instantiate<tf2_msgs::TFMessage>()) {
         for (const auto& x : t->transforms) tf.setTransform(x, "bag", m.getTopic() == "/tf_static");
       }
@@ -148,9 +154,10 @@ int main(int argc, char** argv) {
     out.close();
     std::filesystem::rename(partial, out_path);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("offline_lane_grid: %d clouds, %d lane grids (%d dropped: no transform or bad layout) in %.2f s "
-                "(%.1f scans/s) -> %s\n",
-                clouds, grids, dropped, s, clouds / std::max(s, 1e-9), out_path.c_str());
+    std::printf(
+        "offline_lane_grid: %d clouds, %d lane grids (%d dropped: no transform or bad layout) in %.2f s "
+        "(%.1f scans/s) -> %s\n",
+        clouds, grids, dropped, s, clouds / std::max(s, 1e-9), out_path.c_str());
     return grids > 0 ? 0 : 1;
   } catch (const std::exception& e) {
     std::error_code ec;

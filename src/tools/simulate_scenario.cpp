@@ -208,8 +208,8 @@ int main(int argc, char** argv) {
       bag.write("/ground_truth/objects", stamp, objects);
 
       if (truth_grid) {
-        const core::AreaOfInterest aoi = core::computeAreaOfInterest(map, route, frame.ego.position, frame.ego.yaw,
-                                                                     frame.ego.speed);
+        const core::AreaOfInterest aoi =
+            core::computeAreaOfInterest(map, route, frame.ego.position, frame.ego.yaw, frame.ego.speed);
         const Eigen::Vector3d s = frame.sensor_start.translation();
         const core::LaneGridResult g = truth.compute(map, aoi, core::Point2(s.x(), s.y()), frame.world, frame.truth);
         ilg::LaneGrid grid;

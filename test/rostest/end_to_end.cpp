@@ -81,7 +81,8 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
   spinner.start();
   // Give the stack time to load the map and connect before the first scan.
   ros::WallDuration(3.0).sleep();
-  const std::string play = "rosbag play --clock -q -d 1 " + bag.string() + " > " + (dir / "play.log").string() + " 2>&1";
+  const std::string play =
+      "rosbag play --clock -q -d 1 " + bag.string() + " > " + (dir / "play.log").string() + " 2>&1";
   ASSERT_EQ(std::system(play.c_str()), 0) << play;
   ros::WallDuration(2.0).sleep();
   spinner.stop();

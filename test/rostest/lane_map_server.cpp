@@ -21,7 +21,10 @@ template <typename Msg>
 class Latest {
  public:
   Latest(ros::NodeHandle& nh, const std::string& topic)
-      : sub_(nh.subscribe<Msg>(topic, 10, [this](const typename Msg::ConstPtr& m) { msg_ = m; ++count_; })) {}
+      : sub_(nh.subscribe<Msg>(topic, 10, [this](const typename Msg::ConstPtr& m) {
+          msg_ = m;
+          ++count_;
+        })) {}
   // Spins until pred(latest) holds or the timeout [s] expires.
   template <typename Pred>
   typename Msg::ConstPtr waitFor(Pred pred, double timeout = 15.0) {
@@ -159,9 +162,8 @@ TEST(LaneMapServer, NewGoalsReplanOrSayWhy) {
   EXPECT_NE(none->status_message.find("1023"), std::string::npos) << none->status_message;
   // Back to a reachable goal far down the eastbound road.
   goal.publish(pose(100.0, -1.75, 0.0));
-  const auto ok = path.waitFor([](const ilg::IntendedPath& x) {
-    return x.goal_lane == 1013 && x.status == ilg::IntendedPath::OK;
-  });
+  const auto ok =
+      path.waitFor([](const ilg::IntendedPath& x) { return x.goal_lane == 1013 && x.status == ilg::IntendedPath::OK; });
   ASSERT_TRUE(ok);
   EXPECT_EQ(ok->lanes.back(), 1013);
 }

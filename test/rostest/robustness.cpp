@@ -22,9 +22,9 @@ namespace fs = std::filesystem;
 namespace ilg = interaction_lane_grid;
 
 namespace {
-constexpr double kGapBegin = 3.0, kGapEnd = 5.0;    // no cloud [s from the start]
-constexpr double kTfBegin = 6.0, kTfEnd = 7.0;      // no map -> base_link
-constexpr int kNanScan = 10;                        // every 10th point NaN
+constexpr double kGapBegin = 3.0, kGapEnd = 5.0;  // no cloud [s from the start]
+constexpr double kTfBegin = 6.0, kTfEnd = 7.0;    // no map -> base_link
+constexpr int kNanScan = 10;                      // every 10th point NaN
 
 struct Grid {
   double t;  // stamp relative to the bag start [s]

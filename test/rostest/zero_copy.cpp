@@ -29,19 +29,20 @@ TEST(ZeroCopy, ConsumersInTheManagerReceiveThePublishedObject) {
   ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
 
   std::mutex m;
-  std::map<std::pair<std::string, std::string>, std::string> published;  // (topic, stamp) -> address
+  std::map<std::pair<std::string, std::string>, std::string> published;                  // (topic, stamp) -> address
   std::vector<std::tuple<std::string, std::string, std::string, std::string>> received;  // node, topic, stamp, addr
   std::vector<ros::Subscriber> subs;
   for (const char* node : {"lane_map_server", "ground_segmentation", "free_space", "objects", "grid_characterizer"}) {
     const std::string n = node;
-    subs.push_back(nh.subscribe<std_msgs::String>("/" + n + "/addresses", 500, [&, n](const std_msgs::String::ConstPtr& s) {
-      std::stringstream ss(s->data);
-      std::string what, topic, stamp, address;
-      ss >> what >> topic >> stamp >> address;
-      std::lock_guard<std::mutex> l(m);
-      if (what == "published") published[{topic, stamp}] = address;
-      if (what == "received") received.emplace_back(n, topic, stamp, address);
-    }));
+    subs.push_back(
+        nh.subscribe<std_msgs::String>("/" + n + "/addresses", 500, [&, n](const std_msgs::String::ConstPtr& s) {
+          std::stringstream ss(s->data);
+          std::string what, topic, stamp, address;
+          ss >> what >> topic >> stamp >> address;
+          std::lock_guard<std::mutex> l(m);
+          if (what == "published") published[{topic, stamp}] = address;
+          if (what == "received") received.emplace_back(n, topic, stamp, address);
+        }));
   }
   ros::AsyncSpinner spinner(1);
   spinner.start();
@@ -67,7 +68,8 @@ TEST(ZeroCopy, ConsumersInTheManagerReceiveThePublishedObject) {
   }
   int cloud_shared = 0, cloud_split = 0;
   for (const auto& [stamp, addresses] : cloud_addresses) (addresses.size() == 1 ? cloud_shared : cloud_split)++;
-  for (const auto& [k, v] : matched) std::printf("[ report ] %s: %d messages received as the published object\n", k.c_str(), v);
+  for (const auto& [k, v] : matched)
+    std::printf("[ report ] %s: %d messages received as the published object\n", k.c_str(), v);
   std::printf("[ report ] /velodyne_points: %d scans shared by every consumer, %d not\n", cloud_shared, cloud_split);
   for (const char* k : {"free_space /points_ground", "free_space /points_nonground", "objects /points_nonground",
                         "grid_characterizer /occupancy_grid"}) {

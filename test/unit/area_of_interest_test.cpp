@@ -742,8 +742,7 @@ TEST(AoiBadInput, ZeroLengthLaneOnThePath) {
   const double h = 1.75, e = 0.005;  // a 5 mm lane between two real ones
   lanes.push_back(core::makeLane(1, bound({{0.0, h}, {50.0, h}}, 1), bound({{0.0, -h}, {50.0, -h}}, 2)));
   lanes.push_back(core::makeLane(2, bound({{50.0, h}, {50.0 + e, h}}, 3), bound({{50.0, -h}, {50.0 + e, -h}}, 4)));
-  lanes.push_back(
-      core::makeLane(3, bound({{50.0 + e, h}, {200.0, h}}, 5), bound({{50.0 + e, -h}, {200.0, -h}}, 6)));
+  lanes.push_back(core::makeLane(3, bound({{50.0 + e, h}, {200.0, h}}, 5), bound({{50.0 + e, -h}, {200.0, -h}}, 6)));
   const core::LaneMap map(std::move(lanes), {});
   AreaOfInterest aoi;
   EXPECT_NO_THROW(aoi = core::computeAreaOfInterest(map, routeOf({1, 2, 3}), {30.0, 0.0}, 0.0, 10.0, {}));

@@ -2,10 +2,10 @@
 
 #include "interaction_lane_grid/core/case_study_maps.hpp"
 
-#include <GeographicLib/LocalCartesian.hpp>
 #include <gtest/gtest.h>
-#include <pugixml.hpp>
 #include <unistd.h>
+#include <GeographicLib/LocalCartesian.hpp>
+#include <pugixml.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -152,7 +152,8 @@ ParsedMap parse(const std::string& xml) {
       continue;
     }
     map.nodes[id] = ParsedNode{{number(tags.at("local_x").c_str()), number(tags.at("local_y").c_str())},
-                               number(node.attribute("lat").value()), number(node.attribute("lon").value())};
+                               number(node.attribute("lat").value()),
+                               number(node.attribute("lon").value())};
   }
   for (const pugi::xml_node way : osm.children("way")) {
     const int64_t id = integer(way.attribute("id").value());

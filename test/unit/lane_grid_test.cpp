@@ -94,7 +94,8 @@ TEST(GridCoverage, MatchesGeosOnRandomCellsAndGrids) {
     double sum = 0.0;
     for (const auto& cc : cov) {
       const Point2 o = g.origin + Point2(cc.col * res, cc.row * res);
-      core::geos::Geometry sq = core::geos::makePolygon(ctx, {o, o + Point2(res, 0), o + Point2(res, res), o + Point2(0, res)});
+      core::geos::Geometry sq =
+          core::geos::makePolygon(ctx, {o, o + Point2(res, 0), o + Point2(res, res), o + Point2(0, res)});
       ASSERT_NEAR(cc.area, core::geos::intersectionArea(ctx, gp, sq), 1e-9) << "trial " << trial;
       sum += cc.area;
     }
@@ -119,7 +120,8 @@ TEST(GridCoverage, StateFractionsWithinTwoPercentOfGeos) {
   g.data = data.data();
   // A field of view that leaves the far west of the main road out of view.
   core::Ring2 fov;
-  for (int k = 0; k < 360; ++k) fov.emplace_back(3.5 + 60 * std::cos(k * M_PI / 180), -22 + 60 * std::sin(k * M_PI / 180));
+  for (int k = 0; k < 360; ++k)
+    fov.emplace_back(3.5 + 60 * std::cos(k * M_PI / 180), -22 + 60 * std::sin(k * M_PI / 180));
   core::LaneGridCharacterizer ch;
   const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g, fov, {});
   core::geos::Context ctx;
@@ -134,8 +136,10 @@ TEST(GridCoverage, StateFractionsWithinTwoPercentOfGeos) {
       core::Box2 bb;
       for (const auto& p : ac.polygon) bb.extend(p);
       double fr = 0, oc = 0, un = 0;
-      for (int row = static_cast<int>((bb.min.y() - g.origin.y()) / 0.2); row <= (bb.max.y() - g.origin.y()) / 0.2; ++row) {
-        for (int col = static_cast<int>((bb.min.x() - g.origin.x()) / 0.2); col <= (bb.max.x() - g.origin.x()) / 0.2; ++col) {
+      for (int row = static_cast<int>((bb.min.y() - g.origin.y()) / 0.2); row <= (bb.max.y() - g.origin.y()) / 0.2;
+           ++row) {
+        for (int col = static_cast<int>((bb.min.x() - g.origin.x()) / 0.2); col <= (bb.max.x() - g.origin.x()) / 0.2;
+             ++col) {
           const Point2 o = g.origin + Point2(col * 0.2, row * 0.2);
           core::geos::Geometry sq =
               core::geos::makePolygon(ctx, {o, o + Point2(0.2, 0), o + Point2(0.2, 0.2), o + Point2(0, 0.2)});
@@ -432,7 +436,8 @@ TEST(LaneGrid, OvertakingMovingCarGivesSafetyThenHidden) {
   }
   EXPECT_GE(free_front, 3);
   bool left_has_safety_length = false;
-  for (const auto& u : ov.r.objects) left_has_safety_length |= u.id == 8 && std::abs(u.safety_length - 64.0 / 12.0) < 1e-9;
+  for (const auto& u : ov.r.objects)
+    left_has_safety_length |= u.id == 8 && std::abs(u.safety_length - 64.0 / 12.0) < 1e-9;
   EXPECT_TRUE(left_has_safety_length);
 }
 

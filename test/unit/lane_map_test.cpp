@@ -227,7 +227,7 @@ TEST(LaneGraph, JunctionRelationsAreExact) {
   EXPECT_NEAR(cross->area, 3.5 * 3.5, 0.01);
   EXPECT_NEAR(cross->other_s_begin, 25.0 - 1.75, 0.05);  // on lane 2
   EXPECT_NEAR(cross->other_s_end, 25.0 + 1.75, 0.05);
-  EXPECT_NEAR(cross->s_begin, 30.0 - 1.75, 0.05);        // on lane 8, which starts at y = -30
+  EXPECT_NEAR(cross->s_begin, 30.0 - 1.75, 0.05);  // on lane 8, which starts at y = -30
   // Neighbours and successors touch but are not conflicts.
   EXPECT_EQ(conflict(m, 2, 4), nullptr);
   EXPECT_EQ(conflict(m, 2, 3), nullptr);
@@ -366,16 +366,24 @@ TEST(LoaderBadInput, FatalErrorsThrowMapLoadError) {
 
 TEST(LoaderBadInput, BadLaneletsAreSkippedAndNamedTheRestLoads) {
   OsmBuilder b;
-  b.lanelet(1, b.line({{0, 1.5}, {20, 1.5}}), b.line({{0, -1.5}, {20, -1.5}}));      // good
-  b.lanelet(2, 99999, b.line({{0, 5}, {20, 5}}));                                      // missing way
-  b.lanelet(3, b.way({b.node(0, 9)}), b.line({{0, 7}, {20, 7}}));                      // bound with 1 point
-  b.lanelet(4, b.way({b.node(0, 12), 424242}), b.line({{0, 10}, {20, 10}}));           // missing node
-  b.lanelet(5, b.line({{0, 16}, {20, 13}}), b.line({{0, 13}, {20, 16}}));              // bow-tie
-  b.lanelet(1, b.line({{0, 30}, {20, 30}}), b.line({{0, 27}, {20, 27}}));              // duplicate id
-  b.raw("<relation id=\"6\"><member type=\"way\" ref=\"10000\" role=\"left\"/><tag k=\"type\" v=\"lanelet\"/></relation>");
-  b.raw("<relation id=\"7\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"detection_area\"/></relation>");
-  b.raw("<relation id=\"8\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"detection_area\"/></relation>");
-  b.raw("<relation id=\"9\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"traffic_light\"/></relation>");
+  b.lanelet(1, b.line({{0, 1.5}, {20, 1.5}}), b.line({{0, -1.5}, {20, -1.5}}));  // good
+  b.lanelet(2, 99999, b.line({{0, 5}, {20, 5}}));                                // missing way
+  b.lanelet(3, b.way({b.node(0, 9)}), b.line({{0, 7}, {20, 7}}));                // bound with 1 point
+  b.lanelet(4, b.way({b.node(0, 12), 424242}), b.line({{0, 10}, {20, 10}}));     // missing node
+  b.lanelet(5, b.line({{0, 16}, {20, 13}}), b.line({{0, 13}, {20, 16}}));        // bow-tie
+  b.lanelet(1, b.line({{0, 30}, {20, 30}}), b.line({{0, 27}, {20, 27}}));        // duplicate id
+  b.raw(
+      "<relation id=\"6\"><member type=\"way\" ref=\"10000\" role=\"left\"/><tag k=\"type\" "
+      "v=\"lanelet\"/></relation>");
+  b.raw(
+      "<relation id=\"7\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" "
+      "v=\"detection_area\"/></relation>");
+  b.raw(
+      "<relation id=\"8\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" "
+      "v=\"detection_area\"/></relation>");
+  b.raw(
+      "<relation id=\"9\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" "
+      "v=\"traffic_light\"/></relation>");
   const core::LaneMap m = core::loadLaneMapFromString(b.xml());
   ASSERT_EQ(m.size(), 1u);
   EXPECT_NE(m.find(1), nullptr);

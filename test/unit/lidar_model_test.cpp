@@ -63,8 +63,8 @@ std::vector<bool> groundRings(const LidarSpec& spec, double h) {
 
 bool sameBits(const LidarPoint& a, const LidarPoint& b) {
   return std::memcmp(&a.x, &b.x, 4) == 0 && std::memcmp(&a.y, &b.y, 4) == 0 && std::memcmp(&a.z, &b.z, 4) == 0 &&
-         std::memcmp(&a.intensity, &b.intensity, 4) == 0 && a.ring == b.ring &&
-         std::memcmp(&a.time, &b.time, 4) == 0 && a.label == b.label && a.object_id == b.object_id;
+         std::memcmp(&a.intensity, &b.intensity, 4) == 0 && a.ring == b.ring && std::memcmp(&a.time, &b.time, 4) == 0 &&
+         a.label == b.label && a.object_id == b.object_id;
 }
 
 /// Checks an organised noiseless scan ray by ray against LidarWorld::castRay (no culling), every @p stride columns;
@@ -382,8 +382,8 @@ TEST(LidarScan, LabelsConsistentWithGeometry) {
     if (b.center_xy.norm() < 6.0) continue;
     b.yaw_rad = kPi * u(layout);
     b.z_bottom_m = world.groundHeight(b.center_xy.x(), b.center_xy.y()) - 0.2;
-    b.velocity_xy = i % 3 == 0 ? Eigen::Vector2d(15.0 * std::cos(b.yaw_rad), 15.0 * std::sin(b.yaw_rad))
-                               : Eigen::Vector2d::Zero();
+    b.velocity_xy =
+        i % 3 == 0 ? Eigen::Vector2d(15.0 * std::cos(b.yaw_rad), 15.0 * std::sin(b.yaw_rad)) : Eigen::Vector2d::Zero();
     b.object_id = 100 + i;
     world.addBox(b);
     boxes[b.object_id] = b;

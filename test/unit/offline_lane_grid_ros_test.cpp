@@ -28,8 +28,8 @@ void runCase(const Case& c) {
   const fs::path dir = fs::temp_directory_path() / ("ilg_offline_" + std::to_string(::getpid()) + "_" + c.scenario);
   fs::create_directories(dir);
   const std::string yaml = std::string(ILG_SOURCE_DIR) + "/scenarios/" + c.scenario + ".yaml";
-  const std::string sim = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + yaml + " " + (dir / "in.bag").string() +
-                          " > /dev/null";
+  const std::string sim =
+      std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + yaml + " " + (dir / "in.bag").string() + " > /dev/null";
   ASSERT_EQ(std::system(sim.c_str()), 0) << sim;
   std::string map = c.map;
   if (map.empty()) map = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";

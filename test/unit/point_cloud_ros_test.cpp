@@ -35,8 +35,12 @@ sensor_msgs::PointCloud2 cloud(const std::vector<std::pair<std::string, uint8_t>
 }  // namespace
 
 TEST(PointCloudView, VelodyneLayoutIsReadInPlace) {
-  auto c = cloud({{"x", PointField::FLOAT32}, {"y", PointField::FLOAT32}, {"z", PointField::FLOAT32},
-                  {"intensity", PointField::FLOAT32}, {"ring", PointField::UINT16}, {"time", PointField::FLOAT32}},
+  auto c = cloud({{"x", PointField::FLOAT32},
+                  {"y", PointField::FLOAT32},
+                  {"z", PointField::FLOAT32},
+                  {"intensity", PointField::FLOAT32},
+                  {"ring", PointField::UINT16},
+                  {"time", PointField::FLOAT32}},
                  22, 3);
   const float p[3] = {1.5f, -2.0f, 0.25f};
   std::memcpy(c.data.data() + 22, p, 12);

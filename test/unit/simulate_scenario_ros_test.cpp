@@ -49,7 +49,8 @@ fs::path tempDir() {
 TEST(SimulateScenario, WritesAReadableBagWithEveryTopic) {
   const fs::path dir = tempDir();
   const fs::path bag_path = dir / "overtaking.bag";
-  const ToolRun r = runTool("- " + std::string(ILG_SOURCE_DIR) + "/scenarios/overtaking_moving.yaml " + bag_path.string());
+  const ToolRun r =
+      runTool("- " + std::string(ILG_SOURCE_DIR) + "/scenarios/overtaking_moving.yaml " + bag_path.string());
   ASSERT_EQ(r.status, 0) << r.output;
   ASSERT_TRUE(fs::exists(bag_path));
   EXPECT_FALSE(fs::exists(bag_path.string() + ".partial"));
@@ -110,8 +111,10 @@ TEST(SimulateScenario, BadScenariosFailNamingTheFieldAndLeaveNoBag) {
   const Case cases[] = {
       {"map: builtin:t_intersection\nduration: 1\nego: {route: [1004, 9999], speed: {profile: stopped}}\n", "9999"},
       {"map: builtin:t_intersection\nduration: 1\nego: {route: [1004], speed: {profile: constant, v: -3}}\n", "speed"},
-      {"map: /nonexistent/map.osm\nduration: 1\nego: {route: [1], speed: {profile: stopped}}\n", "/nonexistent/map.osm"},
-      {"map: builtin:t_intersection\nduration: 1\nego: {route: [1004], start_station: 500, speed: {profile: stopped}}\n",
+      {"map: /nonexistent/map.osm\nduration: 1\nego: {route: [1], speed: {profile: stopped}}\n",
+       "/nonexistent/map.osm"},
+      {"map: builtin:t_intersection\nduration: 1\nego: {route: [1004], start_station: 500, speed: {profile: "
+       "stopped}}\n",
        "start_station"},
   };
   int i = 0;

@@ -281,7 +281,7 @@ TEST(SimulatorMotion, EgoFollowsTheRouteAtConstantSpeed) {
   EXPECT_NEAR(on_connector.lane_s, 23.0 - lengths[0], 0.05);
   EXPECT_LT(map.lane(1031).centerline.project(on_connector.position).distance, 1e-6);
   EXPECT_NEAR(ilg::wrapAngle(on_connector.yaw - map.lane(1031).centerline.headingAt(on_connector.lane_s)), 0.0, 0.1);
-  EXPECT_LT(on_connector.yaw_rate, 0.0);  // turning right: clockwise
+  EXPECT_LT(on_connector.yaw_rate, 0.0);            // turning right: clockwise
   const ilg::EgoPose on_east = longer.egoAt(20.0);  // u = 43
   EXPECT_EQ(on_east.lane, 1013);
   EXPECT_NEAR(on_east.lane_s, 43.0 - lengths[0] - lengths[1], 0.05);
@@ -411,9 +411,15 @@ TEST(SimulatorTruth, LabelsAreConsistentWithTheWorld) {
             // On the surface, or on a kerb face (between the road and the sidewalk heights).
             ASSERT_NEAR(w.z(), f.world.groundHeight(w.x(), w.y()), 0.2);
             break;
-          case ilg::PointLabel::kStatic: ASSERT_TRUE(static_ids.count(p.object_id)) << p.object_id; break;
-          case ilg::PointLabel::kRoadUser: ASSERT_NE(findTruth(f.truth, p.object_id), nullptr); break;
-          case ilg::PointLabel::kNone: ADD_FAILURE() << "dense scan with a miss"; break;
+          case ilg::PointLabel::kStatic:
+            ASSERT_TRUE(static_ids.count(p.object_id)) << p.object_id;
+            break;
+          case ilg::PointLabel::kRoadUser:
+            ASSERT_NE(findTruth(f.truth, p.object_id), nullptr);
+            break;
+          case ilg::PointLabel::kNone:
+            ADD_FAILURE() << "dense scan with a miss";
+            break;
         }
       }
       EXPECT_GT(by_label[ilg::PointLabel::kGround], 10000);
@@ -513,17 +519,15 @@ TEST(ScenarioErrors, LaneProblemsNameTheField) {
       "actors:\n"
       "  - {type: car, lanes: [1032], start_station: 5, speed: {profile: stopped}}\n"
       "  - {type: car, lanes: [1011, 1012], speed: {profile: stopped}}\n";
-  expectConfigError(std::string(kEgoOk) + actors +
-                        "  - {type: car, lanes: [1011, 9999], speed: {profile: stopped}}\n",
+  expectConfigError(std::string(kEgoOk) + actors + "  - {type: car, lanes: [1011, 9999], speed: {profile: stopped}}\n",
                     "actors[2].lanes[1]: lane 9999 does not exist in map builtin:t_intersection");
-  expectConfigError(std::string(kEgoOk) + actors +
-                        "  - {type: car, lanes: [1004], start_station: 50, speed: {profile: stopped}}\n",
-                    "actors[2].start_station");
-  expectConfigError(std::string(kEgoOk) + actors +
-                        "  - {type: car, lanes: [1004], start_station: -1, speed: {profile: stopped}}\n",
-                    "actors[2].start_station");
-  expectConfigError(std::string(kEgoOk) + actors +
-                        "  - {type: car, lanes: [1004, 1013], speed: {profile: stopped}}\n",
+  expectConfigError(
+      std::string(kEgoOk) + actors + "  - {type: car, lanes: [1004], start_station: 50, speed: {profile: stopped}}\n",
+      "actors[2].start_station");
+  expectConfigError(
+      std::string(kEgoOk) + actors + "  - {type: car, lanes: [1004], start_station: -1, speed: {profile: stopped}}\n",
+      "actors[2].start_station");
+  expectConfigError(std::string(kEgoOk) + actors + "  - {type: car, lanes: [1004, 1013], speed: {profile: stopped}}\n",
                     "actors[2].lanes[1]: lane 1013 is neither a successor");
 }
 
@@ -540,9 +544,10 @@ TEST(ScenarioErrors, ValuesAndFieldsNameTheField) {
                     "ego.speed.v0");
   expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: braking, v0: 3, deceleration: 0}}\n",
                     "ego.speed.deceleration");
-  expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: braking, v0: 3, deceleration: 1, "
-                    "start_time: -2}}\n",
-                    "ego.speed.start_time");
+  expectConfigError(
+      "duration: 2\nego: {route: [1004], speed: {profile: braking, v0: 3, deceleration: 1, "
+      "start_time: -2}}\n",
+      "ego.speed.start_time");
   expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: accelerating}}\n", "ego.speed.profile");
   expectConfigError(ego + "actors:\n  - {type: bus, lanes: [1011], speed: {profile: stopped}}\n",
                     "actors[0].type: unknown road-user type 'bus'");
@@ -557,8 +562,9 @@ TEST(ScenarioErrors, ValuesAndFieldsNameTheField) {
                     "actors[0].lanes[0]: expected an integer");
   expectConfigError(ego + "actors:\n  - {type: car, lanes: [1011], size: {length: 0}, speed: {profile: stopped}}\n",
                     "actors[0].size.length: must be > 0");
-  expectConfigError(ego + "actors:\n  - {id: 3, type: car, lanes: [1011], speed: {profile: stopped}}\n"
-                          "  - {id: 3, type: car, lanes: [1021], speed: {profile: stopped}}\n",
+  expectConfigError(ego +
+                        "actors:\n  - {id: 3, type: car, lanes: [1011], speed: {profile: stopped}}\n"
+                        "  - {id: 3, type: car, lanes: [1021], speed: {profile: stopped}}\n",
                     "actors[1].id: duplicate object id 3");
   expectConfigError("duration: 2\n", "missing required field 'ego'");
   expectConfigError("ego: {route: [1004], speed: {profile: stopped}}\n", "missing required field 'duration'");

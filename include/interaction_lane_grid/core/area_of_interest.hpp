@@ -83,19 +83,19 @@ struct InteractionPoint {
   /// Lane the point lies on: the AOI lane itself, or for an upstream continuation the lane it leads into (the
   /// continuation inherits that lane's point; its distances count through).
   LaneId lane = 0;
-  double s = 0.0;          ///< station of the point on `lane` [m]
-  LaneId other = 0;        ///< the path lane (order 1) or primary lane (order 2); for keeping: the lane itself
-  double other_s = 0.0;    ///< station of the point on `other` [m]
-  double distance = 0.0;   ///< ego's distance to the point along the path (negative behind) [m]
+  double s = 0.0;         ///< station of the point on `lane` [m]
+  LaneId other = 0;       ///< the path lane (order 1) or primary lane (order 2); for keeping: the lane itself
+  double other_s = 0.0;   ///< station of the point on `other` [m]
+  double distance = 0.0;  ///< ego's distance to the point along the path (negative behind) [m]
 };
 
 /// One cell: a slice of a lane between two stations.
 struct AoiCell {
-  LaneId lane = 0;        ///< lane the cell lies on
-  std::size_t index = 0;  ///< position in AoiLane::cells (walk order)
-  double s_begin = 0.0;   ///< lower station on the lane [m]
-  double s_end = 0.0;     ///< upper station on the lane [m]
-  Ring2 polygon;          ///< Lane::slicePolygon(s_begin, s_end): the cells of a lane tile its pruned range [m]
+  LaneId lane = 0;          ///< lane the cell lies on
+  std::size_t index = 0;    ///< position in AoiLane::cells (walk order)
+  double s_begin = 0.0;     ///< lower station on the lane [m]
+  double s_end = 0.0;       ///< upper station on the lane [m]
+  Ring2 polygon;            ///< Lane::slicePolygon(s_begin, s_end): the cells of a lane tile its pruned range [m]
   Point2 center{0.0, 0.0};  ///< centerline point at the middle station [m]
   /// Distance to the ego along the lanes at the middle station [m]: along the path for path lanes (negative behind
   /// the ego); otherwise along this lane (and the lanes it leads into) to the interaction point plus the ego's
@@ -106,7 +106,7 @@ struct AoiCell {
 /// One lane of the AOI, with its pruned station range and its cells.
 struct AoiLane {
   LaneId lane = 0;  ///< the lane (a lanelet id, negated for a two-way lanelet driven backwards)
-  int order = 1;  ///< 1: AOI(1), interacts with the path (path lanes included); 2: AOI(2), interacts with AOI(1)
+  int order = 1;    ///< 1: AOI(1), interacts with the path (path lanes included); 2: AOI(2), interacts with AOI(1)
   InteractionType type = InteractionType::Keeping;
   /// Path lanes (order 1) or primary lanes (order 2) this lane interacts with; empty for the path's own lanes.
   std::vector<LaneId> interacts_with;
@@ -121,7 +121,7 @@ struct AoiLane {
   double distance_ref_s = 0.0;  ///< reference station of the distance function [m]
   double distance_ref = 0.0;    ///< distance to the ego at distance_ref_s [m]
   int distance_slope = 1;       ///< +1 or -1 (see distance_ref_s)
-  double anchor_s = 0.0;  ///< station the cells are cut from (the ego or the interaction point) [m]
+  double anchor_s = 0.0;        ///< station the cells are cut from (the ego or the interaction point) [m]
   /// Cells ordered by increasing distance: path and lane-change lanes from the rear forwards (the ego is at 0),
   /// merging/crossing lanes from the interaction point upstream (what a planner walks).
   std::vector<AoiCell> cells;
@@ -132,10 +132,10 @@ struct AoiLane {
 
 /// One lane of the pruned intended path.
 struct PathPiece {
-  LaneId lane = 0;             ///< path lane
-  double s_begin = 0.0;        ///< start of the pruned range on the lane [m]
-  double s_end = 0.0;          ///< end of the pruned range [m] (== s_begin when the path changes lane at once)
-  double distance_begin = 0.0; ///< distance of s_begin from the ego along the path (negative behind) [m]
+  LaneId lane = 0;              ///< path lane
+  double s_begin = 0.0;         ///< start of the pruned range on the lane [m]
+  double s_end = 0.0;           ///< end of the pruned range [m] (== s_begin when the path changes lane at once)
+  double distance_begin = 0.0;  ///< distance of s_begin from the ego along the path (negative behind) [m]
   /// Start: the ego lane; Follow: entered at its start; ChangeLeft/Right: entered by a lane change at the station
   /// alongside the previous piece's entry; behind pieces are Follow with `behind` set.
   Transition via = Transition::Follow;
@@ -145,16 +145,16 @@ struct PathPiece {
 /// Result of one AOI update.
 struct AreaOfInterest {
   AoiStatus status = AoiStatus::Ok;  ///< the most severe condition met (see message for all of them)
-  std::string message;  ///< human-readable description of the status (and of any lesser problems)
+  std::string message;               ///< human-readable description of the status (and of any lesser problems)
 
-  Point2 ego_xy{0.0, 0.0};  ///< ego position used [m]
-  double ego_yaw = 0.0;     ///< [rad]
-  double ego_speed = 0.0;   ///< |speed| used for the time horizon [m/s]
-  LaneId ego_lane = 0;      ///< lane the ego was located on (0 when off the map)
-  double ego_s = 0.0;       ///< ego station on ego_lane [m]
+  Point2 ego_xy{0.0, 0.0};                    ///< ego position used [m]
+  double ego_yaw = 0.0;                       ///< [rad]
+  double ego_speed = 0.0;                     ///< |speed| used for the time horizon [m/s]
+  LaneId ego_lane = 0;                        ///< lane the ego was located on (0 when off the map)
+  double ego_s = 0.0;                         ///< ego station on ego_lane [m]
   std::optional<std::size_t> ego_route_step;  ///< route step of ego_lane, when the ego is on the route
-  double horizon = 0.0;     ///< effective horizon ahead [m]
-  double path_length_ahead = 0.0;  ///< pruned path length ahead of the ego (< horizon when truncated) [m]
+  double horizon = 0.0;                       ///< effective horizon ahead [m]
+  double path_length_ahead = 0.0;             ///< pruned path length ahead of the ego (< horizon when truncated) [m]
 
   /// Pruned path, from the rear end to the front end.
   std::vector<PathPiece> path;

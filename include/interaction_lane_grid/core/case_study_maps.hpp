@@ -43,7 +43,7 @@ namespace case_study {
 
 /// Lanelet ids of the T-intersection (paper fig. 4). Main road east-west on y in [-3.5, 3.5], stem from the south.
 namespace t_intersection {
-constexpr int64_t kApproach = 1001;           ///< Stem northbound approach, x in [1.75, 5.25], y -120 -> -40.
+constexpr int64_t kApproach = 1001;            ///< Stem northbound approach, x in [1.75, 5.25], y -120 -> -40.
 constexpr int64_t kRightTurnLaneEntry = 1002;  ///< Right-turn lane beside the left-turn taper, y -40 -> -25.
 constexpr int64_t kLeftTurnTaper = 1003;       ///< Left-turn lane opening: shifts 3.5 m west, y -40 -> -25.
 constexpr int64_t kRightTurnLane = 1004;       ///< Right-turn lane, x in [1.75, 5.25], y -25 -> -10 (ego lane).

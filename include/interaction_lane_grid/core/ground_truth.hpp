@@ -16,15 +16,15 @@ namespace interaction_lane_grid {
 namespace core {
 
 struct TruthParams {
-  double resolution = 0.2;       ///< visibility raster [m] (the free-space grid's default)
-  double range = 100.0;          ///< field of view: the sensor's range [m]
+  double resolution = 0.2;  ///< visibility raster [m] (the free-space grid's default)
+  double range = 100.0;     ///< field of view: the sensor's range [m]
   /// Farthest ground the sensor's beams reach within `range` [m] (the lowest-angle beam's ground hit): beyond it
   /// the road surface cannot be observed, so it is unknown inside the field of view (Hidden), as it is to the
   /// free-space estimator. See groundVisibleRange().
   double ground_visible_range = 100.0;
-  double min_range = 0.0;        ///< no view closer than this [m]
-  double occluder_max_bottom = 2.5;  ///< obstacles starting higher above the ground do not block (branches) [m]
-  double occluder_min_top = 0.3;     ///< obstacles lower than this do not block (kerbs) [m]
+  double min_range = 0.0;             ///< no view closer than this [m]
+  double occluder_max_bottom = 2.5;   ///< obstacles starting higher above the ground do not block (branches) [m]
+  double occluder_min_top = 0.3;      ///< obstacles lower than this do not block (kerbs) [m]
   CharacterizerParams characterizer;  ///< same thresholds and deceleration as the stack
 };
 

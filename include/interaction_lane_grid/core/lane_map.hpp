@@ -16,7 +16,18 @@ namespace core {
 using LaneId = int64_t;
 
 /// Lanelet subtype, as tagged in the map.
-enum class LaneSubtype : uint8_t { Road, Highway, PlayStreet, Exit, BusLane, BicycleLane, Crosswalk, Walkway, Stairs, Other };
+enum class LaneSubtype : uint8_t {
+  Road,
+  Highway,
+  PlayStreet,
+  Exit,
+  BusLane,
+  BicycleLane,
+  Crosswalk,
+  Walkway,
+  Stairs,
+  Other
+};
 
 /// How two overlapping lanes share space (section III-A: merging and crossing are interactions, diverging is not).
 enum class ConflictType : uint8_t { Merging = 0, Diverging = 1, Crossing = 2 };
@@ -30,13 +41,13 @@ const char* toString(ConflictType t);
 /// A lane boundary oriented in the lane's driving direction, with the tags that decide lane changes.
 struct LaneBound {
   int64_t way_id = 0;
-  bool inverted = false;      ///< the way's node order runs against the lane's direction
-  std::string type;           ///< e.g. line_thin, curbstone, virtual
-  std::string subtype;        ///< e.g. dashed, solid, dashed_solid
-  std::string lane_change;    ///< the way's `lane_change` tag ("yes"/"no"/"")
+  bool inverted = false;                            ///< the way's node order runs against the lane's direction
+  std::string type;                                 ///< e.g. line_thin, curbstone, virtual
+  std::string subtype;                              ///< e.g. dashed, solid, dashed_solid
+  std::string lane_change;                          ///< the way's `lane_change` tag ("yes"/"no"/"")
   std::string lane_change_left, lane_change_right;  ///< `lane_change:left` / `lane_change:right` tags
-  Polyline line;              ///< 2D geometry in the lane's direction [m]
-  std::vector<double> z;      ///< elevation of every vertex of `line` [m] (0 where the map has none)
+  Polyline line;                                    ///< 2D geometry in the lane's direction [m]
+  std::vector<double> z;  ///< elevation of every vertex of `line` [m] (0 where the map has none)
 };
 
 /// One lane: geometry and attributes of a lanelet in one driving direction.
@@ -46,13 +57,13 @@ struct Lane {
   bool reversed = false;  ///< driven against the bounds' direction (a two-way lanelet's second lane)
   LaneSubtype subtype = LaneSubtype::Road;
   std::string subtype_name;
-  std::string location;   ///< urban / nonurban / ""
-  bool vehicle = true;    ///< vehicles may drive it (drives the lane graph); crosswalks etc. are kept but not routed
+  std::string location;  ///< urban / nonurban / ""
+  bool vehicle = true;   ///< vehicles may drive it (drives the lane graph); crosswalks etc. are kept but not routed
   bool one_way = true;
   LaneBound left, right;
-  Polyline centerline;         ///< resampled at LaneMapOptions::centerline_step [m]
-  std::vector<double> width;   ///< lane width at every centerline vertex [m]
-  Ring2 polygon;               ///< right bound forward then left bound backward (counter-clockwise)
+  Polyline centerline;        ///< resampled at LaneMapOptions::centerline_step [m]
+  std::vector<double> width;  ///< lane width at every centerline vertex [m]
+  Ring2 polygon;              ///< right bound forward then left bound backward (counter-clockwise)
   Box2 bbox;
   std::optional<double> speed_limit_mps;  ///< from the lanelet's speed_limit tag, when tagged [m/s]
 
@@ -76,8 +87,8 @@ struct Neighbour {
 struct Conflict {
   LaneId other = 0;
   ConflictType type = ConflictType::Crossing;
-  double area = 0.0;                        ///< overlap area [m^2]
-  double s_begin = 0.0, s_end = 0.0;        ///< station range of the overlap on this lane [m]
+  double area = 0.0;                              ///< overlap area [m^2]
+  double s_begin = 0.0, s_end = 0.0;              ///< station range of the overlap on this lane [m]
   double other_s_begin = 0.0, other_s_end = 0.0;  ///< the same on the other lane [m]
 };
 
@@ -109,7 +120,7 @@ enum class Projection : uint8_t { Auto, LatLon, LocalXY };
 struct LoadReport {
   std::string source;
   GeoOrigin origin;
-  std::string origin_source;   ///< "parameter", "map geoReference", "first node (rounded)", "none (local_x/local_y)"
+  std::string origin_source;  ///< "parameter", "map geoReference", "first node (rounded)", "none (local_x/local_y)"
   Projection projection_used = Projection::LatLon;
   std::size_t lanelets_total = 0;
   std::size_t lanelets_loaded = 0;
@@ -156,9 +167,9 @@ class LaneMap {
   /// Result of matching a pose to a lane.
   struct Match {
     LaneId lane = 0;
-    double s = 0.0;               ///< station of the pose on the lane's centerline [m]
-    double lateral = 0.0;         ///< signed offset from the centerline, left positive [m]
-    double heading_error = 0.0;   ///< pose yaw minus lane heading [rad]
+    double s = 0.0;              ///< station of the pose on the lane's centerline [m]
+    double lateral = 0.0;        ///< signed offset from the centerline, left positive [m]
+    double heading_error = 0.0;  ///< pose yaw minus lane heading [rad]
   };
   /// The vehicle lane containing p whose direction agrees with yaw within max_heading_error [rad] (best heading
   /// agreement first, then smallest lateral offset). std::nullopt when the pose is on no lane.
@@ -174,9 +185,9 @@ class LaneMap {
 
 /// Map loading options.
 struct LaneMapOptions {
-  std::optional<GeoOrigin> origin;       ///< else the map's geoReference, else its first node rounded to 0.01 deg
+  std::optional<GeoOrigin> origin;           ///< else the map's geoReference, else its first node rounded to 0.01 deg
   Projection projection = Projection::Auto;  ///< Auto: lat/lon unless missing or zero, then local_x/local_y
-  double centerline_step = 0.5;          ///< centerline resampling step [m]
+  double centerline_step = 0.5;              ///< centerline resampling step [m]
   LaneGraphOptions graph;
 };
 

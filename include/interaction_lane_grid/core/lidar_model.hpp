@@ -26,13 +26,13 @@ namespace core {
 /// frame: x forward, y left, z up; azimuth counter-clockwise from x) and time c * azimuth_step_rad / (2 pi rate).
 struct LidarSpec {
   std::string name;
-  std::vector<double> elevations_rad;  ///< Beam elevations, ascending: index = ring (0 = lowest beam) [rad].
-  double azimuth_step_rad = 0.0;       ///< Angle between consecutive columns [rad], > 0.
-  double rotation_rate_hz = 10.0;      ///< Revolutions per second [Hz], > 0.
-  double min_range_m = 0.5;            ///< Returns closer than this are dropped [m], >= 0.
-  double max_range_m = 100.0;          ///< Returns farther than this are dropped [m], > min_range_m.
-  double range_noise_sigma_m = 0.02;   ///< Gaussian range noise, along the beam [m], >= 0.
-  double dropout_probability = 0.0;    ///< Probability that a return is lost, in [0, 1].
+  std::vector<double> elevations_rad;       ///< Beam elevations, ascending: index = ring (0 = lowest beam) [rad].
+  double azimuth_step_rad = 0.0;            ///< Angle between consecutive columns [rad], > 0.
+  double rotation_rate_hz = 10.0;           ///< Revolutions per second [Hz], > 0.
+  double min_range_m = 0.5;                 ///< Returns closer than this are dropped [m], >= 0.
+  double max_range_m = 100.0;               ///< Returns farther than this are dropped [m], > min_range_m.
+  double range_noise_sigma_m = 0.02;        ///< Gaussian range noise, along the beam [m], >= 0.
+  double dropout_probability = 0.0;         ///< Probability that a return is lost, in [0, 1].
   std::vector<double> ring_time_offsets_s;  ///< Firing delay of each ring after its column's start [s]; empty: 0.
   bool clockwise = true;                    ///< Velodyne heads spin clockwise seen from above (azimuth decreases).
   double start_azimuth_rad = 3.14159265358979323846;  ///< Azimuth of column 0 [rad] (default: behind, the seam).
@@ -70,12 +70,12 @@ struct LidarSpec {
 /// One return, in the sensor frame at its firing pose (no motion compensation), as the velodyne driver's XYZIRT
 /// cloud plus ground truth. Misses in the organised layout have NaN x, y, z and label kNone.
 struct LidarPoint {
-  float x = 0.0f;          ///< [m]
-  float y = 0.0f;          ///< [m]
-  float z = 0.0f;          ///< [m]
-  float intensity = 0.0f;  ///< 0..255, plausible: reflectivity, incidence and range fall-off.
-  std::uint16_t ring = 0;  ///< Beam index, 0 = lowest elevation.
-  float time = 0.0f;       ///< Firing time after the scan start [s].
+  float x = 0.0f;                        ///< [m]
+  float y = 0.0f;                        ///< [m]
+  float z = 0.0f;                        ///< [m]
+  float intensity = 0.0f;                ///< 0..255, plausible: reflectivity, incidence and range fall-off.
+  std::uint16_t ring = 0;                ///< Beam index, 0 = lowest elevation.
+  float time = 0.0f;                     ///< Firing time after the scan start [s].
   PointLabel label = PointLabel::kNone;  ///< Ground truth class (one byte: 0 none, 1 ground, 2 road user, 3 static).
   std::int32_t object_id = -1;           ///< Obstacle id, -1 for ground and misses.
 };

@@ -127,9 +127,9 @@ struct PrismObstacle {
 
 /// One ray–surface intersection.
 struct RayHit {
-  double range_m = 0.0;                                 ///< Distance from the ray origin along the unit ray [m].
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();      ///< World [m].
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();    ///< Unit surface normal, world (ground: base-plane normal).
+  double range_m = 0.0;                               ///< Distance from the ray origin along the unit ray [m].
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();    ///< World [m].
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< Unit surface normal, world (ground: base-plane normal).
   PointLabel label = PointLabel::kNone;
   std::int32_t object_id = -1;
   float reflectivity = 0.0f;

@@ -42,13 +42,13 @@ struct TrackedObject {
   int32_t id = 0;
   ObjectClass cls = ObjectClass::Unknown;
   OrientedBox2 box;
-  double z_bottom = 0.0;  ///< [m]
-  double height = 0.0;    ///< [m]
-  Eigen::Vector2d velocity{0.0, 0.0};  ///< [m/s]
-  double yaw_rate = 0.0;               ///< [rad/s]
+  double z_bottom = 0.0;                                 ///< [m]
+  double height = 0.0;                                   ///< [m]
+  Eigen::Vector2d velocity{0.0, 0.0};                    ///< [m/s]
+  double yaw_rate = 0.0;                                 ///< [rad/s]
   Eigen::Matrix4d covariance = Eigen::Matrix4d::Zero();  ///< of (x, y, vx, vy)
-  double quality = 1.0;   ///< 0..1
-  double age = 0.0;       ///< [s]
+  double quality = 1.0;                                  ///< 0..1
+  double age = 0.0;                                      ///< [s]
   uint32_t hits = 0;
   bool moving = false;
 
@@ -64,11 +64,16 @@ struct ObjectList {
 /// Default footprint and height of a class [m] (length, width, height).
 inline Eigen::Vector3d defaultSize(ObjectClass c) {
   switch (c) {
-    case ObjectClass::Car: return {4.5, 1.8, 1.5};
-    case ObjectClass::Truck: return {10.0, 2.5, 3.5};
-    case ObjectClass::TwoWheeler: return {2.0, 0.8, 1.6};
-    case ObjectClass::Pedestrian: return {0.6, 0.6, 1.75};
-    case ObjectClass::Unknown: break;
+    case ObjectClass::Car:
+      return {4.5, 1.8, 1.5};
+    case ObjectClass::Truck:
+      return {10.0, 2.5, 3.5};
+    case ObjectClass::TwoWheeler:
+      return {2.0, 0.8, 1.6};
+    case ObjectClass::Pedestrian:
+      return {0.6, 0.6, 1.75};
+    case ObjectClass::Unknown:
+      break;
   }
   return {1.0, 1.0, 1.0};
 }

@@ -13,12 +13,12 @@ namespace core {
 /// Strided view over packed point records. x, y, z are float32 at fixed byte offsets; ring and time are optional.
 struct PointCloudView {
   const uint8_t* data = nullptr;
-  std::size_t count = 0;        ///< number of points (width * height of a PointCloud2)
-  std::size_t stride = 0;       ///< bytes from one point to the next (PointCloud2 point_step)
+  std::size_t count = 0;   ///< number of points (width * height of a PointCloud2)
+  std::size_t stride = 0;  ///< bytes from one point to the next (PointCloud2 point_step)
   std::size_t x_offset = 0, y_offset = 4, z_offset = 8;
-  int ring_offset = -1;         ///< byte offset of a uint16 ring field, -1 when absent
-  int time_offset = -1;         ///< byte offset of a float32 time field [s from scan start], -1 when absent
-  int intensity_offset = -1;    ///< byte offset of a float32 intensity field, -1 when absent
+  int ring_offset = -1;       ///< byte offset of a uint16 ring field, -1 when absent
+  int time_offset = -1;       ///< byte offset of a float32 time field [s from scan start], -1 when absent
+  int intensity_offset = -1;  ///< byte offset of a float32 intensity field, -1 when absent
 
   float x(std::size_t i) const { return read<float>(i, x_offset); }
   float y(std::size_t i) const { return read<float>(i, y_offset); }

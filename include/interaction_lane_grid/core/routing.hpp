@@ -21,10 +21,10 @@ struct RouteStep {
 /// The ego's intended path on the lane graph (the strategic level of section III-A).
 struct Route {
   std::vector<RouteStep> steps;
-  double cost = 0.0;       ///< driven length plus lane-change penalties [m]
-  double length = 0.0;     ///< driven length along centerlines, start lane's remainder included [m]
+  double cost = 0.0;    ///< driven length plus lane-change penalties [m]
+  double length = 0.0;  ///< driven length along centerlines, start lane's remainder included [m]
   int lane_changes = 0;
-  double start_s = 0.0;    ///< ego station on the first lane [m]
+  double start_s = 0.0;  ///< ego station on the first lane [m]
 
   std::vector<LaneId> laneIds() const;
   bool contains(LaneId id) const;

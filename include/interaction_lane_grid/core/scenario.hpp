@@ -68,12 +68,12 @@ struct EgoSpec {
 struct ActorSpec {
   std::int32_t id = 0;  ///< Object id in the truth and in the LiDAR returns; unique, > 0.
   ObjectClass cls = ObjectClass::Car;
-  std::vector<LaneId> lanes;      ///< Lanes followed, in order (same rule as EgoSpec::route).
-  double start_station_m = 0.0;   ///< Station of the footprint centre on lanes[0] at t = 0 [m].
-  double lateral_offset_m = 0.0;  ///< Left positive [m].
-  double length_m = 0.0;          ///< Footprint along the heading [m] (default: defaultSize(cls)).
-  double width_m = 0.0;           ///< [m]
-  double height_m = 0.0;          ///< [m]
+  std::vector<LaneId> lanes;           ///< Lanes followed, in order (same rule as EgoSpec::route).
+  double start_station_m = 0.0;        ///< Station of the footprint centre on lanes[0] at t = 0 [m].
+  double lateral_offset_m = 0.0;       ///< Left positive [m].
+  double length_m = 0.0;               ///< Footprint along the heading [m] (default: defaultSize(cls)).
+  double width_m = 0.0;                ///< [m]
+  double height_m = 0.0;               ///< [m]
   double lane_change_length_m = 30.0;  ///< As EgoSpec::lane_change_length_m [m].
   SpeedProfile speed;
 };
@@ -87,7 +87,7 @@ struct StaticObstacleSpec {
     kPolygon = 3,    ///< An extruded footprint polygon (label static).
   };
   Type type = Type::kBox;
-  std::int32_t id = 0;                                ///< Object id in the LiDAR returns; unique, > 0.
+  std::int32_t id = 0;                                 ///< Object id in the LiDAR returns; unique, > 0.
   Eigen::Vector2d position = Eigen::Vector2d::Zero();  ///< Box centre (parked car, box) [m], unless `lane` is set.
   double yaw_rad = 0.0;  ///< Box heading (parked car, box) [rad]; with `lane`: added to the lane heading.
   /// Alternative placement of a parked car or box: on this lane's centerline at `station_m`, shifted by
@@ -95,9 +95,9 @@ struct StaticObstacleSpec {
   std::optional<LaneId> lane;
   double station_m = 0.0;         ///< [m], in [0, lane length]
   double lateral_offset_m = 0.0;  ///< [m]
-  double length_m = 0.0;                               ///< Box size [m].
+  double length_m = 0.0;          ///< Box size [m].
   double width_m = 0.0;
-  double height_m = 0.0;                 ///< Every type [m], > 0.
+  double height_m = 0.0;                           ///< Every type [m], > 0.
   Eigen::Vector2d from = Eigen::Vector2d::Zero();  ///< Wall centre line start [m].
   Eigen::Vector2d to = Eigen::Vector2d::Zero();    ///< Wall centre line end [m].
   double thickness_m = 0.3;                        ///< Wall thickness [m].
@@ -111,18 +111,18 @@ struct StaticObstacleSpec {
 struct GroundSpec {
   enum class Type : std::uint8_t { kFlat = 0, kSlope = 1 };
   Type type = Type::kFlat;
-  double z_m = 0.0;                 ///< Flat height, or slope height at origin [m].
-  double grade = 0.0;               ///< kSlope: rise per metre towards uphill_heading_rad [m/m].
-  double uphill_heading_rad = 0.0;  ///< kSlope: world heading of steepest ascent [rad].
+  double z_m = 0.0;                                  ///< Flat height, or slope height at origin [m].
+  double grade = 0.0;                                ///< kSlope: rise per metre towards uphill_heading_rad [m/m].
+  double uphill_heading_rad = 0.0;                   ///< kSlope: world heading of steepest ascent [rad].
   Eigen::Vector2d origin = Eigen::Vector2d::Zero();  ///< kSlope: where the height is z_m [m].
 
   /// Camber and kerbs along the map's vehicle lanes: one RoadProfile per lane (centre line = lane centerline,
   /// half width = half the lane's widest width + extra_width_m).
   struct LaneRoadProfile {
-    double cross_slope = 0.025;    ///< [m/m]
-    double kerb_height_m = 0.15;   ///< [m]
-    double extra_width_m = 0.0;    ///< Added to every lane's half width before the kerb [m], >= 0.
-    std::vector<LaneId> lanes;     ///< Lanes that get a profile; empty: every vehicle lane of the map.
+    double cross_slope = 0.025;   ///< [m/m]
+    double kerb_height_m = 0.15;  ///< [m]
+    double extra_width_m = 0.0;   ///< Added to every lane's half width before the kerb [m], >= 0.
+    std::vector<LaneId> lanes;    ///< Lanes that get a profile; empty: every vehicle lane of the map.
   };
   std::optional<LaneRoadProfile> road_profile;
   /// Explicit roads (camber + kerbs along a given centre line), added after the lane profiles.
@@ -144,9 +144,9 @@ struct Scenario {
   /// Map as given (`builtin:NAME` or a path) and as resolved: relative paths are relative to the YAML file's folder.
   std::string map;
   std::string map_source;
-  double duration_s = 10.0;         ///< Simulated time span [s], > 0.
-  std::uint64_t seed = 1;           ///< Seed of the sensor noise and dropouts.
-  double tf_rate_hz = 50.0;         ///< Rate of ego poses for tf [Hz], >= 50.
+  double duration_s = 10.0;                                   ///< Simulated time span [s], > 0.
+  std::uint64_t seed = 1;                                     ///< Seed of the sensor noise and dropouts.
+  double tf_rate_hz = 50.0;                                   ///< Rate of ego poses for tf [Hz], >= 50.
   std::int64_t start_stamp_ns = 1609459200LL * 1000000000LL;  ///< Absolute time of t = 0 [ns] (default 2021-01-01).
   EgoSpec ego;
   std::vector<ActorSpec> actors;

@@ -76,45 +76,45 @@ class LanePath {
 
 /// Ego state at one instant.
 struct EgoPose {
-  double t_s = 0.0;             ///< Since the scenario start [s].
-  std::int64_t stamp_ns = 0;    ///< Absolute [ns].
+  double t_s = 0.0;           ///< Since the scenario start [s].
+  std::int64_t stamp_ns = 0;  ///< Absolute [ns].
   /// base_link in the map frame: on the ground (z = ground height), heading along the path, pitched and rolled with
   /// the base ground plane (road camber does not tilt the car).
   Eigen::Isometry3d base_in_world = Eigen::Isometry3d::Identity();
-  Point2 position{0.0, 0.0};    ///< base_link x, y [m].
-  double yaw = 0.0;             ///< [rad]
-  double speed = 0.0;           ///< [m/s], >= 0
+  Point2 position{0.0, 0.0};           ///< base_link x, y [m].
+  double yaw = 0.0;                    ///< [rad]
+  double speed = 0.0;                  ///< [m/s], >= 0
   Eigen::Vector2d velocity{0.0, 0.0};  ///< Map frame [m/s].
-  double yaw_rate = 0.0;        ///< [rad/s]
-  LaneId lane = 0;              ///< Route lane under base_link.
-  double lane_s = 0.0;          ///< Station on that lane [m].
-  double route_s = 0.0;         ///< Station on the route path (LanePath) [m].
-  bool at_route_end = false;    ///< The ego ran off the end of its route and stopped there.
+  double yaw_rate = 0.0;               ///< [rad/s]
+  LaneId lane = 0;                     ///< Route lane under base_link.
+  double lane_s = 0.0;                 ///< Station on that lane [m].
+  double route_s = 0.0;                ///< Station on the route path (LanePath) [m].
+  bool at_route_end = false;           ///< The ego ran off the end of its route and stopped there.
 };
 
 /// A moving road user at one instant.
 struct ActorState {
   std::int32_t id = 0;
   ObjectClass cls = ObjectClass::Car;
-  OrientedBox2 box;              ///< Footprint in the map frame [m, rad].
-  double z_bottom = 0.0;         ///< Lowest ground height under the footprint [m].
-  double height = 0.0;           ///< Box height, raised by the ground's variation under the footprint [m].
-  double speed = 0.0;            ///< [m/s], >= 0
+  OrientedBox2 box;                    ///< Footprint in the map frame [m, rad].
+  double z_bottom = 0.0;               ///< Lowest ground height under the footprint [m].
+  double height = 0.0;                 ///< Box height, raised by the ground's variation under the footprint [m].
+  double speed = 0.0;                  ///< [m/s], >= 0
   Eigen::Vector2d velocity{0.0, 0.0};  ///< [m/s]
-  double yaw_rate = 0.0;         ///< [rad/s]
+  double yaw_rate = 0.0;               ///< [rad/s]
   LaneId lane = 0;
-  double lane_s = 0.0;           ///< Station of the footprint centre on `lane` [m].
-  double path_s = 0.0;           ///< Station on its LanePath [m].
-  bool at_path_end = false;      ///< Ran off the end of its lanes and stopped there.
+  double lane_s = 0.0;       ///< Station of the footprint centre on `lane` [m].
+  double path_s = 0.0;       ///< Station on its LanePath [m].
+  bool at_path_end = false;  ///< Ran off the end of its lanes and stopped there.
 };
 
 /// Everything about one scan.
 struct Frame {
-  std::int64_t index = 0;        ///< Scan index k.
-  double t_s = 0.0;              ///< Scan start since the scenario start [s].
-  std::int64_t stamp_ns = 0;     ///< Scan start, absolute [ns].
-  EgoPose ego;                   ///< At the scan start.
-  EgoPose ego_end;               ///< At the end of the sweep (t_s + one revolution).
+  std::int64_t index = 0;                                          ///< Scan index k.
+  double t_s = 0.0;                                                ///< Scan start since the scenario start [s].
+  std::int64_t stamp_ns = 0;                                       ///< Scan start, absolute [ns].
+  EgoPose ego;                                                     ///< At the scan start.
+  EgoPose ego_end;                                                 ///< At the end of the sweep (t_s + one revolution).
   Eigen::Isometry3d sensor_start = Eigen::Isometry3d::Identity();  ///< Sensor in the map frame at the scan start.
   Eigen::Isometry3d sensor_end = Eigen::Isometry3d::Identity();    ///< ... at the end of the sweep.
   /// Returns in the sensor frame of their firing pose (Simulator::sweepPose(k)(p.time)), with truth labels and

@@ -13,8 +13,8 @@ namespace interaction_lane_grid {
 namespace ros_glue {
 
 struct GridAgreement {
-  uint64_t compared = 0;     ///< cells with a truth cell overlapping at least half of them
-  uint64_t agreeing = 0;     ///< ... of which in the same final state
+  uint64_t compared = 0;                               ///< cells with a truth cell overlapping at least half of them
+  uint64_t agreeing = 0;                               ///< ... of which in the same final state
   std::array<std::array<uint64_t, 6>, 6> confusion{};  ///< [truth state][output state]
   double rate() const { return compared == 0 ? 0.0 : static_cast<double>(agreeing) / compared; }
   void add(const GridAgreement& o);

@@ -5,9 +5,9 @@
 #include <optional>
 #include <string>
 
-#include <Eigen/Geometry>
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_ros/buffer.h>
+#include <Eigen/Geometry>
 
 namespace interaction_lane_grid {
 namespace ros_glue {
