@@ -218,11 +218,15 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     const Lane* lane = map.find(al.lane);
     gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params_.default_speed_limit;
     gl.cells.resize(al.cells.size());
-    // The lane's cells in stretches of kBatchCells: neighbours share rows and columns, so one set of per-row class
-    // counts serves the stretch and each cell costs only its edges. Cells reaching outside the grid take the
-    // per-grid-cell path.
-    for (std::size_t b0 = 0; b0 < al.cells.size(); b0 += kBatchCells) {
-      const std::size_t b1 = std::min(al.cells.size(), b0 + kBatchCells);
+    // The lane's cells in stretches (at most kBatchCells cells, kBatchLength m): neighbours share rows and columns,
+    // so one set of per-row class counts serves the stretch and each cell costs only its edges. Longer stretches
+    // waste less at their ends, shorter ones less where a lane curves (a row's span covers the stretch's width
+    // there). Cells reaching outside the grid take the per-grid-cell path.
+    constexpr double kBatchLength = 40.0;  // [m]
+    for (std::size_t b0 = 0, b1 = 0; b0 < al.cells.size(); b0 = b1) {
+      for (double length = 0.0; b1 < al.cells.size() && b1 - b0 < kBatchCells && length < kBatchLength; ++b1) {
+        length += al.cells[b1].s_end - al.cells[b1].s_begin;
+      }
       if (have_grid) {
         integrator_.begin(grid);
         for (std::size_t ci = b0; ci < b1; ++ci) in_batch_[ci - b0] = integrator_.add(al.cells[ci].polygon);

@@ -96,7 +96,7 @@ class LaneGridCharacterizer {
   CharacterizerParams params_;
   CoverageScratch scratch_;
   ClassAreaIntegrator integrator_;
-  static constexpr std::size_t kBatchCells = 64;  // cells of a lane sharing one set of class counts
+  static constexpr std::size_t kBatchCells = 128;  // cells of a lane sharing one set of class counts
   std::array<int, kBatchCells> in_batch_{};       // each cell's index in the integrator's batch (-1: not held)
   std::array<uint8_t, 256> value_class_{};        // grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
   std::vector<double> fov_xs_;                    // field-of-view row spans, reused across frames
