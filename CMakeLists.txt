@@ -72,7 +72,7 @@ file(GLOB ILG_RVIZ_SOURCES CONFIGURE_DEPENDS src/rviz/*.cpp src/rviz/*.h)
 add_library(interaction_lane_grid_rviz ${ILG_RVIZ_SOURCES})
 set_target_properties(interaction_lane_grid_rviz PROPERTIES AUTOMOC ON)
 target_include_directories(interaction_lane_grid_rviz SYSTEM PRIVATE ${rviz_INCLUDE_DIRS})
-target_link_libraries(interaction_lane_grid_rviz ${rviz_LIBRARIES} Qt5::Widgets ${catkin_LIBRARIES})
+target_link_libraries(interaction_lane_grid_rviz interaction_lane_grid_ros ${rviz_LIBRARIES} Qt5::Widgets ${catkin_LIBRARIES})
 # Ogre's and Qt's headers are not -Wpedantic clean.
 target_compile_options(interaction_lane_grid_rviz PRIVATE -Wno-pedantic -Wno-unused-parameter)
 add_dependencies(interaction_lane_grid_rviz ${PROJECT_NAME}_generate_messages_cpp)

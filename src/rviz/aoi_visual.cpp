@@ -37,14 +37,7 @@ void AoiVisual::setMessage(const AreaOfInterest& msg, float alpha, bool cell_bor
       if (order >= 2) col = Ogre::ColourValue(0.5f * (col.r + 1), 0.5f * (col.g + 1), 0.5f * (col.b + 1));
       col.a = alpha;
       const float z = order == 1 ? 0.04f : 0.03f;
-      for (const auto& c : lane.cells) {
-        for (std::size_t k = 1; k + 1 < c.polygon.size(); ++k) {
-          for (const auto* p : {&c.polygon[0], &c.polygon[k], &c.polygon[k + 1]}) {
-            fill_->position(p->x, p->y, z);
-            fill_->colour(col);
-          }
-        }
-      }
+      for (const auto& c : lane.cells) addPolygonFan(fill_, c.polygon, z, col);
     }
   }
   fill_->end();

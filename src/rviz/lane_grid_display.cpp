@@ -7,6 +7,8 @@
 #include <rviz/properties/bool_property.h>
 #include <rviz/properties/float_property.h>
 
+#include "lane_grid_selection.h"
+
 namespace interaction_lane_grid {
 namespace rviz_plugin {
 
@@ -30,11 +32,15 @@ LaneGridDisplay::LaneGridDisplay() {
 
 LaneGridDisplay::~LaneGridDisplay() = default;
 
-void LaneGridDisplay::onInitialize() { MFDClass::onInitialize(); }
+void LaneGridDisplay::onInitialize() {
+  MFDClass::onInitialize();
+  visual_ = std::make_unique<LaneGridVisual>(context_->getSceneManager(), scene_node_);
+  selection_ = std::make_unique<LaneGridSelectionHandler>(visual_.get(), context_);
+}
 
 void LaneGridDisplay::reset() {
   MFDClass::reset();
-  visual_.reset();
+  if (visual_) visual_->clear();
   last_.reset();
 }
 
@@ -55,15 +61,15 @@ void LaneGridDisplay::processMessage(const interaction_lane_grid::LaneGrid::Cons
   for (const auto& l : msg->lanes) cells += l.cells.size();
   setStatus(msg->status == LaneGrid::OK ? rviz::StatusProperty::Ok : rviz::StatusProperty::Warn, "Lane grid",
             QString::fromStdString(msg->status_message) + QString(" (%1 lanes, %2 cells)").arg(msg->lanes.size()).arg(cells));
-  if (!visual_) visual_ = std::make_unique<LaneGridVisual>(context_->getSceneManager(), scene_node_);
   LaneGridStyle style;
   style.alpha = alpha_->getFloat();
   for (int s = 0; s < 6; ++s) style.show[static_cast<std::size_t>(s)] = show_[s]->getBool();
   style.outlines = outlines_->getBool();
   style.summaries = summaries_->getBool();
-  visual_->setMessage(*msg, style);
+  visual_->setMessage(msg, style);
   visual_->setFramePosition(position);
   visual_->setFrameOrientation(orientation);
+  selection_->trackVisual();
   last_ = msg;
 }
 

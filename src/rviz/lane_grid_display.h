@@ -1,7 +1,8 @@
 #pragma once
 
 // RViz display of LaneGrid messages (the grid_map way: this class holds the properties and the subscription, a
-// LaneGridVisual the Ogre objects of the latest message; RViz calls processMessage on the GUI thread).
+// LaneGridVisual the Ogre objects of the latest message; RViz calls processMessage on the GUI thread). Cells can be
+// selected (RViz's Select tool): LaneGridSelectionHandler shows their details in the Selection panel.
 
 #include <memory>
 
@@ -20,6 +21,8 @@ class FloatProperty;
 namespace interaction_lane_grid {
 namespace rviz_plugin {
 
+class LaneGridSelectionHandler;
+
 class LaneGridDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid::LaneGrid> {
   Q_OBJECT
  public:
@@ -37,6 +40,8 @@ class LaneGridDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid:
   void processMessage(const interaction_lane_grid::LaneGrid::ConstPtr& msg) override;
 
   std::unique_ptr<LaneGridVisual> visual_;
+  // Declared after visual_ so it goes first: it holds the visual's objects.
+  std::unique_ptr<LaneGridSelectionHandler> selection_;
   interaction_lane_grid::LaneGrid::ConstPtr last_;
   rviz::FloatProperty* alpha_;
   rviz::BoolProperty* show_[6];

@@ -8,9 +8,44 @@
 #include <OgreSceneNode.h>
 #include <OgreTechnique.h>
 #include <rviz/ogre_helpers/movable_text.h>
+#include <rviz/selection/selection_manager.h>
+
+#include "interaction_lane_grid/ros/lane_grid_cells.hpp"
 
 namespace interaction_lane_grid {
 namespace rviz_plugin {
+
+namespace {
+// Cells lie a little off the ground (over the lane map), outlines over the cells.
+constexpr float kCellZ = 0.05f;
+constexpr float kOutlineZ = 0.08f;
+}  // namespace
+
+void addPolygonFan(Ogre::ManualObject* object, const std::vector<geometry_msgs::Point32>& polygon, float z,
+                   const Ogre::ColourValue& colour) {
+  for (std::size_t k = 1; k + 1 < polygon.size(); ++k) {
+    for (const auto* p : {&polygon[0], &polygon[k], &polygon[k + 1]}) {
+      object->position(p->x, p->y, z);
+      object->colour(colour);
+    }
+  }
+}
+
+const std::string& LaneGridVisual::pickMaterialName() {
+  static const std::string name = "interaction_lane_grid/LaneGridPickIds";
+  if (!Ogre::MaterialManager::getSingleton().resourceExists(name)) {
+    Ogre::MaterialPtr m =
+        Ogre::MaterialManager::getSingleton().create(name, Ogre::ResourceGroupManager::DEFAULT_RESOURCE_GROUP_NAME);
+    // The colours are ids: no lighting, no blending, so every pixel reads back exactly as drawn.
+    Ogre::Technique* t = m->getTechnique(0);
+    t->setSchemeName("Pick1");
+    t->setLightingEnabled(false);
+    t->setCullingMode(Ogre::CULL_NONE);
+    t->setSceneBlending(Ogre::SBT_REPLACE);
+    t->getPass(0)->setVertexColourTracking(Ogre::TVC_DIFFUSE);
+  }
+  return name;
+}
 
 const std::string& LaneGridVisual::materialName() {
   static const std::string name = "interaction_lane_grid/LaneGridCells";
@@ -54,8 +89,12 @@ LaneGridVisual::LaneGridVisual(Ogre::SceneManager* scene_manager, Ogre::SceneNod
   cells_->setDynamic(true);
   outlines_ = scene_manager_->createManualObject();
   outlines_->setDynamic(true);
+  pick_cells_ = scene_manager_->createManualObject();
+  pick_cells_->setDynamic(true);
+  pick_cells_->setVisible(false);
   node_->attachObject(cells_);
   node_->attachObject(outlines_);
+  node_->attachObject(pick_cells_);
 }
 
 LaneGridVisual::~LaneGridVisual() {
@@ -63,27 +102,34 @@ LaneGridVisual::~LaneGridVisual() {
   texts_.clear();
   scene_manager_->destroyManualObject(cells_);
   scene_manager_->destroyManualObject(outlines_);
+  scene_manager_->destroyManualObject(pick_cells_);
   scene_manager_->destroySceneNode(node_);
 }
 
-void LaneGridVisual::setMessage(const LaneGrid& msg, const LaneGridStyle& style) {
+void LaneGridVisual::clear() {
   cells_->clear();
   outlines_->clear();
+  pick_cells_->clear();
   for (Ogre::SceneNode* n : text_nodes_) scene_manager_->destroySceneNode(n);
   text_nodes_.clear();
   texts_.clear();
-  // Cells: fan triangulation (cells are slices of a lane: convex or nearly so), lifted a little off the ground.
+  msg_.reset();
+  pick_cells_stale_ = true;
+}
+
+std::vector<Ogre::MovableObject*> LaneGridVisual::pickableObjects() const { return {cells_, outlines_}; }
+
+void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGridStyle& style) {
+  clear();
+  if (!msg_ptr) return;
+  msg_ = msg_ptr;
+  style_ = style;
+  const LaneGrid& msg = *msg_ptr;
   cells_->begin(materialName(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
   for (const auto& lane : msg.lanes) {
     for (const auto& c : lane.cells) {
-      if (c.state > 5 || !style.show[c.state] || c.polygon.size() < 3) continue;
-      const Ogre::ColourValue col = stateColour(c.state, style.alpha);
-      for (std::size_t k = 1; k + 1 < c.polygon.size(); ++k) {
-        for (const auto* p : {&c.polygon[0], &c.polygon[k], &c.polygon[k + 1]}) {
-          cells_->position(p->x, p->y, 0.05f);
-          cells_->colour(col);
-        }
-      }
+      if (c.state > 5 || !style.show[c.state]) continue;
+      addPolygonFan(cells_, c.polygon, kCellZ, stateColour(c.state, style.alpha));
     }
   }
   cells_->end();
@@ -96,9 +142,9 @@ void LaneGridVisual::setMessage(const LaneGrid& msg, const LaneGridStyle& style)
       for (const auto& c : lane.cells) {
         const std::size_t n = c.polygon.size();
         for (std::size_t k = 0; k < n; ++k) {
-          outlines_->position(c.polygon[k].x, c.polygon[k].y, 0.08f);
+          outlines_->position(c.polygon[k].x, c.polygon[k].y, kOutlineZ);
           outlines_->colour(col);
-          outlines_->position(c.polygon[(k + 1) % n].x, c.polygon[(k + 1) % n].y, 0.08f);
+          outlines_->position(c.polygon[(k + 1) % n].x, c.polygon[(k + 1) % n].y, kOutlineZ);
           outlines_->colour(col);
         }
       }
@@ -130,6 +176,40 @@ void LaneGridVisual::setMessage(const LaneGrid& msg, const LaneGridStyle& style)
       texts_.push_back(std::move(text));
     }
   }
+}
+
+void LaneGridVisual::buildPickCells() {
+  pick_cells_->clear();
+  pick_cells_stale_ = false;
+  if (!msg_) return;
+  pick_cells_->begin(pickMaterialName(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
+  for (std::size_t l = 0; l < msg_->lanes.size(); ++l) {
+    const auto& cells = msg_->lanes[l].cells;
+    const uint32_t first_id = ros_glue::cellPickId(*msg_, {l, 0});
+    for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+      const auto& c = cells[ci];
+      if (c.state > 5 || !style_.show[c.state]) continue;
+      const auto id = static_cast<rviz::CollObjectHandle>(first_id + ci);
+      addPolygonFan(pick_cells_, c.polygon, kCellZ, rviz::SelectionManager::handleToColor(id));
+    }
+  }
+  pick_cells_->end();
+}
+
+void LaneGridVisual::setPickPass(bool on) {
+  if (on && pick_cells_stale_) buildPickCells();
+  // The id cells take the place of the coloured ones (same height: both drawn would fight over the depth).
+  pick_cells_->setVisible(on);
+  cells_->setVisible(!on);
+  outlines_->setVisible(!on);
+}
+
+Ogre::AxisAlignedBox LaneGridVisual::cellBox(const LaneGridCell& cell) const {
+  Ogre::AxisAlignedBox box;
+  for (const auto& p : cell.polygon) {
+    for (float z : {0.0f, 2.0f * kOutlineZ}) box.merge(node_->convertLocalToWorldPosition(Ogre::Vector3(p.x, p.y, z)));
+  }
+  return box;
 }
 
 void LaneGridVisual::setFramePosition(const Ogre::Vector3& position) { node_->setPosition(position); }

@@ -1,7 +1,8 @@
 #pragma once
 
 // The Ogre objects of one LaneGrid message: every cell a filled polygon in its state's colour, lane outlines,
-// per-lane summary texts. Built and updated on the GUI thread by LaneGridDisplay.
+// per-lane summary texts, and (built only when RViz picks) the cells in their pick-id colours. Built and updated on
+// the GUI thread by LaneGridDisplay.
 
 #include <array>
 #include <memory>
@@ -11,12 +12,16 @@
 #include <OgreColourValue.h>
 #include <OgreVector3.h>
 
+#include <OgreAxisAlignedBox.h>
+#include <geometry_msgs/Point32.h>
+
 #include "interaction_lane_grid/AoiLane.h"
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/LaneGridCell.h"
 
 namespace Ogre {
 class ManualObject;
+class MovableObject;
 class SceneManager;
 class SceneNode;
 }  // namespace Ogre
@@ -34,6 +39,10 @@ struct LaneGridStyle {
   bool summaries = true;
 };
 
+/// Appends a polygon as a triangle fan (cells are slices of a lane: convex or nearly so) at height z.
+void addPolygonFan(Ogre::ManualObject* object, const std::vector<geometry_msgs::Point32>& polygon, float z,
+                   const Ogre::ColourValue& colour);
+
 class LaneGridVisual {
  public:
   LaneGridVisual(Ogre::SceneManager* scene_manager, Ogre::SceneNode* parent);
@@ -41,9 +50,21 @@ class LaneGridVisual {
   LaneGridVisual(const LaneGridVisual&) = delete;
   LaneGridVisual& operator=(const LaneGridVisual&) = delete;
 
-  void setMessage(const LaneGrid& msg, const LaneGridStyle& style);
+  void setMessage(const LaneGrid::ConstPtr& msg, const LaneGridStyle& style);
+  /// Draws nothing until the next message.
+  void clear();
   void setFramePosition(const Ogre::Vector3& position);
   void setFrameOrientation(const Ogre::Quaternion& orientation);
+
+  /// The message drawn (null before the first one or after clear()).
+  const LaneGrid::ConstPtr& message() const { return msg_; }
+  /// The objects a click can hit (their renderables are new after every setMessage).
+  std::vector<Ogre::MovableObject*> pickableObjects() const;
+  /// During RViz's second pick pass: draw only the shown cells, each in the colour of its cellPickId, so the pass
+  /// reads back which cell is under every selected pixel. Built on demand: drawing at 10 Hz costs nothing extra.
+  void setPickPass(bool on);
+  /// A cell's bounding box in the fixed frame (the selection highlight).
+  Ogre::AxisAlignedBox cellBox(const LaneGridCell& cell) const;
 
   /// The paper's palette (Free green, Occupied brown, Protected purple, Safety orange, Hidden red, Unknown black).
   static Ogre::ColourValue stateColour(uint8_t state, float alpha);
@@ -51,12 +72,20 @@ class LaneGridVisual {
   static Ogre::ColourValue interactionColour(uint8_t type);
   /// The unlit, vertex-coloured, alpha-blended material the plugin's visuals share.
   static const std::string& materialName();
+  /// Unlit, opaque, vertex-coloured, for RViz's "Pick1" material scheme only.
+  static const std::string& pickMaterialName();
 
  private:
+  void buildPickCells();
+
   Ogre::SceneManager* scene_manager_;
   Ogre::SceneNode* node_;
   Ogre::ManualObject* cells_;
   Ogre::ManualObject* outlines_;
+  Ogre::ManualObject* pick_cells_;
+  bool pick_cells_stale_ = true;
+  LaneGrid::ConstPtr msg_;
+  LaneGridStyle style_;
   std::vector<std::unique_ptr<rviz::MovableText>> texts_;
   std::vector<Ogre::SceneNode*> text_nodes_;
 };
