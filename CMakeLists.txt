@@ -17,7 +17,7 @@ find_package(Eigen3 REQUIRED)
 find_package(GEOS REQUIRED)
 find_package(pugixml REQUIRED)
 find_package(yaml-cpp REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_path(GeographicLib_INCLUDE_DIR GeographicLib/LocalCartesian.hpp REQUIRED)
 find_library(GeographicLib_LIBRARY NAMES GeographicLib REQUIRED)
 
@@ -108,6 +108,12 @@ if(CATKIN_ENABLE_TESTING)
       target_include_directories(${test_name} SYSTEM PRIVATE ${rviz_INCLUDE_DIRS})
       target_link_libraries(${test_name} ${rviz_LIBRARIES} Qt5::Widgets)
       add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz)
+    endif()
+    # Runs scripts/snapshot.sh (the whole stack and the four RViz windows) and reads the picture.
+    if(test_name STREQUAL "snapshot_ros_test")
+      target_include_directories(${test_name} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+      target_link_libraries(${test_name} opencv_core opencv_imgcodecs)
+      add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz lane_grid_report)
     endif()
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"

@@ -20,9 +20,10 @@ demo: build
 bench: build
 	@scripts/bench.sh
 
-# Pictures of the four-panel view under Xvfb, one per case-study scenario, into docs/snapshots/.
+# Pictures of the four-panel view under Xvfb, one per case-study scenario, into docs/snapshots/. The
+# T-intersection is taken 5 s into its bag, the scene test/unit/snapshot_ros_test.cpp checks.
 snapshot: build
-	@scripts/snapshot.sh t_intersection builtin:t_intersection 1013
+	@SNAPSHOT_BAG_TIME=5 scripts/snapshot.sh t_intersection builtin:t_intersection 1013 60
 	@scripts/snapshot.sh overtaking_stopped builtin:overtaking 2015
 	@scripts/snapshot.sh overtaking_moving builtin:overtaking 2015
 	@scripts/snapshot.sh roundabout builtin:roundabout 3032

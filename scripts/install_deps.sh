@@ -14,7 +14,7 @@ PACKAGES=(
   python3-tf2-msgs python3-diagnostic-msgs
   libeigen3-dev libgeos-dev libgeographiclib-dev libpugixml-dev libyaml-cpp-dev libopencv-dev
   libgtest-dev googletest libbenchmark-dev
-  rviz librviz-dev qtbase5-dev xvfb imagemagick
+  rviz librviz-dev qtbase5-dev xvfb imagemagick xdotool
 )
 
 missing=()

@@ -10,7 +10,9 @@
 #include <rviz/ogre_helpers/movable_text.h>
 #include <rviz/selection/selection_manager.h>
 
+#include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_grid_cells.hpp"
+#include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 
 namespace interaction_lane_grid {
 namespace rviz_plugin {
@@ -62,25 +64,16 @@ const std::string& LaneGridVisual::materialName() {
   return name;
 }
 
+// One palette for the markers, the displays and the snapshot test: the ros_glue colours.
 Ogre::ColourValue LaneGridVisual::interactionColour(uint8_t type) {
-  switch (type) {
-    case AoiLane::KEEPING: return Ogre::ColourValue(0.1f, 0.35f, 1.0f, 1.0f);
-    case AoiLane::CHANGING: return Ogre::ColourValue(0.0f, 0.85f, 0.9f, 1.0f);
-    case AoiLane::MERGING: return Ogre::ColourValue(0.95f, 0.1f, 0.1f, 1.0f);
-    case AoiLane::CROSSING: return Ogre::ColourValue(1.0f, 0.55f, 0.0f, 1.0f);
-  }
-  return Ogre::ColourValue(1.0f, 1.0f, 1.0f, 1.0f);
+  if (type > AoiLane::CROSSING) return Ogre::ColourValue(1.0f, 1.0f, 1.0f, 1.0f);
+  const std_msgs::ColorRGBA c = ros_glue::interactionColour(static_cast<core::InteractionType>(type), 1, 1.0f);
+  return Ogre::ColourValue(c.r, c.g, c.b, c.a);
 }
 
 Ogre::ColourValue LaneGridVisual::stateColour(uint8_t state, float alpha) {
-  switch (state) {
-    case LaneGridCell::FREE: return Ogre::ColourValue(0.30f, 0.80f, 0.35f, alpha);
-    case LaneGridCell::OCCUPIED: return Ogre::ColourValue(0.55f, 0.35f, 0.15f, alpha);
-    case LaneGridCell::PROTECTED: return Ogre::ColourValue(0.60f, 0.30f, 0.85f, alpha);
-    case LaneGridCell::SAFETY: return Ogre::ColourValue(1.00f, 0.65f, 0.10f, alpha);
-    case LaneGridCell::HIDDEN: return Ogre::ColourValue(0.90f, 0.15f, 0.15f, alpha);
-  }
-  return Ogre::ColourValue(0.05f, 0.05f, 0.05f, alpha);
+  const std_msgs::ColorRGBA c = ros_glue::stateColour(state, alpha);
+  return Ogre::ColourValue(c.r, c.g, c.b, c.a);
 }
 
 LaneGridVisual::LaneGridVisual(Ogre::SceneManager* scene_manager, Ogre::SceneNode* parent)
