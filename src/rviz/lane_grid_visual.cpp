@@ -107,7 +107,6 @@ void LaneGridVisual::clear() {
   text_nodes_.clear();
   texts_.clear();
   msg_.reset();
-  pick_cells_stale_ = true;
 }
 
 std::vector<Ogre::MovableObject*> LaneGridVisual::pickableObjects() const { return {cells_, outlines_}; }
@@ -173,7 +172,6 @@ void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGri
 
 void LaneGridVisual::buildPickCells() {
   pick_cells_->clear();
-  pick_cells_stale_ = false;
   if (!msg_) return;
   pick_cells_->begin(pickMaterialName(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
   for (std::size_t l = 0; l < msg_->lanes.size(); ++l) {
@@ -190,7 +188,12 @@ void LaneGridVisual::buildPickCells() {
 }
 
 void LaneGridVisual::setPickPass(bool on) {
-  if (on && pick_cells_stale_) buildPickCells();
+  // Built for the pass and emptied after it: RViz shows every object of a display it enables, this one included.
+  if (on) {
+    buildPickCells();
+  } else {
+    pick_cells_->clear();
+  }
   // The id cells take the place of the coloured ones (same height: both drawn would fight over the depth).
   pick_cells_->setVisible(on);
   cells_->setVisible(!on);

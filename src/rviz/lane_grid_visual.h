@@ -61,7 +61,7 @@ class LaneGridVisual {
   /// The objects a click can hit (their renderables are new after every setMessage).
   std::vector<Ogre::MovableObject*> pickableObjects() const;
   /// During RViz's second pick pass: draw only the shown cells, each in the colour of its cellPickId, so the pass
-  /// reads back which cell is under every selected pixel. Built on demand: drawing at 10 Hz costs nothing extra.
+  /// reads back which cell is under every selected pixel. Built for the pass only: drawing at 10 Hz costs nothing.
   void setPickPass(bool on);
   /// A cell's bounding box in the fixed frame (the selection highlight).
   Ogre::AxisAlignedBox cellBox(const LaneGridCell& cell) const;
@@ -83,7 +83,6 @@ class LaneGridVisual {
   Ogre::ManualObject* cells_;
   Ogre::ManualObject* outlines_;
   Ogre::ManualObject* pick_cells_;
-  bool pick_cells_stale_ = true;
   LaneGrid::ConstPtr msg_;
   LaneGridStyle style_;
   std::vector<std::unique_ptr<rviz::MovableText>> texts_;
