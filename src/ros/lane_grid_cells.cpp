@@ -17,13 +17,9 @@ std::string format(const char* fmt, double a) {
 std::string objectId(int32_t id) { return id < 0 ? "none" : std::to_string(id); }
 
 const char* typeName(uint8_t type) {
-  switch (type) {
-    case AoiLane::KEEPING: return "keeping";
-    case AoiLane::CHANGING: return "changing";
-    case AoiLane::MERGING: return "merging";
-    case AoiLane::CROSSING: return "crossing";
-  }
-  return "unknown type";
+  static_assert(AoiLane::KEEPING == 0 && AoiLane::CHANGING == 1 && AoiLane::MERGING == 2 && AoiLane::CROSSING == 3);
+  static const char* names[4] = {"keeping", "changing", "merging", "crossing"};
+  return type < 4 ? names[type] : "unknown type";
 }
 }  // namespace
 

@@ -1,9 +1,9 @@
 #include "aoi_display.h"
 
-#include <pluginlib/class_list_macros.hpp>
 #include <rviz/frame_manager.h>
 #include <rviz/properties/bool_property.h>
 #include <rviz/properties/float_property.h>
+#include <pluginlib/class_list_macros.hpp>
 
 namespace interaction_lane_grid {
 namespace rviz_plugin {

@@ -2,10 +2,10 @@
 
 #include <OgreSceneManager.h>
 #include <OgreSceneNode.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <rviz/frame_manager.h>
 #include <rviz/properties/bool_property.h>
 #include <rviz/properties/float_property.h>
+#include <pluginlib/class_list_macros.hpp>
 
 #include "lane_grid_selection.h"
 
@@ -59,8 +59,9 @@ void LaneGridDisplay::processMessage(const interaction_lane_grid::LaneGrid::Cons
   setStatus(rviz::StatusProperty::Ok, "Transform", "ok");
   std::size_t cells = 0;
   for (const auto& l : msg->lanes) cells += l.cells.size();
-  setStatus(msg->status == LaneGrid::OK ? rviz::StatusProperty::Ok : rviz::StatusProperty::Warn, "Lane grid",
-            QString::fromStdString(msg->status_message) + QString(" (%1 lanes, %2 cells)").arg(msg->lanes.size()).arg(cells));
+  setStatus(
+      msg->status == LaneGrid::OK ? rviz::StatusProperty::Ok : rviz::StatusProperty::Warn, "Lane grid",
+      QString::fromStdString(msg->status_message) + QString(" (%1 lanes, %2 cells)").arg(msg->lanes.size()).arg(cells));
   LaneGridStyle style;
   style.alpha = alpha_->getFloat();
   for (int s = 0; s < 6; ++s) style.show[static_cast<std::size_t>(s)] = show_[s]->getBool();

@@ -52,8 +52,8 @@ const std::string& LaneGridVisual::pickMaterialName() {
 const std::string& LaneGridVisual::materialName() {
   static const std::string name = "interaction_lane_grid/LaneGridCells";
   if (!Ogre::MaterialManager::getSingleton().resourceExists(name)) {
-    Ogre::MaterialPtr m = Ogre::MaterialManager::getSingleton().create(
-        name, Ogre::ResourceGroupManager::DEFAULT_RESOURCE_GROUP_NAME);
+    Ogre::MaterialPtr m =
+        Ogre::MaterialManager::getSingleton().create(name, Ogre::ResourceGroupManager::DEFAULT_RESOURCE_GROUP_NAME);
     m->setReceiveShadows(false);
     m->getTechnique(0)->setLightingEnabled(false);
     m->getTechnique(0)->setCullingMode(Ogre::CULL_NONE);
