@@ -1,17 +1,15 @@
 #include "aoi_display.h"
 
-#include <rviz/frame_manager.h>
 #include <rviz/properties/bool_property.h>
-#include <rviz/properties/float_property.h>
 #include <pluginlib/class_list_macros.hpp>
+
+#include "display_util.h"
 
 namespace interaction_lane_grid {
 namespace rviz_plugin {
 
 AoiDisplay::AoiDisplay() {
-  alpha_ = new rviz::FloatProperty("Alpha", 0.75f, "Opacity of the lanes.", this, SLOT(updateStyle()));
-  alpha_->setMin(0.0f);
-  alpha_->setMax(1.0f);
+  alpha_ = makeAlphaProperty(this, 0.75f, "Opacity of the lanes.", SLOT(updateStyle()));
   borders_ = new rviz::BoolProperty("Cell borders", false, "Draw the 1 m cells' borders.", this, SLOT(updateStyle()));
 }
 
@@ -30,12 +28,7 @@ void AoiDisplay::updateStyle() {
 void AoiDisplay::processMessage(const interaction_lane_grid::AreaOfInterest::ConstPtr& msg) {
   Ogre::Quaternion orientation;
   Ogre::Vector3 position;
-  if (!context_->getFrameManager()->getTransform(msg->header.frame_id, msg->header.stamp, position, orientation)) {
-    setStatus(rviz::StatusProperty::Error, "Transform",
-              QString("no transform from '") + msg->header.frame_id.c_str() + "' to the fixed frame");
-    return;
-  }
-  setStatus(rviz::StatusProperty::Ok, "Transform", "ok");
+  if (!fixedFrameTransform(this, context_, msg->header.frame_id, msg->header.stamp, &position, &orientation)) return;
   setStatus(msg->status == AreaOfInterest::OK ? rviz::StatusProperty::Ok : rviz::StatusProperty::Warn,
             "Area of interest",
             QString::fromStdString(msg->status_message) + QString(" (%1 lanes)").arg(msg->lanes.size()));

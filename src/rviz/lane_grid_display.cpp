@@ -2,20 +2,17 @@
 
 #include <OgreSceneManager.h>
 #include <OgreSceneNode.h>
-#include <rviz/frame_manager.h>
 #include <rviz/properties/bool_property.h>
-#include <rviz/properties/float_property.h>
 #include <pluginlib/class_list_macros.hpp>
 
+#include "display_util.h"
 #include "lane_grid_selection.h"
 
 namespace interaction_lane_grid {
 namespace rviz_plugin {
 
 LaneGridDisplay::LaneGridDisplay() {
-  alpha_ = new rviz::FloatProperty("Alpha", 0.8f, "Opacity of the cells.", this, SLOT(updateStyle()));
-  alpha_->setMin(0.0f);
-  alpha_->setMax(1.0f);
+  alpha_ = makeAlphaProperty(this, 0.8f, "Opacity of the cells.", SLOT(updateStyle()));
   static const char* names[6] = {"Free", "Occupied", "Protected", "Safety", "Hidden", "Unknown"};
   for (int s = 0; s < 6; ++s) {
     show_[s] = new rviz::BoolProperty(QString("Show ") + names[s], true,
@@ -51,12 +48,7 @@ void LaneGridDisplay::updateStyle() {
 void LaneGridDisplay::processMessage(const interaction_lane_grid::LaneGrid::ConstPtr& msg) {
   Ogre::Quaternion orientation;
   Ogre::Vector3 position;
-  if (!context_->getFrameManager()->getTransform(msg->header.frame_id, msg->header.stamp, position, orientation)) {
-    setStatus(rviz::StatusProperty::Error, "Transform",
-              QString("no transform from '") + msg->header.frame_id.c_str() + "' to the fixed frame");
-    return;
-  }
-  setStatus(rviz::StatusProperty::Ok, "Transform", "ok");
+  if (!fixedFrameTransform(this, context_, msg->header.frame_id, msg->header.stamp, &position, &orientation)) return;
   std::size_t cells = 0;
   for (const auto& l : msg->lanes) cells += l.cells.size();
   setStatus(

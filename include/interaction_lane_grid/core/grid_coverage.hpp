@@ -117,11 +117,11 @@ inline void accumulate(double* row, int k, double dy, double xm) {
   row[k + 1] += dy * (1.0 - f);
 }
 // Walks one edge p -> q (grid units) through the rows [vr0, vr1] it crosses, split at column boundaries:
-// emit(row, k, dy, xm) for each piece, k its column relative to `shift`, dy its signed height, xm its mean x
+// on_piece(row, k, dy, xm) for each piece, k its column relative to `shift`, dy its signed height, xm its mean x
 // relative to `shift`. x - shift must be >= 0 along the edge (up to rounding), and the pieces' columns are clamped
 // to [0, cols).
-template <typename Emit>
-void walkEdge(const Point2& p, const Point2& q, int vr0, int vr1, double shift, int cols, Emit&& emit) {
+template <typename OnPiece>
+void walkEdge(const Point2& p, const Point2& q, int vr0, int vr1, double shift, int cols, OnPiece&& on_piece) {
   if (p.y() == q.y()) return;  // horizontal edges cover nothing
   const double dir = q.y() > p.y() ? 1.0 : -1.0;
   const Point2& lo = q.y() > p.y() ? p : q;
@@ -137,7 +137,7 @@ void walkEdge(const Point2& p, const Point2& q, int vr0, int vr1, double shift, 
     const int k = column(xm);
     for (int r = rs; r <= re; ++r) {
       const double ya = std::max(lo.y(), static_cast<double>(r)), yb = std::min(hi.y(), static_cast<double>(r + 1));
-      if (yb > ya) emit(r, k, (yb - ya) * dir, xm);
+      if (yb > ya) on_piece(r, k, (yb - ya) * dir, xm);
     }
     return;
   }
@@ -153,7 +153,7 @@ void walkEdge(const Point2& p, const Point2& q, int vr0, int vr1, double shift, 
     const double xl = std::min(xa, xb), xr = std::max(xa, xb);
     const int jl = column(xl), jr = column(xr);
     if (jl == jr) {
-      emit(r, jl, (yb - ya) * dir, 0.5 * (xl + xr));
+      on_piece(r, jl, (yb - ya) * dir, 0.5 * (xl + xr));
     } else {
       // Split the row's piece at column boundaries: x is linear in y, so dy is shared in proportion to x. The last
       // share is what is left of the row's height: on a near-vertical edge xr - xl cancels, and the shares must
@@ -163,22 +163,22 @@ void walkEdge(const Point2& p, const Point2& q, int vr0, int vr1, double shift, 
         const double x0 = std::max(xl, static_cast<double>(j)), x1 = static_cast<double>(j + 1);
         if (!(x1 > x0)) continue;
         const double share = dy_per_x * (x1 - x0);
-        emit(r, j, share, 0.5 * (x0 + x1));
+        on_piece(r, j, share, 0.5 * (x0 + x1));
         left -= share;
       }
       const double x0 = std::max(xl, static_cast<double>(jr));
-      if (xr > x0) emit(r, jr, left, 0.5 * (x0 + xr));
+      if (xr > x0) on_piece(r, jr, left, 0.5 * (x0 + xr));
     }
     ya = yb;
     xa = xb;
   }
 }
 
-// walkEdge over every edge of a ring.
-template <typename Emit>
-void walkEdges(const std::vector<Point2>& poly, int vr0, int vr1, double shift, int cols, Emit&& emit) {
+// walkEdge over every edge of a ring. (Not "emit": Qt code includes this header, and Qt defines emit as a macro.)
+template <typename OnPiece>
+void walkEdges(const std::vector<Point2>& poly, int vr0, int vr1, double shift, int cols, OnPiece&& on_piece) {
   const std::size_t n = poly.size();
-  for (std::size_t i = 0; i < n; ++i) walkEdge(poly[i], poly[(i + 1) % n], vr0, vr1, shift, cols, emit);
+  for (std::size_t i = 0; i < n; ++i) walkEdge(poly[i], poly[(i + 1) % n], vr0, vr1, shift, cols, on_piece);
 }
 
 }  // namespace detail
