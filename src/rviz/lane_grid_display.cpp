@@ -1,5 +1,8 @@
 #include "lane_grid_display.h"
 
+#include <algorithm>
+#include <chrono>
+
 #include <OgreSceneManager.h>
 #include <OgreSceneNode.h>
 #include <rviz/properties/bool_property.h>
@@ -39,6 +42,7 @@ void LaneGridDisplay::reset() {
   MFDClass::reset();
   if (visual_) visual_->clear();
   last_.reset();
+  update_ms_.clear();
 }
 
 void LaneGridDisplay::updateStyle() {
@@ -59,10 +63,26 @@ void LaneGridDisplay::processMessage(const interaction_lane_grid::LaneGrid::Cons
   for (int s = 0; s < 6; ++s) style.show[static_cast<std::size_t>(s)] = show_[s]->getBool();
   style.outlines = outlines_->getBool();
   style.summaries = summaries_->getBool();
+  const auto start = std::chrono::steady_clock::now();
   visual_->setMessage(msg, style);
   visual_->setFramePosition(position);
   visual_->setFrameOrientation(orientation);
   selection_->trackVisual();
+  // The GUI thread's share of each message: what decides whether the display keeps up at the grid's rate.
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  update_ms_.push_back(ms);
+  if (update_ms_.size() > 100) update_ms_.pop_front();
+  double sum = 0.0, max = 0.0;
+  for (double v : update_ms_) {
+    sum += v;
+    max = std::max(max, v);
+  }
+  setStatus(rviz::StatusProperty::Ok, "Update",
+            QString("%1 ms; mean %2, max %3 of %4")
+                .arg(ms, 0, 'f', 2)
+                .arg(sum / static_cast<double>(update_ms_.size()), 0, 'f', 2)
+                .arg(max, 0, 'f', 2)
+                .arg(update_ms_.size()));
   last_ = msg;
 }
 

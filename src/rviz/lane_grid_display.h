@@ -4,6 +4,7 @@
 // LaneGridVisual the Ogre objects of the latest message; RViz calls processMessage on the GUI thread). Cells can be
 // selected (RViz's Select tool): LaneGridSelectionHandler shows their details in the Selection panel.
 
+#include <deque>
 #include <memory>
 
 #ifndef Q_MOC_RUN
@@ -43,6 +44,7 @@ class LaneGridDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid:
   // Declared after visual_ so it goes first: it holds the visual's objects.
   std::unique_ptr<LaneGridSelectionHandler> selection_;
   interaction_lane_grid::LaneGrid::ConstPtr last_;
+  std::deque<double> update_ms_;  // GUI-thread time of the last messages [ms], for the "Update" status
   rviz::FloatProperty* alpha_;
   rviz::BoolProperty* show_[6];
   rviz::BoolProperty* outlines_;
