@@ -11,5 +11,6 @@ moving_speed: 0.5             # objects faster than this get a safety area [m/s]
 lane_match_margin: 0.5        # object centre may be this far outside its lane [m]
 lane_match_heading: 0.6       # max heading difference to be on a lane [rad]
 protect_with_primary_stopped: false  # stopped objects on AOI(1) lanes also protect upstream
+occupied_from_objects: true  # hidden/unknown cells under a tracked road user's footprint are occupied
 default_speed_limit: 13.9     # worst-case arrival speed when a lane has no limit [m/s]
 marker_alpha: 0.8

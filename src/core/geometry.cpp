@@ -21,6 +21,36 @@ double signedArea(const Ring2& ring) {
   return 0.5 * a;
 }
 
+double convexClipArea(const Ring2& ring, const Ring2& convex) {
+  Ring2 a, b;
+  return convexClipArea(ring, convex, a, b);
+}
+
+double convexClipArea(const Ring2& ring, const Ring2& convex, Ring2& out, Ring2& in) {
+  const std::size_t m = convex.size();
+  if (ring.size() < 3 || m < 3) return 0.0;
+  const double orientation = signedArea(convex) > 0.0 ? 1.0 : -1.0;
+  out.assign(ring.begin(), ring.end());
+  for (std::size_t e = 0; e < m && !out.empty(); ++e) {
+    const Point2& a = convex[e];
+    const Point2& b = convex[(e + 1) % m];
+    // > 0: on the inner side of edge a -> b.
+    auto side = [&](const Point2& p) {
+      return orientation * ((b.x() - a.x()) * (p.y() - a.y()) - (b.y() - a.y()) * (p.x() - a.x()));
+    };
+    in.swap(out);
+    out.clear();
+    for (std::size_t i = 0; i < in.size(); ++i) {
+      const Point2& p = in[i];
+      const Point2& q = in[(i + 1) % in.size()];
+      const double sp = side(p), sq = side(q);
+      if (sp >= 0.0) out.push_back(p);
+      if ((sp >= 0.0) != (sq >= 0.0)) out.push_back(p + (q - p) * (sp / (sp - sq)));
+    }
+  }
+  return out.size() < 3 ? 0.0 : std::abs(signedArea(out));
+}
+
 bool pointInRing(const Ring2& ring, const Point2& p) {
   bool inside = false;
   const std::size_t n = ring.size();

@@ -203,6 +203,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
   std::unordered_map<LaneId, std::size_t> lane_index;
   const double grid_cell_area = grid.resolution * grid.resolution;
   const double occupied_min = params_.occupied_min_grid_cells * grid_cell_area;
+  const bool from_objects = params_.occupied_from_objects;
   const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
   FovRows fov_rows(fov, grid, fov_xs_, fov_start_);
 
@@ -363,14 +364,33 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     use.moving = moving;
     const Ring2 corners = o.box.corners();
 
-    // Occupying object of occupied cells under the footprint (any lane).
+    // Cells under the footprint (any lane): an Occupied cell gets the object's id. With occupied_from_objects, a
+    // Hidden or Unknown cell the footprint covers as much as the occupied evidence threshold becomes Occupied: the
+    // road user is there even where the grid cannot see it (its own far side, a border the scan hits only now and
+    // then). A Free cell stays Free: the grid's evidence of free space comes first, as in the precedence.
+    Box2 footprint;
+    for (const Point2& p : corners) footprint.extend(p);
     for (auto& gl : out.lanes) {
+      const Lane* lane = map.find(gl.lane);
+      if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
       const AoiLane& al = aoi.lanes[lane_index[gl.lane]];
       for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
         GridCell& c = gl.cells[ci];
-        if (c.base_state != CellState::Occupied || c.occupying_object >= 0) continue;
+        const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
+        if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
         if ((al.cells[ci].center - o.box.centre).norm() > 0.5 * (o.box.length + o.box.width) + 4.0) continue;
-        if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+        Box2 cell_box;
+        for (const Point2& p : al.cells[ci].polygon) cell_box.extend(p);
+        if (!cell_box.intersects(footprint)) continue;
+        if (c.base_state == CellState::Occupied) {
+          if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+          continue;
+        }
+        const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a_, clip_b_);
+        if (covered > 0.0 && covered >= occupied_min) {
+          c.base_state = c.state = CellState::Occupied;
+          c.occupying_object = o.id;
+        }
       }
     }
 
@@ -404,6 +424,8 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         const AoiLane& al = aoi.lanes[li];
         // Protection is about traffic that could reach the ego: not the ego's own path lanes.
         if (al.order != 1 || li == best || al.type == InteractionType::Keeping) continue;
+        const Lane* lane = map.find(al.lane);
+        if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;
         double first = std::numeric_limits<double>::infinity();
         for (const AoiCell& ac : al.cells) {
           if ((ac.center - o.box.centre).norm() > 0.5 * (o.box.length + o.box.width) + 4.0) continue;

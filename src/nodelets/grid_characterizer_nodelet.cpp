@@ -91,6 +91,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);
     c.protect_with_primary_stopped =
         ros_glue::param(pnh, "protect_with_primary_stopped", c.protect_with_primary_stopped);
+    c.occupied_from_objects = ros_glue::param(pnh, "occupied_from_objects", c.occupied_from_objects);
     c.default_speed_limit = ros_glue::param(pnh, "default_speed_limit", c.default_speed_limit);
     ros_glue::validateCore(pnh, c);
     return p;

@@ -1,5 +1,6 @@
 // Grid characterizer: exact coverage against GEOS, and the paper's case studies on constructed inputs.
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -259,6 +260,31 @@ TEST(GridCoverage, ClassAreaIntegratorRefusesWhatItCannotAnswer) {
   EXPECT_NEAR(a[0] + a[2], 0.0, 1e-12);
 }
 
+TEST(GridCoverage, ConvexClipAreaMatchesGeos) {
+  // Lane-cell-like rings (some with a dent, so non-convex) against rotated boxes, both orientations.
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  core::geos::Context ctx;
+  int overlapping = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const double a = M_PI * u(rng), len = 1.0 + 0.5 * u(rng), wid = 3.5 + u(rng);
+    const Point2 f(std::cos(a), std::sin(a)), l(-f.y(), f.x());
+    const Point2 c(u(rng), u(rng));
+    core::Ring2 cell{c - 0.5 * len * f - 0.5 * wid * l, c + 0.5 * len * f - 0.5 * wid * l,
+                     c + 0.5 * len * f + 0.5 * wid * l, c + 0.3 * l * u(rng), c - 0.5 * len * f + 0.5 * wid * l};
+    if (trial % 2) std::reverse(cell.begin(), cell.end());
+    const core::OrientedBox2 box{Point2(3 * u(rng), 3 * u(rng)), M_PI * u(rng), 4.5, 1.8};
+    core::Ring2 corners = box.corners();
+    if (trial % 3 == 0) std::reverse(corners.begin(), corners.end());
+    const double expected =
+        core::geos::intersectionArea(ctx, core::geos::makePolygon(ctx, cell), core::geos::makePolygon(ctx, corners));
+    ASSERT_NEAR(core::convexClipArea(cell, corners), expected, 1e-9) << "trial " << trial;
+    overlapping += expected > 0.0 ? 1 : 0;
+  }
+  EXPECT_GT(overlapping, 100);
+  EXPECT_EQ(core::convexClipArea({}, {Point2(0, 0), Point2(1, 0), Point2(0, 1)}), 0.0);
+}
+
 // ------------------------------------------------------------------ the paper's case studies
 
 TEST(LaneGrid, TIntersectionBlockersProtectTheMergingLane) {
@@ -388,6 +414,56 @@ std::vector<CellState> statesBetween(const core::LaneGridResult& r, core::LaneId
   return v;
 }
 }  // namespace
+
+TEST(LaneGrid, TrackedFootprintMakesUnseenCellsOccupiedButNotFreeOnes) {
+  // A stopped car 20 m ahead on the right lane, on a grid that sees nothing (all unknown, in view) or only free
+  // space (a stale track): footprint cells are Occupied in the first case, Free stays Free in the second, and the
+  // parameter turns the rule off.
+  namespace o = core::case_study::overtaking;
+  const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+  const auto right = onLane(c.map, o::kRightLane[1], 20.0);
+  const std::vector<core::TrackedObject> objects{car(7, right.first, right.second, 0.0)};
+  core::GridView g;
+  g.resolution = 0.2;
+  g.width = g.height = 1000;
+  g.origin = Point2(-100.0, -100.0);
+  std::vector<int8_t> data(1000000, -1);
+  g.data = data.data();
+  core::Ring2 fov;
+  for (int k = 0; k < 360; ++k) fov.emplace_back(100 * std::cos(k * M_PI / 180), 100 * std::sin(k * M_PI / 180));
+  // The car (4.5 m) spans stations 17.75 .. 22.25: every cell it touches is covered by far more than the threshold
+  // (a quarter of a 0.2 m grid cell).
+  int under_count = 0;
+  for (const auto& cell : c.aoi.find(o::kRightLane[1])->cells)
+    under_count += cell.s_end > 17.75 && cell.s_begin < 22.25;
+  EXPECT_GE(under_count, 5);
+  auto occupiedUnderCar = [&](const core::LaneGridResult& r, int* hidden_elsewhere) {
+    int n = 0;
+    *hidden_elsewhere = 0;
+    for (const auto& cell : r.find(o::kRightLane[1])->cells) {
+      const bool under = cell.s_end > 17.75 && cell.s_begin < 22.25;
+      if (cell.state == CellState::Occupied) {
+        EXPECT_TRUE(under) << "cell " << cell.index;
+        EXPECT_EQ(cell.occupying_object, 7);
+        ++n;
+      } else if (!under && cell.state == CellState::Hidden) {
+        ++*hidden_elsewhere;
+      }
+    }
+    return n;
+  };
+  int hidden = 0;
+  core::LaneGridCharacterizer ch;
+  EXPECT_EQ(occupiedUnderCar(ch.characterize(c.map, c.aoi, g, fov, objects), &hidden), under_count);
+  EXPECT_GT(hidden, 50);
+  core::CharacterizerParams off;
+  off.occupied_from_objects = false;
+  core::LaneGridCharacterizer ch_off(off);
+  EXPECT_EQ(occupiedUnderCar(ch_off.characterize(c.map, c.aoi, g, fov, objects), &hidden), 0);
+  std::fill(data.begin(), data.end(), 0);
+  const core::LaneGridResult free = ch.characterize(c.map, c.aoi, g, fov, objects);
+  for (const auto& l : free.lanes) EXPECT_EQ(countState(l, CellState::Occupied), 0) << l.lane;
+}
 
 TEST(LaneGrid, OvertakingStoppedCarLeavesItsShadowHidden) {
   namespace o = core::case_study::overtaking;

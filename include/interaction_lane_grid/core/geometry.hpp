@@ -19,6 +19,11 @@ double signedArea(const Ring2& ring);
 bool pointInRing(const Ring2& ring, const Point2& p);
 /// Wrap an angle to (-pi, pi] [rad].
 double wrapAngle(double a);
+/// Area [m^2] of a ring inside a convex ring (either orientation), by clipping the first with the second
+/// (Sutherland-Hodgman). The first may be non-convex: the clipped ring may then have degenerate edges, but its area
+/// is right. 0 when either has fewer than 3 vertices. `a`, `b`: reusable buffers (no allocation once grown).
+double convexClipArea(const Ring2& ring, const Ring2& convex, Ring2& a, Ring2& b);
+double convexClipArea(const Ring2& ring, const Ring2& convex);
 
 /// Foot of a point on a polyline.
 struct PolylineProjection {

@@ -33,8 +33,12 @@ struct CharacterizerParams {
   double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
   double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
   bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells
-  double default_speed_limit = 50.0 / 3.6;    ///< for the worst-case arrival when a lane has none [m/s]
-  void validate() const;                      ///< @throws InvalidArgument naming the field
+  /// Hidden or Unknown cells that an AOI road user's footprint covers by at least the occupied evidence threshold
+  /// (occupied_min_grid_cells grid cells' area) are Occupied: the tracker knows the car is there where the grid
+  /// cannot see (its far side; borders the scan hits only now and then). The fractions stay the grid's.
+  bool occupied_from_objects = true;
+  double default_speed_limit = 50.0 / 3.6;  ///< for the worst-case arrival when a lane has none [m/s]
+  void validate() const;                    ///< @throws InvalidArgument naming the field
 };
 
 struct GridCell {
@@ -95,11 +99,12 @@ class LaneGridCharacterizer {
  private:
   CharacterizerParams params_;
   CoverageScratch scratch_;
+  Ring2 clip_a_, clip_b_;  // footprint clipping buffers
   ClassAreaIntegrator integrator_;
   static constexpr std::size_t kBatchCells = 128;  // cells of a lane sharing one set of class counts
-  std::array<int, kBatchCells> in_batch_{};       // each cell's index in the integrator's batch (-1: not held)
-  std::array<uint8_t, 256> value_class_{};        // grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
-  std::vector<double> fov_xs_;                    // field-of-view row spans, reused across frames
+  std::array<int, kBatchCells> in_batch_{};        // each cell's index in the integrator's batch (-1: not held)
+  std::array<uint8_t, 256> value_class_{};         // grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
+  std::vector<double> fov_xs_;                     // field-of-view row spans, reused across frames
   std::vector<int> fov_start_;
 };
 
