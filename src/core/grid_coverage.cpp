@@ -1,5 +1,6 @@
 #include "interaction_lane_grid/core/grid_coverage.hpp"
 
+#include <algorithm>
 #include <string>
 
 #if defined(__SSE2__)
@@ -49,23 +50,16 @@ void ClassAreaIntegrator::begin(const GridView& grid) {
 int ClassAreaIntegrator::add(const Ring2& polygon) {
   const GridView& g = grid_;
   if (polygon.size() < 3 || !(g.resolution > 0.0) || g.data == nullptr) return -1;
-  const double inv = 1.0 / g.resolution;
-  double vmin = 1e300, vmax = -1e300, umin = 1e300, umax = -1e300;
   const std::size_t first = points_.size();
-  bool finite = true;
-  for (const Point2& p : polygon) {
-    finite = finite && p.allFinite();  // min/max below would skip a NaN
-    points_.push_back((p - g.origin) * inv);
-    vmin = std::min(vmin, points_.back().y());
-    vmax = std::max(vmax, points_.back().y());
-    umin = std::min(umin, points_.back().x());
-    umax = std::max(umax, points_.back().x());
-  }
-  if (!finite || !(vmin >= 0.0 && umin >= 0.0 && vmax < g.height && umax < g.width)) {
+  points_.resize(first + polygon.size());
+  const Box2 box = detail::toGridUnits(g, polygon, points_.data() + first);
+  const bool finite = std::all_of(polygon.begin(), polygon.end(), [](const Point2& p) { return p.allFinite(); });
+  if (!finite || !(box.min.y() >= 0.0 && box.min.x() >= 0.0 && box.max.y() < g.height && box.max.x() < g.width)) {
     points_.resize(first);
     return -1;
   }
-  const GridBox b{detail::floorInt(vmin), detail::floorInt(vmax), detail::floorInt(umin), detail::floorInt(umax)};
+  const GridBox b{detail::floorInt(box.min.y()), detail::floorInt(box.max.y()), detail::floorInt(box.min.x()),
+                  detail::floorInt(box.max.x())};
   for (int r = b.r0; r <= b.r1; ++r) {
     int& lo = lo_[static_cast<std::size_t>(r)];
     int& hi = hi_[static_cast<std::size_t>(r)];

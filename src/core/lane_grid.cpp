@@ -330,6 +330,18 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     }
   };
 
+  // Per lane, the farthest any cell's vertex lies from its centre [m]: cells grow with distance (cell_growth), so
+  // no fixed bound holds.
+  std::vector<double> cell_reach(aoi.lanes.size(), 0.0);
+  if (!objects.empty()) {
+    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+      double r2 = 0.0;
+      for (const AoiCell& ac : aoi.lanes[li].cells) {
+        for (const Point2& p : ac.polygon) r2 = std::max(r2, (p - ac.center).squaredNorm());
+      }
+      cell_reach[li] = std::sqrt(r2);
+    }
+  }
   for (const TrackedObject& o : objects) {
     if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) continue;
     const bool moving = o.speed() > params_.moving_speed;
@@ -370,18 +382,18 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     // then). A Free cell stays Free: the grid's evidence of free space comes first, as in the precedence.
     Box2 footprint;
     for (const Point2& p : corners) footprint.extend(p);
-    for (auto& gl : out.lanes) {
+    // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
+    auto mayTouch = [&](std::size_t li, const AoiCell& ac) { return footprint.contains(ac.center, cell_reach[li]); };
+    for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+      GridLane& gl = out.lanes[li];
+      const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
       const Lane* lane = map.find(gl.lane);
       if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
-      const AoiLane& al = aoi.lanes[lane_index[gl.lane]];
       for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
         GridCell& c = gl.cells[ci];
         const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
         if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
-        if ((al.cells[ci].center - o.box.centre).norm() > 0.5 * (o.box.length + o.box.width) + 4.0) continue;
-        Box2 cell_box;
-        for (const Point2& p : al.cells[ci].polygon) cell_box.extend(p);
-        if (!cell_box.intersects(footprint)) continue;
+        if (!mayTouch(li, al.cells[ci])) continue;
         if (c.base_state == CellState::Occupied) {
           if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
           continue;
@@ -428,8 +440,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;
         double first = std::numeric_limits<double>::infinity();
         for (const AoiCell& ac : al.cells) {
-          if ((ac.center - o.box.centre).norm() > 0.5 * (o.box.length + o.box.width) + 4.0) continue;
-          if (overlaps(o.box, corners, ac.polygon)) first = std::min(first, ac.s_begin);
+          if (mayTouch(li, ac) && overlaps(o.box, corners, ac.polygon)) first = std::min(first, ac.s_begin);
         }
         if (!std::isfinite(first)) continue;
         use.blocks.push_back(al.lane);

@@ -108,6 +108,17 @@ inline int floorInt(double x) {
   const int i = static_cast<int>(x);
   return x < i ? i - 1 : i;
 }
+// The polygon in grid units (column, row coordinates of cell (0, 0)'s corner at 0) written to out[0, n), and their
+// box. NaN coordinates are left out of the box: check them where it matters.
+inline Box2 toGridUnits(const GridView& grid, const Ring2& polygon, Point2* out) {
+  const double inv = 1.0 / grid.resolution;
+  Box2 box;
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    out[i] = (polygon[i] - grid.origin) * inv;
+    box.extend(out[i]);
+  }
+  return box;
+}
 // An edge piece inside column k of the polygon's box with signed height dy and mean x (relative to the box's
 // first column): the column gets dy * (k + 1 - x) (its part right of the edge), every column further right gets dy;
 // stored as differences along the row. The box spans the whole polygon, so no bounds checks are needed.
@@ -174,7 +185,8 @@ void walkEdge(const Point2& p, const Point2& q, int vr0, int vr1, double shift, 
   }
 }
 
-// walkEdge over every edge of a ring. (Not "emit": Qt code includes this header, and Qt defines emit as a macro.)
+// walkEdge over every edge of a ring. (The callback is not called "emit": Qt code includes this header, and Qt
+// defines emit as a macro.)
 template <typename OnPiece>
 void walkEdges(const std::vector<Point2>& poly, int vr0, int vr1, double shift, int cols, OnPiece&& on_piece) {
   const std::size_t n = poly.size();
@@ -187,18 +199,11 @@ template <typename Visit>
 double forEachCellCoverage(const GridView& grid, const Ring2& polygon, CoverageScratch& scratch, Visit&& visit) {
   const std::size_t n = polygon.size();
   if (n < 3 || grid.width <= 0 || grid.height <= 0 || !(grid.resolution > 0.0)) return 0.0;
-  const double inv = 1.0 / grid.resolution;
   const double cell_area = grid.resolution * grid.resolution;
   std::vector<Point2>& poly = scratch.polygon;
   poly.resize(n);
-  double vmin = 1e300, vmax = -1e300, umin = 1e300, umax = -1e300;
-  for (std::size_t i = 0; i < n; ++i) {
-    poly[i] = (polygon[i] - grid.origin) * inv;  // grid units
-    vmin = std::min(vmin, poly[i].y());
-    vmax = std::max(vmax, poly[i].y());
-    umin = std::min(umin, poly[i].x());
-    umax = std::max(umax, poly[i].x());
-  }
+  const Box2 box = detail::toGridUnits(grid, polygon, poly.data());
+  const double vmin = box.min.y(), vmax = box.max.y(), umin = box.min.x(), umax = box.max.x();
   const double total = std::abs(signedArea(poly)) * cell_area;
   // The polygon's own box (not clipped to the grid, so prefix sums start left of it); only cells inside the grid
   // are visited.
