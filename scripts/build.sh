@@ -18,5 +18,12 @@ done
 # Drop links to entries that no longer exist in the repository.
 find "$PKG" -maxdepth 1 -xtype l -delete
 JOBS="${JOBS:-$(nproc)}"
+# ccache, when installed, makes rebuilds after a branch switch or in a second checkout cheap (CCACHE_BASEDIR
+# lets checkouts in different folders share results). ILG_CCACHE=0 turns it off.
+LAUNCHER=()
+if [ "${ILG_CCACHE:-1}" != "0" ] && command -v ccache > /dev/null 2>&1; then
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$ROOT")}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
+  LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+fi
 cd "$WS"
-catkin_make -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=ON -j"$JOBS" "$@"
+catkin_make -DCMAKE_BUILD_TYPE=Release -DCATKIN_ENABLE_TESTING=ON "${LAUNCHER[@]}" -j"$JOBS" "$@"
