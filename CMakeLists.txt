@@ -116,6 +116,10 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${test_name} opencv_core opencv_imgcodecs)
       add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz lane_grid_report)
     endif()
+    # Drives lane_map_tool and generate_maps against Lanelet2 (test/lanelet2/, scripts/lanelet2_venv.sh).
+    if(test_name STREQUAL "lanelet2_agreement_test" OR test_name STREQUAL "lane_map_tool_test")
+      add_dependencies(${test_name} lane_map_tool generate_maps)
+    endif()
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"
       ILG_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")

@@ -1,5 +1,6 @@
 // Lane map benchmarks: Lanelet2 load + lane-graph build of the Karlsruhe map (371 lanelets), one route query.
-// Targets (issue "Foundation"): load + graph < 200 ms, a route < 1 ms.
+// Targets: load + graph of Karlsruhe < 50 ms (issue 13), a route < 1 ms; a grid of 2,000 lanelets builds in time
+// proportional to its size (the graph uses a spatial index, not all pairs: issue 18).
 
 #include <fstream>
 #include <sstream>
@@ -68,6 +69,42 @@ void BM_LoadAndBuildGraph_TIntersection(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LoadAndBuildGraph_TIntersection)->Unit(benchmark::kMillisecond);
+
+// N lanelets in a grid of parallel 3 m x 20 m lanes with their own ways (no shared geometry): all pairs would be
+// N^2 / 2 overlap tests; the spatial index tests only neighbours.
+std::string gridMap(int n) {
+  std::ostringstream o;
+  o << "<osm>";
+  int64_t node = 1, way = 1000000;
+  auto line = [&](double x0, double y, double x1) {
+    o << "<node id=\"" << node << "\" lat=\"0\" lon=\"0\"><tag k=\"local_x\" v=\"" << x0
+      << "\"/><tag k=\"local_y\" v=\"" << y << "\"/></node>";
+    o << "<node id=\"" << node + 1 << "\" lat=\"0\" lon=\"0\"><tag k=\"local_x\" v=\"" << x1
+      << "\"/><tag k=\"local_y\" v=\"" << y << "\"/></node>";
+    o << "<way id=\"" << way << "\"><nd ref=\"" << node << "\"/><nd ref=\"" << node + 1 << "\"/></way>";
+    node += 2;
+    return way++;
+  };
+  const int cols = 40;
+  for (int i = 0; i < n; ++i) {
+    const double x = 25.0 * (i % cols), y = 4.0 * (i / cols);
+    const int64_t l = line(x, y + 1.5, x + 20.0), r = line(x, y - 1.5, x + 20.0);
+    o << "<relation id=\"" << i + 1 << "\"><member type=\"way\" ref=\"" << l << "\" role=\"left\"/><member "
+      << "type=\"way\" ref=\"" << r << "\" role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation>";
+  }
+  o << "</osm>";
+  return o.str();
+}
+
+void BM_LoadAndBuildGraph_Grid(benchmark::State& state) {
+  const std::string xml = gridMap(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    core::LaneMap m = core::loadLaneMapFromString(xml);
+    benchmark::DoNotOptimize(m);
+  }
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_LoadAndBuildGraph_Grid)->Arg(500)->Arg(2000)->Unit(benchmark::kMillisecond)->Complexity();
 
 }  // namespace
 

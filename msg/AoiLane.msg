@@ -13,6 +13,9 @@ int64 interaction_other           # the lane of the interaction point on the oth
 float64 interaction_s             # interaction point: station on this lane [m]
 float64 interaction_other_s       # ... and on interaction_other [m]
 float64 interaction_distance      # ego's distance to the interaction point along the path [m]
+uint8 priority                    # right of way at a merging/crossing interaction, LaneConflict.PRIORITY_*, seen
+                                  # from interaction_other (order 1: the ego's path): THIS_LANE = the path has it
+bool signalized                   # both are controlled by traffic lights (the signal decides)
 float64 s_begin                   # pruned station range [m]
 float64 s_end
 AoiCell[] cells

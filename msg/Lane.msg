@@ -6,7 +6,7 @@ string subtype              # road, highway, crosswalk, bicycle_lane, ...
 string location             # urban, nonurban or empty
 bool vehicle                # vehicles drive it (part of the lane graph)
 float64 length              # centerline length [m]
-float64 speed_limit         # [m/s]; 0 when the map does not tag one
+float64 speed_limit         # [m/s]; 0 when unknown (lanes made in code)
 geometry_msgs/Point[] left_bound   # in driving direction, z = map elevation [m]
 geometry_msgs/Point[] right_bound
 geometry_msgs/Point[] centerline   # resampled at a fixed step
@@ -18,3 +18,7 @@ bool lane_change_left       # a lane change into left_neighbour is allowed
 int64 right_neighbour
 bool lane_change_right
 LaneConflict[] conflicts
+string speed_limit_source   # "regulatory_element ID", "lanelet tag speed_limit", "default for urban road", ...
+int64 oncoming_left         # opposite-direction lane beyond the left bound (shares that way); 0 = none
+bool lane_change_oncoming_left  # the left bound lets this lane cross into oncoming_left (overtaking)
+int64 reverse_lane          # the same two-way lanelet driven the other way (-id); 0 = none

@@ -142,6 +142,8 @@ struct Candidate {
   double ref_s = 0.0, ref_d = 0.0;
   int slope = 1;
   double anchor = 0.0;
+  ConflictPriority priority = ConflictPriority::Unknown;  // seen from interacts_with
+  bool signalized = false;
 
   double distanceAt(double s) const { return ref_d + slope * (s - ref_s); }
 };
@@ -518,6 +520,8 @@ class Builder {
         c.type = cf.type == ConflictType::Merging ? InteractionType::Merging : InteractionType::Crossing;
         c.interacts_with = pc.lane;
         c.ip = {cf.other, cf.other_s_begin, pc.lane, cf.s_begin, pieceDistance(pc, cf.s_begin)};
+        c.priority = cf.priority;
+        c.signalized = cf.signalized;
         c.ref_s = cf.other_s_begin;
         c.ref_d = c.ip.distance;
         c.slope = -1;
@@ -580,6 +584,8 @@ class Builder {
         c.type = cf.type == ConflictType::Merging ? InteractionType::Merging : InteractionType::Crossing;
         c.interacts_with = a.lane;
         c.ip = {cf.other, cf.other_s_begin, a.lane, cf.s_begin, a.distanceAt(cf.s_begin)};
+        c.priority = cf.priority;
+        c.signalized = cf.signalized;
         c.ref_s = cf.other_s_begin;
         c.ref_d = c.ip.distance;
         c.slope = -1;
@@ -677,6 +683,8 @@ class Builder {
       a.type = best->type;
       a.leads_into = best->leads_into;
       a.interaction = best->ip;
+      a.priority = best->priority;
+      a.signalized = best->signalized;
       a.s_begin = 1e300;
       a.s_end = -1e300;
       for (const Candidate* c : members) {

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 #include <string>
+#include <unordered_map>
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/geos.hpp"
@@ -48,6 +50,20 @@ const char* toString(ConflictType t) {
       return "CROSSING";
   }
   return "CROSSING";
+}
+
+const char* toString(ConflictPriority p) {
+  switch (p) {
+    case ConflictPriority::Unknown:
+      return "unknown";
+    case ConflictPriority::ThisLane:
+      return "this_lane";
+    case ConflictPriority::OtherLane:
+      return "other_lane";
+    case ConflictPriority::Equal:
+      return "equal";
+  }
+  return "unknown";
 }
 
 std::size_t LoadReport::count(LoadIssue::Severity s) const {
@@ -153,7 +169,9 @@ Lane makeLane(LaneId id, LaneBound left, LaneBound right, double centerline_step
 
 LaneChangeType laneChangeType(const LaneBound& bound) {
   LaneChangeType t = LaneChangeType::None;
-  auto yes = [](const std::string& v) { return v == "yes" || v == "true"; };
+  auto yes = [](const std::string& v) { return v == "yes" || v == "true" || v == "1"; };
+  // Lanelet2 1.2.3's hard-coded tags: lane_change decides alone; else lane_change:left and lane_change:right each
+  // allow their side (the comparison with Lanelet2 checks this on real maps).
   if (!bound.lane_change.empty()) {
     t = yes(bound.lane_change) ? LaneChangeType::Both : LaneChangeType::None;
   } else if (!bound.lane_change_left.empty() || !bound.lane_change_right.empty()) {
@@ -266,6 +284,96 @@ bool shareAny(const std::vector<LaneId>& a, const std::vector<LaneId>& b) {
   return false;
 }
 
+// Calls fn(a, b), a < b, once for every pair of boxes that intersect (grown by margin), through a uniform grid:
+// the cost follows the number of nearby pairs, not the square of the number of lanes. A box spanning more than
+// kMaxCells cells (a lane kilometres long) is tested against every other box instead.
+template <typename Fn>
+void forEachNearbyPair(const std::vector<Box2>& boxes, const std::vector<bool>& use, double margin, Fn fn) {
+  constexpr double kCell = 25.0;
+  constexpr int64_t kMaxCells = 4096;
+  using Key = std::pair<int64_t, int64_t>;
+  std::map<Key, std::vector<std::size_t>> grid;
+  std::vector<std::size_t> big;
+  auto cellOf = [](double v) { return static_cast<int64_t>(std::floor(v / kCell)); };
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    if (!use[i]) continue;
+    const Box2& b = boxes[i];
+    const int64_t x0 = cellOf(b.min.x() - margin), x1 = cellOf(b.max.x() + margin);
+    const int64_t y0 = cellOf(b.min.y() - margin), y1 = cellOf(b.max.y() + margin);
+    if ((x1 - x0 + 1) * (y1 - y0 + 1) > kMaxCells) {
+      big.push_back(i);
+      continue;
+    }
+    for (int64_t x = x0; x <= x1; ++x)
+      for (int64_t y = y0; y <= y1; ++y) grid[{x, y}].push_back(i);
+  }
+  std::vector<std::size_t> stamp(boxes.size(), static_cast<std::size_t>(-1));
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    if (!use[i]) continue;
+    const Box2& b = boxes[i];
+    auto visit = [&](std::size_t j) {
+      if (j <= i || stamp[j] == i || !b.intersects(boxes[j], margin)) return;
+      stamp[j] = i;
+      fn(i, j);
+    };
+    for (std::size_t j : big) visit(j);
+    if (std::find(big.begin(), big.end(), i) != big.end()) {
+      for (std::size_t j = i + 1; j < boxes.size(); ++j)
+        if (use[j]) visit(j);
+      continue;
+    }
+    const int64_t x0 = cellOf(b.min.x() - margin), x1 = cellOf(b.max.x() + margin);
+    const int64_t y0 = cellOf(b.min.y() - margin), y1 = cellOf(b.max.y() + margin);
+    for (int64_t x = x0; x <= x1; ++x) {
+      for (int64_t y = y0; y <= y1; ++y) {
+        auto it = grid.find({x, y});
+        if (it == grid.end()) continue;
+        for (std::size_t j : it->second) visit(j);
+      }
+    }
+  }
+}
+
+// Elevation of a bound at arc length s [m], interpolated between its vertices.
+double zAt(const LaneBound& b, double s) {
+  const auto& st = b.line.stations();
+  if (b.z.size() != st.size() || st.empty()) return 0.0;
+  if (s <= 0.0) return b.z.front();
+  if (s >= st.back()) return b.z.back();
+  const auto it = std::upper_bound(st.begin(), st.end(), s);
+  const std::size_t i = static_cast<std::size_t>(it - st.begin()) - 1;
+  const double seg = st[i + 1] - st[i];
+  const double f = seg > 0.0 ? (s - st[i]) / seg : 0.0;
+  return b.z[i] + f * (b.z[i + 1] - b.z[i]);
+}
+
+// Elevation of a lane at the point nearest p: the mean of its two bounds there [m].
+double laneZ(const Lane& l, const Point2& p) {
+  return 0.5 * (zAt(l.left, l.left.line.project(p).s) + zAt(l.right, l.right.line.project(p).s));
+}
+
+// Right of way between two lanes from the regulatory elements they share: a right_of_way element where one has
+// the right_of_way role and the other yields, an all_way_stop both belong to (equal); traffic lights on both.
+std::pair<ConflictPriority, bool> priorityOf(const Lane& a, const Lane& b) {
+  using K = RegulatoryRole::Kind;
+  ConflictPriority p = ConflictPriority::Unknown;
+  auto has = [](const Lane& l, int64_t element, K kind) {
+    return std::any_of(l.regulatory.begin(), l.regulatory.end(),
+                       [&](const RegulatoryRole& r) { return r.element == element && r.kind == kind; });
+  };
+  for (const RegulatoryRole& r : a.regulatory) {
+    if (r.kind == K::RightOfWay && has(b, r.element, K::Yield)) p = ConflictPriority::ThisLane;
+    if (r.kind == K::Yield && has(b, r.element, K::RightOfWay)) p = ConflictPriority::OtherLane;
+    if (r.kind == K::AllWayStop && p == ConflictPriority::Unknown && has(b, r.element, K::AllWayStop))
+      p = ConflictPriority::Equal;
+  }
+  auto lit = [](const Lane& l) {
+    return std::any_of(l.regulatory.begin(), l.regulatory.end(),
+                       [](const RegulatoryRole& r) { return r.kind == K::TrafficLight; });
+  };
+  return {p, lit(a) && lit(b)};
+}
+
 }  // namespace
 
 void LaneMap::buildGraph(const LaneGraphOptions& options) {
@@ -305,36 +413,74 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
     }
   }
 
-  // Neighbours: the same way used as A's left and B's right bound in the same orientation. Maps drawn with
-  // duplicated lines instead of shared ways get a second, geometric pass, only for sides still free, so a
-  // shared way always wins over a look-alike.
+  std::vector<Box2> boxes(n);
+  std::vector<bool> vehicle(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    boxes[i] = lanes_[i].bbox;
+    vehicle[i] = lanes_[i].vehicle;
+  }
+
+  // Neighbours: the same way used as A's left and B's right bound in the same orientation (Lanelet2's rule).
+  // Maps drawn with duplicated lines instead of shared ways get a second, geometric pass, only for sides still
+  // free, so a shared way always wins over a look-alike.
   auto link = [this](std::size_t a, std::size_t b) {
     const LaneChangeType t = laneChangeType(lanes_[a].left);
     const LaneChangeType tb = laneChangeType(lanes_[b].right);
     relations_[a].left = Neighbour{lanes_[b].id, t == LaneChangeType::ToLeft || t == LaneChangeType::Both};
     relations_[b].right = Neighbour{lanes_[a].id, tb == LaneChangeType::ToRight || tb == LaneChangeType::Both};
   };
-  for (int pass = 0; pass < 2; ++pass) {
-    for (std::size_t a = 0; a < n; ++a) {
-      const Lane& la = lanes_[a];
-      if (!la.vehicle || relations_[a].left) continue;
-      for (std::size_t b = 0; b < n; ++b) {
-        const Lane& lb = lanes_[b];
-        if (b == a || !lb.vehicle || lb.lanelet_id == la.lanelet_id || relations_[b].right) continue;
-        if (!la.bbox.intersects(lb.bbox, tol)) continue;
-        // Both lines run in their lane's direction, so sameLine() also rejects opposite-direction lanes.
-        const bool shared = pass == 0 ? la.left.way_id != 0 && la.left.way_id == lb.right.way_id &&
-                                            la.left.inverted == lb.right.inverted
-                                      : sameLine(la.left.line, lb.right.line, tol);
-        if (shared) {
-          link(a, b);
-          break;
-        }
+  std::unordered_map<int64_t, std::vector<std::size_t>> by_right_way;
+  for (std::size_t b = 0; b < n; ++b)
+    if (lanes_[b].vehicle && lanes_[b].right.way_id != 0) by_right_way[lanes_[b].right.way_id].push_back(b);
+  for (std::size_t a = 0; a < n; ++a) {
+    const Lane& la = lanes_[a];
+    if (!la.vehicle || relations_[a].left || la.left.way_id == 0) continue;
+    auto it = by_right_way.find(la.left.way_id);
+    if (it == by_right_way.end()) continue;
+    for (std::size_t b : it->second) {
+      const Lane& lb = lanes_[b];
+      if (b == a || lb.lanelet_id == la.lanelet_id || relations_[b].right || la.left.inverted != lb.right.inverted)
+        continue;
+      link(a, b);
+      break;
+    }
+  }
+  // Oncoming: a two-way lanelet's two lanes; lanes sharing their left way in opposite directions.
+  for (std::size_t a = 0; a < n; ++a) {
+    const Lane& la = lanes_[a];
+    if (!la.vehicle) continue;
+    if (const auto it = index_.find(-la.id); la.id != 0 && it != index_.end() && lanes_[it->second].vehicle) {
+      relations_[a].reverse = -la.id;
+    }
+  }
+  std::unordered_map<int64_t, std::vector<std::size_t>> by_left_way;
+  for (std::size_t b = 0; b < n; ++b)
+    if (lanes_[b].vehicle && lanes_[b].left.way_id != 0) by_left_way[lanes_[b].left.way_id].push_back(b);
+  for (const auto& kv : by_left_way) {
+    for (std::size_t a : kv.second) {
+      for (std::size_t b : kv.second) {
+        const Lane &la = lanes_[a], &lb = lanes_[b];
+        if (b == a || relations_[a].oncoming_left || la.left.inverted == lb.left.inverted) continue;
+        const LaneChangeType t = laneChangeType(la.left);
+        relations_[a].oncoming_left = Neighbour{lb.id, t == LaneChangeType::ToLeft || t == LaneChangeType::Both};
       }
     }
   }
 
-  // Conflicts: polygon overlaps above a sliver threshold, excluding lanes that merely touch by construction.
+  std::vector<std::pair<std::size_t, std::size_t>> near_pairs;
+  forEachNearbyPair(boxes, vehicle, tol, [&](std::size_t a, std::size_t b) { near_pairs.emplace_back(a, b); });
+  for (const auto& pr : near_pairs) {
+    for (int dir = 0; dir < 2; ++dir) {
+      const std::size_t a = dir == 0 ? pr.first : pr.second, b = dir == 0 ? pr.second : pr.first;
+      const Lane &la = lanes_[a], &lb = lanes_[b];
+      if (relations_[a].left || relations_[b].right || lb.lanelet_id == la.lanelet_id) continue;
+      // Both lines run in their lane's direction, so sameLine() also rejects opposite-direction lanes.
+      if (sameLine(la.left.line, lb.right.line, tol)) link(a, b);
+    }
+  }
+
+  // Conflicts: polygon overlaps above a sliver threshold, excluding lanes that merely touch by construction and
+  // lanes at different heights (an overpass).
   geos::Context ctx;
   std::vector<geos::Geometry> polys(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -351,41 +497,51 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
     if ((r.left && r.left->id == idb) || (r.right && r.right->id == idb)) return true;
     return false;
   };
-  for (std::size_t a = 0; a < n; ++a) {
-    if (!polys[a]) continue;
-    for (std::size_t b = a + 1; b < n; ++b) {
-      if (!polys[b] || lanes_[a].lanelet_id == lanes_[b].lanelet_id) continue;
-      if (!lanes_[a].bbox.intersects(lanes_[b].bbox) || related(a, b)) continue;
-      double area = 0.0;
-      geos::Geometry inter;
-      try {
-        inter = geos::intersection(ctx, polys[a], polys[b]);
-        area = geos::area(ctx, inter);
-      } catch (const GeometryError& e) {
-        report_.issues.push_back({LoadIssue::Severity::Warning, "lanelet", lanes_[a].lanelet_id,
-                                  "overlap with lane " + std::to_string(lanes_[b].id) + " not computed: " + e.what()});
-        continue;
-      }
-      if (area < options.conflict_min_area) continue;
-      ConflictType type = ConflictType::Crossing;
-      if (shareAny(relations_[a].successors, relations_[b].successors)) {
-        type = ConflictType::Merging;
-      } else if (shareAny(relations_[a].predecessors, relations_[b].predecessors)) {
-        type = ConflictType::Diverging;
-      }
-      Conflict ca{lanes_[b].id, type, area, 1e300, -1e300, 1e300, -1e300};
-      for (const Point2& v : geos::vertices(ctx, inter)) {
-        const double sa = lanes_[a].centerline.project(v).s;
-        const double sb = lanes_[b].centerline.project(v).s;
-        ca.s_begin = std::min(ca.s_begin, sa);
-        ca.s_end = std::max(ca.s_end, sa);
-        ca.other_s_begin = std::min(ca.other_s_begin, sb);
-        ca.other_s_end = std::max(ca.other_s_end, sb);
-      }
-      Conflict cb{lanes_[a].id, type, area, ca.other_s_begin, ca.other_s_end, ca.s_begin, ca.s_end};
-      relations_[a].conflicts.push_back(ca);
-      relations_[b].conflicts.push_back(cb);
+  for (const auto& pr : near_pairs) {
+    const std::size_t a = pr.first, b = pr.second;
+    if (!polys[a] || !polys[b] || lanes_[a].lanelet_id == lanes_[b].lanelet_id) continue;
+    if (!lanes_[a].bbox.intersects(lanes_[b].bbox) || related(a, b)) continue;
+    double area = 0.0;
+    geos::Geometry inter;
+    try {
+      inter = geos::intersection(ctx, polys[a], polys[b]);
+      area = geos::area(ctx, inter);
+    } catch (const GeometryError& e) {
+      report_.issues.push_back({LoadIssue::Severity::Warning, "lanelet", lanes_[a].lanelet_id,
+                                "overlap with lane " + std::to_string(lanes_[b].id) + " not computed: " + e.what()});
+      continue;
     }
+    if (area < options.conflict_min_area) continue;
+    const std::vector<Point2> verts = geos::vertices(ctx, inter);
+    // Overpass: the lanes are apart in height everywhere in the overlap.
+    double dz_min = std::numeric_limits<double>::infinity();
+    for (const Point2& v : verts) dz_min = std::min(dz_min, std::abs(laneZ(lanes_[a], v) - laneZ(lanes_[b], v)));
+    if (dz_min > options.conflict_max_height_difference) continue;
+    ConflictType type = ConflictType::Crossing;
+    if (shareAny(relations_[a].successors, relations_[b].successors)) {
+      type = ConflictType::Merging;
+    } else if (shareAny(relations_[a].predecessors, relations_[b].predecessors)) {
+      type = ConflictType::Diverging;
+    }
+    Conflict ca{lanes_[b].id, type, area, 1e300, -1e300, 1e300, -1e300};
+    const auto rule = priorityOf(lanes_[a], lanes_[b]);
+    ca.priority = rule.first;
+    ca.signalized = rule.second;
+    for (const Point2& v : verts) {
+      const double sa = lanes_[a].centerline.project(v).s;
+      const double sb = lanes_[b].centerline.project(v).s;
+      ca.s_begin = std::min(ca.s_begin, sa);
+      ca.s_end = std::max(ca.s_end, sa);
+      ca.other_s_begin = std::min(ca.other_s_begin, sb);
+      ca.other_s_end = std::max(ca.other_s_end, sb);
+    }
+    Conflict cb{lanes_[a].id, type, area, ca.other_s_begin, ca.other_s_end, ca.s_begin, ca.s_end};
+    cb.priority = ca.priority == ConflictPriority::ThisLane    ? ConflictPriority::OtherLane
+                  : ca.priority == ConflictPriority::OtherLane ? ConflictPriority::ThisLane
+                                                               : ca.priority;
+    cb.signalized = ca.signalized;
+    relations_[a].conflicts.push_back(ca);
+    relations_[b].conflicts.push_back(cb);
   }
 }
 

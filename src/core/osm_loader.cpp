@@ -1,8 +1,12 @@
 // Lanelet2 OSM loading: nodes -> projected points, ways -> bounds, lanelet relations -> lanes. Every problem is
 // named by element and id in the load report; only a file that yields no usable coordinates is fatal.
 
+#include <sys/stat.h>
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -27,6 +31,7 @@ struct RawNode {
   bool has_local = false;
   double ele = 0.0;
   Point2 xy{0.0, 0.0};
+  bool far = false;  // farther than max_node_distance from the rest of the map
   bool usable = false;
 };
 
@@ -36,20 +41,30 @@ struct RawWay {
   std::string problem;  // non-empty: the way cannot be used, and why
 };
 
+// Strict: the whole attribute is one finite number ("1,5", "12abc", "" and "nan" are not numbers).
 bool parseDouble(const char* s, double* out) {
   if (s == nullptr || *s == '\0') return false;
   char* end = nullptr;
+  errno = 0;
   const double v = std::strtod(s, &end);
-  if (end == s || !std::isfinite(v)) return false;
+  if (end == s || *end != '\0' || errno == ERANGE || !std::isfinite(v)) return false;
   *out = v;
   return true;
+}
+
+// Lanelet2's boolean attribute values.
+std::optional<bool> parseBool(const std::string& v) {
+  if (v == "yes" || v == "true" || v == "1") return true;
+  if (v == "no" || v == "false" || v == "0") return false;
+  return std::nullopt;
 }
 
 bool parseId(const char* s, int64_t* out) {
   if (s == nullptr || *s == '\0') return false;
   char* end = nullptr;
+  errno = 0;
   const long long v = std::strtoll(s, &end, 10);
-  if (end == s || *end != '\0') return false;
+  if (end == s || *end != '\0' || errno == ERANGE) return false;
   *out = v;
   return true;
 }
@@ -66,13 +81,54 @@ std::string tagOr(const std::map<std::string, std::string>& t, const std::string
   return it == t.end() ? d : it->second;
 }
 
-// "50", "50 km/h", "50kmh", "30 mph" -> m/s.
+// Lanelet2's velocity values: "50" (km/h), "50 km/h", "50kmh", "30 mph", "13.9 m/s" -> m/s. Anything else: none.
 std::optional<double> parseSpeed(const std::string& v) {
-  double x = 0.0;
-  if (!parseDouble(v.c_str(), &x) || x <= 0.0) return std::nullopt;
-  const bool mph = v.find("mph") != std::string::npos;
-  const bool mps = v.find("m/s") != std::string::npos || v.find("mps") != std::string::npos;
-  return mps ? x : x * (mph ? 0.44704 : 1.0 / 3.6);
+  if (v.empty()) return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const double x = std::strtod(v.c_str(), &end);
+  if (end == v.c_str() || errno == ERANGE || !std::isfinite(x) || x <= 0.0) return std::nullopt;
+  std::string unit(end);
+  unit.erase(std::remove(unit.begin(), unit.end(), ' '), unit.end());
+  if (unit.empty() || unit == "km/h" || unit == "kmh" || unit == "kph") return x / 3.6;
+  if (unit == "mph") return x * 0.44704;
+  if (unit == "m/s" || unit == "mps") return x;
+  return std::nullopt;
+}
+
+bool startsWith(const std::string& s, const std::string& prefix) { return s.compare(0, prefix.size(), prefix) == 0; }
+
+// Lanelet2's override lookup: the tag whose key is `prefix` or a prefix of `full` (e.g. "participant" or
+// "participant:vehicle" for "participant:vehicle"), read as a boolean.
+std::optional<bool> overrideOf(const std::map<std::string, std::string>& tags, const std::string& prefix,
+                               const std::string& full) {
+  for (const auto& kv : tags) {
+    if (kv.first.size() >= prefix.size() && startsWith(full, kv.first)) return parseBool(kv.second);
+  }
+  return std::nullopt;
+}
+
+bool hasOverride(const std::map<std::string, std::string>& tags, const std::string& prefix) {
+  return std::any_of(tags.begin(), tags.end(), [&](const auto& kv) { return startsWith(kv.first, prefix); });
+}
+
+// Signed distance of p from a polyline (left positive): distance to the nearest segment, side of that segment.
+double signedDistance(const Polyline& line, const Point2& p) {
+  const auto& pts = line.points();
+  double best = std::numeric_limits<double>::infinity();
+  double sign = 1.0;
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+    const Point2 d = pts[i + 1] - pts[i];
+    const double len2 = d.squaredNorm();
+    const double t = len2 > 0.0 ? std::clamp((p - pts[i]).dot(d) / len2, 0.0, 1.0) : 0.0;
+    const double dist = (p - (pts[i] + t * d)).norm();
+    if (dist < best) {
+      best = dist;
+      const Point2 r = p - pts[i];
+      sign = d.x() * r.y() - d.y() * r.x() >= 0.0 ? 1.0 : -1.0;
+    }
+  }
+  return sign * best;
 }
 
 LaneSubtype subtypeOf(const std::string& s) {
@@ -101,11 +157,23 @@ class Loader {
     project(osm);
     readWays(osm);
     std::vector<Lane> lanes = readLanelets(osm);
+    progress("graph", 0, 1);
     report_.lanelets_loaded = report_.lanelets_total - report_.lanelets_skipped.size();
-    return LaneMap(std::move(lanes), std::move(report_), opt_.graph);
+    if (inverted_bounds_ > 0) {
+      issue(LoadIssue::Severity::Warning, "map", 0,
+            std::to_string(inverted_bounds_) +
+                " lanelet(s) store a bound against the driving direction; aligned geometrically, as Lanelet2 does");
+    }
+    LaneMap map(std::move(lanes), std::move(report_), opt_.graph);
+    progress("graph", 1, 1);
+    return map;
   }
 
  private:
+  void progress(const char* stage, std::size_t done, std::size_t total) const {
+    if (opt_.progress) opt_.progress(stage, done, total);
+  }
+
   void issue(LoadIssue::Severity s, const std::string& element, int64_t id, const std::string& msg) {
     report_.issues.push_back({s, element, id, msg});
   }
@@ -122,31 +190,81 @@ class Loader {
         continue;
       }
       RawNode r;
-      r.has_latlon = parseDouble(n.attribute("lat").value(), &r.lat) &&
-                     parseDouble(n.attribute("lon").value(), &r.lon) && !(r.lat == 0.0 && r.lon == 0.0) &&
-                     std::abs(r.lat) <= 90.0 && std::abs(r.lon) <= 180.0;
+      const pugi::xml_attribute lat = n.attribute("lat"), lon = n.attribute("lon");
+      if (lat || lon) {
+        const bool ok = parseDouble(lat.value(), &r.lat) && parseDouble(lon.value(), &r.lon);
+        if (!ok || std::abs(r.lat) > 90.0 || std::abs(r.lon) > 180.0) {
+          issue(LoadIssue::Severity::Error, "node", id,
+                std::string("lat '") + lat.value() + "' / lon '" + lon.value() +
+                    "' is not a valid coordinate; elements using this node are skipped");
+        } else {
+          // 0,0 is what exporters write for "no global position" (local_x/local_y maps).
+          r.has_latlon = !(r.lat == 0.0 && r.lon == 0.0);
+        }
+      }
       const auto tags = tagsOf(n);
-      r.has_local = parseDouble(tagOr(tags, "local_x").c_str(), &r.local_x) &&
-                    parseDouble(tagOr(tags, "local_y").c_str(), &r.local_y);
-      if (!parseDouble(tagOr(tags, "ele").c_str(), &r.ele)) parseDouble(tagOr(tags, "local_z").c_str(), &r.ele);
+      const std::string lx = tagOr(tags, "local_x"), ly = tagOr(tags, "local_y");
+      if (!lx.empty() || !ly.empty()) {
+        r.has_local = parseDouble(lx.c_str(), &r.local_x) && parseDouble(ly.c_str(), &r.local_y);
+        if (!r.has_local) {
+          issue(LoadIssue::Severity::Error, "node", id,
+                "local_x '" + lx + "' / local_y '" + ly + "' is not a valid coordinate");
+        }
+      }
+      for (const char* k : {"ele", "local_z"}) {
+        const std::string v = tagOr(tags, k);
+        if (v.empty()) continue;
+        if (parseDouble(v.c_str(), &r.ele)) break;
+        r.ele = 0.0;
+        issue(LoadIssue::Severity::Warning, "node", id, std::string(k) + " '" + v + "' is not a number; 0 m used");
+      }
       if (!nodes_.emplace(id, r).second) {
         issue(LoadIssue::Severity::Error, "node", id, "duplicate node id; the first definition is kept");
         continue;
       }
-      if (!have_first_ && r.has_latlon) {
-        first_node_ = id;
-        have_first_ = true;
+      order_.push_back(id);
+    }
+  }
+
+  // A mistyped coordinate puts a node thousands of km away: every lane using it would span the gap (gigabytes of
+  // centerline). Nodes farther than max_node_distance from the median position are reported and not used.
+  template <typename Get>
+  void rejectFarNodes(Get xy_of, bool (*has)(const RawNode&), const char* what) {
+    std::vector<double> xs, ys;
+    for (const auto& kv : nodes_) {
+      if (!has(kv.second)) continue;
+      const Point2 p = xy_of(kv.second);
+      xs.push_back(p.x());
+      ys.push_back(p.y());
+    }
+    if (xs.empty()) return;
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    const Point2 c(median(xs), median(ys));
+    for (int64_t id : order_) {
+      RawNode& r = nodes_.at(id);
+      if (!has(r)) continue;
+      const double d = (xy_of(r) - c).norm();
+      if (d > opt_.max_node_distance) {
+        issue(LoadIssue::Severity::Error, "node", id,
+              std::string("is ") + std::to_string(static_cast<long long>(d / 1000.0)) + " km from the map's median " +
+                  what + " position (limit max_node_distance " +
+                  std::to_string(static_cast<long long>(opt_.max_node_distance)) +
+                  " m): a mistyped coordinate? Elements using this node are skipped");
+        r.far = true;
       }
     }
   }
 
   void project(const pugi::xml_node& osm) {
+    if (nodes_.empty()) throw MapLoadError(report_.source + ": the map has no nodes, so no coordinates at all");
     std::size_t latlon = 0, local = 0;
     for (const auto& kv : nodes_) {
       latlon += kv.second.has_latlon ? 1 : 0;
       local += kv.second.has_local ? 1 : 0;
     }
-    if (nodes_.empty()) throw MapLoadError(report_.source + ": the map has no nodes, so no coordinates at all");
     Projection mode = opt_.projection;
     if (mode == Projection::Auto) {
       mode = (latlon == nodes_.size() || latlon >= local) && latlon > 0 ? Projection::LatLon : Projection::LocalXY;
@@ -160,6 +278,15 @@ class Loader {
     }
     report_.projection_used = mode;
     if (mode == Projection::LatLon) {
+      // Far-node check on an equirectangular approximation (metres), good to a few percent at map scale.
+      std::vector<double> lats;
+      for (const auto& kv : nodes_)
+        if (kv.second.has_latlon) lats.push_back(kv.second.lat);
+      std::nth_element(lats.begin(), lats.begin() + static_cast<std::ptrdiff_t>(lats.size() / 2), lats.end());
+      const double lat0 = lats[lats.size() / 2];
+      const double kx = 111320.0 * std::cos(lat0 * M_PI / 180.0), ky = 110574.0;
+      rejectFarNodes([kx, ky](const RawNode& r) { return Point2(r.lon * kx, r.lat * ky); },
+                     [](const RawNode& r) { return r.has_latlon; }, "lat/lon");
       const pugi::xml_node geo = osm.child("geoReference");
       GeoOrigin o;
       if (opt_.origin) {
@@ -169,16 +296,30 @@ class Loader {
                  parseDouble(geo.attribute("lon").value(), &o.lon)) {
         report_.origin_source = "map geoReference";
       } else {
-        const RawNode& f = nodes_.at(first_node_);
-        o.lat = std::round(f.lat * 100.0) / 100.0;
-        o.lon = std::round(f.lon * 100.0) / 100.0;
+        const RawNode* f = nullptr;
+        for (int64_t id : order_) {
+          const RawNode& r = nodes_.at(id);
+          if (r.has_latlon && !r.far) {
+            f = &r;
+            break;
+          }
+        }
+        if (f == nullptr) throw MapLoadError(report_.source + ": no node has a usable lat/lon");
+        o.lat = std::round(f->lat * 100.0) / 100.0;
+        o.lon = std::round(f->lon * 100.0) / 100.0;
         report_.origin_source = "first node (rounded to 0.01 deg)";
+        report_.origin_fallback = true;
+        issue(LoadIssue::Severity::Warning, "map", 0,
+              "no origin given and no geoReference in the map: the local frame's origin falls back to the first "
+              "node rounded to 0.01 deg (lat " +
+                  std::to_string(o.lat) + ", lon " + std::to_string(o.lon) +
+                  "); it will not match the vehicle's localization frame unless that uses the same origin");
       }
       report_.origin = o;
       GeographicLib::LocalCartesian proj(o.lat, o.lon, 0.0);
       for (auto& kv : nodes_) {
         RawNode& r = kv.second;
-        if (!r.has_latlon) continue;
+        if (!r.has_latlon || r.far) continue;
         double x = 0.0, y = 0.0, z = 0.0;
         proj.Forward(r.lat, r.lon, 0.0, x, y, z);
         r.xy = Point2(x, y);
@@ -186,17 +327,20 @@ class Loader {
       }
     } else {
       report_.origin_source = "none (local_x/local_y)";
+      rejectFarNodes([](const RawNode& r) { return Point2(r.local_x, r.local_y); },
+                     [](const RawNode& r) { return r.has_local; }, "local_x/local_y");
       for (auto& kv : nodes_) {
-        if (!kv.second.has_local) continue;
+        if (!kv.second.has_local || kv.second.far) continue;
         kv.second.xy = Point2(kv.second.local_x, kv.second.local_y);
         kv.second.usable = true;
       }
     }
-    const std::size_t unusable = mode == Projection::LatLon ? nodes_.size() - latlon : nodes_.size() - local;
+    std::size_t unusable = 0;
+    for (const auto& kv : nodes_) unusable += kv.second.usable ? 0 : 1;
     if (unusable > 0) {
       issue(LoadIssue::Severity::Warning, "map", 0,
-            std::to_string(unusable) + " node(s) lack " + (mode == Projection::LatLon ? "lat/lon" : "local_x/local_y") +
-                "; elements using them are skipped");
+            std::to_string(unusable) + " node(s) have no usable " +
+                (mode == Projection::LatLon ? "lat/lon" : "local_x/local_y") + "; elements using them are skipped");
     }
   }
 
@@ -221,7 +365,8 @@ class Loader {
           break;
         }
         if (!it->second.usable) {
-          r.problem = "references node " + std::to_string(ref) + " which has no usable coordinates";
+          r.problem = "references node " + std::to_string(ref) + " which has no usable coordinates" +
+                      (it->second.far ? " (far from the rest of the map)" : "");
           break;
         }
         // Drop consecutive duplicates (same node or same position), which carry no geometry.
@@ -277,6 +422,51 @@ class Loader {
     return r;
   }
 
+  // Regulatory elements, before the lanelets that refer to them: right_of_way / all_way_stop roles, traffic lights,
+  // and speed_limit elements (a `limit` tag, else the number in `sign_type`, e.g. de274-60).
+  void readRegulatoryElements(const pugi::xml_node& osm) {
+    for (const pugi::xml_node& rel : osm.children("relation")) {
+      const auto tags = tagsOf(rel);
+      if (tagOr(tags, "type") != "regulatory_element") continue;
+      int64_t id = 0;
+      if (!parseId(rel.attribute("id").value(), &id)) continue;
+      const std::string sub = tagOr(tags, "subtype");
+      using K = RegulatoryRole::Kind;
+      if (sub == "traffic_light") element_kind_[id] = K::TrafficLight;
+      if (sub == "all_way_stop") element_kind_[id] = K::AllWayStop;
+      if (sub == "right_of_way" || sub == "all_way_stop") {
+        // The lanelets named in the element: right_of_way / yield roles (an all-way stop's lanelets all yield).
+        for (const pugi::xml_node& m : rel.children("member")) {
+          int64_t ref = 0;
+          if (std::string(m.attribute("type").as_string()) != "relation" || !parseId(m.attribute("ref").value(), &ref))
+            continue;
+          const std::string role = m.attribute("role").as_string();
+          if (sub == "all_way_stop" && (role == "yield" || role == "right_of_way")) {
+            roles_[ref].push_back({id, K::AllWayStop});
+          } else if (role == "right_of_way") {
+            roles_[ref].push_back({id, K::RightOfWay});
+          } else if (role == "yield") {
+            roles_[ref].push_back({id, K::Yield});
+          }
+        }
+        continue;
+      }
+      if (sub != "speed_limit") continue;
+      std::optional<double> v = parseSpeed(tagOr(tags, "limit"));
+      if (!v) {
+        const std::string sign = tagOr(tags, "sign_type");
+        const auto dash = sign.find_last_of("-_");
+        if (dash != std::string::npos) v = parseSpeed(sign.substr(dash + 1));
+      }
+      if (!v) {
+        issue(LoadIssue::Severity::Warning, "regulatory_element", id,
+              "speed_limit element has no readable `limit` or `sign_type` (e.g. de274-60); ignored");
+        continue;
+      }
+      speed_limits_[id] = *v;
+    }
+  }
+
   std::vector<Lane> readLanelets(const pugi::xml_node& osm) {
     static const std::set<std::string> kKnownRegelems{"traffic_light", "traffic_sign", "right_of_way", "all_way_stop",
                                                       "speed_limit"};
@@ -284,7 +474,14 @@ class Loader {
     std::vector<Lane> lanes;
     std::set<int64_t> seen;
     geos::Context ctx;
+    readRegulatoryElements(osm);
+    std::size_t n_relations = 0, done = 0;
     for (const pugi::xml_node& rel : osm.children("relation")) {
+      (void)rel;
+      ++n_relations;
+    }
+    for (const pugi::xml_node& rel : osm.children("relation")) {
+      if (++done % 256 == 0 || done == n_relations) progress("lanelets", done, n_relations);
       int64_t id = 0;
       const bool has_id = parseId(rel.attribute("id").value(), &id);
       const auto tags = tagsOf(rel);
@@ -318,11 +515,20 @@ class Loader {
       }
       int64_t left_id = 0, right_id = 0;
       int n_left = 0, n_right = 0;
+      std::optional<std::pair<int64_t, double>> regelem_limit;
+      std::vector<RegulatoryRole> referenced;  // traffic lights and all-way stops the lanelet refers to
       for (const pugi::xml_node& m : rel.children("member")) {
         const std::string role = m.attribute("role").as_string();
         int64_t ref = 0;
-        if (std::string(m.attribute("type").as_string()) != "way" || !parseId(m.attribute("ref").value(), &ref))
+        const std::string mtype = m.attribute("type").as_string();
+        if (mtype == "relation" && role == "regulatory_element" && parseId(m.attribute("ref").value(), &ref)) {
+          auto sl = speed_limits_.find(ref);
+          if (sl != speed_limits_.end() && !regelem_limit) regelem_limit = std::make_pair(ref, sl->second);
+          auto kind = element_kind_.find(ref);
+          if (kind != element_kind_.end()) referenced.push_back({ref, kind->second});
           continue;
+        }
+        if (mtype != "way" || !parseId(m.attribute("ref").value(), &ref)) continue;
         if (role == "left") {
           left_id = ref;
           ++n_left;
@@ -343,25 +549,43 @@ class Loader {
         (void)before;
         continue;
       }
-      const double same =
-          (left.line.front() - right.line.front()).norm() + (left.line.back() - right.line.back()).norm();
-      const double cross =
-          (left.line.front() - right.line.back()).norm() + (left.line.back() - right.line.front()).norm();
-      // Lanelet2 requires both bounds to follow the driving direction (the left bound's); like its loader, use the
-      // right way inverted when it is stored the other way round (common in JOSM-drawn maps, not an error).
-      if (cross < same) right = inverted(right);
+      // Like Lanelet2's loader (geometry::align), trust neither way's stored direction: the left bound is inverted
+      // unless the right bound's middle point lies on its right, then the right bound unless the left bound's
+      // middle point lies on its left. Maps store either bound backwards routinely.
+      auto middle = [](const LaneBound& b) {
+        const auto& p = b.line.points();
+        return p.size() > 2 ? p[p.size() / 2] : Point2(0.5 * (p.front() + p.back()));
+      };
+      if (!(signedDistance(left.line, middle(right)) < 0.0)) left = inverted(left);
+      if (!(signedDistance(right.line, middle(left)) > 0.0)) right = inverted(right);
+      if (left.inverted || right.inverted) ++inverted_bounds_;
+      const auto pair = std::make_pair(left_id, right_id);
+      const auto dup = bound_pairs_.emplace(pair, id);
+      if (!dup.second) {
+        skip("uses the same left and right ways (" + std::to_string(left_id) + ", " + std::to_string(right_id) +
+             ") as lanelet " + std::to_string(dup.first->second) + ": a duplicate; skipped");
+        continue;
+      }
       const std::string sub = tagOr(tags, "subtype", "road");
       const LaneSubtype subtype = subtypeOf(sub);
       if (subtype == LaneSubtype::Other) {
         warnOnce("subtype:" + sub, "lanelet", id,
                  "lanelet subtype '" + sub + "' is unknown; kept as a non-vehicle lane");
       }
-      const std::string pv = tagOr(tags, "participant:vehicle");
+      // Lanelet2's vehicle rules: participant:* tags, when any, are an exclusive list (participant:bicycle=yes
+      // alone excludes cars); otherwise the subtype decides.
       bool vehicle = subtype == LaneSubtype::Road || subtype == LaneSubtype::Highway ||
                      subtype == LaneSubtype::PlayStreet || subtype == LaneSubtype::Exit;
-      if (!pv.empty()) vehicle = pv == "yes" || pv == "true";
-      const std::string ow = tagOr(tags, "one_way");
-      const bool one_way = !(ow == "no" || ow == "false");
+      if (hasOverride(tags, "participant")) {
+        vehicle = overrideOf(tags, "participant", "participant:vehicle").value_or(false);
+      }
+      // Driven against its bounds only when one_way (or one_way:vehicle) says "no"; vehicles default to one way.
+      bool one_way = true;
+      if (const auto ow = parseBool(tagOr(tags, "one_way", "?"))) {
+        one_way = *ow;
+      } else if (hasOverride(tags, "one_way")) {
+        one_way = overrideOf(tags, "one_way", "one_way:vehicle").value_or(true);
+      }
 
       auto build = [&](LaneId lane_id, LaneBound l, LaneBound r) -> bool {
         Lane lane;
@@ -396,10 +620,39 @@ class Loader {
         }
         lane.subtype = subtype;
         lane.subtype_name = sub;
+        if (auto r = roles_.find(id); r != roles_.end()) lane.regulatory = r->second;
+        for (const RegulatoryRole& r : referenced) {
+          const bool dup = std::any_of(lane.regulatory.begin(), lane.regulatory.end(), [&](const RegulatoryRole& q) {
+            return q.element == r.element && q.kind == r.kind;
+          });
+          if (!dup) lane.regulatory.push_back(r);
+        }
         lane.location = tagOr(tags, "location");
         lane.vehicle = vehicle;
         lane.one_way = one_way;
-        lane.speed_limit_mps = parseSpeed(tagOr(tags, "speed_limit"));
+        // Lanelet2's order: a speed_limit regulatory element, then the lanelet's speed_limit tag (Autoware, km/h),
+        // then the default of the location and subtype (German limits, as Lanelet2's Germany rules).
+        const std::string tag_value = tagOr(tags, "speed_limit");
+        const std::optional<double> tag_limit = parseSpeed(tag_value);
+        if (!tag_value.empty() && !tag_limit) {
+          issue(LoadIssue::Severity::Warning, "lanelet", id,
+                "speed_limit '" + tag_value + "' is not a speed; the next source is used");
+        }
+        if (regelem_limit) {
+          lane.speed_limit_mps = regelem_limit->second;
+          lane.speed_limit_source = "regulatory_element " + std::to_string(regelem_limit->first);
+        } else if (tag_limit) {
+          lane.speed_limit_mps = *tag_limit;
+          lane.speed_limit_source = "lanelet tag speed_limit";
+        } else {
+          const std::string loc = tagOr(tags, "location", "urban");
+          const bool urban = loc != "nonurban";
+          double kmh = urban ? 50.0 : 100.0;
+          if (subtype == LaneSubtype::Highway) kmh = urban ? 100.0 : 130.0;
+          if (subtype == LaneSubtype::PlayStreet) kmh = 7.0;
+          lane.speed_limit_mps = kmh / 3.6;
+          lane.speed_limit_source = "default for " + std::string(urban ? "urban " : "nonurban ") + sub;
+        }
         lanes.push_back(std::move(lane));
         return true;
       };
@@ -415,13 +668,18 @@ class Loader {
   std::unordered_map<int64_t, RawNode> nodes_;
   std::unordered_map<int64_t, RawWay> ways_;
   std::set<std::string> warned_;
-  int64_t first_node_ = 0;  // first node with lat/lon (valid whenever any node has them)
-  bool have_first_ = false;
+  std::vector<int64_t> order_;  // node ids in file order
+  std::size_t inverted_bounds_ = 0;
+  std::unordered_map<int64_t, double> speed_limits_;                // speed_limit regulatory element -> [m/s]
+  std::unordered_map<int64_t, RegulatoryRole::Kind> element_kind_;  // traffic_light / all_way_stop elements
+  std::unordered_map<int64_t, std::vector<RegulatoryRole>> roles_;  // lanelet -> its roles in elements
+  std::map<std::pair<int64_t, int64_t>, int64_t> bound_pairs_;      // (left way, right way) -> first lanelet
 };
 
 }  // namespace
 
 LaneMap loadLaneMapFromString(const std::string& xml, const LaneMapOptions& options, const std::string& source) {
+  if (options.progress) options.progress("parse", 0, xml.size());
   pugi::xml_document doc;
   const pugi::xml_parse_result res = doc.load_buffer(xml.data(), xml.size());
   if (!res) {
@@ -431,12 +689,28 @@ LaneMap loadLaneMapFromString(const std::string& xml, const LaneMapOptions& opti
 }
 
 LaneMap loadLaneMap(const std::string& path, const LaneMapOptions& options) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) throw MapLoadError(path + ": cannot open the map file (missing or unreadable)");
+  if (S_ISDIR(st.st_mode)) throw MapLoadError(path + ": is a directory, not a map file");
+  const auto limit = static_cast<std::uintmax_t>(options.max_file_bytes);
+  auto too_big = [&]() {
+    return MapLoadError(path + ": larger than the map file size limit (max_file_bytes = " + std::to_string(limit) +
+                        " bytes)");
+  };
+  if (S_ISREG(st.st_mode) && static_cast<std::uintmax_t>(st.st_size) > limit) throw too_big();
   std::ifstream in(path, std::ios::binary);
   if (!in) throw MapLoadError(path + ": cannot open the map file (missing or unreadable)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // Read in chunks up to the limit: a device or pipe (/dev/zero) must not be read forever.
+  std::string data;
+  std::vector<char> buf(1 << 20);
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    data.append(buf.data(), static_cast<std::size_t>(in.gcount()));
+    if (data.size() > limit) throw too_big();
+    if (options.progress) options.progress("read", data.size(), S_ISREG(st.st_mode) ? st.st_size : 0);
+  }
   if (in.bad()) throw MapLoadError(path + ": read error");
-  return loadLaneMapFromString(ss.str(), options, path);
+  return loadLaneMapFromString(data, options, path);
 }
 
 }  // namespace core

@@ -5,7 +5,10 @@
 #include <functional>
 #include <limits>
 #include <queue>
+#include <string>
+
 #include <unordered_map>
+#include "interaction_lane_grid/core/errors.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -47,6 +50,12 @@ std::optional<Route> planRoute(const LaneMap& map, LaneId from, LaneId to, const
   if (b == nullptr) return fail("goal lane " + std::to_string(to) + " is not in the map");
   if (!a->vehicle) return fail("start lane " + std::to_string(from) + " is not a vehicle lane");
   if (!b->vehicle) return fail("goal lane " + std::to_string(to) + " is not a vehicle lane");
+  // Dijkstra needs non-negative finite costs: a negative penalty loops for ever between two neighbours.
+  if (!(options.lane_change_penalty >= 0.0) || !std::isfinite(options.lane_change_penalty)) {
+    throw InvalidArgument("lane_change_penalty must be finite and >= 0 m, got " +
+                          std::to_string(options.lane_change_penalty));
+  }
+  if (!std::isfinite(start_s)) throw InvalidArgument("route start station must be finite");
   start_s = std::clamp(start_s, 0.0, a->length());
 
   // Dijkstra on lanes. Following u costs the rest of u; a lane change costs the penalty (the length driven
@@ -105,6 +114,60 @@ std::optional<Route> planRoute(const LaneMap& map, LaneId from, LaneId to, const
     route.length += map.lane(route.steps[i].lane).length();
   }
   route.length = std::max(0.0, route.length - start_s);
+  return route;
+}
+
+std::optional<Route> routeFromLanes(const LaneMap& map, const std::vector<LaneId>& lanes, const RoutingOptions& options,
+                                    double start_s, RouteFailure* failure) {
+  auto fail = [failure](const std::string& why) -> std::optional<Route> {
+    if (failure != nullptr) failure->reason = why;
+    return std::nullopt;
+  };
+  if (!(options.lane_change_penalty >= 0.0) || !std::isfinite(options.lane_change_penalty)) {
+    throw InvalidArgument("lane_change_penalty must be finite and >= 0 m, got " +
+                          std::to_string(options.lane_change_penalty));
+  }
+  if (!std::isfinite(start_s)) throw InvalidArgument("route start station must be finite");
+  if (lanes.empty()) return fail("the route has no lanes");
+  for (std::size_t i = 0; i < lanes.size(); ++i) {
+    const Lane* l = map.find(lanes[i]);
+    if (l == nullptr)
+      return fail("route lane " + std::to_string(lanes[i]) + " (step " + std::to_string(i) + ") is not in the map");
+    if (!l->vehicle)
+      return fail("route lane " + std::to_string(lanes[i]) + " (step " + std::to_string(i) + ") is not a vehicle lane");
+  }
+  Route route;
+  route.start_s = std::clamp(start_s, 0.0, map.lane(lanes.front()).length());
+  route.steps.push_back(RouteStep{lanes.front(), Transition::Start});
+  for (std::size_t i = 1; i < lanes.size(); ++i) {
+    const LaneRelations& r = map.relations(lanes[i - 1]);
+    Transition via;
+    if (std::find(r.successors.begin(), r.successors.end(), lanes[i]) != r.successors.end()) {
+      via = Transition::Follow;
+    } else if (r.left && r.left->id == lanes[i] && r.left->lane_change_allowed) {
+      via = Transition::ChangeLeft;
+    } else if (r.right && r.right->id == lanes[i] && r.right->lane_change_allowed) {
+      via = Transition::ChangeRight;
+    } else {
+      return fail("the route breaks between lane " + std::to_string(lanes[i - 1]) + " and lane " +
+                  std::to_string(lanes[i]) + " (steps " + std::to_string(i - 1) + " and " + std::to_string(i) +
+                  "): neither a successor nor a permitted lane change");
+    }
+    route.steps.push_back(RouteStep{lanes[i], via});
+  }
+  // Cost as planRoute counts it: the rest of every lane followed to its end, plus one penalty per lane change.
+  for (std::size_t i = 0; i < route.steps.size(); ++i) {
+    const bool last = i + 1 == route.steps.size();
+    const double len = map.lane(route.steps[i].lane).length();
+    if (!last && route.steps[i + 1].via != Transition::Follow) {
+      ++route.lane_changes;
+      route.cost += options.lane_change_penalty;
+      continue;
+    }
+    route.length += len;
+    if (!last) route.cost += len - (i == 0 ? route.start_s : 0.0);
+  }
+  route.length = std::max(0.0, route.length - route.start_s);
   return route;
 }
 

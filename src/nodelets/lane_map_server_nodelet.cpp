@@ -15,10 +15,12 @@
 #include <nodelet/nodelet.h>
 #include <ros/ros.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/Int64MultiArray.h>
 #include <tf2/utils.h>
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
+#include <xmlrpcpp/XmlRpcValue.h>
 #include <boost/make_shared.hpp>
 #include <pluginlib/class_list_macros.hpp>
 
@@ -44,7 +46,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     double origin_lon_deg = std::numeric_limits<double>::quiet_NaN();
     std::string projection = "auto";  // auto | latlon | local_xy
     double centerline_step_m = 0.5;
-    int goal_lanelet = 0;  // 0: no goal until one arrives on ~goal
+    int64_t goal_lanelet = 0;  // lane id (64-bit); 0: no goal until one arrives on ~goal or a route on ~route
     double route_update_rate_hz = 10.0;
     std::string map_frame = "map";
     std::string base_frame = "base_link";
@@ -82,11 +84,46 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     common_->diagnostics().add("intended path", this, &LaneMapServerNodelet::diagnosePath);
 
     goal_sub_ = nh.subscribe("goal", 1, &LaneMapServerNodelet::onGoal, this);
+    route_sub_ = nh.subscribe("route", 1, &LaneMapServerNodelet::onRoute, this);
     // In one manager the cloud arrives as a shared pointer: following the scans costs only the header read.
     if (!params_.sync_topic.empty()) {
       sync_sub_ = nh.subscribe(params_.sync_topic, 2, &LaneMapServerNodelet::onSync, this);
     }
     timer_ = nh.createTimer(ros::Duration(1.0 / params_.route_update_rate_hz), &LaneMapServerNodelet::onTimer, this);
+  }
+
+  // Lane ids are 64-bit (real maps use 19-digit ids) and XmlRpc ints are 32-bit: the id may also be given as a
+  // string ("8230290393821926464") or an integral double below 2^53.
+  static int64_t laneIdParam(const ros::NodeHandle& pnh, const std::string& name) {
+    XmlRpc::XmlRpcValue v;
+    if (!pnh.getParam(name, v)) return 0;
+    const std::string full = pnh.resolveName(name);
+    switch (v.getType()) {
+      case XmlRpc::XmlRpcValue::TypeInt:
+        return static_cast<int>(v);
+      case XmlRpc::XmlRpcValue::TypeDouble: {
+        const double d = static_cast<double>(v);
+        if (std::isfinite(d) && d == std::floor(d) && std::abs(d) < 9007199254740992.0) return static_cast<int64_t>(d);
+        throw ros_glue::ParamError("parameter " + full + " = " + std::to_string(d) +
+                                   " is not an exact lane id (give large ids as a string)");
+      }
+      case XmlRpc::XmlRpcValue::TypeString: {
+        const std::string text = static_cast<std::string>(v);
+        std::size_t used = 0;
+        long long id = 0;
+        try {
+          id = std::stoll(text, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used == 0 || used != text.size()) {
+          throw ros_glue::ParamError("parameter " + full + " = '" + text + "' is not a lane id (64-bit integer)");
+        }
+        return id;
+      }
+      default:
+        throw ros_glue::ParamError("parameter " + full + " must be a lane id (integer or string)");
+    }
   }
 
   static Params loadParams(const ros::NodeHandle& pnh) {
@@ -110,7 +147,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
     p.centerline_step_m = ros_glue::param(pnh, "centerline_step", p.centerline_step_m);
     ros_glue::requireInRange(pnh, "centerline_step", p.centerline_step_m, 0.05, 10.0);
-    p.goal_lanelet = ros_glue::param(pnh, "goal_lanelet", p.goal_lanelet);
+    p.goal_lanelet = laneIdParam(pnh, "goal_lanelet");
     p.route_update_rate_hz = ros_glue::param(pnh, "route_update_rate", p.route_update_rate_hz);
     ros_glue::requireInRange(pnh, "route_update_rate", p.route_update_rate_hz, 0.1, 100.0);
     p.map_frame = ros_glue::param(pnh, "map_frame", p.map_frame);
@@ -218,6 +255,30 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     NODELET_INFO("new goal: lane %lld", static_cast<long long>(*goal_lane_));
   }
 
+  // A route from a mission planner: lane ids in driving order, checked for connectivity. A broken route is refused
+  // with the break named; the current goal and route stay.
+  void onRoute(const std_msgs::Int64MultiArray::ConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!map_ || map_->empty()) {
+      NODELET_WARN_THROTTLE(2.0, "route ignored: no lane map loaded");
+      return;
+    }
+    const std::vector<core::LaneId> lanes(msg->data.begin(), msg->data.end());
+    core::RoutingOptions ro;
+    ro.lane_change_penalty = params_.lane_change_penalty_m;
+    core::RouteFailure why;
+    auto route = core::routeFromLanes(*map_, lanes, ro, 0.0, &why);
+    if (!route) {
+      NODELET_ERROR_THROTTLE(1.0, "route on %s refused: %s", route_sub_.getTopic().c_str(), why.reason.c_str());
+      return;
+    }
+    goal_lane_ = route->steps.back().lane;
+    route_ = std::move(route);
+    // The ego may be anywhere along it: the next update drops the passed steps (advanceRoute).
+    route_fresh_ = true;
+    NODELET_INFO("new route of %zu lanes to lane %lld", route_->steps.size(), static_cast<long long>(*goal_lane_));
+  }
+
   void onTimer(const ros::TimerEvent&) {
     // With a sync topic the AOI follows the scans; the timer keeps the path (and the AOI until scans arrive).
     const bool scans_active = !params_.sync_topic.empty() && (ros::WallTime::now() - last_sync_).toSec() < 1.0;
@@ -291,6 +352,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     if (route_ && !core::advanceRoute(*map_, *route_, ego, yaw, max_err)) {
       NODELET_INFO_THROTTLE(2.0, "ego left the route; re-planning");
       route_.reset();
+    }
+    if (route_ && route_fresh_) {
+      route_fresh_ = false;
+      publishCenterline(out.header);
     }
     if (!route_) {
       const auto m = map_->matchPose(ego, yaw, max_err);
@@ -398,6 +463,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::string map_error_;
   std::optional<core::LaneId> goal_lane_;
   std::optional<core::Route> route_;
+  bool route_fresh_ = false;  // a route just arrived on ~route and its centerline is not published yet
   uint8_t path_status_ = IntendedPath::NO_MAP;
   std::string aoi_status_ = "none yet";
   bool have_ego_ = false;
@@ -406,7 +472,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::string path_message_ = "starting";
   std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_, ego_marker_pub_;
-  ros::Subscriber goal_sub_, sync_sub_;
+  ros::Subscriber goal_sub_, route_sub_, sync_sub_;
   ros::WallTime last_sync_;
   ros::Timer timer_;
 };

@@ -64,6 +64,8 @@ void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg) {
     m.interaction_s = l.interaction.s;
     m.interaction_other_s = l.interaction.other_s;
     m.interaction_distance = l.interaction.distance;
+    m.priority = static_cast<uint8_t>(l.priority);
+    m.signalized = l.signalized;
     m.s_begin = l.s_begin;
     m.s_end = l.s_end;
     m.cells.reserve(l.cells.size());
@@ -119,6 +121,8 @@ core::AreaOfInterest fromMsg(const AreaOfInterest& msg) {
     l.interaction.other = m.interaction_other;
     l.interaction.other_s = m.interaction_other_s;
     l.interaction.distance = m.interaction_distance;
+    l.priority = m.priority <= 3 ? static_cast<core::ConflictPriority>(m.priority) : core::ConflictPriority::Unknown;
+    l.signalized = m.signalized;
     l.s_begin = m.s_begin;
     l.s_end = m.s_end;
     l.cells.reserve(m.cells.size());

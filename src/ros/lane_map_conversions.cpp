@@ -59,6 +59,7 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
     m.vehicle = l.vehicle;
     m.length = l.length();
     m.speed_limit = l.speed_limit_mps.value_or(0.0);
+    m.speed_limit_source = l.speed_limit_source;
     boundToMsg(l.left, m.left_bound);
     boundToMsg(l.right, m.right_bound);
     m.centerline.reserve(l.centerline.size());
@@ -71,6 +72,9 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
     m.lane_change_left = rel.left && rel.left->lane_change_allowed;
     m.right_neighbour = rel.right ? rel.right->id : 0;
     m.lane_change_right = rel.right && rel.right->lane_change_allowed;
+    m.oncoming_left = rel.oncoming_left ? rel.oncoming_left->id : 0;
+    m.lane_change_oncoming_left = rel.oncoming_left && rel.oncoming_left->lane_change_allowed;
+    m.reverse_lane = rel.reverse.value_or(0);
     for (const core::Conflict& c : rel.conflicts) {
       LaneConflict cm;
       cm.other = c.other;
@@ -80,6 +84,8 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
       cm.s_end = c.s_end;
       cm.other_s_begin = c.other_s_begin;
       cm.other_s_end = c.other_s_end;
+      cm.priority = static_cast<uint8_t>(c.priority);
+      cm.signalized = c.signalized;
       m.conflicts.push_back(cm);
     }
     msg.lanes.push_back(std::move(m));
@@ -110,14 +116,20 @@ core::LaneMap fromMsg(const LaneMap& msg, double centerline_step) {
     l.location = m.location;
     l.vehicle = m.vehicle;
     if (m.speed_limit > 0.0) l.speed_limit_mps = m.speed_limit;
+    l.speed_limit_source = m.speed_limit_source;
     core::LaneRelations r;
     r.successors = m.successors;
     r.predecessors = m.predecessors;
     if (m.left_neighbour != 0) r.left = core::Neighbour{m.left_neighbour, m.lane_change_left != 0};
     if (m.right_neighbour != 0) r.right = core::Neighbour{m.right_neighbour, m.lane_change_right != 0};
+    if (m.oncoming_left != 0) r.oncoming_left = core::Neighbour{m.oncoming_left, m.lane_change_oncoming_left != 0};
+    if (m.reverse_lane != 0) r.reverse = m.reverse_lane;
     for (const auto& c : m.conflicts) {
-      r.conflicts.push_back({c.other, static_cast<core::ConflictType>(c.type), c.area, c.s_begin, c.s_end,
-                             c.other_s_begin, c.other_s_end});
+      core::Conflict k{
+          c.other, static_cast<core::ConflictType>(c.type), c.area, c.s_begin, c.s_end, c.other_s_begin, c.other_s_end};
+      k.priority = c.priority <= 3 ? static_cast<core::ConflictPriority>(c.priority) : core::ConflictPriority::Unknown;
+      k.signalized = c.signalized;
+      r.conflicts.push_back(k);
     }
     lanes.push_back(std::move(l));
     relations.push_back(std::move(r));

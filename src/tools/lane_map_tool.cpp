@@ -5,10 +5,17 @@
 //   lane_map_tool aoi MAP --pose X,Y,YAW --goal ID [--json] [--horizon M] [--cell M] [options]
 // Options: --origin LAT,LON   --projection auto|latlon|local_xy   --lane-change-penalty M
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -23,10 +30,39 @@ namespace core = interaction_lane_grid::core;
 
 namespace {
 
+// Strict option numbers: the whole value is one finite number ("1abc", "nan", "inf" are refused).
+double parseNumber(const std::string& v, const std::string& name) {
+  std::size_t used = 0;
+  double x = 0.0;
+  try {
+    x = std::stod(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != v.size() || !std::isfinite(x)) {
+    throw std::invalid_argument(name + " takes a finite number, got '" + v + "'");
+  }
+  return x;
+}
+
+long long parseLaneId(const std::string& v, const std::string& name) {
+  std::size_t used = 0;
+  long long x = 0;
+  try {
+    x = std::stoll(v, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != v.size())
+    throw std::invalid_argument(name + " takes a lane id (64-bit integer), got '" + v + "'");
+  return x;
+}
+
 void usage(std::ostream& os) {
   os << "usage: lane_map_tool validate MAP [options]\n"
         "       lane_map_tool graph MAP --json [options]\n"
         "       lane_map_tool route MAP --from LANE_ID --to LANE_ID [--json] [options]\n"
+        "       lane_map_tool route MAP --pairs FROM:TO[,FROM:TO...] [options]   (one JSON line per pair)\n"
         "       lane_map_tool aoi MAP --pose X,Y,YAW --goal LANE_ID [--json] [--horizon M] [--cell M] [options]\n"
         "options:\n"
         "  --origin LAT,LON          origin of the local metric frame [deg] (default: the map's geoReference,\n"
@@ -40,7 +76,9 @@ void usage(std::ostream& os) {
         "Lane ids are lanelet ids; a two-way lanelet driven backwards is the negated id.\n";
 }
 
+// A JSON number; a non-finite value has no JSON spelling and becomes null.
 std::string num(double v) {
+  if (!std::isfinite(v)) return "null";
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.3f", v);
   return buf;
@@ -86,6 +124,27 @@ void printReport(const core::LaneMap& map) {
       "graph: %zu successor links, %zu neighbour links (%zu allow a lane change), conflicts: %zu merging, "
       "%zu diverging, %zu crossing (each counted from both lanes)\n",
       succ, nb, lc, conf[0], conf[1], conf[2]);
+  // Where the lanes' speed limits come from (per lane: graph --json, speed_limit_source).
+  std::map<std::string, std::pair<std::size_t, std::set<long long>>> sources;
+  for (const core::Lane& l : map.lanes()) {
+    if (!l.vehicle) continue;
+    std::string src = l.speed_limit_source.empty() ? "none" : l.speed_limit_source;
+    if (src.rfind("regulatory_element", 0) == 0) src = "regulatory_element";
+    auto& e = sources[src];
+    ++e.first;
+    if (l.speed_limit_mps) e.second.insert(std::llround(*l.speed_limit_mps * 3.6));
+  }
+  std::printf("speed limits (vehicle lanes):");
+  for (const auto& kv : sources) {
+    std::printf(" %zu from %s (", kv.second.first, kv.first.c_str());
+    bool first = true;
+    for (long long v : kv.second.second) {
+      std::printf("%s%lld", first ? "" : "/", v);
+      first = false;
+    }
+    std::printf(" km/h);");
+  }
+  std::printf("\n");
   std::printf("issues: %zu error(s), %zu warning(s)\n", r.count(core::LoadIssue::Severity::Error),
               r.count(core::LoadIssue::Severity::Warning));
   for (const core::LoadIssue& i : r.issues) {
@@ -94,11 +153,16 @@ void printReport(const core::LaneMap& map) {
   }
 }
 
-void printGraphJson(const core::LaneMap& map) {
+void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt) {
   const core::LoadReport& r = map.report();
   std::ostringstream o;
+  o.precision(12);
   o << "{\"map\":" << quote(r.source) << ",\"origin\":{\"lat\":" << r.origin.lat << ",\"lon\":" << r.origin.lon
-    << ",\"source\":" << quote(r.origin_source) << "},\"projection\":" << quote(projectionName(r.projection_used))
+    << ",\"source\":" << quote(r.origin_source) << ",\"fallback\":" << (r.origin_fallback ? "true" : "false")
+    << "},\"projection\":" << quote(projectionName(r.projection_used))
+    << ",\"graph_options\":{\"connect_tolerance\":" << opt.graph.connect_tolerance
+    << ",\"conflict_min_area\":" << opt.graph.conflict_min_area
+    << ",\"conflict_max_height_difference\":" << opt.graph.conflict_max_height_difference << "}"
     << ",\"skipped_lanelets\":[";
   for (std::size_t i = 0; i < r.lanelets_skipped.size(); ++i) o << (i ? "," : "") << r.lanelets_skipped[i];
   o << "],\"lanes\":[";
@@ -108,7 +172,9 @@ void printGraphJson(const core::LaneMap& map) {
     o << (first ? "" : ",") << "\n{\"id\":" << l.id << ",\"lanelet\":" << l.lanelet_id
       << ",\"subtype\":" << quote(l.subtype_name) << ",\"vehicle\":" << (l.vehicle ? "true" : "false")
       << ",\"length\":" << num(l.length());
-    if (l.speed_limit_mps) o << ",\"speed_limit\":" << num(*l.speed_limit_mps);
+    if (l.speed_limit_mps) {
+      o << ",\"speed_limit\":" << num(*l.speed_limit_mps) << ",\"speed_limit_source\":" << quote(l.speed_limit_source);
+    }
     auto ids = [&o](const char* k, const std::vector<core::LaneId>& v) {
       o << ",\"" << k << "\":[";
       for (std::size_t i = 0; i < v.size(); ++i) o << (i ? "," : "") << v[i];
@@ -126,12 +192,20 @@ void printGraphJson(const core::LaneMap& map) {
     };
     nb("left", rel.left);
     nb("right", rel.right);
+    nb("oncoming_left", rel.oncoming_left);
+    o << ",\"reverse\":";
+    if (rel.reverse) {
+      o << *rel.reverse;
+    } else {
+      o << "null";
+    }
     o << ",\"conflicts\":[";
     for (std::size_t i = 0; i < rel.conflicts.size(); ++i) {
       const core::Conflict& c = rel.conflicts[i];
       o << (i ? "," : "") << "{\"id\":" << c.other << ",\"type\":" << quote(core::toString(c.type))
         << ",\"area\":" << num(c.area) << ",\"s\":[" << num(c.s_begin) << "," << num(c.s_end) << "],\"other_s\":["
-        << num(c.other_s_begin) << "," << num(c.other_s_end) << "]}";
+        << num(c.other_s_begin) << "," << num(c.other_s_end) << "],\"priority\":" << quote(core::toString(c.priority))
+        << ",\"signalized\":" << (c.signalized ? "true" : "false") << "}";
     }
     o << "]}";
     first = false;
@@ -140,9 +214,16 @@ void printGraphJson(const core::LaneMap& map) {
   std::cout << o.str();
 }
 
+// The ego off the map is a failure (exit 5): there is no AOI to report.
+int aoiExit(const core::AreaOfInterest& aoi) {
+  if (aoi.status != core::AoiStatus::EgoOffMap) return 0;
+  std::cerr << "lane_map_tool: the ego pose is on no vehicle lane of the map: " << aoi.message << "\n";
+  return 5;
+}
+
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   if (args.empty() || args[0] == "--help" || args[0] == "-h") {
     usage(args.empty() ? std::cerr : std::cout);
@@ -159,6 +240,7 @@ int main(int argc, char** argv) {
   bool json = false;
   long long from = 0, to = 0, goal = 0;
   bool has_from = false, has_to = false, has_pose = false, has_goal = false;
+  std::vector<std::pair<long long, long long>> pairs;
   double pose[3] = {0.0, 0.0, 0.0};
   core::AoiParams aoi_params;
   for (std::size_t i = 2; i < args.size(); ++i) {
@@ -177,7 +259,10 @@ int main(int argc, char** argv) {
         const std::string v = value("--origin");
         const auto comma = v.find(',');
         if (comma == std::string::npos) throw std::invalid_argument("--origin takes LAT,LON");
-        opt.origin = core::GeoOrigin{std::stod(v.substr(0, comma)), std::stod(v.substr(comma + 1))};
+        opt.origin = core::GeoOrigin{parseNumber(v.substr(0, comma), "--origin latitude"),
+                                     parseNumber(v.substr(comma + 1), "--origin longitude")};
+        if (std::abs(opt.origin->lat) > 90.0 || std::abs(opt.origin->lon) > 180.0)
+          throw std::invalid_argument("--origin is outside -90..90, -180..180 deg");
       } else if (a == "--projection") {
         const std::string v = value("--projection");
         if (v == "auto")
@@ -189,26 +274,40 @@ int main(int argc, char** argv) {
         else
           throw std::invalid_argument("--projection takes auto, latlon or local_xy");
       } else if (a == "--lane-change-penalty") {
-        ropt.lane_change_penalty = std::stod(value("--lane-change-penalty"));
+        ropt.lane_change_penalty = parseNumber(value("--lane-change-penalty"), "--lane-change-penalty");
+        if (ropt.lane_change_penalty < 0.0) throw std::invalid_argument("--lane-change-penalty must be >= 0 m");
       } else if (a == "--from") {
-        from = std::stoll(value("--from"));
+        from = parseLaneId(value("--from"), "--from");
         has_from = true;
       } else if (a == "--pose") {
         std::stringstream ss(value("--pose"));
         std::string item;
         int k = 0;
-        while (std::getline(ss, item, ',') && k < 3) pose[k++] = std::stod(item);
+        while (std::getline(ss, item, ',') && k < 4) {
+          if (k < 3) pose[k] = parseNumber(item, "--pose");
+          ++k;
+        }
         if (k != 3) throw std::invalid_argument("--pose takes X,Y,YAW");
         has_pose = true;
       } else if (a == "--goal") {
-        goal = std::stoll(value("--goal"));
+        goal = parseLaneId(value("--goal"), "--goal");
         has_goal = true;
       } else if (a == "--horizon") {
-        aoi_params.horizon = std::stod(value("--horizon"));
+        aoi_params.horizon = parseNumber(value("--horizon"), "--horizon");
       } else if (a == "--cell") {
-        aoi_params.cell_length = std::stod(value("--cell"));
+        aoi_params.cell_length = parseNumber(value("--cell"), "--cell");
+      } else if (a == "--pairs") {
+        // FROM:TO[,FROM:TO...]
+        std::stringstream ss(value("--pairs"));
+        std::string item;
+        while (std::getline(ss, item, ',')) {
+          const auto colon = item.find(':');
+          if (colon == std::string::npos) throw std::invalid_argument("--pairs takes FROM:TO[,FROM:TO...]");
+          pairs.emplace_back(parseLaneId(item.substr(0, colon), "--pairs"),
+                             parseLaneId(item.substr(colon + 1), "--pairs"));
+        }
       } else if (a == "--to") {
-        to = std::stoll(value("--to"));
+        to = parseLaneId(value("--to"), "--to");
         has_to = true;
       } else {
         throw std::invalid_argument("unknown option " + a);
@@ -219,6 +318,24 @@ int main(int argc, char** argv) {
     }
   }
 
+  // Progress with a rate on a terminal (big maps take seconds); nothing when stderr is a file or a pipe.
+  if (::isatty(STDERR_FILENO)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    auto last = t0 - std::chrono::seconds(1);
+    opt.progress = [t0, last](const char* stage, std::size_t done, std::size_t total) mutable {
+      const auto now = std::chrono::steady_clock::now();
+      const bool end = std::string(stage) == "graph" && done == 1;
+      if (!end && now - last < std::chrono::milliseconds(200)) return;
+      last = now;
+      const double secs = std::max(1e-3, std::chrono::duration<double>(now - t0).count());
+      const std::string unit = std::string(stage) == "read" || std::string(stage) == "parse" ? "bytes" : "";
+      std::fprintf(stderr, "\r\033[Klane_map_tool: %s %zu/%zu %s (%.1f s", stage, done, total, unit.c_str(), secs);
+      if (std::string(stage) == "read" || std::string(stage) == "lanelets")
+        std::fprintf(stderr, ", %.0f %s/s", static_cast<double>(done) / secs, unit.empty() ? stage : "bytes");
+      std::fprintf(stderr, ")%s", end ? "\n" : "");
+      std::fflush(stderr);
+    };
+  }
   core::LaneMap map;
   try {
     map = core::loadMapSource(path, opt);
@@ -238,9 +355,24 @@ int main(int argc, char** argv) {
   }
   if (cmd == "graph") {
     if (json) {
-      printGraphJson(map);
+      printGraphJson(map, opt);
     } else {
       printReport(map);
+    }
+    return 0;
+  }
+  if (cmd == "route" && !pairs.empty()) {
+    // Batch: one JSON line per pair, {"from", "to", "found", "length"|"reason"}; exit 0 when all were answered.
+    for (const auto& pr : pairs) {
+      core::RouteFailure why;
+      const auto route = core::planRoute(map, pr.first, pr.second, ropt, 0.0, &why);
+      std::cout << "{\"from\":" << pr.first << ",\"to\":" << pr.second << ",\"found\":" << (route ? "true" : "false");
+      if (route) {
+        std::cout << ",\"length\":" << num(route->length) << ",\"lane_changes\":" << route->lane_changes;
+      } else {
+        std::cout << ",\"reason\":" << quote(why.reason);
+      }
+      std::cout << "}\n";
     }
     return 0;
   }
@@ -306,7 +438,7 @@ int main(int argc, char** argv) {
                   << num(l.s_begin) << ", " << num(l.s_end) << "], " << l.cells.size() << " cells, interaction at s "
                   << num(l.interaction.s) << " (ego distance " << num(l.interaction.distance) << " m)\n";
       }
-      return 0;
+      return aoiExit(aoi);
     }
     std::ostringstream o;
     o << "{\"status\":" << quote(core::toString(aoi.status)) << ",\"message\":" << quote(aoi.message)
@@ -325,7 +457,9 @@ int main(int argc, char** argv) {
       for (std::size_t k = 0; k < l.interacts_with.size(); ++k) o << (k ? "," : "") << l.interacts_with[k];
       o << "],\"interaction\":{\"s\":" << num(l.interaction.s) << ",\"other\":" << l.interaction.other
         << ",\"other_s\":" << num(l.interaction.other_s) << ",\"distance\":" << num(l.interaction.distance)
-        << "},\"s\":[" << num(l.s_begin) << "," << num(l.s_end) << "],\"cells\":[";
+        << "},\"priority\":" << quote(core::toString(l.priority))
+        << ",\"signalized\":" << (l.signalized ? "true" : "false") << ",\"s\":[" << num(l.s_begin) << ","
+        << num(l.s_end) << "],\"cells\":[";
       for (std::size_t k = 0; k < l.cells.size(); ++k) {
         const auto& c = l.cells[k];
         o << (k ? "," : "") << "{\"s\":[" << num(c.s_begin) << "," << num(c.s_end)
@@ -339,9 +473,21 @@ int main(int argc, char** argv) {
     }
     o << "\n]}\n";
     std::cout << o.str();
-    return 0;
+    return aoiExit(aoi);
   }
   std::cerr << "lane_map_tool: unknown command '" << cmd << "'\n";
   usage(std::cerr);
   return 2;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const core::Error& e) {
+    std::cerr << "lane_map_tool: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "lane_map_tool: " << e.what() << "\n";
+    return 1;
+  }
 }

@@ -304,6 +304,135 @@ TEST(Loader, ReversedRightBoundIsUsedInverted) {
   EXPECT_NEAR(m.lane(1).width.front(), 3.0, 1e-6);
 }
 
+// Lanelet2 aligns both bounds geometrically: a left bound stored backwards is inverted, not the right one.
+TEST(Loader, LeftBoundStoredBackwardsIsInvertedLikeLanelet2) {
+  OsmBuilder b;
+  const int64_t left = b.line({{20, 1.5}, {10, 1.5}, {0, 1.5}}, "line_thin", "solid");
+  const int64_t right = b.line({{0, -1.5}, {10, -1.5}, {20, -1.5}}, "line_thin", "dashed");
+  b.lanelet(1, left, right);
+  // A successor stored the right way round: the lane must run +x to connect to it.
+  b.lanelet(2, b.line({{20, 1.5}, {40, 1.5}}), b.line({{20, -1.5}, {40, -1.5}}));
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_TRUE(m.lane(1).left.inverted);
+  EXPECT_FALSE(m.lane(1).right.inverted);
+  EXPECT_NEAR(m.lane(1).centerline.headingAt(5.0), 0.0, 1e-9) << "driven +x, the right bound's direction";
+  EXPECT_TRUE(hasSuccessor(m, 1, 2));
+  EXPECT_TRUE(m.relations(2).predecessors == std::vector<LaneId>{1});
+}
+
+TEST(Loader, BothBoundsStoredBackwardsGiveTheLaneTheirDirection) {
+  OsmBuilder b;
+  // Left way at y = -1.5 and right way at y = +1.5, both stored -x: consistent as stored (driving -x, -y is on
+  // the left), so neither is inverted and the lane runs -x.
+  b.lanelet(1, b.line({{20, -1.5}, {0, -1.5}}), b.line({{20, 1.5}, {0, 1.5}}));
+  // Left way at y = 8.5 and right way at y = 11.5, both stored +x, against the direction their sides imply:
+  // Lanelet2 inverts both, and the lane runs -x.
+  b.lanelet(2, b.line({{0, 8.5}, {20, 8.5}}), b.line({{0, 11.5}, {20, 11.5}}));
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_FALSE(m.lane(1).left.inverted);
+  EXPECT_FALSE(m.lane(1).right.inverted);
+  EXPECT_NEAR(std::abs(m.lane(1).centerline.headingAt(5.0)), M_PI, 1e-9);
+  EXPECT_TRUE(m.lane(2).left.inverted);
+  EXPECT_TRUE(m.lane(2).right.inverted);
+  EXPECT_NEAR(std::abs(m.lane(2).centerline.headingAt(5.0)), M_PI, 1e-9);
+  EXPECT_NEAR(m.lane(2).width.front(), 3.0, 1e-6);
+  // A lane-change permission follows the way's own direction: dashed_solid (change from the way's left side to its
+  // right only) seen from a lane that uses the way inverted swaps sides.
+  core::LaneBound bound;
+  bound.type = "line_thin";
+  bound.subtype = "dashed_solid";
+  bound.inverted = m.lane(2).left.inverted;
+  EXPECT_EQ(core::laneChangeType(bound), core::LaneChangeType::ToLeft);
+}
+
+// participant:* tags are an exclusive list (Lanelet2's traffic rules): bicycle/pedestrian-only lanelets are no car
+// lanes, whatever their subtype.
+TEST(Loader, ParticipantTagsAreAnExclusiveList) {
+  OsmBuilder b;
+  b.lanelet(1, b.line({{0, 1.5}, {20, 1.5}}), b.line({{0, -1.5}, {20, -1.5}}),
+            "<tag k=\"participant:bicycle\" v=\"yes\"/><tag k=\"participant:pedestrian\" v=\"yes\"/>");
+  b.lanelet(2, b.line({{0, 6.5}, {20, 6.5}}), b.line({{0, 3.5}, {20, 3.5}}),
+            "<tag k=\"participant:vehicle\" v=\"yes\"/><tag k=\"participant:bicycle\" v=\"yes\"/>");
+  b.lanelet(3, b.line({{0, 11.5}, {20, 11.5}}), b.line({{0, 8.5}, {20, 8.5}}),
+            "<tag k=\"participant:vehicle\" v=\"no\"/>");
+  b.lanelet(4, b.line({{0, 16.5}, {20, 16.5}}), b.line({{0, 13.5}, {20, 13.5}}));
+  // one_way:vehicle=no makes a two-way lane for cars (Lanelet2's override), one_way=maybe stays one way.
+  b.lanelet(5, b.line({{0, 21.5}, {20, 21.5}}), b.line({{0, 18.5}, {20, 18.5}}),
+            "<tag k=\"one_way:vehicle\" v=\"no\"/>");
+  b.lanelet(6, b.line({{0, 26.5}, {20, 26.5}}), b.line({{0, 23.5}, {20, 23.5}}), "<tag k=\"one_way\" v=\"maybe\"/>");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  EXPECT_FALSE(m.lane(1).vehicle) << "bicycle and pedestrian only";
+  EXPECT_TRUE(m.lane(2).vehicle);
+  EXPECT_FALSE(m.lane(3).vehicle);
+  EXPECT_TRUE(m.lane(4).vehicle) << "road without participant tags";
+  EXPECT_NE(m.find(-5), nullptr);
+  EXPECT_EQ(m.find(-6), nullptr);
+  EXPECT_FALSE(m.matchPose({5, 0}, 0.0).has_value()) << "the bicycle lane is not matched for a car";
+}
+
+TEST(Loader, SpeedLimitFromElementThenTagThenLocationDefault) {
+  OsmBuilder b;
+  b.lanelet(1, b.line({{0, 1.5}, {20, 1.5}}), b.line({{0, -1.5}, {20, -1.5}}),
+            "<tag k=\"speed_limit\" v=\"40\"/><member type=\"relation\" ref=\"900\" role=\"regulatory_element\"/>");
+  b.lanelet(2, b.line({{0, 6.5}, {20, 6.5}}), b.line({{0, 3.5}, {20, 3.5}}), "<tag k=\"speed_limit\" v=\"40\"/>");
+  b.lanelet(3, b.line({{0, 11.5}, {20, 11.5}}), b.line({{0, 8.5}, {20, 8.5}}), "<tag k=\"location\" v=\"nonurban\"/>");
+  b.lanelet(4, b.line({{0, 16.5}, {20, 16.5}}), b.line({{0, 13.5}, {20, 13.5}}),
+            "<member type=\"relation\" ref=\"901\" role=\"regulatory_element\"/><tag k=\"speed_limit\" v=\"fast\"/>");
+  b.raw(
+      "<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"speed_limit\"/>"
+      "<tag k=\"sign_type\" v=\"de274-60\"/></relation>");
+  b.raw(
+      "<relation id=\"901\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"speed_limit\"/>"
+      "<tag k=\"limit\" v=\"30 km/h\"/></relation>");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  EXPECT_NEAR(*m.lane(1).speed_limit_mps, 60 / 3.6, 1e-9);
+  EXPECT_EQ(m.lane(1).speed_limit_source, "regulatory_element 900");
+  EXPECT_NEAR(*m.lane(2).speed_limit_mps, 40 / 3.6, 1e-9) << "Autoware's tag, km/h";
+  EXPECT_EQ(m.lane(2).speed_limit_source, "lanelet tag speed_limit");
+  EXPECT_NEAR(*m.lane(3).speed_limit_mps, 100 / 3.6, 1e-9);
+  EXPECT_NE(m.lane(3).speed_limit_source.find("nonurban road"), std::string::npos);
+  EXPECT_NEAR(*m.lane(4).speed_limit_mps, 30 / 3.6, 1e-9);
+  bool warned = false;
+  for (const auto& i : m.report().issues) warned |= i.id == 4 && i.message.find("fast") != std::string::npos;
+  EXPECT_TRUE(warned) << "an unreadable speed_limit tag is named";
+}
+
+// Two overlapping lanes metres apart in height (an overpass) do not conflict; at the same height they cross.
+TEST(LaneGraph, OverpassIsNoConflict) {
+  auto xml = [](double bridge_ele) {
+    std::ostringstream o;
+    o << "<osm>";
+    int64_t id = 1;
+    auto node = [&](double x, double y, double z) {
+      o << "<node id=\"" << id << "\" lat=\"0\" lon=\"0\"><tag k=\"local_x\" v=\"" << x << "\"/><tag k=\"local_y\" v=\""
+        << y << "\"/><tag k=\"ele\" v=\"" << z << "\"/></node>";
+      return id++;
+    };
+    const int64_t a = node(0, 1.5, 0), b = node(40, 1.5, 0), c = node(0, -1.5, 0), d = node(40, -1.5, 0);
+    const int64_t e = node(18.5, -20, bridge_ele), f = node(18.5, 20, bridge_ele), g = node(21.5, -20, bridge_ele),
+                  h = node(21.5, 20, bridge_ele);
+    o << "<way id=\"100\"><nd ref=\"" << a << "\"/><nd ref=\"" << b << "\"/></way>";
+    o << "<way id=\"101\"><nd ref=\"" << c << "\"/><nd ref=\"" << d << "\"/></way>";
+    o << "<way id=\"102\"><nd ref=\"" << e << "\"/><nd ref=\"" << f << "\"/></way>";
+    o << "<way id=\"103\"><nd ref=\"" << g << "\"/><nd ref=\"" << h << "\"/></way>";
+    o << "<relation id=\"1\"><member type=\"way\" ref=\"100\" role=\"left\"/><member type=\"way\" ref=\"101\" "
+         "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation>";
+    o << "<relation id=\"2\"><member type=\"way\" ref=\"102\" role=\"left\"/><member type=\"way\" ref=\"103\" "
+         "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation></osm>";
+    return o.str();
+  };
+  const core::LaneMap flat = core::loadLaneMapFromString(xml(0.5));
+  ASSERT_NE(conflict(flat, 1, 2), nullptr);
+  EXPECT_EQ(conflict(flat, 1, 2)->type, core::ConflictType::Crossing);
+  const core::LaneMap bridge = core::loadLaneMapFromString(xml(6.0));
+  EXPECT_EQ(conflict(bridge, 1, 2), nullptr) << "6 m above: an overpass";
+  core::LaneMapOptions tall;
+  tall.graph.conflict_max_height_difference = 10.0;
+  EXPECT_NE(conflict(core::loadLaneMapFromString(xml(6.0), tall), 1, 2), nullptr);
+}
+
 TEST(Loader, LatLonProjectionAndOrigins) {
   const std::string xml =
       "<osm><geoReference lat=\"49.0\" lon=\"8.4\"/>"
@@ -409,6 +538,139 @@ TEST(LoaderBadInput, BadLaneletsAreSkippedAndNamedTheRestLoads) {
   EXPECT_EQ(regelem_warnings, 1) << "one warning per unknown regulatory element kind; traffic lights are known";
 }
 
+// Numbers are parsed strictly, and a node far from the rest of the map is reported by id and skipped with what
+// uses it, instead of making lanes thousands of kilometres long.
+TEST(LoaderBadInput, MistypedCoordinatesAreNamedAndSkipped) {
+  auto map_with = [](const std::string& bad_lat) {
+    std::ostringstream o;
+    o << "<osm><geoReference lat=\"49.0\" lon=\"8.4\"/>";
+    const double lats[] = {49.0, 49.0, 49.00003, 49.00003, 49.0001, 49.0001, 49.00013, 49.00013};
+    const double lons[] = {8.4, 8.401, 8.4, 8.401, 8.4, 8.401, 8.4, 8.401};
+    for (int i = 0; i < 8; ++i) {
+      o << "<node id=\"" << i + 1 << "\" lat=\"" << (i == 5 ? bad_lat : std::to_string(lats[i])) << "\" lon=\""
+        << lons[i] << "\"/>";
+    }
+    o << "<way id=\"10\"><nd ref=\"3\"/><nd ref=\"4\"/></way><way id=\"11\"><nd ref=\"1\"/><nd ref=\"2\"/></way>"
+         "<way id=\"12\"><nd ref=\"7\"/><nd ref=\"8\"/></way><way id=\"13\"><nd ref=\"5\"/><nd ref=\"6\"/></way>"
+         "<relation id=\"100\"><member type=\"way\" ref=\"10\" role=\"left\"/><member type=\"way\" ref=\"11\" "
+         "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation>"
+         "<relation id=\"101\"><member type=\"way\" ref=\"12\" role=\"left\"/><member type=\"way\" ref=\"13\" "
+         "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation></osm>";
+    return o.str();
+  };
+  for (const std::string bad : {"12", "1,5", "12abc", "0", "-1", "nan", ""}) {
+    SCOPED_TRACE("lat=\"" + bad + "\"");
+    const core::LaneMap m = core::loadLaneMapFromString(map_with(bad));
+    ASSERT_NE(m.find(100), nullptr) << "the good lanelet loads";
+    EXPECT_EQ(m.find(101), nullptr) << "the lanelet using node 6 is skipped";
+    bool node_named = false;
+    for (const auto& i : m.report().issues)
+      node_named |= i.element == "node" && i.id == 6 && i.severity == core::LoadIssue::Severity::Error;
+    EXPECT_TRUE(node_named) << "node 6 is reported as an error";
+    EXPECT_LT(m.lane(100).length(), 100.0);
+    EXPECT_GT(m.report().count(core::LoadIssue::Severity::Error), 0u) << "not reported clean";
+  }
+}
+
+TEST(LoaderBadInput, DirectoryDeviceAndOversizedFilesFailClearly) {
+  try {
+    core::loadLaneMap("/tmp");
+    ADD_FAILURE() << "a directory loaded";
+  } catch (const core::MapLoadError& e) {
+    EXPECT_NE(std::string(e.what()).find("directory"), std::string::npos) << e.what();
+  }
+  core::LaneMapOptions small;
+  small.max_file_bytes = 1 << 20;
+  try {
+    core::loadLaneMap("/dev/zero", small);  // would be read for ever without the bound
+    ADD_FAILURE() << "/dev/zero loaded";
+  } catch (const core::MapLoadError& e) {
+    EXPECT_NE(std::string(e.what()).find("max_file_bytes"), std::string::npos) << e.what();
+  }
+  const std::string path = ::testing::TempDir() + "/ilg_big_map.osm";
+  {
+    std::ofstream out(path);
+    out << "<osm>" << std::string(2 << 20, ' ') << "</osm>";
+  }
+  EXPECT_THROW(core::loadLaneMap(path, small), core::MapLoadError);
+  std::remove(path.c_str());
+}
+
+// Lanelets on the same two ways are duplicates (reported, skipped), not crossing conflicts; many lanelets on one
+// spot build in bounded time through the spatial index.
+TEST(LoaderBadInput, DuplicateLaneletsAreReportedNotConflicts) {
+  OsmBuilder b;
+  const int64_t l = b.line({{0, 1.5}, {20, 1.5}}), r = b.line({{0, -1.5}, {20, -1.5}});
+  for (int i = 0; i < 2000; ++i) b.lanelet(1 + i, l, r);
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_TRUE(m.relations(1).conflicts.empty());
+  EXPECT_EQ(m.report().lanelets_skipped.size(), 1999u);
+  bool named = false;
+  for (const auto& i : m.report().issues) named |= i.id == 2 && i.message.find("duplicate") != std::string::npos;
+  EXPECT_TRUE(named);
+}
+
+// right_of_way: the lane with the right_of_way role has priority over the yielding lane at their conflict, seen
+// from either side; all_way_stop lanes are equal; traffic lights on both mark the conflict signalized.
+TEST(LaneGraph, RightOfWayElementsGivePriority) {
+  auto xml = [](const std::string& element) {
+    OsmBuilder b;
+    // Lane 1 along +x, lane 2 crossing it along +y, lane 3 crossing further on.
+    b.lanelet(1, b.line({{0, 1.5}, {40, 1.5}}), b.line({{0, -1.5}, {40, -1.5}}),
+              "<member type=\"relation\" ref=\"900\" role=\"regulatory_element\"/>");
+    b.lanelet(2, b.line({{18.5, -20}, {18.5, 20}}), b.line({{21.5, -20}, {21.5, 20}}),
+              "<member type=\"relation\" ref=\"900\" role=\"regulatory_element\"/>");
+    b.lanelet(3, b.line({{33.5, -20}, {33.5, 20}}), b.line({{36.5, -20}, {36.5, 20}}));
+    b.raw(element);
+    return b.xml();
+  };
+  const core::LaneMap row = core::loadLaneMapFromString(
+      xml("<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/>"
+          "<member type=\"relation\" ref=\"1\" role=\"right_of_way\"/><member type=\"relation\" ref=\"2\" "
+          "role=\"yield\"/></relation>"));
+  ASSERT_NE(conflict(row, 1, 2), nullptr);
+  EXPECT_EQ(conflict(row, 1, 2)->priority, core::ConflictPriority::ThisLane);
+  EXPECT_EQ(conflict(row, 2, 1)->priority, core::ConflictPriority::OtherLane);
+  ASSERT_NE(conflict(row, 1, 3), nullptr);
+  EXPECT_EQ(conflict(row, 1, 3)->priority, core::ConflictPriority::Unknown) << "no element between 1 and 3";
+  const core::LaneMap stop = core::loadLaneMapFromString(
+      xml("<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"all_way_stop\"/>"
+          "<member type=\"relation\" ref=\"1\" role=\"yield\"/><member type=\"relation\" ref=\"2\" "
+          "role=\"yield\"/></relation>"));
+  EXPECT_EQ(conflict(stop, 1, 2)->priority, core::ConflictPriority::Equal);
+  EXPECT_EQ(conflict(stop, 2, 1)->priority, core::ConflictPriority::Equal);
+  const core::LaneMap lights = core::loadLaneMapFromString(
+      xml("<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"traffic_light\"/>"
+          "</relation>"));
+  EXPECT_TRUE(conflict(lights, 1, 2)->signalized);
+  EXPECT_EQ(conflict(lights, 1, 2)->priority, core::ConflictPriority::Unknown);
+  EXPECT_FALSE(conflict(lights, 1, 3)->signalized);
+}
+
+// Opposite-direction relations: a two-way lanelet's two lanes are each other's reverse; lanes sharing their left
+// way in opposite directions are oncoming neighbours, with the permission to cross into the other.
+TEST(LaneGraph, OncomingAndReverseLanes) {
+  OsmBuilder b;
+  const int64_t centre = b.line({{0, 0}, {40, 0}}, "line_thin", "dashed");
+  b.lanelet(1, centre, b.line({{0, -3}, {40, -3}}));  // eastbound, left bound the centre line
+  b.lanelet(2, centre, b.line({{40, 3}, {0, 3}}));    // westbound: its left bound is the centre line inverted
+  b.lanelet(3, b.line({{0, 10}, {40, 10}}), b.line({{0, 7}, {40, 7}}), "<tag k=\"one_way\" v=\"no\"/>");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_NE(m.find(2), nullptr);
+  EXPECT_TRUE(m.lane(2).left.inverted);
+  EXPECT_NEAR(std::abs(m.lane(2).centerline.headingAt(5.0)), M_PI, 1e-9);
+  ASSERT_TRUE(m.relations(1).oncoming_left.has_value());
+  EXPECT_EQ(m.relations(1).oncoming_left->id, 2);
+  EXPECT_TRUE(m.relations(1).oncoming_left->lane_change_allowed) << "dashed centre line";
+  ASSERT_TRUE(m.relations(2).oncoming_left.has_value());
+  EXPECT_EQ(m.relations(2).oncoming_left->id, 1);
+  EXPECT_FALSE(m.relations(1).left.has_value()) << "not a same-direction neighbour";
+  EXPECT_EQ(m.relations(3).reverse, std::optional<LaneId>(-3));
+  EXPECT_EQ(m.relations(-3).reverse, std::optional<LaneId>(3));
+  EXPECT_EQ(conflict(m, 3, -3), nullptr) << "related as reverse lanes, not a conflict";
+}
+
 // ------------------------------------------------------------------ routing
 
 TEST(Routing, ShortestRouteWithLaneChangesAndFailures) {
@@ -428,6 +690,30 @@ TEST(Routing, ShortestRouteWithLaneChangesAndFailures) {
   EXPECT_FALSE(core::planRoute(m, 3, 1, {}, 0.0, &why).has_value()) << "goal behind";
   EXPECT_FALSE(core::planRoute(m, 12345, 1, {}, 0.0, &why).has_value());
   EXPECT_NE(why.reason.find("12345"), std::string::npos);
+  core::RoutingOptions negative;
+  negative.lane_change_penalty = -1.0;  // a negative cycle: Dijkstra would never end
+  EXPECT_THROW(core::planRoute(m, 2, 4, negative), core::InvalidArgument);
+  negative.lane_change_penalty = std::nan("");
+  EXPECT_THROW(core::planRoute(m, 2, 4, negative), core::InvalidArgument);
+  // A route handed over as lane ids: checked for connectivity, the first break named.
+  core::RouteFailure gap;
+  const auto given = core::routeFromLanes(m, {1, 2, 4}, {}, 0.0, &gap);
+  ASSERT_TRUE(given.has_value()) << gap.reason;
+  EXPECT_EQ(given->steps[1].via, core::Transition::Follow);
+  EXPECT_EQ(given->steps[2].via, core::Transition::ChangeLeft);
+  EXPECT_EQ(given->lane_changes, 1);
+  EXPECT_FALSE(core::routeFromLanes(m, {1, 3}, {}, 0.0, &gap).has_value());
+  EXPECT_NE(gap.reason.find("between lane 1 and lane 3"), std::string::npos) << gap.reason;
+  EXPECT_FALSE(core::routeFromLanes(m, {2, 5}, {}, 0.0, &gap).has_value()) << "solid line: no lane change";
+  EXPECT_FALSE(core::routeFromLanes(m, {1, 777}, {}, 0.0, &gap).has_value());
+  EXPECT_NE(gap.reason.find("777"), std::string::npos) << gap.reason;
+  EXPECT_FALSE(core::routeFromLanes(m, {}, {}, 0.0, &gap).has_value());
+  const auto planned = core::planRoute(m, 1, 4);
+  ASSERT_TRUE(planned.has_value());
+  const auto same = core::routeFromLanes(m, planned->laneIds());
+  ASSERT_TRUE(same.has_value());
+  EXPECT_NEAR(same->cost, planned->cost, 1e-9);
+  EXPECT_NEAR(same->length, planned->length, 1e-9);
   auto single = core::planRoute(m, 2, 2);
   ASSERT_TRUE(single.has_value());
   EXPECT_EQ(single->steps.size(), 1u);
@@ -603,7 +889,8 @@ TEST(RealMapsRouting, KarlsruheRoutesExist) {
       }
     }
   }
-  // The mapping example is an extract with dead ends (measured: ~5% of these pairs connect); a broken graph or
-  // router finds next to none.
+  // Which of these pairs connect is checked pair by pair against Lanelet2's own routing graph in
+  // lanelet2_agreement_test; here, only that routes are found and every one is connected.
   EXPECT_GT(found, 50) << "of " << tried;
+  std::printf("[ info ] Karlsruhe: %d of %d lane pairs connect\n", found, tried);
 }

@@ -114,8 +114,13 @@ struct AoiLane {
   /// a merging/crossing/secondary lane, or the rear span of a lane-change neighbour).
   LaneId leads_into = 0;
   InteractionPoint interaction;
-  double s_begin = 0.0;  ///< start of the pruned range on the lane [m]; one contiguous range per lane
-  double s_end = 0.0;    ///< end of the pruned range [m]
+  /// Right of way at a merging/crossing interaction, seen from the lane it interacts with (interaction.other, the
+  /// ego's path lane for order 1): ThisLane = the path has it (this lane yields), OtherLane = this lane has it,
+  /// Equal = all-way stop, Unknown = no element decides (other types: Unknown).
+  ConflictPriority priority = ConflictPriority::Unknown;
+  bool signalized = false;  ///< both are controlled by traffic lights (the signal decides)
+  double s_begin = 0.0;     ///< start of the pruned range on the lane [m]; one contiguous range per lane
+  double s_end = 0.0;       ///< end of the pruned range [m]
   /// Distance to the ego at station s is distance_ref + distance_slope * (s - distance_ref_s) [m]: slope +1 for
   /// path and lane-change lanes (increasing downstream), -1 for merging/crossing lanes (increasing upstream).
   double distance_ref_s = 0.0;  ///< reference station of the distance function [m]

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -35,8 +36,24 @@ enum class ConflictType : uint8_t { Merging = 0, Diverging = 1, Crossing = 2 };
 /// Which lane changes a boundary permits, relative to the lane that owns it (Lanelet2's vehicle rules).
 enum class LaneChangeType : uint8_t { None, ToLeft, ToRight, Both };
 
+/// Who has the right of way at a conflict, seen from the lane that owns it (regulatory elements of the map).
+enum class ConflictPriority : uint8_t {
+  Unknown = 0,    ///< no element decides (or traffic lights: it depends on the signal phase)
+  ThisLane = 1,   ///< right_of_way element: this lane has the right of way, the other yields
+  OtherLane = 2,  ///< right_of_way element: this lane yields to the other
+  Equal = 3,      ///< all_way_stop: first come, first served
+};
+
 const char* toString(LaneSubtype s);
 const char* toString(ConflictType t);
+const char* toString(ConflictPriority p);
+
+/// A lanelet's part in a regulatory element.
+struct RegulatoryRole {
+  enum class Kind : uint8_t { RightOfWay, Yield, AllWayStop, TrafficLight };
+  int64_t element = 0;  ///< the regulatory element's id
+  Kind kind = Kind::RightOfWay;
+};
 
 /// A lane boundary oriented in the lane's driving direction, with the tags that decide lane changes.
 struct LaneBound {
@@ -65,7 +82,13 @@ struct Lane {
   std::vector<double> width;  ///< lane width at every centerline vertex [m]
   Ring2 polygon;              ///< right bound forward then left bound backward (counter-clockwise)
   Box2 bbox;
-  std::optional<double> speed_limit_mps;  ///< from the lanelet's speed_limit tag, when tagged [m/s]
+  /// Speed limit [m/s]: a speed_limit regulatory element, else the lanelet's speed_limit tag (km/h), else the
+  /// default for its location and subtype. Unset only for lanes made in code.
+  std::optional<double> speed_limit_mps;
+  std::string speed_limit_source;
+  std::vector<RegulatoryRole>
+      regulatory;  ///< right_of_way / yield / all_way_stop / traffic_light parts  ///< "regulatory_element ID",
+                   ///< "lanelet tag speed_limit", "default for urban road"
 
   double length() const { return centerline.length(); }
   /// The two bound points paired with centerline station s [m] (same normalised arc length on each bound).
@@ -90,12 +113,19 @@ struct Conflict {
   double area = 0.0;                              ///< overlap area [m^2]
   double s_begin = 0.0, s_end = 0.0;              ///< station range of the overlap on this lane [m]
   double other_s_begin = 0.0, other_s_end = 0.0;  ///< the same on the other lane [m]
+  ConflictPriority priority = ConflictPriority::Unknown;
+  bool signalized = false;  ///< both lanes are controlled by traffic lights (priority follows the signal)
 };
 
 struct LaneRelations {
   std::vector<LaneId> successors;
   std::vector<LaneId> predecessors;
-  std::optional<Neighbour> left, right;
+  std::optional<Neighbour> left, right;  ///< same-direction neighbours (Lanelet2's left/right and adjacent*)
+  /// Opposite-direction neighbour beyond the left bound (the two lanes share that way, driven the other way);
+  /// lane_change_allowed: the bound lets this lane cross into it (overtaking against traffic).
+  std::optional<Neighbour> oncoming_left;
+  /// The same two-way lanelet driven the other way (same space, opposite direction): id -this.
+  std::optional<LaneId> reverse;
   std::vector<Conflict> conflicts;
 };
 
@@ -122,6 +152,7 @@ struct LoadReport {
   GeoOrigin origin;
   std::string origin_source;  ///< "parameter", "map geoReference", "first node (rounded)", "none (local_x/local_y)"
   Projection projection_used = Projection::LatLon;
+  bool origin_fallback = false;  ///< the origin is the rounded first node (no parameter, no geoReference)
   std::size_t lanelets_total = 0;
   std::size_t lanelets_loaded = 0;
   std::vector<int64_t> lanelets_skipped;
@@ -134,6 +165,8 @@ struct LoadReport {
 struct LaneGraphOptions {
   double connect_tolerance = 0.25;  ///< bound end/start points closer than this connect lanes [m]
   double conflict_min_area = 0.5;   ///< overlaps smaller than this are slivers of touching lanes, not conflicts [m^2]
+  /// Overlapping lanes farther apart in height than this everywhere in the overlap (an overpass) do not conflict [m].
+  double conflict_max_height_difference = 3.0;
 };
 
 /// The HD map's lanes and their graph (successors, neighbours, conflicts), built once per map.
@@ -188,7 +221,14 @@ struct LaneMapOptions {
   std::optional<GeoOrigin> origin;           ///< else the map's geoReference, else its first node rounded to 0.01 deg
   Projection projection = Projection::Auto;  ///< Auto: lat/lon unless missing or zero, then local_x/local_y
   double centerline_step = 0.5;              ///< centerline resampling step [m]
+  /// Nodes farther than this from the map's median position are reported and skipped (a mistyped coordinate) [m].
+  double max_node_distance = 200e3;
+  /// Map files larger than this are refused (and devices are not read past it) [bytes].
+  std::size_t max_file_bytes = std::size_t{512} << 20;
   LaneGraphOptions graph;
+  /// Called while loading (e.g. a terminal progress line): stage ("read", "parse", "lanelets", "graph"), work done
+  /// and total in that stage's unit (bytes, lanelets; graph: 0 then 1). Empty: quiet.
+  std::function<void(const char* stage, std::size_t done, std::size_t total)> progress;
 };
 
 /// Loads a Lanelet2 OSM map. Bad elements are skipped and listed in the report.

@@ -41,8 +41,16 @@ struct RouteFailure {
 
 /// Shortest route (length + lane-change penalties) from station start_s of `from` to lane `to`.
 /// Returns the failure reason when `to` cannot be reached or a lane is unknown / not a vehicle lane.
+/// @throws InvalidArgument when options.lane_change_penalty is negative or not finite, or start_s is not finite.
 std::optional<Route> planRoute(const LaneMap& map, LaneId from, LaneId to, const RoutingOptions& options = {},
                                double start_s = 0.0, RouteFailure* failure = nullptr);
+
+/// A route handed over as a list of lane ids (e.g. by a mission planner), checked for connectivity: each lane
+/// must be a successor of the previous one or a neighbour the previous one may change into. Lengths and costs as
+/// planRoute with `options`. Returns std::nullopt with the reason naming the first break (or the unknown lane).
+std::optional<Route> routeFromLanes(const LaneMap& map, const std::vector<LaneId>& lanes,
+                                    const RoutingOptions& options = {}, double start_s = 0.0,
+                                    RouteFailure* failure = nullptr);
 
 /// Follows the ego along its route: drops the steps it has passed and updates start_s. Returns false (route left
 /// unchanged) when the ego is on none of the route's lanes, i.e. it left the route and a new one must be planned.

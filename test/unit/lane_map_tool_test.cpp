@@ -1,0 +1,67 @@
+// lane_map_tool fails clearly and non-zero on bad input, in bounded time (issue 18), and prints valid JSON.
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+struct Result {
+  int rc = -1;
+  std::string out;
+};
+
+// Runs the tool with a time limit (timeout(1) exits 124 when a command hangs).
+Result tool(const std::string& args) {
+  Result r;
+  const std::string cmd = "timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + args + " 2>&1";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
+  const int status = ::pclose(p);
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(LaneMapTool, NegativeOrNanPenaltyIsRefused) {
+  for (const char* v : {"-1", "nan", "inf", "1abc"}) {
+    const Result r =
+        tool(std::string("route builtin:overtaking --from 2011 --to 2015 --json --lane-change-penalty ") + v);
+    EXPECT_EQ(r.rc, 2) << v << ": " << r.out;
+    EXPECT_NE(r.out.find("--lane-change-penalty"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("\"cost\":nan"), std::string::npos) << r.out;
+  }
+  const Result ok = tool("route builtin:overtaking --from 2011 --to 2015 --json --lane-change-penalty 0");
+  EXPECT_EQ(ok.rc, 0) << ok.out;
+}
+
+TEST(LaneMapTool, DeviceDirectoryAndMissingFilesFailClearly) {
+  const Result zero = tool("validate /dev/zero");
+  EXPECT_NE(zero.rc, 0);
+  EXPECT_NE(zero.rc, 124) << "read for ever";
+  const Result dir = tool("validate /tmp");
+  EXPECT_EQ(dir.rc, 1) << dir.out;
+  EXPECT_NE(dir.out.find("directory"), std::string::npos) << dir.out;
+  EXPECT_EQ(dir.out.find("malformed XML"), std::string::npos) << dir.out;
+  const Result missing = tool("validate /nonexistent/map.osm");
+  EXPECT_EQ(missing.rc, 1) << missing.out;
+}
+
+TEST(LaneMapTool, AoiOffTheMapExitsNonZero) {
+  const Result r = tool("aoi builtin:t_intersection --pose 5000,5000,0 --goal 1013 --json");
+  EXPECT_EQ(r.rc, 5) << r.out;
+  EXPECT_NE(r.out.find("no vehicle lane"), std::string::npos) << r.out;
+}
+
+TEST(LaneMapTool, BadIdsAreRefused) {
+  const Result r = tool("route builtin:overtaking --from 20x --to 2015");
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_NE(r.out.find("--from"), std::string::npos) << r.out;
+}
+
+}  // namespace
