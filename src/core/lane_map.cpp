@@ -66,6 +66,18 @@ const char* toString(ConflictPriority p) {
   return "unknown";
 }
 
+const char* toString(MapFrame f) {
+  switch (f) {
+    case MapFrame::LocalTangent:
+      return "local";
+    case MapFrame::Utm:
+      return "utm";
+    case MapFrame::Mgrs:
+      return "mgrs";
+  }
+  return "local";
+}
+
 std::size_t LoadReport::count(LoadIssue::Severity s) const {
   return static_cast<std::size_t>(
       std::count_if(issues.begin(), issues.end(), [s](const LoadIssue& i) { return i.severity == s; }));

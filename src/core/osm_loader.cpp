@@ -14,6 +14,8 @@
 #include <unordered_map>
 
 #include <GeographicLib/LocalCartesian.hpp>
+#include <GeographicLib/MGRS.hpp>
+#include <GeographicLib/UTMUPS.hpp>
 #include <pugixml.hpp>
 
 #include "interaction_lane_grid/core/errors.hpp"
@@ -316,14 +318,20 @@ class Loader {
                   "); it will not match the vehicle's localization frame unless that uses the same origin");
       }
       report_.origin = o;
-      GeographicLib::LocalCartesian proj(o.lat, o.lon, 0.0);
-      for (auto& kv : nodes_) {
-        RawNode& r = kv.second;
-        if (!r.has_latlon || r.far) continue;
-        double x = 0.0, y = 0.0, z = 0.0;
-        proj.Forward(r.lat, r.lon, 0.0, x, y, z);
-        r.xy = Point2(x, y);
-        r.usable = true;
+      report_.frame = opt_.frame;
+      if (opt_.frame == MapFrame::LocalTangent) {
+        GeographicLib::LocalCartesian proj(o.lat, o.lon, 0.0);
+        report_.frame_name = "local tangent plane";
+        for (auto& kv : nodes_) {
+          RawNode& r = kv.second;
+          if (!r.has_latlon || r.far) continue;
+          double x = 0.0, y = 0.0, z = 0.0;
+          proj.Forward(r.lat, r.lon, 0.0, x, y, z);
+          r.xy = Point2(x, y);
+          r.usable = true;
+        }
+      } else {
+        projectUtm(o);
       }
     } else {
       report_.origin_source = "none (local_x/local_y)";
@@ -341,6 +349,49 @@ class Loader {
       issue(LoadIssue::Severity::Warning, "map", 0,
             std::to_string(unusable) + " node(s) have no usable " +
                 (mode == Projection::LatLon ? "lat/lon" : "local_x/local_y") + "; elements using them are skipped");
+    }
+  }
+
+  // UTM in one zone (the parameter's, else the origin's); MGRS: the same, relative to the origin's 100 km square.
+  void projectUtm(const GeoOrigin& o) {
+    if (opt_.utm_zone < 0 || opt_.utm_zone > 60) {
+      throw InvalidArgument("utm_zone must be 1..60 (0: from the origin), got " + std::to_string(opt_.utm_zone));
+    }
+    int zone = 0;
+    bool north = true;
+    double x0 = 0.0, y0 = 0.0;
+    try {
+      GeographicLib::UTMUPS::Forward(o.lat, o.lon, zone, north, x0, y0,
+                                     opt_.utm_zone > 0 ? opt_.utm_zone : GeographicLib::UTMUPS::STANDARD);
+    } catch (const std::exception& e) {
+      throw MapLoadError(report_.source + ": the origin cannot be projected to UTM: " + e.what());
+    }
+    double ox = 0.0, oy = 0.0;
+    report_.frame_name = "UTM " + std::to_string(zone) + (north ? "N" : "S");
+    if (opt_.frame == MapFrame::Mgrs) {
+      std::string square;
+      GeographicLib::MGRS::Forward(zone, north, x0, y0, o.lat, 0, square);
+      ox = std::floor(x0 / 1e5) * 1e5;
+      oy = std::floor(y0 / 1e5) * 1e5;
+      report_.frame_name = "MGRS " + square;
+    }
+    std::size_t failed = 0;
+    for (int64_t id : order_) {
+      RawNode& r = nodes_.at(id);
+      if (!r.has_latlon || r.far) continue;
+      int z = 0;
+      bool n = true;
+      double x = 0.0, y = 0.0;
+      try {
+        GeographicLib::UTMUPS::Forward(r.lat, r.lon, z, n, x, y, zone);
+      } catch (const std::exception& e) {
+        if (++failed <= 10)
+          issue(LoadIssue::Severity::Error, "node", id, std::string("UTM projection failed: ") + e.what());
+        continue;
+      }
+      if (n != north) y += north ? -1e7 : 1e7;  // the other hemisphere's false northing
+      r.xy = Point2(x - ox, y - oy);
+      r.usable = true;
     }
   }
 

@@ -45,6 +45,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     double origin_lat_deg = std::numeric_limits<double>::quiet_NaN();  // NaN: the map's default origin
     double origin_lon_deg = std::numeric_limits<double>::quiet_NaN();
     std::string projection = "auto";  // auto | latlon | local_xy
+    std::string frame = "local";      // local | utm | mgrs: metric frame of lat/lon maps
+    int utm_zone = 0;                 // 1..60; 0: the origin's zone
     double centerline_step_m = 0.5;
     int64_t goal_lanelet = 0;  // lane id (64-bit); 0: no goal until one arrives on ~goal or a route on ~route
     double route_update_rate_hz = 10.0;
@@ -140,6 +142,16 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       ros_glue::requireInRange(pnh, "origin_lat", p.origin_lat_deg, -90.0, 90.0);
       ros_glue::requireInRange(pnh, "origin_lon", p.origin_lon_deg, -180.0, 180.0);
     }
+    p.frame = ros_glue::param<std::string>(pnh, "frame", p.frame);
+    if (p.frame != "local" && p.frame != "utm" && p.frame != "mgrs") {
+      throw ros_glue::ParamError("parameter " + pnh.resolveName("frame") + " = '" + p.frame +
+                                 "' must be local, utm or mgrs");
+    }
+    p.utm_zone = ros_glue::param(pnh, "utm_zone", p.utm_zone);
+    if (p.utm_zone < 0 || p.utm_zone > 60) {
+      throw ros_glue::ParamError("parameter " + pnh.resolveName("utm_zone") + " = " + std::to_string(p.utm_zone) +
+                                 " must be in [0, 60]");
+    }
     p.projection = ros_glue::param<std::string>(pnh, "projection", p.projection);
     if (p.projection != "auto" && p.projection != "latlon" && p.projection != "local_xy") {
       throw ros_glue::ParamError("parameter " + pnh.resolveName("projection") + " = '" + p.projection +
@@ -186,6 +198,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     core::LaneMapOptions opt;
     if (std::isfinite(params_.origin_lat_deg))
       opt.origin = core::GeoOrigin{params_.origin_lat_deg, params_.origin_lon_deg};
+    opt.frame = params_.frame == "utm"    ? core::MapFrame::Utm
+                : params_.frame == "mgrs" ? core::MapFrame::Mgrs
+                                          : core::MapFrame::LocalTangent;
+    opt.utm_zone = params_.utm_zone;
     opt.projection = params_.projection == "latlon"     ? core::Projection::LatLon
                      : params_.projection == "local_xy" ? core::Projection::LocalXY
                                                         : core::Projection::Auto;

@@ -68,6 +68,8 @@ void usage(std::ostream& os) {
         "  --origin LAT,LON          origin of the local metric frame [deg] (default: the map's geoReference,\n"
         "                            else its first node rounded to 0.01 deg)\n"
         "  --projection MODE         auto | latlon | local_xy (default auto: lat/lon unless missing or zero)\n"
+        "  --frame F                 local | utm | mgrs: metric frame of lat/lon maps (default local tangent plane)\n"
+        "  --utm-zone N              UTM/MGRS zone 1..60 (default: the origin's)\n"
         "  --lane-change-penalty M   routing cost of a lane change [m] (default 30)\n"
         "  --pose X,Y,YAW            ego pose in the map frame [m, m, rad] (aoi)\n"
         "  --goal LANE_ID            goal lane of the intended path (aoi)\n"
@@ -104,8 +106,14 @@ const char* projectionName(core::Projection p) {
 void printReport(const core::LaneMap& map) {
   const core::LoadReport& r = map.report();
   std::printf("map: %s\n", r.source.c_str());
-  std::printf("projection: %s, origin: lat %.6f lon %.6f (%s)\n", projectionName(r.projection_used), r.origin.lat,
-              r.origin.lon, r.origin_source.c_str());
+  std::printf("projection: %s, origin: lat %.6f lon %.6f (%s), frame: %s\n", projectionName(r.projection_used),
+              r.origin.lat, r.origin.lon, r.origin_source.c_str(),
+              r.projection_used == core::Projection::LocalXY ? "local_x/local_y" : r.frame_name.c_str());
+  if (r.origin_fallback) {
+    std::printf(
+        "WARNING: the origin is a fallback (first node rounded): give --origin or a geoReference so the map "
+        "frame matches the vehicle's\n");
+  }
   std::printf("lanelets: %zu in the file, %zu loaded, %zu skipped; lanes (directed): %zu\n", r.lanelets_total,
               r.lanelets_loaded, r.lanelets_skipped.size(), map.size());
   std::size_t succ = 0, nb = 0, lc = 0, conf[3] = {0, 0, 0};
@@ -160,6 +168,7 @@ void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt) {
   o << "{\"map\":" << quote(r.source) << ",\"origin\":{\"lat\":" << r.origin.lat << ",\"lon\":" << r.origin.lon
     << ",\"source\":" << quote(r.origin_source) << ",\"fallback\":" << (r.origin_fallback ? "true" : "false")
     << "},\"projection\":" << quote(projectionName(r.projection_used))
+    << ",\"frame\":" << quote(core::toString(r.frame)) << ",\"frame_name\":" << quote(r.frame_name)
     << ",\"graph_options\":{\"connect_tolerance\":" << opt.graph.connect_tolerance
     << ",\"conflict_min_area\":" << opt.graph.conflict_min_area
     << ",\"conflict_max_height_difference\":" << opt.graph.conflict_max_height_difference << "}"
@@ -263,6 +272,20 @@ int run(int argc, char** argv) {
                                      parseNumber(v.substr(comma + 1), "--origin longitude")};
         if (std::abs(opt.origin->lat) > 90.0 || std::abs(opt.origin->lon) > 180.0)
           throw std::invalid_argument("--origin is outside -90..90, -180..180 deg");
+      } else if (a == "--frame") {
+        const std::string v = value("--frame");
+        if (v == "local")
+          opt.frame = core::MapFrame::LocalTangent;
+        else if (v == "utm")
+          opt.frame = core::MapFrame::Utm;
+        else if (v == "mgrs")
+          opt.frame = core::MapFrame::Mgrs;
+        else
+          throw std::invalid_argument("--frame takes local, utm or mgrs");
+      } else if (a == "--utm-zone") {
+        const long long z = parseLaneId(value("--utm-zone"), "--utm-zone");
+        if (z < 1 || z > 60) throw std::invalid_argument("--utm-zone takes 1..60");
+        opt.utm_zone = static_cast<int>(z);
       } else if (a == "--projection") {
         const std::string v = value("--projection");
         if (v == "auto")
@@ -322,17 +345,22 @@ int run(int argc, char** argv) {
   if (::isatty(STDERR_FILENO)) {
     const auto t0 = std::chrono::steady_clock::now();
     auto last = t0 - std::chrono::seconds(1);
-    opt.progress = [t0, last](const char* stage, std::size_t done, std::size_t total) mutable {
+    std::size_t lanelets = 0;
+    opt.progress = [t0, last, lanelets](const char* stage, std::size_t done, std::size_t total) mutable {
+      const std::string st(stage);
+      if (st == "lanelets") lanelets = done;
       const auto now = std::chrono::steady_clock::now();
-      const bool end = std::string(stage) == "graph" && done == 1;
+      const bool end = st == "graph" && done == 1;
       if (!end && now - last < std::chrono::milliseconds(200)) return;
       last = now;
       const double secs = std::max(1e-3, std::chrono::duration<double>(now - t0).count());
-      const std::string unit = std::string(stage) == "read" || std::string(stage) == "parse" ? "bytes" : "";
-      std::fprintf(stderr, "\r\033[Klane_map_tool: %s %zu/%zu %s (%.1f s", stage, done, total, unit.c_str(), secs);
-      if (std::string(stage) == "read" || std::string(stage) == "lanelets")
-        std::fprintf(stderr, ", %.0f %s/s", static_cast<double>(done) / secs, unit.empty() ? stage : "bytes");
-      std::fprintf(stderr, ")%s", end ? "\n" : "");
+      if (st == "read" || st == "parse") {
+        std::fprintf(stderr, "\r\033[Klane_map_tool: %s %zu/%zu bytes (%.1f s, %.1f MB/s)", stage, done, total, secs,
+                     static_cast<double>(done) / secs / 1e6);
+      } else {
+        std::fprintf(stderr, "\r\033[Klane_map_tool: %s %zu/%zu (%.1f s, %.0f relations/s)%s", stage, done, total, secs,
+                     static_cast<double>(lanelets) / secs, end ? "\n" : "");
+      }
       std::fflush(stderr);
     };
   }

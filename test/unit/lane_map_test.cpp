@@ -466,6 +466,46 @@ TEST(Loader, LatLonProjectionAndOrigins) {
   EXPECT_DOUBLE_EQ(rounded.report().origin.lon, 8.4);
 }
 
+// UTM and MGRS frames (Autoware's convention). Reference values from the definition of UTM, not from the code: on
+// a zone's central meridian at the equator the easting is the false easting 500 km and the northing 0; MGRS
+// coordinates are those modulo the 100 km grid square.
+TEST(Loader, UtmAndMgrsFrames) {
+  auto mapAt = [](double lon) {
+    std::ostringstream o;
+    o.precision(12);
+    o << "<osm><geoReference lat=\"0.0005\" lon=\"" << lon << "\"/>"
+      << "<node id=\"1\" lat=\"0.0\" lon=\"" << lon << "\"/><node id=\"2\" lat=\"0.0\" lon=\"" << lon + 0.001
+      << "\"/><node id=\"3\" lat=\"0.00003\" lon=\"" << lon << "\"/><node id=\"4\" lat=\"0.00003\" lon=\""
+      << lon + 0.001 << "\"/>"
+      << "<way id=\"10\"><nd ref=\"3\"/><nd ref=\"4\"/></way><way id=\"11\"><nd ref=\"1\"/><nd ref=\"2\"/></way>"
+         "<relation id=\"100\"><member type=\"way\" ref=\"10\" role=\"left\"/><member type=\"way\" "
+         "ref=\"11\" role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation></osm>";
+    return o.str();
+  };
+  const std::string xml = mapAt(9.0);
+  core::LaneMapOptions utm;
+  utm.frame = core::MapFrame::Utm;
+  const core::LaneMap u = core::loadLaneMapFromString(xml, utm);
+  EXPECT_EQ(u.report().frame_name, "UTM 32N");
+  EXPECT_NEAR(u.lane(100).right.line.front().x(), 500000.0, 1e-3);
+  EXPECT_NEAR(u.lane(100).right.line.front().y(), 0.0, 1e-3);
+  EXPECT_NEAR(u.lane(100).right.line.back().x() - 500000.0, 111.3 * 0.9996, 0.2);  // 0.001 deg at the equator
+  core::LaneMapOptions mgrs;
+  mgrs.frame = core::MapFrame::Mgrs;
+  const core::LaneMap g = core::loadLaneMapFromString(xml, mgrs);
+  EXPECT_EQ(g.report().frame_name.rfind("MGRS 32N", 0), 0u) << g.report().frame_name;
+  EXPECT_NEAR(g.lane(100).right.line.front().x(), 0.0, 1e-3);  // 500 km is a square's west edge
+  EXPECT_NEAR(g.lane(100).right.line.front().y(), 0.0, 1e-3);
+  core::LaneMapOptions zone;
+  zone.frame = core::MapFrame::Utm;
+  zone.utm_zone = 31;  // forced: 6.5 deg E (zone 32) is 3.5 deg east of zone 31's central meridian
+  const core::LaneMap z = core::loadLaneMapFromString(mapAt(6.5), zone);
+  EXPECT_EQ(z.report().frame_name, "UTM 31N");
+  EXPECT_NEAR(z.lane(100).right.line.front().x(), 500000.0 + 3.5 * 111319.5 * 0.9996, 2000.0);
+  zone.utm_zone = 61;
+  EXPECT_THROW(core::loadLaneMapFromString(xml, zone), core::InvalidArgument);
+}
+
 TEST(Loader, LocalXyIsUsedWhenLatLonAreZeroAndCanBeForced) {
   OsmBuilder b;
   b.lanelet(1, b.line({{100, 1.5}, {120, 1.5}}), b.line({{100, -1.5}, {120, -1.5}}));

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -62,6 +63,27 @@ TEST(LaneMapTool, BadIdsAreRefused) {
   const Result r = tool("route builtin:overtaking --from 20x --to 2015");
   EXPECT_EQ(r.rc, 2) << r.out;
   EXPECT_NE(r.out.find("--from"), std::string::npos) << r.out;
+}
+
+// A long load shows progress with a rate on a terminal, and nothing when the output is not a terminal.
+TEST(LaneMapTool, ProgressOnATerminalOnly) {
+  if (std::system("command -v script > /dev/null 2>&1") != 0) GTEST_SKIP() << "script(1) not installed";
+  const std::string map = std::string(ILG_TOOL_DIR) + "/../../share/interaction_lane_grid/maps";
+  const std::string cmd = std::string(ILG_TOOL_DIR) + "/lane_map_tool validate builtin:roundabout";
+  Result tty;
+  {
+    FILE* p = ::popen(("timeout 60 script -qec '" + cmd + "' /dev/null 2>&1").c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    char buf[4096];
+    std::size_t n = 0;
+    while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) tty.out.append(buf, n);
+    ::pclose(p);
+  }
+  EXPECT_NE(tty.out.find("lane_map_tool: graph"), std::string::npos) << tty.out;
+  EXPECT_NE(tty.out.find("/s"), std::string::npos) << "a rate: " << tty.out;
+  const Result pipe = tool("validate builtin:roundabout");
+  EXPECT_EQ(pipe.out.find("lane_map_tool: graph"), std::string::npos) << pipe.out;
+  (void)map;
 }
 
 }  // namespace

@@ -146,6 +146,12 @@ struct GeoOrigin {
 
 enum class Projection : uint8_t { Auto, LatLon, LocalXY };
 
+/// Metric frame lat/lon are projected into: a local tangent plane (east-north) at the origin, UTM (absolute
+/// easting/northing of the zone, from utm_zone or the origin), or MGRS (UTM relative to the south-west corner of the
+/// origin's 100 km grid square: Autoware's map frame).
+enum class MapFrame : uint8_t { LocalTangent, Utm, Mgrs };
+const char* toString(MapFrame f);
+
 /// What loading a map did.
 struct LoadReport {
   std::string source;
@@ -153,6 +159,8 @@ struct LoadReport {
   std::string origin_source;  ///< "parameter", "map geoReference", "first node (rounded)", "none (local_x/local_y)"
   Projection projection_used = Projection::LatLon;
   bool origin_fallback = false;  ///< the origin is the rounded first node (no parameter, no geoReference)
+  MapFrame frame = MapFrame::LocalTangent;
+  std::string frame_name;  ///< e.g. "local tangent plane", "UTM 32N", "MGRS 32UMV" (lat/lon maps)
   std::size_t lanelets_total = 0;
   std::size_t lanelets_loaded = 0;
   std::vector<int64_t> lanelets_skipped;
@@ -220,6 +228,8 @@ class LaneMap {
 struct LaneMapOptions {
   std::optional<GeoOrigin> origin;           ///< else the map's geoReference, else its first node rounded to 0.01 deg
   Projection projection = Projection::Auto;  ///< Auto: lat/lon unless missing or zero, then local_x/local_y
+  MapFrame frame = MapFrame::LocalTangent;   ///< frame for lat/lon maps
+  int utm_zone = 0;                          ///< UTM/MGRS zone 1..60; 0: the origin's standard zone
   double centerline_step = 0.5;              ///< centerline resampling step [m]
   /// Nodes farther than this from the map's median position are reported and skipped (a mistyped coordinate) [m].
   double max_node_distance = 200e3;
