@@ -682,7 +682,7 @@ class Loader {
         lane.vehicle = vehicle;
         lane.one_way = one_way;
         // Lanelet2's order: a speed_limit regulatory element, then the lanelet's speed_limit tag (Autoware, km/h),
-        // then the default of the location and subtype (German limits, as Lanelet2's Germany rules).
+        // then the default of the location and subtype (Lanelet2's Germany rules; the agreement test compares).
         const std::string tag_value = tagOr(tags, "speed_limit");
         const std::optional<double> tag_limit = parseSpeed(tag_value);
         if (!tag_value.empty() && !tag_limit) {
@@ -699,7 +699,7 @@ class Loader {
           const std::string loc = tagOr(tags, "location", "urban");
           const bool urban = loc != "nonurban";
           double kmh = urban ? 50.0 : 100.0;
-          if (subtype == LaneSubtype::Highway) kmh = urban ? 100.0 : 130.0;
+          if (subtype == LaneSubtype::Highway) kmh = 130.0;  // Lanelet2 Germany: advisory 130 km/h, urban or not
           if (subtype == LaneSubtype::PlayStreet) kmh = 7.0;
           lane.speed_limit_mps = kmh / 3.6;
           lane.speed_limit_source = "default for " + std::string(urban ? "urban " : "nonurban ") + sub;

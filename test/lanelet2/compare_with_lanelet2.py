@@ -3,7 +3,7 @@
 
 Usage: compare_with_lanelet2.py --tool LANE_MAP_TOOL [--route-pairs N] MAP.osm...
 
-For every map: successors, lane-changeable left/right neighbours (Lanelet2 `left`/`right`), adjacent neighbours
+For every map: the speed limit of every lane (Lanelet2's traffic rules), successors, lane-changeable left/right neighbours (Lanelet2 `left`/`right`), adjacent neighbours
 without permission (`adjacentLeft`/`adjacentRight`) must agree exactly; conflicts (Lanelet2 `conflicting`) are compared
 with their type (merging: the two share a successor, diverging: a predecessor, else crossing) and every difference
 must fall under a documented reason, checked here with Shapely (GEOS), not with the code under test:
@@ -110,6 +110,18 @@ def compare_map(tool, path, route_pairs):
     for i in sorted(ids2 - ids1):
         failures.append(f"lane {i}: passable for Lanelet2's vehicle rules, not a vehicle lane for us")
     common = ids1 & ids2
+
+    # Speed limits: Lanelet2's traffic rules (regulatory element, tag, German default) against ours, lane by lane.
+    n_speed = speed_agree = 0
+    for i in sorted(common):
+        theirs = l2.rules.speedLimit(l2.lanes[i]).speedLimit  # km/h
+        mine = lanes[i].get("speed_limit")
+        n_speed += 1
+        if mine is not None and abs(mine * 3.6 - theirs) < 0.05:
+            speed_agree += 1
+        else:
+            failures.append(f"speed limit of {i}: ours {None if mine is None else round(mine * 3.6, 2)} km/h "
+                            f"({lanes[i].get('speed_limit_source')}), Lanelet2 {theirs:.2f} km/h")
 
     succ1 = {(a, b) for a in lanes for b in lanes[a]["successors"]}
     succ1 = {p for p in succ1 if p[0] in common and p[1] in common}
@@ -257,7 +269,7 @@ def compare_map(tool, path, route_pairs):
           f"({pct(succ_agree, n_succ):.1f} %, {len(joined_succ)} explained); neighbours incl. permission "
           f"{nb_agree}/{nb_total} identical ({pct(nb_agree, nb_total):.1f} %, {nb_explained} explained); conflicts "
           f"{conf_agree}/{n_conf} identical ({pct(conf_agree, n_conf):.1f} %, {n_conf_explained} explained, "
-          f"{reverse_pairs} of them two-way lanelets' reverse pairs)")
+          f"{reverse_pairs} of them two-way lanelets' reverse pairs); speed limits {speed_agree}/{n_speed}")
 
     if route_pairs > 0 and common:
         rng = random.Random(13)
