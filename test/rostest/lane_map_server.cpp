@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
+#include <rosgraph_msgs/Log.h>
+#include <std_msgs/Int64MultiArray.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include "interaction_lane_grid/AreaOfInterest.h"
@@ -187,6 +189,44 @@ TEST(LaneMapServer, MissingMapKeepsServerAndManagerAlive) {
   ros::master::V_TopicInfo topics;
   ros::master::getTopics(topics);
   for (const auto& t : topics) EXPECT_NE(t.name, "/badparam/lane_map");
+}
+
+// A route from a mission planner as lane ids on ~route: a route with a gap is refused with the break named and the
+// current route kept; a connected one replaces it.
+TEST(LaneMapServer, RoutesAsLaneListsAreCheckedForGaps) {
+  ros::NodeHandle nh;
+  Latest<ilg::IntendedPath> path(nh, "/intended_path");
+  std::vector<std::string> log;
+  ros::Subscriber rosout = nh.subscribe<rosgraph_msgs::Log>(
+      "/rosout", 100, [&log](const rosgraph_msgs::Log::ConstPtr& m) { log.push_back(m->msg); });
+  ros::Publisher route = nh.advertise<std_msgs::Int64MultiArray>("/route", 1, true);
+  const auto before = path.waitFor([](const ilg::IntendedPath& x) { return x.status == ilg::IntendedPath::OK; });
+  ASSERT_TRUE(before);
+  const ros::WallTime connect_end = ros::WallTime::now() + ros::WallDuration(5.0);
+  while (route.getNumSubscribers() == 0 && ros::WallTime::now() < connect_end) ros::WallDuration(0.05).sleep();
+  std_msgs::Int64MultiArray gap;
+  gap.data = {1004, 1013};  // 1013 follows 1031, not 1004
+  route.publish(gap);
+  bool refused = false;
+  const ros::WallTime end = ros::WallTime::now() + ros::WallDuration(10.0);
+  while (!refused && ros::WallTime::now() < end) {
+    ros::spinOnce();
+    for (const auto& m : log)
+      refused |= m.find("refused") != std::string::npos && m.find("1004") != std::string::npos &&
+                 m.find("1013") != std::string::npos;
+    ros::WallDuration(0.02).sleep();
+  }
+  EXPECT_TRUE(refused) << "no error naming the break between 1004 and 1013";
+  const auto kept = path.waitAny();
+  ASSERT_TRUE(kept);
+  EXPECT_EQ(kept->goal_lane, before->goal_lane) << "the broken route must not replace the current one";
+  std_msgs::Int64MultiArray ok;
+  ok.data = {1004, 1031};
+  route.publish(ok);
+  const auto taken =
+      path.waitFor([](const ilg::IntendedPath& x) { return x.goal_lane == 1031 && x.status == ilg::IntendedPath::OK; });
+  ASSERT_TRUE(taken) << "a connected route replaces the current one";
+  EXPECT_EQ(taken->lanes.back(), 1031);
 }
 
 int main(int argc, char** argv) {
