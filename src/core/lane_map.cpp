@@ -524,6 +524,12 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
       continue;
     }
     if (area < options.conflict_min_area) continue;
+    // Two lanes covering the same area (lanelets drawn twice with their own ways): keep the conflict, but say so.
+    if (area >= 0.98 * std::max(geos::area(ctx, polys[a]), geos::area(ctx, polys[b]))) {
+      report_.issues.push_back({LoadIssue::Severity::Warning, "lanelet", lanes_[b].lanelet_id,
+                                "lane " + std::to_string(lanes_[b].id) + " covers the same area as lane " +
+                                    std::to_string(lanes_[a].id) + ": a duplicate lanelet?"});
+    }
     const std::vector<Point2> verts = geos::vertices(ctx, inter);
     // Overpass: the lanes are apart in height everywhere in the overlap.
     double dz_min = std::numeric_limits<double>::infinity();

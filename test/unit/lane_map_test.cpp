@@ -649,6 +649,14 @@ TEST(LoaderBadInput, DuplicateLaneletsAreReportedNotConflicts) {
   bool named = false;
   for (const auto& i : m.report().issues) named |= i.id == 2 && i.message.find("duplicate") != std::string::npos;
   EXPECT_TRUE(named);
+  // The same lanelet drawn twice with its own ways: the overlap is kept as a conflict and flagged as a duplicate.
+  OsmBuilder c;
+  c.lanelet(1, c.line({{0, 1.5}, {20, 1.5}}), c.line({{0, -1.5}, {20, -1.5}}));
+  c.lanelet(2, c.line({{0, 1.5}, {20, 1.5}}), c.line({{0, -1.5}, {20, -1.5}}));
+  const core::LaneMap twice = core::loadLaneMapFromString(c.xml());
+  bool flagged = false;
+  for (const auto& i : twice.report().issues) flagged |= i.message.find("same area") != std::string::npos;
+  EXPECT_TRUE(flagged);
 }
 
 // right_of_way: the lane with the right_of_way role has priority over the yielding lane at their conflict, seen
