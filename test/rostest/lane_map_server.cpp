@@ -229,6 +229,14 @@ TEST(LaneMapServer, RoutesAsLaneListsAreCheckedForGaps) {
   EXPECT_EQ(taken->lanes.back(), 1031);
 }
 
+TEST(LaneMapServer, GoalLaneletIsRead64Bit) {
+  ros::NodeHandle nh;
+  Latest<ilg::IntendedPath> path(nh, "/bigid/intended_path");
+  const auto p = path.waitAny();
+  ASSERT_TRUE(p) << "the server with a 64-bit goal_lanelet must start";
+  EXPECT_EQ(p->goal_lane, 8230290393821926464LL);
+}
+
 int main(int argc, char** argv) {
   testing::InitGoogleTest(&argc, argv);
   ros::init(argc, argv, "lane_map_server_test");
