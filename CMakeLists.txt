@@ -116,6 +116,12 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${test_name} opencv_core opencv_imgcodecs)
       add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz lane_grid_report)
     endif()
+    # Replays the fuzz targets' seeds and found inputs through the targets' own code (README "Fuzzing").
+    if(test_name STREQUAL "fuzz_regressions_ros_test")
+      file(GLOB ILG_FUZZ_TARGET_SOURCES CONFIGURE_DEPENDS test/fuzz/*_fuzz.cpp)
+      target_sources(${test_name} PRIVATE ${ILG_FUZZ_TARGET_SOURCES})
+      target_compile_definitions(${test_name} PRIVATE ILG_FUZZ_REPLAY)
+    endif()
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"
       ILG_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")

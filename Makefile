@@ -1,7 +1,7 @@
 # interaction_lane_grid: the two commands that work on a fresh Debian bookworm machine.
 #   make demo   install what is needed, build, run the main job on the embedded default scenario
 #   make test   install, build, run every gtest and rostest; ends with "N passed, N failed"
-.PHONY: all deps build test demo bench snapshot clean format
+.PHONY: all deps build test demo bench snapshot fuzz clean format
 
 all: build
 
@@ -27,6 +27,11 @@ snapshot: build
 	@scripts/snapshot.sh overtaking_stopped builtin:overtaking 2015
 	@scripts/snapshot.sh overtaking_moving builtin:overtaking 2015
 	@scripts/snapshot.sh roundabout builtin:roundabout 3032
+
+# libFuzzer targets and the core's unit tests under ASan + UBSan (clang, build/fuzz): FUZZ_SECONDS (default 300) per
+# target; found inputs go to test/fuzz/regressions/, which make test replays. See README "Fuzzing".
+fuzz:
+	@scripts/fuzz.sh
 
 format:
 	@find include src test bench -name '*.hpp' -o -name '*.cpp' -o -name '*.h' | xargs clang-format -i

@@ -16,6 +16,7 @@ PACKAGES=(
   libgtest-dev googletest libbenchmark-dev ccache
   rviz librviz-dev qtbase5-dev xvfb imagemagick xdotool
 )
+PACKAGES+=("$@")  # extra packages a caller needs (scripts/fuzz.sh: clang and libFuzzer's runtime)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
