@@ -83,20 +83,23 @@ else
   echo "fuzz: $SHARED_MAPS not found: OSM seeds are the built-in maps and test/fuzz/seeds only"
 fi
 
-# Name of a found input: the first stack frame in the project's core / ROS glue sources (function, file_line), else
-# the first in the fuzz target itself (an InvariantViolation's throw site), else the first symbolised one.
+# Name of a found input: function-file_line of the first stack frame in the project's core / ROS glue sources, else
+# in the fuzz target itself (an InvariantViolation's throw site), else the first symbolised one; for a UBSan report
+# the file_line is the one it names.
 stack_top() {
-  local report="$1" frame=""
-  local frames
+  local report="$1" frame="" frames
   frames="$(grep -E "^ +#[0-9]+ 0x[0-9a-f]+ in .*:[0-9]+(:[0-9]+)?$" "$report")"
   for where in "/(src/(core|ros)|include/interaction_lane_grid)/" "/test/fuzz/" "."; do
     frame="$(echo "$frames" | grep -E "$where" | grep -vE "LLVMFuzzerTestOneInput|compiler-rt|/sanitizer_common/" |
       head -n 1)"
     [ -n "$frame" ] && break
   done
-  local fn file
-  fn="$(echo "$frame" | sed -E 's/^ +#[0-9]+ 0x[0-9a-f]+ in //; s/\(.*//; s/<.*//; s/ .*//; s/.*:://; s/[^A-Za-z0-9_]/_/g')"
+  local fn file ub
+  fn="$(echo "$frame" | sed -E 's/^ +#[0-9]+ 0x[0-9a-f]+ in //; s/\(anonymous namespace\)/anon/g; s/\(.*//; s/<.*//;
+    s/ .*//; s/.*:://; s/[^A-Za-z0-9_]/_/g')"
   file="$(echo "$frame" | grep -oE '[A-Za-z0-9_]+\.(cpp|hpp|h|cc):[0-9]+' | tail -n 1 | tr ':.' '__')"
+  ub="$(grep -oE '[A-Za-z0-9_]+\.(cpp|hpp|h|cc):[0-9]+:[0-9]+: runtime error' "$report" | head -n 1 | cut -d: -f1,2)"
+  [ -n "$ub" ] && file="$(echo "$ub" | tr ':.' '__')"
   echo "${fn:-unknown}-${file:-nofile}"
 }
 
