@@ -28,10 +28,15 @@ using sensor_msgs::PointField;
 constexpr std::size_t kMaxCloudBytes = 1 << 20;  // a VLP-32C scan is ~2 MB; keep executions fast
 const char* const kFieldNames[] = {"x", "y", "z", "ring", "time", "intensity", "rgb", ""};
 
-// A u32 that is small most of the time (sizes that fit the data) and anything on request.
+// A u32 that is small most of the time (sizes that fit the data), near a wrap-around on request (where unsigned
+// size checks overflow), or anything.
 uint32_t smallOrRaw(ByteReader& in, uint32_t small_limit) {
+  static const uint32_t kEdges[] = {0xFFFFFFFFu, 0xFFFFFFFEu, 0xFFFFFFFDu, 0xFFFFFFFCu, 0x80000000u,
+                                    0x7FFFFFFFu, 0x40000000u, 0x10000u,    0xFFFFu};
   const uint8_t tag = in.u8();
-  return tag < 224 ? in.below(small_limit + 1) : in.u32();
+  if (tag < 224) return in.below(small_limit + 1);
+  if (tag < 240) return kEdges[tag % (sizeof(kEdges) / sizeof(kEdges[0]))];
+  return in.u32();
 }
 
 Eigen::Isometry3d pose(ByteReader& in) {
