@@ -71,6 +71,24 @@ if [ "$FUZZ_UNIT_TESTS" != "0" ]; then
   [ ${#failed[@]} -eq 0 ] || status=1
 fi
 
+# ---------------------------------------------------------------- regression inputs under the sanitizers
+# make test replays them in the gcc build, which cannot see undefined behaviour that has no visible effect (a
+# float-to-int overflow that happens to give a harmless value): the sanitized targets can.
+for target in $FUZZ_TARGETS; do
+  dir="$ROOT/test/fuzz/regressions/$target"
+  [ -d "$dir" ] || continue
+  for f in "$dir"/*; do
+    case "$f" in *.txt | *.md | */.gitkeep) continue ;; esac
+    [ -f "$f" ] || continue
+    if ! (cd "$OUT" && "$OBJ/fuzz_$target" -timeout="${TIMEOUT[$target]}" -rss_limit_mb="${RSS_MB[$target]}" \
+      -malloc_limit_mb="${RSS_MB[$target]}" "$f") > "$OUT/replay.log" 2>&1; then
+      echo "fuzz: regression input fails under the sanitizers: ${f#$ROOT/}"
+      grep -E "ERROR:|runtime error|what\(\)" "$OUT/replay.log" | head -n 3
+      status=1
+    fi
+  done
+done
+
 # ---------------------------------------------------------------- seeds
 SEEDS="$OUT/seeds"
 rm -rf "$SEEDS"

@@ -2,10 +2,12 @@
 // test/fuzz/regressions/<target>/ (inputs `make fuzz` found) runs through the same target code the libFuzzer
 // binaries run (test/fuzz/*_fuzz.cpp, compiled here with ILG_FUZZ_REPLAY). An input passes when the code neither
 // crashes nor throws anything but a core::Error (the targets catch those) nor breaks a documented property of its
-// result (ilg_fuzz::InvariantViolation). Inputs in test/fuzz/pending/ (known crashes whose fixes are not merged)
+// result (ilg_fuzz::InvariantViolation) nor passes libFuzzer's time and memory limits. Undefined behaviour without
+// a visible effect needs the sanitizers: make fuzz replays the same files through the sanitized targets. Inputs in test/fuzz/pending/ (known crashes whose fixes are not merged)
 // are not replayed. Named *_ros_test: the point-cloud target goes through ros_glue::makeView.
 
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
@@ -47,13 +49,25 @@ std::vector<uint8_t> readFile(const fs::path& p) {
   return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+// Peak resident memory of this process so far [MiB].
+double peakRssMiB() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+// The limits scripts/fuzz.sh gives libFuzzer, so that the timeout and out-of-memory classes fail here too. Not speed
+// targets (bench/ has those): every good input takes milliseconds, 10 s is a hang; the whole replay stays far
+// below 2 GiB unless one input blows up (the peak is process-wide: the first input past it is the one named).
+constexpr double kInputSeconds = 10.0;
+constexpr double kPeakRssMiB = 2048.0;
+
 void run(Body body, const std::vector<uint8_t>& data, const std::string& name) {
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_NO_THROW(body(data.data(), data.size())) << name;
-  // Not a speed target (bench/ has those): a hang detector for the timeout class, libFuzzer's 10 s limit with a
-  // wide margin for a loaded machine.
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(s, 60.0) << name << " took " << s << " s";
+  EXPECT_LT(s, kInputSeconds) << name << " took " << s << " s";
+  EXPECT_LT(peakRssMiB(), kPeakRssMiB) << name << " took the process's memory to " << peakRssMiB() << " MiB";
 }
 
 // Replays a target's committed files and `extra` (inputs generated in code, shipped files); there must be at least
