@@ -60,7 +60,14 @@ if [ "$FUZZ_UNIT_TESTS" != "0" ]; then
   mkdir -p "$OUT/unit"
   for t in "$OBJ"/asan_*_test; do
     name="$(basename "$t")"
-    if (cd "$OUT/unit" && "$t" > "$OUT/unit/$name.log" 2>&1); then
+    opts="$ASAN_OPTIONS"
+    # test/support/allocation_counter.hpp replaces operator new/delete but not the nothrow new that
+    # std::get_temporary_buffer uses: ASan's nothrow new then meets the replaced delete (a mismatch of the
+    # counter, not of the code under test).
+    if grep -q "support/allocation_counter.hpp" "$ROOT/test/unit/${name#asan_}.cpp"; then
+      opts="$opts:alloc_dealloc_mismatch=0"
+    fi
+    if (cd "$OUT/unit" && ASAN_OPTIONS="$opts" "$t" > "$OUT/unit/$name.log" 2>&1); then
       passed=$((passed + 1))
     else
       failed+=("$name")
