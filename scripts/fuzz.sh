@@ -152,6 +152,7 @@ for target in $FUZZ_TARGETS; do
   found=0
   for a in "$artifacts"/crash-* "$artifacts"/timeout-* "$artifacts"/oom-* "$artifacts"/leak-* "$artifacts"/slow-unit-*; do
     [ -f "$a" ] || continue
+    case "$(basename "$a")" in *.*) continue ;; esac  # this loop's own .report / .min files
     kind="$(basename "$a" | cut -d- -f1)"
     report="$a.report"
     (cd "$artifacts" && "$bin" -timeout="${TIMEOUT[$target]}" -rss_limit_mb="${RSS_MB[$target]}" \
