@@ -3,7 +3,8 @@
 # separate from the catkin build), runs the sanitized unit tests, then each fuzz target for FUZZ_SECONDS, and
 # stores every crash / timeout / out-of-memory input as a regression input: test/fuzz/regressions/<target>/, one
 # file per distinct stack top, named <kind>-<function>-<file_line>-<sha1 prefix>, with the sanitizer report beside
-# it (<name>.txt). `make test` replays those files (test/unit/fuzz_regressions_ros_test.cpp).
+# it (<name>.txt); a finding of a kind and file_line already stored there or in test/fuzz/pending/ is reported, not
+# stored again. `make test` replays those files (test/unit/fuzz_regressions_ros_test.cpp).
 #
 # Environment:
 #   FUZZ_SECONDS=300        run time of each target [s]
@@ -170,12 +171,21 @@ for target in $FUZZ_TARGETS; do
         [ "$(stack_top "$a.min.report")" = "$top" ] && input="$a.min" && report="$a.min.report"
       fi
     fi
+    found=$((found + 1))
+    # Known already (same kind at the same file_line): stored by an earlier run, or pending a fix.
+    known=""
+    for k in "$FUZZ_STORE/$target/$kind"-*-"${top##*-}"-* "$ROOT/test/fuzz/pending/$target/$kind"-*-"${top##*-}"-*; do
+      [ -f "$k" ] && known="$k" && break
+    done
+    if [ -n "$known" ]; then
+      echo "fuzz: $target: $kind at $top, known: ${known#$ROOT/}"
+      continue
+    fi
     mkdir -p "$FUZZ_STORE/$target"
     name="$key-$(sha1sum "$input" | cut -c1-8)"
     cp "$input" "$FUZZ_STORE/$target/$name"
     grep -vE "^(INFO|MERGE|#[0-9]+|Running|Executed|\*\*\*)" "$report" | head -n 60 > "$FUZZ_STORE/$target/$name.txt"
     echo "fuzz: $target: $kind at $top -> ${FUZZ_STORE#$ROOT/}/$target/$name"
-    found=$((found + 1))
   done
   unset seen
   [ $found -eq 0 ] && echo "fuzz: $target: nothing found" || status=1
