@@ -3,8 +3,9 @@
 // binaries run (test/fuzz/*_fuzz.cpp, compiled here with ILG_FUZZ_REPLAY). An input passes when the code neither
 // crashes nor throws anything but a core::Error (the targets catch those) nor breaks a documented property of its
 // result (ilg_fuzz::InvariantViolation) nor passes libFuzzer's time and memory limits. Undefined behaviour without
-// a visible effect needs the sanitizers: make fuzz replays the same files through the sanitized targets. Inputs in test/fuzz/pending/ (known crashes whose fixes are not merged)
-// are not replayed. Named *_ros_test: the point-cloud target goes through ros_glue::makeView.
+// a visible effect needs the sanitizers: make fuzz replays the same files through the sanitized targets. Inputs in
+// test/fuzz/pending/ (known crashes whose fixes are not merged) are not replayed. Named *_ros_test: the
+// point-cloud target goes through ros_glue::makeView.
 
 #include <gtest/gtest.h>
 #include <sys/resource.h>
