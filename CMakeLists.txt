@@ -120,6 +120,12 @@ if(CATKIN_ENABLE_TESTING)
     if(test_name STREQUAL "lanelet2_agreement_test" OR test_name STREQUAL "lane_map_tool_test")
       add_dependencies(${test_name} lane_map_tool generate_maps)
     endif()
+    # Replays the fuzz targets' seeds and found inputs through the targets' own code (README "Fuzzing").
+    if(test_name STREQUAL "fuzz_regressions_ros_test")
+      file(GLOB ILG_FUZZ_TARGET_SOURCES CONFIGURE_DEPENDS test/fuzz/*_fuzz.cpp)
+      target_sources(${test_name} PRIVATE ${ILG_FUZZ_TARGET_SOURCES})
+      target_compile_definitions(${test_name} PRIVATE ILG_FUZZ_REPLAY)
+    endif()
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"
       ILG_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
