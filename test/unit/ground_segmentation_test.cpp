@@ -236,8 +236,10 @@ RealChecks realChecks(const std::vector<Eigen::Vector3f>& base, const std::vecto
   // 0.3 m grid of the cells holding a point higher than 0.3 m: a near-plane point next to one is the foot of
   // something (wall, car, hedge), not open ground.
   const auto key = [](double x, double y) {
-    return (static_cast<std::int64_t>(std::floor(x / 0.3)) << 32) ^
-           (static_cast<std::int64_t>(std::floor(y / 0.3)) & 0xffffffff);
+    // Shifted as unsigned: a left shift of a negative signed value is undefined (UBSan).
+    const auto ix = static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(x / 0.3)));
+    const auto iy = static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(y / 0.3)));
+    return static_cast<std::int64_t>((ix << 32) ^ (iy & 0xffffffffu));
   };
   std::unordered_set<std::int64_t> raised;
   for (const auto& p : base) {
