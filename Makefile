@@ -1,7 +1,7 @@
 # interaction_lane_grid: the two commands that work on a fresh Debian bookworm machine.
 #   make demo   install what is needed, build, run the main job on the embedded default scenario
 #   make test   install, build, run every gtest and rostest; ends with "N passed, N failed"
-.PHONY: all deps build test demo bench snapshot clean format
+.PHONY: all deps build test demo bench snapshot soak clean format
 
 all: build
 
@@ -19,6 +19,11 @@ demo: build
 
 bench: build
 	@scripts/bench.sh
+
+# The stack fed in a loop at 2x and 5x the sensor rate for SOAK_SECONDS (default 600): memory, rates, drops,
+# latency; fails on growth over 5 %, a drop at 2x or a dead nodelet. Not part of make test (docs/soak.md).
+soak: build
+	@scripts/soak.sh
 
 # Pictures of the four-panel view under Xvfb, one per case-study scenario, into docs/snapshots/. The
 # T-intersection is taken 5 s into its bag, the scene test/unit/snapshot_ros_test.cpp checks.

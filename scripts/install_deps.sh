@@ -13,7 +13,7 @@ PACKAGES=(
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs python3-visualization-msgs
   python3-tf2-msgs python3-diagnostic-msgs
   libeigen3-dev libgeos-dev libgeographiclib-dev libpugixml-dev libyaml-cpp-dev libopencv-dev
-  libgtest-dev googletest libbenchmark-dev ccache
+  libgtest-dev googletest libbenchmark-dev ccache clang-format
   rviz librviz-dev qtbase5-dev xvfb imagemagick xdotool
 )
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/input_checks.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -145,6 +146,10 @@ const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const Sw
   if (!finitePose(pose.sensor_in_base) || !finitePose(pose.sensor_in_fixed) ||
       (pose.sensor_in_fixed_end && !finitePose(*pose.sensor_in_fixed_end))) {
     throw InvalidArgument("Clusterer::cluster: sweep pose is not finite");
+  }
+  if (!usableCoordinate(pose.sensor_in_fixed.translation().x()) ||
+      !usableCoordinate(pose.sensor_in_fixed.translation().y())) {
+    throw InvalidArgument("Clusterer::cluster: sensor position beyond " + std::to_string(kMaxCoordinateM) + " m");
   }
   if (pose.sensor_in_fixed_end && !(std::isfinite(pose.sweep_duration) && pose.sweep_duration > 0.0)) {
     throw InvalidArgument("Clusterer::cluster: SweepPose.sweep_duration must be > 0 [s]");

@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/input_checks.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -427,6 +428,11 @@ void FreeSpaceEstimator::reset() {
 void FreeSpaceEstimator::update(const PointCloudView& obstacles, const PointCloudView& ground,
                                 const Eigen::Isometry3d& sensor_in_map, std::int64_t stamp_ns) {
   if (!sensor_in_map.matrix().allFinite()) throw InvalidArgument("FreeSpaceEstimator::update: non-finite pose");
+  // The window origin is a cell index computed from the position: a far one overflows it.
+  if (!usableCoordinate(sensor_in_map.translation().x()) || !usableCoordinate(sensor_in_map.translation().y())) {
+    throw InvalidArgument("FreeSpaceEstimator::update: sensor position beyond " + std::to_string(kMaxCoordinateM) +
+                          " m");
+  }
   if ((obstacles.count > 0 && obstacles.data == nullptr) || (ground.count > 0 && ground.data == nullptr)) {
     throw InvalidArgument("FreeSpaceEstimator::update: a point cloud view has points but no data");
   }

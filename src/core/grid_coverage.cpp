@@ -12,6 +12,24 @@
 namespace interaction_lane_grid {
 namespace core {
 
+void checkGridView(const GridView& g) {
+  auto bad = [](const std::string& what) { throw InvalidArgument("occupancy grid: " + what); };
+  if (g.width < 0 || g.height < 0 || g.width > kMaxGridSideCells || g.height > kMaxGridSideCells ||
+      static_cast<double>(g.width) * g.height > kMaxGridCells) {
+    bad("size " + std::to_string(g.width) + " x " + std::to_string(g.height) + " cells is beyond " +
+        std::to_string(kMaxGridSideCells) + " cells a side or " + std::to_string(kMaxGridCells) + " cells");
+  }
+  if (!(g.resolution >= kMinGridResolutionM && g.resolution <= kMaxGridResolutionM)) {
+    bad("resolution " + std::to_string(g.resolution) + " m is outside [" + std::to_string(kMinGridResolutionM) + ", " +
+        std::to_string(kMaxGridResolutionM) + "] m");
+  }
+  if (!usablePoint(g.origin)) {
+    bad("origin (" + std::to_string(g.origin.x()) + ", " + std::to_string(g.origin.y()) + ") is not finite or beyond " +
+        std::to_string(kMaxCoordinateM) + " m");
+  }
+  if (g.data == nullptr && g.width > 0 && g.height > 0) bad("no data for a non-empty grid");
+}
+
 double gridCoverage(const GridView& grid, const Ring2& polygon, std::vector<CellCoverage>& out,
                     CoverageScratch& scratch) {
   out.clear();
@@ -26,6 +44,7 @@ double gridCoverage(const GridView& grid, const Ring2& polygon, std::vector<Cell
 }
 
 void ClassAreaIntegrator::begin(const GridView& grid) {
+  checkGridView(grid);
   grid_ = grid;
   const std::size_t h = static_cast<std::size_t>(std::max(grid.height, 0));
   if (lo_.size() != h) {
@@ -53,7 +72,9 @@ int ClassAreaIntegrator::add(const Ring2& polygon) {
   const std::size_t first = points_.size();
   points_.resize(first + polygon.size());
   const Box2 box = detail::toGridUnits(g, polygon, points_.data() + first);
-  const bool finite = std::all_of(polygon.begin(), polygon.end(), [](const Point2& p) { return p.allFinite(); });
+  // The grid units themselves: a finite polygon on a far origin or a tiny resolution overflows them.
+  const bool finite = std::all_of(points_.begin() + static_cast<std::ptrdiff_t>(first), points_.end(),
+                                  [](const Point2& p) { return p.allFinite(); });
   if (!finite || !(box.min.y() >= 0.0 && box.min.x() >= 0.0 && box.max.y() < g.height && box.max.x() < g.width)) {
     points_.resize(first);
     return -1;

@@ -8,6 +8,7 @@
 #include <unordered_set>
 
 #include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/input_checks.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -91,8 +92,11 @@ class FovRows {
     auto rowsOf = [&](const Point2& a, const Point2& b, int* r0, int* r1) {
       const double lo = std::min(a.y(), b.y()), hi = std::max(a.y(), b.y());
       // Rows whose centre y = origin + (r + 0.5) res lies in [lo, hi).
-      *r0 = std::max(0, static_cast<int>(std::ceil((lo - g.origin.y()) / g.resolution - 0.5)));
-      *r1 = std::min(h - 1, static_cast<int>(std::ceil((hi - g.origin.y()) / g.resolution - 0.5)) - 1);
+      // Clamped as doubles: a far vertex's row overflows an int.
+      const double f0 = std::ceil((lo - g.origin.y()) / g.resolution - 0.5);
+      const double f1 = std::ceil((hi - g.origin.y()) / g.resolution - 0.5) - 1.0;
+      *r0 = static_cast<int>(std::clamp(f0, 0.0, static_cast<double>(h)));
+      *r1 = static_cast<int>(std::clamp(f1, -1.0, static_cast<double>(h - 1)));
     };
     for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
       int r0, r1;
@@ -196,8 +200,34 @@ double angleDiff(double a, double b) { return std::abs(wrapAngle(a - b)); }
 
 }  // namespace
 
+void LaneGridCharacterizer::checkInputs(const GridView& grid, const Ring2& fov, const AreaOfInterest& aoi,
+                                        const std::vector<TrackedObject>& objects) {
+  if (grid.data != nullptr || grid.width != 0 || grid.height != 0) checkGridView(grid);
+  checkRing(fov, "field of view");
+  for (const AoiLane& l : aoi.lanes) {
+    for (const AoiCell& c : l.cells) {
+      checkRing(c.polygon, "area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index));
+      if (!usablePoint(c.center) || !std::isfinite(c.distance) || !std::isfinite(c.s_begin) ||
+          !std::isfinite(c.s_end)) {
+        throw InvalidArgument("area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index) +
+                              ": centre, distance or stations not finite");
+      }
+    }
+  }
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
+    auto size = [](double v) { return v >= 0.0 && v <= kMaxObjectSizeM; };
+    if (!usablePoint(o.box.centre) || !std::isfinite(o.box.yaw) || !size(o.box.length) || !size(o.box.width) ||
+        !o.velocity.allFinite() || !(o.velocity.norm() <= kMaxObjectSpeedMps) || !std::isfinite(o.yaw_rate)) {
+      throw InvalidArgument("object " + std::to_string(i) + " (id " + std::to_string(o.id) +
+                            "): centre, yaw, size or velocity not finite or out of range");
+    }
+  }
+}
+
 LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
                                                    const Ring2& fov, const std::vector<TrackedObject>& objects) {
+  checkInputs(grid, fov, aoi, objects);
   LaneGridResult out;
   out.lanes.resize(aoi.lanes.size());
   std::unordered_map<LaneId, std::size_t> lane_index;

@@ -21,7 +21,20 @@ namespace core {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
-constexpr double kMinTfRateHz = 50.0;
+// The documented range of every number (scenarios/README.md): beyond them a scenario is a typo, and the simulator
+// would write gigabytes or compute indices that overflow.
+constexpr double kMinTfRateHz = 50.0, kMaxTfRateHz = 1000.0;
+constexpr double kMaxDurationS = 600.0;
+constexpr double kMaxStartStampS = 4.0e9;  // ros::Time holds uint32 seconds (2106)
+constexpr double kMinRotationRateHz = 1.0, kMaxRotationRateHz = 20.0;
+constexpr double kMaxSensorRangeM = 1000.0, kMaxRangeNoiseM = 10.0;
+constexpr double kMaxMountOffsetM = 20.0;
+constexpr double kMaxCoordinateM = 1e7;  // positions, as core::kMaxCoordinateM
+constexpr double kMaxStationM = 1e6, kMaxLateralOffsetM = 50.0, kMaxLaneChangeLengthM = 1000.0;
+constexpr double kMaxSpeedMps = 100.0, kMaxDecelerationMps2 = 20.0, kMaxStartTimeS = kMaxDurationS;
+constexpr double kMaxSizeM = 1000.0, kMaxHeightM = 1e4;  // object sizes; heights (z) either way
+constexpr double kMaxAngleDeg = 360.0, kMaxSlope = 1.0, kMaxKerbM = 2.0, kMaxRoadWidthM = 100.0;
+constexpr std::size_t kMaxPoints = 10000;
 constexpr std::int32_t kFirstStaticObstacleId = 1001;
 
 std::string formatNumber(double v) {
@@ -91,6 +104,23 @@ class Field {
   }
   double number(double fallback) const { return defined() ? number() : fallback; }
 
+  /// A number in [lo, hi] (its documented range).
+  double inRange(double lo, double hi) const {
+    const double v = number();
+    if (!(v >= lo && v <= hi)) {
+      fail("must be in [" + formatNumber(lo) + ", " + formatNumber(hi) + "] (got " + formatNumber(v) + ")");
+    }
+    return v;
+  }
+  double inRange(double lo, double hi, double fallback) const { return defined() ? inRange(lo, hi) : fallback; }
+  /// A number in (0, hi].
+  double positiveUpTo(double hi) const {
+    const double v = positive();
+    if (v > hi) fail("must be <= " + formatNumber(hi) + " (got " + formatNumber(v) + ")");
+    return v;
+  }
+  double positiveUpTo(double hi, double fallback) const { return defined() ? positiveUpTo(hi) : fallback; }
+
   double nonNegative(double fallback) const {
     const double v = number(fallback);
     if (v < 0.0) fail("must be >= 0 (got " + formatNumber(v) + ")");
@@ -139,12 +169,14 @@ class Field {
 
   Eigen::Vector2d point() const {
     if (!node_.IsSequence() || node_.size() != 2) fail("expected a point [x, y]");
-    return Eigen::Vector2d(item(0).number(), item(1).number());
+    return Eigen::Vector2d(item(0).inRange(-kMaxCoordinateM, kMaxCoordinateM),
+                           item(1).inRange(-kMaxCoordinateM, kMaxCoordinateM));
   }
 
   std::vector<Eigen::Vector2d> points() const {
     std::vector<Eigen::Vector2d> out;
     const std::size_t n = sequenceSize();
+    if (n > kMaxPoints) fail("more than " + std::to_string(kMaxPoints) + " points");
     for (std::size_t i = 0; i < n; ++i) out.push_back(item(i).point());
     return out;
   }
@@ -171,11 +203,12 @@ SpeedProfile parseSpeed(const Field& f) {
     sp = SpeedProfile::stopped();
   } else if (profile == "constant") {
     f.allowOnly({"profile", "v"});
-    sp = SpeedProfile::constant(f.required("v").number());
+    sp = SpeedProfile::constant(f.required("v").inRange(0.0, kMaxSpeedMps));
   } else if (profile == "braking") {
     f.allowOnly({"profile", "v0", "deceleration", "start_time"});
-    sp = SpeedProfile::braking(f.required("v0").number(), f.required("deceleration").number(),
-                               f.child("start_time").number(0.0));
+    sp = SpeedProfile::braking(f.required("v0").inRange(0.0, kMaxSpeedMps),
+                               f.required("deceleration").positiveUpTo(kMaxDecelerationMps2),
+                               f.child("start_time").inRange(0.0, kMaxStartTimeS, 0.0));
   } else {
     f.child("profile").fail("unknown speed profile '" + profile + "' (allowed: stopped, constant, braking)");
   }
@@ -199,9 +232,9 @@ void parseSize(const Field& f, const Eigen::Vector3d& defaults, double* length, 
   *height = defaults.z();
   if (!f.defined()) return;
   f.allowOnly({"length", "width", "height"});
-  *length = f.child("length").positive(*length);
-  *width = f.child("width").positive(*width);
-  *height = f.child("height").positive(*height);
+  *length = f.child("length").positiveUpTo(kMaxSizeM, *length);
+  *width = f.child("width").positiveUpTo(kMaxSizeM, *width);
+  *height = f.child("height").positiveUpTo(kMaxSizeM, *height);
 }
 
 std::int32_t parseId(const Field& f, std::int32_t fallback) {
@@ -216,9 +249,10 @@ EgoSpec parseEgo(const Field& f) {
   EgoSpec ego;
   ego.route = f.required("route").laneIds();
   if (ego.route.empty()) f.child("route").fail("the route needs at least one lane");
-  ego.start_station_m = f.child("start_station").number(0.0);
-  ego.lateral_offset_m = f.child("lateral_offset").number(0.0);
-  ego.lane_change_length_m = f.child("lane_change_length").positive(ego.lane_change_length_m);
+  ego.start_station_m = f.child("start_station").inRange(-kMaxStationM, kMaxStationM, 0.0);
+  ego.lateral_offset_m = f.child("lateral_offset").inRange(-kMaxLateralOffsetM, kMaxLateralOffsetM, 0.0);
+  ego.lane_change_length_m =
+      f.child("lane_change_length").positiveUpTo(kMaxLaneChangeLengthM, ego.lane_change_length_m);
   ego.speed = parseSpeed(f.required("speed"));
   return ego;
 }
@@ -230,9 +264,9 @@ ActorSpec parseActor(const Field& f, std::size_t index) {
   a.cls = parseClass(f.required("type"));
   a.lanes = f.required("lanes").laneIds();
   if (a.lanes.empty()) f.child("lanes").fail("needs at least one lane");
-  a.start_station_m = f.child("start_station").number(0.0);
-  a.lateral_offset_m = f.child("lateral_offset").number(0.0);
-  a.lane_change_length_m = f.child("lane_change_length").positive(a.lane_change_length_m);
+  a.start_station_m = f.child("start_station").inRange(-kMaxStationM, kMaxStationM, 0.0);
+  a.lateral_offset_m = f.child("lateral_offset").inRange(-kMaxLateralOffsetM, kMaxLateralOffsetM, 0.0);
+  a.lane_change_length_m = f.child("lane_change_length").positiveUpTo(kMaxLaneChangeLengthM, a.lane_change_length_m);
   parseSize(f.child("size"), defaultSize(a.cls), &a.length_m, &a.width_m, &a.height_m);
   a.speed = parseSpeed(f.required("speed"));
   return a;
@@ -242,15 +276,15 @@ void parseBoxPlacement(const Field& f, StaticObstacleSpec* o) {
   if (f.has("lane")) {
     if (f.has("position")) f.child("position").fail("give either 'position' or 'lane' + 'station', not both");
     o->lane = f.child("lane").integer();
-    o->station_m = f.required("station").number();
-    o->lateral_offset_m = f.child("lateral_offset").number(0.0);
+    o->station_m = f.required("station").inRange(-kMaxStationM, kMaxStationM);
+    o->lateral_offset_m = f.child("lateral_offset").inRange(-kMaxLateralOffsetM, kMaxLateralOffsetM, 0.0);
   } else {
     if (f.has("station") || f.has("lateral_offset")) {
       f.child(f.has("station") ? "station" : "lateral_offset").fail("only with 'lane'");
     }
     o->position = f.required("position").point();
   }
-  o->yaw_rad = f.child("yaw_deg").number(0.0) * kDegToRad;
+  o->yaw_rad = f.child("yaw_deg").inRange(-kMaxAngleDeg, kMaxAngleDeg, 0.0) * kDegToRad;
 }
 
 StaticObstacleSpec parseStatic(const Field& f, std::size_t index) {
@@ -269,28 +303,28 @@ StaticObstacleSpec parseStatic(const Field& f, std::size_t index) {
     parseBoxPlacement(f, &o);
     const Field size = f.required("size");
     size.allowOnly({"length", "width", "height"});
-    o.length_m = size.required("length").positive();
-    o.width_m = size.required("width").positive();
-    o.height_m = size.required("height").positive();
+    o.length_m = size.required("length").positiveUpTo(kMaxSizeM);
+    o.width_m = size.required("width").positiveUpTo(kMaxSizeM);
+    o.height_m = size.required("height").positiveUpTo(kMaxSizeM);
   } else if (type == "wall") {
     f.allowOnly({"type", "id", "from", "to", "thickness", "height", "z_bottom"});
     o.type = StaticObstacleSpec::Type::kWall;
     o.from = f.required("from").point();
     o.to = f.required("to").point();
     if ((o.to - o.from).norm() < 1e-6) f.child("to").fail("a wall needs two distinct end points");
-    o.thickness_m = f.child("thickness").positive(o.thickness_m);
-    o.height_m = f.required("height").positive();
+    o.thickness_m = f.child("thickness").positiveUpTo(kMaxSizeM, o.thickness_m);
+    o.height_m = f.required("height").positiveUpTo(kMaxSizeM);
   } else if (type == "polygon") {
     f.allowOnly({"type", "id", "points", "height", "z_bottom"});
     o.type = StaticObstacleSpec::Type::kPolygon;
     o.points = f.required("points").points();
     if (o.points.size() < 3) f.child("points").fail("a polygon needs at least 3 points");
     if (std::abs(signedArea(o.points)) < 1e-6) f.child("points").fail("the polygon has no area");
-    o.height_m = f.required("height").positive();
+    o.height_m = f.required("height").positiveUpTo(kMaxSizeM);
   } else {
     f.child("type").fail("unknown static obstacle type '" + type + "' (allowed: parked_car, box, wall, polygon)");
   }
-  if (f.has("z_bottom")) o.z_bottom_m = f.child("z_bottom").number();
+  if (f.has("z_bottom")) o.z_bottom_m = f.child("z_bottom").inRange(-kMaxHeightM, kMaxHeightM);
   return o;
 }
 
@@ -298,9 +332,9 @@ RoadProfile parseRoad(const Field& f) {
   f.allowOnly({"centre_line", "half_width", "cross_slope", "kerb_height"});
   RoadProfile road;
   road.centre_line = f.required("centre_line").points();
-  road.half_width_m = f.child("half_width").positive(road.half_width_m);
-  road.cross_slope = f.child("cross_slope").number(road.cross_slope);
-  road.kerb_height_m = f.child("kerb_height").number(road.kerb_height_m);
+  road.half_width_m = f.child("half_width").positiveUpTo(kMaxRoadWidthM, road.half_width_m);
+  road.cross_slope = f.child("cross_slope").inRange(-kMaxSlope, kMaxSlope, road.cross_slope);
+  road.kerb_height_m = f.child("kerb_height").inRange(-kMaxKerbM, kMaxKerbM, road.kerb_height_m);
   try {
     GroundModel().addRoad(road);  // same checks as the simulator will apply, reported with the field
   } catch (const InvalidArgument& e) {
@@ -321,20 +355,20 @@ GroundSpec parseGround(const Field& f) {
     f.allowOnly({"type", "z", "grade", "uphill_heading_deg", "origin", "road_profile", "roads"});
     g.type = GroundSpec::Type::kSlope;
     g.grade = f.required("grade").number();
-    if (std::abs(g.grade) > 1.0) f.child("grade").fail("a grade above 100 % is not a road");
-    g.uphill_heading_rad = f.child("uphill_heading_deg").number(0.0) * kDegToRad;
+    if (std::abs(g.grade) > kMaxSlope) f.child("grade").fail("a grade above 100 % is not a road");
+    g.uphill_heading_rad = f.child("uphill_heading_deg").inRange(-kMaxAngleDeg, kMaxAngleDeg, 0.0) * kDegToRad;
     if (f.has("origin")) g.origin = f.child("origin").point();
   } else {
     f.child("type").fail("unknown ground type '" + type + "' (allowed: flat, slope)");
   }
-  g.z_m = f.child("z").number(0.0);
+  g.z_m = f.child("z").inRange(-kMaxHeightM, kMaxHeightM, 0.0);
   if (f.has("road_profile")) {
     const Field rp = f.child("road_profile");
     rp.allowOnly({"cross_slope", "kerb_height", "extra_width", "lanes"});
     GroundSpec::LaneRoadProfile p;
-    p.cross_slope = rp.child("cross_slope").number(p.cross_slope);
-    p.kerb_height_m = rp.child("kerb_height").number(p.kerb_height_m);
-    p.extra_width_m = rp.child("extra_width").nonNegative(p.extra_width_m);
+    p.cross_slope = rp.child("cross_slope").inRange(-kMaxSlope, kMaxSlope, p.cross_slope);
+    p.kerb_height_m = rp.child("kerb_height").inRange(-kMaxKerbM, kMaxKerbM, p.kerb_height_m);
+    p.extra_width_m = rp.child("extra_width").inRange(0.0, kMaxRoadWidthM, p.extra_width_m);
     if (rp.has("lanes")) p.lanes = rp.child("lanes").laneIds();
     g.road_profile = p;
   }
@@ -361,13 +395,14 @@ SensorSpec parseSensor(const Field& f) {
   } else {
     f.child("model").fail("unknown sensor model '" + s.model + "' (allowed: vlp32c, vlp16, hdl64e)");
   }
-  s.spec.range_noise_sigma_m = f.child("range_noise_sigma").nonNegative(s.spec.range_noise_sigma_m);
+  s.spec.range_noise_sigma_m = f.child("range_noise_sigma").inRange(0.0, kMaxRangeNoiseM, s.spec.range_noise_sigma_m);
   const Field dropout = f.child("dropout_probability");
   s.spec.dropout_probability = dropout.nonNegative(s.spec.dropout_probability);
   if (s.spec.dropout_probability > 1.0) dropout.fail("must be in [0, 1]");
-  s.spec.min_range_m = f.child("min_range").nonNegative(s.spec.min_range_m);
-  s.spec.max_range_m = f.child("max_range").positive(s.spec.max_range_m);
-  s.spec.rotation_rate_hz = f.child("rotation_rate").positive(s.spec.rotation_rate_hz);
+  s.spec.min_range_m = f.child("min_range").inRange(0.0, kMaxSensorRangeM, s.spec.min_range_m);
+  s.spec.max_range_m = f.child("max_range").positiveUpTo(kMaxSensorRangeM, s.spec.max_range_m);
+  s.spec.rotation_rate_hz =
+      f.child("rotation_rate").inRange(kMinRotationRateHz, kMaxRotationRateHz, s.spec.rotation_rate_hz);
   try {
     s.spec.validate();
   } catch (const InvalidArgument& e) {
@@ -376,12 +411,12 @@ SensorSpec parseSensor(const Field& f) {
   const Field m = f.child("mount");
   if (m.defined()) {
     m.allowOnly({"x", "y", "z", "roll_deg", "pitch_deg", "yaw_deg"});
-    s.mount.x_m = m.child("x").number(s.mount.x_m);
-    s.mount.y_m = m.child("y").number(s.mount.y_m);
-    s.mount.z_m = m.child("z").number(s.mount.z_m);
-    s.mount.roll_rad = m.child("roll_deg").number(0.0) * kDegToRad;
-    s.mount.pitch_rad = m.child("pitch_deg").number(0.0) * kDegToRad;
-    s.mount.yaw_rad = m.child("yaw_deg").number(0.0) * kDegToRad;
+    s.mount.x_m = m.child("x").inRange(-kMaxMountOffsetM, kMaxMountOffsetM, s.mount.x_m);
+    s.mount.y_m = m.child("y").inRange(-kMaxMountOffsetM, kMaxMountOffsetM, s.mount.y_m);
+    s.mount.z_m = m.child("z").inRange(-kMaxMountOffsetM, kMaxMountOffsetM, s.mount.z_m);
+    s.mount.roll_rad = m.child("roll_deg").inRange(-kMaxAngleDeg, kMaxAngleDeg, 0.0) * kDegToRad;
+    s.mount.pitch_rad = m.child("pitch_deg").inRange(-kMaxAngleDeg, kMaxAngleDeg, 0.0) * kDegToRad;
+    s.mount.yaw_rad = m.child("yaw_deg").inRange(-kMaxAngleDeg, kMaxAngleDeg, 0.0) * kDegToRad;
   }
   return s;
 }
@@ -509,15 +544,11 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& base_dir
     s.map = top.required("map").string();
     if (s.map.empty()) top.child("map").fail("must not be empty");
     s.map_source = resolveMap(s.map, base_dir);
-    s.duration_s = top.required("duration").positive();
+    s.duration_s = top.required("duration").positiveUpTo(kMaxDurationS);
     if (top.has("seed")) s.seed = top.child("seed").unsignedInteger();
-    s.tf_rate_hz = top.child("tf_rate").number(s.tf_rate_hz);
-    if (s.tf_rate_hz < kMinTfRateHz) {
-      top.child("tf_rate").fail("must be >= 50 Hz (got " + formatNumber(s.tf_rate_hz) + ")");
-    }
+    s.tf_rate_hz = top.child("tf_rate").inRange(kMinTfRateHz, kMaxTfRateHz, s.tf_rate_hz);
     if (top.has("start_stamp")) {
-      const double stamp_s = top.child("start_stamp").nonNegative(0.0);
-      if (stamp_s > 9.0e9) top.child("start_stamp").fail("must be below 9e9 s (int64 nanoseconds)");
+      const double stamp_s = top.child("start_stamp").inRange(0.0, kMaxStartStampS - kMaxDurationS);
       s.start_stamp_ns = static_cast<std::int64_t>(std::llround(stamp_s * 1e9));
     }
     s.ego = parseEgo(top.required("ego"));

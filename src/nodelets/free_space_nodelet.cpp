@@ -17,6 +17,7 @@
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/free_space.hpp"
+#include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -30,6 +31,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     std::string fixed_frame = "map";
     double tf_timeout_s = 0.05;
     double expected_rate_hz = 10.0;
+    double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // clouds stamped further from the clock: dropped [s]
     core::FreeSpaceParams core;
   };
 
@@ -59,6 +61,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     ros_glue::requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
     p.tf_timeout_s = ros_glue::param(pnh, "tf_timeout", p.tf_timeout_s);
     ros_glue::requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
+    p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
     p.expected_rate_hz = ros_glue::param(pnh, "expected_rate", p.expected_rate_hz);
     core::FreeSpaceParams& c = p.core;
     c.window_size_x_m = ros_glue::param(pnh, "window_size_x", c.window_size_x_m);
@@ -109,12 +112,22 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
   void process(const sensor_msgs::PointCloud2& ground, const sensor_msgs::PointCloud2& obstacles) {
     const ros::WallTime start = ros::WallTime::now();
     common_->stats().received();
+    if (const auto bad = ros_glue::checkStamp(ground.header.stamp, ros::Time::now(), params_.max_stamp_skew_s)) {
+      if (log_throttle_.allow(ground_sub_.getTopic(), *bad)) {
+        NODELET_ERROR("clouds on %s / %s dropped: %s", ground_sub_.getTopic().c_str(), obstacle_sub_.getTopic().c_str(),
+                      bad->c_str());
+      }
+      common_->stats().dropped("stamp far from the clock");
+      return;
+    }
     std::string why;
     const auto gv = ros_glue::makeView(ground, &why);
     const auto ov = gv ? ros_glue::makeView(obstacles, &why) : std::nullopt;
     if (!gv || !ov) {
-      NODELET_ERROR_THROTTLE(2.0, "clouds on %s / %s dropped: %s", ground_sub_.getTopic().c_str(),
-                             obstacle_sub_.getTopic().c_str(), why.c_str());
+      if (log_throttle_.allow(ground_sub_.getTopic(), why)) {
+        NODELET_ERROR("clouds on %s / %s dropped: %s", ground_sub_.getTopic().c_str(), obstacle_sub_.getTopic().c_str(),
+                      why.c_str());
+      }
       common_->stats().dropped("bad field layout: " + why);
       return;
     }
@@ -155,10 +168,12 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     grid->info.origin.position.y = g.origin_y_m;
     grid->info.origin.orientation.w = 1.0;
     grid->data.assign(g.cells.begin(), g.cells.end());
-    common_->addresses().log("published", grid_pub_.getTopic(), grid->header.stamp, grid.get());
-    grid_pub_.publish(nav_msgs::OccupancyGrid::ConstPtr(grid));
+    // The polygons first: the grid triggers the characterizer, which takes the latest field of view (after a gap
+    // the previous one is too old, and a grid arriving first would be characterized without one).
     free_pub_.publish(polygon(estimator_->freeSpacePolygon(), ground.header.stamp));
     fov_pub_.publish(polygon(estimator_->fieldOfView(), ground.header.stamp));
+    common_->addresses().log("published", grid_pub_.getTopic(), grid->header.stamp, grid.get());
+    grid_pub_.publish(nav_msgs::OccupancyGrid::ConstPtr(grid));
     common_->stats().processed((ros::WallTime::now() - start).toSec() * 1e3);
     common_->diagnostics().update();
   }
@@ -181,6 +196,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
   std::unique_ptr<core::FreeSpaceEstimator> estimator_;
   sensor_msgs::PointCloud2::ConstPtr ground_, obstacles_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
+  ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported
   ros::Publisher grid_pub_, free_pub_, fov_pub_;
   ros::Subscriber ground_sub_, obstacle_sub_;
 };

@@ -27,6 +27,7 @@
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+#include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
@@ -42,6 +43,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     double marker_alpha = 0.8;
     // Without grids for this long, a LaneGrid with status NO_OUTPUT says the grid is missing [s] (0: off).
     double grid_timeout_s = 0.3;
+    double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // inputs stamped further from the clock are dropped
     core::CharacterizerParams core;
   };
 
@@ -66,8 +68,10 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     objects_sub_ = nh.subscribe("objects", 2, &GridCharacterizerNodelet::onObjects, this);
     grid_sub_ = nh.subscribe("occupancy_grid", 2, &GridCharacterizerNodelet::onGrid, this);
     if (params_.grid_timeout_s > 0.0) {
-      watchdog_ =
-          nh.createTimer(ros::Duration(0.5 * params_.grid_timeout_s), &GridCharacterizerNodelet::onWatchdog, this);
+      // Wall time: with simulated time a dead player stops /clock too, and a ROS-time timer would never fire.
+      // Checked six times per timeout, so the status comes at most 1/6 of a timeout late.
+      watchdog_ = nh.createWallTimer(ros::WallDuration(params_.grid_timeout_s / 6.0),
+                                     &GridCharacterizerNodelet::onWatchdog, this);
     }
   }
 
@@ -80,6 +84,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     p.grid_timeout_s = ros_glue::param(pnh, "grid_timeout", p.grid_timeout_s);
     ros_glue::requireInRange(pnh, "grid_timeout", p.grid_timeout_s, 0.0, 60.0);
     ros_glue::requireInRange(pnh, "marker_alpha", p.marker_alpha, 0.0, 1.0);
+    p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
     core::CharacterizerParams& c = p.core;
     c.occupied_threshold = static_cast<int8_t>(ros_glue::param(pnh, "occupied_threshold", int{c.occupied_threshold}));
     c.free_threshold = static_cast<int8_t>(ros_glue::param(pnh, "free_threshold", int{c.free_threshold}));
@@ -102,6 +107,11 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       NODELET_WARN("lane map from %s is unusable: %s", msg->source.c_str(), msg->status_message.c_str());
       return;
     }
+    if (const auto bad = ros_glue::checkLaneMap(*msg)) {
+      NODELET_ERROR("lane map %s on %s rejected (the previous one is kept): %s", msg->source.c_str(),
+                    map_sub_.getTopic().c_str(), bad->c_str());
+      return;
+    }
     try {
       auto m = std::make_shared<const core::LaneMap>(ros_glue::fromMsg(*msg));
       std::lock_guard<std::mutex> lock(mutex_);
@@ -112,45 +122,61 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     }
   }
   void onAoi(const AreaOfInterest::ConstPtr& msg) {
+    if (!usable(*msg, aoi_sub_, ros_glue::checkAreaOfInterest(*msg))) return;
     std::lock_guard<std::mutex> lock(mutex_);
     aoi_msg_ = msg;
   }
   void onFov(const geometry_msgs::PolygonStamped::ConstPtr& msg) {
+    if (!usable(*msg, fov_sub_, ros_glue::checkPolygon(msg->polygon, "polygon"))) return;
     std::lock_guard<std::mutex> lock(mutex_);
     fov_msg_ = msg;
   }
   void onObjects(const TrackedObjectArray::ConstPtr& msg) {
+    if (!usable(*msg, objects_sub_, ros_glue::checkObjects(*msg))) return;
     std::lock_guard<std::mutex> lock(mutex_);
     objects_msg_ = msg;
+  }
+
+  // A message whose stamp or content is bad is dropped (the latest good one stays); says why, naming the topic.
+  template <typename M>
+  bool usable(const M& msg, const ros::Subscriber& sub, std::optional<std::string> bad) {
+    if (!bad) bad = ros_glue::checkStamp(msg.header.stamp, ros::Time::now(), params_.max_stamp_skew_s);
+    if (!bad) return true;
+    if (log_throttle_.allow(sub.getTopic(), *bad)) {
+      NODELET_ERROR("message on %s dropped: %s", sub.getTopic().c_str(), bad->c_str());
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++rejected_inputs_;
+    return false;
   }
 
   // Latest input not older (or newer) than the tolerance around the grid's stamp.
   template <typename M>
   bool fresh(const M& msg, const ros::Time& stamp, double* age) const {
     if (!msg) return false;
-    *age = (stamp - msg->header.stamp).toSec();
+    *age = ros_glue::secondsBetween(stamp, msg->header.stamp);
     return std::abs(*age) <= params_.input_tolerance_s;
   }
 
   void onGrid(const nav_msgs::OccupancyGrid::ConstPtr& grid) {
     const ros::WallTime start = ros::WallTime::now();
     common_->addresses().log("received", grid_sub_.getTopic(), grid->header.stamp, grid.get());
+    // Bad grids are dropped with a reason; nothing already received is lost.
+    auto bad = ros_glue::checkOccupancyGrid(*grid);
+    if (!bad) bad = ros_glue::checkStamp(grid->header.stamp, ros::Time::now(), params_.max_stamp_skew_s);
     std::lock_guard<std::mutex> lock(mutex_);
-    last_grid_wall_ = ros::Time::now();
+    last_grid_wall_ = ros::WallTime::now();
+    if (bad) {
+      if (log_throttle_.allow(grid_sub_.getTopic(), *bad)) {
+        NODELET_ERROR("occupancy grid on %s dropped: %s", grid_sub_.getTopic().c_str(), bad->c_str());
+      }
+      ++dropped_;
+      return;
+    }
     auto out = boost::make_shared<LaneGrid>();
     out->header.stamp = grid->header.stamp;
     out->header.frame_id = grid->header.frame_id;
     const ros::Time stamp = grid->header.stamp;
-    // Bad grids are dropped with a reason; nothing already received is lost.
-    const std::size_t cells = static_cast<std::size_t>(grid->info.width) * grid->info.height;
-    if (grid->data.size() != cells || !(grid->info.resolution > 0.0f) ||
-        std::abs(tf2::getYaw(grid->info.origin.orientation)) > 1e-6) {
-      NODELET_ERROR_THROTTLE(2.0, "occupancy grid on %s dropped: %zu cells for %ux%u, resolution %.3f, or rotated",
-                             grid_sub_.getTopic().c_str(), grid->data.size(), grid->info.width, grid->info.height,
-                             grid->info.resolution);
-      ++dropped_;
-      return;
-    }
     double aoi_age = 0.0, fov_age = 0.0, obj_age = 0.0;
     std::vector<std::string> missing;
     const bool have_aoi = fresh(aoi_msg_, stamp, &aoi_age);
@@ -203,7 +229,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       const core::LaneGridResult r = characterizer_->characterize(*map_, aoi, view, fov, objects);
       ros_glue::toMsg(r, aoi, *out);
     } catch (const core::Error& e) {
-      NODELET_ERROR_THROTTLE(2.0, "characterization failed, frame dropped: %s", e.what());
+      NODELET_ERROR_THROTTLE(2.0, "characterization of the grid on %s failed, frame dropped: %s",
+                             grid_sub_.getTopic().c_str(), e.what());
       ++dropped_;
       return;
     }
@@ -214,18 +241,17 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   }
 
   // No grid for a while (no scans, no transform, the front end down): say so rather than stay silent.
-  void onWatchdog(const ros::TimerEvent&) {
+  void onWatchdog(const ros::WallTimerEvent&) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const ros::Time now = ros::Time::now();
-    if (now < last_grid_wall_) last_grid_wall_ = now;  // time jumped back (bag loop)
+    const ros::WallTime now = ros::WallTime::now();
     if (last_grid_wall_.isZero() || (now - last_grid_wall_).toSec() < params_.grid_timeout_s) return;
     auto out = boost::make_shared<LaneGrid>();
-    out->header.stamp = now;
+    out->header.stamp = ros::Time::now();  // with simulated time, frozen at the last /clock
     out->header.frame_id = aoi_msg_ ? aoi_msg_->header.frame_id : std::string();
     out->status = LaneGrid::NO_OUTPUT;
     out->missing = {"occupancy_grid"};
     out->status_message = "missing: occupancy_grid (none for " + std::to_string((now - last_grid_wall_).toSec()) +
-                          " s on " + grid_sub_.getTopic() + ")";
+                          " s wall time on " + grid_sub_.getTopic() + ")";
     NODELET_WARN_THROTTLE(2.0, "lane grid: %s", out->status_message.c_str());
     publish(out, ros::WallTime::now());
   }
@@ -291,6 +317,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
               last_status_);
     s.add("published", published_);
     s.add("dropped grids", dropped_);
+    s.add("rejected inputs", rejected_inputs_);
     s.add("last processing time [ms]", last_ms_);
   }
 
@@ -302,11 +329,12 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   geometry_msgs::PolygonStamped::ConstPtr fov_msg_;
   TrackedObjectArray::ConstPtr objects_msg_;
   std::string last_status_ = "no grid yet";
-  ros::Time last_grid_wall_;  // (ROS) time the last grid arrived
-  ros::Timer watchdog_;
+  ros::WallTime last_grid_wall_;  // wall time the last grid arrived
+  ros::WallTimer watchdog_;
   double last_ms_ = 0.0;
-  uint64_t published_ = 0, dropped_ = 0;
+  uint64_t published_ = 0, dropped_ = 0, rejected_inputs_ = 0;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
+  ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported
   ros::Publisher grid_pub_, markers_pub_;
   ros::Subscriber map_sub_, aoi_sub_, fov_sub_, objects_sub_, grid_sub_;
 };

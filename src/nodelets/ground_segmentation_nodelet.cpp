@@ -15,6 +15,7 @@
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/ground_segmentation.hpp"
+#include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -30,6 +31,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     double tf_timeout_s = 0.05;      // wait for the cloud's transform [s]
     bool publish_labelled = false;   // also ~points_labelled (fields + uint8 label: 0 invalid, 1 ground, 2 other)
     double expected_rate_hz = 10.0;  // for diagnostics
+    double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // clouds stamped further from the clock: dropped [s]
     core::GroundSegmentationParams core;
   };
 
@@ -61,6 +63,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     ros_glue::requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
     p.publish_labelled = ros_glue::param(pnh, "publish_labelled", p.publish_labelled);
     p.expected_rate_hz = ros_glue::param(pnh, "expected_rate", p.expected_rate_hz);
+    p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
     core::GroundSegmentationParams& c = p.core;
     c.sensor_x_m = ros_glue::param(pnh, "mount/x", c.sensor_x_m);
     c.sensor_y_m = ros_glue::param(pnh, "mount/y", c.sensor_y_m);
@@ -82,10 +85,19 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     const ros::WallTime start = ros::WallTime::now();
     common_->stats().received();
     common_->addresses().log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
+    if (const auto bad = ros_glue::checkStamp(cloud->header.stamp, ros::Time::now(), params_.max_stamp_skew_s)) {
+      if (log_throttle_.allow(sub_.getTopic(), *bad)) {
+        NODELET_ERROR("cloud on %s dropped: %s", sub_.getTopic().c_str(), bad->c_str());
+      }
+      common_->stats().dropped("stamp far from the clock");
+      return;
+    }
     std::string why;
     const auto view = ros_glue::makeView(*cloud, &why);
     if (!view) {
-      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
+      if (log_throttle_.allow(sub_.getTopic(), why)) {
+        NODELET_ERROR("cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
+      }
       common_->stats().dropped("bad field layout: " + why);
       return;
     }
@@ -137,6 +149,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
   std::unique_ptr<core::GroundSegmenter> segmenter_;
   std::vector<uint8_t> labels_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
+  ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported
   ros::Publisher ground_pub_, nonground_pub_, labelled_pub_;
   ros::Subscriber sub_;
 };

@@ -31,6 +31,7 @@
 #include "interaction_lane_grid/core/routing.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+#include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 
@@ -194,7 +195,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       g = goal->header.frame_id.empty() || goal->header.frame_id == params_.map_frame
               ? *goal
               : common_->tf().transform(*goal, params_.map_frame, ros::Duration(0.2));
-    } catch (const tf2::TransformException& e) {
+    } catch (const std::runtime_error& e) {  // tf2's exceptions, and ros::Time's on an out-of-range stamp
       NODELET_WARN_THROTTLE(2.0, "goal ignored: cannot transform it from '%s' to '%s': %s",
                             goal->header.frame_id.c_str(), params_.map_frame.c_str(), e.what());
       return;
@@ -227,6 +228,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   void onSync(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     last_sync_ = ros::WallTime::now();
     common_->addresses().log("received", sync_sub_.getTopic(), cloud->header.stamp, cloud.get());
+    if (const auto bad = ros_glue::checkStamp(cloud->header.stamp, ros::Time::now(), ros_glue::kDefaultMaxStampSkewS)) {
+      NODELET_ERROR_THROTTLE(2.0, "scan on %s ignored for the AOI: %s", sync_sub_.getTopic().c_str(), bad->c_str());
+      return;
+    }
     update(cloud->header.stamp, true);
   }
 
@@ -256,7 +261,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       // At a scan's stamp when following scans (the pose may arrive a little later), else the latest.
       tf = common_->tf().lookupTransform(params_.map_frame, params_.base_frame, at,
                                          at.isZero() ? ros::Duration(0) : ros::Duration(0.05));
-    } catch (const tf2::TransformException& e) {
+    } catch (const std::runtime_error& e) {  // tf2's exceptions, and ros::Time's on an out-of-range stamp
       out.status = IntendedPath::NO_EGO_POSE;
       out.status_message = "no transform " + params_.map_frame + " -> " + params_.base_frame + ": " + e.what();
       NODELET_WARN_THROTTLE(5.0, "%s", out.status_message.c_str());

@@ -17,6 +17,7 @@
 #include "interaction_lane_grid/core/clustering.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
@@ -32,6 +33,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
     std::string base_frame = "base_link";
     double tf_timeout_s = 0.05;
     double expected_rate_hz = 10.0;
+    double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // clouds stamped further from the clock: dropped [s]
     core::ClusteringParams clustering;
     core::TrackingParams tracking;
   };
@@ -63,6 +65,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
     ros_glue::requireNonEmpty(pnh, "base_frame", p.base_frame);
     p.tf_timeout_s = ros_glue::param(pnh, "tf_timeout", p.tf_timeout_s);
     ros_glue::requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
+    p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
     core::ClusteringParams& c = p.clustering;
     c.cell_size = ros_glue::param(pnh, "cell_size", c.cell_size);
     c.min_height = ros_glue::param(pnh, "min_height", c.min_height);
@@ -87,10 +90,19 @@ class ObjectsNodelet : public nodelet::Nodelet {
     const ros::WallTime start = ros::WallTime::now();
     common_->stats().received();
     common_->addresses().log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
+    if (const auto bad = ros_glue::checkStamp(cloud->header.stamp, ros::Time::now(), params_.max_stamp_skew_s)) {
+      if (log_throttle_.allow(sub_.getTopic(), *bad)) {
+        NODELET_ERROR("cloud on %s dropped: %s", sub_.getTopic().c_str(), bad->c_str());
+      }
+      common_->stats().dropped("stamp far from the clock");
+      return;
+    }
     std::string why;
     const auto view = ros_glue::makeView(*cloud, &why);
     if (!view) {
-      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
+      if (log_throttle_.allow(sub_.getTopic(), why)) {
+        NODELET_ERROR("cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
+      }
       common_->stats().dropped("bad field layout: " + why);
       return;
     }
@@ -140,6 +152,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
   std::unique_ptr<core::Clusterer> clusterer_;
   std::unique_ptr<core::Tracker> tracker_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
+  ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported
   ros::Publisher objects_pub_, markers_pub_;
   ros::Subscriber sub_;
 };

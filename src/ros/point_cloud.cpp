@@ -29,24 +29,28 @@ std::optional<core::PointCloudView> makeView(const sensor_msgs::PointCloud2& msg
     if (f->datatype != sensor_msgs::PointField::FLOAT32 || f->count != 1) {
       return fail(std::string("field '") + names[i] + "' is not a single float32");
     }
-    if (f->offset + 4 > msg.point_step) return fail(std::string("field '") + names[i] + "' lies beyond point_step");
+    // In size_t: an offset near 2^32 wraps around in uint32 arithmetic.
+    if (std::size_t{f->offset} + 4 > msg.point_step) {
+      return fail(std::string("field '") + names[i] + "' lies beyond point_step");
+    }
     *offsets[i] = f->offset;
   }
   const std::size_t n = static_cast<std::size_t>(msg.width) * msg.height;
-  if (msg.data.size() != n * msg.point_step || (n > 0 && msg.row_step < msg.width * msg.point_step)) {
+  if (msg.data.size() != n * msg.point_step ||
+      (n > 0 && std::size_t{msg.row_step} < std::size_t{msg.width} * msg.point_step)) {
     return fail("data size " + std::to_string(msg.data.size()) +
                 " does not match width*height*point_step = " + std::to_string(n * msg.point_step));
   }
   if (const auto* r = field(msg, "ring");
-      r != nullptr && r->datatype == sensor_msgs::PointField::UINT16 && r->offset + 2 <= msg.point_step) {
+      r != nullptr && r->datatype == sensor_msgs::PointField::UINT16 && std::size_t{r->offset} + 2 <= msg.point_step) {
     v.ring_offset = static_cast<int>(r->offset);
   }
   if (const auto* t = field(msg, "time");
-      t != nullptr && t->datatype == sensor_msgs::PointField::FLOAT32 && t->offset + 4 <= msg.point_step) {
+      t != nullptr && t->datatype == sensor_msgs::PointField::FLOAT32 && std::size_t{t->offset} + 4 <= msg.point_step) {
     v.time_offset = static_cast<int>(t->offset);
   }
-  if (const auto* in = field(msg, "intensity");
-      in != nullptr && in->datatype == sensor_msgs::PointField::FLOAT32 && in->offset + 4 <= msg.point_step) {
+  if (const auto* in = field(msg, "intensity"); in != nullptr && in->datatype == sensor_msgs::PointField::FLOAT32 &&
+                                                std::size_t{in->offset} + 4 <= msg.point_step) {
     v.intensity_offset = static_cast<int>(in->offset);
   }
   v.data = msg.data.data();

@@ -2,7 +2,8 @@
 // node shuts down, writes a short text report: per AOI lane over time, the visible distance and the protected,
 // hidden and unknown stretches; overall agreement with the truth. For people without RViz.
 //   ~output  report file (default: stdout only)
-//   ~period  seconds between report rows (default 1.0)
+//   ~period  seconds between report rows (default 1.0, in (0, 3600])
+// Exit codes: 0 report written, 1 no LaneGrid received or the output file cannot be written, 2 bad parameter.
 
 #include <cmath>
 #include <cstdio>
@@ -40,6 +41,14 @@ int main(int argc, char** argv) {
   ros::NodeHandle nh, pnh("~");
   const std::string output = pnh.param<std::string>("output", "");
   const double period = pnh.param("period", 1.0);
+  if (!(period > 0.0 && period <= 3600.0)) {
+    std::fprintf(stderr, "lane_grid_report: ~period = %g must be in (0, 3600] s\n", period);
+    return 2;
+  }
+  if (!output.empty() && !std::ofstream(output, std::ios::app)) {
+    std::fprintf(stderr, "lane_grid_report: cannot write ~output %s\n", output.c_str());
+    return 1;
+  }
   std::mutex m;
   std::ostringstream rows;
   std::map<uint64_t, ilg::LaneGrid::ConstPtr> grids, truths;
@@ -55,10 +64,12 @@ int main(int argc, char** argv) {
     }
     grids[g->header.stamp.toNSec()] = g;
     if (first.isZero()) first = g->header.stamp;
-    if (!last_row.isZero() && (g->header.stamp - last_row).toSec() < period - 1e-3) return;
+    // Differences in double seconds: ros::Duration throws beyond 2^31 s (a stamp in 2096 after one in 2021).
+    const double since_row = g->header.stamp.toSec() - last_row.toSec();
+    if (!last_row.isZero() && since_row >= 0.0 && since_row < period - 1e-3) return;
     last_row = g->header.stamp;
     char buf[256];
-    std::snprintf(buf, sizeof(buf), "t = %5.1f s  status: %s\n", (g->header.stamp - first).toSec(),
+    std::snprintf(buf, sizeof(buf), "t = %5.1f s  status: %s\n", g->header.stamp.toSec() - first.toSec(),
                   g->status_message.c_str());
     rows << buf;
     for (const auto& l : g->lanes) {
@@ -112,7 +123,15 @@ int main(int argc, char** argv) {
   if (!output.empty()) {
     std::ofstream f(output);
     f << rep.str();
+    if (!f) {
+      std::fprintf(stderr, "lane_grid_report: cannot write %s\n", output.c_str());
+      return 1;
+    }
     std::printf("report written to %s\n", output.c_str());
+  }
+  if (frames == 0) {
+    std::fprintf(stderr, "lane_grid_report: no LaneGrid message on %s\n", s1.getTopic().c_str());
+    return 1;
   }
   return 0;
 }

@@ -1,6 +1,7 @@
 // latency_bench BAG [--frames N]: replays a simulate_scenario bag into a running stack as live data (stamps moved
 // to now), and reports the end-to-end latency from publishing each cloud to receiving its LaneGrid (p50, p99, max)
 // and the nodelet manager's CPU use over the run (from /proc). Run with launch/latency.launch.
+// Exit codes: 0 measured, 1 the bag cannot be read, has no /velodyne_points, or no LaneGrid came back, 2 usage.
 
 #include <algorithm>
 #include <cstdio>
@@ -47,10 +48,18 @@ int nodePid(const std::string& node) {
   args[1] = node;
   if (!ros::master::execute("lookupNode", args, result, payload, true)) return -1;
   std::string uri = payload;
-  const auto host_begin = uri.find("://") + 3;
+  const auto scheme = uri.find("://");
+  if (scheme == std::string::npos) return -1;
+  const auto host_begin = scheme + 3;
   const auto port_sep = uri.find(':', host_begin);
+  if (port_sep == std::string::npos) return -1;
   const std::string host = uri.substr(host_begin, port_sep - host_begin);
-  const int port = std::stoi(uri.substr(port_sep + 1));
+  int port = 0;
+  try {
+    port = std::stoi(uri.substr(port_sep + 1));
+  } catch (const std::exception&) {
+    return -1;
+  }
   XmlRpc::XmlRpcClient client(host.c_str(), port, "/");
   XmlRpc::XmlRpcValue req, res;
   req[0] = ros::this_node::getName();
@@ -93,7 +102,17 @@ int main(int argc, char** argv) {
   ros::AsyncSpinner spinner(1);
   spinner.start();
 
-  rosbag::Bag bag(bag_path);
+  rosbag::Bag bag;
+  try {
+    bag.open(bag_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "latency_bench: cannot read %s: %s\n", bag_path.c_str(), e.what());
+    return 1;
+  }
+  if (rosbag::View(bag, rosbag::TopicQuery("/velodyne_points")).size() == 0) {
+    std::fprintf(stderr, "latency_bench: %s has no /velodyne_points messages\n", bag_path.c_str());
+    return 1;
+  }
   rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{"/velodyne_points", "/tf", "/tf_static"}));
   ros::WallDuration(2.0).sleep();  // connections
   const int pid = nodePid(manager);
@@ -139,5 +158,10 @@ int main(int argc, char** argv) {
   } else {
     std::printf("  nodelet manager %s not found: no CPU figure\n", manager.c_str());
   }
-  return latency_ms.empty() ? 1 : 0;
+  if (latency_ms.empty()) {
+    std::fprintf(stderr, "latency_bench: no LaneGrid came back on %s for %d clouds (is the stack running?)\n",
+                 sub.getTopic().c_str(), clouds);
+    return 1;
+  }
+  return 0;
 }

@@ -2,11 +2,15 @@
 // segmentation, free space, objects, AOI, characterizer) in one process over a recorded bag as fast as the CPU
 // allows, with the same core code and default parameters as the nodelets, and writes /lane_grid (LaneGrid) and
 // /objects (TrackedObjectArray) to OUT.bag, for long recordings. tf comes from the bag's /tf and /tf_static.
+// Exit codes: 0 done, 1 nothing usable (map, goal lane not in the map or never reachable, cloud topic not in the
+// bag, no scan characterized), 2 usage. Progress on stderr when it is a terminal.
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -32,9 +36,33 @@
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
+#include "interaction_lane_grid/ros/progress.hpp"
 
 namespace core = interaction_lane_grid::core;
 namespace ilg = interaction_lane_grid;
+
+namespace {
+
+int usage(const std::string& why) {
+  std::fprintf(stderr,
+               "offline_lane_grid: %s\nusage: offline_lane_grid IN.bag OUT.bag --map MAP --goal LANE_ID "
+               "[--cloud-topic T]\n",
+               why.c_str());
+  return 2;
+}
+
+// The whole argument an integer, or nothing ("12abc", "" and out-of-range values are not).
+std::optional<long long> parseInteger(const std::string& s) {
+  try {
+    std::size_t used = 0;
+    const long long v = std::stoll(s, &used);
+    if (used == s.size()) return v;
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
@@ -42,26 +70,52 @@ int main(int argc, char** argv) {
   std::string map_frame = "map", base_frame = "base_link";
   core::LaneId goal = 0;
   for (std::size_t i = 0; i < args.size(); ++i) {
-    auto value = [&]() { return i + 1 < args.size() ? args[++i] : std::string(); };
-    if (args[i] == "--map")
-      map_source = value();
-    else if (args[i] == "--goal")
-      goal = std::stoll(value());
-    else if (args[i] == "--cloud-topic")
-      cloud_topic = value();
-    else if (in_path.empty())
+    const bool option = args[i].rfind("--", 0) == 0;
+    if (option && i + 1 >= args.size()) return usage(args[i] + " needs a value");
+    if (args[i] == "--map") {
+      map_source = args[++i];
+    } else if (args[i] == "--goal") {
+      const auto v = parseInteger(args[++i]);
+      if (!v || *v == 0) return usage("--goal '" + args[i] + "' is not a lane id (a non-zero integer)");
+      goal = *v;
+    } else if (args[i] == "--cloud-topic") {
+      cloud_topic = args[++i];
+    } else if (option) {
+      return usage("unknown option " + args[i]);
+    } else if (in_path.empty()) {
       in_path = args[i];
-    else if (out_path.empty())
+    } else if (out_path.empty()) {
       out_path = args[i];
+    } else {
+      return usage("unexpected argument " + args[i]);
+    }
   }
-  if (in_path.empty() || out_path.empty() || map_source.empty() || goal == 0) {
-    std::fprintf(stderr, "usage: offline_lane_grid IN.bag OUT.bag --map MAP --goal LANE_ID [--cloud-topic T]\n");
-    return 2;
-  }
+  if (in_path.empty() || out_path.empty()) return usage("IN.bag and OUT.bag are required");
+  if (map_source.empty()) return usage("--map is required");
+  if (goal == 0) return usage("--goal is required");
   const std::string partial = out_path + ".partial";
   try {
     const core::LaneMap map = core::loadMapSource(map_source);
+    if (map.find(goal) == nullptr) {
+      std::fprintf(stderr, "offline_lane_grid: goal lane %lld is not in map %s (%zu lanes)\n",
+                   static_cast<long long>(goal), map_source.c_str(), map.size());
+      return 1;
+    }
     rosbag::Bag in(in_path);
+    {
+      // A cloud topic the bag does not have: say which topics it has.
+      std::map<std::string, std::string> topics;
+      for (const rosbag::ConnectionInfo* c : rosbag::View(in).getConnections()) topics[c->topic] = c->datatype;
+      if (topics.count(cloud_topic) == 0 || topics[cloud_topic] != "sensor_msgs/PointCloud2") {
+        std::string list;
+        for (const auto& [t, type] : topics) list += "\n  " + t + " (" + type + ")";
+        std::fprintf(stderr,
+                     "offline_lane_grid: %s has no sensor_msgs/PointCloud2 topic %s (use --cloud-topic); "
+                     "its topics:%s\n",
+                     in_path.c_str(), cloud_topic.c_str(), list.empty() ? " none" : list.c_str());
+        return 1;
+      }
+    }
     // tf of the whole recording (the INS's map -> base_link and the mounting).
     tf2::BufferCore tf(ros::Duration(1e6));
     for (const rosbag::MessageInstance& m :
@@ -80,9 +134,18 @@ int main(int argc, char** argv) {
     ros::Time::init();
     rosbag::Bag out(partial, rosbag::bagmode::Write);
     out.setCompression(rosbag::compression::LZ4);
-    int clouds = 0, grids = 0, dropped = 0;
+    int clouds = 0, grids = 0, dropped = 0, routed = 0;
+    std::map<std::string, int> drop_reasons;  // first word of the reason -> count, for the summary
+    std::string first_drop;
+    auto drop = [&](const std::string& kind, const std::string& why) {
+      ++dropped;
+      if (drop_reasons[kind]++ == 0 && first_drop.empty()) first_drop = why;
+    };
     const auto t0 = std::chrono::steady_clock::now();
-    for (const rosbag::MessageInstance& m : rosbag::View(in, rosbag::TopicQuery(cloud_topic))) {
+    rosbag::View clouds_view(in, rosbag::TopicQuery(cloud_topic));
+    ilg::ros_glue::Progress progress("offline_lane_grid", clouds_view.size(), "scans");
+    for (const rosbag::MessageInstance& m : clouds_view) {
+      progress.update(static_cast<std::size_t>(clouds));
       auto cloud = m.instantiate<sensor_msgs::PointCloud2>();
       if (!cloud) continue;
       ++clouds;
@@ -94,71 +157,96 @@ int main(int argc, char** argv) {
         sensor_in_base = tf2::transformToEigen(tf.lookupTransform(base_frame, cloud->header.frame_id, st));
         sensor_in_map = tf2::transformToEigen(tf.lookupTransform(map_frame, cloud->header.frame_id, st));
         base_in_map = tf2::transformToEigen(tf.lookupTransform(map_frame, base_frame, st));
-      } catch (const tf2::TransformException& e) {
-        ++dropped;
+      } catch (const std::exception& e) {  // tf2's, and ros::Time's on an out-of-range stamp
+        drop("no transform", "scan " + std::to_string(clouds) + ": " + e.what());
         continue;
       }
       if (!view) {
-        ++dropped;
+        drop("bad layout", "scan " + std::to_string(clouds) + ": " + why);
         continue;
       }
-      // LiDAR front end, as the ground-segmentation and free-space nodelets do it.
-      segmenter.segment(*view, sensor_in_base, labels);
-      sensor_msgs::PointCloud2 ground, nonground;
-      ilg::ros_glue::selectPoints(*cloud, labels, static_cast<uint8_t>(core::GroundLabel::kGround), ground);
-      ilg::ros_glue::selectPoints(*cloud, labels, static_cast<uint8_t>(core::GroundLabel::kNonGround), nonground);
-      const auto gv = ilg::ros_glue::makeView(ground, &why), ov = ilg::ros_glue::makeView(nonground, &why);
-      free_space.update(*ov, *gv, sensor_in_map, static_cast<int64_t>(cloud->header.stamp.toNSec()));
-      // Objects, on the non-ground points.
-      core::SweepPose pose;
-      pose.sensor_in_base = sensor_in_base;
-      pose.sensor_in_fixed = sensor_in_map;
-      const core::ClusteringResult& clusters = clusterer.cluster(*ov, pose);
-      tracker.update(static_cast<int64_t>(cloud->header.stamp.toNSec()), clusters.objects);
-      // Intended path and AOI at the scan's ego pose, as the lane-map server does with ~sync_topic.
-      const core::Point2 ego(base_in_map.translation().x(), base_in_map.translation().y());
-      const double yaw = std::atan2(base_in_map.rotation()(1, 0), base_in_map.rotation()(0, 0));
-      if (route && !core::advanceRoute(map, *route, ego, yaw)) route.reset();
-      if (!route) {
-        if (const auto mp = map.matchPose(ego, yaw)) route = core::planRoute(map, mp->lane, goal, {}, mp->s);
+      try {
+        // LiDAR front end, as the ground-segmentation and free-space nodelets do it.
+        segmenter.segment(*view, sensor_in_base, labels);
+        sensor_msgs::PointCloud2 ground, nonground;
+        ilg::ros_glue::selectPoints(*cloud, labels, static_cast<uint8_t>(core::GroundLabel::kGround), ground);
+        ilg::ros_glue::selectPoints(*cloud, labels, static_cast<uint8_t>(core::GroundLabel::kNonGround), nonground);
+        const auto gv = ilg::ros_glue::makeView(ground, &why), ov = ilg::ros_glue::makeView(nonground, &why);
+        free_space.update(*ov, *gv, sensor_in_map, static_cast<int64_t>(cloud->header.stamp.toNSec()));
+        // Objects, on the non-ground points.
+        core::SweepPose pose;
+        pose.sensor_in_base = sensor_in_base;
+        pose.sensor_in_fixed = sensor_in_map;
+        const core::ClusteringResult& clusters = clusterer.cluster(*ov, pose);
+        tracker.update(static_cast<int64_t>(cloud->header.stamp.toNSec()), clusters.objects);
+        // Intended path and AOI at the scan's ego pose, as the lane-map server does with ~sync_topic.
+        const core::Point2 ego(base_in_map.translation().x(), base_in_map.translation().y());
+        const double yaw = std::atan2(base_in_map.rotation()(1, 0), base_in_map.rotation()(0, 0));
+        if (route && !core::advanceRoute(map, *route, ego, yaw)) route.reset();
+        if (!route) {
+          if (const auto mp = map.matchPose(ego, yaw)) route = core::planRoute(map, mp->lane, goal, {}, mp->s);
+        }
+        routed += route ? 1 : 0;
+        static const core::Route kNoRoute;
+        const core::AreaOfInterest aoi = core::computeAreaOfInterest(map, route ? *route : kNoRoute, ego, yaw, 0.0);
+        const core::LocalOccupancyGrid& g = free_space.grid();
+        core::GridView gview;
+        gview.data = g.cells.data();
+        gview.width = static_cast<int>(g.width);
+        gview.height = static_cast<int>(g.height);
+        gview.resolution = g.resolution_m;
+        gview.origin = core::Point2(g.origin_x_m, g.origin_y_m);
+        const core::LaneGridResult r =
+            characterizer.characterize(map, aoi, gview, free_space.fieldOfView(), tracker.objects());
+        ilg::LaneGrid lg;
+        lg.header.stamp = cloud->header.stamp;
+        lg.header.frame_id = map_frame;
+        lg.status = aoi.ok() ? ilg::LaneGrid::OK : ilg::LaneGrid::DEGRADED;
+        lg.status_message = "offline; AOI: " + aoi.message;
+        ilg::ros_glue::toMsg(r, aoi, lg);
+        out.write("/lane_grid", m.getTime(), lg);
+        ilg::TrackedObjectArray objects;
+        objects.header = lg.header;
+        objects.source = "lidar_tracker";
+        for (const auto& o : tracker.objects()) {
+          ilg::TrackedObject om;
+          ilg::ros_glue::toMsg(o, om);
+          objects.objects.push_back(om);
+        }
+        out.write("/objects", m.getTime(), objects);
+        ++grids;
+      } catch (const core::Error& e) {  // a bad scan is dropped; the next one is processed
+        drop("bad input", "scan " + std::to_string(clouds) + ": " + e.what());
       }
-      static const core::Route kNoRoute;
-      const core::AreaOfInterest aoi = core::computeAreaOfInterest(map, route ? *route : kNoRoute, ego, yaw, 0.0);
-      const core::LocalOccupancyGrid& g = free_space.grid();
-      core::GridView gview;
-      gview.data = g.cells.data();
-      gview.width = static_cast<int>(g.width);
-      gview.height = static_cast<int>(g.height);
-      gview.resolution = g.resolution_m;
-      gview.origin = core::Point2(g.origin_x_m, g.origin_y_m);
-      const core::LaneGridResult r =
-          characterizer.characterize(map, aoi, gview, free_space.fieldOfView(), tracker.objects());
-      ilg::LaneGrid lg;
-      lg.header.stamp = cloud->header.stamp;
-      lg.header.frame_id = map_frame;
-      lg.status = aoi.ok() ? ilg::LaneGrid::OK : ilg::LaneGrid::DEGRADED;
-      lg.status_message = "offline; AOI: " + aoi.message;
-      ilg::ros_glue::toMsg(r, aoi, lg);
-      out.write("/lane_grid", m.getTime(), lg);
-      ilg::TrackedObjectArray objects;
-      objects.header = lg.header;
-      objects.source = "lidar_tracker";
-      for (const auto& o : tracker.objects()) {
-        ilg::TrackedObject om;
-        ilg::ros_glue::toMsg(o, om);
-        objects.objects.push_back(om);
-      }
-      out.write("/objects", m.getTime(), objects);
-      ++grids;
     }
+    progress.finish();
     out.close();
-    std::filesystem::rename(partial, out_path);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::string reasons;
+    for (const auto& [kind, n] : drop_reasons)
+      reasons += (reasons.empty() ? "" : ", ") + std::to_string(n) + " " + kind;
+    if (!first_drop.empty()) std::fprintf(stderr, "offline_lane_grid: first dropped %s\n", first_drop.c_str());
+    if (grids == 0 || routed == 0) {
+      std::error_code ec;
+      std::filesystem::remove(partial, ec);
+      if (grids == 0) {
+        std::fprintf(stderr, "offline_lane_grid: no scan of %d on %s could be characterized (%s)\n", clouds,
+                     cloud_topic.c_str(), reasons.empty() ? "no scans" : reasons.c_str());
+      } else {
+        std::fprintf(stderr,
+                     "offline_lane_grid: goal lane %lld cannot be reached from the ego's lanes in any of %d "
+                     "scans: no intended path, every lane grid would be degraded\n",
+                     static_cast<long long>(goal), grids);
+      }
+      return 1;
+    }
+    std::filesystem::rename(partial, out_path);
     std::printf(
-        "offline_lane_grid: %d clouds, %d lane grids (%d dropped: no transform or bad layout) in %.2f s "
+        "offline_lane_grid: %d clouds, %d lane grids (%d dropped%s%s%s), %d with a route to goal lane %lld, in %.2f s "
         "(%.1f scans/s) -> %s\n",
-        clouds, grids, dropped, s, clouds / std::max(s, 1e-9), out_path.c_str());
-    return grids > 0 ? 0 : 1;
+        clouds, grids, dropped, reasons.empty() ? "" : ": ", reasons.c_str(), "", routed, static_cast<long long>(goal),
+        s, clouds / std::max(s, 1e-9), out_path.c_str());
+    return 0;
   } catch (const std::exception& e) {
     std::error_code ec;
     std::filesystem::remove(partial, ec);

@@ -5,6 +5,8 @@
 // /tf (map -> base_link at the scenario's tf rate), /tf_static (base_link -> velodyne), /ground_truth/objects
 // (TrackedObjectArray), /ground_truth/labelled_points (the cloud plus uint8 label and int32 object_id),
 // /ground_truth/lane_grid (LaneGrid from exact 2D visibility and the true road users).
+// Exit codes: 0 bag written, 1 the scenario or map is unusable (the message names the field) or the bag cannot be
+// written, 2 usage. Progress on stderr when it is a terminal.
 
 #include <cmath>
 #include <cstdio>
@@ -29,6 +31,7 @@
 #include "interaction_lane_grid/core/simulator.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
+#include "interaction_lane_grid/ros/progress.hpp"
 
 namespace core = interaction_lane_grid::core;
 namespace ilg = interaction_lane_grid;
@@ -173,10 +176,17 @@ int main(int argc, char** argv) {
       bag.write("/tf_static", t0, st, header);
     }
     const int64_t scans = sim.scanCount(), tfs = sim.tfCount();
+    if (scans <= 0) {
+      throw core::ConfigError(scenario_path + ": duration: " + std::to_string(scenario.duration_s) +
+                              " s is shorter than one scan (" + std::to_string(1.0 / sim.lidarSpec().rotation_rate_hz) +
+                              " s)");
+    }
+    ilg::ros_glue::Progress progress("simulate_scenario", static_cast<std::size_t>(scans), "scans");
     int64_t next_tf = 0;
     core::Frame frame;
     std::size_t points = 0;
     for (int64_t k = 0; k < scans; ++k) {
+      progress.update(static_cast<std::size_t>(k));
       sim.frame(k, &frame);
       const ros::Time stamp = rosTime(frame.stamp_ns);
       // tf up to and including this scan's start (the sweep's poses follow before the next scan).
@@ -227,6 +237,7 @@ int main(int argc, char** argv) {
       tf.transforms.push_back(transform(e.base_in_world, "map", "base_link", rosTime(e.stamp_ns)));
       bag.write("/tf", rosTime(e.stamp_ns), tf);
     }
+    progress.finish();
     bag.close();
     std::filesystem::rename(partial, out_path);
     std::printf("simulate_scenario: %s: %lld scans (%zu points), %lld tf poses, %.1f s -> %s\n", scenario.name.c_str(),

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -540,4 +542,115 @@ TEST(LaneGrid, ObjectsOutsideTheAoiAreIgnoredAndBadParamsThrow) {
   p = {};
   p.free_threshold = 80;
   EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+}
+
+// ------------------------------------------------------------------ bad input: typed errors, never a crash
+
+TEST(LaneGrid, BadGridFovAoiOrObjectsThrowInvalidArgumentNamingThem) {
+  namespace t = core::case_study::t_intersection;
+  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  const auto g = visibilityGrid(Point2(3.5, -21.0), 100.0, {});
+  core::LaneGridCharacterizer ch;
+  auto expectThrowNaming = [&](const core::GridView& grid, const core::Ring2& fov, const core::AreaOfInterest& aoi,
+                               const std::vector<core::TrackedObject>& objects, const std::string& needle) {
+    try {
+      ch.characterize(c.map, aoi, grid, fov, objects);
+      ADD_FAILURE() << "no InvalidArgument naming '" << needle << "'";
+    } catch (const core::InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  core::GridView bad = g.view;
+  bad.origin.x() = NAN;
+  expectThrowNaming(bad, g.fov, c.aoi, {}, "origin");
+  bad = g.view;
+  bad.origin.y() = 1e12;
+  expectThrowNaming(bad, g.fov, c.aoi, {}, "origin");
+  for (double res : {1e-30, 0.0, -0.2, double(NAN), 1e9}) {
+    bad = g.view;
+    bad.resolution = res;
+    expectThrowNaming(bad, g.fov, c.aoi, {}, "resolution");
+  }
+  bad = g.view;
+  bad.width = 1 << 30;
+  expectThrowNaming(bad, g.fov, c.aoi, {}, "size");
+  bad = g.view;
+  bad.data = nullptr;
+  expectThrowNaming(bad, g.fov, c.aoi, {}, "no data");
+
+  core::Ring2 fov = g.fov;
+  fov[7].y() = NAN;
+  expectThrowNaming(g.view, fov, c.aoi, {}, "field of view: vertex 7");
+  fov = {Point2(-1e9, -1e9), Point2(1e9, -1e9), Point2(1e9, 1e9), Point2(-1e9, 1e9)};
+  expectThrowNaming(g.view, fov, c.aoi, {}, "field of view: vertex 0");
+
+  core::AreaOfInterest aoi = c.aoi;
+  ASSERT_FALSE(aoi.lanes.empty());
+  ASSERT_FALSE(aoi.lanes[0].cells.empty());
+  aoi.lanes[0].cells[0].polygon[1].x() = INFINITY;
+  expectThrowNaming(g.view, g.fov, aoi, {}, "area of interest lane");
+
+  for (auto corrupt : std::vector<std::function<void(core::TrackedObject&)>>{
+           [](core::TrackedObject& o) { o.box.centre.x() = NAN; }, [](core::TrackedObject& o) { o.box.yaw = INFINITY; },
+           [](core::TrackedObject& o) { o.box.length = 1e9; }, [](core::TrackedObject& o) { o.velocity.y() = NAN; }}) {
+    core::TrackedObject o = car(4, Point2(3.5, 0.0), M_PI / 2, 3.0);
+    corrupt(o);
+    expectThrowNaming(g.view, g.fov, c.aoi, {o}, "object 0 (id 4)");
+  }
+  // The characterizer keeps working after each refusal.
+  EXPECT_NO_THROW(ch.characterize(c.map, c.aoi, g.view, g.fov, {}));
+}
+
+TEST(LaneGrid, FarFieldOfViewVerticesGiveTheSameStatesAsNearOnes) {
+  // Vertices within the coordinate limit whose grid rows overflow an int at a 1 mm resolution: the rows must be
+  // clamped, not wrapped. Both fields of view contain the whole grid, so the states must agree.
+  namespace t = core::case_study::t_intersection;
+  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  std::vector<int8_t> data(3000 * 3000, -1);  // 3 m x 3 m around the ego, all unknown
+  core::GridView grid;
+  grid.data = data.data();
+  grid.width = grid.height = 3000;
+  grid.resolution = 1e-3;
+  grid.origin = Point2(2.0, -23.5);
+  core::LaneGridCharacterizer ch;
+  const auto square = [](double h) { return core::Ring2{Point2(-h, -h), Point2(h, -h), Point2(h, h), Point2(-h, h)}; };
+  const auto near = ch.characterize(c.map, c.aoi, grid, square(1e3), {});
+  const auto far = ch.characterize(c.map, c.aoi, grid, square(9e6), {});
+  ASSERT_EQ(near.lanes.size(), far.lanes.size());
+  int hidden = 0;
+  for (std::size_t l = 0; l < near.lanes.size(); ++l) {
+    ASSERT_EQ(near.lanes[l].cells.size(), far.lanes[l].cells.size());
+    for (std::size_t k = 0; k < near.lanes[l].cells.size(); ++k) {
+      EXPECT_EQ(near.lanes[l].cells[k].state, far.lanes[l].cells[k].state) << "lane " << l << " cell " << k;
+      hidden += near.lanes[l].cells[k].state == CellState::Hidden ? 1 : 0;
+    }
+  }
+  EXPECT_GT(hidden, 0) << "the cells over the grid are unknown and in view";
+}
+
+TEST(GridCoverage, FarOrHugePolygonsAndBadGridsAreRefusedNotOverflowed) {
+  std::vector<int8_t> data(100, 0);
+  core::GridView g;
+  g.data = data.data();
+  g.width = g.height = 10;
+  g.resolution = 1e-3;
+  std::vector<core::CellCoverage> cov;
+  // Far from the grid (grid units beyond an int): its area, no cell.
+  const core::Ring2 far{Point2(5e6, 5e6), Point2(5e6 + 1, 5e6), Point2(5e6 + 1, 5e6 + 1)};
+  EXPECT_NEAR(core::gridCoverage(g, far, cov), 0.5, 1e-2);
+  EXPECT_TRUE(cov.empty());
+  // Over the grid but 1e7 grid cells wide: refused (its accumulator would take terabytes).
+  const core::Ring2 huge{Point2(-5e3, -5e3), Point2(5e3, -5e3), Point2(5e3, 5e3), Point2(-5e3, 5e3)};
+  EXPECT_THROW(core::gridCoverage(g, huge, cov), core::InvalidArgument);
+  const core::Ring2 nan{Point2(0.001, 0.001), Point2(NAN, 0.002), Point2(0.002, 0.003)};
+  EXPECT_THROW(core::gridCoverage(g, nan, cov), core::InvalidArgument);
+  core::ClassAreaIntegrator integrator;
+  core::GridView bad = g;
+  bad.origin = Point2(NAN, 0.0);
+  EXPECT_THROW(integrator.begin(bad), core::InvalidArgument);
+  bad = g;
+  bad.resolution = 1e-30;
+  EXPECT_THROW(integrator.begin(bad), core::InvalidArgument);
+  EXPECT_THROW(core::checkGridView(bad), core::InvalidArgument);
+  EXPECT_NO_THROW(core::checkGridView(g));
 }

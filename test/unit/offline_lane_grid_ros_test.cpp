@@ -1,9 +1,13 @@
 // offline_lane_grid over a simulated bag: one LaneGrid per scan, in agreement with the simulator's truth.
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
+
+#include <sys/wait.h>
 
 #include <gtest/gtest.h>
 #include <rosbag/bag.h>
@@ -114,5 +118,81 @@ TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
                           (dir / "x.bag").string() + " --map builtin:overtaking --goal 2015 2> /dev/null";
   EXPECT_NE(std::system(bad.c_str()), 0);
   EXPECT_FALSE(fs::exists(dir / "x.bag"));
+  fs::remove_all(dir);
+}
+
+namespace {
+struct ToolRun {
+  int status = 0;  // the exit code
+  std::string output;
+};
+ToolRun runOffline(const std::string& args, const std::string& env = "") {
+  const std::string cmd = env + " " + std::string(ILG_TOOL_DIR) + "/offline_lane_grid " + args + " 2>&1";
+  ToolRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return {-1, "popen failed"};
+  char buf[512];
+  while (fgets(buf, sizeof(buf), p) != nullptr) r.output += buf;
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+// A fresh folder with the overtaking scenario's bag (no truth grid) as in.bag.
+fs::path overtakingBag(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("ilg_offline_" + name + "_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string sim = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + ILG_SOURCE_DIR +
+                          "/scenarios/overtaking_moving.yaml " + (dir / "in.bag").string() +
+                          " --no-truth-grid > /dev/null";
+  EXPECT_EQ(std::system(sim.c_str()), 0) << sim;
+  return dir;
+}
+}  // namespace
+
+// What the tool cannot do it says, naming the input, with a non-zero exit code and no output bag.
+TEST(OfflineLaneGrid, FailsClearlyOnWhatItCannotDo) {
+  const fs::path dir = overtakingBag("fail");
+  const std::string in = (dir / "in.bag").string(), out = (dir / "out.bag").string();
+  struct Case {
+    std::string args;
+    int status;
+    std::vector<std::string> says;
+  };
+  const std::vector<Case> cases = {
+      {in + " " + out + " --map builtin:overtaking --goal 9999",
+       1,
+       {"goal lane 9999 is not in map builtin:overtaking"}},
+      {in + " " + out + " --map builtin:overtaking --goal 12abc", 2, {"--goal '12abc' is not a lane id"}},
+      {in + " " + out + " --map builtin:overtaking --goal", 2, {"--goal needs a value"}},
+      {in + " " + out + " --map builtin:overtaking --goal 2015 --frobnicate 1", 2, {"unknown option --frobnicate"}},
+      {in + " " + out + " --map builtin:overtaking --goal 2015 --cloud-topic /lidar",
+       1,
+       {"has no sensor_msgs/PointCloud2 topic /lidar", "/velodyne_points (sensor_msgs/PointCloud2)", "/tf "}},
+      // In the map but not reachable from where the ego drives: every grid would be degraded.
+      {in + " " + out + " --map builtin:overtaking --goal 2001", 1, {"goal lane 2001 cannot be reached"}},
+  };
+  for (const Case& c : cases) {
+    const ToolRun r = runOffline(c.args);
+    EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;
+    for (const auto& s : c.says) EXPECT_NE(r.output.find(s), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+    EXPECT_FALSE(fs::exists(out + ".partial")) << c.args;
+  }
+  fs::remove_all(dir);
+}
+
+// Progress with a rate on a terminal (forced here: the test's stderr is a pipe), nothing when not a terminal.
+TEST(OfflineLaneGrid, ShowsProgressOnATerminalOnly) {
+  const fs::path dir = overtakingBag("progress");
+  const std::string in = (dir / "in.bag").string(), out = (dir / "out.bag").string();
+  const std::string args = in + " " + out + " --map builtin:overtaking --goal 2015";
+  const ToolRun forced = runOffline(args, "ILG_PROGRESS=1");
+  ASSERT_EQ(forced.status, 0) << forced.output;
+  EXPECT_NE(forced.output.find("scans/s"), std::string::npos) << forced.output;
+  EXPECT_NE(forced.output.find("\roffline_lane_grid: "), std::string::npos) << forced.output;
+  const ToolRun quiet = runOffline(args);
+  ASSERT_EQ(quiet.status, 0) << quiet.output;
+  EXPECT_EQ(quiet.output.find('\r'), std::string::npos) << "progress on a pipe";
   fs::remove_all(dir);
 }

@@ -116,6 +116,19 @@ TEST(SimulateScenario, BadScenariosFailNamingTheFieldAndLeaveNoBag) {
       {"map: builtin:t_intersection\nduration: 1\nego: {route: [1004], start_station: 500, speed: {profile: "
        "stopped}}\n",
        "start_station"},
+      // Numbers out of their documented range (these segfaulted or wrote gigabytes): named, nothing written.
+      {"map: builtin:t_intersection\nduration: 1\nsensor: {max_range: 4e8}\nego: {route: [1004], speed: {profile: "
+       "stopped}}\n",
+       "sensor.max_range: must be <= 1000"},
+      {"map: builtin:t_intersection\nduration: 1e9\nego: {route: [1004], speed: {profile: stopped}}\n",
+       "duration: must be <= 600"},
+      {"map: builtin:t_intersection\nduration: 1\nsensor: {rotation_rate: 1e5}\nego: {route: [1004], speed: "
+       "{profile: stopped}}\n",
+       "sensor.rotation_rate: must be in [1, 20]"},
+      {"map: builtin:t_intersection\nduration: 1\ntf_rate: 1e7\nego: {route: [1004], speed: {profile: stopped}}\n",
+       "tf_rate: must be in [50, 1000]"},
+      {"map: builtin:t_intersection\nduration: 0.05\nego: {route: [1004], speed: {profile: stopped}}\n",
+       "shorter than one scan"},
   };
   int i = 0;
   for (const Case& c : cases) {

@@ -539,7 +539,7 @@ TEST(ScenarioErrors, NeighbourStepIsAllowed) {
 TEST(ScenarioErrors, ValuesAndFieldsNameTheField) {
   const std::string ego = kEgoOk;
   expectConfigError(ego + "actors:\n  - {type: car, lanes: [1011], speed: {profile: constant, v: -3}}\n",
-                    "actors[0].speed.v: speed must be >= 0");
+                    "actors[0].speed.v: must be in [0, 100] (got -3)");
   expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: braking, v0: -1, deceleration: 1}}\n",
                     "ego.speed.v0");
   expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: braking, v0: 3, deceleration: 0}}\n",
@@ -571,7 +571,30 @@ TEST(ScenarioErrors, ValuesAndFieldsNameTheField) {
   expectConfigError("duration: -1\nego: {route: [1004], speed: {profile: stopped}}\n", "duration: must be > 0");
   expectConfigError("duration: 2\nego: {speed: {profile: stopped}}\n", "ego: missing required field 'route'");
   expectConfigError("duration: 2\nego: {route: [1004], sped: 3, speed: {profile: stopped}}\n", "ego.sped: unknown");
-  expectConfigError(ego + "tf_rate: 20\n", "tf_rate: must be >= 50 Hz");
+  expectConfigError(ego + "tf_rate: 20\n", "tf_rate: must be in [50, 1000]");
+  // Every number has a documented range (scenarios/README.md): out of it, the field is named and nothing is built.
+  expectConfigError(ego + "tf_rate: 1e7\n", "tf_rate: must be in [50, 1000]");
+  expectConfigError("duration: 1e9\nego: {route: [1004], speed: {profile: stopped}}\n", "duration: must be <= 600");
+  expectConfigError(ego + "sensor: {rotation_rate: 1e5}\n", "sensor.rotation_rate: must be in [1, 20]");
+  expectConfigError(ego + "sensor: {max_range: 4e8}\n", "sensor.max_range: must be <= 1000");
+  expectConfigError(ego + "sensor: {range_noise_sigma: 1e6}\n", "sensor.range_noise_sigma: must be in [0, 10]");
+  expectConfigError(ego + "sensor: {mount: {z: 1e12}}\n", "sensor.mount.z: must be in [-20, 20]");
+  expectConfigError(ego + "start_stamp: 5e9\n", "start_stamp: must be in [0, ");
+  expectConfigError("duration: 2\nego: {route: [1004], lateral_offset: 1e9, speed: {profile: stopped}}\n",
+                    "ego.lateral_offset: must be in [-50, 50]");
+  expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: constant, v: 1e6}}\n",
+                    "ego.speed.v: must be in [0, 100]");
+  expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: braking, v0: 5, deceleration: 1e4}}\n",
+                    "ego.speed.deceleration: must be <= 20");
+  expectConfigError(ego + "actors:\n  - {type: car, lanes: [1011], size: {length: 1e6}, speed: {profile: stopped}}\n",
+                    "actors[0].size.length: must be <= 1000");
+  expectConfigError(ego +
+                        "static_obstacles:\n  - {type: box, position: [1e300, 0], size: {length: 2, width: 2, "
+                        "height: 2}}\n",
+                    "static_obstacles[0].position[0]: must be in [-1e+07, 1e+07]");
+  expectConfigError(ego + "static_obstacles:\n  - {type: wall, from: [0, 0], to: [5, 0], height: 2, z_bottom: 1e9}\n",
+                    "static_obstacles[0].z_bottom: must be in");
+  expectConfigError(ego + "ground: {z: -1e9}\n", "ground.z: must be in");
   expectConfigError(ego + "seed: -4\n", "seed: expected a non-negative integer");
   expectConfigError(ego + "sensor: {model: ouster}\n", "sensor.model: unknown sensor model 'ouster'");
   expectConfigError(ego + "sensor: {dropout_probability: 1.5}\n", "sensor.dropout_probability");

@@ -4,9 +4,12 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
+#include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/geometry.hpp"
+#include "interaction_lane_grid/core/input_checks.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -23,6 +26,11 @@ struct GridView {
   int8_t at(int col, int row) const { return data[static_cast<std::size_t>(row) * width + col]; }
 };
 
+/// @throws InvalidArgument naming the field when the view is unusable: width or height negative or beyond
+/// kMaxGridSideCells (kMaxGridCells in all), resolution outside [kMinGridResolutionM, kMaxGridResolutionM], origin
+/// not finite or beyond kMaxCoordinateM, or no data for a non-empty grid (core/input_checks.hpp).
+void checkGridView(const GridView& grid);
+
 /// One grid cell's share of a polygon.
 struct CellCoverage {
   int col = 0, row = 0;
@@ -38,8 +46,11 @@ struct CoverageScratch {
 /// Exact area of a simple polygon inside each grid cell it touches, by signed-area accumulation: each edge adds its
 /// share to the cells it crosses, a prefix sum per row gives the covered fraction. Calls visit(col, row, area [m^2])
 /// for every grid cell inside the grid with a non-zero share. Returns the polygon's total area [m^2].
+/// @throws InvalidArgument when a vertex is not finite or the polygon's box overlaps the grid and spans more than
+/// kMaxCoverageSpanCells grid cells on a side (its accumulator would not fit in memory).
 template <typename Visit>
 double forEachCellCoverage(const GridView& grid, const Ring2& polygon, CoverageScratch& scratch, Visit&& visit);
+constexpr double kMaxCoverageSpanCells = 1e4;
 
 /// The same, collected into `out` (cleared first).
 double gridCoverage(const GridView& grid, const Ring2& polygon, std::vector<CellCoverage>& out,
@@ -204,7 +215,16 @@ double forEachCellCoverage(const GridView& grid, const Ring2& polygon, CoverageS
   poly.resize(n);
   const Box2 box = detail::toGridUnits(grid, polygon, poly.data());
   const double vmin = box.min.y(), vmax = box.max.y(), umin = box.min.x(), umax = box.max.x();
+  if (!std::all_of(poly.begin(), poly.end(), [](const Point2& p) { return p.allFinite(); })) {
+    throw InvalidArgument("forEachCellCoverage: a polygon vertex is not finite");
+  }
   const double total = std::abs(signedArea(poly)) * cell_area;
+  // Decided in doubles: grid units of a far polygon overflow an int.
+  if (!(vmax >= 0.0 && vmin < grid.height && umax >= 0.0 && umin < grid.width)) return total;
+  if (vmax - vmin > kMaxCoverageSpanCells || umax - umin > kMaxCoverageSpanCells) {
+    throw InvalidArgument("forEachCellCoverage: the polygon spans more than " +
+                          std::to_string(static_cast<int>(kMaxCoverageSpanCells)) + " grid cells on a side");
+  }
   // The polygon's own box (not clipped to the grid, so prefix sums start left of it); only cells inside the grid
   // are visited.
   const int r0 = detail::floorInt(vmin), r1 = detail::floorInt(vmax);

@@ -93,10 +93,14 @@ class LaneGridCharacterizer {
   const CharacterizerParams& params() const { return params_; }
 
   /// `fov`: the field-of-view polygon in the grid's frame (empty: everything unknown is out of view).
+  /// @throws InvalidArgument naming the input when the grid (checkGridView), a field-of-view or AOI cell vertex, or
+  /// an object is not finite or beyond the limits of core/input_checks.hpp.
   LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
                               const std::vector<TrackedObject>& objects);
 
  private:
+  static void checkInputs(const GridView& grid, const Ring2& fov, const AreaOfInterest& aoi,
+                          const std::vector<TrackedObject>& objects);
   CharacterizerParams params_;
   CoverageScratch scratch_;
   Ring2 clip_a_, clip_b_;  // footprint clipping buffers

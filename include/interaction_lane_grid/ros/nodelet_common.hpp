@@ -42,7 +42,7 @@ class NodeletCommon {
   /// How far `stamp` went back from the previous one given here [s] (a bag loop), or nothing; remembers `stamp`.
   std::optional<double> wentBack(const ros::Time& stamp) {
     std::optional<double> back;
-    if (stamp < last_stamp_) back = (last_stamp_ - stamp).toSec();
+    if (stamp < last_stamp_) back = last_stamp_.toSec() - stamp.toSec();  // no ros::Duration: it throws past 2^31 s
     last_stamp_ = stamp;
     return back;
   }

@@ -1,7 +1,9 @@
 #pragma once
 
-// tf lookups as the nodelets need them: an Eigen isometry, or std::nullopt with a message naming both frames.
+// tf lookups as the nodelets need them: an Eigen isometry, or std::nullopt with a message naming both frames. No
+// exception leaves: tf2's own and the std::runtime_error of ros::Time arithmetic on an out-of-range stamp.
 
+#include <exception>
 #include <optional>
 #include <string>
 
@@ -21,6 +23,14 @@ inline std::optional<Eigen::Isometry3d> lookupIsometry(const tf2_ros::Buffer& tf
     return tf2::transformToEigen(tf.lookupTransform(target, source, stamp, ros::Duration(timeout_s)));
   } catch (const tf2::TransformException& e) {
     if (error != nullptr) *error = "no transform " + source + " -> " + target + ": " + e.what();
+    return std::nullopt;
+  } catch (const std::exception& e) {
+    // ros::Time / ros::Duration arithmetic inside tf2 throws std::runtime_error on a stamp whose distance to the
+    // buffer's times leaves the 32-bit range (e.g. year 2096).
+    if (error != nullptr) {
+      *error =
+          "no transform " + source + " -> " + target + " at stamp " + std::to_string(stamp.toSec()) + ": " + e.what();
+    }
     return std::nullopt;
   }
 }

@@ -1,0 +1,210 @@
+#include "interaction_lane_grid/ros/message_checks.hpp"
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+
+#include "interaction_lane_grid/core/input_checks.hpp"
+#include "interaction_lane_grid/ros/params.hpp"
+
+namespace interaction_lane_grid {
+namespace ros_glue {
+
+namespace {
+
+using Problem = std::optional<std::string>;
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.9g", v);
+  return buf;
+}
+
+// A coordinate (finite, within the core's limit).
+Problem coordinate(double v, const std::string& field) {
+  if (core::usableCoordinate(v)) return std::nullopt;
+  return field + " = " + num(v) + " is not finite or beyond " + num(core::kMaxCoordinateM) + " m";
+}
+
+// A finite value in [lo, hi].
+Problem inRange(double v, double lo, double hi, const std::string& field) {
+  if (v >= lo && v <= hi) return std::nullopt;
+  return field + " = " + num(v) + " is not in [" + num(lo) + ", " + num(hi) + "]";
+}
+
+Problem finite(double v, const std::string& field) {
+  if (std::isfinite(v)) return std::nullopt;
+  return field + " = " + num(v) + " is not finite";
+}
+
+template <typename P>
+Problem point(const P& p, const std::string& field) {
+  if (auto e = coordinate(p.x, field + ".x")) return e;
+  if (auto e = coordinate(p.y, field + ".y")) return e;
+  return coordinate(p.z, field + ".z");
+}
+
+template <typename Points>
+Problem points(const Points& ps, const std::string& field) {
+  if (ps.size() > core::kMaxPolygonVertices) {
+    return field + ": " + std::to_string(ps.size()) + " points, more than " + std::to_string(core::kMaxPolygonVertices);
+  }
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (auto e = point(ps[i], field + "[" + std::to_string(i) + "]")) return e;
+  }
+  return std::nullopt;
+}
+
+std::string idx(const std::string& field, std::size_t i) { return field + "[" + std::to_string(i) + "]"; }
+
+}  // namespace
+
+double loadMaxStampSkew(const ros::NodeHandle& pnh) {
+  const double v = param(pnh, "max_stamp_skew", kDefaultMaxStampSkewS);
+  requireInRange(pnh, "max_stamp_skew", v, 0.0, 1e7);
+  return v;
+}
+
+std::optional<std::string> checkStamp(const ros::Time& stamp, const ros::Time& now, double max_skew_s) {
+  if (max_skew_s <= 0.0 || now.isZero()) return std::nullopt;
+  const double d = secondsBetween(stamp, now);
+  if (std::abs(d) <= max_skew_s) return std::nullopt;
+  return "header.stamp " + num(stamp.toSec()) + " s is " + num(std::abs(d)) + " s " +
+         (d > 0 ? "in the future" : "in the past") + " of the clock (" + num(now.toSec()) +
+         " s; limit ~max_stamp_skew = " + num(max_skew_s) + " s)";
+}
+
+std::optional<std::string> checkPose(const geometry_msgs::Pose& pose, const std::string& field) {
+  if (auto e = point(pose.position, field + ".position")) return e;
+  const auto& q = pose.orientation;
+  const double n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  if (!(std::abs(n - 1.0) <= 1e-3)) {
+    return field + ".orientation (" + num(q.x) + ", " + num(q.y) + ", " + num(q.z) + ", " + num(q.w) +
+           ") is not a unit quaternion";
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> checkPolygon(const geometry_msgs::Polygon& polygon, const std::string& field) {
+  return points(polygon.points, field + ".points");
+}
+
+std::optional<std::string> checkOccupancyGrid(const nav_msgs::OccupancyGrid& grid) {
+  const auto& info = grid.info;
+  if (info.width > static_cast<uint32_t>(core::kMaxGridSideCells) ||
+      info.height > static_cast<uint32_t>(core::kMaxGridSideCells) ||
+      static_cast<double>(info.width) * info.height > core::kMaxGridCells) {
+    return "info.width x info.height = " + std::to_string(info.width) + " x " + std::to_string(info.height) +
+           " is beyond " + std::to_string(core::kMaxGridSideCells) + " cells a side or " + num(core::kMaxGridCells) +
+           " cells";
+  }
+  const std::size_t cells = static_cast<std::size_t>(info.width) * info.height;
+  if (grid.data.size() != cells) {
+    return "data has " + std::to_string(grid.data.size()) +
+           " cells but info.width x info.height = " + std::to_string(cells);
+  }
+  if (auto e = inRange(info.resolution, core::kMinGridResolutionM, core::kMaxGridResolutionM, "info.resolution"))
+    return e;
+  if (auto e = checkPose(info.origin, "info.origin")) return e;
+  const auto& q = info.origin.orientation;
+  // Unrotated: a rotation about z only of zero (the core's GridView is axis-aligned).
+  if (std::abs(q.x) > 1e-6 || std::abs(q.y) > 1e-6 || std::abs(q.z) > 1e-6) {
+    return "info.origin.orientation is rotated (only axis-aligned grids are supported)";
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> checkObjects(const TrackedObjectArray& objects) {
+  for (std::size_t i = 0; i < objects.objects.size(); ++i) {
+    const TrackedObject& o = objects.objects[i];
+    const std::string f = idx("objects", i) + " (id " + std::to_string(o.id) + ")";
+    if (auto e = checkPose(o.pose, f + ".pose")) return e;
+    if (auto e = inRange(o.dimensions.x, 0.0, core::kMaxObjectSizeM, f + ".dimensions.x")) return e;
+    if (auto e = inRange(o.dimensions.y, 0.0, core::kMaxObjectSizeM, f + ".dimensions.y")) return e;
+    if (auto e = inRange(o.dimensions.z, 0.0, core::kMaxObjectSizeM, f + ".dimensions.z")) return e;
+    const double lim = core::kMaxObjectSpeedMps;
+    if (auto e = inRange(o.velocity.x, -lim, lim, f + ".velocity.x")) return e;
+    if (auto e = inRange(o.velocity.y, -lim, lim, f + ".velocity.y")) return e;
+    if (auto e = inRange(o.velocity.z, -lim, lim, f + ".velocity.z")) return e;
+    if (auto e = inRange(o.speed, 0.0, 2.0 * lim, f + ".speed")) return e;
+    if (auto e = finite(o.yaw_rate, f + ".yaw_rate")) return e;
+    if (auto e = finite(o.age, f + ".age")) return e;
+    if (auto e = finite(o.quality, f + ".quality")) return e;
+    for (std::size_t k = 0; k < o.covariance.size(); ++k) {
+      if (auto e = finite(o.covariance[k], idx(f + ".covariance", k))) return e;
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> checkAreaOfInterest(const AreaOfInterest& aoi) {
+  if (auto e = checkPose(aoi.ego_pose, "ego_pose")) return e;
+  if (auto e = finite(aoi.ego_s, "ego_s")) return e;
+  if (auto e = finite(aoi.horizon, "horizon")) return e;
+  if (auto e = finite(aoi.path_length_ahead, "path_length_ahead")) return e;
+  if (aoi.path_s_begin.size() != aoi.path_lanes.size() || aoi.path_s_end.size() != aoi.path_lanes.size()) {
+    return "path_s_begin / path_s_end have " + std::to_string(aoi.path_s_begin.size()) + " / " +
+           std::to_string(aoi.path_s_end.size()) + " entries for " + std::to_string(aoi.path_lanes.size()) +
+           " path_lanes";
+  }
+  for (std::size_t i = 0; i < aoi.path_lanes.size(); ++i) {
+    if (auto e = finite(aoi.path_s_begin[i], idx("path_s_begin", i))) return e;
+    if (auto e = finite(aoi.path_s_end[i], idx("path_s_end", i))) return e;
+  }
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& l = aoi.lanes[li];
+    const std::string f = idx("lanes", li) + " (lane " + std::to_string(l.lane) + ")";
+    for (double v : {l.interaction_s, l.interaction_other_s, l.interaction_distance, l.s_begin, l.s_end}) {
+      if (auto e = finite(v, f + " station or distance")) return e;
+    }
+    for (std::size_t ci = 0; ci < l.cells.size(); ++ci) {
+      const AoiCell& c = l.cells[ci];
+      const std::string fc = f + "." + idx("cells", ci);
+      for (double v : {c.s_begin, c.s_end, c.distance}) {
+        if (auto e = finite(v, fc + " station or distance")) return e;
+      }
+      if (auto e = point(c.center, fc + ".center")) return e;
+      if (auto e = points(c.polygon, fc + ".polygon")) return e;
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> checkLaneMap(const LaneMap& map) {
+  for (std::size_t li = 0; li < map.lanes.size(); ++li) {
+    const Lane& l = map.lanes[li];
+    const std::string f = idx("lanes", li) + " (lane " + std::to_string(l.id) + ")";
+    if (auto e = inRange(l.length, 0.0, 2.0 * core::kMaxCoordinateM, f + ".length")) return e;
+    if (auto e = inRange(l.speed_limit, 0.0, 1000.0, f + ".speed_limit")) return e;
+    if (auto e = points(l.left_bound, f + ".left_bound")) return e;
+    if (auto e = points(l.right_bound, f + ".right_bound")) return e;
+    if (auto e = points(l.centerline, f + ".centerline")) return e;
+    for (std::size_t k = 0; k < l.width.size(); ++k) {
+      if (auto e = inRange(l.width[k], 0.0, core::kMaxObjectSizeM, idx(f + ".width", k))) return e;
+    }
+    for (std::size_t k = 0; k < l.conflicts.size(); ++k) {
+      const LaneConflict& c = l.conflicts[k];
+      for (double v : {c.area, c.s_begin, c.s_end, c.other_s_begin, c.other_s_end}) {
+        if (auto e = finite(v, idx(f + ".conflicts", k))) return e;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+bool LogThrottle::allow(const std::string& topic, const std::string& problem) {
+  std::string key = topic + ':';
+  for (char c : problem) {
+    if (!(std::isdigit(static_cast<unsigned char>(c)) || c == '.' || c == '-' || c == '+')) key += c;
+  }
+  const auto now = std::chrono::steady_clock::now();
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (last_.size() > 256) last_.clear();  // bounded: keys come from message contents
+  const auto it = last_.find(key);
+  if (it != last_.end() && now - it->second < period_) return false;
+  last_[key] = now;
+  return true;
+}
+
+}  // namespace ros_glue
+}  // namespace interaction_lane_grid
