@@ -9,23 +9,22 @@ import argparse
 import collections
 import csv
 import os
+import struct
 import sys
 import threading
 import time
 
 import rospy
-from interaction_lane_grid.msg import AreaOfInterest, LaneGrid, TrackedObjectArray
-from nav_msgs.msg import OccupancyGrid
-from sensor_msgs.msg import PointCloud2
+from interaction_lane_grid.msg import LaneGrid
 
 # Every stage's output: all must keep coming, or a nodelet is dead.
-STAGES = {
-    "/points_ground": PointCloud2,  # ground segmentation
-    "/occupancy_grid": OccupancyGrid,  # free space
-    "/objects": TrackedObjectArray,  # objects
-    "/area_of_interest": AreaOfInterest,  # lane-map server
-    "/lane_grid": LaneGrid,  # grid characterizer
-}
+STAGES = [
+    "/points_ground",  # ground segmentation
+    "/occupancy_grid",  # free space
+    "/objects",  # objects
+    "/area_of_interest",  # lane-map server
+    "/lane_grid",  # grid characterizer
+]
 
 
 def rss_kib(pid):
@@ -63,41 +62,30 @@ def main():
     rospy.init_node("soak_monitor_" + args.label, anonymous=True, disable_signals=True)
     lock = threading.Lock()
     counts = collections.Counter()
-    cloud_wall = {}  # (loop, stamp ns) -> wall arrival; the bag loops, and each loop repeats the stamps
-    loop = [0, -1]  # current loop, last cloud stamp
-    latencies = []
-    matched = set()
-    statuses = collections.Counter()
+    events = []  # (wall, kind, stamp ns, status): clouds and lane grids, matched at the end
 
-    def on_cloud(msg):
-        with lock:
-            counts["/velodyne_points"] += 1
-            stamp = msg.header.stamp.to_nsec()
-            if stamp < loop[1]:
-                loop[0] += 1
-            loop[1] = stamp
-            cloud_wall[(loop[0], stamp)] = time.monotonic()
+    # Raw messages (rospy.AnyMsg): only the header and the LaneGrid status are read, so that deserializing
+    # megabyte clouds and grids in Python does not make the monitor the bottleneck (or its arrival times late).
+    def header(buf):
+        _, secs, nsecs = struct.unpack_from("<III", buf, 0)
+        (frame_len,) = struct.unpack_from("<I", buf, 12)
+        return secs * 1000000000 + nsecs, 16 + frame_len
 
-    def on_stage(topic):
+    def on_raw(topic):
         def cb(msg):
             now = time.monotonic()
+            stamp, end = header(msg._buff)
             with lock:
                 counts[topic] += 1
-                if topic == "/lane_grid":
-                    statuses[msg.status] += 1
-                    stamp = msg.header.stamp.to_nsec()
-                    # A lane grid of the previous loop's last scans may come after this loop's first cloud.
-                    for key in ((loop[0], stamp), (loop[0] - 1, stamp)):
-                        t = cloud_wall.get(key)
-                        if t is not None and key not in matched and msg.status != LaneGrid.NO_OUTPUT:
-                            matched.add(key)
-                            latencies.append((now - t) * 1e3)
-                            break
+                if topic == "/velodyne_points":
+                    events.append((now, "cloud", stamp, None))
+                elif topic == "/lane_grid":
+                    events.append((now, "grid", stamp, msg._buff[end]))
         return cb
 
-    subs = [rospy.Subscriber("/velodyne_points", PointCloud2, on_cloud, queue_size=50, tcp_nodelay=True)]
-    for topic, typ in STAGES.items():
-        subs.append(rospy.Subscriber(topic, typ, on_stage(topic), queue_size=50, tcp_nodelay=True))
+    subs = []
+    for topic in ["/velodyne_points"] + list(STAGES):
+        subs.append(rospy.Subscriber(topic, rospy.AnyMsg, on_raw(topic), queue_size=100, tcp_nodelay=True))
 
     start = time.monotonic()
     rows = []
@@ -134,17 +122,46 @@ def main():
     time.sleep(1.0)  # the last clouds' lane grids
 
     with lock:
-        clouds = dict(cloud_wall)
-        lat = list(latencies)
-        got = set(matched)
-        st = dict(statuses)
-    # A cloud of the last second may still be in flight: only clouds before it count.
-    cutoff = time.monotonic() - 2.0
-    considered = [k for k, w in clouds.items() if start + args.settle <= w < cutoff]
-    dropped = [k for k in considered if k not in got]
-    # Where in the bag the drops were (seconds from its first scan): at a loop's start time jumps back.
-    first_stamp = min(k[1] for k in clouds) if clouds else 0
-    where = collections.Counter(round((k[1] - first_stamp) * 1e-9, 1) for k in dropped)
+        evs = sorted(events)
+    # Each lane grid (not NO_OUTPUT) is matched with the cloud of its stamp that came last before it; a grid may
+    # also overtake its cloud on the way here (then latency 0). The bag loops, so a stamp repeats every loop: a
+    # cloud still unmatched when its stamp comes round again was dropped.
+    pending = {}  # stamp -> wall of the unmatched cloud
+    early = {}  # stamp -> wall of a grid that came before its cloud
+    lat, dropped_stamps, considered = [], [], 0
+    statuses = collections.Counter()
+    cutoff = time.monotonic() - 2.0  # later clouds may still be in flight
+
+    def counted(wall):
+        return start + args.settle <= wall < cutoff
+
+    for wall, kind, stamp, status in evs:
+        if kind == "cloud":
+            if stamp in pending and counted(pending[stamp]):
+                dropped_stamps.append(stamp)
+            considered += 1 if counted(wall) else 0
+            if stamp in early and wall - early.pop(stamp) < 0.5:
+                if counted(wall):
+                    lat.append(0.0)
+                pending.pop(stamp, None)
+            else:
+                pending[stamp] = wall
+        else:
+            statuses[status] += 1
+            if status == LaneGrid.NO_OUTPUT:
+                continue
+            if stamp in pending:
+                cw = pending.pop(stamp)
+                if counted(cw):
+                    lat.append((wall - cw) * 1e3)
+            else:
+                early[stamp] = wall
+    dropped_stamps += [st for st, w in pending.items() if counted(w)]
+    names = {LaneGrid.OK: "OK", LaneGrid.DEGRADED: "DEGRADED", LaneGrid.NO_OUTPUT: "NO_OUTPUT"}
+    st = {names.get(k, k): v for k, v in statuses.items()}
+    first_stamp = min((e[2] for e in evs if e[1] == "cloud"), default=0)
+    where = collections.Counter(round((k - first_stamp) * 1e-9, 1) for k in dropped_stamps)
+    dropped = dropped_stamps
     exists = os.path.exists(args.csv)
     with open(args.csv, "a", newline="") as f:
         w = csv.DictWriter(f, fieldnames=["phase"] + list(rows[0].keys()) if rows else ["phase"])
@@ -157,16 +174,16 @@ def main():
     baseline = base[0] if base else (rows[0]["rss_kib"] if rows else None)
     final = rows[-1]["rss_kib"] if rows and rows[-1]["rss_kib"] else None
     growth = (final - baseline) / baseline if baseline and final else float("nan")
-    cloud_rate = len(clouds) / args.seconds
-    grid_rate = sum(v for k, v in st.items() if k != LaneGrid.NO_OUTPUT) / args.seconds
+    cloud_rate = sum(1 for e in evs if e[1] == "cloud") / args.seconds
+    grid_rate = sum(v for k, v in statuses.items() if k != LaneGrid.NO_OUTPUT) / args.seconds
     fails = list(dead)
     if not (growth <= args.max_growth):
         fails.append(f"memory grew {growth * 100:.2f} % (> {args.max_growth * 100:.0f} %) from {baseline} to {final} KiB")
     if args.no_drops and dropped:
-        fails.append(f"{len(dropped)} of {len(considered)} clouds without their LaneGrid")
+        fails.append(f"{len(dropped)} of {considered} clouds without their LaneGrid")
     if not considered:
         fails.append("no clouds arrived")
-    print(f"[{args.label}] summary: {args.seconds:.0f} s, {len(considered)} clouds ({cloud_rate:.1f} Hz), "
+    print(f"[{args.label}] summary: {args.seconds:.0f} s, {considered} clouds ({cloud_rate:.1f} Hz), "
           f"lane grids {grid_rate:.1f} Hz (statuses {st}), dropped {len(dropped)}, latency ms "
           f"p50 {percentile(lat, 50):.1f} p90 {percentile(lat, 90):.1f} p99 {percentile(lat, 99):.1f} "
           f"max {max(lat) if lat else float('nan'):.1f}; RSS after warm-up {baseline} KiB, at the end {final} KiB "

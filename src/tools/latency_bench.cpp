@@ -121,25 +121,30 @@ int main(int argc, char** argv) {
   const ros::WallTime w0 = ros::WallTime::now() + ros::WallDuration(0.5);
   const double cpu0 = pid > 0 ? cpuSeconds(pid) : -1.0;
   int clouds = 0;
-  for (const rosbag::MessageInstance& msg : view) {
-    const ros::Duration rel = msg.getTime() - bag_start;
-    const ros::WallTime due = w0 + ros::WallDuration(rel.toSec());
-    const ros::WallTime now = ros::WallTime::now();
-    if (due > now) (due - now).sleep();
-    if (!ros::ok()) break;
-    if (auto c = msg.instantiate<sensor_msgs::PointCloud2>()) {
-      auto out = boost::make_shared<sensor_msgs::PointCloud2>(*c);
-      out->header.stamp = t0 + (c->header.stamp - bag_start);
-      {
-        std::lock_guard<std::mutex> l(m);
-        sent[out->header.stamp.toNSec()] = ros::WallTime::now();
+  try {
+    for (const rosbag::MessageInstance& msg : view) {
+      const ros::Duration rel = msg.getTime() - bag_start;
+      const ros::WallTime due = w0 + ros::WallDuration(rel.toSec());
+      const ros::WallTime now = ros::WallTime::now();
+      if (due > now) (due - now).sleep();
+      if (!ros::ok()) break;
+      if (auto c = msg.instantiate<sensor_msgs::PointCloud2>()) {
+        auto out = boost::make_shared<sensor_msgs::PointCloud2>(*c);
+        out->header.stamp = t0 + (c->header.stamp - bag_start);
+        {
+          std::lock_guard<std::mutex> l(m);
+          sent[out->header.stamp.toNSec()] = ros::WallTime::now();
+        }
+        cloud_pub.publish(out);
+        ++clouds;
+      } else if (auto tf = msg.instantiate<tf2_msgs::TFMessage>()) {
+        for (auto& t : tf->transforms) t.header.stamp = t0 + (t.header.stamp - bag_start);
+        (msg.getTopic() == "/tf_static" ? static_pub : tf_pub).publish(*tf);
       }
-      cloud_pub.publish(out);
-      ++clouds;
-    } else if (auto tf = msg.instantiate<tf2_msgs::TFMessage>()) {
-      for (auto& t : tf->transforms) t.header.stamp = t0 + (t.header.stamp - bag_start);
-      (msg.getTopic() == "/tf_static" ? static_pub : tf_pub).publish(*tf);
     }
+  } catch (const std::exception& e) {  // a stamp ros::Time arithmetic cannot move (out of its 32-bit range), ...
+    std::fprintf(stderr, "latency_bench: %s: %s\n", bag_path.c_str(), e.what());
+    return 1;
   }
   ros::WallDuration(1.0).sleep();
   const double wall = (ros::WallTime::now() - w0).toSec();

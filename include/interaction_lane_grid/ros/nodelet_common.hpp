@@ -1,6 +1,6 @@
 #pragma once
 
-// The plumbing every nodelet of the stack sets up the same way in onInit: a tf buffer with its listener, a
+// The plumbing every nodelet of the stack sets up the same way in onInit: a tf buffer with its feed (TfFeed), a
 // diagnostic updater named after the stage, the opt-in address log (~log_addresses) and, for per-frame stages, the
 // frame statistics it publishes. One object per nodelet, built in onInit once the parameters are valid.
 
@@ -12,10 +12,10 @@
 #include <ros/node_handle.h>
 #include <ros/time.h>
 #include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_listener.h>
 
 #include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/frame_stats.hpp"
+#include "interaction_lane_grid/ros/tf_feed.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {
@@ -25,7 +25,7 @@ class NodeletCommon {
   /// @param name   the nodelet's name (getName()), for the diagnostics
   /// @param stage  the stage, as the diagnostics' hardware id (e.g. "free_space")
   NodeletCommon(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name, const std::string& stage)
-      : tf_listener_(tf_buffer_, nh), diagnostics_(nh, pnh, name) {
+      : tf_feed_(tf_buffer_, nh), diagnostics_(nh, pnh, name) {
     diagnostics_.setHardwareID(stage);
     addresses_.init(pnh);
   }
@@ -53,8 +53,8 @@ class NodeletCommon {
   FrameStats& stats() { return *stats_; }  ///< after addFrameStats()
 
  private:
-  tf2_ros::Buffer tf_buffer_;  // before the listener, which feeds it
-  tf2_ros::TransformListener tf_listener_;
+  tf2_ros::Buffer tf_buffer_;  // before the feed, which fills it
+  TfFeed tf_feed_;
   diagnostic_updater::Updater diagnostics_;
   AddressLog addresses_;
   std::unique_ptr<FrameStats> stats_;

@@ -1,0 +1,78 @@
+#pragma once
+
+// Feeds a tf2_ros::Buffer from /tf and /tf_static, like tf2_ros::TransformListener, on its own callback queue and
+// thread, but it recognises a jump back in time (a bag loop, a restarted player) by the transforms' stamps and
+// clears the buffer *before* inserting the first transform of the new timeline. tf2_ros's listener compares
+// ros::Time::now() with its last update when a message arrives: when the first /tf of a loop comes before the
+// /clock that jumps back, it keeps that transform and clears it with the next one, and the loop's first scan has no
+// transform (found by make soak: every loop lost its first scan). Static transforms survive a clear.
+
+#include <mutex>
+#include <string>
+
+#include <ros/callback_queue.h>
+#include <ros/node_handle.h>
+#include <ros/spinner.h>
+#include <tf2_msgs/TFMessage.h>
+#include <tf2_ros/buffer.h>
+
+namespace interaction_lane_grid {
+namespace ros_glue {
+
+class TfFeed {
+ public:
+  /// A transform stamped this much before the newest one seen starts a new timeline [s].
+  static constexpr double kJumpBackS = 1.0;
+
+  TfFeed(tf2_ros::Buffer& buffer, const ros::NodeHandle& nh) : buffer_(buffer), nh_(nh), spinner_(1, &queue_) {
+    buffer_.setUsingDedicatedThread(true);  // lookups may wait: this feed runs on its own thread
+    nh_.setCallbackQueue(&queue_);
+    const auto hints = ros::TransportHints().tcpNoDelay();
+    tf_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+        "/tf", 100, [this](const tf2_msgs::TFMessage::ConstPtr& m) { add(*m, false); }, ros::VoidConstPtr(), hints);
+    static_sub_ = nh_.subscribe<tf2_msgs::TFMessage>(
+        "/tf_static", 100, [this](const tf2_msgs::TFMessage::ConstPtr& m) { add(*m, true); }, ros::VoidConstPtr(),
+        hints);
+    spinner_.start();
+  }
+  TfFeed(const TfFeed&) = delete;
+  TfFeed& operator=(const TfFeed&) = delete;
+  ~TfFeed() {
+    spinner_.stop();
+    tf_sub_.shutdown();
+    static_sub_.shutdown();
+  }
+
+ private:
+  void add(const tf2_msgs::TFMessage& msg, bool is_static) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& t : msg.transforms) {
+      if (!is_static) {
+        const double stamp = t.header.stamp.toSec();  // no ros::Duration: it throws on far stamps
+        if (stamp < newest_ - kJumpBackS) {
+          ROS_WARN("tf jumped back in time by %.3f s (bag loop?): tf buffer cleared", newest_ - stamp);
+          buffer_.clear();
+          newest_ = stamp;
+        }
+        if (stamp > newest_) newest_ = stamp;
+      }
+      try {
+        buffer_.setTransform(t, "tf_feed", is_static);
+      } catch (const std::exception& e) {  // tf2 rejects NaN rotations, empty frames, ...
+        ROS_WARN_THROTTLE(2.0, "transform %s -> %s ignored: %s", t.header.frame_id.c_str(), t.child_frame_id.c_str(),
+                          e.what());
+      }
+    }
+  }
+
+  tf2_ros::Buffer& buffer_;
+  ros::NodeHandle nh_;
+  ros::CallbackQueue queue_;
+  ros::AsyncSpinner spinner_;
+  ros::Subscriber tf_sub_, static_sub_;
+  std::mutex mutex_;
+  double newest_ = 0.0;  // newest dynamic transform stamp [s]
+};
+
+}  // namespace ros_glue
+}  // namespace interaction_lane_grid
