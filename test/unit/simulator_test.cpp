@@ -205,7 +205,8 @@ TEST(SimulatorScenarios, TIntersectionStoppedCarsStandAcrossTheEastboundLaneAndH
   const auto counts = checkRoadUserPoints(sim, f, 0.15);
   EXPECT_GT(counts.count(1) ? counts.at(1) : 0, 100);
   EXPECT_GT(counts.count(2) ? counts.at(2) : 0, 20);
-  const ilg::TrackedObject* approaching = findTruth(sim.truthAt(0.0), 3);
+  const auto truth0 = sim.truthAt(0.0);  // kept: findTruth points into it
+  const ilg::TrackedObject* approaching = findTruth(truth0, 3);
   ASSERT_NE(approaching, nullptr);
   EXPECT_LT(approaching->box.centre.x(), -60.0);
   EXPECT_GT(approaching->velocity.x(), 8.0);
