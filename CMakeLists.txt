@@ -76,6 +76,14 @@ target_link_libraries(interaction_lane_grid_rviz interaction_lane_grid_ros ${rvi
 # Ogre's and Qt's headers are not -Wpedantic clean.
 target_compile_options(interaction_lane_grid_rviz PRIVATE -Wno-pedantic -Wno-unused-parameter)
 add_dependencies(interaction_lane_grid_rviz ${PROJECT_NAME}_generate_messages_cpp)
+# The four-panel view: one window, four librviz views (launch/four_panel.launch).
+file(GLOB ILG_RVIZ_VIEW_SOURCES CONFIGURE_DEPENDS src/rviz/four_panel_view/*.cpp src/rviz/four_panel_view/*.h)
+add_executable(four_panel_view ${ILG_RVIZ_VIEW_SOURCES})
+set_target_properties(four_panel_view PROPERTIES AUTOMOC ON)
+target_include_directories(four_panel_view SYSTEM PRIVATE ${rviz_INCLUDE_DIRS})
+target_link_libraries(four_panel_view ${rviz_LIBRARIES} Qt5::Widgets ${catkin_LIBRARIES})
+target_compile_options(four_panel_view PRIVATE -Wno-pedantic -Wno-unused-parameter)
+install(TARGETS four_panel_view RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS interaction_lane_grid_core interaction_lane_grid_ros interaction_lane_grid_nodelets
         interaction_lane_grid_rviz
@@ -110,11 +118,11 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${test_name} ${rviz_LIBRARIES} Qt5::Widgets)
       add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz)
     endif()
-    # Runs scripts/snapshot.sh (the whole stack and the four RViz windows) and reads the picture.
+    # Runs scripts/snapshot.sh (the whole stack and the four-panel view) and reads the picture.
     if(test_name STREQUAL "snapshot_ros_test")
       target_include_directories(${test_name} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
       target_link_libraries(${test_name} opencv_core opencv_imgcodecs)
-      add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz lane_grid_report)
+      add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz four_panel_view lane_grid_report)
     endif()
     target_compile_definitions(${test_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}"

@@ -6,6 +6,7 @@
 #include <OgreSceneManager.h>
 #include <OgreSceneNode.h>
 #include <rviz/properties/bool_property.h>
+#include <rviz/properties/float_property.h>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "display_util.h"
@@ -28,6 +29,11 @@ LaneGridDisplay::LaneGridDisplay() {
   summaries_ = new rviz::BoolProperty("Lane summaries", true,
                                       "Visible distance and worst-case arrival at the interaction point.", this,
                                       SLOT(updateStyle()));
+  summary_size_ = new rviz::FloatProperty("Summary size (m)", 1.0f,
+                                          "Height of the summary texts' letters [m] (in a top-down view: pixels are "
+                                          "this times the view's scale).",
+                                          this, SLOT(updateStyle()));
+  summary_size_->setMin(0.1f);
 }
 
 LaneGridDisplay::~LaneGridDisplay() = default;
@@ -63,6 +69,7 @@ void LaneGridDisplay::processMessage(const interaction_lane_grid::LaneGrid::Cons
   for (int s = 0; s < 6; ++s) style.show[static_cast<std::size_t>(s)] = show_[s]->getBool();
   style.outlines = outlines_->getBool();
   style.summaries = summaries_->getBool();
+  style.summary_size_m = summary_size_->getFloat();
   const auto start = std::chrono::steady_clock::now();
   visual_->setMessage(msg, style);
   visual_->setFramePosition(position);

@@ -49,6 +49,7 @@ class LaneGridDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid:
   rviz::BoolProperty* show_[6];
   rviz::BoolProperty* outlines_;
   rviz::BoolProperty* summaries_;
+  rviz::FloatProperty* summary_size_;
 };
 
 }  // namespace rviz_plugin

@@ -1,5 +1,6 @@
 #include "lane_grid_visual.h"
 
+#include <cmath>
 #include <cstdio>
 
 #include <OgreManualObject.h>
@@ -7,6 +8,7 @@
 #include <OgreSceneManager.h>
 #include <OgreSceneNode.h>
 #include <OgreTechnique.h>
+#include <OgreVector2.h>
 #include <rviz/ogre_helpers/movable_text.h>
 #include <rviz/selection/selection_manager.h>
 
@@ -143,8 +145,12 @@ void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGri
     }
     outlines_->end();
   }
-  // The planner's per-lane summary at the interaction point (the lane's first cell in walk order).
+  // The planner's per-lane summary at the interaction point (the lane's first cell in walk order). Lanes that meet
+  // the path at the same point (two merging into one) would write over each other: a text whose place is taken
+  // moves down a line (the -y of the fixed frame: down in a top-down view) until it is free.
   if (style.summaries) {
+    const float line = 1.4f * style.summary_size_m;
+    std::vector<Ogre::Vector2> placed;
     for (const auto& lane : msg.lanes) {
       if (lane.order != 1 || (lane.type != AoiLane::MERGING && lane.type != AoiLane::CROSSING) || lane.cells.empty() ||
           lane.cells.front().polygon.empty()) {
@@ -158,11 +164,22 @@ void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGri
         std::snprintf(buf, sizeof(buf), "%lld: visible %.0f m, all seen", static_cast<long long>(lane.lane),
                       lane.visible_distance);
       }
-      auto text = std::make_unique<rviz::MovableText>(buf, "Liberation Sans", 1.0f);
+      const auto& p = lane.cells.front().polygon.front();
+      Ogre::Vector2 at(p.x, p.y);
+      for (bool moved = true; moved;) {
+        moved = false;
+        for (const Ogre::Vector2& q : placed) {
+          if (std::abs(q.y - at.y) < line && std::abs(q.x - at.x) < 20.0f * style.summary_size_m) {
+            at.y = q.y - line;
+            moved = true;
+          }
+        }
+      }
+      placed.push_back(at);
+      auto text = std::make_unique<rviz::MovableText>(buf, "Liberation Sans", style.summary_size_m);
       text->setTextAlignment(rviz::MovableText::H_CENTER, rviz::MovableText::V_CENTER);
       Ogre::SceneNode* tn = node_->createChildSceneNode();
-      const auto& p = lane.cells.front().polygon.front();
-      tn->setPosition(p.x, p.y, 2.0f);
+      tn->setPosition(at.x, at.y, 2.0f);
       tn->attachObject(text.get());
       text_nodes_.push_back(tn);
       texts_.push_back(std::move(text));

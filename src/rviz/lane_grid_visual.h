@@ -37,6 +37,7 @@ struct LaneGridStyle {
   std::array<bool, 6> show{{true, true, true, true, true, true}};  // indexed by LaneGridCell state
   bool outlines = true;
   bool summaries = true;
+  float summary_size_m = 1.0f;  // letter height of the summary texts [m]
 };
 
 /// Appends a polygon as a triangle fan (cells are slices of a lane: convex or nearly so) at height z.

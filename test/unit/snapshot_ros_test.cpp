@@ -1,9 +1,10 @@
 // make snapshot, checked. scripts/snapshot.sh plays the T-intersection through the stack under Xvfb with the
-// four-panel RViz view and captures the 1400 x 900 screen: four 700 x 450 tiles, where launch/four_panel.launch and
-// the Window Geometry of rviz/four_panel_*.rviz put them (1 operational top left, 2 tactical top right, 3 strategic
-// bottom left, 4 lane grid bottom right). Each tile's 3-D view must hold its panel's colours, no display may be in
-// error, and no RViz plugin may have failed to load. While the scene is held, a click with RViz's Select tool on a
-// cell must box that cell and list it in the Selection panel. One run of the script serves all three tests.
+// four-panel view (launch/four_panel.launch: one four_panel_view window of 1400 x 900) and captures the screen: four
+// 700 x 450 tiles, each a title and status line over a 3-D view (1 operational top left, 2 tactical top right,
+// 3 strategic bottom left, 4 lane grid bottom right). Each view must be nearly its whole tile and hold its panel's
+// colours, no status line may be in error, no RViz plugin may have failed to load and no node may have died or
+// dumped core. While the scene is held, a click with RViz's Select tool on a cell must box that cell and show it in
+// the view's Selection overlay. One run of the script serves all three tests.
 
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -43,6 +44,12 @@ constexpr int kTileHeight = 450;
 struct Rgb {
   double r, g, b;
 };
+
+// The Selection overlay of four_panel_view (src/rviz/four_panel_view/four_panel_view.h): its size and margin [px],
+// in the view's corner farthest from the click.
+constexpr int kSelectionWidth = 330;
+constexpr int kSelectionHeight = 270;
+constexpr int kSelectionMargin = 6;
 
 // Background Color of every rviz/four_panel_*.rviz.
 constexpr Rgb kBackground{30, 30, 30};
@@ -233,12 +240,14 @@ class Snapshot : public ::testing::Test {
     const char* port_env = std::getenv("SNAPSHOT_TEST_MASTER_PORT");
     const int port = port_env != nullptr ? std::atoi(port_env) : freePort(12111);
     const fs::path exit_file = dir_ / "exit_code";
-    const std::string cmd = "(SNAPSHOT_OUT='" + png().string() + "' SNAPSHOT_LOG='" + launchLog().string() +
-                            "' SNAPSHOT_MASTER_PORT=" + std::to_string(port) + " ROS_LOG_DIR='" + logDir().string() +
-                            "' SNAPSHOT_BAG_TIME=5 SNAPSHOT_HOLD='" + holdFile().string() +
-                            "' bash '" ILG_SOURCE_DIR
-                            "/scripts/snapshot.sh' t_intersection builtin:t_intersection 1013 60 > '" +
-                            (dir_ / "snapshot.out").string() + "' 2>&1; echo $? > '" + exit_file.string() + "') &";
+    fs::create_directories(rosHome());
+    // Core dumps on (when the hard limit allows), so a node that crashes leaves the evidence.
+    const std::string cmd =
+        "(ulimit -c unlimited 2> /dev/null; ROS_HOME='" + rosHome().string() + "' SNAPSHOT_OUT='" + png().string() +
+        "' SNAPSHOT_LOG='" + launchLog().string() + "' SNAPSHOT_MASTER_PORT=" + std::to_string(port) +
+        " ROS_LOG_DIR='" + logDir().string() + "' SNAPSHOT_BAG_TIME=5 SNAPSHOT_HOLD='" + holdFile().string() +
+        "' bash '" ILG_SOURCE_DIR "/scripts/snapshot.sh' t_intersection builtin:t_intersection 1013 60 > '" +
+        (dir_ / "snapshot.out").string() + "' 2>&1; echo $? > '" + exit_file.string() + "') &";
     run_ = cmd;
     if (std::system(cmd.c_str()) != 0) return;
     // The capture comes within the script's 60 s plus start-up and the bag's generation.
@@ -302,6 +311,7 @@ class Snapshot : public ::testing::Test {
   static fs::path selectedPng() { return dir_ / "t_intersection_selected.png"; }
   static fs::path launchLog() { return dir_ / "roslaunch.log"; }
   static fs::path logDir() { return dir_ / "ros_log"; }
+  static fs::path rosHome() { return dir_ / "ros_home"; }
   static fs::path holdFile() { return dir_ / "hold"; }
 
   static inline std::string skip_, select_skip_, run_;
@@ -314,6 +324,11 @@ class Snapshot : public ::testing::Test {
 TEST_F(Snapshot, ScriptEndsCleanlyAndNoPluginFailsToLoad) {
   EXPECT_EQ(exit_code_, 0) << tail(dir_ / "snapshot.out", 20);
   for (const std::string& p : logProblems(launchLog(), logDir())) ADD_FAILURE() << p;
+  // A node that crashes while roslaunch stops the scene is not reported as dead: its core file is the evidence
+  // (with core_pattern "core", into the node's working folder: ROS_HOME, set for the script).
+  for (const auto& e : fs::directory_iterator(rosHome())) {
+    if (e.path().filename().string().rfind("core", 0) == 0) ADD_FAILURE() << "a node dumped core: " << e.path();
+  }
 }
 
 TEST_F(Snapshot, EachPanelShowsItsColoursAndNoDisplayIsInError) {
@@ -323,10 +338,9 @@ TEST_F(Snapshot, EachPanelShowsItsColoursAndNoDisplayIsInError) {
   ASSERT_EQ(img.rows, 2 * kTileHeight);
 
   // Panel by panel, from the palettes the displays and markers draw with and the alphas in rviz/four_panel_*.rviz.
-  // A threshold asks for a few cells' or lines' worth of pixels in a view of about 320 x 360: at 3 px/m a 1 m cell
-  // inside its outlines is about 2 x 9 px, a 1 px polygon edge 100 px or more across the view. Counts seen on the
-  // project's machine: free space 150, AOI blue 1900 and red 1700, path 300, interacting red 1700, Free 2700,
-  // Protected 140, Hidden 110 to 120.
+  // A threshold asks for a few cells' or lines' worth of pixels (the thresholds of the four-window view, whose 3-D
+  // views were 320 x 360 at 3 px/m; now 700 x 428 at 4.5 px/m, where a 1 m cell inside its outlines is about
+  // 3 x 14 px, a 1 px polygon edge 100 px or more across the view).
   const std_msgs::ColorRGBA keeping = rg::interactionColour(core::InteractionType::Keeping, 1, 1.0f);
   const std_msgs::ColorRGBA merging = rg::interactionColour(core::InteractionType::Merging, 1, 1.0f);
   const std::vector<std::vector<Expected>> panels = {
@@ -344,25 +358,28 @@ TEST_F(Snapshot, EachPanelShowsItsColoursAndNoDisplayIsInError) {
        {"Protected purple", cellColours(LaneGridCell::PROTECTED), 40},
        {"Hidden red", cellColours(LaneGridCell::HIDDEN), 40}},
   };
-  // A display in error shows its name (and Global Status) in RViz's error red (StatusProperty), and its icon.
+  // A display in error (or the Global Status) turns the view's status line, right of its title, to RViz's error red
+  // (StatusProperty::statusColor), saying which display.
   const Rgb error_red{192, 32, 32};
   for (int p = 1; p <= 4; ++p) {
     const cv::Rect tile = tileRect(p);
     const cv::Rect view = viewArea(img, tile);
     SCOPED_TRACE("panel " + std::to_string(p) + ", view at " + std::to_string(view.x) + "," + std::to_string(view.y) +
                  " size " + std::to_string(view.width) + "x" + std::to_string(view.height));
-    ASSERT_GT(view.width, 250) << "no 3-D view where four_panel.launch puts this window";
-    ASSERT_GT(view.height, 250) << "no 3-D view where four_panel.launch puts this window";
+    // Large enough to read the lane summaries: the whole tile but the status line.
+    ASSERT_GE(view.width, kTileWidth - 10) << "no full-width 3-D view in this tile";
+    ASSERT_GE(view.height, kTileHeight - 40) << "no 3-D view under the status line in this tile";
     for (const Expected& e : panels[static_cast<std::size_t>(p - 1)]) {
       const int n = countNear(img, view, e.colours);
       std::printf("panel %d: %-30s (%3.0f, %3.0f, %3.0f) %6d pixels (at least %d)\n", p, e.what.c_str(), e.colours[0].r,
                   e.colours[0].g, e.colours[0].b, n, e.min_pixels);
       EXPECT_GE(n, e.min_pixels) << e.what;
     }
-    const cv::Rect widgets(tile.x, tile.y, view.x - tile.x, tile.height);
-    const int red = countNear(img, widgets, {error_red});
-    std::printf("panel %d: error red in the panels beside the view %d pixels\n", p, red);
-    EXPECT_LT(red, 20) << "a display or the global status is in error (its name in red)";
+    const cv::Rect status_line(tile.x, tile.y, tile.width, view.y - tile.y);
+    ASSERT_GE(status_line.height, 15) << "no title and status line above the view";
+    const int red = countNear(img, status_line, {error_red});
+    std::printf("panel %d: error red in the status line %d pixels\n", p, red);
+    EXPECT_LT(red, 20) << "a display or the global status is in error (the status line in red)";
   }
 }
 
@@ -376,12 +393,16 @@ TEST_F(Snapshot, ClickingACellListsItInTheSelectionPanel) {
   const cv::Rect view = viewArea(before, tileRect(4));
   // The selected cell's box (RViz's cyan wire box) around the click: a cell's outline of a few pixels, not the
   // box of a bigger object (the lane map) that a click beside the cells would select. The box stays in the map
-  // frame while the camera follows the ego: allow for the ego's move between the click and the capture.
+  // frame while the camera follows the ego: allow for the ego's move between the click and the capture. RViz draws
+  // the box with its lit RVIZ/Cyan material: pure (0, 255, 255) along some edges, (18, 237, 213) or (16, 208, 209)
+  // along others (seen at 4.5 px/m), so a box pixel is one of strong green and blue and little red that was not so
+  // before the click (a changing lane's outline, (0, 217, 230), would be both times).
+  const auto box_cyan = [](const cv::Vec3b& p) { return p[2] <= 40 && p[1] >= 200 && p[0] >= 200; };
   int cyan = 0;
   cv::Point lo(after.cols, after.rows), hi(-1, -1);
   for (int y = view.y; y < view.y + view.height; ++y) {
     for (int x = view.x; x < view.x + view.width; ++x) {
-      if (countNear(after, {x, y, 1, 1}, {{0, 255, 255}}) == 0) continue;
+      if (!box_cyan(after.at<cv::Vec3b>(y, x)) || box_cyan(before.at<cv::Vec3b>(y, x))) continue;
       ++cyan;
       lo = {std::min(lo.x, x), std::min(lo.y, y)};
       hi = {std::max(hi.x, x), std::max(hi.y, y)};
@@ -395,16 +416,30 @@ TEST_F(Snapshot, ClickingACellListsItInTheSelectionPanel) {
   EXPECT_LT(box.height, 30) << "not one cell's box";
   const cv::Rect near_box(box.x - 8, box.y - 8, box.width + 16, box.height + 16);
   EXPECT_TRUE(near_box.contains(click_)) << "the box is not around the clicked cell";
-  // The Selection panel (below the Displays panel, left of the view) fills with the cell's group and its 11 lines
-  // of dark text on white: count pixels that turned from light to dark there.
-  int text = 0;
-  for (int y = view.y; y < view.y + view.height; ++y) {
-    for (int x = tileRect(4).x; x < view.x - 10; ++x) {
+  // The Selection overlay appears in the view's corner farthest from the click with the cell's group and its 11
+  // lines of dark text on white: a light area (the scene there is dark) that holds a dozen lines of text.
+  const int ox = click_.x < view.x + view.width / 2 ? view.x + view.width - kSelectionWidth - kSelectionMargin
+                                                    : view.x + kSelectionMargin;
+  const int oy = click_.y < view.y + view.height / 2 ? view.y + view.height - kSelectionHeight - kSelectionMargin
+                                                     : view.y + kSelectionMargin;
+  const cv::Rect overlay(ox, oy, kSelectionWidth, kSelectionHeight);
+  int light = 0, light_before = 0, text_rows = 0;
+  for (int y = overlay.y; y < overlay.y + overlay.height; ++y) {
+    int dark_in_row = 0;
+    for (int x = overlay.x; x < overlay.x + overlay.width; ++x) {
       const cv::Vec3b b = before.at<cv::Vec3b>(y, x);
       const cv::Vec3b a = after.at<cv::Vec3b>(y, x);
-      text += b[0] > 200 && b[1] > 200 && b[2] > 200 && a[0] < 120 && a[1] < 120 && a[2] < 120;
+      light_before += b[0] > 200 && b[1] > 200 && b[2] > 200;
+      light += a[0] > 200 && a[1] > 200 && a[2] > 200;
+      dark_in_row += a[0] < 120 && a[1] < 120 && a[2] < 120;
     }
+    text_rows += dark_in_row >= 3;
   }
-  std::printf("selection panel: %d new dark pixels\n", text);
-  EXPECT_GT(text, 300) << "the Selection panel lists nothing for the clicked cell";
+  const int area = overlay.area();
+  std::printf("selection overlay at %d,%d: light %d of %d pixels (before the click %d), %d rows with text\n", overlay.x,
+              overlay.y, light, area, light_before, text_rows);
+  ASSERT_GT(light, area / 2) << "no Selection overlay in the corner farthest from the click";
+  EXPECT_LT(light_before, area / 10) << "the overlay's corner was light before the click";
+  // 12 lines of text (the group and its 11 values) of about 9 px rows each; the tree's header alone has one line.
+  EXPECT_GT(text_rows, 70) << "the Selection overlay lists nothing for the clicked cell";
 }

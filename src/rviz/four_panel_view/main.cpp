@@ -1,0 +1,64 @@
+// four_panel_view CONFIG.rviz...: the paper's four-panel view in one window (launch/four_panel.launch), one librviz
+// view per .rviz file, 2 x 2 in the order given. Private parameters: ~width, ~height (the window [px], default
+// 1400 x 900, placed at the screen's top left). Exits 1 when a file cannot be read.
+//
+// Shutdown runs on the GUI thread in order: SIGINT/SIGTERM (roslaunch) only set a flag; the event loop ends, the
+// views (displays, subscriptions, tf) are destroyed, then ros::shutdown(). With roscpp's own SIGINT handler the
+// shutdown ran on roscpp's internal thread while the GUI thread was still drawing and handling messages: heap
+// corruption that crashed stock rviz in the old four-window view (see README, "The four-panel view").
+
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <ros/ros.h>
+#include <QApplication>
+#include <QTimer>
+
+#include "four_panel_view.h"
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+void onSignal(int /*signal*/) { g_stop = 1; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "four_panel_view", ros::init_options::AnonymousName | ros::init_options::NoSigintHandler);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  QApplication app(argc, argv);
+  std::vector<std::string> files;
+  for (int i = 1; i < argc; ++i) files.emplace_back(argv[i]);
+  if (files.empty() || files.size() > 4) {
+    std::fprintf(stderr, "usage: four_panel_view CONFIG.rviz... (one to four RViz files)\n");
+    return 1;
+  }
+  ros::NodeHandle pnh("~");
+  int width = 1400, height = 900;
+  pnh.param("width", width, width);
+  pnh.param("height", height, height);
+  if (width < 200 || height < 200) {
+    ROS_FATAL("four_panel_view: ~width and ~height must be at least 200 px (got %d x %d)", width, height);
+    return 1;
+  }
+  int code = 0;
+  try {
+    interaction_lane_grid::rviz_view::FourPanelView view(files);
+    view.setGeometry(0, 0, width, height);
+    view.show();
+    QTimer stop_check;
+    QObject::connect(&stop_check, &QTimer::timeout, [&app] {
+      if (g_stop != 0 || !ros::ok()) app.quit();
+    });
+    stop_check.start(50);
+    code = app.exec();
+  } catch (const std::exception& e) {
+    ROS_FATAL("four_panel_view: %s", e.what());
+    code = 1;
+  }
+  // The views are gone (no display, subscription or timer left): now ROS may go.
+  ros::shutdown();
+  return code;
+}
