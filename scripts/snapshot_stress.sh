@@ -10,8 +10,10 @@ N="${1:-20}"; HOGS="${2:-2}"
 TEST="$ROOT/build/ws/devel/lib/interaction_lane_grid/snapshot_ros_test"
 if [ ! -x "$TEST" ]; then echo "snapshot_stress: $TEST missing: make build first" >&2; exit 1; fi
 export PATH="/usr/bin:$PATH"
+set +u  # catkin's setup scripts read unset variables
 # shellcheck disable=SC1091
 source "$ROOT/build/ws/devel/setup.bash"
+set -u
 OUT="$ROOT/build/snapshot_stress"
 rm -rf "$OUT"
 mkdir -p "$OUT"
@@ -19,6 +21,7 @@ mkdir -p "$OUT"
 HOG_PIDS=()
 cleanup() { for p in "${HOG_PIDS[@]}"; do kill "$p" 2> /dev/null || true; done; }
 trap cleanup EXIT
+trap "exit 130" INT TERM  # the hogs go with the script however it ends
 for _ in $(seq "$HOGS"); do
   yes > /dev/null &
   HOG_PIDS+=($!)

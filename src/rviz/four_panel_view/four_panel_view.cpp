@@ -6,6 +6,7 @@
 #include <OgreRenderWindow.h>
 #include <rviz/config.h>
 #include <rviz/display_group.h>
+#include <rviz/failed_display.h>
 #include <rviz/properties/property_tree_model.h>
 #include <rviz/properties/property_tree_widget.h>
 #include <rviz/properties/status_property.h>
@@ -39,6 +40,13 @@ struct Worst {
 void collectStatus(const rviz::Property* p, Worst* worst) {
   for (int i = 0; i < p->numChildren(); ++i) {
     const rviz::Property* c = p->childAt(i);
+    // A display whose plugin did not load has no status, only its error.
+    if (const auto* failed = dynamic_cast<const rviz::FailedDisplay*>(c)) {
+      ++worst->problems;
+      worst->level = rviz::StatusProperty::Error;
+      worst->text = failed->getName() + ": the plugin of " + failed->getClassId() + " did not load";
+      continue;
+    }
     const auto* s = dynamic_cast<const rviz::StatusProperty*>(c);
     if (s != nullptr && c->numChildren() == 0 && s->getLevel() > rviz::StatusProperty::Ok) {
       ++worst->problems;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <ros/ros.h>
+#include <rviz/ogre_helpers/render_system.h>
 #include <QApplication>
 #include <QTimer>
 
@@ -29,6 +30,11 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   QApplication app(argc, argv);
+  // Before the first view creates RViz's render system. RViz asks for 4x multisampling on every window: then each
+  // glXSwapBuffers has Mesa's llvmpipe resolve the samples with a blit (a draw, a JIT-compiled shader) inside the
+  // swap, the code path in which both the old four rviz processes and this view crashed under load (heap
+  // corruption, SIGSEGV in llvmpipe's JIT code; README "The four-panel view"). Single-sampled windows only copy.
+  rviz::RenderSystem::disableAntiAliasing();
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) files.emplace_back(argv[i]);
   if (files.empty() || files.size() > 4) {
