@@ -6,8 +6,6 @@
 <launch>
   <arg name="width" default="1400" doc="the window [px]"/>
   <arg name="height" default="900" doc="the window [px]"/>
-  <arg name="llvmpipe_threads" default="0"
-       doc="LP_NUM_THREADS for Mesa's software renderer (no effect on a GPU): 0 rasterizes on the GUI thread, see README"/>
   <node pkg="interaction_lane_grid" type="four_panel_view" name="four_panel_view"
         args="$(find interaction_lane_grid)/rviz/four_panel_1_operational.rviz
               $(find interaction_lane_grid)/rviz/four_panel_2_tactical.rviz
@@ -15,6 +13,5 @@
               $(find interaction_lane_grid)/rviz/four_panel_4_lane_grid.rviz">
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
-    <env name="LP_NUM_THREADS" value="$(arg llvmpipe_threads)"/>
   </node>
 </launch>

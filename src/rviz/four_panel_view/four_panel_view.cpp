@@ -95,7 +95,9 @@ ViewTile::ViewTile(const std::string& config_file, const std::shared_ptr<tf2_ros
   status_ = new QLabel;
   status_->setAlignment(Qt::AlignRight | Qt::AlignVCenter);
   status_->setFont(bold);
-  status_->setMinimumWidth(1);  // long statuses are elided, not allowed to widen the tile
+  // Texts never resize the views: a status that changes must not move or resize a GL window.
+  title_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Fixed);
+  status_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Fixed);
   auto* bar = new QHBoxLayout;
   bar->setContentsMargins(6, 0, 6, 0);
   bar->addWidget(title_);
@@ -117,6 +119,7 @@ ViewTile::ViewTile(const std::string& config_file, const std::shared_ptr<tf2_ros
   panel_->initialize(manager_->getSceneManager(), manager_);
   manager_->initialize();
   manager_->load(config.mapGetChild("Visualization Manager"));
+  manager_->stopUpdate();  // until FourPanelView::start
 
   // A native child window of the render panel's native window, so it stacks above the GL drawing.
   selection_ = new rviz::PropertyTreeWidget(panel_);
@@ -202,6 +205,16 @@ FourPanelView::FourPanelView(const std::vector<std::string>& config_files, QWidg
 }
 
 FourPanelView::~FourPanelView() = default;
+
+void FourPanelView::start() {
+  for (ViewTile* tile : tiles_) tile->manager()->startUpdate();
+}
+
+std::vector<QSize> FourPanelView::viewSizes() const {
+  std::vector<QSize> sizes;
+  for (const ViewTile* tile : tiles_) sizes.push_back(tile->renderPanel()->size());
+  return sizes;
+}
 
 void FourPanelView::drawOnly(const ViewTile* tile) {
   for (const ViewTile* t : tiles_) t->renderPanel()->getRenderWindow()->setAutoUpdated(t == tile);

@@ -12,6 +12,7 @@
 
 #include <QFrame>
 #include <QPoint>
+#include <QSize>
 #include <QWidget>
 
 class QLabel;
@@ -69,6 +70,13 @@ class FourPanelView : public QWidget {
  public:
   explicit FourPanelView(const std::vector<std::string>& config_files, QWidget* parent = nullptr);
   ~FourPanelView() override;
+
+  /// Starts drawing (the managers' updates). Call once the window is shown at its size: the views load stopped, so
+  /// that no GL window is drawn into while the layout still resizes it (Mesa's software renderer copying a frame
+  /// into a window that has just changed size is where the crashes of issue 18 were, README).
+  void start();
+  /// The render panels' sizes, to see the layout settle.
+  std::vector<QSize> viewSizes() const;
 
  private:
   /// Every manager's update ends in Ogre::Root::renderOneFrame, which draws every auto-updated window: before a

@@ -16,6 +16,7 @@
 #include <ros/ros.h>
 #include <rviz/ogre_helpers/render_system.h>
 #include <QApplication>
+#include <QTime>
 #include <QTimer>
 
 #include "four_panel_view.h"
@@ -31,9 +32,9 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, onSignal);
   QApplication app(argc, argv);
   // Before the first view creates RViz's render system. RViz asks for 4x multisampling on every window: then each
-  // glXSwapBuffers has Mesa's llvmpipe resolve the samples with a blit (a draw, a JIT-compiled shader) inside the
-  // swap, the code path in which both the old four rviz processes and this view crashed under load (heap
-  // corruption, SIGSEGV in llvmpipe's JIT code; README "The four-panel view"). Single-sampled windows only copy.
+  // glXSwapBuffers also has Mesa's llvmpipe resolve the samples with a blit (a draw, more shader variants) inside the
+  // swap, where the old four rviz processes and this view crashed under load (README "The four-panel view"; the
+  // other half of that fix is LP_NUM_THREADS=0 in four_panel.launch). Single-sampled windows only copy.
   rviz::RenderSystem::disableAntiAliasing();
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) files.emplace_back(argv[i]);
@@ -54,6 +55,17 @@ int main(int argc, char** argv) {
     interaction_lane_grid::rviz_view::FourPanelView view(files);
     view.setGeometry(0, 0, width, height);
     view.show();
+    // Drawing starts once the layout has settled: the same view sizes in three checks 0.1 s apart (10 s at most).
+    std::vector<QSize> sizes;
+    int quiet = 0;
+    for (int i = 0; i < 100 && quiet < 3; ++i) {
+      const QTime until = QTime::currentTime().addMSecs(100);
+      while (QTime::currentTime() < until) app.processEvents(QEventLoop::AllEvents, 20);
+      const std::vector<QSize> now = view.viewSizes();
+      quiet = now == sizes && view.isVisible() ? quiet + 1 : 0;
+      sizes = now;
+    }
+    view.start();
     QTimer stop_check;
     QObject::connect(&stop_check, &QTimer::timeout, [&app] {
       if (g_stop != 0 || !ros::ok()) app.quit();
