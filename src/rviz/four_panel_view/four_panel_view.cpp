@@ -2,8 +2,11 @@
 
 #include <stdexcept>
 
+#include <GL/gl.h>
+#include <OgreFrameListener.h>
 #include <OgreMaterialManager.h>
 #include <OgreRenderWindow.h>
+#include <OgreRoot.h>
 #include <rviz/config.h>
 #include <rviz/display_group.h>
 #include <rviz/failed_display.h>
@@ -25,6 +28,20 @@
 
 namespace interaction_lane_grid {
 namespace rviz_view {
+
+// Each view's window has its own GL context, all sharing their objects (buffers, textures, shaders). Mesa's
+// llvmpipe finishes a context's drawing only later, on its rasterizer threads, and other views create and delete
+// shared objects in between (markers, texts, selection textures): the crashes of issue 18 read freed memory in
+// llvmpipe during a swap. Every frame (one view's, see drawOnly) therefore ends finished, before anything else runs.
+class FinishFrames : public Ogre::FrameListener {
+ public:
+  FinishFrames() { Ogre::Root::getSingleton().addFrameListener(this); }
+  ~FinishFrames() override { Ogre::Root::getSingleton().removeFrameListener(this); }
+  bool frameEnded(const Ogre::FrameEvent& /*evt*/) override {
+    glFinish();
+    return true;
+  }
+};
 
 namespace {
 constexpr int kBarHeight = 22;  // title and status line above each view [px]
@@ -95,8 +112,8 @@ ViewTile::ViewTile(const std::string& config_file, const std::shared_ptr<tf2_ros
   status_ = new QLabel;
   status_->setAlignment(Qt::AlignRight | Qt::AlignVCenter);
   status_->setFont(bold);
-  // Texts never resize the views: a status that changes must not move or resize a GL window.
-  title_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Fixed);
+  // A status that changes must not move or resize a GL window: its width is what the (constant) title leaves.
+  title_->setSizePolicy(QSizePolicy::Fixed, QSizePolicy::Fixed);
   status_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Fixed);
   auto* bar = new QHBoxLayout;
   bar->setContentsMargins(6, 0, 6, 0);
@@ -199,6 +216,7 @@ FourPanelView::FourPanelView(const std::vector<std::string>& config_files, QWidg
   for (int c = 0; c < 2; ++c) grid->setColumnStretch(c, 1);
   for (int r = 0; r < grid->rowCount(); ++r) grid->setRowStretch(r, 1);
   setLayout(grid);
+  finish_frames_ = std::make_unique<FinishFrames>();
   for (ViewTile* tile : tiles_) {
     connect(tile->manager(), &rviz::VisualizationManager::preUpdate, this, [this, tile] { drawOnly(tile); });
   }

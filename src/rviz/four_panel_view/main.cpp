@@ -2,10 +2,11 @@
 // view per .rviz file, 2 x 2 in the order given. Private parameters: ~width, ~height (the window [px], default
 // 1400 x 900, placed at the screen's top left). Exits 1 when a file cannot be read.
 //
-// Shutdown runs on the GUI thread in order: SIGINT/SIGTERM (roslaunch) only set a flag; the event loop ends, the
-// views (displays, subscriptions, tf) are destroyed, then ros::shutdown(). With roscpp's own SIGINT handler the
-// shutdown ran on roscpp's internal thread while the GUI thread was still drawing and handling messages: heap
-// corruption that crashed stock rviz in the old four-window view (see README, "The four-panel view").
+// Drawing starts once the window's layout has settled and ends before anything is torn down: no GL window changes
+// size while it is drawn (README "The four-panel view": the crashes of issue 18). Shutdown runs on the GUI thread in
+// order: SIGINT/SIGTERM (roslaunch) only set a flag; the event loop ends, the views (displays, subscriptions, tf) are
+// destroyed, then ros::shutdown() (roscpp's own SIGINT handler would run it on roscpp's poll thread while the GUI
+// thread still draws).
 
 #include <csignal>
 #include <cstdio>
@@ -31,10 +32,8 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   QApplication app(argc, argv);
-  // Before the first view creates RViz's render system. RViz asks for 4x multisampling on every window: then each
-  // glXSwapBuffers also has Mesa's llvmpipe resolve the samples with a blit (a draw, more shader variants) inside the
-  // swap, where the old four rviz processes and this view crashed under load (README "The four-panel view"; the
-  // other half of that fix is LP_NUM_THREADS=0 in four_panel.launch). Single-sampled windows only copy.
+  // Before the first view creates RViz's render system: single-sampled windows. RViz asks for 4x multisampling,
+  // which with Mesa's software renderer costs four times the fragment work and a resolve in every swap.
   rviz::RenderSystem::disableAntiAliasing();
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) files.emplace_back(argv[i]);
