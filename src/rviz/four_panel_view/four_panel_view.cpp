@@ -2,11 +2,8 @@
 
 #include <stdexcept>
 
-#include <GL/gl.h>
-#include <OgreFrameListener.h>
 #include <OgreMaterialManager.h>
 #include <OgreRenderWindow.h>
-#include <OgreRoot.h>
 #include <rviz/config.h>
 #include <rviz/display_group.h>
 #include <rviz/failed_display.h>
@@ -28,20 +25,6 @@
 
 namespace interaction_lane_grid {
 namespace rviz_view {
-
-// Each view's window has its own GL context, all sharing their objects (buffers, textures, shaders). Mesa's
-// llvmpipe finishes a context's drawing only later, on its rasterizer threads, and other views create and delete
-// shared objects in between (markers, texts, selection textures): the crashes of issue 18 read freed memory in
-// llvmpipe during a swap. Every frame (one view's, see drawOnly) therefore ends finished, before anything else runs.
-class FinishFrames : public Ogre::FrameListener {
- public:
-  FinishFrames() { Ogre::Root::getSingleton().addFrameListener(this); }
-  ~FinishFrames() override { Ogre::Root::getSingleton().removeFrameListener(this); }
-  bool frameEnded(const Ogre::FrameEvent& /*evt*/) override {
-    glFinish();
-    return true;
-  }
-};
 
 namespace {
 constexpr int kBarHeight = 22;  // title and status line above each view [px]
@@ -216,7 +199,6 @@ FourPanelView::FourPanelView(const std::vector<std::string>& config_files, QWidg
   for (int c = 0; c < 2; ++c) grid->setColumnStretch(c, 1);
   for (int r = 0; r < grid->rowCount(); ++r) grid->setRowStretch(r, 1);
   setLayout(grid);
-  finish_frames_ = std::make_unique<FinishFrames>();
   for (ViewTile* tile : tiles_) {
     connect(tile->manager(), &rviz::VisualizationManager::preUpdate, this, [this, tile] { drawOnly(tile); });
   }

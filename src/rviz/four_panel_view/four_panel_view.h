@@ -84,8 +84,6 @@ class FourPanelView : public QWidget {
   /// instead of every view by all four.
   void drawOnly(const ViewTile* tile);
 
-  /// Ends every frame with glFinish (see the .cpp).
-  std::unique_ptr<class FinishFrames> finish_frames_;
   std::shared_ptr<tf2_ros::Buffer> tf_buffer_;
   std::shared_ptr<tf2_ros::TransformListener> tf_listener_;
   std::vector<ViewTile*> tiles_;
