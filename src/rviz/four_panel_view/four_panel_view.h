@@ -72,8 +72,7 @@ class FourPanelView : public QWidget {
   ~FourPanelView() override;
 
   /// Starts drawing (the managers' updates). Call once the window is shown at its size: the views load stopped, so
-  /// that no GL window is drawn into while the layout still resizes it (Mesa's software renderer copying a frame
-  /// into a window that has just changed size is where the crashes of issue 18 were, README).
+  /// that no GL window is drawn into while the layout still resizes it.
   void start();
   /// The render panels' sizes, to see the layout settle.
   std::vector<QSize> viewSizes() const;

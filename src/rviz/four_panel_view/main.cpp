@@ -3,10 +3,10 @@
 // 1400 x 900, placed at the screen's top left). Exits 1 when a file cannot be read.
 //
 // Drawing starts once the window's layout has settled and ends before anything is torn down: no GL window changes
-// size while it is drawn (README "The four-panel view": the crashes of issue 18). Shutdown runs on the GUI thread in
-// order: SIGINT/SIGTERM (roslaunch) only set a flag; the event loop ends, the views (displays, subscriptions, tf) are
-// destroyed, then ros::shutdown() (roscpp's own SIGINT handler would run it on roscpp's poll thread while the GUI
-// thread still draws).
+// size while it is drawn (tried against the crashes of issue 18, which it did not cure: README "The four-panel
+// view"). Shutdown runs on the GUI thread in order: SIGINT/SIGTERM (roslaunch) only set a flag; the event loop ends,
+// the views (displays, subscriptions, tf) are destroyed, then ros::shutdown() (roscpp's own SIGINT handler would run it
+// on roscpp's poll thread while the GUI thread still draws).
 
 #include <csignal>
 #include <cstdio>
