@@ -8,6 +8,9 @@ set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="${1:-$ROOT/build/rviz_load.png}"; WAIT="${2:-20}"; RATE="${3:-10}"
 export PATH="/usr/bin:$PATH" ROS_HOME="${ROS_HOME:-$ROOT/build/ros_home}" LIBGL_ALWAYS_SOFTWARE=1
+# Mesa's softpipe, not llvmpipe: Debian bookworm's llvmpipe (Mesa 22.3, LLVM 15) corrupts the heap inside its JIT /
+# swap path under load (every RViz core dump: docs/snapshot_stress.md). ILG_GALLIUM_DRIVER=llvmpipe brings it back.
+export GALLIUM_DRIVER="${ILG_GALLIUM_DRIVER:-softpipe}"
 # shellcheck disable=SC1091
 source "$ROOT/build/ws/devel/setup.bash"
 for d in $(seq 70 89); do [ -e "/tmp/.X11-unix/X$d" ] || { DISP=":$d"; break; }; done

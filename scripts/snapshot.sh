@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# make snapshot: under Xvfb, plays a scenario through the stack with the four-panel RViz view (tiled 2 x 2 on a
+# make snapshot: under Xvfb, plays a scenario through the stack with the four-panel RViz view (one window, 2 x 2 views on a
 # 1400 x 900 screen), lets RViz render, and captures the screen: docs/snapshots/SCENARIO.png.
 #   scripts/snapshot.sh [SCENARIO [MAP GOAL [SECONDS]]]   default: t_intersection builtin:t_intersection 1013 30
 # Environment: SNAPSHOT_OUT (the PNG, default docs/snapshots/SCENARIO.png), SNAPSHOT_LOG (roslaunch's output,
@@ -10,6 +10,9 @@ set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 SCENARIO="${1:-t_intersection}"; MAP="${2:-builtin:t_intersection}"; GOAL="${3:-1013}"; WAIT="${4:-30}"
 export PATH="/usr/bin:$PATH" ROS_HOME="${ROS_HOME:-$ROOT/build/ros_home}" LIBGL_ALWAYS_SOFTWARE=1
+# Mesa's softpipe, not llvmpipe: Debian bookworm's llvmpipe (Mesa 22.3, LLVM 15) corrupts the heap inside its JIT /
+# swap path under load (every RViz core dump: docs/snapshot_stress.md). ILG_GALLIUM_DRIVER=llvmpipe brings it back.
+export GALLIUM_DRIVER="${ILG_GALLIUM_DRIVER:-softpipe}"
 # shellcheck disable=SC1091
 source "$ROOT/build/ws/devel/setup.bash"
 OUT="${SNAPSHOT_OUT:-$ROOT/docs/snapshots/$SCENARIO.png}"

@@ -81,7 +81,9 @@ class Field {
   void allowOnly(std::initializer_list<const char*> keys) const {
     requireMap();
     for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
+      // A key may be any YAML node (`? [a, b]`, `{{}}`): only a scalar names a field.
+      if (!kv.first.IsScalar()) fail("a field name must be a plain word, not a list or a mapping");
+      const std::string key = kv.first.Scalar();
       if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return key == k; })) {
         std::string list;
         for (const char* k : keys) list += std::string(list.empty() ? "" : ", ") + k;
@@ -569,6 +571,9 @@ Scenario parseScenario(const std::string& yaml_text, const std::string& base_dir
     const std::string what = e.what();
     if (what.rfind(source + ": ", 0) == 0) throw;
     throw ConfigError(source + ": " + what);
+  } catch (const YAML::Exception& e) {
+    // Whatever node shape a check above did not foresee: a typed error, never a yaml-cpp exception to the caller.
+    throw ConfigError(source + ": unexpected YAML structure at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   // Ids are shared by the truth and the LiDAR returns of actors and static obstacles: they must be unique.
   std::set<std::int32_t> ids;
