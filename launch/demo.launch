@@ -15,6 +15,8 @@
   <include file="$(find interaction_lane_grid)/launch/stack.launch">
     <arg name="map" value="$(arg map)"/>
     <arg name="goal_lanelet" value="$(arg goal_lanelet)"/>
+    <!-- The watchdog runs on wall time: a slowed bag's scans come 1 / rate times further apart. -->
+    <arg name="grid_timeout" value="$(eval 0.3 / float(arg('rate')))"/>
   </include>
   <node pkg="interaction_lane_grid" type="play_scenario.sh" name="player" required="true" output="screen"
         args="$(find interaction_lane_grid)/scenarios/$(arg scenario).yaml $(arg bag) --clock -d 2 -r $(arg rate)"/>

@@ -12,6 +12,8 @@
   <arg name="tracker" default="true" doc="run the LiDAR objects nodelet (publishes 'objects')"/>
   <arg name="manager" default="ilg_manager"/>
   <arg name="manager_threads" default="4"/>
+  <arg name="grid_timeout" default="0.3"
+       doc="wall time without a grid before the characterizer publishes NO_OUTPUT [s]; a bag played at rate r wants 0.3 / r"/>
 
   <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen">
     <param name="num_worker_threads" value="$(arg manager_threads)"/>
@@ -42,6 +44,7 @@
   <node pkg="nodelet" type="nodelet" name="grid_characterizer"
         args="load interaction_lane_grid/GridCharacterizer $(arg manager)" output="screen">
     <rosparam command="load" file="$(find interaction_lane_grid)/config/grid_characterizer.yaml"/>
+    <param name="grid_timeout" value="$(arg grid_timeout)"/>
     <remap from="objects" to="$(arg objects_topic)"/>
   </node>
 </launch>

@@ -40,7 +40,9 @@ cleanup() {
 trap cleanup EXIT
 # Xvfb picks a free display itself and writes its number (runs beside other X servers and snapshots).
 DISPLAY_FILE="$(mktemp)"
-Xvfb -displayfd 3 -screen 0 1400x900x24 3> "$DISPLAY_FILE" > /dev/null 2>&1 &
+# Without MIT-SHM: every RViz core dump under load was in Mesa's swap path (glXSwapBuffers -> swrast_dri.so) with a
+# deleted SysV shared-memory segment mapped, the XShm put-image path of Mesa 22.3's drisw (docs/snapshot_stress.md).
+Xvfb -displayfd 3 -screen 0 1400x900x24 ${ILG_XVFB_SHM:--extension MIT-SHM} 3> "$DISPLAY_FILE" > /dev/null 2>&1 &
 XPID=$!
 for _ in $(seq 50); do [ -s "$DISPLAY_FILE" ] && break; sleep 0.1; done
 if [ ! -s "$DISPLAY_FILE" ]; then echo "snapshot: Xvfb did not start" >&2; exit 1; fi
