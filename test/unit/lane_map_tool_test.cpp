@@ -8,25 +8,15 @@
 
 #include <gtest/gtest.h>
 
+#include "support/run_command.hpp"
+
 namespace {
 
-struct Result {
-  int rc = -1;
-  std::string out;
-};
+using Result = ilg_test::CommandResult;
 
 // Runs the tool with a time limit (timeout(1) exits 124 when a command hangs).
 Result tool(const std::string& args) {
-  Result r;
-  const std::string cmd = "timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + args + " 2>&1";
-  FILE* p = ::popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return ilg_test::runCommand("timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + args);
 }
 
 TEST(LaneMapTool, NegativeOrNanPenaltyIsRefused) {
@@ -68,22 +58,13 @@ TEST(LaneMapTool, BadIdsAreRefused) {
 // A long load shows progress with a rate on a terminal, and nothing when the output is not a terminal.
 TEST(LaneMapTool, ProgressOnATerminalOnly) {
   if (std::system("command -v script > /dev/null 2>&1") != 0) GTEST_SKIP() << "script(1) not installed";
-  const std::string map = std::string(ILG_TOOL_DIR) + "/../../share/interaction_lane_grid/maps";
   const std::string cmd = std::string(ILG_TOOL_DIR) + "/lane_map_tool validate builtin:roundabout";
-  Result tty;
-  {
-    FILE* p = ::popen(("timeout 60 script -qec '" + cmd + "' /dev/null 2>&1").c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    char buf[4096];
-    std::size_t n = 0;
-    while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) tty.out.append(buf, n);
-    ::pclose(p);
-  }
+  // script(1) gives the tool a terminal, where it shows its progress line.
+  const Result tty = ilg_test::runCommand("timeout 60 script -qec '" + cmd + "' /dev/null");
   EXPECT_NE(tty.out.find("lane_map_tool: graph"), std::string::npos) << tty.out;
   EXPECT_NE(tty.out.find("/s"), std::string::npos) << "a rate: " << tty.out;
   const Result pipe = tool("validate builtin:roundabout");
   EXPECT_EQ(pipe.out.find("lane_map_tool: graph"), std::string::npos) << pipe.out;
-  (void)map;
 }
 
 }  // namespace

@@ -13,24 +13,13 @@
 
 #include <gtest/gtest.h>
 
+#include "support/run_command.hpp"
+
 namespace {
 
-struct Result {
-  int rc = -1;
-  std::string out;
-};
+using Result = ilg_test::CommandResult;
 
-Result run(const std::string& cmd) {
-  Result r;
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+Result run(const std::string& cmd) { return ilg_test::runCommand(cmd); }
 
 std::string tool(const std::string& name) { return std::string(ILG_TOOL_DIR) + "/" + name; }
 
