@@ -30,6 +30,7 @@
 #include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/parse_number.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
@@ -112,17 +113,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       }
       case XmlRpc::XmlRpcValue::TypeString: {
         const std::string text = static_cast<std::string>(v);
-        std::size_t used = 0;
-        long long id = 0;
-        try {
-          id = std::stoll(text, &used);
-        } catch (const std::exception&) {
-          used = 0;
-        }
-        if (used == 0 || used != text.size()) {
+        const auto id = core::parseInt64(text);
+        if (!id)
           throw ros_glue::ParamError("parameter " + full + " = '" + text + "' is not a lane id (64-bit integer)");
-        }
-        return id;
+        return *id;
       }
       default:
         throw ros_glue::ParamError("parameter " + full + " must be a lane id (integer or string)");

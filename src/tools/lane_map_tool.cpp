@@ -24,6 +24,7 @@
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/lane_map.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/parse_number.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 
 namespace core = interaction_lane_grid::core;
@@ -46,16 +47,9 @@ double parseNumber(const std::string& v, const std::string& name) {
 }
 
 long long parseLaneId(const std::string& v, const std::string& name) {
-  std::size_t used = 0;
-  long long x = 0;
-  try {
-    x = std::stoll(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != v.size())
-    throw std::invalid_argument(name + " takes a lane id (64-bit integer), got '" + v + "'");
-  return x;
+  const auto x = core::parseInt64(v);
+  if (!x) throw std::invalid_argument(name + " takes a lane id (64-bit integer), got '" + v + "'");
+  return *x;
 }
 
 void usage(std::ostream& os) {

@@ -31,6 +31,7 @@
 #include "interaction_lane_grid/core/ground_segmentation.hpp"
 #include "interaction_lane_grid/core/lane_grid.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/parse_number.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
@@ -51,17 +52,6 @@ int usage(const std::string& why) {
   return 2;
 }
 
-// The whole argument an integer, or nothing ("12abc", "" and out-of-range values are not).
-std::optional<long long> parseInteger(const std::string& s) {
-  try {
-    std::size_t used = 0;
-    const long long v = std::stoll(s, &used);
-    if (used == s.size()) return v;
-  } catch (const std::exception&) {
-  }
-  return std::nullopt;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,7 +65,7 @@ int main(int argc, char** argv) {
     if (args[i] == "--map") {
       map_source = args[++i];
     } else if (args[i] == "--goal") {
-      const auto v = parseInteger(args[++i]);
+      const auto v = core::parseInt64(args[++i]);
       if (!v || *v == 0) return usage("--goal '" + args[i] + "' is not a lane id (a non-zero integer)");
       goal = *v;
     } else if (args[i] == "--cloud-topic") {
