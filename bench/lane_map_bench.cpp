@@ -2,6 +2,7 @@
 // Targets: load + graph of Karlsruhe < 50 ms (issue 13), a route < 1 ms; a grid of 2,000 lanelets builds in time
 // proportional to its size (the graph uses a spatial index, not all pairs: issue 18).
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -105,6 +106,25 @@ void BM_LoadAndBuildGraph_Grid(benchmark::State& state) {
   state.SetComplexityN(state.range(0));
 }
 BENCHMARK(BM_LoadAndBuildGraph_Grid)->Arg(500)->Arg(2000)->Unit(benchmark::kMillisecond)->Complexity();
+
+// One projection onto a straight centerline of N points at 0.5 m (the graph projects every vertex of an overlap onto
+// both lanes' centerlines: a 40 km overlap is 8,000 projections onto 80,000 points). Chunks of segments are skipped
+// by their bounding boxes, so the cost grows far slower than N (a plain scan was linear: ~1.3e9 segment tests for
+// that overlap). test/unit/lane_map_long_overlap_test.cpp checks the result on such a map.
+void BM_ProjectOntoLongCenterline(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  std::vector<core::Point2> pts;
+  pts.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) pts.emplace_back(0.5 * i, 0.0);
+  const core::Polyline line(pts);
+  double x = 0.0;
+  for (auto _ : state) {
+    x = std::fmod(x + 7919.0, 0.5 * n);
+    benchmark::DoNotOptimize(line.project(core::Point2(x, 1.7)));
+  }
+  state.SetComplexityN(n);
+}
+BENCHMARK(BM_ProjectOntoLongCenterline)->Arg(1000)->Arg(10000)->Arg(80000)->Unit(benchmark::kMicrosecond)->Complexity();
 
 }  // namespace
 

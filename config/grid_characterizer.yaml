@@ -1,5 +1,7 @@
 # Grid characterizer (section IV; units in names or comments).
 input_tolerance: 0.25         # AOI / field of view / objects older than this vs the grid's stamp are missing [s]
+max_input_wait: 0.15          # a grid waits this long (wall time) for its own scan's objects / field of view [s]
+wait_for_same_scan: true      # false for a detector at its own rate: no wait, nearest objects predicted
 require_objects: false        # without objects: characterize anyway, status DEGRADED
 grid_timeout: 0.3             # no grid for this long: publish status NO_OUTPUT, missing occupancy_grid [s]; 0: off
 occupied_threshold: 65        # grid values >= this are occupied evidence

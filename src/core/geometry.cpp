@@ -81,6 +81,36 @@ Polyline::Polyline(std::vector<Point2> points) : points_(std::move(points)) {
     if (!points_[i].allFinite()) throw InvalidArgument("polyline point " + std::to_string(i) + " is not finite");
     if (i > 0) s_[i] = s_[i - 1] + (points_[i] - points_[i - 1]).norm();
   }
+  const std::size_t segments = points_.size() - 1;
+  if (segments > 4 * kChunk) {
+    const std::size_t chunks = (segments + kChunk - 1) / kChunk;
+    std::vector<Point2> lo(chunks), hi(chunks);
+    for (std::size_t k = 0; k < chunks; ++k) {
+      const std::size_t first = k * kChunk, last = std::min(segments, first + kChunk);  // vertices first..last
+      lo[k] = hi[k] = points_[first];
+      for (std::size_t i = first + 1; i <= last; ++i) {
+        lo[k] = lo[k].cwiseMin(points_[i]);
+        hi[k] = hi[k].cwiseMax(points_[i]);
+      }
+    }
+    tree_min_.push_back(std::move(lo));
+    tree_max_.push_back(std::move(hi));
+    while (tree_min_.back().size() > 1) {
+      const auto& cl = tree_min_.back();
+      const auto& ch = tree_max_.back();
+      std::vector<Point2> pl((cl.size() + 1) / 2), ph(pl.size());
+      for (std::size_t j = 0; j < pl.size(); ++j) {
+        pl[j] = cl[2 * j];
+        ph[j] = ch[2 * j];
+        if (2 * j + 1 < cl.size()) {
+          pl[j] = pl[j].cwiseMin(cl[2 * j + 1]);
+          ph[j] = ph[j].cwiseMax(ch[2 * j + 1]);
+        }
+      }
+      tree_min_.push_back(std::move(pl));
+      tree_max_.push_back(std::move(ph));
+    }
+  }
 }
 
 std::size_t Polyline::segmentAt(double s) const {
@@ -112,26 +142,60 @@ double Polyline::headingAt(double s) const {
   return std::atan2(d.y(), d.x());
 }
 
+void Polyline::projectOnSegment(const Point2& p, std::size_t i, double* best_d2, PolylineProjection* best) const {
+  const Point2 a = points_[i];
+  const Point2 d = points_[i + 1] - a;
+  const double len2 = d.squaredNorm();
+  double t = len2 > 0.0 ? (p - a).dot(d) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  const Point2 foot = a + t * d;
+  const double d2 = (p - foot).squaredNorm();
+  if (d2 < *best_d2 || (d2 == *best_d2 && i < best->segment)) {
+    *best_d2 = d2;
+    best->segment = i;
+    best->s = s_[i] + t * std::sqrt(len2);
+    const double cross = d.x() * (p.y() - a.y()) - d.y() * (p.x() - a.x());
+    best->distance = std::sqrt(d2);
+    best->lateral = cross >= 0.0 ? best->distance : -best->distance;
+  }
+}
+
+void Polyline::searchTree(const Point2& p, std::size_t level, std::size_t node, double* best_d2,
+                          PolylineProjection* best) const {
+  if (level == 0) {
+    const std::size_t last = std::min(points_.size() - 1, (node + 1) * kChunk);
+    for (std::size_t i = node * kChunk; i < last; ++i) projectOnSegment(p, i, best_d2, best);
+    return;
+  }
+  // Squared distance from p to a box: a lower bound for every segment under it (equal: it may hold a tie with a
+  // lower index, so it is searched).
+  auto bound = [&](std::size_t l, std::size_t k) {
+    const Point2 q = p.cwiseMax(tree_min_[l][k]).cwiseMin(tree_max_[l][k]);
+    return (p - q).squaredNorm();
+  };
+  const std::size_t a = 2 * node, b = 2 * node + 1;
+  const std::size_t n = tree_min_[level - 1].size();
+  if (b >= n) {
+    if (bound(level - 1, a) <= *best_d2) searchTree(p, level - 1, a, best_d2, best);
+    return;
+  }
+  const double ba = bound(level - 1, a), bb = bound(level - 1, b);
+  // The nearer box first: its answer prunes the other more often.
+  const std::size_t first = bb < ba ? b : a, second = bb < ba ? a : b;
+  if (std::min(ba, bb) <= *best_d2) searchTree(p, level - 1, first, best_d2, best);
+  if (std::max(ba, bb) <= *best_d2) searchTree(p, level - 1, second, best_d2, best);
+}
+
 PolylineProjection Polyline::project(const Point2& p) const {
   PolylineProjection best;
+  best.segment = std::numeric_limits<std::size_t>::max();
   double best_d2 = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i + 1 < points_.size(); ++i) {
-    const Point2 a = points_[i];
-    const Point2 d = points_[i + 1] - a;
-    const double len2 = d.squaredNorm();
-    double t = len2 > 0.0 ? (p - a).dot(d) / len2 : 0.0;
-    t = std::clamp(t, 0.0, 1.0);
-    const Point2 foot = a + t * d;
-    const double d2 = (p - foot).squaredNorm();
-    if (d2 < best_d2) {
-      best_d2 = d2;
-      best.segment = i;
-      best.s = s_[i] + t * std::sqrt(len2);
-      const double cross = d.x() * (p.y() - a.y()) - d.y() * (p.x() - a.x());
-      best.distance = std::sqrt(d2);
-      best.lateral = cross >= 0.0 ? best.distance : -best.distance;
-    }
+  if (tree_min_.empty()) {
+    for (std::size_t i = 0; i + 1 < points_.size(); ++i) projectOnSegment(p, i, &best_d2, &best);
+  } else {
+    searchTree(p, tree_min_.size() - 1, 0, &best_d2, &best);
   }
+  if (best.segment == std::numeric_limits<std::size_t>::max()) best.segment = 0;  // no segment (or p not finite)
   return best;
 }
 

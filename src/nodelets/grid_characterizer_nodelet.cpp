@@ -1,7 +1,10 @@
 // Grid characterizer: on every occupancy grid, characterizes the latest area of interest's cells Free, Occupied,
-// Protected, Safety, Hidden or Unknown (sections III-C, IV of the paper) and publishes the LaneGrid.
+// Protected, Safety, Hidden or Unknown (sections III-C, IV of the paper) and publishes the LaneGrid. The grid is
+// paired with the objects and the field of view of its own scan (equal stamps, waiting briefly for the late one);
+// objects from another stamp are moved along their velocity to the grid's stamp.
 
 #include <cmath>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -24,6 +27,7 @@
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/core/scan_assembler.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
@@ -44,16 +48,29 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     // Without grids for this long, a LaneGrid with status NO_OUTPUT says the grid is missing [s] (0: off).
     double grid_timeout_s = 0.3;
     double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // inputs stamped further from the clock are dropped
+    // A grid waits up to this long (wall time) for the objects and field of view of its own scan [s] (0: no wait).
+    double max_input_wait_s = 0.15;
+    // Wait for equal stamps at all: true when objects and field of view come from this stack's nodelets on the same
+    // cloud; false for a detector at its own rate (its nearest objects are then predicted to the grid's stamp).
+    bool wait_for_same_scan = true;
     core::CharacterizerParams core;
   };
 
  private:
+  // Pairs each grid with its own scan's area of interest, objects and field of view (inputs kAoi, kObjects, kFov).
+  using Assembler = core::ScanAssembler<nav_msgs::OccupancyGrid::ConstPtr, AreaOfInterest::ConstPtr,
+                                        TrackedObjectArray::ConstPtr, geometry_msgs::PolygonStamped::ConstPtr>;
+  static constexpr std::size_t kAoi = 0, kObjects = 1, kFov = 2;
+
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try {
       params_ = loadParams(pnh);
       characterizer_ = std::make_unique<core::LaneGridCharacterizer>(params_.core);
+      core::ScanAssemblerParams ap;
+      ap.max_wait_ns = static_cast<int64_t>(params_.max_input_wait_s * 1e9);
+      assembler_ = std::make_unique<Assembler>(ap);
     } catch (const std::exception& e) {
       NODELET_ERROR("grid_characterizer not started: %s", e.what());
       return;
@@ -73,6 +90,11 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       watchdog_ = nh.createWallTimer(ros::WallDuration(params_.grid_timeout_s / 6.0),
                                      &GridCharacterizerNodelet::onWatchdog, this);
     }
+    if (params_.max_input_wait_s > 0.0) {
+      // Releases grids whose scan's objects never came; a quarter of the wait keeps the overshoot small.
+      wait_timer_ = nh.createWallTimer(ros::WallDuration(params_.max_input_wait_s / 4.0),
+                                       &GridCharacterizerNodelet::onWaitTimer, this);
+    }
   }
 
   static Params loadParams(const ros::NodeHandle& pnh) {
@@ -85,6 +107,9 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     ros_glue::requireInRange(pnh, "grid_timeout", p.grid_timeout_s, 0.0, 60.0);
     ros_glue::requireInRange(pnh, "marker_alpha", p.marker_alpha, 0.0, 1.0);
     p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
+    p.max_input_wait_s = ros_glue::param(pnh, "max_input_wait", p.max_input_wait_s);
+    ros_glue::requireInRange(pnh, "max_input_wait", p.max_input_wait_s, 0.0, 1.0);
+    p.wait_for_same_scan = ros_glue::param(pnh, "wait_for_same_scan", p.wait_for_same_scan);
     core::CharacterizerParams& c = p.core;
     c.occupied_threshold = static_cast<int8_t>(ros_glue::param(pnh, "occupied_threshold", int{c.occupied_threshold}));
     c.free_threshold = static_cast<int8_t>(ros_glue::param(pnh, "free_threshold", int{c.free_threshold}));
@@ -124,17 +149,22 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   void onAoi(const AreaOfInterest::ConstPtr& msg) {
     if (!usable(*msg, aoi_sub_, ros_glue::checkAreaOfInterest(*msg))) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    aoi_msg_ = msg;
+    last_aoi_wall_ = ros::WallTime::now();
+    aoi_msg_ = msg;  // the latest, for the watchdog's frame
+    remember(recent_aoi_stamps_, msg->header.stamp);
+    process(assembler_->add<kAoi>(static_cast<int64_t>(msg->header.stamp.toNSec()), msg, wallNs()));
   }
   void onFov(const geometry_msgs::PolygonStamped::ConstPtr& msg) {
     if (!usable(*msg, fov_sub_, ros_glue::checkPolygon(msg->polygon, "polygon"))) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    fov_msg_ = msg;
+    last_fov_wall_ = ros::WallTime::now();
+    process(assembler_->add<kFov>(static_cast<int64_t>(msg->header.stamp.toNSec()), msg, wallNs()));
   }
   void onObjects(const TrackedObjectArray::ConstPtr& msg) {
     if (!usable(*msg, objects_sub_, ros_glue::checkObjects(*msg))) return;
     std::lock_guard<std::mutex> lock(mutex_);
-    objects_msg_ = msg;
+    last_objects_wall_ = ros::WallTime::now();
+    process(assembler_->add<kObjects>(static_cast<int64_t>(msg->header.stamp.toNSec()), msg, wallNs()));
   }
 
   // A message whose stamp or content is bad is dropped (the latest good one stays); says why, naming the topic.
@@ -159,7 +189,6 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   }
 
   void onGrid(const nav_msgs::OccupancyGrid::ConstPtr& grid) {
-    const ros::WallTime start = ros::WallTime::now();
     common_->addresses().log("received", grid_sub_.getTopic(), grid->header.stamp, grid.get());
     // Bad grids are dropped with a reason; nothing already received is lost.
     auto bad = ros_glue::checkOccupancyGrid(*grid);
@@ -173,15 +202,69 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       ++dropped_;
       return;
     }
+    if (grid->header.stamp < last_grid_stamp_) {
+      // Time went back (a bag looping): inputs of the old timeline must not pair with the new one.
+      NODELET_WARN("time went back on %s: pending inputs cleared", grid_sub_.getTopic().c_str());
+      process(assembler_->flush(wallNs()));
+      assembler_->clear();
+    }
+    last_grid_stamp_ = grid->header.stamp;
+    remember(recent_grid_stamps_, grid->header.stamp);
+    // Wait only for inputs that someone produces now, so that a stack without objects is not slowed down; for the
+    // AOI only when the lane-map server follows the scans (its stamps are the scans'), not on its own timer.
+    const ros::WallTime now = ros::WallTime::now();
+    auto alive = [&](const ros::Subscriber& sub, const ros::WallTime& last) {
+      return params_.wait_for_same_scan && sub.getNumPublishers() > 0 && !last.isZero() && (now - last).toSec() < 2.0;
+    };
+    bool aoi_follows_scans = false;
+    for (const auto& a : recent_aoi_stamps_)
+      for (const auto& g : recent_grid_stamps_) aoi_follows_scans = aoi_follows_scans || a == g;
+    assembler_->expect({alive(aoi_sub_, last_aoi_wall_) && aoi_follows_scans, alive(objects_sub_, last_objects_wall_),
+                        alive(fov_sub_, last_fov_wall_)});
+    process(assembler_->addGrid(static_cast<int64_t>(grid->header.stamp.toNSec()), grid, wallNs()));
+  }
+
+  void onWaitTimer(const ros::WallTimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    process(assembler_->expire(wallNs()));
+  }
+
+  static void remember(std::deque<ros::Time>& d, const ros::Time& t) {
+    d.push_back(t);
+    if (d.size() > 10) d.pop_front();
+  }
+
+  static int64_t wallNs() { return static_cast<int64_t>(ros::WallTime::now().toNSec()); }
+
+  // Caller holds mutex_.
+  void process(const std::vector<Assembler::Scan>& scans) {
+    for (const auto& s : scans) characterize(s);
+  }
+
+  void characterize(const Assembler::Scan& scan) {
+    const ros::WallTime start = ros::WallTime::now();
+    const nav_msgs::OccupancyGrid::ConstPtr& grid = scan.grid;
+    const auto& aoi_in = std::get<kAoi>(scan.inputs);
+    const auto& objects_in = std::get<kObjects>(scan.inputs);
+    const auto& fov_in = std::get<kFov>(scan.inputs);
+    const AreaOfInterest::ConstPtr aoi_msg = aoi_in.value.value_or(nullptr);
+    const TrackedObjectArray::ConstPtr objects_msg = objects_in.value.value_or(nullptr);
+    const geometry_msgs::PolygonStamped::ConstPtr fov_msg = fov_in.value.value_or(nullptr);
     auto out = boost::make_shared<LaneGrid>();
+    out->input_wait = static_cast<double>(scan.waited_ns) * 1e-9;
+    out->aoi_same_scan = aoi_in.exact;
+    out->objects_same_scan = objects_in.exact;
+    out->fov_same_scan = fov_in.exact;
+    if (scan.waited_ns > 0) ++waited_;
+    if (objects_msg && !objects_in.exact) ++other_scan_objects_;
     out->header.stamp = grid->header.stamp;
     out->header.frame_id = grid->header.frame_id;
     const ros::Time stamp = grid->header.stamp;
     double aoi_age = 0.0, fov_age = 0.0, obj_age = 0.0;
     std::vector<std::string> missing;
-    const bool have_aoi = fresh(aoi_msg_, stamp, &aoi_age);
-    const bool have_fov = fresh(fov_msg_, stamp, &fov_age);
-    const bool have_objects = fresh(objects_msg_, stamp, &obj_age);
+    const bool have_aoi = fresh(aoi_msg, stamp, &aoi_age);
+    const bool have_fov = fresh(fov_msg, stamp, &fov_age);
+    const bool have_objects = fresh(objects_msg, stamp, &obj_age);
     if (!map_) missing.push_back("lane_map");
     if (!have_aoi) missing.push_back("area_of_interest");
     if (!have_fov) missing.push_back("field_of_view");
@@ -199,20 +282,22 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     }
     const std::string frame = grid->header.frame_id;
     core::Ring2 fov;
-    if (have_fov && !toFrame(*fov_msg_, frame, fov)) {
+    if (have_fov && !toFrame(*fov_msg, frame, fov)) {
       out->missing.push_back("tf(field_of_view)");
     }
     std::vector<core::TrackedObject> objects;
     if (have_objects) {
-      objects = ros_glue::fromMsg(*objects_msg_);
-      if (!objectsToFrame(objects_msg_->header, frame, objects)) {
+      objects = ros_glue::fromMsg(*objects_msg);
+      if (!objectsToFrame(objects_msg->header, frame, objects)) {
         objects.clear();
         out->missing.push_back("tf(objects)");
       }
+      // Another scan's (or another detector's) objects: where they are at the grid's stamp, at constant velocity.
+      if (!objects_in.exact) core::predictObjects(objects, obj_age);
     }
-    if (aoi_msg_->header.frame_id != frame) {
+    if (aoi_msg->header.frame_id != frame) {
       NODELET_ERROR_THROTTLE(2.0, "area of interest in frame '%s' but grid in '%s': both must be the map frame",
-                             aoi_msg_->header.frame_id.c_str(), frame.c_str());
+                             aoi_msg->header.frame_id.c_str(), frame.c_str());
       out->status = LaneGrid::NO_OUTPUT;
       out->status_message = "AOI and grid frames differ";
       publish(out, start);
@@ -224,7 +309,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     view.height = static_cast<int>(grid->info.height);
     view.resolution = grid->info.resolution;
     view.origin = core::Point2(grid->info.origin.position.x, grid->info.origin.position.y);
-    const core::AreaOfInterest aoi = ros_glue::fromMsg(*aoi_msg_);
+    const core::AreaOfInterest aoi = ros_glue::fromMsg(*aoi_msg);
     try {
       const core::LaneGridResult r = characterizer_->characterize(*map_, aoi, view, fov, objects);
       ros_glue::toMsg(r, aoi, *out);
@@ -318,6 +403,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     s.add("published", published_);
     s.add("dropped grids", dropped_);
     s.add("rejected inputs", rejected_inputs_);
+    s.add("grids that waited for their scan's inputs", waited_);
+    s.add("grids with another scan's objects (predicted)", other_scan_objects_);
     s.add("last processing time [ms]", last_ms_);
   }
 
@@ -326,13 +413,16 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   AreaOfInterest::ConstPtr aoi_msg_;
-  geometry_msgs::PolygonStamped::ConstPtr fov_msg_;
-  TrackedObjectArray::ConstPtr objects_msg_;
+  std::unique_ptr<Assembler> assembler_;
+  ros::WallTime last_aoi_wall_, last_objects_wall_, last_fov_wall_;  // wall time each input last arrived
+  std::deque<ros::Time> recent_aoi_stamps_, recent_grid_stamps_;     // does the AOI follow the scans?
+  ros::Time last_grid_stamp_;
+  ros::WallTimer wait_timer_;
   std::string last_status_ = "no grid yet";
   ros::WallTime last_grid_wall_;  // wall time the last grid arrived
   ros::WallTimer watchdog_;
   double last_ms_ = 0.0;
-  uint64_t published_ = 0, dropped_ = 0, rejected_inputs_ = 0;
+  uint64_t published_ = 0, dropped_ = 0, rejected_inputs_ = 0, waited_ = 0, other_scan_objects_ = 0;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported
   ros::Publisher grid_pub_, markers_pub_;

@@ -501,6 +501,9 @@ TEST_F(Faults, KilledPlayerTfOutageAndMapReloadShowAndRecover) {
     std::lock_guard<std::mutex> l(rec_.m);
     return rec_.maps.size();
   }();
+  // Scans stamped after the reload but received before it was noticed still count (a cloud can come before the
+  // /clock that reaches its stamp); seen after the load request keeps them to this run of the player.
+  const double load_requested = wallNow();
   nodelet::NodeletLoad ld;
   ld.request.name = "/lane_map_server";
   ld.request.type = "interaction_lane_grid/LaneMapServer";
@@ -514,8 +517,8 @@ TEST_F(Faults, KilledPlayerTfOutageAndMapReloadShowAndRecover) {
       << "the reloaded server published no map";
   const double reloaded_sim = ros::Time::now().toSec(), reloaded = wallNow();
   ASSERT_TRUE(waitFor([&] { return firstOkFrom(reloaded_sim, reloaded) < 1e18; }, 10.0)) << "no OK after the reload";
-  const double r_scan = firstScanFrom(reloaded_sim, reloaded);
-  const double r_ok = firstOkFrom(r_scan, reloaded);
+  const double r_scan = firstScanFrom(reloaded_sim, load_requested);
+  const double r_ok = firstOkFrom(r_scan, load_requested);
   std::printf("[ report ] map reloaded at %.2f s: first scan %.2f s, first OK %.2f s\n", reloaded_sim - start_,
               r_scan - start_, r_ok - start_);
   EXPECT_LE(r_ok - r_scan, kRecovery + 1e-3) << "OK within two scans of the reload";

@@ -53,7 +53,9 @@ class Polyline {
   Point2 pointAt(double s) const;
   /// Heading of the segment at arc length s [rad, counter-clockwise from +x].
   double headingAt(double s) const;
-  /// Closest point of the polyline to p.
+  /// Closest point of the polyline to p (the first segment among equally close ones). Long polylines are searched
+  /// through a tree of bounding boxes over chunks of segments, skipping boxes farther than the best so far: a 40 km
+  /// centerline of 80,000 points costs a few dozen segment tests per projection, not 80,000.
   PolylineProjection project(const Point2& p) const;
   /// The part between arc lengths s0 < s1 [m] (clamped), with interpolated end points and the vertices between.
   std::vector<Point2> slice(double s0, double s1) const;
@@ -65,8 +67,16 @@ class Polyline {
 
  private:
   std::size_t segmentAt(double s) const;
+  /// Smallest squared distance to segment i seen so far gives way to d2 or, on a tie, to a lower index.
+  void projectOnSegment(const Point2& p, std::size_t i, double* best_d2, PolylineProjection* best) const;
+  void searchTree(const Point2& p, std::size_t level, std::size_t node, double* best_d2,
+                  PolylineProjection* best) const;
+  static constexpr std::size_t kChunk = 16;  ///< segments per leaf of the box tree
   std::vector<Point2> points_;
   std::vector<double> s_;
+  /// Box tree: level 0 boxes segments [k*kChunk, (k+1)*kChunk), level l+1 node j holds level l nodes 2j and 2j+1;
+  /// the last level is the root. Empty for short polylines (scanned in full).
+  std::vector<std::vector<Point2>> tree_min_, tree_max_;
 };
 
 /// Axis-aligned 2D box [m].

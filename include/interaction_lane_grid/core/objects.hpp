@@ -55,6 +55,19 @@ struct TrackedObject {
   double speed() const { return velocity.norm(); }
 };
 
+/// Moves every object by dt_s [s] at constant velocity and yaw rate: objects of another instant brought to this one
+/// (dt_s < 0: back in time). Covariance and age are left as they are.
+inline void predictObjects(std::vector<TrackedObject>& objects, double dt_s) {
+  for (auto& o : objects) {
+    o.box.centre += dt_s * o.velocity;
+    o.box.yaw += dt_s * o.yaw_rate;
+    if (o.yaw_rate != 0.0) {
+      const double c = std::cos(dt_s * o.yaw_rate), s = std::sin(dt_s * o.yaw_rate);
+      o.velocity = Eigen::Vector2d(c * o.velocity.x() - s * o.velocity.y(), s * o.velocity.x() + c * o.velocity.y());
+    }
+  }
+}
+
 /// Road users at one instant.
 struct ObjectList {
   int64_t stamp_ns = 0;
