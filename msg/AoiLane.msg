@@ -3,10 +3,12 @@ uint8 KEEPING=0
 uint8 CHANGING=1
 uint8 MERGING=2
 uint8 CROSSING=3
+uint8 CHANGING_ONCOMING=4         # lane change against traffic: an oncoming lane the path borrows (overtaking);
+                                  # walked from the interaction point upstream (head-on traffic), priority OTHER_LANE
 
 int64 lane
 uint8 order                       # 1: AOI(1), interacts with the path; 2: AOI(2), interacts with AOI(1)
-uint8 type                        # KEEPING, CHANGING, MERGING or CROSSING
+uint8 type                        # KEEPING, CHANGING, MERGING, CROSSING or CHANGING_ONCOMING
 int64[] interacts_with            # path lanes (order 1) or AOI(1) lanes (order 2) it interacts with
 int64 leads_into                  # for an upstream predecessor: the lane it leads into (0 otherwise)
 int64 interaction_other           # the lane of the interaction point on the other side

@@ -1,7 +1,7 @@
 # The characterized cells of one AOI lane, with what a planner needs at a give-way line.
 int64 lane
 uint8 order                       # 1 or 2 (AoiLane)
-uint8 type                        # AoiLane.KEEPING / CHANGING / MERGING / CROSSING
+uint8 type                        # AoiLane.KEEPING / CHANGING / MERGING / CROSSING / CHANGING_ONCOMING
 float64 interaction_distance      # ego's distance to the interaction point [m]
 float64 speed_limit               # used for the worst-case arrival [m/s]
 # Summary (AOI(1) lanes; zeros for AOI(2)):

@@ -16,14 +16,16 @@ int importanceRank(InteractionType t) {
   switch (t) {
     case InteractionType::Keeping:
       return 0;
-    case InteractionType::Merging:
+    case InteractionType::ChangingOncoming:
       return 1;
-    case InteractionType::Crossing:
+    case InteractionType::Merging:
       return 2;
-    case InteractionType::Changing:
+    case InteractionType::Crossing:
       return 3;
+    case InteractionType::Changing:
+      return 4;
   }
-  return 4;
+  return 5;
 }
 
 const char* toString(InteractionType t) {
@@ -36,6 +38,8 @@ const char* toString(InteractionType t) {
       return "merging";
     case InteractionType::Crossing:
       return "crossing";
+    case InteractionType::ChangingOncoming:
+      return "changing_oncoming";
   }
   return "keeping";
 }
@@ -168,6 +172,8 @@ class Builder {
 
     std::vector<PlanStep> plan;
     if (!locateEgo(plan)) return;
+    entry_s_ = out_.ego_s;
+    plan = ownDirectionPlan(plan);
     buildPath(plan);
     primaryCandidates();
     resolve(1);
@@ -210,11 +216,14 @@ class Builder {
       const Lane& l = map_.lane(route_.steps[i].lane);
       if (l.centerline.size() < 2 || !l.bbox.contains(out_.ego_xy) || !pointInRing(l.polygon, out_.ego_xy)) continue;
       const PolylineProjection pr = l.centerline.project(out_.ego_xy);
-      if (std::abs(wrapAngle(out_.ego_yaw - l.centerline.headingAt(pr.s))) > p_.max_heading_error) continue;
+      // A lane the route drives against traffic (overtaking) is driven with the ego heading the other way.
+      const bool against = drivenAgainst(route_.steps[i].via);
+      const double heading = l.centerline.headingAt(pr.s) + (against ? M_PI : 0.0);
+      if (std::abs(wrapAngle(out_.ego_yaw - heading)) > p_.max_heading_error) continue;
       out_.ego_lane = l.id;
       out_.ego_s = pr.s;
       out_.ego_route_step = i;
-      plan.push_back({l.id, Transition::Start});
+      plan.push_back({l.id, against ? route_.steps[i].via : Transition::Start});
       for (std::size_t j = i + 1; j < usable; ++j) plan.push_back({route_.steps[j].lane, route_.steps[j].via});
       return true;
     }
@@ -307,11 +316,43 @@ class Builder {
     return to.centerline.project(from.centerline.pointAt(s)).s;
   }
 
+  /// The plan with every lane driven against traffic replaced by the own-direction lane beside it (sharing the
+  /// bound crossed): the path, its distances and cells stay in the driving direction; the oncoming lanes are kept
+  /// in borrows_ and become ChangingOncoming lanes. When the ego is on an oncoming lane, entry_s_ becomes the
+  /// station beside it on the own-direction lane.
+  std::vector<PlanStep> ownDirectionPlan(const std::vector<PlanStep>& plan) {
+    std::vector<PlanStep> out;
+    for (std::size_t k = 0; k < plan.size(); ++k) {
+      const PlanStep& st = plan[k];
+      if (!drivenAgainst(st.via)) {
+        // Back from the oncoming lane: the own-direction lane the path already follows beside it.
+        if (st.via == Transition::ReturnFromOncoming) {
+          if (out.empty() || out.back().lane != st.lane) out.push_back({st.lane, Transition::Follow});
+          continue;
+        }
+        out.push_back(st);
+        continue;
+      }
+      const std::optional<Neighbour>& own = map_.relations(st.lane).oncoming_left;
+      if (!own) {
+        report(AoiStatus::RouteInvalid, "route lane " + std::to_string(st.lane) +
+                                            " is driven against traffic but has no own-direction lane beside it; "
+                                            "path used up to it");
+        break;
+      }
+      borrows_.push_back({st.lane, own->id});
+      if (k == 0) entry_s_ = alongside(map_.lane(st.lane), out_.ego_s, map_.lane(own->id));
+      if (!out.empty() && out.back().lane == own->id) continue;  // the lane the ego changes from
+      out.push_back({own->id, out.empty() ? Transition::Start : Transition::Follow});
+    }
+    return out;
+  }
+
   void buildPath(const std::vector<PlanStep>& plan) {
     const double H = out_.horizon;
     std::vector<PathPiece> ahead;
     double d = 0.0;  // path distance of the current lane's entry station
-    double entry = out_.ego_s;
+    double entry = entry_s_;
     bool reached = false;
     for (std::size_t i = 0; i < plan.size(); ++i) {
       const Lane& l = map_.lane(plan[i].lane);
@@ -352,7 +393,8 @@ class Builder {
 
     // Behind the ego: predecessors of the ego lane (the route's own previous lane when it was followed).
     std::vector<PathPiece> behind;
-    double rem = p_.behind - (out_.ego_s - ahead.front().s_begin);
+    if (ahead.empty()) return;
+    double rem = p_.behind - (entry_s_ - ahead.front().s_begin);
     LaneId cur = ahead.front().lane;
     constexpr std::size_t kNone = static_cast<std::size_t>(-1);
     std::size_t ri = out_.ego_route_step ? *out_.ego_route_step : kNone;  // route step of `cur`, while followed
@@ -473,6 +515,29 @@ class Builder {
       keep.ip = {pc.lane, keep.anchor, pc.lane, keep.anchor, keep.distanceAt(keep.anchor)};
       candidates_.push_back(keep);
       const LaneRelations& rel = map_.relations(pc.lane);
+
+      // Lane change against traffic: the oncoming lanes the path borrows beside this piece. Their traffic comes
+      // head-on, from upstream of the point beside the ego (or the piece's start) and has the right of way.
+      for (const Borrow& bw : borrows_) {
+        if (bw.own != pc.lane || pc.behind) continue;
+        const Lane& ol = map_.lane(bw.oncoming);
+        Candidate c;
+        c.lane = bw.oncoming;
+        c.order = 1;
+        c.type = InteractionType::ChangingOncoming;
+        c.interacts_with = pc.lane;
+        const double ip_p = keep.anchor;
+        const double ip_o = alongside(pl, ip_p, ol);
+        c.ip = {bw.oncoming, ip_o, pc.lane, ip_p, pieceDistance(pc, ip_p)};
+        c.priority = ConflictPriority::OtherLane;
+        c.ref_s = ip_o;
+        c.ref_d = c.ip.distance;
+        c.slope = -1;
+        c.anchor = ip_o;
+        c.s1 = ip_o;
+        c.s0 = std::max(0.0, ip_o - upstream_);
+        addWithUpstream(c, upstream_, path_set);
+      }
 
       // Lane changing: neighbours alongside the piece, plus a rear span behind the point nearest the ego. A piece
       // the path leaves at once (a lane change where the lane is entered) has nothing alongside.
@@ -777,11 +842,19 @@ class Builder {
     }
   }
 
+  /// A lane the route drives against traffic and the own-direction lane beside it.
+  struct Borrow {
+    LaneId oncoming = 0;
+    LaneId own = 0;
+  };
+
   const LaneMap& map_;
   const Route& route_;
   const AoiParams& p_;
   AreaOfInterest& out_;
   double upstream_ = 0.0;
+  double entry_s_ = 0.0;  ///< the path's station on its first lane beside the ego [m]
+  std::vector<Borrow> borrows_;
   std::unordered_map<LaneId, std::size_t> route_index_;
   std::unordered_map<LaneId, std::size_t> path_index_;
   std::unordered_map<LaneId, std::size_t> primary_index_;

@@ -526,7 +526,8 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     }
     gl.visible_distance = std::isfinite(first_unseen) ? first_unseen - gl.interaction_distance
                                                       : std::max(0.0, reach[li] - gl.interaction_distance);
-    const bool give_way = gl.type == InteractionType::Merging || gl.type == InteractionType::Crossing;
+    const bool give_way = gl.type == InteractionType::Merging || gl.type == InteractionType::Crossing ||
+                          gl.type == InteractionType::ChangingOncoming;
     if (give_way && std::isfinite(first_unseen)) gl.worst_case_arrival = gl.visible_distance / gl.speed_limit;
     for (const GridCell& c : gl.cells) {
       if (c.distance + 0.5 * (c.s_end - c.s_begin) < gl.interaction_distance) continue;

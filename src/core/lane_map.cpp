@@ -62,6 +62,8 @@ const char* toString(ConflictPriority p) {
       return "other_lane";
     case ConflictPriority::Equal:
       return "equal";
+    case ConflictPriority::Signalized:
+      return "signalized";
   }
   return "unknown";
 }
@@ -364,29 +366,88 @@ double laneZ(const Lane& l, const Point2& p) {
   return 0.5 * (zAt(l.left, l.left.line.project(p).s) + zAt(l.right, l.right.line.project(p).s));
 }
 
-// Right of way between two lanes from the regulatory elements they share: a right_of_way element where one has
-// the right_of_way role and the other yields, an all_way_stop both belong to (equal); traffic lights on both.
-std::pair<ConflictPriority, bool> priorityOf(const Lane& a, const Lane& b) {
+using Roles = std::vector<RegulatoryRole>;
+
+// Right of way between two lanes from the regulatory roles they have: a right_of_way element where one has the
+// right_of_way role and the other yields, an all_way_stop both belong to (equal). Traffic lights go before signs
+// (German StVO section 37): Signalized when both lanes are lit (the phase decides between them; a lane lit alone
+// meets unlit traffic whose rule the map does not give). Second: both lanes are lit.
+std::pair<ConflictPriority, bool> priorityOf(const Roles& a, const Roles& b) {
   using K = RegulatoryRole::Kind;
   ConflictPriority p = ConflictPriority::Unknown;
-  auto has = [](const Lane& l, int64_t element, K kind) {
-    return std::any_of(l.regulatory.begin(), l.regulatory.end(),
+  auto has = [](const Roles& l, int64_t element, K kind) {
+    return std::any_of(l.begin(), l.end(),
                        [&](const RegulatoryRole& r) { return r.element == element && r.kind == kind; });
   };
-  for (const RegulatoryRole& r : a.regulatory) {
+  for (const RegulatoryRole& r : a) {
     if (r.kind == K::RightOfWay && has(b, r.element, K::Yield)) p = ConflictPriority::ThisLane;
     if (r.kind == K::Yield && has(b, r.element, K::RightOfWay)) p = ConflictPriority::OtherLane;
     if (r.kind == K::AllWayStop && p == ConflictPriority::Unknown && has(b, r.element, K::AllWayStop))
       p = ConflictPriority::Equal;
   }
-  auto lit = [](const Lane& l) {
-    return std::any_of(l.regulatory.begin(), l.regulatory.end(),
-                       [](const RegulatoryRole& r) { return r.kind == K::TrafficLight; });
+  auto lit = [](const Roles& l) {
+    return std::any_of(l.begin(), l.end(), [](const RegulatoryRole& r) { return r.kind == K::TrafficLight; });
   };
-  return {p, lit(a) && lit(b)};
+  const bool la = lit(a), lb = lit(b);
+  if (la && lb) p = ConflictPriority::Signalized;
+  return {p, la && lb};
+}
+
+bool sameRoles(const Roles& a, const Roles& b) {
+  if (a.size() != b.size()) return false;
+  for (const RegulatoryRole& r : a) {
+    if (std::none_of(b.begin(), b.end(),
+                     [&](const RegulatoryRole& q) { return q.element == r.element && q.kind == r.kind; }))
+      return false;
+  }
+  return true;
 }
 
 }  // namespace
+
+std::vector<std::vector<RegulatoryRole>> LaneMap::carriedRoles(double carry_distance) const {
+  // An element usually names the lanelets at its stop line; the conflicts are further on, between the lanelets
+  // inside the junction. A lane no element names inherits its predecessors' roles when every predecessor has
+  // (own or inherited) roles, they all agree, and the named lane's end is at most carry_distance upstream of this
+  // lane's start. Monotone (a lane's roles are set once), so the passes end; zero-length chains are capped.
+  const std::size_t n = lanes_.size();
+  std::vector<Roles> roles(n);
+  std::vector<double> dist(n, 0.0);  // from the named lane's end to this lane's start [m]
+  std::vector<char> named(n, 0), set(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!lanes_[i].vehicle || lanes_[i].regulatory.empty()) continue;
+    roles[i] = lanes_[i].regulatory;
+    named[i] = set[i] = 1;
+  }
+  if (!(carry_distance > 0.0)) return roles;
+  for (int pass = 0; pass < 64; ++pass) {
+    bool changed = false;
+    for (std::size_t v = 0; v < n; ++v) {
+      if (set[v] || !lanes_[v].vehicle) continue;
+      const std::vector<LaneId>& preds = relations_[v].predecessors;
+      if (preds.empty()) continue;
+      bool ok = true;
+      double d = std::numeric_limits<double>::infinity();
+      const Roles* first = nullptr;
+      for (LaneId q : preds) {
+        const std::size_t u = index_.at(q);
+        if (!set[u] || (first != nullptr && !sameRoles(*first, roles[u]))) {
+          ok = false;
+          break;
+        }
+        first = &roles[u];
+        d = std::min(d, named[u] ? 0.0 : dist[u] + lanes_[u].length());
+      }
+      if (!ok || d > carry_distance) continue;
+      roles[v] = *first;
+      dist[v] = d;
+      set[v] = 1;
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  return roles;
+}
 
 void LaneMap::buildGraph(const LaneGraphOptions& options) {
   const double tol = options.connect_tolerance;
@@ -509,6 +570,7 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
     if ((r.left && r.left->id == idb) || (r.right && r.right->id == idb)) return true;
     return false;
   };
+  const std::vector<Roles> roles = carriedRoles(options.priority_carry_distance);
   for (const auto& pr : near_pairs) {
     const std::size_t a = pr.first, b = pr.second;
     if (!polys[a] || !polys[b] || lanes_[a].lanelet_id == lanes_[b].lanelet_id) continue;
@@ -542,9 +604,10 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
       type = ConflictType::Diverging;
     }
     Conflict ca{lanes_[b].id, type, area, 1e300, -1e300, 1e300, -1e300};
-    const auto rule = priorityOf(lanes_[a], lanes_[b]);
+    const auto rule = priorityOf(roles[a], roles[b]);
     ca.priority = rule.first;
     ca.signalized = rule.second;
+    ca.priority_carried = rule.first != priorityOf(lanes_[a].regulatory, lanes_[b].regulatory).first;
     for (const Point2& v : verts) {
       const double sa = lanes_[a].centerline.project(v).s;
       const double sb = lanes_[b].centerline.project(v).s;
@@ -558,6 +621,7 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
                   : ca.priority == ConflictPriority::OtherLane ? ConflictPriority::ThisLane
                                                                : ca.priority;
     cb.signalized = ca.signalized;
+    cb.priority_carried = ca.priority_carried;
     relations_[a].conflicts.push_back(ca);
     relations_[b].conflicts.push_back(cb);
   }

@@ -32,6 +32,7 @@ struct RawNode {
   double local_x = 0.0, local_y = 0.0;
   bool has_local = false;
   double ele = 0.0;
+  double geo_ele = 0.0;  // the `ele` tag alone: the height Lanelet2 projects lat/lon with [m]
   Point2 xy{0.0, 0.0};
   bool far = false;  // farther than max_node_distance from the rest of the map
   bool usable = false;
@@ -216,7 +217,10 @@ class Loader {
       for (const char* k : {"ele", "local_z"}) {
         const std::string v = tagOr(tags, k);
         if (v.empty()) continue;
-        if (parseDouble(v.c_str(), &r.ele)) break;
+        if (parseDouble(v.c_str(), &r.ele)) {
+          if (std::string(k) == "ele") r.geo_ele = r.ele;
+          break;
+        }
         r.ele = 0.0;
         issue(LoadIssue::Severity::Warning, "node", id, std::string(k) + " '" + v + "' is not a number; 0 m used");
       }
@@ -326,7 +330,9 @@ class Loader {
           RawNode& r = kv.second;
           if (!r.has_latlon || r.far) continue;
           double x = 0.0, y = 0.0, z = 0.0;
-          proj.Forward(r.lat, r.lon, 0.0, x, y, z);
+          // With the node's height, as Lanelet2's LocalCartesianProjector: at height h and distance d from the
+          // origin, the tangent plane's east/north move by about d * h / R (1 cm at 1 km and 70 m).
+          proj.Forward(r.lat, r.lon, r.geo_ele, x, y, z);
           r.xy = Point2(x, y);
           r.usable = true;
         }

@@ -55,7 +55,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     std::string map_frame = "map";
     std::string base_frame = "base_link";
     double lane_change_penalty_m = 30.0;
-    double max_heading_error_deg = 60.0;  // ego yaw vs lane direction when matching the ego to a lane
+    double oncoming_lane_change_penalty_m = -1.0;  // lane change against traffic (overtaking) [m]; < 0: never
+    double max_heading_error_deg = 60.0;           // ego yaw vs lane direction when matching the ego to a lane
     bool marker_lane_ids = false;
     core::AoiParams aoi;           // horizon, spans and cell size [m]; see config/lane_map_server.yaml
     bool aoi_cell_borders = true;  // draw cell borders in the AOI markers
@@ -163,6 +164,9 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ros_glue::requireNonEmpty(pnh, "base_frame", p.base_frame);
     p.lane_change_penalty_m = ros_glue::param(pnh, "lane_change_penalty", p.lane_change_penalty_m);
     ros_glue::requireNonNegative(pnh, "lane_change_penalty", p.lane_change_penalty_m);
+    p.oncoming_lane_change_penalty_m =
+        ros_glue::param(pnh, "oncoming_lane_change_penalty", p.oncoming_lane_change_penalty_m);
+    ros_glue::requireInRange(pnh, "oncoming_lane_change_penalty", p.oncoming_lane_change_penalty_m, -1.0, 1e9);
     p.max_heading_error_deg = ros_glue::param(pnh, "max_heading_error_deg", p.max_heading_error_deg);
     ros_glue::requireInRange(pnh, "max_heading_error_deg", p.max_heading_error_deg, 1.0, 180.0);
     p.marker_lane_ids = ros_glue::param(pnh, "marker_lane_ids", p.marker_lane_ids);
@@ -277,6 +281,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     const std::vector<core::LaneId> lanes(msg->data.begin(), msg->data.end());
     core::RoutingOptions ro;
     ro.lane_change_penalty = params_.lane_change_penalty_m;
+    if (params_.oncoming_lane_change_penalty_m >= 0.0)
+      ro.oncoming_lane_change_penalty = params_.oncoming_lane_change_penalty_m;
     core::RouteFailure why;
     auto route = core::routeFromLanes(*map_, lanes, ro, 0.0, &why);
     if (!route) {
@@ -383,6 +389,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       }
       core::RoutingOptions ro;
       ro.lane_change_penalty = params_.lane_change_penalty_m;
+      if (params_.oncoming_lane_change_penalty_m >= 0.0)
+        ro.oncoming_lane_change_penalty = params_.oncoming_lane_change_penalty_m;
       core::RouteFailure why;
       route_ = core::planRoute(*map_, m->lane, *goal_lane_, ro, m->s, &why);
       if (!route_) {

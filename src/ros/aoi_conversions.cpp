@@ -22,6 +22,9 @@ std_msgs::ColorRGBA interactionColour(core::InteractionType type, int order, flo
     case core::InteractionType::Crossing:
       c.r = 1.0f, c.g = 0.55f, c.b = 0.0f;
       break;
+    case core::InteractionType::ChangingOncoming:
+      c.r = 0.75f, c.g = 0.0f, c.b = 0.85f;
+      break;
   }
   if (order >= 2) {  // secondary order: paler
     c.r = 0.5f * (c.r + 1.0f);
@@ -113,7 +116,7 @@ core::AreaOfInterest fromMsg(const AreaOfInterest& msg) {
     core::AoiLane l;
     l.lane = m.lane;
     l.order = m.order;
-    l.type = static_cast<core::InteractionType>(m.type <= 3 ? m.type : 0);
+    l.type = static_cast<core::InteractionType>(m.type <= 4 ? m.type : 0);
     l.interacts_with = m.interacts_with;
     l.leads_into = m.leads_into;
     l.interaction.lane = m.lane;
@@ -121,7 +124,7 @@ core::AreaOfInterest fromMsg(const AreaOfInterest& msg) {
     l.interaction.other = m.interaction_other;
     l.interaction.other_s = m.interaction_other_s;
     l.interaction.distance = m.interaction_distance;
-    l.priority = m.priority <= 3 ? static_cast<core::ConflictPriority>(m.priority) : core::ConflictPriority::Unknown;
+    l.priority = m.priority <= 4 ? static_cast<core::ConflictPriority>(m.priority) : core::ConflictPriority::Unknown;
     l.signalized = m.signalized;
     l.s_begin = m.s_begin;
     l.s_end = m.s_end;

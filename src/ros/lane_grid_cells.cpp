@@ -17,9 +17,10 @@ std::string format(const char* fmt, double a) {
 std::string objectId(int32_t id) { return id < 0 ? "none" : std::to_string(id); }
 
 const char* typeName(uint8_t type) {
-  static_assert(AoiLane::KEEPING == 0 && AoiLane::CHANGING == 1 && AoiLane::MERGING == 2 && AoiLane::CROSSING == 3);
-  static const char* names[4] = {"keeping", "changing", "merging", "crossing"};
-  return type < 4 ? names[type] : "unknown type";
+  static_assert(AoiLane::KEEPING == 0 && AoiLane::CHANGING == 1 && AoiLane::MERGING == 2 && AoiLane::CROSSING == 3 &&
+                AoiLane::CHANGING_ONCOMING == 4);
+  static const char* names[5] = {"keeping", "changing", "merging", "crossing", "changing_oncoming"};
+  return type < 5 ? names[type] : "unknown type";
 }
 }  // namespace
 

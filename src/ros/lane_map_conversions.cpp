@@ -86,6 +86,7 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
       cm.other_s_end = c.other_s_end;
       cm.priority = static_cast<uint8_t>(c.priority);
       cm.signalized = c.signalized;
+      cm.priority_carried = c.priority_carried;
       m.conflicts.push_back(cm);
     }
     msg.lanes.push_back(std::move(m));
@@ -127,8 +128,9 @@ core::LaneMap fromMsg(const LaneMap& msg, double centerline_step) {
     for (const auto& c : m.conflicts) {
       core::Conflict k{
           c.other, static_cast<core::ConflictType>(c.type), c.area, c.s_begin, c.s_end, c.other_s_begin, c.other_s_end};
-      k.priority = c.priority <= 3 ? static_cast<core::ConflictPriority>(c.priority) : core::ConflictPriority::Unknown;
+      k.priority = c.priority <= 4 ? static_cast<core::ConflictPriority>(c.priority) : core::ConflictPriority::Unknown;
       k.signalized = c.signalized;
+      k.priority_carried = c.priority_carried;
       r.conflicts.push_back(k);
     }
     lanes.push_back(std::move(l));
@@ -162,15 +164,18 @@ void routeToPath(const core::LaneMap& map, const core::Route& route, const std_m
     const core::Lane& lane = map.lane(route.steps[i].lane);
     const double s0 = i == 0 ? route.start_s : 0.0;
     // Skip the rest of a lane the route leaves by a lane change, as the ego is already beside the target lane.
-    const bool leaves_by_change = i + 1 < route.steps.size() && route.steps[i + 1].via != core::Transition::Follow;
+    const bool leaves_by_change = i + 1 < route.steps.size() && core::isLaneChange(route.steps[i + 1].via);
     if (leaves_by_change) continue;
     const auto& st = lane.centerline.stations();
-    for (std::size_t k = 0; k < st.size(); ++k) {
-      if (st[k] < s0) continue;
+    // A lane driven against traffic is walked from its end (or the ego) back to its start, heading reversed.
+    const bool against = core::drivenAgainst(route.steps[i].via);
+    for (std::size_t j = 0; j < st.size(); ++j) {
+      const std::size_t k = against ? st.size() - 1 - j : j;
+      if (against ? (i == 0 && st[k] > s0) : st[k] < s0) continue;
       geometry_msgs::PoseStamped ps;
       ps.header = header;
       ps.pose.position = point(lane.centerline.points()[k]);
-      const double yaw = lane.centerline.headingAt(st[k]);
+      const double yaw = lane.centerline.headingAt(st[k]) + (against ? M_PI : 0.0);
       ps.pose.orientation.z = std::sin(0.5 * yaw);
       ps.pose.orientation.w = std::cos(0.5 * yaw);
       path.poses.push_back(ps);

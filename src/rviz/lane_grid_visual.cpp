@@ -68,7 +68,7 @@ const std::string& LaneGridVisual::materialName() {
 
 // One palette for the markers, the displays and the snapshot test: the ros_glue colours.
 Ogre::ColourValue LaneGridVisual::interactionColour(uint8_t type) {
-  if (type > AoiLane::CROSSING) return Ogre::ColourValue(1.0f, 1.0f, 1.0f, 1.0f);
+  if (type > AoiLane::CHANGING_ONCOMING) return Ogre::ColourValue(1.0f, 1.0f, 1.0f, 1.0f);
   const std_msgs::ColorRGBA c = ros_glue::interactionColour(static_cast<core::InteractionType>(type), 1, 1.0f);
   return Ogre::ColourValue(c.r, c.g, c.b, c.a);
 }

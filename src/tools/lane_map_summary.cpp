@@ -23,6 +23,12 @@ const char* transitionName(uint8_t t) {
       return "change left into";
     case ilg::IntendedPath::CHANGE_RIGHT:
       return "change right into";
+    case ilg::IntendedPath::CHANGE_ONCOMING:
+      return "oncoming into";
+    case ilg::IntendedPath::FOLLOW_ONCOMING:
+      return "oncoming along";
+    case ilg::IntendedPath::RETURN_FROM_ONCOMING:
+      return "return into";
   }
   return "?";
 }

@@ -65,6 +65,10 @@ void usage(std::ostream& os) {
         "  --frame F                 local | utm | mgrs: metric frame of lat/lon maps (default local tangent plane)\n"
         "  --utm-zone N              UTM/MGRS zone 1..60 (default: the origin's)\n"
         "  --lane-change-penalty M   routing cost of a lane change [m] (default 30)\n"
+        "  --oncoming-penalty M      routes may overtake through the oncoming lane at this added cost [m]\n"
+        "                            (default: never)\n"
+        "  --priority-carry M        carry right of way from named lanes to successors up to M (default 40, 0 off)\n"
+        "  --bounds                  graph: every lane's bounds (way, inverted, vertices) too\n"
         "  --pose X,Y,YAW            ego pose in the map frame [m, m, rad] (aoi)\n"
         "  --goal LANE_ID            goal lane of the intended path (aoi)\n"
         "  --horizon M, --cell M     AOI horizon ahead and cell length [m] (defaults 100, 1)\n"
@@ -126,6 +130,20 @@ void printReport(const core::LaneMap& map) {
       "graph: %zu successor links, %zu neighbour links (%zu allow a lane change), conflicts: %zu merging, "
       "%zu diverging, %zu crossing (each counted from both lanes)\n",
       succ, nb, lc, conf[0], conf[1], conf[2]);
+  // Right of way at the merging/crossing conflicts (diverging ones need none), and how much of it was carried.
+  std::size_t prio[5] = {0, 0, 0, 0, 0}, carried = 0, decided = 0;
+  for (const core::Lane& l : map.lanes()) {
+    for (const core::Conflict& c : map.relations(l.id).conflicts) {
+      if (c.type == core::ConflictType::Diverging) continue;
+      ++prio[static_cast<int>(c.priority)];
+      carried += c.priority_carried ? 1 : 0;
+      decided += c.priority != core::ConflictPriority::Unknown ? 1 : 0;
+    }
+  }
+  std::printf(
+      "right of way at merging/crossing conflicts: %zu unknown, %zu by right_of_way, %zu all-way stop, "
+      "%zu signalized (%zu of the %zu decided carried from approach lanes)\n",
+      prio[0], prio[1] + prio[2], prio[3], prio[4], carried, decided);
   // Where the lanes' speed limits come from (per lane: graph --json, speed_limit_source).
   std::map<std::string, std::pair<std::size_t, std::set<long long>>> sources;
   for (const core::Lane& l : map.lanes()) {
@@ -155,7 +173,20 @@ void printReport(const core::LaneMap& map) {
   }
 }
 
-void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt) {
+// A bound as JSON: its way, whether it runs against the way, and its vertices [m] (0.1 mm, for frame checks).
+std::string boundJson(const core::LaneBound& b) {
+  std::ostringstream o;
+  o << "{\"way\":" << b.way_id << ",\"inverted\":" << (b.inverted ? "true" : "false") << ",\"points\":[";
+  char buf[96];
+  for (std::size_t i = 0; i < b.line.size(); ++i) {
+    std::snprintf(buf, sizeof(buf), "%s[%.4f,%.4f]", i ? "," : "", b.line.points()[i].x(), b.line.points()[i].y());
+    o << buf;
+  }
+  o << "]}";
+  return o.str();
+}
+
+void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt, bool bounds) {
   const core::LoadReport& r = map.report();
   std::ostringstream o;
   o.precision(12);
@@ -165,7 +196,8 @@ void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt) {
     << ",\"frame\":" << quote(core::toString(r.frame)) << ",\"frame_name\":" << quote(r.frame_name)
     << ",\"graph_options\":{\"connect_tolerance\":" << opt.graph.connect_tolerance
     << ",\"conflict_min_area\":" << opt.graph.conflict_min_area
-    << ",\"conflict_max_height_difference\":" << opt.graph.conflict_max_height_difference << "}"
+    << ",\"conflict_max_height_difference\":" << opt.graph.conflict_max_height_difference
+    << ",\"priority_carry_distance\":" << opt.graph.priority_carry_distance << "}"
     << ",\"skipped_lanelets\":[";
   for (std::size_t i = 0; i < r.lanelets_skipped.size(); ++i) o << (i ? "," : "") << r.lanelets_skipped[i];
   o << "],\"lanes\":[";
@@ -183,6 +215,7 @@ void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt) {
       for (std::size_t i = 0; i < v.size(); ++i) o << (i ? "," : "") << v[i];
       o << "]";
     };
+    if (bounds) o << ",\"bounds\":{\"left\":" << boundJson(l.left) << ",\"right\":" << boundJson(l.right) << "}";
     ids("successors", rel.successors);
     ids("predecessors", rel.predecessors);
     auto nb = [&o](const char* k, const std::optional<core::Neighbour>& n) {
@@ -208,7 +241,8 @@ void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt) {
       o << (i ? "," : "") << "{\"id\":" << c.other << ",\"type\":" << quote(core::toString(c.type))
         << ",\"area\":" << num(c.area) << ",\"s\":[" << num(c.s_begin) << "," << num(c.s_end) << "],\"other_s\":["
         << num(c.other_s_begin) << "," << num(c.other_s_end) << "],\"priority\":" << quote(core::toString(c.priority))
-        << ",\"signalized\":" << (c.signalized ? "true" : "false") << "}";
+        << ",\"signalized\":" << (c.signalized ? "true" : "false")
+        << ",\"priority_carried\":" << (c.priority_carried ? "true" : "false") << "}";
     }
     o << "]}";
     first = false;
@@ -240,7 +274,7 @@ int run(int argc, char** argv) {
   const std::string path = args[1];
   core::LaneMapOptions opt;
   core::RoutingOptions ropt;
-  bool json = false;
+  bool json = false, bounds = false;
   long long from = 0, to = 0, goal = 0;
   bool has_from = false, has_to = false, has_pose = false, has_goal = false;
   std::vector<std::pair<long long, long long>> pairs;
@@ -258,6 +292,11 @@ int run(int argc, char** argv) {
     try {
       if (a == "--json") {
         json = true;
+      } else if (a == "--priority-carry") {
+        opt.graph.priority_carry_distance = parseNumber(value("--priority-carry"), "--priority-carry");
+        if (!(opt.graph.priority_carry_distance >= 0.0)) throw std::invalid_argument("--priority-carry must be >= 0 m");
+      } else if (a == "--bounds") {
+        bounds = true;
       } else if (a == "--origin") {
         const std::string v = value("--origin");
         const auto comma = v.find(',');
@@ -293,6 +332,10 @@ int run(int argc, char** argv) {
       } else if (a == "--lane-change-penalty") {
         ropt.lane_change_penalty = parseNumber(value("--lane-change-penalty"), "--lane-change-penalty");
         if (ropt.lane_change_penalty < 0.0) throw std::invalid_argument("--lane-change-penalty must be >= 0 m");
+      } else if (a == "--oncoming-penalty") {
+        const double v = parseNumber(value("--oncoming-penalty"), "--oncoming-penalty");
+        if (!(v >= 0.0)) throw std::invalid_argument("--oncoming-penalty must be >= 0 m");
+        ropt.oncoming_lane_change_penalty = v;
       } else if (a == "--from") {
         from = parseLaneId(value("--from"), "--from");
         has_from = true;
@@ -377,7 +420,7 @@ int run(int argc, char** argv) {
   }
   if (cmd == "graph") {
     if (json) {
-      printGraphJson(map, opt);
+      printGraphJson(map, opt, bounds);
     } else {
       printReport(map);
     }

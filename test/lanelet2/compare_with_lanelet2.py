@@ -16,7 +16,12 @@ must fall under a documented reason, checked here with Shapely (GEOS), not with 
 Successor and neighbour differences are allowed only for the two kept behaviours (joined_ends, duplicated) and
 are listed; a conflict's type may differ only through a joined successor. An unexplained difference fails (exit 1). Lanes are ids; a two-way lanelet driven against its bounds is -id, which is
 Lanelet2's inverted lanelet; Lanelet2's conflict between a two-way lanelet's two directions is our "reverse"
-relation. With --route-pairs N, N seeded random pairs of lanes are routed by both
+relation. Map frames (maps with lat/lon): every bound vertex of `lane_map_tool graph --json --bounds` in the local frame
+must agree with Lanelet2's LocalCartesianProjector, in --frame utm with Lanelet2's UtmProjector (same origin, no
+offset), within FRAME_TOLERANCE_M. The wheel has no MGRS projector (Autoware's MGRSProjector is in
+lanelet2_extension, not on PyPI): --frame mgrs is checked against Lanelet2's UTM minus the south-west corner of the
+origin's 100 km grid square (MGRS's definition, written here). With --route-pairs N, N seeded random pairs of
+lanes are routed by both
 (`lane_map_tool route` and `RoutingGraph.getRoute`) and the connected shares must be equal pair by pair.
 Exit 0: all agree; 1: a disagreement; 2: usage or tool failure.
 """
@@ -27,8 +32,11 @@ import subprocess
 import sys
 
 import lanelet2
-from lanelet2.projection import LocalCartesianProjector
+from lanelet2.projection import LocalCartesianProjector, UtmProjector
 import shapely.geometry as sg
+
+
+FRAME_TOLERANCE_M = 0.005
 
 
 def key(ll):
@@ -46,6 +54,56 @@ def ours_graph(tool, path):
         print(f"FAIL {path}: lane_map_tool graph exited {rc}: {err.strip()}")
         sys.exit(2)
     return json.loads(out)
+
+
+def check_frames(tool, path, ours):
+    """Our bound vertices in each frame against Lanelet2's projectors. Returns (summary line, failures)."""
+    if ours.get("projection") == "local_xy":
+        return "frames: not checked (local_x/local_y map, no lat/lon)", []
+    origin = lanelet2.io.Origin(ours["origin"]["lat"], ours["origin"]["lon"])
+    utm = UtmProjector(origin, False, False)
+    o = utm.forward(lanelet2.core.GPSPoint(ours["origin"]["lat"], ours["origin"]["lon"]))
+    corner = (100000.0 * (o.x // 100000.0), 100000.0 * (o.y // 100000.0))
+    frames = (("local", LocalCartesianProjector(origin), (0.0, 0.0)), ("utm", utm, (0.0, 0.0)),
+              ("mgrs", utm, corner))
+    parts, failures = [], []
+    for frame, proj, shift in frames:
+        rc, out, err = run_tool(tool, ["graph", path, "--json", "--bounds", "--frame", frame])
+        if rc != 0:
+            failures.append(f"frame {frame}: lane_map_tool graph exited {rc}: {err.strip()}")
+            continue
+        mine = json.loads(out)
+        l2map, _ = lanelet2.io.loadRobust(path, proj)
+        worst, n, bad = 0.0, 0, 0
+        for lane in mine["lanes"]:
+            for side in ("left", "right"):
+                b = lane["bounds"][side]
+                if b["way"] not in l2map.lineStringLayer:
+                    failures.append(f"frame {frame}: lane {lane['id']} {side} bound way {b['way']} not in Lanelet2's map")
+                    continue
+                ref = []
+                for p in l2map.lineStringLayer[b["way"]]:
+                    q = (p.x - shift[0], p.y - shift[1])
+                    if not ref or q != ref[-1]:  # the loader drops repeated vertices
+                        ref.append(q)
+                if b["inverted"]:
+                    ref.reverse()
+                pts = b["points"]
+                if len(pts) != len(ref):
+                    failures.append(f"frame {frame}: lane {lane['id']} {side} bound: {len(pts)} vertices, "
+                                    f"Lanelet2 {len(ref)}")
+                    continue
+                for (x, y), (rx, ry) in zip(pts, ref):
+                    d = ((x - rx) ** 2 + (y - ry) ** 2) ** 0.5
+                    worst = max(worst, d)
+                    n += 1
+                    if d > FRAME_TOLERANCE_M:
+                        bad += 1
+        if bad:
+            failures.append(f"frame {frame}: {bad} of {n} vertices differ from Lanelet2 by more than "
+                            f"{FRAME_TOLERANCE_M * 1000:.0f} mm (worst {worst * 1000:.2f} mm)")
+        parts.append(f"{frame} ({mine.get('frame_name')}) {n} vertices, worst {worst * 1000:.2f} mm")
+    return "frames vs Lanelet2's projectors: " + "; ".join(parts), failures
 
 
 def polygon(ll):
@@ -270,6 +328,10 @@ def compare_map(tool, path, route_pairs):
           f"{nb_agree}/{nb_total} identical ({pct(nb_agree, nb_total):.1f} %, {nb_explained} explained); conflicts "
           f"{conf_agree}/{n_conf} identical ({pct(conf_agree, n_conf):.1f} %, {n_conf_explained} explained, "
           f"{reverse_pairs} of them two-way lanelets' reverse pairs); speed limits {speed_agree}/{n_speed}")
+
+    frames_line, frame_failures = check_frames(tool, path, ours)
+    print(f"  {frames_line}")
+    failures += frame_failures
 
     if route_pairs > 0 and common:
         rng = random.Random(13)

@@ -145,6 +145,7 @@ void checkInvariants(const core::LaneMap& map, const AreaOfInterest& aoi, const 
           related |= c.other == w && c.type != core::ConflictType::Diverging;
         }
         related |= (r.left && r.left->id == w) || (r.right && r.right->id == w);
+        related |= l.type == InteractionType::ChangingOncoming && r.oncoming_left && r.oncoming_left->id == w;
         related |= std::find(r.successors.begin(), r.successors.end(), w) != r.successors.end();
         EXPECT_TRUE(related) << "no merging/crossing/neighbour/successor relation with " << w;
       }
@@ -695,6 +696,122 @@ TEST(AoiBadInput, EgoOffTheMap) {
   // Driving the wrong way is not being on the lane.
   EXPECT_NO_THROW(aoi = core::computeAreaOfInterest(map, routeOf({201}), {40.0, 0.0}, M_PI, 10.0, {}));
   EXPECT_EQ(aoi.status, AoiStatus::EgoOffMap);
+}
+
+// ------------------------------------------------------------------------------------------------ oncoming lane
+
+/// A two-lane two-way road in three 100 m segments k = 1..3 (x 100(k-1)..100k): eastbound lanes 10+k at y in
+/// [-3.5, 0], westbound lanes 20+k at y in [0, 3.5], 3.5 m wide. Each segment's centre line is one way (2000+k)
+/// of the given subtype: the eastbound lane's left bound, the westbound lane's left bound inverted.
+core::LaneMap twoWayRoad(const std::string& centre = "dashed") {
+  std::vector<core::Lane> lanes;
+  for (int k = 1; k <= 3; ++k) {
+    const double x0 = 100.0 * (k - 1), x1 = 100.0 * k;
+    const int64_t c = 2000 + k;
+    lanes.push_back(core::makeLane(10 + k, bound(line({x0, 0}, {x1, 0}), c, "line_thin", centre),
+                                   bound(line({x0, -3.5}, {x1, -3.5}), 2100 + k, "curbstone", "high")));
+    core::LaneBound left = bound(line({x1, 0}, {x0, 0}), c, "line_thin", centre);
+    left.inverted = true;
+    lanes.push_back(core::makeLane(20 + k, left, bound(line({x1, 3.5}, {x0, 3.5}), 2200 + k, "curbstone", "high")));
+  }
+  return core::LaneMap(std::move(lanes), {});
+}
+
+/// Overtaking: from 11 into the oncoming lane 21 (against traffic), along 22, back into 12, on to 13.
+core::Route overtakingRoute(const core::LaneMap& map) {
+  core::RouteFailure why;
+  auto r = core::routeFromLanes(map, {11, 21, 22, 12, 13}, {}, 0.0, &why);
+  if (!r) throw std::runtime_error("test route: " + why.reason);
+  return *r;
+}
+
+TEST(AoiOncomingLane, OvertakingPutsTheOncomingLaneInTheAoiAsALaneChangeAgainstTraffic) {
+  const core::LaneMap map = twoWayRoad();
+  ASSERT_TRUE(map.relations(11).oncoming_left.has_value());
+  ASSERT_EQ(map.relations(11).oncoming_left->id, 21);
+  const core::Route route = overtakingRoute(map);
+  ASSERT_EQ(route.steps[1].via, core::Transition::ChangeOncoming);
+  const AreaOfInterest aoi = computeAreaOfInterest(map, route, {30.0, -1.75}, 0.0, 10.0);
+  checkInvariants(map, aoi, "overtaking");
+  EXPECT_EQ(aoi.status, AoiStatus::Ok) << aoi.message;
+  EXPECT_EQ(aoi.ego_lane, 11);
+  // The path stays in the driving direction: the own lanes beside the oncoming stretch.
+  ASSERT_EQ(aoi.path.size(), 2u) << describe(aoi);
+  EXPECT_EQ(aoi.path[0].lane, 11);
+  EXPECT_EQ(aoi.path[1].lane, 12);
+  EXPECT_NEAR(aoi.path[1].s_end, 30.0, 1e-6);
+  const AoiLane* o = aoi.find(21);
+  ASSERT_NE(o, nullptr) << describe(aoi);
+  EXPECT_EQ(o->type, InteractionType::ChangingOncoming);
+  EXPECT_EQ(o->order, 1);
+  EXPECT_EQ(o->interacts_with, std::vector<LaneId>{11});
+  EXPECT_EQ(o->leads_into, 0);
+  EXPECT_EQ(o->priority, core::ConflictPriority::OtherLane) << "oncoming traffic has the right of way";
+  EXPECT_NEAR(o->interaction.s, 70.0, 1e-3) << "beside the ego";
+  EXPECT_NEAR(o->interaction.other_s, 30.0, 1e-3);
+  EXPECT_NEAR(o->interaction.distance, 0.0, 1e-3);
+  EXPECT_EQ(o->distance_slope, -1) << "head-on: distance grows upstream";
+  EXPECT_NEAR(o->s_begin, 0.0, 1e-6);
+  EXPECT_NEAR(o->s_end, 70.0, 1e-3) << "traffic that has passed the ego does not matter";
+  ASSERT_FALSE(o->cells.empty());
+  EXPECT_NEAR(o->cells.front().distance, 0.5, 1e-3);
+  EXPECT_GT(o->cells.front().s_begin, o->cells.back().s_begin) << "walked upstream, towards the oncoming traffic";
+  // The next oncoming lane (beside 12) too, up to the horizon.
+  const AoiLane* o2 = aoi.find(22);
+  ASSERT_NE(o2, nullptr) << describe(aoi);
+  EXPECT_EQ(o2->type, InteractionType::ChangingOncoming);
+  EXPECT_NEAR(o2->interaction.distance, 70.0, 1e-3);
+  EXPECT_NEAR(o2->s_end, 100.0, 1e-6);
+  EXPECT_NEAR(o2->distanceAt(0.0), 170.0, 1e-3);
+  EXPECT_EQ(aoi.find(23), nullptr) << "beyond the horizon";
+  EXPECT_STREQ(core::toString(InteractionType::ChangingOncoming), "changing_oncoming");
+  EXPECT_LT(core::importanceRank(InteractionType::ChangingOncoming), core::importanceRank(InteractionType::Merging));
+
+  // Without the overtaking, the oncoming lanes are not in the AOI.
+  const AreaOfInterest plain = computeAreaOfInterest(map, routeOf({11, 12, 13}), {30.0, -1.75}, 0.0, 10.0);
+  checkInvariants(map, plain, "plain");
+  EXPECT_EQ(plain.find(21), nullptr) << describe(plain);
+  EXPECT_EQ(plain.find(22), nullptr) << describe(plain);
+}
+
+TEST(AoiOncomingLane, EgoOnTheOncomingLaneIsOnTheRoute) {
+  const core::LaneMap map = twoWayRoad();
+  const core::Route route = overtakingRoute(map);
+  // Heading east on the westbound lane 21, at x = 50.
+  const AreaOfInterest aoi = computeAreaOfInterest(map, route, {50.0, 1.75}, 0.0, 10.0);
+  checkInvariants(map, aoi, "on the oncoming lane");
+  EXPECT_EQ(aoi.status, AoiStatus::Ok) << aoi.message;
+  EXPECT_EQ(aoi.ego_lane, 21);
+  EXPECT_NEAR(aoi.ego_s, 50.0, 1e-3);
+  ASSERT_EQ(aoi.ego_route_step, std::optional<std::size_t>(1));
+  ASSERT_FALSE(aoi.path.empty());
+  EXPECT_EQ(aoi.path.front().lane, 11);
+  EXPECT_NEAR(aoi.path.front().s_begin, 30.0, 1e-3) << "20 m behind the point beside the ego";
+  EXPECT_EQ(aoi.find(11)->type, InteractionType::Keeping);
+  const AoiLane* o = aoi.find(21);
+  ASSERT_NE(o, nullptr) << describe(aoi);
+  EXPECT_EQ(o->type, InteractionType::ChangingOncoming);
+  EXPECT_NEAR(o->interaction.s, 50.0, 1e-3);
+  EXPECT_NEAR(o->s_end, 50.0, 1e-3);
+  // Heading west there (with traffic) is not this route: best effort from the matched lane, no oncoming lane.
+  const AreaOfInterest wrong = computeAreaOfInterest(map, route, {50.0, 1.75}, M_PI, 10.0);
+  EXPECT_EQ(wrong.status, AoiStatus::EgoOffRoute) << wrong.message;
+}
+
+// A route driven against traffic on a lane without an own-direction lane beside it: used up to that lane.
+TEST(AoiOncomingLane, OncomingStepWithoutAnOwnLaneBesideItEndsThePath) {
+  const core::LaneMap map = twoWayRoad();
+  core::Route odd;
+  odd.steps = {{11, core::Transition::Start}, {21, core::Transition::ChangeOncoming}};
+  // The same two lanes restored without relations (as from a message that lost them): 21 has no lane beside it.
+  std::vector<core::Lane> lanes{map.lane(11), map.lane(21)};
+  std::vector<core::LaneRelations> rel(2);
+  const core::LaneMap bare(lanes, rel, {});
+  const AreaOfInterest aoi = computeAreaOfInterest(bare, odd, {30.0, -1.75}, 0.0, 0.0);
+  EXPECT_EQ(aoi.status, AoiStatus::RouteInvalid) << aoi.message;
+  EXPECT_NE(aoi.message.find("21"), std::string::npos) << aoi.message;
+  EXPECT_EQ(aoi.find(21), nullptr);
+  ASSERT_NE(aoi.find(11), nullptr);
 }
 
 TEST(AoiBadInput, RouteEndingBeforeTheHorizon) {

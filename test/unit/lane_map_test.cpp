@@ -692,8 +692,131 @@ TEST(LaneGraph, RightOfWayElementsGivePriority) {
       xml("<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"traffic_light\"/>"
           "</relation>"));
   EXPECT_TRUE(conflict(lights, 1, 2)->signalized);
-  EXPECT_EQ(conflict(lights, 1, 2)->priority, core::ConflictPriority::Unknown);
+  EXPECT_EQ(conflict(lights, 1, 2)->priority, core::ConflictPriority::Signalized);
+  EXPECT_EQ(conflict(lights, 2, 1)->priority, core::ConflictPriority::Signalized);
   EXPECT_FALSE(conflict(lights, 1, 3)->signalized);
+  EXPECT_EQ(conflict(lights, 1, 3)->priority, core::ConflictPriority::Unknown) << "lane 3 has no light";
+  EXPECT_FALSE(conflict(lights, 1, 2)->priority_carried);
+  // Lights go before signs: the same two lanes also in a right_of_way element are still signalized.
+  const core::LaneMap both = core::loadLaneMapFromString(
+      xml("<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"traffic_light\"/>"
+          "</relation><relation id=\"901\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" "
+          "v=\"right_of_way\"/><member type=\"relation\" ref=\"1\" role=\"right_of_way\"/><member "
+          "type=\"relation\" ref=\"2\" role=\"yield\"/></relation>"));
+  EXPECT_EQ(conflict(both, 1, 2)->priority, core::ConflictPriority::Signalized);
+}
+
+namespace {
+
+// A junction whose elements name only the approach lanelets (ending at their stop lines): eastbound approach 1
+// (x -40..0) continues as 11 through the junction (x 0..45, longer than the carry distance) and 12 beyond it
+// (x 45..65); northbound approaches 2 (at x = 10) and 3 (at x = 55) end at y = -10 and continue as 21 and 31
+// (y -10..10), crossing 11 and 12. relations: the regulatory elements (ids 900, 901).
+std::string carriedJunctionXml(const std::string& relations, const std::string& member1, const std::string& member2,
+                               const std::string& member3) {
+  OsmBuilder b;
+  const double w = 1.5;
+  auto eastbound = [&](int64_t id, double x0, double x1, const std::string& extra) {
+    b.lanelet(id, b.line({{x0, w}, {x1, w}}), b.line({{x0, -w}, {x1, -w}}), extra);
+  };
+  auto northbound = [&](int64_t id, double x, double y0, double y1, const std::string& extra) {
+    b.lanelet(id, b.line({{x - w, y0}, {x - w, y1}}), b.line({{x + w, y0}, {x + w, y1}}), extra);
+  };
+  eastbound(1, -40, 0, member1);
+  eastbound(11, 0, 45, "");
+  eastbound(12, 45, 65, "");
+  northbound(2, 10, -40, -10, member2);
+  northbound(21, 10, -10, 10, "");
+  northbound(3, 55, -40, -10, member3);
+  northbound(31, 55, -10, 10, "");
+  b.raw(relations);
+  return b.xml();
+}
+
+std::string member(int64_t element) {
+  return "<member type=\"relation\" ref=\"" + std::to_string(element) + "\" role=\"regulatory_element\"/>";
+}
+
+}  // namespace
+
+// Right of way carried along: the elements name the approach lanelets; the conflicts are between their successors
+// inside the junction, which inherit the approach lane's roles up to priority_carry_distance from its end.
+TEST(LaneGraph, RightOfWayIsCarriedFromTheApproachToTheJunction) {
+  const std::string rules =
+      "<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/>"
+      "<member type=\"relation\" ref=\"1\" role=\"right_of_way\"/><member type=\"relation\" ref=\"2\" "
+      "role=\"yield\"/><member type=\"relation\" ref=\"3\" role=\"yield\"/></relation>";
+  const std::string xml = carriedJunctionXml(rules, member(900), member(900), member(900));
+  const core::LaneMap m = core::loadLaneMapFromString(xml);
+  ASSERT_TRUE(hasSuccessor(m, 1, 11));
+  ASSERT_TRUE(hasSuccessor(m, 2, 21));
+  ASSERT_NE(conflict(m, 11, 21), nullptr);
+  EXPECT_EQ(conflict(m, 11, 21)->priority, core::ConflictPriority::ThisLane) << "carried from 1 and 2";
+  EXPECT_EQ(conflict(m, 21, 11)->priority, core::ConflictPriority::OtherLane);
+  EXPECT_TRUE(conflict(m, 11, 21)->priority_carried);
+  EXPECT_TRUE(conflict(m, 21, 11)->priority_carried);
+  // 12 starts 45 m after the named lane 1 ends (beyond the 40 m default): it inherits nothing, 31 does.
+  ASSERT_NE(conflict(m, 12, 31), nullptr);
+  EXPECT_EQ(conflict(m, 12, 31)->priority, core::ConflictPriority::Unknown) << "beyond the carry distance";
+  EXPECT_FALSE(conflict(m, 12, 31)->priority_carried);
+  core::LaneMapOptions far;
+  far.graph.priority_carry_distance = 50.0;
+  EXPECT_EQ(conflict(core::loadLaneMapFromString(xml, far), 12, 31)->priority, core::ConflictPriority::ThisLane);
+  core::LaneMapOptions off;
+  off.graph.priority_carry_distance = 0.0;
+  const core::LaneMap none = core::loadLaneMapFromString(xml, off);
+  EXPECT_EQ(conflict(none, 11, 21)->priority, core::ConflictPriority::Unknown) << "carrying off";
+  // An all-way stop naming the approaches is carried to both lanes inside the junction.
+  const std::string stop_rule =
+      "<relation id=\"901\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"all_way_stop\"/>"
+      "</relation>";
+  const core::LaneMap stop = core::loadLaneMapFromString(carriedJunctionXml(stop_rule, member(901), member(901), ""));
+  EXPECT_EQ(conflict(stop, 11, 21)->priority, core::ConflictPriority::Equal) << "all-way stop carried to both";
+  EXPECT_TRUE(conflict(stop, 11, 21)->priority_carried);
+}
+
+// A lane an element names keeps its own roles (nothing carried into it), and a lane whose predecessors disagree
+// inherits nothing.
+TEST(LaneGraph, CarriedRightOfWayStopsAtNamedLanesAndDisagreement) {
+  OsmBuilder b;
+  const double w = 1.5;
+  // Approach 1 (right_of_way) -> 11 through the junction; approach 2 (yield) -> 21, which a traffic light names.
+  b.lanelet(1, b.line({{-40, w}, {0, w}}), b.line({{-40, -w}, {0, -w}}), member(900));
+  b.lanelet(11, b.line({{0, w}, {30, w}}), b.line({{0, -w}, {30, -w}}));
+  b.lanelet(2, b.line({{10 - w, -40}, {10 - w, -10}}), b.line({{10 + w, -40}, {10 + w, -10}}), member(900));
+  b.lanelet(21, b.line({{10 - w, -10}, {10 - w, 10}}), b.line({{10 + w, -10}, {10 + w, 10}}), member(902));
+  // Approaches 4 (right_of_way) and 5 (yield) end on the same edge (a merge before the junction) -> 41 crossing
+  // 11 at x = 25: 41 has two predecessors that disagree.
+  const int64_t el = b.node(25 - w, -10), er = b.node(25 + w, -10);
+  b.lanelet(4, b.way({b.node(25 - w, -40), el}), b.way({b.node(25 + w, -40), er}), member(900));
+  b.lanelet(5, b.way({b.node(5, -35), el}), b.way({b.node(8, -36), er}), member(900));
+  b.lanelet(41, b.way({el, b.node(25 - w, 10)}), b.way({er, b.node(25 + w, 10)}));
+  b.raw(
+      "<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"right_of_way\"/>"
+      "<member type=\"relation\" ref=\"1\" role=\"right_of_way\"/><member type=\"relation\" ref=\"4\" "
+      "role=\"right_of_way\"/><member type=\"relation\" ref=\"2\" role=\"yield\"/><member type=\"relation\" "
+      "ref=\"5\" role=\"yield\"/></relation><relation id=\"902\"><tag k=\"type\" v=\"regulatory_element\"/>"
+      "<tag k=\"subtype\" v=\"traffic_light\"/></relation>");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  ASSERT_TRUE(hasSuccessor(m, 4, 41) && hasSuccessor(m, 5, 41));
+  ASSERT_NE(conflict(m, 11, 21), nullptr);
+  EXPECT_EQ(conflict(m, 11, 21)->priority, core::ConflictPriority::Unknown) << "21 is named (light): not carried";
+  ASSERT_NE(conflict(m, 11, 41), nullptr);
+  EXPECT_EQ(conflict(m, 11, 41)->priority, core::ConflictPriority::Unknown) << "41's predecessors disagree";
+}
+
+// Traffic lights at the stop lines: the lanes inside the junction inherit them, their conflict is signalized.
+TEST(LaneGraph, TrafficLightsAreCarriedIntoTheJunctionAndSignalized) {
+  const std::string lights =
+      "<relation id=\"900\"><tag k=\"type\" v=\"regulatory_element\"/><tag k=\"subtype\" v=\"traffic_light\"/>"
+      "</relation>";
+  const core::LaneMap m = core::loadLaneMapFromString(carriedJunctionXml(lights, member(900), member(900), ""));
+  ASSERT_NE(conflict(m, 11, 21), nullptr);
+  EXPECT_EQ(conflict(m, 11, 21)->priority, core::ConflictPriority::Signalized);
+  EXPECT_TRUE(conflict(m, 11, 21)->signalized);
+  EXPECT_TRUE(conflict(m, 11, 21)->priority_carried);
+  EXPECT_EQ(conflict(m, 12, 31)->priority, core::ConflictPriority::Unknown) << "approach 3 has no light";
+  EXPECT_STREQ(core::toString(core::ConflictPriority::Signalized), "signalized");
 }
 
 // Opposite-direction relations: a two-way lanelet's two lanes are each other's reverse; lanes sharing their left
@@ -774,6 +897,81 @@ TEST(Routing, ShortestRouteWithLaneChangesAndFailures) {
   EXPECT_FALSE(core::advanceRoute(m, followed, {25, 20}, M_PI / 2)) << "off the route";
   EXPECT_EQ(followed.laneIds(), (std::vector<LaneId>{3})) << "left unchanged";
   EXPECT_FALSE(core::locateOnRoute(m, *r, {25, 20}, M_PI / 2).has_value());
+}
+
+namespace {
+
+// A two-lane two-way road in three 100 m segments: eastbound E1 (x 0..100), E3 (200..300) at y in [-3.5, 0],
+// westbound W1 (100..0), W2 (200..100), W3 (300..200) at y in [0, 3.5]. The eastbound lane of the middle segment
+// is closed (not in the map). Each centre line is shared (the eastbound lane's left bound, the westbound lane's
+// left bound inverted) and has the subtype given.
+std::string twoWayRoadXml(const std::string& centre1, const std::string& centre3) {
+  OsmBuilder b;
+  const int64_t c1 = b.line({{0, 0}, {50, 0}, {100, 0}}, "line_thin", centre1);
+  const int64_t c2 = b.line({{100, 0}, {150, 0}, {200, 0}}, "line_thin", "solid");
+  const int64_t c3 = b.line({{200, 0}, {250, 0}, {300, 0}}, "line_thin", centre3);
+  b.lanelet(1, c1, b.line({{0, -3.5}, {100, -3.5}}, "curbstone", "high"));
+  b.lanelet(3, c3, b.line({{200, -3.5}, {300, -3.5}}, "curbstone", "high"));
+  b.lanelet(101, c1, b.line({{100, 3.5}, {0, 3.5}}, "curbstone", "high"));
+  b.lanelet(102, c2, b.line({{200, 3.5}, {100, 3.5}}, "curbstone", "high"));
+  b.lanelet(103, c3, b.line({{300, 3.5}, {200, 3.5}}, "curbstone", "high"));
+  return b.xml();
+}
+
+}  // namespace
+
+// Routing through the oncoming lane: a lane change against traffic (its own penalty, off by default) where the
+// centre line permits it, the oncoming lanes driven against their direction (onto their predecessors), and back.
+TEST(Routing, OncomingLaneIsUsedOnlyWithItsPenaltyAndWhereTheLinePermits) {
+  const core::LaneMap m = core::loadLaneMapFromString(twoWayRoadXml("dashed", "dashed"));
+  ASSERT_TRUE(m.relations(1).oncoming_left.has_value());
+  ASSERT_TRUE(hasSuccessor(m, 103, 102) && hasSuccessor(m, 102, 101));
+  core::RouteFailure why;
+  EXPECT_FALSE(core::planRoute(m, 1, 3, {}, 0.0, &why).has_value()) << "oncoming lanes are off by default";
+  core::RoutingOptions overtake;
+  overtake.oncoming_lane_change_penalty = 100.0;
+  const auto r = core::planRoute(m, 1, 3, overtake, 20.0, &why);
+  ASSERT_TRUE(r.has_value()) << why.reason;
+  EXPECT_EQ(r->laneIds(), (std::vector<LaneId>{1, 101, 102, 103, 3}));
+  const std::vector<core::Transition> via{core::Transition::Start, core::Transition::ChangeOncoming,
+                                          core::Transition::FollowOncoming, core::Transition::FollowOncoming,
+                                          core::Transition::ReturnFromOncoming};
+  for (std::size_t i = 0; i < via.size(); ++i) EXPECT_EQ(r->steps[i].via, via[i]) << "step " << i;
+  EXPECT_EQ(r->lane_changes, 2);
+  // Cost: the oncoming penalty, W1 and W2 driven, the return's penalty (W3 is left at once).
+  EXPECT_NEAR(r->cost, 100.0 + 100.0 + 100.0 + 30.0, 0.5);
+  EXPECT_TRUE(core::drivenAgainst(r->steps[1].via) && core::drivenAgainst(r->steps[3].via));
+  EXPECT_FALSE(core::drivenAgainst(r->steps[4].via));
+  EXPECT_TRUE(core::isLaneChange(core::Transition::ReturnFromOncoming));
+  EXPECT_STREQ(core::toString(core::Transition::ChangeOncoming), "change_oncoming");
+  // The same route handed over as lane ids; a break inside the oncoming stretch is named.
+  const auto given = core::routeFromLanes(m, {1, 101, 102, 103, 3}, overtake, 20.0, &why);
+  ASSERT_TRUE(given.has_value()) << why.reason;
+  EXPECT_NEAR(given->cost, r->cost, 1e-6);
+  EXPECT_EQ(given->steps[2].via, core::Transition::FollowOncoming);
+  EXPECT_FALSE(core::routeFromLanes(m, {1, 101, 3}, overtake, 0.0, &why).has_value());
+  EXPECT_NE(why.reason.find("against traffic"), std::string::npos) << why.reason;
+  // Following the route on the oncoming lane: the ego heads east on a westbound lane.
+  EXPECT_EQ(core::locateOnRoute(m, *r, {50, 1.75}, 0.0).value_or(99), 1u);
+  EXPECT_FALSE(core::locateOnRoute(m, *r, {50, 1.75}, M_PI).has_value()) << "with traffic: not this route";
+  core::Route followed = *r;
+  ASSERT_TRUE(core::advanceRoute(m, followed, {150, 1.75}, 0.0));
+  EXPECT_EQ(followed.laneIds(), (std::vector<LaneId>{102, 103, 3}));
+  EXPECT_EQ(followed.steps.front().via, core::Transition::FollowOncoming) << "still driven against traffic";
+  core::RoutingOptions bad = overtake;
+  bad.oncoming_lane_change_penalty = -5.0;
+  EXPECT_THROW(core::planRoute(m, 1, 3, bad), core::InvalidArgument);
+  // A solid centre line where the overtaking would start, or where it would end: no crossing, no route.
+  for (const auto& lines : {std::make_pair("solid", "dashed"), std::make_pair("dashed", "solid")}) {
+    const core::LaneMap solid = core::loadLaneMapFromString(twoWayRoadXml(lines.first, lines.second));
+    EXPECT_FALSE(core::planRoute(solid, 1, 3, overtake).has_value()) << lines.first << "/" << lines.second;
+    EXPECT_FALSE(core::routeFromLanes(solid, {1, 101, 102, 103, 3}, overtake).has_value());
+  }
+  // One-sided lines: dashed_solid lets the lane on the way's left (the westbound one) cross, not the eastbound.
+  const core::LaneMap one_sided = core::loadLaneMapFromString(twoWayRoadXml("dashed_solid", "dashed"));
+  EXPECT_FALSE(one_sided.relations(1).oncoming_left->lane_change_allowed);
+  EXPECT_TRUE(one_sided.relations(101).oncoming_left->lane_change_allowed);
+  EXPECT_FALSE(core::planRoute(one_sided, 1, 3, overtake).has_value());
 }
 
 // ------------------------------------------------------------------ the generated case-study maps

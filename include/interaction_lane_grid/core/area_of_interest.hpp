@@ -23,18 +23,23 @@ namespace interaction_lane_grid {
 namespace core {
 
 /// How an AOI lane interacts with the path (primary order) or with a primary lane (secondary order).
-/// When a lane qualifies in several ways the most important is kept: Keeping > Merging > Crossing > Changing
-/// (sharing space for good outranks a point of conflict, which outranks a lane change that may not happen).
+/// When a lane qualifies in several ways the most important is kept: Keeping > ChangingOncoming > Merging >
+/// Crossing > Changing (sharing space for good outranks a point of conflict, which outranks a lane change that may
+/// not happen; a lane the ego drives against traffic is shared head-on, the worst conflict).
 enum class InteractionType : uint8_t {
   Keeping = 0,   ///< a lane of the intended path itself
   Changing = 1,  ///< a same-direction neighbour the ego (or the primary lane's traffic) may change into
   Merging = 2,   ///< flows into the lane it interacts with (MERGING conflict, or a predecessor joining it)
   Crossing = 3,  ///< crosses the lane it interacts with (CROSSING conflict)
+  /// An oncoming lane the path borrows (a lane change against traffic, e.g. overtaking on a two-lane road): its
+  /// traffic approaches head-on, so it is walked from the interaction point upstream like a merging lane.
+  ChangingOncoming = 4,
 };
 
-/// Importance of an interaction type: 0 (Keeping) is the most important, then Merging, Crossing, Changing.
+/// Importance of an interaction type: 0 (Keeping) is the most important, then ChangingOncoming, Merging,
+/// Crossing, Changing.
 int importanceRank(InteractionType t);
-/// "keeping", "changing", "merging" or "crossing".
+/// "keeping", "changing", "merging", "crossing" or "changing_oncoming".
 const char* toString(InteractionType t);
 
 /// Outcome of an AOI update. Expected conditions are reported here, never thrown.
@@ -116,7 +121,8 @@ struct AoiLane {
   InteractionPoint interaction;
   /// Right of way at a merging/crossing interaction, seen from the lane it interacts with (interaction.other, the
   /// ego's path lane for order 1): ThisLane = the path has it (this lane yields), OtherLane = this lane has it,
-  /// Equal = all-way stop, Unknown = no element decides (other types: Unknown).
+  /// Equal = all-way stop, Signalized = traffic lights decide, Unknown = no element decides. ChangingOncoming:
+  /// OtherLane (the oncoming traffic has it). Other types: Unknown.
   ConflictPriority priority = ConflictPriority::Unknown;
   bool signalized = false;  ///< both are controlled by traffic lights (the signal decides)
   double s_begin = 0.0;     ///< start of the pruned range on the lane [m]; one contiguous range per lane

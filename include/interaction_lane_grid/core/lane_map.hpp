@@ -38,10 +38,11 @@ enum class LaneChangeType : uint8_t { None, ToLeft, ToRight, Both };
 
 /// Who has the right of way at a conflict, seen from the lane that owns it (regulatory elements of the map).
 enum class ConflictPriority : uint8_t {
-  Unknown = 0,    ///< no element decides (or traffic lights: it depends on the signal phase)
-  ThisLane = 1,   ///< right_of_way element: this lane has the right of way, the other yields
-  OtherLane = 2,  ///< right_of_way element: this lane yields to the other
-  Equal = 3,      ///< all_way_stop: first come, first served
+  Unknown = 0,     ///< no element decides
+  ThisLane = 1,    ///< right_of_way element: this lane has the right of way, the other yields
+  OtherLane = 2,   ///< right_of_way element: this lane yields to the other
+  Equal = 3,       ///< all_way_stop: first come, first served
+  Signalized = 4,  ///< traffic lights decide (their state is not in the map); see Conflict::priority
 };
 
 const char* toString(LaneSubtype s);
@@ -113,8 +114,14 @@ struct Conflict {
   double area = 0.0;                              ///< overlap area [m^2]
   double s_begin = 0.0, s_end = 0.0;              ///< station range of the overlap on this lane [m]
   double other_s_begin = 0.0, other_s_end = 0.0;  ///< the same on the other lane [m]
+  /// From the regulatory elements of the two lanes, or carried to them from their approach lanes (see
+  /// LaneGraphOptions::priority_carry_distance). Traffic lights go before signs: Signalized when both lanes are
+  /// controlled by lights (then signalized is true too).
   ConflictPriority priority = ConflictPriority::Unknown;
   bool signalized = false;  ///< both lanes are controlled by traffic lights (priority follows the signal)
+  /// The priority comes from an element of an approach lane carried along its successors, not from an element
+  /// naming this lane or the other one.
+  bool priority_carried = false;
 };
 
 struct LaneRelations {
@@ -175,6 +182,11 @@ struct LaneGraphOptions {
   double conflict_min_area = 0.5;   ///< overlaps smaller than this are slivers of touching lanes, not conflicts [m^2]
   /// Overlapping lanes farther apart in height than this everywhere in the overlap (an overpass) do not conflict [m].
   double conflict_max_height_difference = 3.0;
+  /// Right of way carried along: a lane no right_of_way / all_way_stop / traffic_light element names inherits the
+  /// roles of its predecessor when that predecessor (or the lane it inherited from) is named and the named lane's
+  /// end is at most this far upstream of the lane's start [m] (the junction's extent; 0 = off). A lane with
+  /// several predecessors whose roles disagree inherits nothing.
+  double priority_carry_distance = 40.0;
 };
 
 /// The HD map's lanes and their graph (successors, neighbours, conflicts), built once per map.
@@ -218,6 +230,8 @@ class LaneMap {
 
  private:
   void buildGraph(const LaneGraphOptions& options);
+  /// Every lane's regulatory roles after carrying them to unnamed successors (LaneGraphOptions).
+  std::vector<std::vector<RegulatoryRole>> carriedRoles(double carry_distance) const;
   std::vector<Lane> lanes_;
   std::vector<LaneRelations> relations_;
   std::unordered_map<LaneId, std::size_t> index_;

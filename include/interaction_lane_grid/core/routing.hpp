@@ -10,8 +10,23 @@ namespace interaction_lane_grid {
 namespace core {
 
 /// How the route enters a lane.
-enum class Transition : uint8_t { Start = 0, Follow = 1, ChangeLeft = 2, ChangeRight = 3 };
+/// ChangeOncoming, FollowOncoming and ReturnFromOncoming are the steps of an overtaking against traffic: the ego
+/// crosses its left bound into the oncoming lane (LaneRelations::oncoming_left), drives it against its direction
+/// (onto its predecessors), and crosses back into the own-direction lane sharing that bound.
+enum class Transition : uint8_t {
+  Start = 0,
+  Follow = 1,
+  ChangeLeft = 2,
+  ChangeRight = 3,
+  ChangeOncoming = 4,      ///< lane change against traffic: into the oncoming lane, driven against its direction
+  FollowOncoming = 5,      ///< still against traffic: the predecessor of the previous (oncoming) lane
+  ReturnFromOncoming = 6,  ///< back from the oncoming lane into the own-direction lane beside it
+};
 const char* toString(Transition t);
+/// The step's lane is entered by a lane change (ChangeLeft/Right, ChangeOncoming, ReturnFromOncoming).
+bool isLaneChange(Transition t);
+/// The step's lane is driven against its direction (ChangeOncoming, FollowOncoming).
+bool drivenAgainst(Transition t);
 
 struct RouteStep {
   LaneId lane = 0;
@@ -32,6 +47,9 @@ struct Route {
 
 struct RoutingOptions {
   double lane_change_penalty = 30.0;  ///< added cost of one lane change [m]
+  /// Added cost of a lane change against traffic into the oncoming lane [m] (the return costs
+  /// lane_change_penalty). Unset: routes never use oncoming lanes. Only where the bound permits the crossing.
+  std::optional<double> oncoming_lane_change_penalty;
 };
 
 /// Why a route was not found (a clear result, not an exception).
@@ -46,7 +64,9 @@ std::optional<Route> planRoute(const LaneMap& map, LaneId from, LaneId to, const
                                double start_s = 0.0, RouteFailure* failure = nullptr);
 
 /// A route handed over as a list of lane ids (e.g. by a mission planner), checked for connectivity: each lane
-/// must be a successor of the previous one or a neighbour the previous one may change into. Lengths and costs as
+/// must be a successor of the previous one or a neighbour the previous one may change into; an oncoming lane the
+/// previous one may cross into is driven against traffic (its predecessors follow, then the lane back beside it),
+/// whatever options.oncoming_lane_change_penalty says (the mission planner chose it). Lengths and costs as
 /// planRoute with `options`. Returns std::nullopt with the reason naming the first break (or the unknown lane).
 std::optional<Route> routeFromLanes(const LaneMap& map, const std::vector<LaneId>& lanes,
                                     const RoutingOptions& options = {}, double start_s = 0.0,
