@@ -33,6 +33,7 @@
   <depend>geographiclib</depend>
   <depend>pugixml</depend>
   <depend>yaml-cpp</depend>
+  <build_depend>nlohmann-json-dev</build_depend>
   <depend>rviz</depend>
 
   <build_depend>message_generation</build_depend>

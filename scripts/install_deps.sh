@@ -12,7 +12,7 @@ PACKAGES=(
   librosbag-dev python3-rosbag python3-rostest python3-roslaunch python3-rostopic python3-rosnode rosout rosbash
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs python3-visualization-msgs
   python3-tf2-msgs python3-diagnostic-msgs
-  libeigen3-dev libgeos-dev libgeographiclib-dev libpugixml-dev libyaml-cpp-dev libopencv-dev
+  libeigen3-dev libgeos-dev libgeographiclib-dev libpugixml-dev libyaml-cpp-dev nlohmann-json3-dev libopencv-dev
   libgtest-dev googletest libbenchmark-dev ccache python3-venv clang-format
   rviz librviz-dev qtbase5-dev xvfb imagemagick xdotool
 )

@@ -7,6 +7,8 @@
 
 #include <unistd.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -76,25 +78,22 @@ void usage(std::ostream& os) {
         "Lane ids are lanelet ids; a two-way lanelet driven backwards is the negated id.\n";
 }
 
-// A JSON number; a non-finite value has no JSON spelling and becomes null.
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
+// JSON through nlohmann-json (escaping, nesting); ordered_json keeps the documented key order.
+using Json = nlohmann::ordered_json;
+
+// A number rounded to `decimals` (lengths and stations: mm); a non-finite value has no JSON spelling: null.
+Json num(double v, int decimals = 3) {
+  if (!std::isfinite(v)) return nullptr;
+  const double f = std::pow(10.0, decimals);
+  return std::round(v * f) / f;
+}
+
+// The same for text output.
+std::string text(double v) {
+  if (!std::isfinite(v)) return "nan";
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.3f", v);
   return buf;
-}
-
-std::string quote(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (c == '\n') {
-      o += "\\n";
-      continue;
-    }
-    o += c;
-  }
-  return o + "\"";
 }
 
 const char* projectionName(core::Projection p) {
@@ -174,81 +173,67 @@ void printReport(const core::LaneMap& map) {
 }
 
 // A bound as JSON: its way, whether it runs against the way, and its vertices [m] (0.1 mm, for frame checks).
-std::string boundJson(const core::LaneBound& b) {
-  std::ostringstream o;
-  o << "{\"way\":" << b.way_id << ",\"inverted\":" << (b.inverted ? "true" : "false") << ",\"points\":[";
-  char buf[96];
-  for (std::size_t i = 0; i < b.line.size(); ++i) {
-    std::snprintf(buf, sizeof(buf), "%s[%.4f,%.4f]", i ? "," : "", b.line.points()[i].x(), b.line.points()[i].y());
-    o << buf;
-  }
-  o << "]}";
-  return o.str();
+Json boundJson(const core::LaneBound& b) {
+  Json pts = Json::array();
+  for (const core::Point2& p : b.line.points()) pts.push_back({num(p.x(), 4), num(p.y(), 4)});
+  return {{"way", b.way_id}, {"inverted", b.inverted}, {"points", std::move(pts)}};
+}
+
+Json neighbourJson(const std::optional<core::Neighbour>& n) {
+  if (!n) return nullptr;
+  return {{"id", n->id}, {"lane_change", n->lane_change_allowed}};
 }
 
 void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt, bool bounds) {
   const core::LoadReport& r = map.report();
-  std::ostringstream o;
-  o.precision(12);
-  o << "{\"map\":" << quote(r.source) << ",\"origin\":{\"lat\":" << r.origin.lat << ",\"lon\":" << r.origin.lon
-    << ",\"source\":" << quote(r.origin_source) << ",\"fallback\":" << (r.origin_fallback ? "true" : "false")
-    << "},\"projection\":" << quote(projectionName(r.projection_used))
-    << ",\"frame\":" << quote(core::toString(r.frame)) << ",\"frame_name\":" << quote(r.frame_name)
-    << ",\"graph_options\":{\"connect_tolerance\":" << opt.graph.connect_tolerance
-    << ",\"conflict_min_area\":" << opt.graph.conflict_min_area
-    << ",\"conflict_max_height_difference\":" << opt.graph.conflict_max_height_difference
-    << ",\"priority_carry_distance\":" << opt.graph.priority_carry_distance << "}"
-    << ",\"skipped_lanelets\":[";
-  for (std::size_t i = 0; i < r.lanelets_skipped.size(); ++i) o << (i ? "," : "") << r.lanelets_skipped[i];
-  o << "],\"lanes\":[";
-  bool first = true;
+  Json out;
+  out["map"] = r.source;
+  out["origin"] = {
+      {"lat", r.origin.lat}, {"lon", r.origin.lon}, {"source", r.origin_source}, {"fallback", r.origin_fallback}};
+  out["projection"] = projectionName(r.projection_used);
+  out["frame"] = core::toString(r.frame);
+  out["frame_name"] = r.frame_name;
+  out["graph_options"] = {{"connect_tolerance", opt.graph.connect_tolerance},
+                          {"conflict_min_area", opt.graph.conflict_min_area},
+                          {"conflict_max_height_difference", opt.graph.conflict_max_height_difference},
+                          {"priority_carry_distance", opt.graph.priority_carry_distance}};
+  out["skipped_lanelets"] = r.lanelets_skipped;
+  Json lanes = Json::array();
   for (const core::Lane& l : map.lanes()) {
     const core::LaneRelations& rel = map.relations(l.id);
-    o << (first ? "" : ",") << "\n{\"id\":" << l.id << ",\"lanelet\":" << l.lanelet_id
-      << ",\"subtype\":" << quote(l.subtype_name) << ",\"vehicle\":" << (l.vehicle ? "true" : "false")
-      << ",\"length\":" << num(l.length());
+    Json j;
+    j["id"] = l.id;
+    j["lanelet"] = l.lanelet_id;
+    j["subtype"] = l.subtype_name;
+    j["vehicle"] = l.vehicle;
+    j["length"] = num(l.length());
     if (l.speed_limit_mps) {
-      o << ",\"speed_limit\":" << num(*l.speed_limit_mps) << ",\"speed_limit_source\":" << quote(l.speed_limit_source);
+      j["speed_limit"] = num(*l.speed_limit_mps);
+      j["speed_limit_source"] = l.speed_limit_source;
     }
-    auto ids = [&o](const char* k, const std::vector<core::LaneId>& v) {
-      o << ",\"" << k << "\":[";
-      for (std::size_t i = 0; i < v.size(); ++i) o << (i ? "," : "") << v[i];
-      o << "]";
-    };
-    if (bounds) o << ",\"bounds\":{\"left\":" << boundJson(l.left) << ",\"right\":" << boundJson(l.right) << "}";
-    ids("successors", rel.successors);
-    ids("predecessors", rel.predecessors);
-    auto nb = [&o](const char* k, const std::optional<core::Neighbour>& n) {
-      o << ",\"" << k << "\":";
-      if (n) {
-        o << "{\"id\":" << n->id << ",\"lane_change\":" << (n->lane_change_allowed ? "true" : "false") << "}";
-      } else {
-        o << "null";
-      }
-    };
-    nb("left", rel.left);
-    nb("right", rel.right);
-    nb("oncoming_left", rel.oncoming_left);
-    o << ",\"reverse\":";
-    if (rel.reverse) {
-      o << *rel.reverse;
-    } else {
-      o << "null";
+    if (bounds) j["bounds"] = {{"left", boundJson(l.left)}, {"right", boundJson(l.right)}};
+    j["successors"] = rel.successors;
+    j["predecessors"] = rel.predecessors;
+    j["left"] = neighbourJson(rel.left);
+    j["right"] = neighbourJson(rel.right);
+    j["oncoming_left"] = neighbourJson(rel.oncoming_left);
+    j["reverse"] = rel.reverse ? Json(*rel.reverse) : Json(nullptr);
+    Json conflicts = Json::array();
+    for (const core::Conflict& c : rel.conflicts) {
+      conflicts.push_back({{"id", c.other},
+                           {"type", core::toString(c.type)},
+                           {"area", num(c.area)},
+                           {"s", {num(c.s_begin), num(c.s_end)}},
+                           {"other_s", {num(c.other_s_begin), num(c.other_s_end)}},
+                           {"priority", core::toString(c.priority)},
+                           {"signalized", c.signalized},
+                           {"priority_carried", c.priority_carried}});
     }
-    o << ",\"conflicts\":[";
-    for (std::size_t i = 0; i < rel.conflicts.size(); ++i) {
-      const core::Conflict& c = rel.conflicts[i];
-      o << (i ? "," : "") << "{\"id\":" << c.other << ",\"type\":" << quote(core::toString(c.type))
-        << ",\"area\":" << num(c.area) << ",\"s\":[" << num(c.s_begin) << "," << num(c.s_end) << "],\"other_s\":["
-        << num(c.other_s_begin) << "," << num(c.other_s_end) << "],\"priority\":" << quote(core::toString(c.priority))
-        << ",\"signalized\":" << (c.signalized ? "true" : "false")
-        << ",\"priority_carried\":" << (c.priority_carried ? "true" : "false") << "}";
-    }
-    o << "]}";
-    first = false;
+    j["conflicts"] = std::move(conflicts);
+    lanes.push_back(std::move(j));
   }
-  o << "\n]}\n";
-  std::cout << o.str();
+  out["lanes"] = std::move(lanes);
+  std::cout << out.dump() << "\n";
 }
 
 // The ego off the map is a failure (exit 5): there is no AOI to report.
@@ -431,13 +416,14 @@ int run(int argc, char** argv) {
     for (const auto& pr : pairs) {
       core::RouteFailure why;
       const auto route = core::planRoute(map, pr.first, pr.second, ropt, 0.0, &why);
-      std::cout << "{\"from\":" << pr.first << ",\"to\":" << pr.second << ",\"found\":" << (route ? "true" : "false");
+      Json j = {{"from", pr.first}, {"to", pr.second}, {"found", route.has_value()}};
       if (route) {
-        std::cout << ",\"length\":" << num(route->length) << ",\"lane_changes\":" << route->lane_changes;
+        j["length"] = num(route->length);
+        j["lane_changes"] = route->lane_changes;
       } else {
-        std::cout << ",\"reason\":" << quote(why.reason);
+        j["reason"] = why.reason;
       }
-      std::cout << "}\n";
+      std::cout << j.dump() << "\n";
     }
     return 0;
   }
@@ -450,25 +436,27 @@ int run(int argc, char** argv) {
     const auto route = core::planRoute(map, from, to, ropt, 0.0, &why);
     if (!route) {
       if (json) {
-        std::cout << "{\"found\":false,\"reason\":" << quote(why.reason) << "}\n";
+        std::cout << Json{{"found", false}, {"reason", why.reason}}.dump() << "\n";
       } else {
         std::cout << "no route: " << why.reason << "\n";
       }
       return 4;
     }
     if (json) {
-      std::cout << "{\"found\":true,\"length\":" << num(route->length) << ",\"cost\":" << num(route->cost)
-                << ",\"lane_changes\":" << route->lane_changes << ",\"steps\":[";
-      for (std::size_t i = 0; i < route->steps.size(); ++i) {
-        std::cout << (i ? "," : "") << "{\"lane\":" << route->steps[i].lane
-                  << ",\"via\":" << quote(core::toString(route->steps[i].via)) << "}";
-      }
-      std::cout << "]}\n";
+      Json steps = Json::array();
+      for (const auto& st : route->steps) steps.push_back({{"lane", st.lane}, {"via", core::toString(st.via)}});
+      std::cout << Json{{"found", true},
+                        {"length", num(route->length)},
+                        {"cost", num(route->cost)},
+                        {"lane_changes", route->lane_changes},
+                        {"steps", std::move(steps)}}
+                       .dump()
+                << "\n";
     } else {
-      std::cout << "route: " << route->steps.size() << " lanes, " << num(route->length) << " m, " << route->lane_changes
-                << " lane change(s)\n";
+      std::cout << "route: " << route->steps.size() << " lanes, " << text(route->length) << " m, "
+                << route->lane_changes << " lane change(s)\n";
       for (const auto& s : route->steps) {
-        std::cout << "  " << core::toString(s.via) << " -> lane " << s.lane << " (" << num(map.lane(s.lane).length())
+        std::cout << "  " << core::toString(s.via) << " -> lane " << s.lane << " (" << text(map.lane(s.lane).length())
                   << " m)\n";
       }
     }
@@ -494,50 +482,53 @@ int run(int argc, char** argv) {
         core::computeAreaOfInterest(map, route ? *route : no_route, ego, pose[2], 0.0, aoi_params);
     if (!json) {
       std::cout << "status: " << core::toString(aoi.status) << " (" << aoi.message << ")\n";
-      std::cout << "ego lane " << aoi.ego_lane << " at s = " << num(aoi.ego_s) << " m; path:";
+      std::cout << "ego lane " << aoi.ego_lane << " at s = " << text(aoi.ego_s) << " m; path:";
       for (const auto& p : aoi.path)
-        std::cout << " " << p.lane << " [" << num(p.s_begin) << ", " << num(p.s_end) << "]";
+        std::cout << " " << p.lane << " [" << text(p.s_begin) << ", " << text(p.s_end) << "]";
       std::cout << "\n";
       for (const auto& l : aoi.lanes) {
         std::cout << "  lane " << l.lane << ": order " << l.order << ", " << core::toString(l.type) << ", s ["
-                  << num(l.s_begin) << ", " << num(l.s_end) << "], " << l.cells.size() << " cells, interaction at s "
-                  << num(l.interaction.s) << " (ego distance " << num(l.interaction.distance) << " m)\n";
+                  << text(l.s_begin) << ", " << text(l.s_end) << "], " << l.cells.size() << " cells, interaction at s "
+                  << text(l.interaction.s) << " (ego distance " << text(l.interaction.distance) << " m)\n";
       }
       return aoiExit(aoi);
     }
-    std::ostringstream o;
-    o << "{\"status\":" << quote(core::toString(aoi.status)) << ",\"message\":" << quote(aoi.message)
-      << ",\"ego_lane\":" << aoi.ego_lane << ",\"ego_s\":" << num(aoi.ego_s) << ",\"horizon\":" << num(aoi.horizon)
-      << ",\"path\":[";
-    for (std::size_t i = 0; i < aoi.path.size(); ++i) {
-      const auto& p = aoi.path[i];
-      o << (i ? "," : "") << "{\"lane\":" << p.lane << ",\"s\":[" << num(p.s_begin) << "," << num(p.s_end)
-        << "],\"distance_begin\":" << num(p.distance_begin) << "}";
+    Json path = Json::array();
+    for (const auto& p : aoi.path) {
+      path.push_back(
+          {{"lane", p.lane}, {"s", {num(p.s_begin), num(p.s_end)}}, {"distance_begin", num(p.distance_begin)}});
     }
-    o << "],\"lanes\":[";
-    for (std::size_t i = 0; i < aoi.lanes.size(); ++i) {
-      const auto& l = aoi.lanes[i];
-      o << (i ? "," : "") << "\n{\"lane\":" << l.lane << ",\"order\":" << l.order
-        << ",\"type\":" << quote(core::toString(l.type)) << ",\"interacts_with\":[";
-      for (std::size_t k = 0; k < l.interacts_with.size(); ++k) o << (k ? "," : "") << l.interacts_with[k];
-      o << "],\"interaction\":{\"s\":" << num(l.interaction.s) << ",\"other\":" << l.interaction.other
-        << ",\"other_s\":" << num(l.interaction.other_s) << ",\"distance\":" << num(l.interaction.distance)
-        << "},\"priority\":" << quote(core::toString(l.priority))
-        << ",\"signalized\":" << (l.signalized ? "true" : "false") << ",\"s\":[" << num(l.s_begin) << ","
-        << num(l.s_end) << "],\"cells\":[";
-      for (std::size_t k = 0; k < l.cells.size(); ++k) {
-        const auto& c = l.cells[k];
-        o << (k ? "," : "") << "{\"s\":[" << num(c.s_begin) << "," << num(c.s_end)
-          << "],\"distance\":" << num(c.distance) << ",\"polygon\":[";
-        for (std::size_t q = 0; q < c.polygon.size(); ++q) {
-          o << (q ? "," : "") << "[" << num(c.polygon[q].x()) << "," << num(c.polygon[q].y()) << "]";
-        }
-        o << "]}";
+    Json lanes = Json::array();
+    for (const auto& l : aoi.lanes) {
+      Json cells = Json::array();
+      for (const auto& c : l.cells) {
+        Json poly = Json::array();
+        for (const auto& q : c.polygon) poly.push_back({num(q.x()), num(q.y())});
+        cells.push_back({{"s", {num(c.s_begin), num(c.s_end)}}, {"distance", num(c.distance)}, {"polygon", poly}});
       }
-      o << "]}";
+      lanes.push_back({{"lane", l.lane},
+                       {"order", l.order},
+                       {"type", core::toString(l.type)},
+                       {"interacts_with", l.interacts_with},
+                       {"interaction",
+                        {{"s", num(l.interaction.s)},
+                         {"other", l.interaction.other},
+                         {"other_s", num(l.interaction.other_s)},
+                         {"distance", num(l.interaction.distance)}}},
+                       {"priority", core::toString(l.priority)},
+                       {"signalized", l.signalized},
+                       {"s", {num(l.s_begin), num(l.s_end)}},
+                       {"cells", std::move(cells)}});
     }
-    o << "\n]}\n";
-    std::cout << o.str();
+    std::cout << Json{{"status", core::toString(aoi.status)},
+                      {"message", aoi.message},
+                      {"ego_lane", aoi.ego_lane},
+                      {"ego_s", num(aoi.ego_s)},
+                      {"horizon", num(aoi.horizon)},
+                      {"path", std::move(path)},
+                      {"lanes", std::move(lanes)}}
+                     .dump()
+              << "\n";
     return aoiExit(aoi);
   }
   std::cerr << "lane_map_tool: unknown command '" << cmd << "'\n";

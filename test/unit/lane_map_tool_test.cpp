@@ -67,4 +67,25 @@ TEST(LaneMapTool, ProgressOnATerminalOnly) {
   EXPECT_EQ(pipe.out.find("lane_map_tool: graph"), std::string::npos) << pipe.out;
 }
 
+// JSON is escaped properly whatever the text (here the map's path, with a quote, a backslash and a tab), checked by
+// Python's json module, not by the library that writes it.
+TEST(LaneMapTool, JsonEscapesAnyText) {
+  const std::string dir = ::testing::TempDir() + "/ilg map \"q\" \\ \t x";
+  ASSERT_EQ(
+      ilg_test::runCommand("mkdir -p '" + dir + "' && " + std::string(ILG_TOOL_DIR) + "/generate_maps '" + dir + "'")
+          .rc,
+      0);
+  for (const std::string cmd : {"graph '" + dir + "/t_intersection.osm' --json --bounds",
+                                "aoi '" + dir + "/t_intersection.osm' --pose 5000,5000,0 --goal 1013 --json"}) {
+    const Result r = ilg_test::runCommand("timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + cmd +
+                                          " | /usr/bin/python3 -c 'import json, sys; d = json.load(sys.stdin); "
+                                          "print(d.get(\"map\", d.get(\"status\")))'");
+    EXPECT_EQ(r.rc, 0) << cmd << ": " << r.out;
+  }
+  const Result graph = tool("graph '" + dir + "/t_intersection.osm' --json");
+  EXPECT_EQ(graph.out.find('\t'), std::string::npos) << "a raw tab in the JSON";
+  EXPECT_NE(graph.out.find("\\\"q\\\""), std::string::npos) << "the quote escaped";
+  ilg_test::runCommand("rm -rf '" + dir + "'");
+}
+
 }  // namespace
