@@ -20,15 +20,16 @@ Result tool(const std::string& args) {
 }
 
 TEST(LaneMapTool, NegativeOrNanPenaltyIsRefused) {
-  for (const char* v : {"-1", "nan", "inf", "1abc"}) {
-    const Result r =
-        tool(std::string("route builtin:overtaking --from 2011 --to 2015 --json --lane-change-penalty ") + v);
-    EXPECT_EQ(r.rc, 2) << v << ": " << r.out;
-    EXPECT_NE(r.out.find("--lane-change-penalty"), std::string::npos) << r.out;
-    EXPECT_EQ(r.out.find("\"cost\":nan"), std::string::npos) << r.out;
+  for (const std::string option : {"--lane-change-penalty", "--oncoming-penalty", "--priority-carry"}) {
+    for (const char* v : {"-1", "nan", "inf", "1abc"}) {
+      const Result r = tool("route builtin:overtaking --from 2011 --to 2015 --json " + option + " " + v);
+      EXPECT_EQ(r.rc, 2) << option << " " << v << ": " << r.out;
+      EXPECT_NE(r.out.find(option), std::string::npos) << r.out;
+      EXPECT_EQ(r.out.find("\"cost\":nan"), std::string::npos) << r.out;
+    }
+    const Result ok = tool("route builtin:overtaking --from 2011 --to 2015 --json " + option + " 0");
+    EXPECT_EQ(ok.rc, 0) << ok.out;
   }
-  const Result ok = tool("route builtin:overtaking --from 2011 --to 2015 --json --lane-change-penalty 0");
-  EXPECT_EQ(ok.rc, 0) << ok.out;
 }
 
 TEST(LaneMapTool, DeviceDirectoryAndMissingFilesFailClearly) {
