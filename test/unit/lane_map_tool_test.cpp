@@ -20,15 +20,16 @@ Result tool(const std::string& args) {
 }
 
 TEST(LaneMapTool, NegativeOrNanPenaltyIsRefused) {
-  for (const char* v : {"-1", "nan", "inf", "1abc"}) {
-    const Result r =
-        tool(std::string("route builtin:overtaking --from 2011 --to 2015 --json --lane-change-penalty ") + v);
-    EXPECT_EQ(r.rc, 2) << v << ": " << r.out;
-    EXPECT_NE(r.out.find("--lane-change-penalty"), std::string::npos) << r.out;
-    EXPECT_EQ(r.out.find("\"cost\":nan"), std::string::npos) << r.out;
+  for (const std::string option : {"--lane-change-penalty", "--oncoming-penalty", "--priority-carry"}) {
+    for (const char* v : {"-1", "nan", "inf", "1abc"}) {
+      const Result r = tool("route builtin:overtaking --from 2011 --to 2015 --json " + option + " " + v);
+      EXPECT_EQ(r.rc, 2) << option << " " << v << ": " << r.out;
+      EXPECT_NE(r.out.find(option), std::string::npos) << r.out;
+      EXPECT_EQ(r.out.find("\"cost\":nan"), std::string::npos) << r.out;
+    }
+    const Result ok = tool("route builtin:overtaking --from 2011 --to 2015 --json " + option + " 0");
+    EXPECT_EQ(ok.rc, 0) << ok.out;
   }
-  const Result ok = tool("route builtin:overtaking --from 2011 --to 2015 --json --lane-change-penalty 0");
-  EXPECT_EQ(ok.rc, 0) << ok.out;
 }
 
 TEST(LaneMapTool, DeviceDirectoryAndMissingFilesFailClearly) {
@@ -65,6 +66,27 @@ TEST(LaneMapTool, ProgressOnATerminalOnly) {
   EXPECT_NE(tty.out.find("/s"), std::string::npos) << "a rate: " << tty.out;
   const Result pipe = tool("validate builtin:roundabout");
   EXPECT_EQ(pipe.out.find("lane_map_tool: graph"), std::string::npos) << pipe.out;
+}
+
+// JSON is escaped properly whatever the text (here the map's path, with a quote, a backslash and a tab), checked by
+// Python's json module, not by the library that writes it.
+TEST(LaneMapTool, JsonEscapesAnyText) {
+  const std::string dir = ::testing::TempDir() + "/ilg map \"q\" \\ \t x";
+  ASSERT_EQ(
+      ilg_test::runCommand("mkdir -p '" + dir + "' && " + std::string(ILG_TOOL_DIR) + "/generate_maps '" + dir + "'")
+          .rc,
+      0);
+  for (const std::string cmd : {"graph '" + dir + "/t_intersection.osm' --json --bounds",
+                                "aoi '" + dir + "/t_intersection.osm' --pose 5000,5000,0 --goal 1013 --json"}) {
+    const Result r = ilg_test::runCommand("timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + cmd +
+                                          " | /usr/bin/python3 -c 'import json, sys; d = json.load(sys.stdin); "
+                                          "print(d.get(\"map\", d.get(\"status\")))'");
+    EXPECT_EQ(r.rc, 0) << cmd << ": " << r.out;
+  }
+  const Result graph = tool("graph '" + dir + "/t_intersection.osm' --json");
+  EXPECT_EQ(graph.out.find('\t'), std::string::npos) << "a raw tab in the JSON";
+  EXPECT_NE(graph.out.find("\\\"q\\\""), std::string::npos) << "the quote escaped";
+  ilg_test::runCommand("rm -rf '" + dir + "'");
 }
 
 }  // namespace
