@@ -12,6 +12,7 @@
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/input_checks.hpp"
+#include "interaction_lane_grid/core/lidar_model.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -224,6 +225,15 @@ void FreeSpaceParams::validate() const {
       badParam(name, "is empty (end_rad == start_rad modulo 2 pi)");
     }
   }
+  if (beam_elevations_rad.empty()) badParam("beam_elevations_rad", "must hold at least one beam");
+  for (std::size_t i = 0; i < beam_elevations_rad.size(); ++i) {
+    const double e = beam_elevations_rad[i];
+    if (!(std::isfinite(e) && std::fabs(e) < 0.5 * kPi)) {
+      badParam("beam_elevations_rad[" + std::to_string(i) + "]",
+               "must be finite in (-pi/2, pi/2), got " + std::to_string(e));
+    }
+  }
+  requireNonNegative("min_road_user_height_m", min_road_user_height_m);
   requirePositive("fov_vertex_step_rad", fov_vertex_step_rad);
   if (fov_vertex_step_rad > 0.5) badParam("fov_vertex_step_rad", "must be <= 0.5");
   checkKernel(speckle_kernel_cells, "FreeSpaceParams.speckle_kernel_cells");
@@ -236,6 +246,45 @@ void FreeSpaceParams::validate() const {
   requirePositive("log_odds_limit", log_odds_limit);
   requirePositive("log_odds_threshold", log_odds_threshold);
   if (!(log_odds_threshold < log_odds_limit)) badParam("log_odds_threshold", "must be < log_odds_limit");
+}
+
+std::vector<double> FreeSpaceParams::vlp32cElevationsRad() { return LidarSpec::vlp32c().elevations_rad; }
+
+FieldOfViewLimits fieldOfViewLimits(const std::vector<double>& elevations_rad, double sensor_height_m,
+                                    double max_range_m, double min_range_m, double min_road_user_height_m) {
+  auto bad = [](const std::string& what) { throw InvalidArgument("fieldOfViewLimits: " + what); };
+  if (elevations_rad.empty()) bad("elevations_rad is empty");
+  for (std::size_t i = 0; i < elevations_rad.size(); ++i) {
+    if (!(std::isfinite(elevations_rad[i]) && std::fabs(elevations_rad[i]) < 0.5 * kPi)) {
+      bad("elevations_rad[" + std::to_string(i) + "] = " + std::to_string(elevations_rad[i]) +
+          " is not finite in (-pi/2, pi/2)");
+    }
+  }
+  if (!std::isfinite(sensor_height_m)) bad("sensor_height_m is not finite");
+  if (!(std::isfinite(min_range_m) && min_range_m >= 0.0)) bad("min_range_m must be finite and >= 0");
+  if (!(std::isfinite(max_range_m) && max_range_m > min_range_m)) bad("max_range_m must be finite and > min_range_m");
+  if (!(std::isfinite(min_road_user_height_m) && min_road_user_height_m >= 0.0)) {
+    bad("min_road_user_height_m must be finite and >= 0");
+  }
+  FieldOfViewLimits l;
+  const double h = sensor_height_m;
+  l.sensor_height_m = h;
+  double far = 0.0, steepest = 0.0;  // steepest: tan(-e) of the steepest downward beam
+  for (const double e : elevations_rad) {
+    if (e >= 0.0) continue;
+    const double t = std::tan(-e);
+    steepest = std::max(steepest, t);
+    if (h <= 0.0) continue;
+    const double r = h / t;  // horizontal distance of the beam's ground hit
+    if (std::hypot(r, h) <= max_range_m) far = std::max(far, r);
+  }
+  l.far_m = far > 0.0 ? far : max_range_m;
+  double near = min_range_m;
+  if (steepest > 0.0 && h > min_road_user_height_m) near = std::max(near, (h - min_road_user_height_m) / steepest);
+  l.near_m = std::min(near, max_range_m);
+  l.ring_end_m = steepest > 0.0 && h > 0.0 ? std::min(h / steepest, l.far_m) : l.near_m;
+  l.ring_end_m = std::max(l.ring_end_m, l.near_m);
+  return l;
 }
 
 void closeUnknownSpeckles(LocalOccupancyGrid& grid, int kernel_cells) {
@@ -316,7 +365,10 @@ FreeSpaceEstimator::FreeSpaceEstimator(const FreeSpaceParams& params) : params_(
     }
   }
   free_lo_q_ = static_cast<std::uint16_t>(std::min(65535L, std::lround(params_.min_range_m / range_quantum_)));
-  fov_max_q_ = static_cast<std::uint16_t>(std::min(65535L, std::lround(params_.max_range_m / range_quantum_)));
+  near_limit_ = params_.min_range_m;
+  // 1.5 times the steepest beam's ground hit from the configured height: the first ring of ground returns.
+  const double steepest = *std::min_element(params_.beam_elevations_rad.begin(), params_.beam_elevations_rad.end());
+  under_radius_ = steepest < 0.0 ? 1.5 * groundShadowRadius(steepest, params_.fallback_sensor_height_m) : 0.0;
 
   edge_cos_.resize(bins_);
   edge_sin_.resize(bins_);
@@ -333,6 +385,8 @@ FreeSpaceEstimator::FreeSpaceEstimator(const FreeSpaceParams& params) : params_(
   ground_range_.assign(bins_, kNoGround);
   free_range_.assign(bins_, 0.0f);
   free_hi_q_.assign(bins_, 0);
+  far_limit_.assign(bins_, 0.0f);
+  far_q_.assign(bins_, 0);
   slice_sum_.assign(bins_ * slices_, 0.0f);
   slice_count_.assign(bins_ * slices_, 0);
   slice_bits_.assign(bins_, 0);
@@ -359,6 +413,7 @@ FreeSpaceEstimator::FreeSpaceEstimator(const FreeSpaceParams& params) : params_(
   free_polygon_.reserve(max_vertices);
   fov_outer_.reserve(3 * bins_ + 4);
   fov_hole_.reserve(bins_ + 4);
+  fov_ring_.reserve(6 * bins_ + 8);
 }
 
 void FreeSpaceEstimator::setGroundHeightFunction(GroundHeightFn ground_height) {
@@ -438,6 +493,7 @@ void FreeSpaceEstimator::update(const PointCloudView& obstacles, const PointClou
   }
   prepareFrame(sensor_in_map);
   binGround(ground, sensor_in_map);
+  computeLimits(sensor_in_map);
   binObstacles(obstacles, sensor_in_map);
   finishBins();
   classifyCells();
@@ -495,9 +551,10 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
   float* slice_sum = slice_sum_.data();
   std::uint16_t* slice_count = slice_count_.data();
   std::uint64_t* slice_bits = slice_bits_.data();
-  std::size_t ignored = 0, used = 0, near_count = 0;
+  std::size_t ignored = 0, used = 0, near_count = 0, under_count = 0;
   BinCache bin_cache(*this);
-  double near_sum = 0.0;
+  double near_sum = 0.0, under_sum = 0.0;
+  const float under_r = static_cast<float>(under_radius_);
   for (std::size_t i = 0; i < ground.count; ++i) {
     float dx = 0.0f, dy = 0.0f, pz = 0.0f, range = 0.0f;
     std::size_t b = 0;
@@ -517,12 +574,49 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
         near_sum += pz;
         ++near_count;
       }
+      if (range < under_r) {
+        under_sum += pz;
+        ++under_count;
+      }
     }
   }
   stats_.points_ignored += ignored;
   stats_.ground_points_used = used;
   fallback_ground_z_ = near_count > 0 ? near_sum / static_cast<double>(near_count)
                                       : sensor_in_map.translation().z() - params_.fallback_sensor_height_m;
+  ground_under_sensor_z_ = under_count > 0 ? under_sum / static_cast<double>(under_count) : fallback_ground_z_;
+}
+
+void FreeSpaceEstimator::computeLimits(const Eigen::Isometry3d& sensor_in_map) {
+  // H from tf's sensor z over the local ground under the sensor: the ground function there, else the mean of the
+  // ground returns within under_radius_ (the steepest beams' ring, the road around the car: the 15 m disc of the
+  // fallback ground also holds raised sidewalks), else the 15 m mean, else the configured height.
+  const Eigen::Vector3d s = sensor_in_map.translation();
+  const double ground_z = ground_height_ ? ground_height_(s.x(), s.y()) : ground_under_sensor_z_;
+  const double height = std::isfinite(ground_z) ? s.z() - ground_z : params_.fallback_sensor_height_m;
+  const FieldOfViewLimits l = fieldOfViewLimits(params_.beam_elevations_rad, height, params_.max_range_m,
+                                                params_.min_range_m, params_.min_road_user_height_m);
+  stats_.fov = l;
+  near_limit_ = l.near_m;
+  ring_end_ = l.ring_end_m;
+  free_lo_q_ = static_cast<std::uint16_t>(std::min(65535L, std::lround(near_limit_ / range_quantum_)));
+  // Per bin: r_far, raised to a ground return more than a cell beyond it (the road is seen there: ground falling
+  // away). A cell's margin keeps range noise at r_far from turning the FOV into a fine staircase.
+  const float far = static_cast<float>(std::max(l.far_m, l.near_m));
+  const float raise_above = far + static_cast<float>(params_.resolution_m);
+  const float max_r = static_cast<float>(params_.max_range_m);
+  for (std::size_t b = 0; b < bins_; ++b) {
+    float f = 0.0f;
+    if (blind_[b] == 0) {
+      f = far;
+      if (ground_range_[b] > raise_above) {
+        f = std::min(max_r, ground_range_[b]);
+        ++stats_.bins_far_raised;
+      }
+    }
+    far_limit_[b] = f;
+    far_q_[b] = static_cast<std::uint16_t>(std::min(65535L, std::lround(f / range_quantum_)));
+  }
 }
 
 float FreeSpaceEstimator::localGround(std::size_t bin, float range_m, double x_m, double y_m) const {
@@ -614,6 +708,13 @@ void FreeSpaceEstimator::finishBins() {
     }
     free_range_[b] = fe;
   }
+  // Near ring: a bin with returns and no obstacle in it is free through the ring where no ground is seen (a road
+  // user taller than min_road_user_height_m there would have been hit). Before gap filling, so filled bins inherit.
+  const float ring_end = static_cast<float>(ring_end_);
+  for (std::size_t b = 0; b < bins_; ++b) {
+    if (free_range_[b] > 0.0f && !std::isfinite(obstacle_range_[b]))
+      free_range_[b] = std::max(free_range_[b], ring_end);
+  }
   if (params_.fill_single_bin_gaps) {
     // A filled bin has two neighbours with returns, so it is never the neighbour of another gap: in place is safe.
     for (std::size_t b = 0; b < bins_; ++b) {
@@ -626,13 +727,13 @@ void FreeSpaceEstimator::finishBins() {
       }
     }
   }
-  const float max_r = static_cast<float>(params_.max_range_m);
   for (std::size_t b = 0; b < bins_; ++b) {
     if (free_range_[b] < 0.0f) {
       free_range_[b] = 0.0f;
       ++stats_.bins_empty;
     }
-    free_range_[b] = std::min(free_range_[b], max_r);
+    // Nothing free beyond the field of view: there it is Unknown, not Free (nor Hidden).
+    free_range_[b] = std::min(free_range_[b], far_limit_[b]);
     free_hi_q_[b] = static_cast<std::uint16_t>(std::min(65535L, std::lround(free_range_[b] / range_quantum_)));
   }
 }
@@ -728,14 +829,14 @@ bool FreeSpaceEstimator::cellInFieldOfView(std::size_t index) const {
   if (index >= polar_.size()) return false;
   const std::uint32_t v = polar_[index];
   const std::uint32_t r = v >> 16;
-  return blind_[v & 0xFFFFu] == 0 && r >= free_lo_q_ && r <= fov_max_q_;
+  return blind_[v & 0xFFFFu] == 0 && r >= free_lo_q_ && r <= far_q_[v & 0xFFFFu];
 }
 
 bool FreeSpaceEstimator::inFieldOfView(const Point2& p) const {
   const Point2 d = p - polar_origin_;
   const double r = d.norm();
-  if (!(r >= params_.min_range_m && r <= params_.max_range_m)) return false;
-  return blind_[binOf(std::atan2(d.y(), d.x()))] == 0;
+  const std::size_t bin = binOf(std::atan2(d.y(), d.x()));
+  return blind_[bin] == 0 && r >= near_limit_ && r <= static_cast<double>(far_limit_[bin]);
 }
 
 void FreeSpaceEstimator::shiftLogOdds(long long dx_cells, long long dy_cells) {
@@ -790,44 +891,135 @@ void FreeSpaceEstimator::buildFieldOfView() {
   fov_outer_.clear();
   fov_hole_.clear();
   const double ox = polar_origin_.x(), oy = polar_origin_.y();
-  const double floor_r = std::max(params_.min_range_m, params_.resolution_m);
+  const double floor_r = std::max(near_limit_, params_.resolution_m);
   const std::size_t k =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(params_.fov_vertex_step_rad / bin_step_)));
   // Chords spanning at most k bins lie outside the circle when the vertices are pushed out by 1/cos(half span).
-  // (1 + kFovInflation) keeps free vertices at exactly max_range_m strictly inside despite rounding.
+  // (1 + kFovInflation) keeps free vertices at exactly their far limit strictly inside despite rounding.
   const double out = (1.0 + kFovInflation) / std::cos(0.5 * static_cast<double>(k) * bin_step_);
   auto emit = [&](Ring2& ring, std::size_t edge, double radius) {
     edge %= bins_;
     ring.emplace_back(ox + radius * edge_cos_[edge], oy + radius * edge_sin_[edge]);
   };
-  if (params_.min_range_m > 0.0) {
-    for (std::size_t e = bins_; e > 0; e -= std::min(e, k)) emit(fov_hole_, e, params_.min_range_m);
+  if (near_limit_ > 0.0) {
+    for (std::size_t e = bins_; e > 0; e -= std::min(e, k)) emit(fov_hole_, e, near_limit_);
   }
+  // Largest far limit of bins [e, e + len) (modulo bins_), pushed out.
+  auto chunkRadius = [&](std::size_t e, std::size_t len) {
+    float r = 0.0f;
+    for (std::size_t j = 0; j < len; ++j) r = std::max(r, far_limit_[(e + j) % bins_]);
+    return std::max(static_cast<double>(r), floor_r) * out;
+  };
+  // A visible run [e, e + len) as a staircase of chunks of at most k bins: vertices at the chunk edges, two where
+  // the radius changes. first/last: the run's end vertices at angles a0/a1 (with the margins below).
+  // close: a full circle ends on its first vertex again (the one-ring FOV goes on to the near circle from there).
+  auto emitVisible = [&](Ring2& ring, std::size_t e, std::size_t len, bool ends, double a0, double a1, bool close) {
+    double prev = chunkRadius(e, std::min(k, len));
+    if (ends) {
+      ring.emplace_back(ox + prev * std::cos(a0), oy + prev * std::sin(a0));
+    } else {
+      emit(ring, e, prev);
+    }
+    for (std::size_t j = k; j < len; j += k) {
+      const double r = chunkRadius(e + j, std::min(k, len - j));
+      if (r != prev) {
+        // A step: the farther chunk reaches kFovAngleMargin into the nearer one, so the free polygon's radial
+        // steps at the same edge lie strictly inside (as at blind sectors).
+        const double a =
+            -kPi + static_cast<double>((e + j) % bins_) * bin_step_ + (r > prev ? -kFovAngleMargin : kFovAngleMargin);
+        ring.emplace_back(ox + prev * std::cos(a), oy + prev * std::sin(a));
+        ring.emplace_back(ox + r * std::cos(a), oy + r * std::sin(a));
+      } else {
+        emit(ring, e + j, r);
+      }
+      prev = r;
+    }
+    if (ends) {
+      ring.emplace_back(ox + prev * std::cos(a1), oy + prev * std::sin(a1));
+    } else if (close || prev != chunkRadius(e, std::min(k, len))) {
+      emit(ring, e + len, prev);  // closing step of a full circle at edge e
+    }
+  };
   std::size_t start = bins_;  // an edge where visibility changes
   for (std::size_t e = 0; e < bins_ && start == bins_; ++e) {
     if (blind_[e] != blind_[(e + bins_ - 1) % bins_]) start = e;
   }
   if (start == bins_) {
-    const double radius = (blind_[0] != 0 ? floor_r : params_.max_range_m) * out;
-    for (std::size_t e = 0; e < bins_; e += k) emit(fov_outer_, e, radius);
+    if (blind_[0] != 0) {
+      for (std::size_t e = 0; e < bins_; e += k) emit(fov_outer_, e, floor_r * out);
+    } else {
+      emitVisible(fov_outer_, 0, bins_, false, 0.0, 0.0, false);
+    }
+  } else {
+    // Visible runs reach kFovAngleMargin into the neighbouring blind runs: the free polygon's radial steps at the
+    // same bin edges then lie strictly inside, not on a collinear FOV edge where rounding decides.
+    std::size_t e = start, covered = 0;
+    while (covered < bins_) {
+      std::size_t len = 1;
+      while (len < bins_ - covered && blind_[(e + len) % bins_] == blind_[e % bins_]) ++len;
+      const bool visible = blind_[e % bins_] == 0;
+      const double margin = visible ? kFovAngleMargin : -kFovAngleMargin;
+      const double a0 = -kPi + static_cast<double>(e % bins_) * bin_step_ - margin;
+      const double a1 = -kPi + static_cast<double>((e + len) % bins_) * bin_step_ + margin;
+      if (visible) {
+        emitVisible(fov_outer_, e, len, true, a0, a1, false);
+      } else {
+        const double radius = floor_r * out;
+        fov_outer_.emplace_back(ox + radius * std::cos(a0), oy + radius * std::sin(a0));
+        for (std::size_t j = k; j < len; j += k) emit(fov_outer_, e + j, radius);
+        fov_outer_.emplace_back(ox + radius * std::cos(a1), oy + radius * std::sin(a1));
+      }
+      e += len;
+      covered += len;
+    }
+  }
+
+  // One ring for the topic and the characterizer: every visible run a loop near limit -> far limits -> near circle
+  // back, the loops joined by bridges P_0 -> P_1 -> ... -> P_n-1 and back (chords inside the near disc).
+  fov_ring_.clear();
+  if (!(near_limit_ > 0.0)) {
+    fov_ring_ = fov_outer_;
     return;
   }
-  // Visible runs reach kFovAngleMargin into the neighbouring blind runs: the free polygon's radial steps at the
-  // same bin edges then lie strictly inside, not on a collinear FOV edge where rounding decides.
-  std::size_t e = start, covered = 0;
-  while (covered < bins_) {
-    std::size_t len = 1;
-    while (len < bins_ - covered && blind_[(e + len) % bins_] == blind_[e % bins_]) ++len;
-    const bool visible = blind_[e % bins_] == 0;
-    const double radius = (visible ? params_.max_range_m : floor_r) * out;
-    const double margin = visible ? kFovAngleMargin : -kFovAngleMargin;
-    const double a0 = -kPi + static_cast<double>(e % bins_) * bin_step_ - margin;
-    const double a1 = -kPi + static_cast<double>((e + len) % bins_) * bin_step_ + margin;
-    fov_outer_.emplace_back(ox + radius * std::cos(a0), oy + radius * std::sin(a0));
-    for (std::size_t j = k; j < len; j += k) emit(fov_outer_, e + j, radius);
-    fov_outer_.emplace_back(ox + radius * std::cos(a1), oy + radius * std::sin(a1));
-    e += len;
-    covered += len;
+  std::vector<std::pair<std::size_t, std::size_t>>& runs = fov_runs_;  // (first edge, bins) of the visible runs
+  runs.clear();
+  if (start == bins_) {
+    if (blind_[0] == 0) runs.emplace_back(0, bins_);
+  } else {
+    for (std::size_t e = start, covered = 0; covered < bins_;) {
+      std::size_t len = 1;
+      while (len < bins_ - covered && blind_[(e + len) % bins_] == blind_[e % bins_]) ++len;
+      if (blind_[e % bins_] == 0) runs.emplace_back(e % bins_, len);
+      e += len;
+      covered += len;
+    }
+  }
+  const bool full = start == bins_;
+  auto nearPoint = [&](double a) { return Point2(ox + near_limit_ * std::cos(a), oy + near_limit_ * std::sin(a)); };
+  std::vector<Point2>& anchors = fov_anchors_;
+  anchors.clear();
+  for (const auto& [e, len] : runs) {
+    const double a0 = -kPi + static_cast<double>(e) * bin_step_ - kFovAngleMargin;
+    const double a1 = -kPi + static_cast<double>((e + len) % bins_) * bin_step_ + kFovAngleMargin;
+    const std::size_t first = fov_ring_.size();
+    if (full) {
+      emit(fov_ring_, e, near_limit_);
+    } else {
+      fov_ring_.push_back(nearPoint(a0));
+    }
+    emitVisible(fov_ring_, e, len, !full, a0, a1, true);
+    if (full) {
+      emit(fov_ring_, e + len, near_limit_);  // the anchor again: the way in and out share the ray
+    } else {
+      fov_ring_.push_back(nearPoint(a1));
+    }
+    for (std::size_t j = (len - 1) / k * k; j > 0; j -= k) emit(fov_ring_, e + j, near_limit_);
+    anchors.push_back(fov_ring_[first]);
+    fov_ring_.push_back(fov_ring_[first]);  // back at the anchor: the loop is closed
+  }
+  if (!anchors.empty()) {
+    for (std::size_t j = anchors.size() - 1; j-- > 1;) fov_ring_.push_back(anchors[j]);  // bridges back
+    if (anchors.size() == 1) fov_ring_.pop_back();  // the ring closes on its first vertex anyway
   }
 }
 
@@ -849,11 +1041,11 @@ void FreeSpaceEstimator::buildFreePolygon() {
   // 1. Runs of consecutive bins whose free ranges differ by at most half the tolerance, narrow enough that the
   //    chord across a run at its smallest range sags by at most half the tolerance. Each run is drawn as that
   //    chord: inside every bin's free range, so the polygon only shrinks (the conservative side for hidden space).
-  const double floor_r = std::max(params_.min_range_m, params_.resolution_m);
-  const double max_r = params_.max_range_m;
+  const double floor_r = std::max(near_limit_, params_.resolution_m);
   const double half_tol = 0.5 * params_.free_polygon_tolerance_m;
+  // Free ranges never pass the bin's far limit (finishBins), so the polygon stays inside fieldOfViewOuter().
   auto radius = [&](std::size_t b) {
-    return blind_[b] != 0 ? floor_r : std::min(max_r, std::max(floor_r, static_cast<double>(free_range_[b])));
+    return blind_[b] != 0 ? floor_r : std::max(floor_r, static_cast<double>(free_range_[b]));
   };
   std::size_t runs = 0;
   double run_min = radius(0), run_max = run_min;

@@ -1,6 +1,7 @@
 // Free space: from the ground and non-ground clouds of one scan, the occupancy grid around the ego in the fixed
 // frame (0 free, 100 occupied, -1 unknown), the free-space polygon and the field of view (section III-C).
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,6 +18,7 @@
 
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/free_space.hpp"
+#include "interaction_lane_grid/core/lidar_model.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
@@ -74,6 +76,9 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     c.fallback_sensor_height_m = ros_glue::param(pnh, "sensor_height", c.fallback_sensor_height_m);
     c.min_range_m = ros_glue::param(pnh, "min_range", c.min_range_m);
     c.max_range_m = ros_glue::param(pnh, "max_range", c.max_range_m);
+    c.beam_elevations_rad = loadBeamTable(pnh);
+    c.min_road_user_height_m = ros_glue::param(pnh, "min_road_user_height", c.min_road_user_height_m);
+    ros_glue::requireInRange(pnh, "min_road_user_height", c.min_road_user_height_m, 0.0, 10.0);
     std::vector<double> blind = ros_glue::param(pnh, "blind_sectors_deg", std::vector<double>{});
     if (blind.size() % 2 != 0) {
       throw ros_glue::ParamError("parameter " + pnh.resolveName("blind_sectors_deg") +
@@ -87,6 +92,28 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     c.fusion_decay_time_s = ros_glue::param(pnh, "fusion_decay_time", c.fusion_decay_time_s);
     ros_glue::validateCore(pnh, c);
     return p;
+  }
+
+  /// The field of view's beam table [rad]: ~beam_elevations_deg if set, else the table of ~sensor_model.
+  static std::vector<double> loadBeamTable(const ros::NodeHandle& pnh) {
+    const std::string model = ros_glue::param(pnh, "sensor_model", std::string("vlp32c"));
+    const std::vector<double> deg = ros_glue::param(pnh, "beam_elevations_deg", std::vector<double>{});
+    if (!deg.empty()) {
+      std::vector<double> rad;
+      for (std::size_t i = 0; i < deg.size(); ++i) {
+        if (!(std::isfinite(deg[i]) && std::fabs(deg[i]) < 90.0)) {
+          throw ros_glue::ParamError("parameter " + pnh.resolveName("beam_elevations_deg") + "[" + std::to_string(i) +
+                                     "] = " + std::to_string(deg[i]) + " must be finite in (-90, 90) deg");
+        }
+        rad.push_back(deg[i] * M_PI / 180.0);
+      }
+      return rad;
+    }
+    if (model == "vlp32c") return core::LidarSpec::vlp32c().elevations_rad;
+    if (model == "vlp16") return core::LidarSpec::vlp16().elevations_rad;
+    if (model == "hdl64e") return core::LidarSpec::hdl64e().elevations_rad;
+    throw ros_glue::ParamError("parameter " + pnh.resolveName("sensor_model") + " = '" + model +
+                               "' must be vlp32c, vlp16 or hdl64e (or set beam_elevations_deg)");
   }
 
   // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
@@ -156,6 +183,9 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       common_->stats().dropped(e.what());
       return;
     }
+    const core::FieldOfViewLimits& fov = estimator_->stats().fov;
+    NODELET_INFO_ONCE("field of view: sensor %.2f m above the local ground, near limit %.2f m, far limit %.1f m",
+                      fov.sensor_height_m, estimator_->nearLimit(), fov.far_m);
     const core::LocalOccupancyGrid& g = estimator_->grid();
     auto grid = boost::make_shared<nav_msgs::OccupancyGrid>();
     grid->header.stamp = ground.header.stamp;
@@ -171,6 +201,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     // The polygons first: the grid triggers the characterizer, which takes the latest field of view (after a gap
     // the previous one is too old, and a grid arriving first would be characterized without one).
     free_pub_.publish(polygon(estimator_->freeSpacePolygon(), ground.header.stamp));
+    // One ring, even-odd: the near disc and the blind sectors are outside it (FreeSpaceEstimator::fieldOfView()).
     fov_pub_.publish(polygon(estimator_->fieldOfView(), ground.header.stamp));
     common_->addresses().log("published", grid_pub_.getTopic(), grid->header.stamp, grid.get());
     grid_pub_.publish(nav_msgs::OccupancyGrid::ConstPtr(grid));

@@ -18,9 +18,20 @@ namespace rviz_plugin {
 LaneGridDisplay::LaneGridDisplay() {
   alpha_ = makeAlphaProperty(this, 0.8f, "Opacity of the cells.", SLOT(updateStyle()));
   static const char* names[6] = {"Free", "Occupied", "Protected", "Safety", "Hidden", "Unknown"};
+  // The legend: what each state means (the paper's palette).
+  static const char* meanings[6] = {
+      "free (green): seen free of road users; near the car, free of road users taller than the free-space stage's "
+      "min_road_user_height",
+      "occupied (brown): a road user or obstacle is there",
+      "protected (purple): behind a road user that blocks the lane, nothing can come from there",
+      "safety (orange): the area a moving road user needs to stop",
+      "hidden (red): inside the sensor's field of view but not observed because something occludes it",
+      "unknown (black): outside the sensor's field of view (beyond where its beams reach the road, under the car, "
+      "blind sectors)"};
   for (int s = 0; s < 6; ++s) {
     show_[s] = new rviz::BoolProperty(QString("Show ") + names[s], true,
-                                      QString("Draw cells in state ") + names[s] + ".", this, SLOT(updateStyle()));
+                                      QString("Draw cells in state ") + names[s] + ": " + meanings[s] + ".", this,
+                                      SLOT(updateStyle()));
   }
   outlines_ = new rviz::BoolProperty("Lane outlines", true,
                                      "Cell borders coloured by interaction type (keeping blue, changing cyan, "

@@ -8,6 +8,7 @@
 // Exit codes: 0 bag written, 1 the scenario or map is unusable (the message names the field) or the bag cannot be
 // written, 2 usage. Progress on stderr when it is a terminal.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -152,10 +153,21 @@ int main(int argc, char** argv) {
     const core::LaneMap map = core::loadMapSource(map_arg == "-" ? scenario.map_source : map_arg);
     const core::Simulator sim(scenario, map);  // validates the scenario against the map
     const core::Route route = routeOf(map, scenario.ego.route, scenario.ego.start_station_m);
+    // Until the independent truth (issue 14 section 1) lands: the old truth's field of view is a disc of `range`
+    // with "unknown inside" meaning Hidden, so its range is the sensor's far limit r_far (beyond it: Unknown, as the
+    // pipeline's field of view from the sensor model says) and its min_range the near limit r_near for a 0.5 m
+    // road user (docs/field_of_view.md; computed here apart from the pipeline). The old truth still calls the
+    // disc closer than r_near Hidden where the pipeline says Unknown (a few cells under the ego per frame).
     core::TruthParams tp;
-    tp.range = sim.lidarSpec().max_range_m;
-    tp.ground_visible_range =
-        core::groundVisibleRange(sim.lidarSpec().elevations_rad, sim.mount().z_m, sim.lidarSpec().max_range_m);
+    const core::LidarSpec& spec = sim.lidarSpec();
+    const double mount_height = sim.mount().z_m;
+    tp.ground_visible_range = core::groundVisibleRange(spec.elevations_rad, mount_height, spec.max_range_m);
+    tp.range = tp.ground_visible_range;
+    const double steepest = -*std::min_element(spec.elevations_rad.begin(), spec.elevations_rad.end());
+    constexpr double kMinRoadUserHeight = 0.5;  // [m], the free-space stage's default min_road_user_height
+    if (steepest > 0.0 && mount_height > kMinRoadUserHeight) {
+      tp.min_range = std::min(0.5 * tp.range, (mount_height - kMinRoadUserHeight) / std::tan(steepest));
+    }
     core::TruthLaneGrid truth(tp);
 
     ros::Time::init();

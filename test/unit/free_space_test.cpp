@@ -107,20 +107,23 @@ std::size_t countValue(const LocalOccupancyGrid& g, std::int8_t value) {
 
 double ringArea(const ilg::Ring2& r) { return std::fabs(ilg::signedArea(r)); }
 
-/// GEOS validity of the free polygon and its containment in the FOV ring.
+/// GEOS validity of the free polygon and its containment in the FOV's outer ring; the published one-ring FOV has
+/// the area of the outer ring minus the near disc.
 void expectValidAndInFov(const FreeSpaceEstimator& fs) {
   ilg::geos::Context ctx;
   ASSERT_GE(fs.freeSpacePolygon().size(), 3u);
-  ASSERT_GE(fs.fieldOfView().size(), 3u);
+  ASSERT_GE(fs.fieldOfViewOuter().size(), 3u);
   const ilg::geos::Geometry free_poly = ilg::geos::makePolygon(ctx, fs.freeSpacePolygon());
-  const ilg::geos::Geometry fov = ilg::geos::makePolygon(ctx, fs.fieldOfView());
+  const ilg::geos::Geometry fov = ilg::geos::makePolygon(ctx, fs.fieldOfViewOuter());
   std::string reason;
   EXPECT_TRUE(ilg::geos::isValid(ctx, free_poly, &reason)) << reason;
   EXPECT_TRUE(ilg::geos::isValid(ctx, fov, &reason)) << reason;
   EXPECT_EQ(GEOSCovers_r(ctx.handle(), fov.get(), free_poly.get()), 1);
   EXPECT_GT(ilg::signedArea(fs.freeSpacePolygon()), 0.0) << "counter-clockwise";
-  EXPECT_GT(ilg::signedArea(fs.fieldOfView()), 0.0) << "counter-clockwise";
+  EXPECT_GT(ilg::signedArea(fs.fieldOfViewOuter()), 0.0) << "counter-clockwise";
   EXPECT_LE(fs.freeSpacePolygon().size(), fs.params().free_polygon_max_vertices);
+  const double expected = ringArea(fs.fieldOfViewOuter()) - ringArea(fs.fieldOfViewHole());
+  EXPECT_NEAR(ilg::signedArea(fs.fieldOfView()), expected, 1e-3 * expected + 0.5) << "one ring: outer minus hole";
 }
 
 /// Street: cars on both sides, parked cars, two facades 10 m either side (as in the LiDAR benchmark).
@@ -151,7 +154,9 @@ TEST(FreeSpace, BoxFreeBeforeOccupiedFaceShadowBehindFreeBeside) {
   run(fs, s);
   const LocalOccupancyGrid& g = fs.grid();
 
-  for (double x = 1.0; x <= 12.5; x += 0.5) EXPECT_EQ(g.valueAt(x, 0.0), kFree) << "before the box, x = " << x;
+  // From the near limit (~2.9 m: closer, a 0.5 m road user is under every beam) to the box.
+  for (double x = 3.0; x <= 12.5; x += 0.5) EXPECT_EQ(g.valueAt(x, 0.0), kFree) << "before the box, x = " << x;
+  EXPECT_EQ(g.valueAt(1.5, 0.0), kUnknown) << "under the ego: out of the field of view";
   // The 2 m front face at x = 13: about 10 cells in a row (cell boundaries fall on x = 13).
   EXPECT_GE(countInBox(g, kOccupied, 12.8, 13.2, -1.0, 1.0), 9u);
   for (double y = -0.7; y <= 0.7; y += 0.35) {
@@ -234,7 +239,7 @@ TEST(FreeSpace, OverhangAboveTheBandDoesNotBlock) {
   }
 }
 
-TEST(FreeSpace, GroundOnlyScanIsAFreeDiscUpToTheFarthestGroundReturn) {
+TEST(FreeSpace, GroundOnlyScanIsAFreeAnnulusUpToTheFarthestGroundReturn) {
   ilg::LidarWorld world;
   const SegmentedScan s = simulate(world, 3.33, -7.71, 0.4, ilg::LidarSpec::vlp32c(), 5);  // noise on
   ASSERT_TRUE(s.obstacles.empty());
@@ -249,18 +254,30 @@ TEST(FreeSpace, GroundOnlyScanIsAFreeDiscUpToTheFarthestGroundReturn) {
   const LocalOccupancyGrid& g = fs.grid();
   for (double a = -kPi; a < kPi; a += 7.0 * kDeg) {
     const Point2 u(std::cos(a), std::sin(a));
-    for (const double r : {2.0, 10.0, 40.0, far_ground - 1.5}) {
+    // 3.5 m: the near ring, where no beam reaches the ground but a 0.5 m road user would be hit.
+    for (const double r : {3.5, 10.0, 40.0, far_ground - 1.5}) {
       const Point2 p = sensor + r * u;
       if (g.valueAt(p.x(), p.y()) != kFree) ADD_FAILURE() << "r " << r << " azimuth " << a / kDeg;
+      EXPECT_TRUE(fs.inFieldOfView(p));
     }
+    // Beyond the lowest beam's ground hit the road is not observed: out of the field of view (Unknown), not
+    // Hidden. (Before the field of view came from the sensor model it was the 100 m disc, and this was Hidden.)
     for (const double r : {far_ground + 1.5, 95.0}) {
       const Point2 p = sensor + r * u;
       EXPECT_EQ(g.valueAt(p.x(), p.y()), kUnknown) << "r " << r << " azimuth " << a / kDeg;
-      EXPECT_TRUE(fs.inFieldOfView(p)) << "beyond the ground returns but in range: hidden, not out of the FOV";
+      EXPECT_FALSE(fs.inFieldOfView(p)) << "r " << r << " azimuth " << a / kDeg;
+      EXPECT_FALSE(pointInRing(fs.fieldOfView(), p)) << "r " << r << " azimuth " << a / kDeg;
     }
+    const Point2 under = sensor + 1.5 * u;
+    EXPECT_EQ(g.valueAt(under.x(), under.y()), kUnknown);
+    EXPECT_FALSE(fs.inFieldOfView(under));
+    EXPECT_FALSE(pointInRing(fs.fieldOfView(), under)) << "the near disc is outside the published ring";
   }
-  const double disc_cells = kPi * far_ground * far_ground / (g.resolution_m * g.resolution_m);
-  EXPECT_NEAR(static_cast<double>(countValue(g, kFree)) / disc_cells, 1.0, 0.02);
+  const double near = (1.85 - 0.5) / std::tan(25.0 * kDeg);
+  EXPECT_NEAR(fs.nearLimit(), near, 0.01);
+  EXPECT_NEAR(fs.stats().fov.far_m, far_ground, 0.05);
+  const double annulus_cells = kPi * (far_ground * far_ground - near * near) / (g.resolution_m * g.resolution_m);
+  EXPECT_NEAR(static_cast<double>(countValue(g, kFree)) / annulus_cells, 1.0, 0.02);
   EXPECT_EQ(countValue(g, kOccupied), 0u);
   EXPECT_NEAR(ringArea(fs.freeSpacePolygon()), kPi * far_ground * far_ground, 0.02 * kPi * far_ground * far_ground);
   expectValidAndInFov(fs);
@@ -298,6 +315,7 @@ TEST(FreeSpace, ObstacleBandFollowsTheLocalGroundOnASlope) {
 
 TEST(FreeSpace, FieldOfViewAreaIsTheRangeDiscMinusBlindSectors) {
   FreeSpaceParams p = smallWindow();
+  p.beam_elevations_rad = {0.0, 5.0 * kDeg};  // no downward beam: the far limit is the range, no near limit
   FreeSpaceEstimator open(p);
   const Eigen::Isometry3d pose = ilg::LidarMount().sensorInWorld(ilg::planarPose(4.1, -2.3, 0.0, 0.0));
   runEmpty(open, pose, 0);
@@ -315,7 +333,7 @@ TEST(FreeSpace, FieldOfViewAreaIsTheRangeDiscMinusBlindSectors) {
   FreeSpaceEstimator ring(p);
   runEmpty(ring, pose, 0);
   const double annulus = visible * kPi * (100.0 * 100.0 - 3.0 * 3.0);
-  EXPECT_NEAR(ringArea(ring.fieldOfView()) - ringArea(ring.fieldOfViewHole()), annulus, 3e-3 * annulus);
+  EXPECT_NEAR(ringArea(ring.fieldOfViewOuter()) - ringArea(ring.fieldOfViewHole()), annulus, 3e-3 * annulus);
   EXPECT_LT(ilg::signedArea(ring.fieldOfViewHole()), 0.0) << "the hole is clockwise";
   expectValidAndInFov(ring);
 
@@ -325,7 +343,7 @@ TEST(FreeSpace, FieldOfViewAreaIsTheRangeDiscMinusBlindSectors) {
   runEmpty(annulus_only, pose, 0);
   const double full_annulus = kPi * (100.0 * 100.0 - 3.0 * 3.0);
   ASSERT_FALSE(annulus_only.fieldOfViewHole().empty());
-  EXPECT_NEAR(ringArea(annulus_only.fieldOfView()) - ringArea(annulus_only.fieldOfViewHole()), full_annulus,
+  EXPECT_NEAR(ringArea(annulus_only.fieldOfViewOuter()) - ringArea(annulus_only.fieldOfViewHole()), full_annulus,
               1e-3 * full_annulus);
   EXPECT_FALSE(annulus_only.inFieldOfView(pose.translation().head<2>() + Point2(1.0, 1.0)));
   EXPECT_TRUE(annulus_only.inFieldOfView(pose.translation().head<2>() + Point2(3.0, 1.0)));
@@ -342,6 +360,171 @@ TEST(FreeSpace, FieldOfViewAreaIsTheRangeDiscMinusBlindSectors) {
   EXPECT_FALSE(turned.inFieldOfView(c + Point2(0.0, 101.0))) << "out of range";
   EXPECT_FALSE(pointInRing(turned.fieldOfView(), c + Point2(0.0, -50.0)));
   EXPECT_TRUE(pointInRing(turned.fieldOfView(), c + Point2(0.0, 50.0)));
+}
+
+// ------------------------------------------------------------------------------------------------ field of view
+
+TEST(FieldOfViewLimits, HandComputedFiguresOfTheShippedSensors) {
+  // Hand-computed (docs/field_of_view.md): r_far = H / tan(-e) of the lowest beam reaching the ground within the
+  // range, r_near = (H - 0.5) / tan(-e_min), the ring ends at H / tan(-e_min).
+  const ilg::FieldOfViewLimits zoe =
+      ilg::fieldOfViewLimits(ilg::LidarSpec::vlp32c().elevations_rad, 1.85, 100.0, 0.0, 0.5);
+  EXPECT_NEAR(zoe.far_m, 79.503, 1e-3) << "the -1.333 deg beam (-1.0 deg hits at 106 m, beyond 100 m)";
+  EXPECT_NEAR(zoe.near_m, 2.895, 1e-3) << "1.35 m / tan(25 deg)";
+  EXPECT_NEAR(zoe.ring_end_m, 3.967, 1e-3) << "1.85 m / tan(25 deg)";
+  EXPECT_DOUBLE_EQ(zoe.sensor_height_m, 1.85);
+  const ilg::FieldOfViewLimits vlp16 =
+      ilg::fieldOfViewLimits(ilg::LidarSpec::vlp16().elevations_rad, 1.85, 100.0, 0.0, 0.5);
+  EXPECT_NEAR(vlp16.far_m, 35.300, 1e-3) << "the -3 deg beam";
+  EXPECT_NEAR(vlp16.near_m, 5.038, 1e-3);
+  EXPECT_NEAR(vlp16.ring_end_m, 6.904, 1e-3);
+  const ilg::FieldOfViewLimits hdl =
+      ilg::fieldOfViewLimits(ilg::LidarSpec::hdl64e().elevations_rad, 1.85, 120.0, 0.0, 0.5);
+  EXPECT_NEAR(hdl.far_m, 105.986, 1e-3) << "the -1.0 deg beam (slant 106.0 m <= 120 m)";
+  EXPECT_NEAR(hdl.near_m, 2.908, 1e-3);
+  // Higher mount: the -1.333 deg beam still reaches 85.95 m (slant 85.97 m <= 100 m).
+  EXPECT_NEAR(ilg::fieldOfViewLimits(ilg::LidarSpec::vlp32c().elevations_rad, 2.0, 100.0, 0.0, 0.5).far_m, 85.950,
+              1e-3);
+}
+
+TEST(FieldOfViewLimits, NoDownwardBeamInRangeMinimumRangeAndLowSensors) {
+  // The only downward beam (-1 deg) meets the ground 106 m away, beyond the 100 m range: r_far = R. A 0.5 m road
+  // user is under it closer than 1.35 / tan(1 deg) = 77.34 m.
+  const ilg::FieldOfViewLimits l = ilg::fieldOfViewLimits({-1.0 * kDeg, 2.0 * kDeg}, 1.85, 100.0, 0.0, 0.5);
+  EXPECT_DOUBLE_EQ(l.far_m, 100.0);
+  EXPECT_NEAR(l.near_m, 77.341, 1e-3);
+  // No beam below the horizon at all: the range disc, no near limit, no ring.
+  const ilg::FieldOfViewLimits up = ilg::fieldOfViewLimits({0.0, 5.0 * kDeg}, 1.85, 100.0, 0.0, 0.5);
+  EXPECT_DOUBLE_EQ(up.far_m, 100.0);
+  EXPECT_DOUBLE_EQ(up.near_m, 0.0);
+  EXPECT_DOUBLE_EQ(up.ring_end_m, 0.0);
+  // The minimum range wins when it is larger; a sensor no higher than h_min has no near limit of its own.
+  EXPECT_DOUBLE_EQ(ilg::fieldOfViewLimits(ilg::LidarSpec::vlp32c().elevations_rad, 1.85, 100.0, 5.0, 0.5).near_m, 5.0);
+  const ilg::FieldOfViewLimits low =
+      ilg::fieldOfViewLimits(ilg::LidarSpec::vlp32c().elevations_rad, 0.4, 100.0, 0.5, 0.5);
+  EXPECT_DOUBLE_EQ(low.near_m, 0.5);
+  EXPECT_NEAR(low.far_m, 0.4 / std::tan(0.333 * kDeg), 1e-6) << "from 0.4 m the -0.333 deg beam is in range: 68.8 m";
+  // At or below the ground estimate nothing meets the ground: r_far = R.
+  EXPECT_DOUBLE_EQ(ilg::fieldOfViewLimits(ilg::LidarSpec::vlp32c().elevations_rad, -0.2, 100.0, 0.0, 0.5).far_m, 100.0);
+}
+
+TEST(FieldOfViewLimits, BadValuesThrowNamingTheArgument) {
+  const std::vector<double> table = ilg::LidarSpec::vlp32c().elevations_rad;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<std::pair<std::string, std::function<void()>>> cases = {
+      {"elevations_rad is empty", [] { ilg::fieldOfViewLimits({}, 1.85, 100.0, 0.0, 0.5); }},
+      {"elevations_rad[1]",
+       [] {
+         ilg::fieldOfViewLimits({-0.1, 1.6}, 1.85, 100.0, 0.0, 0.5);
+       }},
+      {"elevations_rad[0]", [nan] { ilg::fieldOfViewLimits({nan}, 1.85, 100.0, 0.0, 0.5); }},
+      {"sensor_height_m", [&] { ilg::fieldOfViewLimits(table, nan, 100.0, 0.0, 0.5); }},
+      {"max_range_m", [&] { ilg::fieldOfViewLimits(table, 1.85, 2.0, 3.0, 0.5); }},
+      {"min_range_m", [&] { ilg::fieldOfViewLimits(table, 1.85, 100.0, -1.0, 0.5); }},
+      {"min_road_user_height_m", [&] { ilg::fieldOfViewLimits(table, 1.85, 100.0, 0.0, -0.5); }},
+  };
+  for (const auto& c : cases) {
+    try {
+      c.second();
+      ADD_FAILURE() << c.first << ": no throw";
+    } catch (const ilg::InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(c.first), std::string::npos) << c.first << " vs " << e.what();
+    }
+  }
+  EXPECT_THROW(ilg::fieldOfViewLimits({}, 1.85, 100.0, 0.0, 0.5), ilg::InvalidArgument);
+}
+
+TEST(FreeSpace, BlindSectorsAreOutOfTheFovAndThePublishedRingMatchesTheExactTest) {
+  ilg::LidarWorld world;
+  FreeSpaceParams p;
+  p.blind_sectors = {{150.0 * kDeg, -150.0 * kDeg}, {80.0 * kDeg, 100.0 * kDeg}};  // rear 60 deg, left 20 deg
+  FreeSpaceEstimator fs(p);
+  const SegmentedScan s = simulate(world, 0.37, -0.81, 0.0, ilg::LidarSpec::vlp32c(), 2);
+  run(fs, s);
+  const Point2 c = s.sensor_in_map.translation().head<2>();
+  for (const double r : {10.0, 50.0}) {
+    EXPECT_FALSE(fs.inFieldOfView(c + Point2(-r, 0.0))) << "behind, r " << r;
+    EXPECT_FALSE(pointInRing(fs.fieldOfView(), c + Point2(-r, 0.0))) << "behind, r " << r;
+    EXPECT_EQ(fs.grid().valueAt(c.x() - r, c.y()), kUnknown);
+    EXPECT_FALSE(fs.inFieldOfView(c + Point2(0.0, r))) << "left, r " << r;
+    EXPECT_TRUE(fs.inFieldOfView(c + Point2(0.0, -r))) << "right, r " << r;
+    EXPECT_EQ(fs.grid().valueAt(c.x(), c.y() - r), kFree);
+  }
+  // Two visible runs, each a loop from the near circle out, bridged: the even-odd ring says what the exact range
+  // and bin test says, away from the borders.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-90.0, 90.0);
+  std::size_t checked = 0, inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const Point2 q = c + Point2(u(rng), u(rng));
+    const Point2 d = q - fs.polarOrigin();
+    const double r = d.norm(), a = std::atan2(d.y(), d.x());
+    bool near_border = std::fabs(r - fs.nearLimit()) < 0.05 || std::fabs(r - fs.stats().fov.far_m) < 0.05;
+    for (const double edge : {150.0, -150.0, 80.0, 100.0}) {
+      near_border = near_border || std::fabs(ilg::wrapAngle(a - edge * kDeg)) < 0.3 * kDeg;
+    }
+    if (near_border) continue;
+    ++checked;
+    inside += fs.inFieldOfView(q) ? 1 : 0;
+    EXPECT_EQ(pointInRing(fs.fieldOfView(), q), fs.inFieldOfView(q)) << q.transpose() << " r " << r;
+  }
+  EXPECT_GT(checked, 15000u);
+  EXPECT_GT(inside, 5000u);
+  expectValidAndInFov(fs);
+  const double visible = (360.0 - 60.0 - 20.0) / 360.0, far = fs.stats().fov.far_m, near = fs.nearLimit();
+  EXPECT_NEAR(ilg::signedArea(fs.fieldOfView()), visible * kPi * (far * far - near * near), 3e-3 * kPi * far * far);
+}
+
+TEST(FreeSpace, NearRingIsFreeUnlessARoadUserIsHitThere) {
+  // A 1.2 m box (a child) 3.3-3.6 m ahead: between the near limit (2.9 m) and the steepest beam's ground hit
+  // (3.97 m), where no ground is seen. The steepest beam is 0.31 m up there: it hits the box, and so do two more.
+  // The sensor is turned by half a bin: at yaw 0 its columns lie exactly on the bin edges, and rounding may put a
+  // column's obstacle points and its ground points behind the box into different bins.
+  ilg::LidarWorld world;
+  ilg::BoxObstacle box;
+  box.center_xy = {3.45, 0.0};  // the sensor is at x = 0 (base_link at -1): x 3.3 .. 3.6
+  box.length_m = 0.3;
+  box.width_m = 0.6;
+  box.height_m = 1.2;
+  world.addBox(box);
+  const SegmentedScan s = simulate(world, -1.0, 0.0, 0.1 * kDeg);
+  FreeSpaceEstimator fs(smallWindow());
+  run(fs, s);
+  const LocalOccupancyGrid& g = fs.grid();
+  EXPECT_GT(fs.stats().obstacle_points_in_band, 0u);
+  EXPECT_EQ(g.valueAt(3.1, 0.0), kFree) << "ring in front of the box";
+  EXPECT_TRUE(g.valueAt(3.3, 0.0) == kOccupied || g.valueAt(3.5, 0.0) == kOccupied) << "the box";
+  EXPECT_EQ(g.valueAt(5.0, 0.0), kUnknown) << "behind it";
+  EXPECT_TRUE(fs.inFieldOfView(Point2(5.0, 0.0))) << "occluded in the FOV: Hidden";
+  EXPECT_EQ(g.valueAt(3.0, 1.5), kFree) << "ring beside it: no ground seen, no road user hit";
+  EXPECT_EQ(g.valueAt(0.0, -3.3), kFree);
+  EXPECT_EQ(g.valueAt(2.0, 0.0), kUnknown) << "closer than the near limit";
+  EXPECT_FALSE(fs.inFieldOfView(Point2(2.0, 0.0)));
+}
+
+TEST(FreeSpace, FarLimitFollowsGroundFallingAway) {
+  // 3 % down towards +x: ahead, the -3 deg beam meets the ground at 82.6 m (the flat-ground r_far is 79.5 m);
+  // behind, the ground rises and the beams meet it closer (those cells stay in the FOV: the terrain hides them).
+  ilg::LidarWorld world(ilg::GroundModel::slope(-0.03, 0.0));
+  const SegmentedScan s = simulate(world, -1.0, 0.0, 0.0);
+  FreeSpaceEstimator fs;
+  run(fs, s);
+  const Point2 c = s.sensor_in_map.translation().head<2>();
+  // The sensor stands 1.88 m above the ground under it (base_link at x = -1 is 3 cm higher); the mean of the near
+  // ground returns leans uphill, where more rings reach the ground within 15 m.
+  const double h = fs.stats().fov.sensor_height_m;
+  EXPECT_NEAR(h, 1.86, 0.04);
+  EXPECT_NEAR(fs.stats().fov.far_m, h / std::tan(1.333 * kDeg), 1e-6) << "flat-ground figure at that height";
+  EXPECT_GT(fs.stats().bins_far_raised, 10u);
+  const auto ahead = static_cast<std::size_t>(fs.binCount() / 2);                   // azimuth 0
+  EXPECT_NEAR(fs.binFarLimit()[ahead], 1.88 / (std::tan(3.0 * kDeg) - 0.03), 1.0);  // 83.9 m
+  EXPECT_TRUE(fs.inFieldOfView(c + Point2(81.0, 0.0)));
+  EXPECT_TRUE(pointInRing(fs.fieldOfView(), c + Point2(81.0, 0.0)));
+  EXPECT_EQ(fs.grid().valueAt(c.x() + 81.0, c.y()), kFree);
+  EXPECT_FALSE(fs.inFieldOfView(c + Point2(0.0, 82.5))) << "across the slope the ground is level";
+  EXPECT_TRUE(fs.inFieldOfView(c + Point2(-78.0, 0.0)));
+  EXPECT_EQ(fs.grid().valueAt(c.x() - 78.0, c.y()), kUnknown) << "beyond the rising ground's horizon";
+  expectValidAndInFov(fs);
 }
 
 TEST(FreeSpace, FreePolygonIsValidInsideTheFovAndMatchesTheGrid) {
@@ -361,7 +544,7 @@ TEST(FreeSpace, FreePolygonIsValidInsideTheFovAndMatchesTheGrid) {
     for (std::uint32_t r = 0; r < g.height; r += 3) {
       for (std::uint32_t c = 0; c < g.width; c += 3) {
         const Point2 q = g.cellCenter(c, r);
-        if ((q - fs.polarOrigin()).norm() < std::max(min_range, 0.5) + 0.5) continue;  // the ego disc
+        if ((q - fs.polarOrigin()).norm() < fs.nearLimit() + 0.5) continue;  // the ego disc, out of the FOV
         if (!pointInRing(fs.freeSpacePolygon(), q)) continue;
         ++inside;
         free_inside += g.at(c, r) == kFree ? 1 : 0;
@@ -393,7 +576,7 @@ TEST(FreeSpace, FreePolygonStaysValidAtUtmCoordinates) {
 }
 
 TEST(FreeSpace, EveryCellFollowsThePerBinRule) {
-  // The blocks classified whole must agree with the per-cell rule: free iff min_range <= r < free range of the bin.
+  // The blocks classified whole must agree with the per-cell rule: free iff near limit <= r < free range of the bin.
   const ilg::LidarWorld world = street();
   FreeSpaceParams p;
   p.speckle_kernel_cells = 0;
@@ -413,13 +596,14 @@ TEST(FreeSpace, EveryCellFollowsThePerBinRule) {
       const double range = d.norm(), u = (std::atan2(d.y(), d.x()) + kPi) / step;
       const auto bin = static_cast<std::size_t>(u) % fs.binCount();
       if (std::fabs(u - std::round(u)) < 1e-6) continue;  // on a bin edge: either bin is right
-      const double free_range = fs.binFreeRange()[bin];
+      const double free_range = fs.binFreeRange()[bin], far = fs.binFarLimit()[bin];
       // Ranges are quantised to ~2 mm in the polar table.
-      if (std::fabs(range - free_range) < 0.01 || std::fabs(range - p.min_range_m) < 0.01 ||
-          std::fabs(range - p.max_range_m) < 0.01) {
+      if (std::fabs(range - free_range) < 0.01 || std::fabs(range - fs.nearLimit()) < 0.01 ||
+          std::fabs(range - far) < 0.01) {
         continue;
       }
-      const bool free = range >= p.min_range_m && range < free_range;
+      EXPECT_LE(free_range, far + 1e-4) << "nothing free beyond the field of view";
+      const bool free = range >= fs.nearLimit() && range < free_range;
       ++checked;
       free_cells += free ? 1 : 0;
       if ((v == kFree) != free) ++mismatches;
@@ -595,8 +779,10 @@ TEST(FreeSpace, EmptyCloudsAreUnknownInsideTheFov) {
   EXPECT_EQ(countValue(fs.grid(), kUnknown), fs.grid().cells.size());
   EXPECT_EQ(fs.grid().width, 1000u);
   EXPECT_EQ(fs.grid().height, 1000u);
-  EXPECT_NEAR(ringArea(fs.fieldOfView()), kPi * 1e4, 10.0);
-  EXPECT_LT(ringArea(fs.freeSpacePolygon()), 1.0) << "only the ego disc";
+  // No ground return: the sensor height falls back to sensor_height (1.85 m), so the VLP-32C limits.
+  const double far = 1.85 / std::tan(1.333 * kDeg), near = (1.85 - 0.5) / std::tan(25.0 * kDeg);
+  EXPECT_NEAR(ringArea(fs.fieldOfViewOuter()), kPi * far * far, 0.01 * kPi * far * far);
+  EXPECT_LT(ringArea(fs.freeSpacePolygon()), kPi * (near + 0.2) * (near + 0.2)) << "only the ego disc";
   EXPECT_EQ(fs.stats().bins_empty, fs.binCount());
   expectValidAndInFov(fs);
 }
@@ -657,6 +843,16 @@ TEST(FreeSpace, BadParamsThrowNamingTheField) {
        [](FreeSpaceParams& p) {
          p.blind_sectors = {{1.0, 1.0}};
        }},
+      {"beam_elevations_rad", [](FreeSpaceParams& p) { p.beam_elevations_rad.clear(); }},
+      {"beam_elevations_rad[1]",
+       [](FreeSpaceParams& p) {
+         p.beam_elevations_rad = {-0.1, 2.0};
+       }},
+      {"beam_elevations_rad[0]",
+       [](FreeSpaceParams& p) { p.beam_elevations_rad = {std::numeric_limits<double>::quiet_NaN()}; }},
+      {"min_road_user_height_m", [](FreeSpaceParams& p) { p.min_road_user_height_m = -0.1; }},
+      {"min_road_user_height_m",
+       [](FreeSpaceParams& p) { p.min_road_user_height_m = std::numeric_limits<double>::infinity(); }},
       {"fov_vertex_step_rad", [](FreeSpaceParams& p) { p.fov_vertex_step_rad = 0.0; }},
       {"fov_vertex_step_rad", [](FreeSpaceParams& p) { p.fov_vertex_step_rad = 0.6; }},
       {"speckle_kernel_cells", [](FreeSpaceParams& p) { p.speckle_kernel_cells = 4; }},

@@ -12,9 +12,11 @@
 #include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/case_study_maps.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/free_space.hpp"
 #include "interaction_lane_grid/core/geos.hpp"
 #include "interaction_lane_grid/core/grid_coverage.hpp"
 #include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/core/lidar_model.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 #include "support/visibility_grid.hpp"
@@ -384,6 +386,56 @@ TEST(LaneGrid, TIntersectionWithoutBlockersIsFreeThenUnknownOutOfRange) {
   EXPECT_LT(west->visible_distance, 110.0);
   EXPECT_NEAR(west->worst_case_arrival, west->visible_distance / west->speed_limit, 1e-9);
   EXPECT_EQ(junction->first_occupied_index, -1);
+}
+
+TEST(LaneGrid, EmptyRoadIsFreeToTheSensorsFarLimitThenUnknownNeverHidden) {
+  // The free-space stage on a simulated VLP-32C scan of an empty flat world: nothing occludes anything, so no cell
+  // may be Hidden. Beyond r_far (79.5 m: the lowest beam reaching the ground within 100 m) the road is not observed
+  // and out of the field of view: Unknown. (With the old 100 m disc field of view these far ends were Hidden.)
+  namespace t = core::case_study::t_intersection;
+  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  const Eigen::Isometry3d sensor_in_map = core::LidarMount().sensorInWorld(core::planarPose(3.5, -22.0, 0.0, M_PI / 2));
+  const Point2 sensor = sensor_in_map.translation().head<2>();
+  core::LidarWorld world;
+  std::mt19937_64 rng(3);
+  std::vector<core::LidarPoint> ground;
+  core::scan(core::LidarSpec::vlp32c(), sensor_in_map, world, rng, ground);
+  core::FreeSpaceEstimator fs;
+  fs.update(core::PointCloudView(), core::PointCloudView::of(ground.data(), ground.size()), sensor_in_map);
+  const core::LocalOccupancyGrid& lg = fs.grid();
+  core::GridView g;
+  g.data = lg.cells.data();
+  g.width = static_cast<int>(lg.width);
+  g.height = static_cast<int>(lg.height);
+  g.resolution = lg.resolution_m;
+  g.origin = Point2(lg.origin_x_m, lg.origin_y_m);
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g, fs.fieldOfView(), {});
+  const double far = fs.stats().fov.far_m, near = fs.nearLimit();
+  ASSERT_NEAR(far, 79.5, 0.3);
+  int free_cells = 0, unknown_far = 0, unknown_near = 0;
+  for (const auto& lane : r.lanes) {
+    EXPECT_EQ(countState(lane, CellState::Hidden), 0) << "lane " << lane.lane << ": nothing occludes it";
+    const core::Lane& l = c.map.lane(lane.lane);
+    for (const auto& cell : lane.cells) {
+      const double d = (l.centerline.pointAt(0.5 * (cell.s_begin + cell.s_end)) - sensor).norm();
+      if (d > near + 2.5 && d < far - 2.5) {
+        EXPECT_EQ(cell.state, CellState::Free) << "lane " << lane.lane << " s " << cell.s_begin << " d " << d;
+        ++free_cells;
+      } else if (d > far + 2.5) {
+        EXPECT_EQ(cell.state, CellState::Unknown) << "lane " << lane.lane << " s " << cell.s_begin << " d " << d;
+        ++unknown_far;
+      } else if (d < near - 1.0) {
+        EXPECT_EQ(cell.state, CellState::Unknown) << "under the ego: lane " << lane.lane << " d " << d;
+        ++unknown_near;
+      }
+    }
+  }
+  EXPECT_GT(free_cells, 100);
+  EXPECT_GT(unknown_far, 10) << "the lane from the left reaches beyond r_far";
+  const core::GridLane* west = r.find(t::kEastboundWest);
+  ASSERT_NE(west, nullptr);
+  EXPECT_EQ(west->first_occupied_index, -1);
 }
 
 namespace {

@@ -57,8 +57,8 @@ void runCase(const Case& c) {
     auto it = out.find(stamp);
     if (it != out.end()) total.add(ilg::ros_glue::compare(*it->second, *t));
   }
-  std::printf("[ report ] offline %s: %zu frames, %llu cells, agreement %.4f\n", c.scenario, out.size(),
-              static_cast<unsigned long long>(total.compared), total.rate());
+  std::printf("[ report ] offline %s: %zu frames, %llu cells, agreement %.4f\n%s", c.scenario, out.size(),
+              static_cast<unsigned long long>(total.compared), total.rate(), total.table().c_str());
   EXPECT_GT(total.compared, 1000u);
   EXPECT_GE(total.rate(), 0.95) << c.scenario;
   fs::remove_all(dir);

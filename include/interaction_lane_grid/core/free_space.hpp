@@ -19,8 +19,28 @@
 ///  4. Optional clean-up closes speckles of unknown cells inside free areas (morphological closing of the free
 ///     mask, OpenCV, on the bounding box of the free cells); optional temporal fusion (log-odds with exponential
 ///     decay) runs on top.
-///  5. The free polygon follows the per-bin free ranges (simplified inwards only); the FOV ring is the range disc
-///     without the blind sectors.
+///  5. The free polygon follows the per-bin free ranges (simplified inwards only); the field of view follows the
+///     sensor model (below).
+///
+/// Field of view (docs/field_of_view.md; the same rule as the simulator's ground truth, implemented apart): from the
+/// sensor's height H above the local ground (tf's sensor z minus the mean z of the ground returns within 1.5 times
+/// the steepest beam's ground hit, else within near_ground_radius_m, else fallback_sensor_height_m; or the ground
+/// function at the sensor), the beam elevation table, max_range_m R, min_range_m R0 and
+/// min_road_user_height_m h_min (fieldOfViewLimits()):
+///  - far limit r_far: the farthest ground hit H / tan(-e) of a downward beam whose slant range is <= R (R if none).
+///    Per bin it is raised to the bin's farthest ground return when that lies more than a cell beyond r_far (ground
+///    falling away, a crest): the road surface is observed there. Ground that is not reached closer than r_far
+///    (rising ground) stays inside the FOV: the terrain occludes it.
+///  - near limit r_near = max(R0, (H - h_min) / tan(-e_min)), e_min the steepest downward beam: closer, a road
+///    user of height h_min is under every beam (the ego's own body mostly).
+///  - near ring rule: between r_near and the steepest beam's ground hit no ground is seen, but a road user taller
+///    than h_min would be hit; a bin with any return beyond the ring and no obstacle in it is free through it
+///    ("free of road users taller than h_min"). A bin without any return stays unknown (a silent sensor is not
+///    evidence of free space).
+///  - blind sectors are out of the FOV.
+/// FOV = { r_near <= r <= far limit of the bin, bin not blind }. Cells outside it are unknown and free ranges never
+/// reach beyond it, so every unknown cell inside it is unknown because something (an obstacle, the terrain)
+/// blocks the view: Hidden; outside it: Unknown.
 ///
 /// Obstacle height band: a point of the obstacle cloud is an obstacle if its height above the local ground is in
 /// [min_obstacle_height_m, max_obstacle_height_m]. The local ground is the mean z of the ground returns of the same
@@ -32,6 +52,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -107,11 +128,15 @@ struct FreeSpaceParams {
   double fallback_sensor_height_m = 1.85;
 
   // --- field of view (also limits which points are used)
-  /// Minimum range [m], >= 0: closer points are ignored and closer cells are outside the FOV (unknown).
-  /// The ground shadow of the lowest beam (groundShadowRadius()) is in effect a minimum range for low obstacles;
-  /// it is not applied by default because beams pass over that disc, so it is free as far as rays can tell.
+  /// Minimum range [m], >= 0: closer points are ignored and closer cells are outside the FOV (unknown). The FOV's
+  /// near limit is the larger of this and the sensor model's r_near.
   double min_range_m = 0.0;
-  double max_range_m = 100.0;                ///< Range limit [m], > min_range_m (100 m: VLP-32C).
+  double max_range_m = 100.0;  ///< Range limit [m], > min_range_m (100 m: VLP-32C); R of the far limit.
+  /// Beam elevations of the sensor [rad] (negative: down), any order, each finite in (-pi/2, pi/2), at least one.
+  /// Default: the VLP-32C table (LidarSpec::vlp32c()).
+  std::vector<double> beam_elevations_rad = vlp32cElevationsRad();
+  /// Smallest road user the FOV's near limit must still see [m] (h_min), finite, >= 0.
+  double min_road_user_height_m = 0.5;
   std::vector<AzimuthSector> blind_sectors;  ///< Sensor-frame azimuths the sensor cannot see (mount, roof rack).
   double fov_vertex_step_rad = 3.14159265358979323846 / 180.0;  ///< Arc vertex spacing of the FOV ring [rad], > 0.
 
@@ -135,7 +160,28 @@ struct FreeSpaceParams {
   double log_odds_threshold = 0.5;   ///< |log-odds| above this is free / occupied, else unknown [-], in (0, limit).
 
   void validate() const;
+
+  /// The VLP-32C beam table [rad] (the same as LidarSpec::vlp32c(), kept here so the header needs no sensor model).
+  static std::vector<double> vlp32cElevationsRad();
 };
+
+/// Field-of-view limits of a sensor over flat local ground (docs/field_of_view.md). Distances are horizontal, from
+/// the sensor [m].
+struct FieldOfViewLimits {
+  double sensor_height_m = 0.0;  ///< H, the input [m].
+  double near_m = 0.0;           ///< r_near: closer is out of the FOV [m].
+  double ring_end_m = 0.0;       ///< Ground hit of the steepest downward beam, min(.., far_m); near_m when none [m].
+  double far_m = 0.0;            ///< r_far: farthest ground hit within range, max_range_m when none [m].
+};
+
+/// The rule of FreeSpaceEstimator's field of view: r_far = max_i { H / tan(-e_i) : e_i < 0, hypot(H / tan(-e_i), H)
+/// <= max_range_m }, else max_range_m; r_near = max(min_range_m, (H - h_min) / tan(-e_min)) with e_min the steepest
+/// downward beam (min_range_m when H <= h_min or there is no downward beam); both capped at max_range_m.
+/// A height <= 0 (the sensor at or below the ground estimate) has no ground hit: r_far = max_range_m.
+/// @throws InvalidArgument naming the argument: non-finite values, an empty table or an elevation outside
+/// (-pi/2, pi/2), max_range_m <= min_range_m, min_range_m or h_min < 0.
+FieldOfViewLimits fieldOfViewLimits(const std::vector<double>& elevations_rad, double sensor_height_m,
+                                    double max_range_m, double min_range_m, double min_road_user_height_m);
 
 /// Counters of the last update() (diagnostics; also what the tests look at).
 struct FreeSpaceStats {
@@ -150,7 +196,9 @@ struct FreeSpaceStats {
   std::size_t bins_gap_filled = 0;
   std::size_t speckle_cells_filled = 0;
   std::size_t free_polygon_vertices = 0;
-  bool fusion_reset = false;  ///< The stamp went backwards: the fused grid was reset.
+  bool fusion_reset = false;        ///< The stamp went backwards: the fused grid was reset.
+  FieldOfViewLimits fov;            ///< Limits of this frame (flat ground at the estimated sensor height).
+  std::size_t bins_far_raised = 0;  ///< Bins whose far limit was raised to a farther ground return.
 };
 
 /// Ground height [m] at fixed-frame (x_m, y_m) [m], e.g. from a map; replaces the per-bin ground estimate.
@@ -190,22 +238,33 @@ class FreeSpaceEstimator {
   /// Free-space polygon, fixed frame, counter-clockwise, simple: per bin the free range, as a star around the polar
   /// origin. Simplified inwards only (runs of bins within half the tolerance drawn at their shortest range, then
   /// convex vertices cut while within half the tolerance, or beyond it down to free_polygon_max_vertices), so it
-  /// lies inside the per-bin free region and inside fieldOfView(). It always contains the disc of radius
-  /// max(min_range_m, resolution_m) (the ego; keeps the ring simple where nothing is free). Instantaneous even with
-  /// temporal fusion.
+  /// lies inside the per-bin free region and inside fieldOfViewOuter(). It always contains the disc of radius
+  /// max(near limit, resolution_m) about the polar origin (the ego, out of the FOV: subtract fieldOfViewHole(); it
+  /// keeps the ring simple where nothing is free). Instantaneous even with temporal fusion.
   const Ring2& freeSpacePolygon() const { return free_polygon_; }
-  /// Outer ring of the field of view, fixed frame, counter-clockwise: the max_range_m disc about the polar origin
-  /// without the blind sectors (quantised to bins), which are cut down to the radius max(min_range_m,
-  /// resolution_m). Vertices every fov_vertex_step_rad, pushed out so the chords circumscribe the circle (+1e-6
-  /// against rounding): the free polygon is strictly inside. Not clipped to the grid window.
-  const Ring2& fieldOfView() const { return fov_outer_; }
-  /// The disc closer than min_range_m, to subtract from fieldOfView() (clockwise; empty when min_range_m is 0).
-  /// With blind sectors the difference is several pieces, which one PolygonStamped cannot hold.
+  /// The field of view as ONE ring (what the free-space nodelet publishes and the characterizer reads, even-odd
+  /// rule): without a near limit it is fieldOfViewOuter(); with one, every visible run of bins is a loop from the
+  /// near limit out to its far limits and back along the near circle, the loops joined by zero-width bridges
+  /// (chords inside the near disc, each walked once either way), so the near disc and the blind sectors are
+  /// outside it. Weakly simple (GEOS calls it invalid): use fieldOfViewOuter() minus fieldOfViewHole() for GEOS.
+  const Ring2& fieldOfView() const { return fov_ring_; }
+  /// Outer ring of the field of view, fixed frame, counter-clockwise, simple: per run of at most
+  /// fov_vertex_step_rad of visible bins, the largest far limit among them (a staircase where the far limit
+  /// changes; a circle of r_far on flat ground); blind sectors (quantised to bins) cut down to the radius
+  /// max(near limit, resolution_m). Vertices pushed out so the chords circumscribe the arcs (+1e-6 against
+  /// rounding): the free polygon is strictly inside. Not clipped to the grid window.
+  const Ring2& fieldOfViewOuter() const { return fov_outer_; }
+  /// The near disc (radius: the near limit), to subtract from fieldOfViewOuter() (clockwise; empty when the near
+  /// limit is 0). With blind sectors the difference is several pieces; fieldOfView() joins them into one ring.
   const Ring2& fieldOfViewHole() const { return fov_hole_; }
   /// True if the fixed-frame point is in the field of view of the last update (exact: range and bin test).
   bool inFieldOfView(const Point2& p) const;
   /// True if the centre of grid cell @p index is in the field of view of the last update.
   bool cellInFieldOfView(std::size_t index) const;
+  /// Near limit of the last update [m]: max(min_range_m, r_near).
+  double nearLimit() const { return near_limit_; }
+  /// Far limit of every bin in the last update [m] (0 for blind bins), indexed like binAzimuth().
+  const std::vector<float>& binFarLimit() const { return far_limit_; }
 
   /// Centre of the polar bins, fixed frame [m]: the lattice point nearest the sensor.
   const Point2& polarOrigin() const { return polar_origin_; }
@@ -216,8 +275,9 @@ class FreeSpaceEstimator {
   const std::vector<float>& binFreeRange() const { return free_range_; }
   const FreeSpaceStats& stats() const { return stats_; }
 
-  /// Range [m] at which the lowest beam (elevation @p lowest_elevation_rad < 0) meets flat ground from a sensor
-  /// @p sensor_height_m above it; infinity for a beam at or above the horizon. VLP-32C on the ZOE: ~3.97 m.
+  /// Range [m] at which the steepest beam (elevation @p lowest_elevation_rad < 0) meets flat ground from a sensor
+  /// @p sensor_height_m above it; infinity for a beam at or above the horizon. VLP-32C on the ZOE: ~3.97 m (the end
+  /// of the near ring).
   static double groundShadowRadius(double lowest_elevation_rad, double sensor_height_m);
 
  private:
@@ -240,6 +300,7 @@ class FreeSpaceEstimator {
   void cleanUp();
   void fuse(std::int64_t stamp_ns);
   void shiftLogOdds(long long dx_cells, long long dy_cells);
+  void computeLimits(const Eigen::Isometry3d& sensor_in_map);
   void buildFieldOfView();
   void buildFreePolygon();
   double removalKey(std::uint32_t v) const;
@@ -267,14 +328,19 @@ class FreeSpaceEstimator {
   std::vector<std::uint8_t> blind_;
   std::vector<float> obstacle_range_, ground_range_, free_range_;
   std::vector<std::uint16_t> free_hi_q_;
-  std::uint16_t free_lo_q_ = 0;   // min_range_m, quantised
-  std::uint16_t fov_max_q_ = 0;   // max_range_m, quantised
-  std::vector<float> slice_sum_;  // per bin and range slice: sum of ground z
+  std::uint16_t free_lo_q_ = 0;       // near limit of the frame, quantised
+  std::vector<float> far_limit_;      // per bin: far limit of the frame [m] (0: blind)
+  std::vector<std::uint16_t> far_q_;  // the same, quantised
+  double near_limit_ = 0.0;           // [m]
+  double ring_end_ = 0.0;             // end of the near ring [m]
+  std::vector<float> slice_sum_;      // per bin and range slice: sum of ground z
   std::vector<std::uint16_t> slice_count_;
   std::vector<std::uint64_t> slice_bits_;  // per bin: bit s set when slice s holds ground returns
   double near_ground_sum_ = 0.0;
   std::size_t near_ground_count_ = 0;
   double fallback_ground_z_ = 0.0;
+  double under_radius_ = 0.0;                  // ground returns closer than this give the sensor's height [m]
+  double ground_under_sensor_z_ = 0.0;         // their mean z, else fallback_ground_z_
   std::vector<std::uint32_t> occupied_cells_;  // grows to the largest obstacle cloud seen, then stays
   std::size_t occupied_count_ = 0;
   std::vector<std::uint8_t> block_state_;  // per block and frame: all unknown, all free, or mixed
@@ -294,7 +360,9 @@ class FreeSpaceEstimator {
   std::vector<std::uint32_t> poly_key_;  // float bits of the current removal key; kNoKey when not removable
   std::vector<std::uint8_t> poly_removed_;
   std::vector<std::uint64_t> heap_;  // key bits << 32 | vertex: integer order = key order
-  Ring2 free_polygon_, fov_outer_, fov_hole_;
+  Ring2 free_polygon_, fov_outer_, fov_hole_, fov_ring_;
+  std::vector<std::pair<std::size_t, std::size_t>> fov_runs_;  // visible runs of bins (first edge, count)
+  std::vector<Point2> fov_anchors_;                            // their loops' first vertices
 
   FreeSpaceStats stats_;
 };

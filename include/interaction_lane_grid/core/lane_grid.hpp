@@ -17,7 +17,9 @@
 namespace interaction_lane_grid {
 namespace core {
 
-/// Cell states in the paper's precedence, most informative first (values match LaneGridCell.msg).
+/// Cell states in the paper's precedence, most informative first (values match LaneGridCell.msg). Hidden: unknown
+/// in the grid and inside the field of view, i.e. not observed because something occludes it (the free-space stage
+/// leaves nothing in its FOV unknown but what is blocked); Unknown: unknown and outside the field of view.
 enum class CellState : uint8_t { Free = 0, Occupied = 1, Protected = 2, Safety = 3, Hidden = 4, Unknown = 5 };
 const char* toString(CellState s);
 
@@ -92,7 +94,9 @@ class LaneGridCharacterizer {
   explicit LaneGridCharacterizer(const CharacterizerParams& params = {});
   const CharacterizerParams& params() const { return params_; }
 
-  /// `fov`: the field-of-view polygon in the grid's frame (empty: everything unknown is out of view).
+  /// `fov`: the field-of-view polygon in the grid's frame, read with the even-odd rule (one ring may hold holes
+  /// joined by zero-width bridges, as FreeSpaceEstimator::fieldOfView() publishes the near disc and blind sectors;
+  /// empty: everything unknown is out of view). Unknown area inside it is Hidden, outside it Unknown.
   /// @throws InvalidArgument naming the input when the grid (checkGridView), a field-of-view or AOI cell vertex, or
   /// an object is not finite or beyond the limits of core/input_checks.hpp.
   LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
