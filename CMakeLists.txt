@@ -41,6 +41,13 @@ target_include_directories(interaction_lane_grid_core SYSTEM PRIVATE ${OpenCV_IN
 target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pugixml yaml-cpp ${GeographicLib_LIBRARY}
                       PRIVATE opencv_core opencv_imgproc)
 
+# ---------------------------------------------------------------- simulation-only ground truth (no ROS)
+# The lane-grid truth of simulated scans (docs/ground_truth.md): its own library, so that neither the core nor the
+# nodelets can use it, and it shares no code with the characterizer it checks.
+file(GLOB ILG_TRUTH_SOURCES CONFIGURE_DEPENDS src/truth/*.cpp)
+add_library(interaction_lane_grid_truth ${ILG_TRUTH_SOURCES})
+target_link_libraries(interaction_lane_grid_truth PUBLIC interaction_lane_grid_core GEOS::geos_c)
+
 # ---------------------------------------------------------------- ROS glue
 include_directories(include)
 include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
@@ -62,6 +69,9 @@ foreach(tool_src ${ILG_TOOL_SOURCES})
   add_executable(${tool} ${tool_src})
   target_link_libraries(${tool} interaction_lane_grid_ros interaction_lane_grid_core ${catkin_LIBRARIES})
   add_dependencies(${tool} ${PROJECT_NAME}_generate_messages_cpp)
+  if(tool STREQUAL "simulate_scenario")
+    target_link_libraries(${tool} interaction_lane_grid_truth)
+  endif()
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
@@ -86,7 +96,7 @@ target_compile_options(four_panel_view PRIVATE -Wno-pedantic -Wno-unused-paramet
 install(TARGETS four_panel_view RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS interaction_lane_grid_core interaction_lane_grid_ros interaction_lane_grid_nodelets
-        interaction_lane_grid_rviz
+        interaction_lane_grid_rviz interaction_lane_grid_truth
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -108,6 +118,9 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     target_link_libraries(${test_name} interaction_lane_grid_core GTest::gtest_main)
     target_include_directories(${test_name} PRIVATE test)  # test/support/
+    if(test_name STREQUAL "lane_grid_truth_test")
+      target_link_libraries(${test_name} interaction_lane_grid_truth)
+    endif()
     # *_ros_test.cpp: unit tests of the ROS glue and tools (no roscore either), with the ROS libraries.
     if(test_name MATCHES "_ros_test$")
       target_link_libraries(${test_name} interaction_lane_grid_ros ${catkin_LIBRARIES})

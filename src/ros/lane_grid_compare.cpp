@@ -3,23 +3,53 @@
 #include <algorithm>
 #include <cstdio>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace interaction_lane_grid {
 namespace ros_glue {
 
+const char* stateName(int state) {
+  static const char* names[6] = {"free", "occupied", "protected", "safety", "hidden", "unknown"};
+  return state >= 0 && state < 6 ? names[state] : "?";
+}
+
+uint64_t GridAgreement::truthCount(int cls) const {
+  uint64_t n = 0;
+  for (int s = 0; s < 6; ++s) n += confusion[cls][s];
+  return n;
+}
+
+uint64_t GridAgreement::outputCount(int cls) const {
+  uint64_t n = 0;
+  for (int t = 0; t < 6; ++t) n += confusion[t][cls];
+  return n;
+}
+
+double GridAgreement::recall(int cls) const {
+  const uint64_t n = truthCount(cls);
+  return n == 0 ? -1.0 : static_cast<double>(confusion[cls][cls]) / n;
+}
+
+double GridAgreement::precision(int cls) const {
+  const uint64_t n = outputCount(cls);
+  return n == 0 ? -1.0 : static_cast<double>(confusion[cls][cls]) / n;
+}
+
 void GridAgreement::add(const GridAgreement& o) {
   compared += o.compared;
   agreeing += o.agreeing;
+  unmatched += o.unmatched;
   for (int t = 0; t < 6; ++t)
     for (int s = 0; s < 6; ++s) confusion[t][s] += o.confusion[t][s];
+  unsafe.insert(unsafe.end(), o.unsafe.begin(), o.unsafe.end());
+  lane_mismatches.insert(lane_mismatches.end(), o.lane_mismatches.begin(), o.lane_mismatches.end());
 }
 
 std::string GridAgreement::table() const {
-  static const char* names[6] = {"free", "occupied", "protected", "safety", "hidden", "unknown"};
   std::string out = "truth \\ output   free  occupied protected  safety  hidden unknown\n";
   char buf[160];
   for (int t = 0; t < 6; ++t) {
-    std::snprintf(buf, sizeof(buf), "%-12s %8llu %8llu %8llu %8llu %8llu %8llu\n", names[t],
+    std::snprintf(buf, sizeof(buf), "%-12s %8llu %8llu %8llu %8llu %8llu %8llu\n", stateName(t),
                   static_cast<unsigned long long>(confusion[t][0]), static_cast<unsigned long long>(confusion[t][1]),
                   static_cast<unsigned long long>(confusion[t][2]), static_cast<unsigned long long>(confusion[t][3]),
                   static_cast<unsigned long long>(confusion[t][4]), static_cast<unsigned long long>(confusion[t][5]));
@@ -28,13 +58,90 @@ std::string GridAgreement::table() const {
   return out;
 }
 
+std::string GridAgreement::classes() const {
+  std::string out = "class        truth  recall   output precision\n";
+  char buf[160];
+  auto pct = [](double v) {
+    char b[16];
+    if (v < 0.0) return std::string("    -");
+    std::snprintf(b, sizeof(b), "%5.1f", 100.0 * v);
+    return std::string(b);
+  };
+  for (int c = 0; c < 6; ++c) {
+    std::snprintf(buf, sizeof(buf), "%-10s %7llu  %s %%  %7llu  %s %%\n", stateName(c),
+                  static_cast<unsigned long long>(truthCount(c)), pct(recall(c)).c_str(),
+                  static_cast<unsigned long long>(outputCount(c)), pct(precision(c)).c_str());
+    out += buf;
+  }
+  std::snprintf(buf, sizeof(buf),
+                "agreement %.2f %% of %llu cells; unsafe (output free/protected where the truth is occupied, safety, "
+                "hidden or unknown) %zu = %.3f %%; lanes on one side only %zu; output cells without a truth cell "
+                "%llu\n",
+                100.0 * rate(), static_cast<unsigned long long>(compared), unsafe.size(), 100.0 * unsafeFraction(),
+                lane_mismatches.size(), static_cast<unsigned long long>(unmatched));
+  out += buf;
+  return out;
+}
+
+std::vector<std::string> GridAgreement::violations(const ClassBounds& b, uint64_t t0_ns, std::size_t max_listed) const {
+  std::vector<std::string> v;
+  char buf[256];
+  if (b.agreement >= 0.0 && rate() < b.agreement) {
+    std::snprintf(buf, sizeof(buf), "agreement %.4f < %.4f over %llu cells", rate(), b.agreement,
+                  static_cast<unsigned long long>(compared));
+    v.push_back(buf);
+  }
+  for (int c = 0; c < 6; ++c) {
+    if (b.recall[c] >= 0.0 && truthCount(c) >= b.min_support && recall(c) < b.recall[c]) {
+      std::snprintf(buf, sizeof(buf), "%s recall %.4f < %.4f (%llu truth cells)", stateName(c), recall(c), b.recall[c],
+                    static_cast<unsigned long long>(truthCount(c)));
+      v.push_back(buf);
+    }
+    if (b.precision[c] >= 0.0 && outputCount(c) >= b.min_support && precision(c) < b.precision[c]) {
+      std::snprintf(buf, sizeof(buf), "%s precision %.4f < %.4f (%llu output cells)", stateName(c), precision(c),
+                    b.precision[c], static_cast<unsigned long long>(outputCount(c)));
+      v.push_back(buf);
+    }
+  }
+  auto seconds = [t0_ns](uint64_t ns) { return ns >= t0_ns ? 1e-9 * static_cast<double>(ns - t0_ns) : 0.0; };
+  if (b.max_unsafe_fraction >= 0.0 && unsafeFraction() > b.max_unsafe_fraction) {
+    std::snprintf(buf, sizeof(buf), "unsafe cells %zu = %.4f %% > %.4f %% of %llu:", unsafe.size(),
+                  100.0 * unsafeFraction(), 100.0 * b.max_unsafe_fraction, static_cast<unsigned long long>(compared));
+    v.push_back(buf);
+    for (std::size_t i = 0; i < unsafe.size() && i < max_listed; ++i) {
+      const UnsafeCell& u = unsafe[i];
+      std::snprintf(buf, sizeof(buf), "  t = %6.2f s lane %lld cell %u (s %.1f..%.1f m): truth %s, output %s",
+                    seconds(u.stamp_ns), static_cast<long long>(u.lane), u.index, u.s_begin, u.s_end,
+                    stateName(u.truth), stateName(u.output));
+      v.push_back(buf);
+    }
+    if (unsafe.size() > max_listed) v.push_back("  ... " + std::to_string(unsafe.size() - max_listed) + " more");
+  }
+  if (b.lanes_must_match && !lane_mismatches.empty()) {
+    v.push_back(std::to_string(lane_mismatches.size()) + " lanes present on one side only:");
+    for (std::size_t i = 0; i < lane_mismatches.size() && i < max_listed; ++i) {
+      const LaneMismatch& m = lane_mismatches[i];
+      std::snprintf(buf, sizeof(buf), "  t = %6.2f s lane %lld %s", seconds(m.stamp_ns), static_cast<long long>(m.lane),
+                    m.in_truth ? "in the truth, not in the output" : "in the output, not in the truth");
+      v.push_back(buf);
+    }
+  }
+  return v;
+}
+
 GridAgreement compare(const LaneGrid& output, const LaneGrid& truth) {
   GridAgreement g;
+  const uint64_t stamp = output.header.stamp.toNSec();
   std::unordered_map<int64_t, const LaneGridLane*> by_lane;
   for (const auto& l : truth.lanes) by_lane[l.lane] = &l;
+  std::unordered_set<int64_t> in_output;
   for (const auto& l : output.lanes) {
+    in_output.insert(l.lane);
     auto it = by_lane.find(l.lane);
-    if (it == by_lane.end()) continue;
+    if (it == by_lane.end()) {
+      g.lane_mismatches.push_back({stamp, l.lane, false});
+      continue;
+    }
     const auto& tc = it->second->cells;
     for (const auto& c : l.cells) {
       // The truth cell overlapping this one most.
@@ -47,11 +154,22 @@ GridAgreement compare(const LaneGrid& output, const LaneGrid& truth) {
           best = &t;
         }
       }
-      if (best == nullptr || best_overlap < 0.5 * (c.s_end - c.s_begin)) continue;
+      if (best == nullptr || best_overlap < 0.5 * (c.s_end - c.s_begin)) {
+        ++g.unmatched;
+        continue;
+      }
       ++g.compared;
       g.agreeing += best->state == c.state ? 1 : 0;
       if (best->state < 6 && c.state < 6) ++g.confusion[best->state][c.state];
+      const bool said_clear = c.state == LaneGridCell::FREE || c.state == LaneGridCell::PROTECTED;
+      const bool not_clear = best->state == LaneGridCell::OCCUPIED || best->state == LaneGridCell::SAFETY ||
+                             best->state == LaneGridCell::HIDDEN || best->state == LaneGridCell::UNKNOWN;
+      if (said_clear && not_clear)
+        g.unsafe.push_back({stamp, l.lane, c.index, c.s_begin, c.s_end, best->state, c.state});
     }
+  }
+  for (const auto& l : truth.lanes) {
+    if (!in_output.count(l.lane)) g.lane_mismatches.push_back({stamp, l.lane, true});
   }
   return g;
 }

@@ -4,7 +4,9 @@
 // Topics: /velodyne_points (sensor_msgs/PointCloud2, the ROS velodyne driver's x y z intensity ring time layout),
 // /tf (map -> base_link at the scenario's tf rate), /tf_static (base_link -> velodyne), /ground_truth/objects
 // (TrackedObjectArray), /ground_truth/labelled_points (the cloud plus uint8 label and int32 object_id),
-// /ground_truth/lane_grid (LaneGrid from exact 2D visibility and the true road users).
+// /ground_truth/lane_grid (LaneGrid of truth::LaneGridTruth: exact 2D visibility over the true world, the sensor's
+// field of view and an ideal observer; docs/ground_truth.md. Only the cells and the lengths by state are filled:
+// the per-lane planner summary stays 0 / -1).
 // Exit codes: 0 bag written, 1 the scenario or map is unusable (the message names the field) or the bag cannot be
 // written, 2 usage. Progress on stderr when it is a terminal.
 
@@ -21,17 +23,17 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include <geometry_msgs/Point32.h>
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/ground_truth.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/scenario.hpp"
 #include "interaction_lane_grid/core/simulator.hpp"
-#include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/progress.hpp"
+#include "interaction_lane_grid/truth/lane_grid_truth.hpp"
 
 namespace core = interaction_lane_grid::core;
 namespace ilg = interaction_lane_grid;
@@ -125,6 +127,49 @@ core::Route routeOf(const core::LaneMap& map, const std::vector<core::LaneId>& l
   return r;
 }
 
+// The truth as a LaneGrid message (cells in the AOI's order, polygons from the AOI).
+void truthToMsg(const ilg::truth::TruthGrid& t, const core::AreaOfInterest& aoi, ilg::LaneGrid& msg) {
+  for (std::size_t li = 0; li < t.lanes.size(); ++li) {
+    const ilg::truth::TruthLane& tl = t.lanes[li];
+    const core::AoiLane& al = aoi.lanes[li];
+    ilg::LaneGridLane m;
+    m.lane = tl.lane;
+    m.order = static_cast<uint8_t>(tl.order);
+    m.type = static_cast<uint8_t>(tl.type);
+    m.interaction_distance = al.interaction.distance;
+    m.first_occupied_index = -1;
+    m.first_occupied_object = -1;
+    m.worst_case_arrival = -1.0;
+    double* length[6] = {&m.free_length,   &m.occupied_length, &m.protected_length,
+                         &m.safety_length, &m.hidden_length,   &m.unknown_length};
+    for (std::size_t ci = 0; ci < tl.cells.size(); ++ci) {
+      const ilg::truth::TruthCell& c = tl.cells[ci];
+      ilg::LaneGridCell cm;
+      cm.index = static_cast<uint32_t>(c.index);
+      cm.state = static_cast<uint8_t>(c.state);
+      cm.base_state = static_cast<uint8_t>(c.base);
+      cm.free_fraction = static_cast<float>(c.free);
+      cm.occupied_fraction = static_cast<float>(c.occupied);
+      cm.hidden_fraction = static_cast<float>(c.hidden);
+      cm.unknown_fraction = static_cast<float>(c.out_of_view);
+      cm.s_begin = c.s_begin;
+      cm.s_end = c.s_end;
+      cm.distance = c.distance;
+      cm.occupying_object = c.occupying_object;
+      cm.cause_object = c.cause_object;
+      for (const auto& p : al.cells[ci].polygon) {
+        geometry_msgs::Point32 q;
+        q.x = static_cast<float>(p.x());
+        q.y = static_cast<float>(p.y());
+        cm.polygon.push_back(q);
+      }
+      *length[static_cast<int>(c.state)] += c.s_end - c.s_begin;
+      m.cells.push_back(std::move(cm));
+    }
+    msg.lanes.push_back(std::move(m));
+  }
+}
+
 int usage() {
   std::fprintf(stderr,
                "usage: simulate_scenario MAP SCENARIO.yaml OUT.bag [--no-truth-grid]\n"
@@ -152,11 +197,11 @@ int main(int argc, char** argv) {
     const core::LaneMap map = core::loadMapSource(map_arg == "-" ? scenario.map_source : map_arg);
     const core::Simulator sim(scenario, map);  // validates the scenario against the map
     const core::Route route = routeOf(map, scenario.ego.route, scenario.ego.start_station_m);
-    core::TruthParams tp;
-    tp.range = sim.lidarSpec().max_range_m;
-    tp.ground_visible_range =
-        core::groundVisibleRange(sim.lidarSpec().elevations_rad, sim.mount().z_m, sim.lidarSpec().max_range_m);
-    core::TruthLaneGrid truth(tp);
+    // The truth's thresholds: the characterizer's default numbers (config/grid_characterizer.yaml), passed as
+    // numbers; occupied_min_area = 0.25 grid cells of 0.2 m.
+    ilg::truth::TruthParams tp;
+    tp.occupied_min_area = 0.25 * 0.2 * 0.2;
+    ilg::truth::LaneGridTruth truth(tp);
 
     ros::Time::init();
     rosbag::Bag bag(partial, rosbag::bagmode::Write);
@@ -221,13 +266,23 @@ int main(int argc, char** argv) {
         const core::AreaOfInterest aoi =
             core::computeAreaOfInterest(map, route, frame.ego.position, frame.ego.yaw, frame.ego.speed);
         const Eigen::Vector3d s = frame.sensor_start.translation();
-        const core::LaneGridResult g = truth.compute(map, aoi, core::Point2(s.x(), s.y()), frame.world, frame.truth);
+        ilg::truth::TruthSensor sensor;
+        sensor.position = core::Point2(s.x(), s.y());
+        const Eigen::Vector3d x_axis = frame.sensor_start.rotation().col(0);
+        sensor.yaw = std::atan2(x_axis.y(), x_axis.x());
+        sensor.height = s.z() - frame.world.groundHeight(s.x(), s.y());
+        sensor.elevations_rad = sim.lidarSpec().elevations_rad;
+        sensor.max_range = sim.lidarSpec().max_range_m;
+        sensor.min_range = sim.lidarSpec().min_range_m;
+        const ilg::truth::TruthGrid g = truth.compute(map, aoi, sensor, frame.world, frame.truth);
         ilg::LaneGrid grid;
         grid.header.stamp = stamp;
         grid.header.frame_id = "map";
         grid.status = aoi.ok() ? ilg::LaneGrid::OK : ilg::LaneGrid::DEGRADED;
-        grid.status_message = "ground truth; AOI: " + aoi.message;
-        ilg::ros_glue::toMsg(g, aoi, grid);
+        char fov[96];
+        std::snprintf(fov, sizeof(fov), "field of view %.1f..%.1f m; ", g.r_near, g.r_far);
+        grid.status_message = std::string("ground truth (ideal observer); ") + fov + "AOI: " + aoi.message;
+        truthToMsg(g, aoi, grid);
         bag.write("/ground_truth/lane_grid", stamp, grid);
       }
     }

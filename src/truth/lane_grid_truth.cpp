@@ -1,0 +1,690 @@
+// The lane-grid ground truth (rules in the header). Exact 2D geometry with the GEOS C API; nothing here is shared
+// with the characterizer.
+
+#include "interaction_lane_grid/truth/lane_grid_truth.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <geos_c.h>
+
+#include "interaction_lane_grid/core/errors.hpp"
+
+namespace interaction_lane_grid {
+namespace truth {
+namespace {
+
+using core::GeometryError;
+using core::InvalidArgument;
+
+void onGeosError(const char* message, void* userdata) {
+  *static_cast<std::string*>(userdata) = message != nullptr ? message : "unknown GEOS error";
+}
+
+bool finite(const Point2& p) { return std::isfinite(p.x()) && std::isfinite(p.y()); }
+
+double angleBetween(double a, double b) {
+  double d = std::fmod(std::abs(a - b), 2.0 * M_PI);
+  return d > M_PI ? 2.0 * M_PI - d : d;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------ GEOS, RAII
+struct LaneGridTruth::Impl {
+  GEOSContextHandle_t h = nullptr;
+  std::string error;
+
+  // Owning handle of one geometry.
+  struct G {
+    GEOSContextHandle_t h = nullptr;
+    GEOSGeometry* g = nullptr;
+    G() = default;
+    G(GEOSContextHandle_t hh, GEOSGeometry* gg) : h(hh), g(gg) {}
+    G(G&& o) noexcept : h(o.h), g(o.g) { o.g = nullptr; }
+    G& operator=(G&& o) noexcept {
+      if (this != &o) {
+        reset();
+        h = o.h;
+        g = o.g;
+        o.g = nullptr;
+      }
+      return *this;
+    }
+    G(const G&) = delete;
+    G& operator=(const G&) = delete;
+    ~G() { reset(); }
+    void reset() {
+      if (g != nullptr) GEOSGeom_destroy_r(h, g);
+      g = nullptr;
+    }
+    GEOSGeometry* release() {
+      GEOSGeometry* r = g;
+      g = nullptr;
+      return r;
+    }
+  };
+  struct Prepared {
+    GEOSContextHandle_t h = nullptr;
+    const GEOSPreparedGeometry* p = nullptr;
+    ~Prepared() {
+      if (p != nullptr) GEOSPreparedGeom_destroy_r(h, p);
+    }
+  };
+
+  Impl() : h(GEOS_init_r()) {
+    if (h == nullptr) throw GeometryError("truth: GEOS_init_r failed");
+    GEOSContext_setErrorMessageHandler_r(h, &onGeosError, &error);
+  }
+  ~Impl() {
+    prepared_fov.reset();
+    prepared_visible.reset();
+    fov = G();
+    visible = G();
+    GEOS_finish_r(h);
+  }
+
+  [[noreturn]] void fail(const std::string& what) {
+    std::string e;
+    e.swap(error);
+    throw GeometryError("truth: GEOS " + what + " failed" + (e.empty() ? std::string() : ": " + e));
+  }
+  G check(GEOSGeometry* g, const char* what) {
+    if (g == nullptr) fail(what);
+    return G(h, g);
+  }
+
+  G polygon(const Ring2& ring) {
+    if (ring.size() < 3) throw InvalidArgument("truth: a polygon needs 3 vertices");
+    const auto n = static_cast<unsigned>(ring.size());
+    GEOSCoordSequence* seq = GEOSCoordSeq_create_r(h, n + 1, 2);
+    if (seq == nullptr) fail("coordinate sequence");
+    for (unsigned i = 0; i <= n; ++i) GEOSCoordSeq_setXY_r(h, seq, i, ring[i % n].x(), ring[i % n].y());
+    GEOSGeometry* shell = GEOSGeom_createLinearRing_r(h, seq);
+    if (shell == nullptr) fail("linear ring");
+    G p = check(GEOSGeom_createPolygon_r(h, shell, nullptr, 0), "polygon");
+    if (GEOSisValid_r(h, p.g) != 1) p = check(GEOSMakeValid_r(h, p.g), "make-valid");
+    return p;
+  }
+  G line(const Point2& a, const Point2& b) {
+    GEOSCoordSequence* seq = GEOSCoordSeq_create_r(h, 2, 2);
+    if (seq == nullptr) fail("coordinate sequence");
+    GEOSCoordSeq_setXY_r(h, seq, 0, a.x(), a.y());
+    GEOSCoordSeq_setXY_r(h, seq, 1, b.x(), b.y());
+    return check(GEOSGeom_createLineString_r(h, seq), "line");
+  }
+  G empty() { return check(GEOSGeom_createEmptyPolygon_r(h), "empty polygon"); }
+  G clone(const G& g) { return check(GEOSGeom_clone_r(h, g.g), "clone"); }
+  G unite(std::vector<G>& parts) {
+    if (parts.empty()) return empty();
+    std::vector<GEOSGeometry*> raw;
+    raw.reserve(parts.size());
+    for (auto& p : parts) raw.push_back(p.release());
+    parts.clear();
+    G coll =
+        check(GEOSGeom_createCollection_r(h, GEOS_GEOMETRYCOLLECTION, raw.data(), static_cast<unsigned>(raw.size())),
+              "collection");
+    return check(GEOSUnaryUnion_r(h, coll.g), "union");
+  }
+  G minus(const G& a, const G& b) { return check(GEOSDifference_r(h, a.g, b.g), "difference"); }
+  G meet(const G& a, const G& b) { return check(GEOSIntersection_r(h, a.g, b.g), "intersection"); }
+  double area(const G& g) {
+    double a = 0.0;
+    if (GEOSArea_r(h, g.g, &a) == 0) fail("area");
+    return a;
+  }
+  bool isEmpty(const G& g) { return GEOSisEmpty_r(h, g.g) == 1; }
+  double meetArea(const G& a, const G& b) {
+    if (isEmpty(a) || isEmpty(b) || GEOSIntersects_r(h, a.g, b.g) != 1) return 0.0;
+    return area(meet(a, b));
+  }
+  // Area of a cell polygon inside a prepared region (whole, none, or by intersection).
+  double preparedArea(const Prepared& p, const G& region, const G& cell, double cell_area) {
+    if (GEOSPreparedContains_r(h, p.p, cell.g) == 1) return cell_area;
+    if (GEOSPreparedIntersects_r(h, p.p, cell.g) != 1) return 0.0;
+    return area(meet(cell, region));
+  }
+  // Line pieces of a (multi)line geometry.
+  void linePieces(const GEOSGeometry* g, std::vector<std::vector<Point2>>& out) {
+    const int type = GEOSGeomTypeId_r(h, g);
+    if (type == GEOS_LINESTRING) {
+      const GEOSCoordSequence* seq = GEOSGeom_getCoordSeq_r(h, g);
+      unsigned n = 0;
+      if (seq == nullptr || GEOSCoordSeq_getSize_r(h, seq, &n) == 0) return;
+      std::vector<Point2> pts;
+      for (unsigned i = 0; i < n; ++i) {
+        double x = 0.0, y = 0.0;
+        GEOSCoordSeq_getXY_r(h, seq, i, &x, &y);
+        pts.emplace_back(x, y);
+      }
+      out.push_back(std::move(pts));
+    } else if (type == GEOS_MULTILINESTRING || type == GEOS_GEOMETRYCOLLECTION) {
+      const int n = GEOSGetNumGeometries_r(h, g);
+      for (int i = 0; i < n; ++i) linePieces(GEOSGetGeometryN_r(h, g, i), out);
+    }
+  }
+
+  // The last frame's regions.
+  G fov, visible;
+  std::unique_ptr<Prepared> prepared_fov, prepared_visible;
+};
+
+// ------------------------------------------------------------------------------------------------ parameters
+void TruthParams::validate() const {
+  auto bad = [](const char* field, double v, const char* rule) {
+    throw InvalidArgument(std::string("truth parameter ") + field + " = " + std::to_string(v) + " " + rule);
+  };
+  if (!(min_road_user_height >= 0.0) || !std::isfinite(min_road_user_height))
+    bad("min_road_user_height", min_road_user_height, "must be >= 0");
+  if (!(min_visible_outline > 0.0) || !std::isfinite(min_visible_outline))
+    bad("min_visible_outline", min_visible_outline, "must be > 0");
+  if (!(occluder_min_top >= 0.0) || !std::isfinite(occluder_min_top))
+    bad("occluder_min_top", occluder_min_top, "must be >= 0");
+  if (!(occupied_min_area >= 0.0) || !std::isfinite(occupied_min_area))
+    bad("occupied_min_area", occupied_min_area, "must be >= 0");
+  if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
+  if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
+  if (!(moving_speed >= 0.0) || !std::isfinite(moving_speed)) bad("moving_speed", moving_speed, "must be >= 0");
+  if (!(lane_match_margin >= 0.0) || !std::isfinite(lane_match_margin))
+    bad("lane_match_margin", lane_match_margin, "must be >= 0");
+  if (!(lane_match_heading > 0.0 && lane_match_heading <= M_PI))
+    bad("lane_match_heading", lane_match_heading, "must be in (0, pi]");
+  if (!(arc_step > 0.0 && arc_step <= M_PI / 36.0)) bad("arc_step", arc_step, "must be in (0, 5 deg]");
+}
+
+const char* toString(TruthState s) {
+  switch (s) {
+    case TruthState::Free:
+      return "free";
+    case TruthState::Occupied:
+      return "occupied";
+    case TruthState::Protected:
+      return "protected";
+    case TruthState::Safety:
+      return "safety";
+    case TruthState::Hidden:
+      return "hidden";
+    case TruthState::Unknown:
+      return "unknown";
+  }
+  return "?";
+}
+
+const TruthLane* TruthGrid::find(LaneId id) const {
+  for (const auto& l : lanes)
+    if (l.lane == id) return &l;
+  return nullptr;
+}
+
+namespace {
+void checkSensorNumbers(const std::vector<double>& elevations_rad, double height, double max_range, double min_range) {
+  if (elevations_rad.empty()) throw InvalidArgument("truth sensor: no beam elevation");
+  for (double e : elevations_rad) {
+    if (!std::isfinite(e) || std::abs(e) >= 0.5 * M_PI)
+      throw InvalidArgument("truth sensor: beam elevation " + std::to_string(e) + " rad not in (-pi/2, pi/2)");
+  }
+  if (!(height > 0.0) || !std::isfinite(height))
+    throw InvalidArgument("truth sensor: height " + std::to_string(height) + " m must be > 0");
+  if (!(min_range >= 0.0) || !std::isfinite(min_range) || !(max_range > min_range) || !std::isfinite(max_range))
+    throw InvalidArgument("truth sensor: ranges must satisfy 0 <= min_range < max_range (finite)");
+}
+}  // namespace
+
+double farLimit(const std::vector<double>& elevations_rad, double height, double max_range) {
+  checkSensorNumbers(elevations_rad, height, max_range, 0.0);
+  double best = -1.0;
+  for (double e : elevations_rad) {
+    if (e >= 0.0) continue;
+    const double d = height / std::tan(-e);  // where the beam meets flat ground
+    if (std::hypot(d, height) <= max_range) best = std::max(best, d);
+  }
+  return best >= 0.0 ? best : max_range;
+}
+
+double nearLimit(const std::vector<double>& elevations_rad, double height, double min_range,
+                 double min_road_user_height) {
+  checkSensorNumbers(elevations_rad, height, min_range + 1.0, min_range);
+  if (!(min_road_user_height >= 0.0)) throw InvalidArgument("truth: min_road_user_height must be >= 0");
+  if (height <= min_road_user_height) return min_range;
+  const double steepest = *std::min_element(elevations_rad.begin(), elevations_rad.end());
+  if (steepest >= 0.0) return std::numeric_limits<double>::infinity();  // no beam reaches down to h_min
+  return std::max(min_range, (height - min_road_user_height) / std::tan(-steepest));
+}
+
+// ------------------------------------------------------------------------------------------------ the truth
+LaneGridTruth::LaneGridTruth(const TruthParams& params) : params_(params) {
+  params_.validate();
+  impl_ = std::make_unique<Impl>();
+}
+
+LaneGridTruth::~LaneGridTruth() = default;
+
+double LaneGridTruth::visibleArea(const Ring2& ring) const {
+  if (!impl_->visible.g) return 0.0;
+  Impl::G p = impl_->polygon(ring);
+  return impl_->meetArea(p, impl_->visible);
+}
+
+double LaneGridTruth::fieldOfViewArea(const Ring2& ring) const {
+  if (!impl_->fov.g) return 0.0;
+  Impl::G p = impl_->polygon(ring);
+  return impl_->meetArea(p, impl_->fov);
+}
+
+namespace {
+
+struct Occluder {
+  Ring2 outline;
+  double bottom = 0.0, top = 0.0;  // above the ground at the footprint [m]
+  int32_t road_user = -1;          // truth id when it is a road user's box
+};
+
+// Is a target spanning [bottom, top] above the ground, at horizontal distance d, hit by some beam in range?
+bool beamHits(const TruthSensor& s, double d, double bottom, double top) {
+  for (double e : s.elevations_rad) {
+    const double z = s.height + d * std::tan(e);
+    const double slant = d / std::cos(e);
+    if (z >= bottom && z <= top && slant >= s.min_range && slant <= s.max_range) return true;
+  }
+  return false;
+}
+
+bool inBlindSector(const TruthSensor& s, const Point2& p) {
+  if (s.blind_sectors.empty()) return false;
+  const double a = std::atan2(p.y() - s.position.y(), p.x() - s.position.x()) - s.yaw;
+  for (const auto& [from, to] : s.blind_sectors) {
+    const double span = std::fmod(std::fmod(to - from, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
+    const double rel = std::fmod(std::fmod(a - from, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
+    if (rel <= span) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInterest& aoi, const TruthSensor& sensor,
+                                 const core::LidarWorld& world, const std::vector<core::TrackedObject>& road_users) {
+  Impl& g = *impl_;
+  using G = Impl::G;
+  g.prepared_fov.reset();  // they point into the last frame's regions
+  g.prepared_visible.reset();
+  checkSensorNumbers(sensor.elevations_rad, sensor.height, sensor.max_range, sensor.min_range);
+  const Point2 s = sensor.position;
+  if (!finite(s) || !std::isfinite(sensor.yaw)) throw InvalidArgument("truth sensor: position or yaw not finite");
+  for (const auto& [a, b] : sensor.blind_sectors) {
+    if (!std::isfinite(a) || !std::isfinite(b)) throw InvalidArgument("truth sensor: blind sector not finite");
+  }
+  for (const auto& l : aoi.lanes) {
+    for (const auto& c : l.cells) {
+      if (c.polygon.size() < 3 || !std::all_of(c.polygon.begin(), c.polygon.end(), finite) ||
+          !std::isfinite(c.s_begin) || !std::isfinite(c.s_end)) {
+        throw InvalidArgument("truth: AOI lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index) +
+                              ": polygon or stations not finite (or fewer than 3 vertices)");
+      }
+    }
+  }
+  for (const auto& o : road_users) {
+    if (!finite(o.box.centre) || !std::isfinite(o.box.yaw) || !(o.box.length > 0.0) || !(o.box.width > 0.0) ||
+        !std::isfinite(o.box.length) || !std::isfinite(o.box.width) || !o.velocity.allFinite() ||
+        !std::isfinite(o.z_bottom) || !std::isfinite(o.height)) {
+      throw InvalidArgument("truth: road user " + std::to_string(o.id) + ": pose, size or velocity not finite");
+    }
+  }
+
+  TruthGrid out;
+  out.r_far = farLimit(sensor.elevations_rad, sensor.height, sensor.max_range);
+  out.r_near = nearLimit(sensor.elevations_rad, sensor.height, sensor.min_range, params_.min_road_user_height);
+  const double step = params_.arc_step;
+  auto circle = [&](double r, double from, double to) {  // arc points from angle `from` to `to` (ccw), both ends
+    Ring2 pts;
+    const int n = std::max(1, static_cast<int>(std::ceil((to - from) / step)));
+    for (int i = 0; i <= n; ++i) {
+      const double a = from + (to - from) * i / n;
+      pts.emplace_back(s.x() + r * std::cos(a), s.y() + r * std::sin(a));
+    }
+    return pts;
+  };
+
+  // ---- Field of view: the annulus, minus blind sectors. The circles are polygons whose edges lie outside the true
+  // circle of radius r (vertices at r / cos(step / 2)) for r_far and inside it for r_near: a conservative error
+  // below r (1 / cos(step / 2) - 1) (3 mm at 100 m with the default step).
+  {
+    Ring2 outer = circle(out.r_far / std::cos(0.5 * step), 0.0, 2.0 * M_PI);
+    outer.pop_back();
+    G fov = g.polygon(outer);
+    if (out.r_near > 0.0 && std::isfinite(out.r_near)) {
+      Ring2 inner = circle(out.r_near, 0.0, 2.0 * M_PI);
+      inner.pop_back();
+      fov = g.minus(fov, g.polygon(inner));
+    } else if (!std::isfinite(out.r_near)) {
+      fov = g.empty();
+    }
+    const double big = 2.0 * out.r_far + 10.0;
+    for (const auto& [from, to] : sensor.blind_sectors) {
+      double span = std::fmod(std::fmod(to - from, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
+      Ring2 wedge{s};
+      for (const Point2& p : circle(big, sensor.yaw + from, sensor.yaw + from + span)) wedge.push_back(p);
+      fov = g.minus(fov, g.polygon(wedge));
+    }
+    g.fov = std::move(fov);
+  }
+
+  // ---- Occluders in the blocking band, and their shadows.
+  std::vector<Occluder> occluders;
+  auto addOccluder = [&](Ring2 outline, double z_bottom, double height, int32_t road_user) {
+    Point2 c(0.0, 0.0);
+    for (const auto& p : outline) c += p;
+    c /= static_cast<double>(outline.size());
+    const double ground = world.groundHeight(c.x(), c.y());
+    Occluder o{std::move(outline), z_bottom - ground, z_bottom + height - ground, road_user};
+    if (o.top < params_.occluder_min_top || o.bottom >= sensor.height) return;
+    occluders.push_back(std::move(o));
+  };
+  std::unordered_set<int32_t> truth_ids;
+  for (const auto& o : road_users) truth_ids.insert(o.id);
+  for (const auto& b : world.boxes()) {
+    const core::OrientedBox2 box{Point2(b.center_xy.x(), b.center_xy.y()), b.yaw_rad, b.length_m, b.width_m};
+    const bool user = b.label == core::PointLabel::kRoadUser && truth_ids.count(b.object_id) > 0;
+    addOccluder(box.corners(), b.z_bottom_m, b.height_m, user ? b.object_id : -1);
+  }
+  for (const auto& p : world.prisms()) {
+    Ring2 ring;
+    for (const auto& v : p.ring) ring.emplace_back(v.x(), v.y());
+    if (ring.size() > 3 && (ring.front() - ring.back()).norm() < 1e-9) ring.pop_back();
+    if (ring.size() < 3) continue;
+    addOccluder(std::move(ring), p.z_bottom_m, p.height_m, -1);
+  }
+  std::vector<G> shadows;
+  shadows.reserve(occluders.size());
+  for (const Occluder& o : occluders) {
+    if (core::pointInRing(o.outline, s)) {  // the sensor inside an obstacle sees nothing
+      shadows.push_back(g.clone(g.fov));
+      continue;
+    }
+    double reach = out.r_far;
+    for (const auto& p : o.outline) reach = std::max(reach, (p - s).norm());
+    const double far = (reach + 1.0) / std::cos(0.5 * step);
+    std::vector<G> parts;
+    const std::size_t n = o.outline.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      Point2 a = o.outline[i], b = o.outline[(i + 1) % n];
+      const Point2 da = a - s, db = b - s;
+      double cross = da.x() * db.y() - da.y() * db.x();
+      if (std::abs(cross) <= 1e-12 * da.norm() * db.norm()) continue;  // an edge seen end-on: no area
+      if (cross < 0.0) std::swap(a, b);                                // a to b counter-clockwise around s
+      const double ta = std::atan2(a.y() - s.y(), a.x() - s.x());
+      double tb = std::atan2(b.y() - s.y(), b.x() - s.x());
+      while (tb < ta) tb += 2.0 * M_PI;
+      Ring2 ring{a, b};
+      Ring2 arc = circle(far, ta, tb);
+      for (auto it = arc.rbegin(); it != arc.rend(); ++it) ring.push_back(*it);
+      parts.push_back(g.polygon(ring));
+    }
+    parts.push_back(g.polygon(o.outline));
+    shadows.push_back(g.unite(parts));
+  }
+
+  // ---- Visible region V.
+  {
+    std::vector<G> all;
+    for (const auto& sh : shadows) all.push_back(g.clone(sh));
+    G shadow = g.unite(all);
+    g.visible = g.minus(g.fov, shadow);
+  }
+  g.prepared_fov = std::make_unique<Impl::Prepared>();
+  g.prepared_fov->h = g.h;
+  g.prepared_fov->p = GEOSPrepare_r(g.h, g.fov.g);
+  g.prepared_visible = std::make_unique<Impl::Prepared>();
+  g.prepared_visible->h = g.h;
+  g.prepared_visible->p = GEOSPrepare_r(g.h, g.visible.g);
+  if (g.prepared_fov->p == nullptr || g.prepared_visible->p == nullptr) g.fail("prepare");
+
+  // ---- The ideal observer: which road users are known.
+  std::unordered_map<int32_t, std::size_t> occluder_of;
+  for (std::size_t i = 0; i < occluders.size(); ++i) {
+    if (occluders[i].road_user >= 0) occluder_of[occluders[i].road_user] = i;
+  }
+  out.objects.resize(road_users.size());
+  std::vector<G> known_feet;
+  std::vector<std::size_t> known_index;
+  for (std::size_t k = 0; k < road_users.size(); ++k) {
+    const core::TrackedObject& o = road_users[k];
+    TruthObject& to = out.objects[k];
+    to.id = o.id;
+    const Ring2 outline = o.box.corners();
+    const double ground = world.groundHeight(o.box.centre.x(), o.box.centre.y());
+    const double bottom = o.z_bottom - ground, top = o.z_bottom + o.height - ground;
+    // Everything that may hide it: every other occluder's shadow.
+    std::vector<G> others;
+    const auto self = occluder_of.find(o.id);
+    for (std::size_t i = 0; i < shadows.size(); ++i) {
+      if (self != occluder_of.end() && self->second == i) continue;
+      others.push_back(g.clone(shadows[i]));
+    }
+    G hiding = g.unite(others);
+    if (core::pointInRing(outline, s)) continue;  // the sensor inside a road user: not a road user it can see
+    double seen = 0.0;
+    for (std::size_t i = 0; i < outline.size(); ++i) {
+      const Point2 a = outline[i], b = outline[(i + 1) % outline.size()];
+      // The corners are counter-clockwise: the outward normal of a -> b is (dy, -dx).
+      const Point2 n((b - a).y(), -(b - a).x());
+      if (n.dot(s - 0.5 * (a + b)) <= 0.0) continue;  // faces away from the sensor
+      G edge = g.line(a, b);
+      G free_part = g.isEmpty(hiding) ? std::move(edge) : g.minus(edge, hiding);
+      std::vector<std::vector<Point2>> pieces;
+      g.linePieces(free_part.g, pieces);
+      for (const auto& piece : pieces) {
+        for (std::size_t j = 0; j + 1 < piece.size(); ++j) {
+          const Point2 p = piece[j], q = piece[j + 1];
+          const double len = (q - p).norm();
+          const int m = std::max(1, static_cast<int>(std::ceil(len / 0.02)));
+          for (int t = 0; t < m; ++t) {
+            const Point2 x = p + (q - p) * ((t + 0.5) / m);
+            if (!inBlindSector(sensor, x) && beamHits(sensor, (x - s).norm(), bottom, top)) seen += len / m;
+          }
+        }
+      }
+    }
+    to.visible_outline = seen;
+    to.known = seen >= params_.min_visible_outline;
+    if (to.known) {
+      known_feet.push_back(g.polygon(outline));
+      known_index.push_back(k);
+    }
+  }
+  std::vector<G> feet_copy;
+  for (const auto& f : known_feet) feet_copy.push_back(g.clone(f));
+  const G known_union = g.unite(feet_copy);
+
+  // ---- Cells: areas and base states.
+  out.lanes.resize(aoi.lanes.size());
+  std::vector<std::vector<G>> cell_geoms(aoi.lanes.size());
+  std::vector<std::vector<core::Box2>> cell_boxes(aoi.lanes.size());
+  std::unordered_map<LaneId, std::size_t> lane_index;
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const core::AoiLane& al = aoi.lanes[li];
+    TruthLane& tl = out.lanes[li];
+    lane_index[al.lane] = li;
+    tl.lane = al.lane;
+    tl.order = al.order;
+    tl.type = al.type;
+    tl.cells.resize(al.cells.size());
+    for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+      const core::AoiCell& ac = al.cells[ci];
+      TruthCell& c = tl.cells[ci];
+      c.index = ac.index;
+      c.s_begin = ac.s_begin;
+      c.s_end = ac.s_end;
+      c.distance = ac.distance;
+      G cell = g.polygon(ac.polygon);
+      core::Box2 bb;
+      for (const auto& p : ac.polygon) bb.extend(p);
+      const double area = g.area(cell);
+      c.area = area;
+      const double occ = g.meetArea(cell, known_union);
+      const double occ_in = occ > 0.0 ? g.meetArea(g.meet(cell, known_union), g.fov) : 0.0;
+      const double vis = g.preparedArea(*g.prepared_visible, g.visible, cell, area);
+      const double in_fov = g.preparedArea(*g.prepared_fov, g.fov, cell, area);
+      const double hid = std::max(0.0, in_fov - vis - occ_in);
+      const double outside = std::max(0.0, area - in_fov - (occ - occ_in));
+      const double inv = area > 0.0 ? 1.0 / area : 0.0;
+      c.free = vis * inv;
+      c.occupied = occ * inv;
+      c.hidden = hid * inv;
+      c.out_of_view = outside * inv;
+      if (occ > 0.0 && occ >= params_.occupied_min_area) {
+        c.base = TruthState::Occupied;
+        double most = 0.0;
+        for (std::size_t f = 0; f < known_feet.size(); ++f) {
+          const double a = g.meetArea(cell, known_feet[f]);
+          if (a > most) {
+            most = a;
+            c.occupying_object = road_users[known_index[f]].id;
+          }
+        }
+      } else if (area > 0.0 && vis >= params_.free_fraction * area) {
+        c.base = TruthState::Free;
+      } else {
+        c.base = hid >= outside ? TruthState::Hidden : TruthState::Unknown;
+      }
+      c.state = c.base;
+      cell_geoms[li].push_back(std::move(cell));
+      cell_boxes[li].push_back(bb);
+    }
+  }
+
+  // ---- Known road users: lane, safety area, blocking.
+  std::vector<std::vector<int32_t>> safety_by(out.lanes.size()), protect_by(out.lanes.size());
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    safety_by[li].assign(out.lanes[li].cells.size(), -1);
+    protect_by[li].assign(out.lanes[li].cells.size(), -1);
+  }
+  for (std::size_t f = 0; f < known_index.size(); ++f) {
+    const core::TrackedObject& o = road_users[known_index[f]];
+    TruthObject& to = out.objects[known_index[f]];
+    const double speed = o.velocity.norm();
+    to.moving = speed > params_.moving_speed;
+    const double heading = to.moving ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
+    // Its lane: the centre in (or near) a cell, heading along the lane there.
+    G centre;
+    {
+      GEOSCoordSequence* seq = GEOSCoordSeq_create_r(g.h, 1, 2);
+      if (seq == nullptr) g.fail("coordinate sequence");
+      GEOSCoordSeq_setXY_r(g.h, seq, 0, o.box.centre.x(), o.box.centre.y());
+      centre = g.check(GEOSGeom_createPoint_r(g.h, seq), "point");
+    }
+    std::size_t best = out.lanes.size();
+    double best_dh = std::numeric_limits<double>::infinity();
+    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+      const core::Lane* lane = map.find(aoi.lanes[li].lane);
+      if (lane == nullptr) continue;
+      for (std::size_t ci = 0; ci < aoi.lanes[li].cells.size(); ++ci) {
+        if (!cell_boxes[li][ci].contains(o.box.centre, params_.lane_match_margin)) continue;
+        double dist = 0.0;
+        if (GEOSDistance_r(g.h, cell_geoms[li][ci].g, centre.g, &dist) == 0) g.fail("distance");
+        if (dist > params_.lane_match_margin) continue;
+        const core::AoiCell& ac = aoi.lanes[li].cells[ci];
+        double dh = angleBetween(heading, lane->centerline.headingAt(0.5 * (ac.s_begin + ac.s_end)));
+        if (!to.moving) dh = std::min(dh, M_PI - dh);
+        if (dh <= params_.lane_match_heading && dh < best_dh) {
+          best_dh = dh;
+          best = li;
+        }
+      }
+    }
+    if (best == out.lanes.size()) continue;
+    to.lane = out.lanes[best].lane;
+
+    // Safety: d ahead of its front along its lane and the successors.
+    if (to.moving) {
+      const double d = speed * speed / (2.0 * std::abs(params_.deceleration));
+      to.safety_length = d;
+      const Point2 front = o.box.centre + 0.5 * o.box.length * o.velocity / speed;
+      const core::Lane& lane = map.lane(to.lane);
+      const double s_front = lane.centerline.project(front).s;
+      struct Stretch {
+        LaneId lane;
+        double from, to;
+      };
+      std::vector<Stretch> todo{{to.lane, s_front, s_front + d}};
+      std::unordered_set<LaneId> done;
+      while (!todo.empty()) {
+        const Stretch st = todo.back();
+        todo.pop_back();
+        if (!done.insert(st.lane).second) continue;
+        const core::Lane* l = map.find(st.lane);
+        if (l == nullptr) continue;
+        auto it = lane_index.find(st.lane);
+        if (it != lane_index.end()) {
+          auto& cells = out.lanes[it->second].cells;
+          for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+            if (cells[ci].s_end > st.from && cells[ci].s_begin < st.to && safety_by[it->second][ci] < 0) {
+              safety_by[it->second][ci] = o.id;
+            }
+          }
+        }
+        const double beyond = st.to - l->length();
+        if (beyond > 0.0) {
+          for (LaneId next : map.relations(st.lane).successors) todo.push_back({next, 0.0, beyond});
+        }
+      }
+    }
+
+    // Protected: a blocker standing on another AOI(1) lane protects it upstream.
+    const bool blocker = aoi.lanes[best].order == 2 || (params_.protect_with_primary_stopped && !to.moving);
+    if (!blocker) continue;
+    core::Box2 fb;
+    for (const auto& p : o.box.corners()) fb.extend(p);
+    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+      const core::AoiLane& al = aoi.lanes[li];
+      if (li == best || al.order != 1 || al.type == core::InteractionType::Keeping) continue;
+      double lowest = std::numeric_limits<double>::infinity();
+      for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+        if (!cell_boxes[li][ci].intersects(fb)) continue;
+        const double a = g.meetArea(cell_geoms[li][ci], known_feet[f]);
+        if (a > 0.0 && a >= params_.occupied_min_area) lowest = std::min(lowest, al.cells[ci].s_begin);
+      }
+      if (!std::isfinite(lowest)) continue;
+      to.blocks.push_back(al.lane);
+      // This lane up to the blocker, then every AOI lane leading into it (whole).
+      std::vector<std::pair<std::size_t, double>> todo{{li, lowest}};
+      std::unordered_set<std::size_t> done;
+      while (!todo.empty()) {
+        const auto [l, upto] = todo.back();
+        todo.pop_back();
+        if (!done.insert(l).second) continue;
+        auto& cells = out.lanes[l].cells;
+        for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+          if (cells[ci].s_end <= upto + 1e-9 && protect_by[l][ci] < 0) protect_by[l][ci] = o.id;
+        }
+        for (LaneId p : map.relations(out.lanes[l].lane).predecessors) {
+          auto it = lane_index.find(p);
+          if (it != lane_index.end()) todo.push_back({it->second, std::numeric_limits<double>::infinity()});
+        }
+      }
+    }
+  }
+
+  // ---- Final states: the properties only refine what is not seen.
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    for (std::size_t ci = 0; ci < out.lanes[li].cells.size(); ++ci) {
+      TruthCell& c = out.lanes[li].cells[ci];
+      if (c.base != TruthState::Hidden && c.base != TruthState::Unknown) continue;
+      if (protect_by[li][ci] >= 0) {
+        c.state = TruthState::Protected;
+        c.cause_object = protect_by[li][ci];
+      } else if (safety_by[li][ci] >= 0) {
+        c.state = TruthState::Safety;
+        c.cause_object = safety_by[li][ci];
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace truth
+}  // namespace interaction_lane_grid

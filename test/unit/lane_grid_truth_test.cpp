@@ -1,0 +1,343 @@
+// The simulation truth (truth::LaneGridTruth) on scenes whose answers are computed by hand in the comments. Lanes
+// are made in code and their cells cut here (1 m slices of the lane polygon): no AOI or characterizer code runs.
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/lidar_model.hpp"
+#include "interaction_lane_grid/truth/lane_grid_truth.hpp"
+
+namespace core = interaction_lane_grid::core;
+namespace truth = interaction_lane_grid::truth;
+using core::Point2;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+core::LaneBound bound(Point2 a, Point2 b) {
+  core::LaneBound l;
+  l.line = core::Polyline({a, b});
+  l.type = "line_thin";
+  return l;
+}
+
+// A straight 3.5 m wide lane from a to b.
+core::Lane straight(core::LaneId id, Point2 a, Point2 b) {
+  const Point2 d = (b - a).normalized(), left(-d.y(), d.x());
+  return core::makeLane(id, bound(a + 1.75 * left, b + 1.75 * left), bound(a - 1.75 * left, b - 1.75 * left));
+}
+
+// An AOI lane of 1 m cells over the whole lane.
+core::AoiLane aoiLane(const core::Lane& lane, int order, core::InteractionType type) {
+  core::AoiLane al;
+  al.lane = lane.id;
+  al.order = order;
+  al.type = type;
+  al.s_begin = 0.0;
+  al.s_end = lane.length();
+  for (int k = 0; k + 1 <= static_cast<int>(std::floor(lane.length() + 1e-9)); ++k) {
+    core::AoiCell c;
+    c.lane = lane.id;
+    c.index = static_cast<std::size_t>(k);
+    c.s_begin = k;
+    c.s_end = k + 1;
+    c.polygon = lane.slicePolygon(k, k + 1);
+    c.center = lane.centerline.pointAt(k + 0.5);
+    c.distance = k + 0.5;
+    al.cells.push_back(c);
+  }
+  return al;
+}
+
+// Sensor 2 m above flat ground. Beams: -45 deg (near limit (2 - 0.5) / tan 45 = 1.5 m), -10, -2 (the farthest ground
+// hit in range: 2 / tan 2 deg = 57.27 m), -1 (ground at 114.6 m: beyond R = 100, so not a ground beam), -0.5, 0, 2.
+truth::TruthSensor sensorAt(Point2 p) {
+  truth::TruthSensor s;
+  s.position = p;
+  s.height = 2.0;
+  s.elevations_rad = {-45 * kDeg, -10 * kDeg, -2 * kDeg, -1 * kDeg, -0.5 * kDeg, 0.0, 2 * kDeg};
+  s.max_range = 100.0;
+  s.min_range = 0.5;
+  return s;
+}
+constexpr double kFar = 57.2725;  // 2 / tan(2 deg)
+
+core::TrackedObject car(int32_t id, Point2 centre, double yaw, double speed, double length = 4.5, double width = 1.8,
+                        double height = 1.5) {
+  core::TrackedObject o;
+  o.id = id;
+  o.cls = core::ObjectClass::Car;
+  o.box = {centre, yaw, length, width};
+  o.height = height;
+  o.velocity = speed * Point2(std::cos(yaw), std::sin(yaw));
+  o.moving = speed > 0.1;
+  return o;
+}
+
+// The simulator's world for road users: one box per road user with its id.
+void addRoadUsers(core::LidarWorld& w, const std::vector<core::TrackedObject>& users) {
+  for (const auto& o : users) {
+    core::BoxObstacle b;
+    b.center_xy = o.box.centre;
+    b.yaw_rad = o.box.yaw;
+    b.length_m = o.box.length;
+    b.width_m = o.box.width;
+    b.height_m = o.height;
+    b.z_bottom_m = o.z_bottom;
+    b.label = core::PointLabel::kRoadUser;
+    b.object_id = o.id;
+    w.addBox(b);
+  }
+}
+
+struct Scene {
+  std::vector<core::Lane> lanes;
+  core::LaneMap map;
+  core::AreaOfInterest aoi;
+};
+
+Scene scene(std::vector<std::pair<core::Lane, std::pair<int, core::InteractionType>>> lanes) {
+  Scene s;
+  std::vector<core::Lane> ls;
+  for (auto& l : lanes) ls.push_back(l.first);
+  s.map = core::LaneMap(ls, core::LoadReport{});
+  for (auto& l : lanes) s.aoi.lanes.push_back(aoiLane(s.map.lane(l.first.id), l.second.first, l.second.second));
+  return s;
+}
+
+const truth::TruthCell& cell(const truth::TruthGrid& g, core::LaneId lane, int index) {
+  const truth::TruthLane* l = g.find(lane);
+  EXPECT_NE(l, nullptr);
+  return l->cells.at(static_cast<std::size_t>(index));
+}
+
+}  // namespace
+
+TEST(LaneGridTruth, FieldOfViewLimitsFollowTheRule) {
+  // The VLP-32C at 1.85 m: the -1.333 deg beam meets the ground at 1.85 / tan(1.333 deg) = 79.5 m (fov_rule.md);
+  // its steepest beam, -25 deg, hits a 0.5 m road user from (1.85 - 0.5) / tan(25 deg) = 2.90 m.
+  const core::LidarSpec vlp = core::LidarSpec::vlp32c();
+  EXPECT_NEAR(truth::farLimit(vlp.elevations_rad, 1.85, 100.0), 79.5, 0.1);
+  EXPECT_NEAR(truth::nearLimit(vlp.elevations_rad, 1.85, 0.5, 0.5), 1.35 / std::tan(25 * kDeg), 1e-6);
+  // No downward beam within range: R; a sensor below h_min: the minimum range.
+  EXPECT_DOUBLE_EQ(truth::farLimit({0.0, 0.1}, 1.85, 100.0), 100.0);
+  EXPECT_DOUBLE_EQ(truth::nearLimit({-0.1}, 0.4, 0.7, 0.5), 0.7);
+  EXPECT_NEAR(truth::farLimit(sensorAt({0, 0}).elevations_rad, 2.0, 100.0), kFar, 1e-3);
+}
+
+TEST(LaneGridTruth, OneBoxInFrontOfALaneHidesTheCellsInItsShadow) {
+  // Lane along y = 20 from x = -50 to 50 (s = x + 50), sensor at the origin, a 2 x 2 m static box at (0, 10).
+  // Its widest rays pass the near corners (+-1, 9): the shadow is |x| <= y / 9, i.e. |x| <= 2.03 at the lane's
+  // near edge y = 18.25 and 2.42 at its far edge 21.75. So cells x in [-2, 2] are hidden whole; the cell
+  // x in [2, 3] loses the integral over y in [18.25, 21.75] of (y / 9 - 2) = 0.778 m^2 of 3.5 m^2 (22.2 %, so it
+  // is not Free at 90 %: Hidden); x in [3, 4] is all visible.
+  Scene s = scene({{straight(1, {-50, 20}, {50, 20}), {1, core::InteractionType::Keeping}}});
+  core::LidarWorld world;
+  core::BoxObstacle box;
+  box.center_xy = {0.0, 10.0};
+  box.length_m = box.width_m = 2.0;
+  box.height_m = 2.0;
+  box.label = core::PointLabel::kStatic;
+  world.addBox(box);
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, {});
+  for (int x = -2; x < 2; ++x) {
+    EXPECT_EQ(cell(g, 1, x + 50).state, truth::TruthState::Hidden) << x;
+    EXPECT_NEAR(cell(g, 1, x + 50).hidden, 1.0, 1e-6) << x;
+  }
+  EXPECT_EQ(cell(g, 1, 52).state, truth::TruthState::Hidden);
+  EXPECT_NEAR(cell(g, 1, 52).hidden, 0.778 / 3.5, 0.003);
+  EXPECT_NEAR(cell(g, 1, 52).free, 1.0 - 0.778 / 3.5, 0.003);
+  EXPECT_EQ(cell(g, 1, 47).state, truth::TruthState::Hidden);  // x in [-3, -2], the mirror image
+  EXPECT_NEAR(cell(g, 1, 47).hidden, 0.778 / 3.5, 0.003);
+  for (int i : {0, 20, 46, 53, 80, 99}) {
+    EXPECT_EQ(cell(g, 1, i).state, truth::TruthState::Free) << i;
+    EXPECT_NEAR(cell(g, 1, i).free, 1.0, 1e-6) << i;
+  }
+  // A static obstacle is not a road user: nothing Occupied.
+  for (const auto& c : g.find(1)->cells) EXPECT_NE(c.state, truth::TruthState::Occupied);
+}
+
+TEST(LaneGridTruth, ALongWallHidesTheLaneBehindItsMiddle) {
+  // A 20 m wall (x in [-10, 10], y in [9.9, 10.1], 3 m high): the shadow at the lane's near edge is
+  // |x| <= 10 * 18.25 / 9.9 = 18.4 m. The cells behind the middle of the wall, far from its ends, are hidden whole
+  // (a truth casting shadows from the wall's vertices only sees them).
+  Scene s = scene({{straight(1, {-50, 20}, {50, 20}), {1, core::InteractionType::Keeping}}});
+  core::LidarWorld world;
+  world.addPrism(core::PrismObstacle::wall({-10, 10}, {10, 10}, 0.2, 3.0));
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, {});
+  for (int x = -18; x < 18; ++x) {
+    EXPECT_EQ(cell(g, 1, x + 50).state, truth::TruthState::Hidden) << x;
+    EXPECT_NEAR(cell(g, 1, x + 50).hidden, 1.0, 1e-6) << x;
+  }
+  // Beyond the shadow's far-edge reach 10 * 21.75 / 9.9 = 22.0 m: visible.
+  for (int x : {-50, -30, -23, 22, 30, 49}) EXPECT_EQ(cell(g, 1, x + 50).state, truth::TruthState::Free) << x;
+  EXPECT_DOUBLE_EQ(t.visibleArea({{-1, 19}, {1, 19}, {1, 21}, {-1, 21}}), 0.0);
+  EXPECT_NEAR(t.visibleArea({{-1, 5}, {1, 5}, {1, 7}, {-1, 7}}), 4.0, 1e-9);
+  // A wall lower than occluder_min_top (a kerb) hides nothing; one above the sensor (a bridge deck) neither.
+  core::LidarWorld low;
+  low.addPrism(core::PrismObstacle::wall({-10, 10}, {10, 10}, 0.2, 0.2));
+  low.addPrism(core::PrismObstacle::wall({-10, 12}, {10, 12}, 0.2, 1.0, 2.5));
+  const truth::TruthGrid g2 = t.compute(s.map, s.aoi, sensorAt({0, 0}), low, {});
+  for (const auto& c : g2.find(1)->cells) EXPECT_EQ(c.state, truth::TruthState::Free) << c.index;
+}
+
+TEST(LaneGridTruth, EmptyRoadIsUnknownBeyondTheFarLimitAndNearTheSensor) {
+  // Lane along x from 0 to 150, sensor on its centre line at x = 0: r_near = 1.5 m, r_far = 57.27 m.
+  Scene s = scene({{straight(1, {0, 0}, {150, 0}), {1, core::InteractionType::Keeping}}});
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({0, 0}), core::LidarWorld(), {});
+  EXPECT_NEAR(g.r_near, 1.5, 1e-9);
+  EXPECT_NEAR(g.r_far, kFar, 1e-3);
+  // x in [0, 1]: the 1.5 m disc covers most of it (about 2.6 of 3.5 m^2).
+  EXPECT_EQ(cell(g, 1, 0).state, truth::TruthState::Unknown);
+  for (int x = 2; x < 56; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Free) << x;
+  // sqrt(57^2 + 1.75^2) = 57.03 < r_far < 58: cell 57 straddles the limit; from 58 on, nothing is in view, and
+  // out of view is Unknown, not Hidden (no occlusion).
+  for (int x = 58; x < 150; ++x) {
+    EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Unknown) << x;
+    EXPECT_NEAR(cell(g, 1, x).out_of_view, 1.0, 1e-6) << x;
+  }
+  // A blind sector behind the sensor (sensor frame azimuths 170..190 deg) leaves that lane out of view.
+  Scene back = scene({{straight(2, {-40, 0}, {-3, 0}), {1, core::InteractionType::Keeping}}});
+  truth::TruthSensor blind = sensorAt({0, 0});
+  blind.blind_sectors = {{170 * kDeg, 190 * kDeg}};
+  const truth::TruthGrid gb = t.compute(back.map, back.aoi, blind, core::LidarWorld(), {});
+  for (int x = 0; x < 27; ++x) EXPECT_EQ(cell(gb, 2, x).state, truth::TruthState::Unknown) << x;
+}
+
+TEST(LaneGridTruth, ACarJustOutsideTheRangeIsNotKnown) {
+  // Lane along x from 0 to 150, sensor at x = 0. A car whose rear face is at x = 100.5: every beam's slant range
+  // there exceeds R = 100 m, so no beam hits it: not known, its cells stay Unknown (beyond r_far), not Occupied.
+  Scene s = scene({{straight(1, {0, 0}, {150, 0}), {1, core::InteractionType::Keeping}}});
+  const std::vector<core::TrackedObject> far{car(7, {102.75, 0}, 0.0, 0.0)};
+  core::LidarWorld world;
+  addRoadUsers(world, far);
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, far);
+  ASSERT_EQ(g.objects.size(), 1u);
+  EXPECT_FALSE(g.objects[0].known);
+  for (int x = 100; x < 105; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Unknown) << x;
+
+  // The same car at 10 m/s with its rear face at x = 99: the -1 deg beam is at 2 - 99 tan(1 deg) = 0.27 m there,
+  // inside its 0 .. 1.5 m, at a slant range of 99.0 m: known. Its footprint is Occupied although the ground there
+  // is out of view, and the safety distance 10^2 / 12 = 8.33 m ahead of its front (x = 103.5) is Safety.
+  const std::vector<core::TrackedObject> near{car(7, {101.25, 0}, 0.0, 10.0)};
+  core::LidarWorld world2;
+  addRoadUsers(world2, near);
+  const truth::TruthGrid g2 = t.compute(s.map, s.aoi, sensorAt({0, 0}), world2, near);
+  EXPECT_TRUE(g2.objects[0].known);
+  EXPECT_NEAR(g2.objects[0].visible_outline, 1.8, 0.05);  // its rear face only
+  EXPECT_EQ(g2.objects[0].lane, 1);
+  EXPECT_NEAR(g2.objects[0].safety_length, 100.0 / 12.0, 1e-9);
+  for (int x = 99; x < 103; ++x) {
+    EXPECT_EQ(cell(g2, 1, x).state, truth::TruthState::Occupied) << x;
+    EXPECT_EQ(cell(g2, 1, x).occupying_object, 7);
+  }
+  // The front cell 103 (x 103..104) holds the last 0.5 m of the car: Occupied; then 104..111 are Safety (to 111.83).
+  EXPECT_EQ(cell(g2, 1, 103).state, truth::TruthState::Occupied);
+  for (int x = 104; x < 112; ++x) {
+    EXPECT_EQ(cell(g2, 1, x).state, truth::TruthState::Safety) << x;
+    EXPECT_EQ(cell(g2, 1, x).cause_object, 7);
+  }
+  EXPECT_EQ(cell(g2, 1, 112).state, truth::TruthState::Unknown);
+}
+
+TEST(LaneGridTruth, ACarHiddenBehindATruckIsNotOccupied) {
+  // Sensor at x = 0 on the lane; a stopped 10 m truck (x 10..20, 2.5 m wide, 3.5 m high) and, behind it, a car at
+  // 10 m/s (x 32.75..37.25, 1.8 m wide). The truck's shadow at x = 32.75 spans |y| <= 1.25 * 32.75 / 10 = 4.1 m:
+  // the car's whole outline is in it. The ideal observer does not know the car: its cells are Hidden (in view,
+  // occluded), not Occupied, and there is no Safety ahead of it.
+  Scene s = scene({{straight(1, {0, 0}, {150, 0}), {1, core::InteractionType::Keeping}}});
+  const std::vector<core::TrackedObject> users{car(1, {15, 0}, 0.0, 0.0, 10.0, 2.5, 3.5), car(2, {35, 0}, 0.0, 10.0)};
+  core::LidarWorld world;
+  addRoadUsers(world, users);
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, users);
+  EXPECT_TRUE(g.objects[0].known);
+  EXPECT_NEAR(g.objects[0].visible_outline, 2.5, 0.05);
+  EXPECT_FALSE(g.objects[1].known);
+  EXPECT_DOUBLE_EQ(g.objects[1].visible_outline, 0.0);
+  for (int x = 10; x < 20; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Occupied) << x;
+  for (int x = 20; x < 57; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Hidden) << x;
+  for (int x = 2; x < 10; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Free) << x;
+}
+
+TEST(LaneGridTruth, ABlockerOnASecondaryLaneProtectsThePrimaryLaneUpstream) {
+  // AOI(1) merging lane A along y = 0 (x 0..100, s = x), AOI(2) lane B crossing it northwards at x = 30. A stopped
+  // car on B at (30, 0) (x 29.1..30.9, y -2.25..2.25) covers A's cells 29 and 30. The sensor at (80, 0) sees A down
+  // to x = 80 - 57.3 = 22.7, but behind the car the lane lies in its shadow (|y| <= 2.25 (80 - x) / 49.1 > 1.75):
+  // upstream of the blocker, cells 0..21 are out of view and 23..28 hidden; all of them are Protected.
+  Scene s = scene({{straight(10, {0, 0}, {100, 0}), {1, core::InteractionType::Merging}},
+                   {straight(20, {30, -50}, {30, 50}), {2, core::InteractionType::Crossing}}});
+  const std::vector<core::TrackedObject> users{car(5, {30, 0}, M_PI / 2, 0.0)};
+  core::LidarWorld world;
+  addRoadUsers(world, users);
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users);
+  ASSERT_TRUE(g.objects[0].known);
+  EXPECT_NEAR(g.objects[0].visible_outline, 4.5, 0.05);  // its east side
+  EXPECT_EQ(g.objects[0].lane, 20);
+  ASSERT_EQ(g.objects[0].blocks.size(), 1u);
+  EXPECT_EQ(g.objects[0].blocks[0], 10);
+  for (int x = 0; x < 29; ++x) {
+    EXPECT_EQ(cell(g, 10, x).state, truth::TruthState::Protected) << x;
+    EXPECT_EQ(cell(g, 10, x).cause_object, 5);
+    if (x < 22) {
+      EXPECT_EQ(cell(g, 10, x).base, truth::TruthState::Unknown) << x;
+    } else if (x > 22) {
+      EXPECT_EQ(cell(g, 10, x).base, truth::TruthState::Hidden) << x;
+    }
+  }
+  EXPECT_EQ(cell(g, 10, 29).state, truth::TruthState::Occupied);
+  EXPECT_EQ(cell(g, 10, 30).state, truth::TruthState::Occupied);
+  for (int x = 32; x < 57; ++x) EXPECT_EQ(cell(g, 10, x).state, truth::TruthState::Free) << x;
+  // Without the car, no protection: the far cells are Unknown.
+  const truth::TruthGrid g0 = t.compute(s.map, s.aoi, sensorAt({80, 0}), core::LidarWorld(), {});
+  EXPECT_EQ(cell(g0, 10, 5).state, truth::TruthState::Unknown);
+}
+
+TEST(LaneGridTruth, BadArgumentsThrow) {
+  auto with = [](auto change) {
+    truth::TruthParams p;
+    change(p);
+    return p;
+  };
+  EXPECT_THROW(truth::LaneGridTruth(with([](auto& p) { p.free_fraction = 0.0; })), core::InvalidArgument);
+  EXPECT_THROW(truth::LaneGridTruth(with([](auto& p) { p.deceleration = 1.0; })), core::InvalidArgument);
+  EXPECT_THROW(truth::LaneGridTruth(with([](auto& p) { p.min_visible_outline = 0.0; })), core::InvalidArgument);
+  EXPECT_THROW(truth::LaneGridTruth(with([](auto& p) { p.lane_match_heading = 4.0; })), core::InvalidArgument);
+  EXPECT_THROW(truth::LaneGridTruth(with([](auto& p) { p.occupied_min_area = std::nan(""); })), core::InvalidArgument);
+  EXPECT_THROW(truth::farLimit({}, 1.85, 100.0), core::InvalidArgument);
+  EXPECT_THROW(truth::farLimit({-0.1}, 0.0, 100.0), core::InvalidArgument);
+  EXPECT_THROW(truth::nearLimit({-0.1}, 1.85, -1.0, 0.5), core::InvalidArgument);
+
+  Scene s = scene({{straight(1, {0, 0}, {20, 0}), {1, core::InteractionType::Keeping}}});
+  truth::LaneGridTruth t;
+  const core::LidarWorld w;
+  truth::TruthSensor bad = sensorAt({0, 0});
+  bad.elevations_rad.clear();
+  EXPECT_THROW(t.compute(s.map, s.aoi, bad, w, {}), core::InvalidArgument);
+  bad = sensorAt({0, 0});
+  bad.max_range = 0.2;  // below min_range
+  EXPECT_THROW(t.compute(s.map, s.aoi, bad, w, {}), core::InvalidArgument);
+  bad = sensorAt({std::nan(""), 0});
+  EXPECT_THROW(t.compute(s.map, s.aoi, bad, w, {}), core::InvalidArgument);
+  bad = sensorAt({0, 0});
+  bad.height = -1.0;
+  EXPECT_THROW(t.compute(s.map, s.aoi, bad, w, {}), core::InvalidArgument);
+  core::AreaOfInterest broken = s.aoi;
+  broken.lanes[0].cells[3].polygon[1].x() = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(t.compute(s.map, broken, sensorAt({0, 0}), w, {}), core::InvalidArgument);
+  std::vector<core::TrackedObject> nan_user{car(1, {5, 0}, 0.0, 0.0)};
+  nan_user[0].velocity.x() = std::nan("");
+  EXPECT_THROW(t.compute(s.map, s.aoi, sensorAt({0, 0}), w, nan_user), core::InvalidArgument);
+  // Still usable after a throw.
+  EXPECT_NO_THROW(t.compute(s.map, s.aoi, sensorAt({0, 0}), w, {}));
+}
