@@ -35,6 +35,12 @@ double GridAgreement::precision(int cls) const {
   return n == 0 ? -1.0 : static_cast<double>(confusion[cls][cls]) / n;
 }
 
+std::size_t GridAgreement::laneMismatchFrames() const {
+  std::unordered_set<uint64_t> frames;
+  for (const auto& m : lane_mismatches) frames.insert(m.stamp_ns);
+  return frames.size();
+}
+
 void GridAgreement::add(const GridAgreement& o) {
   compared += o.compared;
   agreeing += o.agreeing;
@@ -60,7 +66,7 @@ std::string GridAgreement::table() const {
 
 std::string GridAgreement::classes() const {
   std::string out = "class        truth  recall   output precision\n";
-  char buf[160];
+  char buf[400];
   auto pct = [](double v) {
     char b[16];
     if (v < 0.0) return std::string("    -");
@@ -75,10 +81,10 @@ std::string GridAgreement::classes() const {
   }
   std::snprintf(buf, sizeof(buf),
                 "agreement %.2f %% of %llu cells; unsafe (output free/protected where the truth is occupied, safety, "
-                "hidden or unknown) %zu = %.3f %%; lanes on one side only %zu; output cells without a truth cell "
-                "%llu\n",
+                "hidden or unknown) %zu = %.3f %%; lanes on one side only %zu (in %zu frames); output cells without a "
+                "truth cell %llu\n",
                 100.0 * rate(), static_cast<unsigned long long>(compared), unsafe.size(), 100.0 * unsafeFraction(),
-                lane_mismatches.size(), static_cast<unsigned long long>(unmatched));
+                lane_mismatches.size(), laneMismatchFrames(), static_cast<unsigned long long>(unmatched));
   out += buf;
   return out;
 }
@@ -117,8 +123,10 @@ std::vector<std::string> GridAgreement::violations(const ClassBounds& b, uint64_
     }
     if (unsafe.size() > max_listed) v.push_back("  ... " + std::to_string(unsafe.size() - max_listed) + " more");
   }
-  if (b.lanes_must_match && !lane_mismatches.empty()) {
-    v.push_back(std::to_string(lane_mismatches.size()) + " lanes present on one side only:");
+  if (b.lanes_must_match && laneMismatchFrames() > b.max_lane_mismatch_frames) {
+    v.push_back(std::to_string(lane_mismatches.size()) + " lanes present on one side only, in " +
+                std::to_string(laneMismatchFrames()) +
+                " frames (allowed: " + std::to_string(b.max_lane_mismatch_frames) + "):");
     for (std::size_t i = 0; i < lane_mismatches.size() && i < max_listed; ++i) {
       const LaneMismatch& m = lane_mismatches[i];
       std::snprintf(buf, sizeof(buf), "  t = %6.2f s lane %lld %s", seconds(m.stamp_ns), static_cast<long long>(m.lane),

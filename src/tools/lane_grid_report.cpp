@@ -1,6 +1,8 @@
 // lane_grid_report: listens to /lane_grid (and /ground_truth/lane_grid when a simulator bag plays) and, when the
 // node shuts down, writes a short text report: per AOI lane over time, the visible distance and the protected,
-// hidden and unknown stretches; overall agreement with the truth. For people without RViz.
+// hidden and unknown stretches; against the truth (truth::LaneGridTruth, docs/ground_truth.md): the confusion
+// matrix, per-class recall and precision, the unsafe cells, and the issue-14 targets met or missed. For people
+// without RViz.
 //   ~output  report file (default: stdout only)
 //   ~period  seconds between report rows (default 1.0, in (0, 3600])
 // Exit codes: 0 report written, 1 no LaneGrid received or the output file cannot be written, 2 bad parameter.
@@ -113,11 +115,41 @@ int main(int argc, char** argv) {
     ++compared;
   }
   if (compared > 0) {
-    char buf[160];
+    char buf[256];
     std::snprintf(buf, sizeof(buf),
-                  "=== against the simulator's ground truth: %d frames, %llu cells, agreement %.1f %%\n", compared,
-                  static_cast<unsigned long long>(total.compared), 100.0 * total.rate());
-    rep << buf << total.table();
+                  "=== against the simulator's ground truth (ideal observer): %d frames, %llu cells, agreement %.1f "
+                  "%%\n",
+                  compared, static_cast<unsigned long long>(total.compared), 100.0 * total.rate());
+    rep << buf << total.table() << total.classes();
+    // The targets of issue 14 (docs/ground_truth.md): reported, not enforced here (the rostests hold the bounds).
+    struct Target {
+      const char* what;
+      double value, target;
+      bool at_most;
+    };
+    const Target targets[] = {
+        {"agreement", total.rate(), 0.985, false},
+        {"occupied recall", total.recall(ilg::LaneGridCell::OCCUPIED), 0.95, false},
+        {"safety recall", total.recall(ilg::LaneGridCell::SAFETY), 0.90, false},
+        {"unsafe cells", total.unsafeFraction(), 0.001, true},
+    };
+    rep << "targets (issue 14):\n";
+    for (const Target& t : targets) {
+      if (t.value < 0.0) {
+        std::snprintf(buf, sizeof(buf), "  %-16s  n/a (no such truth cell)  target %s %.1f %%\n", t.what,
+                      t.at_most ? "<=" : ">=", 100.0 * t.target);
+      } else {
+        const bool met = t.at_most ? t.value <= t.target : t.value >= t.target;
+        std::snprintf(buf, sizeof(buf), "  %-16s %7.2f %%  target %s %.1f %%  %s by %.2f points\n", t.what,
+                      100.0 * t.value, t.at_most ? "<=" : ">=", 100.0 * t.target, met ? "met" : "MISSED",
+                      100.0 * std::abs(t.value - t.target));
+      }
+      rep << buf;
+    }
+    const uint64_t t0 = truths.empty() ? 0 : truths.begin()->first;
+    ilg::ros_glue::ClassBounds listing;  // lists the unsafe cells and lane mismatches, if any
+    listing.max_unsafe_fraction = 0.0;
+    for (const std::string& v : total.violations(listing, t0, 20)) rep << v << "\n";
   }
   std::fputs(rep.str().c_str(), stdout);
   if (!output.empty()) {

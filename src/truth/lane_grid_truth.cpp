@@ -283,14 +283,46 @@ struct Occluder {
   int32_t road_user = -1;          // truth id when it is a road user's box
 };
 
-// Is a target spanning [bottom, top] above the ground, at horizontal distance d, hit by some beam in range?
-bool beamHits(const TruthSensor& s, double d, double bottom, double top) {
-  for (double e : s.elevations_rad) {
-    const double z = s.height + d * std::tan(e);
-    const double slant = d / std::cos(e);
-    if (z >= bottom && z <= top && slant >= s.min_range && slant <= s.max_range) return true;
+constexpr double kOutlineStep = 0.05;  // sampling of a road user's outline for the ideal observer [m]
+
+// Parameter intervals [u0, u1] of the segment p + u (q - p), u in [0, 1], inside the polygon (appended).
+void segmentInside(const Point2& p, const Point2& q, const Ring2& poly, std::vector<std::pair<double, double>>& out) {
+  core::Box2 bb;
+  for (const auto& v : poly) bb.extend(v);
+  core::Box2 sb;
+  sb.extend(p);
+  sb.extend(q);
+  if (!bb.intersects(sb)) return;
+  double us[64];
+  std::vector<double> many;
+  std::size_t count = 0;
+  auto push = [&](double u) {
+    if (count < 64) {
+      us[count] = u;
+    } else {
+      if (many.empty()) many.assign(us, us + 64);
+      many.push_back(u);
+    }
+    ++count;
+  };
+  push(0.0);
+  push(1.0);
+  const Point2 r = q - p;
+  for (std::size_t i = 0, n = poly.size(); i < n; ++i) {
+    const Point2 a = poly[i], e = poly[(i + 1) % n] - a;
+    const double den = r.x() * e.y() - r.y() * e.x();
+    if (std::abs(den) < 1e-15) continue;
+    const Point2 w = a - p;
+    const double u = (w.x() * e.y() - w.y() * e.x()) / den, v = (w.x() * r.y() - w.y() * r.x()) / den;
+    if (u > 0.0 && u < 1.0 && v >= 0.0 && v <= 1.0) push(u);
   }
-  return false;
+  double* begin = many.empty() ? us : many.data();
+  std::sort(begin, begin + count);
+  for (std::size_t i = 0; i + 1 < count; ++i) {
+    const double u0 = begin[i], u1 = begin[i + 1];
+    if (u1 - u0 < 1e-12) continue;
+    if (core::pointInRing(poly, p + r * (0.5 * (u0 + u1)))) out.emplace_back(u0, u1);
+  }
 }
 
 bool inBlindSector(const TruthSensor& s, const Point2& p) {
@@ -398,6 +430,11 @@ TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInt
     if (ring.size() < 3) continue;
     addOccluder(std::move(ring), p.z_bottom_m, p.height_m, -1);
   }
+  // The ground shadow of a vertical face over the edge (a, b), spanning heights [bottom, top] above the (planar)
+  // ground: the rays from the sensor over its bottom and top meet the ground at the edge scaled about s by
+  // H / (H - bottom) and H / (H - top) (a homothety: exact for a planar ground, heights measured from it). A face
+  // reaching the sensor's height or higher shadows everything behind it, out beyond the field of view.
+  const double H = sensor.height;
   std::vector<G> shadows;
   shadows.reserve(occluders.size());
   for (const Occluder& o : occluders) {
@@ -408,6 +445,9 @@ TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInt
     double reach = out.r_far;
     for (const auto& p : o.outline) reach = std::max(reach, (p - s).norm());
     const double far = (reach + 1.0) / std::cos(0.5 * step);
+    const double k_near = H / (H - std::max(0.0, o.bottom));
+    const bool endless = o.top >= H;
+    const double k_far = endless ? 0.0 : H / (H - o.top);
     std::vector<G> parts;
     const std::size_t n = o.outline.size();
     for (std::size_t i = 0; i < n; ++i) {
@@ -416,12 +456,18 @@ TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInt
       double cross = da.x() * db.y() - da.y() * db.x();
       if (std::abs(cross) <= 1e-12 * da.norm() * db.norm()) continue;  // an edge seen end-on: no area
       if (cross < 0.0) std::swap(a, b);                                // a to b counter-clockwise around s
-      const double ta = std::atan2(a.y() - s.y(), a.x() - s.x());
-      double tb = std::atan2(b.y() - s.y(), b.x() - s.x());
-      while (tb < ta) tb += 2.0 * M_PI;
-      Ring2 ring{a, b};
-      Ring2 arc = circle(far, ta, tb);
-      for (auto it = arc.rbegin(); it != arc.rend(); ++it) ring.push_back(*it);
+      const Point2 a0 = s + k_near * (a - s), b0 = s + k_near * (b - s);
+      Ring2 ring{a0, b0};
+      if (endless) {
+        const double ta = std::atan2(a.y() - s.y(), a.x() - s.x());
+        double tb = std::atan2(b.y() - s.y(), b.x() - s.x());
+        while (tb < ta) tb += 2.0 * M_PI;
+        Ring2 arc = circle(far, ta, tb);
+        for (auto it = arc.rbegin(); it != arc.rend(); ++it) ring.push_back(*it);
+      } else {
+        ring.push_back(s + k_far * (b - s));
+        ring.push_back(s + k_far * (a - s));
+      }
       parts.push_back(g.polygon(ring));
     }
     parts.push_back(g.polygon(o.outline));
@@ -458,35 +504,50 @@ TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInt
     const Ring2 outline = o.box.corners();
     const double ground = world.groundHeight(o.box.centre.x(), o.box.centre.y());
     const double bottom = o.z_bottom - ground, top = o.z_bottom + o.height - ground;
-    // Everything that may hide it: every other occluder's shadow.
-    std::vector<G> others;
-    const auto self = occluder_of.find(o.id);
-    for (std::size_t i = 0; i < shadows.size(); ++i) {
-      if (self != occluder_of.end() && self->second == i) continue;
-      others.push_back(g.clone(shadows[i]));
-    }
-    G hiding = g.unite(others);
     if (core::pointInRing(outline, s)) continue;  // the sensor inside a road user: not a road user it can see
+    // The other occluders a ray to it may cross.
+    std::vector<const Occluder*> others;
+    const auto self = occluder_of.find(o.id);
+    for (std::size_t i = 0; i < occluders.size(); ++i) {
+      if (self == occluder_of.end() || self->second != i) others.push_back(&occluders[i]);
+    }
     double seen = 0.0;
+    std::vector<std::pair<double, double>> inside;  // parameter intervals of the ray s -> x inside an occluder
+    std::vector<const Occluder*> crossed;
     for (std::size_t i = 0; i < outline.size(); ++i) {
       const Point2 a = outline[i], b = outline[(i + 1) % outline.size()];
       // The corners are counter-clockwise: the outward normal of a -> b is (dy, -dx).
       const Point2 n((b - a).y(), -(b - a).x());
       if (n.dot(s - 0.5 * (a + b)) <= 0.0) continue;  // faces away from the sensor
-      G edge = g.line(a, b);
-      G free_part = g.isEmpty(hiding) ? std::move(edge) : g.minus(edge, hiding);
-      std::vector<std::vector<Point2>> pieces;
-      g.linePieces(free_part.g, pieces);
-      for (const auto& piece : pieces) {
-        for (std::size_t j = 0; j + 1 < piece.size(); ++j) {
-          const Point2 p = piece[j], q = piece[j + 1];
-          const double len = (q - p).norm();
-          const int m = std::max(1, static_cast<int>(std::ceil(len / 0.02)));
-          for (int t = 0; t < m; ++t) {
-            const Point2 x = p + (q - p) * ((t + 0.5) / m);
-            if (!inBlindSector(sensor, x) && beamHits(sensor, (x - s).norm(), bottom, top)) seen += len / m;
+      const double len = (b - a).norm();
+      const int m = std::max(1, static_cast<int>(std::ceil(len / kOutlineStep)));
+      for (int t = 0; t < m; ++t) {
+        const Point2 x = a + (b - a) * ((t + 0.5) / m);
+        if (inBlindSector(sensor, x)) continue;
+        inside.clear();
+        crossed.clear();
+        for (const Occluder* j : others) {
+          const std::size_t before = inside.size();
+          segmentInside(s, x, j->outline, inside);
+          for (std::size_t k = before; k < inside.size(); ++k) crossed.push_back(j);
+        }
+        const double d = (x - s).norm();
+        bool hit = false;
+        for (double e : sensor.elevations_rad) {
+          const double z = H + d * std::tan(e), slant = d / std::cos(e);
+          if (z < bottom || z > top || slant < sensor.min_range || slant > sensor.max_range) continue;
+          // The beam's height over the ground along the ray is linear in the parameter u: H + u (z - H).
+          bool blocked = false;
+          for (std::size_t k = 0; k < inside.size() && !blocked; ++k) {
+            const double z0 = H + inside[k].first * (z - H), z1 = H + inside[k].second * (z - H);
+            blocked = std::max(z0, z1) >= crossed[k]->bottom && std::min(z0, z1) <= crossed[k]->top;
+          }
+          if (!blocked) {
+            hit = true;
+            break;
           }
         }
+        if (hit) seen += len / m;
       }
     }
     to.visible_outline = seen;

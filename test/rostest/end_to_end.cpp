@@ -141,12 +141,26 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
     }
     key_frames_ok += ok ? 1 : 0;
   }
-  std::printf("[ report ] lane grid: %d frames, %llu cells compared, agreement %.4f\n%s", frames,
-              static_cast<unsigned long long>(total.compared), total.rate(), total.table().c_str());
+  std::printf("[ report ] lane grid: %d frames, %llu cells compared, agreement %.4f\n%s%s", frames,
+              static_cast<unsigned long long>(total.compared), total.rate(), total.table().c_str(),
+              total.classes().c_str());
   std::printf("[ report ] key cells right in %d of %d frames after a %d-frame warm-up (%d key states present)\n",
               key_frames_ok, key_frames, warm_up, key_present);
   EXPECT_GE(frames, static_cast<int>(0.75 * col.truth_grids.size())) << "LaneGrid published for most scans";
-  EXPECT_GE(total.rate(), 0.95) << "cell-state agreement over the whole run";
+  // Judged by class against the truth (docs/ground_truth.md), with the bounds the .test file states: ~bounds/
+  // agreement, ~bounds/recall/CLASS, ~bounds/precision/CLASS, ~bounds/max_unsafe_fraction (every one required;
+  // -1 = not judged, the .test says why). A lane on one side only fails; unsafe cells are listed when over the bound.
+  ilg::ros_glue::ClassBounds bounds;
+  ASSERT_TRUE(pnh.getParam("bounds/agreement", bounds.agreement)) << "~bounds/agreement not stated";
+  ASSERT_TRUE(pnh.getParam("bounds/max_unsafe_fraction", bounds.max_unsafe_fraction))
+      << "~bounds/max_unsafe_fraction not stated";
+  for (int c = 0; c < 6; ++c) {
+    const std::string name = ilg::ros_glue::stateName(c);
+    ASSERT_TRUE(pnh.getParam("bounds/recall/" + name, bounds.recall[c])) << "~bounds/recall/" << name;
+    ASSERT_TRUE(pnh.getParam("bounds/precision/" + name, bounds.precision[c])) << "~bounds/precision/" << name;
+  }
+  const uint64_t t0 = col.truth_grids.empty() ? 0 : col.truth_grids.begin()->first;
+  for (const std::string& v : total.violations(bounds, t0)) ADD_FAILURE() << v;
   EXPECT_EQ(key_frames_ok, key_frames);
 
   // ---- Ground segmentation precision / recall against the labelled truth (points matched by coordinates).

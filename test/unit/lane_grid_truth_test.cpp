@@ -341,3 +341,50 @@ TEST(LaneGridTruth, BadArgumentsThrow) {
   // Still usable after a throw.
   EXPECT_NO_THROW(t.compute(s.map, s.aoi, sensorAt({0, 0}), w, {}));
 }
+
+TEST(LaneGridTruth, ALowCarHidesTheRoadOnlySoFarAndACarBehindItIsSeenOverIt) {
+  // Sensor 2 m high at x = 0 on the lane. A stopped 1.5 m car at x 10..14.5: the rays over its top meet the ground
+  // at the outline scaled by 2 / (2 - 1.5) = 4: its rear face's top edge (x = 10, |y| <= 0.9) at x = 40, |y| <= 3.6,
+  // its front face's (x = 14.5) at x = 58. Behind it the lane is hidden up to r_far (57.27 m).
+  // A second 1.5 m car at x 30..34.5: the -2 deg beam is at 2 - 14.5 tan 2deg = 1.49 m at the first car's front,
+  // below its top: blocked; the -1 deg beam passes over the first car (1.75 m at x = 14.5) and is at
+  // 2 - 30 tan 1deg = 1.48 m at the second car's rear face, inside its 0..1.5 m, at a slant of 30 m: the second car
+  // is seen over the first one and known.
+  Scene s = scene({{straight(1, {0, 0}, {150, 0}), {1, core::InteractionType::Keeping}}});
+  const std::vector<core::TrackedObject> users{car(1, {12.25, 0}, 0.0, 0.0), car(2, {32.25, 0}, 0.0, 0.0)};
+  core::LidarWorld world;
+  addRoadUsers(world, {users[0]});
+  truth::LaneGridTruth t;
+  // Only the first car as an obstacle: the ground shadow.
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, {users[0]});
+  for (int x = 10; x < 15; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Occupied) << x;
+  for (int x = 15; x < 38; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Hidden) << x;
+  EXPECT_DOUBLE_EQ(t.visibleArea({{45, -0.5}, {46, -0.5}, {46, 0.5}, {45, 0.5}}), 0.0);
+  // Off the lane, at y = 3.5, x = 30: outside the shadow, bounded there by the rays past the rear corners
+  // (|y| <= 0.09 x = 2.7): visible.
+  EXPECT_NEAR(t.visibleArea({{29.5, 3.3}, {30.5, 3.3}, {30.5, 3.7}, {29.5, 3.7}}), 0.4, 1e-9);
+  // A 0.2 m thick, 4 m wide, 1 m high wall across the road at x = 10 hides the ground from 9.9 m to its back face's
+  // top image at 10.1 * 2 / (2 - 1) = 20.2 m only.
+  Scene s2 = scene({{straight(1, {0, 0}, {150, 0}), {1, core::InteractionType::Keeping}}});
+  core::LidarWorld low;
+  low.addPrism(core::PrismObstacle::wall({10, -2}, {10, 2}, 0.2, 1.0));
+  const truth::TruthGrid g2 = t.compute(s2.map, s2.aoi, sensorAt({0, 0}), low, {});
+  for (int x = 11; x < 19; ++x) EXPECT_EQ(cell(g2, 1, x).state, truth::TruthState::Hidden) << x;
+  for (int x = 22; x < 56; ++x) EXPECT_EQ(cell(g2, 1, x).state, truth::TruthState::Free) << x;
+  // Both cars: the second is seen over the first.
+  core::LidarWorld both;
+  addRoadUsers(both, users);
+  const truth::TruthGrid g3 = t.compute(s.map, s.aoi, sensorAt({0, 0}), both, users);
+  EXPECT_TRUE(g3.objects[0].known);
+  EXPECT_TRUE(g3.objects[1].known);
+  EXPECT_GT(g3.objects[1].visible_outline, 1.0);
+  for (int x = 30; x < 35; ++x) EXPECT_EQ(cell(g3, 1, x).state, truth::TruthState::Occupied) << x;
+  // Moved to x 20..24.5, the second car is behind the first for every beam that reaches its height there (-2 deg
+  // only, at 1.30 m): not known.
+  const std::vector<core::TrackedObject> closer{users[0], car(2, {22.25, 0}, 0.0, 0.0)};
+  core::LidarWorld both2;
+  addRoadUsers(both2, closer);
+  const truth::TruthGrid g4 = t.compute(s.map, s.aoi, sensorAt({0, 0}), both2, closer);
+  EXPECT_FALSE(g4.objects[1].known);
+  for (int x = 20; x < 25; ++x) EXPECT_EQ(cell(g4, 1, x).state, truth::TruthState::Hidden) << x;
+}

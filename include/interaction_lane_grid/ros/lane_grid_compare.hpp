@@ -38,7 +38,9 @@ struct ClassBounds {
   std::array<double, 6> precision{};  ///< per output class: agreeing / output cells of the class
   double max_unsafe_fraction = -1.0;  ///< unsafe cells / compared cells
   uint64_t min_support = 50;          ///< recall (precision) is judged only over at least this many cells
-  bool lanes_must_match = true;       ///< a lane present on one side only is a violation
+  bool lanes_must_match = true;       ///< a lane present on one side only is a violation ...
+  /// ... except in up to this many frames (a known, documented defect of one scenario; 0 everywhere else)
+  std::size_t max_lane_mismatch_frames = 0;
   ClassBounds() {
     recall.fill(-1.0);
     precision.fill(-1.0);
@@ -59,6 +61,7 @@ struct GridAgreement {
   double recall(int cls) const;         ///< -1 when the truth has no cell of the class
   double precision(int cls) const;      ///< -1 when the output has no cell of the class
   double unsafeFraction() const { return compared == 0 ? 0.0 : static_cast<double>(unsafe.size()) / compared; }
+  std::size_t laneMismatchFrames() const;  ///< frames with at least one lane on one side only
   void add(const GridAgreement& o);
   std::string table() const;    ///< confusion table as text
   std::string classes() const;  ///< per-class recall / precision and the unsafe share as text

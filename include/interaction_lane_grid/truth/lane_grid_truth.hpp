@@ -12,19 +12,27 @@
 ///   r_far  = max_i { H / tan(-e_i) : e_i < 0, hypot(H / tan(-e_i), H) <= R }   (R if there is no such beam)
 ///   r_near = max(R0, (H - h_min) / tan(-e_min))                                   (R0 if H <= h_min)
 ///   FOV    = { p : r_near <= |p - s| <= r_far, azimuth not in a blind sector }.
-/// Visibility: V = FOV minus the shadow of every occluder. An occluder is every world box and prism whose vertical
-/// extent, measured from the ground at its footprint, overlaps the blocking band [min_top, H]: it reaches at least
-/// `occluder_min_top` above the ground (kerbs and low curbs do not hide a road user) and starts below the sensor
-/// (an overhang above the sensor cannot cut a downward ray). The shadow of an occluder is the union, over every edge
-/// (a, b) of its outline, of the region swept by the rays from s through the edge out beyond r_far: so the middle of
-/// a long wall shadows what lies behind it, not only its ends. The shadows contain the footprints themselves.
+/// Visibility of the road surface: V = FOV minus the ground shadow of every occluder. An occluder is every world box
+/// and prism whose vertical extent, measured from the ground at its footprint, overlaps the blocking band
+/// [occluder_min_top, H): it reaches at least `occluder_min_top` above the ground (kerbs do not hide a road user) and
+/// starts below the sensor (an overhang above the sensor cannot cut a downward ray). Its ground shadow is its
+/// footprint plus, for every edge (a, b) of its outline (so the middle of a long wall shadows what lies behind it, not
+/// only its ends), the ground the face over that edge hides: the rays over the face's bottom and top meet the ground at
+/// the edge scaled about s by H / (H - bottom) and H / (H - top) (a homothety, exact for a planar ground with heights
+/// measured from it); a face as high as the sensor or higher hides everything behind it out beyond the field of view.
+/// So a 1.5 m car 10 m away hides the road from 10 to 52.9 m behind it (H = 1.85 m), not to the horizon.
 ///
-/// Ideal observer: a road user is KNOWN when at least `min_visible_outline` metres of its outline face the sensor,
-/// lie outside every OTHER occluder's shadow, and lie where some beam hits the road user's vertical extent with a
-/// slant range in [R0, R] (the vertical field of view: a beam e at horizontal distance d is at height
-/// H + d tan(e) above the ground). Only known road users have an effect: their footprints are Occupied (the whole
-/// box: an ideal tracker knows it), they have a safety area, they can be Protected blockers. An unseen road user
-/// leaves its cells Hidden or Unknown (its footprint is in shadow). Static obstacles only hide.
+/// Ideal observer: a road user is KNOWN when at least `min_visible_outline` metres of the part of its outline that
+/// faces the sensor are hit by a beam: for a point x of that outline at horizontal distance d, some beam e has its
+/// height H + d tan(e) within the road user's vertical extent, a slant range d / cos(e) in [R0, R], x is not in a
+/// blind sector, and the 3D ray from the sensor to that point crosses no other occluder's prism (exact segment-prism
+/// test: the ray sees over a lower car). The outline is sampled every 5 cm; beams are not discretised in azimuth (an
+/// ideal sensor). Only known road users have an effect: their footprints are Occupied (the whole box: an ideal tracker
+/// knows it), they have a safety area, they can be Protected blockers. An unseen road user leaves its cells Hidden or
+/// Unknown (its footprint is in shadow). Static obstacles only hide.
+/// Ground heights: the sensor's height H is over the ground under it; the beams' heights at a target assume that
+/// ground (flat within the scan, as the field-of-view rule says); occluders' and targets' extents are measured from
+/// the ground at their own footprint centre.
 ///
 /// Cell rules, per AOI cell of area A, with O = area under the footprints of known road users, F = area of V not
 /// under them, Hd = the rest inside the FOV, U = the rest outside it (F + O + Hd + U = A):
