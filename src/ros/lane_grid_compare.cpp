@@ -42,6 +42,8 @@ std::size_t GridAgreement::laneMismatchFrames() const {
 }
 
 void GridAgreement::add(const GridAgreement& o) {
+  frames += o.frames;
+  no_output_frames += o.no_output_frames;
   compared += o.compared;
   agreeing += o.agreeing;
   unmatched += o.unmatched;
@@ -80,9 +82,11 @@ std::string GridAgreement::classes() const {
     out += buf;
   }
   std::snprintf(buf, sizeof(buf),
-                "agreement %.2f %% of %llu cells; unsafe (output free/protected where the truth is occupied, safety, "
+                "%llu frames (%llu NO_OUTPUT); agreement %.2f %% of %llu cells; unsafe (output free/protected where "
+                "the truth is occupied, safety, "
                 "hidden or unknown) %zu = %.3f %%; lanes on one side only %zu (in %zu frames); output cells without a "
                 "truth cell %llu\n",
+                static_cast<unsigned long long>(frames), static_cast<unsigned long long>(no_output_frames),
                 100.0 * rate(), static_cast<unsigned long long>(compared), unsafe.size(), 100.0 * unsafeFraction(),
                 lane_mismatches.size(), laneMismatchFrames(), static_cast<unsigned long long>(unmatched));
   out += buf;
@@ -140,6 +144,11 @@ std::vector<std::string> GridAgreement::violations(const ClassBounds& b, uint64_
 GridAgreement compare(const LaneGrid& output, const LaneGrid& truth) {
   GridAgreement g;
   const uint64_t stamp = output.header.stamp.toNSec();
+  g.frames = 1;
+  if (output.status == LaneGrid::NO_OUTPUT && output.lanes.empty()) {
+    g.no_output_frames = 1;
+    return g;
+  }
   std::unordered_map<int64_t, const LaneGridLane*> by_lane;
   for (const auto& l : truth.lanes) by_lane[l.lane] = &l;
   std::unordered_set<int64_t> in_output;

@@ -146,7 +146,8 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
               total.classes().c_str());
   std::printf("[ report ] key cells right in %d of %d frames after a %d-frame warm-up (%d key states present)\n",
               key_frames_ok, key_frames, warm_up, key_present);
-  EXPECT_GE(frames, static_cast<int>(0.75 * col.truth_grids.size())) << "LaneGrid published for most scans";
+  EXPECT_GE(frames - static_cast<int>(total.no_output_frames), static_cast<int>(0.75 * col.truth_grids.size()))
+      << "LaneGrid published (and not NO_OUTPUT) for most scans";
   // Judged by class against the truth (docs/ground_truth.md), with the bounds the .test file states: ~bounds/
   // agreement, ~bounds/recall/CLASS, ~bounds/precision/CLASS, ~bounds/max_unsafe_fraction (every one required;
   // -1 = not judged, the .test says why). A lane on one side only fails; unsafe cells are listed when over the bound.

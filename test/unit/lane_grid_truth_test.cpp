@@ -124,6 +124,14 @@ TEST(LaneGridTruth, FieldOfViewLimitsFollowTheRule) {
   const core::LidarSpec vlp = core::LidarSpec::vlp32c();
   EXPECT_NEAR(truth::farLimit(vlp.elevations_rad, 1.85, 100.0), 79.5, 0.1);
   EXPECT_NEAR(truth::nearLimit(vlp.elevations_rad, 1.85, 0.5, 0.5), 1.35 / std::tan(25 * kDeg), 1e-6);
+  // VLP-16 (-15..+15 every 2 deg, 100 m): the -1 deg beam's ground hit, 1.85 / tan(1 deg) = 106.0 m, is beyond the
+  // range, so the -3 deg beam decides: 1.85 / tan(3 deg) = 35.30 m; near: 1.35 / tan(15 deg) = 5.04 m.
+  const core::LidarSpec v16 = core::LidarSpec::vlp16();
+  EXPECT_NEAR(truth::farLimit(v16.elevations_rad, 1.85, v16.max_range_m), 1.85 / std::tan(3 * kDeg), 1e-3);
+  EXPECT_NEAR(truth::nearLimit(v16.elevations_rad, 1.85, v16.min_range_m, 0.5), 1.35 / std::tan(15 * kDeg), 1e-3);
+  // HDL-64E (120 m): the -1 deg beam reaches the ground at 106.0 m (slant 106.0 <= 120); the -2/3 deg one at 159 m.
+  const core::LidarSpec h64 = core::LidarSpec::hdl64e();
+  EXPECT_NEAR(truth::farLimit(h64.elevations_rad, 1.85, h64.max_range_m), 1.85 / std::tan(1 * kDeg), 0.05);
   // No downward beam within range: R; a sensor below h_min: the minimum range.
   EXPECT_DOUBLE_EQ(truth::farLimit({0.0, 0.1}, 1.85, 100.0), 100.0);
   EXPECT_DOUBLE_EQ(truth::nearLimit({-0.1}, 0.4, 0.7, 0.5), 0.7);

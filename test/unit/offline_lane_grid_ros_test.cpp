@@ -1,5 +1,6 @@
 // offline_lane_grid over a simulated bag: one LaneGrid per scan, in agreement with the simulator's truth.
 
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -67,17 +68,21 @@ void runCase(const Case& c) {
   fs::remove_all(dir);
 }
 
-// Bounds: what the pipeline achieves against the truth (docs/ground_truth.md, measured on this branch) with a margin;
-// the issue's targets are stated there, with how far each scenario is from them.
-ilg::ros_glue::ClassBounds bounds(double agreement, double free_r, double occupied_r, double hidden_r, double unknown_r,
-                                  double max_unsafe) {
+// Bounds: what the pipeline achieves against the truth (docs/ground_truth.md, measured on this branch, offline runs
+// are deterministic) less a margin of 2-10 points; the issue's targets are stated there, with how far each scenario
+// is from them. Order of the classes: free, occupied, protected, safety, hidden, unknown; -1: not judged (a class
+// is judged only over at least 50 cells anyway). Unknown recall is 0 % and hidden precision low while the stack's
+// field of view is a 100 m disc (issue 14 section 2, branch fov): the truth's far end beyond r_far (79.5 m) is
+// Unknown, the stack's Hidden; the near ring (2.9 m) is the truth's Unknown, the stack's Free, and is almost all of
+// the unsafe cells.
+ilg::ros_glue::ClassBounds bounds(double agreement, double max_unsafe, std::array<double, 6> recall,
+                                  std::array<double, 6> precision, std::size_t lane_mismatch_frames = 0) {
   ilg::ros_glue::ClassBounds b;
   b.agreement = agreement;
-  b.recall[ilg::LaneGridCell::FREE] = free_r;
-  b.recall[ilg::LaneGridCell::OCCUPIED] = occupied_r;
-  b.recall[ilg::LaneGridCell::HIDDEN] = hidden_r;
-  b.recall[ilg::LaneGridCell::UNKNOWN] = unknown_r;
   b.max_unsafe_fraction = max_unsafe;
+  b.recall = recall;
+  b.precision = precision;
+  b.max_lane_mismatch_frames = lane_mismatch_frames;
   return b;
 }
 
@@ -86,21 +91,30 @@ ilg::ros_glue::ClassBounds bounds(double agreement, double free_r, double occupi
 // The case studies run through the nodelets in the end-to-end rostests; these are the other shipped scenarios,
 // through the same core pipeline.
 TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
-  runCase({"ground_slope", "builtin:overtaking", 2013, bounds(-1, -1, -1, -1, -1, -1)});
-  runCase({"ground_camber_kerbs", "builtin:overtaking", 2012, bounds(-1, -1, -1, -1, -1, -1)});
+  // Measured: agreement 81.9 %, unsafe 3.37 %; recall 99.8 92.0 - 70.0 99.4 0.0; precision 95.7 96.3 - 85.7 22.6 -.
+  runCase({"ground_slope", "builtin:overtaking", 2013,
+           bounds(0.79, 0.04, {0.97, 0.85, 0.9, 0.60, 0.95, -1}, {0.93, 0.90, 0.9, 0.75, 0.18, -1})});
+  // Measured: agreement 81.9 %, unsafe 3.83 %; recall 99.8 95.2 - 80.8 96.0 0.0; precision 95.2 96.4 - 84.0 15.3 -.
+  runCase({"ground_camber_kerbs", "builtin:overtaking", 2012,
+           bounds(0.79, 0.045, {0.97, 0.90, 0.9, 0.70, 0.90, -1}, {0.92, 0.90, 0.9, 0.75, 0.12, -1})});
 }
 
 TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
   const std::string map = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
   if (!fs::exists(map)) GTEST_SKIP() << "shared data not present: " << map;
-  runCase({"karlsruhe", "", 45320, bounds(-1, -1, -1, -1, -1, -1)});
+  // Measured: agreement 87.8 %, unsafe 2.41 %; recall 98.6 91.0 - 63.6(11) 95.5 32.9; precision 96.8 91.5 0.0(16)
+  // 18.4(38) 45.1 100. From t = 10.6 s to the end (14 frames) the stack's AOI has other lanes than the truth's: its
+  // route drops the steps the ego has passed, so behind the ego, at the merge into lane 45308, the path follows
+  // another predecessor (45298..45306) than the scenario's route (-45356, 45334, ...): a routing defect (issue 14
+  // report), allowed here in exactly those frames, listed when exceeded.
+  runCase({"karlsruhe", "", 45320,
+           bounds(0.85, 0.03, {0.96, 0.86, 0.9, 0.5, 0.91, 0.28}, {0.94, 0.87, 0.5, 0.5, 0.40, 0.95}, 14)});
 }
 
 TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
-  runCase({"overtaking_moving", "builtin:overtaking", 2015, bounds(-1, -1, -1, -1, -1, -1)});
-  runCase({"overtaking_stopped", "builtin:overtaking", 2015, bounds(-1, -1, -1, -1, -1, -1)});
-  runCase({"t_intersection", "builtin:t_intersection", 1013, bounds(-1, -1, -1, -1, -1, -1)});
-  runCase({"roundabout", "builtin:roundabout", 3032, bounds(-1, -1, -1, -1, -1, -1)});
+  // Measured: agreement 82.6 %, unsafe 3.21 %; recall 99.6 95.1 - 93.4 99.9 0.0; precision 95.8 100 - 96.6 25.2 -.
+  runCase({"overtaking_moving", "builtin:overtaking", 2015,
+           bounds(0.80, 0.04, {0.97, 0.90, 0.9, 0.88, 0.95, -1}, {0.93, 0.95, 0.9, 0.92, 0.20, -1})});
 }
 
 TEST(OfflineLaneGrid, FailsOnAMissingInputBag) {

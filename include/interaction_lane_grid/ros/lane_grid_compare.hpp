@@ -48,9 +48,11 @@ struct ClassBounds {
 };
 
 struct GridAgreement {
-  uint64_t compared = 0;                               ///< cells with a truth cell overlapping at least half of them
-  uint64_t agreeing = 0;                               ///< ... of which in the same final state
-  uint64_t unmatched = 0;                              ///< output cells of a common lane with no such truth cell
+  uint64_t frames = 0;            ///< frames compared
+  uint64_t no_output_frames = 0;  ///< ... of which the output said NO_OUTPUT (no lanes): not judged cell by cell
+  uint64_t compared = 0;          ///< cells with a truth cell overlapping at least half of them
+  uint64_t agreeing = 0;          ///< ... of which in the same final state
+  uint64_t unmatched = 0;         ///< output cells of a common lane with no such truth cell
   std::array<std::array<uint64_t, 6>, 6> confusion{};  ///< [truth state][output state]
   std::vector<UnsafeCell> unsafe;
   std::vector<LaneMismatch> lane_mismatches;
@@ -70,7 +72,8 @@ struct GridAgreement {
   std::vector<std::string> violations(const ClassBounds& b, uint64_t t0_ns = 0, std::size_t max_listed = 40) const;
 };
 
-/// Compares one frame (the stamps of `output` and `truth` should be equal; `output`'s is recorded).
+/// Compares one frame (the stamps of `output` and `truth` should be equal; `output`'s is recorded). An output with
+/// status NO_OUTPUT and no lanes (the stack says it has nothing) counts as a no-output frame, not as missing lanes.
 GridAgreement compare(const LaneGrid& output, const LaneGrid& truth);
 
 /// "free", "occupied", "protected", "safety", "hidden", "unknown" ("?" otherwise).
