@@ -7,6 +7,7 @@
 //   ~period  seconds between report rows (default 1.0, in (0, 3600])
 // Exit codes: 0 report written, 1 no LaneGrid received or the output file cannot be written, 2 bad parameter.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -147,9 +148,21 @@ int main(int argc, char** argv) {
       rep << buf;
     }
     const uint64_t t0 = truths.empty() ? 0 : truths.begin()->first;
-    ilg::ros_glue::ClassBounds listing;  // lists the unsafe cells and lane mismatches, if any
-    listing.max_unsafe_fraction = 0.0;
-    for (const std::string& v : total.violations(listing, t0, 20)) rep << v << "\n";
+    const std::size_t listed = std::min<std::size_t>(total.unsafe.size(), 20);
+    if (listed > 0) {
+      rep << "unsafe cells, the first " << listed << " of " << total.unsafe.size() << ":\n";
+      for (std::size_t i = 0; i < listed; ++i) {
+        const ilg::ros_glue::UnsafeCell& u = total.unsafe[i];
+        std::snprintf(buf, sizeof(buf), "  t = %6.2f s lane %lld cell %u (s %.1f..%.1f m): truth %s, output %s\n",
+                      1e-9 * static_cast<double>(u.stamp_ns - t0), static_cast<long long>(u.lane), u.index, u.s_begin,
+                      u.s_end, ilg::ros_glue::stateName(u.truth), ilg::ros_glue::stateName(u.output));
+        rep << buf;
+      }
+    }
+    if (!total.lane_mismatches.empty()) {
+      rep << total.lane_mismatches.size() << " lanes present on one side only, in " << total.laneMismatchFrames()
+          << " frames\n";
+    }
   }
   std::fputs(rep.str().c_str(), stdout);
   if (!output.empty()) {

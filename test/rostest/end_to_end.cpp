@@ -208,9 +208,13 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
       ++matched;
     }
   }
-  std::printf("[ report ] objects: %d matches, speed error RMS %.3f m/s\n", matched,
-              matched > 0 ? std::sqrt(se / matched) : 0.0);
+  const double speed_rms = matched > 0 ? std::sqrt(se / matched) : 0.0;
+  std::printf("[ report ] objects: %d matches, speed error RMS %.3f m/s\n", matched, speed_rms);
   EXPECT_GT(matched, 0);
+  // The bound the .test file states (~max_speed_rms [m/s]).
+  double max_speed_rms = -1.0;
+  ASSERT_TRUE(pnh.getParam("max_speed_rms", max_speed_rms)) << "~max_speed_rms not stated";
+  EXPECT_LE(speed_rms, max_speed_rms) << "speed error RMS of the tracked objects against the truth";
   fs::remove_all(dir);
 }
 
