@@ -442,10 +442,10 @@ TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInt
       shadows.push_back(g.clone(g.fov));
       continue;
     }
-    double reach = out.r_far;
-    for (const auto& p : o.outline) reach = std::max(reach, (p - s).norm());
-    const double far = (reach + 1.0) / std::cos(0.5 * step);
     const double k_near = H / (H - std::max(0.0, o.bottom));
+    double reach = out.r_far;  // the far arc must lie beyond the field of view and beyond the shadow's near side
+    for (const auto& p : o.outline) reach = std::max(reach, k_near * (p - s).norm());
+    const double far = (reach + 1.0) / std::cos(0.5 * step);
     const bool endless = o.top >= H;
     const double k_far = endless ? 0.0 : H / (H - o.top);
     std::vector<G> parts;

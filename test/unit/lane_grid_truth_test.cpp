@@ -396,3 +396,16 @@ TEST(LaneGridTruth, ALowCarHidesTheRoadOnlySoFarAndACarBehindItIsSeenOverIt) {
   EXPECT_FALSE(g4.objects[1].known);
   for (int x = 20; x < 25; ++x) EXPECT_EQ(cell(g4, 1, x).state, truth::TruthState::Hidden) << x;
 }
+
+TEST(LaneGridTruth, AnObstacleAboveTheGroundHidesTheRoadOnlyBeyondWhereTheRaysUnderItLand) {
+  // A 4 m wide board across the lane at x = 10 (0.2 m thick), from 1 m to 3 m above the ground, sensor 2 m high:
+  // rays under it meet the ground before 9.9 * 2 / (2 - 1) = 19.8 m; beyond, up to r_far, the road is hidden.
+  Scene s = scene({{straight(1, {0, 0}, {150, 0}), {1, core::InteractionType::Keeping}}});
+  core::LidarWorld world;
+  world.addPrism(core::PrismObstacle::wall({10, -2}, {10, 2}, 0.2, 2.0, 1.0));
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, {});
+  for (int x = 2; x < 9; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Free) << x;
+  for (int x = 11; x < 19; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Free) << x;
+  for (int x = 21; x < 57; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Hidden) << x;
+}
