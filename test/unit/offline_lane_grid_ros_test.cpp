@@ -111,6 +111,14 @@ TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
            bounds(0.85, 0.03, {0.96, 0.86, 0.9, 0.5, 0.91, 0.28}, {0.94, 0.87, 0.5, 0.5, 0.40, 0.95}, 14)});
 }
 
+TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
+  // The lane from the left lies behind a corner building (issue 14's new scene): the truth calls it Hidden, not
+  // Free, and the stack must too. Measured: agreement 86.2 %, unsafe 3.25 % (0.012 % without the near ring); recall
+  // free 100 hidden 99.8 unknown 0.6 (occupied 12 cells, not judged); precision free 95.3 hidden 66.2.
+  runCase({"t_intersection_building", "builtin:t_intersection", 1013,
+           bounds(0.84, 0.04, {0.97, 0.9, 0.9, 0.9, 0.95, -1}, {0.93, 0.9, 0.9, 0.5, 0.60, -1})});
+}
+
 TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
   // Measured: agreement 82.6 %, unsafe 3.21 %; recall 99.6 95.1 - 93.4 99.9 0.0; precision 95.8 100 - 96.6 25.2 -.
   runCase({"overtaking_moving", "builtin:overtaking", 2015,
