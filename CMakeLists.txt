@@ -81,7 +81,7 @@ file(GLOB ILG_RVIZ_VIEW_SOURCES CONFIGURE_DEPENDS src/rviz/four_panel_view/*.cpp
 add_executable(four_panel_view ${ILG_RVIZ_VIEW_SOURCES})
 set_target_properties(four_panel_view PROPERTIES AUTOMOC ON)
 target_include_directories(four_panel_view SYSTEM PRIVATE ${rviz_INCLUDE_DIRS})
-target_link_libraries(four_panel_view ${rviz_LIBRARIES} Qt5::Widgets ${catkin_LIBRARIES})
+target_link_libraries(four_panel_view ${rviz_LIBRARIES} Qt5::Widgets X11 ${catkin_LIBRARIES})
 target_compile_options(four_panel_view PRIVATE -Wno-pedantic -Wno-unused-parameter)
 install(TARGETS four_panel_view RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

@@ -6,7 +6,7 @@
 <launch>
   <arg name="width" default="1400" doc="the window [px]"/>
   <arg name="height" default="900" doc="the window [px]"/>
-  <node pkg="interaction_lane_grid" type="four_panel_view" name="four_panel_view"
+  <node pkg="interaction_lane_grid" type="four_panel_view" name="four_panel_view" launch-prefix="$(optenv ILG_VIEW_PREFIX)"
         args="$(find interaction_lane_grid)/rviz/four_panel_1_operational.rviz
               $(find interaction_lane_grid)/rviz/four_panel_2_tactical.rviz
               $(find interaction_lane_grid)/rviz/four_panel_3_strategic.rviz

@@ -140,6 +140,45 @@ cv::Rect viewArea(const cv::Mat& bgr, const cv::Rect& tile) {
   return {tile.x + x0, tile.y + y0, x1 - x0 + 1, y1 - y0 + 1};
 }
 
+// The selected cell's box (RViz's cyan wire box) in `view`: pixels of strong green and blue and little red in `after`
+// that were not so in `before` (a changing lane's outline, (0, 217, 230), is both times). RViz draws the box with its
+// lit RVIZ/Cyan material: pure (0, 255, 255) along some edges, (18, 237, 213) or (16, 208, 209) along others (seen
+// at 4.5 px/m). Returns the count; `bounds` gets their bounding box.
+int newCyanPixels(const cv::Mat& before, const cv::Mat& after, const cv::Rect& view, cv::Rect* bounds) {
+  const auto box_cyan = [](const cv::Vec3b& p) { return p[2] <= 40 && p[1] >= 200 && p[0] >= 200; };
+  int cyan = 0;
+  cv::Point lo(after.cols, after.rows), hi(-1, -1);
+  for (int y = view.y; y < view.y + view.height; ++y) {
+    for (int x = view.x; x < view.x + view.width; ++x) {
+      if (!box_cyan(after.at<cv::Vec3b>(y, x)) || box_cyan(before.at<cv::Vec3b>(y, x))) continue;
+      ++cyan;
+      lo = {std::min(lo.x, x), std::min(lo.y, y)};
+      hi = {std::max(hi.x, x), std::max(hi.y, y)};
+    }
+  }
+  if (bounds != nullptr) *bounds = cyan > 0 ? cv::Rect(lo, hi + cv::Point(1, 1)) : cv::Rect();
+  return cyan;
+}
+
+// Where the Selection overlay appears: the view's corner farthest from the click.
+cv::Rect overlayRect(const cv::Rect& view, const cv::Point& click) {
+  const int ox = click.x < view.x + view.width / 2 ? view.x + view.width - kSelectionWidth - kSelectionMargin
+                                                   : view.x + kSelectionMargin;
+  const int oy = click.y < view.y + view.height / 2 ? view.y + view.height - kSelectionHeight - kSelectionMargin
+                                                    : view.y + kSelectionMargin;
+  return {ox, oy, kSelectionWidth, kSelectionHeight};
+}
+
+bool isLight(const cv::Vec3b& p) { return p[0] > 200 && p[1] > 200 && p[2] > 200; }
+
+int lightPixels(const cv::Mat& img, const cv::Rect& area) {
+  int n = 0;
+  for (int y = area.y; y < area.y + area.height; ++y) {
+    for (int x = area.x; x < area.x + area.width; ++x) n += isLight(img.at<cv::Vec3b>(y, x));
+  }
+  return n;
+}
+
 bool onPath(const std::string& tool) { return std::system(("command -v " + tool + " > /dev/null 2>&1").c_str()) == 0; }
 
 // A TCP port nobody listens on, for this run's ROS master (make test may run beside make snapshot or another
@@ -298,8 +337,17 @@ class Snapshot : public ::testing::Test {
     clicked_ = std::system((xdo + " mousemove " + centre + " sleep 0.3 key s sleep 0.5 mousemove " +
                             std::to_string(click_.x) + " " + std::to_string(click_.y) + " sleep 0.3 click 1")
                                .c_str()) == 0;
-    std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // RViz draws the box, fills the panel
-    std::system(("import -display " + display + " -window root '" + selectedPng().string() + "'").c_str());
+    // RViz draws the box and fills the Selection overlay at its own pace: with software GL on a loaded machine a
+    // frame can take a second or more. Captured again every 0.5 s until both show (20 s at the most); the test
+    // checks the last capture.
+    const cv::Rect overlay = overlayRect(view, click_);
+    for (int i = 0; i < 40; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+      std::system(("import -display " + display + " -window root '" + selectedPng().string() + "'").c_str());
+      const cv::Mat after = cv::imread(selectedPng().string(), cv::IMREAD_COLOR);
+      if (after.size() != img.size()) continue;
+      if (newCyanPixels(img, after, view, nullptr) >= 6 && lightPixels(after, overlay) > overlay.area() / 2) break;
+    }
   }
 
   void SetUp() override {
@@ -391,25 +439,12 @@ TEST_F(Snapshot, ClickingACellListsItInTheSelectionPanel) {
   const cv::Mat after = cv::imread(selectedPng().string(), cv::IMREAD_COLOR);
   ASSERT_FALSE(after.empty()) << selectedPng();
   const cv::Rect view = viewArea(before, tileRect(4));
-  // The selected cell's box (RViz's cyan wire box) around the click: a cell's outline of a few pixels, not the
-  // box of a bigger object (the lane map) that a click beside the cells would select. The box stays in the map
-  // frame while the camera follows the ego: allow for the ego's move between the click and the capture. RViz draws
-  // the box with its lit RVIZ/Cyan material: pure (0, 255, 255) along some edges, (18, 237, 213) or (16, 208, 209)
-  // along others (seen at 4.5 px/m), so a box pixel is one of strong green and blue and little red that was not so
-  // before the click (a changing lane's outline, (0, 217, 230), would be both times).
-  const auto box_cyan = [](const cv::Vec3b& p) { return p[2] <= 40 && p[1] >= 200 && p[0] >= 200; };
-  int cyan = 0;
-  cv::Point lo(after.cols, after.rows), hi(-1, -1);
-  for (int y = view.y; y < view.y + view.height; ++y) {
-    for (int x = view.x; x < view.x + view.width; ++x) {
-      if (!box_cyan(after.at<cv::Vec3b>(y, x)) || box_cyan(before.at<cv::Vec3b>(y, x))) continue;
-      ++cyan;
-      lo = {std::min(lo.x, x), std::min(lo.y, y)};
-      hi = {std::max(hi.x, x), std::max(hi.y, y)};
-    }
-  }
+  // The selected cell's box around the click: a cell's outline of a few pixels, not the box of a bigger object (the
+  // lane map) that a click beside the cells would select. The box stays in the map frame while the camera follows
+  // the ego: allow for the ego's move between the click and the capture.
+  cv::Rect box;
+  const int cyan = newCyanPixels(before, after, view, &box);
   ASSERT_GE(cyan, 6) << "no selection box in the lane-grid view after the click at " << click_;
-  const cv::Rect box(lo, hi + cv::Point(1, 1));
   std::printf("selection box %dx%d at %d,%d, click at %d,%d\n", box.width, box.height, box.x, box.y, click_.x,
               click_.y);
   EXPECT_LT(box.width, 30) << "not one cell's box";
@@ -418,19 +453,13 @@ TEST_F(Snapshot, ClickingACellListsItInTheSelectionPanel) {
   EXPECT_TRUE(near_box.contains(click_)) << "the box is not around the clicked cell";
   // The Selection overlay appears in the view's corner farthest from the click with the cell's group and its 11
   // lines of dark text on white: a light area (the scene there is dark) that holds a dozen lines of text.
-  const int ox = click_.x < view.x + view.width / 2 ? view.x + view.width - kSelectionWidth - kSelectionMargin
-                                                    : view.x + kSelectionMargin;
-  const int oy = click_.y < view.y + view.height / 2 ? view.y + view.height - kSelectionHeight - kSelectionMargin
-                                                     : view.y + kSelectionMargin;
-  const cv::Rect overlay(ox, oy, kSelectionWidth, kSelectionHeight);
-  int light = 0, light_before = 0, text_rows = 0;
+  const cv::Rect overlay = overlayRect(view, click_);
+  const int light = lightPixels(after, overlay), light_before = lightPixels(before, overlay);
+  int text_rows = 0;
   for (int y = overlay.y; y < overlay.y + overlay.height; ++y) {
     int dark_in_row = 0;
     for (int x = overlay.x; x < overlay.x + overlay.width; ++x) {
-      const cv::Vec3b b = before.at<cv::Vec3b>(y, x);
       const cv::Vec3b a = after.at<cv::Vec3b>(y, x);
-      light_before += b[0] > 200 && b[1] > 200 && b[2] > 200;
-      light += a[0] > 200 && a[1] > 200 && a[2] > 200;
       dark_in_row += a[0] < 120 && a[1] < 120 && a[2] < 120;
     }
     text_rows += dark_in_row >= 3;

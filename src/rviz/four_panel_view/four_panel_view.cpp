@@ -4,6 +4,7 @@
 
 #include <OgreMaterialManager.h>
 #include <OgreRenderWindow.h>
+#include <ros/node_handle.h>
 #include <rviz/config.h>
 #include <rviz/display_group.h>
 #include <rviz/failed_display.h>
@@ -186,7 +187,13 @@ void ViewTile::updateSelection() {
 FourPanelView::FourPanelView(const std::vector<std::string>& config_files, QWidget* parent)
     : QWidget(parent),
       tf_buffer_(std::make_shared<tf2_ros::Buffer>()),
-      tf_listener_(std::make_shared<tf2_ros::TransformListener>(*tf_buffer_)) {
+      // Without a thread of its own (issue 18's heap corruption): tf2 0.7.6 runs the displays' tf2_ros::MessageFilter
+      // callbacks on the thread that receives a transform, after unlocking, through references into its callback
+      // map (BufferCore::testTransformableRequests); a filter the GUI thread clears meanwhile (Display::reset, on a
+      // fixed-frame change or a time reset) or deletes (a view closed) is then used after it was freed. /tf and
+      // /tf_static come through the global queue instead, which every VisualizationManager update spins on the GUI
+      // thread (ros::spinOnce), where the filters are cleared and deleted too.
+      tf_listener_(std::make_shared<tf2_ros::TransformListener>(*tf_buffer_, ros::NodeHandle(), false)) {
   setWindowTitle("interaction_lane_grid: four-panel view");
   auto* grid = new QGridLayout;
   grid->setContentsMargins(0, 0, 0, 0);

@@ -10,9 +10,13 @@
 
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
 #include <vector>
+
+#include <execinfo.h>
+#include <unistd.h>
 
 #include <ros/ros.h>
 #include <rviz/ogre_helpers/render_system.h>
@@ -22,9 +26,27 @@
 
 #include "four_panel_view.h"
 
+// Last: Xlib defines Bool, Status, None, ... that Qt's headers use as names.
+#include <X11/Xlib.h>
+
 namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void onSignal(int /*signal*/) { g_stop = 1; }
+
+// Qt's xcb platform silences every Xlib error of the process (its handler returns 0), Ogre's and Mesa's GLX
+// connections included: a GL drawable that is gone or mis-sized would go unnoticed. Said here, with the stack that
+// read the error.
+int logXError(Display* display, XErrorEvent* e) {
+  char text[160] = "";
+  XGetErrorText(display, e->error_code, text, sizeof(text));
+  std::fprintf(stderr, "four_panel_view: X error %d (%s), request %d.%d, resource 0x%lx, serial %lu, display %p\n",
+               e->error_code, text, e->request_code, e->minor_code, e->resourceid, e->serial,
+               static_cast<void*>(display));
+  void* frames[32];
+  const int n = backtrace(frames, 32);
+  backtrace_symbols_fd(frames, n, STDERR_FILENO);
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -32,11 +54,17 @@ int main(int argc, char** argv) {
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   QApplication app(argc, argv);
+  if (std::getenv("ILG_X_ERRORS") != nullptr) XSetErrorHandler(logXError);
   // Before the first view creates RViz's render system: single-sampled windows. RViz asks for 4x multisampling,
   // which with Mesa's software renderer costs four times the fragment work and a resolve in every swap.
   rviz::RenderSystem::disableAntiAliasing();
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) files.emplace_back(argv[i]);
+  // Debugging aid: ILG_FOUR_PANEL_ONLY=N loads only the N-th file (1-based), to see what one view alone does.
+  if (const char* only = std::getenv("ILG_FOUR_PANEL_ONLY")) {
+    const int n = std::atoi(only);
+    if (n >= 1 && n <= static_cast<int>(files.size())) files = {files[static_cast<std::size_t>(n - 1)]};
+  }
   if (files.empty() || files.size() > 4) {
     std::fprintf(stderr, "usage: four_panel_view CONFIG.rviz... (one to four RViz files)\n");
     return 1;
