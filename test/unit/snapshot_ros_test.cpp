@@ -6,7 +6,9 @@
 // dumped core. While the scene is held, a click with RViz's Select tool on a cell must box that cell and show it in
 // the view's Selection overlay. One run of the script serves all three tests.
 
+#include <fcntl.h>
 #include <netinet/in.h>
+#include <sys/file.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -182,9 +184,19 @@ int lightPixels(const cv::Mat& img, const cv::Rect& area) {
 bool onPath(const std::string& tool) { return std::system(("command -v " + tool + " > /dev/null 2>&1").c_str()) == 0; }
 
 // A TCP port nobody listens on, for this run's ROS master (make test may run beside make snapshot or another
-// checkout's tests).
+// checkout's tests). Nobody listening is not enough: two of these tests starting together both found 12111 free,
+// and the second roslaunch met the first one's master ("run_id on parameter server does not match"). So a port is
+// also claimed by an flock on /tmp/interaction_lane_grid_master_PORT.lock, held until this process ends (the kernel
+// drops it however the process ends).
 int freePort(int from) {
   for (int port = from; port < from + 200; ++port) {
+    const std::string lock_file = "/tmp/interaction_lane_grid_master_" + std::to_string(port) + ".lock";
+    const int lock = open(lock_file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (lock < 0) continue;
+    if (flock(lock, LOCK_EX | LOCK_NB) != 0) {
+      close(lock);
+      continue;
+    }
     const int fd = socket(AF_INET, SOCK_STREAM, 0);
     sockaddr_in a{};
     a.sin_family = AF_INET;
@@ -192,7 +204,8 @@ int freePort(int from) {
     a.sin_addr.s_addr = htonl(INADDR_ANY);
     const bool ok = bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) == 0;
     close(fd);
-    if (ok) return port;
+    if (ok) return port;  // the lock stays held
+    close(lock);
   }
   return from;
 }
