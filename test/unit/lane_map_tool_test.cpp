@@ -76,7 +76,7 @@ TEST(LaneMapTool, JsonEscapesAnyText) {
       ilg_test::runCommand("mkdir -p '" + dir + "' && " + std::string(ILG_TOOL_DIR) + "/generate_maps '" + dir + "'")
           .rc,
       0);
-  for (const std::string cmd : {"graph '" + dir + "/t_intersection.osm' --json --bounds",
+  for (const std::string& cmd : {"graph '" + dir + "/t_intersection.osm' --json --bounds",
                                 "aoi '" + dir + "/t_intersection.osm' --pose 5000,5000,0 --goal 1013 --json"}) {
     const Result r = ilg_test::runCommand("timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + cmd +
                                           " | /usr/bin/python3 -c 'import json, sys; d = json.load(sys.stdin); "
