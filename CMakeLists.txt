@@ -161,6 +161,7 @@ if(CATKIN_ENABLE_TESTING)
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test/rostest/${rt_name}.cpp)
       add_rostest_gtest(rostest_${rt_name} ${launch_file} test/rostest/${rt_name}.cpp)
       target_link_libraries(rostest_${rt_name} interaction_lane_grid_ros ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
+      target_include_directories(rostest_${rt_name} PRIVATE test)  # test/support/
       add_dependencies(rostest_${rt_name} ${PROJECT_NAME}_generate_messages_cpp interaction_lane_grid_nodelets)
       target_compile_definitions(rostest_${rt_name} PRIVATE
         ILG_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")

@@ -19,6 +19,7 @@
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+#include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
 namespace ilg = interaction_lane_grid;
@@ -79,10 +80,13 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
   auto s6 = nh.subscribe<sensor_msgs::PointCloud2>("/ground_truth/labelled_points", 50, keep(col.labelled));
   ros::AsyncSpinner spinner(2);
   spinner.start();
-  // Give the stack time to load the map and connect before the first scan.
-  ros::WallDuration(3.0).sleep();
-  const std::string play =
-      "rosbag play --clock -q -d 1 " + bag.string() + " > " + (dir / "play.log").string() + " 2>&1";
+  // The stack wired up before the first scan (on a loaded machine the master takes seconds), and the player
+  // waits for a subscriber on each of its topics (all are the stack's or this test's).
+  std::string missing;
+  ASSERT_TRUE(ilg_test::waitForStackConnections("/ilg_manager", ilg_test::stackInternalTopics(), 60.0, &missing))
+      << "the stack's nodelets are not connected on: " << missing;
+  const std::string play = "rosbag play --clock -q -d 1 --wait-for-subscribers " + bag.string() + " > " +
+                           (dir / "play.log").string() + " 2>&1";
   ASSERT_EQ(std::system(play.c_str()), 0) << play;
   ros::WallDuration(2.0).sleep();
   spinner.stop();

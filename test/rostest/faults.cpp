@@ -39,6 +39,7 @@
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/LaneMap.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
+#include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
 namespace ilg = interaction_lane_grid;
@@ -197,6 +198,10 @@ class Faults : public ::testing::Test {
     }));
     spinner_ = std::make_unique<ros::AsyncSpinner>(2);
     spinner_->start();
+    // The stack wired up before a bag plays (on a loaded machine the master takes seconds).
+    std::string missing;
+    ASSERT_TRUE(ilg_test::waitForStackConnections("/ilg_manager", ilg_test::stackInternalTopics(), 60.0, &missing))
+        << "the stack's nodelets are not connected on: " << missing;
   }
   void TearDown() override {
     spinner_->stop();

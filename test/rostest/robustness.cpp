@@ -17,6 +17,7 @@
 #include <sensor_msgs/PointCloud2.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
+#include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
 namespace ilg = interaction_lane_grid;
@@ -88,7 +89,9 @@ TEST(Robustness, StackSurvivesAndRecovers) {
   });
   ros::AsyncSpinner spinner(1);
   spinner.start();
-  ros::WallDuration(3.0).sleep();
+  std::string missing;  // the stack wired up before the first scan (on a loaded machine the master takes seconds)
+  ASSERT_TRUE(ilg_test::waitForStackConnections("/ilg_manager", ilg_test::stackInternalTopics(), 60.0, &missing))
+      << "the stack's nodelets are not connected on: " << missing;
   const std::string cmd = "rosbag play --clock -q " + bad.string() + " >> " + (dir / "play.log").string() + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   {

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 #include <std_msgs/String.h>
+#include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
 
@@ -46,7 +47,9 @@ TEST(ZeroCopy, ConsumersInTheManagerReceiveThePublishedObject) {
   }
   ros::AsyncSpinner spinner(1);
   spinner.start();
-  ros::WallDuration(3.0).sleep();  // the stack loads and connects
+  std::string missing;  // the stack wired up before the first scan (on a loaded machine the master takes seconds)
+  ASSERT_TRUE(ilg_test::waitForStackConnections("/ilg_manager", ilg_test::stackInternalTopics(), 60.0, &missing))
+      << "the stack's nodelets are not connected on: " << missing;
   const std::string play = "rosbag play --clock -q -d 1 -u 4 " + bag.string() + " --topics /velodyne_points /tf " +
                            "/tf_static > " + (dir / "play.log").string() + " 2>&1";
   ASSERT_EQ(std::system(play.c_str()), 0) << play;
