@@ -40,6 +40,7 @@ void fillScene(Scene& sc, const core::Point2& ego) {
     const double yaw = lane.centerline.headingAt(s);
     ob.box = core::OrientedBox2{lane.centerline.pointAt(s), yaw, 4.5, 1.8};
     ob.velocity = (i % 2 ? 12.0 : 0.0) * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+    ob.moving = i % 2 == 1;  // the characterizer reads the flag, as the tracker sets it
     sc.objects.push_back(ob);
   }
   std::vector<core::OrientedBox2> boxes;

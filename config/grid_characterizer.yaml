@@ -9,7 +9,9 @@ free_threshold: 25            # grid values in [0, this] are free evidence
 occupied_min_grid_cells: 0.25 # Occupied when this many grid cells' worth of the cell is occupied ("any")
 free_fraction: 0.9            # Free when this share of the cell is free
 deceleration: -6.0            # safety distance d = V^2 / (2 |a|) [m/s^2] (the paper's value)
-moving_speed: 0.5             # objects faster than this get a safety area [m/s]
+moving_source: flag           # what makes an object moving: flag (TrackedObject.moving, the tracker's 2-sigma
+                              # test with hysteresis) or speed (speed > moving_speed, for detectors without the flag)
+moving_speed: 0.5             # with moving_source: speed only: objects faster than this are moving [m/s]
 lane_match_margin: 0.5        # object centre may be this far outside its lane [m]
 lane_match_heading: 0.6       # max heading difference to be on a lane [rad]
 protect_with_primary_stopped: false  # stopped objects on AOI(1) lanes also protect upstream

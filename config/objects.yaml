@@ -8,6 +8,12 @@ max_height: 2.5         # ... up to this [m]
 max_range: 100.0        # [m]
 max_length: 20.0        # longer clusters are static (walls) [m]
 max_width: 3.5          # wider clusters are static (buildings) [m]
+# The ego's own body (mirrors, roof rack) in base_frame: points with ego_min_x <= x <= ego_max_x and
+# |y| <= ego_half_width are dropped before clustering. Defaults: the Renault ZOE (4.08 m x 1.73 m body, mirrors
+# beyond) with base_link at its rear axle, with a margin. Set your car's; ego_half_width: 0 keeps everything.
+ego_min_x: -0.8         # rear end [m], in [-30, 30]
+ego_max_x: 3.5          # front end [m], in [ego_min_x, 30]
+ego_half_width: 1.0     # half width [m], in [0, 3]
 birth_hits: 3           # hits that confirm a track
 max_misses: 5           # misses that delete a confirmed track
 moving_speed: 1.0       # moving above this [m/s] ...

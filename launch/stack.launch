@@ -40,6 +40,7 @@
         args="load interaction_lane_grid/Objects $(arg manager)" output="screen">
     <rosparam command="load" file="$(find interaction_lane_grid)/config/objects.yaml"/>
     <param name="fixed_frame" value="$(arg map_frame)"/>
+    <param name="base_frame" value="$(arg base_frame)"/>
   </node>
   <node pkg="nodelet" type="nodelet" name="grid_characterizer"
         args="load interaction_lane_grid/GridCharacterizer $(arg manager)" output="screen">

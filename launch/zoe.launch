@@ -1,6 +1,7 @@
 <!-- The stack on the Renault ZOE: live /velodyne_points from the roof VLP-32C driver, map -> base_link from the
-     RTK-INS driver's tf, the sensor mounting as a static transform, and the paper's parameters (100 m horizon,
-     1 m cells, a = -6 m/s^2: the defaults in config/). -->
+     RTK-INS driver's tf, the sensor mounting as a static transform (publish_mount:=false when the car's own tf
+     has it), and the paper's parameters (100 m horizon, 1 m cells, a = -6 m/s^2: the defaults in config/; the ego
+     body filter's footprint in config/objects.yaml). -->
 <launch>
   <arg name="map" doc="the HD map (Lanelet2 OSM)"/>
   <arg name="origin_lat" default=""/>
@@ -9,7 +10,9 @@
   <arg name="cloud_topic" default="/velodyne_points"/>
   <arg name="base_frame" default="base_link"/>
   <arg name="sensor_frame" default="velodyne"/>
-  <!-- VLP-32C roof mounting on the ZOE, relative to base_link [m, rad]. -->
+  <arg name="publish_mount" default="true"
+       doc="publish base_frame -> sensor_frame from the mount_* arguments; false when the car publishes its own"/>
+  <!-- VLP-32C roof mounting on the ZOE, relative to base_link [m, rad] (with publish_mount only). -->
   <arg name="mount_x" default="1.0"/>
   <arg name="mount_y" default="0.0"/>
   <arg name="mount_z" default="1.85"/>
@@ -17,7 +20,7 @@
   <arg name="mount_pitch" default="0.0"/>
   <arg name="mount_yaw" default="0.0"/>
 
-  <node pkg="interaction_lane_grid" type="ego_pose_publisher" name="velodyne_mount">
+  <node if="$(arg publish_mount)" pkg="interaction_lane_grid" type="ego_pose_publisher" name="velodyne_mount">
     <param name="static" value="true"/>
     <param name="frame_id" value="$(arg base_frame)"/>
     <param name="child_frame_id" value="$(arg sensor_frame)"/>

@@ -18,4 +18,9 @@ float32[16] covariance            # row-major 4x4 of (x, y, vx, vy) [m, m/s]; ze
 float32 quality                   # 0..1, confidence in the track (1 for ground truth)
 float32 age                       # time since the track was born [s]
 uint32 hits                       # frames with a matched detection
-bool moving                       # speed above the tracker's moving threshold
+bool moving                       # the road user moves. SET IT: the characterizer reads this flag, not speed, for
+                                  # the Safety area (only moving objects have one), the heading it matches to a lane
+                                  # (velocity when moving, box either way round when not) and stopped blockers.
+                                  # LiDAR tracker: speed 2 sigma above 0 and above its moving_speed, stopped again
+                                  # below stopped_speed (hysteresis); ground truth: speed > 0.1 m/s. A detector that
+                                  # cannot tell: run the characterizer with moving_source: speed (speed > moving_speed)

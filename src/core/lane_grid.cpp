@@ -44,6 +44,9 @@ void CharacterizerParams::validate() const {
   if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
   if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
   if (!(moving_speed >= 0.0)) bad("moving_speed", moving_speed, "must be >= 0");
+  if (moving_source != MovingSource::Flag && moving_source != MovingSource::Speed) {
+    bad("moving_source", static_cast<double>(moving_source), "must be Flag or Speed");
+  }
   if (!(lane_match_margin >= 0.0)) bad("lane_match_margin", lane_match_margin, "must be >= 0");
   if (!(lane_match_heading > 0.0 && lane_match_heading <= M_PI)) {
     bad("lane_match_heading", lane_match_heading, "must be in (0, pi]");
@@ -75,6 +78,9 @@ LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) 
 }
 
 namespace {
+
+/// Below this speed a velocity's direction is noise [m/s]: a moving object's heading then comes from its box.
+constexpr double kMinHeadingSpeed = 0.1;
 
 // Field of view as per-row spans (even-odd rule on each grid row's centre line), built edge by edge in one pass
 // per frame (a row-by-row build would test every edge once per row).
@@ -374,8 +380,12 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
   }
   for (const TrackedObject& o : objects) {
     if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) continue;
-    const bool moving = o.speed() > params_.moving_speed;
-    const double heading = moving ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
+    // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
+    // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
+    const bool moving = params_.moving_source == MovingSource::Flag ? o.moving : o.speed() > params_.moving_speed;
+    // A moving object flagged with (almost) no velocity has no direction of motion: its box's heading then.
+    const bool heading_from_motion = moving && o.speed() > kMinHeadingSpeed;
+    const double heading = heading_from_motion ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
     // The lane it drives on: centre on the lane (within a margin), heading along it, inside the pruned range.
     std::size_t best = out.lanes.size();
     double best_score = std::numeric_limits<double>::infinity(), best_s = 0.0;
@@ -389,7 +399,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
       const double half_width = 0.5 * (bounds.first - bounds.second).norm();
       if (std::abs(pr.lateral) > half_width + params_.lane_match_margin) continue;
       double dh = angleDiff(heading, lane->centerline.headingAt(pr.s));
-      if (!moving) dh = std::min(dh, M_PI - dh);  // a stopped box's heading is ambiguous by pi
+      if (!heading_from_motion) dh = std::min(dh, M_PI - dh);  // a box's heading is ambiguous by pi
       if (dh > params_.lane_match_heading) continue;
       const double score = dh + 0.3 * std::abs(pr.lateral);
       if (score < best_score) {

@@ -116,6 +116,15 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     c.occupied_min_grid_cells = ros_glue::param(pnh, "occupied_min_grid_cells", c.occupied_min_grid_cells);
     c.free_fraction = ros_glue::param(pnh, "free_fraction", c.free_fraction);
     c.deceleration = ros_glue::param(pnh, "deceleration", c.deceleration);
+    const std::string moving_source = ros_glue::param(pnh, "moving_source", std::string("flag"));
+    if (moving_source == "flag") {
+      c.moving_source = core::MovingSource::Flag;
+    } else if (moving_source == "speed") {
+      c.moving_source = core::MovingSource::Speed;
+    } else {
+      throw ros_glue::ParamError("parameter " + pnh.resolveName("moving_source") + " = '" + moving_source +
+                                 "' must be 'flag' (TrackedObject.moving) or 'speed' (speed > moving_speed)");
+    }
     c.moving_speed = ros_glue::param(pnh, "moving_speed", c.moving_speed);
     c.lane_match_margin = ros_glue::param(pnh, "lane_match_margin", c.lane_match_margin);
     c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);

@@ -17,6 +17,7 @@
 #include "interaction_lane_grid/core/clustering.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/ros/ego_footprint.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
@@ -73,6 +74,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
     c.max_range = ros_glue::param(pnh, "max_range", c.max_range);
     c.max_length = ros_glue::param(pnh, "max_length", c.max_length);
     c.max_width = ros_glue::param(pnh, "max_width", c.max_width);
+    ros_glue::loadEgoFootprint(pnh, c);
     core::TrackingParams& t = p.tracking;
     t.birth_hits = static_cast<uint32_t>(ros_glue::param(pnh, "birth_hits", static_cast<int>(t.birth_hits)));
     t.max_misses = static_cast<uint32_t>(ros_glue::param(pnh, "max_misses", static_cast<int>(t.max_misses)));

@@ -291,23 +291,43 @@ TEST(GridCoverage, ConvexClipAreaMatchesGeos) {
 
 // ------------------------------------------------------------------ the paper's case studies
 
+namespace {
+
+// Figure 4: two stopped cars on the T-intersection's left-turn connector, standing across the eastbound lane; a
+// 70 m field of view, so that much of the lane from the left lies out of range, and a building on the south-west
+// corner that hides the rest of it from the ego, as at a real T-junction.
+struct TBlockers {
+  Case c;
+  std::vector<core::TrackedObject> objects;
+  test_support::VisibilityGrid g;
+};
+
+TBlockers tIntersectionBlockers() {
+  namespace t = core::case_study::t_intersection;
+  TBlockers b{makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast), {}, {}};
+  const core::Conflict* across = nullptr;
+  for (const auto& k : b.c.map.relations(t::kLeftTurnConnector).conflicts)
+    if (k.other == t::kEastboundJunction) across = &k;
+  EXPECT_NE(across, nullptr);
+  if (across == nullptr) return b;
+  const double s_mid = 0.5 * (across->s_begin + across->s_end);
+  const auto p1 = onLane(b.c.map, t::kLeftTurnConnector, s_mid);
+  const auto p2 = onLane(b.c.map, t::kLeftTurnConnector, std::max(0.5, s_mid - 5.5));
+  b.objects = {car(1, p1.first, p1.second, 0.0), car(2, p2.first, p2.second, 0.0)};
+  const core::OrientedBox2 building{Point2(-27.0, -24.0), 0.0, 26.0, 32.0};
+  b.g = visibilityGrid(Point2(3.5, -21.0), 70.0, {b.objects[0].box, b.objects[1].box, building});
+  return b;
+}
+
+}  // namespace
+
 TEST(LaneGrid, TIntersectionBlockersProtectTheMergingLane) {
   namespace t = core::case_study::t_intersection;
-  Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
-  // Two stopped cars on the left-turn connector, standing across the eastbound lane (figure 4).
-  const core::Conflict* across = nullptr;
-  for (const auto& k : c.map.relations(t::kLeftTurnConnector).conflicts)
-    if (k.other == t::kEastboundJunction) across = &k;
-  ASSERT_NE(across, nullptr);
-  const double s_mid = 0.5 * (across->s_begin + across->s_end);
-  const auto p1 = onLane(c.map, t::kLeftTurnConnector, s_mid);
-  const auto p2 = onLane(c.map, t::kLeftTurnConnector, std::max(0.5, s_mid - 5.5));
-  const std::vector<core::TrackedObject> objects{car(1, p1.first, p1.second, 0.0), car(2, p2.first, p2.second, 0.0)};
-  // A 70 m field of view, so that much of the lane from the left lies out of range, and a building on the
-  // south-west corner that hides the rest of it from the ego, as at a real T-junction.
-  const Point2 sensor(3.5, -21.0);
-  const core::OrientedBox2 building{Point2(-27.0, -24.0), 0.0, 26.0, 32.0};
-  const auto g = visibilityGrid(sensor, 70.0, {objects[0].box, objects[1].box, building});
+  const TBlockers b = tIntersectionBlockers();
+  ASSERT_EQ(b.objects.size(), 2u);
+  const Case& c = b.c;
+  const auto& objects = b.objects;
+  const auto& g = b.g;
   core::LaneGridCharacterizer ch;
   const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
 
@@ -569,6 +589,164 @@ TEST(LaneGrid, OvertakingMovingCarGivesSafetyThenHidden) {
   for (const auto& u : ov.r.objects)
     left_has_safety_length |= u.id == 8 && std::abs(u.safety_length - 64.0 / 12.0) < 1e-9;
   EXPECT_TRUE(left_has_safety_length);
+}
+
+// ------------------------------------------------------------------ moving or not: the tracker's flag
+
+namespace {
+
+// The overtaking scene of fig. 5 with the given objects (ego at the origin, 100 m field of view).
+core::LaneGridResult overtakingWith(const std::vector<core::TrackedObject>& objects,
+                                    const core::CharacterizerParams& p = {}) {
+  namespace o = core::case_study::overtaking;
+  const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+  std::vector<core::OrientedBox2> boxes;
+  for (const auto& ob : objects) boxes.push_back(ob.box);
+  const auto g = visibilityGrid(Point2(1.0, 0.0), 100.0, boxes);
+  core::LaneGridCharacterizer ch(p);
+  return ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
+}
+
+// A car on the overtaking scene's right lane 20 m ahead, along it, with a velocity and a moving flag of its own.
+core::TrackedObject rightCar(const Eigen::Vector2d& velocity_along_and_across, bool moving) {
+  namespace o = core::case_study::overtaking;
+  const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+  const auto right = onLane(c.map, o::kRightLane[1], 20.0);
+  core::TrackedObject ob = car(7, right.first, right.second, 0.0);
+  const Eigen::Vector2d f(std::cos(right.second), std::sin(right.second)), l(-f.y(), f.x());
+  ob.velocity = velocity_along_and_across.x() * f + velocity_along_and_across.y() * l;
+  ob.moving = moving;
+  return ob;
+}
+
+const core::ObjectUse* useOf(const core::LaneGridResult& r, int32_t id) {
+  for (const auto& u : r.objects)
+    if (u.id == id) return &u;
+  return nullptr;
+}
+
+void expectSameStates(const core::LaneGridResult& a, const core::LaneGridResult& b, const std::string& what) {
+  ASSERT_EQ(a.lanes.size(), b.lanes.size()) << what;
+  for (std::size_t li = 0; li < a.lanes.size(); ++li) {
+    ASSERT_EQ(a.lanes[li].cells.size(), b.lanes[li].cells.size()) << what;
+    for (std::size_t ci = 0; ci < a.lanes[li].cells.size(); ++ci) {
+      EXPECT_EQ(a.lanes[li].cells[ci].state, b.lanes[li].cells[ci].state)
+          << what << ": lane " << a.lanes[li].lane << " cell " << ci;
+      EXPECT_EQ(a.lanes[li].cells[ci].cause_object, b.lanes[li].cells[ci].cause_object)
+          << what << ": lane " << a.lanes[li].lane << " cell " << ci;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(LaneGrid, StoppedFlagWinsOverVelocityNoise) {
+  // A stopped car (moving = false) whose velocity estimate is noisy: 0.8 m/s along its lane, across it, and
+  // backwards, all above the old raw-speed threshold of 0.5 m/s. No Safety anywhere, it stays on its lane, and the
+  // grid is exactly that of the same car with zero velocity.
+  const core::LaneGridResult still = overtakingWith({rightCar({0.0, 0.0}, false)});
+  ASSERT_NE(useOf(still, 7), nullptr);
+  for (const Eigen::Vector2d& noise :
+       {Eigen::Vector2d(0.8, 0.0), Eigen::Vector2d(0.0, 0.8), Eigen::Vector2d(-0.9, 0.3)}) {
+    const std::string what = "noise " + std::to_string(noise.x()) + ", " + std::to_string(noise.y()) + " m/s";
+    const core::LaneGridResult r = overtakingWith({rightCar(noise, false)});
+    for (const auto& l : r.lanes) EXPECT_EQ(countState(l, CellState::Safety), 0) << what << ", lane " << l.lane;
+    const core::ObjectUse* u = useOf(r, 7);
+    ASSERT_NE(u, nullptr) << what << ": the stopped car is still matched to its lane";
+    EXPECT_FALSE(u->moving) << what;
+    EXPECT_EQ(u->safety_length, 0.0) << what;
+    EXPECT_EQ(u->lane, useOf(still, 7)->lane) << what;
+    expectSameStates(r, still, what);
+  }
+}
+
+TEST(LaneGrid, StoppedBlockerWithVelocityNoiseStillProtects) {
+  // The T-intersection's two stopped blockers on the left-turn connector (as in TIntersectionBlockersProtect...),
+  // with 0.8 m/s of velocity noise across their lane: as long as the tracker says stopped, they protect the
+  // eastbound lane exactly as with zero velocity (a heading taken from the noise would drop them from their lane).
+  namespace t = core::case_study::t_intersection;
+  const TBlockers b = tIntersectionBlockers();
+  ASSERT_EQ(b.objects.size(), 2u);
+  const Case& c = b.c;
+  const auto& g = b.g;
+  std::vector<core::TrackedObject> objects = b.objects;
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult still = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
+  for (auto& o : objects) {
+    o.velocity = 0.8 * Eigen::Vector2d(-std::sin(o.box.yaw), std::cos(o.box.yaw));
+    o.moving = false;
+  }
+  const core::LaneGridResult noisy = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
+  ASSERT_EQ(noisy.objects.size(), 2u) << "both blockers stay on the connector";
+  bool blocks = false;
+  for (const auto& u : noisy.objects) {
+    EXPECT_FALSE(u.moving);
+    blocks |= std::find(u.blocks.begin(), u.blocks.end(), t::kEastboundJunction) != u.blocks.end();
+  }
+  EXPECT_TRUE(blocks);
+  EXPECT_GT(countState(*noisy.find(t::kEastboundWest), CellState::Protected), 10);
+  expectSameStates(noisy, still, "blockers with velocity noise");
+
+  // Noise along the lane (the heading is right either way) must not make them moving either: no Safety area ahead
+  // of the blockers, also with protect_with_primary_stopped (whose rule reads the same flag).
+  core::CharacterizerParams p;
+  p.protect_with_primary_stopped = true;
+  core::LaneGridCharacterizer ch_primary(p);
+  objects = b.objects;
+  const core::LaneGridResult primary_still = ch_primary.characterize(c.map, c.aoi, g.view, g.fov, objects);
+  for (auto& o : objects) o.velocity = 0.9 * Eigen::Vector2d(std::cos(o.box.yaw), std::sin(o.box.yaw));
+  expectSameStates(ch_primary.characterize(c.map, c.aoi, g.view, g.fov, objects), primary_still,
+                   "protect_with_primary_stopped, noise along the lane");
+}
+
+TEST(LaneGrid, MovingFlagWithASmallSpeedGetsItsSafetyArea) {
+  // moving = true at 0.4 m/s (below the old raw threshold of 0.5 m/s): it has a Safety area of V^2 / (2 |a|).
+  namespace o = core::case_study::overtaking;
+  const core::LaneGridResult r = overtakingWith({rightCar({0.4, 0.0}, true)});
+  const core::ObjectUse* u = useOf(r, 7);
+  ASSERT_NE(u, nullptr);
+  EXPECT_TRUE(u->moving);
+  EXPECT_NEAR(u->safety_length, 0.16 / 12.0, 1e-9);
+  // With a gentle deceleration (-0.02 m/s^2: d = 4 m) its Safety cells show in its shadow, beyond its front (22.25).
+  core::CharacterizerParams gentle;
+  gentle.deceleration = -0.02;
+  const core::LaneGridResult rg = overtakingWith({rightCar({0.4, 0.0}, true)}, gentle);
+  const core::GridLane* l = rg.find(o::kRightLane[1]);
+  ASSERT_NE(l, nullptr);
+  int safety = 0;
+  for (const auto& c : l->cells) {
+    if (c.s_begin >= 22.25 + 0.5 && c.s_end <= 22.25 + 4.0 - 0.5 && c.base_state == CellState::Hidden) {
+      EXPECT_EQ(c.state, CellState::Safety) << "s " << c.s_begin;
+      ++safety;
+    }
+    if (c.s_begin >= 22.25 + 4.5) {
+      EXPECT_NE(c.state, CellState::Safety) << "s " << c.s_begin;
+    }
+  }
+  EXPECT_GE(safety, 2);
+  // Moving with no velocity at all: moving, on its lane (heading from its box), a zero-length Safety area.
+  const core::LaneGridResult zero = overtakingWith({rightCar({0.0, 0.0}, true)});
+  ASSERT_NE(useOf(zero, 7), nullptr);
+  EXPECT_TRUE(useOf(zero, 7)->moving);
+  EXPECT_EQ(useOf(zero, 7)->safety_length, 0.0);
+}
+
+TEST(LaneGrid, SpeedFallbackIgnoresTheFlagWhenAskedTo) {
+  // moving_source = Speed, for detectors that do not set the flag: speed > moving_speed decides, the flag is unread.
+  core::CharacterizerParams p;
+  p.moving_source = core::MovingSource::Speed;
+  const core::LaneGridResult fast = overtakingWith({rightCar({0.8, 0.0}, false)}, p);
+  ASSERT_NE(useOf(fast, 7), nullptr);
+  EXPECT_TRUE(useOf(fast, 7)->moving);
+  EXPECT_NEAR(useOf(fast, 7)->safety_length, 0.64 / 12.0, 1e-9);
+  const core::LaneGridResult slow = overtakingWith({rightCar({0.3, 0.0}, true)}, p);
+  ASSERT_NE(useOf(slow, 7), nullptr);
+  EXPECT_FALSE(useOf(slow, 7)->moving);
+  // The default reads the flag.
+  EXPECT_EQ(core::CharacterizerParams{}.moving_source, core::MovingSource::Flag);
+  EXPECT_FALSE(useOf(overtakingWith({rightCar({0.8, 0.0}, false)}), 7)->moving);
+  p.moving_source = static_cast<core::MovingSource>(7);
+  EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
 }
 
 TEST(LaneGrid, ObjectsOutsideTheAoiAreIgnoredAndBadParamsThrow) {

@@ -23,15 +23,23 @@ namespace core {
 enum class CellState : uint8_t { Free = 0, Occupied = 1, Protected = 2, Safety = 3, Hidden = 4, Unknown = 5 };
 const char* toString(CellState s);
 
+/// Where the characterizer reads whether a road user moves (CharacterizerParams::moving_source).
+enum class MovingSource : uint8_t { Flag, Speed };
+
 struct CharacterizerParams {
   int8_t occupied_threshold = 65;  ///< grid values >= this are occupied evidence (0..100)
   int8_t free_threshold = 25;      ///< grid values in [0, this] are free evidence
   /// Occupied when the occupied area passes this fraction of one grid cell's area: default a quarter of one
   /// grid cell, i.e. "any occupied grid cell inside" while ignoring a sliver touching the border.
   double occupied_min_grid_cells = 0.25;
-  double free_fraction = 0.9;       ///< Free when the free share of the cell passes this [0..1]
-  double deceleration = -6.0;       ///< emergency braking of the safety distance d = V^2 / (2|a|) [m/s^2] (< 0)
-  double moving_speed = 0.5;        ///< objects faster than this have a safety area [m/s]
+  double free_fraction = 0.9;  ///< Free when the free share of the cell passes this [0..1]
+  double deceleration = -6.0;  ///< emergency braking of the safety distance d = V^2 / (2|a|) [m/s^2] (< 0)
+  /// What makes a road user moving (a Safety area ahead; its heading from its velocity; not a stopped blocker).
+  /// Flag: TrackedObject::moving, as the tracker decides it (speed 2 sigma above zero, with hysteresis) or a
+  /// detector declares it; velocity noise on a stopped car then changes nothing. Speed: speed() > moving_speed, a
+  /// fallback for detectors that do not set the flag.
+  MovingSource moving_source = MovingSource::Flag;
+  double moving_speed = 0.5;        ///< with MovingSource::Speed only: objects faster than this are moving [m/s], >= 0
   double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
   double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
   bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells
