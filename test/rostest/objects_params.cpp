@@ -1,4 +1,5 @@
-// The ego body footprint of the Objects nodelet from parameters (see objects_params.test).
+// The ego body footprint of the Objects nodelet and the characterizer's moving_source from parameters (see
+// objects_params.test).
 
 #include <string>
 #include <vector>
@@ -79,6 +80,14 @@ TEST(EgoFootprint, TheNodeletStartsWithAGoodFootprintOnly) {
   ASSERT_TRUE(advertised("/good/objects"));
   ros::WallDuration(1.0).sleep();  // both were loaded at once; give the bad one the same chance
   EXPECT_FALSE(advertised("/bad/objects")) << "a negative ego_half_width must stop the nodelet";
+}
+
+TEST(MovingSource, TheCharacterizerStartsWithSpeedAndRefusesAnUnknownRule) {
+  const ros::WallTime until = ros::WallTime::now() + ros::WallDuration(30.0);
+  while (!advertised("/speed_rule/lane_grid") && ros::WallTime::now() < until) ros::WallDuration(0.1).sleep();
+  ASSERT_TRUE(advertised("/speed_rule/lane_grid"));
+  ros::WallDuration(1.0).sleep();
+  EXPECT_FALSE(advertised("/bad_rule/lane_grid")) << "moving_source 'sometimes' must stop the nodelet";
 }
 
 int main(int argc, char** argv) {
