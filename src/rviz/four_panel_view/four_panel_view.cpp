@@ -1,5 +1,7 @@
 #include "four_panel_view.h"
 
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include <OgreMaterialManager.h>
@@ -17,10 +19,12 @@
 #include <rviz/yaml_config_reader.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
+#include <QElapsedTimer>
 #include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QMouseEvent>
+#include <QResizeEvent>
 #include <QTimer>
 #include <QVBoxLayout>
 
@@ -61,6 +65,22 @@ void collectStatus(const rviz::Property* p, Worst* worst) {
     }
     collectStatus(c, worst);
   }
+}
+
+// Debugging aid: ILG_LOG_RESIZE=1 logs (stderr) every resize and move of a render panel, the start of drawing,
+// and every frame whose Ogre render window size differs from its panel's, with the time since start-up [ms], to
+// see whether a GL window changes size while it is drawn.
+bool logResize() {
+  static const bool on = std::getenv("ILG_LOG_RESIZE") != nullptr;
+  return on;
+}
+qint64 sinceStartMs() {
+  static QElapsedTimer clock = [] {
+    QElapsedTimer c;
+    c.start();
+    return c;
+  }();
+  return clock.elapsed();
 }
 
 // Every VisualizationManager creates RViz's eight colour materials by name and throws when they exist: a later
@@ -167,6 +187,16 @@ bool ViewTile::eventFilter(QObject* watched, QEvent* event) {
   if (watched == panel_ && event->type() == QEvent::MouseButtonPress) {
     last_press_ = static_cast<QMouseEvent*>(event)->pos();
   }
+  if (watched == panel_ && event->type() == QEvent::Resize && logResize()) {
+    const auto* e = static_cast<QResizeEvent*>(event);
+    std::fprintf(stderr, "four_panel_view: %lld ms: %s: render panel resized %dx%d -> %dx%d\n",
+                 static_cast<long long>(sinceStartMs()), qPrintable(title_->text()), e->oldSize().width(),
+                 e->oldSize().height(), e->size().width(), e->size().height());
+  }
+  if (watched == panel_ && event->type() == QEvent::Move && logResize()) {
+    std::fprintf(stderr, "four_panel_view: %lld ms: %s: render panel moved to %d,%d\n",
+                 static_cast<long long>(sinceStartMs()), qPrintable(title_->text()), panel_->x(), panel_->y());
+  }
   return QFrame::eventFilter(watched, event);
 }
 
@@ -194,6 +224,7 @@ FourPanelView::FourPanelView(const std::vector<std::string>& config_files, QWidg
       // /tf_static come through the global queue instead, which every VisualizationManager update spins on the GUI
       // thread (ros::spinOnce), where the filters are cleared and deleted too.
       tf_listener_(std::make_shared<tf2_ros::TransformListener>(*tf_buffer_, ros::NodeHandle(), false)) {
+  if (logResize()) sinceStartMs();  // the log's clock starts here
   setWindowTitle("interaction_lane_grid: four-panel view");
   auto* grid = new QGridLayout;
   grid->setContentsMargins(0, 0, 0, 0);
@@ -214,6 +245,9 @@ FourPanelView::FourPanelView(const std::vector<std::string>& config_files, QWidg
 FourPanelView::~FourPanelView() = default;
 
 void FourPanelView::start() {
+  if (logResize()) {
+    std::fprintf(stderr, "four_panel_view: %lld ms: drawing starts\n", static_cast<long long>(sinceStartMs()));
+  }
   for (ViewTile* tile : tiles_) tile->manager()->startUpdate();
 }
 
@@ -225,6 +259,15 @@ std::vector<QSize> FourPanelView::viewSizes() const {
 
 void FourPanelView::drawOnly(const ViewTile* tile) {
   for (const ViewTile* t : tiles_) t->renderPanel()->getRenderWindow()->setAutoUpdated(t == tile);
+  if (logResize()) {
+    const Ogre::RenderWindow* w = tile->renderPanel()->getRenderWindow();
+    const QSize panel = tile->renderPanel()->size();
+    if (static_cast<int>(w->getWidth()) != panel.width() || static_cast<int>(w->getHeight()) != panel.height()) {
+      std::fprintf(stderr, "four_panel_view: %lld ms: frame of a %ux%u render window in a %dx%d panel\n",
+                   static_cast<long long>(sinceStartMs()), w->getWidth(), w->getHeight(), panel.width(),
+                   panel.height());
+    }
+  }
 }
 
 }  // namespace rviz_view
