@@ -68,13 +68,11 @@ void runCase(const Case& c) {
   fs::remove_all(dir);
 }
 
-// Bounds: what the pipeline achieves against the truth (docs/ground_truth.md, measured on this branch, offline runs
-// are deterministic) less a margin of 2-10 points; the issue's targets are stated there, with how far each scenario
-// is from them. Order of the classes: free, occupied, protected, safety, hidden, unknown; -1: not judged (a class
-// is judged only over at least 50 cells anyway). Unknown recall is 0 % and hidden precision low while the stack's
-// field of view is a 100 m disc (issue 14 section 2, branch fov): the truth's far end beyond r_far (79.5 m) is
-// Unknown, the stack's Hidden; the near ring (2.9 m) is the truth's Unknown, the stack's Free, and is almost all of
-// the unsafe cells.
+// Bounds: what the pipeline achieves against the truth (docs/ground_truth.md; measured on main 9fc0e7a with the
+// field of view from the sensor model, offline runs are deterministic) less a margin of 1.5-10 points (unsafe:
+// about twice the measured share); the issue's targets are stated there, with how far each scenario is from them.
+// Order of the classes: free, occupied, protected, safety, hidden, unknown; -1: not judged (a class is judged only
+// over at least 50 cells anyway).
 ilg::ros_glue::ClassBounds bounds(double agreement, double max_unsafe, std::array<double, 6> recall,
                                   std::array<double, 6> precision, std::size_t lane_mismatch_frames = 0) {
   ilg::ros_glue::ClassBounds b;
@@ -91,38 +89,42 @@ ilg::ros_glue::ClassBounds bounds(double agreement, double max_unsafe, std::arra
 // The case studies run through the nodelets in the end-to-end rostests; these are the other shipped scenarios,
 // through the same core pipeline.
 TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
-  // Measured: agreement 81.9 %, unsafe 3.37 %; recall 99.8 92.0 - 70.0 99.4 0.0; precision 95.7 96.3 - 85.7 22.6 -.
+  // Measured: agreement 99.40 %, unsafe 0.024 %; recall 99.8 92.0 - 60.0 99.4 100; precision 100 96.3 - 85.7 90.7
+  // 99.9. Safety recall over 60 cells fell from 70 % when the characterizer took the tracker's moving flag (its
+  // 2-sigma test flags a new track a scan or two later than the truth's speed rule).
   runCase({"ground_slope", "builtin:overtaking", 2013,
-           bounds(0.79, 0.04, {0.97, 0.85, 0.9, 0.60, 0.95, -1}, {0.93, 0.90, 0.9, 0.75, 0.18, -1})});
-  // Measured: agreement 81.9 %, unsafe 3.83 %; recall 99.8 95.2 - 80.8 96.0 0.0; precision 95.2 96.4 - 84.0 15.3 -.
+           bounds(0.975, 0.003, {0.97, 0.85, 0.9, 0.50, 0.95, 0.97}, {0.97, 0.90, 0.9, 0.75, 0.85, 0.97})});
+  // Measured: agreement 98.33 %, unsafe 0.583 %; recall 99.8 95.2 - 80.8 96.0 93.5; precision 99.2 96.4 - 84.0 74.0
+  // 100 (the per-bin far limit on cambered ground differs from the truth's flat-ground rule: docs/field_of_view.md).
   runCase({"ground_camber_kerbs", "builtin:overtaking", 2012,
-           bounds(0.79, 0.045, {0.97, 0.90, 0.9, 0.70, 0.90, -1}, {0.92, 0.90, 0.9, 0.75, 0.12, -1})});
+           bounds(0.965, 0.01, {0.97, 0.90, 0.9, 0.70, 0.90, 0.88}, {0.96, 0.90, 0.9, 0.75, 0.65, 0.97})});
 }
 
 TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
   const std::string map = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
   if (!fs::exists(map)) GTEST_SKIP() << "shared data not present: " << map;
-  // Measured: agreement 87.8 %, unsafe 2.41 %; recall 98.6 91.0 - 63.6(11) 95.5 32.9; precision 96.8 91.5 0.0(16)
-  // 18.4(38) 45.1 100. From t = 10.6 s to the end (14 frames) the stack's AOI has other lanes than the truth's: its
-  // route drops the steps the ego has passed, so behind the ego, at the merge into lane 45308, the path follows
-  // another predecessor (45298..45306) than the scenario's route (-45356, 45334, ...): a routing defect (issue 14
-  // report), allowed here in exactly those frames, listed when exceeded.
+  // Measured: agreement 98.18 %, unsafe 0.324 %; recall 98.5 91.0 - 63.6(11) 95.5 99.8; precision 99.6 91.5
+  // 0.0(16) 16.3(43) 88.1 99.8. From t = 10.6 s to the end (14 frames) the stack's AOI has other lanes than the
+  // truth's: its route drops the steps the ego has passed, so behind the ego, at the merge into lane 45308, the path
+  // follows another predecessor (45298..45306) than the scenario's route (-45356, 45334, ...): a routing defect (issue
+  // 14 report), allowed here in exactly those frames, listed when exceeded.
   runCase({"karlsruhe", "", 45320,
-           bounds(0.85, 0.03, {0.96, 0.86, 0.9, 0.5, 0.91, 0.28}, {0.94, 0.87, 0.5, 0.5, 0.40, 0.95}, 14)});
+           bounds(0.965, 0.007, {0.96, 0.86, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, 0.5, 0.5, 0.80, 0.97}, 14)});
 }
 
 TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
   // The lane from the left lies behind a corner building (issue 14's new scene): the truth calls it Hidden, not
-  // Free, and the stack must too. Measured: agreement 86.2 %, unsafe 3.25 % (0.012 % without the near ring); recall
-  // free 100 hidden 99.8 unknown 0.6 (occupied 12 cells, not judged); precision free 95.3 hidden 66.2.
+  // Free, and the stack must too. Measured: agreement 99.79 %, unsafe 0.012 %; recall free 99.8 hidden 99.8 unknown
+  // 99.9 (occupied 12 cells, not judged); precision free 100 hidden 99.8 unknown 99.0.
   runCase({"t_intersection_building", "builtin:t_intersection", 1013,
-           bounds(0.84, 0.04, {0.97, 0.9, 0.9, 0.9, 0.95, -1}, {0.93, 0.9, 0.9, 0.5, 0.60, -1})});
+           bounds(0.98, 0.002, {0.97, 0.9, 0.9, 0.9, 0.95, 0.97}, {0.97, 0.9, 0.9, 0.5, 0.95, 0.97})});
 }
 
 TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
-  // Measured: agreement 82.6 %, unsafe 3.21 %; recall 99.6 95.1 - 93.4 99.9 0.0; precision 95.8 100 - 96.6 25.2 -.
+  // Measured: agreement 99.38 %, unsafe 0.034 %; recall 99.6 95.1 - 93.4 99.9 99.9; precision 100 100 - 96.6 90.7
+  // 100.
   runCase({"overtaking_moving", "builtin:overtaking", 2015,
-           bounds(0.80, 0.04, {0.97, 0.90, 0.9, 0.88, 0.95, -1}, {0.93, 0.95, 0.9, 0.92, 0.20, -1})});
+           bounds(0.975, 0.003, {0.97, 0.90, 0.9, 0.88, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.92, 0.80, 0.97})});
 }
 
 TEST(OfflineLaneGrid, FailsOnAMissingInputBag) {
