@@ -35,6 +35,18 @@ std_msgs::ColorRGBA interactionColour(core::InteractionType type, int order, flo
   return c;
 }
 
+std::vector<geometry_msgs::Point32> toPoint32(const core::Ring2& ring) {
+  std::vector<geometry_msgs::Point32> out;
+  out.reserve(ring.size());
+  for (const auto& p : ring) {
+    geometry_msgs::Point32 q;
+    q.x = static_cast<float>(p.x());
+    q.y = static_cast<float>(p.y());
+    out.push_back(q);
+  }
+  return out;
+}
+
 void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg) {
   msg.status = static_cast<uint8_t>(aoi.status);
   msg.status_message = aoi.message;
@@ -80,13 +92,7 @@ void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg) {
       cm.distance = c.distance;
       cm.center.x = c.center.x();
       cm.center.y = c.center.y();
-      cm.polygon.reserve(c.polygon.size());
-      for (const auto& p : c.polygon) {
-        geometry_msgs::Point32 q;
-        q.x = static_cast<float>(p.x());
-        q.y = static_cast<float>(p.y());
-        cm.polygon.push_back(q);
-      }
+      cm.polygon = toPoint32(c.polygon);
       m.cells.push_back(std::move(cm));
     }
     msg.lanes.push_back(std::move(m));

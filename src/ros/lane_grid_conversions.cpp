@@ -2,6 +2,8 @@
 
 #include <cstdio>
 
+#include "interaction_lane_grid/ros/aoi_conversions.hpp"
+
 namespace interaction_lane_grid {
 namespace ros_glue {
 
@@ -47,13 +49,7 @@ void toMsg(const core::LaneGridResult& grid, const core::AreaOfInterest& aoi, La
       cm.occupying_object = c.occupying_object;
       cm.cause_object = c.cause_object;
       if (al != nullptr && ci < al->cells.size()) {
-        cm.polygon.reserve(al->cells[ci].polygon.size());
-        for (const auto& p : al->cells[ci].polygon) {
-          geometry_msgs::Point32 q;
-          q.x = static_cast<float>(p.x());
-          q.y = static_cast<float>(p.y());
-          cm.polygon.push_back(q);
-        }
+        cm.polygon = toPoint32(al->cells[ci].polygon);
       }
       m.cells.push_back(std::move(cm));
     }

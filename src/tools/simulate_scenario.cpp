@@ -24,7 +24,6 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2_msgs/TFMessage.h>
 
-#include <geometry_msgs/Point32.h>
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/area_of_interest.hpp"
@@ -32,6 +31,7 @@
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/scenario.hpp"
 #include "interaction_lane_grid/core/simulator.hpp"
+#include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/progress.hpp"
 #include "interaction_lane_grid/truth/lane_grid_truth.hpp"
@@ -158,12 +158,7 @@ void truthToMsg(const ilg::truth::TruthGrid& t, const core::AreaOfInterest& aoi,
       cm.distance = c.distance;
       cm.occupying_object = c.occupying_object;
       cm.cause_object = c.cause_object;
-      for (const auto& p : al.cells[ci].polygon) {
-        geometry_msgs::Point32 q;
-        q.x = static_cast<float>(p.x());
-        q.y = static_cast<float>(p.y());
-        cm.polygon.push_back(q);
-      }
+      cm.polygon = ilg::ros_glue::toPoint32(al.cells[ci].polygon);
       *length[static_cast<int>(c.state)] += c.s_end - c.s_begin;
       m.cells.push_back(std::move(cm));
     }

@@ -3,7 +3,9 @@
 // core::AreaOfInterest -> AreaOfInterest.msg and its RViz markers.
 
 #include <string>
+#include <vector>
 
+#include <geometry_msgs/Point32.h>
 #include <std_msgs/Header.h>
 #include <visualization_msgs/MarkerArray.h>
 
@@ -15,6 +17,8 @@ namespace interaction_lane_grid {
 namespace ros_glue {
 
 void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg);
+/// A cell's ring as message points (z = 0), as AoiCell and LaneGridCell carry it.
+std::vector<geometry_msgs::Point32> toPoint32(const core::Ring2& ring);
 /// The core AOI back from a message (what the characterizer needs: lanes, interactions, cells).
 core::AreaOfInterest fromMsg(const AreaOfInterest& msg);
 
