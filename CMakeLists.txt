@@ -27,15 +27,52 @@ find_library(GeographicLib_LIBRARY NAMES GeographicLib REQUIRED)
 add_message_files(DIRECTORY msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs nav_msgs sensor_msgs)
 
+# catkin_package() cannot export imported targets (its generated config would pass GEOS::geos_c as a -l flag): the
+# core's third-party libraries and headers go out as paths, so that a package linking the core builds
+# (test/unit/downstream_package_ros_test.cpp builds test/downstream/ against the devel space).
+# An imported target's library file and headers, following interface targets (pugixml::pugixml -> pugixml::shared).
+function(ilg_resolve_imported target libs_var incs_var)
+  get_target_property(type ${target} TYPE)
+  get_target_property(incs ${target} INTERFACE_INCLUDE_DIRECTORIES)
+  if(incs)
+    list(APPEND ${incs_var} ${incs})
+  endif()
+  if(NOT type STREQUAL "INTERFACE_LIBRARY")
+    get_target_property(location ${target} LOCATION)
+    if(NOT location)
+      message(FATAL_ERROR "no library file for the imported target ${target}: cannot export it")
+    endif()
+    list(APPEND ${libs_var} ${location})
+  endif()
+  get_target_property(links ${target} INTERFACE_LINK_LIBRARIES)
+  foreach(link ${links})
+    if(TARGET ${link})
+      ilg_resolve_imported(${link} ${libs_var} ${incs_var})
+    endif()
+  endforeach()
+  set(${libs_var} ${${libs_var}} PARENT_SCOPE)
+  set(${incs_var} ${${incs_var}} PARENT_SCOPE)
+endfunction()
+set(ILG_CORE_DEPS_INCLUDE_DIRS ${EIGEN3_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIR})
+set(ILG_CORE_DEPS_LIBRARIES ${GeographicLib_LIBRARY})
+foreach(dep GEOS::geos_c pugixml::pugixml yaml-cpp)
+  ilg_resolve_imported(${dep} ILG_CORE_DEPS_LIBRARIES ILG_CORE_DEPS_INCLUDE_DIRS)
+endforeach()
+list(REMOVE_DUPLICATES ILG_CORE_DEPS_INCLUDE_DIRS)
+list(REMOVE_DUPLICATES ILG_CORE_DEPS_LIBRARIES)
+
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES interaction_lane_grid_core interaction_lane_grid_ros
   CATKIN_DEPENDS ${ILG_ROS_DEPS} message_runtime
-  DEPENDS EIGEN3)
+  DEPENDS ILG_CORE_DEPS)
 
 # ---------------------------------------------------------------- core (no ROS)
 file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
 add_library(interaction_lane_grid_core ${ILG_CORE_SOURCES})
+# No ROS by construction: not even the generated messages' folder that gencpp adds to the whole directory
+# (directory-wide include_directories() are avoided below for the same reason: they reach existing targets too).
+set_property(TARGET interaction_lane_grid_core PROPERTY INCLUDE_DIRECTORIES "")
 target_include_directories(interaction_lane_grid_core PUBLIC include)
 target_include_directories(interaction_lane_grid_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIR})
 target_include_directories(interaction_lane_grid_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -47,15 +84,26 @@ target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pu
 # nodelets can use it, and it shares no code with the characterizer it checks.
 file(GLOB ILG_TRUTH_SOURCES CONFIGURE_DEPENDS src/truth/*.cpp)
 add_library(interaction_lane_grid_truth ${ILG_TRUTH_SOURCES})
+set_property(TARGET interaction_lane_grid_truth PROPERTY INCLUDE_DIRECTORIES "")
 target_link_libraries(interaction_lane_grid_truth PUBLIC interaction_lane_grid_core GEOS::geos_c)
 
 # ---------------------------------------------------------------- ROS glue
-include_directories(include)
-include_directories(SYSTEM ${catkin_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
 file(GLOB ILG_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
 add_library(interaction_lane_grid_ros ${ILG_ROS_SOURCES})
+# Everything that links the ROS glue (nodelets, tools, RViz plugin, ROS tests) gets ROS's headers from it.
+target_include_directories(interaction_lane_grid_ros PUBLIC include)
+target_include_directories(interaction_lane_grid_ros SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(interaction_lane_grid_ros interaction_lane_grid_core ${catkin_LIBRARIES})
 add_dependencies(interaction_lane_grid_ros ${PROJECT_NAME}_generate_messages_cpp)
+
+# ---------------------------------------------------------------- evaluation (tools and tests only)
+# A LaneGrid against the truth by class: lane_grid_report and the e2e/offline tests link it; the nodelets do not.
+file(GLOB ILG_EVAL_SOURCES CONFIGURE_DEPENDS src/eval/*.cpp)
+add_library(interaction_lane_grid_eval ${ILG_EVAL_SOURCES})
+target_include_directories(interaction_lane_grid_eval PUBLIC include)
+target_include_directories(interaction_lane_grid_eval SYSTEM PUBLIC ${catkin_INCLUDE_DIRS})
+target_link_libraries(interaction_lane_grid_eval ${catkin_LIBRARIES})
+add_dependencies(interaction_lane_grid_eval ${PROJECT_NAME}_generate_messages_cpp)
 
 # One thin nodelet per file, all in one plugin library (listed in nodelet_plugins.xml).
 file(GLOB ILG_NODELET_SOURCES CONFIGURE_DEPENDS src/nodelets/*.cpp)
@@ -76,6 +124,7 @@ foreach(tool_src ${ILG_TOOL_SOURCES})
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 target_link_libraries(lane_map_tool nlohmann_json::nlohmann_json)
+target_link_libraries(lane_grid_report interaction_lane_grid_eval)
 
 # RViz display plugin (listed in rviz_plugins.xml). Qt's moc runs for this target only.
 find_package(rviz REQUIRED)
@@ -92,13 +141,13 @@ add_dependencies(interaction_lane_grid_rviz ${PROJECT_NAME}_generate_messages_cp
 file(GLOB ILG_RVIZ_VIEW_SOURCES CONFIGURE_DEPENDS src/rviz/four_panel_view/*.cpp src/rviz/four_panel_view/*.h)
 add_executable(four_panel_view ${ILG_RVIZ_VIEW_SOURCES})
 set_target_properties(four_panel_view PROPERTIES AUTOMOC ON)
-target_include_directories(four_panel_view SYSTEM PRIVATE ${rviz_INCLUDE_DIRS})
+target_include_directories(four_panel_view SYSTEM PRIVATE ${rviz_INCLUDE_DIRS} ${catkin_INCLUDE_DIRS})
 target_link_libraries(four_panel_view ${rviz_LIBRARIES} Qt5::Widgets X11 ${catkin_LIBRARIES})
 target_compile_options(four_panel_view PRIVATE -Wno-pedantic -Wno-unused-parameter)
 install(TARGETS four_panel_view RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS interaction_lane_grid_core interaction_lane_grid_ros interaction_lane_grid_nodelets
-        interaction_lane_grid_rviz interaction_lane_grid_truth
+        interaction_lane_grid_rviz interaction_lane_grid_truth interaction_lane_grid_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -122,6 +171,9 @@ if(CATKIN_ENABLE_TESTING)
     target_include_directories(${test_name} PRIVATE test)  # test/support/
     if(test_name STREQUAL "lane_grid_truth_test")
       target_link_libraries(${test_name} interaction_lane_grid_truth)
+    endif()
+    if(test_name STREQUAL "offline_lane_grid_ros_test")
+      target_link_libraries(${test_name} interaction_lane_grid_eval)
     endif()
     # *_ros_test.cpp: unit tests of the ROS glue and tools (no roscore either), with the ROS libraries.
     if(test_name MATCHES "_ros_test$")
@@ -162,6 +214,9 @@ if(CATKIN_ENABLE_TESTING)
       add_rostest_gtest(rostest_${rt_name} ${launch_file} test/rostest/${rt_name}.cpp)
       target_link_libraries(rostest_${rt_name} interaction_lane_grid_ros ${catkin_LIBRARIES} ${GTEST_LIBRARIES})
       target_include_directories(rostest_${rt_name} PRIVATE test)  # test/support/
+      if(rt_name STREQUAL "end_to_end")
+        target_link_libraries(rostest_${rt_name} interaction_lane_grid_eval)
+      endif()
       add_dependencies(rostest_${rt_name} ${PROJECT_NAME}_generate_messages_cpp interaction_lane_grid_nodelets)
       target_compile_definitions(rostest_${rt_name} PRIVATE
         ILG_TOOL_DIR="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")

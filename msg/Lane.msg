@@ -9,7 +9,8 @@ float64 length              # centerline length [m]
 float64 speed_limit         # [m/s]; 0 when unknown (lanes made in code)
 geometry_msgs/Point[] left_bound   # in driving direction, z = map elevation [m]
 geometry_msgs/Point[] right_bound
-geometry_msgs/Point[] centerline   # resampled at a fixed step
+geometry_msgs/Point[] centerline   # resampled every centerline_step metres along the paired bounds
+float64 centerline_step     # [m] in (0, 10]; a consumer rebuilds the centerline from the bounds at this step
 float32[] width             # lane width at each centerline point [m]
 int64[] successors
 int64[] predecessors

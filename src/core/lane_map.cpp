@@ -155,6 +155,7 @@ Lane makeLane(LaneId id, LaneBound left, LaneBound right, double centerline_step
   lane.lanelet_id = id < 0 ? -id : id;
   lane.reversed = id < 0;
   lane.centerline = centre;
+  lane.centerline_step = centerline_step;
   lane.t_at_vertex.reserve(centre.size());
   const auto& rs = raw_line.stations();
   for (double s : centre.stations()) {

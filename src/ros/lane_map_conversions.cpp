@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "interaction_lane_grid/core/errors.hpp"
+
 namespace interaction_lane_grid {
 namespace ros_glue {
 namespace {
@@ -64,6 +66,7 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
     boundToMsg(l.right, m.right_bound);
     m.centerline.reserve(l.centerline.size());
     for (const auto& p : l.centerline.points()) m.centerline.push_back(point(p));
+    m.centerline_step = l.centerline_step;
     m.width.assign(l.width.begin(), l.width.end());
     const core::LaneRelations& rel = map.relations(l.id);
     m.successors = rel.successors;
@@ -93,7 +96,32 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
   }
 }
 
-core::LaneMap fromMsg(const LaneMap& msg, double centerline_step) {
+namespace {
+
+// Tolerance between the sender's centerline and the one rebuilt from the same bounds [m]: both come from the same
+// float64 arithmetic, so anything beyond rounding means a different step or different bounds.
+constexpr double kCenterlineToleranceM = 1e-3;
+
+void checkCenterline(const core::Lane& rebuilt, const Lane& m) {
+  const auto& pts = rebuilt.centerline.points();
+  const std::string what = "lane " + std::to_string(m.id) + ": ";
+  if (pts.size() != m.centerline.size()) {
+    throw core::InvalidArgument(what + "its bounds give a centerline of " + std::to_string(pts.size()) +
+                                " points at centerline_step " + std::to_string(m.centerline_step) +
+                                " m, the message carries " + std::to_string(m.centerline.size()));
+  }
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    const double d = std::hypot(pts[k].x() - m.centerline[k].x, pts[k].y() - m.centerline[k].y);
+    if (!(d <= kCenterlineToleranceM)) {
+      throw core::InvalidArgument(what + "centerline point " + std::to_string(k) + " is " + std::to_string(d) +
+                                  " m from the one its bounds give");
+    }
+  }
+}
+
+}  // namespace
+
+core::LaneMap fromMsg(const LaneMap& msg) {
   std::vector<core::Lane> lanes;
   std::vector<core::LaneRelations> relations;
   lanes.reserve(msg.lanes.size());
@@ -110,7 +138,10 @@ core::LaneMap fromMsg(const LaneMap& msg, double centerline_step) {
     return b;
   };
   for (const Lane& m : msg.lanes) {
-    core::Lane l = core::makeLane(m.id, bound(m.left_bound), bound(m.right_bound), centerline_step);
+    // Rebuilt from the bounds rather than copied: a lane's bound pairing (t_at_vertex) is not in the message, and
+    // slicing cells needs it. The rebuilt centerline must be the sender's, or stations would mean different places.
+    core::Lane l = core::makeLane(m.id, bound(m.left_bound), bound(m.right_bound), m.centerline_step);
+    checkCenterline(l, m);
     l.lanelet_id = m.lanelet_id;
     l.reversed = m.id < 0;
     l.subtype_name = m.subtype;

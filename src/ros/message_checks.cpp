@@ -179,6 +179,7 @@ std::optional<std::string> checkLaneMap(const LaneMap& map) {
     if (auto e = points(l.left_bound, f + ".left_bound")) return e;
     if (auto e = points(l.right_bound, f + ".right_bound")) return e;
     if (auto e = points(l.centerline, f + ".centerline")) return e;
+    if (auto e = inRange(l.centerline_step, 0.01, 10.0, f + ".centerline_step")) return e;
     for (std::size_t k = 0; k < l.width.size(); ++k) {
       if (auto e = inRange(l.width[k], 0.0, core::kMaxObjectSizeM, idx(f + ".width", k))) return e;
     }

@@ -19,7 +19,7 @@
 #include <ros/ros.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
-#include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+#include "interaction_lane_grid/eval/lane_grid_compare.hpp"
 
 namespace ilg = interaction_lane_grid;
 
@@ -107,12 +107,12 @@ int main(int argc, char** argv) {
     rep << ")";
   }
   rep << "\n" << rows.str();
-  ilg::ros_glue::GridAgreement total;
+  ilg::eval::GridAgreement total;
   int compared = 0;
   for (const auto& [stamp, t] : truths) {
     auto it = grids.find(stamp);
     if (it == grids.end()) continue;
-    total.add(ilg::ros_glue::compare(*it->second, *t));
+    total.add(ilg::eval::compare(*it->second, *t));
     ++compared;
   }
   if (compared > 0) {
@@ -152,10 +152,10 @@ int main(int argc, char** argv) {
     if (listed > 0) {
       rep << "unsafe cells, the first " << listed << " of " << total.unsafe.size() << ":\n";
       for (std::size_t i = 0; i < listed; ++i) {
-        const ilg::ros_glue::UnsafeCell& u = total.unsafe[i];
+        const ilg::eval::UnsafeCell& u = total.unsafe[i];
         std::snprintf(buf, sizeof(buf), "  t = %6.2f s lane %lld cell %u (s %.1f..%.1f m): truth %s, output %s\n",
                       1e-9 * static_cast<double>(u.stamp_ns - t0), static_cast<long long>(u.lane), u.index, u.s_begin,
-                      u.s_end, ilg::ros_glue::stateName(u.truth), ilg::ros_glue::stateName(u.output));
+                      u.s_end, ilg::eval::stateName(u.truth), ilg::eval::stateName(u.output));
         rep << buf;
       }
     }

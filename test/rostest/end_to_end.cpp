@@ -18,7 +18,7 @@
 
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
-#include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+#include "interaction_lane_grid/eval/lane_grid_compare.hpp"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -115,7 +115,7 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
   nh.param("/objects/birth_hits", birth_hits, birth_hits);
   int warm_up = birth_hits - 1;
   pnh.param("warm_up_frames", warm_up, warm_up);
-  ilg::ros_glue::GridAgreement total;
+  ilg::eval::GridAgreement total;
   int frames = 0, index = 0, key_frames = 0, key_frames_ok = 0, key_present = 0;
   auto has = [](const ilg::LaneGrid& g, uint8_t state, int64_t lane) {
     for (const auto& l : g.lanes)
@@ -130,7 +130,7 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
     // The warm-up counts scans the stack processed (the first may arrive before its transforms and be dropped).
     const bool warming = index++ < warm_up;
     ++frames;
-    total.add(ilg::ros_glue::compare(*it->second, *truth));
+    total.add(ilg::eval::compare(*it->second, *truth));
     if (warming || keys.empty()) continue;
     ++key_frames;
     bool ok = true;
@@ -155,12 +155,12 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
   // Judged by class against the truth (docs/ground_truth.md), with the bounds the .test file states: ~bounds/
   // agreement, ~bounds/recall/CLASS, ~bounds/precision/CLASS, ~bounds/max_unsafe_fraction (every one required;
   // -1 = not judged, the .test says why). A lane on one side only fails; unsafe cells are listed when over the bound.
-  ilg::ros_glue::ClassBounds bounds;
+  ilg::eval::ClassBounds bounds;
   ASSERT_TRUE(pnh.getParam("bounds/agreement", bounds.agreement)) << "~bounds/agreement not stated";
   ASSERT_TRUE(pnh.getParam("bounds/max_unsafe_fraction", bounds.max_unsafe_fraction))
       << "~bounds/max_unsafe_fraction not stated";
   for (int c = 0; c < 6; ++c) {
-    const std::string name = ilg::ros_glue::stateName(c);
+    const std::string name = ilg::eval::stateName(c);
     ASSERT_TRUE(pnh.getParam("bounds/recall/" + name, bounds.recall[c])) << "~bounds/recall/" << name;
     ASSERT_TRUE(pnh.getParam("bounds/precision/" + name, bounds.precision[c])) << "~bounds/precision/" << name;
   }

@@ -104,6 +104,8 @@ TEST(MessageChecks, PolygonsObjectsAoiAndLaneMapsNameTheElement) {
   map.lanes.resize(1);
   map.lanes[0].id = 42;
   map.lanes[0].centerline.resize(2);
+  expectNames(rg::checkLaneMap(map), "lanes[0] (lane 42).centerline_step");  // 0: a sender that did not set it
+  map.lanes[0].centerline_step = 0.5;
   EXPECT_FALSE(rg::checkLaneMap(map));
   map.lanes[0].centerline[1].z = kNaN;
   expectNames(rg::checkLaneMap(map), "lanes[0] (lane 42).centerline[1].z");

@@ -15,7 +15,7 @@
 #include <rosbag/view.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
-#include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+#include "interaction_lane_grid/eval/lane_grid_compare.hpp"
 
 namespace fs = std::filesystem;
 namespace ilg = interaction_lane_grid;
@@ -26,7 +26,7 @@ struct Case {
   const char* scenario;
   const char* map;  // empty: the scenario's own (a path relative to it)
   long long goal;
-  ilg::ros_glue::ClassBounds bounds;
+  ilg::eval::ClassBounds bounds;
 };
 
 // Simulates the scenario, runs offline_lane_grid over it and judges every LaneGrid against the truth by class.
@@ -54,10 +54,10 @@ void runCase(const Case& c) {
   read(dir / "in.bag", "/ground_truth/lane_grid", truth);
   read(dir / "out.bag", "/lane_grid", out);
   EXPECT_EQ(out.size(), truth.size()) << "one LaneGrid per scan";
-  ilg::ros_glue::GridAgreement total;
+  ilg::eval::GridAgreement total;
   for (const auto& [stamp, t] : truth) {
     auto it = out.find(stamp);
-    if (it != out.end()) total.add(ilg::ros_glue::compare(*it->second, *t));
+    if (it != out.end()) total.add(ilg::eval::compare(*it->second, *t));
   }
   std::printf("[ report ] offline %s: %zu frames, %llu cells, agreement %.4f\n%s%s", c.scenario, out.size(),
               static_cast<unsigned long long>(total.compared), total.rate(), total.table().c_str(),
@@ -73,9 +73,9 @@ void runCase(const Case& c) {
 // about twice the measured share); the targets are stated there, with how far each scenario is from them.
 // Order of the classes: free, occupied, protected, safety, hidden, unknown; -1: not judged (a class is judged only
 // over at least 50 cells anyway).
-ilg::ros_glue::ClassBounds bounds(double agreement, double max_unsafe, std::array<double, 6> recall,
-                                  std::array<double, 6> precision, std::size_t lane_mismatch_frames = 0) {
-  ilg::ros_glue::ClassBounds b;
+ilg::eval::ClassBounds bounds(double agreement, double max_unsafe, std::array<double, 6> recall,
+                              std::array<double, 6> precision, std::size_t lane_mismatch_frames = 0) {
+  ilg::eval::ClassBounds b;
   b.agreement = agreement;
   b.max_unsafe_fraction = max_unsafe;
   b.recall = recall;

@@ -79,9 +79,10 @@ struct Lane {
   bool vehicle = true;   ///< vehicles may drive it (drives the lane graph); crosswalks etc. are kept but not routed
   bool one_way = true;
   LaneBound left, right;
-  Polyline centerline;        ///< resampled at LaneMapOptions::centerline_step [m]
-  std::vector<double> width;  ///< lane width at every centerline vertex [m]
-  Ring2 polygon;              ///< right bound forward then left bound backward (counter-clockwise)
+  Polyline centerline;           ///< resampled at centerline_step [m]
+  double centerline_step = 0.5;  ///< the step the centerline was resampled at by makeLane() [m]
+  std::vector<double> width;     ///< lane width at every centerline vertex [m]
+  Ring2 polygon;                 ///< right bound forward then left bound backward (counter-clockwise)
   Box2 bbox;
   /// Speed limit [m/s]: a speed_limit regulatory element, else the lanelet's speed_limit tag (km/h), else the
   /// default for its location and subtype. Unset only for lanes made in code.

@@ -18,9 +18,11 @@ namespace ros_glue {
 /// Full LaneMap message (status from the load report).
 void toMsg(const core::LaneMap& map, LaneMap& msg);
 
-/// The core map back from a message (geometry rebuilt from the bounds, relations as received).
-/// @throws core::Error when a lane's bounds are unusable.
-core::LaneMap fromMsg(const LaneMap& msg, double centerline_step = 0.5);
+/// The core map back from a message: each lane rebuilt from its bounds at the lane's centerline_step (the bound
+/// pairing that slices cells is not in the message) and checked against the centerline the message carries;
+/// relations as received.
+/// @throws core::Error when a lane's bounds are unusable or its rebuilt centerline is not the message's (1 mm).
+core::LaneMap fromMsg(const LaneMap& msg);
 
 /// IntendedPath fields of a route (status and header are left to the caller).
 void toMsg(const core::Route& route, IntendedPath& msg);

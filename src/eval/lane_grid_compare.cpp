@@ -1,4 +1,4 @@
-#include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+#include "interaction_lane_grid/eval/lane_grid_compare.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -6,7 +6,7 @@
 #include <unordered_set>
 
 namespace interaction_lane_grid {
-namespace ros_glue {
+namespace eval {
 
 const char* stateName(int state) {
   static const char* names[6] = {"free", "occupied", "protected", "safety", "hidden", "unknown"};
@@ -191,5 +191,5 @@ GridAgreement compare(const LaneGrid& output, const LaneGrid& truth) {
   return g;
 }
 
-}  // namespace ros_glue
+}  // namespace eval
 }  // namespace interaction_lane_grid

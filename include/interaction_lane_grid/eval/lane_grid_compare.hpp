@@ -13,7 +13,7 @@
 #include "interaction_lane_grid/LaneGrid.h"
 
 namespace interaction_lane_grid {
-namespace ros_glue {
+namespace eval {
 
 /// One output cell in the dangerous direction.
 struct UnsafeCell {
@@ -79,5 +79,5 @@ GridAgreement compare(const LaneGrid& output, const LaneGrid& truth);
 /// "free", "occupied", "protected", "safety", "hidden", "unknown" ("?" otherwise).
 const char* stateName(int state);
 
-}  // namespace ros_glue
+}  // namespace eval
 }  // namespace interaction_lane_grid
