@@ -3,6 +3,7 @@ centerline_step: 0.5          # centerline resampling step [m]
 route_update_rate: 10.0       # intended-path updates [Hz]
 lane_change_penalty: 30.0     # routing cost of one lane change [m]
 max_heading_error_deg: 60.0   # ego yaw vs lane direction when matching the ego to a lane [deg]
+ego_lane_hysteresis: 1.0      # keep the ego's last lane while it is within this of it [m], in [0, 5]
 marker_lane_ids: false        # label every lane with its id in the map markers
 aoi:                          # area of interest (section III-B)
   horizon: 100.0              # path length of interest ahead of the ego [m] (the paper's value)

@@ -162,8 +162,9 @@ double clampd(double v, double lo, double hi) { return std::max(lo, std::min(hi,
 
 class Builder {
  public:
-  Builder(const LaneMap& map, const Route& route, const AoiParams& params, AreaOfInterest& out)
-      : map_(map), route_(route), p_(params), out_(out) {}
+  Builder(const LaneMap& map, const Route& route, const AoiParams& params, const EgoLaneMatch* ego_lane,
+          AreaOfInterest& out)
+      : map_(map), route_(route), p_(params), ego_lane_(ego_lane), out_(out) {}
 
   void run() {
     out_.horizon = p_.horizon;
@@ -210,25 +211,38 @@ class Builder {
     }
     for (std::size_t i = 0; i < usable; ++i) route_index_.emplace(route_.steps[i].lane, i);
     if (route_.steps.empty()) report(AoiStatus::NoRoute, "route is empty");
-
-    // The ego on the route: the first route lane containing it with an agreeing heading.
-    for (std::size_t i = 0; i < usable; ++i) {
-      const Lane& l = map_.lane(route_.steps[i].lane);
-      if (l.centerline.size() < 2 || !l.bbox.contains(out_.ego_xy) || !pointInRing(l.polygon, out_.ego_xy)) continue;
-      const PolylineProjection pr = l.centerline.project(out_.ego_xy);
-      // A lane the route drives against traffic (overtaking) is driven with the ego heading the other way.
-      const bool against = drivenAgainst(route_.steps[i].via);
-      const double heading = l.centerline.headingAt(pr.s) + (against ? M_PI : 0.0);
-      if (std::abs(wrapAngle(out_.ego_yaw - heading)) > p_.max_heading_error) continue;
-      out_.ego_lane = l.id;
-      out_.ego_s = pr.s;
+    // A lane the route drives against traffic (overtaking) is driven with the ego heading the other way.
+    auto planFrom = [&](std::size_t i, double s) {
+      out_.ego_lane = route_.steps[i].lane;
+      out_.ego_s = s;
       out_.ego_route_step = i;
-      plan.push_back({l.id, against ? route_.steps[i].via : Transition::Start});
+      plan.push_back(
+          {route_.steps[i].lane, drivenAgainst(route_.steps[i].via) ? route_.steps[i].via : Transition::Start});
       for (std::size_t j = i + 1; j < usable; ++j) plan.push_back({route_.steps[j].lane, route_.steps[j].via});
-      return true;
-    }
+    };
 
-    const std::optional<LaneMap::Match> m = map_.matchPose(out_.ego_xy, out_.ego_yaw, p_.max_heading_error);
+    std::optional<LaneMap::Match> m;
+    if (ego_lane_ != nullptr && map_.find(ego_lane_->lane) != nullptr) {
+      // The ego's lane as the route follower matched it (matchEgoLane: route lanes first, with hysteresis).
+      const auto& st = ego_lane_->route_step;
+      if (st && *st < usable && route_.steps[*st].lane == ego_lane_->lane) {
+        planFrom(*st, ego_lane_->s);
+        return true;
+      }
+      m = LaneMap::Match{ego_lane_->lane, ego_lane_->s, ego_lane_->lateral, 0.0};
+    } else {
+      // The ego on the route: the first route lane containing it with an agreeing heading.
+      for (std::size_t i = 0; i < usable; ++i) {
+        const Lane& l = map_.lane(route_.steps[i].lane);
+        if (l.centerline.size() < 2 || !l.bbox.contains(out_.ego_xy) || !pointInRing(l.polygon, out_.ego_xy)) continue;
+        const PolylineProjection pr = l.centerline.project(out_.ego_xy);
+        const double heading = l.centerline.headingAt(pr.s) + (drivenAgainst(route_.steps[i].via) ? M_PI : 0.0);
+        if (std::abs(wrapAngle(out_.ego_yaw - heading)) > p_.max_heading_error) continue;
+        planFrom(i, pr.s);
+        return true;
+      }
+      m = map_.matchPose(out_.ego_xy, out_.ego_yaw, p_.max_heading_error);
+    }
     if (!m) {
       report(AoiStatus::EgoOffMap,
              "no vehicle lane contains the ego pose with a heading within " + fmt(p_.max_heading_error) + " rad");
@@ -391,28 +405,37 @@ class Builder {
              "path ends " + fmt(d) + " m ahead of the ego, before the horizon of " + fmt(H) + " m");
     }
 
-    // Behind the ego: predecessors of the ego lane (the route's own previous lane when it was followed).
+    // Behind the ego: predecessors of the ego lane (the route's own previous lane when it was followed, then the
+    // lanes it has passed, Route::passed, most recent first).
     std::vector<PathPiece> behind;
     if (ahead.empty()) return;
     double rem = p_.behind - (entry_s_ - ahead.front().s_begin);
     LaneId cur = ahead.front().lane;
     constexpr std::size_t kNone = static_cast<std::size_t>(-1);
     std::size_t ri = out_.ego_route_step ? *out_.ego_route_step : kNone;  // route step of `cur`, while followed
+    std::size_t pi = 0;  // lanes of route_.passed walked back, once ri reached step 0
     std::unordered_set<LaneId> skip;
     for (const PathPiece& pc : ahead) skip.insert(pc.lane);
     double dist = ahead.front().distance_begin;
     while (rem > kEps) {
       const std::vector<LaneId>& preds = map_.relations(cur).predecessors;
       LaneId prev = 0;
+      auto isPred = [&](LaneId want) {
+        return std::find(preds.begin(), preds.end(), want) != preds.end() && !skip.count(want);
+      };
       if (ri != kNone && ri > 0 && route_.steps[ri].via == Transition::Follow) {
-        const LaneId want = route_.steps[ri - 1].lane;
-        if (std::find(preds.begin(), preds.end(), want) != preds.end() && !skip.count(want)) prev = want;
+        if (isPred(route_.steps[ri - 1].lane)) prev = route_.steps[ri - 1].lane;
+        if (prev != 0) --ri;
+      } else if (ri == 0 && pi < route_.passed.size()) {
+        const LaneId want = route_.passed[route_.passed.size() - 1 - pi];
+        if (isPred(want)) {
+          prev = want;
+          ++pi;
+        }
       }
       if (prev == 0) {
         prev = straightest(cur, preds, skip, false);
         ri = kNone;
-      } else {
-        --ri;
       }
       if (prev == 0) break;
       const Lane& l = map_.lane(prev);
@@ -851,6 +874,7 @@ class Builder {
   const LaneMap& map_;
   const Route& route_;
   const AoiParams& p_;
+  const EgoLaneMatch* ego_lane_;  // the route follower's match of the ego, or null
   AreaOfInterest& out_;
   double upstream_ = 0.0;
   double entry_s_ = 0.0;  ///< the path's station on its first lane beside the ego [m]
@@ -864,13 +888,13 @@ class Builder {
 }  // namespace
 
 AreaOfInterest computeAreaOfInterest(const LaneMap& map, const Route& route, const Point2& ego_xy, double ego_yaw,
-                                     double ego_speed, const AoiParams& params) {
+                                     double ego_speed, const AoiParams& params, const EgoLaneMatch* ego_lane) {
   params.validate();
   AreaOfInterest out;
   out.ego_xy = ego_xy;
   out.ego_yaw = ego_yaw;
   out.ego_speed = std::isfinite(ego_speed) ? std::abs(ego_speed) : 0.0;
-  Builder(map, route, params, out).run();
+  Builder(map, route, params, ego_lane, out).run();
   if (out.status == AoiStatus::Ok) out.message = "ok";
   return out;
 }

@@ -246,14 +246,32 @@ std::optional<std::size_t> locateOnRoute(const LaneMap& map, const Route& route,
   return std::nullopt;
 }
 
+void rememberPassed(Route& route, LaneId lane) {
+  if (!route.passed.empty() && route.passed.back() == lane) return;
+  route.passed.push_back(lane);
+  if (route.passed.size() > kMaxPassedLanes) {
+    route.passed.erase(route.passed.begin(),
+                       route.passed.begin() + static_cast<std::ptrdiff_t>(route.passed.size() - kMaxPassedLanes));
+  }
+}
+
+void advanceRouteTo(const LaneMap& map, Route& route, std::size_t step, double s) {
+  if (step >= route.steps.size()) {
+    throw InvalidArgument("advanceRouteTo: step " + std::to_string(step) + " of a route of " +
+                          std::to_string(route.steps.size()) + " steps");
+  }
+  // The first step keeps an against-traffic transition: it says how the ego drives that lane.
+  const bool against = drivenAgainst(route.steps[step].via);
+  for (std::size_t i = 0; i < step; ++i) rememberPassed(route, route.steps[i].lane);
+  route.steps.erase(route.steps.begin(), route.steps.begin() + static_cast<std::ptrdiff_t>(step));
+  if (!against) route.steps.front().via = Transition::Start;
+  route.start_s = std::clamp(s, 0.0, map.lane(route.steps.front().lane).length());
+}
+
 bool advanceRoute(const LaneMap& map, Route& route, const Point2& ego, double yaw, double max_heading_error) {
   const auto idx = locateOnRoute(map, route, ego, yaw, max_heading_error);
   if (!idx) return false;
-  // The first step keeps an against-traffic transition: it says how the ego drives that lane.
-  const bool against = drivenAgainst(route.steps[*idx].via);
-  route.steps.erase(route.steps.begin(), route.steps.begin() + static_cast<std::ptrdiff_t>(*idx));
-  if (!against) route.steps.front().via = Transition::Start;
-  route.start_s = map.lane(route.steps.front().lane).centerline.project(ego).s;
+  advanceRouteTo(map, route, *idx, map.lane(route.steps[*idx].lane).centerline.project(ego).s);
   return true;
 }
 

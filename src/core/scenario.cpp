@@ -435,8 +435,9 @@ std::string resolveMap(const std::string& map, const std::string& base_dir) {
 }
 
 /// Checks one lane sequence against the map (see validateScenario()).
+/// start_station must lie in [-lead_in, length of the first lane].
 void checkLaneSequence(const Scenario& s, const LaneMap& map, const std::vector<LaneId>& lanes, const std::string& path,
-                       double start_station, const std::string& station_path) {
+                       double start_station, const std::string& station_path, double lead_in = 0.0) {
   for (std::size_t i = 0; i < lanes.size(); ++i) {
     const std::string field = path + "[" + std::to_string(i) + "]";
     if (map.find(lanes[i]) == nullptr) {
@@ -453,10 +454,11 @@ void checkLaneSequence(const Scenario& s, const LaneMap& map, const std::vector<
     }
   }
   const double length = map.lane(lanes.front()).length();
-  if (start_station < 0.0 || start_station > length) {
+  if (start_station < -lead_in || start_station > length) {
     failAt(s, station_path,
            "station " + formatNumber(start_station) + " m is off lane " + std::to_string(lanes.front()) + " (length " +
-               formatNumber(length) + " m)");
+               formatNumber(length) + " m" +
+               (lead_in > 0.0 ? ", or at most " + formatNumber(lead_in) + " m before its start" : std::string()) + ")");
   }
 }
 
@@ -605,7 +607,9 @@ void validateScenario(const Scenario& s, const LaneMap& map) {
   checkLaneSequence(s, map, s.ego.route, "ego.route", s.ego.start_station_m, "ego.start_station");
   for (std::size_t i = 0; i < s.actors.size(); ++i) {
     const std::string base = "actors[" + std::to_string(i) + "]";
-    checkLaneSequence(s, map, s.actors[i].lanes, base + ".lanes", s.actors[i].start_station_m, base + ".start_station");
+    // A road user may start before its first lane (off the map) and drive onto it.
+    checkLaneSequence(s, map, s.actors[i].lanes, base + ".lanes", s.actors[i].start_station_m, base + ".start_station",
+                      kMaxActorLeadInM);
   }
   for (std::size_t i = 0; i < s.static_obstacles.size(); ++i) {
     const StaticObstacleSpec& o = s.static_obstacles[i];

@@ -185,7 +185,15 @@ double LanePath::headingAt(double u) const {
 LanePath::Sample LanePath::at(double u) const {
   Sample s;
   if (line_.empty()) return s;
-  u = std::clamp(u, 0.0, line_.length());
+  if (u < 0.0) {
+    // Before the start (a road user driving onto the map): straight on, along the start heading.
+    s = at(0.0);
+    s.position += u * Point2(std::cos(s.heading), std::sin(s.heading));
+    s.curvature = 0.0;
+    s.lane_s += u;
+    return s;
+  }
+  u = std::min(u, line_.length());
   s.heading = headingAt(u);
   const double du = 2.0 * kHeadingHalfWindow;
   const double u_lo = std::max(0.0, u - du);

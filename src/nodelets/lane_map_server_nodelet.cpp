@@ -31,6 +31,7 @@
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/parse_number.hpp"
+#include "interaction_lane_grid/core/route_follower.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
@@ -57,6 +58,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     double lane_change_penalty_m = 30.0;
     double oncoming_lane_change_penalty_m = -1.0;  // lane change against traffic (overtaking) [m]; < 0: never
     double max_heading_error_deg = 60.0;           // ego yaw vs lane direction when matching the ego to a lane
+    double ego_lane_hysteresis_m = 1.0;            // the ego keeps its lane while within this of it [m]
     bool marker_lane_ids = false;
     core::AoiParams aoi;           // horizon, spans and cell size [m]; see config/lane_map_server.yaml
     bool aoi_cell_borders = true;  // draw cell borders in the AOI markers
@@ -82,8 +84,13 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ego_marker_pub_ = nh.advertise<visualization_msgs::Marker>("ego_marker", 1);
 
     common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "lane_map_server");
+    core::RouteFollowerParams rp;
+    rp.routing = routingOptions();
+    rp.ego.max_heading_error = params_.max_heading_error_deg * M_PI / 180.0;
+    rp.ego.hysteresis = params_.ego_lane_hysteresis_m;
+    follower_ = core::RouteFollower(rp);  // the ranges were checked by loadParams
     loadMap();
-    if (params_.goal_lanelet != 0) goal_lane_ = params_.goal_lanelet;
+    if (params_.goal_lanelet != 0) follower_.setGoal(params_.goal_lanelet);
 
     common_->diagnostics().add("lane map", this, &LaneMapServerNodelet::diagnoseMap);
     common_->diagnostics().add("intended path", this, &LaneMapServerNodelet::diagnosePath);
@@ -169,6 +176,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ros_glue::requireInRange(pnh, "oncoming_lane_change_penalty", p.oncoming_lane_change_penalty_m, -1.0, 1e9);
     p.max_heading_error_deg = ros_glue::param(pnh, "max_heading_error_deg", p.max_heading_error_deg);
     ros_glue::requireInRange(pnh, "max_heading_error_deg", p.max_heading_error_deg, 1.0, 180.0);
+    p.ego_lane_hysteresis_m = ros_glue::param(pnh, "ego_lane_hysteresis", p.ego_lane_hysteresis_m);
+    ros_glue::requireInRange(pnh, "ego_lane_hysteresis", p.ego_lane_hysteresis_m, 0.0, core::kMaxEgoLaneHysteresis);
     p.marker_lane_ids = ros_glue::param(pnh, "marker_lane_ids", p.marker_lane_ids);
     core::AoiParams& a = p.aoi;
     a.horizon = ros_glue::param(pnh, "aoi/horizon", a.horizon);
@@ -265,9 +274,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       }
       m = core::LaneMap::Match{lanes.front(), 0.0, 0.0, 0.0};
     }
-    goal_lane_ = m->lane;
-    route_.reset();
-    NODELET_INFO("new goal: lane %lld", static_cast<long long>(*goal_lane_));
+    follower_.setGoal(m->lane);
+    NODELET_INFO("new goal: lane %lld", static_cast<long long>(m->lane));
   }
 
   // A route from a mission planner: lane ids in driving order, checked for connectivity. A broken route is refused
@@ -279,21 +287,25 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       return;
     }
     const std::vector<core::LaneId> lanes(msg->data.begin(), msg->data.end());
-    core::RoutingOptions ro;
-    ro.lane_change_penalty = params_.lane_change_penalty_m;
-    if (params_.oncoming_lane_change_penalty_m >= 0.0)
-      ro.oncoming_lane_change_penalty = params_.oncoming_lane_change_penalty_m;
     core::RouteFailure why;
-    auto route = core::routeFromLanes(*map_, lanes, ro, 0.0, &why);
+    auto route = core::routeFromLanes(*map_, lanes, routingOptions(), 0.0, &why);
     if (!route) {
       NODELET_ERROR_THROTTLE(1.0, "route on %s refused: %s", route_sub_.getTopic().c_str(), why.reason.c_str());
       return;
     }
-    goal_lane_ = route->steps.back().lane;
-    route_ = std::move(route);
-    // The ego may be anywhere along it: the next update drops the passed steps (advanceRoute).
+    const std::size_t n = route->steps.size();
+    // The ego may be anywhere along it: the next update drops the passed steps.
+    follower_.setRoute(std::move(*route));
     route_fresh_ = true;
-    NODELET_INFO("new route of %zu lanes to lane %lld", route_->steps.size(), static_cast<long long>(*goal_lane_));
+    NODELET_INFO("new route of %zu lanes to lane %lld", n, static_cast<long long>(*follower_.goal()));
+  }
+
+  core::RoutingOptions routingOptions() const {
+    core::RoutingOptions ro;
+    ro.lane_change_penalty = params_.lane_change_penalty_m;
+    if (params_.oncoming_lane_change_penalty_m >= 0.0)
+      ro.oncoming_lane_change_penalty = params_.oncoming_lane_change_penalty_m;
+    return ro;
   }
 
   void onTimer(const ros::TimerEvent&) {
@@ -317,7 +329,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     auto out = boost::make_shared<IntendedPath>();
     out->header.frame_id = params_.map_frame;
     out->header.stamp = ros::Time::now();
-    out->goal_lane = goal_lane_.value_or(0);
+    out->goal_lane = follower_.goal().value_or(0);
     updatePath(*out, at);
     path_status_ = out->status;
     path_message_ = out->status_message;
@@ -363,48 +375,37 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ego_yaw_ = yaw;
     ego_stamp_ = t;
     publishEgo(out.header.stamp);
-    if (!goal_lane_) {
-      out.status = IntendedPath::NO_GOAL;
-      out.status_message = "no goal: set ~goal_lanelet or publish a goal pose";
-      return;
+    // The ego's lane (route lanes first, with hysteresis), the passed steps dropped, re-planned when it left the
+    // route: the same core::RouteFollower as offline_lane_grid.
+    const bool had_route = follower_.route().has_value();
+    const core::RouteFollower::Result r = follower_.update(*map_, ego, yaw);
+    switch (r.status) {
+      case core::RouteFollower::Status::NoGoal:
+        out.status = IntendedPath::NO_GOAL;
+        out.status_message = "no goal: set ~goal_lanelet or publish a goal pose";
+        return;
+      case core::RouteFollower::Status::EgoOffMap:
+        out.status = IntendedPath::EGO_OFF_MAP;
+        out.status_message = r.message;
+        NODELET_WARN_THROTTLE(5.0, "%s", out.status_message.c_str());
+        return;
+      case core::RouteFollower::Status::NoRoute:
+        out.status = IntendedPath::NO_ROUTE;
+        out.status_message = r.message;
+        NODELET_WARN_THROTTLE(5.0, "no route: %s", r.message.c_str());
+        return;
+      case core::RouteFollower::Status::Ok:
+        break;
     }
-    const double max_err = params_.max_heading_error_deg * M_PI / 180.0;
-    // Keep following the current route while the ego is on it; re-plan only when it leaves it.
-    if (route_ && !core::advanceRoute(*map_, *route_, ego, yaw, max_err)) {
-      NODELET_INFO_THROTTLE(2.0, "ego left the route; re-planning");
-      route_.reset();
-    }
-    if (route_ && route_fresh_) {
+    if (r.replanned && had_route) NODELET_INFO_THROTTLE(2.0, "ego left the route; re-planned");
+    if (r.replanned || route_fresh_) {
       route_fresh_ = false;
       publishCenterline(out.header);
     }
-    if (!route_) {
-      const auto m = map_->matchPose(ego, yaw, max_err);
-      if (!m) {
-        out.status = IntendedPath::EGO_OFF_MAP;
-        out.status_message = "the ego at (" + std::to_string(ego.x()) + ", " + std::to_string(ego.y()) +
-                             ") is on no vehicle lane in its direction";
-        NODELET_WARN_THROTTLE(5.0, "%s", out.status_message.c_str());
-        return;
-      }
-      core::RoutingOptions ro;
-      ro.lane_change_penalty = params_.lane_change_penalty_m;
-      if (params_.oncoming_lane_change_penalty_m >= 0.0)
-        ro.oncoming_lane_change_penalty = params_.oncoming_lane_change_penalty_m;
-      core::RouteFailure why;
-      route_ = core::planRoute(*map_, m->lane, *goal_lane_, ro, m->s, &why);
-      if (!route_) {
-        out.status = IntendedPath::NO_ROUTE;
-        out.status_message = why.reason;
-        NODELET_WARN_THROTTLE(5.0, "no route: %s", why.reason.c_str());
-        return;
-      }
-      publishCenterline(out.header);
-    }
-    ros_glue::toMsg(*route_, out);
-    out.goal_lane = *goal_lane_;
+    ros_glue::toMsg(*follower_.route(), out);
+    out.goal_lane = *follower_.goal();
     out.status = IntendedPath::OK;
-    out.status_message = "route of " + std::to_string(route_->steps.size()) + " lanes";
+    out.status_message = r.message;
   }
 
   void publishAoi(const IntendedPath& path) {
@@ -418,8 +419,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
     // Without a route the AOI still covers the lanes ahead of the ego (best effort, status NO_ROUTE).
     static const core::Route kNoRoute;
-    const core::AreaOfInterest aoi =
-        core::computeAreaOfInterest(*map_, route_ ? *route_ : kNoRoute, ego_xy_, ego_yaw_, ego_speed_, params_.aoi);
+    const auto& route = follower_.route();
+    const auto& lane = follower_.egoLane();
+    const core::AreaOfInterest aoi = core::computeAreaOfInterest(*map_, route ? *route : kNoRoute, ego_xy_, ego_yaw_,
+                                                                 ego_speed_, params_.aoi, lane ? &*lane : nullptr);
     ros_glue::toMsg(aoi, *msg);
     aoi_status_ = aoi.message;
     aoi_pub_.publish(msg);
@@ -454,7 +457,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
 
   void publishCenterline(const std_msgs::Header& header) {
     auto path = boost::make_shared<nav_msgs::Path>();
-    ros_glue::routeToPath(*map_, *route_, header, *path);
+    ros_glue::routeToPath(*map_, *follower_.route(), header, *path);
     nav_path_pub_.publish(path);
   }
 
@@ -484,9 +487,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   std::string map_error_;
-  std::optional<core::LaneId> goal_lane_;
-  std::optional<core::Route> route_;
-  bool route_fresh_ = false;  // a route just arrived on ~route and its centerline is not published yet
+  core::RouteFollower follower_;  // goal, route and the ego's lane
+  bool route_fresh_ = false;      // a route just arrived on ~route and its centerline is not published yet
   uint8_t path_status_ = IntendedPath::NO_MAP;
   std::string aoi_status_ = "none yet";
   bool have_ego_ = false;

@@ -1,10 +1,14 @@
-// offline_lane_grid IN.bag OUT.bag --map MAP --goal LANE [--cloud-topic T]: runs the whole pipeline (ground
-// segmentation, free space, objects, AOI, characterizer) in one process over a recorded bag as fast as the CPU
-// allows, with the same core code and default parameters as the nodelets, and writes /lane_grid (LaneGrid) and
+// offline_lane_grid IN.bag OUT.bag --map MAP (--goal LANE | --route L1,L2,...) [--cloud-topic T]: runs the whole
+// pipeline (ground segmentation, free space, objects, AOI, characterizer) in one process over a recorded bag as fast as
+// the CPU allows, with the same core code and default parameters as the nodelets, and writes /lane_grid (LaneGrid) and
 // /objects (TrackedObjectArray) to OUT.bag, for long recordings. tf comes from the bag's /tf and /tf_static.
-// Exit codes: 0 done, 1 nothing usable (map, goal lane not in the map or never reachable, cloud topic not in the
-// bag, no scan characterized), 2 usage. Progress on stderr when it is a terminal.
+// --route hands the route over as a mission planner does on the lane-map server's ~route (lane ids in driving
+// order, checked for connectivity; its goal is its last lane); the route is re-planned to that goal if the ego
+// leaves it.
+// Exit codes: 0 done, 1 nothing usable (map, goal lane not in the map or never reachable, a broken route, cloud
+// topic not in the bag, no scan characterized), 2 usage. Progress on stderr when it is a terminal.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -32,7 +36,7 @@
 #include "interaction_lane_grid/core/lane_grid.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/parse_number.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/route_follower.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
@@ -46,8 +50,8 @@ namespace {
 
 int usage(const std::string& why) {
   std::fprintf(stderr,
-               "offline_lane_grid: %s\nusage: offline_lane_grid IN.bag OUT.bag --map MAP --goal LANE_ID "
-               "[--cloud-topic T]\n",
+               "offline_lane_grid: %s\nusage: offline_lane_grid IN.bag OUT.bag --map MAP (--goal LANE_ID | "
+               "--route ID,ID,...) [--cloud-topic T]\n",
                why.c_str());
   return 2;
 }
@@ -59,6 +63,7 @@ int main(int argc, char** argv) {
   std::string in_path, out_path, map_source, cloud_topic = "/velodyne_points";
   std::string map_frame = "map", base_frame = "base_link";
   core::LaneId goal = 0;
+  std::vector<core::LaneId> route_lanes;  // --route
   for (std::size_t i = 0; i < args.size(); ++i) {
     const bool option = args[i].rfind("--", 0) == 0;
     if (option && i + 1 >= args.size()) return usage(args[i] + " needs a value");
@@ -68,6 +73,15 @@ int main(int argc, char** argv) {
       const auto v = core::parseInt64(args[++i]);
       if (!v || *v == 0) return usage("--goal '" + args[i] + "' is not a lane id (a non-zero integer)");
       goal = *v;
+    } else if (args[i] == "--route") {
+      const std::string list = args[++i];
+      for (std::size_t a = 0; a <= list.size();) {
+        const std::size_t b = std::min(list.find(',', a), list.size());
+        const auto v = core::parseInt64(list.substr(a, b - a));
+        if (!v || *v == 0) return usage("--route '" + list + "': '" + list.substr(a, b - a) + "' is not a lane id");
+        route_lanes.push_back(*v);
+        a = b + 1;
+      }
     } else if (args[i] == "--cloud-topic") {
       cloud_topic = args[++i];
     } else if (option) {
@@ -82,7 +96,9 @@ int main(int argc, char** argv) {
   }
   if (in_path.empty() || out_path.empty()) return usage("IN.bag and OUT.bag are required");
   if (map_source.empty()) return usage("--map is required");
-  if (goal == 0) return usage("--goal is required");
+  if (goal == 0 && route_lanes.empty()) return usage("--goal or --route is required");
+  if (goal != 0 && !route_lanes.empty()) return usage("--goal and --route exclude each other");
+  if (goal == 0) goal = route_lanes.back();
   const std::string partial = out_path + ".partial";
   try {
     const core::LaneMap map = core::loadMapSource(map_source);
@@ -119,7 +135,19 @@ int main(int argc, char** argv) {
     core::Clusterer clusterer;
     core::Tracker tracker;
     core::LaneGridCharacterizer characterizer;
-    std::optional<core::Route> route;
+    // Route following as the lane-map server does it (default parameters: config/lane_map_server.yaml).
+    core::RouteFollower follower;
+    if (route_lanes.empty()) {
+      follower.setGoal(goal);
+    } else {
+      core::RouteFailure why;
+      auto given = core::routeFromLanes(map, route_lanes, {}, 0.0, &why);
+      if (!given) {
+        std::fprintf(stderr, "offline_lane_grid: --route refused: %s\n", why.reason.c_str());
+        return 1;
+      }
+      follower.setRoute(std::move(*given));
+    }
     std::vector<uint8_t> labels;
     ros::Time::init();
     rosbag::Bag out(partial, rosbag::bagmode::Write);
@@ -172,13 +200,13 @@ int main(int argc, char** argv) {
         // Intended path and AOI at the scan's ego pose, as the lane-map server does with ~sync_topic.
         const core::Point2 ego(base_in_map.translation().x(), base_in_map.translation().y());
         const double yaw = std::atan2(base_in_map.rotation()(1, 0), base_in_map.rotation()(0, 0));
-        if (route && !core::advanceRoute(map, *route, ego, yaw)) route.reset();
-        if (!route) {
-          if (const auto mp = map.matchPose(ego, yaw)) route = core::planRoute(map, mp->lane, goal, {}, mp->s);
-        }
-        routed += route ? 1 : 0;
+        const bool on_route = follower.update(map, ego, yaw).status == core::RouteFollower::Status::Ok;
+        routed += on_route ? 1 : 0;
         static const core::Route kNoRoute;
-        const core::AreaOfInterest aoi = core::computeAreaOfInterest(map, route ? *route : kNoRoute, ego, yaw, 0.0);
+        const auto& route = follower.route();
+        const auto& lane = follower.egoLane();
+        const core::AreaOfInterest aoi =
+            core::computeAreaOfInterest(map, route ? *route : kNoRoute, ego, yaw, 0.0, {}, lane ? &*lane : nullptr);
         const core::LocalOccupancyGrid& g = free_space.grid();
         core::GridView gview;
         gview.data = g.cells.data();

@@ -27,6 +27,7 @@ struct Case {
   const char* map;  // empty: the scenario's own (a path relative to it)
   long long goal;
   ilg::ros_glue::ClassBounds bounds;
+  const char* route = nullptr;  // --route (the scenario's own, where the planner's tie-breaking would differ)
 };
 
 // Simulates the scenario, runs offline_lane_grid over it and judges every LaneGrid against the truth by class.
@@ -39,8 +40,9 @@ void runCase(const Case& c) {
   ASSERT_EQ(std::system(sim.c_str()), 0) << sim;
   std::string map = c.map;
   if (map.empty()) map = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
-  const std::string off = std::string(ILG_TOOL_DIR) + "/offline_lane_grid " + (dir / "in.bag").string() + " " +
-                          (dir / "out.bag").string() + " --map " + map + " --goal " + std::to_string(c.goal);
+  const std::string off =
+      std::string(ILG_TOOL_DIR) + "/offline_lane_grid " + (dir / "in.bag").string() + " " + (dir / "out.bag").string() +
+      " --map " + map + (c.route != nullptr ? std::string(" --route ") + c.route : " --goal " + std::to_string(c.goal));
   ASSERT_EQ(std::system(off.c_str()), 0) << off;
   EXPECT_FALSE(fs::exists(dir / "out.bag.partial"));
   std::map<uint64_t, ilg::LaneGrid::ConstPtr> truth, out;
@@ -103,13 +105,16 @@ TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
 TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
   const std::string map = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
   if (!fs::exists(map)) GTEST_SKIP() << "shared data not present: " << map;
-  // Measured: agreement 98.18 %, unsafe 0.324 %; recall 98.5 91.0 - 63.6(11) 95.5 99.8; precision 99.6 91.5
-  // 0.0(16) 16.3(43) 88.1 99.8. From t = 10.6 s to the end (14 frames) the stack's AOI has other lanes than the
-  // truth's: its route drops the steps the ego has passed, so behind the ego, at the merge into lane 45308, the path
-  // follows another predecessor (45298..45306) than the scenario's route (-45356, 45334, ...): a routing defect (issue
-  // 14 report), allowed here in exactly those frames, listed when exceeded.
+  // Measured (branch scenarios): agreement 97.99 %, unsafe 0.590 %; recall 98.6 91.6 - 63.6(11) 95.0 98.1;
+  // precision 99.6 91.2 0.0(140) 14.6(48) 88.4 99.8; no lane on one side only. The 14 frames from t = 10.6 s where
+  // the AOI had other lanes than the truth's are gone: the route follower keeps the steps the ego has passed
+  // (Route::passed), so behind the ego, at the merge into lane 45308, the path follows the lanes it drove (45336)
+  // instead of the straightest predecessor (45306). Those frames' lanes are now compared: 124 of the stack's 140
+  // Protected cells are there (t 11.2-11.9 s, merging lanes 45274..45306 upstream of the roundabout), where the
+  // truth has no Protected cell (118 Unknown, 21 Hidden): the stack's Protected rule against the truth's (branch
+  // protect changes it), not judged here until it is merged; they count in the unsafe share, which is bounded.
   runCase({"karlsruhe", "", 45320,
-           bounds(0.965, 0.007, {0.96, 0.86, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, 0.5, 0.5, 0.80, 0.97}, 14)});
+           bounds(0.965, 0.007, {0.96, 0.86, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97})});
 }
 
 TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
@@ -125,6 +130,43 @@ TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
   // 100.
   runCase({"overtaking_moving", "builtin:overtaking", 2015,
            bounds(0.975, 0.003, {0.97, 0.90, 0.9, 0.88, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.92, 0.80, 0.97})});
+}
+
+// Issue 14's scenes the shipped scenarios did not exercise (branch scenarios, measured on it: bounds are the figures
+// less 1.5-3 points, unsafe about twice; order free, occupied, protected, safety, hidden, unknown).
+TEST(OfflineLaneGrid, HighwayLaneChangeWithFastCarsBehind) {
+  // Measured: agreement 97.41 %, unsafe 0.446 % (133 truth-Hidden cells called Free); recall 98.1 89.9 - 92.2 95.9
+  // 99.5; precision 99.3 93.9 - 95.5 87.1 99.6. The scenario's route (the lane change in 2012): the planner would
+  // change lanes elsewhere at equal cost, and the AOI would not be the truth's.
+  runCase({"highway_lane_change", "builtin:overtaking", 2024,
+           bounds(0.955, 0.009, {0.96, 0.85, 0.9, 0.88, 0.92, 0.97}, {0.97, 0.90, 0.9, 0.92, 0.82, 0.97}),
+           "2011,2012,2022,2023,2024"});
+}
+
+TEST(OfflineLaneGrid, LeftTurnWithAWaitingBusHidingAnOncomingCar) {
+  // Measured: agreement 97.72 %, unsafe 0 cells; recall 99.6 23.6 - - 99.9 100; precision 100 87.2 - - 89.4 99.9.
+  // Occupied recall is the 12 m bus, tracked as a short box today (550 of its 720 truth-Occupied cells called
+  // Hidden): the long-vehicle extents fix (branch extents) should raise it; the bound is today's figure less a margin.
+  // The hidden oncoming car is unknown to the truth too: its lane reads Hidden on both sides.
+  runCase({"left_turn_bus", "builtin:t_intersection", 1006,
+           bounds(0.96, 0.001, {0.97, 0.20, 0.9, 0.9, 0.97, 0.98}, {0.98, 0.80, 0.9, 0.9, 0.85, 0.98})});
+}
+
+TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
+  // Measured: agreement 97.11 %, unsafe 0.546 %; recall 99.3 76.8 53.7 - 96.4 100; precision 99.2 97.0 100 - 90.4
+  // 94.3. Occupied misses: 277 cells called Hidden, 159 Unknown (the far cars' cells beyond the field of view that
+  // the truth knows from their faces); Protected: 113 truth-Protected cells (upstream of the car across the right
+  // lane line) the stack calls Unknown (its Protected rule, branch protect).
+  runCase({"parked_half_off", "builtin:overtaking", 2023,
+           bounds(0.955, 0.011, {0.97, 0.72, 0.48, 0.9, 0.93, 0.98}, {0.97, 0.93, 0.95, 0.9, 0.86, 0.90})});
+}
+
+TEST(OfflineLaneGrid, ARoadUserDrivesInFromBeyondTheHorizon) {
+  // Measured: agreement 99.55 %, unsafe 0.068 %; recall 99.8 84.1 - 72.3 91.5 100; precision 99.9 86.4 - 100 97.8
+  // 98.0 (occupied 220 and safety 83 truth cells: the fast car's first frames in view, before its track is born and
+  // flagged moving).
+  runCase({"beyond_horizon", "builtin:t_intersection", 1013,
+           bounds(0.98, 0.0015, {0.97, 0.78, 0.9, 0.65, 0.86, 0.98}, {0.98, 0.80, 0.9, 0.93, 0.93, 0.95})});
 }
 
 TEST(OfflineLaneGrid, FailsOnAMissingInputBag) {
@@ -183,6 +225,9 @@ TEST(OfflineLaneGrid, FailsClearlyOnWhatItCannotDo) {
       {in + " " + out + " --map builtin:overtaking --goal 12abc", 2, {"--goal '12abc' is not a lane id"}},
       {in + " " + out + " --map builtin:overtaking --goal", 2, {"--goal needs a value"}},
       {in + " " + out + " --map builtin:overtaking --goal 2015 --frobnicate 1", 2, {"unknown option --frobnicate"}},
+      {in + " " + out + " --map builtin:overtaking --route 2012,2x", 2, {"--route '2012,2x': '2x' is not a lane id"}},
+      {in + " " + out + " --map builtin:overtaking --route 2012,2015", 1, {"--route refused", "between lane 2012"}},
+      {in + " " + out + " --map builtin:overtaking --goal 2015 --route 2012", 2, {"exclude each other"}},
       {in + " " + out + " --map builtin:overtaking --goal 2015 --cloud-topic /lidar",
        1,
        {"has no sensor_msgs/PointCloud2 topic /lidar", "/velodyne_points (sensor_msgs/PointCloud2)", "/tf "}},

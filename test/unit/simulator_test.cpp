@@ -348,6 +348,41 @@ TEST(SimulatorMotion, BrakingActorsStopAndNeverGoBackwards) {
   EXPECT_FALSE(sim.actorsAt(6.0)[1].at_path_end);
 }
 
+// A road user starting before its first lane (beyond the map and the sensor's range) drives straight onto it.
+TEST(SimulatorMotion, ActorStartingBeforeItsLaneDrivesOntoIt) {
+  const ilg::Simulator sim = simulatorFromText("overtaking",
+                                               "duration: 8\n"
+                                               "ego: {route: [2012], start_station: 50, speed: {profile: stopped}}\n"
+                                               "actors:\n"
+                                               "  - {type: car, lanes: [2001, 2002], start_station: -120,\n"
+                                               "     lateral_offset: 0.5, speed: {profile: constant, v: 20}}\n");
+  // x = -100 is the road's start: at t = 0 the car is 120 m before it, at (-220, -3.5 + 0.5).
+  const ilg::ActorState a0 = sim.actorsAt(0.0)[0];
+  EXPECT_NEAR(a0.box.centre.x(), -220.0, 1e-6);
+  EXPECT_NEAR(a0.box.centre.y(), -3.0, 1e-6);
+  EXPECT_NEAR(a0.box.yaw, 0.0, 1e-6);
+  EXPECT_NEAR(a0.speed, 20.0, 1e-12);
+  EXPECT_NEAR(a0.velocity.x(), 20.0, 1e-9);
+  EXPECT_DOUBLE_EQ(a0.yaw_rate, 0.0);
+  EXPECT_EQ(a0.lane, 2001);
+  EXPECT_NEAR(a0.lane_s, -120.0, 1e-6);
+  EXPECT_FALSE(a0.at_path_end);
+  // In the truth and the LiDAR world from the start (a sensor with a longer range would see it).
+  ASSERT_EQ(sim.truthAt(0.0).size(), 1u);
+  EXPECT_NEAR(sim.truthAt(0.0)[0].box.centre.x(), -220.0, 1e-6);
+  EXPECT_TRUE(
+      sim.worldAt(0.0).castRay(Eigen::Vector3d(-300.0, -3.0, 0.7), Eigen::Vector3d(1.0, 0.0, 0.0), 200.0).has_value());
+  // Continuous through the lane's start, then on the lanes as usual.
+  EXPECT_NEAR(sim.actorsAt(5.999)[0].box.centre.x(), -100.02, 1e-6);
+  const ilg::ActorState a7 = sim.actorsAt(7.0)[0];
+  EXPECT_NEAR(a7.box.centre.x(), -80.0, 1e-6);
+  EXPECT_EQ(a7.lane, 2001);
+  EXPECT_NEAR(a7.lane_s, 20.0, 1e-6);
+  // 120 m before the map, 170 m from the ego at x = 50: no return from it in the first scan.
+  const ilg::Frame f = sim.frame(0);
+  for (const auto& p : f.points) EXPECT_NE(p.object_id, 1) << "a return from the car 270 m away";
+}
+
 TEST(SimulatorMotion, LaneChangeToANeighbourBlendsOntoIt) {
   const ilg::Simulator sim = simulatorFromText("overtaking",
                                                "duration: 10\n"
@@ -525,9 +560,18 @@ TEST(ScenarioErrors, LaneProblemsNameTheField) {
   expectConfigError(
       std::string(kEgoOk) + actors + "  - {type: car, lanes: [1004], start_station: 50, speed: {profile: stopped}}\n",
       "actors[2].start_station");
+  // A road user may start up to 1000 m before its first lane, not more; the ego starts on its route.
   expectConfigError(
-      std::string(kEgoOk) + actors + "  - {type: car, lanes: [1004], start_station: -1, speed: {profile: stopped}}\n",
-      "actors[2].start_station");
+      std::string(kEgoOk) + actors +
+          "  - {type: car, lanes: [1004], start_station: -1000.5, speed: {profile: stopped}}\n",
+      "actors[2].start_station: station -1000.5 m is off lane 1004 (length 15 m, or at most 1000 m before its start)");
+  EXPECT_NO_THROW(simulatorFromText("t_intersection", std::string(kEgoOk) + actors +
+                                                          "  - {type: car, lanes: [1004], start_station: -1000, "
+                                                          "speed: {profile: stopped}}\n"));
+  expectConfigError(
+      "map: builtin:t_intersection\nduration: 2\nego: {route: [1004], start_station: -1, speed: "
+      "{profile: stopped}}\n",
+      "ego.start_station");
   expectConfigError(std::string(kEgoOk) + actors + "  - {type: car, lanes: [1004, 1013], speed: {profile: stopped}}\n",
                     "actors[2].lanes[1]: lane 1013 is neither a successor");
 }

@@ -17,6 +17,7 @@
 
 #include "interaction_lane_grid/core/geometry.hpp"
 #include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/route_follower.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 
 namespace interaction_lane_grid {
@@ -184,9 +185,13 @@ struct AreaOfInterest {
 /// Computes the AOI of the ego (at ego_xy [m], heading ego_yaw [rad], speed ego_speed [m/s]) for the intended path
 /// `route`. The ego is located on the route; when it is not, the status says so and the result is a best effort
 /// from LaneMap::matchPose (rejoining the route by a lane change or by successors where possible).
+/// `ego_lane`: the ego's lane as matched by matchEgoLane / RouteFollower (route lanes first, with hysteresis), used
+/// instead of locating the ego here; null: the first route lane containing the ego, then LaneMap::matchPose. The
+/// path behind the ego follows the route's previous steps, then Route::passed, then the straightest predecessors.
 /// @throws InvalidArgument only for invalid params (see AoiParams::validate).
 AreaOfInterest computeAreaOfInterest(const LaneMap& map, const Route& route, const Point2& ego_xy, double ego_yaw,
-                                     double ego_speed, const AoiParams& params = {});
+                                     double ego_speed, const AoiParams& params = {},
+                                     const EgoLaneMatch* ego_lane = nullptr);
 
 }  // namespace core
 }  // namespace interaction_lane_grid

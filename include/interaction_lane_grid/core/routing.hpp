@@ -40,10 +40,20 @@ struct Route {
   double length = 0.0;  ///< driven length along centerlines, start lane's remainder included [m]
   int lane_changes = 0;
   double start_s = 0.0;  ///< ego station on the first lane [m]
+  /// Lanes of the steps already driven (dropped by advanceRoute or kept over a re-plan by RouteFollower), most
+  /// recent last, at most kMaxPassedLanes: the path behind the ego follows them back through a merge instead of
+  /// guessing a predecessor. Not part of the route ahead (laneIds, contains, lengths and costs ignore them).
+  std::vector<LaneId> passed;
 
   std::vector<LaneId> laneIds() const;
   bool contains(LaneId id) const;
 };
+
+/// Longest Route::passed kept [lanes]: far more than the 20 m behind the ego that the AOI needs.
+constexpr std::size_t kMaxPassedLanes = 32;
+
+/// Appends `lane` to route.passed (unless it is already its last entry), keeping at most kMaxPassedLanes.
+void rememberPassed(Route& route, LaneId lane);
 
 struct RoutingOptions {
   double lane_change_penalty = 30.0;  ///< added cost of one lane change [m]
@@ -72,9 +82,14 @@ std::optional<Route> routeFromLanes(const LaneMap& map, const std::vector<LaneId
                                     const RoutingOptions& options = {}, double start_s = 0.0,
                                     RouteFailure* failure = nullptr);
 
-/// Follows the ego along its route: drops the steps it has passed and updates start_s. Returns false (route left
-/// unchanged) when the ego is on none of the route's lanes, i.e. it left the route and a new one must be planned.
+/// Follows the ego along its route: drops the steps it has passed (into Route::passed) and updates start_s. Returns
+/// false (route left unchanged) when the ego is on none of the route's lanes, i.e. it left the route and a new one
+/// must be planned.
 bool advanceRoute(const LaneMap& map, Route& route, const Point2& ego, double yaw, double max_heading_error = M_PI / 3);
+
+/// Drops the steps before `step` into Route::passed and sets start_s to station s on the new first step.
+/// @throws InvalidArgument when step is not a step of the route.
+void advanceRouteTo(const LaneMap& map, Route& route, std::size_t step, double s);
 
 /// Does p lie on the route's lanes (within their polygons)? Returns the step index, or nullopt.
 std::optional<std::size_t> locateOnRoute(const LaneMap& map, const Route& route, const Point2& p, double yaw,

@@ -25,6 +25,9 @@
 namespace interaction_lane_grid {
 namespace core {
 
+/// Farthest a road user may start before its first lane (a negative start_station) [m].
+constexpr double kMaxActorLeadInM = 1000.0;
+
 /// Longitudinal speed law of a road user, a function of the time since the scenario start. Speeds are never negative:
 /// a braking road user stops and stays stopped.
 struct SpeedProfile {
@@ -68,8 +71,11 @@ struct EgoSpec {
 struct ActorSpec {
   std::int32_t id = 0;  ///< Object id in the truth and in the LiDAR returns; unique, > 0.
   ObjectClass cls = ObjectClass::Car;
-  std::vector<LaneId> lanes;           ///< Lanes followed, in order (same rule as EgoSpec::route).
-  double start_station_m = 0.0;        ///< Station of the footprint centre on lanes[0] at t = 0 [m].
+  std::vector<LaneId> lanes;  ///< Lanes followed, in order (same rule as EgoSpec::route).
+  /// Station of the footprint centre on lanes[0] at t = 0 [m], in [-kMaxActorLeadInM, length of lanes[0]]: a
+  /// negative station starts the road user that far before the lane, on the straight extension of its first
+  /// segment (off the map), driving onto it.
+  double start_station_m = 0.0;
   double lateral_offset_m = 0.0;       ///< Left positive [m].
   double length_m = 0.0;               ///< Footprint along the heading [m] (default: defaultSize(cls)).
   double width_m = 0.0;                ///< [m]

@@ -43,7 +43,7 @@ class LanePath {
     double heading = 0.0;       ///< Direction of travel [rad].
     double curvature = 0.0;     ///< d heading / d u [1/m] (yaw rate = curvature * speed).
     LaneId lane = 0;            ///< Lane the point belongs to (a lane change switches halfway).
-    double lane_s = 0.0;        ///< Station on that lane's centerline [m].
+    double lane_s = 0.0;        ///< Station on that lane's centerline [m]; negative before the path's start.
   };
 
   LanePath() = default;
@@ -57,7 +57,8 @@ class LanePath {
   double length() const { return line_.length(); }
   /// Path station of the start point [m].
   double startStation() const { return start_s_; }
-  /// The point at path station @p u [m], clamped to [0, length()].
+  /// The point at path station @p u [m], clamped to length(); u < 0 lies on the straight extension of the start,
+  /// |u| before it (lane_s negative), with curvature 0.
   Sample at(double u) const;
   /// The centre line (without the lateral offset) [m].
   const Polyline& centreLine() const { return line_; }
