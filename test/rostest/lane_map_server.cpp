@@ -188,7 +188,13 @@ TEST(LaneMapServer, MissingMapKeepsServerAndManagerAlive) {
   // The server with an invalid parameter did not start (no publisher), and did not take the manager down.
   ros::master::V_TopicInfo topics;
   ros::master::getTopics(topics);
-  for (const auto& t : topics) EXPECT_NE(t.name, "/badparam/lane_map");
+  for (const auto& t : topics) {
+    EXPECT_NE(t.name, "/badparam/lane_map");
+    EXPECT_NE(t.name, "/badhysteresis/lane_map") << "ego_lane_hysteresis 7.5 m is out of [0, 5]";
+  }
+  // Hysteresis 0 is a valid setting: that server follows its route like the default one.
+  Latest<ilg::IntendedPath> unhysteretic(nh, "/nohysteresis/intended_path");
+  EXPECT_TRUE(unhysteretic.waitFor([](const ilg::IntendedPath& x) { return x.status == ilg::IntendedPath::OK; }));
 }
 
 // A route from a mission planner as lane ids on ~route: a route with a gap is refused with the break named and the
