@@ -1,0 +1,348 @@
+// Hidden space tracked in time (core::HiddenSpaceTracker): hand-computed fronts on a straight lane, a merge, a
+// branch and two lanes side by side; the resets; bad input; and soundness against simulated road users that nobody
+// sees (none is ever inside a stretch called provably empty, none arrives anywhere before the predicted time).
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/hidden_space.hpp"
+#include "interaction_lane_grid/core/lane_map.hpp"
+
+namespace core = interaction_lane_grid::core;
+using core::LaneId;
+using core::Point2;
+using core::StationInterval;
+
+namespace {
+
+constexpr int64_t kSecond = 1000000000;
+
+core::LaneBound line(Point2 a, Point2 b) {
+  core::LaneBound bound;
+  bound.line = core::Polyline({a, b});
+  return bound;
+}
+
+// A straight lane from a to b, 3.5 m wide, speed limit 10 m/s.
+core::Lane straight(LaneId id, Point2 a, Point2 b) {
+  const Point2 n = Point2(-(b - a).y(), (b - a).x()).normalized() * 1.75;
+  core::Lane l = core::makeLane(id, line(a + n, b + n), line(a - n, b - n));
+  l.speed_limit_mps = 10.0;
+  return l;
+}
+
+struct MapBuilder {
+  std::vector<core::Lane> lanes;
+  std::vector<core::LaneRelations> rel;
+  std::size_t add(core::Lane l) {
+    lanes.push_back(std::move(l));
+    rel.emplace_back();
+    return lanes.size() - 1;
+  }
+  void link(std::size_t from, std::size_t to) {
+    rel[from].successors.push_back(lanes[to].id);
+    rel[to].predecessors.push_back(lanes[from].id);
+  }
+  core::LaneMap build() { return core::LaneMap(lanes, rel, core::LoadReport{}); }
+};
+
+core::HiddenSpaceParams exactParams() {
+  core::HiddenSpaceParams p;
+  p.speed_factor = 1.0;  // v_max = the 10 m/s limit: fronts in round numbers
+  return p;
+}
+
+core::LaneObservation seen(LaneId lane, std::vector<StationInterval> free = {}) { return {lane, std::move(free)}; }
+
+void expectSet(const core::HiddenSpaceTracker& h, LaneId lane, const std::vector<StationInterval>& want) {
+  const auto got = h.reachable(lane);
+  ASSERT_EQ(got.size(), want.size()) << "lane " << lane;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_NEAR(got[i].begin, want[i].begin, 1e-9) << "lane " << lane << " range " << i;
+    EXPECT_NEAR(got[i].end, want[i].end, 1e-9) << "lane " << lane << " range " << i;
+  }
+}
+
+TEST(HiddenSpace, StraightLaneFrontMovesAtVmaxFromTheOpenStart) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}})});
+  EXPECT_EQ(h.lastReset(), "first frame");
+  expectSet(h, 1, {});
+  EXPECT_TRUE(h.provablyEmpty(1, 0, 100));
+  EXPECT_NEAR(h.earliestArrival(1, 50, 51), 5.0, 1e-9);  // from the lane's start (nothing feeds it: the map's edge)
+
+  h.update(map, 1, kSecond / 2, {0, 0}, {seen(1)});  // 0.5 s later, nothing seen
+  EXPECT_EQ(h.lastReset(), "");
+  expectSet(h, 1, {{0, 5}});
+  EXPECT_TRUE(h.provablyEmpty(1, 10, 20));
+  EXPECT_FALSE(h.provablyEmpty(1, 4, 6));
+  EXPECT_NEAR(h.earliestArrival(1, 50, 51), 4.5, 1e-9);
+  EXPECT_EQ(h.earliestArrival(1, 2, 3), 0.0);
+}
+
+TEST(HiddenSpace, AStretchSeenFreeStaysProvablyEmptyWhileHiddenUntilAFrontReachesIt) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {200, 0}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}, {110, 200}})});  // [100, 110] hidden behind a truck
+  expectSet(h, 1, {{100, 110}});
+  h.update(map, 1, kSecond / 10, {1, 0}, {seen(1, {{0, 60}})});  // now only [0, 60] is seen
+  expectSet(h, 1, {{100, 111}});
+  EXPECT_TRUE(h.provablyEmpty(1, 60, 100)) << "hidden now, but nothing could have got there since it was seen free";
+  EXPECT_TRUE(h.provablyEmpty(1, 111.5, 200));
+  EXPECT_NEAR(h.earliestArrival(1, 60, 61), 6.0, 1e-9);    // 60 m from the start at 10 m/s
+  EXPECT_NEAR(h.earliestArrival(1, 150, 151), 3.9, 1e-9);  // from the front at 111 m
+  for (int f = 2; f <= 20; ++f) h.update(map, 1, f * kSecond / 10, {1, 0}, {seen(1, {{0, 60}})});
+  // 1.9 s later the front from the start is at 19 m but seen free; the one from 111 m is at 130 m.
+  expectSet(h, 1, {{100, 130}});
+  EXPECT_TRUE(h.provablyEmpty(1, 60, 100));
+}
+
+TEST(HiddenSpace, MergeTakesTheFrontOfEitherIncomingLane) {
+  MapBuilder m;
+  const auto p = m.add(straight(1, {-100, 0}, {0, 0}));
+  const auto a = m.add(straight(2, {0, 0}, {50, 0}));
+  const auto b = m.add(straight(3, {0, -20}, {50, -10}));
+  const auto c = m.add(straight(4, {50, 0}, {100, 0}));
+  m.link(p, a);
+  m.link(a, c);
+  m.link(b, c);
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  const double len_b = map.lane(3).length();
+  h.update(map, 1, 0, {0, 0},
+           {seen(1, {{0, 100}}), seen(2, {{0, 50}}), seen(3, {{0, len_b - 10}}), seen(4, {{0, 50}})});
+  expectSet(h, 3, {{len_b - 10, len_b}});
+  h.update(map, 1, kSecond / 2, {0, 0}, {seen(1), seen(2), seen(3), seen(4)});
+  expectSet(h, 1, {{0, 5}});  // open start (nothing before it is tracked)
+  expectSet(h, 2, {});        // fed only by lane 1, whose front is 95 m away
+  expectSet(h, 3, {{0, 5}, {len_b - 10, len_b}});
+  expectSet(h, 4, {{0, 5}});  // from lane 3's end, for the whole 0.5 s
+  EXPECT_NEAR(h.earliestArrival(4, 20, 21), 1.5, 1e-9);
+  EXPECT_NEAR(h.earliestArrival(2, 0, 1), 9.5, 1e-9);  // lane 1's front at 5 m has 95 m to go
+}
+
+TEST(HiddenSpace, BranchFeedsEverySuccessor) {
+  MapBuilder m;
+  const auto p = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto a = m.add(straight(2, {100, 0}, {150, 10}));
+  const auto b = m.add(straight(3, {100, 0}, {150, -10}));
+  m.link(p, a);
+  m.link(p, b);
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 90}}), seen(2, {{0, 100}}), seen(3, {{0, 100}})});
+  h.update(map, 1, 3 * kSecond / 10, {0, 0}, {seen(1, {{0, 90}}), seen(2), seen(3)});
+  expectSet(h, 1, {{90, 100}});
+  expectSet(h, 2, {{0, 3}});
+  expectSet(h, 3, {{0, 3}});
+}
+
+TEST(HiddenSpace, ARoadUserMayChangeIntoTheNeighbourLane) {
+  MapBuilder m;
+  const auto l = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto n = m.add(straight(2, {0, 3.5}, {100, 3.5}));
+  m.rel[l].left = core::Neighbour{2, false};  // a solid line: not trusted, a road user may cross it
+  m.rel[n].right = core::Neighbour{1, false};
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 20}, {30, 100}}), seen(2, {{0, 100}})});
+  h.update(map, 1, kSecond / 10, {0, 0}, {seen(1), seen(2)});
+  expectSet(h, 1, {{0, 1}, {20, 31}});
+  expectSet(h, 2, {{0, 1}, {20, 31}});
+  EXPECT_TRUE(h.provablyEmpty(2, 2, 19));
+  EXPECT_FALSE(h.provablyEmpty(2, 25, 26));
+  EXPECT_NEAR(h.earliestArrival(2, 40, 41), 0.9, 1e-9);
+}
+
+TEST(HiddenSpace, ResetsOnTimeGoingBackAGapAJumpOrANewMap) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceParams p = exactParams();
+  p.max_frame_gap_s = 1.0;
+  p.max_ego_jump_m = 15.0;
+  core::HiddenSpaceTracker h(p);
+  auto start = [&](int64_t t) {
+    h.update(map, 1, t, {0, 0}, {seen(1, {{0, 100}})});
+    ASSERT_TRUE(h.provablyEmpty(1, 50, 60));
+  };
+  start(10 * kSecond);
+  h.update(map, 1, 9 * kSecond, {0, 0}, {seen(1)});
+  EXPECT_NE(h.lastReset().find("time went back 1"), std::string::npos) << h.lastReset();
+  expectSet(h, 1, {{0, 100}});
+  start(20 * kSecond);
+  h.update(map, 1, 22 * kSecond, {0, 0}, {seen(1)});
+  EXPECT_NE(h.lastReset().find("gap of 2"), std::string::npos) << h.lastReset();
+  expectSet(h, 1, {{0, 100}});
+  start(30 * kSecond);
+  h.update(map, 1, 30 * kSecond + kSecond / 10, {40, 0}, {seen(1)});
+  EXPECT_NE(h.lastReset().find("jumped 40"), std::string::npos) << h.lastReset();
+  expectSet(h, 1, {{0, 100}});
+  start(40 * kSecond);
+  h.update(map, 2, 40 * kSecond + kSecond / 10, {0, 0}, {seen(1)});
+  EXPECT_EQ(h.lastReset(), "the map changed");
+  expectSet(h, 1, {{0, 100}});
+}
+
+TEST(HiddenSpace, ALaneThatBecomesTrackedStartsFullAndOneThatIsDroppedIsForgotten) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  m.add(straight(2, {0, 10}, {100, 10}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}})});
+  EXPECT_FALSE(h.tracked(2));
+  EXPECT_FALSE(h.provablyEmpty(2, 0, 1));
+  EXPECT_EQ(h.earliestArrival(2, 50, 51), 0.0);
+  h.update(map, 1, kSecond / 10, {0, 0}, {seen(1), seen(2, {{0, 40}})});
+  expectSet(h, 2, {{40, 100}});
+  h.update(map, 1, 2 * kSecond / 10, {0, 0}, {seen(2)});
+  EXPECT_FALSE(h.tracked(1));
+  h.update(map, 1, 3 * kSecond / 10, {0, 0}, {seen(1), seen(2)});
+  expectSet(h, 1, {{0, 100}});
+}
+
+TEST(HiddenSpace, BadInputIsRefusedAndChangesNothing) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}})});
+  EXPECT_THROW(h.update(map, 1, kSecond / 10, {0, 0}, {seen(7)}), core::InvalidArgument);
+  EXPECT_THROW(h.update(map, 1, kSecond / 10, {0, 0}, {seen(1), seen(1)}), core::InvalidArgument);
+  EXPECT_THROW(h.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, std::nan("")}})}), core::InvalidArgument);
+  EXPECT_THROW(h.update(map, 1, kSecond / 10, {std::nan(""), 0}, {seen(1)}), core::InvalidArgument);
+  EXPECT_TRUE(h.provablyEmpty(1, 10, 100)) << "a refused frame must not change the state";
+  const std::vector<void (*)(core::HiddenSpaceParams&)> breakers = {
+      [](core::HiddenSpaceParams& q) { q.bin_length_m = 0.0; },
+      [](core::HiddenSpaceParams& q) { q.speed_factor = 0.5; },
+      [](core::HiddenSpaceParams& q) { q.default_speed_limit_mps = std::nan(""); },
+      [](core::HiddenSpaceParams& q) { q.max_frame_gap_s = -1.0; },
+      [](core::HiddenSpaceParams& q) { q.max_ego_jump_m = 0.0; },
+  };
+  for (std::size_t i = 0; i < breakers.size(); ++i) {
+    core::HiddenSpaceParams bad = exactParams();
+    breakers[i](bad);
+    EXPECT_THROW(core::HiddenSpaceTracker{bad}, core::InvalidArgument) << "case " << i;
+  }
+}
+
+// Soundness against road users nobody sees. A merge map; road users enter at the open starts at random times and
+// drive at random speeds up to v_max, stopping now and then; every frame a random part of each lane is seen free,
+// never where a road user is (2.5 m either side of it). Asserted: no road user is ever inside a stretch called
+// provably empty, and none reaches any station before the earliest arrival predicted for it at any earlier frame.
+TEST(HiddenSpace, NoUnseenRoadUserIsWhereTheTrackerSaysNoneCanBe) {
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {120, 0}));
+  const auto b = m.add(straight(2, {0, -40}, {120, -5}));
+  const auto c = m.add(straight(3, {120, 0}, {300, 0}));
+  const auto d = m.add(straight(4, {0, 3.5}, {120, 3.5}));  // beside lane 1
+  m.link(a, c);
+  m.link(b, c);
+  m.rel[a].left = core::Neighbour{4, true};
+  m.rel[d].right = core::Neighbour{1, true};
+  const core::LaneMap map = m.build();
+  const std::vector<LaneId> ids = {1, 2, 3, 4};
+  const double vmax = 12.0;  // limit 10 x factor 1.2 (the default)
+
+  struct User {
+    LaneId lane;
+    double s;
+    double speed;
+  };
+  std::mt19937 rng(20261217);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  core::HiddenSpaceTracker h;  // default parameters: factor 1.2, 0.5 m bins
+  std::vector<User> users;
+  // Predictions to check later: (frame time, lane, station, earliest arrival from then).
+  struct Promise {
+    double t;
+    LaneId lane;
+    double s;
+    double arrival;
+  };
+  std::vector<Promise> promises;
+  int violations = 0, empty_checks = 0, proven = 0;
+  const double dt = 0.1;
+  for (int f = 0; f < 600; ++f) {
+    const double t = f * dt;
+    // Move the road users (before the frame: they drove during dt).
+    if (f > 0) {
+      for (User& usr : users) {
+        if (u01(rng) < 0.05) usr.speed = u01(rng) < 0.3 ? 0.0 : vmax * u01(rng);
+        usr.s += usr.speed * dt;
+        const double len = map.lane(usr.lane).length();
+        if (usr.s > len) {
+          const auto& next = map.relations(usr.lane).successors;
+          if (next.empty()) {
+            usr.lane = 0;
+            continue;
+          }
+          usr.s -= len;
+          usr.lane = next[0];
+        }
+        if (usr.lane == 1 && u01(rng) < 0.02) usr.lane = 4;  // change lanes side by side
+      }
+      users.erase(std::remove_if(users.begin(), users.end(), [](const User& x) { return x.lane == 0; }), users.end());
+      for (LaneId start : {1, 2, 4}) {
+        if (u01(rng) < 0.03) users.push_back({start, vmax * dt * u01(rng), vmax * u01(rng)});
+      }
+    }
+    // Check earlier promises against where the road users are now.
+    for (const User& usr : users) {
+      for (const Promise& p : promises) {
+        if (p.lane == usr.lane && std::abs(p.s - usr.s) < 0.25 && t - p.t < p.arrival - 1e-9) ++violations;
+      }
+    }
+    // Observe: a random window of each lane seen free, cut around every road user.
+    std::vector<core::LaneObservation> obs;
+    for (LaneId id : ids) {
+      const double len = map.lane(id).length();
+      const double a0 = len * u01(rng), a1 = std::min(len, a0 + len * u01(rng));
+      std::vector<StationInterval> free = {{a0, a1}};
+      for (const User& usr : users) {
+        if (usr.lane != id) continue;
+        std::vector<StationInterval> cut;
+        for (const auto& r : free) {
+          if (usr.s + 2.5 <= r.begin || usr.s - 2.5 >= r.end) {
+            cut.push_back(r);
+            continue;
+          }
+          if (usr.s - 2.5 > r.begin) cut.push_back({r.begin, usr.s - 2.5});
+          if (usr.s + 2.5 < r.end) cut.push_back({usr.s + 2.5, r.end});
+        }
+        free = cut;
+      }
+      obs.push_back({id, free});
+    }
+    h.update(map, 1, static_cast<int64_t>(std::llround(t * 1e9)), {0, 0}, obs);
+    for (const User& usr : users) {
+      ++empty_checks;
+      if (h.provablyEmpty(usr.lane, usr.s - 0.1, usr.s + 0.1)) ++violations;
+    }
+    for (LaneId id : ids) {
+      for (double s = 0.5; s < map.lane(id).length(); s += 7.0) {
+        const double arr = h.earliestArrival(id, s - 0.25, s + 0.25);
+        if (h.provablyEmpty(id, s - 0.25, s + 0.25)) ++proven;
+        if (arr > 0.0 && std::isfinite(arr)) promises.push_back({t, id, s, arr});
+      }
+    }
+    promises.erase(std::remove_if(promises.begin(), promises.end(), [&](const Promise& p) { return t - p.t > 20.0; }),
+                   promises.end());
+  }
+  EXPECT_EQ(violations, 0);
+  EXPECT_GT(empty_checks, 500) << "the simulation must have road users to check";
+  EXPECT_GT(proven, 1000) << "the tracker must prove something, or the check proves nothing";
+}
+
+}  // namespace
