@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/deskew.hpp"
 #include "interaction_lane_grid/core/lidar_model.hpp"
 #include "interaction_lane_grid/core/lidar_world.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
@@ -62,10 +63,16 @@ std::vector<Scan> streetScans(double ego_speed, bool non_ground_only) {
     for (const ilg::LidarPoint& p : all) {
       if (!non_ground_only || p.label != ilg::PointLabel::kGround) scans[k].points.push_back(p);
     }
+    // Deskewed upstream in the stack (ground segmentation; its cost is in deskew_bench), not timed here.
+    std::vector<ilg::LidarPoint>& pts = scans[k].points;
+    ilg::PointCloudView raw = ilg::PointCloudView::of(pts.data(), pts.size());
+    raw.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
+    const std::vector<ilg::LidarPoint> fired = pts;
+    raw.data = reinterpret_cast<const uint8_t*>(fired.data());
+    ilg::Deskewer().deskew(raw, ilg::measurePointTimes(raw), {{0.0, start}, {spec.sweepPeriod(), end}},
+                           reinterpret_cast<uint8_t*>(pts.data()));
     scans[k].pose.sensor_in_base = mount.baseToSensor();
     scans[k].pose.sensor_in_fixed = start;
-    scans[k].pose.sensor_in_fixed_end = end;
-    scans[k].pose.sweep_duration = spec.sweepPeriod();
   }
   return scans;
 }

@@ -11,6 +11,7 @@
         args="load interaction_lane_grid/GroundSegmentation $(arg manager)" output="screen">
     <rosparam command="load" file="$(find interaction_lane_grid)/config/ground_segmentation.yaml"/>
     <param name="base_frame" value="$(arg base_frame)"/>
+    <param name="fixed_frame" value="$(arg fixed_frame)"/>
     <remap from="velodyne_points" to="$(arg cloud_topic)"/>
   </node>
   <node pkg="nodelet" type="nodelet" name="free_space"

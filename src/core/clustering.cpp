@@ -55,7 +55,6 @@ void ClusteringParams::validate() const {
   requireField(fit_max_points >= 8, "fit_max_points", "must be >= 8");
   requireField(std::isfinite(closeness_min_distance) && closeness_min_distance > 0.0, "closeness_min_distance",
                "must be > 0 [m]");
-  requireField(std::isfinite(deskew_time_step) && deskew_time_step > 0.0, "deskew_time_step", "must be > 0 [s]");
 }
 
 SweepPose SweepPose::fromBase(const Eigen::Isometry3d& base_in_fixed, const Eigen::Isometry3d& sensor_in_base) {
@@ -117,42 +116,18 @@ Clusterer::Clusterer(const ClusteringParams& params) : params_(params) {
   }
 }
 
-void Clusterer::buildPoseTable(const PointCloudView& cloud, const SweepPose& pose) {
-  pose_table_.clear();
-  if (!pose.sensor_in_fixed_end || !cloud.hasTime()) {
-    pose_table_.push_back(pose.sensor_in_fixed.matrix().topRows<3>().cast<float>());
-    return;
-  }
-  // Same interpolation as the sweep itself (linear translation, slerp), sampled once per time bin instead of per point.
-  const Eigen::Isometry3d& start = pose.sensor_in_fixed;
-  const Eigen::Isometry3d& end = *pose.sensor_in_fixed_end;
-  const Eigen::Quaterniond q0(start.rotation()), q1(end.rotation());
-  const std::size_t bins = static_cast<std::size_t>(std::ceil(pose.sweep_duration / params_.deskew_time_step)) + 1;
-  for (std::size_t k = 0; k < bins; ++k) {
-    const double s = std::min(1.0, static_cast<double>(k) * params_.deskew_time_step / pose.sweep_duration);
-    Eigen::Matrix<double, 3, 4> m;
-    m.leftCols<3>() = q0.slerp(s, q1).toRotationMatrix();
-    m.col(3) = (1.0 - s) * start.translation() + s * end.translation();
-    pose_table_.push_back(m.cast<float>());
-  }
-}
-
 const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const SweepPose& pose) {
   return cluster(cloud, pose, PointSelection());
 }
 
 const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const SweepPose& pose,
                                            const PointSelection& selection) {
-  if (!finitePose(pose.sensor_in_base) || !finitePose(pose.sensor_in_fixed) ||
-      (pose.sensor_in_fixed_end && !finitePose(*pose.sensor_in_fixed_end))) {
+  if (!finitePose(pose.sensor_in_base) || !finitePose(pose.sensor_in_fixed)) {
     throw InvalidArgument("Clusterer::cluster: sweep pose is not finite");
   }
   if (!usableCoordinate(pose.sensor_in_fixed.translation().x()) ||
       !usableCoordinate(pose.sensor_in_fixed.translation().y())) {
     throw InvalidArgument("Clusterer::cluster: sensor position beyond " + std::to_string(kMaxCoordinateM) + " m");
-  }
-  if (pose.sensor_in_fixed_end && !(std::isfinite(pose.sweep_duration) && pose.sweep_duration > 0.0)) {
-    throw InvalidArgument("Clusterer::cluster: SweepPose.sweep_duration must be > 0 [s]");
   }
   result_.objects.clear();
   result_.statics.clear();
@@ -168,15 +143,12 @@ const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const Sw
   kept_ = 0;
   if (cloud.count == 0 || cloud.data == nullptr) return result_;
 
-  buildPoseTable(cloud, pose);
+  sensor_to_fixed_ = pose.sensor_in_fixed.matrix().topRows<3>().cast<float>();
   // Sized, not cleared: growing only when a bigger cloud arrives, and written through a pointer (no per-point
   // capacity check or construction).
   if (points_.size() < cloud.count) points_.resize(cloud.count);
   KeptPoint* const kept = points_.data();
-  const bool has_time = cloud.hasTime();  // cluster times are measured even when the sensor is static
-  const float inv_step = static_cast<float>(1.0 / params_.deskew_time_step);
-  const float t_max = static_cast<float>(pose.sweep_duration);
-  const int last_bin = static_cast<int>(pose_table_.size()) - 1;
+  const bool has_time = cloud.hasTime();  // the cluster's firing time, for the tracker
 
   const Eigen::Matrix<float, 3, 4> mount = pose.sensor_in_base.matrix().topRows<3>().cast<float>();
   const float min_h = static_cast<float>(params_.min_height), max_h = static_cast<float>(params_.max_height);
@@ -217,14 +189,10 @@ const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const Sw
         continue;
       }
     }
-    float t = 0.0f;
-    int bin = 0;
-    if (has_time) {
-      t = cloud.time(i);
-      t = std::isfinite(t) ? std::clamp(t, 0.0f, t_max) : 0.0f;
-      bin = std::min(last_bin, static_cast<int>(t * inv_step + 0.5f));
-    }
-    const Eigen::Matrix<float, 3, 4>& m = pose_table_[static_cast<std::size_t>(bin)];
+    // Times before the stamp are negative when the driver stamps the sweep's end: kept as they are.
+    float t = has_time ? static_cast<float>(cloud.time(i)) : 0.0f;
+    if (!std::isfinite(t)) t = 0.0f;
+    const Eigen::Matrix<float, 3, 4>& m = sensor_to_fixed_;
     const Eigen::Vector3f q = m.leftCols<3>() * p + m.col(3);
     const float dx = q.x() - static_cast<float>(sx), dy = q.y() - static_cast<float>(sy);
     if (dx * dx + dy * dy > range2) {
@@ -363,13 +331,9 @@ double Clusterer::closeness(std::size_t n, float c, float s) {
   return static_cast<double>((a_edge - a).abs().min((b_edge - b).abs()).max(d0).inverse().sum());
 }
 
-Point2 Clusterer::viewpointOf(uint32_t point) const {
-  // The sensor when it fired at this point: the sweep's pose in the point's time bin.
-  const int bin = pose_table_.size() > 1 ? std::min(static_cast<int>(pose_table_.size()) - 1,
-                                                    static_cast<int>(points_[point].t / params_.deskew_time_step + 0.5))
-                                         : 0;
-  const Eigen::Matrix<float, 3, 4>& m = pose_table_[static_cast<std::size_t>(bin)];
-  return Point2(m(0, 3), m(1, 3));
+Point2 Clusterer::viewpointOf(uint32_t /*point*/) const {
+  // The deskewed cloud is seen from the sensor at the stamp.
+  return Point2(sensor_to_fixed_(0, 3), sensor_to_fixed_(1, 3));
 }
 
 void Clusterer::absorbFragments() {

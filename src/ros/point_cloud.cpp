@@ -12,7 +12,75 @@ const sensor_msgs::PointField* field(const sensor_msgs::PointCloud2& msg, const 
   return nullptr;
 }
 
+struct TimeLayout {
+  const char* name;
+  uint8_t datatype;
+  core::PointTimeType type;
+  std::size_t bytes;
+  double scale;
+  bool absolute;
+  const char* meaning;
+};
+
+// The per-point time fields of the common drivers, in the order they are looked for.
+constexpr TimeLayout kTimeLayouts[] = {
+    {"time", sensor_msgs::PointField::FLOAT32, core::PointTimeType::kFloat32, 4, 1.0, false,
+     "float32 s after the stamp (Velodyne)"},
+    {"t", sensor_msgs::PointField::UINT32, core::PointTimeType::kUint32, 4, 1e-9, false,
+     "uint32 ns after the stamp (Ouster)"},
+    {"timestamp", sensor_msgs::PointField::FLOAT64, core::PointTimeType::kFloat64, 8, 1.0, true,
+     "float64 absolute s (Hesai)"},
+};
+
+const char* typeName(uint8_t datatype) {
+  switch (datatype) {
+    case sensor_msgs::PointField::INT8:
+      return "int8";
+    case sensor_msgs::PointField::UINT8:
+      return "uint8";
+    case sensor_msgs::PointField::INT16:
+      return "int16";
+    case sensor_msgs::PointField::UINT16:
+      return "uint16";
+    case sensor_msgs::PointField::INT32:
+      return "int32";
+    case sensor_msgs::PointField::UINT32:
+      return "uint32";
+    case sensor_msgs::PointField::FLOAT32:
+      return "float32";
+    case sensor_msgs::PointField::FLOAT64:
+      return "float64";
+    default:
+      return "unknown type";
+  }
+}
+
 }  // namespace
+
+std::string detectTimeField(const sensor_msgs::PointCloud2& msg, core::PointCloudView& view) {
+  view.time_offset = -1;
+  view.time_type = core::PointTimeType::kFloat32;
+  view.time_scale = 1.0;
+  view.time_origin_s = 0.0;
+  std::string unusable;
+  for (const TimeLayout& l : kTimeLayouts) {
+    const auto* f = field(msg, l.name);
+    if (f == nullptr) continue;
+    if (f->datatype != l.datatype || f->count != 1 || std::size_t{f->offset} + l.bytes > msg.point_step) {
+      if (unusable.empty()) {
+        unusable = std::string("field '") + l.name + "' (" + typeName(f->datatype) + " x" + std::to_string(f->count) +
+                   ") is not the " + l.meaning + " time layout: not used";
+      }
+      continue;
+    }
+    view.time_offset = static_cast<int>(f->offset);
+    view.time_type = l.type;
+    view.time_scale = l.scale;
+    view.time_origin_s = l.absolute ? msg.header.stamp.toSec() : 0.0;
+    return std::string("'") + l.name + "': " + l.meaning;
+  }
+  return unusable.empty() ? std::string("none") : "none (" + unusable + ")";
+}
 
 std::optional<core::PointCloudView> makeView(const sensor_msgs::PointCloud2& msg, std::string* error) {
   auto fail = [error](const std::string& why) -> std::optional<core::PointCloudView> {
@@ -45,10 +113,7 @@ std::optional<core::PointCloudView> makeView(const sensor_msgs::PointCloud2& msg
       r != nullptr && r->datatype == sensor_msgs::PointField::UINT16 && std::size_t{r->offset} + 2 <= msg.point_step) {
     v.ring_offset = static_cast<int>(r->offset);
   }
-  if (const auto* t = field(msg, "time");
-      t != nullptr && t->datatype == sensor_msgs::PointField::FLOAT32 && std::size_t{t->offset} + 4 <= msg.point_step) {
-    v.time_offset = static_cast<int>(t->offset);
-  }
+  detectTimeField(msg, v);
   if (const auto* in = field(msg, "intensity"); in != nullptr && in->datatype == sensor_msgs::PointField::FLOAT32 &&
                                                 std::size_t{in->offset} + 4 <= msg.point_step) {
     v.intensity_offset = static_cast<int>(in->offset);

@@ -2,6 +2,8 @@
 // segmentation, free space, objects, AOI, characterizer) in one process over a recorded bag as fast as the CPU
 // allows, with the same core code and default parameters as the nodelets, and writes /lane_grid (LaneGrid) and
 // /objects (TrackedObjectArray) to OUT.bag, for long recordings. tf comes from the bag's /tf and /tf_static.
+// Clouds with a per-point time field are deskewed to their stamp first (map -> sensor from the bag's tf over the
+// sweep, as the ground-segmentation nodelet does); --no-deskew turns that off (for comparisons).
 // Exit codes: 0 done, 1 nothing usable (map, goal lane not in the map or never reachable, cloud topic not in the
 // bag, no scan characterized), 2 usage. Progress on stderr when it is a terminal.
 
@@ -26,6 +28,7 @@
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/deskew.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/free_space.hpp"
 #include "interaction_lane_grid/core/ground_segmentation.hpp"
@@ -34,6 +37,7 @@
 #include "interaction_lane_grid/core/parse_number.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
 #include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/ros/deskew_cloud.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -47,7 +51,7 @@ namespace {
 int usage(const std::string& why) {
   std::fprintf(stderr,
                "offline_lane_grid: %s\nusage: offline_lane_grid IN.bag OUT.bag --map MAP --goal LANE_ID "
-               "[--cloud-topic T]\n",
+               "[--cloud-topic T] [--no-deskew]\n",
                why.c_str());
   return 2;
 }
@@ -59,7 +63,12 @@ int main(int argc, char** argv) {
   std::string in_path, out_path, map_source, cloud_topic = "/velodyne_points";
   std::string map_frame = "map", base_frame = "base_link";
   core::LaneId goal = 0;
+  bool deskew = true;
   for (std::size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--no-deskew") {
+      deskew = false;
+      continue;
+    }
     const bool option = args[i].rfind("--", 0) == 0;
     if (option && i + 1 >= args.size()) return usage(args[i] + " needs a value");
     if (args[i] == "--map") {
@@ -114,6 +123,11 @@ int main(int argc, char** argv) {
         for (const auto& x : t->transforms) tf.setTransform(x, "bag", m.getTopic() == "/tf_static");
       }
     }
+    core::Deskewer deskewer;
+    constexpr double kPoseStepS = 0.01;  // the nodelet's default ~deskew_pose_step
+    sensor_msgs::PointCloud2 deskewed;
+    std::size_t deskewed_clouds = 0;
+    std::string time_field;
     core::GroundSegmenter segmenter;
     core::FreeSpaceEstimator free_space;
     core::Clusterer clusterer;
@@ -140,6 +154,25 @@ int main(int argc, char** argv) {
       if (!cloud) continue;
       ++clouds;
       std::string why;
+      if (deskew) {
+        // Once, for every consumer below (as the ground-segmentation nodelet does it).
+        using Status = ilg::ros_glue::DeskewOutcome::Status;
+        const ilg::ros_glue::DeskewOutcome d =
+            ilg::ros_glue::deskewCloud(*cloud, tf, map_frame, kPoseStepS, deskewer, deskewed);
+        time_field = d.time_field;
+        if (d.status == Status::kBadTimes) {
+          drop("bad point times", "scan " + std::to_string(clouds) + ": " + d.message);
+          continue;
+        }
+        if (d.status == Status::kNoTransform) {
+          drop("no transform", "scan " + std::to_string(clouds) + ": " + d.message);
+          continue;
+        }
+        if (d.status == Status::kDeskewed) {
+          std::swap(*cloud, deskewed);  // our own copy from the bag, not a received message
+          ++deskewed_clouds;
+        }
+      }
       const auto view = ilg::ros_glue::makeView(*cloud, &why);
       Eigen::Isometry3d sensor_in_base, sensor_in_map, base_in_map;
       try {
@@ -231,6 +264,12 @@ int main(int argc, char** argv) {
       return 1;
     }
     std::filesystem::rename(partial, out_path);
+    if (!deskew) {
+      std::printf("offline_lane_grid: deskew off (--no-deskew)\n");
+    } else {
+      std::printf("offline_lane_grid: %zu of %d clouds deskewed (time field %s)\n", deskewed_clouds, clouds,
+                  time_field.c_str());
+    }
     std::printf(
         "offline_lane_grid: %d clouds, %d lane grids (%d dropped%s%s%s), %d with a route to goal lane %lld, in %.2f s "
         "(%.1f scans/s) -> %s\n",

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "interaction_lane_grid/core/deskew.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/geometry.hpp"
 #include "interaction_lane_grid/core/lidar_model.hpp"
@@ -38,11 +39,14 @@ constexpr double kDeg = kPi / 180.0;
 
 /// A simulated VLP-32C scan on the ZOE roof, with the truth-labelled non-ground points (walls included) as input.
 struct SimScan {
-  std::vector<ilg::LidarPoint> points;
+  std::vector<ilg::LidarPoint> points;  // deskewed to the stamp (the sweep start) when the sensor moved
+  std::vector<ilg::LidarPoint> raw;     // as fired, each point in the sensor frame of its firing time
   ilg::SweepPose pose;
 
-  ilg::PointCloudView view(bool with_time = true) const {
-    ilg::PointCloudView v = ilg::PointCloudView::of(points.data(), points.size());
+  ilg::PointCloudView view(bool with_time = true) const { return viewOf(points, with_time); }
+  ilg::PointCloudView rawView() const { return viewOf(raw, true); }
+  static ilg::PointCloudView viewOf(const std::vector<ilg::LidarPoint>& pts, bool with_time) {
+    ilg::PointCloudView v = ilg::PointCloudView::of(pts.data(), pts.size());
     if (with_time) v.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
     return v;
   }
@@ -61,10 +65,16 @@ SimScan simulate(const ilg::LidarWorld& world, const Eigen::Isometry3d& base_sta
   for (const ilg::LidarPoint& p : all) {
     if (p.label == ilg::PointLabel::kRoadUser || p.label == ilg::PointLabel::kStatic) s.points.push_back(p);
   }
+  s.raw = s.points;
+  if (!start.isApprox(end)) {
+    // The clusterer takes deskewed clouds: done here as the ground-segmentation nodelet does it upstream.
+    const ilg::PointCloudView v = s.rawView();
+    ilg::Deskewer deskewer;
+    deskewer.deskew(v, ilg::measurePointTimes(v), {{0.0, start}, {spec.sweepPeriod(), end}},
+                    reinterpret_cast<uint8_t*>(s.points.data()));
+  }
   s.pose.sensor_in_base = mount.baseToSensor();
   s.pose.sensor_in_fixed = start;
-  s.pose.sensor_in_fixed_end = end;
-  s.pose.sweep_duration = spec.sweepPeriod();
   return s;
 }
 
@@ -226,10 +236,6 @@ TEST(Clustering, NonFinitePoseThrows) {
   pose.sensor_in_fixed.translation().x() = std::numeric_limits<double>::quiet_NaN();
   std::vector<Xyz> pts{{5.0f, 0.0f, 0.0f}};
   EXPECT_THROW(clusterer.cluster(ilg::PointCloudView::of(pts.data(), pts.size()), pose), ilg::InvalidArgument);
-  ilg::SweepPose moving;
-  moving.sensor_in_fixed_end = Eigen::Isometry3d::Identity();
-  moving.sweep_duration = 0.0;
-  EXPECT_THROW(clusterer.cluster(ilg::PointCloudView::of(pts.data(), pts.size()), moving), ilg::InvalidArgument);
 }
 
 TEST(Clustering, NanPointsAreIgnored) {
@@ -509,8 +515,8 @@ TEST(Clustering, WallPiecesBetweenCarShadowsAreStatic) {
 }
 
 TEST(Clustering, MotionCompensationDuringTheSweep) {
-  // Ego at 20 m/s: without compensation a static car is smeared by up to 2 m depending on when it is swept. With the
-  // point times and the sweep's end pose, every static car lands where it is.
+  // Ego at 20 m/s: without compensation a static car is smeared by up to 2 m depending on when it is swept. Deskewed
+  // (core::Deskewer, upstream of the clusterer), every static car lands where it is.
   ilg::LidarWorld world;
   world.addBox(car(20.0, 4.0, 0.0, 1));
   world.addBox(car(-15.0, 4.0, 0.0, 2));  // behind: swept at the start and the end (the seam)
@@ -529,9 +535,9 @@ TEST(Clustering, MotionCompensationDuringTheSweep) {
   EXPECT_EQ(res.objects.size(), 4u);
   EXPECT_LT(worst, 0.3);
 
-  // Without the time field every point is placed at the start pose: some car is off by more than half a metre.
+  // The raw cloud, every point placed with the start pose: some car is off by more than half a metre.
   Clusterer uncompensated;
-  const ilg::ClusteringResult& r2 = uncompensated.cluster(scan.view(false), scan.pose);
+  const ilg::ClusteringResult& r2 = uncompensated.cluster(scan.rawView(), scan.pose);
   double worst2 = 0.0;
   for (const Detection& d : r2.objects) {
     const int32_t id = majorityId(scan, r2, d).first;

@@ -18,6 +18,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/deskew.hpp"
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/geometry.hpp"
 #include "interaction_lane_grid/core/lidar_model.hpp"
@@ -58,6 +59,12 @@ struct Ego {
   Eigen::Isometry3d baseAt(double t) const { return ilg::planarPose(start.x() + speed * t, start.y(), 0.0, 0.0); }
 };
 
+ilg::PointCloudView viewOf(const std::vector<ilg::LidarPoint>& points) {
+  ilg::PointCloudView view = ilg::PointCloudView::of(points.data(), points.size());
+  view.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
+  return view;
+}
+
 /// Simulates scan k (stamp k * 100 ms) and returns the truth-labelled non-ground points (walls included).
 std::vector<ilg::LidarPoint> simulate(const std::vector<SimCar>& cars, const std::vector<ilg::PrismObstacle>& walls,
                                       const Ego& ego, int k, std::mt19937_64& rng, ilg::SweepPose* pose) {
@@ -82,17 +89,15 @@ std::vector<ilg::LidarPoint> simulate(const std::vector<SimCar>& cars, const std
   for (const ilg::LidarPoint& p : all) {
     if (p.label == ilg::PointLabel::kRoadUser || p.label == ilg::PointLabel::kStatic) obstacles.push_back(p);
   }
+  // Deskewed to the stamp (the sweep start) as the ground-segmentation nodelet does it upstream of the clusterer.
+  const ilg::PointCloudView raw = viewOf(obstacles);
+  std::vector<ilg::LidarPoint> deskewed = obstacles;
+  ilg::Deskewer deskewer;
+  deskewer.deskew(raw, ilg::measurePointTimes(raw), {{0.0, start}, {spec.sweepPeriod(), end}},
+                  reinterpret_cast<uint8_t*>(deskewed.data()));
   pose->sensor_in_base = mount.baseToSensor();
   pose->sensor_in_fixed = start;
-  pose->sensor_in_fixed_end = end;
-  pose->sweep_duration = spec.sweepPeriod();
-  return obstacles;
-}
-
-ilg::PointCloudView viewOf(const std::vector<ilg::LidarPoint>& points) {
-  ilg::PointCloudView view = ilg::PointCloudView::of(points.data(), points.size());
-  view.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
-  return view;
+  return deskewed;
 }
 
 const TrackedObject* nearest(const std::vector<TrackedObject>& objects, const Eigen::Vector2d& p, double max_d) {

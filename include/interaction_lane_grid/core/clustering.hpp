@@ -2,8 +2,9 @@
 
 /// @file
 /// Road-user detection from the non-ground points of one LiDAR scan (ground removal happens upstream):
-///  1. each point is moved to the fixed frame at its firing time (motion compensation from the sweep's start and end
-///     poses) and kept if it lies in a height band above the base_link ground plane (flat-ground assumption);
+///  1. each point is moved to the fixed frame with the sensor pose at the scan's stamp (the cloud comes deskewed to
+///     that pose: core/deskew.hpp, done once upstream for every consumer) and kept if it lies in a height band above
+///     the base_link ground plane (flat-ground assumption);
 ///  2. 2D Euclidean clustering: connected components (8-neighbours) of the occupied cells of a grid;
 ///  3. an L-shape box fit per cluster: a search over headings maximising the closeness criterion of Zhang et al.,
 ///     "Efficient L-Shape Fitting for Vehicle Detection Using Laser Scanners", IV 2017;
@@ -61,23 +62,17 @@ struct ClusteringParams {
   /// Zhang's d0: floor of a point's distance to its edge [m], > 0. About twice the range noise, so that the noise of
   /// a single visible side does not pick the heading (0.01, the paper's value, tilts end-on cars by 2 deg).
   double closeness_min_distance = 0.05;
-  /// Time bins of the sweep's motion compensation [s], > 0: points fired within one bin share one sensor pose
-  /// (2e-4 s: at most 3 mm of ego motion at 30 m/s).
-  double deskew_time_step = 2e-4;
 
   /// @throws InvalidArgument naming the first field out of its documented domain.
   void validate() const;
 };
 
-/// Where the sensor was during one sweep. The scan's stamp is the time of point time 0.
+/// Where the sensor was at the scan's stamp. The points are in the sensor frame at the stamp: a moving sensor's
+/// cloud is deskewed first (core::Deskewer); the clusterer itself does no motion compensation.
 struct SweepPose {
   /// The mounting (static TF); base_link z = 0 is the ground plane the height band is measured from.
   Eigen::Isometry3d sensor_in_base = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d sensor_in_fixed = Eigen::Isometry3d::Identity();  ///< sensor in the fixed frame at the stamp
-  /// Sensor in the fixed frame at stamp + sweep_duration. Unset: the sensor is taken as static during the sweep.
-  /// Used only when the cloud has a per-point time field (points are then compensated for the ego's motion).
-  std::optional<Eigen::Isometry3d> sensor_in_fixed_end;
-  double sweep_duration = 0.1;  ///< [s], > 0 when sensor_in_fixed_end is set; point times are clamped to [0, it]
 
   /// A static sensor mounted at @p sensor_in_base on a vehicle whose base_link is at @p base_in_fixed.
   static SweepPose fromBase(const Eigen::Isometry3d& base_in_fixed, const Eigen::Isometry3d& sensor_in_base);
@@ -106,7 +101,9 @@ struct Detection {
   double z_bottom = 0.0;                   ///< lowest point, fixed frame [m]
   double height = 0.0;                     ///< highest minus lowest point [m]
   ObjectClass cls = ObjectClass::Unknown;  ///< guess from the observed size
-  double time_offset = 0.0;  ///< mean firing time of the points after the scan stamp [s] (0 without a time field)
+  /// Mean firing time of the points after the scan stamp [s] (0 without a time field; negative when the driver stamps
+  /// the sweep's end): where in the sweep a moving object was seen, for the tracker.
+  double time_offset = 0.0;
   uint32_t first_point = 0;  ///< this cluster's points: ClusteringResult::point_indices[first_point, + num_points)
   uint32_t num_points = 0;
 };
@@ -145,7 +142,7 @@ class Clusterer {
   const ClusteringParams& params() const { return params_; }
 
   /// Clusters the non-ground points of one scan. @p cloud is in the sensor frame; NaN points are ignored.
-  /// @throws InvalidArgument if the pose is not finite or sweep_duration <= 0 with sensor_in_fixed_end set.
+  /// @throws InvalidArgument if the pose is not finite.
   const ClusteringResult& cluster(const PointCloudView& cloud, const SweepPose& pose);
   /// Same, with per-point labels and/or heights above the ground (see PointSelection).
   const ClusteringResult& cluster(const PointCloudView& cloud, const SweepPose& pose, const PointSelection& selection);
@@ -170,7 +167,6 @@ class Clusterer {
     uint32_t merged_first = 0, merged_count = 0;  // own + absorbed points in merge_buf_ when it absorbed any
   };
 
-  void buildPoseTable(const PointCloudView& cloud, const SweepPose& pose);
   void labelComponents();
   Point2 viewpointOf(uint32_t point) const;
   void absorbFragments();
@@ -193,11 +189,11 @@ class Clusterer {
   std::vector<uint32_t> cluster_start_;  // component -> first slot in order_
   std::vector<KeptPoint> points_;        // the first kept_ are this scan's
   uint32_t kept_ = 0;
-  std::vector<uint32_t> order_;                         // kept points grouped by component
-  std::vector<Eigen::Matrix<float, 3, 4>> pose_table_;  // sensor -> fixed per time bin
-  Eigen::ArrayXf fit_x_, fit_y_;                        // heading-search sample, relative to the cluster's first point
-  Eigen::ArrayXf proj_a_, proj_b_;                      // its projections on the candidate axes
-  std::vector<float> coarse_cos_, coarse_sin_;          // the coarse search's headings
+  std::vector<uint32_t> order_;  // kept points grouped by component
+  Eigen::Matrix<float, 3, 4> sensor_to_fixed_ = Eigen::Matrix<float, 3, 4>::Identity();  // at the stamp
+  Eigen::ArrayXf fit_x_, fit_y_;                // heading-search sample, relative to the cluster's first point
+  Eigen::ArrayXf proj_a_, proj_b_;              // its projections on the candidate axes
+  std::vector<float> coarse_cos_, coarse_sin_;  // the coarse search's headings
   std::vector<Fit> fits_;
   std::vector<uint32_t> merge_buf_;  // point runs of the clusters that absorbed fragments
 };

@@ -30,8 +30,8 @@
 ///     foot (points below the plane, e.g. multipath, count as ground: they are no obstacle). Kerbs (~0.15 m), cambers
 ///     and sidewalks stay ground.
 /// The ring field, when present, is only used for per-ring statistics: the geometry needs x, y, z alone, so
-/// unorganised clouds and clouds without ring get the same labels. The time field is not used (no motion
-/// compensation here).
+/// unorganised clouds and clouds without ring get the same labels. The time field is not used: the cloud comes
+/// deskewed (core/deskew.hpp, in the ground-segmentation nodelet before this).
 ///
 /// Units: metres, radians, seconds. Planes are in the base frame: z = a * x + b * y + c.
 

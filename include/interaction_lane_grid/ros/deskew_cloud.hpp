@@ -1,0 +1,48 @@
+#pragma once
+
+// Deskewing a sensor_msgs/PointCloud2 with the sensor's motion from tf: the ROS side of core/deskew.hpp, shared by
+// the ground-segmentation nodelet (where the cloud enters the stack) and offline_lane_grid.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <sensor_msgs/PointCloud2.h>
+#include <tf2/buffer_core.h>
+
+#include "interaction_lane_grid/core/deskew.hpp"
+
+namespace interaction_lane_grid {
+namespace ros_glue {
+
+/// What deskewCloud() did with one cloud.
+struct DeskewOutcome {
+  enum class Status {
+    kDeskewed,     ///< `out` holds the deskewed copy
+    kNoTimeField,  ///< the cloud has no usable per-point time: `out` untouched, process the cloud as it is
+    kBadTimes,     ///< NaN times or a span beyond max_time_span_s: drop the frame (`message` says why)
+    kNoTransform,  ///< the sensor's pose over the sweep is not in tf: drop the frame (`message` says why)
+    kBadLayout,    ///< the cloud's x / y / z layout is unusable (makeView's reason in `message`)
+  };
+  Status status = Status::kNoTimeField;
+  std::string message;
+  std::string time_field;  ///< detectTimeField()'s description, e.g. "'time': float32 s after the stamp (Velodyne)"
+  core::PointTimeSpan span;
+  core::StampConvention convention = core::StampConvention::kSweepStart;
+  double max_travel_m = 0.0;  ///< Deskewer::lastMaxTravel()
+};
+
+/// Moves every point of @p in into the sensor frame at in.header.stamp (core::Deskewer), with the sensor pose in
+/// @p fixed_frame from @p tf at the stamp and at times at most @p pose_step_s apart over the sweep
+/// (core::poseKnotTimes; tf interpolates between its own samples). @p out becomes a copy of @p in (header, fields,
+/// layout, every other byte) with the deskewed x, y, z. Does not wait for tf: a caller that can wait should do so for
+/// the latest time, in.header.stamp + max(span.max_s, 0), first.
+DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferCore& tf, const std::string& fixed_frame,
+                          double pose_step_s, core::Deskewer& deskewer, sensor_msgs::PointCloud2& out);
+
+/// The latest time deskewing @p in needs a pose at (its stamp, or its last point time when later), or nothing when the
+/// cloud has no usable time field or layout.
+std::optional<ros::Time> latestPoseTime(const sensor_msgs::PointCloud2& in);
+
+}  // namespace ros_glue
+}  // namespace interaction_lane_grid
