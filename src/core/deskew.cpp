@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "interaction_lane_grid/core/errors.hpp"
 
@@ -18,66 +19,86 @@ void requireField(bool ok, const char* field, const std::string& rule) {
   if (!ok) throw InvalidArgument(std::string("DeskewParams.") + field + " " + rule);
 }
 
-bool finite3(float x, float y, float z) { return std::isfinite(x) && std::isfinite(y) && std::isfinite(z); }
-
-static_assert(sizeof(Eigen::Matrix<float, 3, 4>) == 12 * sizeof(float), "the pose table is read as packed floats");
-
-// The per-point loop, one instance per storage type so the time read is not a switch per point. Everything it
-// reads is copied into locals first: the writes through `out` (bytes) may alias anything, and would otherwise make
-// the compiler reload the view and the table's entries for every point.
-template <typename Raw>
-void deskewLoop(const PointCloudView& cloud, const std::vector<Eigen::Matrix<float, 3, 4>>& table, double t_lo,
-                double step, uint8_t* out) {
-  // bin = round((raw * scale - origin - t_lo) / step) = raw * a + b, clamped (b includes the rounding 0.5).
-  const double a = cloud.time_scale / step;
-  const double b = (-cloud.time_origin_s - t_lo) / step + 0.5;
-  const double last = static_cast<double>(table.size() - 1);
-  const float* const m0 = table.front().data();  // column-major 3 x 4 blocks of 12 floats
-  const uint8_t* const in = cloud.data;
-  const std::size_t stride = cloud.stride, n = cloud.count;
-  const std::size_t xo = cloud.x_offset, yo = cloud.y_offset, zo = cloud.z_offset;
-  const std::size_t to = static_cast<std::size_t>(cloud.time_offset);
-  for (std::size_t i = 0; i < n; ++i) {
+// The record layout in locals: the loops' writes through `out` (bytes) may alias anything, and would otherwise make
+// the compiler reload the view for every point.
+struct Records {
+  explicit Records(const PointCloudView& c)
+      : in(c.data),
+        stride(c.stride),
+        n(c.count),
+        xo(c.x_offset),
+        yo(c.y_offset),
+        zo(c.z_offset),
+        to(static_cast<std::size_t>(c.time_offset)) {}
+  template <typename Raw>
+  void read(std::size_t i, float& x, float& y, float& z, Raw& raw) const {
     const uint8_t* rec = in + i * stride;
-    float x, y, z;
-    Raw raw;
     std::memcpy(&x, rec + xo, 4);
     std::memcpy(&y, rec + yo, 4);
     std::memcpy(&z, rec + zo, 4);
     std::memcpy(&raw, rec + to, sizeof(Raw));
-    if (!finite3(x, y, z)) continue;
-    double f = static_cast<double>(raw) * a + b;
-    f = f >= 0.0 ? std::min(f, last) : 0.0;  // written so that NaN lands in bin 0
-    const float* m = m0 + 12 * static_cast<int>(f);
-    const float q[3] = {m[0] * x + m[3] * y + m[6] * z + m[9], m[1] * x + m[4] * y + m[7] * z + m[10],
-                        m[2] * x + m[5] * y + m[8] * z + m[11]};
-    uint8_t* dst = out + i * stride;
-    std::memcpy(dst + xo, &q[0], 4);
-    std::memcpy(dst + yo, &q[1], 4);
-    std::memcpy(dst + zo, &q[2], 4);
+  }
+  const uint8_t* in;
+  std::size_t stride, n, xo, yo, zo, to;
+};
+
+// The per-point loop, one instance per storage type so the time read is not a switch per point. Branch-free (a NaN
+// point stays NaN: the organised clouds' misses would make a branch unpredictable) and in SSE packets of the
+// table's 4-float columns. The bin is computed in float for float32 and uint32 times (< 1e-3 bin of error) and in
+// double for absolute float64 times (1.7e9 s).
+template <typename Raw>
+void deskewLoop(const PointCloudView& cloud, const std::vector<Eigen::Matrix4f>& table, double t_lo, double step,
+                uint8_t* out) {
+  using Arith = typename std::conditional<std::is_same<Raw, double>::value, double, float>::type;
+  // bin = round((raw * scale - origin - t_lo) / step) = raw * a + b, clamped (b includes the rounding 0.5).
+  const Arith a = static_cast<Arith>(cloud.time_scale / step);
+  const Arith b = static_cast<Arith>((-cloud.time_origin_s - t_lo) / step + 0.5);
+  const Arith last = static_cast<Arith>(table.size() - 1);
+  const Eigen::Matrix4f* const m0 = table.data();
+  const Records r(cloud);
+  for (std::size_t i = 0; i < r.n; ++i) {
+    float x, y, z;
+    Raw raw;
+    r.read(i, x, y, z, raw);
+    Arith f = static_cast<Arith>(raw) * a + b;
+    f = f >= Arith(0) ? std::min(f, last) : Arith(0);  // written so that NaN lands in bin 0
+    const Eigen::Matrix4f& m = m0[static_cast<int>(f)];
+    const Eigen::Vector4f q = m.col(0) * x + m.col(1) * y + m.col(2) * z + m.col(3);
+    uint8_t* dst = out + i * r.stride;
+    std::memcpy(dst + r.xo, &q[0], 4);
+    std::memcpy(dst + r.yo, &q[1], 4);
+    std::memcpy(dst + r.zo, &q[2], 4);
   }
 }
 
 // The raw extremes of the stored values (scale and origin are applied once at the end: both are monotonic, the scale
-// being positive).
+// being positive). Branch-free like deskewLoop: a point counts when x + y + z is finite (any NaN or infinite
+// coordinate makes the sum non-finite).
 template <typename Raw>
 PointTimeSpan measureLoop(const PointCloudView& cloud) {
-  PointTimeSpan s;
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (std::size_t i = 0; i < cloud.count; ++i) {
-    if (!finite3(cloud.x(i), cloud.y(i), cloud.z(i))) continue;
-    const double t = static_cast<double>(cloud.rawTime<Raw>(i));
-    if (!std::isfinite(t)) {
-      ++s.bad;
-      continue;
-    }
-    ++s.timed;
-    lo = std::min(lo, t);
-    hi = std::max(hi, t);
+  using Arith = typename std::conditional<std::is_same<Raw, double>::value, double, float>::type;
+  constexpr Arith kInf = std::numeric_limits<Arith>::infinity();
+  Arith lo = kInf, hi = -kInf;
+  std::size_t timed = 0, bad = 0;
+  const Records r(cloud);
+  for (std::size_t i = 0; i < r.n; ++i) {
+    float x, y, z;
+    Raw raw;
+    r.read(i, x, y, z, raw);
+    const Arith t = static_cast<Arith>(raw);
+    const bool valid = std::isfinite(x + y + z);
+    const bool ok = valid && std::isfinite(t);
+    timed += ok ? 1 : 0;
+    bad += valid && !ok ? 1 : 0;
+    lo = std::min(lo, ok ? t : kInf);
+    hi = std::max(hi, ok ? t : -kInf);
   }
-  if (s.timed > 0) {
-    s.min_s = lo * cloud.time_scale - cloud.time_origin_s;
-    s.max_s = hi * cloud.time_scale - cloud.time_origin_s;
+  PointTimeSpan s;
+  s.timed = timed;
+  s.bad = bad;
+  if (timed > 0) {
+    s.min_s = static_cast<double>(lo) * cloud.time_scale - cloud.time_origin_s;
+    s.max_s = static_cast<double>(hi) * cloud.time_scale - cloud.time_origin_s;
   }
   return s;
 }
@@ -235,8 +256,9 @@ void Deskewer::deskew(const PointCloudView& cloud, const PointTimeSpan& span, co
       q.normalize();
       p = (1.0 - f) * rel_p_[seg] + f * rel_p_[seg + 1];
     }
-    table_[k].leftCols<3>() = q.toRotationMatrix().cast<float>();
-    table_[k].col(3) = p.cast<float>();
+    table_[k].setZero();
+    table_[k].topLeftCorner<3, 3>() = q.toRotationMatrix().cast<float>();
+    table_[k].block<3, 1>(0, 3) = p.cast<float>();
     max_travel_m_ = std::max(max_travel_m_, p.norm());
   }
   switch (cloud.time_type) {

@@ -183,12 +183,12 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
   bool deskew(const sensor_msgs::PointCloud2& cloud, sensor_msgs::PointCloud2& out) {
     using Status = ros_glue::DeskewOutcome::Status;
     // The sweep's last pose may arrive just after the cloud (a start-stamped cloud needs stamp + 0.1 s): wait for it.
-    if (const auto latest = ros_glue::latestPoseTime(cloud)) {
-      common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, *latest,
+    auto wait = [&](const ros::Time& latest) {
+      common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, latest,
                                  ros::Duration(params_.tf_timeout_s));
-    }
-    deskew_ =
-        ros_glue::deskewCloud(cloud, common_->tf(), params_.fixed_frame, params_.deskew_pose_step_s, *deskewer_, out);
+    };
+    deskew_ = ros_glue::deskewCloud(cloud, common_->tf(), params_.fixed_frame, params_.deskew_pose_step_s, *deskewer_,
+                                    out, wait);
     const std::string& topic = sub_.getTopic();
     switch (deskew_.status) {
       case Status::kDeskewed:
@@ -239,6 +239,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
       s.add("stamp convention", core::toString(deskew_.convention));
       s.addf("point times [s]", "%.4f .. %.4f", deskew_.span.min_s, deskew_.span.max_s);
       s.addf("sensor travel over the sweep [m]", "%.3f", deskew_.max_travel_m);
+      s.addf("poses extrapolated past tf [s]", "%.3f", deskew_.extrapolated_s);
       s.summary(diagnostic_msgs::DiagnosticStatus::OK,
                 "deskewed: " + deskew_.time_field + ", " + core::toString(deskew_.convention));
     } else if (deskew_.status == Status::kNoTimeField) {

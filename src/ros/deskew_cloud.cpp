@@ -1,7 +1,9 @@
 #include "interaction_lane_grid/ros/deskew_cloud.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
+#include <stdexcept>
 
 #include <tf2_eigen/tf2_eigen.h>
 
@@ -13,6 +15,9 @@ namespace ros_glue {
 
 namespace {
 
+constexpr double kMaxExtrapolationS = 0.15;  // a 10 Hz sweep and some odometry latency
+constexpr double kVelocityWindowS = 0.02;
+
 // The stamp plus t seconds, or nothing when that leaves ros::Time's range.
 std::optional<ros::Time> offsetStamp(const ros::Time& stamp, double t_s) {
   const double s = stamp.toSec() + t_s;
@@ -22,16 +27,9 @@ std::optional<ros::Time> offsetStamp(const ros::Time& stamp, double t_s) {
 
 }  // namespace
 
-std::optional<ros::Time> latestPoseTime(const sensor_msgs::PointCloud2& in) {
-  std::string why;
-  const auto view = makeView(in, &why);
-  if (!view || !view->hasTime()) return std::nullopt;
-  const core::PointTimeSpan span = core::measurePointTimes(*view);
-  return offsetStamp(in.header.stamp, std::isfinite(span.max_s) ? std::max(span.max_s, 0.0) : 0.0);
-}
-
 DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferCore& tf, const std::string& fixed_frame,
-                          double pose_step_s, core::Deskewer& deskewer, sensor_msgs::PointCloud2& out) {
+                          double pose_step_s, core::Deskewer& deskewer, sensor_msgs::PointCloud2& out,
+                          const std::function<void(const ros::Time&)>& wait_for) {
   using Status = DeskewOutcome::Status;
   DeskewOutcome r;
   const auto view = makeView(in, &r.message);
@@ -52,8 +50,22 @@ DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferC
     r.message = *bad;
     return r;
   }
+  const std::vector<double> times = core::poseKnotTimes(r.span, pose_step_s);
+  if (wait_for) {
+    if (const auto latest = offsetStamp(in.header.stamp, times.back())) wait_for(*latest);
+  }
+  // The newest pose tf has (0: a static chain, any time works). Knots after it are extrapolated at the velocity of
+  // its last kVelocityWindowS, up to kMaxExtrapolationS: a cloud stamped at the sweep start arrives before the
+  // odometry has the sweep's end.
+  ros::Time newest;
+  try {
+    newest = tf.lookupTransform(fixed_frame, in.header.frame_id, ros::Time(0)).header.stamp;
+  } catch (const std::exception&) {
+    newest = ros::Time(0);  // reported by the lookups below
+  }
+  std::optional<Eigen::Isometry3d> newest_pose, before_newest;
   std::vector<core::PoseKnot> knots;
-  for (const double t : core::poseKnotTimes(r.span, pose_step_s)) {
+  for (const double t : times) {
     const auto at = offsetStamp(in.header.stamp, t);
     if (!at) {
       r.status = Status::kNoTransform;
@@ -61,6 +73,28 @@ DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferC
       return r;
     }
     try {
+      if (!newest.isZero() && *at > newest) {
+        const double ahead = (*at - newest).toSec();
+        if (ahead > kMaxExtrapolationS) {
+          throw std::runtime_error("the newest pose is " + std::to_string(ahead) + " s older (more than " +
+                                   std::to_string(kMaxExtrapolationS) + " s to extrapolate)");
+        }
+        if (!newest_pose) {
+          newest_pose = tf2::transformToEigen(tf.lookupTransform(fixed_frame, in.header.frame_id, newest));
+          before_newest = tf2::transformToEigen(
+              tf.lookupTransform(fixed_frame, in.header.frame_id, newest - ros::Duration(kVelocityWindowS)));
+        }
+        // Constant velocity: the motion of the last window, scaled.
+        const double f = ahead / kVelocityWindowS;
+        const Eigen::Isometry3d step = before_newest->inverse() * *newest_pose;
+        const Eigen::AngleAxisd turn(step.rotation());
+        Eigen::Isometry3d pose = *newest_pose;
+        pose.translation() += f * (newest_pose->translation() - before_newest->translation());
+        pose.linear() = newest_pose->rotation() * Eigen::AngleAxisd(f * turn.angle(), turn.axis()).toRotationMatrix();
+        knots.push_back({t, pose});
+        r.extrapolated_s = std::max(r.extrapolated_s, ahead);
+        continue;
+      }
       knots.push_back({t, tf2::transformToEigen(tf.lookupTransform(fixed_frame, in.header.frame_id, *at))});
     } catch (const std::exception& e) {  // tf2's, and ros::Time's on an out-of-range stamp
       r.status = Status::kNoTransform;

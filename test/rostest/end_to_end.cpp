@@ -30,6 +30,11 @@ struct Key {
   float x, y, z;
   bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
 };
+float ringOf(const sensor_msgs::PointCloud2& c, std::size_t i) {
+  uint16_t r;
+  std::memcpy(&r, c.data.data() + i * c.point_step + 16, 2);
+  return static_cast<float>(r);
+}
 struct KeyHash {
   std::size_t operator()(const Key& k) const {
     uint32_t a, b, c;
@@ -168,18 +173,19 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
   for (const std::string& v : total.violations(bounds, t0)) ADD_FAILURE() << v;
   EXPECT_EQ(key_frames_ok, key_frames);
 
-  // ---- Ground segmentation precision / recall against the labelled truth (points matched by coordinates).
+  // ---- Ground segmentation precision / recall against the labelled truth. Points are matched by intensity, ring and
+  // firing time (the Velodyne layout's bytes 12..21), not by coordinates: the published clouds are deskewed.
   uint64_t tp = 0, fp = 0, fn = 0;
   for (const auto& [stamp, truth] : col.labelled) {
     auto g = col.ground.find(stamp);
     if (g == col.ground.end()) continue;
     std::unordered_set<Key, KeyHash> ground;
     for (std::size_t i = 0; i < g->second->width; ++i) {
-      ground.insert({readF(*g->second, i, 0), readF(*g->second, i, 4), readF(*g->second, i, 8)});
+      ground.insert({readF(*g->second, i, 12), readF(*g->second, i, 18), ringOf(*g->second, i)});
     }
     for (std::size_t i = 0; i < truth->width; ++i) {
       const bool is_ground = truth->data[i * truth->point_step + 22] == 1;
-      const bool said = ground.count({readF(*truth, i, 0), readF(*truth, i, 4), readF(*truth, i, 8)}) > 0;
+      const bool said = ground.count({readF(*truth, i, 12), readF(*truth, i, 18), ringOf(*truth, i)}) > 0;
       tp += is_ground && said;
       fp += !is_ground && said;
       fn += is_ground && !said;

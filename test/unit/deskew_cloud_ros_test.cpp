@@ -247,7 +247,7 @@ TEST(DeskewCloud, BadTimesAndMissingMotionReject) {
   r = run(velodyne({0.0f, 0.1f}), out);
   EXPECT_EQ(r.status, Status::kDeskewed) << r.message;
   auto late = velodyne({0.0f, 0.1f});
-  late.header.stamp = kStamp + ros::Duration(0.25);
+  late.header.stamp = kStamp + ros::Duration(0.5);  // 0.3 s past tf's newest pose: too far to extrapolate
   r = run(late, out);
   EXPECT_EQ(r.status, Status::kNoTransform);
   EXPECT_NE(r.message.find("velodyne -> map"), std::string::npos) << r.message;
@@ -260,11 +260,30 @@ TEST(DeskewCloud, BadTimesAndMissingMotionReject) {
   EXPECT_EQ(run(broken, out).status, Status::kBadLayout);
 }
 
-TEST(DeskewCloud, LatestPoseTime) {
-  EXPECT_EQ(*rg::latestPoseTime(velodyne({-0.1f, 0.0f})), kStamp);
-  EXPECT_NEAR((*rg::latestPoseTime(velodyne({0.0f, 0.1f})) - kStamp).toSec(), 0.1, 1e-6);
-  EXPECT_FALSE(
-      rg::latestPoseTime(
-          layout({{"x", 0, PointField::FLOAT32}, {"y", 4, PointField::FLOAT32}, {"z", 8, PointField::FLOAT32}}, 12, 1))
-          .has_value());
+TEST(DeskewCloud, ExtrapolatesTheSweepEndPastTheNewestPose) {
+  // Stamped at the sweep start 0.25 s after the stamp of the fixture (tf ends 0.3 s after it): the sweep's last 0.05 s
+  // are extrapolated at the last 20 ms' velocity (20 m/s here, so exactly).
+  auto in = velodyne({0.0f, 0.05f, 0.1f});
+  in.header.stamp = kStamp + ros::Duration(0.25);
+  sensor_msgs::PointCloud2 out;
+  const rg::DeskewOutcome r = run(in, out);
+  ASSERT_EQ(r.status, Status::kDeskewed) << r.message;
+  EXPECT_NEAR(r.extrapolated_s, 0.05, 1e-3);
+  EXPECT_NEAR(getF(out, 1, 0), 11.0, 5e-3);
+  EXPECT_NEAR(getF(out, 2, 0), 12.0, 5e-3);
+}
+
+TEST(DeskewCloud, WaitsForTheLatestPoseFirst) {
+  std::vector<ros::Time> asked;
+  auto wait = [&](const ros::Time& t) { asked.push_back(t); };
+  static tf2::BufferCore tf(ros::Duration(100.0));
+  fillMovingTf(tf);
+  core::Deskewer deskewer;
+  sensor_msgs::PointCloud2 out;
+  rg::deskewCloud(velodyne({-0.1f, 0.0f}), tf, "map", 0.01, deskewer, out, wait);
+  rg::deskewCloud(velodyne({0.0f, 0.1f}), tf, "map", 0.01, deskewer, out, wait);
+  rg::deskewCloud(velodyne({0.0f, std::numeric_limits<float>::quiet_NaN()}), tf, "map", 0.01, deskewer, out, wait);
+  ASSERT_EQ(asked.size(), 2u) << "not for a rejected cloud";
+  EXPECT_EQ(asked[0], kStamp);
+  EXPECT_NEAR((asked[1] - kStamp).toSec(), 0.1, 1e-6);
 }

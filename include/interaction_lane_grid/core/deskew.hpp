@@ -87,10 +87,10 @@ class Deskewer {
 
   /// Moves every point of @p cloud with finite coordinates into the sensor frame at the stamp and writes its x, y, z
   /// into @p out at the view's offsets. @p out holds cloud.count records of cloud.stride bytes with the same layout
-  /// (a copy of the cloud, or cloud.data itself); its other bytes, and the points with non-finite coordinates, are
-  /// not touched. @p span is measurePointTimes(cloud) and must pass checkPointTimes(). @p knots: sorted by time,
-  /// strictly increasing, covering [min(span.min_s, 0), max(span.max_s, 0)] (1 ms tolerance; one knot: a static
-  /// sensor), e.g. at poseKnotTimes().
+  /// (a copy of the cloud, or cloud.data itself); its other bytes are not touched, and points with non-finite
+  /// coordinates stay non-finite. @p span is measurePointTimes(cloud) and must pass checkPointTimes(). @p knots: sorted
+  /// by time, strictly increasing, covering [min(span.min_s, 0), max(span.max_s, 0)] (1 ms tolerance; one knot: a
+  /// static sensor), e.g. at poseKnotTimes().
   /// @throws InvalidArgument on a cloud without time field, unusable times, or knots that are not finite, not
   /// increasing or do not cover the times.
   void deskew(const PointCloudView& cloud, const PointTimeSpan& span, const std::vector<PoseKnot>& knots, uint8_t* out);
@@ -101,9 +101,9 @@ class Deskewer {
 
  private:
   DeskewParams params_;
-  std::vector<Eigen::Matrix<float, 3, 4>> table_;  // T(0)^-1 T(t) per time step
-  std::vector<Eigen::Quaterniond> rel_q_;          // per knot: T(0)^-1 T(t_k), rotation ...
-  std::vector<Eigen::Vector3d> rel_p_;             // ... and translation
+  std::vector<Eigen::Matrix4f> table_;     // T(0)^-1 T(t) per time step (bottom row 0: SSE columns)
+  std::vector<Eigen::Quaterniond> rel_q_;  // per knot: T(0)^-1 T(t_k), rotation ...
+  std::vector<Eigen::Vector3d> rel_p_;     // ... and translation
   double max_travel_m_ = 0.0;
 };
 

@@ -3,6 +3,7 @@
 // Deskewing a sensor_msgs/PointCloud2 with the sensor's motion from tf: the ROS side of core/deskew.hpp, shared by
 // the ground-segmentation nodelet (where the cloud enters the stack) and offline_lane_grid.
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,19 +31,20 @@ struct DeskewOutcome {
   core::PointTimeSpan span;
   core::StampConvention convention = core::StampConvention::kSweepStart;
   double max_travel_m = 0.0;  ///< Deskewer::lastMaxTravel()
+  /// How far past tf's newest pose the sweep's poses were extrapolated [s] (0: none). A cloud stamped at the sweep
+  /// start arrives before the odometry has the sweep's end: poses after tf's newest are extrapolated at the velocity
+  /// of its last 20 ms, up to 0.15 s (further: kNoTransform).
+  double extrapolated_s = 0.0;
 };
 
 /// Moves every point of @p in into the sensor frame at in.header.stamp (core::Deskewer), with the sensor pose in
 /// @p fixed_frame from @p tf at the stamp and at times at most @p pose_step_s apart over the sweep
 /// (core::poseKnotTimes; tf interpolates between its own samples). @p out becomes a copy of @p in (header, fields,
-/// layout, every other byte) with the deskewed x, y, z. Does not wait for tf: a caller that can wait should do so for
-/// the latest time, in.header.stamp + max(span.max_s, 0), first.
+/// layout, every other byte) with the deskewed x, y, z. @p wait_for, when set, is called with the latest time a pose is
+/// needed at (the stamp, or the last point time when later) before any lookup: a live caller waits there for tf.
 DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferCore& tf, const std::string& fixed_frame,
-                          double pose_step_s, core::Deskewer& deskewer, sensor_msgs::PointCloud2& out);
-
-/// The latest time deskewing @p in needs a pose at (its stamp, or its last point time when later), or nothing when the
-/// cloud has no usable time field or layout.
-std::optional<ros::Time> latestPoseTime(const sensor_msgs::PointCloud2& in);
+                          double pose_step_s, core::Deskewer& deskewer, sensor_msgs::PointCloud2& out,
+                          const std::function<void(const ros::Time&)>& wait_for = {});
 
 }  // namespace ros_glue
 }  // namespace interaction_lane_grid
