@@ -17,6 +17,16 @@ constexpr double kHalfPi = 0.5 * M_PI;
 // A cluster whose longer side is shorter than this has not shown its length: its unseen depth is taken along the
 // line of sight (a car seen end-on shows its 1.8 m width; its 4.5 m length runs away from the sensor).
 constexpr double kShowsLength = 2.6;
+// One face of a vehicle seen nearly head-on (an I-shape: little depth) no wider than the widest vehicle is its rear
+// or front (a side is longer), even when a truck's 2.55-2.6 m rear reaches kShowsLength: the length runs along the
+// line of sight [m].
+constexpr double kEndFaceMaxDepth = 0.6;
+constexpr double kEndFaceMaxWidth = 3.0;
+// Truck or bus from the height of its points: cars are under 2 m; the height band (ClusteringParams::max_height)
+// cuts a truck's points at 2.5 m, so its points span ~2.3 m [m]. A footprint this wide at least is required, so a
+// pole or a sign post in the band is not a truck [m].
+constexpr double kTruckMinHeight = 2.0;
+constexpr double kTruckMinFootprint = 1.5;
 
 void requireField(bool ok, const char* field, const std::string& rule) {
   if (!ok) throw InvalidArgument(std::string("ClusteringParams.") + field + " " + rule);
@@ -94,6 +104,8 @@ OrientedBox2 expandBoxFromViewpoint(const OrientedBox2& observed, const Point2& 
 
 ObjectClass classifyBySize(double length, double width, double height) {
   if (length >= 6.5) return ObjectClass::Truck;
+  // A truck or bus seen from behind shows no length, but its rear is taller than any car.
+  if (height >= kTruckMinHeight && std::max(length, width) >= kTruckMinFootprint) return ObjectClass::Truck;
   if (width >= 1.3 || length >= 2.6) return ObjectClass::Car;
   if (length >= 1.2) return ObjectClass::TwoWheeler;
   if (width < 1.2 && height >= 1.0 && height <= 2.3) return ObjectClass::Pedestrian;
@@ -378,6 +390,9 @@ void Clusterer::absorbFragments() {
   // size, on the vehicle's axes, holds both: it then neither spawns a false track nor pulls the vehicle's track.
   // Placements on either side count, since the side the sensor sees may be the far one when the near one is hidden.
   constexpr double kMargin = 0.3;  // [m] tolerance on the class size
+  // A truck's or bus's side seen at a grazing angle has returns further apart than a grid cell near its far end: the
+  // pieces there belong to it up to the longest rigid bus (13.5 m, EU), whatever the class's default length.
+  constexpr double kLongestRigidVehicle = 13.5;
   for (std::size_t k = 0; k < fits_.size(); ++k) fits_[k].rank = static_cast<uint32_t>(k);
   std::sort(fits_.begin(), fits_.end(), [](const Fit& a, const Fit& b) { return a.count > b.count; });
   bool any = false;
@@ -388,7 +403,8 @@ void Clusterer::absorbFragments() {
       continue;
     }
     const OrientedBox2& o = host.det.observed;
-    const double max_u = std::max(host.det.box.length, o.length) + kMargin;
+    double max_u = std::max(host.det.box.length, o.length) + kMargin;
+    if (host.det.cls == ObjectClass::Truck) max_u = std::max(max_u, kLongestRigidVehicle);
     const double max_v = std::max(host.det.box.width, o.width) + kMargin;
     const Point2 e1(std::cos(o.yaw), std::sin(o.yaw)), e2(-e1.y(), e1.x());
     double u_lo = -0.5 * o.length, u_hi = 0.5 * o.length, v_lo = -0.5 * o.width, v_hi = 0.5 * o.width;
@@ -511,7 +527,8 @@ Clusterer::FitKind Clusterer::fitCluster(const uint32_t* idx, uint32_t count, co
   const double longer = std::max(det.observed.length, det.observed.width);
   const double shorter = std::min(det.observed.length, det.observed.width);
   const bool is_static = count > params_.max_points || longer > params_.max_length || shorter > params_.max_width;
-  if (longer >= kShowsLength || is_static) {
+  const bool end_face = shorter < kEndFaceMaxDepth && longer < kEndFaceMaxWidth;
+  if ((longer >= kShowsLength && !end_face) || is_static) {
     if (det.observed.width > det.observed.length) det.observed = alignBoxAxes(det.observed, best_yaw + kHalfPi);
   } else {
     // The length has not been seen: it runs along the line of sight.

@@ -24,6 +24,8 @@ constexpr double kVelocityHeadingMinSigma = 1.0 * M_PI / 180.0;
 // A cluster shorter than this has no usable shape for a heading (pedestrian, pole, far fragment) [m].
 constexpr double kMinShapeForHeading = 1.0;
 constexpr double kMinBoxSide = 0.1;  // [m]
+// A view of an axis shorter than what was seen of it by more than this is not taken as a whole view [m].
+constexpr double kWholeViewTolerance = 0.3;
 // Gate of the L-shape heading innovation (1 dof, 99.7 %).
 constexpr double kHeadingGateChi2 = 9.0;
 
@@ -75,6 +77,13 @@ void TrackingParams::validate() const {
                "must be in [0, 1]");
   requireField(std::isfinite(size_shrink_gain) && size_shrink_gain >= 0.0 && size_shrink_gain <= 1.0,
                "size_shrink_gain", "must be in [0, 1]");
+  auto inRange = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  requireField(inRange(car_length, 0.5, 30.0), "car_length", "must be in [0.5, 30] [m]");
+  requireField(inRange(car_width, 0.5, 5.0), "car_width", "must be in [0.5, 5] [m]");
+  requireField(inRange(truck_length, 0.5, 30.0), "truck_length", "must be in [0.5, 30] [m]");
+  requireField(inRange(truck_width, 0.5, 5.0), "truck_width", "must be in [0.5, 5] [m]");
+  requireField(std::isfinite(closing_view_angle) && closing_view_angle > 0.0 && closing_view_angle <= 0.25 * M_PI,
+               "closing_view_angle", "must be in (0, pi/4] [rad]");
 }
 
 const char* toString(TrackerStatus s) {
@@ -123,25 +132,78 @@ void Tracker::predict(Track& t, double dt) const {
   t.yaw_p = fy * t.yaw_p * fy.transpose() + qyaw;
 }
 
+Eigen::Vector2d Tracker::priorSize(ObjectClass c) const {
+  switch (c) {
+    case ObjectClass::Car:
+      return {params_.car_length, params_.car_width};
+    case ObjectClass::Truck:
+      return {params_.truck_length, params_.truck_width};
+    case ObjectClass::Unknown:
+      return {kMinBoxSide, kMinBoxSide};
+    default:
+      return defaultSize(c).head<2>();
+  }
+}
+
 Eigen::Vector2d Tracker::boxSize(const Track& t) const {
   Eigen::Vector2d size(std::max(t.seen_length, kMinBoxSide), std::max(t.seen_width, kMinBoxSide));
-  if (t.cls != ObjectClass::Unknown) {
-    const Eigen::Vector3d def = defaultSize(t.cls);
-    size = size.cwiseMax(def.head<2>());
-  }
+  // The prior stands for the part not seen: a length seen end to end is what was seen (8 to 18 m for trucks and
+  // buses). The width prior stays a floor: widths vary little within a class (cars 1.6-2.0 m, trucks 2.5-2.6 m),
+  // and at range a face's last returns end short of its edges.
+  const Eigen::Vector2d prior = priorSize(t.cls);
+  if (!t.length_closed) size.x() = std::max(size.x(), prior.x());
+  size.y() = std::max(size.y(), prior.y());
   return size;
+}
+
+Eigen::Matrix<bool, 2, 1> Tracker::seenWhole(const OrientedBox2& aligned, const Point2& viewpoint) const {
+  // A face of a box is seen whole from anywhere in front of its plane (unless something else hides it): the length
+  // is seen end to end when a side face was in view, the width when an end face was. Required: the sensor clearly
+  // off the face's plane, and the face's far end not at too grazing an angle (the returns thin out there).
+  const Point2 e1(std::cos(aligned.yaw), std::sin(aligned.yaw)), e2(-e1.y(), e1.x());
+  const Point2 v = viewpoint - aligned.centre;
+  const double tan_min = std::tan(params_.closing_view_angle);
+  auto seesWhole = [&](double off_plane, double far_end) { return off_plane > 0.3 && off_plane >= tan_min * far_end; };
+  const double side_off = std::abs(v.dot(e2)) - 0.5 * aligned.width;
+  const double end_off = std::abs(v.dot(e1)) - 0.5 * aligned.length;
+  return {seesWhole(side_off, std::abs(v.dot(e1)) + 0.5 * aligned.length),
+          seesWhole(end_off, std::abs(v.dot(e2)) + 0.5 * aligned.width)};
+}
+
+Eigen::Matrix<bool, 2, 1> Tracker::wholeView(const Track& t, const OrientedBox2& aligned,
+                                             const Point2& viewpoint) const {
+  Eigen::Matrix<bool, 2, 1> whole = seenWhole(aligned, viewpoint);
+  // A view that shows less than was seen before is not whole whatever its angle: something hid a part, or the
+  // returns thinned out towards the far end and the clusterer dropped them.
+  whole(0) = whole(0) && aligned.length >= t.seen_length - kWholeViewTolerance;
+  whole(1) = whole(1) && aligned.width >= t.seen_width - kWholeViewTolerance;
+  return whole;
 }
 
 Tracker::Measurement Tracker::measure(const Track& t, const Detection& d) const {
   Measurement m;
   m.aligned = alignBoxAxes(d.observed, t.yaw);
-  const Eigen::Vector2d size = boxSize(t);
+  // The box grows to hold what this scan saw: the largest extent consistent with the points. A length this scan
+  // showed whole replaces the prior (correct() closes it), so the box shrinks to it here already.
+  const Eigen::Vector2d before = boxSize(t);
+  const Eigen::Matrix<bool, 2, 1> whole = wholeView(t, m.aligned, d.viewpoint);
+  Eigen::Vector2d size = before.cwiseMax(Eigen::Vector2d(m.aligned.length, m.aligned.width));
+  if (whole(0)) size.x() = std::max({t.seen_length, m.aligned.length, kMinBoxSide});
   const OrientedBox2 grown = expandBoxFromViewpoint(m.aligned, d.viewpoint, size.x(), size.y());
   m.z = grown.centre;
-  // The guessed part of the box makes the centre uncertain along the axis it was grown on.
-  const double sa = params_.position_sigma + params_.unseen_sigma_per_m * std::max(0.0, size.x() - m.aligned.length);
-  const double sb = params_.position_sigma + params_.unseen_sigma_per_m * std::max(0.0, size.y() - m.aligned.width);
   const double c = std::cos(m.aligned.yaw), s = std::sin(m.aligned.yaw);
+  const Point2 e1(c, s), e2(-s, c);
+  // The track's box grows away from the sensor: its centre moves with the far sides, the seen corner stays (the
+  // state is moved before the update, so growth is no innovation and no velocity).
+  const Point2 v = d.viewpoint - m.aligned.centre;
+  m.shift = (v.dot(e1) > 0.0 ? -0.5 : 0.5) * (size.x() - before.x()) * e1 +
+            (v.dot(e2) > 0.0 ? -0.5 : 0.5) * (size.y() - before.y()) * e2;
+  // The guessed part of the box makes the centre uncertain along the axis it was grown on; an axis seen end to end
+  // before has a known size, so only the seen edge's noise counts.
+  const double guess_a = t.length_closed ? 0.0 : std::max(0.0, size.x() - m.aligned.length);
+  const double guess_b = t.width_closed ? 0.0 : std::max(0.0, size.y() - m.aligned.width);
+  const double sa = params_.position_sigma + params_.unseen_sigma_per_m * guess_a;
+  const double sb = params_.position_sigma + params_.unseen_sigma_per_m * guess_b;
   Eigen::Matrix2d rot;
   rot << c, -s, s, c;
   m.r = rot * Eigen::Vector2d(sa * sa, sb * sb).asDiagonal() * rot.transpose();
@@ -149,6 +211,8 @@ Tracker::Measurement Tracker::measure(const Track& t, const Detection& d) const 
 }
 
 void Tracker::correct(Track& t, const Detection& d, const Measurement& m) const {
+  // Growth first (seen corner fixed), then the filter update against the grown box.
+  t.x.head<2>() += m.shift;
   // The cluster was seen time_offset after the stamp: it measures p + tau * v (H = [I, tau I]).
   const double tau = d.time_offset;
   const Eigen::Matrix<double, 2, 4> hp = t.p.topRows<2>() + tau * t.p.bottomRows<2>();
@@ -163,17 +227,24 @@ void Tracker::correct(Track& t, const Detection& d, const Measurement& m) const 
 
   // Sizes on the (possibly corrected) track axes.
   const OrientedBox2 aligned = alignBoxAxes(d.observed, t.yaw);
-  auto smooth = [this](double& v, double obs) {
-    v += (obs > v ? params_.size_grow_gain : params_.size_shrink_gain) * (obs - v);
+  auto smooth = [this](double& v, double obs, bool may_shrink) {
+    if (obs > v || may_shrink) v += (obs > v ? params_.size_grow_gain : params_.size_shrink_gain) * (obs - v);
   };
-  smooth(t.seen_length, aligned.length);
-  smooth(t.seen_width, aligned.width);
-  smooth(t.height, d.height);
+  // A view of part of an axis is only a lower bound of its size: it shrinks the size only when it showed it whole.
+  const Eigen::Matrix<bool, 2, 1> whole = wholeView(t, aligned, d.viewpoint);
+  smooth(t.seen_length, aligned.length, whole(0));
+  smooth(t.seen_width, aligned.width, whole(1));
+  smooth(t.height, d.height, true);
+  t.length_closed = t.length_closed || whole(0);
+  t.width_closed = t.width_closed || whole(1);
   t.z_bottom += 0.3 * (d.z_bottom - t.z_bottom);
-  t.cls = classifyBySize(t.seen_length, t.seen_width, t.height);
+  // Trucks do not shrink into cars: a truck stays one when a scan shows less of it.
+  const ObjectClass cls = classifyBySize(t.seen_length, t.seen_width, t.height);
+  if (t.cls != ObjectClass::Truck || cls == ObjectClass::Truck) t.cls = cls;
 
-  // The box model changed (axes turned, sizes grown, class changed): the same points now mean another centre, and
-  // every past centre moves with it. Shift the state rather than let the next update read the step as motion.
+  // The box model changed (axes turned, sizes grown, the prior dropped, class changed): the same points now mean
+  // another centre, and every past centre moves with it. Shift the state rather than let the next update read the
+  // step as motion.
   t.x.head<2>() += measure(t, d).z - m.z;
   ++t.hits;
   t.misses = 0;
@@ -228,6 +299,9 @@ void Tracker::startTrack(const Detection& d, int64_t stamp_ns) {
   t.height = d.height;
   t.z_bottom = d.z_bottom;
   t.cls = d.cls;
+  const Eigen::Matrix<bool, 2, 1> whole = seenWhole(d.observed, d.viewpoint);
+  t.length_closed = whole(0);
+  t.width_closed = whole(1);
   const Measurement m = measure(t, d);
   // The cluster was seen tau after the stamp, with the velocity unknown: the position at the stamp is z - tau v, so
   // its uncertainty includes tau^2 var(v) and is correlated with v. Dropping that correlation makes the second
@@ -280,7 +354,7 @@ TrackerReport Tracker::update(int64_t stamp_ns, const std::vector<Detection>& de
       const double tau = d.time_offset;
       const Eigen::Matrix<double, 2, 4> hp = t.p.topRows<2>() + tau * t.p.bottomRows<2>();
       const Eigen::Matrix2d s = hp.leftCols<2>() + tau * hp.rightCols<2>() + m.r;
-      const Eigen::Vector2d y = m.z - predicted;
+      const Eigen::Vector2d y = m.z - (predicted + m.shift);
       if (y.norm() > params_.max_gate_distance) continue;
       const double d2 = y.dot(s.ldlt().solve(y));
       if (d2 <= params_.gate_chi2) candidates_.push_back({d2, i, j, t.id != 0});

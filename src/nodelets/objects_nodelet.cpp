@@ -1,6 +1,7 @@
 // Objects: clusters the non-ground cloud into road users and tracks them (constant-velocity Kalman filters);
 // publishes a TrackedObjectArray in the fixed frame, the contract the characterizer shares with any detector.
 
+#include <cmath>
 #include <memory>
 #include <string>
 
@@ -81,6 +82,18 @@ class ObjectsNodelet : public nodelet::Nodelet {
     t.moving_speed = ros_glue::param(pnh, "moving_speed", t.moving_speed);
     t.stopped_speed = ros_glue::param(pnh, "stopped_speed", t.stopped_speed);
     t.max_gate_distance = ros_glue::param(pnh, "max_gate_distance", t.max_gate_distance);
+    // Priors of a vehicle's unseen part [m], and the view that shows an axis whole [deg in the parameter].
+    t.car_length = ros_glue::param(pnh, "car_length", t.car_length);
+    t.car_width = ros_glue::param(pnh, "car_width", t.car_width);
+    t.truck_length = ros_glue::param(pnh, "truck_length", t.truck_length);
+    t.truck_width = ros_glue::param(pnh, "truck_width", t.truck_width);
+    ros_glue::requireInRange(pnh, "car_length", t.car_length, 0.5, 30.0);
+    ros_glue::requireInRange(pnh, "car_width", t.car_width, 0.5, 5.0);
+    ros_glue::requireInRange(pnh, "truck_length", t.truck_length, 0.5, 30.0);
+    ros_glue::requireInRange(pnh, "truck_width", t.truck_width, 0.5, 5.0);
+    const double closing_deg = ros_glue::param(pnh, "closing_view_angle_deg", t.closing_view_angle * 180.0 / M_PI);
+    ros_glue::requireInRange(pnh, "closing_view_angle_deg", closing_deg, 0.1, 45.0);
+    t.closing_view_angle = closing_deg * M_PI / 180.0;
     const double gap = ros_glue::param(pnh, "max_time_gap", static_cast<double>(t.max_time_gap_ns) * 1e-9);
     t.max_time_gap_ns = static_cast<int64_t>(gap * 1e9);
     ros_glue::validateCore(pnh, c);

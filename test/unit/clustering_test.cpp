@@ -203,6 +203,8 @@ TEST(ClusteringGeometry, ClassFromSize) {
   EXPECT_EQ(ilg::classifyBySize(4.5, 1.8, 1.5), ObjectClass::Car);
   EXPECT_EQ(ilg::classifyBySize(0.3, 1.8, 1.5), ObjectClass::Car);  // a car seen end-on
   EXPECT_EQ(ilg::classifyBySize(10.0, 2.5, 3.5), ObjectClass::Truck);
+  EXPECT_EQ(ilg::classifyBySize(0.3, 2.5, 2.3), ObjectClass::Truck);  // a truck's or bus's rear: tall
+  EXPECT_NE(ilg::classifyBySize(0.2, 0.2, 2.3), ObjectClass::Truck);  // a post in the height band is not one
   EXPECT_EQ(ilg::classifyBySize(2.0, 0.8, 1.6), ObjectClass::TwoWheeler);
   EXPECT_EQ(ilg::classifyBySize(0.6, 0.6, 1.75), ObjectClass::Pedestrian);
   EXPECT_EQ(ilg::classifyBySize(0.6, 0.6, 0.4), ObjectClass::Unknown);  // a bollard, a bin
@@ -409,6 +411,31 @@ TEST(Clustering, LShapeHeadingOfPartlySeenCars) {
   std::printf("L-shape fit over %zu partly seen cars: heading RMS %.2f deg (max %.2f), centre RMS %.3f m\n",
               res.objects.size(), std::sqrt(err2 / n) / kDeg, max_err / kDeg, std::sqrt(centre_err2 / n));
   EXPECT_LT(max_err, 3.0 * kDeg);
+}
+
+TEST(Clustering, TruckRearSeenHeadOnIsATruckAlongTheLineOfSight) {
+  // Trucks and buses 2.5-2.6 m wide (EU: 2.55, refrigerated 2.6) straight ahead, only their rear in view: the rear is
+  // the width (not a 2.6 m long car turned by 90 deg), the class is truck from the rear's height, and the box is
+  // grown to the truck's size away from the sensor, its rear where the points are.
+  for (const double width : {2.5, 2.55, 2.6}) {
+    for (const double range : {12.0, 25.0, 40.0}) {
+      ilg::LidarWorld world;
+      ilg::BoxObstacle truck = car(range + 5.0, 0.0, 0.0, 1);
+      truck.length_m = 10.0;
+      truck.width_m = width;
+      truck.height_m = 3.3;
+      world.addBox(truck);
+      const SimScan scan = simulateStatic(world);
+      Clusterer clusterer;
+      const ilg::ClusteringResult& res = clusterer.cluster(scan.view(), scan.pose);
+      ASSERT_EQ(res.objects.size(), 1u) << width << " m wide at " << range << " m";
+      const Detection& d = res.objects[0];
+      EXPECT_EQ(d.cls, ObjectClass::Truck) << width << " m wide at " << range << " m";
+      EXPECT_LT(axisError(d.box.yaw, 0.0), 3.0 * kDeg) << width << " m wide at " << range << " m";
+      EXPECT_NEAR(d.box.width, width, 0.3) << width << " m wide at " << range << " m";
+      EXPECT_NEAR(d.box.centre.x() - 0.5 * d.box.length, range, 0.2) << width << " m wide at " << range << " m";
+    }
+  }
 }
 
 TEST(Clustering, CarSeenEndOnIsGrownAwayFromTheSensor) {

@@ -127,6 +127,21 @@ TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
            bounds(0.975, 0.003, {0.97, 0.90, 0.9, 0.88, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.92, 0.80, 0.97})});
 }
 
+// Issue 14 section 3 / issue 15 "Object extents": trucks and buses on AOI lanes (branch extents).
+TEST(OfflineLaneGrid, LongVehiclesOnAoiLanes) {
+  // A 12 m bus on the left lane overtaken by the ego: seen from behind, at an angle, from the side. Measured:
+  // agreement 99.19 %, unsafe 0.034 %; recall 99.8 98.4 - 79.1 99.0 99.9; precision 100 98.1 - 97.6 89.2 100. With
+  // the bus tracked as a 4.5 m car, then a 10 m truck (before branch extents): hidden recall 96.3, safety precision
+  // 92.1 (its shadow and safety area misplaced), which the bounds on those two reject.
+  runCase({"bus_overtaking", "builtin:overtaking", 2015,
+           bounds(0.975, 0.001, {0.97, 0.96, 0.9, 0.75, 0.98, 0.97}, {0.97, 0.95, 0.9, 0.95, 0.85, 0.97})});
+  // A 9 m truck stopped on the right lane, passed by the ego. Measured: agreement 99.13 %, unsafe 0.209 %; recall
+  // 99.5 96.7 - 96.1 94.9 99.8; precision 99.7 93.8 - 97.2 93.7 99.8. Before branch extents (a 4.5 m car, then a
+  // 10 m box drifting at 0.2-0.8 m/s): occupied recall 94.0, hidden precision 92.1, rejected by those two bounds.
+  runCase({"truck_parked", "builtin:overtaking", 2015,
+           bounds(0.975, 0.004, {0.97, 0.955, 0.9, 0.9, 0.93, 0.97}, {0.97, 0.92, 0.9, 0.93, 0.925, 0.97})});
+}
+
 TEST(OfflineLaneGrid, FailsOnAMissingInputBag) {
   const fs::path dir = fs::temp_directory_path() / ("ilg_offline_" + std::to_string(::getpid()));
   fs::create_directories(dir);

@@ -350,6 +350,15 @@ TEST(TrackingParams, ValidateNamesTheField) {
   p.size_grow_gain = 1.5;
   expectField(p, "size_grow_gain");
   p = TrackingParams();
+  p.truck_length = 0.0;
+  expectField(p, "truck_length");
+  p = TrackingParams();
+  p.car_width = 6.0;
+  expectField(p, "car_width");
+  p = TrackingParams();
+  p.closing_view_angle = std::numeric_limits<double>::infinity();
+  expectField(p, "closing_view_angle");
+  p = TrackingParams();
   p.position_sigma = -1.0;
   EXPECT_THROW(Tracker{p}, ilg::InvalidArgument);
 }

@@ -98,7 +98,8 @@ struct PointSelection {
 struct Detection {
   /// Footprint in the fixed frame, grown to at least defaultSize(cls) away from the sensor so that the sides seen
   /// stay put (not grown for Unknown and statics). yaw is the length axis, known modulo pi (no front/back), in
-  /// (-pi/2, pi/2]. When the length was not seen (longer side < 2.6 m) it is taken along the line of sight.
+  /// (-pi/2, pi/2]. When the length was not seen (longer side < 2.6 m, or a single face under 3 m wide and 0.6 m
+  /// deep: a truck's rear) it is taken along the line of sight.
   OrientedBox2 box;
   /// Tight box around the points, same axes as box [m].
   OrientedBox2 observed;
@@ -131,8 +132,9 @@ OrientedBox2 alignBoxAxes(const OrientedBox2& box, double yaw);
 OrientedBox2 expandBoxFromViewpoint(const OrientedBox2& observed, const Point2& viewpoint, double length, double width);
 
 /// Road-user class from a footprint: @p length along the heading, @p width across it, @p height [m].
-/// Truck: length >= 6.5; car: width >= 1.3 or length >= 2.6; two-wheeler: length >= 1.2; pedestrian: footprint
-/// under 1.2 x 1.2 and height 1.0..2.3; otherwise unknown.
+/// Truck (or bus): length >= 6.5, or height >= 2.0 over a footprint with a side >= 1.5 (a truck's rear: cars are
+/// lower); car: width >= 1.3 or length >= 2.6; two-wheeler: length >= 1.2; pedestrian: footprint under 1.2 x 1.2 and
+/// height 1.0..2.3; otherwise unknown.
 ObjectClass classifyBySize(double length, double width, double height);
 
 /// Euclidean clusterer with preallocated scratch: after the first scans of a given size cluster() does not allocate.

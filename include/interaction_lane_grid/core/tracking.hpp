@@ -7,8 +7,19 @@
 /// output the TrackedObject list the grid characterisation consumes (paper section IV: footprint, speed of every road
 /// user).
 ///
-/// The box centre is not measured as the detection's centre: a partly seen car's cluster is re-grown with the
-/// track's own size estimate from the corner the sensor saw, so the centre stays put while the visible part changes.
+/// Extents: a track's length and width are the largest seen along its axes (the points of every scan, aligned to
+/// the track's heading; a view shrinks them, slowly, only when it showed the axis whole), and at least the class
+/// prior (TrackingParams::car_length, truck_length, ...) for the unseen part: the width always, the length until it
+/// has been seen end to end, i.e. a side face was in view with its far end at a grazing angle of at least
+/// closing_view_angle and showing no less than seen before (a side seen from behind-left shows the whole length);
+/// from then on the length prior no longer applies, so an 8 m truck is not a 10 m box.
+/// The box centre is not measured as the detection's centre: the cluster is re-grown to the track's size from the
+/// corner the sensor saw (the sides facing the sensor are true edges), so the centre stays put while the visible
+/// part changes; when the size changes (more seen, the prior dropped, the class changed) the track's centre is moved
+/// with it, the seen corner fixed, before the filter update, so growth is never read as motion (a parked truck).
+/// Heading: the L-shape fit's axes and the velocity's direction (front/back once moving); the lane is not an input
+/// of the tracker (the Objects nodelet has no map), so an ambiguous one-face view takes the track's history, and for
+/// a new track the line of sight (Clusterer).
 /// Units: metres, radians, seconds; stamps int64 nanoseconds.
 
 #include <cstddef>
@@ -42,10 +53,22 @@ struct TrackingParams {
   double fit_heading_sigma = 3.0 * M_PI / 180.0;  ///< heading noise of an L-shape fit [rad], > 0
   double yaw_accel_sigma = 1.0;  ///< random walk of the yaw rate: how fast turning may start [rad/s^2], > 0
   double merge_distance = 1.0;   ///< confirmed tracks with centres closer than this are one (fewer hits go) [m], 0: off
-  /// Smoothing gains of the seen size: growth is quick (seen extents are lower bounds of the real size), shrinking
-  /// slow (recovers from a frame where two objects merged). In [0, 1].
-  double size_grow_gain = 0.5;
+  /// Smoothing gains of the seen size: growth is immediate by default (seen extents are lower bounds of the real
+  /// size: the box is the largest consistent with the points), shrinking slow (recovers from a frame where two
+  /// objects merged). In [0, 1].
+  double size_grow_gain = 1.0;
   double size_shrink_gain = 0.02;
+  /// Priors of the unseen part: a car's or a truck's (and bus's) box is at least this wide [m], and this long until
+  /// its length has been seen end to end. In [0.5, 30] (length) and [0.5, 5] (width). Other classes: defaultSize().
+  double car_length = 4.5;
+  double car_width = 1.8;
+  double truck_length = 10.0;
+  double truck_width = 2.5;
+  /// An axis is seen end to end when a face along it was in view with its far end at least this grazing angle
+  /// [rad], in (0, pi/4], and the view showed no less of it than seen before: at 10 deg and 0.2 deg azimuth steps
+  /// the returns are ~0.4 m apart along the face at 20 m (the side of a truck in the next lane: its far end within
+  /// ~13 m).
+  double closing_view_angle = 10.0 * M_PI / 180.0;
 
   /// @throws InvalidArgument naming the first field out of its documented domain.
   void validate() const;
@@ -89,8 +112,9 @@ class Tracker {
 
   /// Confirmed tracks at the last update's stamp, fixed frame. Ids are unique over the tracker's life. The box is
   /// the track's (heading from the fit and the velocity, front = direction of motion once it moved; size = the
-  /// largest seen, at least the class's default); covariance is the filter's on (x, y, vx, vy); quality =
-  /// min(1, hits / (2 birth_hits)) * (1 - misses / max_misses); moving has hysteresis (moving_speed / stopped_speed).
+  /// largest seen, at least the class prior on axes not seen end to end); covariance is the filter's on (x, y, vx, vy);
+  /// quality = min(1, hits / (2 birth_hits)) * (1 - misses / max_misses); moving has hysteresis (moving_speed /
+  /// stopped_speed).
   const std::vector<TrackedObject>& objects() const { return objects_; }
 
   /// Forgets every track and the last stamp (ids keep counting up).
@@ -106,6 +130,7 @@ class Tracker {
     double yaw = 0.0, yaw_rate = 0.0;                     // heading filter state [rad, rad/s]
     Eigen::Matrix2d yaw_p = Eigen::Matrix2d::Identity();  // its covariance
     double seen_length = 0.0, seen_width = 0.0;           // largest extents seen along / across yaw, smoothed
+    bool length_closed = false, width_closed = false;     // axis seen end to end (no length prior; known centre)
     double z_bottom = 0.0, height = 0.0;
     ObjectClass cls = ObjectClass::Unknown;
     int32_t id = 0;  // 0 until confirmed
@@ -122,11 +147,17 @@ class Tracker {
   struct Measurement {
     Eigen::Vector2d z;
     Eigen::Matrix2d r;
-    OrientedBox2 aligned;  // the detection's observed box on the track's axes
+    OrientedBox2 aligned;                             // the detection's observed box on the track's axes
+    Eigen::Vector2d shift = Eigen::Vector2d::Zero();  // move of the track's centre as its box grows to hold it [m]
   };
 
   void predict(Track& t, double dt) const;
   Eigen::Vector2d boxSize(const Track& t) const;
+  Eigen::Vector2d priorSize(ObjectClass c) const;
+  /// Whether a detection's box on the track's axes shows its length / its width end to end.
+  Eigen::Matrix<bool, 2, 1> seenWhole(const OrientedBox2& aligned, const Point2& viewpoint) const;
+  /// The same, and showing no less than the track has seen of each axis.
+  Eigen::Matrix<bool, 2, 1> wholeView(const Track& t, const OrientedBox2& aligned, const Point2& viewpoint) const;
   Measurement measure(const Track& t, const Detection& d) const;
   void correct(Track& t, const Detection& d, const Measurement& m) const;
   void correctHeading(Track& t, const Detection& d) const;
