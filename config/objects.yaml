@@ -20,8 +20,8 @@ moving_speed: 1.0       # moving above this [m/s] ...
 stopped_speed: 0.5      # ... stopped again below this [m/s]
 max_gate_distance: 5.0  # association gate [m]
 max_time_gap: 1.0       # a longer gap between scans resets the tracks [s]
-# Extents (issue 15): a track's box is the largest seen, and on a length not yet seen end to end at least its
-# class's prior (the unseen part, grown away from the sensor); the width prior is always a floor.
+# Extents (issue 15): a track's box is the largest seen, and at least its class's prior (the unseen part, grown
+# away from the sensor); a truck's or bus's length prior is dropped once its length has been seen end to end.
 car_length: 4.5         # prior length of a car [m], in [0.5, 30]
 car_width: 1.8          # prior width of a car [m], in [0.5, 5]
 truck_length: 10.0      # prior length of a truck or bus [m], in [0.5, 30]

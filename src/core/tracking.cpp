@@ -145,13 +145,16 @@ Eigen::Vector2d Tracker::priorSize(ObjectClass c) const {
   }
 }
 
+bool Tracker::dropsLengthPrior(const Track& t) { return t.length_closed && t.cls == ObjectClass::Truck; }
+
 Eigen::Vector2d Tracker::boxSize(const Track& t) const {
   Eigen::Vector2d size(std::max(t.seen_length, kMinBoxSide), std::max(t.seen_width, kMinBoxSide));
-  // The prior stands for the part not seen: a length seen end to end is what was seen (8 to 18 m for trucks and
-  // buses). The width prior stays a floor: widths vary little within a class (cars 1.6-2.0 m, trucks 2.5-2.6 m),
-  // and at range a face's last returns end short of its edges.
+  // The prior stands for the part not seen: a truck's or bus's length seen end to end is what was seen (they are 8
+  // to 18 m long). The other priors stay floors: widths vary little within a class (cars 1.6-2.0 m, trucks 2.5-2.6
+  // m), cars' lengths little more (3.5-5.2 m), and at range a face's last returns end short of its edges, so a car
+  // "seen whole" would be shorter than it is (Occupied cells lost at its ends).
   const Eigen::Vector2d prior = priorSize(t.cls);
-  if (!t.length_closed) size.x() = std::max(size.x(), prior.x());
+  if (!dropsLengthPrior(t)) size.x() = std::max(size.x(), prior.x());
   size.y() = std::max(size.y(), prior.y());
   return size;
 }
@@ -188,7 +191,7 @@ Tracker::Measurement Tracker::measure(const Track& t, const Detection& d) const 
   const Eigen::Vector2d before = boxSize(t);
   const Eigen::Matrix<bool, 2, 1> whole = wholeView(t, m.aligned, d.viewpoint);
   Eigen::Vector2d size = before.cwiseMax(Eigen::Vector2d(m.aligned.length, m.aligned.width));
-  if (whole(0)) size.x() = std::max({t.seen_length, m.aligned.length, kMinBoxSide});
+  if (whole(0) && t.cls == ObjectClass::Truck) size.x() = std::max({t.seen_length, m.aligned.length, kMinBoxSide});
   const OrientedBox2 grown = expandBoxFromViewpoint(m.aligned, d.viewpoint, size.x(), size.y());
   m.z = grown.centre;
   const double c = std::cos(m.aligned.yaw), s = std::sin(m.aligned.yaw);

@@ -9,10 +9,11 @@
 ///
 /// Extents: a track's length and width are the largest seen along its axes (the points of every scan, aligned to
 /// the track's heading; a view shrinks them, slowly, only when it showed the axis whole), and at least the class
-/// prior (TrackingParams::car_length, truck_length, ...) for the unseen part: the width always, the length until it
-/// has been seen end to end, i.e. a side face was in view with its far end at a grazing angle of at least
-/// closing_view_angle and showing no less than seen before (a side seen from behind-left shows the whole length);
-/// from then on the length prior no longer applies, so an 8 m truck is not a 10 m box.
+/// prior (TrackingParams::car_length, truck_length, ...) for the unseen part. A truck's or bus's length prior holds
+/// until the length has been seen end to end, i.e. a side face was in view with its far end at a grazing angle of
+/// at least closing_view_angle and showing no less than seen before (a side seen from behind-left shows the whole
+/// length); from then on it no longer applies, so an 8 m truck is not a 10 m box. The other priors (widths, a car's
+/// length) stay floors: they vary less within the class than the returns at range fall short of a face's ends.
 /// The box centre is not measured as the detection's centre: the cluster is re-grown to the track's size from the
 /// corner the sensor saw (the sides facing the sensor are true edges), so the centre stays put while the visible
 /// part changes; when the size changes (more seen, the prior dropped, the class changed) the track's centre is moved
@@ -58,8 +59,9 @@ struct TrackingParams {
   /// objects merged). In [0, 1].
   double size_grow_gain = 1.0;
   double size_shrink_gain = 0.02;
-  /// Priors of the unseen part: a car's or a truck's (and bus's) box is at least this wide [m], and this long until
-  /// its length has been seen end to end. In [0.5, 30] (length) and [0.5, 5] (width). Other classes: defaultSize().
+  /// Priors of the unseen part [m]: a car's box is at least car_length x car_width, a truck's (and bus's) at least
+  /// truck_width wide and truck_length long until its length has been seen end to end. In [0.5, 30] (lengths) and
+  /// [0.5, 5] (widths). Other classes: defaultSize().
   double car_length = 4.5;
   double car_width = 1.8;
   double truck_length = 10.0;
@@ -154,6 +156,8 @@ class Tracker {
   void predict(Track& t, double dt) const;
   Eigen::Vector2d boxSize(const Track& t) const;
   Eigen::Vector2d priorSize(ObjectClass c) const;
+  /// A truck's (or bus's) length seen end to end replaces its prior; every other prior stays a floor.
+  static bool dropsLengthPrior(const Track& t);
   /// Whether a detection's box on the track's axes shows its length / its width end to end.
   Eigen::Matrix<bool, 2, 1> seenWhole(const OrientedBox2& aligned, const Point2& viewpoint) const;
   /// The same, and showing no less than the track has seen of each axis.
