@@ -1,8 +1,11 @@
 #include "interaction_lane_grid/core/lane_grid.hpp"
 
+#include "interaction_lane_grid/core/lane_grid_steps.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -66,15 +69,21 @@ const GridLane* LaneGridResult::find(LaneId id) const {
   return nullptr;
 }
 
-LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) : params_(params) {
-  params_.validate();
+namespace detail {
+void CoverageBuffers::setThresholds(const CharacterizerParams& p) {
   // Grid value -> 0 free, 1 occupied, 2 unknown: one table lookup per grid cell instead of a chain of branches.
   for (int b = 0; b < 256; ++b) {
     const int v = static_cast<int8_t>(static_cast<uint8_t>(b));
-    value_class_[static_cast<std::size_t>(b)] = v >= params_.occupied_threshold           ? 1
-                                                : (v >= 0 && v <= params_.free_threshold) ? 0
-                                                                                          : 2;
+    value_class[static_cast<std::size_t>(b)] = v >= p.occupied_threshold           ? 1
+                                               : (v >= 0 && v <= p.free_threshold) ? 0
+                                                                                   : 2;
   }
+}
+}  // namespace detail
+
+LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) : params_(params) {
+  params_.validate();
+  coverage_.setThresholds(params_);
 }
 
 namespace {
@@ -231,19 +240,36 @@ void LaneGridCharacterizer::checkInputs(const GridView& grid, const Ring2& fov, 
   }
 }
 
-LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
-                                                   const Ring2& fov, const std::vector<TrackedObject>& objects) {
-  checkInputs(grid, fov, aoi, objects);
-  LaneGridResult out;
-  out.lanes.resize(aoi.lanes.size());
-  std::unordered_map<LaneId, std::size_t> lane_index;
-  const double grid_cell_area = grid.resolution * grid.resolution;
-  const double occupied_min = params_.occupied_min_grid_cells * grid_cell_area;
-  const bool from_objects = params_.occupied_from_objects;
-  const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
-  FovRows fov_rows(fov, grid, fov_xs_, fov_start_);
+namespace detail {
 
-  // ---- 1. Coverage and base state of every cell (operational level, section III-C).
+void CellMarks::reset(const LaneGridResult& r) {
+  flag.resize(r.lanes.size());
+  by.resize(r.lanes.size());
+  for (std::size_t li = 0; li < r.lanes.size(); ++li) {
+    flag[li].assign(r.lanes[li].cells.size(), 0);
+    by[li].assign(r.lanes[li].cells.size(), -1);
+  }
+}
+
+void CellMarks::mark(const LaneGridResult& r, std::size_t li, double s0, double s1, int32_t id) {
+  const auto& cells = r.lanes[li].cells;
+  for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+    if (cells[ci].s_end > s0 && cells[ci].s_begin < s1 && !flag[li][ci]) {
+      flag[li][ci] = 1;
+      by[li][ci] = id;
+    }
+  }
+}
+
+void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                          const CharacterizerParams& params, CoverageBuffers& buf, LaneGridResult& out,
+                          LaneIndex& lane_index) {
+  out.lanes.resize(aoi.lanes.size());
+  const double grid_cell_area = grid.resolution * grid.resolution;
+  const double occupied_min = params.occupied_min_grid_cells * grid_cell_area;
+  const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
+  FovRows fov_rows(fov, grid, buf.fov_xs, buf.fov_start);
+  constexpr std::size_t kBatchCells = CoverageBuffers::kBatchCells;
   for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
     const AoiLane& al = aoi.lanes[li];
     GridLane& gl = out.lanes[li];
@@ -253,7 +279,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     gl.type = al.type;
     gl.interaction_distance = al.interaction.distance;
     const Lane* lane = map.find(al.lane);
-    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params_.default_speed_limit;
+    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params.default_speed_limit;
     gl.cells.resize(al.cells.size());
     // The lane's cells in stretches (at most kBatchCells cells, kBatchLength m): neighbours share rows and columns,
     // so one set of per-row class counts serves the stretch and each cell costs only its edges. Longer stretches
@@ -265,12 +291,12 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         length += al.cells[b1].s_end - al.cells[b1].s_begin;
       }
       if (have_grid) {
-        integrator_.begin(grid);
-        for (std::size_t ci = b0; ci < b1; ++ci) in_batch_[ci - b0] = integrator_.add(al.cells[ci].polygon);
+        buf.integrator.begin(grid);
+        for (std::size_t ci = b0; ci < b1; ++ci) buf.in_batch[ci - b0] = buf.integrator.add(al.cells[ci].polygon);
         // Classes free 0, occupied 1, hidden 2 (unknown in view) and 3 (unknown out of view, not counted).
-        integrator_.build([&](int row, int lo, int hi, uint8_t* cls) {
+        buf.integrator.build([&](int row, int lo, int hi, uint8_t* cls) {
           const int8_t* values = grid.data + static_cast<std::size_t>(row) * static_cast<std::size_t>(grid.width);
-          const uint8_t* table = value_class_.data();  // local: byte stores may alias the member
+          const uint8_t* table = buf.value_class.data();  // local: byte stores may alias the member
           for (int c = lo; c <= hi; ++c) cls[c - lo] = table[static_cast<uint8_t>(values[c])];
           fov_rows.markOutOfView(row, lo, hi, cls, 2, 3);
         });
@@ -284,9 +310,9 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         c.distance = ac.distance;
         double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
         double area = 0.0;
-        if (have_grid && in_batch_[ci - b0] >= 0) {
+        if (have_grid && buf.in_batch[ci - b0] >= 0) {
           ClassAreaIntegrator::Areas a;
-          area = integrator_.areas(in_batch_[ci - b0], a);
+          area = buf.integrator.areas(buf.in_batch[ci - b0], a);
           free_a = a[0];
           occ_a = a[1];
           hid_a = std::min(a[2], std::max(0.0, area - free_a - occ_a));
@@ -295,8 +321,8 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         } else if (have_grid) {
           // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
           double unknown_a = 0.0;
-          area = forEachCellCoverage(grid, ac.polygon, scratch_, [&](int col, int row, double a) {
-            const uint8_t k = value_class_[static_cast<uint8_t>(grid.at(col, row))];
+          area = forEachCellCoverage(grid, ac.polygon, buf.scratch, [&](int col, int row, double a) {
+            const uint8_t k = buf.value_class[static_cast<uint8_t>(grid.at(col, row))];
             free_a += k == 0 ? a : 0.0;
             occ_a += k == 1 ? a : 0.0;
             if (k == 2) {
@@ -319,7 +345,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         c.unknown = unk_a * inv;
         if (occ_a >= occupied_min && occ_a > 0.0) {
           c.base_state = CellState::Occupied;
-        } else if (c.free >= params_.free_fraction) {
+        } else if (c.free >= params.free_fraction) {
           c.base_state = CellState::Free;
         } else if (hid_a >= unk_a) {
           c.base_state = CellState::Hidden;
@@ -330,182 +356,186 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
       }
     }
   }
+}
 
-  // ---- 2. Objects on AOI lanes (section IV). Objects outside the AOI are ignored.
-  std::vector<std::vector<uint8_t>> safety(out.lanes.size()), protect(out.lanes.size());
-  std::vector<std::vector<int32_t>> safety_by(out.lanes.size()), protect_by(out.lanes.size());
-  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
-    safety[li].assign(out.lanes[li].cells.size(), 0);
-    protect[li].assign(out.lanes[li].cells.size(), 0);
-    safety_by[li].assign(out.lanes[li].cells.size(), -1);
-    protect_by[li].assign(out.lanes[li].cells.size(), -1);
+bool isMoving(const TrackedObject& o, const CharacterizerParams& params) {
+  // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
+  // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
+  return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > params.moving_speed;
+}
+
+std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                                         const CharacterizerParams& params) {
+  if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) return std::nullopt;
+  const bool moving = isMoving(o, params);
+  // A moving object flagged with (almost) no velocity has no direction of motion: its box's heading then.
+  const bool heading_from_motion = moving && o.speed() > kMinHeadingSpeed;
+  const double heading = heading_from_motion ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
+  // The lane it drives on: centre on the lane (within a margin), heading along it, inside the pruned range.
+  std::size_t best = aoi.lanes.size();
+  double best_score = std::numeric_limits<double>::infinity(), best_s = 0.0;
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    const Lane* lane = map.find(al.lane);
+    if (lane == nullptr || !lane->bbox.contains(o.box.centre, 5.0)) continue;
+    const PolylineProjection pr = lane->centerline.project(o.box.centre);
+    if (pr.s < al.s_begin - 0.5 * o.box.length || pr.s > al.s_end + 0.5 * o.box.length) continue;
+    const auto bounds = lane->boundsAt(pr.s);
+    const double half_width = 0.5 * (bounds.first - bounds.second).norm();
+    if (std::abs(pr.lateral) > half_width + params.lane_match_margin) continue;
+    double dh = angleDiff(heading, lane->centerline.headingAt(pr.s));
+    if (!heading_from_motion) dh = std::min(dh, M_PI - dh);  // a box's heading is ambiguous by pi
+    if (dh > params.lane_match_heading) continue;
+    const double score = dh + 0.3 * std::abs(pr.lateral);
+    if (score < best_score) {
+      best_score = score;
+      best = li;
+      best_s = pr.s;
+    }
   }
-  auto markRange = [&](std::size_t li, double s0, double s1, std::vector<std::vector<uint8_t>>& flags,
-                       std::vector<std::vector<int32_t>>& by, int32_t id) {
-    auto& cells = out.lanes[li].cells;
-    for (std::size_t ci = 0; ci < cells.size(); ++ci) {
-      if (cells[ci].s_end > s0 && cells[ci].s_begin < s1 && !flags[li][ci]) {
-        flags[li][ci] = 1;
-        by[li][ci] = id;
+  if (best == aoi.lanes.size()) return std::nullopt;
+  return MatchedObject{best, best_s, moving};
+}
+
+std::vector<double> cellReach(const AreaOfInterest& aoi) {
+  std::vector<double> reach(aoi.lanes.size(), 0.0);
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    double r2 = 0.0;
+    for (const AoiCell& ac : aoi.lanes[li].cells) {
+      for (const Point2& p : ac.polygon) r2 = std::max(r2, (p - ac.center).squaredNorm());
+    }
+    reach[li] = std::sqrt(r2);
+  }
+  return reach;
+}
+
+namespace {
+Box2 footprintBox(const Ring2& corners) {
+  Box2 b;
+  for (const Point2& p : corners) b.extend(p);
+  return b;
+}
+}  // namespace
+
+void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                          const std::vector<double>& cell_reach, double occupied_min, bool from_objects, Ring2& clip_a,
+                          Ring2& clip_b, LaneGridResult& out) {
+  // An Occupied cell gets the object's id. A Hidden or Unknown cell the footprint covers as much as the occupied
+  // evidence threshold becomes Occupied: the road user is there even where the grid cannot see it (its own far side,
+  // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
+  // as in the precedence.
+  const Ring2 corners = o.box.corners();
+  const Box2 footprint = footprintBox(corners);
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
+    const Lane* lane = map.find(gl.lane);
+    if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
+    for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
+      GridCell& c = gl.cells[ci];
+      const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
+      if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
+      // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
+      if (!footprint.contains(al.cells[ci].center, cell_reach[li])) continue;
+      if (c.base_state == CellState::Occupied) {
+        if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+        continue;
+      }
+      const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a, clip_b);
+      if (covered > 0.0 && covered >= occupied_min) {
+        c.base_state = c.state = CellState::Occupied;
+        c.occupying_object = o.id;
       }
     }
-  };
+  }
+}
+
+double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
+                  const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety) {
+  if (!m.moving) return 0.0;
+  const double d = o.speed() * o.speed() / (2.0 * std::abs(params.deceleration));
+  const LaneId start = r.lanes[m.lane_index].lane;
+  std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{start, {m.s + 0.5 * o.box.length, d}}};
+  std::unordered_set<LaneId> seen;
+  while (!stack.empty()) {
+    const auto [lid, rest] = stack.back();
+    stack.pop_back();
+    const double from = rest.first, left = rest.second;
+    if (left <= 0.0 || !seen.insert(lid).second) continue;
+    const Lane* lane = map.find(lid);
+    if (lane == nullptr) continue;
+    auto it = lane_index.find(lid);
+    if (it != lane_index.end()) safety.mark(r, it->second, from, from + left, o.id);
+    const double beyond = left - (lane->length() - from);
+    if (beyond > 0.0) {
+      for (LaneId s : map.relations(lid).successors) stack.push_back({s, {0.0, beyond}});
+    }
+  }
+  return d;
+}
+
+std::vector<LaneId> markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
+                                  const TrackedObject& o, const MatchedObject& m, const std::vector<double>& cell_reach,
+                                  const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect) {
+  std::vector<LaneId> blocks;
+  // An object of an AOI(2) lane standing on an AOI(1) lane protects the AOI(1) lane upstream of it: nothing there
+  // reaches the ego without going through the blocker.
+  const bool blocker = aoi.lanes[m.lane_index].order == 2 || (params.protect_with_primary_stopped && !m.moving);
+  if (!blocker) return blocks;
+  const Ring2 corners = o.box.corners();
+  const Box2 footprint = footprintBox(corners);
   // Upstream of station s on lane li, then every AOI lane feeding it (against the direction of travel).
-  auto protectUpstream = [&](std::size_t li, double s, int32_t id) {
+  auto protectUpstream = [&](std::size_t li, double s) {
     std::vector<std::pair<std::size_t, double>> stack{{li, s}};
     std::unordered_set<std::size_t> seen;
     while (!stack.empty()) {
       auto [l, upto] = stack.back();
       stack.pop_back();
       if (!seen.insert(l).second) continue;
-      markRange(l, -1e300, upto, protect, protect_by, id);
-      for (LaneId p : map.relations(out.lanes[l].lane).predecessors) {
+      protect.mark(r, l, -1e300, upto, o.id);
+      for (LaneId p : map.relations(r.lanes[l].lane).predecessors) {
         auto it = lane_index.find(p);
         if (it != lane_index.end()) stack.push_back({it->second, 1e300});
       }
     }
   };
-
-  // Per lane, the farthest any cell's vertex lies from its centre [m]: cells grow with distance (cell_growth), so
-  // no fixed bound holds.
-  std::vector<double> cell_reach(aoi.lanes.size(), 0.0);
-  if (!objects.empty()) {
-    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
-      double r2 = 0.0;
-      for (const AoiCell& ac : aoi.lanes[li].cells) {
-        for (const Point2& p : ac.polygon) r2 = std::max(r2, (p - ac.center).squaredNorm());
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    // Protection is about traffic that could reach the ego: not the ego's own path lanes.
+    if (al.order != 1 || li == m.lane_index || al.type == InteractionType::Keeping) continue;
+    const Lane* lane = map.find(al.lane);
+    if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;
+    double first = std::numeric_limits<double>::infinity();
+    for (const AoiCell& ac : al.cells) {
+      if (footprint.contains(ac.center, cell_reach[li]) && overlaps(o.box, corners, ac.polygon)) {
+        first = std::min(first, ac.s_begin);
       }
-      cell_reach[li] = std::sqrt(r2);
     }
+    if (!std::isfinite(first)) continue;
+    blocks.push_back(al.lane);
+    protectUpstream(li, first);
   }
-  for (const TrackedObject& o : objects) {
-    if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) continue;
-    // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
-    // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
-    const bool moving = params_.moving_source == MovingSource::Flag ? o.moving : o.speed() > params_.moving_speed;
-    // A moving object flagged with (almost) no velocity has no direction of motion: its box's heading then.
-    const bool heading_from_motion = moving && o.speed() > kMinHeadingSpeed;
-    const double heading = heading_from_motion ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
-    // The lane it drives on: centre on the lane (within a margin), heading along it, inside the pruned range.
-    std::size_t best = out.lanes.size();
-    double best_score = std::numeric_limits<double>::infinity(), best_s = 0.0;
-    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
-      const AoiLane& al = aoi.lanes[li];
-      const Lane* lane = map.find(al.lane);
-      if (lane == nullptr || !lane->bbox.contains(o.box.centre, 5.0)) continue;
-      const PolylineProjection pr = lane->centerline.project(o.box.centre);
-      if (pr.s < al.s_begin - 0.5 * o.box.length || pr.s > al.s_end + 0.5 * o.box.length) continue;
-      const auto bounds = lane->boundsAt(pr.s);
-      const double half_width = 0.5 * (bounds.first - bounds.second).norm();
-      if (std::abs(pr.lateral) > half_width + params_.lane_match_margin) continue;
-      double dh = angleDiff(heading, lane->centerline.headingAt(pr.s));
-      if (!heading_from_motion) dh = std::min(dh, M_PI - dh);  // a box's heading is ambiguous by pi
-      if (dh > params_.lane_match_heading) continue;
-      const double score = dh + 0.3 * std::abs(pr.lateral);
-      if (score < best_score) {
-        best_score = score;
-        best = li;
-        best_s = pr.s;
-      }
-    }
-    if (best == out.lanes.size()) continue;
-    ObjectUse use;
-    use.id = o.id;
-    use.lane = out.lanes[best].lane;
-    use.s = best_s;
-    use.moving = moving;
-    const Ring2 corners = o.box.corners();
+  return blocks;
+}
 
-    // Cells under the footprint (any lane): an Occupied cell gets the object's id. With occupied_from_objects, a
-    // Hidden or Unknown cell the footprint covers as much as the occupied evidence threshold becomes Occupied: the
-    // road user is there even where the grid cannot see it (its own far side, a border the scan hits only now and
-    // then). A Free cell stays Free: the grid's evidence of free space comes first, as in the precedence.
-    Box2 footprint;
-    for (const Point2& p : corners) footprint.extend(p);
-    // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
-    auto mayTouch = [&](std::size_t li, const AoiCell& ac) { return footprint.contains(ac.center, cell_reach[li]); };
-    for (std::size_t li = 0; li < out.lanes.size(); ++li) {
-      GridLane& gl = out.lanes[li];
-      const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
-      const Lane* lane = map.find(gl.lane);
-      if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
-      for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
-        GridCell& c = gl.cells[ci];
-        const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
-        if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
-        if (!mayTouch(li, al.cells[ci])) continue;
-        if (c.base_state == CellState::Occupied) {
-          if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
-          continue;
-        }
-        const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a_, clip_b_);
-        if (covered > 0.0 && covered >= occupied_min) {
-          c.base_state = c.state = CellState::Occupied;
-          c.occupying_object = o.id;
-        }
-      }
-    }
-
-    // Safety area S (IV-A): d = V^2 / (2|a|) in front of a moving object, along its lane and successors.
-    if (moving) {
-      const double d = o.speed() * o.speed() / (2.0 * std::abs(params_.deceleration));
-      use.safety_length = d;
-      std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{use.lane, {best_s + 0.5 * o.box.length, d}}};
-      std::unordered_set<LaneId> seen;
-      while (!stack.empty()) {
-        const auto [lid, rest] = stack.back();
-        stack.pop_back();
-        const double from = rest.first, left = rest.second;
-        if (left <= 0.0 || !seen.insert(lid).second) continue;
-        const Lane* lane = map.find(lid);
-        if (lane == nullptr) continue;
-        auto it = lane_index.find(lid);
-        if (it != lane_index.end()) markRange(it->second, from, from + left, safety, safety_by, o.id);
-        const double beyond = left - (lane->length() - from);
-        if (beyond > 0.0) {
-          for (LaneId s : map.relations(lid).successors) stack.push_back({s, {0.0, beyond}});
-        }
-      }
-    }
-
-    // Protected area P (IV-B): an object of an AOI(2) lane standing on an AOI(1) lane protects the AOI(1) lane
-    // upstream of it: nothing there reaches the ego without going through the blocker.
-    const bool blocker = aoi.lanes[best].order == 2 || (params_.protect_with_primary_stopped && !moving);
-    if (blocker) {
-      for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
-        const AoiLane& al = aoi.lanes[li];
-        // Protection is about traffic that could reach the ego: not the ego's own path lanes.
-        if (al.order != 1 || li == best || al.type == InteractionType::Keeping) continue;
-        const Lane* lane = map.find(al.lane);
-        if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;
-        double first = std::numeric_limits<double>::infinity();
-        for (const AoiCell& ac : al.cells) {
-          if (mayTouch(li, ac) && overlaps(o.box, corners, ac.polygon)) first = std::min(first, ac.s_begin);
-        }
-        if (!std::isfinite(first)) continue;
-        use.blocks.push_back(al.lane);
-        protectUpstream(li, first, o.id);
-      }
-    }
-    out.objects.push_back(std::move(use));
-  }
-
-  // ---- 3. Final state: Free > Occupied > Protected > Safety > Hidden > Unknown.
+void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out) {
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
     for (std::size_t ci = 0; ci < out.lanes[li].cells.size(); ++ci) {
       GridCell& c = out.lanes[li].cells[ci];
       if (c.base_state == CellState::Free || c.base_state == CellState::Occupied) continue;
-      if (protect[li][ci]) {
+      if (protect.flag[li][ci]) {
         c.state = CellState::Protected;
-        c.cause_object = protect_by[li][ci];
-      } else if (safety[li][ci]) {
+        c.cause_object = protect.by[li][ci];
+      } else if (safety.flag[li][ci]) {
         c.state = CellState::Safety;
-        c.cause_object = safety_by[li][ci];
+        c.cause_object = safety.by[li][ci];
       }
     }
   }
+}
 
-  // ---- 4. Per-lane summary for the planner: how far can it see from the interaction point, and what is there.
+void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, const std::vector<TrackedObject>& objects,
+                    LaneGridResult& out) {
   std::unordered_map<int32_t, double> speed_of;
   for (const auto& o : objects) speed_of[o.id] = o.speed();
   std::vector<double> unseen(out.lanes.size(), std::numeric_limits<double>::infinity());
@@ -550,6 +580,43 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
       break;
     }
   }
+}
+
+}  // namespace detail
+
+LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                                   const Ring2& fov, const std::vector<TrackedObject>& objects) {
+  checkInputs(grid, fov, aoi, objects);
+  LaneGridResult out;
+  detail::LaneIndex lane_index;
+  // 1. Coverage and base state of every cell (operational level, section III-C).
+  detail::coverageAndBaseState(map, aoi, grid, fov, params_, coverage_, out, lane_index);
+
+  // 2-4. Objects on AOI lanes (section IV), one after the other: their footprint, Safety and Protected areas.
+  // Objects outside the AOI are ignored.
+  detail::CellMarks safety, protect;
+  safety.reset(out);
+  protect.reset(out);
+  const std::vector<double> cell_reach = objects.empty() ? std::vector<double>{} : detail::cellReach(aoi);
+  const double occupied_min = params_.occupied_min_grid_cells * grid.resolution * grid.resolution;
+  for (const TrackedObject& o : objects) {
+    const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
+    if (!m) continue;
+    ObjectUse use;
+    use.id = o.id;
+    use.lane = out.lanes[m->lane_index].lane;
+    use.s = m->s;
+    use.moving = m->moving;
+    detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
+                                 out);
+    use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
+    use.blocks = detail::markProtected(map, aoi, lane_index, o, *m, cell_reach, params_, out, protect);
+    out.objects.push_back(std::move(use));
+  }
+
+  // 5. Final state by precedence; 6. the per-lane summary for the planner.
+  detail::applyPrecedence(protect, safety, out);
+  detail::summarizeLanes(aoi, lane_index, objects, out);
   return out;
 }
 

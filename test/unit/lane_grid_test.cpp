@@ -16,6 +16,7 @@
 #include "interaction_lane_grid/core/geos.hpp"
 #include "interaction_lane_grid/core/grid_coverage.hpp"
 #include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/core/lane_grid_steps.hpp"
 #include "interaction_lane_grid/core/lidar_model.hpp"
 #include "interaction_lane_grid/core/map_source.hpp"
 #include "interaction_lane_grid/core/routing.hpp"
@@ -883,4 +884,278 @@ TEST(GridCoverage, FarOrHugePolygonsAndBadGridsAreRefusedNotOverflowed) {
   EXPECT_THROW(integrator.begin(bad), core::InvalidArgument);
   EXPECT_THROW(core::checkGridView(bad), core::InvalidArgument);
   EXPECT_NO_THROW(core::checkGridView(g));
+}
+
+// ------------------------------------------------------------------ the characterizer's steps, one by one
+
+namespace {
+namespace detail = core::detail;
+
+// The overtaking scene with a grid of one value everywhere and a 100 m field of view around the origin.
+struct UniformScene {
+  Case c;
+  std::vector<int8_t> data;
+  core::GridView g;
+  core::Ring2 fov;
+};
+UniformScene uniformScene(int8_t value) {
+  namespace o = core::case_study::overtaking;
+  UniformScene s{makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]),
+                 std::vector<int8_t>(1000000, value),
+                 {},
+                 {}};
+  s.g.resolution = 0.2;
+  s.g.width = s.g.height = 1000;
+  s.g.origin = Point2(-100.0, -100.0);
+  s.g.data = s.data.data();
+  for (int k = 0; k < 360; ++k) s.fov.emplace_back(60 * std::cos(k * M_PI / 180), 60 * std::sin(k * M_PI / 180));
+  return s;
+}
+// Step 1 alone, with the default parameters.
+void baseStates(const Case& c, const core::GridView& g, const core::Ring2& fov, core::LaneGridResult& r,
+                detail::LaneIndex& index) {
+  const core::CharacterizerParams p;
+  detail::CoverageBuffers buf;
+  buf.setThresholds(p);
+  detail::coverageAndBaseState(c.map, c.aoi, g, fov, p, buf, r, index);
+}
+}  // namespace
+
+TEST(LaneGridSteps, CoverageAndBaseStateReadTheGridAndTheFieldOfView) {
+  core::CharacterizerParams p;
+  detail::CoverageBuffers buf;
+  buf.setThresholds(p);
+  for (const int8_t v : {int8_t{0}, int8_t{100}, int8_t{-1}}) {
+    UniformScene s = uniformScene(v);
+    core::LaneGridResult r;
+    detail::LaneIndex index;
+    detail::coverageAndBaseState(s.c.map, s.c.aoi, s.g, s.fov, p, buf, r, index);
+    ASSERT_EQ(r.lanes.size(), s.c.aoi.lanes.size());
+    int inside = 0, outside = 0;
+    for (std::size_t li = 0; li < r.lanes.size(); ++li) {
+      EXPECT_EQ(index.at(s.c.aoi.lanes[li].lane), li);
+      ASSERT_EQ(r.lanes[li].cells.size(), s.c.aoi.lanes[li].cells.size());
+      for (std::size_t ci = 0; ci < r.lanes[li].cells.size(); ++ci) {
+        const core::GridCell& cell = r.lanes[li].cells[ci];
+        const core::AoiCell& ac = s.c.aoi.lanes[li].cells[ci];
+        EXPECT_EQ(cell.state, cell.base_state);
+        EXPECT_NEAR(cell.free + cell.occupied + cell.hidden + cell.unknown, 1.0, 1e-6);
+        const double d = ac.center.norm();
+        if (d > 58.0 && d < 62.0) continue;  // cells across the field of view's border
+        const bool in = d <= 58.0;
+        (in ? inside : outside)++;
+        // Free and Occupied come from the grid wherever it is; unknown is Hidden in view, Unknown out of it.
+        const CellState want = v == 0     ? CellState::Free
+                               : v == 100 ? CellState::Occupied
+                               : in       ? CellState::Hidden
+                                          : CellState::Unknown;
+        EXPECT_EQ(cell.base_state, want) << "value " << int(v) << " lane " << ac.lane << " cell " << ci;
+      }
+    }
+    EXPECT_GT(inside, 100);
+    EXPECT_GT(outside, 50);
+  }
+}
+
+TEST(LaneGridSteps, MatchObjectFindsTheLaneAlongWhichItDrives) {
+  namespace o = core::case_study::overtaking;
+  const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+  core::CharacterizerParams p;
+  const auto right = onLane(c.map, o::kRightLane[1], 20.0);
+  const auto m = detail::matchObject(c.map, c.aoi, car(7, right.first, right.second, 5.0), p);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(c.aoi.lanes[m->lane_index].lane, o::kRightLane[1]);
+  EXPECT_NEAR(m->s, 20.0, 1e-6);
+  EXPECT_TRUE(m->moving);
+  // Stopped and turned round: still on its lane (a box's heading is ambiguous by pi), not moving.
+  const auto back = detail::matchObject(c.map, c.aoi, car(7, right.first, right.second + M_PI, 0.0), p);
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(c.aoi.lanes[back->lane_index].lane, o::kRightLane[1]);
+  EXPECT_FALSE(back->moving);
+  // Moving across the lanes: on none of them. Far off the road: on none.
+  EXPECT_FALSE(detail::matchObject(c.map, c.aoi, car(7, right.first, right.second + M_PI / 2, 5.0), p).has_value());
+  EXPECT_FALSE(detail::matchObject(c.map, c.aoi, car(7, Point2(20.0, 60.0), 0.0, 5.0), p).has_value());
+  // The moving rule: the flag, or with MovingSource::Speed the speed against moving_speed.
+  core::TrackedObject slow = car(7, right.first, right.second, 0.3);
+  slow.moving = true;
+  EXPECT_TRUE(detail::isMoving(slow, p));
+  p.moving_source = core::MovingSource::Speed;
+  EXPECT_FALSE(detail::isMoving(slow, p));
+}
+
+TEST(LaneGridSteps, OccupyUnderFootprintFillsUnseenCellsOnly) {
+  namespace o = core::case_study::overtaking;
+  for (const int8_t v : {int8_t{-1}, int8_t{0}}) {
+    UniformScene s = uniformScene(v);
+    core::LaneGridResult r;
+    detail::LaneIndex index;
+    baseStates(s.c, s.g, s.fov, r, index);
+    const auto right = onLane(s.c.map, o::kRightLane[1], 20.0);
+    const core::TrackedObject ob = car(7, right.first, right.second, 0.0);
+    core::Ring2 a, b;
+    detail::occupyUnderFootprint(s.c.map, s.c.aoi, ob, detail::cellReach(s.c.aoi), 0.01, true, a, b, r);
+    int occupied = 0;
+    for (const auto& l : r.lanes) {
+      for (const auto& cell : l.cells) {
+        if (cell.state != CellState::Occupied) continue;
+        EXPECT_EQ(l.lane, o::kRightLane[1]);
+        EXPECT_TRUE(cell.s_end > 17.75 && cell.s_begin < 22.25) << cell.s_begin;
+        EXPECT_EQ(cell.occupying_object, 7);
+        EXPECT_EQ(cell.base_state, CellState::Occupied);
+        ++occupied;
+      }
+    }
+    int under = 0;
+    for (const auto& cell : s.c.aoi.find(o::kRightLane[1])->cells) under += cell.s_end > 17.75 && cell.s_begin < 22.25;
+    EXPECT_GE(under, 5);
+    EXPECT_EQ(occupied, v == 0 ? 0 : under) << "Free stays Free; unseen cells under the car become Occupied";
+  }
+}
+
+TEST(LaneGridSteps, SafetyAreaIsTheBrakingDistanceAheadOfTheFront) {
+  namespace o = core::case_study::overtaking;
+  UniformScene s = uniformScene(-1);
+  core::CharacterizerParams p;
+  core::LaneGridResult r;
+  detail::LaneIndex index;
+  baseStates(s.c, s.g, s.fov, r, index);
+  // 12 m/s, 4.5 m long, its centre 60 m into lanelet 2002: the 12 m safety area runs from 62.25 m to 74.25 m.
+  const auto at = onLane(s.c.map, o::kRightLane[1], 60.0);
+  const core::TrackedObject ob = car(7, at.first, at.second, 12.0);
+  const auto m = detail::matchObject(s.c.map, s.c.aoi, ob, p);
+  ASSERT_TRUE(m.has_value());
+  detail::CellMarks safety;
+  safety.reset(r);
+  EXPECT_NEAR(detail::markSafety(s.c.map, index, ob, *m, r, p, safety), 12.0, 1e-9);
+  double marked = 0.0;
+  for (std::size_t li = 0; li < r.lanes.size(); ++li) {
+    for (std::size_t ci = 0; ci < r.lanes[li].cells.size(); ++ci) {
+      if (!safety.flag[li][ci]) continue;
+      const core::GridCell& cell = r.lanes[li].cells[ci];
+      EXPECT_EQ(safety.by[li][ci], 7);
+      EXPECT_EQ(r.lanes[li].lane, o::kRightLane[1]);
+      EXPECT_GT(cell.s_end, 62.25);
+      EXPECT_LT(cell.s_begin, 74.25);
+      marked += cell.s_end - cell.s_begin;
+    }
+  }
+  EXPECT_NEAR(marked, 12.0, 2.0) << "whole cells overlapping the 12 m";
+  EXPECT_GE(marked, 12.0);
+  // Not moving: no area at all.
+  detail::CellMarks none;
+  none.reset(r);
+  EXPECT_EQ(
+      detail::markSafety(s.c.map, index, car(7, at.first, at.second, 0.0), {m->lane_index, m->s, false}, r, p, none),
+      0.0);
+  for (const auto& l : none.flag) EXPECT_EQ(std::count(l.begin(), l.end(), 1), 0);
+}
+
+TEST(LaneGridSteps, PrecedenceKeepsFreeAndOccupiedThenProtectedOverSafety) {
+  core::LaneGridResult r;
+  r.lanes.resize(1);
+  const CellState base[] = {CellState::Free,    CellState::Occupied, CellState::Hidden,
+                            CellState::Unknown, CellState::Hidden,   CellState::Unknown};
+  for (int i = 0; i < 6; ++i) {
+    core::GridCell c;
+    c.index = static_cast<std::size_t>(i);
+    c.s_begin = i;
+    c.s_end = i + 1;
+    c.base_state = c.state = base[i];
+    r.lanes[0].cells.push_back(c);
+  }
+  detail::CellMarks protect, safety;
+  protect.reset(r);
+  safety.reset(r);
+  safety.mark(r, 0, -1.0, 10.0, 5);   // every cell
+  protect.mark(r, 0, -1.0, 4.0, 9);   // cells 0..3
+  protect.mark(r, 0, -1.0, 10.0, 3);  // the first object wins: only cells 4, 5 get 3
+  detail::applyPrecedence(protect, safety, r);
+  const CellState want[] = {CellState::Free,      CellState::Occupied,  CellState::Protected,
+                            CellState::Protected, CellState::Protected, CellState::Protected};
+  const int32_t cause[] = {-1, -1, 9, 9, 3, 3};
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_EQ(r.lanes[0].cells[i].state, want[i]) << i;
+    EXPECT_EQ(r.lanes[0].cells[i].cause_object, cause[i]) << i;
+  }
+  detail::CellMarks no_protect;
+  no_protect.reset(r);
+  for (auto& c : r.lanes[0].cells) c.state = c.base_state, c.cause_object = -1;
+  detail::applyPrecedence(no_protect, safety, r);
+  EXPECT_EQ(r.lanes[0].cells[2].state, CellState::Safety);
+  EXPECT_EQ(r.lanes[0].cells[3].cause_object, 5);
+  EXPECT_EQ(r.lanes[0].cells[0].state, CellState::Free);
+}
+
+TEST(LaneGridSteps, SummaryMeasuresFromTheInteractionPoint) {
+  // One merging AOI(1) lane, interaction point 10 m from the ego, cells of 1 m walked upstream: Free to 14 m, an
+  // Occupied cell (object 4 at 3 m/s) at 14-15 m, Free to 20 m, then Hidden.
+  core::AreaOfInterest aoi;
+  aoi.lanes.resize(1);
+  aoi.lanes[0].lane = 77;
+  core::LaneGridResult r;
+  r.lanes.resize(1);
+  core::GridLane& gl = r.lanes[0];
+  gl.lane = 77;
+  gl.order = 1;
+  gl.type = core::InteractionType::Merging;
+  gl.interaction_distance = 10.0;
+  gl.speed_limit = 10.0;
+  for (int i = 0; i < 20; ++i) {
+    core::GridCell c;
+    c.index = static_cast<std::size_t>(i);
+    c.s_begin = 100.0 - i - 1;
+    c.s_end = 100.0 - i;
+    c.distance = 10.5 + i;
+    c.state = c.base_state = i < 10 ? (i == 4 ? CellState::Occupied : CellState::Free) : CellState::Hidden;
+    if (i == 4) c.occupying_object = 4;
+    gl.cells.push_back(c);
+  }
+  core::TrackedObject ob;
+  ob.id = 4;
+  ob.velocity = Eigen::Vector2d(3.0, 0.0);
+  detail::summarizeLanes(aoi, {{77, 0}}, {ob}, r);
+  EXPECT_NEAR(gl.visible_distance, 10.0, 1e-9);
+  EXPECT_NEAR(gl.worst_case_arrival, 1.0, 1e-9);
+  EXPECT_EQ(gl.first_occupied_index, 4);
+  EXPECT_EQ(gl.first_occupied_object, 4);
+  EXPECT_NEAR(gl.first_occupied_speed, 3.0, 1e-9);
+  EXPECT_NEAR(gl.first_occupied_distance, 4.5, 1e-9);
+  EXPECT_NEAR(gl.length_by_state[static_cast<int>(CellState::Free)], 9.0, 1e-9);
+  EXPECT_NEAR(gl.length_by_state[static_cast<int>(CellState::Hidden)], 10.0, 1e-9);
+}
+
+TEST(LaneGridSteps, ProtectedAreaRunsUpstreamOfTheBlocker) {
+  namespace t = core::case_study::t_intersection;
+  const TBlockers b = tIntersectionBlockers();
+  ASSERT_EQ(b.objects.size(), 2u);
+  core::CharacterizerParams p;
+  core::LaneGridResult r;
+  detail::LaneIndex index;
+  baseStates(b.c, b.g.view, b.g.fov, r, index);
+  detail::CellMarks protect;
+  protect.reset(r);
+  const auto reach = detail::cellReach(b.c.aoi);
+  const auto m = detail::matchObject(b.c.map, b.c.aoi, b.objects[0], p);
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(b.c.aoi.lanes[m->lane_index].lane, t::kLeftTurnConnector);
+  EXPECT_EQ(b.c.aoi.lanes[m->lane_index].order, 2);
+  const std::vector<core::LaneId> blocks =
+      detail::markProtected(b.c.map, b.c.aoi, index, b.objects[0], *m, reach, p, r, protect);
+  ASSERT_EQ(blocks, std::vector<core::LaneId>{t::kEastboundJunction});
+  // On the blocked lane, the cells before the first one under the footprint; nothing on the path's lanes.
+  const std::size_t junction = index.at(t::kEastboundJunction);
+  double first_under = 1e9;
+  for (const auto& ac : b.c.aoi.lanes[junction].cells) {
+    if (b.objects[0].box.contains(ac.center, 1.0)) first_under = std::min(first_under, ac.s_begin);
+  }
+  for (std::size_t ci = 0; ci < r.lanes[junction].cells.size(); ++ci) {
+    const core::GridCell& cell = r.lanes[junction].cells[ci];
+    if (cell.s_end < first_under - 1.0) EXPECT_TRUE(protect.flag[junction][ci]) << cell.s_begin;
+    if (cell.s_begin > first_under + 2.0) EXPECT_FALSE(protect.flag[junction][ci]) << cell.s_begin;
+  }
+  for (std::size_t li = 0; li < r.lanes.size(); ++li) {
+    if (b.c.aoi.lanes[li].type == core::InteractionType::Keeping) {
+      EXPECT_EQ(std::count(protect.flag[li].begin(), protect.flag[li].end(), 1), 0) << r.lanes[li].lane;
+    }
+  }
 }

@@ -95,6 +95,21 @@ struct LaneGridResult {
   const GridLane* find(LaneId id) const;
 };
 
+namespace detail {
+/// Scratch buffers of the coverage step, reused across frames.
+struct CoverageBuffers {
+  static constexpr std::size_t kBatchCells = 128;  ///< cells of a lane sharing one set of class counts
+  CoverageScratch scratch;
+  ClassAreaIntegrator integrator;
+  std::array<int, kBatchCells> in_batch{};  ///< each cell's index in the integrator's batch (-1: not held)
+  std::array<uint8_t, 256> value_class{};   ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
+  std::vector<double> fov_xs;               ///< field-of-view row spans, reused across frames
+  std::vector<int> fov_start;
+  /// Fills value_class from the thresholds.
+  void setThresholds(const CharacterizerParams& p);
+};
+}  // namespace detail
+
 /// Characterizes the AOI's cells from an occupancy grid, the field of view and the road users.
 /// Holds scratch buffers: build once, call per frame (not thread-safe).
 class LaneGridCharacterizer {
@@ -114,14 +129,8 @@ class LaneGridCharacterizer {
   static void checkInputs(const GridView& grid, const Ring2& fov, const AreaOfInterest& aoi,
                           const std::vector<TrackedObject>& objects);
   CharacterizerParams params_;
-  CoverageScratch scratch_;
+  detail::CoverageBuffers coverage_;
   Ring2 clip_a_, clip_b_;  // footprint clipping buffers
-  ClassAreaIntegrator integrator_;
-  static constexpr std::size_t kBatchCells = 128;  // cells of a lane sharing one set of class counts
-  std::array<int, kBatchCells> in_batch_{};        // each cell's index in the integrator's batch (-1: not held)
-  std::array<uint8_t, 256> value_class_{};         // grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
-  std::vector<double> fov_xs_;                     // field-of-view row spans, reused across frames
-  std::vector<int> fov_start_;
 };
 
 }  // namespace core

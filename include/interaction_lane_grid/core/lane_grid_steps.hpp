@@ -1,0 +1,83 @@
+#pragma once
+
+/// @file
+/// The steps of LaneGridCharacterizer::characterize(), one function each, in the paper's order (sections III-C,
+/// IV): coverage and base state; object matching (and the cells under each footprint); Safety; Protected;
+/// precedence; the per-lane summaries. Exposed for their unit tests; LaneGridCharacterizer is the API.
+
+#include <cstdint>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "interaction_lane_grid/core/lane_grid.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+namespace detail {
+
+/// Per-cell marks of one kind (Safety or Protected) with the object that set each: the first object wins.
+struct CellMarks {
+  std::vector<std::vector<uint8_t>> flag;
+  std::vector<std::vector<int32_t>> by;
+  /// One unset mark per cell of `r`.
+  void reset(const LaneGridResult& r);
+  /// Marks the cells of lane li whose stations overlap (s0, s1) [m], unless already marked.
+  void mark(const LaneGridResult& r, std::size_t li, double s0, double s1, int32_t id);
+};
+
+/// AOI lane id -> index in aoi.lanes (and LaneGridResult::lanes, which follows it).
+using LaneIndex = std::unordered_map<LaneId, std::size_t>;
+
+/// Step 1 (III-C): one GridLane per AOI lane with every cell's class fractions and base state (Free, Occupied,
+/// Hidden or Unknown) from the grid and the field of view; state = base state. Fills `lane_index`.
+void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                          const CharacterizerParams& params, CoverageBuffers& buffers, LaneGridResult& out,
+                          LaneIndex& lane_index);
+
+/// An object matched to the AOI lane it drives on.
+struct MatchedObject {
+  std::size_t lane_index = 0;  ///< index of its lane in aoi.lanes
+  double s = 0.0;              ///< its centre's station on that lane [m]
+  bool moving = false;         ///< as params.moving_source reads it
+};
+
+/// Whether an object moves, as params.moving_source says (the tracker's flag or its speed).
+bool isMoving(const TrackedObject& o, const CharacterizerParams& params);
+
+/// Step 2a (IV): the AOI lane an object drives on: centre on the lane (within lane_match_margin), heading along it
+/// (lane_match_heading; either way round when it does not move), inside the lane's pruned range; the best score
+/// wins. Empty when it is on no AOI lane (it is then ignored).
+std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                                         const CharacterizerParams& params);
+
+/// Per AOI lane, the farthest any cell's vertex lies from its centre [m] (cells grow with distance).
+std::vector<double> cellReach(const AreaOfInterest& aoi);
+
+/// Step 2b: cells under an object's footprint (any lane). An Occupied cell gets the object's id; with
+/// occupied_from_objects a Hidden or Unknown cell covered by at least `occupied_min_area` [m^2] becomes Occupied.
+void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                          const std::vector<double>& cell_reach, double occupied_min_area, bool from_objects,
+                          Ring2& clip_a, Ring2& clip_b, LaneGridResult& out);
+
+/// Step 3 (IV-A): the Safety area d = V^2 / (2|a|) ahead of a moving object's front, along its lane and successors.
+/// @return d [m] (0 when it does not move).
+double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
+                  const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety);
+
+/// Step 4 (IV-B): the Protected area of a blocker. @return the AOI(1) lanes it blocks.
+std::vector<LaneId> markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
+                                  const TrackedObject& o, const MatchedObject& m, const std::vector<double>& cell_reach,
+                                  const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect);
+
+/// Step 5: the final state, Free > Occupied > Protected > Safety > Hidden > Unknown.
+void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out);
+
+/// Step 6: the per-lane summary for the planner (length by state; for AOI(1) lanes the visible distance from the
+/// interaction point, the worst-case arrival, the first Occupied cell).
+void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, const std::vector<TrackedObject>& objects,
+                    LaneGridResult& out);
+
+}  // namespace detail
+}  // namespace core
+}  // namespace interaction_lane_grid
