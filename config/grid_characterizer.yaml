@@ -15,6 +15,9 @@ moving_speed: 0.5             # with moving_source: speed only: objects faster t
 lane_match_margin: 0.5        # object centre may be this far outside its lane [m]
 lane_match_heading: 0.6       # max heading difference to be on a lane [rad]
 protect_with_primary_stopped: false  # stopped objects on AOI(1) lanes also protect upstream
+blocker_min_stationary: 1.0   # a blocker must have stood still (moving flag off) this long [s], 0..60
+min_passing_width: 1.0        # a gap this wide beside a blocker lets a road user (a two-wheeler) pass [m], 0.1..5
+blocker_min_overlap_area: 0.5 # a blocker covers this much of the protected lane's cells [m^2], 0.01..20
 occupied_from_objects: true  # hidden/unknown cells under a tracked road user's footprint are occupied
 default_speed_limit: 13.9     # worst-case arrival speed when a lane has no limit [m/s]
 marker_alpha: 0.8

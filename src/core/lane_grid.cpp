@@ -55,6 +55,15 @@ void CharacterizerParams::validate() const {
     bad("lane_match_heading", lane_match_heading, "must be in (0, pi]");
   }
   if (!(default_speed_limit > 0.0)) bad("default_speed_limit", default_speed_limit, "must be > 0");
+  if (!(blocker_min_stationary_s >= 0.0) || !std::isfinite(blocker_min_stationary_s)) {
+    bad("blocker_min_stationary_s", blocker_min_stationary_s, "must be >= 0 [s]");
+  }
+  if (!(min_passing_width > 0.0) || !std::isfinite(min_passing_width)) {
+    bad("min_passing_width", min_passing_width, "must be > 0 [m]");
+  }
+  if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area)) {
+    bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0 [m^2]");
+  }
 }
 
 std::size_t LaneGridResult::cellCount() const {
@@ -353,6 +362,7 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
           c.base_state = CellState::Unknown;
         }
         c.state = c.base_state;
+        c.observed = c.base_state == CellState::Free || c.base_state == CellState::Occupied;
       }
     }
   }
@@ -474,48 +484,164 @@ double markSafety(const LaneMap& map, const LaneIndex& lane_index, const Tracked
   return d;
 }
 
-std::vector<LaneId> markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
-                                  const TrackedObject& o, const MatchedObject& m, const std::vector<double>& cell_reach,
-                                  const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect) {
-  std::vector<LaneId> blocks;
-  // An object of an AOI(2) lane standing on an AOI(1) lane protects the AOI(1) lane upstream of it: nothing there
-  // reaches the ego without going through the blocker.
-  const bool blocker = aoi.lanes[m.lane_index].order == 2 || (params.protect_with_primary_stopped && !m.moving);
-  if (!blocker) return blocks;
-  const Ring2 corners = o.box.corners();
-  const Box2 footprint = footprintBox(corners);
-  // Upstream of station s on lane li, then every AOI lane feeding it (against the direction of travel).
-  auto protectUpstream = [&](std::size_t li, double s) {
-    std::vector<std::pair<std::size_t, double>> stack{{li, s}};
-    std::unordered_set<std::size_t> seen;
-    while (!stack.empty()) {
-      auto [l, upto] = stack.back();
-      stack.pop_back();
-      if (!seen.insert(l).second) continue;
-      protect.mark(r, l, -1e300, upto, o.id);
-      for (LaneId p : map.relations(r.lanes[l].lane).predecessors) {
-        auto it = lane_index.find(p);
-        if (it != lane_index.end()) stack.push_back({it->second, 1e300});
-      }
+namespace {
+
+double pointSegmentDistance(const Point2& p, const Point2& a, const Point2& b) {
+  const Point2 d = b - a;
+  const double l2 = d.squaredNorm();
+  const double t = l2 > 0.0 ? std::clamp((p - a).dot(d) / l2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * d)).norm();
+}
+
+double segmentDistance(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  if (segmentsCross(a, b, c, d)) return 0.0;
+  return std::min(std::min(pointSegmentDistance(a, c, d), pointSegmentDistance(b, c, d)),
+                  std::min(pointSegmentDistance(c, a, b), pointSegmentDistance(d, a, b)));
+}
+
+// Distance between a box and a polyline (0 when they touch or the box holds a vertex) [m].
+double boxLineDistance(const OrientedBox2& box, const Ring2& corners, const std::vector<Point2>& line) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Point2& p : line) {
+    if (box.contains(p)) return 0.0;
+  }
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      best = std::min(best, segmentDistance(line[i], line[i + 1], corners[k], corners[(k + 1) % 4]));
     }
-  };
+  }
+  return best;
+}
+
+// Distance between two boxes (0 when they overlap) [m].
+double boxDistance(const OrientedBox2& a, const Ring2& ca, const OrientedBox2& b, const Ring2& cb) {
+  for (const Point2& p : ca) {
+    if (b.contains(p)) return 0.0;
+  }
+  for (const Point2& p : cb) {
+    if (a.contains(p)) return 0.0;
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t k = 0; k < 4; ++k)
+      best = std::min(best, segmentDistance(ca[i], ca[(i + 1) % 4], cb[k], cb[(k + 1) % 4]));
+  }
+  return best;
+}
+
+// Traffic on the lane may leave it by a lane change (a same-direction neighbour, change permitted).
+bool mayChangeLane(const LaneRelations& rel) {
+  return (rel.left && rel.left->lane_change_allowed) || (rel.right && rel.right->lane_change_allowed);
+}
+
+}  // namespace
+
+bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
+              const CharacterizerParams& params) {
+  const bool candidate = aoi.lanes[m.lane_index].order == 2 || params.protect_with_primary_stopped;
+  return candidate && !m.moving && stationary_s >= params.blocker_min_stationary_s;
+}
+
+void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
+                   const std::vector<Blocker>& blockers, const std::vector<double>& cell_reach,
+                   const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect, Ring2& clip_a,
+                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks) {
+  blocks.assign(blockers.size(), {});
+  if (blockers.empty()) return;
+  std::vector<Ring2> corners(blockers.size());
+  std::vector<Box2> boxes(blockers.size());
+  for (std::size_t k = 0; k < blockers.size(); ++k) {
+    corners[k] = blockers[k].object->box.corners();
+    boxes[k] = footprintBox(corners[k]);
+  }
+  const double w = params.min_passing_width;
   for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
     const AoiLane& al = aoi.lanes[li];
     // Protection is about traffic that could reach the ego: not the ego's own path lanes.
-    if (al.order != 1 || li == m.lane_index || al.type == InteractionType::Keeping) continue;
+    if (al.order != 1 || al.type == InteractionType::Keeping) continue;
     const Lane* lane = map.find(al.lane);
-    if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;
-    double first = std::numeric_limits<double>::infinity();
-    for (const AoiCell& ac : al.cells) {
-      if (footprint.contains(ac.center, cell_reach[li]) && overlaps(o.box, corners, ac.polygon)) {
-        first = std::min(first, ac.s_begin);
+    if (lane == nullptr || lane->left.line.size() < 2 || lane->right.line.size() < 2) continue;
+    // Traffic could go round any blocker through a neighbour.
+    if (mayChangeLane(map.relations(al.lane))) continue;
+    // Members: blockers not on this lane standing on it, at least blocker_min_overlap_area of its cells under them.
+    std::vector<std::size_t> members;
+    std::vector<double> first;
+    for (std::size_t k = 0; k < blockers.size(); ++k) {
+      if (blockers[k].match.lane_index == li || !lane->bbox.intersects(boxes[k])) continue;
+      double area = 0.0, lowest = std::numeric_limits<double>::infinity();
+      for (const AoiCell& ac : al.cells) {
+        if (!boxes[k].contains(ac.center, cell_reach[li])) continue;
+        const double a = convexClipArea(ac.polygon, corners[k], clip_a, clip_b);
+        if (a <= 0.0) continue;
+        area += a;
+        lowest = std::min(lowest, ac.s_begin);
+      }
+      if (area >= params.blocker_min_overlap_area && std::isfinite(lowest)) {
+        members.push_back(k);
+        first.push_back(lowest);
       }
     }
-    if (!std::isfinite(first)) continue;
-    blocks.push_back(al.lane);
-    protectUpstream(li, first);
+    if (members.empty()) continue;
+    // Nobody of width w gets past: a chain of members, each closer than w to the next, runs from one bound to the
+    // other (nodes 0 and 1: the bounds; 2 + i: member i). Grown from the first bound.
+    const std::size_t n = members.size() + 2;
+    auto near = [&](std::size_t x, std::size_t y) {
+      if (x > y) std::swap(x, y);
+      if (y < 2) return false;
+      const std::size_t ky = members[y - 2];
+      const TrackedObject& oy = *blockers[ky].object;
+      if (x < 2) return boxLineDistance(oy.box, corners[ky], (x == 0 ? lane->left : lane->right).line.points()) < w;
+      const std::size_t kx = members[x - 2];
+      return boxDistance(blockers[kx].object->box, corners[kx], oy.box, corners[ky]) < w;
+    };
+    std::vector<uint8_t> reached(n, 0);
+    std::vector<std::size_t> todo{0};
+    reached[0] = 1;
+    while (!todo.empty()) {
+      const std::size_t x = todo.back();
+      todo.pop_back();
+      for (std::size_t y = 1; y < n; ++y) {
+        if (!reached[y] && near(x, y)) {
+          reached[y] = 1;
+          todo.push_back(y);
+        }
+      }
+    }
+    if (!reached[1]) continue;
+    // The wall: the members reached; it protects upstream of its first station, when that lies before the lane's
+    // interaction point (what is upstream must then pass it to reach the ego).
+    double wall = std::numeric_limits<double>::infinity();
+    int32_t cause = -1;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (reached[i + 2] && first[i] < wall) {
+        wall = first[i];
+        cause = blockers[members[i]].object->id;
+      }
+    }
+    if (al.leads_into == 0 && al.interaction.lane == al.lane && wall > al.interaction.s + 1e-6) continue;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (reached[i + 2]) blocks[members[i]].push_back(al.lane);
+    }
+    std::vector<std::pair<std::size_t, double>> stack{{li, wall}};
+    std::unordered_set<std::size_t> seen;
+    while (!stack.empty()) {
+      const auto [l, upto] = stack.back();
+      stack.pop_back();
+      if (!seen.insert(l).second) continue;
+      protect.mark(r, l, -1e300, upto, cause);
+      // Into a predecessor only if all its traffic must go on into this lane: none of its other successors is an
+      // AOI lane (a way towards the ego's path round the blocker) and it permits no lane change.
+      for (LaneId p : map.relations(r.lanes[l].lane).predecessors) {
+        auto it = lane_index.find(p);
+        if (it == lane_index.end()) continue;
+        const LaneRelations& prel = map.relations(p);
+        const bool only_here = !mayChangeLane(prel) &&
+                               std::all_of(prel.successors.begin(), prel.successors.end(),
+                                           [&](LaneId s) { return s == r.lanes[l].lane || lane_index.count(s) == 0; });
+        if (only_here) stack.push_back({it->second, 1e300});
+      }
+    }
   }
-  return blocks;
 }
 
 void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out) {
@@ -538,17 +664,20 @@ void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, cons
                     LaneGridResult& out) {
   std::unordered_map<int32_t, double> speed_of;
   for (const auto& o : objects) speed_of[o.id] = o.speed();
-  std::vector<double> unseen(out.lanes.size(), std::numeric_limits<double>::infinity());
-  std::vector<double> reach(out.lanes.size(), -std::numeric_limits<double>::infinity());
+  // Per lane, the distance of the first cell not observed (for the visible distance: what the grid saw, not what
+  // Protected, Safety or a tracked footprint add) and of the first one nothing is known of (the worst case).
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> unobserved(out.lanes.size(), kInf), unknown(out.lanes.size(), kInf);
+  std::vector<double> reach(out.lanes.size(), -kInf);
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
     GridLane& gl = out.lanes[li];
     for (const GridCell& c : gl.cells) {
       gl.length_by_state[static_cast<int>(c.state)] += c.s_end - c.s_begin;
       const double half = 0.5 * (c.s_end - c.s_begin);
       if (c.distance + half < gl.interaction_distance) continue;  // behind the ego on the path
-      if (c.state == CellState::Hidden || c.state == CellState::Unknown) {
-        unseen[li] = std::min(unseen[li], std::max(gl.interaction_distance, c.distance - half));
-      }
+      const double from = std::max(gl.interaction_distance, c.distance - half);
+      if (!c.observed) unobserved[li] = std::min(unobserved[li], from);
+      if (c.state == CellState::Hidden || c.state == CellState::Unknown) unknown[li] = std::min(unknown[li], from);
       reach[li] = std::max(reach[li], c.distance + half);
     }
   }
@@ -556,19 +685,22 @@ void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, cons
     GridLane& gl = out.lanes[li];
     if (gl.order != 1) continue;
     // An upstream lane continues the lane it leads into: what is unseen there hides it too.
-    double first_unseen = unseen[li];
+    double first_unobserved = unobserved[li], first_unknown = unknown[li];
     LaneId next = aoi.lanes[li].leads_into;
     for (int guard = 0; next != 0 && guard < 64; ++guard) {
       auto it = lane_index.find(next);
       if (it == lane_index.end()) break;
-      first_unseen = std::min(first_unseen, unseen[it->second]);
+      first_unobserved = std::min(first_unobserved, unobserved[it->second]);
+      first_unknown = std::min(first_unknown, unknown[it->second]);
       next = aoi.lanes[it->second].leads_into;
     }
-    gl.visible_distance = std::isfinite(first_unseen) ? first_unseen - gl.interaction_distance
-                                                      : std::max(0.0, reach[li] - gl.interaction_distance);
+    gl.visible_distance = std::isfinite(first_unobserved) ? first_unobserved - gl.interaction_distance
+                                                          : std::max(0.0, reach[li] - gl.interaction_distance);
     const bool give_way = gl.type == InteractionType::Merging || gl.type == InteractionType::Crossing ||
                           gl.type == InteractionType::ChangingOncoming;
-    if (give_way && std::isfinite(first_unseen)) gl.worst_case_arrival = gl.visible_distance / gl.speed_limit;
+    if (give_way && std::isfinite(first_unknown)) {
+      gl.worst_case_arrival = (first_unknown - gl.interaction_distance) / gl.speed_limit;
+    }
     for (const GridCell& c : gl.cells) {
       if (c.distance + 0.5 * (c.s_end - c.s_begin) < gl.interaction_distance) continue;
       if (c.state != CellState::Occupied) continue;
@@ -586,6 +718,31 @@ void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, cons
 
 LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
                                                    const Ring2& fov, const std::vector<TrackedObject>& objects) {
+  return run(map, aoi, grid, fov, objects, std::vector<double>(objects.size(), 0.0));
+}
+
+LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                                   const Ring2& fov, const std::vector<TrackedObject>& objects,
+                                                   int64_t stamp_ns) {
+  if (last_stamp_ && (stamp_ns < *last_stamp_ || stamp_ns - *last_stamp_ > kMaxStampGapNs)) still_since_.clear();
+  last_stamp_ = stamp_ns;
+  std::unordered_map<int32_t, int64_t> still;
+  std::vector<double> stationary(objects.size(), 0.0);
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
+    if (detail::isMoving(o, params_)) continue;
+    auto it = still_since_.find(o.id);
+    const int64_t since = it == still_since_.end() ? stamp_ns : it->second;
+    still[o.id] = since;
+    stationary[i] = 1e-9 * static_cast<double>(stamp_ns - since);
+  }
+  still_since_.swap(still);
+  return run(map, aoi, grid, fov, objects, stationary);
+}
+
+LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                          const Ring2& fov, const std::vector<TrackedObject>& objects,
+                                          const std::vector<double>& stationary_s) {
   checkInputs(grid, fov, aoi, objects);
   LaneGridResult out;
   detail::LaneIndex lane_index;
@@ -599,7 +756,10 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
   protect.reset(out);
   const std::vector<double> cell_reach = objects.empty() ? std::vector<double>{} : detail::cellReach(aoi);
   const double occupied_min = params_.occupied_min_grid_cells * grid.resolution * grid.resolution;
-  for (const TrackedObject& o : objects) {
+  std::vector<detail::Blocker> blockers;
+  std::vector<std::size_t> blocker_use;  // index in out.objects of each blocker
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
     const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
     if (!m) continue;
     ObjectUse use;
@@ -610,9 +770,15 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
                                  out);
     use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
-    use.blocks = detail::markProtected(map, aoi, lane_index, o, *m, cell_reach, params_, out, protect);
+    if (detail::mayBlock(*m, stationary_s[i], aoi, params_)) {
+      blockers.push_back({&o, *m});
+      blocker_use.push_back(out.objects.size());
+    }
     out.objects.push_back(std::move(use));
   }
+  std::vector<std::vector<LaneId>> blocks;
+  detail::markProtected(map, aoi, lane_index, blockers, cell_reach, params_, out, protect, clip_a_, clip_b_, blocks);
+  for (std::size_t k = 0; k < blockers.size(); ++k) out.objects[blocker_use[k]].blocks = std::move(blocks[k]);
 
   // 5. Final state by precedence; 6. the per-lane summary for the planner.
   detail::applyPrecedence(protect, safety, out);

@@ -130,6 +130,12 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);
     c.protect_with_primary_stopped =
         ros_glue::param(pnh, "protect_with_primary_stopped", c.protect_with_primary_stopped);
+    c.blocker_min_stationary_s = ros_glue::param(pnh, "blocker_min_stationary", c.blocker_min_stationary_s);
+    c.min_passing_width = ros_glue::param(pnh, "min_passing_width", c.min_passing_width);
+    c.blocker_min_overlap_area = ros_glue::param(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area);
+    ros_glue::requireInRange(pnh, "blocker_min_stationary", c.blocker_min_stationary_s, 0.0, 60.0);
+    ros_glue::requireInRange(pnh, "min_passing_width", c.min_passing_width, 0.1, 5.0);
+    ros_glue::requireInRange(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area, 0.01, 20.0);
     c.occupied_from_objects = ros_glue::param(pnh, "occupied_from_objects", c.occupied_from_objects);
     c.default_speed_limit = ros_glue::param(pnh, "default_speed_limit", c.default_speed_limit);
     ros_glue::validateCore(pnh, c);
@@ -320,7 +326,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     view.origin = core::Point2(grid->info.origin.position.x, grid->info.origin.position.y);
     const core::AreaOfInterest aoi = ros_glue::fromMsg(*aoi_msg);
     try {
-      const core::LaneGridResult r = characterizer_->characterize(*map_, aoi, view, fov, objects);
+      const core::LaneGridResult r =
+          characterizer_->characterize(*map_, aoi, view, fov, objects, static_cast<int64_t>(stamp.toNSec()));
       ros_glue::toMsg(r, aoi, *out);
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "characterization of the grid on %s failed, frame dropped: %s",

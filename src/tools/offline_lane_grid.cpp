@@ -187,7 +187,8 @@ int main(int argc, char** argv) {
         gview.resolution = g.resolution_m;
         gview.origin = core::Point2(g.origin_x_m, g.origin_y_m);
         const core::LaneGridResult r =
-            characterizer.characterize(map, aoi, gview, free_space.fieldOfView(), tracker.objects());
+            characterizer.characterize(map, aoi, gview, free_space.fieldOfView(), tracker.objects(),
+                                       static_cast<int64_t>(cloud->header.stamp.toNSec()));
         ilg::LaneGrid lg;
         lg.header.stamp = cloud->header.stamp;
         lg.header.frame_id = map_frame;

@@ -270,7 +270,8 @@ int main(int argc, char** argv) {
         sensor.elevations_rad = sim.lidarSpec().elevations_rad;
         sensor.max_range = sim.lidarSpec().max_range_m;
         sensor.min_range = sim.lidarSpec().min_range_m;
-        const ilg::truth::TruthGrid g = truth.compute(map, aoi, sensor, frame.world, frame.truth);
+        const ilg::truth::TruthGrid g =
+            truth.compute(map, aoi, sensor, frame.world, frame.truth, static_cast<int64_t>(stamp.toNSec()));
         ilg::LaneGrid grid;
         grid.header.stamp = stamp;
         grid.header.frame_id = "map";

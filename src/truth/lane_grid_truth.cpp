@@ -194,6 +194,12 @@ void TruthParams::validate() const {
   if (!(lane_match_heading > 0.0 && lane_match_heading <= M_PI))
     bad("lane_match_heading", lane_match_heading, "must be in (0, pi]");
   if (!(arc_step > 0.0 && arc_step <= M_PI / 36.0)) bad("arc_step", arc_step, "must be in (0, 5 deg]");
+  if (!(blocker_min_stationary_s >= 0.0) || !std::isfinite(blocker_min_stationary_s))
+    bad("blocker_min_stationary_s", blocker_min_stationary_s, "must be >= 0");
+  if (!(min_passing_width > 0.0) || !std::isfinite(min_passing_width))
+    bad("min_passing_width", min_passing_width, "must be > 0");
+  if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area))
+    bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0");
 }
 
 const char* toString(TruthState s) {
@@ -340,6 +346,36 @@ bool inBlindSector(const TruthSensor& s, const Point2& p) {
 
 TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInterest& aoi, const TruthSensor& sensor,
                                  const core::LidarWorld& world, const std::vector<core::TrackedObject>& road_users) {
+  // No time: every road user standing still has just stopped.
+  std::unordered_map<int32_t, int64_t> now;
+  for (const auto& o : road_users) {
+    if (!(o.velocity.norm() > params_.moving_speed)) now.emplace(o.id, 0);
+  }
+  return computeFrame(map, aoi, sensor, world, road_users, now, 0);
+}
+
+TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInterest& aoi, const TruthSensor& sensor,
+                                 const core::LidarWorld& world, const std::vector<core::TrackedObject>& road_users,
+                                 int64_t stamp_ns) {
+  // Since when each road user has stood still, over the frames seen (restarted by a jump in time).
+  const bool jump = have_last_ && (stamp_ns < last_ns_ || stamp_ns - last_ns_ > kMaxGapNs);
+  if (jump) still_since_.clear();
+  have_last_ = true;
+  last_ns_ = stamp_ns;
+  std::unordered_map<int32_t, int64_t> kept;
+  for (const auto& o : road_users) {
+    if (o.velocity.norm() > params_.moving_speed) continue;
+    const auto it = still_since_.find(o.id);
+    kept[o.id] = it != still_since_.end() ? it->second : stamp_ns;
+  }
+  still_since_ = kept;
+  return computeFrame(map, aoi, sensor, world, road_users, kept, stamp_ns);
+}
+
+TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::AreaOfInterest& aoi,
+                                      const TruthSensor& sensor, const core::LidarWorld& world,
+                                      const std::vector<core::TrackedObject>& road_users,
+                                      const std::unordered_map<int32_t, int64_t>& still_since, int64_t now_ns) {
   Impl& g = *impl_;
   using G = Impl::G;
   g.prepared_fov.reset();  // they point into the last frame's regions
@@ -624,6 +660,7 @@ TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInt
     safety_by[li].assign(out.lanes[li].cells.size(), -1);
     protect_by[li].assign(out.lanes[li].cells.size(), -1);
   }
+  std::vector<std::pair<std::size_t, std::size_t>> candidates;  // (index into known_feet, its AOI lane)
   for (std::size_t f = 0; f < known_index.size(); ++f) {
     const core::TrackedObject& o = road_users[known_index[f]];
     TruthObject& to = out.objects[known_index[f]];
@@ -695,37 +732,114 @@ TruthGrid LaneGridTruth::compute(const core::LaneMap& map, const core::AreaOfInt
       }
     }
 
-    // Protected: a blocker standing on another AOI(1) lane protects it upstream.
-    const bool blocker = aoi.lanes[best].order == 2 || (params_.protect_with_primary_stopped && !to.moving);
-    if (!blocker) continue;
-    core::Box2 fb;
-    for (const auto& p : o.box.corners()) fb.extend(p);
-    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
-      const core::AoiLane& al = aoi.lanes[li];
-      if (li == best || al.order != 1 || al.type == core::InteractionType::Keeping) continue;
-      double lowest = std::numeric_limits<double>::infinity();
+    // Protected (docs/ground_truth.md rule 4): a candidate when it may block; the lanes are judged below.
+    const bool may_block = aoi.lanes[best].order == 2 || params_.protect_with_primary_stopped;
+    const auto still = still_since.find(o.id);
+    const double still_for = still == still_since.end() ? -1.0 : 1e-9 * static_cast<double>(now_ns - still->second);
+    if (may_block && !to.moving && still_for >= params_.blocker_min_stationary_s) candidates.push_back({f, best});
+  }
+
+  // ---- Protected: per AOI(1) lane, is it closed from bound to bound by standing road users?
+  auto changes = [&](LaneId id) {
+    const core::LaneRelations& rel = map.relations(id);
+    return (rel.left && rel.left->lane_change_allowed) || (rel.right && rel.right->lane_change_allowed);
+  };
+  auto boundLine = [&](const core::LaneBound& bound) {
+    const auto& pts = bound.line.points();
+    GEOSCoordSequence* seq = GEOSCoordSeq_create_r(g.h, static_cast<unsigned>(pts.size()), 2);
+    if (seq == nullptr) g.fail("coordinate sequence");
+    for (unsigned k = 0; k < pts.size(); ++k) GEOSCoordSeq_setXY_r(g.h, seq, k, pts[k].x(), pts[k].y());
+    return g.check(GEOSGeom_createLineString_r(g.h, seq), "bound line");
+  };
+  auto distance = [&](const G& a, const G& b) {
+    double d = 0.0;
+    if (GEOSDistance_r(g.h, a.g, b.g, &d) == 0) g.fail("distance");
+    return d;
+  };
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const core::AoiLane& al = aoi.lanes[li];
+    if (al.order != 1 || al.type == core::InteractionType::Keeping || candidates.empty()) continue;
+    const core::Lane* lane = map.find(al.lane);
+    if (lane == nullptr || lane->left.line.size() < 2 || lane->right.line.size() < 2 || changes(al.lane)) continue;
+    // (a, c) the candidates on another lane than L covering at least blocker_min_overlap_area of L's cells.
+    struct Member {
+      std::size_t feet;  // into known_feet
+      double lowest;     // L's lowest station under it [m]
+      int32_t id;
+    };
+    std::vector<Member> on_lane;
+    for (const auto& [feet, lane_of] : candidates) {
+      if (lane_of == li) continue;
+      core::Box2 fb;
+      for (const auto& p : road_users[known_index[feet]].box.corners()) fb.extend(p);
+      double covered = 0.0, lowest = std::numeric_limits<double>::infinity();
       for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
         if (!cell_boxes[li][ci].intersects(fb)) continue;
-        const double a = g.meetArea(cell_geoms[li][ci], known_feet[f]);
-        if (a > 0.0 && a >= params_.occupied_min_area) lowest = std::min(lowest, al.cells[ci].s_begin);
+        const double a = g.meetArea(cell_geoms[li][ci], known_feet[feet]);
+        if (a <= 0.0) continue;
+        covered += a;
+        lowest = std::min(lowest, al.cells[ci].s_begin);
       }
-      if (!std::isfinite(lowest)) continue;
-      to.blocks.push_back(al.lane);
-      // This lane up to the blocker, then every AOI lane leading into it (whole).
-      std::vector<std::pair<std::size_t, double>> todo{{li, lowest}};
-      std::unordered_set<std::size_t> done;
-      while (!todo.empty()) {
-        const auto [l, upto] = todo.back();
-        todo.pop_back();
-        if (!done.insert(l).second) continue;
-        auto& cells = out.lanes[l].cells;
-        for (std::size_t ci = 0; ci < cells.size(); ++ci) {
-          if (cells[ci].s_end <= upto + 1e-9 && protect_by[l][ci] < 0) protect_by[l][ci] = o.id;
+      if (covered >= params_.blocker_min_overlap_area)
+        on_lane.push_back({feet, lowest, road_users[known_index[feet]].id});
+    }
+    if (on_lane.empty()) continue;
+    // (d) closed: from the left bound, road users closer than the passing width to one another reach the right bound.
+    const G left = boundLine(lane->left), right = boundLine(lane->right);
+    const double w = params_.min_passing_width;
+    std::vector<bool> wall(on_lane.size(), false);
+    std::vector<std::size_t> frontier;
+    for (std::size_t i = 0; i < on_lane.size(); ++i) {
+      if (distance(left, known_feet[on_lane[i].feet]) < w) {
+        wall[i] = true;
+        frontier.push_back(i);
+      }
+    }
+    while (!frontier.empty()) {
+      const std::size_t i = frontier.back();
+      frontier.pop_back();
+      for (std::size_t j = 0; j < on_lane.size(); ++j) {
+        if (!wall[j] && distance(known_feet[on_lane[i].feet], known_feet[on_lane[j].feet]) < w) {
+          wall[j] = true;
+          frontier.push_back(j);
         }
-        for (LaneId p : map.relations(out.lanes[l].lane).predecessors) {
-          auto it = lane_index.find(p);
-          if (it != lane_index.end()) todo.push_back({it->second, std::numeric_limits<double>::infinity()});
-        }
+      }
+    }
+    bool closed = false;
+    double lowest = std::numeric_limits<double>::infinity();
+    int32_t cause = -1;
+    for (std::size_t i = 0; i < on_lane.size(); ++i) {
+      if (!wall[i]) continue;
+      closed |= distance(right, known_feet[on_lane[i].feet]) < w;
+      if (on_lane[i].lowest < lowest) {
+        lowest = on_lane[i].lowest;
+        cause = on_lane[i].id;
+      }
+    }
+    if (!closed) continue;
+    // (f) before L's interaction point.
+    if (al.leads_into == 0 && al.interaction.lane == al.lane && lowest > al.interaction.s + 1e-6) continue;
+    for (std::size_t i = 0; i < on_lane.size(); ++i) {
+      if (wall[i]) out.objects[known_index[on_lane[i].feet]].blocks.push_back(al.lane);
+    }
+    // The lane up to the wall, then the AOI predecessors all of whose traffic goes on into a lane in P.
+    std::vector<std::pair<std::size_t, double>> todo{{li, lowest}};
+    std::unordered_set<std::size_t> done;
+    while (!todo.empty()) {
+      const auto [l, upto] = todo.back();
+      todo.pop_back();
+      if (!done.insert(l).second) continue;
+      auto& cells = out.lanes[l].cells;
+      for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+        if (cells[ci].s_end <= upto + 1e-9 && protect_by[l][ci] < 0) protect_by[l][ci] = cause;
+      }
+      const LaneId here = out.lanes[l].lane;
+      for (LaneId p : map.relations(here).predecessors) {
+        auto it = lane_index.find(p);
+        if (it == lane_index.end() || changes(p)) continue;
+        bool elsewhere = false;
+        for (LaneId next : map.relations(p).successors) elsewhere |= next != here && lane_index.count(next) != 0;
+        if (!elsewhere) todo.push_back({it->second, std::numeric_limits<double>::infinity()});
       }
     }
   }

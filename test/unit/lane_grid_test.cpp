@@ -68,6 +68,19 @@ int countState(const core::GridLane& l, CellState s) {
   for (const auto& c : l.cells) n += c.state == s ? 1 : 0;
   return n;
 }
+// The characterizer after the objects have stood (or moved) like this for 1.5 s: four frames 0.5 s apart.
+core::LaneGridResult settled(core::LaneGridCharacterizer& ch, const Case& c, const test_support::VisibilityGrid& g,
+                             const std::vector<core::TrackedObject>& objects) {
+  core::LaneGridResult r;
+  for (int k = 0; k <= 3; ++k) r = ch.characterize(c.map, c.aoi, g.view, g.fov, objects, k * 500'000'000LL);
+  return r;
+}
+
+int protectedCells(const core::LaneGridResult& r) {
+  int n = 0;
+  for (const auto& l : r.lanes) n += countState(l, CellState::Protected);
+  return n;
+}
 
 }  // namespace
 
@@ -330,7 +343,9 @@ TEST(LaneGrid, TIntersectionBlockersProtectTheMergingLane) {
   const auto& objects = b.objects;
   const auto& g = b.g;
   core::LaneGridCharacterizer ch;
-  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
+  // The blockers have just stopped: they do not block yet (blocker_min_stationary_s); after 1.5 s they do.
+  EXPECT_EQ(protectedCells(ch.characterize(c.map, c.aoi, g.view, g.fov, objects, 0)), 0);
+  const core::LaneGridResult r = settled(ch, c, g, objects);
 
   ASSERT_EQ(r.objects.size(), 2u);
   double overlap_start = 1e9;  // first station of 1012 under a blocker
@@ -672,12 +687,12 @@ TEST(LaneGrid, StoppedBlockerWithVelocityNoiseStillProtects) {
   const auto& g = b.g;
   std::vector<core::TrackedObject> objects = b.objects;
   core::LaneGridCharacterizer ch;
-  const core::LaneGridResult still = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
+  const core::LaneGridResult still = settled(ch, c, g, objects);
   for (auto& o : objects) {
     o.velocity = 0.8 * Eigen::Vector2d(-std::sin(o.box.yaw), std::cos(o.box.yaw));
     o.moving = false;
   }
-  const core::LaneGridResult noisy = ch.characterize(c.map, c.aoi, g.view, g.fov, objects);
+  const core::LaneGridResult noisy = settled(ch, c, g, objects);
   ASSERT_EQ(noisy.objects.size(), 2u) << "both blockers stay on the connector";
   bool blocks = false;
   for (const auto& u : noisy.objects) {
@@ -694,9 +709,9 @@ TEST(LaneGrid, StoppedBlockerWithVelocityNoiseStillProtects) {
   p.protect_with_primary_stopped = true;
   core::LaneGridCharacterizer ch_primary(p);
   objects = b.objects;
-  const core::LaneGridResult primary_still = ch_primary.characterize(c.map, c.aoi, g.view, g.fov, objects);
+  const core::LaneGridResult primary_still = settled(ch_primary, c, g, objects);
   for (auto& o : objects) o.velocity = 0.9 * Eigen::Vector2d(std::cos(o.box.yaw), std::sin(o.box.yaw));
-  expectSameStates(ch_primary.characterize(c.map, c.aoi, g.view, g.fov, objects), primary_still,
+  expectSameStates(settled(ch_primary, c, g, objects), primary_still,
                    "protect_with_primary_stopped, noise along the lane");
 }
 
@@ -1107,6 +1122,7 @@ TEST(LaneGridSteps, SummaryMeasuresFromTheInteractionPoint) {
     c.s_end = 100.0 - i;
     c.distance = 10.5 + i;
     c.state = c.base_state = i < 10 ? (i == 4 ? CellState::Occupied : CellState::Free) : CellState::Hidden;
+    c.observed = i < 10;
     if (i == 4) c.occupying_object = 4;
     gl.cells.push_back(c);
   }
@@ -1139,14 +1155,32 @@ TEST(LaneGridSteps, ProtectedAreaRunsUpstreamOfTheBlocker) {
   ASSERT_TRUE(m.has_value());
   EXPECT_EQ(b.c.aoi.lanes[m->lane_index].lane, t::kLeftTurnConnector);
   EXPECT_EQ(b.c.aoi.lanes[m->lane_index].order, 2);
-  const std::vector<core::LaneId> blocks =
-      detail::markProtected(b.c.map, b.c.aoi, index, b.objects[0], *m, reach, p, r, protect);
-  ASSERT_EQ(blocks, std::vector<core::LaneId>{t::kEastboundJunction});
+  core::Ring2 ca, cb;
+  // Standing for less than blocker_min_stationary_s, or moving: not a blocker at all.
+  EXPECT_FALSE(detail::mayBlock(*m, 0.5, b.c.aoi, p));
+  EXPECT_FALSE(detail::mayBlock({m->lane_index, m->s, true}, 10.0, b.c.aoi, p));
+  EXPECT_TRUE(detail::mayBlock(*m, 1.0, b.c.aoi, p));
+  const auto m2 = detail::matchObject(b.c.map, b.c.aoi, b.objects[1], p);
+  ASSERT_TRUE(m2.has_value());
+  std::vector<std::vector<core::LaneId>> blocks;
+  // The front car alone stands diagonally across the south half: 1.7 m stay open beside it, nothing is closed.
+  detail::markProtected(b.c.map, b.c.aoi, index, {{&b.objects[0], *m}}, reach, p, r, protect, ca, cb, blocks);
+  ASSERT_EQ(blocks.size(), 1u);
+  EXPECT_TRUE(blocks[0].empty());
+  for (const auto& l : protect.flag) EXPECT_EQ(std::count(l.begin(), l.end(), 1), 0);
+  // The two together, less than a two-wheeler's width apart, close the eastbound lane from bound to bound.
+  detail::markProtected(b.c.map, b.c.aoi, index, {{&b.objects[0], *m}, {&b.objects[1], *m2}}, reach, p, r, protect, ca,
+                        cb, blocks);
+  ASSERT_EQ(blocks.size(), 2u);
+  EXPECT_EQ(blocks[0], std::vector<core::LaneId>{t::kEastboundJunction});
+  EXPECT_EQ(blocks[1], std::vector<core::LaneId>{t::kEastboundJunction});
   // On the blocked lane, the cells before the first one under the footprint; nothing on the path's lanes.
   const std::size_t junction = index.at(t::kEastboundJunction);
   double first_under = 1e9;
   for (const auto& ac : b.c.aoi.lanes[junction].cells) {
-    if (b.objects[0].box.contains(ac.center, 1.0)) first_under = std::min(first_under, ac.s_begin);
+    for (const auto& o : b.objects) {
+      if (o.box.contains(ac.center, 1.0)) first_under = std::min(first_under, ac.s_begin);
+    }
   }
   for (std::size_t ci = 0; ci < r.lanes[junction].cells.size(); ++ci) {
     const core::GridCell& cell = r.lanes[junction].cells[ci];
@@ -1158,4 +1192,120 @@ TEST(LaneGridSteps, ProtectedAreaRunsUpstreamOfTheBlocker) {
       EXPECT_EQ(std::count(protect.flag[li].begin(), protect.flag[li].end(), 1), 0) << r.lanes[li].lane;
     }
   }
+}
+
+// ------------------------------------------------------------------ Protected, corrected (issue 16)
+
+TEST(LaneGridProtected, ACarCrossingAtSpeedProtectsNothing) {
+  // Seen on a new scenario: a car crossing the eastbound lane at 5 m/s (on the left-turn connector, AOI(2)) made
+  // the lane and its 138 m predecessor Protected. A moving road user blocks nothing: it is gone a moment later.
+  namespace t = core::case_study::t_intersection;
+  TBlockers b = tIntersectionBlockers();
+  ASSERT_EQ(b.objects.size(), 2u);
+  std::vector<core::TrackedObject> objects{b.objects[0]};
+  objects[0].velocity = 5.0 * Eigen::Vector2d(std::cos(objects[0].box.yaw), std::sin(objects[0].box.yaw));
+  objects[0].moving = true;
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = settled(ch, b.c, b.g, objects);
+  // Standing still there with the second car, the two close the lane.
+  core::LaneGridCharacterizer ch_still;
+  EXPECT_GT(protectedCells(settled(ch_still, b.c, b.g, b.objects)), 20);
+  ASSERT_EQ(r.objects.size(), 1u);
+  EXPECT_EQ(r.objects[0].lane, t::kLeftTurnConnector);
+  EXPECT_TRUE(r.objects[0].blocks.empty());
+  EXPECT_EQ(protectedCells(r), 0);
+}
+
+TEST(LaneGridProtected, ABoxSpillingIntoALaneDoesNotCloseIt) {
+  // Seen: a bus whose box spilled into the next lane declared that open lane unreachable. A 12 m bus waiting at
+  // the start of the left-turn connector, its front 0.1 m, 0.5 m or 1.5 m into the eastbound lane (3.5 m wide):
+  // 3.4, 3.0 or 2.0 m stay open beside it, so nothing is Protected.
+  namespace t = core::case_study::t_intersection;
+  TBlockers b = tIntersectionBlockers();
+  const core::Lane& east = b.c.map.lane(t::kEastboundJunction);
+  const double y_edge = east.boundsAt(12.0).second.y() < east.boundsAt(12.0).first.y() ? east.boundsAt(12.0).second.y()
+                                                                                       : east.boundsAt(12.0).first.y();
+  ASSERT_NEAR(y_edge, -3.5, 1e-6) << "the eastbound lane's southern bound";
+  for (const double spill : {0.1, 0.5, 1.5}) {
+    core::TrackedObject bus = car(5, Point2(0.0, y_edge + spill - 6.0), M_PI / 2, 0.0);
+    bus.cls = core::ObjectClass::Truck;
+    bus.box.length = 12.0;
+    bus.box.width = 2.5;
+    core::LaneGridCharacterizer ch;
+    const auto g = visibilityGrid(Point2(3.5, -21.0), 70.0, {bus.box});
+    const core::LaneGridResult r = settled(ch, b.c, g, {bus});
+    ASSERT_EQ(r.objects.size(), 1u) << spill;
+    EXPECT_EQ(r.objects[0].lane, t::kLeftTurnConnector) << spill;
+    EXPECT_TRUE(r.objects[0].blocks.empty()) << "spill " << spill << " m";
+    EXPECT_EQ(protectedCells(r), 0) << "spill " << spill << " m";
+  }
+  // Across all but 0.5 m of the lane: too narrow even for a two-wheeler, the lane behind it is Protected.
+  core::TrackedObject bus = car(5, Point2(0.0, y_edge + 3.0 - 6.0), M_PI / 2, 0.0);
+  bus.box.length = 12.0;
+  bus.box.width = 2.5;
+  core::LaneGridCharacterizer ch;
+  const auto g = visibilityGrid(Point2(3.5, -21.0), 70.0, {bus.box});
+  const core::LaneGridResult r = settled(ch, b.c, g, {bus});
+  ASSERT_EQ(r.objects.size(), 1u);
+  EXPECT_EQ(r.objects[0].blocks, std::vector<core::LaneId>{t::kEastboundJunction});
+  EXPECT_GT(countState(*r.find(t::kEastboundJunction), CellState::Protected), 5);
+}
+
+TEST(LaneGridProtected, ProtectionStopsAtAPredecessorThatAlsoLeadsIntoTheAoi) {
+  // The blockers close the eastbound lane through the junction; its predecessor (the lane from the west) also leads
+  // to the right turn into the stem. When that turn is an AOI lane (made so here: its traffic could reach the
+  // ego's path round the blockers), protection must not flow into the predecessor.
+  namespace t = core::case_study::t_intersection;
+  TBlockers b = tIntersectionBlockers();
+  const auto& succ = b.c.map.relations(t::kEastboundWest).successors;
+  ASSERT_NE(std::find(succ.begin(), succ.end(), t::kEastboundToStem), succ.end());
+  ASSERT_EQ(b.c.aoi.find(t::kEastboundToStem), nullptr);
+  core::AoiLane turn;
+  turn.lane = t::kEastboundToStem;
+  turn.order = 2;
+  turn.type = core::InteractionType::Crossing;
+  b.c.aoi.lanes.push_back(turn);
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = settled(ch, b.c, b.g, b.objects);
+  bool blocks = false;
+  for (const auto& u : r.objects) {
+    blocks |= std::find(u.blocks.begin(), u.blocks.end(), t::kEastboundJunction) != u.blocks.end();
+  }
+  EXPECT_TRUE(blocks) << "the blocked lane itself";
+  EXPECT_EQ(countState(*r.find(t::kEastboundWest), CellState::Protected), 0);
+  // Without the turn in the AOI (its traffic leaves the AOI: it cannot reach the path) the lane from the west is
+  // Protected as before.
+  b.c.aoi.lanes.pop_back();
+  core::LaneGridCharacterizer ch2;
+  EXPECT_GT(countState(*settled(ch2, b.c, b.g, b.objects).find(t::kEastboundWest), CellState::Protected), 20);
+}
+
+TEST(LaneGridSummary, VisibleDistanceCountsWhatTheGridObservedNotWhatObjectsAdd) {
+  // Seen on the T-intersection snapshot: "visible 100 m, all seen" with a far limit of 79.5 m, because Protected
+  // cells out of view counted as seen. The blockers' scene with a 70 m sensor: the lane from the west is Protected
+  // beyond the field of view, yet the visible distance stops at the first cell the grid did not observe.
+  namespace t = core::case_study::t_intersection;
+  const TBlockers b = tIntersectionBlockers();
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = settled(ch, b.c, b.g, b.objects);
+  const core::GridLane* west = r.find(t::kEastboundWest);
+  ASSERT_NE(west, nullptr);
+  double first_unobserved = 1e9;
+  int protected_unobserved = 0;
+  for (const core::GridLane* l : {r.find(t::kEastboundJunction), west}) {
+    ASSERT_NE(l, nullptr);
+    for (const auto& c : l->cells) {
+      const double from = std::max(west->interaction_distance, c.distance - 0.5 * (c.s_end - c.s_begin));
+      if (c.distance + 0.5 * (c.s_end - c.s_begin) < west->interaction_distance) continue;
+      if (c.base_state == CellState::Free) EXPECT_TRUE(c.observed) << c.s_begin;
+      if (c.base_state == CellState::Hidden || c.base_state == CellState::Unknown) EXPECT_FALSE(c.observed);
+      if (!c.observed) first_unobserved = std::min(first_unobserved, from);
+      protected_unobserved += !c.observed && c.state == CellState::Protected;
+    }
+  }
+  EXPECT_GT(protected_unobserved, 10);
+  EXPECT_NEAR(west->visible_distance, first_unobserved - west->interaction_distance, 1e-9);
+  double reach = 0.0;
+  for (const auto& c : west->cells) reach = std::max(reach, c.distance + 0.5 * (c.s_end - c.s_begin));
+  EXPECT_LT(west->visible_distance, reach - west->interaction_distance - 10.0) << "not all seen";
 }

@@ -288,7 +288,10 @@ TEST(LaneGridTruth, ABlockerOnASecondaryLaneProtectsThePrimaryLaneUpstream) {
   core::LidarWorld world;
   addRoadUsers(world, users);
   truth::LaneGridTruth t;
-  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users);
+  // Just stopped (the first frame of a sequence, or no time at all): it does not block yet (1 s to stand still).
+  EXPECT_TRUE(t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 0).objects[0].blocks.empty());
+  EXPECT_TRUE(t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 900'000'000).objects[0].blocks.empty());
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 1'000'000'000);
   ASSERT_TRUE(g.objects[0].known);
   EXPECT_NEAR(g.objects[0].visible_outline, 4.5, 0.05);  // its east side
   EXPECT_EQ(g.objects[0].lane, 20);
@@ -309,6 +312,45 @@ TEST(LaneGridTruth, ABlockerOnASecondaryLaneProtectsThePrimaryLaneUpstream) {
   // Without the car, no protection: the far cells are Unknown.
   const truth::TruthGrid g0 = t.compute(s.map, s.aoi, sensorAt({80, 0}), core::LidarWorld(), {});
   EXPECT_EQ(cell(g0, 10, 5).state, truth::TruthState::Unknown);
+  // Time running backwards restarts the count.
+  EXPECT_TRUE(t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 500'000'000).objects[0].blocks.empty());
+}
+
+TEST(LaneGridTruth, OnlyARoadUserThatClosesTheLaneBlocksIt) {
+  // The scene above. A car crossing at 5 m/s blocks nothing; a stopped one whose front covers 0.3 m, 1.5 m or
+  // 2.4 m of the 3.5 m lane leaves 3.2, 2.0 or 1.1 m open (>= 1 m: a two-wheeler passes); covering 2.6 m (0.9 m
+  // open) it blocks; along the lane (a car entering it) it never does.
+  Scene s = scene({{straight(10, {0, 0}, {100, 0}), {1, core::InteractionType::Merging}},
+                   {straight(20, {30, -50}, {30, 50}), {2, core::InteractionType::Crossing}}});
+  auto blocksAfterTwoSeconds = [&](const core::TrackedObject& user) {
+    core::LidarWorld world;
+    addRoadUsers(world, {user});
+    truth::LaneGridTruth t;
+    t.compute(s.map, s.aoi, sensorAt({80, 0}), world, {user}, 0);
+    return !t.compute(s.map, s.aoi, sensorAt({80, 0}), world, {user}, 2'000'000'000).objects[0].blocks.empty();
+  };
+  EXPECT_FALSE(blocksAfterTwoSeconds(car(5, {30, 0}, M_PI / 2, 5.0)));
+  for (const double covered : {0.3, 1.5, 2.4}) {
+    EXPECT_FALSE(blocksAfterTwoSeconds(car(5, {30, -1.75 + covered - 2.25}, M_PI / 2, 0.0))) << covered;
+  }
+  EXPECT_TRUE(blocksAfterTwoSeconds(car(5, {30, -1.75 + 2.6 - 2.25}, M_PI / 2, 0.0)));
+  EXPECT_FALSE(blocksAfterTwoSeconds(car(5, {30.5, -0.2}, 0.25, 0.0))) << "on the lane itself";
+  // Two stopped cars queueing on B, the gap between them centred on A: each alone leaves 1.75 m + half the gap
+  // open; 0.3 m apart they close A together (both block), 1.2 m apart a two-wheeler passes between them.
+  auto pairBlocks = [&](double gap) {
+    const std::vector<core::TrackedObject> users{car(5, {30, -gap / 2 - 2.25}, M_PI / 2, 0.0),
+                                                 car(6, {30, gap / 2 + 2.25}, M_PI / 2, 0.0)};
+    core::LidarWorld world;
+    addRoadUsers(world, users);
+    truth::LaneGridTruth t;
+    t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 0);
+    const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 2'000'000'000);
+    EXPECT_TRUE(g.objects[0].known && g.objects[1].known);
+    return static_cast<int>(!g.objects[0].blocks.empty()) + static_cast<int>(!g.objects[1].blocks.empty());
+  };
+  EXPECT_EQ(pairBlocks(0.3), 2);
+  EXPECT_EQ(pairBlocks(1.2), 0);
+  EXPECT_FALSE(blocksAfterTwoSeconds(car(5, {30, -0.15 - 2.25}, M_PI / 2, 0.0))) << "either car alone";
 }
 
 TEST(LaneGridTruth, BadArgumentsThrow) {

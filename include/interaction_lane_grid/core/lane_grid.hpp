@@ -5,7 +5,9 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "interaction_lane_grid/core/area_of_interest.hpp"
@@ -43,6 +45,15 @@ struct CharacterizerParams {
   double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
   double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
   bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells
+  /// Protected (IV-B) needs a blocker that really blocks (docs/ground_truth.md "Protected"): not moving for at least
+  /// this long [s], >= 0, as the characterizer sees it per object id over the frames it is given a stamp for.
+  double blocker_min_stationary_s = 1.0;
+  /// Narrowest gap beside a blocker, within the lane's bounds, through which a road user still passes [m], > 0: a
+  /// two-wheeler (0.8 m) with a margin. A blocker protects a lane only where it leaves less on both sides.
+  double min_passing_width = 1.0;
+  /// Footprint area on a lane's cells from which an object stands on the lane as a blocker [m^2], > 0: a box's noise
+  /// or a sliver of a corner (0.01 m^2 counted before) blocks nothing.
+  double blocker_min_overlap_area = 0.5;
   /// Hidden or Unknown cells that an AOI road user's footprint covers by at least the occupied evidence threshold
   /// (occupied_min_grid_cells grid cells' area) are Occupied: the tracker knows the car is there where the grid
   /// cannot see (its far side; borders the scan hits only now and then). The fractions stay the grid's.
@@ -55,6 +66,9 @@ struct GridCell {
   std::size_t index = 0;
   CellState state = CellState::Unknown;
   CellState base_state = CellState::Unknown;  ///< Free, Occupied, Hidden or Unknown before object reasoning
+  /// The grid observed it: Free or Occupied from its own evidence (not from a tracked footprint filling an unseen
+  /// cell, nor from Protected or Safety).
+  bool observed = false;
   double free = 0.0, occupied = 0.0, hidden = 0.0, unknown = 0.0;  ///< fractions of the cell's area [0..1]
   double s_begin = 0.0, s_end = 0.0, distance = 0.0;               ///< [m]
   int32_t occupying_object = -1;                                   ///< object overlapping an Occupied cell
@@ -68,12 +82,16 @@ struct GridLane {
   double interaction_distance = 0.0;  ///< [m]
   double speed_limit = 0.0;           ///< [m/s]
   // Summary for AOI(1) lanes (section "Per lane, for the planner").
-  double visible_distance = 0.0;  ///< from the interaction point upstream to the first Hidden/Unknown cell [m]
+  /// From the interaction point upstream to the first cell the grid did not observe (GridCell::observed) [m]: what
+  /// the sensor saw, whatever the objects tell about the rest.
+  double visible_distance = 0.0;
   int first_occupied_index = -1;
   int32_t first_occupied_object = -1;
-  double first_occupied_speed = 0.0;               ///< [m/s]
-  double first_occupied_distance = 0.0;            ///< from the interaction point [m]
-  double worst_case_arrival = -1.0;                ///< [s]; -1 when nothing is unseen
+  double first_occupied_speed = 0.0;     ///< [m/s]
+  double first_occupied_distance = 0.0;  ///< from the interaction point [m]
+  /// Distance to the first cell left Hidden or Unknown (nothing known of it: not Protected, Safety or Occupied)
+  /// over the lane's speed limit [s]; -1 when there is none (merging, crossing and oncoming lanes only).
+  double worst_case_arrival = -1.0;
   double length_by_state[6] = {0, 0, 0, 0, 0, 0};  ///< [m], indexed by CellState
   std::vector<GridCell> cells;
 };
@@ -124,13 +142,24 @@ class LaneGridCharacterizer {
   /// an object is not finite or beyond the limits of core/input_checks.hpp.
   LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
                               const std::vector<TrackedObject>& objects);
+  /// The same for the frame at `stamp_ns` [ns]: the characterizer remembers, per object id, since when it has not
+  /// moved (for blocker_min_stationary_s). The history restarts when time runs backwards or jumps forwards by more
+  /// than kMaxStampGapNs; an id missing from a frame or moving is forgotten. Without a stamp (the overload above)
+  /// every object counts as stopped just now and the history is left alone.
+  LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                              const std::vector<TrackedObject>& objects, int64_t stamp_ns);
+  static constexpr int64_t kMaxStampGapNs = 2'000'000'000;  ///< a longer gap between frames restarts the history
 
  private:
   static void checkInputs(const GridView& grid, const Ring2& fov, const AreaOfInterest& aoi,
                           const std::vector<TrackedObject>& objects);
+  LaneGridResult run(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                     const std::vector<TrackedObject>& objects, const std::vector<double>& stationary_s);
   CharacterizerParams params_;
   detail::CoverageBuffers coverage_;
-  Ring2 clip_a_, clip_b_;  // footprint clipping buffers
+  std::unordered_map<int32_t, int64_t> still_since_;  // object id -> stamp from which it has not moved [ns]
+  std::optional<int64_t> last_stamp_;                 // [ns]
+  Ring2 clip_a_, clip_b_;                             // footprint clipping buffers
 };
 
 }  // namespace core

@@ -65,10 +65,28 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
 double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
                   const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety);
 
-/// Step 4 (IV-B): the Protected area of a blocker. @return the AOI(1) lanes it blocks.
-std::vector<LaneId> markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
-                                  const TrackedObject& o, const MatchedObject& m, const std::vector<double>& cell_reach,
-                                  const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect);
+/// Whether a matched object may block at all: on an AOI(2) lane (or, with protect_with_primary_stopped, any AOI
+/// lane), not moving, and stationary for at least blocker_min_stationary_s (`stationary_s` [s]).
+bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
+              const CharacterizerParams& params);
+
+/// A road user that may block (mayBlock) and the lane it is on.
+struct Blocker {
+  const TrackedObject* object = nullptr;
+  MatchedObject match;
+};
+
+/// Step 4 (IV-B): the Protected areas (docs/ground_truth.md rule 4). Per AOI(1) lane that is not a path lane and
+/// permits no lane change, its members are the blockers not on it that cover at least blocker_min_overlap_area of its
+/// cells; the lane is closed when a chain of members, each closer than min_passing_width to the next, runs from one
+/// bound to the other (nobody passes, a two-wheeler included: one car across the lane, or two side by side). A
+/// closed lane is Protected before the chain's first station (if that lies before the lane's interaction point) and
+/// on through the AOI predecessors whose traffic must all go on into the protected lane (no other successor in the
+/// AOI, no lane change permitted); the cause is the member standing first. `blocks[k]`: the lanes blocker k closes.
+void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
+                   const std::vector<Blocker>& blockers, const std::vector<double>& cell_reach,
+                   const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect, Ring2& clip_a,
+                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks);
 
 /// Step 5: the final state, Free > Occupied > Protected > Safety > Hidden > Unknown.
 void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out);

@@ -46,16 +46,21 @@
 ///   - Safety (IV-A): a road user faster than moving_speed has a safety distance d = V^2 / (2 |deceleration|) ahead of
 ///     its front (the station of its front-centre point on its lane), along its lane and on through the lane's
 ///     successors. Cells of AOI lanes whose station interval overlaps that stretch are in S.
-///   - Protected (IV-B): a road user on an AOI(2) lane (with protect_with_primary_stopped, also a stopped one on an
-///     AOI(1) lane) whose footprint covers at least occupied_min_area of the cells of another AOI(1) lane, not one of
-///     the ego's path lanes (Keeping: the ego itself comes from upstream there), blocks it: every cell of that lane
-///     ending at or before the lowest station the footprint covers, and every cell of the AOI lanes leading into it
-///     (predecessors, transitively), is in P.
+///   - Protected (IV-B, corrected in issue 16; docs/ground_truth.md rule 4): a road user on an AOI(2) lane (with
+///     protect_with_primary_stopped, any AOI lane) blocks another AOI(1) lane L, not a path lane (Keeping), when it
+///     has stood still (speed <= moving_speed) for blocker_min_stationary_s over the frames seen, its footprint
+///     covers at least blocker_min_overlap_area of L's cells, it closes L alone or with others like it (a chain of
+///     them, each closer than min_passing_width to the next, from one of L's bounds to the other: exact GEOS
+///     distances of footprints and bound polylines), L permits no lane change,
+///     and it stands before L's interaction point (when that lies on L). P: L's cells ending at or before the
+///     lowest station it covers, then, transitively, the AOI predecessors of a lane in P none of whose other
+///     successors is an AOI lane and which permit no lane change.
 ///   - Final state: Free and Occupied stay; otherwise Protected if in P, else Safety if in S, else the base Hidden or
 ///     Unknown (the paper: the properties only refine the unknown).
 
 #include <cstdint>
 #include <memory>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -97,6 +102,9 @@ struct TruthParams {
   double lane_match_margin = 0.5;     ///< a centre this close to a lane's cells is on it [m], >= 0
   double lane_match_heading = 0.6;    ///< max heading difference to be on a lane [rad], (0, pi]
   bool protect_with_primary_stopped = false;  ///< stopped road users on AOI(1) lanes also block
+  double blocker_min_stationary_s = 1.0;      ///< a blocker has stood still this long [s], >= 0
+  double min_passing_width = 1.0;             ///< a gap this wide beside a blocker lets a road user pass [m], > 0
+  double blocker_min_overlap_area = 0.5;      ///< a blocker covers this much of the lane's cells [m^2], > 0
   double arc_step = 0.25 * M_PI / 180.0;      ///< angular step of the FOV's circles and the shadows' far arcs [rad]
   /// @throws core::InvalidArgument naming the field.
   void validate() const;
@@ -162,6 +170,13 @@ class LaneGridTruth {
   ///         user; core::GeometryError when GEOS fails.
   TruthGrid compute(const core::LaneMap& map, const core::AreaOfInterest& aoi, const TruthSensor& sensor,
                     const core::LidarWorld& world, const std::vector<core::TrackedObject>& road_users);
+  /// The scan at `stamp_ns` [ns] of a sequence: how long each road user (by id) has stood still counts over the
+  /// frames given (the history restarts when time runs back or jumps by more than kMaxGapNs). Without a stamp
+  /// (above) every road user standing still has just stopped.
+  TruthGrid compute(const core::LaneMap& map, const core::AreaOfInterest& aoi, const TruthSensor& sensor,
+                    const core::LidarWorld& world, const std::vector<core::TrackedObject>& road_users,
+                    int64_t stamp_ns);
+  static constexpr int64_t kMaxGapNs = 2'000'000'000;  ///< [ns]
 
   /// Area [m^2] of the visible region V of the last compute() inside the ring (for tests and pictures).
   double visibleArea(const Ring2& ring) const;
@@ -170,8 +185,14 @@ class LaneGridTruth {
 
  private:
   struct Impl;
+  TruthGrid computeFrame(const core::LaneMap& map, const core::AreaOfInterest& aoi, const TruthSensor& sensor,
+                         const core::LidarWorld& world, const std::vector<core::TrackedObject>& road_users,
+                         const std::unordered_map<int32_t, int64_t>& still_since, int64_t now_ns);
   TruthParams params_;
   std::unique_ptr<Impl> impl_;
+  std::unordered_map<int32_t, int64_t> still_since_;  // road user id -> stamp since which it stands still [ns]
+  bool have_last_ = false;
+  int64_t last_ns_ = 0;
 };
 
 }  // namespace truth
