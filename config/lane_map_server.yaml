@@ -12,6 +12,8 @@ aoi:                          # area of interest (section III-B)
   interaction_upstream: -1.0  # span upstream of a merge/crossing point [m]; < 0: the horizon
   secondary_upstream: 30.0    # upstream span of secondary-order lanes [m] ("pruned very early")
   include_forbidden_lane_changes: false  # also adjacent lanes a lane change into is not allowed
+  lane_change_neighbours_primary: false  # false (the paper, III-A): neighbours the path does not change into are
+                              # AOI(2); true: AOI(1) "changing" lanes whenever a change is permitted (before issue 16)
   cell_length: 1.0            # cell length along the centerline [m] (the paper's value)
   cell_growth: 0.0            # > 0: cells grow with distance, step = cell_length * (1 + growth * d / horizon)
   cell_borders: true          # draw cell borders in the AOI markers

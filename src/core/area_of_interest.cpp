@@ -176,7 +176,13 @@ class Builder {
     plan = ownDirectionPlan(plan);
     buildPath(plan);
     primaryCandidates();
+    // Lane-change neighbours the path does not change into are AOI(2) (paper III-A): held back for the second pass.
+    std::vector<Candidate> secondary;
+    for (const Candidate& c : candidates_) {
+      if (c.order == 2) secondary.push_back(c);
+    }
     resolve(1);
+    candidates_ = std::move(secondary);
     secondaryCandidates();
     resolve(2);
     if (p_.compute_cells) {
@@ -548,7 +554,10 @@ class Builder {
         const Lane& nl = map_.lane(nb->id);
         Candidate c;
         c.lane = nb->id;
-        c.order = 1;
+        // The paper (III-A): "the changing lanes belong to the secondary order, as they are the primary order lanes
+        // of the lane changing interaction type": AOI(1) only where the path changes into them (they are then path
+        // lanes), unless lane_change_neighbours_primary asks for every permitted change.
+        c.order = on_path || p_.lane_change_neighbours_primary ? 1 : 2;
         c.type = InteractionType::Changing;
         c.interacts_with = pc.lane;
         const double ip_p = keep.anchor;

@@ -180,6 +180,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     a.secondary_upstream = ros_glue::param(pnh, "aoi/secondary_upstream", a.secondary_upstream);
     a.include_forbidden_lane_changes =
         ros_glue::param(pnh, "aoi/include_forbidden_lane_changes", a.include_forbidden_lane_changes);
+    a.lane_change_neighbours_primary =
+        ros_glue::param(pnh, "aoi/lane_change_neighbours_primary", a.lane_change_neighbours_primary);
     a.cell_length = ros_glue::param(pnh, "aoi/cell_length", a.cell_length);
     a.cell_growth = ros_glue::param(pnh, "aoi/cell_growth", a.cell_growth);
     a.max_heading_error = p.max_heading_error_deg * M_PI / 180.0;

@@ -125,14 +125,15 @@ void checkInvariants(const core::LaneMap& map, const AreaOfInterest& aoi, const 
           EXPECT_TRUE(path.count(w)) << "AOI(1) lane interacts with " << w << ", not a path lane";
         } else {
           EXPECT_EQ(it->second->order, 1) << "AOI(2) lane interacts with " << w << ", not an AOI(1) lane";
-          EXPECT_NE(it->second->type, InteractionType::Keeping);
+          // It may be a path lane: lane-change neighbours of the path are secondary (paper III-A).
         }
       }
       if (l.leads_into != 0) {
-        // An upstream continuation: it leads into an AOI lane of the same order.
+        // An upstream continuation: it leads into an AOI lane of the same order (or, for the rear span of a
+        // secondary lane-change neighbour, into a lane that is also primary by another interaction).
         auto it = by_id.find(l.leads_into);
         ASSERT_NE(it, by_id.end());
-        EXPECT_EQ(it->second->order, l.order);
+        EXPECT_LE(it->second->order, l.order);
         const auto& succ = map.relations(l.lane).successors;
         EXPECT_NE(std::find(succ.begin(), succ.end(), l.leads_into), succ.end());
       } else {
@@ -202,7 +203,11 @@ TEST(AoiThreeLaneRoad, MiddleLaneEgoKeepsItsLaneAndChangesOnlyAcrossTheDashedLin
   const core::LaneMap map = threeLaneRoad("dashed", "solid");
   ASSERT_TRUE(map.laneChangeAllowed(201, 101));
   ASSERT_FALSE(map.laneChangeAllowed(201, 301));
-  const AreaOfInterest aoi = core::computeAreaOfInterest(map, routeOf({201, 202}), {40.0, 0.0}, 0.0, 10.0, {});
+  // Neighbours as AOI(1) changing lanes (lane_change_neighbours_primary, the choice before issue 16; the paper's
+  // default, AOI(2), is AoiOrders.NeighboursAreSecondaryUnlessThePathChangesIntoThem): their geometry is the same.
+  AoiParams primary;
+  primary.lane_change_neighbours_primary = true;
+  const AreaOfInterest aoi = core::computeAreaOfInterest(map, routeOf({201, 202}), {40.0, 0.0}, 0.0, 10.0, primary);
   ASSERT_EQ(aoi.status, AoiStatus::Ok) << aoi.message;
   EXPECT_EQ(aoi.ego_lane, 201);
   EXPECT_NEAR(aoi.ego_s, 40.0, 1e-6);
@@ -254,6 +259,7 @@ TEST(AoiThreeLaneRoad, ForbiddenLaneChangesOnlyWithTheParameter) {
   const core::LaneMap map = threeLaneRoad("dashed", "solid");
   AoiParams p;
   p.include_forbidden_lane_changes = true;
+  p.lane_change_neighbours_primary = true;
   const AreaOfInterest aoi = core::computeAreaOfInterest(map, routeOf({201, 202}), {40.0, 0.0}, 0.0, 10.0, p);
   EXPECT_EQ(laneSet(aoi, 1), (std::set<LaneId>{201, 101, 100, 301, 300})) << describe(aoi);
   const AoiLane* l = aoi.find(301);
@@ -266,7 +272,9 @@ TEST(AoiThreeLaneRoad, ForbiddenLaneChangesOnlyWithTheParameter) {
 TEST(AoiThreeLaneRoad, SecondaryLaneChangingIsPrunedToItsShortSpan) {
   // Ego on the left lane, all lines dashed: the middle lane is AOI(1), the right lane AOI(2) through it.
   const core::LaneMap map = threeLaneRoad("dashed", "dashed");
-  const AreaOfInterest aoi = core::computeAreaOfInterest(map, routeOf({301, 302}), {40.0, 3.5}, 0.0, 10.0, {});
+  AoiParams primary;  // the middle lane AOI(1) only as lane_change_neighbours_primary has it
+  primary.lane_change_neighbours_primary = true;
+  const AreaOfInterest aoi = core::computeAreaOfInterest(map, routeOf({301, 302}), {40.0, 3.5}, 0.0, 10.0, primary);
   ASSERT_EQ(aoi.status, AoiStatus::Ok) << aoi.message;
   EXPECT_EQ(laneSet(aoi, 1), (std::set<LaneId>{301, 201, 200})) << describe(aoi);
   EXPECT_EQ(laneSet(aoi, 2), (std::set<LaneId>{101, 100, 300})) << describe(aoi);
@@ -554,9 +562,15 @@ TEST(AoiCaseStudy, TIntersectionMatchesThePaper) {
   EXPECT_NEAR(merge->cells.front().distance, merge->interaction.distance + 0.5, 0.3);
   EXPECT_GT(west->cells.front().distance, merge->cells.back().distance);
 
-  // With forbidden lane changes included, the left-turn lane becomes primary (lane changing).
+  // With forbidden lane changes included (as if the line were dashed), the left-turn lane stays secondary (the
+  // paper's orders); with lane_change_neighbours_primary it becomes primary (lane changing).
   AoiParams p;
   p.include_forbidden_lane_changes = true;
+  const CaseStudyRun f2 = runCaseStudy(core::CaseStudy::TIntersection, p);
+  ASSERT_NE(f2.aoi.find(ti::kLeftTurnLane), nullptr);
+  EXPECT_EQ(f2.aoi.find(ti::kLeftTurnLane)->order, 2);
+  checkInvariants(f2.map, f2.aoi, "t-intersection forbidden, paper orders");
+  p.lane_change_neighbours_primary = true;
   const CaseStudyRun f = runCaseStudy(core::CaseStudy::TIntersection, p);
   ASSERT_NE(f.aoi.find(ti::kLeftTurnLane), nullptr);
   EXPECT_EQ(f.aoi.find(ti::kLeftTurnLane)->order, 1);
@@ -569,13 +583,16 @@ TEST(AoiCaseStudy, OvertakingNeighboursAreLaneChangingWithARearSpan) {
   const AreaOfInterest& aoi = r.aoi;
   ASSERT_EQ(aoi.status, AoiStatus::Ok) << aoi.message;
   checkInvariants(r.map, aoi, "overtaking");
-  EXPECT_EQ(laneSet(aoi, 2), std::set<LaneId>{});
+  // Keeping the middle lane: the neighbours are AOI(2) (paper III-A).
+  for (const AoiLane& l : aoi.lanes) {
+    if (l.order == 1) EXPECT_EQ(l.type, InteractionType::Keeping) << l.lane;
+  }
   for (const auto* side : {&ot::kLeftLane, &ot::kRightLane}) {
     double min_d = 1e9, max_d = -1e9;
     for (LaneId id : *side) {
       const AoiLane* l = aoi.find(id);
       if (l == nullptr) continue;
-      EXPECT_EQ(l->order, 1);
+      EXPECT_EQ(l->order, 2);
       EXPECT_EQ(l->type, InteractionType::Changing);
       for (const core::AoiCell& c : l->cells) {
         min_d = std::min(min_d, c.distance);
@@ -910,3 +927,40 @@ TEST(AoiParamsTest, InvalidParametersThrowNamingTheField) {
 }
 
 }  // namespace
+
+// ------------------------------------------------------------------------------------------------ orders (issue 16)
+
+TEST(AoiOrders, NeighboursAreSecondaryUnlessThePathChangesIntoThem) {
+  // The paper (III-A): "the changing lanes belong to the secondary order, as they are the primary order lanes of the
+  // lane changing interaction type". Ego on the middle lane, both lines dashed.
+  const core::LaneMap map = threeLaneRoad("dashed", "dashed");
+  const AreaOfInterest keep = core::computeAreaOfInterest(map, routeOf({201, 202}), {40.0, 0.0}, 0.0, 10.0, {});
+  ASSERT_EQ(keep.status, AoiStatus::Ok) << keep.message;
+  checkInvariants(map, keep, "keeping, paper orders");
+  EXPECT_EQ(laneSet(keep, 1), (std::set<LaneId>{201})) << describe(keep);
+  EXPECT_EQ(laneSet(keep, 2), (std::set<LaneId>{101, 100, 301, 300})) << describe(keep);
+  for (LaneId id : {101, 301}) {
+    EXPECT_EQ(keep.find(id)->type, InteractionType::Changing) << id;
+    EXPECT_EQ(keep.find(id)->interacts_with, std::vector<LaneId>{201}) << id;
+    EXPECT_NEAR(keep.find(id)->s_end, 140.0, 1e-3) << "alongside the path, as before";
+  }
+  // The path changes right: the lane it changes into is a path lane (AOI(1)) and its rear span AOI(1) too; the
+  // other neighbour stays AOI(2).
+  core::Route change;
+  change.steps = {
+      {201, core::Transition::Start}, {101, core::Transition::ChangeRight}, {102, core::Transition::Follow}};
+  const AreaOfInterest ch = core::computeAreaOfInterest(map, change, {40.0, 0.0}, 0.0, 10.0, {});
+  ASSERT_EQ(ch.status, AoiStatus::Ok) << ch.message;
+  checkInvariants(map, ch, "changing, paper orders");
+  EXPECT_EQ(ch.find(101)->order, 1);
+  EXPECT_EQ(ch.find(101)->type, InteractionType::Keeping);
+  ASSERT_NE(ch.find(100), nullptr);
+  EXPECT_EQ(ch.find(100)->order, 1);
+  EXPECT_EQ(ch.find(100)->type, InteractionType::Changing);
+  EXPECT_EQ(ch.find(301)->order, 2);
+  // Today's choice before issue 16, as a parameter: every permitted change is an AOI(1) changing lane.
+  AoiParams p;
+  p.lane_change_neighbours_primary = true;
+  const AreaOfInterest old = core::computeAreaOfInterest(map, routeOf({201, 202}), {40.0, 0.0}, 0.0, 10.0, p);
+  EXPECT_EQ(laneSet(old, 1), (std::set<LaneId>{201, 101, 100, 301, 300})) << describe(old);
+}

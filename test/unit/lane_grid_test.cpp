@@ -1309,3 +1309,19 @@ TEST(LaneGridSummary, VisibleDistanceCountsWhatTheGridObservedNotWhatObjectsAdd)
   for (const auto& c : west->cells) reach = std::max(reach, c.distance + 0.5 * (c.s_end - c.s_begin));
   EXPECT_LT(west->visible_distance, reach - west->interaction_distance - 10.0) << "not all seen";
 }
+
+TEST(LaneGridProtected, TIntersectionProtectionHoldsWhenTheTurnLanesLineIsDashed) {
+  // Issue 16: with the line beside the left-turn lane dashed (a lane change permitted, simulated here with
+  // include_forbidden_lane_changes), the left-turn lane was an AOI(1) "changing" lane. With the paper's orders it is
+  // AOI(2): the cars waiting on its connector still protect the lane from the west.
+  namespace t = core::case_study::t_intersection;
+  TBlockers b = tIntersectionBlockers();
+  core::AoiParams p;
+  p.include_forbidden_lane_changes = true;
+  b.c.aoi = core::computeAreaOfInterest(b.c.map, b.c.route, {3.5, -22.0}, M_PI / 2, 0.0, p);
+  ASSERT_NE(b.c.aoi.find(t::kLeftTurnLane), nullptr);
+  EXPECT_EQ(b.c.aoi.find(t::kLeftTurnLane)->order, 2);
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = settled(ch, b.c, b.g, b.objects);
+  EXPECT_GT(countState(*r.find(t::kEastboundWest), CellState::Protected), 20);
+}

@@ -72,6 +72,11 @@ struct AoiParams {
   double secondary_upstream = 30.0;
   /// Also treat same-direction neighbours as lane-changing lanes where the bound forbids the change.
   bool include_forbidden_lane_changes = false;
+  /// Order of the same-direction neighbours of the path that it does not change into. false (the paper, III-A:
+  /// "the changing lanes belong to the secondary order"): AOI(2), so that a road user on them can protect an
+  /// AOI(1) lane; true: AOI(1) "changing" lanes whenever a change is permitted (the choice before issue 16, for a
+  /// planner that wants their summaries as primary lanes). Neighbours the path changes into are path lanes either way.
+  bool lane_change_neighbours_primary = false;
   double cell_length = 1.0;  ///< nominal cell length along the centerline (the paper's value) [m], > 0
   /// Cell growth [-], >= 0; 0 = off. The step is cell_length * (1 + cell_growth * |distance| / horizon) (paper VI-D).
   double cell_growth = 0.0;
