@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <limits>
+#include <set>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -450,4 +451,39 @@ TEST(LaneGridTruth, AnObstacleAboveTheGroundHidesTheRoadOnlyBeyondWhereTheRaysUn
   for (int x = 2; x < 9; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Free) << x;
   for (int x = 11; x < 19; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Free) << x;
   for (int x = 21; x < 57; ++x) EXPECT_EQ(cell(g, 1, x).state, truth::TruthState::Hidden) << x;
+}
+
+TEST(LaneGridTruth, ProtectionStopsAtAPredecessorThatAlsoLeadsIntoTheAoi) {
+  // A (x 0..100) is closed at x = 30 by a car standing on B. A's predecessor P (x -40..0) also leads to C, which
+  // bends away south from x = 20. P's cells are Protected only while C is not an AOI lane: its traffic could
+  // otherwise reach the ego's path round the blocker.
+  auto polyline = [](std::vector<Point2> pts) {
+    core::LaneBound l;
+    l.line = core::Polyline(std::move(pts));
+    l.type = "line_thin";
+    return l;
+  };
+  const core::Lane c = core::makeLane(11, polyline({{0, 1.75}, {20, 1.75}, {50, -26.25}}),
+                                      polyline({{0, -1.75}, {20, -1.75}, {47.5, -28.75}}));
+  for (const bool c_in_aoi : {false, true}) {
+    std::vector<std::pair<core::Lane, std::pair<int, core::InteractionType>>> lanes{
+        {straight(10, {0, 0}, {100, 0}), {1, core::InteractionType::Merging}},
+        {straight(9, {-40, 0}, {0, 0}), {1, core::InteractionType::Merging}},
+        {straight(20, {30, -50}, {30, 50}), {2, core::InteractionType::Crossing}}};
+    if (c_in_aoi) lanes.push_back({c, {2, core::InteractionType::Crossing}});
+    Scene s = scene(lanes);
+    if (!c_in_aoi) s.map = core::LaneMap({lanes[0].first, lanes[1].first, lanes[2].first, c}, core::LoadReport{});
+    const auto& succ = s.map.relations(9).successors;
+    ASSERT_EQ(std::set<core::LaneId>(succ.begin(), succ.end()), (std::set<core::LaneId>{10, 11}))
+        << "P leads to A and C";
+    const std::vector<core::TrackedObject> users{car(5, {30, 0}, M_PI / 2, 0.0)};
+    core::LidarWorld world;
+    addRoadUsers(world, users);
+    truth::LaneGridTruth t;
+    t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 0);
+    const truth::TruthGrid g = t.compute(s.map, s.aoi, sensorAt({80, 0}), world, users, 2'000'000'000);
+    ASSERT_EQ(g.objects[0].blocks, std::vector<core::LaneId>{10}) << c_in_aoi;
+    EXPECT_EQ(cell(g, 10, 5).state, truth::TruthState::Protected);
+    EXPECT_EQ(cell(g, 9, 20).state, c_in_aoi ? truth::TruthState::Unknown : truth::TruthState::Protected) << c_in_aoi;
+  }
 }
