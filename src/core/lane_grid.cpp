@@ -1,8 +1,11 @@
 #include "interaction_lane_grid/core/lane_grid.hpp"
 
+#include "interaction_lane_grid/core/lane_grid_steps.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <unordered_set>
@@ -52,6 +55,15 @@ void CharacterizerParams::validate() const {
     bad("lane_match_heading", lane_match_heading, "must be in (0, pi]");
   }
   if (!(default_speed_limit > 0.0)) bad("default_speed_limit", default_speed_limit, "must be > 0");
+  if (!(blocker_min_stationary_s >= 0.0) || !std::isfinite(blocker_min_stationary_s)) {
+    bad("blocker_min_stationary_s", blocker_min_stationary_s, "must be >= 0 [s]");
+  }
+  if (!(min_passing_width > 0.0) || !std::isfinite(min_passing_width)) {
+    bad("min_passing_width", min_passing_width, "must be > 0 [m]");
+  }
+  if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area)) {
+    bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0 [m^2]");
+  }
 }
 
 std::size_t LaneGridResult::cellCount() const {
@@ -66,15 +78,21 @@ const GridLane* LaneGridResult::find(LaneId id) const {
   return nullptr;
 }
 
-LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) : params_(params) {
-  params_.validate();
+namespace detail {
+void CoverageBuffers::setThresholds(const CharacterizerParams& p) {
   // Grid value -> 0 free, 1 occupied, 2 unknown: one table lookup per grid cell instead of a chain of branches.
   for (int b = 0; b < 256; ++b) {
     const int v = static_cast<int8_t>(static_cast<uint8_t>(b));
-    value_class_[static_cast<std::size_t>(b)] = v >= params_.occupied_threshold           ? 1
-                                                : (v >= 0 && v <= params_.free_threshold) ? 0
-                                                                                          : 2;
+    value_class[static_cast<std::size_t>(b)] = v >= p.occupied_threshold           ? 1
+                                               : (v >= 0 && v <= p.free_threshold) ? 0
+                                                                                   : 2;
   }
+}
+}  // namespace detail
+
+LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) : params_(params) {
+  params_.validate();
+  coverage_.setThresholds(params_);
 }
 
 namespace {
@@ -231,19 +249,36 @@ void LaneGridCharacterizer::checkInputs(const GridView& grid, const Ring2& fov, 
   }
 }
 
-LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
-                                                   const Ring2& fov, const std::vector<TrackedObject>& objects) {
-  checkInputs(grid, fov, aoi, objects);
-  LaneGridResult out;
-  out.lanes.resize(aoi.lanes.size());
-  std::unordered_map<LaneId, std::size_t> lane_index;
-  const double grid_cell_area = grid.resolution * grid.resolution;
-  const double occupied_min = params_.occupied_min_grid_cells * grid_cell_area;
-  const bool from_objects = params_.occupied_from_objects;
-  const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
-  FovRows fov_rows(fov, grid, fov_xs_, fov_start_);
+namespace detail {
 
-  // ---- 1. Coverage and base state of every cell (operational level, section III-C).
+void CellMarks::reset(const LaneGridResult& r) {
+  flag.resize(r.lanes.size());
+  by.resize(r.lanes.size());
+  for (std::size_t li = 0; li < r.lanes.size(); ++li) {
+    flag[li].assign(r.lanes[li].cells.size(), 0);
+    by[li].assign(r.lanes[li].cells.size(), -1);
+  }
+}
+
+void CellMarks::mark(const LaneGridResult& r, std::size_t li, double s0, double s1, int32_t id) {
+  const auto& cells = r.lanes[li].cells;
+  for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+    if (cells[ci].s_end > s0 && cells[ci].s_begin < s1 && !flag[li][ci]) {
+      flag[li][ci] = 1;
+      by[li][ci] = id;
+    }
+  }
+}
+
+void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                          const CharacterizerParams& params, CoverageBuffers& buf, LaneGridResult& out,
+                          LaneIndex& lane_index) {
+  out.lanes.resize(aoi.lanes.size());
+  const double grid_cell_area = grid.resolution * grid.resolution;
+  const double occupied_min = params.occupied_min_grid_cells * grid_cell_area;
+  const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
+  FovRows fov_rows(fov, grid, buf.fov_xs, buf.fov_start);
+  constexpr std::size_t kBatchCells = CoverageBuffers::kBatchCells;
   for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
     const AoiLane& al = aoi.lanes[li];
     GridLane& gl = out.lanes[li];
@@ -253,7 +288,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     gl.type = al.type;
     gl.interaction_distance = al.interaction.distance;
     const Lane* lane = map.find(al.lane);
-    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params_.default_speed_limit;
+    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params.default_speed_limit;
     gl.cells.resize(al.cells.size());
     // The lane's cells in stretches (at most kBatchCells cells, kBatchLength m): neighbours share rows and columns,
     // so one set of per-row class counts serves the stretch and each cell costs only its edges. Longer stretches
@@ -265,12 +300,12 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         length += al.cells[b1].s_end - al.cells[b1].s_begin;
       }
       if (have_grid) {
-        integrator_.begin(grid);
-        for (std::size_t ci = b0; ci < b1; ++ci) in_batch_[ci - b0] = integrator_.add(al.cells[ci].polygon);
+        buf.integrator.begin(grid);
+        for (std::size_t ci = b0; ci < b1; ++ci) buf.in_batch[ci - b0] = buf.integrator.add(al.cells[ci].polygon);
         // Classes free 0, occupied 1, hidden 2 (unknown in view) and 3 (unknown out of view, not counted).
-        integrator_.build([&](int row, int lo, int hi, uint8_t* cls) {
+        buf.integrator.build([&](int row, int lo, int hi, uint8_t* cls) {
           const int8_t* values = grid.data + static_cast<std::size_t>(row) * static_cast<std::size_t>(grid.width);
-          const uint8_t* table = value_class_.data();  // local: byte stores may alias the member
+          const uint8_t* table = buf.value_class.data();  // local: byte stores may alias the member
           for (int c = lo; c <= hi; ++c) cls[c - lo] = table[static_cast<uint8_t>(values[c])];
           fov_rows.markOutOfView(row, lo, hi, cls, 2, 3);
         });
@@ -284,9 +319,9 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         c.distance = ac.distance;
         double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
         double area = 0.0;
-        if (have_grid && in_batch_[ci - b0] >= 0) {
+        if (have_grid && buf.in_batch[ci - b0] >= 0) {
           ClassAreaIntegrator::Areas a;
-          area = integrator_.areas(in_batch_[ci - b0], a);
+          area = buf.integrator.areas(buf.in_batch[ci - b0], a);
           free_a = a[0];
           occ_a = a[1];
           hid_a = std::min(a[2], std::max(0.0, area - free_a - occ_a));
@@ -295,8 +330,8 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         } else if (have_grid) {
           // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
           double unknown_a = 0.0;
-          area = forEachCellCoverage(grid, ac.polygon, scratch_, [&](int col, int row, double a) {
-            const uint8_t k = value_class_[static_cast<uint8_t>(grid.at(col, row))];
+          area = forEachCellCoverage(grid, ac.polygon, buf.scratch, [&](int col, int row, double a) {
+            const uint8_t k = buf.value_class[static_cast<uint8_t>(grid.at(col, row))];
             free_a += k == 0 ? a : 0.0;
             occ_a += k == 1 ? a : 0.0;
             if (k == 2) {
@@ -319,7 +354,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
         c.unknown = unk_a * inv;
         if (occ_a >= occupied_min && occ_a > 0.0) {
           c.base_state = CellState::Occupied;
-        } else if (c.free >= params_.free_fraction) {
+        } else if (c.free >= params.free_fraction) {
           c.base_state = CellState::Free;
         } else if (hid_a >= unk_a) {
           c.base_state = CellState::Hidden;
@@ -327,198 +362,322 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
           c.base_state = CellState::Unknown;
         }
         c.state = c.base_state;
+        c.observed = c.base_state == CellState::Free || c.base_state == CellState::Occupied;
       }
     }
   }
+}
 
-  // ---- 2. Objects on AOI lanes (section IV). Objects outside the AOI are ignored.
-  std::vector<std::vector<uint8_t>> safety(out.lanes.size()), protect(out.lanes.size());
-  std::vector<std::vector<int32_t>> safety_by(out.lanes.size()), protect_by(out.lanes.size());
-  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
-    safety[li].assign(out.lanes[li].cells.size(), 0);
-    protect[li].assign(out.lanes[li].cells.size(), 0);
-    safety_by[li].assign(out.lanes[li].cells.size(), -1);
-    protect_by[li].assign(out.lanes[li].cells.size(), -1);
+bool isMoving(const TrackedObject& o, const CharacterizerParams& params) {
+  // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
+  // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
+  return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > params.moving_speed;
+}
+
+std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                                         const CharacterizerParams& params) {
+  if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) return std::nullopt;
+  const bool moving = isMoving(o, params);
+  // A moving object flagged with (almost) no velocity has no direction of motion: its box's heading then.
+  const bool heading_from_motion = moving && o.speed() > kMinHeadingSpeed;
+  const double heading = heading_from_motion ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
+  // The lane it drives on: centre on the lane (within a margin), heading along it, inside the pruned range.
+  std::size_t best = aoi.lanes.size();
+  double best_score = std::numeric_limits<double>::infinity(), best_s = 0.0;
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    const Lane* lane = map.find(al.lane);
+    if (lane == nullptr || !lane->bbox.contains(o.box.centre, 5.0)) continue;
+    const PolylineProjection pr = lane->centerline.project(o.box.centre);
+    if (pr.s < al.s_begin - 0.5 * o.box.length || pr.s > al.s_end + 0.5 * o.box.length) continue;
+    const auto bounds = lane->boundsAt(pr.s);
+    const double half_width = 0.5 * (bounds.first - bounds.second).norm();
+    if (std::abs(pr.lateral) > half_width + params.lane_match_margin) continue;
+    double dh = angleDiff(heading, lane->centerline.headingAt(pr.s));
+    if (!heading_from_motion) dh = std::min(dh, M_PI - dh);  // a box's heading is ambiguous by pi
+    if (dh > params.lane_match_heading) continue;
+    const double score = dh + 0.3 * std::abs(pr.lateral);
+    if (score < best_score) {
+      best_score = score;
+      best = li;
+      best_s = pr.s;
+    }
   }
-  auto markRange = [&](std::size_t li, double s0, double s1, std::vector<std::vector<uint8_t>>& flags,
-                       std::vector<std::vector<int32_t>>& by, int32_t id) {
-    auto& cells = out.lanes[li].cells;
-    for (std::size_t ci = 0; ci < cells.size(); ++ci) {
-      if (cells[ci].s_end > s0 && cells[ci].s_begin < s1 && !flags[li][ci]) {
-        flags[li][ci] = 1;
-        by[li][ci] = id;
+  if (best == aoi.lanes.size()) return std::nullopt;
+  return MatchedObject{best, best_s, moving};
+}
+
+std::vector<double> cellReach(const AreaOfInterest& aoi) {
+  std::vector<double> reach(aoi.lanes.size(), 0.0);
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    double r2 = 0.0;
+    for (const AoiCell& ac : aoi.lanes[li].cells) {
+      for (const Point2& p : ac.polygon) r2 = std::max(r2, (p - ac.center).squaredNorm());
+    }
+    reach[li] = std::sqrt(r2);
+  }
+  return reach;
+}
+
+namespace {
+Box2 footprintBox(const Ring2& corners) {
+  Box2 b;
+  for (const Point2& p : corners) b.extend(p);
+  return b;
+}
+}  // namespace
+
+void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                          const std::vector<double>& cell_reach, double occupied_min, bool from_objects, Ring2& clip_a,
+                          Ring2& clip_b, LaneGridResult& out) {
+  // An Occupied cell gets the object's id. A Hidden or Unknown cell the footprint covers as much as the occupied
+  // evidence threshold becomes Occupied: the road user is there even where the grid cannot see it (its own far side,
+  // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
+  // as in the precedence.
+  const Ring2 corners = o.box.corners();
+  const Box2 footprint = footprintBox(corners);
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
+    const Lane* lane = map.find(gl.lane);
+    if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
+    for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
+      GridCell& c = gl.cells[ci];
+      const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
+      if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
+      // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
+      if (!footprint.contains(al.cells[ci].center, cell_reach[li])) continue;
+      if (c.base_state == CellState::Occupied) {
+        if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+        continue;
+      }
+      const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a, clip_b);
+      if (covered > 0.0 && covered >= occupied_min) {
+        c.base_state = c.state = CellState::Occupied;
+        c.occupying_object = o.id;
       }
     }
-  };
-  // Upstream of station s on lane li, then every AOI lane feeding it (against the direction of travel).
-  auto protectUpstream = [&](std::size_t li, double s, int32_t id) {
-    std::vector<std::pair<std::size_t, double>> stack{{li, s}};
+  }
+}
+
+double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
+                  const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety) {
+  if (!m.moving) return 0.0;
+  const double d = o.speed() * o.speed() / (2.0 * std::abs(params.deceleration));
+  const LaneId start = r.lanes[m.lane_index].lane;
+  std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{start, {m.s + 0.5 * o.box.length, d}}};
+  std::unordered_set<LaneId> seen;
+  while (!stack.empty()) {
+    const auto [lid, rest] = stack.back();
+    stack.pop_back();
+    const double from = rest.first, left = rest.second;
+    if (left <= 0.0 || !seen.insert(lid).second) continue;
+    const Lane* lane = map.find(lid);
+    if (lane == nullptr) continue;
+    auto it = lane_index.find(lid);
+    if (it != lane_index.end()) safety.mark(r, it->second, from, from + left, o.id);
+    const double beyond = left - (lane->length() - from);
+    if (beyond > 0.0) {
+      for (LaneId s : map.relations(lid).successors) stack.push_back({s, {0.0, beyond}});
+    }
+  }
+  return d;
+}
+
+namespace {
+
+double pointSegmentDistance(const Point2& p, const Point2& a, const Point2& b) {
+  const Point2 d = b - a;
+  const double l2 = d.squaredNorm();
+  const double t = l2 > 0.0 ? std::clamp((p - a).dot(d) / l2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * d)).norm();
+}
+
+double segmentDistance(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  if (segmentsCross(a, b, c, d)) return 0.0;
+  return std::min(std::min(pointSegmentDistance(a, c, d), pointSegmentDistance(b, c, d)),
+                  std::min(pointSegmentDistance(c, a, b), pointSegmentDistance(d, a, b)));
+}
+
+// Distance between a box and a polyline (0 when they touch or the box holds a vertex) [m].
+double boxLineDistance(const OrientedBox2& box, const Ring2& corners, const std::vector<Point2>& line) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Point2& p : line) {
+    if (box.contains(p)) return 0.0;
+  }
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      best = std::min(best, segmentDistance(line[i], line[i + 1], corners[k], corners[(k + 1) % 4]));
+    }
+  }
+  return best;
+}
+
+// Distance between two boxes (0 when they overlap) [m].
+double boxDistance(const OrientedBox2& a, const Ring2& ca, const OrientedBox2& b, const Ring2& cb) {
+  for (const Point2& p : ca) {
+    if (b.contains(p)) return 0.0;
+  }
+  for (const Point2& p : cb) {
+    if (a.contains(p)) return 0.0;
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t k = 0; k < 4; ++k)
+      best = std::min(best, segmentDistance(ca[i], ca[(i + 1) % 4], cb[k], cb[(k + 1) % 4]));
+  }
+  return best;
+}
+
+// Traffic on the lane may leave it by a lane change (a same-direction neighbour, change permitted).
+bool mayChangeLane(const LaneRelations& rel) {
+  return (rel.left && rel.left->lane_change_allowed) || (rel.right && rel.right->lane_change_allowed);
+}
+
+}  // namespace
+
+bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
+              const CharacterizerParams& params) {
+  const bool candidate = aoi.lanes[m.lane_index].order == 2 || params.protect_with_primary_stopped;
+  return candidate && !m.moving && stationary_s >= params.blocker_min_stationary_s;
+}
+
+void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
+                   const std::vector<Blocker>& blockers, const std::vector<double>& cell_reach,
+                   const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect, Ring2& clip_a,
+                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks) {
+  blocks.assign(blockers.size(), {});
+  if (blockers.empty()) return;
+  std::vector<Ring2> corners(blockers.size());
+  std::vector<Box2> boxes(blockers.size());
+  for (std::size_t k = 0; k < blockers.size(); ++k) {
+    corners[k] = blockers[k].object->box.corners();
+    boxes[k] = footprintBox(corners[k]);
+  }
+  const double w = params.min_passing_width;
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    // Protection is about traffic that could reach the ego: not the ego's own path lanes.
+    if (al.order != 1 || al.type == InteractionType::Keeping) continue;
+    const Lane* lane = map.find(al.lane);
+    if (lane == nullptr || lane->left.line.size() < 2 || lane->right.line.size() < 2) continue;
+    // Traffic could go round any blocker through a neighbour.
+    if (mayChangeLane(map.relations(al.lane))) continue;
+    // Members: blockers not on this lane standing on it, at least blocker_min_overlap_area of its cells under them.
+    std::vector<std::size_t> members;
+    std::vector<double> first;
+    for (std::size_t k = 0; k < blockers.size(); ++k) {
+      if (blockers[k].match.lane_index == li || !lane->bbox.intersects(boxes[k])) continue;
+      double area = 0.0, lowest = std::numeric_limits<double>::infinity();
+      for (const AoiCell& ac : al.cells) {
+        if (!boxes[k].contains(ac.center, cell_reach[li])) continue;
+        const double a = convexClipArea(ac.polygon, corners[k], clip_a, clip_b);
+        if (a <= 0.0) continue;
+        area += a;
+        lowest = std::min(lowest, ac.s_begin);
+      }
+      if (area >= params.blocker_min_overlap_area && std::isfinite(lowest)) {
+        members.push_back(k);
+        first.push_back(lowest);
+      }
+    }
+    if (members.empty()) continue;
+    // Nobody of width w gets past: a chain of members, each closer than w to the next, runs from one bound to the
+    // other (nodes 0 and 1: the bounds; 2 + i: member i). Grown from the first bound.
+    const std::size_t n = members.size() + 2;
+    auto near = [&](std::size_t x, std::size_t y) {
+      if (x > y) std::swap(x, y);
+      if (y < 2) return false;
+      const std::size_t ky = members[y - 2];
+      const TrackedObject& oy = *blockers[ky].object;
+      if (x < 2) return boxLineDistance(oy.box, corners[ky], (x == 0 ? lane->left : lane->right).line.points()) < w;
+      const std::size_t kx = members[x - 2];
+      return boxDistance(blockers[kx].object->box, corners[kx], oy.box, corners[ky]) < w;
+    };
+    std::vector<uint8_t> reached(n, 0);
+    std::vector<std::size_t> todo{0};
+    reached[0] = 1;
+    while (!todo.empty()) {
+      const std::size_t x = todo.back();
+      todo.pop_back();
+      for (std::size_t y = 1; y < n; ++y) {
+        if (!reached[y] && near(x, y)) {
+          reached[y] = 1;
+          todo.push_back(y);
+        }
+      }
+    }
+    if (!reached[1]) continue;
+    // The wall: the members reached; it protects upstream of its first station, when that lies before the lane's
+    // interaction point (what is upstream must then pass it to reach the ego).
+    double wall = std::numeric_limits<double>::infinity();
+    int32_t cause = -1;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (reached[i + 2] && first[i] < wall) {
+        wall = first[i];
+        cause = blockers[members[i]].object->id;
+      }
+    }
+    if (al.leads_into == 0 && al.interaction.lane == al.lane && wall > al.interaction.s + 1e-6) continue;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (reached[i + 2]) blocks[members[i]].push_back(al.lane);
+    }
+    std::vector<std::pair<std::size_t, double>> stack{{li, wall}};
     std::unordered_set<std::size_t> seen;
     while (!stack.empty()) {
-      auto [l, upto] = stack.back();
+      const auto [l, upto] = stack.back();
       stack.pop_back();
       if (!seen.insert(l).second) continue;
-      markRange(l, -1e300, upto, protect, protect_by, id);
-      for (LaneId p : map.relations(out.lanes[l].lane).predecessors) {
+      protect.mark(r, l, -1e300, upto, cause);
+      // Into a predecessor only if all its traffic must go on into this lane: none of its other successors is an
+      // AOI lane (a way towards the ego's path round the blocker) and it permits no lane change.
+      for (LaneId p : map.relations(r.lanes[l].lane).predecessors) {
         auto it = lane_index.find(p);
-        if (it != lane_index.end()) stack.push_back({it->second, 1e300});
+        if (it == lane_index.end()) continue;
+        const LaneRelations& prel = map.relations(p);
+        const bool only_here = !mayChangeLane(prel) &&
+                               std::all_of(prel.successors.begin(), prel.successors.end(),
+                                           [&](LaneId s) { return s == r.lanes[l].lane || lane_index.count(s) == 0; });
+        if (only_here) stack.push_back({it->second, 1e300});
       }
-    }
-  };
-
-  // Per lane, the farthest any cell's vertex lies from its centre [m]: cells grow with distance (cell_growth), so
-  // no fixed bound holds.
-  std::vector<double> cell_reach(aoi.lanes.size(), 0.0);
-  if (!objects.empty()) {
-    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
-      double r2 = 0.0;
-      for (const AoiCell& ac : aoi.lanes[li].cells) {
-        for (const Point2& p : ac.polygon) r2 = std::max(r2, (p - ac.center).squaredNorm());
-      }
-      cell_reach[li] = std::sqrt(r2);
     }
   }
-  for (const TrackedObject& o : objects) {
-    if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) continue;
-    // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
-    // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
-    const bool moving = params_.moving_source == MovingSource::Flag ? o.moving : o.speed() > params_.moving_speed;
-    // A moving object flagged with (almost) no velocity has no direction of motion: its box's heading then.
-    const bool heading_from_motion = moving && o.speed() > kMinHeadingSpeed;
-    const double heading = heading_from_motion ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
-    // The lane it drives on: centre on the lane (within a margin), heading along it, inside the pruned range.
-    std::size_t best = out.lanes.size();
-    double best_score = std::numeric_limits<double>::infinity(), best_s = 0.0;
-    for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
-      const AoiLane& al = aoi.lanes[li];
-      const Lane* lane = map.find(al.lane);
-      if (lane == nullptr || !lane->bbox.contains(o.box.centre, 5.0)) continue;
-      const PolylineProjection pr = lane->centerline.project(o.box.centre);
-      if (pr.s < al.s_begin - 0.5 * o.box.length || pr.s > al.s_end + 0.5 * o.box.length) continue;
-      const auto bounds = lane->boundsAt(pr.s);
-      const double half_width = 0.5 * (bounds.first - bounds.second).norm();
-      if (std::abs(pr.lateral) > half_width + params_.lane_match_margin) continue;
-      double dh = angleDiff(heading, lane->centerline.headingAt(pr.s));
-      if (!heading_from_motion) dh = std::min(dh, M_PI - dh);  // a box's heading is ambiguous by pi
-      if (dh > params_.lane_match_heading) continue;
-      const double score = dh + 0.3 * std::abs(pr.lateral);
-      if (score < best_score) {
-        best_score = score;
-        best = li;
-        best_s = pr.s;
-      }
-    }
-    if (best == out.lanes.size()) continue;
-    ObjectUse use;
-    use.id = o.id;
-    use.lane = out.lanes[best].lane;
-    use.s = best_s;
-    use.moving = moving;
-    const Ring2 corners = o.box.corners();
+}
 
-    // Cells under the footprint (any lane): an Occupied cell gets the object's id. With occupied_from_objects, a
-    // Hidden or Unknown cell the footprint covers as much as the occupied evidence threshold becomes Occupied: the
-    // road user is there even where the grid cannot see it (its own far side, a border the scan hits only now and
-    // then). A Free cell stays Free: the grid's evidence of free space comes first, as in the precedence.
-    Box2 footprint;
-    for (const Point2& p : corners) footprint.extend(p);
-    // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
-    auto mayTouch = [&](std::size_t li, const AoiCell& ac) { return footprint.contains(ac.center, cell_reach[li]); };
-    for (std::size_t li = 0; li < out.lanes.size(); ++li) {
-      GridLane& gl = out.lanes[li];
-      const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
-      const Lane* lane = map.find(gl.lane);
-      if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
-      for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
-        GridCell& c = gl.cells[ci];
-        const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
-        if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
-        if (!mayTouch(li, al.cells[ci])) continue;
-        if (c.base_state == CellState::Occupied) {
-          if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
-          continue;
-        }
-        const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a_, clip_b_);
-        if (covered > 0.0 && covered >= occupied_min) {
-          c.base_state = c.state = CellState::Occupied;
-          c.occupying_object = o.id;
-        }
-      }
-    }
-
-    // Safety area S (IV-A): d = V^2 / (2|a|) in front of a moving object, along its lane and successors.
-    if (moving) {
-      const double d = o.speed() * o.speed() / (2.0 * std::abs(params_.deceleration));
-      use.safety_length = d;
-      std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{use.lane, {best_s + 0.5 * o.box.length, d}}};
-      std::unordered_set<LaneId> seen;
-      while (!stack.empty()) {
-        const auto [lid, rest] = stack.back();
-        stack.pop_back();
-        const double from = rest.first, left = rest.second;
-        if (left <= 0.0 || !seen.insert(lid).second) continue;
-        const Lane* lane = map.find(lid);
-        if (lane == nullptr) continue;
-        auto it = lane_index.find(lid);
-        if (it != lane_index.end()) markRange(it->second, from, from + left, safety, safety_by, o.id);
-        const double beyond = left - (lane->length() - from);
-        if (beyond > 0.0) {
-          for (LaneId s : map.relations(lid).successors) stack.push_back({s, {0.0, beyond}});
-        }
-      }
-    }
-
-    // Protected area P (IV-B): an object of an AOI(2) lane standing on an AOI(1) lane protects the AOI(1) lane
-    // upstream of it: nothing there reaches the ego without going through the blocker.
-    const bool blocker = aoi.lanes[best].order == 2 || (params_.protect_with_primary_stopped && !moving);
-    if (blocker) {
-      for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
-        const AoiLane& al = aoi.lanes[li];
-        // Protection is about traffic that could reach the ego: not the ego's own path lanes.
-        if (al.order != 1 || li == best || al.type == InteractionType::Keeping) continue;
-        const Lane* lane = map.find(al.lane);
-        if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;
-        double first = std::numeric_limits<double>::infinity();
-        for (const AoiCell& ac : al.cells) {
-          if (mayTouch(li, ac) && overlaps(o.box, corners, ac.polygon)) first = std::min(first, ac.s_begin);
-        }
-        if (!std::isfinite(first)) continue;
-        use.blocks.push_back(al.lane);
-        protectUpstream(li, first, o.id);
-      }
-    }
-    out.objects.push_back(std::move(use));
-  }
-
-  // ---- 3. Final state: Free > Occupied > Protected > Safety > Hidden > Unknown.
+void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out) {
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
     for (std::size_t ci = 0; ci < out.lanes[li].cells.size(); ++ci) {
       GridCell& c = out.lanes[li].cells[ci];
       if (c.base_state == CellState::Free || c.base_state == CellState::Occupied) continue;
-      if (protect[li][ci]) {
+      if (protect.flag[li][ci]) {
         c.state = CellState::Protected;
-        c.cause_object = protect_by[li][ci];
-      } else if (safety[li][ci]) {
+        c.cause_object = protect.by[li][ci];
+      } else if (safety.flag[li][ci]) {
         c.state = CellState::Safety;
-        c.cause_object = safety_by[li][ci];
+        c.cause_object = safety.by[li][ci];
       }
     }
   }
+}
 
-  // ---- 4. Per-lane summary for the planner: how far can it see from the interaction point, and what is there.
+void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, const std::vector<TrackedObject>& objects,
+                    LaneGridResult& out) {
   std::unordered_map<int32_t, double> speed_of;
   for (const auto& o : objects) speed_of[o.id] = o.speed();
-  std::vector<double> unseen(out.lanes.size(), std::numeric_limits<double>::infinity());
-  std::vector<double> reach(out.lanes.size(), -std::numeric_limits<double>::infinity());
+  // Per lane, the distance of the first cell not observed (for the visible distance: what the grid saw, not what
+  // Protected, Safety or a tracked footprint add) and of the first one nothing is known of (the worst case).
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> unobserved(out.lanes.size(), kInf), unknown(out.lanes.size(), kInf);
+  std::vector<double> reach(out.lanes.size(), -kInf);
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
     GridLane& gl = out.lanes[li];
     for (const GridCell& c : gl.cells) {
       gl.length_by_state[static_cast<int>(c.state)] += c.s_end - c.s_begin;
       const double half = 0.5 * (c.s_end - c.s_begin);
       if (c.distance + half < gl.interaction_distance) continue;  // behind the ego on the path
-      if (c.state == CellState::Hidden || c.state == CellState::Unknown) {
-        unseen[li] = std::min(unseen[li], std::max(gl.interaction_distance, c.distance - half));
-      }
+      const double from = std::max(gl.interaction_distance, c.distance - half);
+      if (!c.observed) unobserved[li] = std::min(unobserved[li], from);
+      if (c.state == CellState::Hidden || c.state == CellState::Unknown) unknown[li] = std::min(unknown[li], from);
       reach[li] = std::max(reach[li], c.distance + half);
     }
   }
@@ -526,19 +685,22 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     GridLane& gl = out.lanes[li];
     if (gl.order != 1) continue;
     // An upstream lane continues the lane it leads into: what is unseen there hides it too.
-    double first_unseen = unseen[li];
+    double first_unobserved = unobserved[li], first_unknown = unknown[li];
     LaneId next = aoi.lanes[li].leads_into;
     for (int guard = 0; next != 0 && guard < 64; ++guard) {
       auto it = lane_index.find(next);
       if (it == lane_index.end()) break;
-      first_unseen = std::min(first_unseen, unseen[it->second]);
+      first_unobserved = std::min(first_unobserved, unobserved[it->second]);
+      first_unknown = std::min(first_unknown, unknown[it->second]);
       next = aoi.lanes[it->second].leads_into;
     }
-    gl.visible_distance = std::isfinite(first_unseen) ? first_unseen - gl.interaction_distance
-                                                      : std::max(0.0, reach[li] - gl.interaction_distance);
+    gl.visible_distance = std::isfinite(first_unobserved) ? first_unobserved - gl.interaction_distance
+                                                          : std::max(0.0, reach[li] - gl.interaction_distance);
     const bool give_way = gl.type == InteractionType::Merging || gl.type == InteractionType::Crossing ||
                           gl.type == InteractionType::ChangingOncoming;
-    if (give_way && std::isfinite(first_unseen)) gl.worst_case_arrival = gl.visible_distance / gl.speed_limit;
+    if (give_way && std::isfinite(first_unknown)) {
+      gl.worst_case_arrival = (first_unknown - gl.interaction_distance) / gl.speed_limit;
+    }
     for (const GridCell& c : gl.cells) {
       if (c.distance + 0.5 * (c.s_end - c.s_begin) < gl.interaction_distance) continue;
       if (c.state != CellState::Occupied) continue;
@@ -550,6 +712,77 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
       break;
     }
   }
+}
+
+}  // namespace detail
+
+LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                                   const Ring2& fov, const std::vector<TrackedObject>& objects) {
+  return run(map, aoi, grid, fov, objects, std::vector<double>(objects.size(), 0.0));
+}
+
+LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                                   const Ring2& fov, const std::vector<TrackedObject>& objects,
+                                                   int64_t stamp_ns) {
+  if (last_stamp_ && (stamp_ns < *last_stamp_ || stamp_ns - *last_stamp_ > kMaxStampGapNs)) still_since_.clear();
+  last_stamp_ = stamp_ns;
+  std::unordered_map<int32_t, int64_t> still;
+  std::vector<double> stationary(objects.size(), 0.0);
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
+    if (detail::isMoving(o, params_)) continue;
+    auto it = still_since_.find(o.id);
+    const int64_t since = it == still_since_.end() ? stamp_ns : it->second;
+    still[o.id] = since;
+    stationary[i] = 1e-9 * static_cast<double>(stamp_ns - since);
+  }
+  still_since_.swap(still);
+  return run(map, aoi, grid, fov, objects, stationary);
+}
+
+LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                          const Ring2& fov, const std::vector<TrackedObject>& objects,
+                                          const std::vector<double>& stationary_s) {
+  checkInputs(grid, fov, aoi, objects);
+  LaneGridResult out;
+  detail::LaneIndex lane_index;
+  // 1. Coverage and base state of every cell (operational level, section III-C).
+  detail::coverageAndBaseState(map, aoi, grid, fov, params_, coverage_, out, lane_index);
+
+  // 2-4. Objects on AOI lanes (section IV), one after the other: their footprint, Safety and Protected areas.
+  // Objects outside the AOI are ignored.
+  detail::CellMarks safety, protect;
+  safety.reset(out);
+  protect.reset(out);
+  const std::vector<double> cell_reach = objects.empty() ? std::vector<double>{} : detail::cellReach(aoi);
+  const double occupied_min = params_.occupied_min_grid_cells * grid.resolution * grid.resolution;
+  std::vector<detail::Blocker> blockers;
+  std::vector<std::size_t> blocker_use;  // index in out.objects of each blocker
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
+    const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
+    if (!m) continue;
+    ObjectUse use;
+    use.id = o.id;
+    use.lane = out.lanes[m->lane_index].lane;
+    use.s = m->s;
+    use.moving = m->moving;
+    detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
+                                 out);
+    use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
+    if (detail::mayBlock(*m, stationary_s[i], aoi, params_)) {
+      blockers.push_back({&o, *m});
+      blocker_use.push_back(out.objects.size());
+    }
+    out.objects.push_back(std::move(use));
+  }
+  std::vector<std::vector<LaneId>> blocks;
+  detail::markProtected(map, aoi, lane_index, blockers, cell_reach, params_, out, protect, clip_a_, clip_b_, blocks);
+  for (std::size_t k = 0; k < blockers.size(); ++k) out.objects[blocker_use[k]].blocks = std::move(blocks[k]);
+
+  // 5. Final state by precedence; 6. the per-lane summary for the planner.
+  detail::applyPrecedence(protect, safety, out);
+  detail::summarizeLanes(aoi, lane_index, objects, out);
   return out;
 }
 
