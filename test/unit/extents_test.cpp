@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/deskew.hpp"
 #include "interaction_lane_grid/core/geometry.hpp"
 #include "interaction_lane_grid/core/lidar_model.hpp"
 #include "interaction_lane_grid/core/lidar_world.hpp"
@@ -89,10 +90,16 @@ std::vector<Frame> run(const Scene& scene, int scans, uint64_t seed = 5) {
     ilg::SweepPose pose;
     pose.sensor_in_base = mount.baseToSensor();
     pose.sensor_in_fixed = start;
-    if (scene.deskew) pose.sensor_in_fixed_end = end;
-    pose.sweep_duration = spec.sweepPeriod();
     ilg::PointCloudView view = ilg::PointCloudView::of(points.data(), points.size());
     view.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
+    if (scene.deskew) {  // as the ground-segmentation nodelet does it upstream of the clusterer
+      const std::vector<ilg::LidarPoint> raw = points;
+      ilg::PointCloudView raw_view = ilg::PointCloudView::of(raw.data(), raw.size());
+      raw_view.time_offset = view.time_offset;
+      ilg::Deskewer deskewer;
+      deskewer.deskew(raw_view, ilg::measurePointTimes(raw_view), {{0.0, start}, {spec.sweepPeriod(), end}},
+                      reinterpret_cast<uint8_t*>(points.data()));
+    }
     const auto& dets = clusterer.cluster(view, pose).objects;
     if (std::getenv("ILG_EXTENTS_DEBUG") != nullptr) {
       for (const auto& d : dets)
