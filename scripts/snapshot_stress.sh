@@ -4,6 +4,8 @@
 # (pictures, roslaunch output, the nodes' logs, the test's output) is kept in build/snapshot_stress/run_I/; the last
 # line says "snapshot stress: G/N green" with the date and the CPU. Exits 1 when any run fails.
 #   scripts/snapshot_stress.sh [N [HOGS]]
+# ILG_GUARD=1: the view runs with test/support/small_alloc_guard.c preloaded (built here into build/guard/): Mesa's
+# small allocations sit before guard pages, so a write past one or into a freed one faults on the writer's stack.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 N="${1:-20}"; HOGS="${2:-2}"
@@ -14,6 +16,11 @@ set +u  # catkin's setup scripts read unset variables
 # shellcheck disable=SC1091
 source "$ROOT/build/ws/devel/setup.bash"
 set -u
+if [ "${ILG_GUARD:-0}" = "1" ]; then
+  mkdir -p "$ROOT/build/guard"
+  cc -shared -fPIC -O2 -o "$ROOT/build/guard/small_alloc_guard.so" "$ROOT/test/support/small_alloc_guard.c" -ldl
+  export ILG_VIEW_PREFIX="env LD_PRELOAD=$ROOT/build/guard/small_alloc_guard.so"
+fi
 OUT="$ROOT/build/snapshot_stress"
 rm -rf "$OUT"
 mkdir -p "$OUT"
@@ -39,7 +46,7 @@ for i in $(seq "$N"); do
   else
     verdict="FAILED (see $dir/test.out)"
   fi
-  echo "run $i/$N: $verdict, $(($(date +%s) - start)) s"
+  echo "run $i/$N: $verdict, $(($(date +%s) - start)) s, load $(cut -d" " -f1 /proc/loadavg)"
 done
 cpu="$(grep -m 1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ *//')"
 echo "snapshot stress: $green/$N green, $HOGS CPU hogs, $(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) x $cpu"
