@@ -6,8 +6,9 @@
 # a signal, exits non-zero or leaves a core file counts as a crash; its folder (core, output) is kept in
 # build/snapshot_startup_stress/run_I/. Last line: "startup stress: C crashes in N start-ups". Exits 1 on any crash.
 #   scripts/snapshot_startup_stress.sh [N [HOGS [SECONDS]]]
-# Environment: STARTUP_STRESS_CAPTURE (1: keep a screenshot of every start-up), ILG_VIEW_PREFIX (a command before four_panel_view, e.g. "env LD_PRELOAD=..."), ILG_GALLIUM_DRIVER
-# (softpipe), ILG_XVFB_SHM (as scripts/snapshot.sh), STARTUP_STRESS_PORT (master port, 12311).
+# Environment: STARTUP_STRESS_CAPTURE (1: keep a screenshot of every start-up), ILG_VIEW_PREFIX (a command before
+# four_panel_view, e.g. "env LD_PRELOAD=..."), ILG_GALLIUM_DRIVER (softpipe) and ILG_XVFB_SHM as in scripts/snapshot.sh,
+# STARTUP_STRESS_PORT (master port, 12311).
 set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 N="${1:-20}"; HOGS="${2:-2}"; SECONDS_UP="${3:-8}"
