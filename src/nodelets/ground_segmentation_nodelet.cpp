@@ -39,7 +39,9 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // clouds stamped further from the clock: dropped [s]
     // Motion compensation (core/deskew.hpp): clouds with a per-point time field are deskewed to their stamp with the
     // sensor's pose in fixed_frame from tf, sampled every deskew_pose_step_s over the sweep.
-    bool deskew = true;
+    // Off by default: deskewing corrects only the sensor's own motion, so traffic moving with the ego is placed
+    // where it was when swept (docs/deskew.md, measured regressions); on once road users' motion is compensated.
+    bool deskew = false;
     std::string fixed_frame = "map";   // odom or map: the frame the sensor's motion is taken in
     double deskew_pose_step_s = 0.01;  // [s], [0.001, 0.1]: spacing of the tf samples over the sweep
     core::DeskewParams deskew_core;    // max_time_span_s [s], (0, 2]; time_step_s [s], (0, 0.01]

@@ -1,12 +1,13 @@
-// offline_lane_grid IN.bag OUT.bag --map MAP (--goal LANE | --route L1,L2,...) [--cloud-topic T] [--no-deskew]: runs the whole
-// pipeline (ground segmentation, free space, objects, AOI, characterizer) in one process over a recorded bag as fast as
-// the CPU allows, with the same core code and default parameters as the nodelets, and writes /lane_grid (LaneGrid) and
-// /objects (TrackedObjectArray) to OUT.bag, for long recordings. tf comes from the bag's /tf and /tf_static.
+// offline_lane_grid IN.bag OUT.bag --map MAP (--goal LANE | --route L1,L2,...) [--cloud-topic T] [--deskew]: runs the
+// whole pipeline (ground segmentation, free space, objects, AOI, characterizer) in one process over a recorded bag as
+// fast as the CPU allows, with the same core code and default parameters as the nodelets, and writes /lane_grid
+// (LaneGrid) and /objects (TrackedObjectArray) to OUT.bag, for long recordings. tf comes from the bag's /tf and
+// /tf_static.
 // --route hands the route over as a mission planner does on the lane-map server's ~route (lane ids in driving
 // order, checked for connectivity; its goal is its last lane); the route is re-planned to that goal if the ego
 // leaves it.
-// Clouds with a per-point time field are deskewed to their stamp first (map -> sensor from the bag's tf over the
-// sweep, as the ground-segmentation nodelet does); --no-deskew turns that off (for comparisons).
+// --deskew: clouds with a per-point time field are deskewed to their stamp first (map -> sensor from the bag's tf
+// over the sweep, as the ground-segmentation nodelet does with ~deskew); off by default, as there (docs/deskew.md).
 // Exit codes: 0 done, 1 nothing usable (map, goal lane not in the map or never reachable, a broken route, cloud
 // topic not in the bag, no scan characterized), 2 usage. Progress on stderr when it is a terminal.
 
@@ -55,7 +56,7 @@ namespace {
 int usage(const std::string& why) {
   std::fprintf(stderr,
                "offline_lane_grid: %s\nusage: offline_lane_grid IN.bag OUT.bag --map MAP (--goal LANE_ID | "
-               "--route ID,ID,...) [--cloud-topic T] [--no-deskew]\n",
+               "--route ID,ID,...) [--cloud-topic T] [--deskew]\n",
                why.c_str());
   return 2;
 }
@@ -68,10 +69,10 @@ int main(int argc, char** argv) {
   std::string map_frame = "map", base_frame = "base_link";
   core::LaneId goal = 0;
   std::vector<core::LaneId> route_lanes;  // --route
-  bool deskew = true;
+  bool deskew = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--no-deskew") {
-      deskew = false;
+    if (args[i] == "--deskew" || args[i] == "--no-deskew") {
+      deskew = args[i] == "--deskew";
       continue;
     }
     const bool option = args[i].rfind("--", 0) == 0;
@@ -294,7 +295,7 @@ int main(int argc, char** argv) {
     }
     std::filesystem::rename(partial, out_path);
     if (!deskew) {
-      std::printf("offline_lane_grid: deskew off (--no-deskew)\n");
+      std::printf("offline_lane_grid: deskew off (the default; --deskew turns it on)\n");
     } else {
       std::printf("offline_lane_grid: %zu of %d clouds deskewed (time field %s)\n", deskewed_clouds, clouds,
                   time_field.c_str());

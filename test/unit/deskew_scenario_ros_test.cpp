@@ -1,5 +1,5 @@
 // Issue 15, motion compensation at scenario level: the ego at 20 m/s passes a truck (scenarios/deskew_truck_pass.yaml);
-// offline_lane_grid runs the whole pipeline with deskew (the default) and with --no-deskew, and both are judged
+// offline_lane_grid runs the whole pipeline with --deskew and without (the default), and both are judged
 // against the independent truth (truth::LaneGridTruth in the simulated bag). The simulator fires every point at its
 // own time in the sweep (LidarSpec::firingTime, the sensor moving between columns), as a real Velodyne does.
 
@@ -17,7 +17,7 @@
 #include <rosbag/view.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
-#include "interaction_lane_grid/ros/lane_grid_compare.hpp"
+#include "interaction_lane_grid/eval/lane_grid_compare.hpp"
 
 namespace fs = std::filesystem;
 namespace ilg = interaction_lane_grid;
@@ -35,17 +35,17 @@ Grids readGrids(const fs::path& bag, const std::string& topic) {
   return out;
 }
 
-ilg::ros_glue::GridAgreement judge(const Grids& out, const Grids& truth) {
-  ilg::ros_glue::GridAgreement total;
+ilg::eval::GridAgreement judge(const Grids& out, const Grids& truth) {
+  ilg::eval::GridAgreement total;
   for (const auto& [stamp, t] : truth) {
     const auto it = out.find(stamp);
-    if (it != out.end()) total.add(ilg::ros_glue::compare(*it->second, *t));
+    if (it != out.end()) total.add(ilg::eval::compare(*it->second, *t));
   }
   return total;
 }
 
 // Truth cells of another state that the output calls Occupied [cells].
-uint64_t falseOccupied(const ilg::ros_glue::GridAgreement& a) {
+uint64_t falseOccupied(const ilg::eval::GridAgreement& a) {
   const int occupied = ilg::LaneGridCell::OCCUPIED;
   uint64_t n = 0;
   for (int t = 0; t < 6; ++t) n += t == occupied ? 0 : a.confusion[static_cast<std::size_t>(t)][occupied];
@@ -63,7 +63,7 @@ TEST(DeskewScenario, PassingATruckAt20MetresPerSecond) {
   ASSERT_EQ(std::system(sim.c_str()), 0) << sim;
   const std::string off = tools + "/offline_lane_grid " + (dir / "in.bag").string() + " ";
   const std::string args = " --map builtin:overtaking --goal 2015 > /dev/null";
-  ASSERT_EQ(std::system((off + (dir / "on.bag").string() + args).c_str()), 0);
+  ASSERT_EQ(std::system((off + (dir / "on.bag").string() + " --deskew" + args).c_str()), 0);
   ASSERT_EQ(std::system((off + (dir / "off.bag").string() + " --no-deskew" + args).c_str()), 0);
   const Grids truth = readGrids(dir / "in.bag", "/ground_truth/lane_grid");
   const auto on = judge(readGrids(dir / "on.bag", "/lane_grid"), truth);

@@ -127,14 +127,10 @@ TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
 
 TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
   // Measured: agreement 99.38 %, unsafe 0.034 %; recall 99.6 95.1 - 93.4 99.9 99.9; precision 100 100 - 96.6 90.7
-  // 100. With the cloud deskewed (issue 15, docs/deskew.md): agreement 98.59 %, unsafe 0.578 %; recall 99.2 85.5 -
-  // 95.5 100 98.1; precision 99.2 98.5 - 99.3 86.0 100. Both cars drive at about the ego's speed: deskewed, each is
-  // placed where it was when swept (up to 0.45 m ahead of its place at the stamp, the truth's instant), where the
-  // raw cloud's two errors cancelled; the rear cell of each is lost. Bounds lowered for that known effect until the
-  // road users' own motion is compensated (from the tracks), not for noise: occupied recall 0.90 -> 0.83, unsafe
-  // 0.003 -> 0.008.
+  // 100. Deskew is off by default (docs/deskew.md): deskewed, this scenario reads agreement 98.59 %, unsafe 0.578 %,
+  // Occupied recall 85.5 % (both cars drive at about the ego's speed and are placed where they were when swept).
   runCase({"overtaking_moving", "builtin:overtaking", 2015,
-           bounds(0.975, 0.008, {0.97, 0.83, 0.9, 0.88, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.92, 0.80, 0.97})});
+           bounds(0.975, 0.003, {0.97, 0.90, 0.9, 0.88, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.92, 0.80, 0.97})});
 }
 
 // Issue 14's scenes the shipped scenarios did not exercise (branch scenarios, measured on it: bounds are the figures
@@ -158,12 +154,14 @@ TEST(OfflineLaneGrid, LeftTurnWithAWaitingBusHidingAnOncomingCar) {
 }
 
 TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
-  // Measured: agreement 97.11 %, unsafe 0.546 %; recall 99.3 76.8 53.7 - 96.4 100; precision 99.2 97.0 100 - 90.4
-  // 94.3. Occupied misses: 277 cells called Hidden, 159 Unknown (the far cars' cells beyond the field of view that
-  // the truth knows from their faces); Protected: 113 truth-Protected cells (upstream of the car across the right
-  // lane line) the stack calls Unknown (its Protected rule, branch protect).
+  // Measured on main after the merges of 2026-12-17 (neighbour lanes AOI(2) as the paper has it, so 18,690 cells
+  // instead of 30,015; the corrected Protected rule; truck and bus extents): agreement 97.37 %, unsafe 0.401 %;
+  // recall 99.5 71.1 - - 96.4 100; precision 99.4 99.1 - - 87.8 95.6. Occupied misses: 205 cells called Hidden, 153
+  // Unknown (the far cars' cells beyond the field of view that the truth knows from their faces). Before the merges,
+  // on the larger AOI: 97.11 %, unsafe 0.546 %, Occupied recall 76.8 %. No Protected cell on either side now (the
+  // car across the lane line leaves room to pass: it blocks nothing).
   runCase({"parked_half_off", "builtin:overtaking", 2023,
-           bounds(0.955, 0.011, {0.97, 0.72, 0.48, 0.9, 0.93, 0.98}, {0.97, 0.93, 0.95, 0.9, 0.86, 0.90})});
+           bounds(0.955, 0.008, {0.97, 0.68, 0.48, 0.9, 0.93, 0.98}, {0.97, 0.93, 0.95, 0.9, 0.86, 0.90})});
 }
 
 TEST(OfflineLaneGrid, ARoadUserDrivesInFromBeyondTheHorizon) {
