@@ -625,7 +625,9 @@ void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneInde
     std::vector<std::pair<std::size_t, double>> stack{{li, wall}};
     std::unordered_set<std::size_t> seen;
     while (!stack.empty()) {
-      const auto [l, upto] = stack.back();
+      // Not a structured binding: C++17 does not let the lambda below capture one (clang refuses, gcc allows).
+      const std::size_t l = stack.back().first;
+      const double upto = stack.back().second;
       stack.pop_back();
       if (!seen.insert(l).second) continue;
       protect.mark(r, l, -1e300, upto, cause);

@@ -53,6 +53,11 @@ add_executable(fuzz_write_seeds write_seeds.cpp ${ILG_FUZZ_SOURCES})
 target_compile_definitions(fuzz_write_seeds PRIVATE ILG_FUZZ_REPLAY)
 target_link_libraries(fuzz_write_seeds ilg_core_sanitized)
 
+# The simulation-only truth, for its own test (as in the catkin build: its own library).
+file(GLOB ILG_TRUTH_SOURCES CONFIGURE_DEPENDS ${ILG_REPO}/src/truth/*.cpp)
+add_library(ilg_truth_sanitized STATIC ${ILG_TRUTH_SOURCES})
+target_link_libraries(ilg_truth_sanitized PUBLIC ilg_core_sanitized GEOS::geos_c)
+
 # The core's unit tests under ASan + UBSan (the ROS ones need the catkin build).
 file(GLOB ILG_UNIT_TESTS CONFIGURE_DEPENDS ${ILG_REPO}/test/unit/*_test.cpp)
 list(FILTER ILG_UNIT_TESTS EXCLUDE REGEX "_ros_test\\.cpp$")
@@ -60,6 +65,9 @@ foreach(test_src ${ILG_UNIT_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
   add_executable(asan_${test_name} ${test_src})
   target_link_libraries(asan_${test_name} ilg_core_sanitized GTest::gtest_main)
+  if(test_name STREQUAL "lane_grid_truth_test")
+    target_link_libraries(asan_${test_name} ilg_truth_sanitized)
+  endif()
   target_include_directories(asan_${test_name} PRIVATE ${ILG_REPO}/test)
   target_compile_definitions(asan_${test_name} PRIVATE ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}"
                              ILG_SOURCE_DIR="${ILG_REPO}" ILG_TOOL_DIR="${CMAKE_CURRENT_BINARY_DIR}")
