@@ -100,6 +100,34 @@ int ClassAreaIntegrator::add(const Ring2& polygon) {
   return static_cast<int>(boxes_.size()) - 1;
 }
 
+void ClassAreaIntegrator::setClassTable(int table, const std::array<uint8_t, 256>& classes) {
+  if (table < 0 || table >= kTables) {
+    throw InvalidArgument("ClassAreaIntegrator::setClassTable: table " + std::to_string(table) + " is not in [0, " +
+                          std::to_string(kTables) + ")");
+  }
+  for (std::size_t v = 0; v < 256; ++v) {
+    const int k = classes[v];
+    increments_[static_cast<std::size_t>(table)][v] = Counts{{k == 0 ? 1 : 0, k == 1 ? 1 : 0, k == 2 ? 1 : 0, 1}};
+  }
+}
+
+void ClassAreaIntegrator::prepareCounts() {
+  static_assert(kClasses == 3, "a Counts holds kClasses counts and the count of every cell");
+  if (!identity_set_) {
+    for (int k = 0; k < 256; ++k) identity_[static_cast<std::size_t>(k)] = Counts{{k == 0, k == 1, k == 2, 1}};
+    identity_set_ = true;
+  }
+  std::ptrdiff_t total = 0;
+  for (int r = row_min_; r <= row_max_; ++r) {
+    const std::size_t ri = static_cast<std::size_t>(r);
+    row_base_[ri] = total - lo_[ri];
+    if (lo_[ri] <= hi_[ri]) total += hi_[ri] - lo_[ri] + 2;  // columns lo..hi + 1
+  }
+  counts_.resize(static_cast<std::size_t>(total));
+  prev_index_ = -1;  // edge sums belong to the counts they were made with
+  built_ = true;
+}
+
 double ClassAreaIntegrator::areas(int index, Areas& out) {
   if (index < 0 || static_cast<std::size_t>(index) >= boxes_.size() || !built_) {
     throw InvalidArgument("ClassAreaIntegrator::areas: polygon " + std::to_string(index) +
@@ -134,9 +162,13 @@ double ClassAreaIntegrator::areas(int index, Areas& out) {
         // The piece adds a = dy * f at column k and dy - a from k + 1 on: weigh by the prefix counts there.
         const double a = dy * (static_cast<double>(k + 1) - xm);
         const __m128d va = _mm_set1_pd(a), vr = _mm_set1_pd(dy - a);
-        const double* p = counts[row_base[r] + k].n;  // p[4..7]: column k + 1
-        s01 = _mm_add_pd(s01, _mm_add_pd(_mm_mul_pd(va, _mm_loadu_pd(p)), _mm_mul_pd(vr, _mm_loadu_pd(p + 4))));
-        s23 = _mm_add_pd(s23, _mm_add_pd(_mm_mul_pd(va, _mm_loadu_pd(p + 2)), _mm_mul_pd(vr, _mm_loadu_pd(p + 6))));
+        const __m128i* p = reinterpret_cast<const __m128i*>(counts + (row_base[r] + k));  // p[1]: column k + 1
+        const __m128i ck = _mm_loadu_si128(p), ck1 = _mm_loadu_si128(p + 1);
+        // int32 -> double is exact: the same sums as doubles would give.
+        const __m128d k01 = _mm_cvtepi32_pd(ck), k23 = _mm_cvtepi32_pd(_mm_unpackhi_epi64(ck, ck));
+        const __m128d l01 = _mm_cvtepi32_pd(ck1), l23 = _mm_cvtepi32_pd(_mm_unpackhi_epi64(ck1, ck1));
+        s01 = _mm_add_pd(s01, _mm_add_pd(_mm_mul_pd(va, k01), _mm_mul_pd(vr, l01)));
+        s23 = _mm_add_pd(s23, _mm_add_pd(_mm_mul_pd(va, k23), _mm_mul_pd(vr, l23)));
       });
       _mm_storeu_pd(e.s, s01);
       _mm_storeu_pd(e.s + 2, s23);
@@ -144,7 +176,9 @@ double ClassAreaIntegrator::areas(int index, Areas& out) {
       detail::walkEdge(e.p, e.q, b.r0, b.r1, 0.0, grid_.width, [&](int r, int k, double dy, double xm) {
         const double a = dy * (static_cast<double>(k + 1) - xm), rest = dy - a;
         const Counts* p = counts + (row_base[r] + k);
-        for (int c = 0; c < 4; ++c) e.s[c] += a * p[0].n[c] + rest * p[1].n[c];
+        for (int c = 0; c < 4; ++c) {
+          e.s[c] += a * static_cast<double>(p[0].n[c]) + rest * static_cast<double>(p[1].n[c]);
+        }
       });
 #endif
     }

@@ -87,6 +87,11 @@ void CoverageBuffers::setThresholds(const CharacterizerParams& p) {
                                                : (v >= 0 && v <= p.free_threshold) ? 0
                                                                                    : 2;
   }
+  // The integrator's tables: unknown in view is class 2 (hidden), out of view 3 (not counted).
+  std::array<uint8_t, 256> out_of_view = value_class;
+  for (uint8_t& k : out_of_view) k = k == 2 ? 3 : k;
+  integrator.setClassTable(0, value_class);
+  integrator.setClassTable(1, out_of_view);
 }
 }  // namespace detail
 
@@ -152,24 +157,39 @@ class FovRows {
     if (row < 0 || row >= g_.height) return pointInRing(fov_, cellCentre(col, row));
     return inRow(row, g_.origin.x() + (col + 0.5) * g_.resolution);
   }
-  /// Columns [lo, hi] of a grid row: every class `from` whose cell centre is out of view becomes `to`. One merge
-  /// along the row's sorted crossings instead of a search per cell.
-  void markOutOfView(int row, int lo, int hi, uint8_t* cls, uint8_t from, uint8_t to) const {
-    if (fov_.size() < 3 || row < 0 || row >= g_.height) {
-      for (int c = lo; c <= hi; ++c) {
-        if (cls[c - lo] == from && !(fov_.size() >= 3 && pointInRing(fov_, cellCentre(c, row)))) cls[c - lo] = to;
-      }
+  /// Columns [lo, hi] of a grid row (inside the grid) in runs in or out of view, left to right:
+  /// run(c0, c1, in_view). A cell is in view when its centre x lies in one of the row's spans [xs[i], xs[i + 1]);
+  /// the runs' ends are found from the row's sorted crossings, a few per row instead of a test per cell.
+  template <typename Run>
+  void forEachRun(int row, int lo, int hi, Run&& run) const {
+    if (fov_.size() < 3) {  // no field of view: nothing is in view
+      run(lo, hi, false);
       return;
     }
     int i = start_[static_cast<std::size_t>(row)];
     const int e = start_[static_cast<std::size_t>(row) + 1];
-    const double* xs = xs_.data();  // locals: byte stores may alias members
+    const double* xs = xs_.data();
     const double x0 = g_.origin.x() + 0.5 * g_.resolution, res = g_.resolution;
-    for (int c = lo; c <= hi; ++c) {
-      if (cls[c - lo] != from) continue;
-      const double x = x0 + c * res;
-      while (i + 1 < e && x >= xs[i + 1]) i += 2;  // spans ending left of x
-      if (!(i + 1 < e && x >= xs[i])) cls[c - lo] = to;
+    auto x = [&](int c) { return x0 + c * res; };
+    // The first column in [from, hi + 1] whose centre is at or right of v (centres grow with the column).
+    auto firstAtOrRight = [&](double v, int from) {
+      const double f = std::ceil((v - x0) / res);
+      int k = f <= from ? from : f >= hi + 1 ? hi + 1 : static_cast<int>(f);
+      while (k > from && x(k - 1) >= v) --k;
+      while (k <= hi && x(k) < v) ++k;
+      return k;
+    };
+    for (int c = lo; c <= hi;) {
+      const double xc = x(c);
+      while (i + 1 < e && xc >= xs[i + 1]) i += 2;  // spans ending left of the cell
+      if (i + 1 >= e) {
+        run(c, hi, false);
+        return;
+      }
+      const bool in_view = xc >= xs[i];
+      const int end = firstAtOrRight(in_view ? xs[i + 1] : xs[i], c);
+      run(c, end - 1, in_view);
+      c = end;
     }
   }
   bool inside(const Point2& p) {
@@ -303,11 +323,9 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
         buf.integrator.begin(grid);
         for (std::size_t ci = b0; ci < b1; ++ci) buf.in_batch[ci - b0] = buf.integrator.add(al.cells[ci].polygon);
         // Classes free 0, occupied 1, hidden 2 (unknown in view) and 3 (unknown out of view, not counted).
-        buf.integrator.build([&](int row, int lo, int hi, uint8_t* cls) {
-          const int8_t* values = grid.data + static_cast<std::size_t>(row) * static_cast<std::size_t>(grid.width);
-          const uint8_t* table = buf.value_class.data();  // local: byte stores may alias the member
-          for (int c = lo; c <= hi; ++c) cls[c - lo] = table[static_cast<uint8_t>(values[c])];
-          fov_rows.markOutOfView(row, lo, hi, cls, 2, 3);
+        // Class table 0 in view, 1 out of view (setThresholds).
+        buf.integrator.buildFromGrid([&](int row, int lo, int hi, auto&& count) {
+          fov_rows.forEachRun(row, lo, hi, [&](int c0, int c1, bool in_view) { count(c0, c1, in_view ? 0 : 1); });
         });
       }
       for (std::size_t ci = b0; ci < b1; ++ci) {

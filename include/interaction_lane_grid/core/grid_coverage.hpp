@@ -7,6 +7,10 @@
 #include <string>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "interaction_lane_grid/core/errors.hpp"
 #include "interaction_lane_grid/core/geometry.hpp"
 #include "interaction_lane_grid/core/input_checks.hpp"
@@ -77,6 +81,20 @@ class ClassAreaIntegrator {
   /// the caller can merge its own per-row structures (e.g. field-of-view spans) along it.
   template <typename ClassifyRow>
   void build(ClassifyRow&& classify_row);
+  /// Number of class tables buildFromGrid() can use.
+  static constexpr int kTables = 2;
+  /// Sets class table `table` (0..kTables-1) of buildFromGrid(): grid value (as uint8) -> class (0..kClasses-1 are
+  /// counted, anything else is not). Kept across batches.
+  /// @throws InvalidArgument if `table` is out of range.
+  void setClassTable(int table, const std::array<uint8_t, 256>& classes);
+  /// Counts the batch's grid cells per class from the grid's own values, a run of columns at a time:
+  /// classify_runs(row, first_col, last_col, count) calls count(c0, c1, table) for consecutive runs [c0, c1] that
+  /// cover the span [first_col, last_col] from left to right (empty runs, c1 < c0, are allowed); the cells of a run
+  /// take their class from class table `table` (e.g. one table in the field of view, one out of it). The same
+  /// counts as build() with those classes, without a pass per cell to write them.
+  /// @throws InvalidArgument when the runs do not cover a span in order or name a table out of range.
+  template <typename ClassifyRuns>
+  void buildFromGrid(ClassifyRuns&& classify_runs);
   /// Area [m^2] of the batch's polygon `index` in each class; returns its total area [m^2]. Evaluating neighbours in
   /// turn is cheaper: an edge shared with the previously evaluated polygon is walked once.
   /// @throws InvalidArgument if `index` is not a polygon of the batch or build() has not run since it was added.
@@ -86,14 +104,20 @@ class ClassAreaIntegrator {
   GridView grid_;
   std::vector<int> lo_, hi_;              // per grid row: the batch's columns [lo, hi]; lo > hi when unused
   std::vector<std::ptrdiff_t> row_base_;  // per grid row: index of column 0's prefix count (may be negative)
-  // Per used row, hi - lo + 2 prefix counts (cells of each class left of column k), as doubles: converted once
-  // when built rather than at every edge piece that reads them. The fourth lane counts every cell (two SSE2 pairs):
-  // it yields the polygon's signed area.
+  // Per used row, hi - lo + 2 prefix counts (cells of each class left of column k), as int32: built with one
+  // integer vector add per cell (floating-point adds chained their latency through the row), half the memory of
+  // doubles, and converted exactly where an edge piece reads them. The fourth lane counts every cell: it yields the
+  // polygon's signed area.
   struct Counts {
-    double n[4];
+    int32_t n[4];
   };
-  static_assert(sizeof(Counts) == 4 * sizeof(double), "Counts are read as a flat array of doubles");
+  static_assert(sizeof(Counts) == 4 * sizeof(int32_t), "Counts are read as one SSE2 vector");
   std::vector<Counts> counts_;
+  // Per class table: grid value -> the increment of the counts.
+  std::array<std::array<Counts, 256>, kTables> increments_{};
+  std::array<Counts, 256> identity_{};  // class k < kClasses -> its unit increment (for build())
+  bool identity_set_ = false;
+  void prepareCounts();  // row bases and storage of the batch's counts
   struct GridBox {
     int r0, r1, c0, c1;  // rows and columns of grid cells the polygon's box touches
   };
@@ -258,33 +282,75 @@ double forEachCellCoverage(const GridView& grid, const Ring2& polygon, CoverageS
   return total;
 }
 
+namespace detail {
+// The running counts of one row, advanced a run of grid cells at a time: out[j] = counts after cell j.
+struct RowCounter {
+#if defined(__SSE2__)
+  __m128i acc = _mm_setzero_si128();
+  void run(const uint8_t* keys, int n, const void* increments, void* out) {
+    const __m128i* inc = static_cast<const __m128i*>(increments);
+    __m128i* o = static_cast<__m128i*>(out);
+    __m128i a = acc;
+    for (int j = 0; j < n; ++j) {
+      a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j]));
+      _mm_storeu_si128(o + j, a);
+    }
+    acc = a;
+  }
+#else
+  int32_t acc[4] = {0, 0, 0, 0};
+  void run(const uint8_t* keys, int n, const void* increments, void* out) {
+    const int32_t* inc = static_cast<const int32_t*>(increments);
+    int32_t* o = static_cast<int32_t*>(out);
+    for (int j = 0; j < n; ++j) {
+      for (int c = 0; c < 4; ++c) o[4 * j + c] = acc[c] += inc[4 * keys[j] + c];
+    }
+  }
+#endif
+};
+}  // namespace detail
+
 template <typename ClassifyRow>
 void ClassAreaIntegrator::build(ClassifyRow&& classify_row) {
-  std::ptrdiff_t total = 0;
-  for (int r = row_min_; r <= row_max_; ++r) {
-    const std::size_t ri = static_cast<std::size_t>(r);
-    row_base_[ri] = total - lo_[ri];
-    if (lo_[ri] <= hi_[ri]) total += hi_[ri] - lo_[ri] + 2;  // columns lo..hi + 1
-  }
-  counts_.resize(static_cast<std::size_t>(total));
-  prev_index_ = -1;  // edge sums belong to the counts they were made with
-  built_ = true;
+  prepareCounts();
   for (int r = row_min_; r <= row_max_; ++r) {
     const int lo = lo_[static_cast<std::size_t>(r)], hi = hi_[static_cast<std::size_t>(r)];
     if (lo > hi) continue;
     Counts* p = counts_.data() + (row_base_[static_cast<std::size_t>(r)] + lo);
     classes_.resize(static_cast<std::size_t>(hi - lo + 1));
     classify_row(r, lo, hi, classes_.data());
-    // Counters in registers, incremented without branches (an indexed increment would chain through memory).
-    double n0 = 0.0, n1 = 0.0, n2 = 0.0, n3 = 0.0;
-    p[0] = Counts{{0.0, 0.0, 0.0, 0.0}};
-    for (int c = lo; c <= hi; ++c) {
-      const int k = classes_[static_cast<std::size_t>(c - lo)];
-      n0 += k == 0 ? 1.0 : 0.0;
-      n1 += k == 1 ? 1.0 : 0.0;
-      n2 += k == 2 ? 1.0 : 0.0;
-      n3 += 1.0;
-      p[c - lo + 1] = Counts{{n0, n1, n2, n3}};
+    p[0] = Counts{{0, 0, 0, 0}};
+    detail::RowCounter counter;
+    counter.run(classes_.data(), hi - lo + 1, identity_.data(), p + 1);
+  }
+}
+
+template <typename ClassifyRuns>
+void ClassAreaIntegrator::buildFromGrid(ClassifyRuns&& classify_runs) {
+  prepareCounts();
+  for (int r = row_min_; r <= row_max_; ++r) {
+    const int lo = lo_[static_cast<std::size_t>(r)], hi = hi_[static_cast<std::size_t>(r)];
+    if (lo > hi) continue;
+    Counts* p = counts_.data() + (row_base_[static_cast<std::size_t>(r)] + lo);
+    p[0] = Counts{{0, 0, 0, 0}};
+    // Grid values as uint8 keys of the tables; add() keeps every batch row inside the grid.
+    const uint8_t* values = reinterpret_cast<const uint8_t*>(grid_.data + static_cast<std::size_t>(r) *
+                                                                              static_cast<std::size_t>(grid_.width));
+    detail::RowCounter counter;
+    int next = lo;
+    classify_runs(r, lo, hi, [&](int c0, int c1, int table) {
+      if (c1 < c0) return;
+      if (c0 != next || c1 > hi || table < 0 || table >= kTables) {
+        throw InvalidArgument("ClassAreaIntegrator::buildFromGrid: run [" + std::to_string(c0) + ", " +
+                              std::to_string(c1) + "] table " + std::to_string(table) + " of row " + std::to_string(r) +
+                              " does not continue its span at column " + std::to_string(next) + " or names no table");
+      }
+      counter.run(values + c0, c1 - c0 + 1, increments_[static_cast<std::size_t>(table)].data(), p + 1 + (c0 - lo));
+      next = c1 + 1;
+    });
+    if (next != hi + 1) {
+      throw InvalidArgument("ClassAreaIntegrator::buildFromGrid: the runs of row " + std::to_string(r) +
+                            " end at column " + std::to_string(next - 1) + ", not " + std::to_string(hi));
     }
   }
 }

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Are two builds' LaneGrids byte for byte identical? Simulates shipped scenarios once (with this checkout's
+# simulate_scenario), runs offline_lane_grid over each bag with the libraries of BASE_LIB and of this checkout, and
+# compares every /lane_grid message's serialized bytes (every cell's fractions, states, summaries).
+# Usage: scripts/lane_grid_identical.sh BASE_LIB [scenario ...]
+#   BASE_LIB: a copy of an earlier build's build/ws/devel/lib, its tools and libraries (run with LD_LIBRARY_PATH,
+#   which overrides the tools' RUNPATH: a tool of one build with the libraries of another may not match their ABI).
+#   Exits non-zero when any message differs.
+# For a speed change that must not change results (issue 20): copy build/ws/devel/lib before it, rebuild, run this.
+set -euo pipefail
+here="$(cd "$(dirname "$0")/.." && pwd)"
+base="${1:?usage: $0 BASE_LIB [scenario ...]}"
+shift
+tools="$here/build/ws/devel/lib/interaction_lane_grid"
+karlsruhe="$here/../shared/data/maps/lanelet2_mapping_example_karlsruhe.osm"
+# scenario map goal (as test/unit/offline_lane_grid_ros_test.cpp runs them)
+cases=(
+  "ground_slope builtin:overtaking 2013"
+  "ground_camber_kerbs builtin:overtaking 2012"
+  "t_intersection_building builtin:t_intersection 1013"
+  "overtaking_moving builtin:overtaking 2015"
+  "left_turn_bus builtin:t_intersection 1006"
+  "parked_half_off builtin:overtaking 2023"
+  "truck_parked builtin:overtaking 2015"
+  "karlsruhe $karlsruhe 45320"
+)
+work="$(mktemp -d /tmp/ilg_identical.XXXXXX)"
+trap 'rm -rf "$work"' EXIT
+fail=0
+for c in "${cases[@]}"; do
+  read -r name map goal <<<"$c"
+  if [ $# -gt 0 ] && [[ " $* " != *" $name "* ]]; then continue; fi
+  if [ "${map:0:8}" != "builtin:" ] && [ ! -f "$map" ]; then
+    echo "skip $name: $map not present"
+    continue
+  fi
+  "$tools/simulate_scenario" - "$here/scenarios/$name.yaml" "$work/$name.bag" >/dev/null
+  LD_LIBRARY_PATH="$base" "$base/interaction_lane_grid/offline_lane_grid" "$work/$name.bag" "$work/$name.base.bag" --map "$map" \
+    --goal "$goal" >/dev/null
+  "$tools/offline_lane_grid" "$work/$name.bag" "$work/$name.new.bag" --map "$map" --goal "$goal" >/dev/null
+  PATH=/usr/bin:$PATH python3 - "$name" "$work/$name.base.bag" "$work/$name.new.bag" <<'PY' || fail=1
+import sys
+import rosbag
+name, a, b = sys.argv[1:4]
+def msgs(path):
+    with rosbag.Bag(path) as bag:
+        return [(t.to_nsec(), m[1]) for _, m, t in bag.read_messages(topics=['/lane_grid'], raw=True)]
+ma, mb = msgs(a), msgs(b)
+diff = sum(1 for x, y in zip(ma, mb) if x != y) + abs(len(ma) - len(mb))
+print('%s: %d and %d /lane_grid messages, %d bytes, %d differ' % (name, len(ma), len(mb), sum(len(m[1]) for m in ma), diff))
+sys.exit(1 if diff or not ma else 0)
+PY
+done
+exit $fail
