@@ -179,6 +179,9 @@ class FovRows {
       while (k <= hi && x(k) < v) ++k;
       return k;
     };
+    // The first span not ending left of column lo, by bisection (a jagged field of view crosses a row many times).
+    const int p = static_cast<int>(std::upper_bound(xs + i, xs + e, x(lo)) - xs);
+    i = (p - i) % 2 == 1 ? p - 1 : p;
     for (int c = lo; c <= hi;) {
       const double xc = x(c);
       while (i + 1 < e && xc >= xs[i + 1]) i += 2;  // spans ending left of the cell
@@ -248,9 +251,15 @@ void LaneGridCharacterizer::checkInputs(const GridView& grid, const Ring2& fov, 
                                         const std::vector<TrackedObject>& objects) {
   if (grid.data != nullptr || grid.width != 0 || grid.height != 0) checkGridView(grid);
   checkRing(fov, "field of view");
+  // The cells' names are made only for a ring that fails (making them for every cell cost a few % of a frame).
+  auto usable = [](const Ring2& ring) {
+    return ring.size() <= kMaxPolygonVertices && std::all_of(ring.begin(), ring.end(), usablePoint);
+  };
   for (const AoiLane& l : aoi.lanes) {
     for (const AoiCell& c : l.cells) {
-      checkRing(c.polygon, "area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index));
+      if (!usable(c.polygon)) {
+        checkRing(c.polygon, "area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index));
+      }
       if (!usablePoint(c.center) || !std::isfinite(c.distance) || !std::isfinite(c.s_begin) ||
           !std::isfinite(c.s_end)) {
         throw InvalidArgument("area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index) +
