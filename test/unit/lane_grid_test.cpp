@@ -253,6 +253,101 @@ TEST(GridCoverage, ClassAreasFromEdgesMatchPerCellCoverage) {
   EXPECT_EQ(compared, 60 * 30);
 }
 
+TEST(GridCoverage, ClassCountsFromGridValuesInRunsMatchPerCellClasses) {
+  // buildFromGrid (class tables on the grid's own values, a table per run of columns) against build() given every
+  // cell's class: the same counts, so the same areas to the last bit; a row's span cut into random runs.
+  std::mt19937_64 rng(47);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> value(-128, 127), cls(0, 4), table(0, 1), cut(0, 6);
+  core::ClassAreaIntegrator fast, slow;
+  int compared = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    core::GridView g;
+    g.resolution = 0.2;
+    g.width = 150;
+    g.height = 120;
+    g.origin = Point2(5 * u(rng), 5 * u(rng));
+    std::vector<int8_t> values(static_cast<std::size_t>(g.width) * g.height);
+    for (auto& v : values) v = static_cast<int8_t>(value(rng));
+    g.data = values.data();
+    std::array<std::array<uint8_t, 256>, 2> tables;
+    for (auto& t : tables)
+      for (auto& k : t) k = static_cast<uint8_t>(cls(rng));  // 3 and 4: not counted
+    fast.setClassTable(0, tables[0]);
+    fast.setClassTable(1, tables[1]);
+    // Each cell's table, fixed per trial: runs of random length along each row.
+    std::vector<uint8_t> which(values.size());
+    for (auto& w : which) w = static_cast<uint8_t>(cut(rng) == 0 ? 2 : 0);  // 2: a run starts here
+    const double angle = M_PI * u(rng);
+    const Point2 f(std::cos(angle), std::sin(angle)), l(-f.y(), f.x());
+    const Point2 p0 = g.origin + Point2(15 + 2 * u(rng), 12 + 2 * u(rng)) - 5.0 * f;
+    fast.begin(g);
+    slow.begin(g);
+    std::vector<int> ids;
+    for (int i = 0; i < 20; ++i) {
+      const Point2 a = p0 + 0.5 * i * f, b = p0 + 0.5 * (i + 1) * f;
+      const core::Ring2 poly{a - 1.75 * l, b - 1.75 * l, b + 1.75 * l, a + 1.75 * l};
+      ids.push_back(fast.add(poly));
+      ASSERT_EQ(slow.add(poly), ids.back());
+      ASSERT_GE(ids.back(), 0);
+    }
+    // The table of a run: fixed per run start, so both builds see the same split.
+    auto runTable = [&](int row, int c) {
+      return static_cast<int>((static_cast<std::size_t>(row) * 7919 + static_cast<std::size_t>(c)) % 2);
+    };
+    int runs = 0;
+    fast.buildFromGrid([&](int row, int lo, int hi, auto&& count) {
+      int c0 = lo;
+      for (int c = lo + 1; c <= hi + 1; ++c) {
+        if (c == hi + 1 || which[static_cast<std::size_t>(row) * g.width + c] == 2) {
+          count(c0, c - 1, runTable(row, c0));
+          if (c % 5 == 0) count(c, c - 1, 1);  // an empty run is allowed
+          c0 = c;
+          ++runs;
+        }
+      }
+    });
+    slow.build([&](int row, int lo, int hi, uint8_t* out) {
+      int t = runTable(row, lo);
+      for (int c = lo; c <= hi; ++c) {
+        if (c > lo && which[static_cast<std::size_t>(row) * g.width + c] == 2) t = runTable(row, c);
+        const std::size_t i = static_cast<std::size_t>(row) * g.width + c;
+        out[c - lo] = tables[static_cast<std::size_t>(t)][static_cast<uint8_t>(values[i])];
+      }
+    });
+    EXPECT_GT(runs, 100);
+    for (int id : ids) {
+      core::ClassAreaIntegrator::Areas a, b;
+      EXPECT_EQ(fast.areas(id, a), slow.areas(id, b));
+      for (int k = 0; k < 3; ++k) EXPECT_EQ(a[k], b[k]) << "trial " << trial << " polygon " << id << " class " << k;
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 20 * 20);
+  // Runs that skip, overlap or fall short of a span, and tables out of range, are refused.
+  core::GridView g;
+  g.resolution = 0.5;
+  g.width = g.height = 20;
+  std::vector<int8_t> zero(400, 0);
+  g.data = zero.data();
+  const core::Ring2 square{Point2(1, 1), Point2(3, 1), Point2(3, 2), Point2(1, 2)};
+  EXPECT_THROW(fast.setClassTable(2, {}), core::InvalidArgument);
+  EXPECT_THROW(fast.setClassTable(-1, {}), core::InvalidArgument);
+  auto refused = [&](auto&& runs) {
+    fast.begin(g);
+    fast.add(square);
+    EXPECT_THROW(fast.buildFromGrid(runs), core::InvalidArgument);
+  };
+  refused([](int, int lo, int hi, auto&& count) { count(lo + 1, hi, 0); });
+  refused([](int, int lo, int hi, auto&& count) { count(lo, hi - 1, 0); });
+  refused([](int, int lo, int hi, auto&& count) {
+    count(lo, lo, 0);
+    count(lo, hi, 0);
+  });
+  refused([](int, int lo, int hi, auto&& count) { count(lo, hi + 1, 0); });
+  refused([](int, int lo, int hi, auto&& count) { count(lo, hi, 2); });
+}
+
 TEST(GridCoverage, ClassAreaIntegratorRefusesWhatItCannotAnswer) {
   core::GridView g;
   g.resolution = 0.5;
