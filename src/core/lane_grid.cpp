@@ -151,6 +151,8 @@ class FovRows {
       std::sort(xs_.begin() + start_[static_cast<std::size_t>(r)],
                 xs_.begin() + start_[static_cast<std::size_t>(r) + 1]);
     }
+    cols_.resize(xs_.size());
+    cols_ready_.assign(static_cast<std::size_t>(h), 0);
   }
   bool inside(int col, int row) {
     if (fov_.size() < 3) return false;  // no field of view: nothing unknown is in view
@@ -161,36 +163,26 @@ class FovRows {
   /// run(c0, c1, in_view). A cell is in view when its centre x lies in one of the row's spans [xs[i], xs[i + 1]);
   /// the runs' ends are found from the row's sorted crossings, a few per row instead of a test per cell.
   template <typename Run>
-  void forEachRun(int row, int lo, int hi, Run&& run) const {
+  void forEachRun(int row, int lo, int hi, Run&& run) {
     if (fov_.size() < 3) {  // no field of view: nothing is in view
       run(lo, hi, false);
       return;
     }
     int i = start_[static_cast<std::size_t>(row)];
     const int e = start_[static_cast<std::size_t>(row) + 1];
-    const double* xs = xs_.data();
-    const double x0 = g_.origin.x() + 0.5 * g_.resolution, res = g_.resolution;
-    auto x = [&](int c) { return x0 + c * res; };
-    // The first column in [from, hi + 1] whose centre is at or right of v (centres grow with the column).
-    auto firstAtOrRight = [&](double v, int from) {
-      const double f = std::ceil((v - x0) / res);
-      int k = f <= from ? from : f >= hi + 1 ? hi + 1 : static_cast<int>(f);
-      while (k > from && x(k - 1) >= v) --k;
-      while (k <= hi && x(k) < v) ++k;
-      return k;
-    };
+    // A cell's centre is at or right of crossing j exactly when its column is at least cols_[j].
+    const int* k = rowColumns(row);
     // The first span not ending left of column lo, by bisection (a jagged field of view crosses a row many times).
-    const int p = static_cast<int>(std::upper_bound(xs + i, xs + e, x(lo)) - xs);
+    const int p = static_cast<int>(std::upper_bound(k + i, k + e, lo) - k);
     i = (p - i) % 2 == 1 ? p - 1 : p;
     for (int c = lo; c <= hi;) {
-      const double xc = x(c);
-      while (i + 1 < e && xc >= xs[i + 1]) i += 2;  // spans ending left of the cell
+      while (i + 1 < e && c >= k[i + 1]) i += 2;  // spans ending left of the cell
       if (i + 1 >= e) {
         run(c, hi, false);
         return;
       }
-      const bool in_view = xc >= xs[i];
-      const int end = firstAtOrRight(in_view ? xs[i + 1] : xs[i], c);
+      const bool in_view = c >= k[i];
+      const int end = std::min(hi + 1, in_view ? k[i + 1] : k[i]);  // > c
       run(c, end - 1, in_view);
       c = end;
     }
@@ -217,7 +209,29 @@ class FovRows {
   const GridView& g_;
   std::vector<double>& xs_;
   std::vector<int>& start_;
+  // cols_[j]: the first column whose centre x0 + c res is at or right of crossing xs_[j] (0..width), made for a row
+  // when a run first asks for it: a division and a rounding per crossing, not per run.
+  const int* rowColumns(int row) {
+    const std::size_t r = static_cast<std::size_t>(row);
+    if (!cols_ready_[r]) {
+      const double x0 = g_.origin.x() + 0.5 * g_.resolution, res = g_.resolution;
+      const int w = g_.width;
+      auto x = [&](int c) { return x0 + c * res; };
+      for (int j = start_[r]; j < start_[r + 1]; ++j) {
+        const double v = xs_[static_cast<std::size_t>(j)];
+        const double f = std::ceil((v - x0) / res);
+        int c = f <= 0.0 ? 0 : f >= w ? w : static_cast<int>(f);
+        while (c > 0 && x(c - 1) >= v) --c;
+        while (c < w && x(c) < v) ++c;
+        cols_[static_cast<std::size_t>(j)] = c;
+      }
+      cols_ready_[r] = 1;
+    }
+    return cols_.data();
+  }
   std::vector<int> fill_;
+  std::vector<int> cols_;
+  std::vector<uint8_t> cols_ready_;
   Box2 box_;
 };
 
