@@ -125,7 +125,7 @@ void ClassAreaIntegrator::prepareCounts() {
   }
   counts_.resize(static_cast<std::size_t>(total));
   prev_index_ = -1;  // edge sums belong to the counts they were made with
-  built_ = true;
+  built_ = false;
 }
 
 double ClassAreaIntegrator::areas(int index, Areas& out) {

@@ -337,6 +337,8 @@ TEST(GridCoverage, ClassCountsFromGridValuesInRunsMatchPerCellClasses) {
     fast.begin(g);
     fast.add(square);
     EXPECT_THROW(fast.buildFromGrid(runs), core::InvalidArgument);
+    core::ClassAreaIntegrator::Areas a;
+    EXPECT_THROW(fast.areas(0, a), core::InvalidArgument) << "no counts after a build that failed";
   };
   refused([](int, int lo, int hi, auto&& count) { count(lo + 1, hi, 0); });
   refused([](int, int lo, int hi, auto&& count) { count(lo, hi - 1, 0); });

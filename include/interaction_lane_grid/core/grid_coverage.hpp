@@ -118,6 +118,9 @@ class ClassAreaIntegrator {
   std::array<Counts, 256> identity_{};  // class k < kClasses -> its unit increment (for build())
   bool identity_set_ = false;
   void prepareCounts();  // row bases and storage of the batch's counts
+  // row_fn(row, lo, hi, out) per used row, out[j] to hold the counts after column lo + j (the row's zero is set).
+  template <typename RowFn>
+  void forEachRow(RowFn&& row_fn);
   struct GridBox {
     int r0, r1, c0, c1;  // rows and columns of grid cells the polygon's box touches
   };
@@ -310,29 +313,32 @@ struct RowCounter {
 };
 }  // namespace detail
 
-template <typename ClassifyRow>
-void ClassAreaIntegrator::build(ClassifyRow&& classify_row) {
+template <typename RowFn>
+void ClassAreaIntegrator::forEachRow(RowFn&& row_fn) {
   prepareCounts();
   for (int r = row_min_; r <= row_max_; ++r) {
     const int lo = lo_[static_cast<std::size_t>(r)], hi = hi_[static_cast<std::size_t>(r)];
     if (lo > hi) continue;
     Counts* p = counts_.data() + (row_base_[static_cast<std::size_t>(r)] + lo);
+    p[0] = Counts{{0, 0, 0, 0}};
+    row_fn(r, lo, hi, p + 1);
+  }
+  built_ = true;  // not before: a build that throws leaves no counts to read
+}
+
+template <typename ClassifyRow>
+void ClassAreaIntegrator::build(ClassifyRow&& classify_row) {
+  forEachRow([&](int r, int lo, int hi, Counts* out) {
     classes_.resize(static_cast<std::size_t>(hi - lo + 1));
     classify_row(r, lo, hi, classes_.data());
-    p[0] = Counts{{0, 0, 0, 0}};
     detail::RowCounter counter;
-    counter.run(classes_.data(), hi - lo + 1, identity_.data(), p + 1);
-  }
+    counter.run(classes_.data(), hi - lo + 1, identity_.data(), out);
+  });
 }
 
 template <typename ClassifyRuns>
 void ClassAreaIntegrator::buildFromGrid(ClassifyRuns&& classify_runs) {
-  prepareCounts();
-  for (int r = row_min_; r <= row_max_; ++r) {
-    const int lo = lo_[static_cast<std::size_t>(r)], hi = hi_[static_cast<std::size_t>(r)];
-    if (lo > hi) continue;
-    Counts* p = counts_.data() + (row_base_[static_cast<std::size_t>(r)] + lo);
-    p[0] = Counts{{0, 0, 0, 0}};
+  forEachRow([&](int r, int lo, int hi, Counts* out) {
     // Grid values as uint8 keys of the tables; add() keeps every batch row inside the grid.
     const uint8_t* values = reinterpret_cast<const uint8_t*>(grid_.data + static_cast<std::size_t>(r) *
                                                                               static_cast<std::size_t>(grid_.width));
@@ -345,14 +351,14 @@ void ClassAreaIntegrator::buildFromGrid(ClassifyRuns&& classify_runs) {
                               std::to_string(c1) + "] table " + std::to_string(table) + " of row " + std::to_string(r) +
                               " does not continue its span at column " + std::to_string(next) + " or names no table");
       }
-      counter.run(values + c0, c1 - c0 + 1, increments_[static_cast<std::size_t>(table)].data(), p + 1 + (c0 - lo));
+      counter.run(values + c0, c1 - c0 + 1, increments_[static_cast<std::size_t>(table)].data(), out + (c0 - lo));
       next = c1 + 1;
     });
     if (next != hi + 1) {
       throw InvalidArgument("ClassAreaIntegrator::buildFromGrid: the runs of row " + std::to_string(r) +
                             " end at column " + std::to_string(next - 1) + ", not " + std::to_string(hi));
     }
-  }
+  });
 }
 
 }  // namespace core
