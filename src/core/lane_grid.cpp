@@ -87,6 +87,11 @@ void CoverageBuffers::setThresholds(const CharacterizerParams& p) {
                                                : (v >= 0 && v <= p.free_threshold) ? 0
                                                                                    : 2;
   }
+  // The integrator's tables: unknown in view is class 2 (hidden), out of view 3 (not counted).
+  std::array<uint8_t, 256> out_of_view = value_class;
+  for (uint8_t& k : out_of_view) k = k == 2 ? 3 : k;
+  integrator.setClassTable(0, value_class);
+  integrator.setClassTable(1, out_of_view);
 }
 }  // namespace detail
 
@@ -146,30 +151,40 @@ class FovRows {
       std::sort(xs_.begin() + start_[static_cast<std::size_t>(r)],
                 xs_.begin() + start_[static_cast<std::size_t>(r) + 1]);
     }
+    cols_.resize(xs_.size());
+    cols_ready_.assign(static_cast<std::size_t>(h), 0);
   }
   bool inside(int col, int row) {
     if (fov_.size() < 3) return false;  // no field of view: nothing unknown is in view
     if (row < 0 || row >= g_.height) return pointInRing(fov_, cellCentre(col, row));
     return inRow(row, g_.origin.x() + (col + 0.5) * g_.resolution);
   }
-  /// Columns [lo, hi] of a grid row: every class `from` whose cell centre is out of view becomes `to`. One merge
-  /// along the row's sorted crossings instead of a search per cell.
-  void markOutOfView(int row, int lo, int hi, uint8_t* cls, uint8_t from, uint8_t to) const {
-    if (fov_.size() < 3 || row < 0 || row >= g_.height) {
-      for (int c = lo; c <= hi; ++c) {
-        if (cls[c - lo] == from && !(fov_.size() >= 3 && pointInRing(fov_, cellCentre(c, row)))) cls[c - lo] = to;
-      }
+  /// Columns [lo, hi] of a grid row (inside the grid) in runs in or out of view, left to right:
+  /// run(c0, c1, in_view). A cell is in view when its centre x lies in one of the row's spans [xs[i], xs[i + 1]);
+  /// the runs' ends are found from the row's sorted crossings, a few per row instead of a test per cell.
+  template <typename Run>
+  void forEachRun(int row, int lo, int hi, Run&& run) {
+    if (fov_.size() < 3) {  // no field of view: nothing is in view
+      run(lo, hi, false);
       return;
     }
     int i = start_[static_cast<std::size_t>(row)];
     const int e = start_[static_cast<std::size_t>(row) + 1];
-    const double* xs = xs_.data();  // locals: byte stores may alias members
-    const double x0 = g_.origin.x() + 0.5 * g_.resolution, res = g_.resolution;
-    for (int c = lo; c <= hi; ++c) {
-      if (cls[c - lo] != from) continue;
-      const double x = x0 + c * res;
-      while (i + 1 < e && x >= xs[i + 1]) i += 2;  // spans ending left of x
-      if (!(i + 1 < e && x >= xs[i])) cls[c - lo] = to;
+    // A cell's centre is at or right of crossing j exactly when its column is at least cols_[j].
+    const int* k = rowColumns(row);
+    // The first span not ending left of column lo, by bisection (a jagged field of view crosses a row many times).
+    const int p = static_cast<int>(std::upper_bound(k + i, k + e, lo) - k);
+    i = (p - i) % 2 == 1 ? p - 1 : p;
+    for (int c = lo; c <= hi;) {
+      while (i + 1 < e && c >= k[i + 1]) i += 2;  // spans ending left of the cell
+      if (i + 1 >= e) {
+        run(c, hi, false);
+        return;
+      }
+      const bool in_view = c >= k[i];
+      const int end = std::min(hi + 1, in_view ? k[i + 1] : k[i]);  // > c
+      run(c, end - 1, in_view);
+      c = end;
     }
   }
   bool inside(const Point2& p) {
@@ -194,7 +209,29 @@ class FovRows {
   const GridView& g_;
   std::vector<double>& xs_;
   std::vector<int>& start_;
+  // cols_[j]: the first column whose centre x0 + c res is at or right of crossing xs_[j] (0..width), made for a row
+  // when a run first asks for it: a division and a rounding per crossing, not per run.
+  const int* rowColumns(int row) {
+    const std::size_t r = static_cast<std::size_t>(row);
+    if (!cols_ready_[r]) {
+      const double x0 = g_.origin.x() + 0.5 * g_.resolution, res = g_.resolution;
+      const int w = g_.width;
+      auto x = [&](int c) { return x0 + c * res; };
+      for (int j = start_[r]; j < start_[r + 1]; ++j) {
+        const double v = xs_[static_cast<std::size_t>(j)];
+        const double f = std::ceil((v - x0) / res);
+        int c = f <= 0.0 ? 0 : f >= w ? w : static_cast<int>(f);
+        while (c > 0 && x(c - 1) >= v) --c;
+        while (c < w && x(c) < v) ++c;
+        cols_[static_cast<std::size_t>(j)] = c;
+      }
+      cols_ready_[r] = 1;
+    }
+    return cols_.data();
+  }
   std::vector<int> fill_;
+  std::vector<int> cols_;
+  std::vector<uint8_t> cols_ready_;
   Box2 box_;
 };
 
@@ -228,9 +265,15 @@ void LaneGridCharacterizer::checkInputs(const GridView& grid, const Ring2& fov, 
                                         const std::vector<TrackedObject>& objects) {
   if (grid.data != nullptr || grid.width != 0 || grid.height != 0) checkGridView(grid);
   checkRing(fov, "field of view");
+  // The cells' names are made only for a ring that fails (making them for every cell cost a few % of a frame).
+  auto usable = [](const Ring2& ring) {
+    return ring.size() <= kMaxPolygonVertices && std::all_of(ring.begin(), ring.end(), usablePoint);
+  };
   for (const AoiLane& l : aoi.lanes) {
     for (const AoiCell& c : l.cells) {
-      checkRing(c.polygon, "area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index));
+      if (!usable(c.polygon)) {
+        checkRing(c.polygon, "area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index));
+      }
       if (!usablePoint(c.center) || !std::isfinite(c.distance) || !std::isfinite(c.s_begin) ||
           !std::isfinite(c.s_end)) {
         throw InvalidArgument("area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index) +
@@ -303,11 +346,9 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
         buf.integrator.begin(grid);
         for (std::size_t ci = b0; ci < b1; ++ci) buf.in_batch[ci - b0] = buf.integrator.add(al.cells[ci].polygon);
         // Classes free 0, occupied 1, hidden 2 (unknown in view) and 3 (unknown out of view, not counted).
-        buf.integrator.build([&](int row, int lo, int hi, uint8_t* cls) {
-          const int8_t* values = grid.data + static_cast<std::size_t>(row) * static_cast<std::size_t>(grid.width);
-          const uint8_t* table = buf.value_class.data();  // local: byte stores may alias the member
-          for (int c = lo; c <= hi; ++c) cls[c - lo] = table[static_cast<uint8_t>(values[c])];
-          fov_rows.markOutOfView(row, lo, hi, cls, 2, 3);
+        // Class table 0 in view, 1 out of view (setThresholds).
+        buf.integrator.buildFromGrid([&](int row, int lo, int hi, auto&& count) {
+          fov_rows.forEachRun(row, lo, hi, [&](int c0, int c1, bool in_view) { count(c0, c1, in_view ? 0 : 1); });
         });
       }
       for (std::size_t ci = b0; ci < b1; ++ci) {
