@@ -20,4 +20,12 @@ min_passing_width: 1.0        # a gap this wide beside a blocker lets a road use
 blocker_min_overlap_area: 0.5 # a blocker covers this much of the protected lane's cells [m^2], 0.01..20
 occupied_from_objects: true  # hidden/unknown cells under a tracked road user's footprint are occupied
 default_speed_limit: 13.9     # worst-case arrival speed when a lane has no limit [m/s]
+# Hidden space tracked over frames (issue 16): LaneGridCell.earliest_arrival and provably_empty.
+track_hidden_space: true      # off: earliest_arrival 0 and provably_empty false everywhere
+hidden_speed_factor: 1.6      # an unseen road user drives at most the lane's limit times this, 1..3 (80 in a 50 km/h street)
+hidden_bin_length: 0.5        # station resolution of the hidden-space set [m], 0.05..5
+hidden_max_frame_gap: 1.0     # a longer gap between grids (or time going back) restarts it [s], 0.01..60
+hidden_max_ego_jump: 15.0     # the ego moving farther between grids (a relocalization) restarts it [m], 0.1..1000
+hidden_scan_duration: 0.1     # a scan's observations span this long after its stamp [s], 0..1
+hidden_free_margin: 1.5       # a stretch seen free loses this at both ends (sweep motion, raster) [m], 0..10
 marker_alpha: 0.8

@@ -54,6 +54,8 @@ void HiddenSpaceParams::validate() const {
   requireIn("default_speed_limit_mps", default_speed_limit_mps, 0.0, 70.0, true, "m/s");
   requireIn("max_frame_gap_s", max_frame_gap_s, 0.0, 60.0, true, "s");
   requireIn("max_ego_jump_m", max_ego_jump_m, 0.0, 1000.0, true, "m");
+  requireIn("scan_duration_s", scan_duration_s, 0.0, 1.0, false, "s");
+  requireIn("free_margin_m", free_margin_m, 0.0, 10.0, false, "m");
 }
 
 HiddenSpaceTracker::HiddenSpaceTracker(const HiddenSpaceParams& params) : params_(params) { params_.validate(); }
@@ -79,6 +81,57 @@ bool HiddenSpaceTracker::openStart(const LaneMap& map, LaneId lane) const {
     if (lanes_.count(p) == 0) return true;
   }
   return false;
+}
+
+bool HiddenSpaceTracker::openEverywhere(const LaneMap& map, LaneId lane) const {
+  const LaneRelations& rel = map.relations(lane);
+  for (const auto& n : {rel.left, rel.right}) {
+    if (n && lanes_.count(n->id) == 0) return true;  // an unseen neighbour may change in anywhere
+  }
+  if (rel.reverse) return true;  // the same space driven the other way
+  if (rel.oncoming_left) {
+    if (rel.oncoming_left->lane_change_allowed) return true;
+    if (map.find(rel.oncoming_left->id) != nullptr) {
+      const auto& back = map.relations(rel.oncoming_left->id).oncoming_left;
+      if (back && back->lane_change_allowed) return true;  // overtakers from the oncoming lane
+    }
+  }
+  return false;
+}
+
+std::vector<HiddenSpaceTracker::Overlap> HiddenSpaceTracker::overlaps(const LaneMap& map, LaneId lane) const {
+  std::vector<Overlap> out;
+  for (const Conflict& c : map.relations(lane).conflicts) {
+    out.push_back({{std::min(c.s_begin, c.s_end), std::max(c.s_begin, c.s_end)},
+                   c.other,
+                   {std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)}});
+  }
+  return out;
+}
+
+void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map) {
+  // Repeated until nothing grows: a stretch added on one lane may overlap a third lane's.
+  for (std::size_t round = 0; round < lanes_.size() + 2; ++round) {
+    bool changed = false;
+    for (auto& [id, l] : lanes_) {
+      for (const Overlap& o : overlaps(map, id)) {
+        auto it = lanes_.find(o.other);
+        bool reached = it == lanes_.end();
+        if (!reached) {
+          for (const StationInterval& q : it->second.set)
+            reached = reached || (q.begin < o.there.end && q.end > o.there.begin);
+        }
+        if (!reached) continue;
+        bool covered = false;
+        for (const StationInterval& q : l.set) covered = covered || (q.begin <= o.here.begin && q.end >= o.here.end);
+        if (covered) continue;
+        l.set.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
+        l.set = merged(std::move(l.set));
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
 }
 
 void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int64_t stamp_ns, const Point2& ego_xy,
@@ -148,7 +201,13 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
   // What is seen free now leaves the set.
   for (const LaneObservation& o : observed) {
     LaneState& l = lanes_.at(o.lane);
-    const std::vector<StationInterval> free = merged(o.seen_free);
+    // Contiguous ranges first, then their ends trimmed (the sweep's duration and the pose error; see the params).
+    std::vector<StationInterval> free;
+    for (StationInterval f : merged(o.seen_free)) {
+      f.begin += params_.free_margin_m;
+      f.end -= params_.free_margin_m + l.vmax * params_.scan_duration_s;
+      if (f.end > f.begin) free.push_back(f);
+    }
     std::vector<StationInterval> rest;
     for (StationInterval piece : l.set) {
       for (const StationInterval& f : free) {
@@ -234,6 +293,11 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
     }
     if (!changed) break;
   }
+
+  for (auto& [id, l] : lanes_) {
+    if (openEverywhere(map, id)) l.set = {{0.0, l.length}};
+  }
+  coupleOverlaps(map);
 }
 
 void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
@@ -270,6 +334,40 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
       relax(offset[i] + next, std::max(0.0, boundary(l, next) - r.end) / l.vmax);
     }
     if (openStart(map, l.id)) relax(offset[i], 0.0);
+    if (openEverywhere(map, l.id)) {
+      for (std::size_t k = 0; k <= in_set[i].size(); ++k) relax(offset[i] + k, 0.0);
+    }
+  }
+
+  // Overlaps: the other lane's front entering its overlap stretch puts one on this lane's stretch at once (an
+  // untracked other lane: now). Per lane: (node of the other lane's boundary at its stretch's start, this lane's
+  // boundaries of the stretch).
+  struct Coupling {
+    std::size_t to_lane, first, last;
+  };
+  std::vector<std::vector<Coupling>> coupling(offset.back());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const LaneState& l = *order[i];
+    for (const Overlap& o : overlaps(map, l.id)) {
+      const auto first = static_cast<std::size_t>(binOf(std::max(0.0, o.here.begin), l));
+      const auto last = static_cast<std::size_t>(binOf(std::max(0.0, o.here.end - 1e-9), l));
+      auto it = index.find(o.other);
+      if (it == index.end()) {
+        for (std::size_t k = first; k <= last; ++k) relax(offset[i] + k, 0.0);
+        continue;
+      }
+      const LaneState& m = *order[it->second];
+      bool inside = false;  // the other lane's set is in its stretch now
+      for (const StationInterval& q : m.set) inside = inside || (q.begin < o.there.end && q.end > o.there.begin);
+      if (inside) {
+        for (std::size_t k = first; k <= last; ++k) relax(offset[i] + k, 0.0);
+        continue;
+      }
+      // The front may enter the other stretch anywhere (a lane change into it): from each of its boundaries.
+      const auto b0 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.begin), m));
+      const auto b1 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.end - 1e-9), m)) + 1;
+      for (std::size_t b = b0; b <= b1; ++b) coupling[offset[it->second] + b].push_back({i, first, last});
+    }
   }
 
   // Lateral moves: boundary k of a lane to the boundary at or before its projection on each tracked neighbour,
@@ -314,6 +412,9 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
       }
     }
     for (const Lateral& lat : lateral[i]) relax(offset[lat.to_lane] + lat.to_boundary[k], time);
+    for (const Coupling& c : coupling[node]) {
+      for (std::size_t b = c.first; b <= c.last; ++b) relax(offset[c.to_lane] + b, time);
+    }
   }
 
   for (std::size_t i = 0; i < order.size(); ++i) {

@@ -64,6 +64,9 @@ void CharacterizerParams::validate() const {
   if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area)) {
     bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0 [m^2]");
   }
+  HiddenSpaceParams h = hidden_space;  // its speed limit is ours
+  h.default_speed_limit_mps = default_speed_limit;
+  h.validate();
 }
 
 std::size_t LaneGridResult::cellCount() const {
@@ -90,8 +93,16 @@ void CoverageBuffers::setThresholds(const CharacterizerParams& p) {
 }
 }  // namespace detail
 
-LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params) : params_(params) {
-  params_.validate();
+namespace {
+CharacterizerParams withHiddenSpaceSpeed(CharacterizerParams p) {
+  p.validate();
+  p.hidden_space.default_speed_limit_mps = p.default_speed_limit;
+  return p;
+}
+}  // namespace
+
+LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params)
+    : params_(withHiddenSpaceSpeed(params)), hidden_(params_.hidden_space) {
   coverage_.setThresholds(params_);
 }
 
@@ -737,7 +748,10 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     stationary[i] = 1e-9 * static_cast<double>(stamp_ns - since);
   }
   still_since_.swap(still);
-  return run(map, aoi, grid, fov, objects, stationary);
+  LaneGridResult out = run(map, aoi, grid, fov, objects, stationary);
+  // 7. Hidden space over time (issue 16).
+  if (params_.track_hidden_space) detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, hidden_, out);
+  return out;
 }
 
 LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,

@@ -138,6 +138,19 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     ros_glue::requireInRange(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area, 0.01, 20.0);
     c.occupied_from_objects = ros_glue::param(pnh, "occupied_from_objects", c.occupied_from_objects);
     c.default_speed_limit = ros_glue::param(pnh, "default_speed_limit", c.default_speed_limit);
+    // Hidden space tracked over frames (issue 16).
+    core::HiddenSpaceParams& h = c.hidden_space;
+    c.track_hidden_space = ros_glue::param(pnh, "track_hidden_space", c.track_hidden_space);
+    auto ranged = [&](const char* name, double& v, double lo, double hi) {
+      v = ros_glue::param(pnh, name, v);
+      ros_glue::requireInRange(pnh, name, v, lo, hi);
+    };
+    ranged("hidden_speed_factor", h.speed_factor, 1.0, 3.0);
+    ranged("hidden_bin_length", h.bin_length_m, 0.05, 5.0);
+    ranged("hidden_max_frame_gap", h.max_frame_gap_s, 0.01, 60.0);
+    ranged("hidden_max_ego_jump", h.max_ego_jump_m, 0.1, 1000.0);
+    ranged("hidden_scan_duration", h.scan_duration_s, 0.0, 1.0);
+    ranged("hidden_free_margin", h.free_margin_m, 0.0, 10.0);
     ros_glue::validateCore(pnh, c);
     return p;
   }
@@ -156,6 +169,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       auto m = std::make_shared<const core::LaneMap>(ros_glue::fromMsg(*msg));
       std::lock_guard<std::mutex> lock(mutex_);
       map_ = std::move(m);
+      characterizer_->mapChanged();  // the hidden space restarts on the new map
       NODELET_INFO("lane map %s: %zu lanes", msg->source.c_str(), map_->size());
     } catch (const std::exception& e) {
       NODELET_ERROR("lane map %s rejected (the previous one is kept): %s", msg->source.c_str(), e.what());

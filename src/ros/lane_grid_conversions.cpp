@@ -1,5 +1,6 @@
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
@@ -48,6 +49,10 @@ void toMsg(const core::LaneGridResult& grid, const core::AreaOfInterest& aoi, La
       cm.distance = c.distance;
       cm.occupying_object = c.occupying_object;
       cm.cause_object = c.cause_object;
+      // -1 for "never" (+infinity in the core): no infinity in the message, and a reader comparing a time with it
+      // errs on the safe side.
+      cm.earliest_arrival = std::isfinite(c.earliest_arrival) ? static_cast<float>(c.earliest_arrival) : -1.0f;
+      cm.provably_empty = c.provably_empty;
       if (al != nullptr && ci < al->cells.size()) {
         cm.polygon = toPoint32(al->cells[ci].polygon);
       }

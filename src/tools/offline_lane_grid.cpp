@@ -168,6 +168,8 @@ int main(int argc, char** argv) {
     rosbag::Bag out(partial, rosbag::bagmode::Write);
     out.setCompression(rosbag::compression::LZ4);
     int clouds = 0, grids = 0, dropped = 0, routed = 0;
+    std::size_t hidden_cells = 0, hidden_proven = 0;  // the hidden space over time (issue 16)
+    int hidden_restarts = 0;
     std::map<std::string, int> drop_reasons;  // first word of the reason -> count, for the summary
     std::string first_drop;
     auto drop = [&](const std::string& kind, const std::string& why) {
@@ -251,6 +253,15 @@ int main(int argc, char** argv) {
         const core::LaneGridResult r =
             characterizer.characterize(map, aoi, gview, free_space.fieldOfView(), tracker.objects(),
                                        static_cast<int64_t>(cloud->header.stamp.toNSec()));
+        for (const auto& gl : r.lanes) {
+          for (const auto& c : gl.cells) {
+            if (c.state != core::CellState::Hidden) continue;
+            ++hidden_cells;
+            hidden_proven += c.provably_empty ? 1 : 0;
+          }
+        }
+        const std::string& restart = characterizer.hiddenSpace().lastReset();
+        hidden_restarts += !restart.empty() && restart != "first frame" ? 1 : 0;
         ilg::LaneGrid lg;
         lg.header.stamp = cloud->header.stamp;
         lg.header.frame_id = map_frame;
@@ -300,6 +311,9 @@ int main(int argc, char** argv) {
       std::printf("offline_lane_grid: %zu of %d clouds deskewed (time field %s)\n", deskewed_clouds, clouds,
                   time_field.c_str());
     }
+    std::printf("offline_lane_grid: hidden space: %zu of %zu Hidden cells provably empty (%.1f %%), %d restarts\n",
+                hidden_proven, hidden_cells, hidden_cells > 0 ? 100.0 * hidden_proven / hidden_cells : 0.0,
+                hidden_restarts);
     std::printf(
         "offline_lane_grid: %d clouds, %d lane grids (%d dropped%s%s%s), %d with a route to goal lane %lld, in %.2f s "
         "(%.1f scans/s) -> %s\n",

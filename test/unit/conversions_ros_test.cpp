@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -365,6 +366,9 @@ TEST(LaneGridConversion, EveryFieldIsTheResultsAndCellsKeepTheirAoiPolygon) {
       g.s_begin = c.s_begin, g.s_end = c.s_end, g.distance = c.distance;
       g.occupying_object = n % 3 - 1;
       g.cause_object = n % 4 - 1;
+      // Every kind of earliest arrival: already, in 2.5 s, never.
+      g.earliest_arrival = n % 3 == 0 ? 0.0 : n % 3 == 1 ? 2.5 + n : std::numeric_limits<double>::infinity();
+      g.provably_empty = n % 2 == 1;
       gl.cells.push_back(g);
       ++n;
     }
@@ -409,6 +413,12 @@ TEST(LaneGridConversion, EveryFieldIsTheResultsAndCellsKeepTheirAoiPolygon) {
       EXPECT_DOUBLE_EQ(mc.distance, c.distance);
       EXPECT_EQ(mc.occupying_object, c.occupying_object);
       EXPECT_EQ(mc.cause_object, c.cause_object);
+      if (std::isfinite(c.earliest_arrival)) {
+        EXPECT_FLOAT_EQ(mc.earliest_arrival, static_cast<float>(c.earliest_arrival));
+      } else {
+        EXPECT_FLOAT_EQ(mc.earliest_arrival, -1.0f) << "never: -1";
+      }
+      EXPECT_EQ(mc.provably_empty, c.provably_empty);
       const core::Ring2& ring = al->cells[k].polygon;
       ASSERT_EQ(mc.polygon.size(), ring.size());
       for (std::size_t v = 0; v < ring.size(); ++v) {

@@ -53,7 +53,9 @@ struct MapBuilder {
 
 core::HiddenSpaceParams exactParams() {
   core::HiddenSpaceParams p;
-  p.speed_factor = 1.0;  // v_max = the 10 m/s limit: fronts in round numbers
+  p.speed_factor = 1.0;     // v_max = the 10 m/s limit: fronts in round numbers
+  p.scan_duration_s = 0.0;  // ranges seen free untrimmed (trimming has its own test)
+  p.free_margin_m = 0.0;
   return p;
 }
 
@@ -164,6 +166,71 @@ TEST(HiddenSpace, ARoadUserMayChangeIntoTheNeighbourLane) {
   EXPECT_NEAR(h.earliestArrival(2, 40, 41), 0.9, 1e-9);
 }
 
+TEST(HiddenSpace, RangesSeenFreeLoseTheMarginAtBothEndsAndTheSweepDownstream) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceParams p = exactParams();
+  p.scan_duration_s = 0.1;  // 10 m/s x 0.1 s = 1 m off the downstream end
+  p.free_margin_m = 0.5;
+  core::HiddenSpaceTracker h(p);
+  // Two adjacent cells make one range: trimmed once, at its ends.
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{10, 50}, {50, 90}})});
+  expectSet(h, 1, {{0, 10.5}, {88.5, 100}});
+  EXPECT_TRUE(h.provablyEmpty(1, 10.5, 88.5));
+}
+
+TEST(HiddenSpace, AnUntrackedNeighbourMayChangeInAnywhere) {
+  MapBuilder m;
+  const auto l = m.add(straight(1, {0, 0}, {100, 0}));
+  m.add(straight(2, {0, 3.5}, {100, 3.5}));
+  m.rel[l].left = core::Neighbour{2, false};
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}})});
+  EXPECT_TRUE(h.provablyEmpty(1, 40, 41)) << "seen free now";
+  EXPECT_DOUBLE_EQ(h.earliestArrival(1, 40, 41), 0.0) << "but one may come over at once";
+  h.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, 30}})});
+  expectSet(h, 1, {{30, 100}});  // not the 1 m front of the open start alone
+}
+
+TEST(HiddenSpace, ARoadUserOnACrossingLaneIsOnTheOverlapOfBoth) {
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto b = m.add(straight(2, {50, -50}, {50, 50}));
+  core::Conflict c;
+  c.type = core::ConflictType::Crossing;
+  c.s_begin = 48.25, c.s_end = 51.75, c.other_s_begin = 48.25, c.other_s_end = 51.75;
+  c.other = 2;
+  m.rel[a].conflicts.push_back(c);
+  c.other = 1;
+  m.rel[b].conflicts.push_back(c);
+  const core::LaneMap map = m.build();
+  {
+    core::HiddenSpaceTracker h(exactParams());
+    // Both seen free: lane 2's front (from its open start at 10 m/s) passes the 0.5 m bin boundary at 48 m before the
+    // overlap after 4.8 s, lane 1's own front would reach 49 m after 4.9 s.
+    h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}}), seen(2, {{0, 100}})});
+    EXPECT_NEAR(h.earliestArrival(1, 49, 50), 4.8, 1e-9);
+  }
+  {
+    core::HiddenSpaceTracker h(exactParams());
+    // Lane 2 unseen over its overlap: lane 1's stretch of it may hold one at once, and is in the set once not seen.
+    h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}}), seen(2, {{0, 40}, {60, 100}})});
+    EXPECT_TRUE(h.provablyEmpty(1, 48.5, 51.5)) << "seen free now";
+    EXPECT_DOUBLE_EQ(h.earliestArrival(1, 49, 50), 0.0);
+    h.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, 40}, {60, 100}}), seen(2)});
+    expectSet(h, 1, {{48.25, 51.75}});
+  }
+  {
+    core::HiddenSpaceTracker h(exactParams());  // lane 2 untracked: anything may be on the crossing at once
+    h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}})});
+    EXPECT_DOUBLE_EQ(h.earliestArrival(1, 49, 50), 0.0);
+    h.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, 40}, {60, 100}})});
+    expectSet(h, 1, {{48.25, 51.75}});
+  }
+}
+
 TEST(HiddenSpace, ResetsOnTimeGoingBackAGapAJumpOrANewMap) {
   MapBuilder m;
   m.add(straight(1, {0, 0}, {100, 0}));
@@ -229,6 +296,8 @@ TEST(HiddenSpace, BadInputIsRefusedAndChangesNothing) {
       [](core::HiddenSpaceParams& q) { q.default_speed_limit_mps = std::nan(""); },
       [](core::HiddenSpaceParams& q) { q.max_frame_gap_s = -1.0; },
       [](core::HiddenSpaceParams& q) { q.max_ego_jump_m = 0.0; },
+      [](core::HiddenSpaceParams& q) { q.scan_duration_s = 1.5; },
+      [](core::HiddenSpaceParams& q) { q.free_margin_m = -0.1; },
   };
   for (std::size_t i = 0; i < breakers.size(); ++i) {
     core::HiddenSpaceParams bad = exactParams();
@@ -253,7 +322,7 @@ TEST(HiddenSpace, NoUnseenRoadUserIsWhereTheTrackerSaysNoneCanBe) {
   m.rel[d].right = core::Neighbour{1, true};
   const core::LaneMap map = m.build();
   const std::vector<LaneId> ids = {1, 2, 3, 4};
-  const double vmax = 12.0;  // limit 10 x factor 1.2 (the default)
+  const double vmax = 16.0;  // limit 10 x factor 1.6 (the default)
 
   struct User {
     LaneId lane;
@@ -262,7 +331,7 @@ TEST(HiddenSpace, NoUnseenRoadUserIsWhereTheTrackerSaysNoneCanBe) {
   };
   std::mt19937 rng(20261217);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  core::HiddenSpaceTracker h;  // default parameters: factor 1.2, 0.5 m bins
+  core::HiddenSpaceTracker h;  // default parameters: factor 1.6, 0.5 m bins
   std::vector<User> users;
   // Predictions to check later: (frame time, lane, station, earliest arrival from then).
   struct Promise {

@@ -6,6 +6,12 @@
 //   lane's speed limit times a factor, from the moment it is anywhere (no acceleration bound is used: assuming it
 //   already drives at v_max only makes arrivals earlier); it may also stop, so the set never shrinks by itself;
 // - it may change into a same-direction neighbour at any time, instantly (lane-change permissions are not trusted);
+//   a lane with a same-direction neighbour that is not tracked may take one in anywhere, at any time (it is in the
+//   set whole, but for what is seen free now);
+// - a lane that wrong-way traffic may use (the reverse of a two-way lanelet, an oncoming neighbour from which a change
+//   is permitted: overtaking) is in the set whole, but for what is seen free now (the model drives downstream only);
+// - a road user on a lane whose area overlaps another's (a conflict: crossing, merging, diverging) is on both: where
+//   a lane's overlap with another lane could hold one, its own overlap stretch could (an untracked other lane: always);
 // - it may enter a tracked lane wherever that lane's start is not fed only by tracked lanes (a predecessor outside
 //   the tracked set, or none: the map's edge), and it may be anywhere on a lane or a stretch that has just become
 //   tracked (its history is unknown);
@@ -28,11 +34,19 @@ namespace interaction_lane_grid {
 namespace core {
 
 struct HiddenSpaceParams {
-  double bin_length_m = 0.5;              ///< station resolution of the set [m], in [0.05, 5]
-  double speed_factor = 1.2;              ///< v_max = speed limit x this, in [1, 3]
+  double bin_length_m = 0.5;  ///< station resolution of the set [m], in [0.05, 5]
+  /// v_max = speed limit x this, in [1, 3]: 1.6 covers 80 km/h in a 50 km/h street (a shipped scenario has 79 km/h)
+  double speed_factor = 1.6;
   double default_speed_limit_mps = 16.7;  ///< for lanes without a limit [m/s], in (0, 70]
   double max_frame_gap_s = 1.0;           ///< a longer gap between frames (or time going back) resets [s], in (0, 60]
   double max_ego_jump_m = 15.0;  ///< the ego moving farther between frames (a teleport) resets [m], in (0, 1000]
+  /// The observations of a frame span this long after its stamp [s], in [0, 1] (a LiDAR sweep: 0.1 s): a range seen
+  /// free loses v_max times this at its downstream end (a road user there at the stamp may have left it before
+  /// that part was swept).
+  double scan_duration_s = 0.1;
+  /// A range seen free loses this much at both ends [m], in [0, 10]: points placed with the sweep-start pose are off
+  /// by the ego's motion over the sweep (about 1.4 m at 50 km/h) and by the cell raster.
+  double free_margin_m = 1.5;
   /// @throws InvalidArgument naming the first parameter out of its range.
   void validate() const;
 };
@@ -92,6 +106,17 @@ class HiddenSpaceTracker {
   int binOf(double s, const LaneState& l) const;
   // Lanes whose start takes road users from outside the tracked set (a predecessor not tracked, or none).
   bool openStart(const LaneMap& map, LaneId lane) const;
+  // Lanes a road user may enter anywhere at any time, from outside the model (see the file comment).
+  bool openEverywhere(const LaneMap& map, LaneId lane) const;
+  // Conflict stretches: per tracked lane, (its range, the other lane, the other lane's range) of every overlap.
+  struct Overlap {
+    StationInterval here;
+    LaneId other = 0;
+    StationInterval there;
+  };
+  std::vector<Overlap> overlaps(const LaneMap& map, LaneId lane) const;
+  // Adds every lane's overlap stretches that the other lane's set may reach (or that an untracked lane overlaps).
+  void coupleOverlaps(const LaneMap& map);
   // The set after dt [s] of driving: along lanes into successors, in at open starts, across to neighbours.
   void grow(const LaneMap& map, double dt);
   // Earliest arrival of every tracked bin from the current set and the open lane starts (multi-source Dijkstra).

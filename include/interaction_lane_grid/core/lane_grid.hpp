@@ -13,6 +13,7 @@
 #include "interaction_lane_grid/core/area_of_interest.hpp"
 #include "interaction_lane_grid/core/geometry.hpp"
 #include "interaction_lane_grid/core/grid_coverage.hpp"
+#include "interaction_lane_grid/core/hidden_space.hpp"
 #include "interaction_lane_grid/core/lane_map.hpp"
 #include "interaction_lane_grid/core/objects.hpp"
 
@@ -59,7 +60,15 @@ struct CharacterizerParams {
   /// cannot see (its far side; borders the scan hits only now and then). The fractions stay the grid's.
   bool occupied_from_objects = true;
   double default_speed_limit = 50.0 / 3.6;  ///< for the worst-case arrival when a lane has none [m/s]
-  void validate() const;                    ///< @throws InvalidArgument naming the field
+  /// Hidden space tracked in time (issue 16, core/hidden_space.hpp), with the stamped characterize() only: per AOI
+  /// lane the stations where an unseen road user may be, kept over frames; it fills GridCell::earliest_arrival and
+  /// GridCell::provably_empty. A cell is seen free only when the grid observed it Free and entirely free (its free
+  /// share 1, within rounding: any unseen or occupied part could hold a road user's corner).
+  bool track_hidden_space = true;
+  /// The tracker's parameters (speed_factor, bin_length_m, ...); its default_speed_limit_mps is taken from
+  /// default_speed_limit above, whatever it holds.
+  HiddenSpaceParams hidden_space;
+  void validate() const;  ///< @throws InvalidArgument naming the field
 };
 
 struct GridCell {
@@ -73,6 +82,12 @@ struct GridCell {
   double s_begin = 0.0, s_end = 0.0, distance = 0.0;               ///< [m]
   int32_t occupying_object = -1;                                   ///< object overlapping an Occupied cell
   int32_t cause_object = -1;  ///< object whose safety area / protection made it Safety / Protected
+  /// Earliest time from the frame's stamp at which a road user not seen free could be in the cell [s] (hidden-space
+  /// tracker): 0 when one may be there already (Occupied, unseen, or no tracking: the unstamped characterize(),
+  /// track_hidden_space off), +infinity when none can reach it through the tracked lanes.
+  double earliest_arrival = 0.0;
+  /// Hidden or Unknown now, yet no road user can have reached it since it was last seen free (state unchanged).
+  bool provably_empty = false;
 };
 
 struct GridLane {
@@ -149,6 +164,10 @@ class LaneGridCharacterizer {
   LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
                               const std::vector<TrackedObject>& objects, int64_t stamp_ns);
   static constexpr int64_t kMaxStampGapNs = 2'000'000'000;  ///< a longer gap between frames restarts the history
+  /// A new map: the hidden-space state restarts on the next stamped frame (call it whenever the map is replaced).
+  void mapChanged() { ++map_generation_; }
+  /// The hidden-space state after the last stamped frame (HiddenSpaceTracker::lastReset() says why it restarted).
+  const HiddenSpaceTracker& hiddenSpace() const { return hidden_; }
 
  private:
   static void checkInputs(const GridView& grid, const Ring2& fov, const AreaOfInterest& aoi,
@@ -160,6 +179,8 @@ class LaneGridCharacterizer {
   std::unordered_map<int32_t, int64_t> still_since_;  // object id -> stamp from which it has not moved [ns]
   std::optional<int64_t> last_stamp_;                 // [ns]
   Ring2 clip_a_, clip_b_;                             // footprint clipping buffers
+  HiddenSpaceTracker hidden_;
+  uint64_t map_generation_ = 0;
 };
 
 }  // namespace core

@@ -96,6 +96,12 @@ void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGrid
 void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, const std::vector<TrackedObject>& objects,
                     LaneGridResult& out);
 
+/// Step 7 (issue 16, stamped frames only): feeds `tracker` this frame's seen-free stations of every AOI lane (cells
+/// whose base state is Free, observed, and entirely free: free share >= 1 - 1e-6) at the AOI's ego position, then
+/// fills every cell's earliest_arrival and provably_empty (state Hidden or Unknown and no station of it in the set).
+void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
+                      HiddenSpaceTracker& tracker, LaneGridResult& out);
+
 }  // namespace detail
 }  // namespace core
 }  // namespace interaction_lane_grid
