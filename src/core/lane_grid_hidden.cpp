@@ -23,6 +23,9 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
   std::unordered_map<LaneId, std::size_t> at;  // a lane listed twice by the AOI is one observation
   observed.reserve(out.lanes.size());
   for (const GridLane& gl : out.lanes) {
+    // An AOI lane the map does not have (an AOI of the previous map) cannot be tracked: its cells keep "may be
+    // there already" (the characterizer tolerates such lanes; the tracker would refuse the frame).
+    if (map.find(gl.lane) == nullptr) continue;
     auto [it, fresh] = at.emplace(gl.lane, observed.size());
     if (fresh) observed.push_back({gl.lane, {}});
     LaneObservation& o = observed[it->second];

@@ -1,6 +1,7 @@
 // lane_grid_report: listens to /lane_grid (and /ground_truth/lane_grid when a simulator bag plays) and, when the
 // node shuts down, writes a short text report: per AOI lane over time, the visible distance and the protected,
-// hidden and unknown stretches; against the truth (truth::LaneGridTruth, docs/ground_truth.md): the confusion
+// hidden and unknown stretches, the hidden space's earliest arrival at the interaction point and the share of Hidden
+// cells provably empty (issue 16); against the truth (truth::LaneGridTruth, docs/ground_truth.md): the confusion
 // matrix, per-class recall and precision, the unsafe cells, and the issue-14 targets met or missed. For people
 // without RViz.
 //   ~output  report file (default: stdout only)
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
   ros::Time first, last_row;
   int frames = 0, degraded = 0;
   std::map<std::string, int> missing_count;
+  std::size_t hidden_cells = 0, hidden_proven = 0;  // over every message, not only the rows
   auto on_grid = [&](const ilg::LaneGrid::ConstPtr& g) {
     std::lock_guard<std::mutex> l(m);
     ++frames;
@@ -66,6 +68,13 @@ int main(int argc, char** argv) {
       for (const auto& x : g->missing) ++missing_count[x];
     }
     grids[g->header.stamp.toNSec()] = g;
+    for (const auto& l : g->lanes) {
+      for (const auto& c : l.cells) {
+        if (c.state != ilg::LaneGridCell::HIDDEN) continue;
+        ++hidden_cells;
+        hidden_proven += c.provably_empty ? 1 : 0;
+      }
+    }
     if (first.isZero()) first = g->header.stamp;
     // Differences in double seconds: ros::Duration throws beyond 2^31 s (a stamp in 2096 after one in 2021).
     const double since_row = g->header.stamp.toSec() - last_row.toSec();
@@ -77,6 +86,24 @@ int main(int argc, char** argv) {
     rows << buf;
     for (const auto& l : g->lanes) {
       if (l.order != 1 || l.type == 0) continue;  // the lanes that interact with the path
+      // The hidden space's earliest arrival at the cell nearest the interaction point (issue 16).
+      const ilg::LaneGridCell* at = nullptr;
+      for (const auto& c : l.cells) {
+        if (at == nullptr ||
+            std::abs(c.distance - l.interaction_distance) < std::abs(at->distance - l.interaction_distance))
+          at = &c;
+      }
+      char arrival[64] = "no cells";
+      if (at != nullptr) {
+        if (at->earliest_arrival < 0.0f) {
+          std::snprintf(arrival, sizeof(arrival), "none can reach the interaction point");
+        } else if (at->earliest_arrival == 0.0f) {
+          std::snprintf(arrival, sizeof(arrival), "one may be at the interaction point now");
+        } else {
+          std::snprintf(arrival, sizeof(arrival), "earliest arrival at the interaction point %.1f s",
+                        at->earliest_arrival);
+        }
+      }
       std::snprintf(
           buf, sizeof(buf),
           "  lane %6lld %-9s visible %5.1f m | protected %5.1f m  hidden %5.1f m  unknown %5.1f m  "
@@ -86,7 +113,7 @@ int main(int argc, char** argv) {
           l.worst_case_arrival >= 0.0
               ? ("a hidden car could arrive in " + std::to_string(l.worst_case_arrival).substr(0, 4) + " s").c_str()
               : "nothing unseen up to the horizon");
-      rows << buf;
+      rows << buf << "    hidden space: " << arrival << "\n";
     }
   };
   auto on_truth = [&](const ilg::LaneGrid::ConstPtr& g) {
@@ -107,6 +134,12 @@ int main(int argc, char** argv) {
     rep << ")";
   }
   rep << "\n" << rows.str();
+  {
+    char buf[160];
+    std::snprintf(buf, sizeof(buf), "hidden space: %zu of %zu Hidden cells provably empty (%.1f %%)\n", hidden_proven,
+                  hidden_cells, hidden_cells > 0 ? 100.0 * static_cast<double>(hidden_proven) / hidden_cells : 0.0);
+    rep << buf;
+  }
   ilg::eval::GridAgreement total;
   int compared = 0;
   for (const auto& [stamp, t] : truths) {

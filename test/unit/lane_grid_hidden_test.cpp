@@ -1,0 +1,103 @@
+// The characterizer's hidden space over time (step 7, issue 16): a lane seen free, then occluded, is Hidden and
+// provably empty; not before it was seen, not without a stamp, not after a restart (new map, gap), not with
+// tracking off.
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "interaction_lane_grid/core/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study_maps.hpp"
+#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/core/map_source.hpp"
+#include "interaction_lane_grid/core/routing.hpp"
+#include "support/visibility_grid.hpp"
+
+namespace core = interaction_lane_grid::core;
+namespace test_support = interaction_lane_grid::test_support;
+using core::CellState;
+using core::Point2;
+
+namespace {
+
+constexpr int64_t kTenth = 100'000'000;  // [ns]
+
+struct Counts {
+  int hidden = 0, proven = 0, proven_not_hidden = 0, free_with_arrival = 0;
+};
+
+Counts count(const core::LaneGridResult& r) {
+  Counts n;
+  for (const auto& l : r.lanes) {
+    for (const auto& c : l.cells) {
+      n.hidden += c.state == CellState::Hidden ? 1 : 0;
+      n.proven += c.provably_empty ? 1 : 0;
+      n.proven_not_hidden += c.provably_empty && c.state != CellState::Hidden && c.state != CellState::Unknown ? 1 : 0;
+      n.free_with_arrival += c.state == CellState::Free && c.earliest_arrival > 0.0 ? 1 : 0;
+    }
+  }
+  return n;
+}
+
+class HiddenSpaceInTheCharacterizer : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    namespace t = core::case_study::t_intersection;
+    const Point2 ego(3.5, -22.0);
+    const auto m = map.matchPose(ego, M_PI / 2);
+    ASSERT_TRUE(m.has_value());
+    route = *core::planRoute(map, m->lane, t::kEastboundEast, {}, m->s);
+    aoi = core::computeAreaOfInterest(map, route, ego, M_PI / 2, 0.0);
+  }
+  core::LaneMap map = core::loadLaneMapFromString(core::caseStudyMapXml(core::CaseStudy::TIntersection));
+  core::Route route;
+  core::AreaOfInterest aoi;
+  const Point2 sensor{3.5, -21.0};
+  // Everything in range seen, then a van between the sensor and the lane from the left hides a stretch of it.
+  const test_support::VisibilityGrid open = test_support::visibilityGrid(sensor, 100.0, {});
+  const test_support::VisibilityGrid occluded =
+      test_support::visibilityGrid(sensor, 100.0, {core::OrientedBox2{{-6.5, -14.3}, 0.0, 4.0, 2.0}});
+};
+
+TEST_F(HiddenSpaceInTheCharacterizer, SeenFreeThenOccludedIsProvablyEmptyAndStaysHidden) {
+  core::LaneGridCharacterizer ch;
+  const Counts first = count(ch.characterize(map, aoi, occluded.view, occluded.fov, {}, 0));
+  EXPECT_GT(first.hidden, 5) << "the van hides part of the lane";
+  EXPECT_EQ(first.proven, 0) << "first frame: what is hidden was never seen";
+  ch.characterize(map, aoi, open.view, open.fov, {}, kTenth);
+  const core::LaneGridResult r = ch.characterize(map, aoi, occluded.view, occluded.fov, {}, 2 * kTenth);
+  const Counts then = count(r);
+  EXPECT_EQ(then.hidden, first.hidden) << "the state is still Hidden";
+  EXPECT_GT(then.proven, 5) << "seen free 0.1 s ago and in the van's shadow since";
+  EXPECT_LT(then.proven, then.hidden) << "the shadow's ends are reachable from what the van hides for good";
+  EXPECT_EQ(then.proven_not_hidden, 0);
+  EXPECT_GT(then.free_with_arrival, 100) << "what is seen free gets an arrival time";
+  EXPECT_EQ(ch.hiddenSpace().lastReset(), "");
+}
+
+TEST_F(HiddenSpaceInTheCharacterizer, NoProofWithoutAStampAfterARestartOrWithTrackingOff) {
+  {
+    core::LaneGridCharacterizer ch;
+    ch.characterize(map, aoi, open.view, open.fov, {}, 0);
+    EXPECT_EQ(count(ch.characterize(map, aoi, occluded.view, occluded.fov, {})).proven, 0) << "no stamp";
+    ch.mapChanged();
+    EXPECT_EQ(count(ch.characterize(map, aoi, occluded.view, occluded.fov, {}, kTenth)).proven, 0) << "new map";
+    EXPECT_EQ(ch.hiddenSpace().lastReset(), "the map changed");
+    ch.characterize(map, aoi, open.view, open.fov, {}, 2 * kTenth);
+    EXPECT_EQ(count(ch.characterize(map, aoi, occluded.view, occluded.fov, {}, 30 * kTenth)).proven, 0) << "gap";
+  }
+  core::CharacterizerParams p;
+  p.track_hidden_space = false;
+  core::LaneGridCharacterizer ch(p);
+  ch.characterize(map, aoi, open.view, open.fov, {}, 0);
+  const Counts off = count(ch.characterize(map, aoi, occluded.view, occluded.fov, {}, kTenth));
+  EXPECT_EQ(off.proven, 0);
+  EXPECT_EQ(off.free_with_arrival, 0) << "tracking off: 0 (may be there) everywhere";
+  p.track_hidden_space = true;
+  p.hidden_space.free_margin_m = -1.0;
+  EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+}
+
+}  // namespace
