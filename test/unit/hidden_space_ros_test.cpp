@@ -68,9 +68,9 @@ class Geos {
 };
 
 struct Case {
-  const char* scenario;
-  const char* map;
-  const char* route;  // the scenario's own, so that the stack's AOI is the truth's
+  std::string scenario;
+  std::string map;
+  std::string route;  // the scenario's own, so that the stack's AOI is the truth's; "goal:ID" plans to that goal
 };
 
 struct Figures {
@@ -92,7 +92,9 @@ Figures runCase(const Case& c, const Geos& geos) {
       std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + yaml + " " + (dir / "in.bag").string() + " > /dev/null";
   EXPECT_EQ(std::system(sim.c_str()), 0) << sim;
   const std::string off = std::string(ILG_TOOL_DIR) + "/offline_lane_grid " + (dir / "in.bag").string() + " " +
-                          (dir / "out.bag").string() + " --map " + c.map + " --route " + c.route + " > /dev/null";
+                          (dir / "out.bag").string() + " --map " + c.map +
+                          (c.route.rfind("goal:", 0) == 0 ? " --goal " + c.route.substr(5) : " --route " + c.route) +
+                          " > /dev/null";
   EXPECT_EQ(std::system(off.c_str()), 0) << off;
   Grids truth, out;
   std::map<uint64_t, ilg::TrackedObjectArray::ConstPtr> objects;
@@ -182,7 +184,7 @@ Figures runCase(const Case& c, const Geos& geos) {
 }  // namespace
 
 TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
-  const std::vector<Case> cases = {
+  std::vector<Case> cases = {
       {"t_intersection", "builtin:t_intersection", "1004,1031,1013"},
       {"t_intersection_building", "builtin:t_intersection", "1004,1031,1013"},
       {"beyond_horizon", "builtin:t_intersection", "1004,1031,1013"},
@@ -190,7 +192,20 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
       {"overtaking_moving", "builtin:overtaking", "2012,2013,2014,2015"},
       {"overtaking_stopped", "builtin:overtaking", "2012,2013,2014,2015"},
       {"roundabout", "builtin:roundabout", "3024,3044,3008,3001,3002,3052,3032"},
+      {"bus_overtaking", "builtin:overtaking", "2012,2013,2014,2015"},
+      {"truck_parked", "builtin:overtaking", "2012,2013,2014,2015"},
+      {"parked_half_off", "builtin:overtaking", "2021,2022,2023"},
+      {"highway_lane_change", "builtin:overtaking", "2011,2012,2022,2023,2024"},
+      {"ground_slope", "builtin:overtaking", "2012,2013"},
+      {"ground_camber_kerbs", "builtin:overtaking", "2011,2012"},
   };
+  // The real map (its AOI may differ from the truth's in some frames: the footprint check does not need it).
+  const std::string karlsruhe = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
+  if (fs::exists(karlsruhe)) {
+    cases.push_back({"karlsruhe", karlsruhe, "goal:45320"});
+  } else {
+    std::printf("[ report ] hidden space karlsruhe: skipped, shared data not present: %s\n", karlsruhe.c_str());
+  }
   Geos geos;
   std::size_t proven = 0;
   for (const Case& c : cases) {
@@ -199,9 +214,9 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
         "[ report ] hidden space %s: %zu frames; Hidden cells %zu, proven empty %zu (%.1f %%); Unknown cells %zu, "
         "proven empty %zu (%.1f %%); %zu proven cells matched to truth cells; violations: truth %zu, true road "
         "users %zu\n",
-        c.scenario, f.frames, f.hidden, f.hidden_proven, f.hidden ? 100.0 * f.hidden_proven / f.hidden : 0.0, f.unknown,
-        f.unknown_proven, f.unknown ? 100.0 * f.unknown_proven / f.unknown : 0.0, f.matched, f.truth_violations,
-        f.object_violations);
+        c.scenario.c_str(), f.frames, f.hidden, f.hidden_proven, f.hidden ? 100.0 * f.hidden_proven / f.hidden : 0.0,
+        f.unknown, f.unknown_proven, f.unknown ? 100.0 * f.unknown_proven / f.unknown : 0.0, f.matched,
+        f.truth_violations, f.object_violations);
     EXPECT_EQ(f.truth_violations, 0u) << c.scenario;
     EXPECT_EQ(f.object_violations, 0u) << c.scenario;
     for (const auto& e : f.examples) ADD_FAILURE() << c.scenario << ": " << e;
