@@ -8,6 +8,7 @@
 #include <string>
 
 #include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/input_checks.hpp"
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -318,6 +319,14 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   if (!sensor_to_base.matrix().allFinite()) {
     throw InvalidArgument("GroundSegmenter::segment: sensor_to_base is not finite");
   }
+  // A rigid transform within the coordinate limit: finite but huge entries overflow the float pipeline below into
+  // inf - inf = NaN ranges, and a bin index is computed from them (fuzz finding, test/fuzz/regressions/point_cloud).
+  const Eigen::Matrix3d rigid = sensor_to_base.linear();
+  if ((rigid.transpose() * rigid - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 ||
+      sensor_to_base.translation().cwiseAbs().maxCoeff() > kMaxCoordinateM) {
+    throw InvalidArgument("GroundSegmenter::segment: sensor_to_base is not a rotation and a translation within " +
+                          std::to_string(kMaxCoordinateM) + " m");
+  }
 
   const std::size_t cell_count = cells_.size();
   stats_.points = n;
@@ -398,6 +407,12 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
         continue;
       }
       const float r = gr[j], az = ga[j];
+      if (!std::isfinite(r) || !std::isfinite(az) || !std::isfinite(gz[j])) {  // never index with a NaN
+        out[i] = static_cast<std::uint8_t>(GroundLabel::kInvalid);
+        point_cell[i] = kNoCell;
+        ++non_finite;
+        continue;
+      }
       const std::size_t bin = lut[std::min(static_cast<std::size_t>(r * lut_inv_step), lut_last)];
       const int s = std::max(std::min(static_cast<int>(az), s_max), 0);
       const int sub =

@@ -61,6 +61,8 @@ target_link_libraries(ilg_truth_sanitized PUBLIC ilg_core_sanitized GEOS::geos_c
 # The core's unit tests under ASan + UBSan (the ROS ones need the catkin build).
 file(GLOB ILG_UNIT_TESTS CONFIGURE_DEPENDS ${ILG_REPO}/test/unit/*_test.cpp)
 list(FILTER ILG_UNIT_TESTS EXCLUDE REGEX "_ros_test\\.cpp$")
+# ... and the tests that drive the catkin build's tools (lane_map_tool, generate_maps): not built here.
+list(FILTER ILG_UNIT_TESTS EXCLUDE REGEX "/(lane_map_tool|lanelet2_agreement)_test\\.cpp$")
 foreach(test_src ${ILG_UNIT_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
   add_executable(asan_${test_name} ${test_src})
