@@ -585,7 +585,9 @@ TEST(AoiCaseStudy, OvertakingNeighboursAreLaneChangingWithARearSpan) {
   checkInvariants(r.map, aoi, "overtaking");
   // Keeping the middle lane: the neighbours are AOI(2) (paper III-A).
   for (const AoiLane& l : aoi.lanes) {
-    if (l.order == 1) EXPECT_EQ(l.type, InteractionType::Keeping) << l.lane;
+    if (l.order == 1) {
+      EXPECT_EQ(l.type, InteractionType::Keeping) << l.lane;
+    }
   }
   for (const auto* side : {&ot::kLeftLane, &ot::kRightLane}) {
     double min_d = 1e9, max_d = -1e9;

@@ -1281,8 +1281,12 @@ TEST(LaneGridSteps, ProtectedAreaRunsUpstreamOfTheBlocker) {
   }
   for (std::size_t ci = 0; ci < r.lanes[junction].cells.size(); ++ci) {
     const core::GridCell& cell = r.lanes[junction].cells[ci];
-    if (cell.s_end < first_under - 1.0) EXPECT_TRUE(protect.flag[junction][ci]) << cell.s_begin;
-    if (cell.s_begin > first_under + 2.0) EXPECT_FALSE(protect.flag[junction][ci]) << cell.s_begin;
+    if (cell.s_end < first_under - 1.0) {
+      EXPECT_TRUE(protect.flag[junction][ci]) << cell.s_begin;
+    }
+    if (cell.s_begin > first_under + 2.0) {
+      EXPECT_FALSE(protect.flag[junction][ci]) << cell.s_begin;
+    }
   }
   for (std::size_t li = 0; li < r.lanes.size(); ++li) {
     if (b.c.aoi.lanes[li].type == core::InteractionType::Keeping) {
@@ -1394,8 +1398,12 @@ TEST(LaneGridSummary, VisibleDistanceCountsWhatTheGridObservedNotWhatObjectsAdd)
     for (const auto& c : l->cells) {
       const double from = std::max(west->interaction_distance, c.distance - 0.5 * (c.s_end - c.s_begin));
       if (c.distance + 0.5 * (c.s_end - c.s_begin) < west->interaction_distance) continue;
-      if (c.base_state == CellState::Free) EXPECT_TRUE(c.observed) << c.s_begin;
-      if (c.base_state == CellState::Hidden || c.base_state == CellState::Unknown) EXPECT_FALSE(c.observed);
+      if (c.base_state == CellState::Free) {
+        EXPECT_TRUE(c.observed) << c.s_begin;
+      }
+      if (c.base_state == CellState::Hidden || c.base_state == CellState::Unknown) {
+        EXPECT_FALSE(c.observed);
+      }
       if (!c.observed) first_unobserved = std::min(first_unobserved, from);
       protected_unobserved += !c.observed && c.state == CellState::Protected;
     }
