@@ -321,6 +321,7 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   }
   // A rigid transform within the coordinate limit: finite but huge entries overflow the float pipeline below into
   // inf - inf = NaN ranges, and a bin index is computed from them (fuzz finding, test/fuzz/regressions/point_cloud).
+  // With it and the per-point range check, every transformed point is finite: the hot loop needs no check of its own.
   const Eigen::Matrix3d rigid = sensor_to_base.linear();
   if ((rigid.transpose() * rigid - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-3 ||
       sensor_to_base.translation().cwiseAbs().maxCoeff() > kMaxCoordinateM) {
@@ -407,12 +408,6 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
         continue;
       }
       const float r = gr[j], az = ga[j];
-      if (!std::isfinite(r) || !std::isfinite(az) || !std::isfinite(gz[j])) {  // never index with a NaN
-        out[i] = static_cast<std::uint8_t>(GroundLabel::kInvalid);
-        point_cell[i] = kNoCell;
-        ++non_finite;
-        continue;
-      }
       const std::size_t bin = lut[std::min(static_cast<std::size_t>(r * lut_inv_step), lut_last)];
       const int s = std::max(std::min(static_cast<int>(az), s_max), 0);
       const int sub =

@@ -104,15 +104,7 @@ DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferC
       return r;
     }
   }
-  out.header = in.header;
-  out.height = in.height;
-  out.width = in.width;
-  out.fields = in.fields;
-  out.is_bigendian = in.is_bigendian;
-  out.point_step = in.point_step;
-  out.row_step = in.row_step;
-  out.is_dense = in.is_dense;
-  out.data = in.data;
+  out = in;  // same header, layout and time field; the deskewer rewrites x, y, z in place
   try {
     deskewer.deskew(*view, r.span, knots, out.data.data());
   } catch (const core::Error& e) {
