@@ -55,7 +55,7 @@ function(ilg_resolve_imported target libs_var incs_var)
 endfunction()
 set(ILG_CORE_DEPS_INCLUDE_DIRS ${EIGEN3_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIR})
 set(ILG_CORE_DEPS_LIBRARIES ${GeographicLib_LIBRARY})
-foreach(dep GEOS::geos_c pugixml::pugixml yaml-cpp)
+foreach(dep GEOS::geos_c pugixml::pugixml)
   ilg_resolve_imported(${dep} ILG_CORE_DEPS_LIBRARIES ILG_CORE_DEPS_INCLUDE_DIRS)
 endforeach()
 list(REMOVE_DUPLICATES ILG_CORE_DEPS_INCLUDE_DIRS)
@@ -68,7 +68,9 @@ catkin_package(
   DEPENDS ILG_CORE_DEPS)
 
 # ---------------------------------------------------------------- core (no ROS)
-file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS src/core/*.cpp)
+# What runs on the car, in layer folders (docs/architecture.md): common/ map/ aoi/ perception/ grid/.
+file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS src/core/common/*.cpp src/core/map/*.cpp src/core/aoi/*.cpp
+     src/core/perception/*.cpp src/core/grid/*.cpp)
 add_library(interaction_lane_grid_core ${ILG_CORE_SOURCES})
 # No ROS by construction: not even the generated messages' folder that gencpp adds to the whole directory
 # (directory-wide include_directories() are avoided below for the same reason: they reach existing targets too).
@@ -76,8 +78,24 @@ set_property(TARGET interaction_lane_grid_core PROPERTY INCLUDE_DIRECTORIES "")
 target_include_directories(interaction_lane_grid_core PUBLIC include)
 target_include_directories(interaction_lane_grid_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIR} ${GeographicLib_INCLUDE_DIR})
 target_include_directories(interaction_lane_grid_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pugixml yaml-cpp ${GeographicLib_LIBRARY}
+target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pugixml ${GeographicLib_LIBRARY}
                       PRIVATE opencv_core opencv_imgproc)
+
+# The generated maps of the paper's case studies and `builtin:NAME` map sources (src/core/case_study/): map data,
+# no sensor model and no YAML; the lane-map server serves them for the demo and the tests, a planner need not link it.
+file(GLOB ILG_CASE_STUDY_SOURCES CONFIGURE_DEPENDS src/core/case_study/*.cpp)
+add_library(interaction_lane_grid_case_study ${ILG_CASE_STUDY_SOURCES})
+set_property(TARGET interaction_lane_grid_case_study PROPERTY INCLUDE_DIRECTORIES "")
+target_link_libraries(interaction_lane_grid_case_study PUBLIC interaction_lane_grid_core pugixml::pugixml
+                      ${GeographicLib_LIBRARY})
+
+# ---------------------------------------------------------------- simulator (no ROS; the car's nodelets do not link it)
+# LiDAR world and ray caster, scenario files (YAML), the simulator (src/core/sim/).
+file(GLOB ILG_SIM_SOURCES CONFIGURE_DEPENDS src/core/sim/*.cpp)
+add_library(interaction_lane_grid_sim ${ILG_SIM_SOURCES})
+set_property(TARGET interaction_lane_grid_sim PROPERTY INCLUDE_DIRECTORIES "")
+target_link_libraries(interaction_lane_grid_sim PUBLIC interaction_lane_grid_core interaction_lane_grid_case_study
+                      yaml-cpp)
 
 # ---------------------------------------------------------------- simulation-only ground truth (no ROS)
 # The lane-grid truth of simulated scans (docs/ground_truth.md): its own library, so that neither the core nor the
@@ -85,7 +103,7 @@ target_link_libraries(interaction_lane_grid_core PUBLIC GEOS::geos_c pugixml::pu
 file(GLOB ILG_TRUTH_SOURCES CONFIGURE_DEPENDS src/truth/*.cpp)
 add_library(interaction_lane_grid_truth ${ILG_TRUTH_SOURCES})
 set_property(TARGET interaction_lane_grid_truth PROPERTY INCLUDE_DIRECTORIES "")
-target_link_libraries(interaction_lane_grid_truth PUBLIC interaction_lane_grid_core GEOS::geos_c)
+target_link_libraries(interaction_lane_grid_truth PUBLIC interaction_lane_grid_sim GEOS::geos_c)
 
 # ---------------------------------------------------------------- ROS glue
 file(GLOB ILG_ROS_SOURCES CONFIGURE_DEPENDS src/ros/*.cpp)
@@ -108,7 +126,8 @@ add_dependencies(interaction_lane_grid_eval ${PROJECT_NAME}_generate_messages_cp
 # One thin nodelet per file, all in one plugin library (listed in nodelet_plugins.xml).
 file(GLOB ILG_NODELET_SOURCES CONFIGURE_DEPENDS src/nodelets/*.cpp)
 add_library(interaction_lane_grid_nodelets ${ILG_NODELET_SOURCES})
-target_link_libraries(interaction_lane_grid_nodelets interaction_lane_grid_ros ${catkin_LIBRARIES})
+target_link_libraries(interaction_lane_grid_nodelets interaction_lane_grid_ros interaction_lane_grid_case_study
+                      ${catkin_LIBRARIES})
 add_dependencies(interaction_lane_grid_nodelets ${PROJECT_NAME}_generate_messages_cpp)
 
 # Command-line tools: src/tools/NAME.cpp becomes the executable NAME.
@@ -116,7 +135,7 @@ file(GLOB ILG_TOOL_SOURCES CONFIGURE_DEPENDS src/tools/*.cpp)
 foreach(tool_src ${ILG_TOOL_SOURCES})
   get_filename_component(tool ${tool_src} NAME_WE)
   add_executable(${tool} ${tool_src})
-  target_link_libraries(${tool} interaction_lane_grid_ros interaction_lane_grid_core ${catkin_LIBRARIES})
+  target_link_libraries(${tool} interaction_lane_grid_ros interaction_lane_grid_case_study ${catkin_LIBRARIES})
   add_dependencies(${tool} ${PROJECT_NAME}_generate_messages_cpp)
   if(tool STREQUAL "simulate_scenario")
     target_link_libraries(${tool} interaction_lane_grid_truth)
@@ -146,7 +165,8 @@ target_link_libraries(four_panel_view ${rviz_LIBRARIES} Qt5::Widgets X11 ${catki
 target_compile_options(four_panel_view PRIVATE -Wno-pedantic -Wno-unused-parameter)
 install(TARGETS four_panel_view RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(TARGETS interaction_lane_grid_core interaction_lane_grid_ros interaction_lane_grid_nodelets
+install(TARGETS interaction_lane_grid_core interaction_lane_grid_case_study interaction_lane_grid_sim
+        interaction_lane_grid_ros interaction_lane_grid_nodelets
         interaction_lane_grid_rviz interaction_lane_grid_truth interaction_lane_grid_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -167,7 +187,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(test_src ${ILG_UNIT_TESTS})
     get_filename_component(test_name ${test_src} NAME_WE)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-    target_link_libraries(${test_name} interaction_lane_grid_core GTest::gtest_main)
+    target_link_libraries(${test_name} interaction_lane_grid_sim GTest::gtest_main)
     target_include_directories(${test_name} PRIVATE test)  # test/support/
     if(test_name STREQUAL "lane_grid_truth_test")
       target_link_libraries(${test_name} interaction_lane_grid_truth)
@@ -236,7 +256,7 @@ if(benchmark_FOUND)
   foreach(bench_src ${ILG_BENCHES})
     get_filename_component(bench_name ${bench_src} NAME_WE)
     add_executable(${bench_name} ${bench_src})
-    target_link_libraries(${bench_name} interaction_lane_grid_core benchmark::benchmark)
+    target_link_libraries(${bench_name} interaction_lane_grid_sim benchmark::benchmark)
     target_include_directories(${bench_name} PRIVATE test)  # test/support/
     target_compile_definitions(${bench_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")

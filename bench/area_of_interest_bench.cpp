@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/lane_map.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 
 namespace core = interaction_lane_grid::core;
 

@@ -11,9 +11,9 @@
 #include <random>
 #include <vector>
 
-#include "interaction_lane_grid/core/deskew.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 

@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/cloud_io.hpp"
-#include "interaction_lane_grid/core/ground_segmentation.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
+#include "interaction_lane_grid/core/perception/cloud_io.hpp"
+#include "interaction_lane_grid/core/perception/ground_segmentation.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 

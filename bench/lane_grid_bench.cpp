@@ -6,11 +6,11 @@
 #include <benchmark/benchmark.h>
 #include <Eigen/Geometry>
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/lane_grid.hpp"
-#include "interaction_lane_grid/core/map_source.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 #include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;

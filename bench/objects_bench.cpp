@@ -7,11 +7,11 @@
 #include <random>
 #include <vector>
 
-#include "interaction_lane_grid/core/clustering.hpp"
-#include "interaction_lane_grid/core/deskew.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
-#include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
+#include "interaction_lane_grid/core/perception/tracking.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/map_source.hpp"
-#include "interaction_lane_grid/core/scenario.hpp"
-#include "interaction_lane_grid/core/simulator.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/sim/scenario.hpp"
+#include "interaction_lane_grid/core/sim/simulator.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 

@@ -16,9 +16,9 @@
 #include <boost/make_shared.hpp>
 #include <pluginlib/class_list_macros.hpp>
 
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/free_space.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/free_space.hpp"
+#include "interaction_lane_grid/core/perception/lidar_spec.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/params.hpp"

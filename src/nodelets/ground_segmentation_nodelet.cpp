@@ -16,9 +16,9 @@
 #include <boost/make_shared.hpp>
 #include <pluginlib/class_list_macros.hpp>
 
-#include "interaction_lane_grid/core/deskew.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/ground_segmentation.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/ground_segmentation.hpp"
 #include "interaction_lane_grid/ros/deskew_cloud.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
@@ -37,7 +37,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     bool publish_labelled = false;   // also ~points_labelled (fields + uint8 label: 0 invalid, 1 ground, 2 other)
     double expected_rate_hz = 10.0;  // for diagnostics
     double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // clouds stamped further from the clock: dropped [s]
-    // Motion compensation (core/deskew.hpp): clouds with a per-point time field are deskewed to their stamp with the
+    // Motion compensation (core/perception/deskew.hpp): clouds with a per-point time field are deskewed to their stamp with the
     // sensor's pose in fixed_frame from tf, sampled every deskew_pose_step_s over the sweep.
     // Off by default: deskewing corrects only the sensor's own motion, so traffic moving with the ego is placed
     // where it was when swept (docs/deskew.md, measured regressions); on once road users' motion is compensated.

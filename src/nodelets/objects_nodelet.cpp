@@ -15,9 +15,9 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/TrackedObjectArray.h"
-#include "interaction_lane_grid/core/clustering.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/tracking.hpp"
 #include "interaction_lane_grid/ros/ego_footprint.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"

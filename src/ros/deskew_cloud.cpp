@@ -7,7 +7,7 @@
 
 #include <tf2_eigen/tf2_eigen.h>
 
-#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 
 namespace interaction_lane_grid {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "interaction_lane_grid/core/input_checks.hpp"
+#include "interaction_lane_grid/core/common/input_checks.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
 
 namespace interaction_lane_grid {

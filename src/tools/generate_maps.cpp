@@ -7,8 +7,8 @@
 #include <iostream>
 #include <string>
 
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 
 namespace {
 

@@ -13,11 +13,11 @@
 #include <boost/make_shared.hpp>
 
 #include "interaction_lane_grid/LaneGrid.h"
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/lane_grid.hpp"
-#include "interaction_lane_grid/core/map_source.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 
 namespace ilg = interaction_lane_grid;

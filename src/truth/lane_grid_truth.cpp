@@ -12,7 +12,7 @@
 
 #include <geos_c.h>
 
-#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 
 namespace interaction_lane_grid {
 namespace truth {

@@ -2,10 +2,10 @@
 // graph (GEOS), an AOI, and the map as a message.
 #include <cstdio>
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/lane_map.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
 
 namespace core = interaction_lane_grid::core;

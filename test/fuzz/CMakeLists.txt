@@ -1,7 +1,7 @@
 # Sanitizer build for `make fuzz` (scripts/fuzz.sh configures it under build/fuzz with clang): the pure C++ core
-# (src/core/*.cpp) plus ros_glue::makeView (src/ros/point_cloud.cpp, header-only ROS message types, no ROS
-# libraries) instrumented with ASan + UBSan + libFuzzer coverage; one libFuzzer binary per target; the seed
-# writer; and the core's unit tests (test/unit/*_test.cpp without the _ros_ ones) under ASan + UBSan.
+# (src/core/**/*.cpp, the simulator and case-study maps included) plus ros_glue::makeView (src/ros/point_cloud.cpp,
+# header-only ROS message types, no ROS libraries) instrumented with ASan + UBSan + libFuzzer coverage; one libFuzzer
+# binary per target; the seed writer; and the core's unit tests (test/unit/*_test.cpp without the _ros_ ones) under ASan + UBSan.
 # Separate from the catkin build: nothing here runs in `make test`.
 cmake_minimum_required(VERSION 3.16)
 project(interaction_lane_grid_fuzz CXX)
@@ -29,7 +29,7 @@ set(ILG_SANITIZE -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omi
 add_compile_options(-O1 -g ${ILG_SANITIZE} -Wall -Wextra)
 add_link_options(${ILG_SANITIZE})
 
-file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS ${ILG_REPO}/src/core/*.cpp)
+file(GLOB_RECURSE ILG_CORE_SOURCES CONFIGURE_DEPENDS ${ILG_REPO}/src/core/*.cpp)
 add_library(ilg_core_sanitized STATIC ${ILG_CORE_SOURCES} ${ILG_REPO}/src/ros/point_cloud.cpp)
 # Coverage instrumentation for the fuzzers (harmless in the unit tests: without libFuzzer the hooks are no-ops).
 target_compile_options(ilg_core_sanitized PRIVATE -fsanitize=fuzzer-no-link)

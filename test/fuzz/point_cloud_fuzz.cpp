@@ -11,11 +11,11 @@
 
 #include <sensor_msgs/PointCloud2.h>
 
-#include "interaction_lane_grid/core/clustering.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/free_space.hpp"
-#include "interaction_lane_grid/core/ground_segmentation.hpp"
-#include "interaction_lane_grid/core/point_cloud_view.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/free_space.hpp"
+#include "interaction_lane_grid/core/perception/ground_segmentation.hpp"
+#include "interaction_lane_grid/core/perception/point_cloud_view.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 #include "targets.hpp"
 

@@ -6,10 +6,10 @@
 #include <map>
 #include <string>
 
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/map_source.hpp"
-#include "interaction_lane_grid/core/scenario.hpp"
-#include "interaction_lane_grid/core/simulator.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/sim/scenario.hpp"
+#include "interaction_lane_grid/core/sim/simulator.hpp"
 #include "targets.hpp"
 
 namespace ilg_fuzz {

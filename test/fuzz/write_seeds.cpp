@@ -5,7 +5,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "interaction_lane_grid/core/case_study_maps.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
 #include "targets.hpp"
 
 namespace {

@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "interaction_lane_grid/core/geometry.hpp"
-#include "interaction_lane_grid/core/grid_coverage.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/grid/grid_coverage.hpp"
 
 namespace interaction_lane_grid {
 namespace test_support {

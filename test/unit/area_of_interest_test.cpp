@@ -1,7 +1,7 @@
 // Area of interest: membership, orders, types, ranges and cells on maps built in code, on the generated case-study
 // maps and on the real maps of the shared data folder; status handling and parameter validation.
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/geometry.hpp"
-#include "interaction_lane_grid/core/lane_map.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 
 namespace core = interaction_lane_grid::core;
 using core::AoiLane;

@@ -1,6 +1,6 @@
 // Checks the generated case-study Lanelet2 maps by parsing the XML back, independently of the generator's internals.
 
-#include "interaction_lane_grid/core/case_study_maps.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/errors.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 
 namespace interaction_lane_grid {
 namespace core {

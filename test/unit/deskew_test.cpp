@@ -1,7 +1,7 @@
 // core::Deskewer: hand-computed corrections for a straight drive and a turn, both Velodyne stamp conventions, the
 // other drivers' time storage, and the bad inputs that must reject a cloud.
 
-#include "interaction_lane_grid/core/deskew.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,9 +11,9 @@
 #include <limits>
 #include <vector>
 
-#include "interaction_lane_grid/core/clustering.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 

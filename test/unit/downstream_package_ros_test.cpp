@@ -102,14 +102,15 @@ TEST(CoreWithoutRos, ThePatternCatchesRosIncludes) {  // the check above must be
                           "#include \"interaction_lane_grid/ros/params.hpp\"", "#include <nodelet/nodelet.h>"}) {
     EXPECT_TRUE(std::regex_search(std::string(bad), kRosInclude)) << bad;
   }
-  for (const char* ok : {"#include <Eigen/Core>", "#include \"interaction_lane_grid/core/lane_map.hpp\"",
+  for (const char* ok : {"#include <Eigen/Core>", "#include \"interaction_lane_grid/core/map/lane_map.hpp\"",
                          "#include <geos_c.h>", "#include <yaml-cpp/yaml.h>", "// see ros/ros.h"}) {
     EXPECT_FALSE(std::regex_search(std::string(ok), kRosInclude)) << ok;
   }
 }
 
 TEST(CoreWithoutRos, TheCoreLibraryLinksNoRosLibrary) {
-  for (const char* lib : {"libinteraction_lane_grid_core.so", "libinteraction_lane_grid_truth.so"}) {
+  for (const char* lib : {"libinteraction_lane_grid_core.so", "libinteraction_lane_grid_case_study.so",
+                          "libinteraction_lane_grid_sim.so", "libinteraction_lane_grid_truth.so"}) {
     const ilg_test::CommandResult r = ilg_test::runCommand("objdump -p " + kDevel + "/lib/" + lib + " | grep NEEDED");
     ASSERT_EQ(r.rc, 0) << r.out;
     ASSERT_NE(r.out.find("libgeos_c"), std::string::npos) << r.out;  // the listing is real
@@ -118,6 +119,57 @@ TEST(CoreWithoutRos, TheCoreLibraryLinksNoRosLibrary) {
       EXPECT_EQ(r.out.find(ros), std::string::npos) << lib << " needs " << ros << ":\n" << r.out;
     }
   }
+}
+
+// The layers (docs/architecture.md): what runs on the car does not reach the simulator, the truth or the evaluation,
+// in its sources or in what its libraries need at run time.
+const std::regex kSimInclude(
+    R"re(^\s*#\s*include\s*[<"]interaction_lane_grid/(core/sim/|core/case_study/|truth/|eval/))re");
+
+TEST(Layers, TheProductCoreIncludesNoSimulatorTruthOrCaseStudy) {
+  std::vector<std::string> files;
+  for (const char* layer : {"common", "map", "aoi", "perception", "grid"}) {
+    for (const char* root : {"/include/interaction_lane_grid/core/", "/src/core/"}) {
+      const auto f = listFiles(kSource + root + layer, {".hpp", ".cpp"});
+      files.insert(files.end(), f.begin(), f.end());
+    }
+  }
+  ASSERT_GT(files.size(), 30u) << "the core's layer folders were not found under " << kSource;
+  std::vector<std::string> offending;
+  for (const auto& path : files) {
+    std::ifstream in(path);
+    std::string line;
+    for (int n = 1; std::getline(in, line); ++n) {
+      if (std::regex_search(line, kSimInclude)) offending.push_back(path + ":" + std::to_string(n) + ": " + line);
+    }
+  }
+  std::ostringstream all;
+  for (const auto& o : offending) all << o << "\n";
+  EXPECT_TRUE(offending.empty()) << all.str();
+  EXPECT_TRUE(std::regex_search(std::string("#include \"interaction_lane_grid/core/sim/scenario.hpp\""), kSimInclude));
+  EXPECT_FALSE(std::regex_search(std::string("#include \"interaction_lane_grid/core/map/lane_map.hpp\""), kSimInclude));
+}
+
+std::string neededLibraries(const std::string& lib) {
+  const ilg_test::CommandResult r = ilg_test::runCommand("objdump -p " + kDevel + "/lib/" + lib + " | grep NEEDED");
+  EXPECT_EQ(r.rc, 0) << r.out;
+  return r.out;
+}
+
+TEST(Layers, TheCarsLibrariesNeedNoSimulatorYamlOrTruth) {
+  for (const char* lib : {"libinteraction_lane_grid_core.so", "libinteraction_lane_grid_ros.so",
+                          "libinteraction_lane_grid_nodelets.so"}) {
+    const std::string needed = neededLibraries(lib);
+    ASSERT_NE(needed.find("libstdc++"), std::string::npos) << lib << ": " << needed;  // the listing is real
+    for (const char* banned : {"libinteraction_lane_grid_sim", "libinteraction_lane_grid_truth",
+                               "libinteraction_lane_grid_eval", "libyaml-cpp"}) {
+      EXPECT_EQ(needed.find(banned), std::string::npos) << lib << " needs " << banned << ":\n" << needed;
+    }
+  }
+  // The listing can show a dependency: the simulator does need YAML and the core.
+  const std::string sim = neededLibraries("libinteraction_lane_grid_sim.so");
+  EXPECT_NE(sim.find("libyaml-cpp"), std::string::npos) << sim;
+  EXPECT_NE(sim.find("libinteraction_lane_grid_core"), std::string::npos) << sim;
 }
 
 }  // namespace

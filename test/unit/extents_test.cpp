@@ -13,12 +13,12 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/clustering.hpp"
-#include "interaction_lane_grid/core/deskew.hpp"
-#include "interaction_lane_grid/core/geometry.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
-#include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
+#include "interaction_lane_grid/core/perception/tracking.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 using ilg::ObjectClass;

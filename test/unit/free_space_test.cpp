@@ -1,4 +1,4 @@
-#include "interaction_lane_grid/core/free_space.hpp"
+#include "interaction_lane_grid/core/perception/free_space.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,11 +10,11 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/geometry.hpp"
-#include "interaction_lane_grid/core/geos.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/common/geos.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 using ilg::FreeSpaceEstimator;

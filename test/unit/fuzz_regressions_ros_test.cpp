@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "fuzz/targets.hpp"
-#include "interaction_lane_grid/core/case_study_maps.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
 
 namespace {
 

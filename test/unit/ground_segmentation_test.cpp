@@ -3,7 +3,7 @@
 // HDL-64E, tilted mount), the ground model, and checks on the real KITTI / nebula scans of the shared data folder.
 // Also the PCD / KITTI readers.
 
-#include "interaction_lane_grid/core/ground_segmentation.hpp"
+#include "interaction_lane_grid/core/perception/ground_segmentation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -22,10 +22,10 @@
 #include <unordered_set>
 #include <vector>
 
-#include "interaction_lane_grid/core/cloud_io.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
+#include "interaction_lane_grid/core/perception/cloud_io.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 using ilg::BoxObstacle;

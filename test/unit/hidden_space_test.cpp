@@ -9,9 +9,9 @@
 
 #include <gtest/gtest.h>
 
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/hidden_space.hpp"
-#include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/grid/hidden_space.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
 
 namespace core = interaction_lane_grid::core;
 using core::LaneId;

@@ -7,12 +7,12 @@
 
 #include <gtest/gtest.h>
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/lane_grid.hpp"
-#include "interaction_lane_grid/core/map_source.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 #include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;

@@ -9,17 +9,17 @@
 
 #include <gtest/gtest.h>
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/free_space.hpp"
-#include "interaction_lane_grid/core/geos.hpp"
-#include "interaction_lane_grid/core/grid_coverage.hpp"
-#include "interaction_lane_grid/core/lane_grid.hpp"
-#include "interaction_lane_grid/core/lane_grid_steps.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/map_source.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/free_space.hpp"
+#include "interaction_lane_grid/core/common/geos.hpp"
+#include "interaction_lane_grid/core/grid/grid_coverage.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid_steps.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 #include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;

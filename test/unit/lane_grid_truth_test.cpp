@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/truth/lane_grid_truth.hpp"
 
 namespace core = interaction_lane_grid::core;

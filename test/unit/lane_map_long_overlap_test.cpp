@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
 
 namespace core = interaction_lane_grid::core;
 

@@ -1,4 +1,4 @@
-#include "interaction_lane_grid/core/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,8 +9,8 @@
 #include <random>
 #include <vector>
 
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 using ilg::BoxObstacle;

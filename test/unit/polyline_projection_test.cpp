@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "interaction_lane_grid/core/geometry.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
 
 namespace core = interaction_lane_grid::core;
 

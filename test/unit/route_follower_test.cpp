@@ -1,7 +1,7 @@
 // The ego's lane where lanes overlap (route lanes first, with hysteresis) and route following through a merge
 // (the path behind the ego follows the lanes it drove), on maps built in code.
 
-#include "interaction_lane_grid/core/route_follower.hpp"
+#include "interaction_lane_grid/core/map/route_follower.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/lane_map.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 
 namespace core = interaction_lane_grid::core;
 using core::LaneId;

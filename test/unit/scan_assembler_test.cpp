@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include "interaction_lane_grid/core/objects.hpp"
-#include "interaction_lane_grid/core/scan_assembler.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
+#include "interaction_lane_grid/core/grid/scan_assembler.hpp"
 
 namespace core = interaction_lane_grid::core;
 

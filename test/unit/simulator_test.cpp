@@ -1,4 +1,4 @@
-#include "interaction_lane_grid/core/simulator.hpp"
+#include "interaction_lane_grid/core/sim/simulator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "interaction_lane_grid/core/case_study_maps.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/map_source.hpp"
-#include "interaction_lane_grid/core/scenario.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/sim/scenario.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "interaction_lane_grid/core/tracking.hpp"
+#include "interaction_lane_grid/core/perception/tracking.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,12 +17,12 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "interaction_lane_grid/core/clustering.hpp"
-#include "interaction_lane_grid/core/deskew.hpp"
-#include "interaction_lane_grid/core/errors.hpp"
-#include "interaction_lane_grid/core/geometry.hpp"
-#include "interaction_lane_grid/core/lidar_model.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 #include "support/allocation_counter.hpp"
 
 // Heap allocations are counted, to check that a steady-state update allocates nothing.

@@ -10,8 +10,8 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "interaction_lane_grid/AreaOfInterest.h"
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/lane_map.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

@@ -1,6 +1,6 @@
 #pragma once
 
-// Deskewing a sensor_msgs/PointCloud2 with the sensor's motion from tf: the ROS side of core/deskew.hpp, shared by
+// Deskewing a sensor_msgs/PointCloud2 with the sensor's motion from tf: the ROS side of core/perception/deskew.hpp, shared by
 // the ground-segmentation nodelet (where the cloud enters the stack) and offline_lane_grid.
 
 #include <functional>
@@ -11,7 +11,7 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <tf2/buffer_core.h>
 
-#include "interaction_lane_grid/core/deskew.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

@@ -5,7 +5,7 @@
 
 #include <ros/node_handle.h>
 
-#include "interaction_lane_grid/core/clustering.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

@@ -9,8 +9,8 @@
 
 #include "interaction_lane_grid/AoiLane.h"
 #include "interaction_lane_grid/LaneGrid.h"
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/lane_grid.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

@@ -9,8 +9,8 @@
 
 #include "interaction_lane_grid/IntendedPath.h"
 #include "interaction_lane_grid/LaneMap.h"
-#include "interaction_lane_grid/core/lane_map.hpp"
-#include "interaction_lane_grid/core/routing.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/map/routing.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

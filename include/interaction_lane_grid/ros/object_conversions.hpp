@@ -8,7 +8,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "interaction_lane_grid/TrackedObjectArray.h"
-#include "interaction_lane_grid/core/objects.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

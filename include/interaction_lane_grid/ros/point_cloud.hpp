@@ -9,7 +9,7 @@
 
 #include <sensor_msgs/PointCloud2.h>
 
-#include "interaction_lane_grid/core/point_cloud_view.hpp"
+#include "interaction_lane_grid/core/perception/point_cloud_view.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

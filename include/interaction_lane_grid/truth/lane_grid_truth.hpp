@@ -64,11 +64,11 @@
 #include <utility>
 #include <vector>
 
-#include "interaction_lane_grid/core/area_of_interest.hpp"
-#include "interaction_lane_grid/core/geometry.hpp"
-#include "interaction_lane_grid/core/lane_map.hpp"
-#include "interaction_lane_grid/core/lidar_world.hpp"
-#include "interaction_lane_grid/core/objects.hpp"
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
 
 namespace interaction_lane_grid {
 namespace truth {

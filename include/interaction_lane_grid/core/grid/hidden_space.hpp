@@ -1,0 +1,134 @@
+#pragma once
+
+// Hidden space tracked in time (issue 16): per lane, the stations where a road user that nobody has seen could be
+// now, and the earliest time one could reach any station. Lane-level reachability, conservative by construction:
+// - a hypothetical road user moves only downstream along lanes (through every successor), at most at v_max = the
+//   lane's speed limit times a factor, from the moment it is anywhere (no acceleration bound is used: assuming it
+//   already drives at v_max only makes arrivals earlier); it may also stop, so the set never shrinks by itself;
+// - it may change into a same-direction neighbour at any time, instantly (lane-change permissions are not trusted);
+//   a lane with a same-direction neighbour that is not tracked may take one in anywhere, at any time (it is in the
+//   set whole, but for what is seen free now);
+// - a lane that wrong-way traffic may use (the reverse of a two-way lanelet, an oncoming neighbour from which a change
+//   is permitted: overtaking) is in the set whole, but for what is seen free now (the model drives downstream only);
+// - a road user on a lane whose area overlaps another's (a conflict: crossing, merging, diverging) is on both: where
+//   a lane's overlap with another lane could hold one, its own overlap stretch could (an untracked other lane: always);
+// - it may enter a tracked lane wherever that lane's start is not fed only by tracked lanes (a predecessor outside
+//   the tracked set, or none: the map's edge), and it may be anywhere on a lane or a stretch that has just become
+//   tracked (its history is unknown);
+// - only stations seen free in the current frame leave the set.
+// The set is kept exactly, as station ranges (growth by v_max * dt does not accumulate rounding from frame to
+// frame); arrival times are computed over bins of `bin_length_m` from the ranges' exact ends, and a lane change is
+// placed up to a metre early, so arrivals err only on the early (safe) side.
+
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+struct HiddenSpaceParams {
+  double bin_length_m = 0.5;  ///< station resolution of the set [m], in [0.05, 5]
+  /// v_max = speed limit x this, in [1, 3]: 1.6 covers 80 km/h in a 50 km/h street (a shipped scenario has 79 km/h)
+  double speed_factor = 1.6;
+  double default_speed_limit_mps = 16.7;  ///< for lanes without a limit [m/s], in (0, 70]
+  double max_frame_gap_s = 1.0;           ///< a longer gap between frames (or time going back) resets [s], in (0, 60]
+  double max_ego_jump_m = 15.0;  ///< the ego moving farther between frames (a teleport) resets [m], in (0, 1000]
+  /// The observations of a frame span this long after its stamp [s], in [0, 1] (a LiDAR sweep: 0.1 s): a range seen
+  /// free loses v_max times this at its downstream end (a road user there at the stamp may have left it before
+  /// that part was swept).
+  double scan_duration_s = 0.1;
+  /// A range seen free loses this much at both ends [m], in [0, 10]: points placed with the sweep-start pose are off
+  /// by the ego's motion over the sweep (about 1.4 m at 50 km/h) and by the cell raster.
+  double free_margin_m = 1.5;
+  /// @throws InvalidArgument naming the first parameter out of its range.
+  void validate() const;
+};
+
+/// A station range on a lane [m], begin <= end.
+struct StationInterval {
+  double begin = 0.0;
+  double end = 0.0;
+};
+
+/// What one frame saw of one tracked lane.
+struct LaneObservation {
+  LaneId lane = 0;
+  /// Station ranges seen free of road users in this frame (any order, may overlap); a bin leaves the hidden-space
+  /// set only when a range covers it entirely.
+  std::vector<StationInterval> seen_free;
+};
+
+/// Per-lane reachable set of unseen road users, kept over frames. Not thread-safe; one per characterizer.
+class HiddenSpaceTracker {
+ public:
+  explicit HiddenSpaceTracker(const HiddenSpaceParams& params = {});
+
+  /// One frame at `stamp_ns` (int64 ns): the set grows for the time since the last frame, then loses what
+  /// `observed` saw free. The tracked lanes are those of `observed` (a lane absent from it is not tracked this
+  /// frame, and its state is dropped). `map_generation` changes whenever the map does (a new map resets).
+  /// @throws InvalidArgument when a lane is not in `map`, appears twice, or a range is not finite.
+  void update(const LaneMap& map, uint64_t map_generation, int64_t stamp_ns, const Point2& ego_xy,
+              const std::vector<LaneObservation>& observed);
+
+  /// Forgets everything: the next update starts from "anything unseen may be occupied".
+  void reset();
+  /// Why the last update started afresh ("first frame", "time went back 0.3 s", ...); empty when it continued.
+  const std::string& lastReset() const { return last_reset_; }
+
+  bool tracked(LaneId lane) const { return lanes_.count(lane) != 0; }
+  /// The set on `lane` as sorted disjoint station ranges [m] (empty when the lane is not tracked).
+  std::vector<StationInterval> reachable(LaneId lane) const;
+  /// True when no unseen road user can be anywhere in [s0, s1] of `lane` now (the lane is tracked and no bin
+  /// overlapping the range is in the set). False for an untracked lane.
+  bool provablyEmpty(LaneId lane, double s0, double s1) const;
+  /// Earliest time from now [s] at which an unseen road user could be in [s0, s1] of `lane`: 0 when it may be
+  /// there already (or the lane is not tracked), +infinity when none can ever reach it through tracked lanes.
+  double earliestArrival(LaneId lane, double s0, double s1) const;
+
+  const HiddenSpaceParams& params() const { return params_; }
+
+ private:
+  struct LaneState {
+    LaneId id = 0;
+    double length = 0.0;
+    double vmax = 0.0;                 // [m/s]
+    std::vector<StationInterval> set;  // sorted, disjoint, each of positive length
+    std::vector<double> arrival;       // per bin: earliest arrival from the current set [s]
+  };
+  int bins(double length) const;
+  int binOf(double s, const LaneState& l) const;
+  // Lanes whose start takes road users from outside the tracked set (a predecessor not tracked, or none).
+  bool openStart(const LaneMap& map, LaneId lane) const;
+  // Lanes a road user may enter anywhere at any time, from outside the model (see the file comment).
+  bool openEverywhere(const LaneMap& map, LaneId lane) const;
+  // Conflict stretches: per tracked lane, (its range, the other lane, the other lane's range) of every overlap.
+  struct Overlap {
+    StationInterval here;
+    LaneId other = 0;
+    StationInterval there;
+  };
+  std::vector<Overlap> overlaps(const LaneMap& map, LaneId lane) const;
+  // Adds every lane's overlap stretches that the other lane's set may reach (or that an untracked lane overlaps).
+  void coupleOverlaps(const LaneMap& map);
+  // The set after dt [s] of driving: along lanes into successors, in at open starts, across to neighbours.
+  void grow(const LaneMap& map, double dt);
+  // Earliest arrival of every tracked bin from the current set and the open lane starts (multi-source Dijkstra).
+  void computeArrivals(const LaneMap& map);
+
+  HiddenSpaceParams params_;
+  std::unordered_map<LaneId, LaneState> lanes_;
+  std::optional<int64_t> last_stamp_ns_;
+  Point2 last_ego_{0.0, 0.0};
+  uint64_t map_generation_ = 0;
+  std::string last_reset_;
+};
+
+}  // namespace core
+}  // namespace interaction_lane_grid

@@ -1,0 +1,187 @@
+#pragma once
+
+// The grid characterizer (sections III-C, IV and Table II of the paper): every AOI cell Free, Occupied,
+// Protected, Safety, Hidden or Unknown, with the per-lane figures a planner needs at a give-way line.
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/grid/grid_coverage.hpp"
+#include "interaction_lane_grid/core/grid/hidden_space.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+/// Cell states in the paper's precedence, most informative first (values match LaneGridCell.msg). Hidden: unknown
+/// in the grid and inside the field of view, i.e. not observed because something occludes it (the free-space stage
+/// leaves nothing in its FOV unknown but what is blocked); Unknown: unknown and outside the field of view.
+enum class CellState : uint8_t { Free = 0, Occupied = 1, Protected = 2, Safety = 3, Hidden = 4, Unknown = 5 };
+const char* toString(CellState s);
+
+/// Where the characterizer reads whether a road user moves (CharacterizerParams::moving_source).
+enum class MovingSource : uint8_t { Flag, Speed };
+
+struct CharacterizerParams {
+  int8_t occupied_threshold = 65;  ///< grid values >= this are occupied evidence (0..100)
+  int8_t free_threshold = 25;      ///< grid values in [0, this] are free evidence
+  /// Occupied when the occupied area passes this fraction of one grid cell's area: default a quarter of one
+  /// grid cell, i.e. "any occupied grid cell inside" while ignoring a sliver touching the border.
+  double occupied_min_grid_cells = 0.25;
+  double free_fraction = 0.9;  ///< Free when the free share of the cell passes this [0..1]
+  double deceleration = -6.0;  ///< emergency braking of the safety distance d = V^2 / (2|a|) [m/s^2] (< 0)
+  /// What makes a road user moving (a Safety area ahead; its heading from its velocity; not a stopped blocker).
+  /// Flag: TrackedObject::moving, as the tracker decides it (speed 2 sigma above zero, with hysteresis) or a
+  /// detector declares it; velocity noise on a stopped car then changes nothing. Speed: speed() > moving_speed, a
+  /// fallback for detectors that do not set the flag.
+  MovingSource moving_source = MovingSource::Flag;
+  double moving_speed = 0.5;        ///< with MovingSource::Speed only: objects faster than this are moving [m/s], >= 0
+  double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
+  double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
+  bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells
+  /// Protected (IV-B) needs a blocker that really blocks (docs/ground_truth.md "Protected"): not moving for at least
+  /// this long [s], >= 0, as the characterizer sees it per object id over the frames it is given a stamp for.
+  double blocker_min_stationary_s = 1.0;
+  /// Narrowest gap beside a blocker, within the lane's bounds, through which a road user still passes [m], > 0: a
+  /// two-wheeler (0.8 m) with a margin. A blocker protects a lane only where it leaves less on both sides.
+  double min_passing_width = 1.0;
+  /// Footprint area on a lane's cells from which an object stands on the lane as a blocker [m^2], > 0: a box's noise
+  /// or a sliver of a corner (0.01 m^2 counted before) blocks nothing.
+  double blocker_min_overlap_area = 0.5;
+  /// Hidden or Unknown cells that an AOI road user's footprint covers by at least the occupied evidence threshold
+  /// (occupied_min_grid_cells grid cells' area) are Occupied: the tracker knows the car is there where the grid
+  /// cannot see (its far side; borders the scan hits only now and then). The fractions stay the grid's.
+  bool occupied_from_objects = true;
+  double default_speed_limit = 50.0 / 3.6;  ///< for the worst-case arrival when a lane has none [m/s]
+  /// Hidden space tracked in time (issue 16, core/grid/hidden_space.hpp), with the stamped characterize() only: per AOI
+  /// lane the stations where an unseen road user may be, kept over frames; it fills GridCell::earliest_arrival and
+  /// GridCell::provably_empty. A cell is seen free only when the grid observed it Free and entirely free (its free
+  /// share 1, within rounding: any unseen or occupied part could hold a road user's corner).
+  bool track_hidden_space = true;
+  /// The tracker's parameters (speed_factor, bin_length_m, ...); its default_speed_limit_mps is taken from
+  /// default_speed_limit above, whatever it holds.
+  HiddenSpaceParams hidden_space;
+  void validate() const;  ///< @throws InvalidArgument naming the field
+};
+
+struct GridCell {
+  std::size_t index = 0;
+  CellState state = CellState::Unknown;
+  CellState base_state = CellState::Unknown;  ///< Free, Occupied, Hidden or Unknown before object reasoning
+  /// The grid observed it: Free or Occupied from its own evidence (not from a tracked footprint filling an unseen
+  /// cell, nor from Protected or Safety).
+  bool observed = false;
+  double free = 0.0, occupied = 0.0, hidden = 0.0, unknown = 0.0;  ///< fractions of the cell's area [0..1]
+  double s_begin = 0.0, s_end = 0.0, distance = 0.0;               ///< [m]
+  int32_t occupying_object = -1;                                   ///< object overlapping an Occupied cell
+  int32_t cause_object = -1;  ///< object whose safety area / protection made it Safety / Protected
+  /// Earliest time from the frame's stamp at which a road user not seen free could be in the cell [s] (hidden-space
+  /// tracker): 0 when one may be there already (Occupied, unseen, or no tracking: the unstamped characterize(),
+  /// track_hidden_space off), +infinity when none can reach it through the tracked lanes.
+  double earliest_arrival = 0.0;
+  /// Hidden or Unknown now, yet no road user can have reached it since it was last seen free (state unchanged).
+  bool provably_empty = false;
+};
+
+struct GridLane {
+  LaneId lane = 0;
+  int order = 1;
+  InteractionType type = InteractionType::Keeping;
+  double interaction_distance = 0.0;  ///< [m]
+  double speed_limit = 0.0;           ///< [m/s]
+  // Summary for AOI(1) lanes (section "Per lane, for the planner").
+  /// From the interaction point upstream to the first cell the grid did not observe (GridCell::observed) [m]: what
+  /// the sensor saw, whatever the objects tell about the rest.
+  double visible_distance = 0.0;
+  int first_occupied_index = -1;
+  int32_t first_occupied_object = -1;
+  double first_occupied_speed = 0.0;     ///< [m/s]
+  double first_occupied_distance = 0.0;  ///< from the interaction point [m]
+  /// Distance to the first cell left Hidden or Unknown (nothing known of it: not Protected, Safety or Occupied)
+  /// over the lane's speed limit [s]; -1 when there is none (merging, crossing and oncoming lanes only).
+  double worst_case_arrival = -1.0;
+  double length_by_state[6] = {0, 0, 0, 0, 0, 0};  ///< [m], indexed by CellState
+  std::vector<GridCell> cells;
+};
+
+/// Which objects the characterizer used, and how (for tests and markers).
+struct ObjectUse {
+  int32_t id = 0;
+  LaneId lane = 0;  ///< AOI lane it drives on (0: none, ignored)
+  double s = 0.0;   ///< its centre's station on that lane [m]
+  bool moving = false;
+  double safety_length = 0.0;  ///< [m]
+  std::vector<LaneId> blocks;  ///< AOI(1) lanes it stands across (protected area)
+};
+
+struct LaneGridResult {
+  std::vector<GridLane> lanes;
+  std::vector<ObjectUse> objects;
+  std::size_t cellCount() const;
+  const GridLane* find(LaneId id) const;
+};
+
+namespace detail {
+/// Scratch buffers of the coverage step, reused across frames.
+struct CoverageBuffers {
+  static constexpr std::size_t kBatchCells = 128;  ///< cells of a lane sharing one set of class counts
+  CoverageScratch scratch;
+  ClassAreaIntegrator integrator;
+  std::array<int, kBatchCells> in_batch{};  ///< each cell's index in the integrator's batch (-1: not held)
+  std::array<uint8_t, 256> value_class{};   ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
+  std::vector<double> fov_xs;               ///< field-of-view row spans, reused across frames
+  std::vector<int> fov_start;
+  /// Fills value_class from the thresholds.
+  void setThresholds(const CharacterizerParams& p);
+};
+}  // namespace detail
+
+/// Characterizes the AOI's cells from an occupancy grid, the field of view and the road users.
+/// Holds scratch buffers: build once, call per frame (not thread-safe).
+class LaneGridCharacterizer {
+ public:
+  explicit LaneGridCharacterizer(const CharacterizerParams& params = {});
+  const CharacterizerParams& params() const { return params_; }
+
+  /// `fov`: the field-of-view polygon in the grid's frame, read with the even-odd rule (one ring may hold holes
+  /// joined by zero-width bridges, as FreeSpaceEstimator::fieldOfView() publishes the near disc and blind sectors;
+  /// empty: everything unknown is out of view). Unknown area inside it is Hidden, outside it Unknown.
+  /// @throws InvalidArgument naming the input when the grid (checkGridView), a field-of-view or AOI cell vertex, or
+  /// an object is not finite or beyond the limits of core/input_checks.hpp.
+  LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                              const std::vector<TrackedObject>& objects);
+  /// The same for the frame at `stamp_ns` [ns]: the characterizer remembers, per object id, since when it has not
+  /// moved (for blocker_min_stationary_s). The history restarts when time runs backwards or jumps forwards by more
+  /// than kMaxStampGapNs; an id missing from a frame or moving is forgotten. Without a stamp (the overload above)
+  /// every object counts as stopped just now and the history is left alone.
+  LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                              const std::vector<TrackedObject>& objects, int64_t stamp_ns);
+  static constexpr int64_t kMaxStampGapNs = 2'000'000'000;  ///< a longer gap between frames restarts the history
+  /// A new map: the hidden-space state restarts on the next stamped frame (call it whenever the map is replaced).
+  void mapChanged() { ++map_generation_; }
+  /// The hidden-space state after the last stamped frame (HiddenSpaceTracker::lastReset() says why it restarted).
+  const HiddenSpaceTracker& hiddenSpace() const { return hidden_; }
+
+ private:
+  static void checkInputs(const GridView& grid, const Ring2& fov, const AreaOfInterest& aoi,
+                          const std::vector<TrackedObject>& objects);
+  LaneGridResult run(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                     const std::vector<TrackedObject>& objects, const std::vector<double>& stationary_s);
+  CharacterizerParams params_;
+  detail::CoverageBuffers coverage_;
+  std::unordered_map<int32_t, int64_t> still_since_;  // object id -> stamp from which it has not moved [ns]
+  std::optional<int64_t> last_stamp_;                 // [ns]
+  Ring2 clip_a_, clip_b_;                             // footprint clipping buffers
+  HiddenSpaceTracker hidden_;
+  uint64_t map_generation_ = 0;
+};
+
+}  // namespace core
+}  // namespace interaction_lane_grid

@@ -1,0 +1,108 @@
+#pragma once
+
+/// @file
+/// The steps of LaneGridCharacterizer::characterize(), one function each, in the paper's order (sections III-C,
+/// IV): coverage and base state; object matching (and the cells under each footprint); Safety; Protected;
+/// precedence; the per-lane summaries. Exposed for their unit tests; LaneGridCharacterizer is the API.
+
+#include <cstdint>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+namespace detail {
+
+/// Per-cell marks of one kind (Safety or Protected) with the object that set each: the first object wins.
+struct CellMarks {
+  std::vector<std::vector<uint8_t>> flag;
+  std::vector<std::vector<int32_t>> by;
+  /// One unset mark per cell of `r`.
+  void reset(const LaneGridResult& r);
+  /// Marks the cells of lane li whose stations overlap (s0, s1) [m], unless already marked.
+  void mark(const LaneGridResult& r, std::size_t li, double s0, double s1, int32_t id);
+};
+
+/// AOI lane id -> index in aoi.lanes (and LaneGridResult::lanes, which follows it).
+using LaneIndex = std::unordered_map<LaneId, std::size_t>;
+
+/// Step 1 (III-C): one GridLane per AOI lane with every cell's class fractions and base state (Free, Occupied,
+/// Hidden or Unknown) from the grid and the field of view; state = base state. Fills `lane_index`.
+void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                          const CharacterizerParams& params, CoverageBuffers& buffers, LaneGridResult& out,
+                          LaneIndex& lane_index);
+
+/// An object matched to the AOI lane it drives on.
+struct MatchedObject {
+  std::size_t lane_index = 0;  ///< index of its lane in aoi.lanes
+  double s = 0.0;              ///< its centre's station on that lane [m]
+  bool moving = false;         ///< as params.moving_source reads it
+};
+
+/// Whether an object moves, as params.moving_source says (the tracker's flag or its speed).
+bool isMoving(const TrackedObject& o, const CharacterizerParams& params);
+
+/// Step 2a (IV): the AOI lane an object drives on: centre on the lane (within lane_match_margin), heading along it
+/// (lane_match_heading; either way round when it does not move), inside the lane's pruned range; the best score
+/// wins. Empty when it is on no AOI lane (it is then ignored).
+std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                                         const CharacterizerParams& params);
+
+/// Per AOI lane, the farthest any cell's vertex lies from its centre [m] (cells grow with distance).
+std::vector<double> cellReach(const AreaOfInterest& aoi);
+
+/// Step 2b: cells under an object's footprint (any lane). An Occupied cell gets the object's id; with
+/// occupied_from_objects a Hidden or Unknown cell covered by at least `occupied_min_area` [m^2] becomes Occupied.
+void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                          const std::vector<double>& cell_reach, double occupied_min_area, bool from_objects,
+                          Ring2& clip_a, Ring2& clip_b, LaneGridResult& out);
+
+/// Step 3 (IV-A): the Safety area d = V^2 / (2|a|) ahead of a moving object's front, along its lane and successors.
+/// @return d [m] (0 when it does not move).
+double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
+                  const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety);
+
+/// Whether a matched object may block at all: on an AOI(2) lane (or, with protect_with_primary_stopped, any AOI
+/// lane), not moving, and stationary for at least blocker_min_stationary_s (`stationary_s` [s]).
+bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
+              const CharacterizerParams& params);
+
+/// A road user that may block (mayBlock) and the lane it is on.
+struct Blocker {
+  const TrackedObject* object = nullptr;
+  MatchedObject match;
+};
+
+/// Step 4 (IV-B): the Protected areas (docs/ground_truth.md rule 4). Per AOI(1) lane that is not a path lane and
+/// permits no lane change, its members are the blockers not on it that cover at least blocker_min_overlap_area of its
+/// cells; the lane is closed when a chain of members, each closer than min_passing_width to the next, runs from one
+/// bound to the other (nobody passes, a two-wheeler included: one car across the lane, or two side by side). A
+/// closed lane is Protected before the chain's first station (if that lies before the lane's interaction point) and
+/// on through the AOI predecessors whose traffic must all go on into the protected lane (no other successor in the
+/// AOI, no lane change permitted); the cause is the member standing first. `blocks[k]`: the lanes blocker k closes.
+void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
+                   const std::vector<Blocker>& blockers, const std::vector<double>& cell_reach,
+                   const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect, Ring2& clip_a,
+                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks);
+
+/// Step 5: the final state, Free > Occupied > Protected > Safety > Hidden > Unknown.
+void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out);
+
+/// Step 6: the per-lane summary for the planner (length by state; for AOI(1) lanes the visible distance from the
+/// interaction point, the worst-case arrival, the first Occupied cell).
+void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, const std::vector<TrackedObject>& objects,
+                    LaneGridResult& out);
+
+/// Step 7 (issue 16, stamped frames only): feeds `tracker` this frame's seen-free stations of every AOI lane (cells
+/// whose base state is Free, observed, and entirely free: free share >= 1 - 1e-6) at the AOI's ego position, then
+/// fills every cell's earliest_arrival and provably_empty (state Hidden or Unknown and no station of it in the set).
+/// AOI lanes not in `map` are left out (their cells keep the defaults: arrival 0, not provably empty).
+void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
+                      HiddenSpaceTracker& tracker, LaneGridResult& out);
+
+}  // namespace detail
+}  // namespace core
+}  // namespace interaction_lane_grid

@@ -1,0 +1,452 @@
+#include "interaction_lane_grid/core/grid/hidden_space.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <queue>
+#include <unordered_set>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Neighbour stations are matched by projecting the centerline; the match is moved this far upstream [m] so that
+// a lane change is never placed later than it could happen (neighbour centerlines are not exactly parallel).
+constexpr double kLateralSlackM = 1.0;
+
+std::string num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+void requireIn(const char* name, double v, double lo, double hi, bool lo_open, const char* unit) {
+  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+  if (!ok) {
+    throw InvalidArgument(std::string("HiddenSpaceParams.") + name + " must be in " + (lo_open ? "(" : "[") + num(lo) +
+                          ", " + num(hi) + "] " + unit + ", got " + num(v));
+  }
+}
+
+// Sorted, merged copy of the ranges.
+std::vector<StationInterval> merged(std::vector<StationInterval> v) {
+  std::sort(v.begin(), v.end(), [](const StationInterval& a, const StationInterval& b) { return a.begin < b.begin; });
+  std::vector<StationInterval> out;
+  for (const auto& i : v) {
+    if (!out.empty() && i.begin <= out.back().end + 1e-9) {
+      out.back().end = std::max(out.back().end, i.end);
+    } else {
+      out.push_back(i);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+void HiddenSpaceParams::validate() const {
+  requireIn("bin_length_m", bin_length_m, 0.05, 5.0, false, "m");
+  requireIn("speed_factor", speed_factor, 1.0, 3.0, false, "");
+  requireIn("default_speed_limit_mps", default_speed_limit_mps, 0.0, 70.0, true, "m/s");
+  requireIn("max_frame_gap_s", max_frame_gap_s, 0.0, 60.0, true, "s");
+  requireIn("max_ego_jump_m", max_ego_jump_m, 0.0, 1000.0, true, "m");
+  requireIn("scan_duration_s", scan_duration_s, 0.0, 1.0, false, "s");
+  requireIn("free_margin_m", free_margin_m, 0.0, 10.0, false, "m");
+}
+
+HiddenSpaceTracker::HiddenSpaceTracker(const HiddenSpaceParams& params) : params_(params) { params_.validate(); }
+
+void HiddenSpaceTracker::reset() {
+  lanes_.clear();
+  last_stamp_ns_.reset();
+}
+
+int HiddenSpaceTracker::bins(double length) const {
+  return std::max(1, static_cast<int>(std::ceil(length / params_.bin_length_m - 1e-9)));
+}
+
+int HiddenSpaceTracker::binOf(double s, const LaneState& l) const {
+  const int k = static_cast<int>(std::floor(s / params_.bin_length_m));
+  return std::clamp(k, 0, bins(l.length) - 1);
+}
+
+bool HiddenSpaceTracker::openStart(const LaneMap& map, LaneId lane) const {
+  const LaneRelations& rel = map.relations(lane);
+  if (rel.predecessors.empty()) return true;
+  for (LaneId p : rel.predecessors) {
+    if (lanes_.count(p) == 0) return true;
+  }
+  return false;
+}
+
+bool HiddenSpaceTracker::openEverywhere(const LaneMap& map, LaneId lane) const {
+  const LaneRelations& rel = map.relations(lane);
+  for (const auto& n : {rel.left, rel.right}) {
+    if (n && lanes_.count(n->id) == 0) return true;  // an unseen neighbour may change in anywhere
+  }
+  if (rel.reverse) return true;  // the same space driven the other way
+  if (rel.oncoming_left) {
+    if (rel.oncoming_left->lane_change_allowed) return true;
+    if (map.find(rel.oncoming_left->id) != nullptr) {
+      const auto& back = map.relations(rel.oncoming_left->id).oncoming_left;
+      if (back && back->lane_change_allowed) return true;  // overtakers from the oncoming lane
+    }
+  }
+  return false;
+}
+
+std::vector<HiddenSpaceTracker::Overlap> HiddenSpaceTracker::overlaps(const LaneMap& map, LaneId lane) const {
+  std::vector<Overlap> out;
+  for (const Conflict& c : map.relations(lane).conflicts) {
+    out.push_back({{std::min(c.s_begin, c.s_end), std::max(c.s_begin, c.s_end)},
+                   c.other,
+                   {std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)}});
+  }
+  return out;
+}
+
+void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map) {
+  // Repeated until nothing grows: a stretch added on one lane may overlap a third lane's.
+  for (std::size_t round = 0; round < lanes_.size() + 2; ++round) {
+    bool changed = false;
+    for (auto& [id, l] : lanes_) {
+      for (const Overlap& o : overlaps(map, id)) {
+        auto it = lanes_.find(o.other);
+        bool reached = it == lanes_.end();
+        if (!reached) {
+          for (const StationInterval& q : it->second.set)
+            reached = reached || (q.begin < o.there.end && q.end > o.there.begin);
+        }
+        if (!reached) continue;
+        bool covered = false;
+        for (const StationInterval& q : l.set) covered = covered || (q.begin <= o.here.begin && q.end >= o.here.end);
+        if (covered) continue;
+        l.set.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
+        l.set = merged(std::move(l.set));
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+}
+
+void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int64_t stamp_ns, const Point2& ego_xy,
+                                const std::vector<LaneObservation>& observed) {
+  // Inputs first: nothing changes when they are bad.
+  std::unordered_set<LaneId> seen;
+  for (const LaneObservation& o : observed) {
+    if (map.find(o.lane) == nullptr) {
+      throw InvalidArgument("hidden space: lane " + std::to_string(o.lane) + " is not in the map");
+    }
+    if (!seen.insert(o.lane).second) {
+      throw InvalidArgument("hidden space: lane " + std::to_string(o.lane) + " observed twice in one frame");
+    }
+    for (const StationInterval& i : o.seen_free) {
+      if (!std::isfinite(i.begin) || !std::isfinite(i.end)) {
+        throw InvalidArgument("hidden space: lane " + std::to_string(o.lane) + " has a seen-free range [" +
+                              num(i.begin) + ", " + num(i.end) + "] that is not finite");
+      }
+    }
+  }
+  if (!std::isfinite(ego_xy.x()) || !std::isfinite(ego_xy.y())) {
+    throw InvalidArgument("hidden space: the ego position is not finite");
+  }
+
+  // Continue from the last frame, or start afresh (and say why).
+  last_reset_.clear();
+  double dt = 0.0;
+  if (!last_stamp_ns_) {
+    last_reset_ = "first frame";
+  } else if (map_generation != map_generation_) {
+    last_reset_ = "the map changed";
+  } else {
+    dt = 1e-9 * static_cast<double>(stamp_ns - *last_stamp_ns_);
+    if (dt < 0.0) {
+      last_reset_ = "time went back " + num(-dt) + " s";
+    } else if (dt > params_.max_frame_gap_s) {
+      last_reset_ = "a gap of " + num(dt) + " s between frames";
+    } else if ((ego_xy - last_ego_).norm() > params_.max_ego_jump_m) {
+      last_reset_ = "the ego jumped " + num((ego_xy - last_ego_).norm()) + " m";
+    }
+  }
+  if (!last_reset_.empty()) {
+    lanes_.clear();
+    dt = 0.0;
+  }
+
+  // Keep only the lanes tracked now; a lane that has just become tracked is entirely in the set (nothing is known
+  // of its past).
+  std::unordered_map<LaneId, LaneState> next;
+  for (const LaneObservation& o : observed) {
+    auto it = lanes_.find(o.lane);
+    if (it != lanes_.end()) {
+      next.emplace(o.lane, std::move(it->second));
+      continue;
+    }
+    const Lane& lane = map.lane(o.lane);
+    LaneState l;
+    l.id = o.lane;
+    l.length = lane.length();
+    l.vmax = params_.speed_factor * lane.speed_limit_mps.value_or(params_.default_speed_limit_mps);
+    l.set = {{0.0, l.length}};
+    next.emplace(o.lane, std::move(l));
+  }
+  lanes_ = std::move(next);
+  if (dt > 0.0) grow(map, dt);
+
+  // What is seen free now leaves the set.
+  for (const LaneObservation& o : observed) {
+    LaneState& l = lanes_.at(o.lane);
+    // Contiguous ranges first, then their ends trimmed (the sweep's duration and the pose error; see the params).
+    std::vector<StationInterval> free;
+    for (StationInterval f : merged(o.seen_free)) {
+      f.begin += params_.free_margin_m;
+      f.end -= params_.free_margin_m + l.vmax * params_.scan_duration_s;
+      if (f.end > f.begin) free.push_back(f);
+    }
+    std::vector<StationInterval> rest;
+    for (StationInterval piece : l.set) {
+      for (const StationInterval& f : free) {
+        if (f.end <= piece.begin || f.begin >= piece.end) continue;
+        if (f.begin > piece.begin) rest.push_back({piece.begin, f.begin});
+        piece.begin = std::max(piece.begin, f.end);
+        if (piece.begin >= piece.end) break;
+      }
+      if (piece.end - piece.begin > 1e-9) rest.push_back(piece);
+    }
+    l.set = std::move(rest);
+  }
+
+  computeArrivals(map);
+  last_stamp_ns_ = stamp_ns;
+  last_ego_ = ego_xy;
+  map_generation_ = map_generation;
+}
+
+void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
+  // Along each lane: every range's downstream end moves v_max * dt; what passes the lane's end enters its tracked
+  // successors with the time left; an open start lets road users in from station 0.
+  std::vector<std::pair<LaneId, double>> inflow;  // (lane, time left at its start) [s]
+  auto overflow = [&](LaneId lane, double time_left) {
+    for (LaneId s : map.relations(lane).successors) {
+      if (lanes_.count(s) != 0) inflow.emplace_back(s, time_left);
+    }
+  };
+  for (auto& [id, l] : lanes_) {
+    std::vector<StationInterval> grown;
+    for (const StationInterval& r : l.set) {
+      const double end = r.end + l.vmax * dt;
+      if (end > l.length) overflow(id, dt - (l.length - r.end) / l.vmax);
+      grown.push_back({r.begin, std::min(l.length, end)});
+    }
+    if (openStart(map, id)) {
+      const double end = l.vmax * dt;
+      if (end > l.length) overflow(id, dt - l.length / l.vmax);
+      grown.push_back({0.0, std::min(l.length, end)});
+    }
+    l.set = merged(std::move(grown));
+  }
+  while (!inflow.empty()) {  // ends: each hop uses up a lane's length of the time left
+    const auto [id, time_left] = inflow.back();
+    inflow.pop_back();
+    if (!(time_left > 0.0)) continue;
+    LaneState& l = lanes_.at(id);
+    const double end = l.vmax * time_left;
+    if (end > l.length) overflow(id, time_left - l.length / l.vmax);
+    l.set.push_back({0.0, std::min(l.length, end)});
+    l.set = merged(std::move(l.set));
+  }
+
+  // Across: a road user may change into a same-direction neighbour anywhere it may be; one that is faster there
+  // gains the difference over dt. Repeated until nothing grows (three lanes side by side take two rounds).
+  for (std::size_t round = 0; round < 2 * lanes_.size() + 2; ++round) {
+    bool changed = false;
+    for (auto& [id, l] : lanes_) {
+      const Lane& lane = map.lane(id);
+      const LaneRelations& rel = map.relations(id);
+      for (const auto& n : {rel.left, rel.right}) {
+        if (!n) continue;
+        auto it = lanes_.find(n->id);
+        if (it == lanes_.end()) continue;
+        LaneState& m = it->second;
+        const Lane& other = map.lane(m.id);
+        const double gain = std::max(0.0, m.vmax - l.vmax) * dt;
+        for (const StationInterval& r : l.set) {
+          double a = other.centerline.project(lane.centerline.pointAt(r.begin)).s;
+          double b = other.centerline.project(lane.centerline.pointAt(r.end)).s;
+          if (a > b) std::swap(a, b);
+          b = std::min(m.length, b + gain);
+          a = std::max(0.0, a);
+          if (b - a <= 1e-9) continue;
+          bool covered = false;
+          for (const StationInterval& q : m.set) covered = covered || (q.begin <= a + 1e-3 && q.end >= b - 1e-3);
+          if (covered) continue;
+          m.set.push_back({a, b});
+          m.set = merged(std::move(m.set));
+          changed = true;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+
+  for (auto& [id, l] : lanes_) {
+    if (openEverywhere(map, id)) l.set = {{0.0, l.length}};
+  }
+  coupleOverlaps(map);
+}
+
+void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
+  // Nodes: the bin boundaries of every tracked lane (n bins: boundaries 0..n). A boundary's time is when the
+  // front of the set can pass it; bin k is reached when boundary k is, or at once when the set overlaps it.
+  std::vector<LaneState*> order;
+  std::unordered_map<LaneId, std::size_t> index;
+  for (auto& [id, l] : lanes_) order.push_back(&l);
+  std::sort(order.begin(), order.end(), [](const LaneState* a, const LaneState* b) { return a->id < b->id; });
+  std::vector<std::size_t> offset(order.size() + 1, 0);
+  std::vector<std::vector<uint8_t>> in_set(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    index[order[i]->id] = i;
+    in_set[i].assign(static_cast<std::size_t>(bins(order[i]->length)), 0);
+    offset[i + 1] = offset[i] + in_set[i].size() + 1;
+  }
+  const double bin = params_.bin_length_m;
+  auto boundary = [&](const LaneState& l, std::size_t k) { return std::min(l.length, static_cast<double>(k) * bin); };
+  std::vector<double> t(offset.back(), kInf);
+  using Item = std::pair<double, std::size_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  auto relax = [&](std::size_t node, double time) {
+    if (time < t[node]) {
+      t[node] = time;
+      queue.push({time, node});
+    }
+  };
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const LaneState& l = *order[i];
+    for (const StationInterval& r : l.set) {
+      const int k0 = binOf(r.begin, l), k1 = binOf(r.end - 1e-9, l);
+      for (int k = k0; k <= k1; ++k) in_set[i][static_cast<std::size_t>(k)] = 1;
+      const auto next = static_cast<std::size_t>(k1) + 1;  // the front, from the range's exact end
+      relax(offset[i] + next, std::max(0.0, boundary(l, next) - r.end) / l.vmax);
+    }
+    if (openStart(map, l.id)) relax(offset[i], 0.0);
+    if (openEverywhere(map, l.id)) {
+      for (std::size_t k = 0; k <= in_set[i].size(); ++k) relax(offset[i] + k, 0.0);
+    }
+  }
+
+  // Overlaps: the other lane's front entering its overlap stretch puts one on this lane's stretch at once (an
+  // untracked other lane: now). Per lane: (node of the other lane's boundary at its stretch's start, this lane's
+  // boundaries of the stretch).
+  struct Coupling {
+    std::size_t to_lane, first, last;
+  };
+  std::vector<std::vector<Coupling>> coupling(offset.back());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const LaneState& l = *order[i];
+    for (const Overlap& o : overlaps(map, l.id)) {
+      const auto first = static_cast<std::size_t>(binOf(std::max(0.0, o.here.begin), l));
+      const auto last = static_cast<std::size_t>(binOf(std::max(0.0, o.here.end - 1e-9), l));
+      auto it = index.find(o.other);
+      if (it == index.end()) {
+        for (std::size_t k = first; k <= last; ++k) relax(offset[i] + k, 0.0);
+        continue;
+      }
+      const LaneState& m = *order[it->second];
+      bool inside = false;  // the other lane's set is in its stretch now
+      for (const StationInterval& q : m.set) inside = inside || (q.begin < o.there.end && q.end > o.there.begin);
+      if (inside) {
+        for (std::size_t k = first; k <= last; ++k) relax(offset[i] + k, 0.0);
+        continue;
+      }
+      // The front may enter the other stretch anywhere (a lane change into it): from each of its boundaries.
+      const auto b0 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.begin), m));
+      const auto b1 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.end - 1e-9), m)) + 1;
+      for (std::size_t b = b0; b <= b1; ++b) coupling[offset[it->second] + b].push_back({i, first, last});
+    }
+  }
+
+  // Lateral moves: boundary k of a lane to the boundary at or before its projection on each tracked neighbour,
+  // kLateralSlackM earlier still.
+  struct Lateral {
+    std::size_t to_lane;
+    std::vector<std::size_t> to_boundary;  // per boundary of this lane
+  };
+  std::vector<std::vector<Lateral>> lateral(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const LaneState& l = *order[i];
+    const Lane& lane = map.lane(l.id);
+    const LaneRelations& rel = map.relations(l.id);
+    for (const auto& n : {rel.left, rel.right}) {
+      if (!n || index.count(n->id) == 0) continue;
+      const std::size_t j = index.at(n->id);
+      const LaneState& m = *order[j];
+      const Lane& other = map.lane(m.id);
+      Lateral lat{j, {}};
+      for (std::size_t k = 0; k <= in_set[i].size(); ++k) {
+        const double s_other = other.centerline.project(lane.centerline.pointAt(boundary(l, k))).s - kLateralSlackM;
+        lat.to_boundary.push_back(static_cast<std::size_t>(binOf(std::max(0.0, s_other), m)));
+      }
+      lateral[i].push_back(std::move(lat));
+    }
+  }
+
+  while (!queue.empty()) {
+    const auto [time, node] = queue.top();
+    queue.pop();
+    if (time > t[node]) continue;
+    const std::size_t i =
+        static_cast<std::size_t>(std::upper_bound(offset.begin(), offset.end(), node) - offset.begin()) - 1;
+    const LaneState& l = *order[i];
+    const std::size_t k = node - offset[i];
+    if (k < in_set[i].size()) {
+      relax(node + 1, time + (boundary(l, k + 1) - boundary(l, k)) / l.vmax);
+    } else {
+      for (LaneId s : map.relations(l.id).successors) {
+        auto it = index.find(s);
+        if (it != index.end()) relax(offset[it->second], time);
+      }
+    }
+    for (const Lateral& lat : lateral[i]) relax(offset[lat.to_lane] + lat.to_boundary[k], time);
+    for (const Coupling& c : coupling[node]) {
+      for (std::size_t b = c.first; b <= c.last; ++b) relax(offset[c.to_lane] + b, time);
+    }
+  }
+
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    LaneState& l = *order[i];
+    l.arrival.resize(in_set[i].size());
+    for (std::size_t k = 0; k < in_set[i].size(); ++k) l.arrival[k] = in_set[i][k] ? 0.0 : t[offset[i] + k];
+  }
+}
+
+std::vector<StationInterval> HiddenSpaceTracker::reachable(LaneId lane) const {
+  auto it = lanes_.find(lane);
+  return it == lanes_.end() ? std::vector<StationInterval>{} : it->second.set;
+}
+
+bool HiddenSpaceTracker::provablyEmpty(LaneId lane, double s0, double s1) const {
+  auto it = lanes_.find(lane);
+  if (it == lanes_.end() || !(s0 <= s1)) return false;
+  for (const StationInterval& r : it->second.set) {
+    if (r.begin < s1 && r.end > s0) return false;
+  }
+  return true;
+}
+
+double HiddenSpaceTracker::earliestArrival(LaneId lane, double s0, double s1) const {
+  auto it = lanes_.find(lane);
+  if (it == lanes_.end() || !(s0 <= s1) || !provablyEmpty(lane, s0, s1)) return 0.0;
+  const LaneState& l = it->second;
+  double best = kInf;
+  const int k1 = binOf(s1 > s0 ? s1 - 1e-9 : s1, l);
+  for (int k = binOf(s0, l); k <= k1; ++k) best = std::min(best, l.arrival[static_cast<std::size_t>(k)]);
+  return best;
+}
+
+}  // namespace core
+}  // namespace interaction_lane_grid

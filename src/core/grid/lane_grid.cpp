@@ -1,0 +1,847 @@
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+
+#include "interaction_lane_grid/core/grid/lane_grid_steps.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/input_checks.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+const char* toString(CellState s) {
+  switch (s) {
+    case CellState::Free:
+      return "free";
+    case CellState::Occupied:
+      return "occupied";
+    case CellState::Protected:
+      return "protected";
+    case CellState::Safety:
+      return "safety";
+    case CellState::Hidden:
+      return "hidden";
+    case CellState::Unknown:
+      return "unknown";
+  }
+  return "unknown";
+}
+
+void CharacterizerParams::validate() const {
+  auto bad = [](const std::string& field, double v, const std::string& rule) {
+    throw InvalidArgument("characterizer parameter " + field + " = " + std::to_string(v) + " " + rule);
+  };
+  if (occupied_threshold < 1 || occupied_threshold > 100)
+    bad("occupied_threshold", occupied_threshold, "must be in [1, 100]");
+  if (free_threshold < 0 || free_threshold >= occupied_threshold) {
+    bad("free_threshold", free_threshold, "must be in [0, occupied_threshold)");
+  }
+  if (!(occupied_min_grid_cells >= 0.0)) bad("occupied_min_grid_cells", occupied_min_grid_cells, "must be >= 0");
+  if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
+  if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
+  if (!(moving_speed >= 0.0)) bad("moving_speed", moving_speed, "must be >= 0");
+  if (moving_source != MovingSource::Flag && moving_source != MovingSource::Speed) {
+    bad("moving_source", static_cast<double>(moving_source), "must be Flag or Speed");
+  }
+  if (!(lane_match_margin >= 0.0)) bad("lane_match_margin", lane_match_margin, "must be >= 0");
+  if (!(lane_match_heading > 0.0 && lane_match_heading <= M_PI)) {
+    bad("lane_match_heading", lane_match_heading, "must be in (0, pi]");
+  }
+  if (!(default_speed_limit > 0.0)) bad("default_speed_limit", default_speed_limit, "must be > 0");
+  if (!(blocker_min_stationary_s >= 0.0) || !std::isfinite(blocker_min_stationary_s)) {
+    bad("blocker_min_stationary_s", blocker_min_stationary_s, "must be >= 0 [s]");
+  }
+  if (!(min_passing_width > 0.0) || !std::isfinite(min_passing_width)) {
+    bad("min_passing_width", min_passing_width, "must be > 0 [m]");
+  }
+  if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area)) {
+    bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0 [m^2]");
+  }
+  HiddenSpaceParams h = hidden_space;  // its speed limit is ours
+  h.default_speed_limit_mps = default_speed_limit;
+  h.validate();
+}
+
+std::size_t LaneGridResult::cellCount() const {
+  std::size_t n = 0;
+  for (const auto& l : lanes) n += l.cells.size();
+  return n;
+}
+
+const GridLane* LaneGridResult::find(LaneId id) const {
+  for (const auto& l : lanes)
+    if (l.lane == id) return &l;
+  return nullptr;
+}
+
+namespace detail {
+void CoverageBuffers::setThresholds(const CharacterizerParams& p) {
+  // Grid value -> 0 free, 1 occupied, 2 unknown: one table lookup per grid cell instead of a chain of branches.
+  for (int b = 0; b < 256; ++b) {
+    const int v = static_cast<int8_t>(static_cast<uint8_t>(b));
+    value_class[static_cast<std::size_t>(b)] = v >= p.occupied_threshold           ? 1
+                                               : (v >= 0 && v <= p.free_threshold) ? 0
+                                                                                   : 2;
+  }
+  // The integrator's tables: unknown in view is class 2 (hidden), out of view 3 (not counted).
+  std::array<uint8_t, 256> out_of_view = value_class;
+  for (uint8_t& k : out_of_view) k = k == 2 ? 3 : k;
+  integrator.setClassTable(0, value_class);
+  integrator.setClassTable(1, out_of_view);
+}
+}  // namespace detail
+
+namespace {
+CharacterizerParams withHiddenSpaceSpeed(CharacterizerParams p) {
+  p.validate();
+  p.hidden_space.default_speed_limit_mps = p.default_speed_limit;
+  return p;
+}
+}  // namespace
+
+LaneGridCharacterizer::LaneGridCharacterizer(const CharacterizerParams& params)
+    : params_(withHiddenSpaceSpeed(params)), hidden_(params_.hidden_space) {
+  coverage_.setThresholds(params_);
+}
+
+namespace {
+
+/// Below this speed a velocity's direction is noise [m/s]: a moving object's heading then comes from its box.
+constexpr double kMinHeadingSpeed = 0.1;
+
+// Field of view as per-row spans (even-odd rule on each grid row's centre line), built edge by edge in one pass
+// per frame (a row-by-row build would test every edge once per row).
+class FovRows {
+ public:
+  FovRows(const Ring2& fov, const GridView& g, std::vector<double>& xs, std::vector<int>& start)
+      : fov_(fov), g_(g), xs_(xs), start_(start) {
+    for (const auto& p : fov_) box_.extend(p);
+    const int h = std::max(g.height, 0);
+    start_.assign(static_cast<std::size_t>(h) + 1, 0);
+    xs_.clear();
+    if (fov_.size() < 3 || h == 0 || !(g.resolution > 0.0)) return;
+    // Count the crossings per row, then fill them (CSR layout), then sort each row's few crossings.
+    const std::size_t n = fov_.size();
+    auto rowsOf = [&](const Point2& a, const Point2& b, int* r0, int* r1) {
+      const double lo = std::min(a.y(), b.y()), hi = std::max(a.y(), b.y());
+      // Rows whose centre y = origin + (r + 0.5) res lies in [lo, hi).
+      // Clamped as doubles: a far vertex's row overflows an int.
+      const double f0 = std::ceil((lo - g.origin.y()) / g.resolution - 0.5);
+      const double f1 = std::ceil((hi - g.origin.y()) / g.resolution - 0.5) - 1.0;
+      *r0 = static_cast<int>(std::clamp(f0, 0.0, static_cast<double>(h)));
+      *r1 = static_cast<int>(std::clamp(f1, -1.0, static_cast<double>(h - 1)));
+    };
+    for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+      int r0, r1;
+      rowsOf(fov_[i], fov_[j], &r0, &r1);
+      for (int r = r0; r <= r1; ++r) ++start_[static_cast<std::size_t>(r) + 1];
+    }
+    for (int r = 0; r < h; ++r) start_[static_cast<std::size_t>(r) + 1] += start_[static_cast<std::size_t>(r)];
+    xs_.resize(static_cast<std::size_t>(start_.back()));
+    std::vector<int>& fill = fill_;
+    fill.assign(start_.begin(), start_.end() - 1);
+    for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+      const Point2& a = fov_[i];
+      const Point2& b = fov_[j];
+      int r0, r1;
+      rowsOf(a, b, &r0, &r1);
+      for (int r = r0; r <= r1; ++r) {
+        const double y = g.origin.y() + (r + 0.5) * g.resolution;
+        xs_[static_cast<std::size_t>(fill[static_cast<std::size_t>(r)]++)] =
+            a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y());
+      }
+    }
+    for (int r = 0; r < h; ++r) {
+      std::sort(xs_.begin() + start_[static_cast<std::size_t>(r)],
+                xs_.begin() + start_[static_cast<std::size_t>(r) + 1]);
+    }
+    cols_.resize(xs_.size());
+    cols_ready_.assign(static_cast<std::size_t>(h), 0);
+  }
+  bool inside(int col, int row) {
+    if (fov_.size() < 3) return false;  // no field of view: nothing unknown is in view
+    if (row < 0 || row >= g_.height) return pointInRing(fov_, cellCentre(col, row));
+    return inRow(row, g_.origin.x() + (col + 0.5) * g_.resolution);
+  }
+  /// Columns [lo, hi] of a grid row (inside the grid) in runs in or out of view, left to right:
+  /// run(c0, c1, in_view). A cell is in view when its centre x lies in one of the row's spans [xs[i], xs[i + 1]);
+  /// the runs' ends are found from the row's sorted crossings, a few per row instead of a test per cell.
+  template <typename Run>
+  void forEachRun(int row, int lo, int hi, Run&& run) {
+    if (fov_.size() < 3) {  // no field of view: nothing is in view
+      run(lo, hi, false);
+      return;
+    }
+    int i = start_[static_cast<std::size_t>(row)];
+    const int e = start_[static_cast<std::size_t>(row) + 1];
+    // A cell's centre is at or right of crossing j exactly when its column is at least cols_[j].
+    const int* k = rowColumns(row);
+    // The first span not ending left of column lo, by bisection (a jagged field of view crosses a row many times).
+    const int p = static_cast<int>(std::upper_bound(k + i, k + e, lo) - k);
+    i = (p - i) % 2 == 1 ? p - 1 : p;
+    for (int c = lo; c <= hi;) {
+      while (i + 1 < e && c >= k[i + 1]) i += 2;  // spans ending left of the cell
+      if (i + 1 >= e) {
+        run(c, hi, false);
+        return;
+      }
+      const bool in_view = c >= k[i];
+      const int end = std::min(hi + 1, in_view ? k[i + 1] : k[i]);  // > c
+      run(c, end - 1, in_view);
+      c = end;
+    }
+  }
+  bool inside(const Point2& p) {
+    if (fov_.size() < 3 || !box_.contains(p)) return false;
+    const double row = std::floor((p.y() - g_.origin.y()) / g_.resolution);
+    if (row >= 0 && row < g_.height && g_.resolution > 0.0) return inRow(static_cast<int>(row), p.x());
+    return pointInRing(fov_, p);
+  }
+
+ private:
+  bool inRow(int row, double x) const {
+    const int b = start_[static_cast<std::size_t>(row)], e = start_[static_cast<std::size_t>(row) + 1];
+    for (int i = b; i + 1 < e; i += 2) {
+      if (x >= xs_[static_cast<std::size_t>(i)] && x < xs_[static_cast<std::size_t>(i) + 1]) return true;
+    }
+    return false;
+  }
+  Point2 cellCentre(int col, int row) const {
+    return g_.origin + Point2((col + 0.5) * g_.resolution, (row + 0.5) * g_.resolution);
+  }
+  const Ring2& fov_;
+  const GridView& g_;
+  std::vector<double>& xs_;
+  std::vector<int>& start_;
+  // cols_[j]: the first column whose centre x0 + c res is at or right of crossing xs_[j] (0..width), made for a row
+  // when a run first asks for it: a division and a rounding per crossing, not per run.
+  const int* rowColumns(int row) {
+    const std::size_t r = static_cast<std::size_t>(row);
+    if (!cols_ready_[r]) {
+      const double x0 = g_.origin.x() + 0.5 * g_.resolution, res = g_.resolution;
+      const int w = g_.width;
+      auto x = [&](int c) { return x0 + c * res; };
+      for (int j = start_[r]; j < start_[r + 1]; ++j) {
+        const double v = xs_[static_cast<std::size_t>(j)];
+        const double f = std::ceil((v - x0) / res);
+        int c = f <= 0.0 ? 0 : f >= w ? w : static_cast<int>(f);
+        while (c > 0 && x(c - 1) >= v) --c;
+        while (c < w && x(c) < v) ++c;
+        cols_[static_cast<std::size_t>(j)] = c;
+      }
+      cols_ready_[r] = 1;
+    }
+    return cols_.data();
+  }
+  std::vector<int> fill_;
+  std::vector<int> cols_;
+  std::vector<uint8_t> cols_ready_;
+  Box2 box_;
+};
+
+bool segmentsCross(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  auto cross = [](const Point2& o, const Point2& p, const Point2& q) {
+    return (p.x() - o.x()) * (q.y() - o.y()) - (p.y() - o.y()) * (q.x() - o.x());
+  };
+  const double d1 = cross(c, d, a), d2 = cross(c, d, b), d3 = cross(a, b, c), d4 = cross(a, b, d);
+  return ((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0));
+}
+
+// Do a box footprint and a cell polygon share area (or touch)?
+bool overlaps(const OrientedBox2& box, const Ring2& box_corners, const Ring2& cell) {
+  for (const auto& p : cell)
+    if (box.contains(p)) return true;
+  for (const auto& p : box_corners)
+    if (pointInRing(cell, p)) return true;
+  for (std::size_t i = 0; i < cell.size(); ++i) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      if (segmentsCross(cell[i], cell[(i + 1) % cell.size()], box_corners[k], box_corners[(k + 1) % 4])) return true;
+    }
+  }
+  return false;
+}
+
+double angleDiff(double a, double b) { return std::abs(wrapAngle(a - b)); }
+
+}  // namespace
+
+void LaneGridCharacterizer::checkInputs(const GridView& grid, const Ring2& fov, const AreaOfInterest& aoi,
+                                        const std::vector<TrackedObject>& objects) {
+  if (grid.data != nullptr || grid.width != 0 || grid.height != 0) checkGridView(grid);
+  checkRing(fov, "field of view");
+  // The cells' names are made only for a ring that fails (making them for every cell cost a few % of a frame).
+  auto usable = [](const Ring2& ring) {
+    return ring.size() <= kMaxPolygonVertices && std::all_of(ring.begin(), ring.end(), usablePoint);
+  };
+  for (const AoiLane& l : aoi.lanes) {
+    for (const AoiCell& c : l.cells) {
+      if (!usable(c.polygon)) {
+        checkRing(c.polygon, "area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index));
+      }
+      if (!usablePoint(c.center) || !std::isfinite(c.distance) || !std::isfinite(c.s_begin) ||
+          !std::isfinite(c.s_end)) {
+        throw InvalidArgument("area of interest lane " + std::to_string(l.lane) + " cell " + std::to_string(c.index) +
+                              ": centre, distance or stations not finite");
+      }
+    }
+  }
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
+    auto size = [](double v) { return v >= 0.0 && v <= kMaxObjectSizeM; };
+    if (!usablePoint(o.box.centre) || !std::isfinite(o.box.yaw) || !size(o.box.length) || !size(o.box.width) ||
+        !o.velocity.allFinite() || !(o.velocity.norm() <= kMaxObjectSpeedMps) || !std::isfinite(o.yaw_rate)) {
+      throw InvalidArgument("object " + std::to_string(i) + " (id " + std::to_string(o.id) +
+                            "): centre, yaw, size or velocity not finite or out of range");
+    }
+  }
+}
+
+namespace detail {
+
+void CellMarks::reset(const LaneGridResult& r) {
+  flag.resize(r.lanes.size());
+  by.resize(r.lanes.size());
+  for (std::size_t li = 0; li < r.lanes.size(); ++li) {
+    flag[li].assign(r.lanes[li].cells.size(), 0);
+    by[li].assign(r.lanes[li].cells.size(), -1);
+  }
+}
+
+void CellMarks::mark(const LaneGridResult& r, std::size_t li, double s0, double s1, int32_t id) {
+  const auto& cells = r.lanes[li].cells;
+  for (std::size_t ci = 0; ci < cells.size(); ++ci) {
+    if (cells[ci].s_end > s0 && cells[ci].s_begin < s1 && !flag[li][ci]) {
+      flag[li][ci] = 1;
+      by[li][ci] = id;
+    }
+  }
+}
+
+void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                          const CharacterizerParams& params, CoverageBuffers& buf, LaneGridResult& out,
+                          LaneIndex& lane_index) {
+  out.lanes.resize(aoi.lanes.size());
+  const double grid_cell_area = grid.resolution * grid.resolution;
+  const double occupied_min = params.occupied_min_grid_cells * grid_cell_area;
+  const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
+  FovRows fov_rows(fov, grid, buf.fov_xs, buf.fov_start);
+  constexpr std::size_t kBatchCells = CoverageBuffers::kBatchCells;
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    GridLane& gl = out.lanes[li];
+    lane_index[al.lane] = li;
+    gl.lane = al.lane;
+    gl.order = al.order;
+    gl.type = al.type;
+    gl.interaction_distance = al.interaction.distance;
+    const Lane* lane = map.find(al.lane);
+    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params.default_speed_limit;
+    gl.cells.resize(al.cells.size());
+    // The lane's cells in stretches (at most kBatchCells cells, kBatchLength m): neighbours share rows and columns,
+    // so one set of per-row class counts serves the stretch and each cell costs only its edges. Longer stretches
+    // waste less at their ends, shorter ones less where a lane curves (a row's span covers the stretch's width
+    // there). Cells reaching outside the grid take the per-grid-cell path.
+    constexpr double kBatchLength = 40.0;  // [m]
+    for (std::size_t b0 = 0, b1 = 0; b0 < al.cells.size(); b0 = b1) {
+      for (double length = 0.0; b1 < al.cells.size() && b1 - b0 < kBatchCells && length < kBatchLength; ++b1) {
+        length += al.cells[b1].s_end - al.cells[b1].s_begin;
+      }
+      if (have_grid) {
+        buf.integrator.begin(grid);
+        for (std::size_t ci = b0; ci < b1; ++ci) buf.in_batch[ci - b0] = buf.integrator.add(al.cells[ci].polygon);
+        // Classes free 0, occupied 1, hidden 2 (unknown in view) and 3 (unknown out of view, not counted).
+        // Class table 0 in view, 1 out of view (setThresholds).
+        buf.integrator.buildFromGrid([&](int row, int lo, int hi, auto&& count) {
+          fov_rows.forEachRun(row, lo, hi, [&](int c0, int c1, bool in_view) { count(c0, c1, in_view ? 0 : 1); });
+        });
+      }
+      for (std::size_t ci = b0; ci < b1; ++ci) {
+        const AoiCell& ac = al.cells[ci];
+        GridCell& c = gl.cells[ci];
+        c.index = ac.index;
+        c.s_begin = ac.s_begin;
+        c.s_end = ac.s_end;
+        c.distance = ac.distance;
+        double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
+        double area = 0.0;
+        if (have_grid && buf.in_batch[ci - b0] >= 0) {
+          ClassAreaIntegrator::Areas a;
+          area = buf.integrator.areas(buf.in_batch[ci - b0], a);
+          free_a = a[0];
+          occ_a = a[1];
+          hid_a = std::min(a[2], std::max(0.0, area - free_a - occ_a));
+          unk_a = std::max(0.0, area - free_a - occ_a - hid_a);
+          covered = area;
+        } else if (have_grid) {
+          // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
+          double unknown_a = 0.0;
+          area = forEachCellCoverage(grid, ac.polygon, buf.scratch, [&](int col, int row, double a) {
+            const uint8_t k = buf.value_class[static_cast<uint8_t>(grid.at(col, row))];
+            free_a += k == 0 ? a : 0.0;
+            occ_a += k == 1 ? a : 0.0;
+            if (k == 2) {
+              unknown_a += a;
+              if (fov_rows.inside(col, row)) hid_a += a;
+            }
+          });
+          unk_a = unknown_a - hid_a;
+          covered = free_a + occ_a + unknown_a;
+        } else {
+          area = std::abs(signedArea(ac.polygon));
+        }
+        // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
+        const double rest = area - covered;
+        if (rest > 1e-6 * area) (fov_rows.inside(ac.center) ? hid_a : unk_a) += rest;
+        const double inv = area > 0.0 ? 1.0 / area : 0.0;
+        c.free = free_a * inv;
+        c.occupied = occ_a * inv;
+        c.hidden = hid_a * inv;
+        c.unknown = unk_a * inv;
+        if (occ_a >= occupied_min && occ_a > 0.0) {
+          c.base_state = CellState::Occupied;
+        } else if (c.free >= params.free_fraction) {
+          c.base_state = CellState::Free;
+        } else if (hid_a >= unk_a) {
+          c.base_state = CellState::Hidden;
+        } else {
+          c.base_state = CellState::Unknown;
+        }
+        c.state = c.base_state;
+        c.observed = c.base_state == CellState::Free || c.base_state == CellState::Occupied;
+      }
+    }
+  }
+}
+
+bool isMoving(const TrackedObject& o, const CharacterizerParams& params) {
+  // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
+  // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
+  return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > params.moving_speed;
+}
+
+std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                                         const CharacterizerParams& params) {
+  if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) return std::nullopt;
+  const bool moving = isMoving(o, params);
+  // A moving object flagged with (almost) no velocity has no direction of motion: its box's heading then.
+  const bool heading_from_motion = moving && o.speed() > kMinHeadingSpeed;
+  const double heading = heading_from_motion ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
+  // The lane it drives on: centre on the lane (within a margin), heading along it, inside the pruned range.
+  std::size_t best = aoi.lanes.size();
+  double best_score = std::numeric_limits<double>::infinity(), best_s = 0.0;
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    const Lane* lane = map.find(al.lane);
+    if (lane == nullptr || !lane->bbox.contains(o.box.centre, 5.0)) continue;
+    const PolylineProjection pr = lane->centerline.project(o.box.centre);
+    if (pr.s < al.s_begin - 0.5 * o.box.length || pr.s > al.s_end + 0.5 * o.box.length) continue;
+    const auto bounds = lane->boundsAt(pr.s);
+    const double half_width = 0.5 * (bounds.first - bounds.second).norm();
+    if (std::abs(pr.lateral) > half_width + params.lane_match_margin) continue;
+    double dh = angleDiff(heading, lane->centerline.headingAt(pr.s));
+    if (!heading_from_motion) dh = std::min(dh, M_PI - dh);  // a box's heading is ambiguous by pi
+    if (dh > params.lane_match_heading) continue;
+    const double score = dh + 0.3 * std::abs(pr.lateral);
+    if (score < best_score) {
+      best_score = score;
+      best = li;
+      best_s = pr.s;
+    }
+  }
+  if (best == aoi.lanes.size()) return std::nullopt;
+  return MatchedObject{best, best_s, moving};
+}
+
+std::vector<double> cellReach(const AreaOfInterest& aoi) {
+  std::vector<double> reach(aoi.lanes.size(), 0.0);
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    double r2 = 0.0;
+    for (const AoiCell& ac : aoi.lanes[li].cells) {
+      for (const Point2& p : ac.polygon) r2 = std::max(r2, (p - ac.center).squaredNorm());
+    }
+    reach[li] = std::sqrt(r2);
+  }
+  return reach;
+}
+
+namespace {
+Box2 footprintBox(const Ring2& corners) {
+  Box2 b;
+  for (const Point2& p : corners) b.extend(p);
+  return b;
+}
+}  // namespace
+
+void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
+                          const std::vector<double>& cell_reach, double occupied_min, bool from_objects, Ring2& clip_a,
+                          Ring2& clip_b, LaneGridResult& out) {
+  // An Occupied cell gets the object's id. A Hidden or Unknown cell the footprint covers as much as the occupied
+  // evidence threshold becomes Occupied: the road user is there even where the grid cannot see it (its own far side,
+  // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
+  // as in the precedence.
+  const Ring2 corners = o.box.corners();
+  const Box2 footprint = footprintBox(corners);
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
+    const Lane* lane = map.find(gl.lane);
+    if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
+    for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
+      GridCell& c = gl.cells[ci];
+      const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
+      if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
+      // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
+      if (!footprint.contains(al.cells[ci].center, cell_reach[li])) continue;
+      if (c.base_state == CellState::Occupied) {
+        if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+        continue;
+      }
+      const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a, clip_b);
+      if (covered > 0.0 && covered >= occupied_min) {
+        c.base_state = c.state = CellState::Occupied;
+        c.occupying_object = o.id;
+      }
+    }
+  }
+}
+
+double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
+                  const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety) {
+  if (!m.moving) return 0.0;
+  const double d = o.speed() * o.speed() / (2.0 * std::abs(params.deceleration));
+  const LaneId start = r.lanes[m.lane_index].lane;
+  std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{start, {m.s + 0.5 * o.box.length, d}}};
+  std::unordered_set<LaneId> seen;
+  while (!stack.empty()) {
+    const auto [lid, rest] = stack.back();
+    stack.pop_back();
+    const double from = rest.first, left = rest.second;
+    if (left <= 0.0 || !seen.insert(lid).second) continue;
+    const Lane* lane = map.find(lid);
+    if (lane == nullptr) continue;
+    auto it = lane_index.find(lid);
+    if (it != lane_index.end()) safety.mark(r, it->second, from, from + left, o.id);
+    const double beyond = left - (lane->length() - from);
+    if (beyond > 0.0) {
+      for (LaneId s : map.relations(lid).successors) stack.push_back({s, {0.0, beyond}});
+    }
+  }
+  return d;
+}
+
+namespace {
+
+double pointSegmentDistance(const Point2& p, const Point2& a, const Point2& b) {
+  const Point2 d = b - a;
+  const double l2 = d.squaredNorm();
+  const double t = l2 > 0.0 ? std::clamp((p - a).dot(d) / l2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * d)).norm();
+}
+
+double segmentDistance(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  if (segmentsCross(a, b, c, d)) return 0.0;
+  return std::min(std::min(pointSegmentDistance(a, c, d), pointSegmentDistance(b, c, d)),
+                  std::min(pointSegmentDistance(c, a, b), pointSegmentDistance(d, a, b)));
+}
+
+// Distance between a box and a polyline (0 when they touch or the box holds a vertex) [m].
+double boxLineDistance(const OrientedBox2& box, const Ring2& corners, const std::vector<Point2>& line) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Point2& p : line) {
+    if (box.contains(p)) return 0.0;
+  }
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    for (std::size_t k = 0; k < 4; ++k) {
+      best = std::min(best, segmentDistance(line[i], line[i + 1], corners[k], corners[(k + 1) % 4]));
+    }
+  }
+  return best;
+}
+
+// Distance between two boxes (0 when they overlap) [m].
+double boxDistance(const OrientedBox2& a, const Ring2& ca, const OrientedBox2& b, const Ring2& cb) {
+  for (const Point2& p : ca) {
+    if (b.contains(p)) return 0.0;
+  }
+  for (const Point2& p : cb) {
+    if (a.contains(p)) return 0.0;
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t k = 0; k < 4; ++k)
+      best = std::min(best, segmentDistance(ca[i], ca[(i + 1) % 4], cb[k], cb[(k + 1) % 4]));
+  }
+  return best;
+}
+
+// Traffic on the lane may leave it by a lane change (a same-direction neighbour, change permitted).
+bool mayChangeLane(const LaneRelations& rel) {
+  return (rel.left && rel.left->lane_change_allowed) || (rel.right && rel.right->lane_change_allowed);
+}
+
+}  // namespace
+
+bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
+              const CharacterizerParams& params) {
+  const bool candidate = aoi.lanes[m.lane_index].order == 2 || params.protect_with_primary_stopped;
+  return candidate && !m.moving && stationary_s >= params.blocker_min_stationary_s;
+}
+
+void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
+                   const std::vector<Blocker>& blockers, const std::vector<double>& cell_reach,
+                   const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect, Ring2& clip_a,
+                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks) {
+  blocks.assign(blockers.size(), {});
+  if (blockers.empty()) return;
+  std::vector<Ring2> corners(blockers.size());
+  std::vector<Box2> boxes(blockers.size());
+  for (std::size_t k = 0; k < blockers.size(); ++k) {
+    corners[k] = blockers[k].object->box.corners();
+    boxes[k] = footprintBox(corners[k]);
+  }
+  const double w = params.min_passing_width;
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    const AoiLane& al = aoi.lanes[li];
+    // Protection is about traffic that could reach the ego: not the ego's own path lanes.
+    if (al.order != 1 || al.type == InteractionType::Keeping) continue;
+    const Lane* lane = map.find(al.lane);
+    if (lane == nullptr || lane->left.line.size() < 2 || lane->right.line.size() < 2) continue;
+    // Traffic could go round any blocker through a neighbour.
+    if (mayChangeLane(map.relations(al.lane))) continue;
+    // Members: blockers not on this lane standing on it, at least blocker_min_overlap_area of its cells under them.
+    std::vector<std::size_t> members;
+    std::vector<double> first;
+    for (std::size_t k = 0; k < blockers.size(); ++k) {
+      if (blockers[k].match.lane_index == li || !lane->bbox.intersects(boxes[k])) continue;
+      double area = 0.0, lowest = std::numeric_limits<double>::infinity();
+      for (const AoiCell& ac : al.cells) {
+        if (!boxes[k].contains(ac.center, cell_reach[li])) continue;
+        const double a = convexClipArea(ac.polygon, corners[k], clip_a, clip_b);
+        if (a <= 0.0) continue;
+        area += a;
+        lowest = std::min(lowest, ac.s_begin);
+      }
+      if (area >= params.blocker_min_overlap_area && std::isfinite(lowest)) {
+        members.push_back(k);
+        first.push_back(lowest);
+      }
+    }
+    if (members.empty()) continue;
+    // Nobody of width w gets past: a chain of members, each closer than w to the next, runs from one bound to the
+    // other (nodes 0 and 1: the bounds; 2 + i: member i). Grown from the first bound.
+    const std::size_t n = members.size() + 2;
+    auto near = [&](std::size_t x, std::size_t y) {
+      if (x > y) std::swap(x, y);
+      if (y < 2) return false;
+      const std::size_t ky = members[y - 2];
+      const TrackedObject& oy = *blockers[ky].object;
+      if (x < 2) return boxLineDistance(oy.box, corners[ky], (x == 0 ? lane->left : lane->right).line.points()) < w;
+      const std::size_t kx = members[x - 2];
+      return boxDistance(blockers[kx].object->box, corners[kx], oy.box, corners[ky]) < w;
+    };
+    std::vector<uint8_t> reached(n, 0);
+    std::vector<std::size_t> todo{0};
+    reached[0] = 1;
+    while (!todo.empty()) {
+      const std::size_t x = todo.back();
+      todo.pop_back();
+      for (std::size_t y = 1; y < n; ++y) {
+        if (!reached[y] && near(x, y)) {
+          reached[y] = 1;
+          todo.push_back(y);
+        }
+      }
+    }
+    if (!reached[1]) continue;
+    // The wall: the members reached; it protects upstream of its first station, when that lies before the lane's
+    // interaction point (what is upstream must then pass it to reach the ego).
+    double wall = std::numeric_limits<double>::infinity();
+    int32_t cause = -1;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (reached[i + 2] && first[i] < wall) {
+        wall = first[i];
+        cause = blockers[members[i]].object->id;
+      }
+    }
+    if (al.leads_into == 0 && al.interaction.lane == al.lane && wall > al.interaction.s + 1e-6) continue;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      if (reached[i + 2]) blocks[members[i]].push_back(al.lane);
+    }
+    std::vector<std::pair<std::size_t, double>> stack{{li, wall}};
+    std::unordered_set<std::size_t> seen;
+    while (!stack.empty()) {
+      // Not a structured binding: C++17 does not let the lambda below capture one (clang refuses, gcc allows).
+      const std::size_t l = stack.back().first;
+      const double upto = stack.back().second;
+      stack.pop_back();
+      if (!seen.insert(l).second) continue;
+      protect.mark(r, l, -1e300, upto, cause);
+      // Into a predecessor only if all its traffic must go on into this lane: none of its other successors is an
+      // AOI lane (a way towards the ego's path round the blocker) and it permits no lane change.
+      for (LaneId p : map.relations(r.lanes[l].lane).predecessors) {
+        auto it = lane_index.find(p);
+        if (it == lane_index.end()) continue;
+        const LaneRelations& prel = map.relations(p);
+        const bool only_here = !mayChangeLane(prel) &&
+                               std::all_of(prel.successors.begin(), prel.successors.end(),
+                                           [&](LaneId s) { return s == r.lanes[l].lane || lane_index.count(s) == 0; });
+        if (only_here) stack.push_back({it->second, 1e300});
+      }
+    }
+  }
+}
+
+void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out) {
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    for (std::size_t ci = 0; ci < out.lanes[li].cells.size(); ++ci) {
+      GridCell& c = out.lanes[li].cells[ci];
+      if (c.base_state == CellState::Free || c.base_state == CellState::Occupied) continue;
+      if (protect.flag[li][ci]) {
+        c.state = CellState::Protected;
+        c.cause_object = protect.by[li][ci];
+      } else if (safety.flag[li][ci]) {
+        c.state = CellState::Safety;
+        c.cause_object = safety.by[li][ci];
+      }
+    }
+  }
+}
+
+void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, const std::vector<TrackedObject>& objects,
+                    LaneGridResult& out) {
+  std::unordered_map<int32_t, double> speed_of;
+  for (const auto& o : objects) speed_of[o.id] = o.speed();
+  // Per lane, the distance of the first cell not observed (for the visible distance: what the grid saw, not what
+  // Protected, Safety or a tracked footprint add) and of the first one nothing is known of (the worst case).
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> unobserved(out.lanes.size(), kInf), unknown(out.lanes.size(), kInf);
+  std::vector<double> reach(out.lanes.size(), -kInf);
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    for (const GridCell& c : gl.cells) {
+      gl.length_by_state[static_cast<int>(c.state)] += c.s_end - c.s_begin;
+      const double half = 0.5 * (c.s_end - c.s_begin);
+      if (c.distance + half < gl.interaction_distance) continue;  // behind the ego on the path
+      const double from = std::max(gl.interaction_distance, c.distance - half);
+      if (!c.observed) unobserved[li] = std::min(unobserved[li], from);
+      if (c.state == CellState::Hidden || c.state == CellState::Unknown) unknown[li] = std::min(unknown[li], from);
+      reach[li] = std::max(reach[li], c.distance + half);
+    }
+  }
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    if (gl.order != 1) continue;
+    // An upstream lane continues the lane it leads into: what is unseen there hides it too.
+    double first_unobserved = unobserved[li], first_unknown = unknown[li];
+    LaneId next = aoi.lanes[li].leads_into;
+    for (int guard = 0; next != 0 && guard < 64; ++guard) {
+      auto it = lane_index.find(next);
+      if (it == lane_index.end()) break;
+      first_unobserved = std::min(first_unobserved, unobserved[it->second]);
+      first_unknown = std::min(first_unknown, unknown[it->second]);
+      next = aoi.lanes[it->second].leads_into;
+    }
+    gl.visible_distance = std::isfinite(first_unobserved) ? first_unobserved - gl.interaction_distance
+                                                          : std::max(0.0, reach[li] - gl.interaction_distance);
+    const bool give_way = gl.type == InteractionType::Merging || gl.type == InteractionType::Crossing ||
+                          gl.type == InteractionType::ChangingOncoming;
+    if (give_way && std::isfinite(first_unknown)) {
+      gl.worst_case_arrival = (first_unknown - gl.interaction_distance) / gl.speed_limit;
+    }
+    for (const GridCell& c : gl.cells) {
+      if (c.distance + 0.5 * (c.s_end - c.s_begin) < gl.interaction_distance) continue;
+      if (c.state != CellState::Occupied) continue;
+      gl.first_occupied_index = static_cast<int>(c.index);
+      gl.first_occupied_object = c.occupying_object;
+      gl.first_occupied_distance = std::max(0.0, c.distance - gl.interaction_distance);
+      auto sp = speed_of.find(c.occupying_object);
+      gl.first_occupied_speed = sp == speed_of.end() ? 0.0 : sp->second;
+      break;
+    }
+  }
+}
+
+}  // namespace detail
+
+LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                                   const Ring2& fov, const std::vector<TrackedObject>& objects) {
+  return run(map, aoi, grid, fov, objects, std::vector<double>(objects.size(), 0.0));
+}
+
+LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                                   const Ring2& fov, const std::vector<TrackedObject>& objects,
+                                                   int64_t stamp_ns) {
+  if (last_stamp_ && (stamp_ns < *last_stamp_ || stamp_ns - *last_stamp_ > kMaxStampGapNs)) still_since_.clear();
+  last_stamp_ = stamp_ns;
+  std::unordered_map<int32_t, int64_t> still;
+  std::vector<double> stationary(objects.size(), 0.0);
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
+    if (detail::isMoving(o, params_)) continue;
+    auto it = still_since_.find(o.id);
+    const int64_t since = it == still_since_.end() ? stamp_ns : it->second;
+    still[o.id] = since;
+    stationary[i] = 1e-9 * static_cast<double>(stamp_ns - since);
+  }
+  still_since_.swap(still);
+  LaneGridResult out = run(map, aoi, grid, fov, objects, stationary);
+  // 7. Hidden space over time (issue 16).
+  if (params_.track_hidden_space) detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, hidden_, out);
+  return out;
+}
+
+LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid,
+                                          const Ring2& fov, const std::vector<TrackedObject>& objects,
+                                          const std::vector<double>& stationary_s) {
+  checkInputs(grid, fov, aoi, objects);
+  LaneGridResult out;
+  detail::LaneIndex lane_index;
+  // 1. Coverage and base state of every cell (operational level, section III-C).
+  detail::coverageAndBaseState(map, aoi, grid, fov, params_, coverage_, out, lane_index);
+
+  // 2-4. Objects on AOI lanes (section IV), one after the other: their footprint, Safety and Protected areas.
+  // Objects outside the AOI are ignored.
+  detail::CellMarks safety, protect;
+  safety.reset(out);
+  protect.reset(out);
+  const std::vector<double> cell_reach = objects.empty() ? std::vector<double>{} : detail::cellReach(aoi);
+  const double occupied_min = params_.occupied_min_grid_cells * grid.resolution * grid.resolution;
+  std::vector<detail::Blocker> blockers;
+  std::vector<std::size_t> blocker_use;  // index in out.objects of each blocker
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    const TrackedObject& o = objects[i];
+    const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
+    if (!m) continue;
+    ObjectUse use;
+    use.id = o.id;
+    use.lane = out.lanes[m->lane_index].lane;
+    use.s = m->s;
+    use.moving = m->moving;
+    detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
+                                 out);
+    use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
+    if (detail::mayBlock(*m, stationary_s[i], aoi, params_)) {
+      blockers.push_back({&o, *m});
+      blocker_use.push_back(out.objects.size());
+    }
+    out.objects.push_back(std::move(use));
+  }
+  std::vector<std::vector<LaneId>> blocks;
+  detail::markProtected(map, aoi, lane_index, blockers, cell_reach, params_, out, protect, clip_a_, clip_b_, blocks);
+  for (std::size_t k = 0; k < blockers.size(); ++k) out.objects[blocker_use[k]].blocks = std::move(blocks[k]);
+
+  // 5. Final state by precedence; 6. the per-lane summary for the planner.
+  detail::applyPrecedence(protect, safety, out);
+  detail::summarizeLanes(aoi, lane_index, objects, out);
+  return out;
+}
+
+}  // namespace core
+}  // namespace interaction_lane_grid

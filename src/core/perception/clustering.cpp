@@ -1,0 +1,516 @@
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/input_checks.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+namespace {
+
+constexpr double kHalfPi = 0.5 * M_PI;
+// A cluster whose longer side is shorter than this has not shown its length: its unseen depth is taken along the
+// line of sight (a car seen end-on shows its 1.8 m width; its 4.5 m length runs away from the sensor).
+constexpr double kShowsLength = 2.6;
+// One face of a vehicle seen nearly head-on (an I-shape: little depth) no wider than the widest vehicle is its rear
+// or front (a side is longer), even when a truck's 2.55-2.6 m rear reaches kShowsLength: the length runs along the
+// line of sight [m].
+constexpr double kEndFaceMaxDepth = 0.6;
+constexpr double kEndFaceMaxWidth = 3.0;
+// Truck or bus from the height of its points: cars are under 2 m; the height band (ClusteringParams::max_height)
+// cuts a truck's points at 2.5 m, so its points span ~2.3 m [m]. A footprint this wide at least is required, so a
+// pole or a sign post in the band is not a truck [m].
+constexpr double kTruckMinHeight = 2.0;
+constexpr double kTruckMinFootprint = 1.5;
+
+void requireField(bool ok, const char* field, const std::string& rule) {
+  if (!ok) throw InvalidArgument(std::string("ClusteringParams.") + field + " " + rule);
+}
+
+bool finitePose(const Eigen::Isometry3d& pose) { return pose.matrix().allFinite(); }
+
+}  // namespace
+
+void ClusteringParams::validate() const {
+  requireField(std::isfinite(cell_size) && cell_size > 0.0, "cell_size", "must be > 0 [m]");
+  requireField(std::isfinite(min_height), "min_height", "must be finite [m]");
+  requireField(std::isfinite(max_height) && max_height > min_height, "max_height", "must be > min_height [m]");
+  requireField(std::isfinite(max_range) && max_range > cell_size, "max_range", "must be > cell_size [m]");
+  // The grid is dense over the range disc: bound it so a typo cannot ask for gigabytes.
+  requireField(max_range / cell_size <= 4000.0, "max_range", "/ cell_size must be <= 4000 (grid too large)");
+  requireField(std::isfinite(ego_min_x) && std::isfinite(ego_max_x) && ego_max_x >= ego_min_x, "ego_max_x",
+               "must be finite and >= ego_min_x [m]");
+  requireField(std::isfinite(ego_half_width) && ego_half_width >= 0.0, "ego_half_width", "must be >= 0 [m]");
+  requireField(std::isfinite(structure_min_height) && structure_min_height > max_height, "structure_min_height",
+               "must be > max_height [m]");
+  requireField(std::isfinite(structure_max_height) && structure_max_height > structure_min_height,
+               "structure_max_height", "must be > structure_min_height [m]");
+  requireField(
+      std::isfinite(structure_cell_fraction) && structure_cell_fraction > 0.0 && structure_cell_fraction <= 1.0,
+      "structure_cell_fraction", "must be in (0, 1]");
+  requireField(min_points >= 1, "min_points", "must be >= 1");
+  requireField(max_points >= min_points, "max_points", "must be >= min_points");
+  requireField(std::isfinite(min_extent) && min_extent >= 0.0, "min_extent", "must be >= 0 [m]");
+  requireField(std::isfinite(max_length) && max_length > min_extent, "max_length", "must be > min_extent [m]");
+  requireField(std::isfinite(max_width) && max_width > 0.0, "max_width", "must be > 0 [m]");
+  requireField(std::isfinite(coarse_heading_step) && coarse_heading_step > 0.0 && coarse_heading_step <= 0.25 * M_PI,
+               "coarse_heading_step", "must be in (0, pi/4] [rad]");
+  requireField(std::isfinite(fine_heading_step) && fine_heading_step > 0.0 && fine_heading_step <= coarse_heading_step,
+               "fine_heading_step", "must be in (0, coarse_heading_step] [rad]");
+  requireField(fit_max_points >= 8, "fit_max_points", "must be >= 8");
+  requireField(std::isfinite(closeness_min_distance) && closeness_min_distance > 0.0, "closeness_min_distance",
+               "must be > 0 [m]");
+}
+
+SweepPose SweepPose::fromBase(const Eigen::Isometry3d& base_in_fixed, const Eigen::Isometry3d& sensor_in_base) {
+  SweepPose pose;
+  pose.sensor_in_base = sensor_in_base;
+  pose.sensor_in_fixed = base_in_fixed * sensor_in_base;
+  return pose;
+}
+
+OrientedBox2 alignBoxAxes(const OrientedBox2& box, double yaw) {
+  const long k = std::lround(wrapAngle(yaw - box.yaw) / kHalfPi);
+  OrientedBox2 out = box;
+  out.yaw = wrapAngle(box.yaw + static_cast<double>(k) * kHalfPi);
+  if (k % 2 != 0) std::swap(out.length, out.width);
+  return out;
+}
+
+OrientedBox2 expandBoxFromViewpoint(const OrientedBox2& observed, const Point2& viewpoint, double length,
+                                    double width) {
+  OrientedBox2 out = observed;
+  const Point2 e1(std::cos(observed.yaw), std::sin(observed.yaw)), e2(-e1.y(), e1.x());
+  const Point2 v = viewpoint - observed.centre;
+  if (observed.length < length) {
+    // The far side moves away from the sensor; the seen (near) side stays where the points put it.
+    const double away = v.dot(e1) > 0.0 ? -1.0 : 1.0;
+    out.centre += away * 0.5 * (length - observed.length) * e1;
+    out.length = length;
+  }
+  if (observed.width < width) {
+    const double away = v.dot(e2) > 0.0 ? -1.0 : 1.0;
+    out.centre += away * 0.5 * (width - observed.width) * e2;
+    out.width = width;
+  }
+  return out;
+}
+
+ObjectClass classifyBySize(double length, double width, double height) {
+  if (length >= 6.5) return ObjectClass::Truck;
+  // A truck or bus seen from behind shows no length, but its rear is taller than any car.
+  if (height >= kTruckMinHeight && std::max(length, width) >= kTruckMinFootprint) return ObjectClass::Truck;
+  if (width >= 1.3 || length >= 2.6) return ObjectClass::Car;
+  if (length >= 1.2) return ObjectClass::TwoWheeler;
+  if (width < 1.2 && height >= 1.0 && height <= 2.3) return ObjectClass::Pedestrian;
+  return ObjectClass::Unknown;
+}
+
+Clusterer::Clusterer(const ClusteringParams& params) : params_(params) {
+  params_.validate();
+  // One empty cell of padding on every side so the flood fill never tests bounds.
+  grid_side_ = static_cast<int>(std::floor(2.0 * params_.max_range / params_.cell_size)) + 3;
+  grid_.assign(static_cast<std::size_t>(grid_side_) * static_cast<std::size_t>(grid_side_), -1);
+  tall_.assign(grid_.size(), 0);
+  const Eigen::Index fit_n = static_cast<Eigen::Index>(params_.fit_max_points);
+  fit_x_.resize(fit_n);
+  fit_y_.resize(fit_n);
+  proj_a_.resize(fit_n);
+  proj_b_.resize(fit_n);
+  for (double yaw = 0.0; yaw < kHalfPi - 1e-9; yaw += params_.coarse_heading_step) {
+    coarse_cos_.push_back(static_cast<float>(std::cos(yaw)));
+    coarse_sin_.push_back(static_cast<float>(std::sin(yaw)));
+  }
+}
+
+const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const SweepPose& pose) {
+  return cluster(cloud, pose, PointSelection());
+}
+
+const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const SweepPose& pose,
+                                           const PointSelection& selection) {
+  if (!finitePose(pose.sensor_in_base) || !finitePose(pose.sensor_in_fixed)) {
+    throw InvalidArgument("Clusterer::cluster: sweep pose is not finite");
+  }
+  if (!usableCoordinate(pose.sensor_in_fixed.translation().x()) ||
+      !usableCoordinate(pose.sensor_in_fixed.translation().y())) {
+    throw InvalidArgument("Clusterer::cluster: sensor position beyond " + std::to_string(kMaxCoordinateM) + " m");
+  }
+  result_.objects.clear();
+  result_.statics.clear();
+  result_.point_indices.clear();
+  result_.input_points = cloud.count;
+  result_.invalid_points = 0;
+  result_.filtered_points = 0;
+  result_.noise_clusters = 0;
+  for (uint32_t g : occupied_) grid_[g] = -1;  // clear only what the previous scan touched
+  occupied_.clear();
+  for (uint32_t g : tall_cells_) tall_[g] = 0;
+  tall_cells_.clear();
+  kept_ = 0;
+  if (cloud.count == 0 || cloud.data == nullptr) return result_;
+
+  sensor_to_fixed_ = pose.sensor_in_fixed.matrix().topRows<3>().cast<float>();
+  // Sized, not cleared: growing only when a bigger cloud arrives, and written through a pointer (no per-point
+  // capacity check or construction).
+  if (points_.size() < cloud.count) points_.resize(cloud.count);
+  KeptPoint* const kept = points_.data();
+  const bool has_time = cloud.hasTime();  // the cluster's firing time, for the tracker
+
+  const Eigen::Matrix<float, 3, 4> mount = pose.sensor_in_base.matrix().topRows<3>().cast<float>();
+  const float min_h = static_cast<float>(params_.min_height), max_h = static_cast<float>(params_.max_height);
+  const bool structures = params_.reject_structures;
+  const float struct_lo = static_cast<float>(params_.structure_min_height);
+  const float struct_hi = static_cast<float>(params_.structure_max_height);
+  const bool ego_filter = params_.ego_half_width > 0.0;
+  const float ego_x0 = static_cast<float>(params_.ego_min_x), ego_x1 = static_cast<float>(params_.ego_max_x);
+  const float ego_hw = static_cast<float>(params_.ego_half_width);
+  const double sx = pose.sensor_in_fixed.translation().x(), sy = pose.sensor_in_fixed.translation().y();
+  const float range2 = static_cast<float>(params_.max_range * params_.max_range);
+  const float inv_cell = static_cast<float>(1.0 / params_.cell_size);
+  const float grid_origin = static_cast<float>(params_.max_range) * inv_cell + 1.0f;  // +1: the padding ring
+
+  const uint8_t* labels = selection.labels;
+  const float* heights = selection.height_above_ground;
+  for (std::size_t i = 0; i < cloud.count; ++i) {
+    if (labels != nullptr && labels[i] != selection.keep_label) {
+      ++result_.filtered_points;
+      continue;
+    }
+    const Eigen::Vector3f p(cloud.x(i), cloud.y(i), cloud.z(i));
+    if (!p.allFinite()) {
+      ++result_.invalid_points;
+      continue;
+    }
+    const float zb = heights != nullptr ? heights[i] : mount.row(2).head<3>().dot(p) + mount(2, 3);
+    const bool structure = structures && zb >= struct_lo && zb <= struct_hi;
+    if (!(zb >= min_h && zb <= max_h) && !structure) {  // written so that a NaN height is dropped too
+      ++result_.filtered_points;
+      continue;
+    }
+    if (ego_filter) {
+      const float xb = mount.row(0).head<3>().dot(p) + mount(0, 3);
+      const float yb = mount.row(1).head<3>().dot(p) + mount(1, 3);
+      if (xb >= ego_x0 && xb <= ego_x1 && std::abs(yb) <= ego_hw) {
+        ++result_.filtered_points;
+        continue;
+      }
+    }
+    // Times before the stamp are negative when the driver stamps the sweep's end: kept as they are.
+    float t = has_time ? static_cast<float>(cloud.time(i)) : 0.0f;
+    if (!std::isfinite(t)) t = 0.0f;
+    const Eigen::Matrix<float, 3, 4>& m = sensor_to_fixed_;
+    const Eigen::Vector3f q = m.leftCols<3>() * p + m.col(3);
+    const float dx = q.x() - static_cast<float>(sx), dy = q.y() - static_cast<float>(sy);
+    if (dx * dx + dy * dy > range2) {
+      ++result_.filtered_points;
+      continue;
+    }
+    // Clamped into the padded interior: float rounding at exactly max_range must not reach the padding ring.
+    const int ix = std::clamp(static_cast<int>(dx * inv_cell + grid_origin), 1, grid_side_ - 2);
+    const int iy = std::clamp(static_cast<int>(dy * inv_cell + grid_origin), 1, grid_side_ - 2);
+    const uint32_t g = static_cast<uint32_t>(iy * grid_side_ + ix);
+    if (structure) {
+      // Only marks the cell: these points are above any road user and are not clustered.
+      ++result_.filtered_points;
+      if (tall_[g] == 0) {
+        tall_[g] = 1;
+        tall_cells_.push_back(g);
+      }
+      continue;
+    }
+    if (grid_[g] < 0) {
+      grid_[g] = static_cast<int32_t>(occupied_.size());
+      occupied_.push_back(g);
+    }
+    kept[kept_++] = {q.x(), q.y(), q.z(), t, static_cast<uint32_t>(grid_[g]), static_cast<uint32_t>(i)};
+  }
+  if (kept_ == 0) return result_;
+
+  labelComponents();
+  const std::size_t components = cluster_size_.size();
+
+  // Counting sort of the kept points by component: each cluster becomes one contiguous run of order_.
+  for (uint32_t k = 0; k < kept_; ++k) ++cluster_size_[static_cast<std::size_t>(cell_cluster_[kept[k].cell])];
+  cluster_start_.resize(components);
+  uint32_t run = 0;
+  for (std::size_t c = 0; c < components; ++c) {
+    cluster_start_[c] = run;
+    run += cluster_size_[c];
+    cluster_size_[c] = cluster_start_[c];  // reused as the write cursor
+  }
+  order_.resize(kept_);
+  for (uint32_t k = 0; k < kept_; ++k) {
+    order_[cluster_size_[static_cast<std::size_t>(cell_cluster_[kept[k].cell])]++] = k;
+  }
+  fits_.clear();
+  for (std::size_t c = 0; c < components; ++c) {
+    const uint32_t first = cluster_start_[c];
+    const uint32_t count = cluster_size_[c] - first;
+    if (count < params_.min_points) {
+      ++result_.noise_clusters;
+      continue;
+    }
+    Fit fit;
+    fit.first = first;
+    fit.count = count;
+    fit.kind = fitCluster(&order_[first], count, viewpointOf(order_[first]), fit.det);
+    if (fit.kind == FitKind::Object && structures &&
+        component_tall_[c] >= params_.structure_cell_fraction * component_cells_[c]) {
+      fit.kind = FitKind::Static;
+      fit.det.box = fit.det.observed;
+      fit.det.cls = ObjectClass::Unknown;
+    }
+    fits_.push_back(fit);
+  }
+  absorbFragments();
+  for (const Fit& fit : fits_) {
+    if (fit.host >= 0 || fit.kind == FitKind::Noise) {
+      if (fit.host < 0) ++result_.noise_clusters;
+      continue;
+    }
+    Detection det = fit.det;
+    det.first_point = static_cast<uint32_t>(result_.point_indices.size());
+    det.num_points = fit.merged_count > 0 ? fit.merged_count : fit.count;
+    const uint32_t* idx = fit.merged_count > 0 ? &merge_buf_[fit.merged_first] : &order_[fit.first];
+    for (uint32_t k = 0; k < det.num_points; ++k) result_.point_indices.push_back(points_[idx[k]].index);
+    (fit.kind == FitKind::Static ? result_.statics : result_.objects).push_back(det);
+  }
+  return result_;
+}
+
+void Clusterer::labelComponents() {
+  cell_cluster_.assign(occupied_.size(), -1);
+  cluster_size_.clear();
+  component_cells_.clear();
+  component_tall_.clear();
+  const int side = grid_side_;
+  const int neighbours[8] = {-1, 1, -side, side, -side - 1, -side + 1, side - 1, side + 1};
+  for (std::size_t seed = 0; seed < occupied_.size(); ++seed) {
+    if (cell_cluster_[seed] >= 0) continue;
+    const int32_t label = static_cast<int32_t>(cluster_size_.size());
+    cluster_size_.push_back(0);
+    component_cells_.push_back(0);
+    component_tall_.push_back(0);
+    cell_cluster_[seed] = label;
+    stack_.clear();
+    stack_.push_back(static_cast<uint32_t>(seed));
+    while (!stack_.empty()) {
+      const uint32_t cell = stack_.back();
+      stack_.pop_back();
+      const int g = static_cast<int>(occupied_[cell]);
+      ++component_cells_.back();
+      // A structure point may fall one cell over (range noise, the grid's edges): look at the neighbours too.
+      uint8_t tall = tall_[static_cast<std::size_t>(g)];
+      for (int d : neighbours) tall |= tall_[static_cast<std::size_t>(g + d)];
+      component_tall_.back() += tall;
+      for (int d : neighbours) {
+        const int32_t other = grid_[static_cast<std::size_t>(g + d)];
+        if (other >= 0 && cell_cluster_[static_cast<std::size_t>(other)] < 0) {
+          cell_cluster_[static_cast<std::size_t>(other)] = label;
+          stack_.push_back(static_cast<uint32_t>(other));
+        }
+      }
+    }
+  }
+}
+
+double Clusterer::closeness(std::size_t n, float c, float s) {
+  // Float arrays so Eigen's explicit SIMD does the projections and reductions (the heading search is the clusterer's
+  // hot loop); coordinates are relative to a point of the cluster, so float keeps sub-millimetre precision.
+  auto a = proj_a_.head(static_cast<Eigen::Index>(n));
+  auto b = proj_b_.head(static_cast<Eigen::Index>(n));
+  const auto x = fit_x_.head(static_cast<Eigen::Index>(n));
+  const auto y = fit_y_.head(static_cast<Eigen::Index>(n));
+  a = c * x + s * y;
+  b = c * y - s * x;
+  const float a_min = a.minCoeff(), a_max = a.maxCoeff(), b_min = b.minCoeff(), b_max = b.maxCoeff();
+  const float a_sum = a.sum(), b_sum = b.sum();
+  // Zhang et al.: on each axis the points are measured against the edge they hug (the smaller sum of squared
+  // distances), which is the visible side of the L; sum(e - a)^2 = n e^2 - 2 e sum(a) + sum(a^2), and sum(a^2) is
+  // common to both edges.
+  const float nf = static_cast<float>(n);
+  const float a_edge =
+      nf * a_max * a_max - 2.0f * a_max * a_sum < nf * a_min * a_min - 2.0f * a_min * a_sum ? a_max : a_min;
+  const float b_edge =
+      nf * b_max * b_max - 2.0f * b_max * b_sum < nf * b_min * b_min - 2.0f * b_min * b_sum ? b_max : b_min;
+  const float d0 = static_cast<float>(params_.closeness_min_distance);
+  return static_cast<double>((a_edge - a).abs().min((b_edge - b).abs()).max(d0).inverse().sum());
+}
+
+Point2 Clusterer::viewpointOf(uint32_t /*point*/) const {
+  // The deskewed cloud is seen from the sensor at the stamp.
+  return Point2(sensor_to_fixed_(0, 3), sensor_to_fixed_(1, 3));
+}
+
+void Clusterer::absorbFragments() {
+  // Sparse roof rows, the parts of a car either side of an occluder, a bumper behind a pole: pieces of one vehicle
+  // that the grid does not connect. A piece is taken as part of a bigger car or truck when one box of that class's
+  // size, on the vehicle's axes, holds both: it then neither spawns a false track nor pulls the vehicle's track.
+  // Placements on either side count, since the side the sensor sees may be the far one when the near one is hidden.
+  constexpr double kMargin = 0.3;  // [m] tolerance on the class size
+  // A truck's or bus's side seen at a grazing angle has returns further apart than a grid cell near its far end: the
+  // pieces there belong to it up to the longest rigid bus (13.5 m, EU), whatever the class's default length.
+  constexpr double kLongestRigidVehicle = 13.5;
+  for (std::size_t k = 0; k < fits_.size(); ++k) fits_[k].rank = static_cast<uint32_t>(k);
+  std::sort(fits_.begin(), fits_.end(), [](const Fit& a, const Fit& b) { return a.count > b.count; });
+  bool any = false;
+  for (std::size_t i = 0; i < fits_.size(); ++i) {
+    Fit& host = fits_[i];
+    if (host.host >= 0 || host.kind != FitKind::Object ||
+        (host.det.cls != ObjectClass::Car && host.det.cls != ObjectClass::Truck)) {
+      continue;
+    }
+    const OrientedBox2& o = host.det.observed;
+    double max_u = std::max(host.det.box.length, o.length) + kMargin;
+    if (host.det.cls == ObjectClass::Truck) max_u = std::max(max_u, kLongestRigidVehicle);
+    const double max_v = std::max(host.det.box.width, o.width) + kMargin;
+    const Point2 e1(std::cos(o.yaw), std::sin(o.yaw)), e2(-e1.y(), e1.x());
+    double u_lo = -0.5 * o.length, u_hi = 0.5 * o.length, v_lo = -0.5 * o.width, v_hi = 0.5 * o.width;
+    for (std::size_t j = i + 1; j < fits_.size(); ++j) {
+      Fit& piece = fits_[j];
+      if (piece.host >= 0 || piece.kind == FitKind::Static) continue;
+      if ((piece.det.observed.centre - o.centre).norm() > std::hypot(max_u, max_v)) continue;
+      double pu_lo = u_lo, pu_hi = u_hi, pv_lo = v_lo, pv_hi = v_hi;
+      for (uint32_t k = 0; k < piece.count; ++k) {
+        const KeptPoint& p = points_[order_[piece.first + k]];
+        const Point2 d(p.x - o.centre.x(), p.y - o.centre.y());
+        const double u = d.dot(e1), v = d.dot(e2);
+        pu_lo = std::min(pu_lo, u), pu_hi = std::max(pu_hi, u);
+        pv_lo = std::min(pv_lo, v), pv_hi = std::max(pv_hi, v);
+      }
+      if (pu_hi - pu_lo > max_u || pv_hi - pv_lo > max_v) continue;
+      // Later pieces must fit together with this one.
+      u_lo = pu_lo, u_hi = pu_hi, v_lo = pv_lo, v_hi = pv_hi;
+      piece.host = static_cast<int32_t>(i);
+      any = true;
+    }
+  }
+  if (any) {
+    merge_buf_.clear();
+    for (std::size_t i = 0; i < fits_.size(); ++i) {
+      Fit& host = fits_[i];
+      const auto first_piece = std::find_if(fits_.begin() + static_cast<std::ptrdiff_t>(i) + 1, fits_.end(),
+                                            [i](const Fit& f) { return f.host == static_cast<int32_t>(i); });
+      if (host.host >= 0 || first_piece == fits_.end()) continue;
+      host.merged_first = static_cast<uint32_t>(merge_buf_.size());
+      merge_buf_.insert(merge_buf_.end(), &order_[host.first], &order_[host.first] + host.count);
+      for (auto it = first_piece; it != fits_.end(); ++it) {
+        if (it->host == static_cast<int32_t>(i))
+          merge_buf_.insert(merge_buf_.end(), &order_[it->first], &order_[it->first] + it->count);
+      }
+      host.merged_count = static_cast<uint32_t>(merge_buf_.size()) - host.merged_first;
+      const FitKind kind =
+          fitCluster(&merge_buf_[host.merged_first], host.merged_count, viewpointOf(order_[host.first]), host.det);
+      if (kind == FitKind::Static) host.kind = kind;
+    }
+  }
+  // Back to grid order, so the output does not depend on the sort's treatment of equal sizes.
+  std::sort(fits_.begin(), fits_.end(), [](const Fit& a, const Fit& b) { return a.rank < b.rank; });
+}
+
+Clusterer::FitKind Clusterer::fitCluster(const uint32_t* idx, uint32_t count, const Point2& viewpoint, Detection& det) {
+  // Reference point for numerical conditioning (float coordinates in a map frame can be ~1e4 m).
+  const KeptPoint& ref = points_[idx[0]];
+  const double rx = ref.x, ry = ref.y;
+
+  // Too small to be anything (a few points of spray, a leaf): not worth a heading search.
+  float x_lo = ref.x, x_hi = ref.x, y_lo = ref.y, y_hi = ref.y;
+  for (uint32_t k = 1; k < count; ++k) {
+    const KeptPoint& p = points_[idx[k]];
+    x_lo = std::min(x_lo, p.x), x_hi = std::max(x_hi, p.x);
+    y_lo = std::min(y_lo, p.y), y_hi = std::max(y_hi, p.y);
+  }
+  if (std::hypot(x_hi - x_lo, y_hi - y_lo) < params_.min_extent) return FitKind::Noise;
+
+  // Heading search on an evenly strided sample: the points are in firing order, so the stride spreads it along the
+  // object, and the search cost is bounded whatever the range.
+  const std::size_t stride = (count + params_.fit_max_points - 1) / params_.fit_max_points;
+  std::size_t n = 0;
+  for (uint32_t k = 0; k < count && n < params_.fit_max_points; k += static_cast<uint32_t>(stride), ++n) {
+    const KeptPoint& p = points_[idx[k]];
+    fit_x_[static_cast<Eigen::Index>(n)] = static_cast<float>(p.x - rx);
+    fit_y_[static_cast<Eigen::Index>(n)] = static_cast<float>(p.y - ry);
+  }
+  // Coarse grid over [0, 90 deg), then two refinements around the best so far: steps coarse, ~coarse/4, fine. The
+  // criterion's basin around the true heading is a few degrees wide, so the coarse grid lands in it.
+  double best = -1.0;
+  std::size_t best_k = 0;
+  for (std::size_t k = 0; k < coarse_cos_.size(); ++k) {
+    const double score = closeness(n, coarse_cos_[k], coarse_sin_[k]);
+    if (score > best) best = score, best_k = k;
+  }
+  double best_yaw = static_cast<double>(best_k) * params_.coarse_heading_step;
+  const double mid_step = std::max(params_.fine_heading_step, 0.25 * params_.coarse_heading_step);
+  for (const auto& [span, step] :
+       {std::make_pair(params_.coarse_heading_step, mid_step), std::make_pair(mid_step, params_.fine_heading_step)}) {
+    if (step >= span) continue;
+    const double centre_yaw = best_yaw;
+    for (double off = -span + step; off < span - 1e-9; off += step) {
+      if (std::abs(off) < 1e-9) continue;  // the centre was scored already
+      const double yaw = centre_yaw + off;
+      const double score = closeness(n, static_cast<float>(std::cos(yaw)), static_cast<float>(std::sin(yaw)));
+      if (score > best) best = score, best_yaw = yaw;
+    }
+  }
+
+  // Extents of every point of the cluster on the chosen axes.
+  const double c = std::cos(best_yaw), s = std::sin(best_yaw);
+  double a_min = std::numeric_limits<double>::infinity(), a_max = -a_min, b_min = a_min, b_max = -a_min;
+  float z_min = std::numeric_limits<float>::infinity(), z_max = -z_min;
+  double t_sum = 0.0;
+  for (uint32_t k = 0; k < count; ++k) {
+    const KeptPoint& p = points_[idx[k]];
+    const double x = p.x - rx, y = p.y - ry;
+    const double a = c * x + s * y, b = -s * x + c * y;
+    a_min = std::min(a_min, a);
+    a_max = std::max(a_max, a);
+    b_min = std::min(b_min, b);
+    b_max = std::max(b_max, b);
+    z_min = std::min(z_min, p.z);
+    z_max = std::max(z_max, p.z);
+    t_sum += p.t;
+  }
+  det = Detection();
+  const double am = 0.5 * (a_min + a_max), bm = 0.5 * (b_min + b_max);
+  det.observed.centre = Point2(rx + c * am - s * bm, ry + s * am + c * bm);
+  det.observed.yaw = best_yaw;
+  det.observed.length = a_max - a_min;
+  det.observed.width = b_max - b_min;
+  det.viewpoint = viewpoint;
+  det.z_bottom = z_min;
+  det.height = z_max - z_min;
+  det.time_offset = t_sum / count;
+  det.num_points = count;
+
+  const double longer = std::max(det.observed.length, det.observed.width);
+  const double shorter = std::min(det.observed.length, det.observed.width);
+  const bool is_static = count > params_.max_points || longer > params_.max_length || shorter > params_.max_width;
+  const bool end_face = shorter < kEndFaceMaxDepth && longer < kEndFaceMaxWidth;
+  if ((longer >= kShowsLength && !end_face) || is_static) {
+    if (det.observed.width > det.observed.length) det.observed = alignBoxAxes(det.observed, best_yaw + kHalfPi);
+  } else {
+    // The length has not been seen: it runs along the line of sight.
+    const Point2 los = det.observed.centre - viewpoint;
+    det.observed = alignBoxAxes(det.observed, std::atan2(los.y(), los.x()));
+  }
+  // Heading is known modulo pi only; keep it in (-pi/2, pi/2] so equal footprints have equal yaws.
+  if (det.observed.yaw > kHalfPi) det.observed.yaw -= M_PI;
+  if (det.observed.yaw <= -kHalfPi) det.observed.yaw += M_PI;
+  det.box = det.observed;
+  if (is_static) return FitKind::Static;
+  det.cls = classifyBySize(det.observed.length, det.observed.width, det.height);
+  if (det.cls != ObjectClass::Unknown) {
+    const Eigen::Vector3d size = defaultSize(det.cls);
+    det.box = expandBoxFromViewpoint(det.observed, viewpoint, size.x(), size.y());
+  }
+  return longer < params_.min_extent ? FitKind::Noise : FitKind::Object;
+}
+
+}  // namespace core
+}  // namespace interaction_lane_grid

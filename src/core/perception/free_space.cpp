@@ -1,0 +1,1158 @@
+#include "interaction_lane_grid/core/perception/free_space.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/input_checks.hpp"
+#include "interaction_lane_grid/core/perception/lidar_spec.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr float kNoGround = -1.0f;  // ground_range_ of a bin without ground return
+constexpr std::size_t kMaxCells = 100000000;
+constexpr std::size_t kMinPolygonVertices = 16;
+// Chords of the simplified free polygon span less than this, so it stays star-shaped about the polar origin.
+constexpr double kMaxChordSpanRad = 0.5 * kPi;
+// Margins of the FOV ring over the free polygon's extreme vertices [-], [rad]: far above rounding even at UTM
+// coordinates (ulp ~1e-9 m), far below anything visible (0.1 mm at 100 m).
+constexpr double kFovInflation = 1e-6;
+constexpr double kFovAngleMargin = 1e-6;
+constexpr std::uint32_t kNoKey = 0xFFFFFFFFu;  // above the bits of every finite float key
+// Blocks of kBlock x kBlock cells are classified whole when their range bounds allow (most of them).
+constexpr std::uint32_t kBlock = 16;
+constexpr std::uint8_t kBlockUnknown = 0, kBlockFree = 1, kBlockMixed = 2;
+
+/// atan2 to ~2e-6 rad (a bin is 3.5e-3 rad) for the per-point loops, where std::atan2 would cost as much as all
+/// the rest of a point's processing.
+inline float fastAtan2(float y, float x) {
+  const float ax = std::fabs(x), ay = std::fabs(y);
+  const float mx = ax > ay ? ax : ay, mn = ax > ay ? ay : ax;
+  if (mx == 0.0f) return 0.0f;
+  const float a = mn / mx, s = a * a;
+  float r = a * (0.99997726f +
+                 s * (-0.33262347f + s * (0.19354346f + s * (-0.11643287f + s * (0.05265332f + s * -0.01172120f)))));
+  if (ay > ax) r = 1.57079633f - r;
+  if (x < 0.0f) r = 3.14159265f - r;
+  return y < 0.0f ? -r : r;
+}
+
+/// The x, y, z fields of a view, copied out of it: the view's data is bytes, which may alias anything, so the
+/// compiler would otherwise reload the view's fields after every store in the loops.
+struct XyzReader {
+  const std::uint8_t* data;
+  std::size_t stride, xo, yo, zo;
+  explicit XyzReader(const PointCloudView& v)
+      : data(v.data), stride(v.stride), xo(v.x_offset), yo(v.y_offset), zo(v.z_offset) {}
+  void read(std::size_t i, float* x, float* y, float* z) const {
+    const std::uint8_t* p = data + i * stride;
+    std::memcpy(x, p + xo, sizeof(float));
+    std::memcpy(y, p + yo, sizeof(float));
+    std::memcpy(z, p + zo, sizeof(float));
+  }
+};
+
+/// Sensor-to-map transform for the per-point loops, in float and relative to the polar origin: float keeps the
+/// loops short, and relative coordinates are small (< 150 m), so float is exact to ~10 um even at UTM offsets.
+struct PointTransform {
+  float r[9];
+  float tx, ty, tz;
+  PointTransform(const Eigen::Isometry3d& sensor_in_map, const Point2& origin) {
+    const Eigen::Matrix3d m = sensor_in_map.linear();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) r[3 * i + j] = static_cast<float>(m(i, j));
+    }
+    tx = static_cast<float>(sensor_in_map.translation().x() - origin.x());
+    ty = static_cast<float>(sensor_in_map.translation().y() - origin.y());
+    tz = static_cast<float>(sensor_in_map.translation().z());
+  }
+  /// Point @p i of @p in, moved; false for a non-finite point.
+  bool apply(const XyzReader& in, std::size_t i, float* dx, float* dy, float* pz) const {
+    float x = 0.0f, y = 0.0f, z = 0.0f;
+    in.read(i, &x, &y, &z);
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) return false;
+    *dx = r[0] * x + r[1] * y + r[2] * z + tx;
+    *dy = r[3] * x + r[4] * y + r[5] * z + ty;
+    *pz = r[6] * x + r[7] * y + r[8] * z + tz;
+    return true;
+  }
+};
+
+/// Angle in [0, 2 pi).
+double positiveAngle(double a) {
+  a = std::fmod(a, kTwoPi);
+  return a < 0.0 ? a + kTwoPi : a;
+}
+
+bool sectorContains(const AzimuthSector& s, double azimuth) {
+  return positiveAngle(azimuth - s.start_rad) <= positiveAngle(s.end_rad - s.start_rad);
+}
+
+[[noreturn]] void badParam(const std::string& field, const std::string& why) {
+  throw InvalidArgument("FreeSpaceParams." + field + " " + why);
+}
+
+void requireFinite(const std::string& field, double v) {
+  if (!std::isfinite(v)) badParam(field, "must be finite, got " + std::to_string(v));
+}
+
+void requirePositive(const std::string& field, double v) {
+  requireFinite(field, v);
+  if (!(v > 0.0)) badParam(field, "must be > 0, got " + std::to_string(v));
+}
+
+void requireNonNegative(const std::string& field, double v) {
+  requireFinite(field, v);
+  if (!(v >= 0.0)) badParam(field, "must be >= 0, got " + std::to_string(v));
+}
+
+std::uint32_t cellsAlong(double size_m, double resolution_m) {
+  return static_cast<std::uint32_t>(std::max(1.0, std::round(size_m / resolution_m)));
+}
+
+void checkKernel(int kernel_cells, const std::string& what) {
+  if (kernel_cells < 0 || kernel_cells > 31 || (kernel_cells > 1 && kernel_cells % 2 == 0)) {
+    throw InvalidArgument(what + " must be 0 or odd in [1, 31], got " + std::to_string(kernel_cells));
+  }
+}
+
+/// Closing of the free mask inside @p roi; unknown cells under the closed mask for which allowed(index) holds
+/// become free. @p mask and @p closed are caller buffers of at least roi.area() bytes, so the estimator does not
+/// allocate per frame (OpenCV's filter engine still allocates its row buffers internally). The caller makes the
+/// ROI hold every free cell with a margin of kernel_cells / 2 + 1, so closing it equals closing the whole grid.
+template <typename Allowed>
+std::size_t closeSpeckles(LocalOccupancyGrid& grid, int kernel_cells, const cv::Rect& roi, std::uint8_t* mask,
+                          std::uint8_t* closed, Allowed allowed) {
+  if (kernel_cells < 3 || roi.area() <= 0) return 0;
+  const cv::Mat view(static_cast<int>(grid.height), static_cast<int>(grid.width), CV_8SC1, grid.cells.data());
+  // Continuous ROI-sized masks: OpenCV sees nothing outside the ROI (no stale bytes of earlier frames).
+  cv::Mat free_mask(roi.height, roi.width, CV_8UC1, mask);
+  cv::Mat closed_mask(roi.height, roi.width, CV_8UC1, closed);
+  cv::compare(view(roi), cv::Scalar::all(LocalOccupancyGrid::kFree), free_mask, cv::CMP_EQ);
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(kernel_cells, kernel_cells));
+  cv::morphologyEx(free_mask, closed_mask, cv::MORPH_CLOSE, kernel);
+  std::size_t filled = 0;
+  for (int r = 0; r < roi.height; ++r) {
+    const std::size_t row_start = static_cast<std::size_t>(roi.y + r) * grid.width + static_cast<std::size_t>(roi.x);
+    std::int8_t* c = grid.cells.data() + row_start;
+    const std::uint8_t* m = closed + static_cast<std::size_t>(r) * static_cast<std::size_t>(roi.width);
+    auto fill = [&](int j) {
+      if (c[j] == LocalOccupancyGrid::kUnknown && m[j] != 0 && allowed(row_start + static_cast<std::size_t>(j))) {
+        c[j] = LocalOccupancyGrid::kFree;
+        ++filled;
+      }
+    };
+    int j = 0;
+    // Eight cells per step: a candidate is an unknown cell (0xFF) under the closed mask (0xFF); free (0x00) and
+    // occupied (0x64) cells AND 0xFF never give 0xFF, so a step without a zero byte in ~(c & m) has none.
+    for (; j + 8 <= roi.width; j += 8) {
+      std::uint64_t cw = 0, mw = 0;
+      std::memcpy(&cw, c + j, 8);
+      std::memcpy(&mw, m + j, 8);
+      const std::uint64_t v = ~(cw & mw);
+      if (((v - 0x0101010101010101ULL) & ~v & 0x8080808080808080ULL) == 0) continue;
+      for (int k = j; k < j + 8; ++k) fill(k);
+    }
+    for (; j < roi.width; ++j) fill(j);
+  }
+  return filled;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------ LocalOccupancyGrid
+
+bool LocalOccupancyGrid::cellAt(double x_m, double y_m, std::uint32_t* column, std::uint32_t* row) const {
+  if (!(resolution_m > 0.0)) return false;
+  const double fx = std::floor((x_m - origin_x_m) / resolution_m);
+  const double fy = std::floor((y_m - origin_y_m) / resolution_m);
+  if (!(fx >= 0.0 && fy >= 0.0 && fx < width && fy < height)) return false;  // also rejects NaN
+  *column = static_cast<std::uint32_t>(fx);
+  *row = static_cast<std::uint32_t>(fy);
+  return true;
+}
+
+std::int8_t LocalOccupancyGrid::valueAt(double x_m, double y_m) const {
+  std::uint32_t c = 0, r = 0;
+  return cellAt(x_m, y_m, &c, &r) ? at(c, r) : kUnknown;
+}
+
+// ------------------------------------------------------------------------------------------------ FreeSpaceParams
+
+void FreeSpaceParams::validate() const {
+  requirePositive("resolution_m", resolution_m);
+  requireFinite("window_size_x_m", window_size_x_m);
+  if (!(window_size_x_m >= resolution_m)) badParam("window_size_x_m", "must be >= resolution_m");
+  requireFinite("window_size_y_m", window_size_y_m);
+  if (!(window_size_y_m >= resolution_m)) badParam("window_size_y_m", "must be >= resolution_m");
+  const double cells = std::round(window_size_x_m / resolution_m) * std::round(window_size_y_m / resolution_m);
+  if (cells > static_cast<double>(kMaxCells)) {
+    badParam("window_size_x_m", "and window_size_y_m give " + std::to_string(cells) + " cells, more than 1e8");
+  }
+  requireFinite("azimuth_step_rad", azimuth_step_rad);
+  if (!(azimuth_step_rad >= 1e-4 && azimuth_step_rad <= 0.1)) badParam("azimuth_step_rad", "must be in [1e-4, 0.1]");
+  requireFinite("min_obstacle_height_m", min_obstacle_height_m);
+  requireFinite("max_obstacle_height_m", max_obstacle_height_m);
+  if (!(max_obstacle_height_m > min_obstacle_height_m)) {
+    badParam("max_obstacle_height_m", "must be > min_obstacle_height_m");
+  }
+  requirePositive("ground_slice_m", ground_slice_m);
+  requireNonNegative("near_ground_radius_m", near_ground_radius_m);
+  requirePositive("fallback_sensor_height_m", fallback_sensor_height_m);
+  requireNonNegative("min_range_m", min_range_m);
+  requireFinite("max_range_m", max_range_m);
+  if (!(max_range_m > min_range_m)) badParam("max_range_m", "must be > min_range_m");
+  // One 64-bit mask of non-empty slices per bin makes the ground lookup O(1) without a per-frame pass.
+  if (max_range_m / ground_slice_m >= 63.0) badParam("ground_slice_m", "must be >= max_range_m / 63");
+  for (std::size_t i = 0; i < blind_sectors.size(); ++i) {
+    const std::string name = "blind_sectors[" + std::to_string(i) + "]";
+    requireFinite(name + ".start_rad", blind_sectors[i].start_rad);
+    requireFinite(name + ".end_rad", blind_sectors[i].end_rad);
+    if (positiveAngle(blind_sectors[i].end_rad - blind_sectors[i].start_rad) == 0.0) {
+      badParam(name, "is empty (end_rad == start_rad modulo 2 pi)");
+    }
+  }
+  if (beam_elevations_rad.empty()) badParam("beam_elevations_rad", "must hold at least one beam");
+  for (std::size_t i = 0; i < beam_elevations_rad.size(); ++i) {
+    const double e = beam_elevations_rad[i];
+    if (!(std::isfinite(e) && std::fabs(e) < 0.5 * kPi)) {
+      badParam("beam_elevations_rad[" + std::to_string(i) + "]",
+               "must be finite in (-pi/2, pi/2), got " + std::to_string(e));
+    }
+  }
+  requireNonNegative("min_road_user_height_m", min_road_user_height_m);
+  requirePositive("fov_vertex_step_rad", fov_vertex_step_rad);
+  if (fov_vertex_step_rad > 0.5) badParam("fov_vertex_step_rad", "must be <= 0.5");
+  checkKernel(speckle_kernel_cells, "FreeSpaceParams.speckle_kernel_cells");
+  requireNonNegative("free_polygon_tolerance_m", free_polygon_tolerance_m);
+  if (free_polygon_max_vertices < kMinPolygonVertices) badParam("free_polygon_max_vertices", "must be >= 16");
+  requirePositive("fusion_decay_time_s", fusion_decay_time_s);
+  requireFinite("log_odds_free", log_odds_free);
+  if (!(log_odds_free < 0.0)) badParam("log_odds_free", "must be < 0");
+  requirePositive("log_odds_occupied", log_odds_occupied);
+  requirePositive("log_odds_limit", log_odds_limit);
+  requirePositive("log_odds_threshold", log_odds_threshold);
+  if (!(log_odds_threshold < log_odds_limit)) badParam("log_odds_threshold", "must be < log_odds_limit");
+}
+
+std::vector<double> FreeSpaceParams::vlp32cElevationsRad() { return LidarSpec::vlp32c().elevations_rad; }
+
+FieldOfViewLimits fieldOfViewLimits(const std::vector<double>& elevations_rad, double sensor_height_m,
+                                    double max_range_m, double min_range_m, double min_road_user_height_m) {
+  auto bad = [](const std::string& what) { throw InvalidArgument("fieldOfViewLimits: " + what); };
+  if (elevations_rad.empty()) bad("elevations_rad is empty");
+  for (std::size_t i = 0; i < elevations_rad.size(); ++i) {
+    if (!(std::isfinite(elevations_rad[i]) && std::fabs(elevations_rad[i]) < 0.5 * kPi)) {
+      bad("elevations_rad[" + std::to_string(i) + "] = " + std::to_string(elevations_rad[i]) +
+          " is not finite in (-pi/2, pi/2)");
+    }
+  }
+  if (!std::isfinite(sensor_height_m)) bad("sensor_height_m is not finite");
+  if (!(std::isfinite(min_range_m) && min_range_m >= 0.0)) bad("min_range_m must be finite and >= 0");
+  if (!(std::isfinite(max_range_m) && max_range_m > min_range_m)) bad("max_range_m must be finite and > min_range_m");
+  if (!(std::isfinite(min_road_user_height_m) && min_road_user_height_m >= 0.0)) {
+    bad("min_road_user_height_m must be finite and >= 0");
+  }
+  FieldOfViewLimits l;
+  const double h = sensor_height_m;
+  l.sensor_height_m = h;
+  double far = 0.0, steepest = 0.0;  // steepest: tan(-e) of the steepest downward beam
+  for (const double e : elevations_rad) {
+    if (e >= 0.0) continue;
+    const double t = std::tan(-e);
+    steepest = std::max(steepest, t);
+    if (h <= 0.0) continue;
+    const double r = h / t;  // horizontal distance of the beam's ground hit
+    if (std::hypot(r, h) <= max_range_m) far = std::max(far, r);
+  }
+  l.far_m = far > 0.0 ? far : max_range_m;
+  double near = min_range_m;
+  if (steepest > 0.0 && h > min_road_user_height_m) near = std::max(near, (h - min_road_user_height_m) / steepest);
+  l.near_m = std::min(near, max_range_m);
+  l.ring_end_m = steepest > 0.0 && h > 0.0 ? std::min(h / steepest, l.far_m) : l.near_m;
+  l.ring_end_m = std::max(l.ring_end_m, l.near_m);
+  return l;
+}
+
+void closeUnknownSpeckles(LocalOccupancyGrid& grid, int kernel_cells) {
+  checkKernel(kernel_cells, "closeUnknownSpeckles kernel_cells");
+  if (grid.cells.size() != static_cast<std::size_t>(grid.width) * grid.height) {
+    throw InvalidArgument("closeUnknownSpeckles: cells.size() != width * height");
+  }
+  std::vector<std::uint8_t> mask(grid.cells.size()), closed(grid.cells.size());
+  const cv::Rect all(0, 0, static_cast<int>(grid.width), static_cast<int>(grid.height));
+  closeSpeckles(grid, kernel_cells, all, mask.data(), closed.data(), [](std::size_t) { return true; });
+}
+
+// ------------------------------------------------------------------------------------------------ FreeSpaceEstimator
+
+FreeSpaceEstimator::FreeSpaceEstimator(const FreeSpaceParams& params) : params_(params) {
+  params_.validate();
+  const double res = params_.resolution_m;
+  nx_ = cellsAlong(params_.window_size_x_m, res);
+  ny_ = cellsAlong(params_.window_size_y_m, res);
+  const std::size_t n = static_cast<std::size_t>(nx_) * ny_;
+  bins_ = static_cast<std::size_t>(std::max(8.0, std::round(kTwoPi / params_.azimuth_step_rad)));
+  bin_step_ = kTwoPi / static_cast<double>(bins_);
+  inv_bin_step_ = 1.0 / bin_step_;
+
+  grid_.resolution_m = res;
+  grid_.width = nx_;
+  grid_.height = ny_;
+  grid_.cells.assign(n, LocalOccupancyGrid::kUnknown);
+
+  // Polar table about the window centre (the polar origin). Ranges are quantised to 16 bits over the window's
+  // half-diagonal (about 2 mm for the default window) so that a cell is 4 bytes and the per-frame pass streams
+  // 4 MB instead of 8.
+  const double half_diagonal = 0.5 * std::hypot(nx_ * res, ny_ * res) + res;
+  range_quantum_ = half_diagonal / 65000.0;
+  polar_.resize(n);
+  for (std::uint32_t iy = 0; iy < ny_; ++iy) {
+    const double dy = (iy + 0.5 - 0.5 * ny_) * res;
+    for (std::uint32_t ix = 0; ix < nx_; ++ix) {
+      const double dx = (ix + 0.5 - 0.5 * nx_) * res;
+      const auto bin = static_cast<std::uint32_t>(binOf(std::atan2(dy, dx)));
+      const auto rq = static_cast<std::uint32_t>(std::lround(std::hypot(dx, dy) / range_quantum_));
+      polar_[static_cast<std::size_t>(iy) * nx_ + ix] = bin | (rq << 16);
+    }
+  }
+  // Block bounds. A block's bins form one counter-clockwise interval unless it holds the origin.
+  bnx_ = (nx_ + kBlock - 1) / kBlock;
+  bny_ = (ny_ + kBlock - 1) / kBlock;
+  blocks_.resize(static_cast<std::size_t>(bnx_) * bny_);
+  block_state_.assign(blocks_.size(), kBlockMixed);
+  const long half_bins = static_cast<long>(bins_ / 2);
+  for (std::uint32_t by = 0; by < bny_; ++by) {
+    for (std::uint32_t bx = 0; bx < bnx_; ++bx) {
+      const std::uint32_t x0 = bx * kBlock, x1 = std::min(nx_, x0 + kBlock);
+      const std::uint32_t y0 = by * kBlock, y1 = std::min(ny_, y0 + kBlock);
+      const long ref = static_cast<long>(polar_[static_cast<std::size_t>(y0) * nx_ + x0] & 0xFFFFu);
+      long d_lo = 0, d_hi = 0;
+      std::uint32_t r_lo = 0xFFFFu, r_hi = 0;
+      for (std::uint32_t y = y0; y < y1; ++y) {
+        for (std::uint32_t x = x0; x < x1; ++x) {
+          const std::uint32_t v = polar_[static_cast<std::size_t>(y) * nx_ + x];
+          long d = static_cast<long>(v & 0xFFFFu) - ref;
+          if (d > half_bins) d -= static_cast<long>(bins_);
+          if (d < -half_bins) d += static_cast<long>(bins_);
+          d_lo = std::min(d_lo, d);
+          d_hi = std::max(d_hi, d);
+          r_lo = std::min(r_lo, v >> 16);
+          r_hi = std::max(r_hi, v >> 16);
+        }
+      }
+      PolarBlock& b = blocks_[static_cast<std::size_t>(by) * bnx_ + bx];
+      b.r_min_q = static_cast<std::uint16_t>(r_lo);
+      b.r_max_q = static_cast<std::uint16_t>(r_hi);
+      const long span = d_hi - d_lo + 1;
+      if (span < half_bins) {
+        b.bin_lo = static_cast<std::uint16_t>((ref + d_lo + static_cast<long>(bins_)) % static_cast<long>(bins_));
+        b.bin_count = static_cast<std::uint16_t>(span);
+      }
+    }
+  }
+  free_lo_q_ = static_cast<std::uint16_t>(std::min(65535L, std::lround(params_.min_range_m / range_quantum_)));
+  near_limit_ = params_.min_range_m;
+  // 1.5 times the steepest beam's ground hit from the configured height: the first ring of ground returns.
+  const double steepest = *std::min_element(params_.beam_elevations_rad.begin(), params_.beam_elevations_rad.end());
+  under_radius_ = steepest < 0.0 ? 1.5 * groundShadowRadius(steepest, params_.fallback_sensor_height_m) : 0.0;
+
+  edge_cos_.resize(bins_);
+  edge_sin_.resize(bins_);
+  for (std::size_t e = 0; e < bins_; ++e) {
+    const double a = -kPi + static_cast<double>(e) * bin_step_;
+    edge_cos_[e] = std::cos(a);
+    edge_sin_[e] = std::sin(a);
+  }
+
+  slices_ = static_cast<std::size_t>(std::floor(params_.max_range_m / params_.ground_slice_m)) + 1;
+  inv_ground_slice_ = 1.0 / params_.ground_slice_m;
+  blind_.assign(bins_, 0);
+  obstacle_range_.assign(bins_, 0.0f);
+  ground_range_.assign(bins_, kNoGround);
+  free_range_.assign(bins_, 0.0f);
+  free_hi_q_.assign(bins_, 0);
+  far_limit_.assign(bins_, 0.0f);
+  far_q_.assign(bins_, 0);
+  slice_sum_.assign(bins_ * slices_, 0.0f);
+  slice_count_.assign(bins_ * slices_, 0);
+  slice_bits_.assign(bins_, 0);
+  occupied_cells_.resize(1u << 17);  // a VLP-32C scan is < 60k points; a bigger cloud grows this once
+  if (params_.speckle_kernel_cells >= 3) {
+    mask_a_.assign(n, 0);
+    mask_b_.assign(n, 0);
+  }
+  if (params_.temporal_fusion) {
+    log_odds_.assign(n, 0.0f);
+    log_odds_scratch_.assign(n, 0.0f);
+  }
+  const std::size_t max_vertices = 2 * bins_ + 4;
+  poly_x_.resize(max_vertices);
+  poly_y_.resize(max_vertices);
+  poly_angle_.resize(max_vertices);
+  poly_prev_.resize(max_vertices);
+  poly_next_.resize(max_vertices);
+  poly_key_.resize(max_vertices);
+  poly_removed_.resize(max_vertices);
+  heap_.reserve(3 * max_vertices);  // initial entries + at most two re-pushes per removal
+  run_start_.resize(bins_);
+  run_radius_.resize(bins_);
+  free_polygon_.reserve(max_vertices);
+  fov_outer_.reserve(3 * bins_ + 4);
+  fov_hole_.reserve(bins_ + 4);
+  fov_ring_.reserve(6 * bins_ + 8);
+}
+
+void FreeSpaceEstimator::setGroundHeightFunction(GroundHeightFn ground_height) {
+  ground_height_ = std::move(ground_height);
+}
+
+double FreeSpaceEstimator::binAzimuth(std::size_t bin) const {
+  return -kPi + (static_cast<double>(bin) + 0.5) * bin_step_;
+}
+
+// A scan comes column by column: the previous point's bin, tested against its two edges, saves the atan.
+struct FreeSpaceEstimator::BinCache {
+  explicit BinCache(const FreeSpaceEstimator& e)
+      : est(e),
+        last(e.bins_),
+        blind(e.blind_.data()),
+        min_r(static_cast<float>(e.params_.min_range_m)),
+        max_r(static_cast<float>(e.params_.max_range_m)) {}
+  /// Point i from the polar origin: offsets, height, horizontal range [m] and bin. False when it has no finite
+  /// transform, lies outside [min_range, max_range] or in a blind bin: the caller ignores it.
+  bool locate(const XyzReader& in, const PointTransform& tf, std::size_t i, float* dx, float* dy, float* pz,
+              float* range, std::size_t* bin) {
+    if (!tf.apply(in, i, dx, dy, pz)) return false;
+    *range = std::sqrt(*dx * *dx + *dy * *dy);
+    if (!(*range >= min_r && *range <= max_r)) return false;
+    *bin = binOf(*dx, *dy);
+    return blind[*bin] == 0;
+  }
+  std::size_t binOf(float dx, float dy) {
+    const bool same = static_cast<double>(dy) * cos_lo - static_cast<double>(dx) * sin_lo >= 0.0 &&
+                      static_cast<double>(dy) * cos_hi - static_cast<double>(dx) * sin_hi < 0.0;
+    if (same) return last;
+    last = est.binOf(fastAtan2(dy, dx));
+    const std::size_t hi = last + 1 == est.bins_ ? 0 : last + 1;
+    cos_lo = est.edge_cos_[last];
+    sin_lo = est.edge_sin_[last];
+    cos_hi = est.edge_cos_[hi];
+    sin_hi = est.edge_sin_[hi];
+    return last;
+  }
+  const FreeSpaceEstimator& est;
+  std::size_t last;
+  const std::uint8_t* blind;
+  float min_r, max_r;                                             // [m]
+  double cos_lo = 0.0, sin_lo = 0.0, cos_hi = 0.0, sin_hi = 0.0;  // edges of `last` (none yet: all zero fails)
+};
+
+std::size_t FreeSpaceEstimator::binOf(double azimuth_rad) const {
+  const auto b = static_cast<long>((azimuth_rad + kPi) * inv_bin_step_);
+  if (b < 0) return 0;
+  return static_cast<std::size_t>(b) >= bins_ ? static_cast<std::size_t>(b) - bins_ : static_cast<std::size_t>(b);
+}
+
+double FreeSpaceEstimator::groundShadowRadius(double lowest_elevation_rad, double sensor_height_m) {
+  if (!std::isfinite(lowest_elevation_rad) || !std::isfinite(sensor_height_m) || sensor_height_m < 0.0) {
+    throw InvalidArgument("groundShadowRadius: needs a finite elevation and a finite height >= 0");
+  }
+  if (lowest_elevation_rad >= 0.0) return kInf;
+  return sensor_height_m / std::tan(-lowest_elevation_rad);
+}
+
+void FreeSpaceEstimator::reset() {
+  fusion_primed_ = false;
+  std::fill(log_odds_.begin(), log_odds_.end(), 0.0f);
+}
+
+void FreeSpaceEstimator::update(const PointCloudView& obstacles, const PointCloudView& ground,
+                                const Eigen::Isometry3d& sensor_in_map, std::int64_t stamp_ns) {
+  if (!sensor_in_map.matrix().allFinite()) throw InvalidArgument("FreeSpaceEstimator::update: non-finite pose");
+  // The window origin is a cell index computed from the position: a far one overflows it.
+  if (!usableCoordinate(sensor_in_map.translation().x()) || !usableCoordinate(sensor_in_map.translation().y())) {
+    throw InvalidArgument("FreeSpaceEstimator::update: sensor position beyond " + std::to_string(kMaxCoordinateM) +
+                          " m");
+  }
+  if ((obstacles.count > 0 && obstacles.data == nullptr) || (ground.count > 0 && ground.data == nullptr)) {
+    throw InvalidArgument("FreeSpaceEstimator::update: a point cloud view has points but no data");
+  }
+  prepareFrame(sensor_in_map);
+  binGround(ground, sensor_in_map);
+  computeLimits(sensor_in_map);
+  binObstacles(obstacles, sensor_in_map);
+  finishBins();
+  classifyCells();
+  cleanUp();
+  fuse(stamp_ns);
+  buildFieldOfView();
+  buildFreePolygon();
+}
+
+void FreeSpaceEstimator::prepareFrame(const Eigen::Isometry3d& sensor_in_map) {
+  stats_ = FreeSpaceStats();
+  const Eigen::Vector3d s = sensor_in_map.translation();
+  const Eigen::Matrix3d r = sensor_in_map.linear();
+  const double sensor_yaw = std::atan2(r(1, 0), r(0, 0));
+  // Snapping the origin to the global lattice makes consecutive windows share cell boundaries; the polar origin
+  // (window centre) is then within half a cell of the sensor on each axis.
+  const double res = params_.resolution_m;
+  origin_ix_ = std::llround(s.x() / res - 0.5 * nx_);
+  origin_iy_ = std::llround(s.y() / res - 0.5 * ny_);
+  grid_.origin_x_m = static_cast<double>(origin_ix_) * res;
+  grid_.origin_y_m = static_cast<double>(origin_iy_) * res;
+  polar_origin_ = Point2(grid_.origin_x_m + 0.5 * nx_ * res, grid_.origin_y_m + 0.5 * ny_ * res);
+
+  // Blind sectors are fixed to the sensor, bins to the fixed frame.
+  for (std::size_t b = 0; b < bins_; ++b) {
+    const double a = binAzimuth(b) - sensor_yaw;
+    std::uint8_t blind = 0;
+    for (const AzimuthSector& sector : params_.blind_sectors) blind |= sectorContains(sector, a) ? 1 : 0;
+    blind_[b] = blind;
+  }
+  std::fill(obstacle_range_.begin(), obstacle_range_.end(), std::numeric_limits<float>::infinity());
+  std::fill(ground_range_.begin(), ground_range_.end(), kNoGround);
+  // Clear only the slices the last frame used.
+  for (std::size_t b = 0; b < bins_; ++b) {
+    for (std::uint64_t bits = slice_bits_[b]; bits != 0; bits &= bits - 1) {
+      const std::size_t k = b * slices_ + static_cast<std::size_t>(__builtin_ctzll(bits));
+      slice_sum_[k] = 0.0f;
+      slice_count_[k] = 0;
+    }
+    slice_bits_[b] = 0;
+  }
+  near_ground_sum_ = 0.0;
+  near_ground_count_ = 0;
+  occupied_count_ = 0;
+}
+
+void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map) {
+  const XyzReader in(ground);
+  const PointTransform tf(sensor_in_map, polar_origin_);
+  const float inv_slice = static_cast<float>(inv_ground_slice_);
+  const float near_r = static_cast<float>(params_.near_ground_radius_m);
+  const std::size_t last_slice = slices_ - 1, slices = slices_;
+  const bool estimate = !ground_height_;
+  float* ground_range = ground_range_.data();
+  float* slice_sum = slice_sum_.data();
+  std::uint16_t* slice_count = slice_count_.data();
+  std::uint64_t* slice_bits = slice_bits_.data();
+  std::size_t ignored = 0, used = 0, near_count = 0, under_count = 0;
+  BinCache bin_cache(*this);
+  double near_sum = 0.0, under_sum = 0.0;
+  const float under_r = static_cast<float>(under_radius_);
+  for (std::size_t i = 0; i < ground.count; ++i) {
+    float dx = 0.0f, dy = 0.0f, pz = 0.0f, range = 0.0f;
+    std::size_t b = 0;
+    if (!bin_cache.locate(in, tf, i, &dx, &dy, &pz, &range, &b)) {
+      ++ignored;
+      continue;
+    }
+    ++used;
+    ground_range[b] = std::max(ground_range[b], range);
+    if (estimate) {
+      const std::size_t s = std::min(last_slice, static_cast<std::size_t>(range * inv_slice));
+      const std::size_t k = b * slices + s;
+      slice_sum[k] += pz;
+      if (slice_count[k] < 65535) ++slice_count[k];
+      slice_bits[b] |= std::uint64_t{1} << s;
+      if (range < near_r) {
+        near_sum += pz;
+        ++near_count;
+      }
+      if (range < under_r) {
+        under_sum += pz;
+        ++under_count;
+      }
+    }
+  }
+  stats_.points_ignored += ignored;
+  stats_.ground_points_used = used;
+  fallback_ground_z_ = near_count > 0 ? near_sum / static_cast<double>(near_count)
+                                      : sensor_in_map.translation().z() - params_.fallback_sensor_height_m;
+  ground_under_sensor_z_ = under_count > 0 ? under_sum / static_cast<double>(under_count) : fallback_ground_z_;
+}
+
+void FreeSpaceEstimator::computeLimits(const Eigen::Isometry3d& sensor_in_map) {
+  // H from tf's sensor z over the local ground under the sensor: the ground function there, else the mean of the
+  // ground returns within under_radius_ (the steepest beams' ring, the road around the car: the 15 m disc of the
+  // fallback ground also holds raised sidewalks), else the 15 m mean, else the configured height.
+  const Eigen::Vector3d s = sensor_in_map.translation();
+  const double ground_z = ground_height_ ? ground_height_(s.x(), s.y()) : ground_under_sensor_z_;
+  const double height = std::isfinite(ground_z) ? s.z() - ground_z : params_.fallback_sensor_height_m;
+  const FieldOfViewLimits l = fieldOfViewLimits(params_.beam_elevations_rad, height, params_.max_range_m,
+                                                params_.min_range_m, params_.min_road_user_height_m);
+  stats_.fov = l;
+  near_limit_ = l.near_m;
+  ring_end_ = l.ring_end_m;
+  free_lo_q_ = static_cast<std::uint16_t>(std::min(65535L, std::lround(near_limit_ / range_quantum_)));
+  // Per bin: r_far, raised to a ground return more than a cell beyond it (the road is seen there: ground falling
+  // away). A cell's margin keeps range noise at r_far from turning the FOV into a fine staircase.
+  const float far = static_cast<float>(std::max(l.far_m, l.near_m));
+  const float raise_above = far + static_cast<float>(params_.resolution_m);
+  const float max_r = static_cast<float>(params_.max_range_m);
+  for (std::size_t b = 0; b < bins_; ++b) {
+    float f = 0.0f;
+    if (blind_[b] == 0) {
+      f = far;
+      if (ground_range_[b] > raise_above) {
+        f = std::min(max_r, ground_range_[b]);
+        ++stats_.bins_far_raised;
+      }
+    }
+    far_limit_[b] = f;
+    far_q_[b] = static_cast<std::uint16_t>(std::min(65535L, std::lround(f / range_quantum_)));
+  }
+}
+
+float FreeSpaceEstimator::localGround(std::size_t bin, float range_m, double x_m, double y_m) const {
+  if (ground_height_) return static_cast<float>(ground_height_(x_m, y_m));
+  const std::uint64_t bits = slice_bits_[bin];
+  if (bits == 0) return static_cast<float>(fallback_ground_z_);
+  // The nearest non-empty slice at or in front of the point (the ground the beams to it passed over), else the
+  // nearest one behind it.
+  const std::size_t s =
+      std::min(slices_ - 1, static_cast<std::size_t>(range_m * static_cast<float>(inv_ground_slice_)));
+  const std::uint64_t in_front = bits & ((std::uint64_t{2} << s) - 1);  // s <= 62: no overflow
+  const std::size_t k =
+      bin * slices_ + static_cast<std::size_t>(in_front != 0 ? 63 - __builtin_clzll(in_front) : __builtin_ctzll(bits));
+  return slice_sum_[k] / static_cast<float>(slice_count_[k]);
+}
+
+void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eigen::Isometry3d& sensor_in_map) {
+  const XyzReader in(obstacles);
+  const PointTransform tf(sensor_in_map, polar_origin_);
+  const float min_h = static_cast<float>(params_.min_obstacle_height_m);
+  const float max_h = static_cast<float>(params_.max_obstacle_height_m);
+  const float inv_res = static_cast<float>(1.0 / params_.resolution_m);
+  // Cell coordinates from the polar origin: it is the window centre.
+  const float half_x = 0.5f * static_cast<float>(nx_), half_y = 0.5f * static_cast<float>(ny_);
+  const float nx = static_cast<float>(nx_), ny = static_cast<float>(ny_);
+  const std::uint32_t row_cells = nx_;
+  const double ox = polar_origin_.x(), oy = polar_origin_.y();
+  const float inv_slice = static_cast<float>(inv_ground_slice_);
+  const bool by_function = static_cast<bool>(ground_height_);
+  if (occupied_cells_.size() < obstacles.count) occupied_cells_.resize(obstacles.count);  // a bigger cloud only
+  std::uint32_t* occupied = occupied_cells_.data();
+  std::size_t n_occupied = 0;
+  float* obstacle_range = obstacle_range_.data();
+  std::size_t ignored = 0, below = 0, above = 0, in_band = 0;
+  BinCache bin_cache(*this);
+  std::size_t cached_bin = bins_;
+  std::uint32_t cached_slice = kNoKey;
+  float cached_ground = 0.0f;
+  for (std::size_t i = 0; i < obstacles.count; ++i) {
+    float dx = 0.0f, dy = 0.0f, pz = 0.0f, range = 0.0f;
+    std::size_t b = 0;
+    if (!bin_cache.locate(in, tf, i, &dx, &dy, &pz, &range, &b)) {
+      ++ignored;
+      continue;
+    }
+    // Consecutive points are mostly one column on one surface: same bin and slice, same ground.
+    const auto slice = static_cast<std::uint32_t>(range * inv_slice);
+    if (b != cached_bin || slice != cached_slice) {
+      cached_ground = localGround(b, range, ox + dx, oy + dy);
+      cached_bin = b;
+      cached_slice = by_function ? kNoKey : slice;  // a ground function depends on x, y: no caching
+    }
+    const float h = pz - cached_ground;
+    if (h < min_h) {
+      ++below;
+      continue;
+    }
+    if (h > max_h) {
+      ++above;
+      continue;
+    }
+    ++in_band;
+    obstacle_range[b] = std::min(obstacle_range[b], range);
+    // Truncation is floor for the non-negative values kept (std::floor is a libm call without SSE4.1).
+    const float cx = dx * inv_res + half_x, cy = dy * inv_res + half_y;
+    if (cx >= 0.0f && cy >= 0.0f && cx < nx && cy < ny) {
+      occupied[n_occupied++] = static_cast<std::uint32_t>(cy) * row_cells + static_cast<std::uint32_t>(cx);
+    }
+  }
+  occupied_count_ = n_occupied;
+  stats_.points_ignored += ignored;
+  stats_.obstacle_points_below_band = below;
+  stats_.obstacle_points_above_band = above;
+  stats_.obstacle_points_in_band = in_band;
+}
+
+void FreeSpaceEstimator::finishBins() {
+  // Free range per bin; -1 marks "no return" until gaps are filled.
+  for (std::size_t b = 0; b < bins_; ++b) {
+    float fe = -1.0f;
+    if (blind_[b] != 0) {
+      fe = 0.0f;
+    } else if (std::isfinite(obstacle_range_[b])) {
+      fe = obstacle_range_[b];
+      ++stats_.bins_with_obstacle;
+    } else if (ground_range_[b] != kNoGround) {
+      fe = ground_range_[b];
+      ++stats_.bins_ground_only;
+    }
+    free_range_[b] = fe;
+  }
+  // Near ring: a bin with returns and no obstacle in it is free through the ring where no ground is seen (a road
+  // user taller than min_road_user_height_m there would have been hit). Before gap filling, so filled bins inherit.
+  const float ring_end = static_cast<float>(ring_end_);
+  for (std::size_t b = 0; b < bins_; ++b) {
+    if (free_range_[b] > 0.0f && !std::isfinite(obstacle_range_[b]))
+      free_range_[b] = std::max(free_range_[b], ring_end);
+  }
+  if (params_.fill_single_bin_gaps) {
+    // A filled bin has two neighbours with returns, so it is never the neighbour of another gap: in place is safe.
+    for (std::size_t b = 0; b < bins_; ++b) {
+      if (free_range_[b] >= 0.0f) continue;
+      // Blind bins hold 0 and gaps -1, so > 0 means "a bin with returns".
+      const float prev = free_range_[(b + bins_ - 1) % bins_], next = free_range_[(b + 1) % bins_];
+      if (prev > 0.0f && next > 0.0f) {
+        free_range_[b] = std::min(prev, next);
+        ++stats_.bins_gap_filled;
+      }
+    }
+  }
+  for (std::size_t b = 0; b < bins_; ++b) {
+    if (free_range_[b] < 0.0f) {
+      free_range_[b] = 0.0f;
+      ++stats_.bins_empty;
+    }
+    // Nothing free beyond the field of view: there it is Unknown, not Free (nor Hidden).
+    free_range_[b] = std::min(free_range_[b], far_limit_[b]);
+    free_hi_q_[b] = static_cast<std::uint16_t>(std::min(65535L, std::lround(free_range_[b] / range_quantum_)));
+  }
+}
+
+void FreeSpaceEstimator::classifyCells() {
+  const std::uint32_t lo = free_lo_q_;
+  for (std::size_t k = 0; k < blocks_.size(); ++k) {
+    const PolarBlock& b = blocks_[k];
+    std::uint8_t state = kBlockMixed;
+    if (b.bin_count != 0) {
+      std::uint32_t h_min = 0xFFFFu, h_max = 0;
+      std::size_t bin = b.bin_lo;
+      for (std::uint32_t j = 0; j < b.bin_count; ++j) {
+        const std::uint32_t h = free_hi_q_[bin];
+        h_min = std::min(h_min, h);
+        h_max = std::max(h_max, h);
+        if (++bin == bins_) bin = 0;
+      }
+      if (b.r_min_q >= h_max || b.r_max_q < lo) {
+        state = kBlockUnknown;
+      } else if (b.r_min_q >= lo && b.r_max_q < h_min) {
+        state = kBlockFree;
+      }
+    }
+    block_state_[k] = state;
+  }
+  for (std::uint32_t by = 0; by < bny_; ++by) classifyBlockRow(by);
+  std::int8_t* out = grid_.cells.data();
+  for (std::size_t i = 0; i < occupied_count_; ++i) out[occupied_cells_[i]] = LocalOccupancyGrid::kOccupied;
+}
+
+void FreeSpaceEstimator::classifyBlockRow(std::uint32_t block_row) {
+  const std::uint16_t* hi = free_hi_q_.data();
+  const std::uint32_t lo = free_lo_q_;
+  const std::uint8_t* states = block_state_.data() + static_cast<std::size_t>(block_row) * bnx_;
+  const std::uint32_t y0 = block_row * kBlock, y1 = std::min(ny_, y0 + kBlock);
+  for (std::uint32_t y = y0; y < y1; ++y) {
+    std::int8_t* row = grid_.cells.data() + static_cast<std::size_t>(y) * nx_;
+    const std::uint32_t* table = polar_.data() + static_cast<std::size_t>(y) * nx_;
+    std::uint32_t bx = 0;
+    while (bx < bnx_) {
+      const std::uint8_t state = states[bx];
+      std::uint32_t end = bx + 1;
+      const std::uint32_t x0 = bx * kBlock;
+      if (state != kBlockMixed) {
+        // Whole blocks, merged into runs: far from the free border a row is a few memsets.
+        while (end < bnx_ && states[end] == state) ++end;
+        const std::uint32_t x1 = std::min(nx_, end * kBlock);
+        std::memset(row + x0, state == kBlockFree ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown, x1 - x0);
+      } else {
+        // One table word, one bin lookup (L1-resident) and one byte store per cell.
+        const std::uint32_t x1 = std::min(nx_, x0 + kBlock);
+        for (std::uint32_t x = x0; x < x1; ++x) {
+          const std::uint32_t v = table[x];
+          const std::uint32_t r = v >> 16;
+          const bool free = r >= lo && r < hi[v & 0xFFFFu];
+          row[x] = free ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown;
+        }
+      }
+      bx = end;
+    }
+  }
+}
+
+void FreeSpaceEstimator::cleanUp() {
+  const int k = params_.speckle_kernel_cells;
+  if (k < 3) return;
+  // Only the bounding box of the blocks holding free cells can change (plus the kernel's reach): in a street
+  // that is a small part of the window.
+  std::uint32_t bx0 = bnx_, bx1 = 0, by0 = bny_, by1 = 0;
+  for (std::uint32_t by = 0; by < bny_; ++by) {
+    for (std::uint32_t bx = 0; bx < bnx_; ++bx) {
+      if (block_state_[static_cast<std::size_t>(by) * bnx_ + bx] == kBlockUnknown) continue;
+      bx0 = std::min(bx0, bx);
+      bx1 = std::max(bx1, bx);
+      by0 = std::min(by0, by);
+      by1 = std::max(by1, by);
+    }
+  }
+  if (bx0 > bx1) return;
+  const long margin = k / 2 + 1;
+  const long x0 = std::max(0L, static_cast<long>(bx0 * kBlock) - margin);
+  const long y0 = std::max(0L, static_cast<long>(by0 * kBlock) - margin);
+  const long x1 = std::min(static_cast<long>(nx_), static_cast<long>((bx1 + 1) * kBlock) + margin);
+  const long y1 = std::min(static_cast<long>(ny_), static_cast<long>((by1 + 1) * kBlock) + margin);
+  const cv::Rect roi(static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(x1 - x0), static_cast<int>(y1 - y0));
+  // Restricted to the FOV so that the closing cannot fill the apex of a blind sector near the sensor.
+  stats_.speckle_cells_filled = closeSpeckles(grid_, k, roi, mask_a_.data(), mask_b_.data(),
+                                              [this](std::size_t i) { return cellInFieldOfView(i); });
+}
+
+bool FreeSpaceEstimator::cellInFieldOfView(std::size_t index) const {
+  if (index >= polar_.size()) return false;
+  const std::uint32_t v = polar_[index];
+  const std::uint32_t r = v >> 16;
+  return blind_[v & 0xFFFFu] == 0 && r >= free_lo_q_ && r <= far_q_[v & 0xFFFFu];
+}
+
+bool FreeSpaceEstimator::inFieldOfView(const Point2& p) const {
+  const Point2 d = p - polar_origin_;
+  const double r = d.norm();
+  const std::size_t bin = binOf(std::atan2(d.y(), d.x()));
+  return blind_[bin] == 0 && r >= near_limit_ && r <= static_cast<double>(far_limit_[bin]);
+}
+
+void FreeSpaceEstimator::shiftLogOdds(long long dx_cells, long long dy_cells) {
+  if (dx_cells == 0 && dy_cells == 0) return;
+  // New cell (i, j) is old cell (i + dx, j + dy): the window origin moved by (dx, dy) cells.
+  std::fill(log_odds_scratch_.begin(), log_odds_scratch_.end(), 0.0f);
+  const long long nx = nx_, ny = ny_;
+  if (std::llabs(dx_cells) < nx && std::llabs(dy_cells) < ny) {
+    const long long i0 = std::max(0LL, -dx_cells), i1 = std::min(nx, nx - dx_cells);
+    for (long long j = std::max(0LL, -dy_cells); j < std::min(ny, ny - dy_cells); ++j) {
+      const float* src = log_odds_.data() + (j + dy_cells) * nx + i0 + dx_cells;
+      std::memcpy(log_odds_scratch_.data() + j * nx + i0, src, static_cast<std::size_t>(i1 - i0) * sizeof(float));
+    }
+  }
+  log_odds_.swap(log_odds_scratch_);
+}
+
+void FreeSpaceEstimator::fuse(std::int64_t stamp_ns) {
+  if (!params_.temporal_fusion) return;
+  if (fusion_primed_ && stamp_ns < last_stamp_ns_) {
+    reset();  // a bag restarted or time jumped back: the history belongs to another timeline
+    stats_.fusion_reset = true;
+  }
+  float decay = 0.0f;
+  if (fusion_primed_) {
+    shiftLogOdds(origin_ix_ - fused_origin_ix_, origin_iy_ - fused_origin_iy_);
+    const double dt = 1e-9 * static_cast<double>(stamp_ns - last_stamp_ns_);
+    decay = static_cast<float>(std::exp(-dt / params_.fusion_decay_time_s));
+  }
+  const float l_free = static_cast<float>(params_.log_odds_free);
+  const float l_occ = static_cast<float>(params_.log_odds_occupied);
+  const float limit = static_cast<float>(params_.log_odds_limit);
+  const float threshold = static_cast<float>(params_.log_odds_threshold);
+  std::int8_t* cells = grid_.cells.data();
+  float* lo = log_odds_.data();
+  const std::size_t n = grid_.cells.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int8_t c = cells[i];
+    const float obs = c == LocalOccupancyGrid::kFree ? l_free : (c == LocalOccupancyGrid::kOccupied ? l_occ : 0.0f);
+    const float l = std::min(limit, std::max(-limit, lo[i] * decay + obs));
+    lo[i] = l;
+    cells[i] = l > threshold ? LocalOccupancyGrid::kOccupied
+                             : (l < -threshold ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown);
+  }
+  fusion_primed_ = true;
+  last_stamp_ns_ = stamp_ns;
+  fused_origin_ix_ = origin_ix_;
+  fused_origin_iy_ = origin_iy_;
+}
+
+void FreeSpaceEstimator::buildFieldOfView() {
+  fov_outer_.clear();
+  fov_hole_.clear();
+  const double ox = polar_origin_.x(), oy = polar_origin_.y();
+  const double floor_r = std::max(near_limit_, params_.resolution_m);
+  const std::size_t k =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(params_.fov_vertex_step_rad / bin_step_)));
+  // Chords spanning at most k bins lie outside the circle when the vertices are pushed out by 1/cos(half span).
+  // (1 + kFovInflation) keeps free vertices at exactly their far limit strictly inside despite rounding.
+  const double out = (1.0 + kFovInflation) / std::cos(0.5 * static_cast<double>(k) * bin_step_);
+  auto emit = [&](Ring2& ring, std::size_t edge, double radius) {
+    edge %= bins_;
+    ring.emplace_back(ox + radius * edge_cos_[edge], oy + radius * edge_sin_[edge]);
+  };
+  if (near_limit_ > 0.0) {
+    for (std::size_t e = bins_; e > 0; e -= std::min(e, k)) emit(fov_hole_, e, near_limit_);
+  }
+  // Largest far limit of bins [e, e + len) (modulo bins_), pushed out.
+  auto chunkRadius = [&](std::size_t e, std::size_t len) {
+    float r = 0.0f;
+    for (std::size_t j = 0; j < len; ++j) r = std::max(r, far_limit_[(e + j) % bins_]);
+    return std::max(static_cast<double>(r), floor_r) * out;
+  };
+  // A visible run [e, e + len) as a staircase of chunks of at most k bins: vertices at the chunk edges, two where
+  // the radius changes. first/last: the run's end vertices at angles a0/a1 (with the margins below).
+  // close: a full circle ends on its first vertex again (the one-ring FOV goes on to the near circle from there).
+  auto emitVisible = [&](Ring2& ring, std::size_t e, std::size_t len, bool ends, double a0, double a1, bool close) {
+    double prev = chunkRadius(e, std::min(k, len));
+    if (ends) {
+      ring.emplace_back(ox + prev * std::cos(a0), oy + prev * std::sin(a0));
+    } else {
+      emit(ring, e, prev);
+    }
+    for (std::size_t j = k; j < len; j += k) {
+      const double r = chunkRadius(e + j, std::min(k, len - j));
+      if (r != prev) {
+        // A step: the farther chunk reaches kFovAngleMargin into the nearer one, so the free polygon's radial
+        // steps at the same edge lie strictly inside (as at blind sectors).
+        const double a =
+            -kPi + static_cast<double>((e + j) % bins_) * bin_step_ + (r > prev ? -kFovAngleMargin : kFovAngleMargin);
+        ring.emplace_back(ox + prev * std::cos(a), oy + prev * std::sin(a));
+        ring.emplace_back(ox + r * std::cos(a), oy + r * std::sin(a));
+      } else {
+        emit(ring, e + j, r);
+      }
+      prev = r;
+    }
+    if (ends) {
+      ring.emplace_back(ox + prev * std::cos(a1), oy + prev * std::sin(a1));
+    } else if (close || prev != chunkRadius(e, std::min(k, len))) {
+      emit(ring, e + len, prev);  // closing step of a full circle at edge e
+    }
+  };
+  std::size_t start = bins_;  // an edge where visibility changes
+  for (std::size_t e = 0; e < bins_ && start == bins_; ++e) {
+    if (blind_[e] != blind_[(e + bins_ - 1) % bins_]) start = e;
+  }
+  if (start == bins_) {
+    if (blind_[0] != 0) {
+      for (std::size_t e = 0; e < bins_; e += k) emit(fov_outer_, e, floor_r * out);
+    } else {
+      emitVisible(fov_outer_, 0, bins_, false, 0.0, 0.0, false);
+    }
+  } else {
+    // Visible runs reach kFovAngleMargin into the neighbouring blind runs: the free polygon's radial steps at the
+    // same bin edges then lie strictly inside, not on a collinear FOV edge where rounding decides.
+    std::size_t e = start, covered = 0;
+    while (covered < bins_) {
+      std::size_t len = 1;
+      while (len < bins_ - covered && blind_[(e + len) % bins_] == blind_[e % bins_]) ++len;
+      const bool visible = blind_[e % bins_] == 0;
+      const double margin = visible ? kFovAngleMargin : -kFovAngleMargin;
+      const double a0 = -kPi + static_cast<double>(e % bins_) * bin_step_ - margin;
+      const double a1 = -kPi + static_cast<double>((e + len) % bins_) * bin_step_ + margin;
+      if (visible) {
+        emitVisible(fov_outer_, e, len, true, a0, a1, false);
+      } else {
+        const double radius = floor_r * out;
+        fov_outer_.emplace_back(ox + radius * std::cos(a0), oy + radius * std::sin(a0));
+        for (std::size_t j = k; j < len; j += k) emit(fov_outer_, e + j, radius);
+        fov_outer_.emplace_back(ox + radius * std::cos(a1), oy + radius * std::sin(a1));
+      }
+      e += len;
+      covered += len;
+    }
+  }
+
+  // One ring for the topic and the characterizer: every visible run a loop near limit -> far limits -> near circle
+  // back, the loops joined by bridges P_0 -> P_1 -> ... -> P_n-1 and back (chords inside the near disc).
+  fov_ring_.clear();
+  if (!(near_limit_ > 0.0)) {
+    fov_ring_ = fov_outer_;
+    return;
+  }
+  std::vector<std::pair<std::size_t, std::size_t>>& runs = fov_runs_;  // (first edge, bins) of the visible runs
+  runs.clear();
+  if (start == bins_) {
+    if (blind_[0] == 0) runs.emplace_back(0, bins_);
+  } else {
+    for (std::size_t e = start, covered = 0; covered < bins_;) {
+      std::size_t len = 1;
+      while (len < bins_ - covered && blind_[(e + len) % bins_] == blind_[e % bins_]) ++len;
+      if (blind_[e % bins_] == 0) runs.emplace_back(e % bins_, len);
+      e += len;
+      covered += len;
+    }
+  }
+  const bool full = start == bins_;
+  auto nearPoint = [&](double a) { return Point2(ox + near_limit_ * std::cos(a), oy + near_limit_ * std::sin(a)); };
+  std::vector<Point2>& anchors = fov_anchors_;
+  anchors.clear();
+  for (const auto& [e, len] : runs) {
+    const double a0 = -kPi + static_cast<double>(e) * bin_step_ - kFovAngleMargin;
+    const double a1 = -kPi + static_cast<double>((e + len) % bins_) * bin_step_ + kFovAngleMargin;
+    const std::size_t first = fov_ring_.size();
+    if (full) {
+      emit(fov_ring_, e, near_limit_);
+    } else {
+      fov_ring_.push_back(nearPoint(a0));
+    }
+    emitVisible(fov_ring_, e, len, !full, a0, a1, true);
+    if (full) {
+      emit(fov_ring_, e + len, near_limit_);  // the anchor again: the way in and out share the ray
+    } else {
+      fov_ring_.push_back(nearPoint(a1));
+    }
+    for (std::size_t j = (len - 1) / k * k; j > 0; j -= k) emit(fov_ring_, e + j, near_limit_);
+    anchors.push_back(fov_ring_[first]);
+    fov_ring_.push_back(fov_ring_[first]);  // back at the anchor: the loop is closed
+  }
+  if (!anchors.empty()) {
+    for (std::size_t j = anchors.size() - 1; j-- > 1;) fov_ring_.push_back(anchors[j]);  // bridges back
+    if (anchors.size() == 1) fov_ring_.pop_back();  // the ring closes on its first vertex anyway
+  }
+}
+
+double FreeSpaceEstimator::removalKey(std::uint32_t v) const {
+  const std::uint32_t p = poly_prev_[v], n = poly_next_[v];
+  const double ax = poly_x_[v] - poly_x_[p], ay = poly_y_[v] - poly_y_[p];
+  const double bx = poly_x_[n] - poly_x_[v], by = poly_y_[n] - poly_y_[v];
+  if (ax * by - ay * bx < 0.0) return kInf;  // reflex: removing it would grow the polygon
+  double span = poly_angle_[n] - poly_angle_[p];
+  if (span < 0.0) span += kTwoPi;
+  if (span >= kMaxChordSpanRad) return kInf;
+  const double cx = poly_x_[n] - poly_x_[p], cy = poly_y_[n] - poly_y_[p];
+  const double chord = std::sqrt(cx * cx + cy * cy);
+  if (chord == 0.0) return kInf;
+  return std::fabs(cx * ay - cy * ax) / chord;  // distance of v from the chord p-n
+}
+
+void FreeSpaceEstimator::buildFreePolygon() {
+  // 1. Runs of consecutive bins whose free ranges differ by at most half the tolerance, narrow enough that the
+  //    chord across a run at its smallest range sags by at most half the tolerance. Each run is drawn as that
+  //    chord: inside every bin's free range, so the polygon only shrinks (the conservative side for hidden space).
+  const double floor_r = std::max(near_limit_, params_.resolution_m);
+  const double half_tol = 0.5 * params_.free_polygon_tolerance_m;
+  // Free ranges never pass the bin's far limit (finishBins), so the polygon stays inside fieldOfViewOuter().
+  auto radius = [&](std::size_t b) {
+    return blind_[b] != 0 ? floor_r : std::max(floor_r, static_cast<double>(free_range_[b]));
+  };
+  std::size_t runs = 0;
+  double run_min = radius(0), run_max = run_min;
+  std::size_t run_first = 0;
+  for (std::size_t b = 1; b <= bins_; ++b) {
+    bool extend = false;
+    double r = 0.0;
+    if (b < bins_) {
+      r = radius(b);
+      const double lo = std::min(run_min, r), hi = std::max(run_max, r);
+      const double half_width = 0.5 * static_cast<double>(b + 1 - run_first) * bin_step_;
+      extend =
+          hi - lo <= half_tol && lo * (1.0 - std::cos(half_width)) <= half_tol && 2.0 * half_width < kMaxChordSpanRad;
+      if (extend) {
+        run_min = lo;
+        run_max = hi;
+      }
+    }
+    if (!extend) {
+      run_start_[runs] = static_cast<std::uint32_t>(run_first);
+      run_radius_[runs] = run_min;
+      ++runs;
+      run_first = b;
+      run_min = run_max = r;
+    }
+  }
+
+  // 2. Staircase of the runs: the run chords joined by radial steps at the run borders. Vertices go in azimuth
+  //    order at radius > 0, every chord spans < pi: star-shaped about the polar origin, hence simple.
+  std::uint32_t n = 0;
+  auto push = [&](std::size_t edge, double r) {
+    poly_x_[n] = r * edge_cos_[edge];
+    poly_y_[n] = r * edge_sin_[edge];
+    poly_angle_[n] = -kPi + static_cast<double>(edge) * bin_step_;
+    ++n;
+  };
+  double r_prev = run_radius_[runs - 1];
+  for (std::size_t j = 0; j < runs; ++j) {
+    if (run_radius_[j] != r_prev) push(run_start_[j], r_prev);
+    push(run_start_[j], run_radius_[j]);
+    r_prev = run_radius_[j];
+  }
+  if (n < 3) {  // one run all around (a single chord cannot close a ring): split it at a quarter turn
+    // Unreachable while runs span < pi/2, kept so that a parameter change cannot produce a degenerate ring.
+    for (std::size_t q = 1; q < 4; ++q) push(q * bins_ / 4, run_radius_[0]);
+  }
+  simplifyFreePolygon(n);
+}
+
+void FreeSpaceEstimator::simplifyFreePolygon(std::uint32_t n) {
+  // 3. Greedy removal of the convex vertex closest to the chord of its neighbours, while that distance is within
+  //    half the tolerance, then further while there are too many vertices. Convex only: cutting off a convex
+  //    corner shrinks the polygon, so it stays inside the free region and the FOV.
+  for (std::uint32_t v = 0; v < n; ++v) {
+    poly_prev_[v] = v == 0 ? n - 1 : v - 1;
+    poly_next_[v] = v + 1 == n ? 0 : v + 1;
+    poly_removed_[v] = 0;
+  }
+  auto keyBits = [](double key) {
+    if (!(key < kInf)) return kNoKey;
+    const float f = static_cast<float>(key);
+    std::uint32_t bits = 0;
+    std::memcpy(&bits, &f, sizeof(bits));  // non-negative floats order like their bit patterns
+    return bits;
+  };
+  heap_.clear();
+  for (std::uint32_t v = 0; v < n; ++v) {
+    poly_key_[v] = keyBits(removalKey(v));
+    if (poly_key_[v] != kNoKey) heap_.push_back(static_cast<std::uint64_t>(poly_key_[v]) << 32 | v);
+  }
+  const std::greater<std::uint64_t> later;
+  std::make_heap(heap_.begin(), heap_.end(), later);
+  std::size_t live = n;
+  const std::uint32_t tolerance_bits = keyBits(0.5 * params_.free_polygon_tolerance_m);
+  const std::size_t max_vertices = params_.free_polygon_max_vertices;
+  while (!heap_.empty() && live > kMinPolygonVertices) {
+    std::pop_heap(heap_.begin(), heap_.end(), later);
+    const std::uint64_t top = heap_.back();
+    heap_.pop_back();
+    const auto v = static_cast<std::uint32_t>(top & 0xFFFFFFFFu);
+    const auto bits = static_cast<std::uint32_t>(top >> 32);
+    if (poly_removed_[v] != 0 || poly_key_[v] != bits) continue;  // stale entry
+    if (bits > tolerance_bits && live <= max_vertices) break;
+    const std::uint32_t p = poly_prev_[v], q = poly_next_[v];
+    poly_next_[p] = q;
+    poly_prev_[q] = p;
+    poly_removed_[v] = 1;
+    --live;
+    for (const std::uint32_t u : {p, q}) {
+      poly_key_[u] = keyBits(removalKey(u));
+      if (poly_key_[u] != kNoKey) {
+        heap_.push_back(static_cast<std::uint64_t>(poly_key_[u]) << 32 | u);
+        std::push_heap(heap_.begin(), heap_.end(), later);
+      }
+    }
+  }
+
+  free_polygon_.clear();
+  std::uint32_t v = 0;
+  while (poly_removed_[v] != 0) ++v;
+  const std::uint32_t first = v;
+  do {
+    free_polygon_.emplace_back(polar_origin_.x() + poly_x_[v], polar_origin_.y() + poly_y_[v]);
+    v = poly_next_[v];
+  } while (v != first);
+  stats_.free_polygon_vertices = free_polygon_.size();
+}
+
+}  // namespace core
+}  // namespace interaction_lane_grid
