@@ -63,7 +63,7 @@ list(REMOVE_DUPLICATES ILG_CORE_DEPS_LIBRARIES)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES interaction_lane_grid_core interaction_lane_grid_ros
+  LIBRARIES interaction_lane_grid_core interaction_lane_grid_case_study interaction_lane_grid_ros
   CATKIN_DEPENDS ${ILG_ROS_DEPS} message_runtime
   DEPENDS ILG_CORE_DEPS)
 

@@ -113,7 +113,7 @@ TEST(CoreWithoutRos, TheCoreLibraryLinksNoRosLibrary) {
                           "libinteraction_lane_grid_sim.so", "libinteraction_lane_grid_truth.so"}) {
     const ilg_test::CommandResult r = ilg_test::runCommand("objdump -p " + kDevel + "/lib/" + lib + " | grep NEEDED");
     ASSERT_EQ(r.rc, 0) << r.out;
-    ASSERT_NE(r.out.find("libgeos_c"), std::string::npos) << r.out;  // the listing is real
+    ASSERT_NE(r.out.find("libstdc++"), std::string::npos) << r.out;  // the listing is real
     for (const char* ros : {"libroscpp", "librosconsole", "libtf2", "libnodelet", "librosbag", "libcpp_common",
                             "libroslib", "libclass_loader", "libxmlrpcpp"}) {
       EXPECT_EQ(r.out.find(ros), std::string::npos) << lib << " needs " << ros << ":\n" << r.out;
