@@ -257,6 +257,11 @@ if(benchmark_FOUND)
     get_filename_component(bench_name ${bench_src} NAME_WE)
     add_executable(${bench_name} ${bench_src})
     target_link_libraries(${bench_name} interaction_lane_grid_sim benchmark::benchmark)
+    # *_ros_bench.cpp: what the ROS glue costs (message conversions), with the ROS libraries.
+    if(bench_name MATCHES "_ros_bench$")
+      target_link_libraries(${bench_name} interaction_lane_grid_ros ${catkin_LIBRARIES})
+      add_dependencies(${bench_name} ${PROJECT_NAME}_generate_messages_cpp)
+    endif()
     target_include_directories(${bench_name} PRIVATE test)  # test/support/
     target_compile_definitions(${bench_name} PRIVATE
       ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}" ILG_SOURCE_DIR="${ILG_REPO_REAL}")
