@@ -1,14 +1,26 @@
-// Ground segmentation of one scan, single thread, the segmenter reused across scans as in the nodelet:
-//  - a simulated VLP-32C street scan (cambered road with kerbs, 20 cars, two facades), dense (~54k returns) and
-//    organised (57,600 entries, misses as NaN);
-//  - a simulated HDL-64E scan of the same street;
-//  - the real KITTI HDL-64E scan kitti_patchworkpp_000000.bin (124,668 points), skipped when the data is absent.
+// Ground segmentation of one scan, single thread, the segmenter reused across scans as in the nodelet. The real
+// cases of issue 20, each with its time per point:
+//  - simulated street scans (cambered road with kerbs, 20 cars, two facades) from a VLP-16, a VLP-32C (dense, and
+//    organised: misses as NaN) and an HDL-64E on the ZOE roof mount;
+//  - every KITTI HDL-64E scan kitti_*.bin in ../shared/data/lidar (about 124k points each; skipped with a message
+//    when the data is absent);
+//  - two HDL-64E scans merged into one cloud of ~250k points: KITTI scans 000000 + 000001, and two simulated sweeps
+//    1 m apart expressed in the frame of the first.
+// `ground_segmentation_bench --dump_labels=DIR` writes each case's labels instead of timing (DIR/CASE.labels, one
+// GroundLabel byte per point; DIR/CASE.model, the ground model's cells; DIR/CASE.truth, the simulator's PointLabel
+// per point, for simulated cases):
+// scripts/ground_labels_compare.py compares two such folders (a speed change must not change the labels).
 #include <benchmark/benchmark.h>
 
+#include <dirent.h>
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -46,18 +58,109 @@ ilg::LidarWorld streetScene() {
   return world;
 }
 
-std::vector<ilg::LidarPoint> simulatedScan(const ilg::LidarSpec& spec, bool organized) {
+/// One scan of the street with the ego's base_link at (x, 0), in the sensor frame.
+std::vector<ilg::LidarPoint> simulatedScan(const ilg::LidarSpec& spec, bool organized, double base_x_m = 0.0,
+                                           unsigned seed = 7) {
   const ilg::LidarMount mount = ilg::LidarMount::renaultZoeRoof();
-  std::mt19937_64 rng(7);
+  std::mt19937_64 rng(seed);
   std::vector<ilg::LidarPoint> points;
   ilg::ScanOptions options;
   options.organized = organized;
-  ilg::scan(spec, mount.sensorInWorld(ilg::planarPose(0.0, 0.0, 0.0, 0.0)), streetScene(), rng, points, options);
+  ilg::scan(spec, mount.sensorInWorld(ilg::planarPose(base_x_m, 0.0, 0.0, 0.0)), streetScene(), rng, points, options);
   return points;
 }
 
-void runSegmenter(benchmark::State& state, const ilg::PointCloudView& view, const ilg::GroundSegmentationParams& p) {
-  ilg::GroundSegmenter segmenter(p);
+/// A cloud to segment: its points, the view over them, the mounting, and the truth labels when simulated.
+struct Case {
+  std::string name;
+  std::vector<ilg::LidarPoint> sim;  ///< simulated points (with truth), or empty
+  ilg::LoadedCloud real;             ///< points read from a file, or empty
+  ilg::GroundSegmentationParams params;
+
+  ilg::PointCloudView view() const {
+    if (!sim.empty()) {
+      ilg::PointCloudView v = ilg::PointCloudView::of(sim.data(), sim.size());
+      v.ring_offset = static_cast<int>(offsetof(ilg::LidarPoint, ring));
+      v.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
+      return v;
+    }
+    return real.view();
+  }
+};
+
+ilg::GroundSegmentationParams kittiParams() {
+  ilg::GroundSegmentationParams p;  // KITTI velodyne frame: x forward, z up, sensor ~1.73 m above the road
+  p.sensor_x_m = 0.0;
+  p.sensor_height_m = 1.73;
+  return p;
+}
+
+std::string dataDir() { return std::string(ILG_SHARED_DATA_DIR) + "/lidar"; }
+
+/// kitti_*.bin in the data folder, sorted by name.
+std::vector<std::string> kittiFiles() {
+  std::vector<std::string> files;
+  if (DIR* d = opendir(dataDir().c_str())) {
+    while (const dirent* e = readdir(d)) {
+      const std::string name = e->d_name;
+      if (name.rfind("kitti_", 0) == 0 && name.size() > 4 && name.compare(name.size() - 4, 4, ".bin") == 0) {
+        files.push_back(name);
+      }
+    }
+    closedir(d);
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+/// Every case: simulated ones always, KITTI ones when the data is there (names of the missing ones in *missing).
+std::vector<Case> makeCases(std::string* missing) {
+  std::vector<Case> cases;
+  const auto simulated = [&](const std::string& name, std::vector<ilg::LidarPoint> points) {
+    Case c;
+    c.name = name;
+    c.sim = std::move(points);
+    cases.push_back(std::move(c));  // ZOE roof mount: the defaults
+  };
+  simulated("Vlp16Street", simulatedScan(ilg::LidarSpec::vlp16(), false));
+  simulated("Vlp32cStreet", simulatedScan(ilg::LidarSpec::vlp32c(), false));
+  simulated("Vlp32cStreetOrganized", simulatedScan(ilg::LidarSpec::vlp32c(), true));
+  simulated("Hdl64eStreet", simulatedScan(ilg::LidarSpec::hdl64e(), false));
+  {
+    // Two sweeps 1 m apart (10 m/s at 10 Hz), the second moved into the first's sensor frame: a fused cloud.
+    std::vector<ilg::LidarPoint> a = simulatedScan(ilg::LidarSpec::hdl64e(), false, 0.0, 7);
+    const std::vector<ilg::LidarPoint> b = simulatedScan(ilg::LidarSpec::hdl64e(), false, 1.0, 8);
+    for (ilg::LidarPoint p : b) {
+      p.x += 1.0f;  // the mount is untilted: sensor frames differ by the base's translation alone
+      a.push_back(p);
+    }
+    simulated("Hdl64eStreetTwoMerged", std::move(a));
+  }
+  const std::vector<std::string> files = kittiFiles();
+  if (files.empty()) *missing = "no kitti_*.bin in " + dataDir();
+  for (const std::string& file : files) {
+    Case c;
+    c.name = "KittiHdl64e/" + file.substr(0, file.size() - 4);
+    c.real = ilg::readKittiBin(dataDir() + "/" + file);
+    c.params = kittiParams();
+    cases.push_back(std::move(c));
+  }
+  if (files.size() >= 2) {
+    Case c;
+    c.name = "KittiHdl64eTwoMerged/" + files[0].substr(0, files[0].size() - 4) + "+1";
+    c.real = ilg::readKittiBin(dataDir() + "/" + files[0]);
+    const ilg::LoadedCloud second = ilg::readKittiBin(dataDir() + "/" + files[1]);
+    c.real.points.insert(c.real.points.end(), second.points.begin(), second.points.end());
+    c.real.width = c.real.points.size();
+    c.params = kittiParams();
+    cases.push_back(std::move(c));
+  }
+  return cases;
+}
+
+void runSegmenter(benchmark::State& state, const Case& c) {
+  const ilg::PointCloudView view = c.view();
+  ilg::GroundSegmenter segmenter(c.params);
   std::vector<std::uint8_t> labels;
   segmenter.segment(view, labels);  // first call sizes every buffer
   for (auto _ : state) {
@@ -69,39 +172,72 @@ void runSegmenter(benchmark::State& state, const ilg::PointCloudView& view, cons
   state.counters["points"] = static_cast<double>(view.count);
   state.counters["ground_frac"] = stats.groundFraction();
   state.counters["invalid"] = static_cast<double>(stats.invalid());
+  // Seconds per point (printed with an SI prefix: "30n" is 30 ns per point).
+  state.counters["per_point"] = benchmark::Counter(
+      static_cast<double>(view.count), benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(view.count));
 }
 
-void runSimulated(benchmark::State& state, const ilg::LidarSpec& spec, bool organized) {
-  const std::vector<ilg::LidarPoint> points = simulatedScan(spec, organized);
-  ilg::PointCloudView view = ilg::PointCloudView::of(points.data(), points.size());
-  view.ring_offset = static_cast<int>(offsetof(ilg::LidarPoint, ring));
-  view.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
-  runSegmenter(state, view, ilg::GroundSegmentationParams());  // ZOE roof mount: the defaults
+bool writeFile(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  return static_cast<bool>(f);
 }
 
-void BM_Vlp32cStreet(benchmark::State& state) { runSimulated(state, ilg::LidarSpec::vlp32c(), false); }
-void BM_Vlp32cStreetOrganized(benchmark::State& state) { runSimulated(state, ilg::LidarSpec::vlp32c(), true); }
-void BM_Hdl64eStreet(benchmark::State& state) { runSimulated(state, ilg::LidarSpec::hdl64e(), false); }
-
-void BM_KittiHdl64e(benchmark::State& state) {
-  const std::string path = std::string(ILG_SHARED_DATA_DIR) + "/lidar/kitti_patchworkpp_000000.bin";
-  if (!std::ifstream(path).good()) {
-    state.SkipWithError(("KITTI scan not found: " + path).c_str());
-    return;
+/// --dump_labels=DIR: every case's labels (and truth) into DIR; '/' in a case name becomes '_'. Returns the exit code.
+int dumpLabels(const std::string& dir, const std::vector<Case>& cases) {
+  for (const Case& c : cases) {
+    std::string file = c.name;
+    std::replace(file.begin(), file.end(), '/', '_');
+    ilg::GroundSegmenter segmenter(c.params);
+    std::vector<std::uint8_t> labels;
+    segmenter.segment(c.view(), labels);
+    if (!writeFile(dir + "/" + file + ".labels", labels)) {
+      std::fprintf(stderr, "ground_segmentation_bench: cannot write %s/%s.labels\n", dir.c_str(), file.c_str());
+      return 1;
+    }
+    // The ground model too (a, b, c, state per cell): what heightAboveGround() answers downstream.
+    std::vector<std::uint8_t> model;
+    for (const ilg::GroundCell& g : segmenter.cells()) {
+      const float abc[3] = {g.a, g.b, g.c};
+      const auto* bytes = reinterpret_cast<const std::uint8_t*>(abc);
+      model.insert(model.end(), bytes, bytes + sizeof(abc));
+      model.push_back(static_cast<std::uint8_t>(g.state));
+    }
+    if (!writeFile(dir + "/" + file + ".model", model)) return 1;
+    if (!c.sim.empty()) {
+      std::vector<std::uint8_t> truth(c.sim.size());
+      for (std::size_t i = 0; i < c.sim.size(); ++i) truth[i] = static_cast<std::uint8_t>(c.sim[i].label);
+      if (!writeFile(dir + "/" + file + ".truth", truth)) return 1;
+    }
+    std::printf("%s: %zu points, %zu ground\n", c.name.c_str(), labels.size(), segmenter.stats().ground);
   }
-  const ilg::LoadedCloud cloud = ilg::readKittiBin(path);
-  ilg::GroundSegmentationParams p;  // KITTI velodyne frame: x forward, z up, sensor ~1.73 m above the road
-  p.sensor_x_m = 0.0;
-  p.sensor_height_m = 1.73;
-  runSegmenter(state, cloud.view(), p);
+  return 0;
 }
 
 }  // namespace
 
-BENCHMARK(BM_Vlp32cStreet)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Vlp32cStreetOrganized)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Hdl64eStreet)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_KittiHdl64e)->Unit(benchmark::kMillisecond);
-
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  std::string dump_dir;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--dump_labels=", 14) == 0) dump_dir = argv[i] + 14;
+  }
+  std::string missing;
+  static const std::vector<Case> cases = makeCases(&missing);
+  if (!missing.empty()) std::fprintf(stderr, "ground_segmentation_bench: KITTI cases skipped: %s\n", missing.c_str());
+  if (!dump_dir.empty()) return dumpLabels(dump_dir, cases);
+  for (const Case& c : cases) {
+    benchmark::RegisterBenchmark(("BM_" + c.name).c_str(), [&c](benchmark::State& s) {
+      runSegmenter(s, c);
+    })->Unit(benchmark::kMillisecond);
+  }
+  if (!missing.empty()) {
+    benchmark::RegisterBenchmark("BM_KittiHdl64e",
+                                 [missing](benchmark::State& s) { s.SkipWithError(missing.c_str()); });
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
