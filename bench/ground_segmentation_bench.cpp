@@ -10,6 +10,7 @@
 // GroundLabel byte per point; DIR/CASE.model, the ground model's cells; DIR/CASE.truth, the simulator's PointLabel
 // per point, for simulated cases):
 // scripts/ground_labels_compare.py compares two such folders (a speed change must not change the labels).
+// `--repeat=N [--case=SUBSTRING]` segments the cases N times untimed, for a profiler or an instruction count.
 #include <benchmark/benchmark.h>
 
 #include <dirent.h>
@@ -18,6 +19,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <functional>
@@ -215,17 +217,35 @@ int dumpLabels(const std::string& dir, const std::vector<Case>& cases) {
   return 0;
 }
 
+/// --repeat=N [--case=SUBSTRING]: segments each (matching) case N times, untimed: a fixed workload for a profiler or
+/// an instruction count (valgrind --tool=callgrind), which a timed benchmark's varying iteration count is not.
+int repeat(int times, const std::string& filter, const std::vector<Case>& cases) {
+  std::size_t ground = 0;
+  for (const Case& c : cases) {
+    if (c.name.find(filter) == std::string::npos) continue;
+    ilg::GroundSegmenter segmenter(c.params);
+    std::vector<std::uint8_t> labels;
+    for (int k = 0; k < times; ++k) ground += segmenter.segment(c.view(), labels).ground;
+    std::printf("%s: segmented %d times\n", c.name.c_str(), times);
+  }
+  return ground > 0 ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string dump_dir;
+  std::string dump_dir, filter;
+  int times = 0;
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--dump_labels=", 14) == 0) dump_dir = argv[i] + 14;
+    if (std::strncmp(argv[i], "--repeat=", 9) == 0) times = std::atoi(argv[i] + 9);
+    if (std::strncmp(argv[i], "--case=", 7) == 0) filter = argv[i] + 7;
   }
   std::string missing;
   static const std::vector<Case> cases = makeCases(&missing);
   if (!missing.empty()) std::fprintf(stderr, "ground_segmentation_bench: KITTI cases skipped: %s\n", missing.c_str());
   if (!dump_dir.empty()) return dumpLabels(dump_dir, cases);
+  if (times > 0) return repeat(times, filter, cases);
   for (const Case& c : cases) {
     benchmark::RegisterBenchmark(("BM_" + c.name).c_str(), [&c](benchmark::State& s) {
       runSegmenter(s, c);
