@@ -237,11 +237,13 @@ void GroundSegmenter::buildGrid() {
   lut_inv_step_ = static_cast<float>(1.0 / kLutStep);
   bin_inner_.resize(bins);
   bin_pillar_rows_.resize(bins);
+  bin_rows_last_.resize(bins);
   std::size_t max_pillars = 1;
   for (std::size_t k = 0; k < bins; ++k) {
     bin_inner_[k] = static_cast<float>(range_edges_[k]);
     const double rows = std::ceil((range_edges_[k + 1] - range_edges_[k]) / params_.pillar_length_m - 1e-9);
     bin_pillar_rows_[k] = static_cast<std::uint16_t>(std::max(1.0, rows));
+    bin_rows_last_[k] = static_cast<float>(bin_pillar_rows_[k] - 1);
     max_pillars = std::max(max_pillars, static_cast<std::size_t>(bin_pillar_rows_[k]) * params_.pillar_subsectors);
   }
   pillar_inv_length_ = static_cast<float>(1.0 / params_.pillar_length_m);
@@ -379,19 +381,112 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   std::size_t non_finite = 0, out_of_range = 0;
   std::uint16_t max_ring = 0;
   // Points go through in blocks: gather (strided), then transform + range + azimuth four at a time (NaN / inf just
-  // propagate there), then the per-point checks and binning.
+  // propagate there), then the checks and binning, four at a time too (the same float operations as the scalar
+  // path, so the same cells and pillars), and the per-cell counts.
   constexpr std::size_t kBlock = 256;
-  float bx[kBlock], by[kBlock], bz[kBlock], gx[kBlock], gy[kBlock], gz[kBlock], gr[kBlock], ga[kBlock];
+  alignas(16) float bx[kBlock], by[kBlock], bz[kBlock], gx[kBlock], gy[kBlock], gz[kBlock], gr[kBlock], ga[kBlock];
+  // x, y, z packed at the record's start with room for a 16-byte load: one load and a transpose per four points.
+  const bool packed_xyz = x_off == 0 && y_off == 4 && z_off == 8 && stride >= 16;
+  const float* const bin_rows_last = bin_rows_last_.data();
   for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
     const std::size_t m = std::min(kBlock, n - b0);
-    for (std::size_t j = 0; j < m; ++j) {
+    std::size_t j = 0;
+#if defined(__SSE2__)
+    if (packed_xyz) {
+      for (; j + 4 <= m; j += 4) {
+        const std::uint8_t* p = data + (b0 + j) * stride;
+        __m128 p0 = _mm_loadu_ps(reinterpret_cast<const float*>(p));
+        __m128 p1 = _mm_loadu_ps(reinterpret_cast<const float*>(p + stride));
+        __m128 p2 = _mm_loadu_ps(reinterpret_cast<const float*>(p + 2 * stride));
+        __m128 p3 = _mm_loadu_ps(reinterpret_cast<const float*>(p + 3 * stride));
+        _MM_TRANSPOSE4_PS(p0, p1, p2, p3);
+        _mm_store_ps(bx + j, p0);
+        _mm_store_ps(by + j, p1);
+        _mm_store_ps(bz + j, p2);
+      }
+    }
+#endif
+    for (; j < m; ++j) {
       const std::uint8_t* p = data + (b0 + j) * stride;
       bx[j] = readFloat(p + x_off);
       by[j] = readFloat(p + y_off);
       bz[j] = readFloat(p + z_off);
     }
     transformBlock(xf, ox, oy, sector_scale, bx, by, bz, m, gx, gy, gz, gr, ga);
-    for (std::size_t j = 0; j < m; ++j) {
+    j = 0;
+#if defined(__SSE2__)
+    {
+      const __m128 v_min2 = _mm_set1_ps(min2), v_max2 = _mm_set1_ps(max2);
+      const __m128 v_fmax = _mm_set1_ps(std::numeric_limits<float>::max());
+      const __m128 v_abs = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+      const __m128 v_lut_inv = _mm_set1_ps(lut_inv_step), v_lut_last = _mm_set1_ps(static_cast<float>(lut_last));
+      const __m128 v_zero = _mm_setzero_ps(), v_s_max = _mm_set1_ps(static_cast<float>(s_max));
+      const __m128 v_subs = _mm_set1_ps(subsectors_f), v_subs_last = _mm_set1_ps(static_cast<float>(subsectors - 1));
+      const __m128 v_pillar_inv = _mm_set1_ps(pillar_inv_length);
+      for (; j + 4 <= m; j += 4) {
+        const std::size_t i = b0 + j;
+        const __m128 x = _mm_load_ps(bx + j), y = _mm_load_ps(by + j), z = _mm_load_ps(bz + j);
+        const __m128 finite = _mm_and_ps(
+            _mm_and_ps(_mm_cmple_ps(_mm_and_ps(v_abs, x), v_fmax), _mm_cmple_ps(_mm_and_ps(v_abs, y), v_fmax)),
+            _mm_cmple_ps(_mm_and_ps(v_abs, z), v_fmax));
+        const __m128 rr = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+        const __m128 in_range = _mm_and_ps(_mm_cmpge_ps(rr, v_min2), _mm_cmple_ps(rr, v_max2));
+        const int finite_bits = _mm_movemask_ps(finite);
+        const int valid_bits = _mm_movemask_ps(_mm_and_ps(finite, in_range));
+        // Bits set in a 4-bit mask (no popcnt instruction in baseline x86-64).
+        constexpr std::uint8_t kBits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+        non_finite += kBits[~finite_bits & 15];
+        out_of_range += kBits[finite_bits & ~valid_bits];
+        // Clamped in float, then truncated: the same integers as truncating and clamping (the bounds are integers),
+        // and an invalid lane's NaN becomes a bound (minps / maxps return their second operand on NaN), so every
+        // table index below is in range.
+        const __m128 r = _mm_load_ps(gr + j), az = _mm_load_ps(ga + j);
+        alignas(16) std::int32_t li[4], si[4];
+        _mm_store_si128(reinterpret_cast<__m128i*>(li),
+                        _mm_cvttps_epi32(_mm_min_ps(_mm_mul_ps(r, v_lut_inv), v_lut_last)));
+        const __m128i s_i = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(az, v_zero), v_s_max));
+        _mm_store_si128(reinterpret_cast<__m128i*>(si), s_i);
+        const std::size_t b_0 = lut[li[0]], b_1 = lut[li[1]], b_2 = lut[li[2]], b_3 = lut[li[3]];
+        const __m128 inner = _mm_setr_ps(bin_inner[b_0], bin_inner[b_1], bin_inner[b_2], bin_inner[b_3]);
+        const __m128 rows_last =
+            _mm_setr_ps(bin_rows_last[b_0], bin_rows_last[b_1], bin_rows_last[b_2], bin_rows_last[b_3]);
+        const __m128i row =
+            _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_sub_ps(r, inner), v_pillar_inv), v_zero), rows_last));
+        const __m128i sub = _mm_cvttps_epi32(
+            _mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_sub_ps(az, _mm_cvtepi32_ps(s_i)), v_subs), v_zero), v_subs_last));
+        // pillar = row * subsectors + sub (exact in float); foot and pad bytes 0.
+        const __m128 pillar = _mm_castsi128_ps(
+            _mm_cvttps_epi32(_mm_add_ps(_mm_mul_ps(_mm_cvtepi32_ps(row), v_subs), _mm_cvtepi32_ps(sub))));
+        __m128 q0 = _mm_load_ps(gx + j), q1 = _mm_load_ps(gy + j), q2 = _mm_load_ps(gz + j), q3 = pillar;
+        _MM_TRANSPOSE4_PS(q0, q1, q2, q3);
+        // Invalid points get a record too (never read: their cell is kNoCell) and label kInvalid; the valid ones'
+        // labels are written when their cell is classified.
+        _mm_storeu_ps(reinterpret_cast<float*>(points + i), q0);
+        _mm_storeu_ps(reinterpret_cast<float*>(points + i + 1), q1);
+        _mm_storeu_ps(reinterpret_cast<float*>(points + i + 2), q2);
+        _mm_storeu_ps(reinterpret_cast<float*>(points + i + 3), q3);
+        std::memset(out + i, static_cast<int>(GroundLabel::kInvalid), 4);
+        const std::size_t cs[4] = {
+            b_0 * s_count + static_cast<std::size_t>(si[0]), b_1 * s_count + static_cast<std::size_t>(si[1]),
+            b_2 * s_count + static_cast<std::size_t>(si[2]), b_3 * s_count + static_cast<std::size_t>(si[3])};
+        for (int k = 0; k < 4; ++k) {
+          if ((valid_bits >> k & 1) == 0) {
+            point_cell[i + k] = kNoCell;
+            continue;
+          }
+          point_cell[i + k] = static_cast<std::uint32_t>(cs[k]);
+          ++counts[cs[k]];
+          if (has_ring) {
+            std::uint16_t ring;
+            std::memcpy(&ring, data + (i + k) * stride + ring_off, sizeof(ring));
+            point_ring[i + k] = ring;
+            max_ring = std::max(max_ring, ring);
+          }
+        }
+      }
+    }
+#endif
+    for (; j < m; ++j) {
       const std::size_t i = b0 + j;
       const float x = bx[j], y = by[j], z = bz[j];
       if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
@@ -437,12 +532,20 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
     std::uint32_t* const cursor = cell_cursor_.data();
     std::uint32_t* const sorted_index = sorted_index_.data();
     BinnedPoint* const sorted = sorted_.data();
+    // The cursor of the current run of points in one cell stays in a register (scan-line ordered clouds such as
+    // KITTI's put a dozen consecutive points in each cell): no store-to-load round trip per point.
+    std::uint32_t run_cell = kNoCell, k = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t c = point_cell[i];
       if (c == kNoCell) continue;
-      const std::uint32_t k = cursor[c]++;
+      if (c != run_cell) {
+        if (run_cell != kNoCell) cursor[run_cell] = k;
+        run_cell = c;
+        k = cursor[c];
+      }
       sorted_index[k] = static_cast<std::uint32_t>(i);
       sorted[k] = points[i];
+      ++k;
     }
   }
 
@@ -591,53 +694,73 @@ void GroundSegmenter::updateSector(std::size_t s, float r_mid, const GroundCell&
 void GroundSegmenter::markVerticalStructures(std::size_t cell) {
   BinnedPoint* const first = sorted_.data() + cell_begin_[cell];
   BinnedPoint* const last = sorted_.data() + cell_begin_[cell + 1];
+  const std::size_t count = static_cast<std::size_t>(last - first);
   const std::size_t pillars = static_cast<std::size_t>(bin_pillar_rows_[cell / sectors()]) *
                               static_cast<std::size_t>(params_.pillar_subsectors);
+  // A far cell has up to ~200 pillars and often a few dozen points: then only the points' pillars are initialised.
+  const bool sparse = count < pillars;
   float* const lowest = pillar_min_.data();
   float* const top = pillar_top_.data();
-  std::fill(lowest, lowest + pillars, std::numeric_limits<float>::infinity());
-  float cell_lo = std::numeric_limits<float>::infinity(), cell_hi = -cell_lo;
-  for (BinnedPoint* q = first; q != last; ++q) {
+  float* const front = pillar_front_.data();
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  if (sparse) {
+    for (const BinnedPoint* q = first; q != last; ++q) lowest[q->pillar] = kInf;
+  } else {
+    std::fill(lowest, lowest + pillars, kInf);
+  }
+  float cell_lo = kInf, cell_hi = -kInf;
+  for (const BinnedPoint* q = first; q != last; ++q) {
     lowest[q->pillar] = std::min(lowest[q->pillar], q->z);
     cell_lo = std::min(cell_lo, q->z);
     cell_hi = std::max(cell_hi, q->z);
   }
   const float step = static_cast<float>(params_.pillar_step_m);
   if (cell_hi - cell_lo <= step) return;  // no pillar can rise; foot flags are still 0 from the binning
-  // The rise of a pillar counts only points up to the cap above its lowest one: ground under a tree keeps its
-  // canopy out, a wall or a vehicle side rises continuously from its foot.
+  // One pass for the rise and the face: a pillar's rise counts only points up to the cap above its lowest one
+  // (ground under a tree keeps its canopy out, a wall or a vehicle side rises continuously from its foot), and its
+  // face is the nearest horizontal range of a raised point (above the step, up to the cap). Both are taken for every
+  // pillar; only a pillar that rises more than the step (top - lowest > step) keeps its face.
   const float cap = static_cast<float>(params_.pillar_cap_m);
-  std::copy(lowest, lowest + pillars, top);
-  bool any = false;
-  for (BinnedPoint* q = first; q != last; ++q) {
-    const float lo = lowest[q->pillar];
-    if (q->z <= lo + cap && q->z > top[q->pillar]) {
-      top[q->pillar] = q->z;
-      any = any || q->z > lo + step;
-    }
-  }
-  if (!any) {
-    for (BinnedPoint* q = first; q != last; ++q) q->foot = 0;
-    return;
-  }
-  // In a rising pillar the structure starts at the horizontal range of its nearest raised point: lower points in
-  // front of it are the ground before a wall or a car side, the rest is its foot.
   const float ox = origin_x_, oy = origin_y_;
-  float* const front = pillar_front_.data();
-  std::fill(front, front + pillars, std::numeric_limits<float>::infinity());
-  for (BinnedPoint* q = first; q != last; ++q) {
-    const float lo = lowest[q->pillar];
-    if (top[q->pillar] - lo <= step || q->z <= lo + step || q->z > lo + cap) continue;
-    const float dx = q->x - ox, dy = q->y - oy;
-    front[q->pillar] = std::min(front[q->pillar], dx * dx + dy * dy);
+  if (sparse) {
+    for (const BinnedPoint* q = first; q != last; ++q) {
+      top[q->pillar] = -kInf;
+      front[q->pillar] = kInf;
+    }
+  } else {
+    std::fill(top, top + pillars, -kInf);
+    std::fill(front, front + pillars, kInf);
   }
-  for (std::size_t p = 0; p < pillars; ++p) {
-    if (std::isfinite(front[p])) front[p] = std::max(std::sqrt(front[p]) - kFootMargin, 0.0f);
-    front[p] *= front[p];
-  }
-  for (BinnedPoint* q = first; q != last; ++q) {
+  bool any = false;  // a raised point exists: then some pillar rises
+  for (const BinnedPoint* q = first; q != last; ++q) {
+    const std::uint16_t p = q->pillar;
+    const float lo = lowest[p];
+    if (q->z > lo + cap) continue;
+    top[p] = std::max(top[p], q->z);
+    if (q->z <= lo + step) continue;
+    any = true;
     const float dx = q->x - ox, dy = q->y - oy;
-    q->foot = dx * dx + dy * dy >= front[q->pillar] ? 1 : 0;
+    front[p] = std::min(front[p], dx * dx + dy * dy);
+  }
+  if (!any) return;  // foot flags stay 0
+  // In a rising pillar the structure starts at its face less a margin (range noise): lower points in front of it
+  // are the ground before a wall or a car side, the rest is its foot.
+  const auto faceSquared = [&](std::size_t p) {
+    float f = top[p] - lowest[p] > step ? front[p] : kInf;
+    if (f < kInf) f = std::max(std::sqrt(f) - kFootMargin, 0.0f);
+    return f * f;
+  };
+  if (sparse) {
+    for (BinnedPoint* q = first; q != last; ++q) {
+      const float dx = q->x - ox, dy = q->y - oy;
+      q->foot = dx * dx + dy * dy >= faceSquared(q->pillar) ? 1 : 0;
+    }
+  } else {
+    for (std::size_t p = 0; p < pillars; ++p) front[p] = faceSquared(p);
+    for (BinnedPoint* q = first; q != last; ++q) {
+      const float dx = q->x - ox, dy = q->y - oy;
+      q->foot = dx * dx + dy * dy >= front[q->pillar] ? 1 : 0;
+    }
   }
 }
 
@@ -664,20 +787,24 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
   float* const du = du_.data();
   float* const dv = dv_.data();
   float* const dd = dd_.data();
+  // Branch-free compaction (every point is written, the next one overwrites a rejected one): whether a point is a
+  // candidate is data-dependent and mispredicts in cells that mix ground and obstacle; a new lowest one is rare.
+  float worst = std::numeric_limits<float>::infinity();  // the largest kept lowest once k_lowest are kept
   for (const BinnedPoint* q = first; q != last; ++q) {
     const float d = q->z - (prior.a * q->x + prior.b * q->y + prior.c);
-    if (d > hi || d < lo || q->foot != 0) continue;
     du[m] = q->x - cx;
     dv[m] = q->y - cy;
     dd[m] = d;
-    ++m;
-    if (n_lowest < k_lowest || d < lowest[n_lowest - 1]) {
+    const bool keep = (d <= hi) & (d >= lo) & (q->foot == 0);
+    m += keep ? 1 : 0;
+    if (keep & (d < worst)) {
       int j = n_lowest < k_lowest ? n_lowest++ : n_lowest - 1;
       while (j > 0 && lowest[j - 1] > d) {
         lowest[j] = lowest[j - 1];
         --j;
       }
       lowest[j] = d;
+      if (n_lowest == k_lowest) worst = lowest[n_lowest - 1];
     }
   }
   if (m < min_points) return false;

@@ -198,6 +198,7 @@ class GroundSegmenter {
   float lut_inv_step_ = 0.0f;
   std::vector<float> bin_inner_;                ///< Inner edge of each range bin [m] (float copy for the point loop).
   std::vector<std::uint16_t> bin_pillar_rows_;  ///< Radial pillars per cell of each range bin.
+  std::vector<float> bin_rows_last_;            ///< The same less one, as float (the last row's index).
   float pillar_inv_length_ = 0.0f;
   float sector_scale_ = 0.0f;                   ///< sectors / (2 pi)
   std::vector<float> sector_cos_, sector_sin_;  ///< Unit vector of each sector's centre azimuth.
@@ -218,6 +219,8 @@ class GroundSegmenter {
     std::uint8_t foot;     ///< 1: part of a vertical structure.
     std::uint8_t pad;
   };
+  static_assert(sizeof(BinnedPoint) == 16 && offsetof(BinnedPoint, pillar) == 12,
+                "the binning pass stores a BinnedPoint as four floats, the pillar in the fourth's low 16 bits");
 
   // Per-point scratch, indexed by input point (size >= the largest cloud seen).
   std::vector<std::uint32_t> point_cell_;
