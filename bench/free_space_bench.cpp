@@ -1,6 +1,6 @@
 // Free space of one VLP-32C scan (57,600 rays) over a street scene: 20 cars, two facades, a branch over the road;
 // and over an open field. Each scan is simulated once; the loop times FreeSpaceEstimator::update() alone (points,
-// grid, clean-up, both polygons).
+// grid, clean-up, both polygons). BM_FreeSpaceWindow/m:100, 200, 400: the same street in windows of that side.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -113,9 +113,10 @@ void BM_FreeSpaceFusion200m(benchmark::State& state) {
   runUpdates(state, streetScan(), p);
 }
 
-void BM_FreeSpace100m(benchmark::State& state) {
+/// The window's side [m] as the benchmark's argument (issue 20: 100, 200 and 400 m; 0.2 m cells, street scan).
+void BM_FreeSpaceWindow(benchmark::State& state) {
   ilg::FreeSpaceParams p;
-  p.window_size_x_m = p.window_size_y_m = 100.0;
+  p.window_size_x_m = p.window_size_y_m = static_cast<double>(state.range(0));
   runUpdates(state, streetScan(), p);
 }
 
@@ -126,6 +127,6 @@ BENCHMARK(BM_FreeSpaceOpenField200m)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreeSpaceNoCleanUp200m)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreeSpaceBlindRear200m)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreeSpaceFusion200m)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_FreeSpace100m)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FreeSpaceWindow)->ArgName("m")->Arg(100)->Arg(200)->Arg(400)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();
