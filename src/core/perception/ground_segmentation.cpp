@@ -597,7 +597,14 @@ void GroundSegmenter::fitRangeBin(std::size_t bin) {
     // Prior: the inner cell's plane with its slope along the sector replaced by the slope between the sector's
     // successive ground heights, pivoting on the last one. Near the car a cell holds one ring, which shows its height
     // but not its radial slope; without this a 6 % grade is lost within 20 m.
-    GroundCell prior = bin == 0 ? flat : cells_[cell - s_count];
+    // Planes are copied member by member here: a whole-struct copy of a plane just written by parts compiled to
+    // overlapping 8-byte moves that miss store-to-load forwarding (half of this function's time).
+    const GroundCell& inner = bin == 0 ? flat : cells_[cell - s_count];
+    GroundCell prior;
+    prior.a = inner.a;
+    prior.b = inner.b;
+    prior.c = inner.c;
+    prior.state = inner.state;
     {
       const float dx = sector_cos_[s], dy = sector_sin_[s];
       const float delta = sector_slope_[s] - (prior.a * dx + prior.b * dy);
@@ -606,15 +613,17 @@ void GroundSegmenter::fitRangeBin(std::size_t bin) {
       prior.b += delta * dy;
       prior.c -= delta * pivot;
     }
-    if (cell_begin_[cell + 1] > cell_begin_[cell]) markVerticalStructures(cell);
-    GroundCell fitted;
-    if (fitCell(cell, prior, r_mid - support_range_[s], &fitted)) {
+    const bool has_points = cell_begin_[cell + 1] > cell_begin_[cell];
+    if (has_points) markVerticalStructures(cell);
+    GroundCell& fitted = bin_scratch_[s];
+    if (has_points && fitCell(cell, prior, r_mid - support_range_[s], &fitted)) {
       fitted.state = GroundCellState::kGround;
     } else {
-      fitted = prior;
-      fitted.state = cell_begin_[cell + 1] > cell_begin_[cell] ? GroundCellState::kNoGround : GroundCellState::kEmpty;
+      fitted.a = prior.a;
+      fitted.b = prior.b;
+      fitted.c = prior.c;
+      fitted.state = has_points ? GroundCellState::kNoGround : GroundCellState::kEmpty;
     }
-    bin_scratch_[s] = fitted;
   }
   // A ground plane clearly above most of its azimuth neighbours is an obstacle top (roof, bonnet, truck bed) that
   // passed the local tests; decided on the unmodified fits, then applied.
@@ -787,17 +796,13 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
   float* const du = du_.data();
   float* const dv = dv_.data();
   float* const dd = dd_.data();
-  // Branch-free compaction (every point is written, the next one overwrites a rejected one): whether a point is a
-  // candidate is data-dependent and mispredicts in cells that mix ground and obstacle; a new lowest one is rare.
   float worst = std::numeric_limits<float>::infinity();  // the largest kept lowest once k_lowest are kept
-  for (const BinnedPoint* q = first; q != last; ++q) {
-    const float d = q->z - (prior.a * q->x + prior.b * q->y + prior.c);
-    du[m] = q->x - cx;
-    dv[m] = q->y - cy;
+  const auto candidate = [&](float d, float u, float v) {
+    du[m] = u;
+    dv[m] = v;
     dd[m] = d;
-    const bool keep = (d <= hi) & (d >= lo) & (q->foot == 0);
-    m += keep ? 1 : 0;
-    if (keep & (d < worst)) {
+    ++m;
+    if (d < worst) {  // a new lowest one: rare after the first few
       int j = n_lowest < k_lowest ? n_lowest++ : n_lowest - 1;
       while (j > 0 && lowest[j - 1] > d) {
         lowest[j] = lowest[j - 1];
@@ -806,6 +811,47 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
       lowest[j] = d;
       if (n_lowest == k_lowest) worst = lowest[n_lowest - 1];
     }
+  };
+  const BinnedPoint* q = first;
+#if defined(__SSE2__)
+  // Four points at a time, the same float operations as below. Which points are candidates is data-dependent (it
+  // mispredicts in cells that mix ground and obstacle): decided per four, with a fast path when all four or none are.
+  {
+    const __m128 va = _mm_set1_ps(prior.a), vb = _mm_set1_ps(prior.b), vc = _mm_set1_ps(prior.c);
+    const __m128 vhi = _mm_set1_ps(hi), vlo = _mm_set1_ps(lo), vcx = _mm_set1_ps(cx), vcy = _mm_set1_ps(cy);
+    const __m128i foot_mask = _mm_set1_epi32(0xff << 16);  // BinnedPoint::foot, the third byte of the fourth float
+    alignas(16) float tu[4], tv[4], td[4];
+    for (; q + 4 <= last; q += 4) {
+      __m128 x = _mm_loadu_ps(&q[0].x), y = _mm_loadu_ps(&q[1].x), z = _mm_loadu_ps(&q[2].x);
+      __m128 meta = _mm_loadu_ps(&q[3].x);
+      _MM_TRANSPOSE4_PS(x, y, z, meta);
+      const __m128 d = _mm_sub_ps(z, _mm_add_ps(_mm_add_ps(_mm_mul_ps(va, x), _mm_mul_ps(vb, y)), vc));
+      const __m128 u = _mm_sub_ps(x, vcx), v = _mm_sub_ps(y, vcy);
+      const __m128 no_foot =
+          _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(meta), foot_mask), _mm_setzero_si128()));
+      const __m128 keep = _mm_and_ps(_mm_and_ps(_mm_cmple_ps(d, vhi), _mm_cmpge_ps(d, vlo)), no_foot);
+      const int bits = _mm_movemask_ps(keep);
+      if (bits == 0) continue;
+      if (bits == 15 && _mm_movemask_ps(_mm_cmplt_ps(d, _mm_set1_ps(worst))) == 0) {
+        _mm_storeu_ps(du + m, u);
+        _mm_storeu_ps(dv + m, v);
+        _mm_storeu_ps(dd + m, d);
+        m += 4;
+        continue;
+      }
+      _mm_store_ps(tu, u);
+      _mm_store_ps(tv, v);
+      _mm_store_ps(td, d);
+      for (int k = 0; k < 4; ++k) {
+        if (bits >> k & 1) candidate(td[k], tu[k], tv[k]);
+      }
+    }
+  }
+#endif
+  for (; q != last; ++q) {
+    const float d = q->z - (prior.a * q->x + prior.b * q->y + prior.c);
+    if (d > hi || d < lo || q->foot != 0) continue;
+    candidate(d, q->x - cx, q->y - cy);
   }
   if (m < min_points) return false;
   float seed_level = 0.0f;
