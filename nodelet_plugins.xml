@@ -19,4 +19,8 @@
          base_class_type="nodelet::Nodelet">
     <description>Clusters the non-ground cloud and tracks road users; publishes TrackedObjectArray.</description>
   </class>
+  <class name="interaction_lane_grid/LatencyPlayer" type="interaction_lane_grid::LatencyPlayerNodelet"
+         base_class_type="nodelet::Nodelet">
+    <description>Benchmark only: replays a scenario bag from inside the manager and reports the end-to-end latency.</description>
+  </class>
 </library>

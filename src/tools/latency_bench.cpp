@@ -1,7 +1,13 @@
-// latency_bench BAG [--frames N]: replays a simulate_scenario bag into a running stack as live data (stamps moved
-// to now), and reports the end-to-end latency from publishing each cloud to receiving its LaneGrid (p50, p99, max)
-// and the nodelet manager's CPU use over the run (from /proc). Run with launch/latency.launch.
-// Exit codes: 0 measured, 1 the bag cannot be read, has no /velodyne_points, or no LaneGrid came back, 2 usage.
+// latency_bench BAG: replays a simulate_scenario bag into a running stack as live data (stamps moved to now), and
+// reports the end-to-end latency from publishing each cloud to receiving its LaneGrid (p50, p99, p99.9, max) and the
+// nodelet manager's CPU use over the run (from /proc). Run with launch/latency.launch. The clouds cross a socket
+// into the manager, so the figures include their serialization and transport.
+// latency_bench --in-manager (or ~in_manager true): the second mode, transport out of the figure. The
+// LatencyPlayer nodelet replays the bag from inside the manager and measures there; this waits for its report on
+// ~report_topic (default /latency_player/report) for up to ~timeout seconds (default 900) and prints it
+// (launch/latency.launch mode:=in_manager).
+// Exit codes: 0 measured, 1 the bag cannot be read, has no /velodyne_points, no LaneGrid came back, or the player
+// reported an error or nothing in time, 2 usage.
 
 #include <algorithm>
 #include <cstdio>
@@ -16,30 +22,16 @@
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/String.h>
 #include <tf2_msgs/TFMessage.h>
 #include <xmlrpcpp/XmlRpcClient.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
+#include "interaction_lane_grid/ros/latency_stats.hpp"
 
 namespace ilg = interaction_lane_grid;
 
 namespace {
-
-// CPU seconds (user + system) of a process so far.
-double cpuSeconds(int pid) {
-  std::ifstream f("/proc/" + std::to_string(pid) + "/stat");
-  std::string s((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  const auto close = s.rfind(')');
-  if (close == std::string::npos) return -1.0;
-  std::istringstream rest(s.substr(close + 2));
-  std::string field;
-  double utime = 0, stime = 0;
-  for (int i = 3; i <= 15 && rest >> field; ++i) {
-    if (i == 14) utime = std::stod(field);
-    if (i == 15) stime = std::stod(field);
-  }
-  return (utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
 
 // PID of a ROS node through its XML-RPC getPid.
 int nodePid(const std::string& node) {
@@ -67,20 +59,37 @@ int nodePid(const std::string& node) {
   return static_cast<int>(res[2]);
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = static_cast<std::size_t>(std::min<double>(v.size() - 1, p * (v.size() - 1) + 0.5));
-  return v[i];
-}
-
 }  // namespace
+
+/// The second mode: the LatencyPlayer nodelet's report, printed. Returns the exit code.
+int printPlayerReport(ros::NodeHandle& pnh) {
+  const std::string topic = pnh.param<std::string>("report_topic", "/latency_player/report");
+  const double timeout_s = pnh.param<double>("timeout", 900.0);
+  std::string report;
+  ros::NodeHandle nh;
+  auto sub = nh.subscribe<std_msgs::String>(topic, 1, [&](const std_msgs::String::ConstPtr& m) { report = m->data; });
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
+  while (ros::ok() && report.empty() && ros::WallTime::now() < deadline) {
+    ros::spinOnce();
+    ros::WallDuration(0.1).sleep();
+  }
+  if (report.empty()) {
+    std::fprintf(stderr, "latency_bench: no report on %s within %.0f s (is the LatencyPlayer nodelet loaded?)\n",
+                 topic.c_str(), timeout_s);
+    return 1;
+  }
+  std::printf("latency_bench (in the manager) %s\n", report.c_str());
+  return report.rfind("ok:", 0) == 0 ? 0 : 1;
+}
 
 int main(int argc, char** argv) {
   ros::init(argc, argv, "latency_bench");
   ros::NodeHandle nh, pnh("~");
+  bool in_manager = pnh.param<bool>("in_manager", false);
+  for (int i = 1; i < argc; ++i) in_manager = in_manager || std::string(argv[i]) == "--in-manager";
+  if (in_manager) return printPlayerReport(pnh);
   std::string bag_path = pnh.param<std::string>("bag", "");
-  if (argc > 1 && argv[1][0] != '_') bag_path = argv[1];
+  if (argc > 1 && argv[1][0] != '_' && argv[1][0] != '-') bag_path = argv[1];
   const std::string manager = pnh.param<std::string>("manager", "/ilg_manager");
   if (bag_path.empty()) {
     std::fprintf(stderr, "usage: latency_bench BAG (or ~bag)\n");
@@ -119,7 +128,7 @@ int main(int argc, char** argv) {
   const ros::Time bag_start = view.getBeginTime();
   const ros::Time t0 = ros::Time::now() + ros::Duration(0.5);
   const ros::WallTime w0 = ros::WallTime::now() + ros::WallDuration(0.5);
-  const double cpu0 = pid > 0 ? cpuSeconds(pid) : -1.0;
+  const double cpu0 = pid > 0 ? ilg::ros_glue::processCpuSeconds(std::to_string(pid)) : -1.0;
   int clouds = 0;
   try {
     for (const rosbag::MessageInstance& msg : view) {
@@ -148,14 +157,15 @@ int main(int argc, char** argv) {
   }
   ros::WallDuration(1.0).sleep();
   const double wall = (ros::WallTime::now() - w0).toSec();
-  const double cpu = pid > 0 ? cpuSeconds(pid) - cpu0 : -1.0;
+  const double cpu = pid > 0 ? ilg::ros_glue::processCpuSeconds(std::to_string(pid)) - cpu0 : -1.0;
   spinner.stop();
   std::lock_guard<std::mutex> l(m);
   double mean = 0.0;
   for (double x : latency_ms) mean += x / std::max<std::size_t>(1, latency_ms.size());
   std::printf("latency_bench %s: %d clouds at 10 Hz, %zu lane grids\n", bag_path.c_str(), clouds, latency_ms.size());
-  std::printf("  cloud published -> LaneGrid received [ms]: p50 %.2f  p99 %.2f  max %.2f  mean %.2f\n",
-              percentile(latency_ms, 0.5), percentile(latency_ms, 0.99),
+  std::printf("  cloud published -> LaneGrid received [ms]: p50 %.2f  p99 %.2f  p99.9 %.2f  max %.2f  mean %.2f\n",
+              ilg::ros_glue::percentile(latency_ms, 0.5), ilg::ros_glue::percentile(latency_ms, 0.99),
+              ilg::ros_glue::percentile(latency_ms, 0.999),
               latency_ms.empty() ? 0.0 : *std::max_element(latency_ms.begin(), latency_ms.end()), mean);
   if (cpu >= 0.0) {
     std::printf("  nodelet manager %s (pid %d) CPU: %.1f %% of one core over %.1f s\n", manager.c_str(), pid,
