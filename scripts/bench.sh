@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# make bench: every Google Benchmark in bench/ (medians), the end-to-end latency run on the T-intersection, and the
+# make bench: every Google Benchmark in bench/ (medians), the end-to-end latency runs on the T-intersection (with
+# transport, and inside the manager: 300 clouds, BENCH_SCANS), and the
 # RViz display load picture (build/bench/rviz_load.png).
 # Figures go into docs/performance.md by hand, with this command and the machine they ran on; the speed targets
 # of bench/targets.tsv are printed beside their figures (scripts/bench_targets.py).
@@ -28,6 +29,9 @@ mkdir -p "$ROOT/build/bench"
 PORT="${BENCH_MASTER_PORT:-11511}"
 ROS_MASTER_URI="http://localhost:$PORT" roslaunch -p "$PORT" interaction_lane_grid latency.launch \
   bag:="$ROOT/build/bench/t_intersection.bag" 2>&1 | grep -A2 "^latency_bench" || true
+# The same inside the manager (transport out of the figure), 300 clouds: the bag looped by the LatencyPlayer nodelet.
+ROS_MASTER_URI="http://localhost:$PORT" roslaunch -p "$PORT" interaction_lane_grid latency.launch mode:=in_manager \
+  scans:="${BENCH_SCANS:-300}" bag:="$ROOT/build/bench/t_intersection.bag" 2>&1 | grep -A2 "^latency_bench (in" || true
 # The RViz LaneGrid display at 1,953 cells and 10 Hz: read its Update status in the picture.
 if command -v Xvfb > /dev/null && command -v import > /dev/null; then
   "$ROOT/scripts/rviz_load.sh" "$ROOT/build/bench/rviz_load.png" 25 10
