@@ -189,7 +189,7 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(${test_name} ${test_src} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
     target_link_libraries(${test_name} interaction_lane_grid_sim GTest::gtest_main)
     target_include_directories(${test_name} PRIVATE test)  # test/support/
-    if(test_name STREQUAL "lane_grid_truth_test")
+    if(test_name STREQUAL "lane_grid_truth_test" OR test_name STREQUAL "vru_simulator_test")
       target_link_libraries(${test_name} interaction_lane_grid_truth)
     endif()
     if(test_name STREQUAL "offline_lane_grid_ros_test" OR test_name STREQUAL "deskew_scenario_ros_test")

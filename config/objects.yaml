@@ -19,6 +19,16 @@ max_misses: 5           # misses that delete a confirmed track
 moving_speed: 1.0       # moving above this [m/s] ...
 stopped_speed: 0.5      # ... stopped again below this [m/s]
 max_gate_distance: 5.0  # association gate [m]
+# Pedestrians and cyclists (issue 17).
+vru_split: true             # re-cluster compact clusters finer: a pedestrian beside a pole or another one
+vru_split_max_extent: 2.5   # ... clusters at most this long on either map axis [m], (0, 20]
+vru_split_cell: 0.1         # ... on cells of max(this, vru_split_cell_per_m * range) [m], > 0
+vru_split_cell_per_m: 0.0075  # [m/m], >= 0 (about two 0.2 deg azimuth steps)
+vru_split_min_height: 1.0   # ... parted when two pieces have points spanning this in height (people, poles) [m]
+vru_moving_speed: 0.5       # a pedestrian or two-wheeler track is moving above this [m/s] ...
+vru_stopped_speed: 0.2      # ... stopped again below this [m/s]
+max_pedestrian_speed: 4.0   # a pedestrian-sized track surely faster than this is a two-wheeler seen end-on [m/s]
+vru_merge_distance: 0.4     # two pedestrian / two-wheeler tracks are one only when closer than this [m]
 max_time_gap: 1.0       # a longer gap between scans resets the tracks [s]
 # Extents (issue 15): a track's box is the largest seen, and at least its class's prior (the unseen part, grown
 # away from the sensor); a truck's or bus's length prior is dropped once its length has been seen end to end.

@@ -126,6 +126,11 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
                                  "' must be 'flag' (TrackedObject.moving) or 'speed' (speed > moving_speed)");
     }
     c.moving_speed = ros_glue::param(pnh, "moving_speed", c.moving_speed);
+    // Pedestrians' and two-wheelers' own Safety numbers (issue 17); CharacterizerParams::validate() names a bad one.
+    c.pedestrian.deceleration = ros_glue::param(pnh, "pedestrian_deceleration", c.pedestrian.deceleration);
+    c.pedestrian.moving_speed = ros_glue::param(pnh, "pedestrian_moving_speed", c.pedestrian.moving_speed);
+    c.two_wheeler.deceleration = ros_glue::param(pnh, "two_wheeler_deceleration", c.two_wheeler.deceleration);
+    c.two_wheeler.moving_speed = ros_glue::param(pnh, "two_wheeler_moving_speed", c.two_wheeler.moving_speed);
     c.lane_match_margin = ros_glue::param(pnh, "lane_match_margin", c.lane_match_margin);
     c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);
     c.protect_with_primary_stopped =

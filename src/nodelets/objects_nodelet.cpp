@@ -15,8 +15,8 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/TrackedObjectArray.h"
-#include "interaction_lane_grid/core/perception/clustering.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
 #include "interaction_lane_grid/core/perception/tracking.hpp"
 #include "interaction_lane_grid/ros/ego_footprint.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
@@ -76,12 +76,22 @@ class ObjectsNodelet : public nodelet::Nodelet {
     c.max_length = ros_glue::param(pnh, "max_length", c.max_length);
     c.max_width = ros_glue::param(pnh, "max_width", c.max_width);
     ros_glue::loadEgoFootprint(pnh, c);
+    // Pedestrians and cyclists beside a pole or one another (issue 17); validateCore() names a bad value.
+    c.vru_split = ros_glue::param(pnh, "vru_split", c.vru_split);
+    c.vru_split_max_extent = ros_glue::param(pnh, "vru_split_max_extent", c.vru_split_max_extent);
+    c.vru_split_cell = ros_glue::param(pnh, "vru_split_cell", c.vru_split_cell);
+    c.vru_split_cell_per_m = ros_glue::param(pnh, "vru_split_cell_per_m", c.vru_split_cell_per_m);
+    c.vru_split_min_height = ros_glue::param(pnh, "vru_split_min_height", c.vru_split_min_height);
     core::TrackingParams& t = p.tracking;
     t.birth_hits = static_cast<uint32_t>(ros_glue::param(pnh, "birth_hits", static_cast<int>(t.birth_hits)));
     t.max_misses = static_cast<uint32_t>(ros_glue::param(pnh, "max_misses", static_cast<int>(t.max_misses)));
     t.moving_speed = ros_glue::param(pnh, "moving_speed", t.moving_speed);
     t.stopped_speed = ros_glue::param(pnh, "stopped_speed", t.stopped_speed);
     t.max_gate_distance = ros_glue::param(pnh, "max_gate_distance", t.max_gate_distance);
+    t.vru_moving_speed = ros_glue::param(pnh, "vru_moving_speed", t.vru_moving_speed);
+    t.vru_stopped_speed = ros_glue::param(pnh, "vru_stopped_speed", t.vru_stopped_speed);
+    t.max_pedestrian_speed = ros_glue::param(pnh, "max_pedestrian_speed", t.max_pedestrian_speed);
+    t.vru_merge_distance = ros_glue::param(pnh, "vru_merge_distance", t.vru_merge_distance);
     // Priors of a vehicle's unseen part [m], and the view that shows an axis whole [deg in the parameter].
     t.car_length = ros_glue::param(pnh, "car_length", t.car_length);
     t.car_width = ros_glue::param(pnh, "car_width", t.car_width);

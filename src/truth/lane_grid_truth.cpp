@@ -189,6 +189,14 @@ void TruthParams::validate() const {
   if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
   if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
   if (!(moving_speed >= 0.0) || !std::isfinite(moving_speed)) bad("moving_speed", moving_speed, "must be >= 0");
+  if (!(pedestrian_deceleration < 0.0) || !std::isfinite(pedestrian_deceleration))
+    bad("pedestrian_deceleration", pedestrian_deceleration, "must be < 0");
+  if (!(pedestrian_moving_speed >= 0.0) || !std::isfinite(pedestrian_moving_speed))
+    bad("pedestrian_moving_speed", pedestrian_moving_speed, "must be >= 0");
+  if (!(two_wheeler_deceleration < 0.0) || !std::isfinite(two_wheeler_deceleration))
+    bad("two_wheeler_deceleration", two_wheeler_deceleration, "must be < 0");
+  if (!(two_wheeler_moving_speed >= 0.0) || !std::isfinite(two_wheeler_moving_speed))
+    bad("two_wheeler_moving_speed", two_wheeler_moving_speed, "must be >= 0");
   if (!(lane_match_margin >= 0.0) || !std::isfinite(lane_match_margin))
     bad("lane_match_margin", lane_match_margin, "must be >= 0");
   if (!(lane_match_heading > 0.0 && lane_match_heading <= M_PI))
@@ -526,10 +534,6 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
   if (g.prepared_fov->p == nullptr || g.prepared_visible->p == nullptr) g.fail("prepare");
 
   // ---- The ideal observer: which road users are known.
-  std::unordered_map<int32_t, std::size_t> occluder_of;
-  for (std::size_t i = 0; i < occluders.size(); ++i) {
-    if (occluders[i].road_user >= 0) occluder_of[occluders[i].road_user] = i;
-  }
   out.objects.resize(road_users.size());
   std::vector<G> known_feet;
   std::vector<std::size_t> known_index;
@@ -543,9 +547,9 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     if (core::pointInRing(outline, s)) continue;  // the sensor inside a road user: not a road user it can see
     // The other occluders a ray to it may cross.
     std::vector<const Occluder*> others;
-    const auto self = occluder_of.find(o.id);
+    // A pedestrian or a cyclist is several boxes with its id (legs, torso, wheels...): none of them hides it.
     for (std::size_t i = 0; i < occluders.size(); ++i) {
-      if (self == occluder_of.end() || self->second != i) others.push_back(&occluders[i]);
+      if (occluders[i].road_user != o.id) others.push_back(&occluders[i]);
     }
     double seen = 0.0;
     std::vector<std::pair<double, double>> inside;  // parameter intervals of the ray s -> x inside an occluder
@@ -665,7 +669,16 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     const core::TrackedObject& o = road_users[known_index[f]];
     TruthObject& to = out.objects[known_index[f]];
     const double speed = o.velocity.norm();
-    to.moving = speed > params_.moving_speed;
+    // Pedestrians and two-wheelers have their own moving speed and deceleration (issue 17).
+    const bool pedestrian = o.cls == core::ObjectClass::Pedestrian,
+               two_wheeler = o.cls == core::ObjectClass::TwoWheeler;
+    const double moving_speed = pedestrian    ? params_.pedestrian_moving_speed
+                                : two_wheeler ? params_.two_wheeler_moving_speed
+                                              : params_.moving_speed;
+    const double deceleration = pedestrian    ? params_.pedestrian_deceleration
+                                : two_wheeler ? params_.two_wheeler_deceleration
+                                              : params_.deceleration;
+    to.moving = speed > moving_speed;
     const double heading = to.moving ? std::atan2(o.velocity.y(), o.velocity.x()) : o.box.yaw;
     // Its lane: the centre in (or near) a cell, heading along the lane there.
     G centre;
@@ -699,7 +712,7 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
 
     // Safety: d ahead of its front along its lane and the successors.
     if (to.moving) {
-      const double d = speed * speed / (2.0 * std::abs(params_.deceleration));
+      const double d = speed * speed / (2.0 * std::abs(deceleration));
       to.safety_length = d;
       const Point2 front = o.box.centre + 0.5 * o.box.length * o.velocity / speed;
       const core::Lane& lane = map.lane(to.lane);
@@ -733,7 +746,9 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     }
 
     // Protected (docs/ground_truth.md rule 4): a candidate when it may block; the lanes are judged below.
-    const bool may_block = aoi.lanes[best].order == 2 || params_.protect_with_primary_stopped;
+    // Protected comes from vehicles only: a pedestrian or a cyclist steps aside, nobody waits behind them.
+    const bool may_block =
+        (aoi.lanes[best].order == 2 || params_.protect_with_primary_stopped) && !pedestrian && !two_wheeler;
     const auto still = still_since.find(o.id);
     const double still_for = still == still_since.end() ? -1.0 : 1e-9 * static_cast<double>(now_ns - still->second);
     if (may_block && !to.moving && still_for >= params_.blocker_min_stationary_s) candidates.push_back({f, best});

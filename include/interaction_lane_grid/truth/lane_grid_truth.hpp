@@ -45,8 +45,10 @@
 ///     lane_match_heading of the lane's direction at that cell; among several, the smallest heading difference.
 ///   - Safety (IV-A): a road user faster than moving_speed has a safety distance d = V^2 / (2 |deceleration|) ahead of
 ///     its front (the station of its front-centre point on its lane), along its lane and on through the lane's
-///     successors. Cells of AOI lanes whose station interval overlaps that stretch are in S.
-///   - Protected (IV-B, corrected in issue 16; docs/ground_truth.md rule 4): a road user on an AOI(2) lane (with
+///     successors (pedestrians and two-wheelers: their own moving speed and deceleration). Cells of AOI lanes whose
+///     station interval overlaps that stretch are in S.
+///   - Protected (IV-B, corrected in issue 16; docs/ground_truth.md rule 4): a vehicle (never a pedestrian or a
+///     two-wheeler) on an AOI(2) lane (with
 ///     protect_with_primary_stopped, any AOI lane) blocks another AOI(1) lane L, not a path lane (Keeping), when it
 ///     has stood still (speed <= moving_speed) for blocker_min_stationary_s over the frames seen, its footprint
 ///     covers at least blocker_min_overlap_area of L's cells, it closes L alone or with others like it (a chain of
@@ -67,8 +69,8 @@
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 #include "interaction_lane_grid/core/common/geometry.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
-#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 #include "interaction_lane_grid/core/perception/objects.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
 namespace interaction_lane_grid {
 namespace truth {
@@ -99,8 +101,15 @@ struct TruthParams {
   double free_fraction = 0.9;         ///< Free from this visible share of the cell, (0, 1]
   double deceleration = -6.0;         ///< safety distance d = V^2 / (2 |a|) [m/s^2], < 0
   double moving_speed = 0.5;          ///< road users faster than this have a safety area [m/s], >= 0
-  double lane_match_margin = 0.5;     ///< a centre this close to a lane's cells is on it [m], >= 0
-  double lane_match_heading = 0.6;    ///< max heading difference to be on a lane [rad], (0, pi]
+  /// Pedestrians' and two-wheelers' own deceleration [m/s^2] (< 0) and moving speed [m/s] (>= 0) for their safety
+  /// area (the stack's CharacterizerParams::pedestrian / two_wheeler numbers). They never block (Protected comes
+  /// from vehicles only).
+  double pedestrian_deceleration = -1.5;
+  double pedestrian_moving_speed = 0.3;
+  double two_wheeler_deceleration = -3.0;
+  double two_wheeler_moving_speed = 0.5;
+  double lane_match_margin = 0.5;             ///< a centre this close to a lane's cells is on it [m], >= 0
+  double lane_match_heading = 0.6;            ///< max heading difference to be on a lane [rad], (0, pi]
   bool protect_with_primary_stopped = false;  ///< stopped road users on AOI(1) lanes also block
   double blocker_min_stationary_s = 1.0;      ///< a blocker has stood still this long [s], >= 0
   double min_passing_width = 1.0;             ///< a gap this wide beside a blocker lets a road user pass [m], > 0
@@ -165,7 +174,8 @@ class LaneGridTruth {
   LaneGridTruth& operator=(const LaneGridTruth&) = delete;
 
   /// @param road_users  the true road users at the scan start; their footprints must be among the world's boxes
-  ///                    (matched by object id) to hide anything, as the simulator builds it.
+  ///                    (matched by object id; a pedestrian or a cyclist may be several boxes with its id, none of
+  ///                    which hides it) to hide anything, as the simulator builds it.
   /// @throws core::InvalidArgument on a bad sensor (no beam, height <= 0, ranges), a non-finite cell vertex or road
   ///         user; core::GeometryError when GEOS fails.
   TruthGrid compute(const core::LaneMap& map, const core::AreaOfInterest& aoi, const TruthSensor& sensor,

@@ -47,6 +47,14 @@ void CharacterizerParams::validate() const {
   if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
   if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
   if (!(moving_speed >= 0.0)) bad("moving_speed", moving_speed, "must be >= 0");
+  for (const auto& [name, c] : {std::make_pair("pedestrian", pedestrian), std::make_pair("two_wheeler", two_wheeler)}) {
+    if (!(c.deceleration < 0.0) || !std::isfinite(c.deceleration)) {
+      bad(std::string(name) + ".deceleration", c.deceleration, "must be < 0 [m/s^2]");
+    }
+    if (!(c.moving_speed >= 0.0) || !std::isfinite(c.moving_speed)) {
+      bad(std::string(name) + ".moving_speed", c.moving_speed, "must be >= 0 [m/s]");
+    }
+  }
   if (moving_source != MovingSource::Flag && moving_source != MovingSource::Speed) {
     bad("moving_source", static_cast<double>(moving_source), "must be Flag or Speed");
   }
@@ -420,10 +428,18 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
   }
 }
 
+bool isVulnerable(ObjectClass c) { return c == ObjectClass::Pedestrian || c == ObjectClass::TwoWheeler; }
+
+ClassSafetyParams safetyParamsOf(ObjectClass c, const CharacterizerParams& params) {
+  if (c == ObjectClass::Pedestrian) return params.pedestrian;
+  if (c == ObjectClass::TwoWheeler) return params.two_wheeler;
+  return {params.deceleration, params.moving_speed};
+}
+
 bool isMoving(const TrackedObject& o, const CharacterizerParams& params) {
   // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
   // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
-  return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > params.moving_speed;
+  return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > safetyParamsOf(o.cls, params).moving_speed;
 }
 
 std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
@@ -456,7 +472,7 @@ std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInteres
     }
   }
   if (best == aoi.lanes.size()) return std::nullopt;
-  return MatchedObject{best, best_s, moving};
+  return MatchedObject{best, best_s, moving, isVulnerable(o.cls)};
 }
 
 std::vector<double> cellReach(const AreaOfInterest& aoi) {
@@ -515,7 +531,7 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
 double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
                   const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety) {
   if (!m.moving) return 0.0;
-  const double d = o.speed() * o.speed() / (2.0 * std::abs(params.deceleration));
+  const double d = o.speed() * o.speed() / (2.0 * std::abs(safetyParamsOf(o.cls, params).deceleration));
   const LaneId start = r.lanes[m.lane_index].lane;
   std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{start, {m.s + 0.5 * o.box.length, d}}};
   std::unordered_set<LaneId> seen;
@@ -590,7 +606,8 @@ bool mayChangeLane(const LaneRelations& rel) {
 
 bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
               const CharacterizerParams& params) {
-  const bool candidate = aoi.lanes[m.lane_index].order == 2 || params.protect_with_primary_stopped;
+  // Protected comes from vehicles only: a pedestrian or a cyclist steps aside, nobody waits behind them.
+  const bool candidate = !m.vulnerable && (aoi.lanes[m.lane_index].order == 2 || params.protect_with_primary_stopped);
   return candidate && !m.moving && stationary_s >= params.blocker_min_stationary_s;
 }
 
@@ -818,7 +835,17 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const TrackedObject& o = objects[i];
     const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
-    if (!m) continue;
+    if (!m) {
+      // A pedestrian or cyclist off the lanes' directions (crossing a road) still occupies the cells it stands on.
+      if (!detail::isVulnerable(o.cls)) continue;
+      detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_,
+                                   clip_b_, out);
+      ObjectUse use;
+      use.id = o.id;
+      use.moving = detail::isMoving(o, params_);
+      out.objects.push_back(std::move(use));
+      continue;
+    }
     ObjectUse use;
     use.id = o.id;
     use.lane = out.lanes[m->lane_index].lane;

@@ -65,6 +65,15 @@ void ClusteringParams::validate() const {
   requireField(fit_max_points >= 8, "fit_max_points", "must be >= 8");
   requireField(std::isfinite(closeness_min_distance) && closeness_min_distance > 0.0, "closeness_min_distance",
                "must be > 0 [m]");
+  requireField(std::isfinite(vru_split_max_extent) && vru_split_max_extent > 0.0 && vru_split_max_extent <= 20.0,
+               "vru_split_max_extent", "must be in (0, 20] [m]");
+  requireField(std::isfinite(vru_split_cell) && vru_split_cell > 0.0, "vru_split_cell", "must be > 0 [m]");
+  requireField(vru_split_max_extent / vru_split_cell <= 1000.0, "vru_split_cell",
+               "must be >= vru_split_max_extent / 1000 (fine grid too large)");
+  requireField(std::isfinite(vru_split_cell_per_m) && vru_split_cell_per_m >= 0.0, "vru_split_cell_per_m",
+               "must be >= 0 [m/m]");
+  requireField(std::isfinite(vru_split_min_height) && vru_split_min_height >= 0.0, "vru_split_min_height",
+               "must be >= 0 [m]");
 }
 
 SweepPose SweepPose::fromBase(const Eigen::Isometry3d& base_in_fixed, const Eigen::Isometry3d& sensor_in_base) {
@@ -107,7 +116,10 @@ ObjectClass classifyBySize(double length, double width, double height) {
   if (height >= kTruckMinHeight && std::max(length, width) >= kTruckMinFootprint) return ObjectClass::Truck;
   if (width >= 1.3 || length >= 2.6) return ObjectClass::Car;
   if (length >= 1.2) return ObjectClass::TwoWheeler;
-  if (width < 1.2 && height >= 1.0 && height <= 2.3) return ObjectClass::Pedestrian;
+  if (width < 1.2 && std::max(length, width) >= kPedestrianMinExtent && height >= 1.0 &&
+      height <= kPedestrianMaxHeight) {
+    return ObjectClass::Pedestrian;
+  }
   return ObjectClass::Unknown;
 }
 
@@ -228,7 +240,7 @@ const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const Sw
       grid_[g] = static_cast<int32_t>(occupied_.size());
       occupied_.push_back(g);
     }
-    kept[kept_++] = {q.x(), q.y(), q.z(), t, static_cast<uint32_t>(grid_[g]), static_cast<uint32_t>(i)};
+    kept[kept_++] = {q.x(), q.y(), q.z(), t, zb, static_cast<uint32_t>(grid_[g]), static_cast<uint32_t>(i)};
   }
   if (kept_ == 0) return result_;
 
@@ -256,17 +268,33 @@ const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const Sw
       ++result_.noise_clusters;
       continue;
     }
-    Fit fit;
-    fit.first = first;
-    fit.count = count;
-    fit.kind = fitCluster(&order_[first], count, viewpointOf(order_[first]), fit.det);
-    if (fit.kind == FitKind::Object && structures &&
-        component_tall_[c] >= params_.structure_cell_fraction * component_cells_[c]) {
-      fit.kind = FitKind::Static;
-      fit.det.box = fit.det.observed;
-      fit.det.cls = ObjectClass::Unknown;
+    pieces_.clear();
+    const bool split = params_.vru_split && splitCompact(first, count);
+    if (!split) pieces_.push_back({first, count});
+    for (const auto& [piece_first, piece_count] : pieces_) {
+      Fit fit;
+      fit.first = piece_first;
+      fit.count = piece_count;
+      fit.kind = fitCluster(&order_[piece_first], piece_count, viewpointOf(order_[piece_first]), fit.det);
+      bool under_structure = false;
+      if (fit.kind == FitKind::Object && structures) {
+        if (!split) {
+          under_structure = component_tall_[c] >= params_.structure_cell_fraction * component_cells_[c];
+        } else {
+          // A piece's own cells only: the neighbour rule of the component would lend a pole's height to the
+          // pedestrian beside it. Cells are counted once per point here (dense pieces weigh their cells alike).
+          uint32_t tall = 0;
+          for (uint32_t k = 0; k < piece_count; ++k) tall += tall_[occupied_[points_[order_[piece_first + k]].cell]];
+          under_structure = tall >= params_.structure_cell_fraction * piece_count;
+        }
+      }
+      if (under_structure) {
+        fit.kind = FitKind::Static;
+        fit.det.box = fit.det.observed;
+        fit.det.cls = ObjectClass::Unknown;
+      }
+      fits_.push_back(fit);
     }
-    fits_.push_back(fit);
   }
   absorbFragments();
   for (const Fit& fit : fits_) {
@@ -318,6 +346,146 @@ void Clusterer::labelComponents() {
       }
     }
   }
+}
+
+bool Clusterer::splitCompact(uint32_t first, uint32_t count) {
+  const KeptPoint* const pts = points_.data();
+  const uint32_t* const run = &order_[first];
+  float x_lo = pts[run[0]].x, x_hi = x_lo, y_lo = pts[run[0]].y, y_hi = y_lo;
+  for (uint32_t k = 1; k < count; ++k) {
+    const KeptPoint& p = pts[run[k]];
+    x_lo = std::min(x_lo, p.x), x_hi = std::max(x_hi, p.x);
+    y_lo = std::min(y_lo, p.y), y_hi = std::max(y_hi, p.y);
+  }
+  const double extent = params_.vru_split_max_extent;
+  if (x_hi - x_lo > extent || y_hi - y_lo > extent) return false;
+  // The fine cell follows the returns' spacing at the cluster's range, so one person stays one piece.
+  const double range =
+      std::hypot(0.5 * (x_lo + x_hi) - sensor_to_fixed_(0, 3), 0.5 * (y_lo + y_hi) - sensor_to_fixed_(1, 3));
+  const double cell = std::max(params_.vru_split_cell, params_.vru_split_cell_per_m * range);
+  if (cell >= params_.cell_size) return false;  // no finer than the grid: nothing to part
+  const float inv = static_cast<float>(1.0 / cell);
+  // A dense local grid with one empty cell of padding on every side (no bounds tests in the flood fill).
+  const int nx = static_cast<int>((x_hi - x_lo) * inv) + 3, ny = static_cast<int>((y_hi - y_lo) * inv) + 3;
+  fine_grid_.assign(static_cast<std::size_t>(nx) * static_cast<std::size_t>(ny), -1);
+  fine_cell_of_.resize(count);
+  std::vector<uint32_t>& cells = fine_stack_;  // occupied fine cells, reused below as the flood-fill stack
+  cells.clear();
+  fine_label_.clear();
+  for (uint32_t k = 0; k < count; ++k) {
+    const KeptPoint& p = pts[run[k]];
+    const int ix = std::min(nx - 2, static_cast<int>((p.x - x_lo) * inv) + 1);
+    const int iy = std::min(ny - 2, static_cast<int>((p.y - y_lo) * inv) + 1);
+    const uint32_t g = static_cast<uint32_t>(iy * nx + ix);
+    if (fine_grid_[g] < 0) {
+      fine_grid_[g] = static_cast<int32_t>(fine_label_.size());
+      fine_label_.push_back(-1);
+      split_buf_.resize(fine_label_.size());
+      split_buf_.back() = g;  // fine cell -> grid index
+    }
+    fine_cell_of_[k] = static_cast<uint32_t>(fine_grid_[g]);
+  }
+  const int neighbours[8] = {-1, 1, -nx, nx, -nx - 1, -nx + 1, nx - 1, nx + 1};
+  int32_t pieces = 0;
+  for (std::size_t seed = 0; seed < fine_label_.size(); ++seed) {
+    if (fine_label_[seed] >= 0) continue;
+    fine_label_[seed] = pieces;
+    cells.clear();
+    cells.push_back(static_cast<uint32_t>(seed));
+    while (!cells.empty()) {
+      const int g = static_cast<int>(split_buf_[cells.back()]);
+      cells.pop_back();
+      for (int d : neighbours) {
+        const int32_t other = fine_grid_[static_cast<std::size_t>(g + d)];
+        if (other >= 0 && fine_label_[static_cast<std::size_t>(other)] < 0) {
+          fine_label_[static_cast<std::size_t>(other)] = pieces;
+          cells.push_back(static_cast<uint32_t>(other));
+        }
+      }
+    }
+    ++pieces;
+  }
+  if (pieces < 2) return false;
+  fine_size_.assign(static_cast<std::size_t>(pieces), 0);
+  fine_z_.assign(2 * static_cast<std::size_t>(pieces), 0.0f);
+  for (int32_t q = 0; q < pieces; ++q) {
+    fine_z_[2 * static_cast<std::size_t>(q)] = std::numeric_limits<float>::infinity();
+    fine_z_[2 * static_cast<std::size_t>(q) + 1] = -std::numeric_limits<float>::infinity();
+  }
+  for (uint32_t k = 0; k < count; ++k) {
+    const std::size_t q = static_cast<std::size_t>(fine_label_[fine_cell_of_[k]]);
+    ++fine_size_[q];
+    fine_z_[2 * q] = std::min(fine_z_[2 * q], pts[run[k]].z);
+    fine_z_[2 * q + 1] = std::max(fine_z_[2 * q + 1], pts[run[k]].z);
+  }
+  // Parted only when two pieces stand tall (people, poles, posts): the pieces of a vehicle the finer grid cuts
+  // (a roof row behind the rear face, a bumper) are not both tall, and stay one cluster as before.
+  int big = 0, tall = 0;
+  for (int32_t q = 0; q < pieces; ++q) {
+    if (fine_size_[static_cast<std::size_t>(q)] < params_.min_points) continue;
+    ++big;
+    const std::size_t i = 2 * static_cast<std::size_t>(q);
+    tall += fine_z_[i + 1] - fine_z_[i] >= params_.vru_split_min_height ? 1 : 0;
+  }
+  if (big < 2 || tall < 2) return false;
+  // The gap between the two largest tall pieces must be seen, not in the shadow of something nearer: one face of a
+  // car cut in two by the shadow of the car in front also gives two tall pieces (Clustering.SeparatesNearbyCars).
+  int32_t first_q = -1, second_q = -1;
+  for (int32_t q = 0; q < pieces; ++q) {
+    const std::size_t i = 2 * static_cast<std::size_t>(q);
+    if (fine_size_[static_cast<std::size_t>(q)] < params_.min_points ||
+        fine_z_[i + 1] - fine_z_[i] < params_.vru_split_min_height) {
+      continue;
+    }
+    if (first_q < 0 || fine_size_[static_cast<std::size_t>(q)] > fine_size_[static_cast<std::size_t>(first_q)]) {
+      second_q = first_q;
+      first_q = q;
+    } else if (second_q < 0 ||
+               fine_size_[static_cast<std::size_t>(q)] > fine_size_[static_cast<std::size_t>(second_q)]) {
+      second_q = q;
+    }
+  }
+  double mx = 0.0, my = 0.0;
+  for (uint32_t k = 0; k < count; ++k) {
+    const int32_t q = fine_label_[fine_cell_of_[k]];
+    if (q != first_q && q != second_q) continue;
+    const double w = 0.5 / fine_size_[static_cast<std::size_t>(q)];  // the mean of the two centroids
+    mx += w * pts[run[k]].x;
+    my += w * pts[run[k]].y;
+  }
+  const int32_t component = cell_cluster_[pts[run[0]].cell];
+  const double sx = sensor_to_fixed_(0, 3), sy = sensor_to_fixed_(1, 3);
+  const double gap_range = std::hypot(mx - sx, my - sy);
+  const int steps = static_cast<int>(gap_range / (0.5 * params_.cell_size));
+  const double inv_cell = 1.0 / params_.cell_size, origin = params_.max_range * inv_cell + 1.0;
+  for (int i = 1; i < steps; ++i) {
+    const double f = static_cast<double>(i) / steps;
+    const int ix = std::clamp(static_cast<int>(f * (mx - sx) * inv_cell + origin), 1, grid_side_ - 2);
+    const int iy = std::clamp(static_cast<int>(f * (my - sy) * inv_cell + origin), 1, grid_side_ - 2);
+    const int32_t other =
+        grid_[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid_side_) + static_cast<std::size_t>(ix)];
+    if (other >= 0 && cell_cluster_[static_cast<std::size_t>(other)] != component) return false;
+  }
+  // Counting sort of the run by piece; pieces below min_points go last and are dropped as noise.
+  std::vector<uint32_t>& start = fine_stack_;
+  start.assign(static_cast<std::size_t>(pieces) + 1, 0);
+  uint32_t at = 0;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int32_t q = 0; q < pieces; ++q) {
+      const bool kept = fine_size_[static_cast<std::size_t>(q)] >= params_.min_points;
+      if (kept != (pass == 0)) continue;
+      start[static_cast<std::size_t>(q)] = at;
+      if (kept) pieces_.push_back({first + at, fine_size_[static_cast<std::size_t>(q)]});
+      at += fine_size_[static_cast<std::size_t>(q)];
+    }
+  }
+  split_buf_.resize(count);
+  for (uint32_t k = 0; k < count; ++k) {
+    split_buf_[start[static_cast<std::size_t>(fine_label_[fine_cell_of_[k]])]++] = run[k];
+  }
+  std::copy(split_buf_.begin(), split_buf_.begin() + count, order_.begin() + first);
+  result_.noise_clusters += static_cast<std::size_t>(pieces - big);
+  return true;
 }
 
 double Clusterer::closeness(std::size_t n, float c, float s) {
@@ -462,7 +630,7 @@ Clusterer::FitKind Clusterer::fitCluster(const uint32_t* idx, uint32_t count, co
   // Extents of every point of the cluster on the chosen axes.
   const double c = std::cos(best_yaw), s = std::sin(best_yaw);
   double a_min = std::numeric_limits<double>::infinity(), a_max = -a_min, b_min = a_min, b_max = -a_min;
-  float z_min = std::numeric_limits<float>::infinity(), z_max = -z_min;
+  float z_min = std::numeric_limits<float>::infinity(), z_max = -z_min, h_max = -z_min;
   double t_sum = 0.0;
   for (uint32_t k = 0; k < count; ++k) {
     const KeptPoint& p = points_[idx[k]];
@@ -474,6 +642,7 @@ Clusterer::FitKind Clusterer::fitCluster(const uint32_t* idx, uint32_t count, co
     b_max = std::max(b_max, b);
     z_min = std::min(z_min, p.z);
     z_max = std::max(z_max, p.z);
+    h_max = std::max(h_max, p.h);
     t_sum += p.t;
   }
   det = Detection();
@@ -505,6 +674,10 @@ Clusterer::FitKind Clusterer::fitCluster(const uint32_t* idx, uint32_t count, co
   det.box = det.observed;
   if (is_static) return FitKind::Static;
   det.cls = classifyBySize(det.observed.length, det.observed.width, det.height);
+  // Reaching the top of the height band: taller than a person (a pole, a post, a trunk cut by the band).
+  if (det.cls == ObjectClass::Pedestrian && h_max >= params_.max_height - kPedestrianBandTopMargin) {
+    det.cls = ObjectClass::Unknown;
+  }
   if (det.cls != ObjectClass::Unknown) {
     const Eigen::Vector3d size = defaultSize(det.cls);
     det.box = expandBoxFromViewpoint(det.observed, viewpoint, size.x(), size.y());

@@ -12,6 +12,8 @@ namespace core {
 
 namespace {
 
+bool vulnerable(ObjectClass c) { return c == ObjectClass::Pedestrian || c == ObjectClass::TwoWheeler; }
+
 constexpr double kHalfPi = 0.5 * M_PI;
 // The velocity's direction is trusted to tell front from back (or to fix the axes) only below this uncertainty [rad].
 constexpr double kVelocityHeadingMaxSigma = 0.35;
@@ -84,6 +86,12 @@ void TrackingParams::validate() const {
   requireField(inRange(truck_width, 0.5, 5.0), "truck_width", "must be in [0.5, 5] [m]");
   requireField(std::isfinite(closing_view_angle) && closing_view_angle > 0.0 && closing_view_angle <= 0.25 * M_PI,
                "closing_view_angle", "must be in (0, pi/4] [rad]");
+  requireField(positive(vru_moving_speed), "vru_moving_speed", "must be > 0 [m/s]");
+  requireField(std::isfinite(vru_stopped_speed) && vru_stopped_speed >= 0.0 && vru_stopped_speed <= vru_moving_speed,
+               "vru_stopped_speed", "must be in [0, vru_moving_speed] [m/s]");
+  requireField(positive(max_pedestrian_speed), "max_pedestrian_speed", "must be > 0 [m/s]");
+  requireField(std::isfinite(vru_merge_distance) && vru_merge_distance >= 0.0, "vru_merge_distance",
+               "must be >= 0 [m]");
 }
 
 const char* toString(TrackerStatus s) {
@@ -201,6 +209,16 @@ Tracker::Measurement Tracker::measure(const Track& t, const Detection& d) const 
   const Point2 v = d.viewpoint - m.aligned.centre;
   m.shift = (v.dot(e1) > 0.0 ? -0.5 : 0.5) * (size.x() - before.x()) * e1 +
             (v.dot(e2) > 0.0 ? -0.5 : 0.5) * (size.y() - before.y()) * e2;
+  if (t.cls == ObjectClass::Pedestrian && v.norm() > 1e-6) {
+    // A person is about round: the points lie on the near side, the centre half the unseen depth behind them along
+    // the line of sight. Growing corner-wise would flip sides as a walker crosses the sensor's bearing (an axis
+    // nearly across the line of sight), a 0.2 m jump read as speed.
+    const Point2 los = -v.normalized();
+    const double seen_depth = std::abs(los.dot(e1)) * m.aligned.length + std::abs(los.dot(e2)) * m.aligned.width;
+    const double full_depth = std::abs(los.dot(e1)) * size.x() + std::abs(los.dot(e2)) * size.y();
+    m.z = m.aligned.centre + 0.5 * std::max(0.0, full_depth - seen_depth) * los;
+    m.shift.setZero();
+  }
   // The guessed part of the box makes the centre uncertain along the axis it was grown on; an axis seen end to end
   // before has a known size, so only the seen edge's noise counts.
   const double guess_a = t.length_closed ? 0.0 : std::max(0.0, size.x() - m.aligned.length);
@@ -242,7 +260,18 @@ void Tracker::correct(Track& t, const Detection& d, const Measurement& m) const 
   t.width_closed = t.width_closed || whole(1);
   t.z_bottom += 0.3 * (d.z_bottom - t.z_bottom);
   // Trucks do not shrink into cars: a truck stays one when a scan shows less of it.
-  const ObjectClass cls = classifyBySize(t.seen_length, t.seen_width, t.height);
+  ObjectClass cls = classifyBySize(t.seen_length, t.seen_width, t.height);
+  // Nobody walks this fast: a pedestrian-sized track this fast is a cyclist seen end-on (its length unseen), and
+  // stays a two-wheeler while it keeps that size (it may stop at a light).
+  if (cls == ObjectClass::Pedestrian) {
+    // Surely that fast: 2 sigma above the limit (a new track's velocity is a guess).
+    const Eigen::Vector2d v = t.x.tail<2>();
+    const double speed = v.norm();
+    const double sigma =
+        speed > 1e-6 ? std::sqrt(std::max(0.0, (v / speed).dot(t.p.bottomRightCorner<2, 2>() * (v / speed)))) : 0.0;
+    t.too_fast_to_walk = t.too_fast_to_walk || speed - 2.0 * sigma > params_.max_pedestrian_speed;
+    if (t.too_fast_to_walk) cls = ObjectClass::TwoWheeler;
+  }
   if (t.cls != ObjectClass::Truck || cls == ObjectClass::Truck) t.cls = cls;
 
   // The box model changed (axes turned, sizes grown, the prior dropped, class changed): the same points now mean
@@ -399,11 +428,14 @@ TrackerReport Tracker::update(int64_t stamp_ns, const std::vector<Detection>& de
     }
     const Eigen::Vector2d v = t.x.tail<2>();
     const double speed = v.norm();
-    if (!t.moving && speed > params_.moving_speed) {
+    const bool vru = vulnerable(t.cls);
+    const double moving_speed = vru ? params_.vru_moving_speed : params_.moving_speed;
+    const double stopped_speed = vru ? params_.vru_stopped_speed : params_.stopped_speed;
+    if (!t.moving && speed > moving_speed) {
       const Eigen::Vector2d along = v / speed;
       const double sigma = std::sqrt(std::max(0.0, along.dot(t.p.bottomRightCorner<2, 2>() * along)));
       t.moving = speed > 2.0 * sigma;
-    } else if (t.moving && speed < params_.stopped_speed) {
+    } else if (t.moving && speed < stopped_speed) {
       t.moving = false;
     }
   }
@@ -415,7 +447,10 @@ TrackerReport Tracker::update(int64_t stamp_ns, const std::vector<Detection>& de
         Track& a = tracks_[i];
         Track& b = tracks_[j];
         if (a.id == 0 || b.id == 0 || a.misses == UINT32_MAX || b.misses == UINT32_MAX) continue;
-        if ((a.x.head<2>() - b.x.head<2>()).norm() >= params_.merge_distance) continue;
+        // People walking side by side are two, closer than a car's duplicate tracks ever are.
+        const double merge =
+            vulnerable(a.cls) && vulnerable(b.cls) ? params_.vru_merge_distance : params_.merge_distance;
+        if ((a.x.head<2>() - b.x.head<2>()).norm() >= merge) continue;
         Track& loser = (a.hits > b.hits || (a.hits == b.hits && a.birth_ns <= b.birth_ns)) ? b : a;
         loser.misses = UINT32_MAX;  // marked for deletion below
       }

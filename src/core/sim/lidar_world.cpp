@@ -224,6 +224,45 @@ PrismObstacle PrismObstacle::wall(const Eigen::Vector2d& a, const Eigen::Vector2
   return p;
 }
 
+std::vector<BoxObstacle> roadUserParts(RoadUserShape shape, const BoxObstacle& envelope, double gait_phase_rad) {
+  const BoxObstacle& e = envelope;
+  require(std::isfinite(e.length_m) && std::isfinite(e.width_m) && std::isfinite(e.height_m) && e.length_m > 0.0 &&
+              e.width_m > 0.0 && e.height_m > 0.0 && std::isfinite(gait_phase_rad),
+          "roadUserParts: envelope size must be > 0 and the gait phase finite");
+  if (shape == RoadUserShape::kBox) return {e};
+  const Eigen::Vector2d along(std::cos(e.yaw_rad), std::sin(e.yaw_rad)), left(-along.y(), along.x());
+  const double L = e.length_m, W = e.width_m, H = e.height_m;
+  std::vector<BoxObstacle> parts;
+  // A part as fractions of the envelope: centre offsets (along, left), sizes (along, across), heights (from, to).
+  auto part = [&](double du, double dv, double fl, double fw, double z0, double z1) {
+    BoxObstacle b = e;
+    b.center_xy = e.center_xy + du * L * along + dv * W * left;
+    b.length_m = fl * L;
+    b.width_m = fw * W;
+    b.z_bottom_m = e.z_bottom_m + z0 * H;
+    b.height_m = (z1 - z0) * H;
+    parts.push_back(b);
+  };
+  if (shape == RoadUserShape::kPedestrian) {
+    const double swing = 0.25 * std::sin(gait_phase_rad);  // the legs' offsets along the heading (|.| <= 0.25 L)
+    part(swing, 0.2, 0.25, 0.25, 0.0, 0.5);                // left leg
+    part(-swing, -0.2, 0.25, 0.25, 0.0, 0.5);              // right leg
+    part(0.0, 0.0, 0.4, 0.8, 0.5, 0.84);                   // torso and arms
+    part(0.0, 0.0, 0.3, 0.3, 0.84, 1.0);                   // head
+  } else {
+    part(0.32, 0.0, 0.36, 0.07, 0.0, 0.36);   // front wheel
+    part(-0.32, 0.0, 0.36, 0.07, 0.0, 0.36);  // rear wheel
+    part(0.0, 0.0, 0.5, 0.07, 0.3, 0.42);     // frame
+    part(0.28, 0.0, 0.05, 1.0, 0.55, 0.59);   // handlebar: the whole width
+    part(-0.05, 0.2, 0.15, 0.2, 0.3, 0.55);   // rider's left leg
+    part(-0.05, -0.2, 0.15, 0.2, 0.3, 0.55);  // right leg
+    part(-0.08, 0.0, 0.2, 0.65, 0.55, 0.85);  // torso
+    part(0.12, 0.0, 0.25, 0.7, 0.62, 0.67);   // arms to the bar
+    part(-0.03, 0.0, 0.12, 0.35, 0.85, 1.0);  // head
+  }
+  return parts;
+}
+
 std::size_t LidarWorld::addBox(const BoxObstacle& box) {
   require(
       finite2(box.center_xy) && finite2(box.velocity_xy) && std::isfinite(box.z_bottom_m) && std::isfinite(box.yaw_rad),

@@ -12,8 +12,8 @@
 #include <sstream>
 #include <utility>
 
-#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -224,7 +224,7 @@ ObjectClass parseClass(const Field& f) {
   if (s == "truck") return ObjectClass::Truck;
   if (s == "two_wheeler") return ObjectClass::TwoWheeler;
   if (s == "pedestrian") return ObjectClass::Pedestrian;
-  f.fail("unknown road-user type '" + s + "' (allowed: car, truck, two_wheeler, pedestrian)");
+  f.fail("unknown road-user type '" + s + "' (allowed: car, truck, two_wheeler, pedestrian, cyclist)");
 }
 
 /// Fills length/width/height from an optional `size: {length, width, height}` over @p defaults.
@@ -259,18 +259,79 @@ EgoSpec parseEgo(const Field& f) {
   return ego;
 }
 
+/// Default envelope of a cyclist (bicycle and rider) [m]: a city bicycle is 1.7-1.9 m long, its bar 0.6 m wide.
+const Eigen::Vector3d kCyclistSize(1.8, 0.6, 1.8);
+
 ActorSpec parseActor(const Field& f, std::size_t index) {
-  f.allowOnly({"id", "type", "lanes", "start_station", "lateral_offset", "lane_change_length", "size", "speed"});
+  f.allowOnly({"id", "type", "shape", "lanes", "waypoints", "reverse", "start_station", "lateral_offset",
+               "lane_change_length", "size", "speed", "start_delay", "stops"});
   ActorSpec a;
   a.id = parseId(f.child("id"), static_cast<std::int32_t>(index + 1));
-  a.cls = parseClass(f.required("type"));
-  a.lanes = f.required("lanes").laneIds();
-  if (a.lanes.empty()) f.child("lanes").fail("needs at least one lane");
+  Eigen::Vector3d size_default;
+  if (f.required("type").string() == "cyclist") {
+    a.cls = ObjectClass::TwoWheeler;
+    a.shape = RoadUserShape::kCyclist;
+    size_default = kCyclistSize;
+  } else {
+    a.cls = parseClass(f.child("type"));
+    a.shape = a.cls == ObjectClass::Pedestrian ? RoadUserShape::kPedestrian : RoadUserShape::kBox;
+    size_default = defaultSize(a.cls);
+  }
+  if (f.has("shape")) {
+    const std::string shape = f.child("shape").string();
+    if (shape == "box") {
+      a.shape = RoadUserShape::kBox;
+    } else if (shape == "person") {
+      a.shape = RoadUserShape::kPedestrian;
+    } else if (shape == "bicycle") {
+      a.shape = RoadUserShape::kCyclist;
+    } else {
+      f.child("shape").fail("unknown shape '" + shape + "' (allowed: box, person, bicycle)");
+    }
+  }
+  if (f.has("lanes") == f.has("waypoints")) {
+    f.child(f.has("lanes") ? "waypoints" : "lanes").fail("give either 'lanes' or 'waypoints' (exactly one)");
+  }
+  if (f.has("lanes")) {
+    a.lanes = f.child("lanes").laneIds();
+    if (a.lanes.empty()) f.child("lanes").fail("needs at least one lane");
+  } else {
+    a.waypoints = f.child("waypoints").points();
+    double length = 0.0;
+    for (std::size_t i = 1; i < a.waypoints.size(); ++i) length += (a.waypoints[i] - a.waypoints[i - 1]).norm();
+    if (a.waypoints.size() < 2 || length < 1e-3) f.child("waypoints").fail("needs at least two distinct points");
+  }
+  if (f.has("reverse")) {
+    const Field r = f.child("reverse");
+    const std::string v = r.string();
+    if (v != "true" && v != "false") r.fail("expected true or false, got '" + v + "'");
+    a.reverse = v == "true";
+    if (a.reverse && a.lanes.size() != 1) r.fail("reverse needs exactly one lane in 'lanes'");
+  }
   a.start_station_m = f.child("start_station").inRange(-kMaxStationM, kMaxStationM, 0.0);
   a.lateral_offset_m = f.child("lateral_offset").inRange(-kMaxLateralOffsetM, kMaxLateralOffsetM, 0.0);
   a.lane_change_length_m = f.child("lane_change_length").positiveUpTo(kMaxLaneChangeLengthM, a.lane_change_length_m);
-  parseSize(f.child("size"), defaultSize(a.cls), &a.length_m, &a.width_m, &a.height_m);
+  parseSize(f.child("size"), size_default, &a.length_m, &a.width_m, &a.height_m);
   a.speed = parseSpeed(f.required("speed"));
+  a.start_delay_s = f.child("start_delay").inRange(0.0, kMaxStartTimeS, 0.0);
+  if (f.has("stops")) {
+    const Field stops = f.child("stops");
+    const std::size_t n = stops.sequenceSize();
+    double last = a.start_station_m;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Field st = stops.item(i);
+      st.allowOnly({"station", "wait"});
+      ActorStop stop;
+      stop.station_m = st.required("station").inRange(-kMaxStationM, kMaxStationM);
+      stop.wait_s = st.required("wait").positiveUpTo(kMaxDurationS);
+      if (!(stop.station_m > last)) {
+        st.child("station").fail("must be after the start station and the previous stop (got " +
+                                 formatNumber(stop.station_m) + " m, after " + formatNumber(last) + " m)");
+      }
+      last = stop.station_m;
+      a.stops.push_back(stop);
+    }
+  }
   return a;
 }
 
@@ -607,9 +668,10 @@ void validateScenario(const Scenario& s, const LaneMap& map) {
   checkLaneSequence(s, map, s.ego.route, "ego.route", s.ego.start_station_m, "ego.start_station");
   for (std::size_t i = 0; i < s.actors.size(); ++i) {
     const std::string base = "actors[" + std::to_string(i) + "]";
+    const ActorSpec& a = s.actors[i];
+    if (a.lanes.empty()) continue;  // waypoints: checked by the parser, nothing to check against the map
     // A road user may start before its first lane (off the map) and drive onto it.
-    checkLaneSequence(s, map, s.actors[i].lanes, base + ".lanes", s.actors[i].start_station_m, base + ".start_station",
-                      kMaxActorLeadInM);
+    checkLaneSequence(s, map, a.lanes, base + ".lanes", a.start_station_m, base + ".start_station", kMaxActorLeadInM);
   }
   for (std::size_t i = 0; i < s.static_obstacles.size(); ++i) {
     const StaticObstacleSpec& o = s.static_obstacles[i];

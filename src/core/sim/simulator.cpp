@@ -174,6 +174,28 @@ LanePath::LanePath(const LaneMap& map, const std::vector<LaneId>& lanes, double 
   line_ = Polyline(std::move(pts));
 }
 
+LanePath::LanePath(const std::vector<Point2>& waypoints, double start_station_m, double lateral_offset_m,
+                   const std::string& field)
+    : start_s_(start_station_m), lateral_(lateral_offset_m) {
+  std::vector<Point2> pts;
+  for (const Point2& p : waypoints) {
+    if (pts.empty() || (p - pts.back()).norm() > 1e-6) pts.push_back(p);
+  }
+  if (pts.size() < 2) throw ConfigError(field + ": the waypoints give a path of zero length");
+  line_ = Polyline(std::move(pts));
+  pieces_.push_back({0.0, line_.length(), 0.0, line_.length(), 0});
+}
+
+LanePath LanePath::reversedLane(const LaneMap& map, LaneId lane, double start_station_m, double lateral_offset_m,
+                                const std::string& field) {
+  const Lane* l = map.find(lane);
+  if (l == nullptr) throw ConfigError(field + "[0]: lane " + std::to_string(lane) + " does not exist");
+  std::vector<Point2> pts(l->centerline.points().rbegin(), l->centerline.points().rend());
+  LanePath path(pts, start_station_m, lateral_offset_m, field);
+  path.pieces_ = {{0.0, path.line_.length(), l->length(), 0.0, lane}};
+  return path;
+}
+
 double LanePath::headingAt(double u) const {
   const double len = line_.length();
   const Point2 a = line_.pointAt(std::clamp(u - kHeadingHalfWindow, 0.0, len));
@@ -273,8 +295,42 @@ Simulator::Simulator(Scenario scenario, const LaneMap& map) : scenario_(std::mov
     if (!(a.length_m > 0.0 && a.width_m > 0.0 && a.height_m > 0.0)) {
       throw ConfigError(base + ".size: length, width and height must be > 0");
     }
-    actor_paths_.emplace_back(map, a.lanes, a.start_station_m, a.lateral_offset_m, a.lane_change_length_m,
-                              base + ".lanes");
+    if (!a.waypoints.empty()) {
+      actor_paths_.emplace_back(a.waypoints, a.start_station_m, a.lateral_offset_m, base + ".waypoints");
+    } else if (a.reverse) {
+      actor_paths_.push_back(
+          LanePath::reversedLane(map, a.lanes.front(), a.start_station_m, a.lateral_offset_m, base + ".lanes"));
+    } else {
+      actor_paths_.emplace_back(map, a.lanes, a.start_station_m, a.lateral_offset_m, a.lane_change_length_m,
+                                base + ".lanes");
+    }
+    const double length = actor_paths_.back().length();
+    if ((!a.waypoints.empty() || a.reverse) && (a.start_station_m < -kMaxActorLeadInM || a.start_station_m > length)) {
+      throw ConfigError(base + ".start_station: station " + std::to_string(a.start_station_m) +
+                        " m is off its path (length " + std::to_string(length) + " m)");
+    }
+    // The profile's clock at each stop: the first time its distance reaches the stop (bisection; distanceAt() is
+    // non-decreasing), +infinity when it never does.
+    std::vector<double> clocks;
+    for (std::size_t k = 0; k < a.stops.size(); ++k) {
+      const ActorStop& stop = a.stops[k];
+      if (stop.station_m > length) {
+        throw ConfigError(base + ".stops[" + std::to_string(k) + "].station: " + std::to_string(stop.station_m) +
+                          " m is beyond the end of its path (length " + std::to_string(length) + " m)");
+      }
+      const double d = stop.station_m - a.start_station_m;
+      double lo = 0.0, hi = 1e5;
+      if (a.speed.distanceAt(hi) < d) {
+        clocks.push_back(std::numeric_limits<double>::infinity());
+        continue;
+      }
+      for (int it = 0; it < 200 && hi - lo > 1e-9; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (a.speed.distanceAt(mid) >= d ? hi : lo) = mid;
+      }
+      clocks.push_back(hi);
+    }
+    stop_clocks_.push_back(std::move(clocks));
   }
 
   static_world_.setGround(buildGround(s, map));
@@ -426,8 +482,23 @@ ActorState Simulator::actorAt(std::size_t i, double t_s) const {
   ActorState st;
   st.id = a.id;
   st.cls = a.cls;
-  double u = a.start_station_m + a.speed.distanceAt(t);
-  st.speed = a.speed.speedAt(t);
+  st.shape = a.shape;
+  // The profile's clock: from the start delay on, paused while it waits at a stop.
+  double clock = t - a.start_delay_s;
+  st.waiting = clock <= 0.0;
+  clock = std::max(0.0, clock);
+  for (std::size_t k = 0; k < a.stops.size() && !st.waiting; ++k) {
+    const double reached = stop_clocks_[i][k];
+    if (clock <= reached) break;
+    if (clock <= reached + a.stops[k].wait_s) {
+      clock = reached;
+      st.waiting = true;
+      break;
+    }
+    clock -= a.stops[k].wait_s;
+  }
+  double u = a.start_station_m + a.speed.distanceAt(clock);
+  st.speed = st.waiting ? 0.0 : a.speed.speedAt(clock);
   if (u >= path.length()) {  // ran off the end of its lanes: it stops there
     u = path.length();
     st.speed = 0.0;
@@ -491,6 +562,7 @@ std::vector<TrackedObject> Simulator::truthAt(double t_s) const {
 
 LidarWorld Simulator::worldAt(double t_s) const {
   LidarWorld world = static_world_;
+  constexpr double kTwoPi = 6.283185307179586;
   for (const ActorState& a : actorsAt(t_s)) {
     BoxObstacle b;
     b.center_xy = a.box.centre;
@@ -503,8 +575,8 @@ LidarWorld Simulator::worldAt(double t_s) const {
     b.velocity_xy = a.velocity;
     b.label = PointLabel::kRoadUser;
     b.object_id = a.id;
-    b.reflectivity = a.cls == ObjectClass::Pedestrian ? 0.3f : 0.6f;
-    world.addBox(b);
+    b.reflectivity = a.cls == ObjectClass::Pedestrian ? 0.3f : (a.shape == RoadUserShape::kCyclist ? 0.5f : 0.6f);
+    for (const BoxObstacle& part : roadUserParts(a.shape, b, kTwoPi * a.path_s / kGaitCycleM)) world.addBox(part);
   }
   return world;
 }

@@ -29,6 +29,13 @@ const char* toString(CellState s);
 /// Where the characterizer reads whether a road user moves (CharacterizerParams::moving_source).
 enum class MovingSource : uint8_t { Flag, Speed };
 
+/// A road-user class's own Safety numbers (issue 17): a pedestrian stops within a step, a cyclist brakes softer
+/// than a car; a slow walker moves at speeds a car would be called stopped at.
+struct ClassSafetyParams {
+  double deceleration = -6.0;  ///< of its safety distance d = V^2 / (2|a|) [m/s^2], < 0
+  double moving_speed = 0.5;   ///< with MovingSource::Speed: faster than this it is moving [m/s], >= 0
+};
+
 struct CharacterizerParams {
   int8_t occupied_threshold = 65;  ///< grid values >= this are occupied evidence (0..100)
   int8_t free_threshold = 25;      ///< grid values in [0, this] are free evidence
@@ -42,7 +49,14 @@ struct CharacterizerParams {
   /// detector declares it; velocity noise on a stopped car then changes nothing. Speed: speed() > moving_speed, a
   /// fallback for detectors that do not set the flag.
   MovingSource moving_source = MovingSource::Flag;
-  double moving_speed = 0.5;        ///< with MovingSource::Speed only: objects faster than this are moving [m/s], >= 0
+  double moving_speed = 0.5;  ///< with MovingSource::Speed only: objects faster than this are moving [m/s], >= 0
+  /// Pedestrians' and two-wheelers' own deceleration and moving speed, in place of `deceleration` and
+  /// `moving_speed` above (which vehicles and unknown objects keep): 1.4 m/s walking at -1.5 m/s^2 gives 0.65 m,
+  /// a cyclist at 7 m/s at -3 m/s^2 8.2 m. Pedestrians and two-wheelers never block (Protected comes from vehicles
+  /// only), and their footprint occupies the cells of every AOI lane it covers, whether or not it moves along one
+  /// (a pedestrian crossing a road).
+  ClassSafetyParams pedestrian{-1.5, 0.3};
+  ClassSafetyParams two_wheeler{-3.0, 0.5};
   double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
   double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
   bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells

@@ -40,9 +40,16 @@ struct MatchedObject {
   std::size_t lane_index = 0;  ///< index of its lane in aoi.lanes
   double s = 0.0;              ///< its centre's station on that lane [m]
   bool moving = false;         ///< as params.moving_source reads it
+  bool vulnerable = false;     ///< a pedestrian or a two-wheeler (isVulnerable): never a blocker
 };
 
-/// Whether an object moves, as params.moving_source says (the tracker's flag or its speed).
+/// Pedestrians and two-wheelers (issue 17): their own Safety numbers, never blockers.
+bool isVulnerable(ObjectClass c);
+/// The Safety numbers of an object's class (CharacterizerParams::pedestrian, two_wheeler, or the vehicles').
+ClassSafetyParams safetyParamsOf(ObjectClass c, const CharacterizerParams& params);
+
+/// Whether an object moves, as params.moving_source says (the tracker's flag or its speed above its class's
+/// moving speed).
 bool isMoving(const TrackedObject& o, const CharacterizerParams& params);
 
 /// Step 2a (IV): the AOI lane an object drives on: centre on the lane (within lane_match_margin), heading along it
@@ -60,13 +67,15 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
                           const std::vector<double>& cell_reach, double occupied_min_area, bool from_objects,
                           Ring2& clip_a, Ring2& clip_b, LaneGridResult& out);
 
-/// Step 3 (IV-A): the Safety area d = V^2 / (2|a|) ahead of a moving object's front, along its lane and successors.
+/// Step 3 (IV-A): the Safety area d = V^2 / (2|a|) ahead of a moving object's front, along its lane and successors
+/// (a: its class's deceleration, safetyParamsOf()).
 /// @return d [m] (0 when it does not move).
 double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
                   const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety);
 
-/// Whether a matched object may block at all: on an AOI(2) lane (or, with protect_with_primary_stopped, any AOI
-/// lane), not moving, and stationary for at least blocker_min_stationary_s (`stationary_s` [s]).
+/// Whether a matched object may block at all: a vehicle (not vulnerable), on an AOI(2) lane (or, with
+/// protect_with_primary_stopped, any AOI lane), not moving, and stationary for at least blocker_min_stationary_s
+/// (`stationary_s` [s]).
 bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
               const CharacterizerParams& params);
 

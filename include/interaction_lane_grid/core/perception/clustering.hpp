@@ -3,8 +3,8 @@
 /// @file
 /// Road-user detection from the non-ground points of one LiDAR scan (ground removal happens upstream):
 ///  1. each point is moved to the fixed frame with the sensor pose at the scan's stamp (the cloud comes deskewed to
-///     that pose: core/perception/deskew.hpp, done once upstream for every consumer) and kept if it lies in a height band above
-///     the base_link ground plane (flat-ground assumption);
+///     that pose: core/perception/deskew.hpp, done once upstream for every consumer) and kept if it lies in a height
+///     band above the base_link ground plane (flat-ground assumption);
 ///  2. 2D Euclidean clustering: connected components (8-neighbours) of the occupied cells of a grid;
 ///  3. an L-shape box fit per cluster: a search over headings maximising the closeness criterion of Zhang et al.,
 ///     "Efficient L-Shape Fitting for Vehicle Detection Using Laser Scanners", IV 2017;
@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -62,6 +63,23 @@ struct ClusteringParams {
   /// Zhang's d0: floor of a point's distance to its edge [m], > 0. About twice the range noise, so that the noise of
   /// a single visible side does not pick the heading (0.01, the paper's value, tilts end-on cars by 2 deg).
   double closeness_min_distance = 0.05;
+  /// Pedestrians and cyclists beside a pole, a bin or one another (issue 17): the grid joins points up to two cells
+  /// apart (0.5 m), so a compact cluster, at most vru_split_max_extent [m] (> 0) on either map axis, is
+  /// clustered again on a finer grid of cell max(vru_split_cell, vru_split_cell_per_m * its range) [m] (> 0,
+  /// >= 0): points closer than one fine cell on both axes stay together, pieces further apart than 2 sqrt(2) fine
+  /// cells part (a 0.3 m gap up to ~13 m, 0.5 m up to ~23 m with the defaults; the fine cell follows the azimuth
+  /// spacing of the returns, about two 0.2 deg steps, so one person is not cut). Pieces of at least min_points
+  /// become clusters of their own when two or more of them have points spanning at least vru_split_min_height [m]
+  /// (>= 0) in height (people, poles, posts; a vehicle's fragments, a roof row behind its rear, a bumper, are not
+  /// both that tall and stay one cluster) and the gap between the two largest of them is seen (no other cluster's
+  /// cell on the line of sight to it: a car's rear cut in two by the shadow of the car in front stays whole); the
+  /// structure check then looks at each piece's own cells. Beyond the
+  /// range where the fine cell reaches cell_size nothing is split. vru_split = false: off.
+  bool vru_split = true;
+  double vru_split_max_extent = 2.5;
+  double vru_split_cell = 0.1;
+  double vru_split_cell_per_m = 0.0075;
+  double vru_split_min_height = 1.0;
 
   /// @throws InvalidArgument naming the first field out of its documented domain.
   void validate() const;
@@ -130,9 +148,20 @@ OrientedBox2 expandBoxFromViewpoint(const OrientedBox2& observed, const Point2& 
 
 /// Road-user class from a footprint: @p length along the heading, @p width across it, @p height [m].
 /// Truck (or bus): length >= 6.5, or height >= 2.0 over a footprint with a side >= 1.5 (a truck's rear: cars are
-/// lower); car: width >= 1.3 or length >= 2.6; two-wheeler: length >= 1.2; pedestrian: footprint under 1.2 x 1.2 and
-/// height 1.0..2.3; otherwise unknown.
+/// lower); car: width >= 1.3 or length >= 2.6; two-wheeler: length >= 1.2; pedestrian: footprint under 1.2 x 1.2
+/// with its longer side at least kPedestrianMinExtent and height 1.0..kPedestrianMaxHeight (a post is thinner, and
+/// spans the whole height band: 0.2 to 2.5 m); otherwise unknown. The clusterer adds that a cluster whose points
+/// reach within kPedestrianBandTopMargin of ClusteringParams::max_height is taller than a person (a pole, a post, a
+/// trunk): not a pedestrian; the tracker adds speed (TrackingParams::max_pedestrian_speed).
 ObjectClass classifyBySize(double length, double width, double height);
+/// Narrowest a pedestrian's points are on their longer side [m]: a torso seen from the side is 0.25 m deep and
+/// 0.45 m wide with the arms; a pole or a post is thinner.
+constexpr double kPedestrianMinExtent = 0.25;
+/// Tallest span of a pedestrian's points [m]: a 2 m person's points from the 0.2 m band floor span 1.8 m; a post
+/// fills the band (2.3 m).
+constexpr double kPedestrianMaxHeight = 2.1;
+/// A pedestrian's points stay this far below the height band's top [m]: 2.2 m with the default 2.5 m band.
+constexpr double kPedestrianBandTopMargin = 0.3;
 
 /// Euclidean clusterer with preallocated scratch: after the first scans of a given size cluster() does not allocate.
 /// Not thread-safe (one instance per thread).
@@ -155,6 +184,7 @@ class Clusterer {
   struct KeptPoint {
     float x, y, z;   // fixed frame [m]
     float t;         // after the stamp [s]
+    float h;         // above the ground (the height band's measure) [m]
     uint32_t cell;   // index into occupied_
     uint32_t index;  // input index
   };
@@ -170,6 +200,10 @@ class Clusterer {
   };
 
   void labelComponents();
+  /// Splits a compact component's run of order_ [first, first + count) into pieces on a finer grid (vru_split):
+  /// reorders the run piece by piece and appends (first, count) of each piece of at least min_points to pieces_.
+  /// Returns false (run untouched) when it does not part into two such pieces.
+  bool splitCompact(uint32_t first, uint32_t count);
   Point2 viewpointOf(uint32_t point) const;
   void absorbFragments();
   /// Fits one cluster given as indices into points_; fills @p det (without first_point).
@@ -198,6 +232,12 @@ class Clusterer {
   std::vector<float> coarse_cos_, coarse_sin_;  // the coarse search's headings
   std::vector<Fit> fits_;
   std::vector<uint32_t> merge_buf_;  // point runs of the clusters that absorbed fragments
+  // vru_split scratch: the fine grid of one compact component, its labels, the pieces' runs, a reorder buffer.
+  std::vector<int32_t> fine_grid_;
+  std::vector<int32_t> fine_label_;
+  std::vector<uint32_t> fine_cell_of_, fine_stack_, fine_size_, split_buf_;
+  std::vector<float> fine_z_;  // per piece: lowest, highest point [m]
+  std::vector<std::pair<uint32_t, uint32_t>> pieces_;
 };
 
 }  // namespace core

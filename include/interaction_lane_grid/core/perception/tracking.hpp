@@ -71,6 +71,15 @@ struct TrackingParams {
   /// the returns are ~0.4 m apart along the face at 20 m (the side of a truck in the next lane: its far end within
   /// ~13 m).
   double closing_view_angle = 10.0 * M_PI / 180.0;
+  /// Pedestrians and two-wheelers (issue 17). They walk at speeds a car would be called stopped at: such a track
+  /// becomes moving above vru_moving_speed [m/s] (> 0, and 2 sigma above 0) and stopped below vru_stopped_speed
+  /// [m/s] (in [0, vru_moving_speed]). A pedestrian-sized track faster than max_pedestrian_speed [m/s] (> 0; a
+  /// runner) is a two-wheeler seen end-on, and stays one. Two such tracks are one only when their centres are closer
+  /// than vru_merge_distance [m] (>= 0; two people side by side are 0.5-0.8 m apart), not merge_distance.
+  double vru_moving_speed = 0.5;
+  double vru_stopped_speed = 0.2;
+  double max_pedestrian_speed = 4.0;
+  double vru_merge_distance = 0.4;
 
   /// @throws InvalidArgument naming the first field out of its documented domain.
   void validate() const;
@@ -140,6 +149,7 @@ class Tracker {
     int64_t birth_ns = 0;
     bool moving = false;
     bool matched = false;
+    bool too_fast_to_walk = false;  // was surely faster than max_pedestrian_speed: a two-wheeler, not a pedestrian
   };
   struct Candidate {
     double cost;

@@ -125,6 +125,22 @@ struct PrismObstacle {
                             double z_bottom_m = 0.0, std::int32_t object_id = -1);
 };
 
+/// What a road user looks like to the LiDAR. kBox: one box (vehicles). The others are built from boxes inside the
+/// road user's envelope (footprint and height), so that their returns look like people and bicycles, not like a
+/// box of the footprint's size:
+///  - kPedestrian: two legs (each a quarter of the footprint wide and long, half the height, swinging along the
+///    heading with the gait), a torso (0.4 L x 0.8 W, from 0.5 to 0.84 of the height) and a head (0.3 L x 0.3 W,
+///    the top 0.16 of the height). 0.6 x 0.6 x 1.75 m: legs 0.15 m square and 0.875 m tall, torso 0.24 x 0.48 m.
+///  - kCyclist: a bicycle (two 0.36 L wheels 4 cm wide, a frame, a handlebar across the whole width) and its rider
+///    (legs, torso, arms to the bar, head up to the full height). 1.8 x 0.6 x 1.8 m: 0.65 m wheels.
+enum class RoadUserShape : std::uint8_t { kBox = 0, kPedestrian = 1, kCyclist = 2 };
+
+/// The boxes of a road user of @p shape in the envelope @p envelope (footprint, z_bottom, height, velocity, label,
+/// id and reflectivity are copied to every part). @p gait_phase_rad swings a pedestrian's legs (+-0.25 L along the
+/// heading, opposite to each other; 0: side by side). Every part lies inside the envelope.
+/// @throws InvalidArgument on a non-positive or non-finite envelope size.
+std::vector<BoxObstacle> roadUserParts(RoadUserShape shape, const BoxObstacle& envelope, double gait_phase_rad = 0.0);
+
 /// One ray–surface intersection.
 struct RayHit {
   double range_m = 0.0;                               ///< Distance from the ray origin along the unit ray [m].

@@ -18,9 +18,9 @@
 #include <Eigen/Core>
 
 #include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/core/sim/lidar_world.hpp"
-#include "interaction_lane_grid/core/perception/objects.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -67,11 +67,30 @@ struct EgoSpec {
   SpeedProfile speed;
 };
 
-/// A road user driving along a lane sequence. Its footprint centre follows the lanes' centerlines.
+/// A halt of a road user on its path: it stands for wait_s when it reaches path station station_m.
+struct ActorStop {
+  double station_m = 0.0;  ///< Path station [m], after the start station (stops in increasing order).
+  double wait_s = 0.0;     ///< [s], > 0
+};
+
+/// A road user moving along a lane sequence (vehicle lanes, or the centerline of a crosswalk, walkway or cycle lane)
+/// or along a polyline of waypoints. Its footprint centre follows the path.
+/// Motion: it stands at its start until start_delay_s, then moves by its speed profile, whose clock starts at the
+/// delay and pauses while it waits at a stop (a braking profile's start_time counts from the delay too).
 struct ActorSpec {
   std::int32_t id = 0;  ///< Object id in the truth and in the LiDAR returns; unique, > 0.
   ObjectClass cls = ObjectClass::Car;
-  std::vector<LaneId> lanes;  ///< Lanes followed, in order (same rule as EgoSpec::route).
+  /// How the LiDAR sees it: a box (vehicles, `two_wheeler`), a person (`pedestrian`) or a bicycle and rider
+  /// (`cyclist`, class TwoWheeler). See RoadUserShape.
+  RoadUserShape shape = RoadUserShape::kBox;
+  std::vector<LaneId> lanes;  ///< Lanes followed, in order (same rule as EgoSpec::route); empty with waypoints.
+  /// The path as a polyline in map coordinates [m] instead of lanes (>= 2 distinct points); station 0 is the first.
+  std::vector<Eigen::Vector2d> waypoints;
+  /// Walk the single lane of `lanes` against its direction (a crosswalk crossed the other way): station 0 is then
+  /// the lane's end.
+  bool reverse = false;
+  double start_delay_s = 0.0;    ///< [s], >= 0
+  std::vector<ActorStop> stops;  ///< Halts on the path, by increasing station.
   /// Station of the footprint centre on lanes[0] at t = 0 [m], in [-kMaxActorLeadInM, length of lanes[0]]: a
   /// negative station starts the road user that far before the lane, on the straight extension of its first
   /// segment (off the map), driving onto it.

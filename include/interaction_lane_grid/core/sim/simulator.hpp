@@ -22,9 +22,9 @@
 
 #include "interaction_lane_grid/core/common/geometry.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/core/sim/lidar_world.hpp"
-#include "interaction_lane_grid/core/perception/objects.hpp"
 #include "interaction_lane_grid/core/sim/scenario.hpp"
 
 namespace interaction_lane_grid {
@@ -53,6 +53,15 @@ class LanePath {
   LanePath(const LaneMap& map, const std::vector<LaneId>& lanes, double start_station_m, double lateral_offset_m,
            double lane_change_length_m, const std::string& field = "lanes");
 
+  /// A path along a polyline of waypoints (map frame [m], >= 2 distinct points); lane 0, lane_s = path station.
+  /// @throws ConfigError naming @p field when the points give a path of zero length.
+  LanePath(const std::vector<Point2>& waypoints, double start_station_m, double lateral_offset_m,
+           const std::string& field = "waypoints");
+  /// The centerline of one lane walked against its direction (path station 0 = the lane's end; lane_s counts down
+  /// from the lane's length). @throws ConfigError naming @p field when the lane is unknown.
+  static LanePath reversedLane(const LaneMap& map, LaneId lane, double start_station_m, double lateral_offset_m,
+                               const std::string& field = "lanes");
+
   /// Length of the path from u = 0 to its end [m].
   double length() const { return line_.length(); }
   /// Path station of the start point [m].
@@ -74,6 +83,9 @@ class LanePath {
   double start_s_ = 0.0;
   double lateral_ = 0.0;
 };
+
+/// Distance a pedestrian walks per gait cycle (two steps) [m]: its legs' swing in the LiDAR world.
+constexpr double kGaitCycleM = 1.4;
 
 /// Ego state at one instant.
 struct EgoPose {
@@ -104,9 +116,11 @@ struct ActorState {
   Eigen::Vector2d velocity{0.0, 0.0};  ///< [m/s]
   double yaw_rate = 0.0;               ///< [rad/s]
   LaneId lane = 0;
-  double lane_s = 0.0;       ///< Station of the footprint centre on `lane` [m].
-  double path_s = 0.0;       ///< Station on its LanePath [m].
-  bool at_path_end = false;  ///< Ran off the end of its lanes and stopped there.
+  double lane_s = 0.0;                        ///< Station of the footprint centre on `lane` [m].
+  double path_s = 0.0;                        ///< Station on its LanePath [m].
+  bool at_path_end = false;                   ///< Ran off the end of its lanes and stopped there.
+  RoadUserShape shape = RoadUserShape::kBox;  ///< How the LiDAR world draws it (ActorSpec::shape).
+  bool waiting = false;                       ///< Standing before its start delay or at a stop.
 };
 
 /// Everything about one scan.
@@ -169,7 +183,9 @@ class Simulator {
   /// Ground-truth road users at t: actors then parked cars, ids stable, quality 1, moving = speed > 0.1 m/s,
   /// age = t, hits = scans started so far.
   std::vector<TrackedObject> truthAt(double t_s) const;
-  /// The static world plus one box per road user at t, moving with its velocity during a sweep started at t.
+  /// The static world plus each road user at t (one box, or the parts of its shape: roadUserParts(), a pedestrian's
+  /// legs at the gait phase of its path station, one cycle per kGaitCycleM), moving with its velocity during a sweep
+  /// started at t.
   LidarWorld worldAt(double t_s) const;
 
   /// Simulates scan k (0 <= k < scanCount()). @throws InvalidArgument for k out of range.
@@ -190,6 +206,8 @@ class Simulator {
   LidarWorld static_world_;
   LanePath ego_path_;
   std::vector<LanePath> actor_paths_;
+  /// Per actor and stop: its speed profile's clock when it reaches the stop [s] (+infinity: never).
+  std::vector<std::vector<double>> stop_clocks_;
   std::vector<ParkedCar> parked_cars_;
 };
 

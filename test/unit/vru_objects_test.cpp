@@ -1,0 +1,289 @@
+// Pedestrians and cyclists in clustering and tracking (issue 17): simulated VLP-32C scans of the simulator's person
+// and bicycle shapes (core::roadUserParts), beside poles and one another.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/perception/tracking.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "interaction_lane_grid/core/sim/lidar_world.hpp"
+
+namespace ilg = interaction_lane_grid::core;
+using ilg::Clusterer;
+using ilg::ClusteringParams;
+using ilg::Detection;
+using ilg::ObjectClass;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr int64_t kScanNs = 100000000;
+
+struct Scan {
+  std::vector<ilg::LidarPoint> points;  // road-user and static returns (the ground segmentation's non-ground)
+  ilg::SweepPose pose;
+  ilg::PointCloudView view() const {
+    ilg::PointCloudView v = ilg::PointCloudView::of(points.data(), points.size());
+    v.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
+    return v;
+  }
+};
+
+/// A static sensor (the ZOE roof mount on base_link at the origin) scanning @p world.
+Scan scanOf(const ilg::LidarWorld& world, uint64_t seed) {
+  const ilg::LidarSpec spec = ilg::LidarSpec::vlp32c();
+  const ilg::LidarMount mount;
+  const Eigen::Isometry3d sensor = mount.sensorInWorld(Eigen::Isometry3d::Identity());
+  std::mt19937_64 rng(seed);
+  std::vector<ilg::LidarPoint> all;
+  ilg::scan(spec, ilg::linearSweep(sensor, sensor, spec.sweepPeriod()), world, rng, all);
+  Scan s;
+  for (const ilg::LidarPoint& p : all) {
+    if (p.label == ilg::PointLabel::kRoadUser || p.label == ilg::PointLabel::kStatic) s.points.push_back(p);
+  }
+  s.pose.sensor_in_base = mount.baseToSensor();
+  s.pose.sensor_in_fixed = sensor;
+  return s;
+}
+
+ilg::BoxObstacle envelope(const Eigen::Vector2d& c, double yaw, ObjectClass cls, int32_t id) {
+  ilg::BoxObstacle b;
+  b.center_xy = c;
+  b.yaw_rad = yaw;
+  const Eigen::Vector3d size = cls == ObjectClass::TwoWheeler ? Eigen::Vector3d(1.8, 0.6, 1.8) : ilg::defaultSize(cls);
+  b.length_m = size.x();
+  b.width_m = size.y();
+  b.height_m = size.z();
+  b.object_id = id;
+  return b;
+}
+
+void addPedestrian(ilg::LidarWorld& world, const Eigen::Vector2d& c, double yaw, int32_t id, double phase = 0.0) {
+  for (const auto& part :
+       ilg::roadUserParts(ilg::RoadUserShape::kPedestrian, envelope(c, yaw, ObjectClass::Pedestrian, id), phase)) {
+    world.addBox(part);
+  }
+}
+
+/// A street light: 0.2 m square, 6 m tall (static).
+void addPole(ilg::LidarWorld& world, const Eigen::Vector2d& c, int32_t id) {
+  ilg::BoxObstacle pole;
+  pole.center_xy = c;
+  pole.length_m = pole.width_m = 0.2;
+  pole.height_m = 6.0;
+  pole.label = ilg::PointLabel::kStatic;
+  pole.object_id = id;
+  world.addBox(pole);
+}
+
+/// Per detection (objects and statics), the count of its points from each object id.
+std::vector<std::map<int32_t, std::size_t>> idsOf(const Scan& scan, const ilg::ClusteringResult& res) {
+  std::vector<std::map<int32_t, std::size_t>> out;
+  for (const auto* list : {&res.objects, &res.statics}) {
+    for (const Detection& d : *list) {
+      std::map<int32_t, std::size_t> count;
+      for (uint32_t k = 0; k < d.num_points; ++k) ++count[scan.points[res.point_indices[d.first_point + k]].object_id];
+      out.push_back(count);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(VruClustering, APedestrianBesideAPoleIsAClusterOfItsOwn) {
+  // Gaps of 0.3 to 0.5 m between the torso's side and the pole, at several offsets against the 0.25 m grid and at
+  // two ranges (the split's fine cell is 0.1 m up to 13 m): never one cluster. Without the split the grid joins
+  // some of them (the check that this test can fail).
+  int merged_without_split = 0, cases = 0;
+  for (double gap : {0.3, 0.4, 0.5}) {
+    for (double range : {7.0, 11.0}) {
+      for (int k = 0; k < 5; ++k) {
+        const Eigen::Vector2d ped(range + 0.053 * k, 0.31 * k - 0.6);
+        // The pedestrian faces away from the sensor, its 0.48 m torso across the line of sight; the pole beside it.
+        const double yaw = std::atan2(ped.y(), ped.x());
+        const Eigen::Vector2d side(-std::sin(yaw), std::cos(yaw));
+        ilg::LidarWorld world;
+        addPedestrian(world, ped, yaw, 1);
+        addPole(world, ped + (0.24 + gap + 0.1) * side, 1001);
+        const Scan scan = scanOf(world, 11 + k);
+        for (const bool split : {true, false}) {
+          ClusteringParams p;
+          p.vru_split = split;
+          Clusterer clusterer(p);
+          const ilg::ClusteringResult& res = clusterer.cluster(scan.view(), scan.pose);
+          bool together = false;
+          int pedestrians = 0;
+          for (const auto& ids : idsOf(scan, res)) together |= ids.count(1) > 0 && ids.count(1001) > 0;
+          for (const Detection& d : res.objects) pedestrians += d.cls == ObjectClass::Pedestrian ? 1 : 0;
+          if (!split) {
+            merged_without_split += together ? 1 : 0;
+            continue;
+          }
+          ++cases;
+          EXPECT_FALSE(together) << "gap " << gap << " range " << range << " offset " << k;
+          EXPECT_EQ(pedestrians, 1) << "gap " << gap << " range " << range << " offset " << k;
+          // The pole is not a pedestrian: thinner than one, and tall (above 4.2 m: structure).
+          for (const Detection& d : res.objects) {
+            if (d.cls != ObjectClass::Pedestrian) continue;
+            EXPECT_NEAR(d.observed.centre.x(), ped.x(), 0.3);
+            EXPECT_NEAR(d.observed.centre.y(), ped.y(), 0.3);
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 30);
+  EXPECT_GT(merged_without_split, 0) << "the grid alone never joined them: this test proves nothing";
+}
+
+TEST(VruClustering, PedestriansSideBySideAndACyclistAreClassed) {
+  ilg::LidarWorld world;
+  addPedestrian(world, {8.0, 2.0}, 0.5 * kPi, 1, 1.0);
+  addPedestrian(world, {8.0, 2.9}, 0.5 * kPi, 2, -1.0);  // 0.9 m apart: 0.42 m between their torsos
+  for (const auto& part :
+       ilg::roadUserParts(ilg::RoadUserShape::kCyclist, envelope({12.0, -4.0}, 0.0, ObjectClass::TwoWheeler, 3))) {
+    world.addBox(part);  // side-on
+  }
+  const Scan scan = scanOf(world, 5);
+  Clusterer clusterer;
+  const ilg::ClusteringResult& res = clusterer.cluster(scan.view(), scan.pose);
+  std::map<int32_t, ObjectClass> cls;
+  std::map<int32_t, int> detections;
+  for (std::size_t i = 0; i < res.objects.size(); ++i) {
+    const auto ids = idsOf(scan, res)[i];
+    ASSERT_EQ(ids.size(), 1u) << "detection " << i << " mixes road users";
+    cls[ids.begin()->first] = res.objects[i].cls;
+    ++detections[ids.begin()->first];
+  }
+  EXPECT_EQ(detections[1], 1);
+  EXPECT_EQ(detections[2], 1);
+  EXPECT_EQ(detections[3], 1);
+  EXPECT_EQ(cls[1], ObjectClass::Pedestrian);
+  EXPECT_EQ(cls[2], ObjectClass::Pedestrian);
+  EXPECT_EQ(cls[3], ObjectClass::TwoWheeler);
+  // A post of the height band's height is not a pedestrian (too thin), nor a truck.
+  EXPECT_EQ(ilg::classifyBySize(0.2, 0.2, 2.3), ObjectClass::Unknown);
+  EXPECT_EQ(ilg::classifyBySize(0.5, 0.4, 2.3), ObjectClass::Unknown);  // filling the band: taller than people
+  EXPECT_EQ(ilg::classifyBySize(0.45, 0.25, 1.5), ObjectClass::Pedestrian);
+}
+
+TEST(VruClustering, BadSplitParametersThrowNamingThem) {
+  for (const char* field : {"vru_split_max_extent", "vru_split_cell", "vru_split_cell_per_m", "vru_split_min_height"}) {
+    ClusteringParams p;
+    const std::string f = field;
+    if (f == "vru_split_max_extent") p.vru_split_max_extent = 0.0;
+    if (f == "vru_split_cell") p.vru_split_cell = -0.1;
+    if (f == "vru_split_cell_per_m") p.vru_split_cell_per_m = std::nan("");
+    if (f == "vru_split_min_height") p.vru_split_min_height = -1.0;
+    try {
+      Clusterer c(p);
+      ADD_FAILURE() << field << " accepted";
+    } catch (const ilg::InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  }
+}
+
+namespace {
+
+/// Tracks simulated scans of walkers: each at @p starts[i] walking with @p velocities[i]; returns the tracker.
+struct Walkers {
+  std::vector<Eigen::Vector2d> starts, velocities;
+};
+
+void runWalkers(const Walkers& w, int scans, Clusterer& clusterer, ilg::Tracker& tracker) {
+  for (int k = 0; k < scans; ++k) {
+    const double t = 0.1 * k;
+    ilg::LidarWorld world;
+    for (std::size_t i = 0; i < w.starts.size(); ++i) {
+      const Eigen::Vector2d v = w.velocities[i];
+      const double yaw = v.norm() > 0.0 ? std::atan2(v.y(), v.x()) : 0.0;
+      ilg::BoxObstacle e = envelope(w.starts[i] + t * v, yaw, ObjectClass::Pedestrian, static_cast<int32_t>(i + 1));
+      e.velocity_xy = v;
+      for (const auto& part : ilg::roadUserParts(ilg::RoadUserShape::kPedestrian, e, 2.0 * kPi * v.norm() * t / 1.4)) {
+        world.addBox(part);
+      }
+    }
+    const Scan scan = scanOf(world, 100 + static_cast<uint64_t>(k));
+    tracker.update(k * kScanNs, clusterer.cluster(scan.view(), scan.pose).objects);
+  }
+}
+
+}  // namespace
+
+TEST(VruTracking, SlowWalkersSideBySideAreTwoConfirmedMovingTracks) {
+  // Two people walking together at 0.8 m/s, 0.9 m apart, 12 m away: two tracks (not merged as one car's duplicate
+  // would be at merge_distance 1 m), confirmed, moving (below the cars' 1 m/s moving speed), classed pedestrians.
+  Walkers w;
+  w.starts = {{12.0, -2.0}, {12.0, -1.1}};
+  w.velocities = {{0.0, 0.8}, {0.0, 0.8}};
+  Clusterer clusterer;
+  ilg::Tracker tracker;
+  runWalkers(w, 30, clusterer, tracker);
+  ASSERT_EQ(tracker.objects().size(), 2u);
+  for (const ilg::TrackedObject& o : tracker.objects()) {
+    EXPECT_EQ(o.cls, ObjectClass::Pedestrian);
+    EXPECT_TRUE(o.moving) << "track " << o.id << " at " << o.speed() << " m/s";
+    EXPECT_NEAR(o.speed(), 0.8, 0.3);
+    EXPECT_NEAR(o.box.length, 0.6, 0.15);
+    EXPECT_NEAR(o.box.width, 0.6, 0.15);
+  }
+  // The cars' rules would merge them into one (the merge distance) or leave them stopped (the moving speed).
+  ilg::TrackingParams car_rules;
+  car_rules.vru_merge_distance = car_rules.merge_distance;
+  car_rules.vru_moving_speed = car_rules.moving_speed;
+  car_rules.vru_stopped_speed = car_rules.stopped_speed;
+  Clusterer clusterer2;
+  ilg::Tracker old(car_rules);
+  runWalkers(w, 30, clusterer2, old);
+  bool all_moving = true;
+  for (const ilg::TrackedObject& o : old.objects()) all_moving &= o.moving;
+  EXPECT_TRUE(old.objects().size() < 2 || !all_moving) << "the control: the car rules do not lose them";
+}
+
+TEST(VruTracking, APedestrianSizedTrackFasterThanARunnerIsATwoWheeler) {
+  ilg::Tracker tracker;
+  for (int k = 0; k < 25; ++k) {
+    Detection d;
+    d.viewpoint = {0.0, 0.0};
+    d.observed = ilg::OrientedBox2{{20.0 + 0.7 * k, 0.0}, 0.0, 0.4, 0.6};  // a cyclist from behind at 7 m/s
+    d.box = d.observed;
+    d.box.length = d.box.width = 0.6;
+    d.height = 1.6;
+    d.cls = ObjectClass::Pedestrian;
+    tracker.update(k * kScanNs, {d});
+  }
+  ASSERT_EQ(tracker.objects().size(), 1u);
+  EXPECT_EQ(tracker.objects()[0].cls, ObjectClass::TwoWheeler);
+  EXPECT_GE(tracker.objects()[0].box.length, 2.0 - 1e-9) << "grown to a two-wheeler's prior";
+  // A walker stays a pedestrian.
+  ilg::Tracker walker;
+  for (int k = 0; k < 25; ++k) {
+    Detection d;
+    d.observed = ilg::OrientedBox2{{20.0 + 0.14 * k, 0.0}, 0.0, 0.4, 0.5};
+    d.box = d.observed;
+    d.height = 1.6;
+    d.cls = ObjectClass::Pedestrian;
+    walker.update(k * kScanNs, {d});
+  }
+  ASSERT_EQ(walker.objects().size(), 1u);
+  EXPECT_EQ(walker.objects()[0].cls, ObjectClass::Pedestrian);
+  ilg::TrackingParams bad;
+  bad.vru_stopped_speed = 2.0;  // above vru_moving_speed
+  try {
+    ilg::Tracker t(bad);
+    FAIL() << "accepted";
+  } catch (const ilg::InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("vru_stopped_speed"), std::string::npos) << e.what();
+  }
+}
