@@ -63,10 +63,10 @@ core::TrackedObject alongLane(int id, ObjectClass cls, const core::LaneMap& m, c
 /// The overtaking road with everything unknown in a 60 m field of view (so tracked footprints fill the cells).
 struct Unseen {
   Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, core::case_study::overtaking::kMiddleLane[4]);
-  std::vector<int8_t> data = std::vector<int8_t>(1000000, -1);
+  std::vector<int8_t> data;
   core::GridView g;
   core::Ring2 fov;
-  Unseen() {
+  explicit Unseen(int8_t value = -1) : data(1000000, value) {
     g.resolution = 0.2;
     g.width = g.height = 1000;
     g.origin = Point2(-100.0, -100.0);
@@ -232,4 +232,26 @@ TEST(VruLaneGrid, BadClassParametersThrowNamingThem) {
   p = core::CharacterizerParams();
   p.two_wheeler.deceleration = std::nan("");
   EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+}
+
+TEST(VruLaneGrid, APedestrianOccupiesCellsTheGridCallsFreeACarDoesNot) {
+  // The free-space grid sees the ground beside a person (its points are few): the edge of its footprint is free in
+  // the grid. Its tracked footprint makes those cells Occupied (as the truth's box does); a car's leaves Free Free.
+  namespace o = core::case_study::overtaking;
+  const Unseen s(0);  // everything seen free
+  const core::LaneId right = o::kRightLane[1];
+  const std::vector<core::TrackedObject> objects = {alongLane(1, ObjectClass::Pedestrian, s.c.map, right, 20.0, 1.4),
+                                                    alongLane(2, ObjectClass::TwoWheeler, s.c.map, right, 35.0, 5.0),
+                                                    alongLane(3, ObjectClass::Car, s.c.map, right, 50.0, 5.0)};
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(s.c.map, s.c.aoi, s.g, s.fov, objects);
+  int by[4] = {0, 0, 0, 0};
+  for (const auto& c : r.find(right)->cells) {
+    if (c.state == CellState::Occupied && c.occupying_object >= 1 && c.occupying_object <= 3) ++by[c.occupying_object];
+  }
+  EXPECT_GE(by[1], 1);
+  EXPECT_LE(by[1], 2);
+  EXPECT_GE(by[2], 2);
+  EXPECT_LE(by[2], 3);
+  EXPECT_EQ(by[3], 0) << "a car's footprint does not overrule the grid's free space";
 }

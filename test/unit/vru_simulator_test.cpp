@@ -276,8 +276,9 @@ TEST(VruSimulator, ScenarioErrorsNameTheField) {
   expectConfigError(head +
                         "  - {type: pedestrian, lanes: [2002], waypoints: [[0, 0], [1, 0]],"
                         " speed: {profile: stopped}}\n",
-                    "actors[0].waypoints: give either 'lanes' or 'waypoints'");
-  expectConfigError(head + "  - {type: pedestrian, speed: {profile: stopped}}\n", "actors[0].lanes: give either");
+                    "actors[0].waypoints: give either 'lanes' or 'waypoints', not both");
+  expectConfigError(head + "  - {type: pedestrian, speed: {profile: stopped}}\n",
+                    "actors[0]: missing required field 'lanes'");
   expectConfigError(head + "  - {type: pedestrian, waypoints: [[0, 0], [0, 0]], speed: {profile: stopped}}\n",
                     "actors[0].waypoints: needs at least two distinct points");
   expectConfigError(head + "  - {type: pedestrian, lanes: [2002, 2003], reverse: true, speed: {profile: stopped}}\n",
@@ -411,4 +412,74 @@ TEST(VruScenarios, Vm03GroupCrossesTheCrosswalkInFrontOfTheStoppedEgo) {
   for (int id = 1; id <= 6; ++id) seen += returnsOf(sim, f, id).size() > 10 ? 1 : 0;
   EXPECT_GE(seen, 4) << "of the six people on the crosswalk 28 m ahead (a few may stand behind one another)";
   EXPECT_GT(returnsOf(sim, f, 9).size(), 10u) << "the cyclist";
+}
+
+namespace {
+
+/// The truth of frame @p f of a scenario on @p map, with the AOI of the scenario's route at the exact ego pose.
+truth::TruthGrid truthGrid(const ilg::Simulator& sim, const ilg::LaneMap& map, const ilg::Frame& f,
+                           truth::LaneGridTruth& t) {
+  const auto& route_lanes = sim.scenario().ego.route;
+  const auto m = map.matchPose(f.ego.position, f.ego.yaw);
+  EXPECT_TRUE(m.has_value());
+  const auto route = ilg::planRoute(map, f.ego.lane, route_lanes.back(), {}, f.ego.lane_s);
+  EXPECT_TRUE(route.has_value());
+  const ilg::AreaOfInterest aoi = ilg::computeAreaOfInterest(map, *route, f.ego.position, f.ego.yaw, 0.0);
+  truth::TruthSensor sensor;
+  sensor.position = f.sensor_start.translation().head<2>();
+  sensor.yaw = f.ego.yaw;
+  sensor.height = f.sensor_start.translation().z() - f.world.groundHeight(sensor.position.x(), sensor.position.y());
+  sensor.elevations_rad = sim.lidarSpec().elevations_rad;
+  sensor.max_range = sim.lidarSpec().max_range_m;
+  sensor.min_range = sim.lidarSpec().min_range_m;
+  return t.compute(map, aoi, sensor, f.world, f.truth);
+}
+
+bool known(const truth::TruthGrid& g, int32_t id) {
+  for (const auto& o : g.objects)
+    if (o.id == id) return o.known;
+  return false;
+}
+
+}  // namespace
+
+TEST(VruScenarios, Vm03RightHookTheEgoTurnsAcrossTheCyclistBesideIt) {
+  const ilg::Scenario s = ilg::loadScenario(scenarioDir() + "/vm03_right_hook.yaml");
+  if (!fs::exists(s.map_source)) GTEST_SKIP() << "the shared vm03 map " << s.map_source << " is absent";
+  const ilg::LaneMap map = ilg::loadMapSource(s.map_source);
+  const ilg::Simulator sim(s, map);
+  // When the ego starts its turn (enters 2270), the cyclist rides beside it on its right; 3 s later the ego's
+  // path has crossed the cyclist's line.
+  double turn = -1.0;
+  for (double t = 0.0; t < s.duration_s && turn < 0.0; t += 0.05) {
+    if (sim.egoAt(t).lane == 2270) turn = t;
+  }
+  ASSERT_GT(turn, 0.0);
+  const ilg::EgoPose ego = sim.egoAt(turn);
+  const ilg::ActorState bike = sim.actorsAt(turn)[0];
+  const Eigen::Vector2d d = bike.box.centre - ego.position;
+  const Eigen::Vector2d fwd(std::cos(ego.yaw), std::sin(ego.yaw));
+  EXPECT_LT(d.norm(), 8.0) << "the cyclist is beside the ego as it turns";
+  EXPECT_LT(fwd.x() * d.y() - fwd.y() * d.x(), 0.0) << "on its right";
+  EXPECT_GT(sim.egoAt(turn + 3.0).position.x(), sim.actorsAt(turn + 3.0)[0].box.centre.x())
+      << "the ego has turned across the cyclist's line";
+  truth::LaneGridTruth t;
+  const ilg::Frame f = sim.frame(static_cast<std::int64_t>(turn * 10.0));
+  EXPECT_TRUE(known(truthGrid(sim, map, f, t), 1)) << "the truth sees the cyclist beside the ego";
+}
+
+TEST(VruScenarios, Vm03PedestrianStepsOutFromBehindTheParkedVan) {
+  const ilg::Scenario s = ilg::loadScenario(scenarioDir() + "/vm03_van_crosswalk.yaml");
+  if (!fs::exists(s.map_source)) GTEST_SKIP() << "the shared vm03 map " << s.map_source << " is absent";
+  const ilg::LaneMap map = ilg::loadMapSource(s.map_source);
+  const ilg::Simulator sim(s, map);
+  truth::LaneGridTruth t;
+  // Waiting behind the van: unseen (no return, not known); on the crosswalk in front of the ego: seen.
+  const ilg::Frame before = sim.frame(15);
+  EXPECT_LT(returnsOf(sim, before, 1).size(), 3u);
+  EXPECT_FALSE(known(truthGrid(sim, map, before, t), 1));
+  const ilg::Frame after = sim.frame(55);
+  EXPECT_GT(returnsOf(sim, after, 1).size(), 10u);
+  EXPECT_TRUE(known(truthGrid(sim, map, after, t), 1));
+  EXPECT_EQ(sim.actorsAt(5.5)[0].lane, 2295);
 }

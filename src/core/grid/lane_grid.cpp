@@ -497,11 +497,12 @@ Box2 footprintBox(const Ring2& corners) {
 
 void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
                           const std::vector<double>& cell_reach, double occupied_min, bool from_objects, Ring2& clip_a,
-                          Ring2& clip_b, LaneGridResult& out) {
+                          Ring2& clip_b, LaneGridResult& out, bool over_free) {
   // An Occupied cell gets the object's id. A Hidden or Unknown cell the footprint covers as much as the occupied
   // evidence threshold becomes Occupied: the road user is there even where the grid cannot see it (its own far side,
   // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
-  // as in the precedence.
+  // as in the precedence; except with over_free (pedestrians, cyclists: a person's few returns leave the ground
+  // beside the body seen, so the grid calls the edge of its footprint free).
   const Ring2 corners = o.box.corners();
   const Box2 footprint = footprintBox(corners);
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
@@ -511,7 +512,8 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
     if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
       GridCell& c = gl.cells[ci];
-      const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
+      const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown ||
+                          (over_free && c.base_state == CellState::Free);
       if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
       // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
       if (!footprint.contains(al.cells[ci].center, cell_reach[li])) continue;
@@ -839,7 +841,7 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
       // A pedestrian or cyclist off the lanes' directions (crossing a road) still occupies the cells it stands on.
       if (!detail::isVulnerable(o.cls)) continue;
       detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_,
-                                   clip_b_, out);
+                                   clip_b_, out, true);
       ObjectUse use;
       use.id = o.id;
       use.moving = detail::isMoving(o, params_);
@@ -852,7 +854,7 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
     use.s = m->s;
     use.moving = m->moving;
     detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
-                                 out);
+                                 out, detail::isVulnerable(o.cls));
     use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
     if (detail::mayBlock(*m, stationary_s[i], aoi, params_)) {
       blockers.push_back({&o, *m});

@@ -210,9 +210,11 @@ Tracker::Measurement Tracker::measure(const Track& t, const Detection& d) const 
   m.shift = (v.dot(e1) > 0.0 ? -0.5 : 0.5) * (size.x() - before.x()) * e1 +
             (v.dot(e2) > 0.0 ? -0.5 : 0.5) * (size.y() - before.y()) * e2;
   if (t.cls == ObjectClass::Pedestrian && v.norm() > 1e-6) {
-    // A person is about round: the points lie on the near side, the centre half the unseen depth behind them along
-    // the line of sight. Growing corner-wise would flip sides as a walker crosses the sensor's bearing (an axis
-    // nearly across the line of sight), a 0.2 m jump read as speed.
+    // A person is about round: the points lie on the near side, the centre half the unseen depth of the box (the
+    // class prior) behind them along the line of sight. Growing corner-wise would flip sides as a walker crosses the
+    // sensor's bearing (an axis nearly across the line of sight), a 0.2 m jump read as speed. (Half the body's depth,
+    // 0.3 m, instead of the box's was tried: on the vm03 scenarios fewer scans had every truth cell Occupied, 83 %
+    // against 88 %.)
     const Point2 los = -v.normalized();
     const double seen_depth = std::abs(los.dot(e1)) * m.aligned.length + std::abs(los.dot(e2)) * m.aligned.width;
     const double full_depth = std::abs(los.dot(e1)) * size.x() + std::abs(los.dot(e2)) * size.y();

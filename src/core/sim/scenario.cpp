@@ -289,9 +289,8 @@ ActorSpec parseActor(const Field& f, std::size_t index) {
       f.child("shape").fail("unknown shape '" + shape + "' (allowed: box, person, bicycle)");
     }
   }
-  if (f.has("lanes") == f.has("waypoints")) {
-    f.child(f.has("lanes") ? "waypoints" : "lanes").fail("give either 'lanes' or 'waypoints' (exactly one)");
-  }
+  if (!f.has("waypoints")) f.required("lanes");  // the usual case: lanes are required
+  if (f.has("lanes") && f.has("waypoints")) f.child("waypoints").fail("give either 'lanes' or 'waypoints', not both");
   if (f.has("lanes")) {
     a.lanes = f.child("lanes").laneIds();
     if (a.lanes.empty()) f.child("lanes").fail("needs at least one lane");

@@ -485,7 +485,7 @@ ActorState Simulator::actorAt(std::size_t i, double t_s) const {
   st.shape = a.shape;
   // The profile's clock: from the start delay on, paused while it waits at a stop.
   double clock = t - a.start_delay_s;
-  st.waiting = clock <= 0.0;
+  st.waiting = clock < 0.0;
   clock = std::max(0.0, clock);
   for (std::size_t k = 0; k < a.stops.size() && !st.waiting; ++k) {
     const double reached = stop_clocks_[i][k];

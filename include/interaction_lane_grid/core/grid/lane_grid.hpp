@@ -53,8 +53,9 @@ struct CharacterizerParams {
   /// Pedestrians' and two-wheelers' own deceleration and moving speed, in place of `deceleration` and
   /// `moving_speed` above (which vehicles and unknown objects keep): 1.4 m/s walking at -1.5 m/s^2 gives 0.65 m,
   /// a cyclist at 7 m/s at -3 m/s^2 8.2 m. Pedestrians and two-wheelers never block (Protected comes from vehicles
-  /// only), and their footprint occupies the cells of every AOI lane it covers, whether or not it moves along one
-  /// (a pedestrian crossing a road).
+  /// only), and their footprint occupies the cells of every AOI lane it covers (by the occupied evidence threshold),
+  /// whether or not it moves along one (a pedestrian crossing a road), Free cells too: a person's few returns leave
+  /// the ground beside the body seen, and the grid calls the edge of the footprint free.
   ClassSafetyParams pedestrian{-1.5, 0.3};
   ClassSafetyParams two_wheeler{-3.0, 0.5};
   double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
