@@ -91,7 +91,9 @@ TEST(VruLaneGrid, SafetyAreaUsesTheClassOwnDeceleration) {
   const std::vector<core::TrackedObject> objects = {alongLane(1, ObjectClass::Pedestrian, s.c.map, right, 20.0, 1.4),
                                                     alongLane(2, ObjectClass::TwoWheeler, s.c.map, right, 40.0, 7.0),
                                                     alongLane(3, ObjectClass::Car, s.c.map, right, 55.0, 7.0)};
-  core::LaneGridCharacterizer ch;
+  core::CharacterizerParams bicycles;
+  bicycles.two_wheeler.deceleration = -3.0;  // a bicycle's (the default is the vehicles' -6: motorcycles)
+  core::LaneGridCharacterizer ch(bicycles);
   const core::LaneGridResult r = ch.characterize(s.c.map, s.c.aoi, s.g, s.fov, objects);
   ASSERT_NE(useOf(r, 1), nullptr);
   ASSERT_NE(useOf(r, 2), nullptr);

@@ -347,7 +347,9 @@ TEST(VruSimulator, TheTruthKnowsPedestriansAndCyclistsByTheirTrueFootprints) {
   sensor.elevations_rad = sim.lidarSpec().elevations_rad;
   sensor.max_range = sim.lidarSpec().max_range_m;
   sensor.min_range = sim.lidarSpec().min_range_m;
-  truth::LaneGridTruth t;
+  truth::TruthParams bicycles;
+  bicycles.two_wheeler_deceleration = -3.0;  // a bicycle's (the default is the vehicles' -6: motorcycles)
+  truth::LaneGridTruth t(bicycles);
   const truth::TruthGrid g = t.compute(map, aoi, sensor, f.world, f.truth);
   ASSERT_EQ(g.objects.size(), 2u);
   for (const auto& o : g.objects) EXPECT_TRUE(o.known) << "road user " << o.id << " seen " << o.visible_outline;

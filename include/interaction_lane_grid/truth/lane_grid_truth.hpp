@@ -106,7 +106,7 @@ struct TruthParams {
   /// from vehicles only).
   double pedestrian_deceleration = -1.5;
   double pedestrian_moving_speed = 0.3;
-  double two_wheeler_deceleration = -3.0;
+  double two_wheeler_deceleration = -6.0;
   double two_wheeler_moving_speed = 0.5;
   double lane_match_margin = 0.5;             ///< a centre this close to a lane's cells is on it [m], >= 0
   double lane_match_heading = 0.6;            ///< max heading difference to be on a lane [rad], (0, pi]

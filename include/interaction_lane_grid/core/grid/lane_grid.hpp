@@ -51,13 +51,16 @@ struct CharacterizerParams {
   MovingSource moving_source = MovingSource::Flag;
   double moving_speed = 0.5;  ///< with MovingSource::Speed only: objects faster than this are moving [m/s], >= 0
   /// Pedestrians' and two-wheelers' own deceleration and moving speed, in place of `deceleration` and
-  /// `moving_speed` above (which vehicles and unknown objects keep): 1.4 m/s walking at -1.5 m/s^2 gives 0.65 m,
-  /// a cyclist at 7 m/s at -3 m/s^2 8.2 m. Pedestrians and two-wheelers never block (Protected comes from vehicles
-  /// only), and their footprint occupies the cells of every AOI lane it covers (by the occupied evidence threshold),
-  /// whether or not it moves along one (a pedestrian crossing a road), Free cells too: a person's few returns leave
-  /// the ground beside the body seen, and the grid calls the edge of the footprint free.
+  /// `moving_speed` above (which vehicles and unknown objects keep): 1.4 m/s walking at -1.5 m/s^2 gives 0.65 m.
+  /// Two-wheelers default to the vehicles' numbers: the class holds motorcycles, which brake like cars; a bicycle
+  /// brakes at about -3 m/s^2 (7 m/s: 8.2 m), set it where the two-wheelers are bicycles. (With -3 the Karlsruhe
+  /// scenario's two-wheeler, tracked 30-70 % too fast, doubled its overshoot: Safety precision 9 % over 109 cells.)
+  /// Pedestrians and two-wheelers never block (Protected comes from vehicles only), and their footprint occupies the
+  /// cells of every AOI lane it covers (by the occupied evidence threshold), whether or not it moves along one (a
+  /// pedestrian crossing a road), Free cells too: a person's few returns leave the ground beside the body seen, and the
+  /// grid calls the edge of the footprint free.
   ClassSafetyParams pedestrian{-1.5, 0.3};
-  ClassSafetyParams two_wheeler{-3.0, 0.5};
+  ClassSafetyParams two_wheeler{-6.0, 0.5};
   double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
   double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
   bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells
