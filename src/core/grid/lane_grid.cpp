@@ -47,6 +47,14 @@ void CharacterizerParams::validate() const {
   if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
   if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
   if (!(moving_speed >= 0.0)) bad("moving_speed", moving_speed, "must be >= 0");
+  for (const auto& [name, c] : {std::make_pair("pedestrian", pedestrian), std::make_pair("two_wheeler", two_wheeler)}) {
+    if (!(c.deceleration < 0.0) || !std::isfinite(c.deceleration)) {
+      bad(std::string(name) + ".deceleration", c.deceleration, "must be < 0 [m/s^2]");
+    }
+    if (!(c.moving_speed >= 0.0) || !std::isfinite(c.moving_speed)) {
+      bad(std::string(name) + ".moving_speed", c.moving_speed, "must be >= 0 [m/s]");
+    }
+  }
   if (moving_source != MovingSource::Flag && moving_source != MovingSource::Speed) {
     bad("moving_source", static_cast<double>(moving_source), "must be Flag or Speed");
   }
@@ -420,10 +428,18 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
   }
 }
 
+bool isVulnerable(ObjectClass c) { return c == ObjectClass::Pedestrian || c == ObjectClass::TwoWheeler; }
+
+ClassSafetyParams safetyParamsOf(ObjectClass c, const CharacterizerParams& params) {
+  if (c == ObjectClass::Pedestrian) return params.pedestrian;
+  if (c == ObjectClass::TwoWheeler) return params.two_wheeler;
+  return {params.deceleration, params.moving_speed};
+}
+
 bool isMoving(const TrackedObject& o, const CharacterizerParams& params) {
   // The tracker's flag (2 sigma test, hysteresis), not the raw speed: velocity noise on a stopped car must neither
   // give it a Safety area nor turn its heading away from its lane (which would drop it as a blocker).
-  return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > params.moving_speed;
+  return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > safetyParamsOf(o.cls, params).moving_speed;
 }
 
 std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
@@ -456,7 +472,7 @@ std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInteres
     }
   }
   if (best == aoi.lanes.size()) return std::nullopt;
-  return MatchedObject{best, best_s, moving};
+  return MatchedObject{best, best_s, moving, isVulnerable(o.cls)};
 }
 
 std::vector<double> cellReach(const AreaOfInterest& aoi) {
@@ -481,11 +497,12 @@ Box2 footprintBox(const Ring2& corners) {
 
 void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
                           const std::vector<double>& cell_reach, double occupied_min, bool from_objects, Ring2& clip_a,
-                          Ring2& clip_b, LaneGridResult& out) {
+                          Ring2& clip_b, LaneGridResult& out, bool over_free) {
   // An Occupied cell gets the object's id. A Hidden or Unknown cell the footprint covers as much as the occupied
   // evidence threshold becomes Occupied: the road user is there even where the grid cannot see it (its own far side,
   // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
-  // as in the precedence.
+  // as in the precedence; except with over_free (pedestrians, cyclists: a person's few returns leave the ground
+  // beside the body seen, so the grid calls the edge of its footprint free).
   const Ring2 corners = o.box.corners();
   const Box2 footprint = footprintBox(corners);
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
@@ -495,7 +512,8 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
     if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
       GridCell& c = gl.cells[ci];
-      const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown;
+      const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown ||
+                          (over_free && c.base_state == CellState::Free);
       if (c.occupying_object >= 0 || !(c.base_state == CellState::Occupied || (unseen && from_objects))) continue;
       // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
       if (!footprint.contains(al.cells[ci].center, cell_reach[li])) continue;
@@ -515,7 +533,7 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
 double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
                   const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety) {
   if (!m.moving) return 0.0;
-  const double d = o.speed() * o.speed() / (2.0 * std::abs(params.deceleration));
+  const double d = o.speed() * o.speed() / (2.0 * std::abs(safetyParamsOf(o.cls, params).deceleration));
   const LaneId start = r.lanes[m.lane_index].lane;
   std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{start, {m.s + 0.5 * o.box.length, d}}};
   std::unordered_set<LaneId> seen;
@@ -590,7 +608,8 @@ bool mayChangeLane(const LaneRelations& rel) {
 
 bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
               const CharacterizerParams& params) {
-  const bool candidate = aoi.lanes[m.lane_index].order == 2 || params.protect_with_primary_stopped;
+  // Protected comes from vehicles only: a pedestrian or a cyclist steps aside, nobody waits behind them.
+  const bool candidate = !m.vulnerable && (aoi.lanes[m.lane_index].order == 2 || params.protect_with_primary_stopped);
   return candidate && !m.moving && stationary_s >= params.blocker_min_stationary_s;
 }
 
@@ -818,14 +837,24 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const TrackedObject& o = objects[i];
     const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
-    if (!m) continue;
+    if (!m) {
+      // A pedestrian or cyclist off the lanes' directions (crossing a road) still occupies the cells it stands on.
+      if (!detail::isVulnerable(o.cls)) continue;
+      detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_,
+                                   clip_b_, out, true);
+      ObjectUse use;
+      use.id = o.id;
+      use.moving = detail::isMoving(o, params_);
+      out.objects.push_back(std::move(use));
+      continue;
+    }
     ObjectUse use;
     use.id = o.id;
     use.lane = out.lanes[m->lane_index].lane;
     use.s = m->s;
     use.moving = m->moving;
     detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
-                                 out);
+                                 out, detail::isVulnerable(o.cls));
     use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
     if (detail::mayBlock(*m, stationary_s[i], aoi, params_)) {
       blockers.push_back({&o, *m});
