@@ -16,6 +16,7 @@ pedestrian_deceleration: -1.5   # a pedestrian's own safety distance V^2 / (2 |a
 pedestrian_moving_speed: 0.3    # with moving_source: speed: a pedestrian faster than this is moving [m/s]
 two_wheeler_deceleration: -6.0  # a two-wheeler's own safety distance [m/s^2], < 0 (motorcycles; bicycles: about -3)
 two_wheeler_moving_speed: 0.5   # with moving_source: speed: a two-wheeler faster than this is moving [m/s]
+pedestrian_max_speed: 3.0       # a "pedestrian" faster than this [m/s] gets the two-wheeler's Safety numbers, > 0
 lane_match_margin: 0.5        # object centre may be this far outside its lane [m]
 lane_match_heading: 0.6       # max heading difference to be on a lane [rad]
 protect_with_primary_stopped: false  # stopped objects on AOI(1) lanes also protect upstream

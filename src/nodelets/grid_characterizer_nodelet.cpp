@@ -131,6 +131,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     c.pedestrian.moving_speed = ros_glue::param(pnh, "pedestrian_moving_speed", c.pedestrian.moving_speed);
     c.two_wheeler.deceleration = ros_glue::param(pnh, "two_wheeler_deceleration", c.two_wheeler.deceleration);
     c.two_wheeler.moving_speed = ros_glue::param(pnh, "two_wheeler_moving_speed", c.two_wheeler.moving_speed);
+    c.pedestrian_max_speed = ros_glue::param(pnh, "pedestrian_max_speed", c.pedestrian_max_speed);
     c.lane_match_margin = ros_glue::param(pnh, "lane_match_margin", c.lane_match_margin);
     c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);
     c.protect_with_primary_stopped =

@@ -127,6 +127,28 @@ TEST(VruLaneGrid, SafetyAreaUsesTheClassOwnDeceleration) {
   EXPECT_FALSE(detail::isMoving(crawler, p));
 }
 
+TEST(VruLaneGrid, APedestrianFasterThanARunnerGetsTheTwoWheelersNumbers) {
+  // A cyclist taken for a pedestrian by its size, at 6 m/s: 12 m at the pedestrian's -1.5, 3 m at the two-wheeler's
+  // -6; a jogger at 2.9 m/s keeps the pedestrian's.
+  namespace o = core::case_study::overtaking;
+  const Unseen s;
+  const core::LaneId right = o::kRightLane[1];
+  const std::vector<core::TrackedObject> objects = {alongLane(1, ObjectClass::Pedestrian, s.c.map, right, 20.0, 6.0),
+                                                    alongLane(2, ObjectClass::Pedestrian, s.c.map, right, 50.0, 2.9)};
+  core::LaneGridCharacterizer ch{core::CharacterizerParams()};
+  const core::LaneGridResult r = ch.characterize(s.c.map, s.c.aoi, s.g, s.fov, objects);
+  ASSERT_NE(useOf(r, 1), nullptr);
+  ASSERT_NE(useOf(r, 2), nullptr);
+  EXPECT_NEAR(useOf(r, 1)->safety_length, 36.0 / 12.0, 1e-9);
+  EXPECT_NEAR(useOf(r, 2)->safety_length, 2.9 * 2.9 / 3.0, 1e-9);
+  core::CharacterizerParams p;
+  p.pedestrian_max_speed = 7.0;  // the bound is a parameter
+  core::LaneGridCharacterizer loose(p);
+  EXPECT_NEAR(useOf(loose.characterize(s.c.map, s.c.aoi, s.g, s.fov, objects), 1)->safety_length, 12.0, 1e-9);
+  p.pedestrian_max_speed = 0.0;
+  EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+}
+
 TEST(VruLaneGrid, PedestriansAndCyclistsNeverProtect) {
   namespace t = core::case_study::t_intersection;
   Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);

@@ -55,6 +55,9 @@ void CharacterizerParams::validate() const {
       bad(std::string(name) + ".moving_speed", c.moving_speed, "must be >= 0 [m/s]");
     }
   }
+  if (!(pedestrian_max_speed > 0.0) || !std::isfinite(pedestrian_max_speed)) {
+    bad("pedestrian_max_speed", pedestrian_max_speed, "must be > 0 [m/s]");
+  }
   if (moving_source != MovingSource::Flag && moving_source != MovingSource::Speed) {
     bad("moving_source", static_cast<double>(moving_source), "must be Flag or Speed");
   }
@@ -533,7 +536,9 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
 double markSafety(const LaneMap& map, const LaneIndex& lane_index, const TrackedObject& o, const MatchedObject& m,
                   const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety) {
   if (!m.moving) return 0.0;
-  const double d = o.speed() * o.speed() / (2.0 * std::abs(safetyParamsOf(o.cls, params).deceleration));
+  const bool fast_walker = o.cls == ObjectClass::Pedestrian && o.speed() > params.pedestrian_max_speed;
+  const ClassSafetyParams safety = safetyParamsOf(fast_walker ? ObjectClass::TwoWheeler : o.cls, params);
+  const double d = o.speed() * o.speed() / (2.0 * std::abs(safety.deceleration));
   const LaneId start = r.lanes[m.lane_index].lane;
   std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{start, {m.s + 0.5 * o.box.length, d}}};
   std::unordered_set<LaneId> seen;

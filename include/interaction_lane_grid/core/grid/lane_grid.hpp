@@ -61,6 +61,10 @@ struct CharacterizerParams {
   /// grid calls the edge of the footprint free.
   ClassSafetyParams pedestrian{-1.5, 0.3};
   ClassSafetyParams two_wheeler{-6.0, 0.5};
+  /// A road user classed a pedestrian but faster than this [m/s] (> 0) gets the two-wheeler's Safety numbers: a
+  /// runner tops out about here, a cyclist taken for a pedestrian by its size does not (at 6 m/s the pedestrian's
+  /// -1.5 m/s^2 would stretch its Safety area to 12 m ahead).
+  double pedestrian_max_speed = 3.0;
   double lane_match_margin = 0.5;   ///< an object's centre may lie this far outside a lane and still be on it [m]
   double lane_match_heading = 0.6;  ///< max heading difference to be on a lane [rad] (stopped: either direction)
   bool protect_with_primary_stopped = false;  ///< stopped objects on AOI(1) lanes also protect upstream cells
