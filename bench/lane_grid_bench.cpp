@@ -1,6 +1,7 @@
 // Grid characterizer benchmark (target: 2,000 cells on the default 0.2 m grid with 20 objects, <= 1 ms median).
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -8,8 +9,8 @@
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 #include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
-#include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
 #include "support/visibility_grid.hpp"
 
@@ -86,10 +87,8 @@ core::LaneMap rotatedMap(const core::LaneMap& m, double angle) {
 
 // The issue's figure: 2,000 cells. Three lanes over 200 m around the ego in 0.3 m cells (all inside the grid), the
 // road along the grid's x axis (argument 0) or at 30 degrees to it (argument 30).
-void BM_Characterize2000Cells20Objects(benchmark::State& state) {
+void overtakingScene(double angle, Scene& sc) {
   namespace o = core::case_study::overtaking;
-  const double angle = static_cast<double>(state.range(0)) * M_PI / 180.0;
-  Scene sc;
   sc.map = rotatedMap(core::loadMapSource("builtin:overtaking"), angle);
   const core::Point2 ego = Eigen::Rotation2Dd(angle) * core::Point2(150.0, 0.0);
   const auto m = sc.map.matchPose(ego, angle);
@@ -101,6 +100,11 @@ void BM_Characterize2000Cells20Objects(benchmark::State& state) {
   p.cell_length = 0.3;
   sc.aoi = core::computeAreaOfInterest(sc.map, route, ego, angle, 10.0, p);
   fillScene(sc, ego);
+}
+
+void BM_Characterize2000Cells20Objects(benchmark::State& state) {
+  Scene sc;
+  overtakingScene(static_cast<double>(state.range(0)) * M_PI / 180.0, sc);
   run(state, sc);
 }
 BENCHMARK(BM_Characterize2000Cells20Objects)->Arg(0)->Arg(30)->Unit(benchmark::kMillisecond);
@@ -118,6 +122,58 @@ void BM_CharacterizeTIntersectionDefaults(benchmark::State& state) {
   run(state, sc);
 }
 BENCHMARK(BM_CharacterizeTIntersectionDefaults)->Unit(benchmark::kMillisecond);
+
+// Issue 16's figure: what the temporal state (the hidden-space tracker) and the earliest arrivals (tracked road
+// users, go / no-go per conflict) add per frame: the 2,000-cell, 20-object scene at 0 deg, stamped frames 100 ms
+// apart, with track_hidden_space off (argument 0) or on (1). Target: on - off <= 0.3 ms.
+void BM_Temporal2000Cells20Objects(benchmark::State& state) {
+  Scene sc;
+  overtakingScene(0.0, sc);
+  core::CharacterizerParams cp;
+  cp.track_hidden_space = state.range(0) != 0;
+  core::LaneGridCharacterizer ch(cp);
+  int64_t stamp = 0;
+  std::size_t cells = 0, open = 0;
+  for (auto _ : state) {
+    stamp += 100'000'000;  // 10 Hz
+    core::LaneGridResult r = ch.characterize(sc.map, sc.aoi, sc.visibility.view, sc.visibility.fov, sc.objects, stamp);
+    cells = r.cellCount();
+    open = 0;
+    for (const auto& l : r.lanes)
+      for (const auto& c : l.cells) open += c.earliest_arrival > 0.0 ? 1 : 0;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["cells"] = static_cast<double>(cells);
+  state.counters["objects"] = static_cast<double>(sc.objects.size());
+  state.counters["cells_arrival_gt_0"] = static_cast<double>(open);
+}
+BENCHMARK(BM_Temporal2000Cells20Objects)->ArgName("track")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The tracked road users' arrivals and the go / no-go alone, at their worst: in the scene above every lane is open to
+// unseen road users (arrival 0 everywhere, so the tracked prediction has nothing to do); here every cell starts at
+// +infinity, so all 20 objects are predicted over all 2,000 cells each frame (the reset of the 2,000 arrivals is
+// timed with them).
+void BM_TrackedArrivals2000Cells20ObjectsWorst(benchmark::State& state) {
+  Scene sc;
+  overtakingScene(0.0, sc);
+  core::LaneGridCharacterizer ch;
+  core::LaneGridResult r = ch.characterize(sc.map, sc.aoi, sc.visibility.view, sc.visibility.fov, sc.objects, 0);
+  const core::ArrivalParams params;
+  std::size_t finite = 0;
+  for (auto _ : state) {
+    for (auto& l : r.lanes)
+      for (auto& c : l.cells) c.earliest_arrival = std::numeric_limits<double>::infinity();
+    core::trackedArrivals(sc.map, sc.objects, params, 13.9, r);
+    core::decideConflicts(sc.map, sc.aoi, params, r);
+    benchmark::DoNotOptimize(r);
+  }
+  for (const auto& l : r.lanes)
+    for (const auto& c : l.cells) finite += std::isfinite(c.earliest_arrival) ? 1 : 0;
+  state.counters["cells"] = static_cast<double>(r.cellCount());
+  state.counters["objects_used"] = static_cast<double>(r.objects.size());
+  state.counters["cells_reached"] = static_cast<double>(finite);
+}
+BENCHMARK(BM_TrackedArrivals2000Cells20ObjectsWorst)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -28,4 +28,12 @@ hidden_max_frame_gap: 1.0     # a longer gap between grids (or time going back) 
 hidden_max_ego_jump: 15.0     # the ego moving farther between grids (a relocalization) restarts it [m], 0.1..1000
 hidden_scan_duration: 0.1     # a scan's observations span this long after its stamp [s], 0..1
 hidden_free_margin: 1.5       # a stretch seen free loses this at both ends (sweep motion, raster) [m], 0..10
+# Tracked road users' earliest arrival (min with the hidden space's) and go / no-go per conflict (issue 16).
+arrival_max_acceleration: 3.0      # a tracked road user speeds up at most this [m/s^2], 0.1..15 (a stopped one too)
+arrival_position_margin: 1.0       # the true road user may reach this far beyond its tracked box [m], 0..10
+arrival_ego_acceleration: 1.5      # the ego's comfortable acceleration through a conflict [m/s^2], 0.1..5
+arrival_ego_max_speed: 8.33        # ... up to this speed [m/s], 0.5..40
+arrival_ego_rear_overhang: 1.0     # its rear is this far behind base_link: cleared when the rear has left [m], 0..20
+arrival_conflict_half_length: 2.0  # the conflict area past the interaction point where the map has no overlap [m], 0..50
+arrival_min_margin: 0.5            # go needs the earliest arrival this long after the ego has cleared [s], 0..10
 marker_alpha: 0.8

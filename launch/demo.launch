@@ -8,6 +8,7 @@
   <arg name="goal_lanelet" default="1013"/>
   <arg name="rviz" default="true"/>
   <arg name="four_panel" default="true" doc="the paper's four-panel view (else one RViz window)"/>
+  <arg name="final_panel" default="lane_grid" doc="four-panel view's fourth view: lane_grid or arrival (issue 16)"/>
   <arg name="report" default="" doc="file for the text report (also printed)"/>
   <arg name="rate" default="1.0" doc="playback rate"/>
 
@@ -24,7 +25,9 @@
     <param name="output" value="$(arg report)"/>
   </node>
   <group if="$(arg rviz)">
-    <include if="$(arg four_panel)" file="$(find interaction_lane_grid)/launch/four_panel.launch"/>
+    <include if="$(arg four_panel)" file="$(find interaction_lane_grid)/launch/four_panel.launch">
+      <arg name="final_panel" value="$(arg final_panel)"/>
+    </include>
     <node unless="$(arg four_panel)" pkg="rviz" type="rviz" name="rviz" args="-d $(find interaction_lane_grid)/rviz/demo.rviz"/>
   </group>
 </launch>

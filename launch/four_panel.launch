@@ -6,11 +6,13 @@
 <launch>
   <arg name="width" default="1400" doc="the window [px]"/>
   <arg name="height" default="900" doc="the window [px]"/>
+  <arg name="final_panel" default="lane_grid"
+       doc="the fourth view: lane_grid (cells by state) or arrival (cells by earliest arrival, provably empty crossed)"/>
   <node pkg="interaction_lane_grid" type="four_panel_view" name="four_panel_view" launch-prefix="$(optenv ILG_VIEW_PREFIX)"
         args="$(find interaction_lane_grid)/rviz/four_panel_1_operational.rviz
               $(find interaction_lane_grid)/rviz/four_panel_2_tactical.rviz
               $(find interaction_lane_grid)/rviz/four_panel_3_strategic.rviz
-              $(find interaction_lane_grid)/rviz/four_panel_4_lane_grid.rviz">
+              $(find interaction_lane_grid)/rviz/four_panel_4_$(arg final_panel).rviz">
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
   </node>

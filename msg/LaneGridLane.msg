@@ -19,3 +19,13 @@ float64 safety_length
 float64 hidden_length
 float64 unknown_length
 LaneGridCell[] cells
+# Go / no-go at the conflict (issue 16): AOI(1) lanes that give way (merging, crossing, oncoming) and hold their own
+# interaction point, when the hidden space is tracked; conflict_evaluated false (and the rest 0) otherwise.
+bool conflict_evaluated
+float64 conflict_arrival          # earliest time from the stamp any road user (tracked or unseen) could be in the
+                                  # conflict area [s]; -1 = none can ever reach it
+float64 ego_clear_time            # the ego's time to leave the conflict area behind it (from its speed, at a
+                                  # comfortable acceleration up to a top speed: the characterizer's arrival_* params) [s]
+float64 decision_margin           # conflict_arrival - ego_clear_time [s]; 0 when conflict_arrival is -1
+bool go                           # the conflict stays clear for the whole manoeuvre: decision_margin >= the
+                                  # characterizer's arrival_min_margin (or nothing can come)

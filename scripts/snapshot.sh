@@ -5,6 +5,7 @@
 # Environment: SNAPSHOT_OUT (the PNG, default docs/snapshots/SCENARIO.png), SNAPSHOT_LOG (roslaunch's output,
 # default build/snapshot/SCENARIO.log), SNAPSHOT_MASTER_PORT (12011), ROS_HOME / ROS_LOG_DIR (the nodes' logs),
 # SNAPSHOT_BAG_TIME (capture when playback is this far into the bag [s], SECONDS at the most; unset: after SECONDS),
+# SNAPSHOT_FINAL_PANEL (the fourth view: lane_grid, default, or arrival: cells by earliest arrival, issue 16),
 # SNAPSHOT_HOLD (a file: after the capture, write the X display into it and keep the scene up until it is removed).
 set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -51,7 +52,7 @@ PORT="${SNAPSHOT_MASTER_PORT:-12011}"
 export DISPLAY="$DISP" ROS_MASTER_URI="http://localhost:$PORT"
 # Slow playback so software rendering keeps up; the capture is taken while the bag still plays.
 roslaunch -p "$PORT" interaction_lane_grid demo.launch map:="$MAP" goal_lanelet:="$GOAL" scenario:="$SCENARIO" \
-  bag:="$BAG" rate:=0.15 rviz:=true four_panel:=true > "$LOG" 2>&1 &
+  bag:="$BAG" rate:=0.15 rviz:=true four_panel:=true final_panel:="${SNAPSHOT_FINAL_PANEL:-lane_grid}" > "$LOG" 2>&1 &
 LPID=$!
 if [ -n "${SNAPSHOT_BAG_TIME:-}" ]; then
   # rosbag play's progress line ("Duration: 4.52 / 8.00") in the log: the same scene however long start-up took.

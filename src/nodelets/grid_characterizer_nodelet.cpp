@@ -151,6 +151,15 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     ranged("hidden_max_ego_jump", h.max_ego_jump_m, 0.1, 1000.0);
     ranged("hidden_scan_duration", h.scan_duration_s, 0.0, 1.0);
     ranged("hidden_free_margin", h.free_margin_m, 0.0, 10.0);
+    // Tracked road users' earliest arrival and the go / no-go per conflict (issue 16).
+    core::ArrivalParams& a = c.arrival;
+    ranged("arrival_max_acceleration", a.max_acceleration_mps2, 0.1, 15.0);
+    ranged("arrival_position_margin", a.position_margin_m, 0.0, 10.0);
+    ranged("arrival_ego_acceleration", a.ego_acceleration_mps2, 0.1, 5.0);
+    ranged("arrival_ego_max_speed", a.ego_max_speed_mps, 0.5, 40.0);
+    ranged("arrival_ego_rear_overhang", a.ego_rear_overhang_m, 0.0, 20.0);
+    ranged("arrival_conflict_half_length", a.conflict_half_length_m, 0.0, 50.0);
+    ranged("arrival_min_margin", a.min_margin_s, 0.0, 10.0);
     ros_glue::validateCore(pnh, c);
     return p;
   }

@@ -33,6 +33,14 @@ void toMsg(const core::LaneGridResult& grid, const core::AreaOfInterest& aoi, La
     m.safety_length = gl.length_by_state[3];
     m.hidden_length = gl.length_by_state[4];
     m.unknown_length = gl.length_by_state[5];
+    m.conflict_evaluated = gl.conflict_evaluated;
+    if (gl.conflict_evaluated) {  // no infinity in the message: "never" is -1, its margin 0 (go says the rest)
+      const bool never = !std::isfinite(gl.conflict_arrival);
+      m.conflict_arrival = never ? -1.0 : gl.conflict_arrival;
+      m.ego_clear_time = gl.ego_clear_time;
+      m.decision_margin = never ? 0.0 : gl.decision_margin;
+      m.go = gl.go;
+    }
     m.cells.reserve(gl.cells.size());
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
       const core::GridCell& c = gl.cells[ci];
@@ -60,6 +68,24 @@ void toMsg(const core::LaneGridResult& grid, const core::AreaOfInterest& aoi, La
     }
     msg.lanes.push_back(std::move(m));
   }
+}
+
+std::string conflictSummary(const LaneGridLane& l) {
+  if (!l.conflict_evaluated) return "";
+  const char* what = l.type == AoiLane::MERGING    ? "the merge"
+                     : l.type == AoiLane::CROSSING ? "the crossing"
+                                                   : "the conflict";
+  char buf[200];
+  if (l.conflict_arrival < 0.0) {
+    std::snprintf(buf, sizeof(buf), "lane %lld: nothing can reach %s, ego clears it in %.1f s: %s",
+                  static_cast<long long>(l.lane), what, l.ego_clear_time, l.go ? "go" : "no-go");
+  } else {
+    std::snprintf(buf, sizeof(buf),
+                  "lane %lld: earliest arrival at %s %.1f s, ego clears it in %.1f s: %s, margin %.1f s",
+                  static_cast<long long>(l.lane), what, l.conflict_arrival, l.ego_clear_time, l.go ? "go" : "no-go",
+                  l.decision_margin);
+  }
+  return buf;
 }
 
 std_msgs::ColorRGBA stateColour(uint8_t state, float alpha) {
@@ -141,6 +167,9 @@ visualization_msgs::MarkerArray laneGridMarkers(const LaneGrid& grid, float alph
       if (l.worst_case_arrival >= 0.0) {
         std::snprintf(buf, sizeof(buf), ", hidden car in %.1f s", l.worst_case_arrival);
         text.text += buf;
+      }
+      if (l.conflict_evaluated) {
+        text.text += "\n" + conflictSummary(l);
       }
       arr.markers.push_back(text);
     }

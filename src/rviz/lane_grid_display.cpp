@@ -6,6 +6,7 @@
 #include <OgreSceneManager.h>
 #include <OgreSceneNode.h>
 #include <rviz/properties/bool_property.h>
+#include <rviz/properties/enum_property.h>
 #include <rviz/properties/float_property.h>
 #include <pluginlib/class_list_macros.hpp>
 
@@ -45,6 +46,23 @@ LaneGridDisplay::LaneGridDisplay() {
                                           "this times the view's scale).",
                                           this, SLOT(updateStyle()));
   summary_size_->setMin(0.1f);
+  colour_by_ =
+      new rviz::EnumProperty("Colour by", "State",
+                             "State: the paper's palette. Earliest arrival (issue 16): the earliest time a road "
+                             "user (tracked or unseen) could be in the cell, red at 0 s (may be there now) "
+                             "through yellow to green at the scale, blue when none can ever reach it.",
+                             this, SLOT(updateStyle()));
+  colour_by_->addOption("State", 0);
+  colour_by_->addOption("Earliest arrival", 1);
+  arrival_scale_ = new rviz::FloatProperty("Arrival scale (s)", 10.0f,
+                                           "Earliest arrival drawn green from this many seconds on [s]; shorter "
+                                           "arrivals run from red (0 s) through yellow.",
+                                           this, SLOT(updateStyle()));
+  arrival_scale_->setMin(0.1f);
+  provably_empty_ = new rviz::BoolProperty("Mark provably empty", true,
+                                           "A white cross over every cell that is Hidden or Unknown now but that no "
+                                           "road user can have reached since it was last seen free (issue 16).",
+                                           this, SLOT(updateStyle()));
 }
 
 LaneGridDisplay::~LaneGridDisplay() = default;
@@ -81,6 +99,9 @@ void LaneGridDisplay::processMessage(const interaction_lane_grid::LaneGrid::Cons
   style.outlines = outlines_->getBool();
   style.summaries = summaries_->getBool();
   style.summary_size_m = summary_size_->getFloat();
+  style.by_arrival = colour_by_->getOptionInt() == 1;
+  style.arrival_scale_s = arrival_scale_->getFloat();
+  style.mark_provably_empty = provably_empty_->getBool();
   const auto start = std::chrono::steady_clock::now();
   visual_->setMessage(msg, style);
   visual_->setFramePosition(position);

@@ -16,6 +16,7 @@
 
 namespace rviz {
 class BoolProperty;
+class EnumProperty;
 class FloatProperty;
 }  // namespace rviz
 
@@ -50,6 +51,9 @@ class LaneGridDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid:
   rviz::BoolProperty* outlines_;
   rviz::BoolProperty* summaries_;
   rviz::FloatProperty* summary_size_;
+  rviz::EnumProperty* colour_by_;       // the cells' state, or their earliest arrival (issue 16)
+  rviz::FloatProperty* arrival_scale_;  // [s]: arrivals from 0 (red) to this (green)
+  rviz::BoolProperty* provably_empty_;  // a cross over every provably empty cell
 };
 
 }  // namespace rviz_plugin

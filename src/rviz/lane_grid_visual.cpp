@@ -1,7 +1,9 @@
 #include "lane_grid_visual.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include <OgreManualObject.h>
 #include <OgreMaterialManager.h>
@@ -73,6 +75,14 @@ Ogre::ColourValue LaneGridVisual::interactionColour(uint8_t type) {
   return Ogre::ColourValue(c.r, c.g, c.b, c.a);
 }
 
+Ogre::ColourValue LaneGridVisual::arrivalColour(float arrival_s, float scale_s, float alpha) {
+  if (arrival_s < 0.0f) return Ogre::ColourValue(0.15f, 0.35f, 1.0f, alpha);  // never
+  const float u = scale_s > 0.0f ? std::min(1.0f, arrival_s / scale_s) : 1.0f;
+  // Red -> yellow over the first half, yellow -> green over the second.
+  return u < 0.5f ? Ogre::ColourValue(1.0f, 2.0f * u, 0.0f, alpha)
+                  : Ogre::ColourValue(2.0f - 2.0f * u, 1.0f, 0.0f, alpha);
+}
+
 Ogre::ColourValue LaneGridVisual::stateColour(uint8_t state, float alpha) {
   const std_msgs::ColorRGBA c = ros_glue::stateColour(state, alpha);
   return Ogre::ColourValue(c.r, c.g, c.b, c.a);
@@ -123,23 +133,40 @@ void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGri
   for (const auto& lane : msg.lanes) {
     for (const auto& c : lane.cells) {
       if (c.state > 5 || !style.show[c.state]) continue;
-      addPolygonFan(cells_, c.polygon, kCellZ, stateColour(c.state, style.alpha));
+      addPolygonFan(cells_, c.polygon, kCellZ,
+                    style.by_arrival ? arrivalColour(c.earliest_arrival, style.arrival_scale_s, style.alpha)
+                                     : stateColour(c.state, style.alpha));
     }
   }
   cells_->end();
-  // Lane outlines coloured by interaction type (the cells' outer borders), paler for secondary order.
-  if (style.outlines) {
+  // Lane outlines coloured by interaction type (the cells' outer borders), paler for secondary order; provably empty
+  // cells (issue 16) crossed in white, corner to corner, in the same line list.
+  bool crosses = false;
+  if (style.mark_provably_empty) {
+    for (const auto& lane : msg.lanes) {
+      for (const auto& c : lane.cells) crosses = crosses || (c.provably_empty && c.polygon.size() >= 4);
+    }
+  }
+  if (style.outlines || crosses) {
     outlines_->begin(materialName(), Ogre::RenderOperation::OT_LINE_LIST);
+    auto segment = [&](const geometry_msgs::Point32& a, const geometry_msgs::Point32& b, const Ogre::ColourValue& col) {
+      outlines_->position(a.x, a.y, kOutlineZ);
+      outlines_->colour(col);
+      outlines_->position(b.x, b.y, kOutlineZ);
+      outlines_->colour(col);
+    };
     for (const auto& lane : msg.lanes) {
       Ogre::ColourValue col = interactionColour(lane.type);
       if (lane.order >= 2) col = Ogre::ColourValue(0.5f * (col.r + 1), 0.5f * (col.g + 1), 0.5f * (col.b + 1), 1.0f);
       for (const auto& c : lane.cells) {
         const std::size_t n = c.polygon.size();
-        for (std::size_t k = 0; k < n; ++k) {
-          outlines_->position(c.polygon[k].x, c.polygon[k].y, kOutlineZ);
-          outlines_->colour(col);
-          outlines_->position(c.polygon[(k + 1) % n].x, c.polygon[(k + 1) % n].y, kOutlineZ);
-          outlines_->colour(col);
+        if (style.outlines) {
+          for (std::size_t k = 0; k < n; ++k) segment(c.polygon[k], c.polygon[(k + 1) % n], col);
+        }
+        if (crosses && c.provably_empty && n >= 4 && c.state <= 5 && style.show[c.state]) {
+          const Ogre::ColourValue white(1.0f, 1.0f, 1.0f, 1.0f);
+          segment(c.polygon[0], c.polygon[n / 2], white);
+          segment(c.polygon[n / 4], c.polygon[(3 * n) / 4], white);
         }
       }
     }
@@ -149,7 +176,9 @@ void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGri
   // the path at the same point (two merging into one) would write over each other: a text whose place is taken
   // moves down a line (the -y of the fixed frame: down in a top-down view) until it is free.
   if (style.summaries) {
-    const float line = 1.4f * style.summary_size_m;
+    bool two_lines = false;  // a go / no-go line under a summary: texts then take two lines' room
+    for (const auto& lane : msg.lanes) two_lines = two_lines || lane.conflict_evaluated;
+    const float line = 1.4f * style.summary_size_m * (two_lines ? 2.0f : 1.0f);
     std::vector<Ogre::Vector2> placed;
     for (const auto& lane : msg.lanes) {
       if (lane.order != 1 || (lane.type != AoiLane::MERGING && lane.type != AoiLane::CROSSING) || lane.cells.empty() ||
@@ -164,6 +193,8 @@ void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGri
         std::snprintf(buf, sizeof(buf), "%lld: visible %.0f m, all seen", static_cast<long long>(lane.lane),
                       lane.visible_distance);
       }
+      std::string label = buf;
+      if (lane.conflict_evaluated) label += "\n" + ros_glue::conflictSummary(lane);  // go / no-go (issue 16)
       const auto& p = lane.cells.front().polygon.front();
       Ogre::Vector2 at(p.x, p.y);
       for (bool moved = true; moved;) {
@@ -176,7 +207,7 @@ void LaneGridVisual::setMessage(const LaneGrid::ConstPtr& msg_ptr, const LaneGri
         }
       }
       placed.push_back(at);
-      auto text = std::make_unique<rviz::MovableText>(buf, "Liberation Sans", style.summary_size_m);
+      auto text = std::make_unique<rviz::MovableText>(label, "Liberation Sans", style.summary_size_m);
       text->setTextAlignment(rviz::MovableText::H_CENTER, rviz::MovableText::V_CENTER);
       Ogre::SceneNode* tn = node_->createChildSceneNode();
       tn->setPosition(at.x, at.y, 2.0f);

@@ -37,7 +37,10 @@ struct LaneGridStyle {
   std::array<bool, 6> show{{true, true, true, true, true, true}};  // indexed by LaneGridCell state
   bool outlines = true;
   bool summaries = true;
-  float summary_size_m = 1.0f;  // letter height of the summary texts [m]
+  float summary_size_m = 1.0f;    // letter height of the summary texts [m]
+  bool by_arrival = false;        // colour the cells by earliest arrival instead of state (issue 16)
+  float arrival_scale_s = 10.0f;  // arrivals from this on are green [s]
+  bool mark_provably_empty = true;
 };
 
 /// Appends a polygon as a triangle fan (cells are slices of a lane: convex or nearly so) at height z.
@@ -69,6 +72,9 @@ class LaneGridVisual {
 
   /// The paper's palette (Free green, Occupied brown, Protected purple, Safety orange, Hidden red, Unknown black).
   static Ogre::ColourValue stateColour(uint8_t state, float alpha);
+  /// Earliest arrival [s] on a scale: red at 0 (may be there now), yellow at half the scale, green from the scale
+  /// on; blue for "never" (a negative arrival, -1 in the message).
+  static Ogre::ColourValue arrivalColour(float arrival_s, float scale_s, float alpha);
   /// Keeping blue, changing cyan, merging red, crossing orange.
   static Ogre::ColourValue interactionColour(uint8_t type);
   /// The unlit, vertex-coloured, alpha-blended material the plugin's visuals share.

@@ -21,6 +21,7 @@
 
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/eval/lane_grid_compare.hpp"
+#include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 
 namespace ilg = interaction_lane_grid;
 
@@ -114,6 +115,7 @@ int main(int argc, char** argv) {
               ? ("a hidden car could arrive in " + std::to_string(l.worst_case_arrival).substr(0, 4) + " s").c_str()
               : "nothing unseen up to the horizon");
       rows << buf << "    hidden space: " << arrival << "\n";
+      if (l.conflict_evaluated) rows << "    " << ilg::ros_glue::conflictSummary(l) << "\n";
     }
   };
   auto on_truth = [&](const ilg::LaneGrid::ConstPtr& g) {

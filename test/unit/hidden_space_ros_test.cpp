@@ -5,10 +5,17 @@
 //  - against every true road user, known to the truth or not (/ground_truth/objects): its footprint covers less
 //    than 0.01 m^2 of the cell's polygon (the truth's Occupied threshold), computed with GEOS here, apart from the
 //    characterizer's geometry.
-// The share of Hidden cells proven empty is reported per scenario (usefulness, not bounded).
+// and no true road user is ever inside a cell before that cell's published earliest_arrival (issue 16, tracked and
+// unseen road users): for every cell of every frame with an arrival other than 0 ("may be there now"), no true
+// footprint covers 0.01 m^2 of it (GEOS) in any later frame of the truth before the stamp plus the arrival (-1:
+// never), the same frame included.
+// The share of Hidden cells proven empty and the go / no-go per conflict are reported per scenario (usefulness, not
+// bounded): the margin with the temporal reasoning (conflict_arrival - ego_clear_time) and without it (the
+// per-frame worst_case_arrival, from the first cell left Hidden or Unknown at the speed limit, - ego_clear_time).
 // The check bites: with hidden_speed_factor 1.2 (v_max 16.7 m/s in a 50 km/h street) beyond_horizon's car at 22 m/s
 // stood in 2 provably empty cells (t = 8.6 s and 9.1 s, lane 1011): the default is 1.6 since.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -75,11 +82,35 @@ struct Case {
 
 struct Figures {
   std::size_t frames = 0, hidden = 0, hidden_proven = 0, unknown = 0, unknown_proven = 0;
-  std::size_t matched = 0;            // provably empty cells with a truth cell of the same lane and stations
-  std::size_t truth_violations = 0;   // ... that the truth calls OCCUPIED
-  std::size_t object_violations = 0;  // provably empty cells under a true road user's footprint
+  std::size_t matched = 0;             // provably empty cells with a truth cell of the same lane and stations
+  std::size_t truth_violations = 0;    // ... that the truth calls OCCUPIED
+  std::size_t object_violations = 0;   // provably empty cells under a true road user's footprint
+  std::size_t promised = 0;            // cells (per frame) with an earliest arrival other than 0
+  std::size_t arrival_checks = 0;      // (cell, later frame, true road user) pairs whose boxes meet, checked by GEOS
+  std::size_t arrival_violations = 0;  // a true road user inside a cell before its earliest arrival
+  std::size_t entered = 0;             // promised cells a true road user enters later (the check could fail)
+  double min_slack = 1e9;              // the least time between a cell's earliest arrival and a true entry [s]
+  // Go / no-go per conflict: frames evaluated, go with and without the temporal reasoning, margins [s].
+  std::size_t decisions = 0, go = 0, go_without = 0;
+  double margin_sum = 0.0, margin_without_sum = 0.0, margin_min = 1e9, margin_without_min = 1e9;
   std::vector<std::string> examples;
 };
+
+struct Box {
+  double x0, y0, x1, y1;
+  bool meets(const Box& o) const { return x0 <= o.x1 && o.x0 <= x1 && y0 <= o.y1 && o.y0 <= y1; }
+};
+template <typename Ring>
+Box boxOf(const Ring& ring) {
+  Box b{1e300, 1e300, -1e300, -1e300};
+  for (const auto& p : ring) {
+    b.x0 = std::min(b.x0, static_cast<double>(p.first));
+    b.y0 = std::min(b.y0, static_cast<double>(p.second));
+    b.x1 = std::max(b.x1, static_cast<double>(p.first));
+    b.y1 = std::max(b.y1, static_cast<double>(p.second));
+  }
+  return b;
+}
 
 using Grids = std::map<uint64_t, ilg::LaneGrid::ConstPtr>;
 
@@ -112,28 +143,94 @@ Figures runCase(const Case& c, const Geos& geos) {
   }
   fs::remove_all(dir);
   EXPECT_GT(out.size(), 10u) << c.scenario;
+  // The true footprints of every stamp (boxes and GEOS polygons), for both checks.
+  struct Footprint {
+    int32_t id;
+    Box box;
+    Geos::Geom poly;
+  };
+  std::map<uint64_t, std::vector<Footprint>> footprints;
+  for (const auto& [stamp, arr] : objects) {
+    auto& v = footprints[stamp];
+    for (const auto& ob : arr->objects) {
+      const double yaw = tf2::getYaw(ob.pose.orientation);
+      const double cx = ob.pose.position.x, cy = ob.pose.position.y;
+      const double hl = 0.5 * ob.dimensions.x, hw = 0.5 * ob.dimensions.y;
+      const double c0 = std::cos(yaw), s0 = std::sin(yaw);
+      std::vector<std::pair<double, double>> ring;
+      for (const auto& [u, w] : std::vector<std::pair<double, double>>{{hl, hw}, {-hl, hw}, {-hl, -hw}, {hl, -hw}}) {
+        ring.emplace_back(cx + c0 * u - s0 * w, cy + s0 * u + c0 * w);
+      }
+      v.push_back({ob.id, boxOf(ring), geos.polygon(ring)});
+    }
+  }
+  const uint64_t t0 = out.empty() ? 0 : out.begin()->first;
   for (const auto& [stamp, grid] : out) {
+    // Earliest arrival: no true road user inside a cell before it.
+    for (const auto& lane : grid->lanes) {
+      for (const auto& cell : lane.cells) {
+        if (cell.earliest_arrival == 0.0f || cell.polygon.size() < 3) continue;
+        ++f.promised;
+        std::vector<std::pair<double, double>> ring;
+        for (const auto& p : cell.polygon) ring.emplace_back(p.x, p.y);
+        const Box cb = boxOf(ring);
+        Geos::Geom poly;
+        const double horizon = cell.earliest_arrival < 0.0f ? 1e300 : static_cast<double>(cell.earliest_arrival);
+        // The first later frame a true road user is inside: before the horizon a violation, after it the slack.
+        bool entered = false;
+        for (auto it = footprints.lower_bound(stamp); it != footprints.end() && !entered; ++it) {
+          const double dt = 1e-9 * static_cast<double>(it->first - stamp);
+          for (const Footprint& fp : it->second) {
+            if (!fp.box.meets(cb)) continue;
+            if (!poly) poly = geos.polygon(ring);
+            ++f.arrival_checks;
+            const double a = geos.overlapArea(poly.get(), fp.poly.get());
+            EXPECT_FALSE(std::isnan(a)) << c.scenario << ": GEOS failed";
+            if (!(a >= 0.01)) continue;
+            entered = true;
+            ++f.entered;
+            if (dt >= horizon) {
+              f.min_slack = std::min(f.min_slack, dt - horizon);
+              break;
+            }
+            ++f.arrival_violations;
+            if (f.examples.size() < 10) {
+              char buf[240];
+              std::snprintf(buf, sizeof(buf),
+                            "t=%.1f s lane %lld cell %u [%.1f, %.1f] state %u: earliest arrival %.2f s, true road "
+                            "user %d inside after %.2f s (%.2f m^2)",
+                            1e-9 * static_cast<double>(stamp - t0), static_cast<long long>(lane.lane), cell.index,
+                            cell.s_begin, cell.s_end, cell.state, cell.earliest_arrival, fp.id, dt, a);
+              f.examples.push_back(buf);
+            }
+            break;
+          }
+        }
+      }
+      // Go / no-go (reported).
+      if (lane.conflict_evaluated) {
+        ++f.decisions;
+        f.go += lane.go ? 1 : 0;
+        const double m = lane.conflict_arrival < 0.0 ? 1e9 : lane.decision_margin;
+        f.margin_sum += std::min(m, 60.0);
+        f.margin_min = std::min(f.margin_min, m);
+        // Without the temporal reasoning: the per-frame worst case (nothing unseen: as far as the horizon, 60 s).
+        const double w = (lane.worst_case_arrival < 0.0 ? 60.0 : lane.worst_case_arrival) - lane.ego_clear_time;
+        f.go_without += w >= 0.5 ? 1 : 0;  // the characterizer's default arrival_min_margin
+        f.margin_without_sum += std::min(w, 60.0);
+        f.margin_without_min = std::min(f.margin_without_min, w);
+      }
+    }
     ++f.frames;
     // The truth's cells by (lane, index) with their stations, and the true footprints of this stamp.
     std::map<int64_t, const ilg::LaneGridLane*> truth_lanes;
     if (auto t = truth.find(stamp); t != truth.end()) {
       for (const auto& l : t->second->lanes) truth_lanes[l.lane] = &l;
     }
-    std::vector<Geos::Geom> boxes;
-    std::vector<int32_t> ids;
-    if (auto o = objects.find(stamp); o != objects.end()) {
-      for (const auto& ob : o->second->objects) {
-        const double yaw = tf2::getYaw(ob.pose.orientation);
-        const double cx = ob.pose.position.x, cy = ob.pose.position.y;
-        const double hl = 0.5 * ob.dimensions.x, hw = 0.5 * ob.dimensions.y;
-        const double c0 = std::cos(yaw), s0 = std::sin(yaw);
-        std::vector<std::pair<double, double>> ring;
-        for (const auto& [u, v] : std::vector<std::pair<double, double>>{{hl, hw}, {-hl, hw}, {-hl, -hw}, {hl, -hw}}) {
-          ring.emplace_back(cx + c0 * u - s0 * v, cy + s0 * u + c0 * v);
-        }
-        boxes.push_back(geos.polygon(ring));
-        ids.push_back(ob.id);
-      }
+    static const std::vector<Footprint> kNone;
+    const std::vector<Footprint>* here = &kNone;
+    if (auto o = footprints.find(stamp); o != footprints.end()) {
+      here = &o->second;
     } else {
       ADD_FAILURE() << c.scenario << ": no true objects at stamp " << stamp;
     }
@@ -164,13 +261,13 @@ Figures runCase(const Case& c, const Geos& geos) {
         std::vector<std::pair<double, double>> ring;
         for (const auto& p : cell.polygon) ring.emplace_back(p.x, p.y);
         const Geos::Geom poly = geos.polygon(ring);
-        for (std::size_t k = 0; k < boxes.size(); ++k) {
-          const double a = geos.overlapArea(poly.get(), boxes[k].get());
+        for (const Footprint& fp : *here) {
+          const double a = geos.overlapArea(poly.get(), fp.poly.get());
           EXPECT_FALSE(std::isnan(a)) << c.scenario << ": GEOS failed on " << where;
           if (a >= 0.01) {
             ++f.object_violations;
             if (f.examples.size() < 10) {
-              f.examples.push_back(std::string(where) + ": true road user " + std::to_string(ids[k]) + " covers " +
+              f.examples.push_back(std::string(where) + ": true road user " + std::to_string(fp.id) + " covers " +
                                    std::to_string(a) + " m^2");
             }
           }
@@ -198,6 +295,11 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
       {"highway_lane_change", "builtin:overtaking", "2011,2012,2022,2023,2024"},
       {"ground_slope", "builtin:overtaking", "2012,2013"},
       {"ground_camber_kerbs", "builtin:overtaking", "2011,2012"},
+      // Issue 16's own scenarios.
+      {"emerging_behind_stopped", "builtin:t_intersection", "1021,1034,1006"},
+      {"waiting_behind_truck", "builtin:t_intersection", "1004,1031,1013"},
+      {"blocker_drives_away", "builtin:t_intersection", "1004,1031,1013"},
+      {"side_lane_entry", "builtin:t_intersection", "1004,1031,1013"},
   };
   // The real map (its AOI may differ from the truth's in some frames: the footprint check does not need it).
   const std::string karlsruhe = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
@@ -207,7 +309,7 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
     std::printf("[ report ] hidden space karlsruhe: skipped, shared data not present: %s\n", karlsruhe.c_str());
   }
   Geos geos;
-  std::size_t proven = 0;
+  std::size_t proven = 0, promised = 0;
   for (const Case& c : cases) {
     const Figures f = runCase(c, geos);
     std::printf(
@@ -217,11 +319,26 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
         c.scenario.c_str(), f.frames, f.hidden, f.hidden_proven, f.hidden ? 100.0 * f.hidden_proven / f.hidden : 0.0,
         f.unknown, f.unknown_proven, f.unknown ? 100.0 * f.unknown_proven / f.unknown : 0.0, f.matched,
         f.truth_violations, f.object_violations);
+    std::printf(
+        "[ report ] earliest arrival %s: %zu cells with an arrival > 0 or never, %zu of them entered later by a true "
+        "road user (least slack %.2f s), %zu overlaps computed, violations %zu\n",
+        c.scenario.c_str(), f.promised, f.entered, f.entered ? f.min_slack : 0.0, f.arrival_checks,
+        f.arrival_violations);
+    if (f.decisions > 0) {
+      std::printf(
+          "[ report ] go / no-go %s: %zu lane-frames; with the temporal reasoning go %zu, margin mean %.2f s min %.2f "
+          "s; without (per-frame worst case) go %zu, margin mean %.2f s min %.2f s\n",
+          c.scenario.c_str(), f.decisions, f.go, f.margin_sum / f.decisions, f.margin_min, f.go_without,
+          f.margin_without_sum / f.decisions, f.margin_without_min);
+    }
     EXPECT_EQ(f.truth_violations, 0u) << c.scenario;
     EXPECT_EQ(f.object_violations, 0u) << c.scenario;
+    EXPECT_EQ(f.arrival_violations, 0u) << c.scenario;
     for (const auto& e : f.examples) ADD_FAILURE() << c.scenario << ": " << e;
     proven += f.hidden_proven + f.unknown_proven;
+    promised += f.entered;
   }
   // Not vacuous: the scenarios do prove cells empty.
   EXPECT_GT(proven, 0u);
+  EXPECT_GT(promised, 0u) << "the arrival check bites: true road users do enter cells that had an arrival > 0";
 }

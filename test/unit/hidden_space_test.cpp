@@ -12,6 +12,7 @@
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/grid/hidden_space.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "support/lane_fixtures.hpp"
 
 namespace core = interaction_lane_grid::core;
 using core::LaneId;
@@ -22,34 +23,8 @@ namespace {
 
 constexpr int64_t kSecond = 1000000000;
 
-core::LaneBound line(Point2 a, Point2 b) {
-  core::LaneBound bound;
-  bound.line = core::Polyline({a, b});
-  return bound;
-}
-
-// A straight lane from a to b, 3.5 m wide, speed limit 10 m/s.
-core::Lane straight(LaneId id, Point2 a, Point2 b) {
-  const Point2 n = Point2(-(b - a).y(), (b - a).x()).normalized() * 1.75;
-  core::Lane l = core::makeLane(id, line(a + n, b + n), line(a - n, b - n));
-  l.speed_limit_mps = 10.0;
-  return l;
-}
-
-struct MapBuilder {
-  std::vector<core::Lane> lanes;
-  std::vector<core::LaneRelations> rel;
-  std::size_t add(core::Lane l) {
-    lanes.push_back(std::move(l));
-    rel.emplace_back();
-    return lanes.size() - 1;
-  }
-  void link(std::size_t from, std::size_t to) {
-    rel[from].successors.push_back(lanes[to].id);
-    rel[to].predecessors.push_back(lanes[from].id);
-  }
-  core::LaneMap build() { return core::LaneMap(lanes, rel, core::LoadReport{}); }
-};
+using interaction_lane_grid::test_support::MapBuilder;
+using interaction_lane_grid::test_support::straight;
 
 core::HiddenSpaceParams exactParams() {
   core::HiddenSpaceParams p;

@@ -593,7 +593,7 @@ TEST(ScenarioErrors, ValuesAndFieldsNameTheField) {
       "duration: 2\nego: {route: [1004], speed: {profile: braking, v0: 3, deceleration: 1, "
       "start_time: -2}}\n",
       "ego.speed.start_time");
-  expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: accelerating}}\n", "ego.speed.profile");
+  expectConfigError("duration: 2\nego: {route: [1004], speed: {profile: reversing}}\n", "ego.speed.profile");
   expectConfigError(ego + "actors:\n  - {type: bus, lanes: [1011], speed: {profile: stopped}}\n",
                     "actors[0].type: unknown road-user type 'bus'");
   expectConfigError(ego + "actors:\n  - {type: car, speed: {profile: stopped}}\n",

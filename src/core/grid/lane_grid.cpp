@@ -67,6 +67,7 @@ void CharacterizerParams::validate() const {
   HiddenSpaceParams h = hidden_space;  // its speed limit is ours
   h.default_speed_limit_mps = default_speed_limit;
   h.validate();
+  arrival.validate();
 }
 
 std::size_t LaneGridResult::cellCount() const {
@@ -102,6 +103,7 @@ namespace {
 CharacterizerParams withHiddenSpaceSpeed(CharacterizerParams p) {
   p.validate();
   p.hidden_space.default_speed_limit_mps = p.default_speed_limit;
+  p.arrival.speed_factor = p.hidden_space.speed_factor;
   return p;
 }
 }  // namespace
@@ -793,7 +795,12 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
   still_since_.swap(still);
   LaneGridResult out = run(map, aoi, grid, fov, objects, stationary);
   // 7. Hidden space over time (issue 16).
-  if (params_.track_hidden_space) detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, hidden_, out);
+  if (params_.track_hidden_space) {
+    detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, hidden_, out);
+    // 8. Tracked road users' arrivals; 9. go / no-go per conflict (core/grid/earliest_arrival.hpp).
+    trackedArrivals(map, objects, params_.arrival, params_.default_speed_limit, out);
+    decideConflicts(map, aoi, params_.arrival, out);
+  }
   return out;
 }
 

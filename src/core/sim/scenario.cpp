@@ -12,8 +12,8 @@
 #include <sstream>
 #include <utility>
 
-#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -211,8 +211,14 @@ SpeedProfile parseSpeed(const Field& f) {
     sp = SpeedProfile::braking(f.required("v0").inRange(0.0, kMaxSpeedMps),
                                f.required("deceleration").positiveUpTo(kMaxDecelerationMps2),
                                f.child("start_time").inRange(0.0, kMaxStartTimeS, 0.0));
+  } else if (profile == "accelerating") {
+    f.allowOnly({"profile", "v0", "acceleration", "start_time", "v_max"});
+    sp = SpeedProfile::accelerating(
+        f.child("v0").inRange(0.0, kMaxSpeedMps, 0.0), f.required("acceleration").positiveUpTo(kMaxDecelerationMps2),
+        f.child("start_time").inRange(0.0, kMaxStartTimeS, 0.0), f.required("v_max").inRange(0.0, kMaxSpeedMps));
   } else {
-    f.child("profile").fail("unknown speed profile '" + profile + "' (allowed: stopped, constant, braking)");
+    f.child("profile").fail("unknown speed profile '" + profile +
+                            "' (allowed: stopped, constant, braking, accelerating)");
   }
   sp.validate(f.path());
   return sp;
@@ -474,6 +480,8 @@ const char* toString(SpeedProfile::Type type) {
       return "constant";
     case SpeedProfile::Type::kBraking:
       return "braking";
+    case SpeedProfile::Type::kAccelerating:
+      return "accelerating";
   }
   return "?";
 }
@@ -487,6 +495,9 @@ double SpeedProfile::speedAt(double t_s) const {
       return speed_mps;
     case Type::kBraking:
       return t <= start_time_s ? speed_mps : std::max(0.0, speed_mps - deceleration_mps2 * (t - start_time_s));
+    case Type::kAccelerating:
+      return t <= start_time_s ? speed_mps
+                               : std::min(max_speed_mps, speed_mps + acceleration_mps2 * (t - start_time_s));
   }
   return 0.0;
 }
@@ -505,6 +516,14 @@ double SpeedProfile::distanceAt(double t_s) const {
       const double tb = std::min(t - start_time_s, stop_after);
       return speed_mps * start_time_s + speed_mps * tb - 0.5 * deceleration_mps2 * tb * tb;
     }
+    case Type::kAccelerating: {
+      if (t <= start_time_s) return speed_mps * t;
+      // The ramp until v_max, then constant.
+      const double ramp = acceleration_mps2 > 0.0 ? (max_speed_mps - speed_mps) / acceleration_mps2 : 0.0;
+      const double ta = std::min(t - start_time_s, ramp);
+      return speed_mps * start_time_s + speed_mps * ta + 0.5 * acceleration_mps2 * ta * ta +
+             max_speed_mps * std::max(0.0, t - start_time_s - ramp);
+    }
   }
   return 0.0;
 }
@@ -514,7 +533,7 @@ void SpeedProfile::validate(const std::string& field) const {
     throw ConfigError(field + "." + key + ": " + message);
   };
   if (!std::isfinite(speed_mps) || speed_mps < 0.0) {
-    fail(type == Type::kBraking ? "v0" : "v", "speed must be >= 0 m/s (got " + formatNumber(speed_mps) + ")");
+    fail(type == Type::kConstant ? "v" : "v0", "speed must be >= 0 m/s (got " + formatNumber(speed_mps) + ")");
   }
   if (type == Type::kBraking) {
     if (!std::isfinite(deceleration_mps2) || deceleration_mps2 <= 0.0) {
@@ -522,6 +541,17 @@ void SpeedProfile::validate(const std::string& field) const {
     }
     if (!std::isfinite(start_time_s) || start_time_s < 0.0) {
       fail("start_time", "must be >= 0 s (got " + formatNumber(start_time_s) + ")");
+    }
+  }
+  if (type == Type::kAccelerating) {
+    if (!std::isfinite(acceleration_mps2) || acceleration_mps2 <= 0.0) {
+      fail("acceleration", "must be > 0 m/s^2 (got " + formatNumber(acceleration_mps2) + ")");
+    }
+    if (!std::isfinite(start_time_s) || start_time_s < 0.0) {
+      fail("start_time", "must be >= 0 s (got " + formatNumber(start_time_s) + ")");
+    }
+    if (!std::isfinite(max_speed_mps) || max_speed_mps < speed_mps) {
+      fail("v_max", "must be >= v0 (got " + formatNumber(max_speed_mps) + ")");
     }
   }
 }

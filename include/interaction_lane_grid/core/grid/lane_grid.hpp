@@ -12,6 +12,7 @@
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 #include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/grid/earliest_arrival.hpp"
 #include "interaction_lane_grid/core/grid/grid_coverage.hpp"
 #include "interaction_lane_grid/core/grid/hidden_space.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
@@ -68,6 +69,10 @@ struct CharacterizerParams {
   /// The tracker's parameters (speed_factor, bin_length_m, ...); its default_speed_limit_mps is taken from
   /// default_speed_limit above, whatever it holds.
   HiddenSpaceParams hidden_space;
+  /// Tracked road users' earliest arrival and the go / no-go per conflict (issue 16, core/grid/earliest_arrival.hpp;
+  /// with track_hidden_space and the stamped characterize() only). Its speed_factor is hidden_space's, whatever it
+  /// holds.
+  ArrivalParams arrival;
   void validate() const;  ///< @throws InvalidArgument naming the field
 };
 
@@ -108,6 +113,14 @@ struct GridLane {
   /// over the lane's speed limit [s]; -1 when there is none (merging, crossing and oncoming lanes only).
   double worst_case_arrival = -1.0;
   double length_by_state[6] = {0, 0, 0, 0, 0, 0};  ///< [m], indexed by CellState
+  // Go / no-go at the conflict (issue 16, decideConflicts()): give-way AOI(1) lanes that are their own interaction
+  // lane, stamped frames with the hidden space tracked; otherwise conflict_evaluated is false.
+  bool conflict_evaluated = false;
+  /// Earliest time from the stamp at which any road user could be in the conflict area [s]; +infinity: never.
+  double conflict_arrival = 0.0;
+  double ego_clear_time = 0.0;   ///< the ego's time to leave the conflict area behind it [s]
+  double decision_margin = 0.0;  ///< conflict_arrival - ego_clear_time [s] (+infinity when nothing can come)
+  bool go = false;               ///< decision_margin >= ArrivalParams::min_margin_s
   std::vector<GridCell> cells;
 };
 

@@ -18,9 +18,9 @@
 #include <Eigen/Core>
 
 #include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/core/sim/lidar_world.hpp"
-#include "interaction_lane_grid/core/perception/objects.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -35,16 +35,24 @@ struct SpeedProfile {
     kStopped = 0,   ///< v(t) = 0.
     kConstant = 1,  ///< v(t) = speed_mps.
     kBraking = 2,   ///< v(t) = speed_mps until start_time_s, then decreases by deceleration_mps2 down to 0.
+    /// v(t) = speed_mps until start_time_s, then increases by acceleration_mps2 up to max_speed_mps (issue 16: a
+    /// waiting car or a blocker that drives off).
+    kAccelerating = 3,
   };
   Type type = Type::kStopped;
   double speed_mps = 0.0;          ///< Constant speed, or initial speed of kBraking [m/s], >= 0.
   double deceleration_mps2 = 0.0;  ///< kBraking only [m/s^2], > 0.
-  double start_time_s = 0.0;       ///< kBraking only: when braking begins, after the scenario start [s], >= 0.
+  double start_time_s = 0.0;  ///< kBraking / kAccelerating: when the ramp begins, after the scenario start [s], >= 0.
+  double acceleration_mps2 = 0.0;  ///< kAccelerating only [m/s^2], > 0.
+  double max_speed_mps = 0.0;      ///< kAccelerating only: the speed reached [m/s], >= speed_mps.
 
   static SpeedProfile stopped() { return SpeedProfile{}; }
   static SpeedProfile constant(double v_mps) { return SpeedProfile{Type::kConstant, v_mps, 0.0, 0.0}; }
   static SpeedProfile braking(double v0_mps, double deceleration_mps2, double start_time_s) {
     return SpeedProfile{Type::kBraking, v0_mps, deceleration_mps2, start_time_s};
+  }
+  static SpeedProfile accelerating(double v0_mps, double acceleration_mps2, double start_time_s, double v_max_mps) {
+    return SpeedProfile{Type::kAccelerating, v0_mps, 0.0, start_time_s, acceleration_mps2, v_max_mps};
   }
 
   /// Speed [m/s] at @p t_s seconds after the scenario start (t < 0 counts as 0).
@@ -55,7 +63,7 @@ struct SpeedProfile {
   void validate(const std::string& field) const;
 };
 
-/// Name of a profile type as written in YAML ("stopped", "constant", "braking").
+/// Name of a profile type as written in YAML ("stopped", "constant", "braking", "accelerating").
 const char* toString(SpeedProfile::Type type);
 
 /// The ego vehicle: its base_link (rear axle centre on the ground) follows the route's lane centerlines.

@@ -1,0 +1,46 @@
+#pragma once
+
+// Small lane maps built in code for the unit tests of the hidden space and the earliest arrival: straight lanes
+// 3.5 m wide at 10 m/s, joined by successor links.
+
+#include <utility>
+#include <vector>
+
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+
+namespace interaction_lane_grid {
+namespace test_support {
+
+inline core::LaneBound line(core::Point2 a, core::Point2 b) {
+  core::LaneBound bound;
+  bound.line = core::Polyline({a, b});
+  return bound;
+}
+
+/// A straight lane from a to b, 3.5 m wide, speed limit 10 m/s.
+inline core::Lane straight(core::LaneId id, core::Point2 a, core::Point2 b) {
+  const core::Point2 n = core::Point2(-(b - a).y(), (b - a).x()).normalized() * 1.75;
+  core::Lane l = core::makeLane(id, line(a + n, b + n), line(a - n, b - n));
+  l.speed_limit_mps = 10.0;
+  return l;
+}
+
+/// Lanes and their relations, then the map.
+struct MapBuilder {
+  std::vector<core::Lane> lanes;
+  std::vector<core::LaneRelations> rel;
+  std::size_t add(core::Lane l) {
+    lanes.push_back(std::move(l));
+    rel.emplace_back();
+    return lanes.size() - 1;
+  }
+  /// `to` is a successor of `from` (indices returned by add()).
+  void link(std::size_t from, std::size_t to) {
+    rel[from].successors.push_back(lanes[to].id);
+    rel[to].predecessors.push_back(lanes[from].id);
+  }
+  core::LaneMap build() { return core::LaneMap(lanes, rel, core::LoadReport{}); }
+};
+
+}  // namespace test_support
+}  // namespace interaction_lane_grid

@@ -1,0 +1,269 @@
+// Earliest arrival of tracked road users (core/grid/earliest_arrival.hpp): hand-computed times and distances on a
+// straight lane, a merge, a branch, two lanes side by side and a crossing; a stopped car starting at the acceleration
+// bound; the minimum with the hidden space's arrival; the ego's time to clear and go / no-go; bad input.
+
+#include <cmath>
+#include <limits>
+#include <unordered_set>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/grid/earliest_arrival.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
+#include "support/lane_fixtures.hpp"
+
+namespace core = interaction_lane_grid::core;
+using core::LaneId;
+using core::Point2;
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+using interaction_lane_grid::test_support::MapBuilder;
+using interaction_lane_grid::test_support::straight;
+
+std::unordered_set<LaneId> all(const MapBuilder& m) {
+  std::unordered_set<LaneId> s;
+  for (const auto& l : m.lanes) s.insert(l.id);
+  return s;
+}
+
+TEST(EarliestArrival, TimeToCoverWithTheAccelerationBound) {
+  EXPECT_DOUBLE_EQ(core::timeToCover(10.0, 10.0, 3.0, 10.0), 1.0);   // already at the cap
+  EXPECT_DOUBLE_EQ(core::timeToCover(6.0, 0.0, 3.0, 16.0), 2.0);     // stopped: sqrt(2 * 6 / 3)
+  EXPECT_DOUBLE_EQ(core::timeToCover(12.0, 0.0, 2.0, 4.0), 4.0);     // 2 s ramp to 4 m/s (4 m), 8 m at 4 m/s
+  EXPECT_NEAR(core::timeToCover(8.0, 2.0, 2.0, 100.0), 2.0, 1e-12);  // 2 t + t^2 = 8
+  EXPECT_DOUBLE_EQ(core::timeToCover(0.0, 0.0, 3.0, 10.0), 0.0);     // there now
+  EXPECT_DOUBLE_EQ(core::timeToCover(-3.0, 5.0, 3.0, 10.0), 0.0);
+  EXPECT_EQ(core::timeToCover(5.0, 0.0, 3.0, 0.0), kInf);                  // cannot move
+  EXPECT_DOUBLE_EQ(core::timeToCover(10.0, 12.0, 3.0, 5.0), 10.0 / 12.0);  // the cap never slows it down
+}
+
+TEST(EarliestArrival, StraightLaneFromTheFront) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::LaneReach r;
+  r.compute(map, all(m), 1, 20.0, 25.0);
+  EXPECT_DOUBLE_EQ(r.distanceTo(1, 50, 51), 25.0);
+  EXPECT_DOUBLE_EQ(r.distanceTo(1, 22, 23), 0.0) << "under its box now";
+  EXPECT_DOUBLE_EQ(r.distanceTo(1, 24, 30), 0.0) << "overlapping its front";
+  EXPECT_EQ(r.distanceTo(1, 10, 15), kInf) << "behind it: it does not reverse";
+  EXPECT_EQ(r.distanceTo(2, 0, 1), kInf) << "a lane not in the set";
+}
+
+TEST(EarliestArrival, MergeIsReachedFromTheIncomingLaneOnly) {
+  MapBuilder m;
+  const auto a = m.add(straight(1, {-100, 0}, {0, 0}));
+  const auto b = m.add(straight(2, {-50, -20}, {0, 0}));
+  const auto c = m.add(straight(3, {0, 0}, {100, 0}));
+  m.link(a, c);
+  m.link(b, c);
+  const core::LaneMap map = m.build();
+  core::LaneReach r;
+  r.compute(map, all(m), 1, 80.0, 90.0);
+  EXPECT_DOUBLE_EQ(r.distanceTo(3, 5, 6), 15.0);  // 10 m to the end of lane 1, 5 m into lane 3
+  EXPECT_EQ(r.distanceTo(2, 0, 53.9), kInf) << "the other incoming lane is upstream of the merge";
+  r.compute(map, all(m), 2, 40.0, 50.0);  // lane 2 is 53.85 m long
+  EXPECT_NEAR(r.distanceTo(3, 5, 6), std::hypot(50.0, 20.0) - 50.0 + 5.0, 1e-9);
+}
+
+TEST(EarliestArrival, BranchFeedsEverySuccessor) {
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {50, 0}));
+  const auto b = m.add(straight(2, {50, 0}, {100, 0}));
+  const auto c = m.add(straight(3, {50, 0}, {80, 40}));
+  m.link(a, b);
+  m.link(a, c);
+  const core::LaneMap map = m.build();
+  core::LaneReach r;
+  r.compute(map, all(m), 1, 30.0, 35.0);
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 20, 21), 35.0);  // 15 m + 20 m
+  EXPECT_DOUBLE_EQ(r.distanceTo(3, 20, 21), 35.0);
+  // Without the straight-on lane in the set, the turn is still reached.
+  r.compute(map, {1, 3}, 1, 30.0, 35.0);
+  EXPECT_EQ(r.distanceTo(2, 20, 21), kInf);
+  EXPECT_DOUBLE_EQ(r.distanceTo(3, 20, 21), 35.0);
+}
+
+TEST(EarliestArrival, ALaneChangeIsPossibleAtOnceWhateverThePermission) {
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto b = m.add(straight(2, {0, 3.5}, {100, 3.5}));
+  m.rel[a].left = core::Neighbour{2, false};  // the line forbids it: not trusted
+  m.rel[b].right = core::Neighbour{1, true};
+  const core::LaneMap map = m.build();
+  core::LaneReach r;
+  r.compute(map, all(m), 1, 20.0, 25.0);
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 30, 31), 6.0);  // from its front projected (25 m), placed 1 m early
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 19.5, 20), 0.0) << "beside its box, 1 m early";
+  EXPECT_EQ(r.distanceTo(2, 10, 18), kInf);
+}
+
+TEST(EarliestArrival, OnACrossingLaneItIsOnTheOverlapOfBoth) {
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto b = m.add(straight(2, {50, -50}, {50, 50}));
+  core::Conflict c;
+  c.other = 2;
+  c.s_begin = 48.25;
+  c.s_end = 51.75;
+  c.other_s_begin = 48.25;
+  c.other_s_end = 51.75;
+  m.rel[a].conflicts.push_back(c);
+  c.other = 1;
+  m.rel[b].conflicts.push_back(c);
+  const core::LaneMap map = m.build();
+  core::LaneReach r;
+  r.compute(map, all(m), 1, 20.0, 25.0);
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 48.25, 49.25), 23.25);  // its front at the overlap's start: 48.25 - 25
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 51.0, 52.0), 23.25) << "the whole overlap stretch at once";
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 60.0, 61.0), 23.25 + 60.0 - 51.75) << "and on downstream";
+  EXPECT_EQ(r.distanceTo(2, 10, 20), kInf);
+}
+
+// A grid of one lane with 1 m cells on [0, 100], arrival from the hidden space +infinity everywhere.
+core::LaneGridResult oneLane(LaneId id) {
+  core::LaneGridResult out;
+  core::GridLane gl;
+  gl.lane = id;
+  for (int k = 0; k < 100; ++k) {
+    core::GridCell c;
+    c.index = static_cast<std::size_t>(k);
+    c.s_begin = k;
+    c.s_end = k + 1;
+    c.distance = k;
+    c.earliest_arrival = kInf;
+    gl.cells.push_back(c);
+  }
+  out.lanes.push_back(gl);
+  return out;
+}
+
+core::TrackedObject car(int32_t id, double vx) {
+  core::TrackedObject o;
+  o.id = id;
+  o.box.length = 4.0;
+  o.box.width = 2.0;
+  o.velocity = {vx, 0.0};
+  o.moving = vx != 0.0;
+  return o;
+}
+
+TEST(EarliestArrival, AStoppedCarMayStartAtTheAccelerationBound) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::LaneGridResult out = oneLane(1);
+  out.lanes[0].cells[60].earliest_arrival = 1.0;  // the hidden space says 1 s
+  out.lanes[0].cells[70].earliest_arrival = 0.0;  // unseen: may be there now
+  core::ObjectUse use;
+  use.id = 7;
+  use.lane = 1;
+  use.s = 10.0;
+  out.objects.push_back(use);
+  core::ArrivalParams p;
+  p.speed_factor = 1.0;  // cap 10 m/s
+  p.position_margin_m = 0.0;
+  p.max_acceleration_mps2 = 3.0;
+  core::trackedArrivals(map, {car(7, 0.0)}, p, 13.9, out);
+  const auto& cells = out.lanes[0].cells;
+  const double front = 10.0 + std::sqrt(5.0);  // half the box's diagonal: sqrt(2^2 + 1^2)
+  EXPECT_DOUBLE_EQ(cells[11].earliest_arrival, 0.0) << "under the box";
+  EXPECT_DOUBLE_EQ(cells[20].earliest_arrival, std::sqrt(2.0 * (20.0 - front) / 3.0));  // 2.28 s
+  // Beyond 16.7 m of ramp (10 m/s reached after 3.33 s) it cruises: cell 40 at 3.33 + (40 - front - 16.67) / 10.
+  EXPECT_NEAR(cells[40].earliest_arrival, 10.0 / 3.0 + (40.0 - front - 50.0 / 3.0) / 10.0, 1e-9);
+  EXPECT_DOUBLE_EQ(cells[60].earliest_arrival, 1.0) << "the hidden space's earlier arrival stays";
+  EXPECT_DOUBLE_EQ(cells[70].earliest_arrival, 0.0);
+  EXPECT_EQ(cells[5].earliest_arrival, kInf) << "behind the stopped car: it does not reverse";
+}
+
+TEST(EarliestArrival, AMovingCarAtConstantSpeedWithTheBoundOnTop) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::LaneGridResult out = oneLane(1);
+  core::ObjectUse use;
+  use.id = 3;
+  use.lane = 1;
+  use.s = 10.0;
+  out.objects.push_back(use);
+  core::ArrivalParams p;
+  p.speed_factor = 1.0;
+  p.position_margin_m = 1.0;
+  // 12 m/s on a 10 m/s lane: the cap is its own speed (it is not slowed down to the limit).
+  core::trackedArrivals(map, {car(3, 12.0)}, p, 13.9, out);
+  const double front = 10.0 + std::sqrt(5.0) + 1.0;
+  EXPECT_DOUBLE_EQ(out.lanes[0].cells[50].earliest_arrival, (50.0 - front) / 12.0);
+}
+
+TEST(EarliestArrival, EgoClearTimeAndGoNoGo) {
+  core::ArrivalParams p;                                    // 1.5 m/s^2 up to 8.33 m/s
+  EXPECT_DOUBLE_EQ(core::egoClearTime(12.0, 0.0, p), 4.0);  // sqrt(2 * 12 / 1.5)
+  EXPECT_NEAR(core::egoClearTime(50.0, 8.33, p), 50.0 / 8.33, 1e-12);
+
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  m.add(straight(2, {50, -50}, {50, 50}));
+  const core::LaneMap map = m.build();  // no overlap in the map: conflict_half_length_m either side of the point
+  core::AreaOfInterest aoi;
+  aoi.ego_speed = 0.0;
+  core::AoiLane al;
+  al.lane = 1;
+  al.order = 1;
+  al.type = core::InteractionType::Crossing;
+  al.interaction.lane = 1;
+  al.interaction.s = 50.0;
+  al.interaction.other = 2;
+  al.interaction.distance = 10.0;
+  aoi.lanes.push_back(al);
+  core::LaneGridResult out = oneLane(1);
+  out.lanes[0].cells[47].earliest_arrival = 2.0;  // outside [48, 52]: not the conflict area
+  out.lanes[0].cells[49].earliest_arrival = 6.0;
+  out.lanes[0].cells[51].earliest_arrival = 5.5;
+  core::decideConflicts(map, aoi, p, out);
+  const core::GridLane& gl = out.lanes[0];
+  ASSERT_TRUE(gl.conflict_evaluated);
+  EXPECT_DOUBLE_EQ(gl.conflict_arrival, 5.5);
+  const double clear = std::sqrt(2.0 * (10.0 + 2.0 + 1.0) / 1.5);  // to the point, past it 2 m, the rear 1 m: 4.16 s
+  EXPECT_DOUBLE_EQ(gl.ego_clear_time, clear);
+  EXPECT_DOUBLE_EQ(gl.decision_margin, 5.5 - clear);
+  EXPECT_TRUE(gl.go);  // margin 1.34 s >= 0.5 s
+  out.lanes[0].cells[50].earliest_arrival = 4.5;
+  core::decideConflicts(map, aoi, p, out);
+  EXPECT_FALSE(out.lanes[0].go) << "margin 0.34 s < 0.5 s";
+  // A keeping lane is not a conflict.
+  aoi.lanes[0].type = core::InteractionType::Keeping;
+  core::LaneGridResult keep = oneLane(1);
+  core::decideConflicts(map, aoi, p, keep);
+  EXPECT_FALSE(keep.lanes[0].conflict_evaluated);
+}
+
+TEST(EarliestArrival, BadInputIsRefused) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::LaneReach r;
+  EXPECT_THROW(r.compute(map, {1}, 9, 0.0, 1.0), core::InvalidArgument);
+  EXPECT_THROW(r.compute(map, {}, 1, 0.0, 1.0), core::InvalidArgument);
+  EXPECT_THROW(r.compute(map, {1}, 1, std::nan(""), 1.0), core::InvalidArgument);
+  core::ArrivalParams p;
+  p.max_acceleration_mps2 = 0.0;
+  EXPECT_THROW(p.validate(), core::InvalidArgument);
+  p = {};
+  p.ego_max_speed_mps = std::nan("");
+  EXPECT_THROW(p.validate(), core::InvalidArgument);
+  p = {};
+  p.min_margin_s = -1.0;
+  EXPECT_THROW(p.validate(), core::InvalidArgument);
+  core::CharacterizerParams c;
+  c.arrival.position_margin_m = 11.0;
+  EXPECT_THROW(c.validate(), core::InvalidArgument);
+}
+
+}  // namespace
