@@ -167,7 +167,7 @@ void trackedArrivals(const LaneMap& map, const std::vector<TrackedObject>& objec
     const double v0 = o.speed();
     const double v_cap = std::max(v0, params.speed_factor * fastest);
     for (GridLane& gl : out.lanes) {
-      if (lanes.count(gl.lane) == 0) continue;
+      if (!reach.reaches(gl.lane)) continue;  // most lanes are upstream of, or beside, a given road user
       for (GridCell& c : gl.cells) {
         if (!(c.earliest_arrival > 0.0)) continue;
         const double d = reach.distanceTo(gl.lane, c.s_begin, c.s_end);

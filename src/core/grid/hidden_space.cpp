@@ -221,10 +221,10 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     l.set = std::move(rest);
   }
 
+  map_generation_ = map_generation;  // before computeArrivals(): its cache is keyed on it
   computeArrivals(map);
   last_stamp_ns_ = stamp_ns;
   last_ego_ = ego_xy;
-  map_generation_ = map_generation;
 }
 
 void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
@@ -371,29 +371,34 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
   }
 
   // Lateral moves: boundary k of a lane to the boundary at or before its projection on each tracked neighbour,
-  // kLateralSlackM earlier still.
-  struct Lateral {
-    std::size_t to_lane;
-    std::vector<std::size_t> to_boundary;  // per boundary of this lane
-  };
-  std::vector<std::vector<Lateral>> lateral(order.size());
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    const LaneState& l = *order[i];
-    const Lane& lane = map.lane(l.id);
-    const LaneRelations& rel = map.relations(l.id);
-    for (const auto& n : {rel.left, rel.right}) {
-      if (!n || index.count(n->id) == 0) continue;
-      const std::size_t j = index.at(n->id);
-      const LaneState& m = *order[j];
-      const Lane& other = map.lane(m.id);
-      Lateral lat{j, {}};
-      for (std::size_t k = 0; k <= in_set[i].size(); ++k) {
-        const double s_other = other.centerline.project(lane.centerline.pointAt(boundary(l, k))).s - kLateralSlackM;
-        lat.to_boundary.push_back(static_cast<std::size_t>(binOf(std::max(0.0, s_other), m)));
+  // kLateralSlackM earlier still. Geometry only: kept while the map and the tracked lanes stay (a projection per
+  // boundary was a fifth of a frame).
+  std::vector<LaneId> ids(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) ids[i] = order[i]->id;
+  if (lateral_generation_ != map_generation_ || lateral_ids_ != ids || lateral_map_ != &map) {
+    lateral_.assign(order.size(), {});
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      const LaneState& l = *order[i];
+      const Lane& lane = map.lane(l.id);
+      const LaneRelations& rel = map.relations(l.id);
+      for (const auto& n : {rel.left, rel.right}) {
+        if (!n || index.count(n->id) == 0) continue;
+        const std::size_t j = index.at(n->id);
+        const LaneState& m = *order[j];
+        const Lane& other = map.lane(m.id);
+        Lateral lat{j, {}};
+        for (std::size_t k = 0; k <= in_set[i].size(); ++k) {
+          const double s_other = other.centerline.project(lane.centerline.pointAt(boundary(l, k))).s - kLateralSlackM;
+          lat.to_boundary.push_back(static_cast<std::size_t>(binOf(std::max(0.0, s_other), m)));
+        }
+        lateral_[i].push_back(std::move(lat));
       }
-      lateral[i].push_back(std::move(lat));
     }
+    lateral_generation_ = map_generation_;
+    lateral_ids_ = std::move(ids);
+    lateral_map_ = &map;
   }
+  const std::vector<std::vector<Lateral>>& lateral = lateral_;
 
   while (!queue.empty()) {
     const auto [time, node] = queue.top();

@@ -69,6 +69,8 @@ class LaneReach {
   /// Distance its front must drive to be in [s0, s1] of `lane` [m]: 0 when it is there now (its box overlaps),
   /// +infinity when it cannot get there through the lanes.
   double distanceTo(LaneId lane, double s0, double s1) const;
+  /// Whether it can get onto `lane` at all.
+  bool reaches(LaneId lane) const { return entries_.count(lane) != 0; }
 
  private:
   // The road user is on [lo, +inf) of a lane, its front at station `front` reached after `d` metres (lo <= front).

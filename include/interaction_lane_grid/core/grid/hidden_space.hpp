@@ -122,6 +122,17 @@ class HiddenSpaceTracker {
   // Earliest arrival of every tracked bin from the current set and the open lane starts (multi-source Dijkstra).
   void computeArrivals(const LaneMap& map);
 
+  // computeArrivals()'s lateral moves (boundary k of lane i to a boundary of neighbour to_lane), cached while the
+  // map (generation and object) and the tracked lanes (sorted ids) stay the same.
+  struct Lateral {
+    std::size_t to_lane;
+    std::vector<std::size_t> to_boundary;  // per boundary of this lane
+  };
+  std::vector<std::vector<Lateral>> lateral_;
+  std::vector<LaneId> lateral_ids_;
+  uint64_t lateral_generation_ = ~uint64_t{0};
+  const LaneMap* lateral_map_ = nullptr;
+
   HiddenSpaceParams params_;
   std::unordered_map<LaneId, LaneState> lanes_;
   std::optional<int64_t> last_stamp_ns_;
