@@ -237,6 +237,13 @@ TEST(EarliestArrival, EgoClearTimeAndGoNoGo) {
   out.lanes[0].cells[50].earliest_arrival = 4.5;
   core::decideConflicts(map, aoi, p, out);
   EXPECT_FALSE(out.lanes[0].go) << "margin 0.34 s < 0.5 s";
+  // An upstream continuation of an interacting lane is not evaluated itself (its road users reach the conflict
+  // through the lane it leads into).
+  aoi.lanes[0].leads_into = 5;
+  core::LaneGridResult upstream = oneLane(1);
+  core::decideConflicts(map, aoi, p, upstream);
+  EXPECT_FALSE(upstream.lanes[0].conflict_evaluated);
+  aoi.lanes[0].leads_into = 0;
   // A keeping lane is not a conflict.
   aoi.lanes[0].type = core::InteractionType::Keeping;
   core::LaneGridResult keep = oneLane(1);

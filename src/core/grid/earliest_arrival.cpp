@@ -189,7 +189,10 @@ void decideConflicts(const LaneMap& map, const AreaOfInterest& aoi, const Arriva
     GridLane& gl = out.lanes[li];
     const bool give_way = al.type == InteractionType::Merging || al.type == InteractionType::Crossing ||
                           al.type == InteractionType::ChangingOncoming;
-    if (al.order != 1 || !give_way || al.interaction.lane != al.lane || gl.cells.empty()) continue;
+    // The lane that itself interacts (not an upstream continuation: its road users reach the conflict through it).
+    if (al.order != 1 || !give_way || al.leads_into != 0 || al.interaction.lane != al.lane || gl.cells.empty()) {
+      continue;
+    }
     // The conflict area on this lane, and how far past the interaction point along the path it reaches: the map's
     // overlap with the path lane nearest the point, else conflict_half_length_m either way.
     double lo = al.interaction.s - params.conflict_half_length_m;
