@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <functional>
 #include <queue>
+#include <tuple>
 #include <unordered_set>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
@@ -319,10 +320,18 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
   std::vector<double> t(offset.back(), kInf);
   using Item = std::pair<double, std::size_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  // Nodes reached at time 0 (the set itself, open lanes, what they reach at no cost) go on a plain stack, taken
+  // before the heap: 0 is the least time, so the order stays Dijkstra's, without a heap push and pop for each of
+  // the thousands of boundaries of lanes open everywhere.
+  std::vector<std::size_t> zero;
   auto relax = [&](std::size_t node, double time) {
     if (time < t[node]) {
       t[node] = time;
-      queue.push({time, node});
+      if (time <= 0.0) {
+        zero.push_back(node);
+      } else {
+        queue.push({time, node});
+      }
     }
   };
   for (std::size_t i = 0; i < order.size(); ++i) {
@@ -400,9 +409,17 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
   }
   const std::vector<std::vector<Lateral>>& lateral = lateral_;
 
-  while (!queue.empty()) {
-    const auto [time, node] = queue.top();
-    queue.pop();
+  while (!zero.empty() || !queue.empty()) {
+    std::size_t node;
+    double time;
+    if (!zero.empty()) {
+      node = zero.back();
+      zero.pop_back();
+      time = 0.0;
+    } else {
+      std::tie(time, node) = queue.top();
+      queue.pop();
+    }
     if (time > t[node]) continue;
     const std::size_t i =
         static_cast<std::size_t>(std::upper_bound(offset.begin(), offset.end(), node) - offset.begin()) - 1;
