@@ -18,8 +18,9 @@ float64 s_end
 float64 distance                  # to the ego along the lanes [m]
 int32 occupying_object            # id of the object on the cell, -1 when none
 int32 cause_object                # id of the object whose safety / protection made it SAFETY / PROTECTED, -1
-float32 earliest_arrival          # earliest time from the stamp a road user not seen could be in the cell [s]
-                                  # (hidden space tracked over frames, issue 16): 0 = may be there already (also
+float32 earliest_arrival          # earliest time from the stamp a road user could be in the cell [s] (issue 16:
+                                  # unseen ones from the hidden space tracked over frames, tracked ones predicted
+                                  # along their lanes; the minimum): 0 = may be there already (also
                                   # when not tracked: first frame, tracking off); -1 = none can reach it through
                                   # the tracked lanes
 bool provably_empty               # HIDDEN or UNKNOWN now, but no road user can have reached it since it was last

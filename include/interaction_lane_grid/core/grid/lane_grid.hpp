@@ -87,9 +87,9 @@ struct GridCell {
   double s_begin = 0.0, s_end = 0.0, distance = 0.0;               ///< [m]
   int32_t occupying_object = -1;                                   ///< object overlapping an Occupied cell
   int32_t cause_object = -1;  ///< object whose safety area / protection made it Safety / Protected
-  /// Earliest time from the frame's stamp at which a road user not seen free could be in the cell [s] (hidden-space
-  /// tracker): 0 when one may be there already (Occupied, unseen, or no tracking: the unstamped characterize(),
-  /// track_hidden_space off), +infinity when none can reach it through the tracked lanes.
+  /// Earliest time from the frame's stamp at which a road user could be in the cell [s]: min of the hidden space's
+  /// (unseen ones) and the tracked ones' prediction (earliest_arrival.hpp); 0 when one may be there already (Occupied,
+  /// unseen, or no tracking: unstamped characterize(), track_hidden_space off), +infinity when none can reach it.
   double earliest_arrival = 0.0;
   /// Hidden or Unknown now, yet no road user can have reached it since it was last seen free (state unchanged).
   bool provably_empty = false;
