@@ -1,6 +1,8 @@
 // Per-update cost of the area of interest (lanes, ranges and 1 m cells, 100 m horizon) along fixed routes: through
 // the Karlsruhe roundabout and its big intersection, and along the 4+4-lane highway. Each iteration is one update
 // at the next ego pose along the route (poses every 2 m), so the timing averages over the whole drive.
+// VRU lanes (issue 17): the same along routes over crosswalks (vm03, kashiwanoha) and the generated urban crossing,
+// with the VRU lanes (default) and without them (`vru: false`), to show what they cost.
 
 #include <benchmark/benchmark.h>
 
@@ -8,9 +10,11 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
@@ -39,20 +43,45 @@ struct Scenario {
   std::vector<Pose> poses;
 };
 
-/// Loads a map once per file and plans the route; the poses sample the route lanes' centerlines every 2 m.
+/// The route over the most crosswalks of a map: from a predecessor of the vehicle lane most VRU lanes conflict
+/// with, to the end of its straightest-by-order successor chain (three lanes on). 0, 0 when no lane has any.
+std::pair<core::LaneId, core::LaneId> crosswalkRoute(const core::LaneMap& map) {
+  const core::Lane* best = nullptr;
+  for (const core::Lane& l : map.lanes()) {
+    if (l.vehicle && (best == nullptr || map.vruConflicts(l.id).size() > map.vruConflicts(best->id).size())) best = &l;
+  }
+  if (best == nullptr || map.vruConflicts(best->id).empty()) return {0, 0};
+  const auto& preds = map.relations(best->id).predecessors;
+  core::LaneId to = best->id;
+  for (int k = 0; k < 3 && !map.relations(to).successors.empty(); ++k) to = map.relations(to).successors.front();
+  return {preds.empty() ? best->id : preds.front(), to};
+}
+
+/// Loads a map once per file and plans the route (from == to == 0: crosswalkRoute); the poses sample the route
+/// lanes' centerlines every 2 m. `file` "builtin:urban_crossing" is the generated map, from the demo to its goal.
 const Scenario& scenario(const std::string& file, core::LaneId from, core::LaneId to) {
   static std::map<std::string, Scenario> cache;
   const std::string key = file + ":" + std::to_string(from) + ":" + std::to_string(to);
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
   Scenario& sc = cache[key];
+  const bool builtin = file == "builtin:urban_crossing";
   const std::string path = dataDir() + "/maps/" + file;
-  if (!std::filesystem::exists(path)) {
+  if (!builtin && !std::filesystem::exists(path)) {
     sc.error = "map " + path + " not found (shared data folder absent)";
     return sc;
   }
   try {
-    sc.map = std::make_unique<core::LaneMap>(core::loadLaneMap(path));
+    if (builtin) {
+      sc.map = std::make_unique<core::LaneMap>(
+          core::loadLaneMapFromString(core::caseStudyMapXml(core::CaseStudy::UrbanCrossing)));
+      const core::CaseStudyDemo demo = core::caseStudyDemo(core::CaseStudy::UrbanCrossing);
+      from = demo.start_lanelet_id;
+      to = demo.goal_lanelet_id;
+    } else {
+      sc.map = std::make_unique<core::LaneMap>(core::loadLaneMap(path));
+    }
+    if (from == 0 && to == 0) std::tie(from, to) = crosswalkRoute(*sc.map);
     core::RouteFailure why;
     const auto route = core::planRoute(*sc.map, from, to, {}, 0.0, &why);
     if (!route) {
@@ -74,29 +103,42 @@ const Scenario& scenario(const std::string& file, core::LaneId from, core::LaneI
   return sc;
 }
 
-void aoiAlongRoute(benchmark::State& state, const std::string& file, core::LaneId from, core::LaneId to) {
+void aoiAlong(benchmark::State& state, const std::string& file, core::LaneId from, core::LaneId to, bool vru) {
   const Scenario& sc = scenario(file, from, to);
   if (!sc.error.empty()) {
     state.SkipWithError(sc.error.c_str());
     return;
   }
   core::AoiParams params;  // 100 m horizon, 1 m cells
-  std::size_t k = 0, cells = 0, lanes = 0;
+  params.vru = vru;
+  std::size_t k = 0, cells = 0, lanes = 0, vru_lanes = 0;
   for (auto _ : state) {
     const Pose& p = sc.poses[k++ % sc.poses.size()];
     core::AreaOfInterest aoi = core::computeAreaOfInterest(*sc.map, sc.route, p.xy, p.yaw, 10.0, params);
     cells += aoi.cellCount();
     lanes += aoi.lanes.size();
+    for (const core::AoiLane& l : aoi.lanes) vru_lanes += (l.participants & core::kParticipantVehicle) ? 0 : 1;
     benchmark::DoNotOptimize(aoi);
   }
   const double n = static_cast<double>(std::max<std::size_t>(1, k));
   state.counters["cells"] = static_cast<double>(cells) / n;
   state.counters["lanes"] = static_cast<double>(lanes) / n;
+  state.counters["vru_lanes"] = static_cast<double>(vru_lanes) / n;
   state.counters["poses"] = static_cast<double>(sc.poses.size());
 }
 
+void aoiAlongRoute(benchmark::State& state, const std::string& file, core::LaneId from, core::LaneId to) {
+  aoiAlong(state, file, from, to, true);
+}
+
+// Routes over crosswalks (from == to == 0: crosswalkRoute), with and without the VRU lanes.
+void aoiVru(benchmark::State& state, const std::string& file, bool vru) { aoiAlong(state, file, 0, 0, vru); }
+
 const char* const kKarlsruhe = "lanelet2_mapping_example_karlsruhe.osm";
 const char* const kHighway = "ss2v2_four_track_highway_lanelet2_map.osm";
+const char* const kVm03 = "autoware_core_vm03_right_hand_intersection.osm";
+const char* const kKashiwanoha = "kashiwanoha_lanelet2_map.osm";
+const char* const kUrbanCrossing = "builtin:urban_crossing";
 
 // Karlsruhe roundabout: from the north arm into the ring, merging with the circulating traffic, out to the west.
 BENCHMARK_CAPTURE(aoiAlongRoute, karlsruhe_roundabout, kKarlsruhe, 3372255899520750209LL, 7697222576222483732LL)
@@ -110,6 +152,33 @@ BENCHMARK_CAPTURE(aoiAlongRoute, karlsruhe_intersection, kKarlsruhe, 44966LL, 45
     ->ReportAggregatesOnly(true);
 // 4+4-lane highway, second lane: three lane-changing neighbours (one of them secondary), 200 m.
 BENCHMARK_CAPTURE(aoiAlongRoute, highway_4_lanes, kHighway, 196LL, 3002172LL)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+// VRU lanes (issue 17): vm03's signalised intersection (crosswalks, cycle lanes), kashiwanoha (crosswalks), the
+// generated urban crossing (crosswalk, right turn across a cycle lane); each with and without the VRU lanes.
+BENCHMARK_CAPTURE(aoiVru, vm03_crosswalks, kVm03, true)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(aoiVru, vm03_crosswalks_no_vru, kVm03, false)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(aoiVru, kashiwanoha_crosswalks, kKashiwanoha, true)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(aoiVru, kashiwanoha_crosswalks_no_vru, kKashiwanoha, false)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(aoiVru, urban_crossing, kUrbanCrossing, true)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(aoiVru, urban_crossing_no_vru, kUrbanCrossing, false)
     ->Unit(benchmark::kMicrosecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);

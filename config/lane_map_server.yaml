@@ -18,3 +18,11 @@ aoi:                          # area of interest (section III-B)
   cell_length: 1.0            # cell length along the centerline [m] (the paper's value)
   cell_growth: 0.0            # > 0: cells grow with distance, step = cell_length * (1 + growth * d / horizon)
   cell_borders: true          # draw cell borders in the AOI markers
+  vru: true                   # VRU lanes (crosswalks, walkways, cycle lanes) that conflict with the path are AOI(1)
+  pedestrian_speed_mps: 1.4   # walking pedestrian [m/s]; pedestrian lanes use max(pedestrian, jogger)
+  jogger_speed_mps: 3.0       # jogger [m/s] (0: walkers only)
+  cyclist_speed_mps: 7.0      # cyclist, for bicycle lanes [m/s]
+  vru_min_ego_speed_mps: 1.0  # floor of the ego speed in its time to the conflict [m/s], > 0
+  vru_max_time_s: 10.0        # cap of the ego's time to the conflict [s]
+  vru_min_upstream_m: 3.0     # shortest VRU span upstream of the conflict [m]
+  vru_cell_length_m: 1.0      # cell length along a VRU lane (a cell spans a crosswalk's whole width) [m]

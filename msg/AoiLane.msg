@@ -21,3 +21,8 @@ bool signalized                   # both are controlled by traffic lights (the s
 float64 s_begin                   # pruned station range [m]
 float64 s_end
 AoiCell[] cells
+uint8 PARTICIPANT_VEHICLE=1       # (the bits of Lane.participants)
+uint8 PARTICIPANT_PEDESTRIAN=2
+uint8 PARTICIPANT_BICYCLE=4
+uint8 participants                # road users the lane is for: VEHICLE, or PEDESTRIAN / BICYCLE bits of a VRU lane
+                                  # (crosswalk, walkway, cycle lane; horizon and cell length of their own)

@@ -23,3 +23,10 @@ string speed_limit_source   # "regulatory_element ID", "lanelet tag speed_limit"
 int64 oncoming_left         # opposite-direction lane beyond the left bound (shares that way); 0 = none
 bool lane_change_oncoming_left  # the left bound lets this lane cross into oncoming_left (overtaking)
 int64 reverse_lane          # the same two-way lanelet driven the other way (-id); 0 = none
+uint8 PARTICIPANT_VEHICLE=1
+uint8 PARTICIPANT_PEDESTRIAN=2
+uint8 PARTICIPANT_BICYCLE=4
+uint8 participants          # bit mask of PARTICIPANT_*: the road users whose graph the lane is in. Vehicle lanes:
+                            # VEHICLE. VRU lanes (vehicle false: crosswalk, walkway, bicycle_lane, participant:* tags):
+                            # PEDESTRIAN and/or BICYCLE, as Lanelet2's rules allow them in this direction; their
+                            # successors are VRU lanes sharing a bit, their conflicts are with vehicle lanes. 0: nobody

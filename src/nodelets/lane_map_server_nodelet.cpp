@@ -28,8 +28,8 @@
 #include "interaction_lane_grid/IntendedPath.h"
 #include "interaction_lane_grid/LaneMap.h"
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
-#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/common/parse_number.hpp"
 #include "interaction_lane_grid/core/map/route_follower.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
@@ -193,6 +193,15 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
         ros_glue::param(pnh, "aoi/lane_change_neighbours_primary", a.lane_change_neighbours_primary);
     a.cell_length = ros_glue::param(pnh, "aoi/cell_length", a.cell_length);
     a.cell_growth = ros_glue::param(pnh, "aoi/cell_growth", a.cell_growth);
+    // VRU lanes (issue 17): their own horizon (speeds over the ego's time to the conflict) and cell length.
+    a.vru = ros_glue::param(pnh, "aoi/vru", a.vru);
+    a.pedestrian_speed_mps = ros_glue::param(pnh, "aoi/pedestrian_speed_mps", a.pedestrian_speed_mps);
+    a.jogger_speed_mps = ros_glue::param(pnh, "aoi/jogger_speed_mps", a.jogger_speed_mps);
+    a.cyclist_speed_mps = ros_glue::param(pnh, "aoi/cyclist_speed_mps", a.cyclist_speed_mps);
+    a.vru_min_ego_speed_mps = ros_glue::param(pnh, "aoi/vru_min_ego_speed_mps", a.vru_min_ego_speed_mps);
+    a.vru_max_time_s = ros_glue::param(pnh, "aoi/vru_max_time_s", a.vru_max_time_s);
+    a.vru_min_upstream_m = ros_glue::param(pnh, "aoi/vru_min_upstream_m", a.vru_min_upstream_m);
+    a.vru_cell_length_m = ros_glue::param(pnh, "aoi/vru_cell_length_m", a.vru_cell_length_m);
     a.max_heading_error = p.max_heading_error_deg * M_PI / 180.0;
     try {
       a.validate();
@@ -365,7 +374,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     out.ego_pose.orientation = tf.transform.rotation;
     const core::Point2 ego(tf.transform.translation.x, tf.transform.translation.y);
     const double yaw = tf2::getYaw(tf.transform.rotation);
-    // Ego speed from successive poses: only the AOI's optional time horizon uses it.
+    // Ego speed from successive poses: the AOI's optional time horizon and its VRU horizons use it.
     const double t = tf.header.stamp.toSec();
     if (have_ego_ && t > ego_stamp_ + 1e-3) {
       ego_speed_ = (ego - ego_xy_).norm() / (t - ego_stamp_);

@@ -81,6 +81,7 @@ void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg) {
     m.interaction_distance = l.interaction.distance;
     m.priority = static_cast<uint8_t>(l.priority);
     m.signalized = l.signalized;
+    m.participants = l.participants;
     m.s_begin = l.s_begin;
     m.s_end = l.s_end;
     m.cells.reserve(l.cells.size());
@@ -132,6 +133,8 @@ core::AreaOfInterest fromMsg(const AreaOfInterest& msg) {
     l.interaction.distance = m.interaction_distance;
     l.priority = m.priority <= 4 ? static_cast<core::ConflictPriority>(m.priority) : core::ConflictPriority::Unknown;
     l.signalized = m.signalized;
+    // 0 (a sender that does not set it): a vehicle lane, what every AOI lane was before VRU lanes.
+    l.participants = m.participants != 0 ? m.participants : core::kParticipantVehicle;
     l.s_begin = m.s_begin;
     l.s_end = m.s_end;
     l.cells.reserve(m.cells.size());

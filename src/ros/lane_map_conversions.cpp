@@ -78,6 +78,7 @@ void toMsg(const core::LaneMap& map, LaneMap& msg) {
     m.oncoming_left = rel.oncoming_left ? rel.oncoming_left->id : 0;
     m.lane_change_oncoming_left = rel.oncoming_left && rel.oncoming_left->lane_change_allowed;
     m.reverse_lane = rel.reverse.value_or(0);
+    m.participants = l.participants;
     for (const core::Conflict& c : rel.conflicts) {
       LaneConflict cm;
       cm.other = c.other;
@@ -147,6 +148,9 @@ core::LaneMap fromMsg(const LaneMap& msg) {
     l.subtype_name = m.subtype;
     l.location = m.location;
     l.vehicle = m.vehicle;
+    // Vehicle lanes are in the vehicle graph only; a VRU lane keeps its pedestrian / bicycle bits.
+    l.participants =
+        m.vehicle ? core::kParticipantVehicle : static_cast<uint8_t>(m.participants & core::kParticipantsVru);
     if (m.speed_limit > 0.0) l.speed_limit_mps = m.speed_limit;
     l.speed_limit_source = m.speed_limit_source;
     core::LaneRelations r;

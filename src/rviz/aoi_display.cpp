@@ -1,6 +1,7 @@
 #include "aoi_display.h"
 
 #include <rviz/properties/bool_property.h>
+#include <rviz/properties/color_property.h>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "display_util.h"
@@ -11,6 +12,10 @@ namespace rviz_plugin {
 AoiDisplay::AoiDisplay() {
   alpha_ = makeAlphaProperty(this, 0.75f, "Opacity of the lanes.", SLOT(updateStyle()));
   borders_ = new rviz::BoolProperty("Cell borders", false, "Draw the 1 m cells' borders.", this, SLOT(updateStyle()));
+  vru_outline_ = new rviz::ColorProperty("VRU outline colour", QColor(230, 0, 230),
+                                         "Outline of the lanes of vulnerable road users (crosswalks, walkways, cycle "
+                                         "lanes).",
+                                         this, SLOT(updateStyle()));
 }
 
 AoiDisplay::~AoiDisplay() = default;
@@ -33,7 +38,7 @@ void AoiDisplay::processMessage(const interaction_lane_grid::AreaOfInterest::Con
             "Area of interest",
             QString::fromStdString(msg->status_message) + QString(" (%1 lanes)").arg(msg->lanes.size()));
   if (!visual_) visual_ = std::make_unique<AoiVisual>(context_->getSceneManager(), scene_node_);
-  visual_->setMessage(*msg, alpha_->getFloat(), borders_->getBool());
+  visual_->setMessage(*msg, alpha_->getFloat(), borders_->getBool(), vru_outline_->getOgreColor());
   visual_->setFramePosition(position);
   visual_->setFrameOrientation(orientation);
   last_ = msg;

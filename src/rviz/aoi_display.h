@@ -1,7 +1,8 @@
 #pragma once
 
 // RViz display of AreaOfInterest messages: lanes coloured by interaction type and order (keeping blue, merging red,
-// crossing orange, changing cyan; secondary paler), optional cell borders.
+// crossing orange, changing cyan; secondary paler), optional cell borders, VRU lanes (crosswalks, cycle lanes)
+// outlined in their own colour.
 
 #include <memory>
 
@@ -14,6 +15,7 @@
 
 namespace rviz {
 class BoolProperty;
+class ColorProperty;
 class FloatProperty;
 }  // namespace rviz
 
@@ -39,6 +41,7 @@ class AoiDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid::Area
   interaction_lane_grid::AreaOfInterest::ConstPtr last_;
   rviz::FloatProperty* alpha_;
   rviz::BoolProperty* borders_;
+  rviz::ColorProperty* vru_outline_;
 };
 
 }  // namespace rviz_plugin

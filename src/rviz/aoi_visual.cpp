@@ -4,6 +4,10 @@
 #include <OgreSceneManager.h>
 #include <OgreSceneNode.h>
 
+#include <cmath>
+#include <map>
+#include <utility>
+
 #include "lane_grid_visual.h"
 
 namespace interaction_lane_grid {
@@ -15,19 +19,25 @@ AoiVisual::AoiVisual(Ogre::SceneManager* scene_manager, Ogre::SceneNode* parent)
   fill_->setDynamic(true);
   borders_ = scene_manager_->createManualObject();
   borders_->setDynamic(true);
+  outlines_ = scene_manager_->createManualObject();
+  outlines_->setDynamic(true);
   node_->attachObject(fill_);
   node_->attachObject(borders_);
+  node_->attachObject(outlines_);
 }
 
 AoiVisual::~AoiVisual() {
   scene_manager_->destroyManualObject(fill_);
   scene_manager_->destroyManualObject(borders_);
+  scene_manager_->destroyManualObject(outlines_);
   scene_manager_->destroySceneNode(node_);
 }
 
-void AoiVisual::setMessage(const AreaOfInterest& msg, float alpha, bool cell_borders) {
+void AoiVisual::setMessage(const AreaOfInterest& msg, float alpha, bool cell_borders,
+                           const Ogre::ColourValue& vru_outline) {
   fill_->clear();
   borders_->clear();
+  outlines_->clear();
   fill_->begin(LaneGridVisual::materialName(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
   // Secondary order first, so primary lanes are drawn over them where they overlap.
   for (int order : {2, 1}) {
@@ -57,6 +67,35 @@ void AoiVisual::setMessage(const AreaOfInterest& msg, float alpha, bool cell_bor
     }
     borders_->end();
   }
+  // VRU lanes: the outline of each lane's cells (edges that no other cell of the lane shares), above everything.
+  outlines_->begin(LaneGridVisual::materialName(), Ogre::RenderOperation::OT_LINE_LIST);
+  using Key = std::pair<long, long>;
+  auto key = [](const geometry_msgs::Point32& p) { return Key(std::lround(p.x * 100.0), std::lround(p.y * 100.0)); };
+  for (const auto& lane : msg.lanes) {
+    if (lane.participants == 0 || (lane.participants & AoiLane::PARTICIPANT_VEHICLE) != 0) continue;
+    std::map<std::pair<Key, Key>, int> uses;
+    for (const auto& c : lane.cells) {
+      for (std::size_t k = 0, n = c.polygon.size(); k < n; ++k) {
+        Key a = key(c.polygon[k]), b = key(c.polygon[(k + 1) % n]);
+        if (b < a) std::swap(a, b);
+        ++uses[{a, b}];
+      }
+    }
+    for (const auto& c : lane.cells) {
+      for (std::size_t k = 0, n = c.polygon.size(); k < n; ++k) {
+        const auto& p = c.polygon[k];
+        const auto& q = c.polygon[(k + 1) % n];
+        Key a = key(p), b = key(q);
+        if (b < a) std::swap(a, b);
+        if (uses[{a, b}] != 1) continue;
+        outlines_->position(p.x, p.y, 0.07f);
+        outlines_->colour(vru_outline);
+        outlines_->position(q.x, q.y, 0.07f);
+        outlines_->colour(vru_outline);
+      }
+    }
+  }
+  outlines_->end();
 }
 
 void AoiVisual::setFramePosition(const Ogre::Vector3& position) { node_->setPosition(position); }

@@ -1,7 +1,9 @@
 #pragma once
 
-// The Ogre objects of one AreaOfInterest message: lanes filled by interaction type and order, optional cell borders.
+// The Ogre objects of one AreaOfInterest message: lanes filled by interaction type and order, optional cell borders,
+// VRU lanes outlined in a colour of their own.
 
+#include <OgreColourValue.h>
 #include <OgreVector3.h>
 
 #include "interaction_lane_grid/AreaOfInterest.h"
@@ -22,7 +24,8 @@ class AoiVisual {
   AoiVisual(const AoiVisual&) = delete;
   AoiVisual& operator=(const AoiVisual&) = delete;
 
-  void setMessage(const AreaOfInterest& msg, float alpha, bool cell_borders);
+  /// vru_outline: colour of the outline drawn around every VRU lane's cells (AoiLane.participants without VEHICLE).
+  void setMessage(const AreaOfInterest& msg, float alpha, bool cell_borders, const Ogre::ColourValue& vru_outline);
   void setFramePosition(const Ogre::Vector3& position);
   void setFrameOrientation(const Ogre::Quaternion& orientation);
 
@@ -31,6 +34,7 @@ class AoiVisual {
   Ogre::SceneNode* node_;
   Ogre::ManualObject* fill_;
   Ogre::ManualObject* borders_;
+  Ogre::ManualObject* outlines_;
 };
 
 }  // namespace rviz_plugin

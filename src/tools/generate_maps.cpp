@@ -1,4 +1,5 @@
-// generate_maps: writes the case-study Lanelet2 maps (T-intersection, overtaking, roundabout) into a directory.
+// generate_maps: writes the case-study Lanelet2 maps (T-intersection, overtaking, roundabout, urban crossing) into a
+// directory.
 // Plain C++ on top of the core library; used by the build to produce share/interaction_lane_grid/maps.
 
 #include <cstring>

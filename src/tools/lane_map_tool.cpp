@@ -23,10 +23,10 @@
 #include <vector>
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
-#include "interaction_lane_grid/core/common/errors.hpp"
-#include "interaction_lane_grid/core/map/lane_map.hpp"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/common/parse_number.hpp"
+#include "interaction_lane_grid/core/map/lane_map.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
 
 namespace core = interaction_lane_grid::core;
@@ -74,7 +74,9 @@ void usage(std::ostream& os) {
         "  --pose X,Y,YAW            ego pose in the map frame [m, m, rad] (aoi)\n"
         "  --goal LANE_ID            goal lane of the intended path (aoi)\n"
         "  --horizon M, --cell M     AOI horizon ahead and cell length [m] (defaults 100, 1)\n"
-        "MAP is a Lanelet2 OSM file or builtin:t_intersection|overtaking|roundabout.\n"
+        "  --speed MPS               ego speed for the AOI's VRU horizons [m/s] (default 0: the floor speed)\n"
+        "  --no-vru                  AOI without VRU lanes (crosswalks, walkways, cycle lanes)\n"
+        "MAP is a Lanelet2 OSM file or builtin:t_intersection|overtaking|roundabout|urban_crossing.\n"
         "Lane ids are lanelet ids; a two-way lanelet driven backwards is the negated id.\n";
 }
 
@@ -114,8 +116,16 @@ void printReport(const core::LaneMap& map) {
   std::printf("lanelets: %zu in the file, %zu loaded, %zu skipped; lanes (directed): %zu\n", r.lanelets_total,
               r.lanelets_loaded, r.lanelets_skipped.size(), map.size());
   std::size_t succ = 0, nb = 0, lc = 0, conf[3] = {0, 0, 0};
+  std::size_t vru[3] = {0, 0, 0}, vru_succ = 0, vru_conf[3] = {0, 0, 0};  // pedestrian, bicycle, both
   for (const core::Lane& l : map.lanes()) {
     const core::LaneRelations& rel = map.relations(l.id);
+    if (l.vru()) {
+      const bool p = l.participants & core::kParticipantPedestrian, b = l.participants & core::kParticipantBicycle;
+      ++vru[p && b ? 2 : p ? 0 : 1];
+      vru_succ += rel.successors.size();
+      for (const core::Conflict& c : rel.conflicts) ++vru_conf[static_cast<int>(c.type)];
+      continue;  // the vehicle graph's figures below are the vehicle lanes'
+    }
     succ += rel.successors.size();
     for (const auto* n : {&rel.left, &rel.right}) {
       if (*n) {
@@ -129,9 +139,14 @@ void printReport(const core::LaneMap& map) {
       "graph: %zu successor links, %zu neighbour links (%zu allow a lane change), conflicts: %zu merging, "
       "%zu diverging, %zu crossing (each counted from both lanes)\n",
       succ, nb, lc, conf[0], conf[1], conf[2]);
+  std::printf(
+      "VRU lanes (directed): %zu pedestrian, %zu bicycle, %zu both; %zu successor links; conflicts with vehicle "
+      "lanes: %zu merging, %zu diverging, %zu crossing\n",
+      vru[0], vru[1], vru[2], vru_succ, vru_conf[0], vru_conf[1], vru_conf[2]);
   // Right of way at the merging/crossing conflicts (diverging ones need none), and how much of it was carried.
   std::size_t prio[5] = {0, 0, 0, 0, 0}, carried = 0, decided = 0;
   for (const core::Lane& l : map.lanes()) {
+    if (l.vru()) continue;
     for (const core::Conflict& c : map.relations(l.id).conflicts) {
       if (c.type == core::ConflictType::Diverging) continue;
       ++prio[static_cast<int>(c.priority)];
@@ -206,6 +221,7 @@ void printGraphJson(const core::LaneMap& map, const core::LaneMapOptions& opt, b
     j["lanelet"] = l.lanelet_id;
     j["subtype"] = l.subtype_name;
     j["vehicle"] = l.vehicle;
+    j["participants"] = core::participantsName(l.participants);
     j["length"] = num(l.length());
     if (l.speed_limit_mps) {
       j["speed_limit"] = num(*l.speed_limit_mps);
@@ -265,6 +281,7 @@ int run(int argc, char** argv) {
   std::vector<std::pair<long long, long long>> pairs;
   double pose[3] = {0.0, 0.0, 0.0};
   core::AoiParams aoi_params;
+  double ego_speed = 0.0;
   for (std::size_t i = 2; i < args.size(); ++i) {
     const std::string& a = args[i];
     auto value = [&](const char* name) -> std::string {
@@ -341,6 +358,11 @@ int run(int argc, char** argv) {
         aoi_params.horizon = parseNumber(value("--horizon"), "--horizon");
       } else if (a == "--cell") {
         aoi_params.cell_length = parseNumber(value("--cell"), "--cell");
+      } else if (a == "--speed") {
+        ego_speed = parseNumber(value("--speed"), "--speed");
+        if (!(ego_speed >= 0.0)) throw std::invalid_argument("--speed must be >= 0 m/s");
+      } else if (a == "--no-vru") {
+        aoi_params.vru = false;
       } else if (a == "--pairs") {
         // FROM:TO[,FROM:TO...]
         std::stringstream ss(value("--pairs"));
@@ -479,7 +501,7 @@ int run(int argc, char** argv) {
     if (const auto m = map.matchPose(ego, pose[2])) route = core::planRoute(map, m->lane, goal, ropt, m->s, &why);
     const core::Route no_route;
     const core::AreaOfInterest aoi =
-        core::computeAreaOfInterest(map, route ? *route : no_route, ego, pose[2], 0.0, aoi_params);
+        core::computeAreaOfInterest(map, route ? *route : no_route, ego, pose[2], ego_speed, aoi_params);
     if (!json) {
       std::cout << "status: " << core::toString(aoi.status) << " (" << aoi.message << ")\n";
       std::cout << "ego lane " << aoi.ego_lane << " at s = " << text(aoi.ego_s) << " m; path:";
@@ -489,7 +511,10 @@ int run(int argc, char** argv) {
       for (const auto& l : aoi.lanes) {
         std::cout << "  lane " << l.lane << ": order " << l.order << ", " << core::toString(l.type) << ", s ["
                   << text(l.s_begin) << ", " << text(l.s_end) << "], " << l.cells.size() << " cells, interaction at s "
-                  << text(l.interaction.s) << " (ego distance " << text(l.interaction.distance) << " m)\n";
+                  << text(l.interaction.s) << " (ego distance " << text(l.interaction.distance) << " m)"
+                  << (l.participants & core::kParticipantVehicle ? ""
+                                                                 : ", for " + core::participantsName(l.participants))
+                  << "\n";
       }
       return aoiExit(aoi);
     }
@@ -517,6 +542,7 @@ int run(int argc, char** argv) {
                          {"distance", num(l.interaction.distance)}}},
                        {"priority", core::toString(l.priority)},
                        {"signalized", l.signalized},
+                       {"participants", core::participantsName(l.participants)},
                        {"s", {num(l.s_begin), num(l.s_end)}},
                        {"cells", std::move(cells)}});
     }

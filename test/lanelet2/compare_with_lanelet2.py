@@ -23,10 +23,22 @@ lanelet2_extension, not on PyPI): --frame mgrs is checked against Lanelet2's UTM
 origin's 100 km grid square (MGRS's definition, written here). With --route-pairs N, N seeded random pairs of
 lanes are routed by both
 (`lane_map_tool route` and `RoutingGraph.getRoute`) and the connected shares must be equal pair by pair.
+VRU lanes (issue 17): for pedestrians and for bicycles, the lanes that are not for vehicles but that Lanelet2's
+German pedestrian / bicycle rules let the participant pass (lanelet and inverted lanelet) must be our lanes with that
+participant, and their successors Lanelet2's RoutingGraph for that participant restricted to them (the rest of
+Lanelet2's bicycle graph is roads, which are vehicle lanes here); their conflicts with vehicle lanes must be the pairs
+Lanelet2's geometry::overlaps3d finds between them and the vehicle graph's lanelets (what
+RoutingGraphContainer::conflictingInGraph does; not in the Python binding), each with its overlap area and station
+intervals checked with Shapely on Lanelet2's own polygons and bounds (VRU_AREA_TOLERANCE, VRU_STATION_TOLERANCE_M;
+the stations on the centerline as the README defines it, built here with Shapely: Lanelet2's own centerline is
+another construction, its deviation is printed, not checked). Documented differences, checked here: sliver, joined_ends (as above) and
+  crosswalk_both_ways  a crosswalk tagged one_way=yes (Autoware's tools write it on every lanelet): Lanelet2 walks it
+                one way only, we walk every crosswalk both ways (a crossing is entered from either kerb)
 Exit 0: all agree; 1: a disagreement; 2: usage or tool failure.
 """
 import argparse
 import json
+import math
 import random
 import subprocess
 import sys
@@ -37,6 +49,12 @@ import shapely.geometry as sg
 
 
 FRAME_TOLERANCE_M = 0.005
+# A conflict's overlap area: ours (GEOS on our polygons) against Shapely on Lanelet2's, relative or absolute [m^2].
+VRU_AREA_TOLERANCE = (0.01, 0.05)
+# A conflict's station interval ends: ours against Shapely's projection of the overlap onto the centerline as the
+# README defines it, built here from Lanelet2's bounds (station_line); ours is resampled every 0.5 m [m].
+VRU_STATION_TOLERANCE_M = 0.02
+CENTERLINE_STEP_M = 0.5  # lane_map_tool's default centerline_step
 
 
 def key(ll):
@@ -147,6 +165,154 @@ class Lanelet2Side:
                 kb = key(other)
                 conf.add((min(k, kb), max(k, kb)))
         return succ, left, right, adj_left, adj_right, conf
+
+
+_station_lines = {}
+
+
+def station_line(ll):
+    """The centerline stations are measured on, as the README defines it (midpoints of the two bounds at equal
+    normalised arc length), built here with Shapely from Lanelet2's bounds: not our code. Lanelet2's own centerline
+    pairs vertices otherwise and differs by metres on the asymmetric crosswalks of vm03."""
+    k = key(ll)
+    if k not in _station_lines:
+        left, right = line(ll.leftBound), line(ll.rightBound)
+        # Paired every half step of normalised arc length, then resampled every step along that raw line.
+        n = max(1, int(math.ceil(max(left.length, right.length) / (0.5 * CENTERLINE_STEP_M))))
+        raw = []
+        for i in range(n + 1):
+            t = i / n
+            p, q = left.interpolate(t, normalized=True), right.interpolate(t, normalized=True)
+            raw.append(((p.x + q.x) / 2, (p.y + q.y) / 2))
+        raw = sg.LineString(raw)
+        m = max(1, int(math.ceil(raw.length / CENTERLINE_STEP_M - 1e-9)))
+        _station_lines[k] = sg.LineString([raw.interpolate(raw.length * i / m).coords[0] for i in range(m + 1)])
+    return _station_lines[k]
+
+
+def compare_vru(ours, l2, path, failures):
+    """Our VRU lanes, their graph and their conflicts with vehicle lanes against Lanelet2. Returns summary lines."""
+    opts = ours.get("graph_options", {})
+    min_area = opts.get("conflict_min_area", 0.5)
+    tol = opts.get("connect_tolerance", 0.25)
+    max_dz = opts.get("conflict_max_height_difference", 3.0)
+    by_id = {l["id"]: l for l in ours["lanes"]}
+    lines = []
+    loc = lanelet2.traffic_rules.Locations.Germany
+    veh = l2.rules
+    for pname, participant in (("pedestrian", lanelet2.traffic_rules.Participants.Pedestrian),
+                               ("bicycle", lanelet2.traffic_rules.Participants.Bicycle)):
+        rules = lanelet2.traffic_rules.create(loc, participant)
+        graph = lanelet2.routing.RoutingGraph(l2.map, rules)
+        theirs = {}
+        for ll in l2.map.laneletLayer:
+            if veh.canPass(ll):
+                continue  # a vehicle lane: the vehicle graph's
+            for cand in (ll, ll.invert()):
+                if rules.canPass(cand):
+                    theirs[key(cand)] = cand
+        mine = {i for i, l in by_id.items() if not l["vehicle"] and pname in l.get("participants", "").split("+")}
+        explained = []
+        for i in sorted(mine - set(theirs)):
+            attrs = dict(l2.map.laneletLayer[abs(i)].attributes)
+            if i < 0 and pname == "pedestrian" and attrs.get("subtype") == "crosswalk" and attrs.get("one_way") == "yes":
+                explained.append(f"{pname} lane {i}: ours only: crosswalk_both_ways (crosswalk {abs(i)} is tagged "
+                                 f"one_way=yes)")
+            else:
+                failures.append(f"{pname} lane {i}: ours only, not passable for Lanelet2's {pname} rules")
+        for i in sorted(set(theirs) - mine):
+            failures.append(f"{pname} lane {i}: passable for Lanelet2's {pname} rules (not for vehicles), not ours")
+        common = mine & set(theirs)
+        succ1 = {(a, b) for a in common for b in by_id[a]["successors"] if b in common}
+        succ2 = set()
+        for a in common:
+            for f in graph.following(theirs[a], False):
+                if key(f) in common:
+                    succ2.add((a, key(f)))
+        for a, b in sorted(succ1 - succ2):
+            la, lb = theirs[a], theirs[b]
+            ex, st = (la.leftBound[-1], la.rightBound[-1]), (lb.leftBound[0], lb.rightBound[0])
+            d = max(((ex[k].x - st[k].x) ** 2 + (ex[k].y - st[k].y) ** 2) ** 0.5 for k in range(2))
+            if d <= tol and (ex[0].id, ex[1].id) != (st[0].id, st[1].id):
+                explained.append(f"{pname} successor {a} -> {b}: ours only: joined_ends ({d:.3f} m)")
+            else:
+                failures.append(f"{pname} successor {a} -> {b}: ours only")
+        for a, b in sorted(succ2 - succ1):
+            failures.append(f"{pname} successor {a} -> {b}: Lanelet2 only")
+
+        # Conflicts with the vehicle lanes: Lanelet2's overlaps3d (conflictingInGraph) against ours.
+        conf1 = {}
+        for a in common:
+            for c in by_id[a]["conflicts"]:
+                if c["id"] in l2.lanes:
+                    conf1[(a, c["id"])] = c
+        conf2 = set()
+        boxes = {}
+        for b, vl in l2.lanes.items():
+            boxes[b] = polygon(vl).bounds
+        for a in common:
+            pa = polygon(theirs[a])
+            ba = pa.bounds
+            for b, vl in l2.lanes.items():
+                bb = boxes[b]
+                if bb[0] > ba[2] or ba[0] > bb[2] or bb[1] > ba[3] or ba[1] > bb[3]:
+                    continue
+                if lanelet2.geometry.overlaps3d(theirs[a], vl, max_dz):
+                    conf2.add((a, b))
+        worst_area = worst_s = worst_l2 = 0.0
+        n_checked = 0
+        for p in sorted(set(conf1) | conf2):
+            a, b = p
+            inter = polygon(theirs[a]).intersection(polygon(l2.lanes[b]))
+            if p in conf1 and p in conf2:
+                c = conf1[p]
+                area_tol = max(VRU_AREA_TOLERANCE[0] * inter.area, VRU_AREA_TOLERANCE[1])
+                worst_area = max(worst_area, abs(c["area"] - inter.area))
+                if abs(c["area"] - inter.area) > area_tol:
+                    failures.append(f"{pname} conflict {a} x {b}: area ours {c['area']:.3f}, Shapely on Lanelet2's "
+                                    f"polygons {inter.area:.3f} m^2")
+                pts = []
+                for g in getattr(inter, "geoms", [inter]):
+                    if hasattr(g, "exterior"):
+                        pts += list(g.exterior.coords)
+                if pts:
+                    for side, ll, rng in (("s", theirs[a], c["s"]), ("other_s", l2.lanes[b], c["other_s"])):
+                        st = [station_line(ll).project(sg.Point(q)) for q in pts]
+                        dev = max(abs(min(st) - rng[0]), abs(max(st) - rng[1]))
+                        worst_s = max(worst_s, dev)
+                        if dev > VRU_STATION_TOLERANCE_M:
+                            failures.append(f"{pname} conflict {a} x {b}: {side} ours [{rng[0]}, {rng[1]}], "
+                                            f"Shapely [{min(st):.3f}, {max(st):.3f}] m")
+                        cl = sg.LineString([(q.x, q.y) for q in ll.centerline])
+                        st2 = [cl.project(sg.Point(q)) for q in pts]
+                        worst_l2 = max(worst_l2, abs(min(st2) - rng[0]), abs(max(st2) - rng[1]))
+                    n_checked += 1
+                continue
+            if inter.area < min_area:
+                explained.append(f"{pname} conflict {a} x {b}: {'Lanelet2' if p in conf2 else 'ours'} only: sliver "
+                                 f"(overlap {inter.area:.3f} m^2 < conflict_min_area {min_area})")
+                continue
+            la, lb = theirs[a], l2.lanes[b]
+            joined = False
+            for x, y in ((la, lb), (lb, la)):
+                ex, st = (x.leftBound[-1], x.rightBound[-1]), (y.leftBound[0], y.rightBound[0])
+                d = max(((ex[k].x - st[k].x) ** 2 + (ex[k].y - st[k].y) ** 2) ** 0.5 for k in range(2))
+                joined = joined or d <= tol
+            if joined and p in conf2:
+                explained.append(f"{pname} conflict {a} x {b}: Lanelet2 only: joined_ends (consecutive lanes)")
+                continue
+            failures.append(f"{pname} conflict {a} x {b}: {'Lanelet2' if p in conf2 else 'ours'} only, overlap "
+                            f"{inter.area:.3f} m^2")
+        agree_c = len(set(conf1) & conf2)
+        n_c = len(set(conf1) | conf2)
+        crossing = sum(1 for c in conf1.values() if c["type"] == "CROSSING")
+        lines.append(f"{pname} lanes ours {len(mine)} / Lanelet2 {len(theirs)} ({len(common)} common); successors "
+                     f"{len(succ1 & succ2)}/{len(succ1 | succ2)} identical; conflicts with vehicle lanes "
+                     f"{agree_c}/{n_c} identical ({crossing} crossing), {n_checked} checked: area within "
+                     f"{worst_area * 1e4:.1f} cm^2, stations within {worst_s * 1e3:.1f} mm (JSON: 1 mm; on "
+                     f"Lanelet2's own centerline, another construction: within {worst_l2:.3f} m, not checked)")
+        lines += [f"explained: {e}" for e in explained]
+    return lines
 
 
 def compare_map(tool, path, route_pairs):
@@ -328,6 +494,9 @@ def compare_map(tool, path, route_pairs):
           f"{nb_agree}/{nb_total} identical ({pct(nb_agree, nb_total):.1f} %, {nb_explained} explained); conflicts "
           f"{conf_agree}/{n_conf} identical ({pct(conf_agree, n_conf):.1f} %, {n_conf_explained} explained, "
           f"{reverse_pairs} of them two-way lanelets' reverse pairs); speed limits {speed_agree}/{n_speed}")
+
+    for line_ in compare_vru(ours, l2, path, failures):
+        print(f"  VRU {line_}")
 
     frames_line, frame_failures = check_frames(tool, path, ours)
     print(f"  {frames_line}")

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <random>
 #include <set>
 #include <string>
@@ -965,4 +966,281 @@ TEST(AoiOrders, NeighboursAreSecondaryUnlessThePathChangesIntoThem) {
   p.lane_change_neighbours_primary = true;
   const AreaOfInterest old = core::computeAreaOfInterest(map, routeOf({201, 202}), {40.0, 0.0}, 0.0, 10.0, p);
   EXPECT_EQ(laneSet(old, 1), (std::set<LaneId>{201, 101, 100, 301, 300})) << describe(old);
+}
+
+// ------------------------------------------------------------------------------------------------ VRU lanes (issue 17)
+
+namespace {
+
+namespace uc = core::case_study::urban_crossing;
+
+struct UrbanScene {
+  core::LaneMap map;
+  core::Route route;
+  core::CaseStudyDemo demo;
+};
+
+const UrbanScene& urbanScene() {
+  static const UrbanScene s = [] {
+    UrbanScene u{core::loadLaneMapFromString(core::caseStudyMapXml(core::CaseStudy::UrbanCrossing)),
+                 {},
+                 core::caseStudyDemo(core::CaseStudy::UrbanCrossing)};
+    u.route = plan(u.map, u.demo.start_lanelet_id, u.demo.goal_lanelet_id);
+    return u;
+  }();
+  return s;
+}
+
+/// Length covered upstream of a VRU lane's interaction point: its own range below the point plus the upstream
+/// continuations that lead into it (transitively) [m].
+double coveredUpstream(const AreaOfInterest& aoi, const AoiLane& root) {
+  double covered = root.interaction.s - root.s_begin;
+  std::set<LaneId> into{root.lane};
+  bool grew = true;
+  std::set<LaneId> counted;
+  while (grew) {
+    grew = false;
+    for (const AoiLane& l : aoi.lanes) {
+      if (l.leads_into != 0 && into.count(l.leads_into) && !counted.count(l.lane)) {
+        counted.insert(l.lane);
+        into.insert(l.lane);
+        covered += l.s_end - l.s_begin;
+        grew = true;
+      }
+    }
+  }
+  return covered;
+}
+
+}  // namespace
+
+TEST(AoiVru, UrbanCrossingCrosswalkBothWaysAndTheRightHook) {
+  const UrbanScene& u = urbanScene();
+  const double speed = 10.0;
+  const AreaOfInterest aoi = core::computeAreaOfInterest(u.map, u.route, {u.demo.x, u.demo.y}, u.demo.yaw, speed);
+  ASSERT_TRUE(aoi.ok()) << describe(aoi);
+  checkInvariants(u.map, aoi, "urban crossing");
+  const AoiParams p;
+  for (LaneId id : {uc::kCrosswalk, -uc::kCrosswalk}) {
+    const AoiLane* x = aoi.find(id);
+    ASSERT_NE(x, nullptr) << id << " " << describe(aoi);
+    EXPECT_EQ(x->order, 1);
+    EXPECT_EQ(x->type, InteractionType::Crossing);
+    EXPECT_EQ(x->participants, core::kParticipantPedestrian);
+    EXPECT_EQ(x->interacts_with, std::vector<LaneId>{uc::kEastboundWest});
+    // The ego is 60 m before the crosswalk's west edge (x = 0), the eastbound lane is 3.5 m wide.
+    EXPECT_NEAR(x->interaction.distance, 60.0, 1e-6);
+    // The crosswalk's range covers the shared space (the path lane's width) too.
+    const core::Conflict* c = nullptr;
+    for (const core::Conflict& k : u.map.relations(id).conflicts) {
+      if (k.other == uc::kEastboundWest) c = &k;
+    }
+    ASSERT_NE(c, nullptr);
+    EXPECT_NEAR(x->s_end, c->s_end, 1e-9);
+    EXPECT_NEAR(x->interaction.s, c->s_begin, 1e-9);
+    // Its own horizon: a jogger over the ego's time to the conflict (60 m at 10 m/s: 6 s, 18 m), through the
+    // walkway ramp upstream where the crosswalk is shorter than that.
+    const double expected = std::max(p.pedestrian_speed_mps, p.jogger_speed_mps) * x->interaction.distance / speed;
+    const double available = x->interaction.s + 4.0;  // the crosswalk up to the conflict, then the 4 m ramp
+    EXPECT_NEAR(coveredUpstream(aoi, *x), std::min(expected, available), 1e-6) << id;
+    // 1 m cells along the crosswalk, each across its whole width (4 m).
+    ASSERT_FALSE(x->cells.empty());
+    for (const core::AoiCell& cell : x->cells) {
+      EXPECT_LE(cell.s_end - cell.s_begin, 1.5 * p.vru_cell_length_m + 1e-9);
+      EXPECT_NEAR(std::abs(core::signedArea(cell.polygon)), 4.0 * (cell.s_end - cell.s_begin), 1e-6);
+    }
+  }
+  // The walkway ramps lead into the crosswalk from either end.
+  ASSERT_NE(aoi.find(uc::kWalkwaySouth), nullptr);
+  EXPECT_EQ(aoi.find(uc::kWalkwaySouth)->leads_into, uc::kCrosswalk);
+  ASSERT_NE(aoi.find(-uc::kWalkwayNorth), nullptr);
+  EXPECT_EQ(aoi.find(-uc::kWalkwayNorth)->leads_into, -uc::kCrosswalk);
+  // The right hook: the cycle lane across the side street's mouth crosses the ego's right turn; cyclists come from
+  // behind along the cycle lane, a cyclist's 7 m/s over the ego's time to the conflict upstream.
+  const AoiLane* hook = aoi.find(uc::kCycleJunction);
+  ASSERT_NE(hook, nullptr) << describe(aoi);
+  EXPECT_EQ(hook->order, 1);
+  EXPECT_EQ(hook->type, InteractionType::Crossing);
+  EXPECT_EQ(hook->participants, core::kParticipantBicycle);
+  EXPECT_EQ(hook->interacts_with, std::vector<LaneId>{uc::kRightTurn});
+  const double hook_span =
+      std::min(aoi.horizon, p.cyclist_speed_mps * std::min(p.vru_max_time_s, hook->interaction.distance / speed));
+  EXPECT_NEAR(coveredUpstream(aoi, *hook), hook_span, 1e-6);
+  ASSERT_NE(aoi.find(uc::kCycleBeforeJunction), nullptr);
+  EXPECT_EQ(aoi.find(uc::kCycleBeforeJunction)->leads_into, uc::kCycleJunction);
+  // No vehicle lane is secondary through a VRU lane: the westbound lanes are in the AOI only through their own
+  // relations with the path (none here: they are neither merging nor crossing it).
+  EXPECT_EQ(aoi.find(uc::kWestboundWest), nullptr) << describe(aoi);
+}
+
+TEST(AoiVru, SlowerEgoLongerVruHorizonCappedInTime) {
+  const UrbanScene& u = urbanScene();
+  AoiParams p;
+  p.jogger_speed_mps = 0.0;  // walkers only: 1.4 m/s
+  const AreaOfInterest fast = core::computeAreaOfInterest(u.map, u.route, {u.demo.x, u.demo.y}, u.demo.yaw, 20.0, p);
+  const AreaOfInterest stopped = core::computeAreaOfInterest(u.map, u.route, {u.demo.x, u.demo.y}, u.demo.yaw, 0.0, p);
+  const AoiLane* xf = fast.find(uc::kCrosswalk);
+  const AoiLane* xs = stopped.find(uc::kCrosswalk);
+  ASSERT_NE(xf, nullptr);
+  ASSERT_NE(xs, nullptr);
+  // 60 m at 20 m/s: 3 s, 4.2 m; stopped: the floor speed 1 m/s gives 60 s, capped at 10 s: 14 m (crosswalk and
+  // ramp upstream of the conflict are shorter: all of them).
+  EXPECT_NEAR(coveredUpstream(fast, *xf), 1.4 * 3.0, 1e-6);
+  EXPECT_NEAR(coveredUpstream(stopped, *xs), std::min(1.4 * p.vru_max_time_s, xs->interaction.s + 4.0), 1e-6);
+  // A conflict right in front of the ego still keeps the minimum span.
+  p.vru_min_upstream_m = 5.0;
+  const AreaOfInterest near = core::computeAreaOfInterest(u.map, u.route, {-1.0, u.demo.y}, 0.0, 15.0, p);
+  const AoiLane* xn = near.find(uc::kCrosswalk);
+  ASSERT_NE(xn, nullptr) << describe(near);
+  EXPECT_NEAR(coveredUpstream(near, *xn), std::min(5.0, xn->interaction.s + 4.0), 1e-6);
+}
+
+TEST(AoiVru, OffLeavesTheVehicleAoiAsItWas) {
+  const UrbanScene& u = urbanScene();
+  AoiParams off;
+  off.vru = false;
+  const AreaOfInterest with = core::computeAreaOfInterest(u.map, u.route, {u.demo.x, u.demo.y}, u.demo.yaw, 10.0);
+  const AreaOfInterest without =
+      core::computeAreaOfInterest(u.map, u.route, {u.demo.x, u.demo.y}, u.demo.yaw, 10.0, off);
+  std::vector<const AoiLane*> vehicle;
+  for (const AoiLane& l : with.lanes) {
+    if (l.participants == core::kParticipantVehicle) vehicle.push_back(&l);
+  }
+  for (const AoiLane& l : without.lanes) EXPECT_EQ(l.participants, core::kParticipantVehicle) << l.lane;
+  ASSERT_EQ(vehicle.size(), without.lanes.size());
+  EXPECT_GT(with.lanes.size(), without.lanes.size());
+  for (std::size_t i = 0; i < vehicle.size(); ++i) {
+    EXPECT_EQ(vehicle[i]->lane, without.lanes[i].lane);
+    EXPECT_EQ(vehicle[i]->type, without.lanes[i].type);
+    EXPECT_EQ(vehicle[i]->order, without.lanes[i].order);
+    EXPECT_DOUBLE_EQ(vehicle[i]->s_begin, without.lanes[i].s_begin);
+    EXPECT_DOUBLE_EQ(vehicle[i]->s_end, without.lanes[i].s_end);
+    EXPECT_EQ(vehicle[i]->cells.size(), without.lanes[i].cells.size());
+  }
+}
+
+TEST(AoiVru, InvalidVruParametersThrowNamingTheField) {
+  const UrbanScene& u = urbanScene();
+  auto expectThrowNaming = [&](AoiParams p, const std::string& field) {
+    EXPECT_THROW(core::computeAreaOfInterest(u.map, u.route, {u.demo.x, u.demo.y}, 0.0, 10.0, p), core::InvalidArgument)
+        << field;
+    try {
+      p.validate();
+    } catch (const core::InvalidArgument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  AoiParams p;
+  p.pedestrian_speed_mps = -1.0;
+  expectThrowNaming(p, "pedestrian_speed_mps");
+  p = {};
+  p.jogger_speed_mps = NAN;
+  expectThrowNaming(p, "jogger_speed_mps");
+  p = {};
+  p.cyclist_speed_mps = INFINITY;
+  expectThrowNaming(p, "cyclist_speed_mps");
+  p = {};
+  p.vru_min_ego_speed_mps = 0.0;
+  expectThrowNaming(p, "vru_min_ego_speed_mps");
+  p = {};
+  p.vru_max_time_s = -2.0;
+  expectThrowNaming(p, "vru_max_time_s");
+  p = {};
+  p.vru_min_upstream_m = NAN;
+  expectThrowNaming(p, "vru_min_upstream_m");
+  p = {};
+  p.vru_cell_length_m = 0.0;
+  expectThrowNaming(p, "vru_cell_length_m");
+}
+
+namespace {
+
+// Proper crossing of segments ab and cd (written here, apart from the core's geometry): the parameter along ab.
+std::optional<double> crossAt(const Point2& a, const Point2& b, const Point2& c, const Point2& d) {
+  const Point2 r = b - a, s = d - c;
+  const double den = r.x() * s.y() - r.y() * s.x();
+  if (std::abs(den) < 1e-12) return std::nullopt;
+  const Point2 q = c - a;
+  const double t = (q.x() * s.y() - q.y() * s.x()) / den, u = (q.x() * r.y() - q.y() * r.x()) / den;
+  if (t < 0.0 || t > 1.0 || u < 0.0 || u > 1.0) return std::nullopt;
+  return t;
+}
+
+// Station on `path` where the polyline `other` crosses it, from their vertices alone; nullopt if they do not cross.
+std::optional<double> crossingStation(const core::Polyline& path, const core::Polyline& other) {
+  const auto& p = path.points();
+  const auto& o = other.points();
+  double run = 0.0;
+  for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+    for (std::size_t j = 0; j + 1 < o.size(); ++j) {
+      if (auto t = crossAt(p[i], p[i + 1], o[j], o[j + 1])) return run + *t * (p[i + 1] - p[i]).norm();
+    }
+    run += (p[i + 1] - p[i]).norm();
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+// The crosswalks the ego's path crosses (their centerline crosses a path lane's, found here from the vertices) are
+// in the AOI, both directions, as AOI(1) CROSSING lanes for pedestrians: on the shared maps with crosswalks.
+TEST(AoiVru, SharedMapsCrosswalksOnThePathAreCrossingLanes) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(sharedDataDir()) / "maps";
+  const std::vector<std::string> files{"kashiwanoha_lanelet2_map.osm",
+                                       "autoware_core_vm03_right_hand_intersection.osm"};
+  std::size_t checked_total = 0;
+  for (const std::string& file : files) {
+    const fs::path path = dir / file;
+    if (!fs::exists(path)) GTEST_SKIP() << "shared map " << path << " not found";
+    SCOPED_TRACE(file);
+    const core::LaneMap map = core::loadLaneMap(path.string());
+    std::size_t crosswalks = 0, checked = 0;
+    std::set<LaneId> exercised;
+    for (const core::Lane& xw : map.lanes()) {
+      if (xw.subtype != core::LaneSubtype::Crosswalk || xw.reversed) continue;
+      ++crosswalks;
+      for (const core::Lane& road : map.lanes()) {
+        if (!road.vehicle || !road.bbox.intersects(xw.bbox)) continue;
+        const auto sx = crossingStation(road.centerline, xw.centerline);
+        if (!sx || *sx > 80.0) continue;  // within the 100 m horizon from 5 m before the lane
+        // The ego on a predecessor 5 m before the lane, or 0.5 m into the lane when it has none.
+        const auto& preds = map.relations(road.id).predecessors;
+        std::vector<LaneId> lanes;
+        Point2 ego;
+        double yaw = 0.0;
+        if (!preds.empty()) {
+          const core::Lane& pl = map.lane(preds.front());
+          const double s = std::max(0.0, pl.length() - 5.0);
+          ego = pl.centerline.pointAt(s);
+          yaw = pl.centerline.headingAt(s);
+          lanes = {pl.id, road.id};
+        } else {
+          // The piece starts at the lane's start (20 m behind the ego are kept): any overlap start is on it.
+          ego = road.centerline.pointAt(0.5);
+          yaw = road.centerline.headingAt(0.5);
+          lanes = {road.id};
+        }
+        const AreaOfInterest aoi = core::computeAreaOfInterest(map, routeOf(lanes), ego, yaw, 8.0);
+        const std::string ctx = "crosswalk " + std::to_string(xw.id) + " over lane " + std::to_string(road.id);
+        checkInvariants(map, aoi, ctx);
+        for (LaneId id : {xw.id, -xw.id}) {
+          const AoiLane* a = aoi.find(id);
+          ASSERT_NE(a, nullptr) << ctx << " direction " << id << ": " << describe(aoi);
+          EXPECT_EQ(a->type, InteractionType::Crossing) << ctx;
+          EXPECT_EQ(a->order, 1) << ctx;
+          EXPECT_EQ(a->participants, core::kParticipantPedestrian) << ctx;
+          EXPECT_FALSE(a->cells.empty()) << ctx;
+        }
+        ++checked;
+        exercised.insert(xw.id);
+      }
+    }
+    std::printf("[ info ] %s: %zu crosswalks, %zu crosswalk x path-lane crossings checked\n", file.c_str(), crosswalks,
+                checked);
+    EXPECT_GT(crosswalks, 0u);
+    EXPECT_EQ(exercised.size(), crosswalks) << "every crosswalk is crossed by some road lane's centerline";
+    checked_total += checked;
+  }
+  EXPECT_GT(checked_total, 0u);
 }

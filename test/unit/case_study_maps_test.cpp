@@ -69,6 +69,7 @@ struct ParsedMap {
   std::map<int64_t, ParsedNode> nodes;
   std::map<int64_t, ParsedWay> ways;
   std::map<int64_t, ParsedLanelet> lanelets;
+  std::map<int64_t, std::map<std::string, std::string>> areas;  ///< multipolygon relations: their tags
   std::vector<std::string> problems;
 
   std::vector<Pt> points(int64_t way) const {
@@ -170,6 +171,10 @@ ParsedMap parse(const std::string& xml) {
   for (const pugi::xml_node relation : osm.children("relation")) {
     const int64_t id = integer(relation.attribute("id").value());
     claim(id, " (relation)");
+    if (readTags(relation)["type"] == "multipolygon") {  // a Lanelet2 area (the urban crossing's lay-by)
+      map.areas[id] = readTags(relation);
+      continue;
+    }
     ParsedLanelet lanelet;
     for (const pugi::xml_node member : relation.children("member")) {
       const int64_t ref = integer(member.attribute("ref").value());
@@ -332,14 +337,23 @@ TEST_P(EveryCaseStudy, DocumentIsWellFormedAndReferencesResolve) {
     const std::string type = way.tags.count("type") ? way.tags.at("type") : "";
     const std::string subtype = way.tags.count("subtype") ? way.tags.at("subtype") : "";
     const bool known = type == "virtual" || (type == "line_thin" && (subtype == "dashed" || subtype == "solid")) ||
-                       (type == "curbstone" && subtype == "high");
+                       (type == "curbstone" && (subtype == "high" || subtype == "low")) ||
+                       (type == "pedestrian_marking" && subtype.empty());
     EXPECT_TRUE(known) << "way " << id << " has type=" << type << " subtype=" << subtype;
   }
   for (const auto& [id, lanelet] : map.lanelets) {
     EXPECT_LT(id, core::kCaseStudyFirstNodeId);
     EXPECT_EQ(lanelet.tags.at("type"), "lanelet") << id;
-    EXPECT_EQ(lanelet.tags.at("subtype"), "road") << id;
+    const std::string sub = lanelet.tags.at("subtype");
     EXPECT_EQ(lanelet.tags.at("location"), "urban") << id;
+    if (sub != "road") {
+      // VRU lanelets (urban crossing): Lanelet2's rules decide their directions; no speed limit.
+      EXPECT_TRUE(sub == "crosswalk" || sub == "walkway" || sub == "bicycle_lane") << id << " subtype=" << sub;
+      EXPECT_EQ(lanelet.tags.count("one_way"), 0u) << id;
+      EXPECT_EQ(lanelet.tags.count("speed_limit"), 0u) << id;
+      EXPECT_NE(lanelet.left, lanelet.right) << id;
+      continue;
+    }
     EXPECT_EQ(lanelet.tags.at("one_way"), "yes") << id;
     const std::string speed = lanelet.tags.at("speed_limit");
     EXPECT_TRUE(speed == "50" || speed == "30") << id << " speed_limit=" << speed;
@@ -386,6 +400,7 @@ TEST_P(EveryCaseStudy, CurvesAreSampledAtMostEveryMetre) {
   const ParsedMap& map = parsedMap(GetParam());
   for (const auto& entry : map.ways) {
     const std::vector<Pt> pts = map.points(entry.first);
+    if (entry.second.nodes.front() == entry.second.nodes.back()) continue;  // an area's outline (straight edges)
     double worst_offset = 0.0;  // distance of any point from the chord: zero for a straight bound
     for (const Pt& p : pts) worst_offset = std::max(worst_offset, distanceToSegment(pts.front(), pts.back(), p));
     const bool straight = worst_offset < 0.01;
@@ -432,10 +447,37 @@ TEST_P(EveryCaseStudy, GenerationIsDeterministic) {
 
 INSTANTIATE_TEST_SUITE_P(CaseStudyMaps, EveryCaseStudy,
                          ::testing::Values(core::CaseStudy::TIntersection, core::CaseStudy::Overtaking,
-                                           core::CaseStudy::Roundabout),
+                                           core::CaseStudy::Roundabout, core::CaseStudy::UrbanCrossing),
                          [](const ::testing::TestParamInfo<core::CaseStudy>& info) {
                            return core::caseStudyName(info.param);
                          });
+
+// The urban crossing's topology, which the VRU scenarios rely on (ids in case_study_maps.hpp).
+TEST(UrbanCrossingMap, CrosswalkRampsCycleLaneAndRightTurn) {
+  namespace u = cs::urban_crossing;
+  const ParsedMap& map = parsedMap(core::CaseStudy::UrbanCrossing);
+  for (const std::string& problem : map.problems) ADD_FAILURE() << problem;
+  EXPECT_EQ(map.successors(u::kWalkwaySouth), std::set<int64_t>{u::kCrosswalk});
+  EXPECT_EQ(map.successors(u::kCrosswalk), std::set<int64_t>{u::kWalkwayNorth});
+  EXPECT_EQ(map.successors(u::kCycleWest), std::set<int64_t>{u::kCycleBeforeJunction});
+  EXPECT_EQ(map.successors(u::kCycleBeforeJunction), std::set<int64_t>{u::kCycleJunction});
+  EXPECT_EQ(map.successors(u::kCycleJunction), std::set<int64_t>{u::kCycleEast});
+  EXPECT_EQ(map.successors(u::kEastboundWest), std::set<int64_t>{u::kEastboundBeforeJunction});
+  EXPECT_EQ(map.successors(u::kEastboundBeforeJunction), (std::set<int64_t>{u::kEastboundJunction, u::kRightTurn}));
+  EXPECT_EQ(map.successors(u::kRightTurn), std::set<int64_t>{u::kSideStreetSouthbound});
+  EXPECT_EQ(map.successors(u::kSideStreetNorthbound), std::set<int64_t>{u::kSideStreetRightTurn});
+  EXPECT_EQ(map.successors(u::kSideStreetRightTurn), std::set<int64_t>{u::kEastboundEast});
+  EXPECT_EQ(map.lanelets.at(u::kCrosswalk).tags.at("subtype"), "crosswalk");
+  EXPECT_EQ(map.lanelets.at(u::kCycleJunction).tags.at("subtype"), "bicycle_lane");
+  // The crosswalk spans cycle lane and street; the right turn's bounds cross the cycle lane's across the mouth.
+  EXPECT_TRUE(boundsCross(map, u::kCrosswalk, u::kEastboundWest));
+  EXPECT_TRUE(boundsCross(map, u::kCrosswalk, u::kWestboundWest));
+  EXPECT_TRUE(boundsCross(map, u::kRightTurn, u::kCycleJunction));
+  // The lay-by is a parking area (a closed way), not a lanelet.
+  ASSERT_EQ(map.areas.count(u::kLayBy), 1u);
+  EXPECT_EQ(map.areas.at(u::kLayBy).at("subtype"), "parking");
+  EXPECT_EQ(map.lanelets.count(u::kLayBy), 0u);
+}
 
 TEST(TIntersectionMap, ApproachEndsOnBothTurnLanes) {
   namespace t = cs::t_intersection;
@@ -567,7 +609,7 @@ class TempDir {
   std::string path_;
 };
 
-TEST(WriteCaseStudyMaps, WritesThreeFilesIntoANewDirectory) {
+TEST(WriteCaseStudyMaps, WritesEveryMapIntoANewDirectory) {
   const TempDir temp;
   ASSERT_FALSE(temp.path().empty());
   const std::string directory = temp.path() + "/nested/maps";
@@ -577,7 +619,8 @@ TEST(WriteCaseStudyMaps, WritesThreeFilesIntoANewDirectory) {
     ++files;
     EXPECT_EQ(entry.path().extension(), ".osm") << entry.path();
   }
-  EXPECT_EQ(files, 3u);
+  EXPECT_EQ(files, core::allCaseStudies().size());
+  EXPECT_EQ(files, 4u) << "t_intersection, overtaking, roundabout, urban_crossing";
   for (const core::CaseStudy which : core::allCaseStudies()) {
     std::ifstream in(directory + "/" + core::caseStudyFileName(which), std::ios::binary);
     ASSERT_TRUE(in) << core::caseStudyFileName(which);

@@ -72,6 +72,14 @@ void expectLaneMapEq(const core::LaneMap& a, const core::LaneMap& b) {
     EXPECT_EQ(x.subtype_name, y.subtype_name) << what;
     EXPECT_EQ(x.location, y.location) << what;
     EXPECT_EQ(x.vehicle, y.vehicle) << what;
+    EXPECT_EQ(x.participants, y.participants) << what;
+    EXPECT_EQ(x.vru(), y.vru()) << what;
+    // The VRU conflicts seen from a vehicle lane are rebuilt from the VRU lanes' relations.
+    ASSERT_EQ(a.vruConflicts(x.id).size(), b.vruConflicts(y.id).size()) << what;
+    for (std::size_t k = 0; k < a.vruConflicts(x.id).size(); ++k) {
+      EXPECT_EQ(a.vruConflicts(x.id)[k].vru_lane, b.vruConflicts(y.id)[k].vru_lane) << what;
+      EXPECT_EQ(a.vruConflicts(x.id)[k].conflict, b.vruConflicts(y.id)[k].conflict) << what;
+    }
     EXPECT_EQ(x.speed_limit_mps, y.speed_limit_mps) << what;
     EXPECT_EQ(x.speed_limit_source, y.speed_limit_source) << what;
     EXPECT_DOUBLE_EQ(x.centerline_step, y.centerline_step) << what;
@@ -136,7 +144,7 @@ TEST_P(LaneMapRoundTrip, EveryLaneAndRelationComesBack) {
 
 INSTANTIATE_TEST_SUITE_P(CaseStudies, LaneMapRoundTrip,
                          ::testing::Values(core::CaseStudy::TIntersection, core::CaseStudy::Overtaking,
-                                           core::CaseStudy::Roundabout));
+                                           core::CaseStudy::Roundabout, core::CaseStudy::UrbanCrossing));
 
 // The lane-map server's centerline_step is a parameter: the receiver must rebuild the sender's centerline, not one
 // at its own default step (before, fromMsg always used 0.5 m and stations meant different places on curves).
@@ -199,6 +207,7 @@ void expectAoiEq(const core::AreaOfInterest& a, const core::AreaOfInterest& b) {
     EXPECT_DOUBLE_EQ(x.interaction.distance, y.interaction.distance) << what;
     EXPECT_EQ(x.priority, y.priority) << what;
     EXPECT_EQ(x.signalized, y.signalized) << what;
+    EXPECT_EQ(x.participants, y.participants) << what;
     EXPECT_DOUBLE_EQ(x.s_begin, y.s_begin) << what;
     EXPECT_DOUBLE_EQ(x.s_end, y.s_end) << what;
     ASSERT_EQ(x.cells.size(), y.cells.size()) << what;
@@ -223,6 +232,12 @@ class AoiRoundTrip : public ::testing::TestWithParam<core::CaseStudy> {};
 
 TEST_P(AoiRoundTrip, EveryCarriedFieldComesBack) {
   const Scene s = scene(GetParam());
+  if (GetParam() == core::CaseStudy::UrbanCrossing) {
+    // The crosswalk (both directions) and the cycle lane are in the AOI: their participants must come back.
+    std::size_t vru = 0;
+    for (const core::AoiLane& l : s.aoi.lanes) vru += (l.participants & core::kParticipantVehicle) ? 0 : 1;
+    EXPECT_GE(vru, 3u);
+  }
   ASSERT_TRUE(s.aoi.ok()) << s.aoi.message;
   ASSERT_GT(s.aoi.cellCount(), 0u);
   ilg::AreaOfInterest msg;
@@ -233,7 +248,7 @@ TEST_P(AoiRoundTrip, EveryCarriedFieldComesBack) {
 
 INSTANTIATE_TEST_SUITE_P(CaseStudies, AoiRoundTrip,
                          ::testing::Values(core::CaseStudy::TIntersection, core::CaseStudy::Overtaking,
-                                           core::CaseStudy::Roundabout));
+                                           core::CaseStudy::Roundabout, core::CaseStudy::UrbanCrossing));
 
 // Every status and interaction type the core has survives (an enum the converter clamps would turn into another).
 TEST(AoiConversion, EveryStatusAndTypeComesBack) {
@@ -246,6 +261,9 @@ TEST(AoiConversion, EveryStatusAndTypeComesBack) {
       l.type = static_cast<core::InteractionType>(t);
       l.order = 1 + t % 2;
       l.priority = static_cast<core::ConflictPriority>(t % 5);
+      l.participants = t % 3 == 0   ? core::kParticipantVehicle
+                       : t % 3 == 1 ? core::kParticipantPedestrian
+                                    : static_cast<uint8_t>(core::kParticipantPedestrian | core::kParticipantBicycle);
       a.lanes.push_back(l);
     }
     ilg::AreaOfInterest msg;
@@ -257,6 +275,7 @@ TEST(AoiConversion, EveryStatusAndTypeComesBack) {
       EXPECT_EQ(b.lanes[i].type, a.lanes[i].type) << core::toString(a.lanes[i].type);
       EXPECT_EQ(b.lanes[i].order, a.lanes[i].order);
       EXPECT_EQ(b.lanes[i].priority, a.lanes[i].priority);
+      EXPECT_EQ(b.lanes[i].participants, a.lanes[i].participants);
     }
   }
 }

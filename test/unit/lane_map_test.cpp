@@ -12,9 +12,9 @@
 #include <gtest/gtest.h>
 
 #include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
-#include "interaction_lane_grid/core/case_study/map_source.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
 
 namespace core = interaction_lane_grid::core;
@@ -46,11 +46,12 @@ class OsmBuilder {
     for (const auto& p : pts) ids.push_back(node(p.x(), p.y()));
     return way(ids, type, subtype);
   }
-  void lanelet(int64_t id, int64_t left, int64_t right, const std::string& extra_tags = "") {
+  void lanelet(int64_t id, int64_t left, int64_t right, const std::string& extra_tags = "",
+               const std::string& subtype = "road") {
     rels_ << "  <relation id=\"" << id << "\"><member type=\"way\" ref=\"" << left
           << "\" role=\"left\"/><member type=\"way\" ref=\"" << right
-          << "\" role=\"right\"/><tag k=\"type\" v=\"lanelet\"/><tag k=\"subtype\" v=\"road\"/>" << extra_tags
-          << "</relation>\n";
+          << "\" role=\"right\"/><tag k=\"type\" v=\"lanelet\"/><tag k=\"subtype\" v=\"" << subtype << "\"/>"
+          << extra_tags << "</relation>\n";
   }
   void raw(const std::string& xml) { rels_ << xml << "\n"; }
   std::string xml() const {
@@ -90,7 +91,17 @@ void expectSymmetric(const core::LaneMap& m) {
       ASSERT_TRUE(m.relations(r.right->id).left.has_value()) << l.id;
       EXPECT_EQ(m.relations(r.right->id).left->id, l.id);
     }
-    for (const auto& c : r.conflicts) {
+    for (std::size_t k = 0; k < r.conflicts.size(); ++k) {
+      const core::Conflict& c = r.conflicts[k];
+      if (l.vru()) {
+        // A VRU lane's conflict is stored on it alone and found from the vehicle lane through vruConflicts.
+        EXPECT_TRUE(m.lane(c.other).vehicle) << l.id << " / " << c.other;
+        const auto& refs = m.vruConflicts(c.other);
+        EXPECT_TRUE(
+            std::any_of(refs.begin(), refs.end(), [&](const auto& x) { return x.vru_lane == l.id && x.conflict == k; }))
+            << l.id << " / " << c.other;
+        continue;
+      }
       const core::Conflict* back = conflict(m, c.other, l.id);
       ASSERT_NE(back, nullptr) << l.id << " / " << c.other;
       EXPECT_EQ(back->type, c.type);
@@ -1139,4 +1150,261 @@ TEST(RealMapsRouting, KarlsruheRoutesExist) {
   // lanelet2_agreement_test; here, only that routes are found and every one is connected.
   EXPECT_GT(found, 50) << "of " << tried;
   std::printf("[ info ] Karlsruhe: %d of %d lane pairs connect\n", found, tried);
+}
+
+// ------------------------------------------------------------------ vulnerable road users' lanes (issue 17)
+
+namespace {
+
+// A street (eastbound 1: y in [-3.5, 0], westbound 2: y in [0, 3.5], x 0 -> 40) with, written in code:
+// a crosswalk 10 (x in [18, 22], y -5 -> 5) fed by a walkway ramp 11 (y -9 -> -5, sharing the crosswalk's start
+// nodes) and one 12 off it (y 5 -> 9); a cycle lane 20 (bicycle_lane, y in [-5, -3.5], x 0 -> 40) continued by 21
+// (x 40 -> 60); a right turn 3 from the eastbound lane's end across the cycle lane's continuation 21 (into a side
+// street to the south, x in [44, 47.5]); a crosswalk 13 tagged one_way=yes (x in [30, 34]); participant-tagged
+// lanelets 30-33 north of the street (y 20..40, not touching it).
+struct VruFixture {
+  std::string xml;
+  std::string xml_without_vru;  // the same street without any VRU lanelet
+};
+
+VruFixture vruXml() {
+  VruFixture f;
+  for (int with_vru = 0; with_vru < 2; ++with_vru) {
+    OsmBuilder b;
+    const int64_t c0 = b.node(0, 0), c40 = b.node(40, 0), s0 = b.node(0, -3.5), s40 = b.node(40, -3.5);
+    const int64_t n0 = b.node(0, 3.5), n40 = b.node(40, 3.5);
+    const int64_t centre_e = b.way({c0, c40}), centre_w = b.way({c40, c0});
+    const int64_t south = b.way({s0, s40});
+    b.lanelet(1, centre_e, south);
+    b.lanelet(2, centre_w, b.way({n40, n0}, "curbstone", "high"));
+    // The right turn: from the eastbound lane's end edge (40, 0)/(40, -3.5) down to y = -12 at x in [44, 47.5].
+    std::vector<int64_t> tl{c40}, tr{s40};
+    for (int k = 1; k <= 8; ++k) {
+      const double a = M_PI / 2 * k / 8;  // quarter ellipses around the corner
+      tl.push_back(b.node(40 + 7.5 * std::sin(a), -12 + 12 * std::cos(a)));
+      tr.push_back(b.node(40 + 4.0 * std::sin(a), -12 + 8.5 * std::cos(a)));
+    }
+    b.lanelet(3, b.way(tl, "virtual", ""), b.way(tr, "curbstone", "high"));
+    if (with_vru) {
+      const int64_t k0 = b.node(0, -5), k40 = b.node(40, -5), k60 = b.node(60, -5), s60 = b.node(60, -3.5);
+      b.lanelet(20, south, b.way({k0, k40}, "curbstone", "low"), "", "bicycle_lane");
+      b.lanelet(21, b.way({s40, s60}, "line_thin", "dashed"), b.way({k40, k60}, "line_thin", "dashed"), "",
+                "bicycle_lane");
+      const int64_t a = b.node(18, -5), bb = b.node(22, -5), c = b.node(18, 5), d = b.node(22, 5);
+      b.lanelet(10, b.way({a, c}, "pedestrian_marking", ""), b.way({bb, d}, "pedestrian_marking", ""), "", "crosswalk");
+      b.lanelet(11, b.way({b.node(18, -9), a}, "curbstone", "low"), b.way({b.node(22, -9), bb}, "curbstone", "low"), "",
+                "walkway");
+      b.lanelet(12, b.way({c, b.node(18, 9)}, "curbstone", "low"), b.way({d, b.node(22, 9)}, "curbstone", "low"), "",
+                "walkway");
+      b.lanelet(13, b.line({{30, -3.5}, {30, 3.5}}, "pedestrian_marking", ""),
+                b.line({{34, -3.5}, {34, 3.5}}, "pedestrian_marking", ""), "<tag k=\"one_way\" v=\"yes\"/>",
+                "crosswalk");
+      // Participant tags override the subtype (Lanelet2): a road for pedestrians only, one for bicycles only, a
+      // shared walkway, and a cycle lane that may be ridden both ways.
+      b.lanelet(30, b.line({{0, 23}, {20, 23}}), b.line({{0, 20}, {20, 20}}),
+                "<tag k=\"participant:pedestrian\" v=\"yes\"/>");
+      b.lanelet(31, b.line({{0, 28}, {20, 28}}), b.line({{0, 25}, {20, 25}}),
+                "<tag k=\"participant:bicycle\" v=\"yes\"/>");
+      b.lanelet(32, b.line({{0, 33}, {20, 33}}), b.line({{0, 30}, {20, 30}}), "", "shared_walkway");
+      b.lanelet(33, b.line({{0, 38}, {20, 38}}), b.line({{0, 35}, {20, 35}}), "<tag k=\"one_way\" v=\"no\"/>",
+                "bicycle_lane");
+    }
+    (with_vru ? f.xml : f.xml_without_vru) = b.xml();
+  }
+  return f;
+}
+
+}  // namespace
+
+TEST(VruLanes, ParticipantsAsLanelet2ReadsThem) {
+  const core::LaneMap m = core::loadLaneMapFromString(vruXml().xml);
+  using core::kParticipantBicycle;
+  using core::kParticipantPedestrian;
+  using core::kParticipantVehicle;
+  EXPECT_EQ(m.lane(1).participants, kParticipantVehicle);
+  EXPECT_TRUE(m.lane(1).vehicle);
+  EXPECT_FALSE(m.lane(1).vru());
+  // A crosswalk and a walkway are walked both ways (the reverse lane -id); a cycle lane is ridden one way.
+  for (LaneId id : {10, -10, 11, -11, 12, -12}) {
+    ASSERT_NE(m.find(id), nullptr) << id;
+    EXPECT_EQ(m.lane(id).participants, kParticipantPedestrian) << id;
+    EXPECT_TRUE(m.lane(id).vru()) << id;
+    EXPECT_FALSE(m.lane(id).vehicle) << id;
+    EXPECT_FALSE(m.lane(id).one_way) << id;
+    EXPECT_EQ(m.relations(id).reverse, -id) << id;
+  }
+  EXPECT_EQ(m.lane(20).participants, kParticipantBicycle);
+  EXPECT_TRUE(m.lane(20).one_way);
+  EXPECT_EQ(m.find(-20), nullptr) << "a cycle lane is one way unless tagged";
+  EXPECT_FALSE(m.relations(20).reverse.has_value());
+  // A crosswalk tagged one_way=yes (Autoware writes it on every lanelet) is still crossed from both kerbs.
+  ASSERT_NE(m.find(-13), nullptr);
+  EXPECT_EQ(m.lane(-13).participants, kParticipantPedestrian);
+  // participant:pedestrian=yes on a road: pedestrians only (both ways); participant:bicycle=yes: bicycles, one way.
+  EXPECT_EQ(m.lane(30).participants, kParticipantPedestrian);
+  EXPECT_FALSE(m.lane(30).vehicle);
+  ASSERT_NE(m.find(-30), nullptr);
+  EXPECT_EQ(m.lane(31).participants, kParticipantBicycle);
+  EXPECT_EQ(m.find(-31), nullptr);
+  // A shared walkway: pedestrians and bicycles forward, pedestrians only against the bounds.
+  EXPECT_EQ(m.lane(32).participants, kParticipantPedestrian | kParticipantBicycle);
+  EXPECT_EQ(m.lane(-32).participants, kParticipantPedestrian);
+  EXPECT_EQ(m.lane(32).subtype, core::LaneSubtype::SharedWalkway);
+  // one_way=no on a cycle lane: ridden both ways.
+  ASSERT_NE(m.find(-33), nullptr);
+  EXPECT_EQ(m.lane(-33).participants, kParticipantBicycle);
+  EXPECT_EQ(core::participantsName(kParticipantPedestrian | kParticipantBicycle), "pedestrian+bicycle");
+  EXPECT_EQ(core::participantsName(kParticipantVehicle), "vehicle");
+  EXPECT_EQ(core::participantsName(0), "");
+  // VRU lanes are never matched for the car.
+  EXPECT_EQ(m.lanesContaining({20, -4.2}), std::vector<LaneId>{});
+  expectSymmetric(m);
+}
+
+TEST(VruLanes, GraphAmongVruLanesOfTheSameKind) {
+  const core::LaneMap m = core::loadLaneMapFromString(vruXml().xml);
+  // Ramp -> crosswalk -> ramp, and back the other way.
+  EXPECT_EQ(m.relations(11).successors, std::vector<LaneId>{10});
+  EXPECT_EQ(m.relations(10).successors, std::vector<LaneId>{12});
+  EXPECT_EQ(m.relations(10).predecessors, std::vector<LaneId>{11});
+  EXPECT_EQ(m.relations(-12).successors, std::vector<LaneId>{-10});
+  EXPECT_EQ(m.relations(-10).successors, std::vector<LaneId>{-11});
+  EXPECT_EQ(m.relations(20).successors, std::vector<LaneId>{21});
+  // Never across kinds: the crosswalk is no successor of the cycle lane, no vehicle lane is in the VRU graph.
+  for (const core::Lane& l : m.lanes()) {
+    for (LaneId s : m.relations(l.id).successors) {
+      EXPECT_EQ(l.vru(), m.lane(s).vru()) << l.id << " -> " << s;
+      if (l.vru()) EXPECT_NE(l.participants & m.lane(s).participants & core::kParticipantsVru, 0) << l.id;
+    }
+  }
+  // The cycle lane touches the street (shared bound): no conflict, no neighbour.
+  EXPECT_EQ(conflict(m, 20, 1), nullptr);
+  EXPECT_FALSE(m.relations(20).left.has_value());
+}
+
+TEST(VruLanes, ConflictsWithVehicleLanesRecordBothStationIntervals) {
+  const core::LaneMap m = core::loadLaneMapFromString(vruXml().xml);
+  // The crosswalk (y -5 -> 5) over the eastbound lane (y in [-3.5, 0]) at x in [18, 22].
+  const core::Conflict* c = conflict(m, 10, 1);
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->type, core::ConflictType::Crossing);
+  EXPECT_NEAR(c->area, 4.0 * 3.5, 1e-6);
+  EXPECT_NEAR(c->s_begin, 1.5, 1e-6);  // on the crosswalk
+  EXPECT_NEAR(c->s_end, 5.0, 1e-6);
+  EXPECT_NEAR(c->other_s_begin, 18.0, 1e-6);  // on the street
+  EXPECT_NEAR(c->other_s_end, 22.0, 1e-6);
+  // Walked south, the same space is 5 .. 8.5 m along the crosswalk.
+  const core::Conflict* back = conflict(m, -10, 1);
+  ASSERT_NE(back, nullptr);
+  EXPECT_NEAR(back->s_begin, 5.0, 1e-6);
+  EXPECT_NEAR(back->s_end, 8.5, 1e-6);
+  // ... and the westbound lane (x 40 -> 0: stations 18 .. 22 as well).
+  const core::Conflict* w = conflict(m, 10, 2);
+  ASSERT_NE(w, nullptr);
+  EXPECT_NEAR(w->s_begin, 5.0, 1e-6);
+  EXPECT_NEAR(w->s_end, 8.5, 1e-6);
+  EXPECT_NEAR(w->other_s_begin, 18.0, 1e-6);
+  // Stored on the VRU lane only; found from the vehicle lane.
+  EXPECT_EQ(conflict(m, 1, 10), nullptr);
+  std::set<LaneId> from_street;
+  for (const auto& r : m.vruConflicts(1)) {
+    from_street.insert(r.vru_lane);
+    EXPECT_EQ(m.relations(r.vru_lane).conflicts.at(r.conflict).other, 1);
+  }
+  EXPECT_EQ(from_street, (std::set<LaneId>{10, -10, 13, -13}));
+  // The right turn crosses the cycle lane's continuation (the right hook); the cycle lane beside the street is not
+  // crossed by it (they only touch at the end edge).
+  const core::Conflict* hook = conflict(m, 21, 3);
+  ASSERT_NE(hook, nullptr);
+  EXPECT_EQ(hook->type, core::ConflictType::Crossing);
+  EXPECT_NEAR(hook->s_begin, 0.0, 0.3);
+  EXPECT_GT(hook->area, 2.0);
+  EXPECT_EQ(conflict(m, 20, 3), nullptr);
+  EXPECT_TRUE(m.vruConflicts(2).size() == 4u) << "crosswalks 10 and 13, both directions";
+  EXPECT_TRUE(m.vruConflicts(12345).empty());
+}
+
+// Adding VRU lanelets changes nothing of the vehicle graph.
+TEST(VruLanes, VehicleGraphIsUnchanged) {
+  const VruFixture f = vruXml();
+  const core::LaneMap with = core::loadLaneMapFromString(f.xml),
+                      without = core::loadLaneMapFromString(f.xml_without_vru);
+  std::size_t vehicle = 0;
+  for (const core::Lane& l : without.lanes()) {
+    ASSERT_NE(with.find(l.id), nullptr) << l.id;
+    ++vehicle;
+    const auto &a = with.relations(l.id), &b = without.relations(l.id);
+    EXPECT_EQ(a.successors, b.successors) << l.id;
+    EXPECT_EQ(a.predecessors, b.predecessors) << l.id;
+    EXPECT_EQ(a.left.has_value(), b.left.has_value()) << l.id;
+    EXPECT_EQ(a.right.has_value(), b.right.has_value()) << l.id;
+    EXPECT_EQ(a.reverse, b.reverse) << l.id;
+    ASSERT_EQ(a.conflicts.size(), b.conflicts.size()) << l.id;
+    for (std::size_t k = 0; k < a.conflicts.size(); ++k) {
+      EXPECT_EQ(a.conflicts[k].other, b.conflicts[k].other) << l.id;
+      EXPECT_EQ(a.conflicts[k].type, b.conflicts[k].type) << l.id;
+      EXPECT_DOUBLE_EQ(a.conflicts[k].area, b.conflicts[k].area) << l.id;
+    }
+  }
+  EXPECT_EQ(vehicle, 3u);
+  std::size_t with_vehicle = 0;
+  for (const core::Lane& l : with.lanes()) with_vehicle += l.vehicle ? 1 : 0;
+  EXPECT_EQ(with_vehicle, vehicle);
+}
+
+TEST(VruLanes, BadInput) {
+  // A crosswalk with one bound is skipped with an error naming it, the rest loads.
+  OsmBuilder b;
+  b.lanelet(1, b.line({{0, 0}, {40, 0}}), b.line({{0, -3.5}, {40, -3.5}}));
+  b.raw(
+      "  <relation id=\"77\"><member type=\"way\" ref=\"10000\" role=\"left\"/><tag k=\"type\" v=\"lanelet\"/>"
+      "<tag k=\"subtype\" v=\"crosswalk\"/></relation>");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  EXPECT_NE(m.find(1), nullptr);
+  EXPECT_EQ(m.find(77), nullptr);
+  EXPECT_EQ(m.find(-77), nullptr);
+  ASSERT_EQ(m.report().lanelets_skipped, std::vector<int64_t>{77});
+  // Duplicate lane ids (a VRU lane and its reverse made twice in code) are refused.
+  core::Lane x = core::makeLane(
+      5,
+      [] {
+        core::LaneBound l;
+        l.line = core::Polyline({{0, 2}, {10, 2}});
+        return l;
+      }(),
+      [] {
+        core::LaneBound r;
+        r.line = core::Polyline({{0, 0}, {10, 0}});
+        return r;
+      }());
+  x.vehicle = false;
+  x.participants = core::kParticipantPedestrian;
+  EXPECT_THROW(core::LaneMap({x, x}, core::LoadReport{}), core::InvalidArgument);
+  // Restored with relations of the wrong size.
+  EXPECT_THROW(core::LaneMap({x}, std::vector<core::LaneRelations>(2), core::LoadReport{}), core::InvalidArgument);
+  // A VRU conflict naming an unknown vehicle lane (a message from elsewhere) is not indexed, not a crash.
+  core::LaneRelations r;
+  r.conflicts.push_back(core::Conflict{999, core::ConflictType::Crossing, 1.0, 0, 1, 0, 1});
+  const core::LaneMap restored({x}, {r}, core::LoadReport{});
+  EXPECT_TRUE(restored.vruConflicts(999).empty());
+}
+
+TEST(VruLanes, UrbanCrossingCaseStudy) {
+  namespace u = core::case_study::urban_crossing;
+  const core::LaneMap m = core::loadMapSource("builtin:urban_crossing");
+  EXPECT_TRUE(m.report().lanelets_skipped.empty());
+  EXPECT_EQ(m.lane(u::kCrosswalk).participants, core::kParticipantPedestrian);
+  EXPECT_NE(m.find(-u::kCrosswalk), nullptr);
+  EXPECT_EQ(m.lane(u::kCycleJunction).participants, core::kParticipantBicycle);
+  EXPECT_EQ(m.relations(u::kWalkwaySouth).successors, std::vector<LaneId>{u::kCrosswalk});
+  EXPECT_EQ(m.relations(u::kCrosswalk).successors, std::vector<LaneId>{u::kWalkwayNorth});
+  EXPECT_EQ(m.relations(u::kCycleBeforeJunction).successors, std::vector<LaneId>{u::kCycleJunction});
+  ASSERT_NE(conflict(m, u::kCrosswalk, u::kEastboundWest), nullptr);
+  ASSERT_NE(conflict(m, u::kCrosswalk, u::kWestboundWest), nullptr);
+  const core::Conflict* hook = conflict(m, u::kCycleJunction, u::kRightTurn);
+  ASSERT_NE(hook, nullptr);
+  EXPECT_EQ(hook->type, core::ConflictType::Crossing);
+  EXPECT_NE(conflict(m, u::kCycleJunction, u::kSideStreetRightTurn), nullptr);
+  EXPECT_EQ(m.find(u::kLayBy), nullptr) << "the lay-by is an area";
+  expectSymmetric(m);
 }

@@ -77,7 +77,7 @@ TEST(LaneMapTool, JsonEscapesAnyText) {
           .rc,
       0);
   for (const std::string& cmd : {"graph '" + dir + "/t_intersection.osm' --json --bounds",
-                                "aoi '" + dir + "/t_intersection.osm' --pose 5000,5000,0 --goal 1013 --json"}) {
+                                 "aoi '" + dir + "/t_intersection.osm' --pose 5000,5000,0 --goal 1013 --json"}) {
     const Result r = ilg_test::runCommand("timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + cmd +
                                           " | /usr/bin/python3 -c 'import json, sys; d = json.load(sys.stdin); "
                                           "print(d.get(\"map\", d.get(\"status\")))'");
@@ -87,6 +87,35 @@ TEST(LaneMapTool, JsonEscapesAnyText) {
   EXPECT_EQ(graph.out.find('\t'), std::string::npos) << "a raw tab in the JSON";
   EXPECT_NE(graph.out.find("\\\"q\\\""), std::string::npos) << "the quote escaped";
   ilg_test::runCommand("rm -rf '" + dir + "'");
+}
+
+// VRU lanes in the JSON: the urban crossing's crosswalk (both directions) and the cycle lane the right turn crosses
+// are AOI lanes for pedestrians / bicycles; --no-vru leaves them out; graph --json says who each lane is for.
+TEST(LaneMapTool, AoiJsonCarriesVruLanes) {
+  const std::string py =
+      " | /usr/bin/python3 -c 'import json, sys; d = json.load(sys.stdin); "
+      "print(sorted((l[\"lane\"], l[\"type\"], l[\"participants\"]) for l in d[\"lanes\"] "
+      "if l[\"participants\"] != \"vehicle\"))'";
+  const std::string aoi = "aoi builtin:urban_crossing --pose -60,-1.75,0 --goal 4022 --json --speed 10";
+  const Result with = ilg_test::runCommand("timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + aoi + py);
+  ASSERT_EQ(with.rc, 0) << with.out;
+  EXPECT_NE(with.out.find("(-4041, 'crossing', 'pedestrian')"), std::string::npos) << with.out;
+  EXPECT_NE(with.out.find("(4041, 'crossing', 'pedestrian')"), std::string::npos) << with.out;
+  EXPECT_NE(with.out.find("(4033, 'crossing', 'bicycle')"), std::string::npos) << with.out;
+  const Result without =
+      ilg_test::runCommand("timeout 60 " + std::string(ILG_TOOL_DIR) + "/lane_map_tool " + aoi + " --no-vru" + py);
+  ASSERT_EQ(without.rc, 0) << without.out;
+  EXPECT_EQ(without.out, "[]\n");
+  const Result graph = tool("graph builtin:urban_crossing --json");
+  ASSERT_EQ(graph.rc, 0);
+  EXPECT_NE(graph.out.find("\"id\":-4041,\"lanelet\":4041,\"subtype\":\"crosswalk\",\"vehicle\":false,"
+                           "\"participants\":\"pedestrian\""),
+            std::string::npos);
+  const Result validate = tool("validate builtin:urban_crossing");
+  EXPECT_EQ(validate.rc, 0) << validate.out;
+  EXPECT_NE(validate.out.find("VRU lanes (directed): 6 pedestrian, 4 bicycle, 0 both"), std::string::npos)
+      << validate.out;
+  EXPECT_NE(tool("aoi builtin:urban_crossing --pose -60,-1.75,0 --goal 4022 --speed -1").rc, 0);
 }
 
 }  // namespace

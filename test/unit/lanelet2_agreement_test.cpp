@@ -59,7 +59,7 @@ TEST(Lanelet2Agreement, GeneratedCaseStudyMaps) {
   std::vector<std::string> maps;
   for (const auto& e : std::filesystem::directory_iterator(dir))
     if (e.path().extension() == ".osm") maps.push_back(e.path().string());
-  ASSERT_EQ(maps.size(), 3u) << gen.out;
+  ASSERT_EQ(maps.size(), 4u) << gen.out;  // t_intersection, overtaking, roundabout, urban_crossing
   const Result r = compare(py, maps, 100);
   std::printf("%s", r.out.c_str());
   std::filesystem::remove_all(dir);

@@ -91,6 +91,18 @@ void AoiParams::validate() const {
     throw InvalidArgument("AoiParams.cell_length must be a finite length > 0 [m], got " + fmt(cell_length));
   }
   requireDistance("cell_growth", cell_growth);
+  requireDistance("pedestrian_speed_mps", pedestrian_speed_mps);
+  requireDistance("jogger_speed_mps", jogger_speed_mps);
+  requireDistance("cyclist_speed_mps", cyclist_speed_mps);
+  if (!std::isfinite(vru_min_ego_speed_mps) || vru_min_ego_speed_mps <= 0.0) {
+    throw InvalidArgument("AoiParams.vru_min_ego_speed_mps must be a finite speed > 0 [m/s], got " +
+                          fmt(vru_min_ego_speed_mps));
+  }
+  requireDistance("vru_max_time_s", vru_max_time_s);
+  requireDistance("vru_min_upstream_m", vru_min_upstream_m);
+  if (!std::isfinite(vru_cell_length_m) || vru_cell_length_m <= 0.0) {
+    throw InvalidArgument("AoiParams.vru_cell_length_m must be a finite length > 0 [m], got " + fmt(vru_cell_length_m));
+  }
   if (!std::isfinite(max_heading_error) || max_heading_error <= 0.0 || max_heading_error > M_PI) {
     throw InvalidArgument("AoiParams.max_heading_error must be in (0, pi] [rad], got " + fmt(max_heading_error));
   }
@@ -627,6 +639,8 @@ class Builder {
         c.s0 = std::max(0.0, cf.other_s_begin - upstream_);
         addWithUpstream(c, upstream_, path_set);
       }
+
+      if (p_.vru) vruCandidates(pc, path_set);
     }
 
     // Merging without overlap: other predecessors of a lane the path enters at its start through a predecessor.
@@ -661,6 +675,41 @@ class Builder {
     }
   }
 
+  /// VRU lanes whose conflict with path piece pc starts on the pruned piece (see AoiParams::vru).
+  void vruCandidates(const PathPiece& pc, const std::unordered_set<LaneId>& path_set) {
+    for (const LaneMap::VruConflictRef& ref : map_.vruConflicts(pc.lane)) {
+      const Lane& vl = map_.lane(ref.vru_lane);
+      const Conflict& cf = map_.relations(ref.vru_lane).conflicts[ref.conflict];
+      if (cf.type == ConflictType::Diverging) continue;
+      // Seen from the path lane: its station interval is other_s_*, the VRU lane's s_*.
+      if (cf.other_s_begin < pc.s_begin - kEps || cf.other_s_begin > pc.s_end + kEps) continue;
+      Candidate c;
+      c.lane = ref.vru_lane;
+      c.order = 1;
+      c.type = cf.type == ConflictType::Merging ? InteractionType::Merging : InteractionType::Crossing;
+      c.interacts_with = pc.lane;
+      c.ip = {ref.vru_lane, cf.s_begin, pc.lane, cf.other_s_begin, pieceDistance(pc, cf.other_s_begin)};
+      c.priority = cf.priority == ConflictPriority::ThisLane    ? ConflictPriority::OtherLane
+                   : cf.priority == ConflictPriority::OtherLane ? ConflictPriority::ThisLane
+                                                                : cf.priority;
+      c.signalized = cf.signalized;
+      c.ref_s = cf.s_begin;
+      c.ref_d = c.ip.distance;
+      c.slope = -1;
+      c.anchor = cf.s_begin;
+      double speed = 0.0;
+      if (vl.participants & kParticipantPedestrian) speed = std::max(p_.pedestrian_speed_mps, p_.jogger_speed_mps);
+      if (vl.participants & kParticipantBicycle) speed = std::max(speed, p_.cyclist_speed_mps);
+      const double time = clampd(std::max(0.0, c.ip.distance) / std::max(out_.ego_speed, p_.vru_min_ego_speed_mps), 0.0,
+                                 p_.vru_max_time_s);
+      const double span = std::min(upstream_, std::max(p_.vru_min_upstream_m, speed * time));
+      // The shared space too: a VRU on the crosswalk over the path lane occupies the crosswalk's cells.
+      c.s1 = std::max(cf.s_end, cf.s_begin);
+      c.s0 = std::max(0.0, cf.s_begin - span);
+      addWithUpstream(c, span, path_set);
+    }
+  }
+
   void secondaryCandidates() {
     std::unordered_set<LaneId> stop;
     for (const AoiLane& a : out_.lanes) stop.insert(a.lane);
@@ -669,6 +718,7 @@ class Builder {
     for (std::size_t i = 0; i < n_primary; ++i) {
       const AoiLane& a = out_.lanes[i];                  // out_.lanes only grows in resolve(2), after this loop
       if (a.type == InteractionType::Keeping) continue;  // the path's interactions are primary by definition
+      if (map_.lane(a.lane).vru()) continue;             // VRU lanes have no secondary lanes (AoiParams::vru)
       const Lane& al = map_.lane(a.lane);
       const LaneRelations& rel = map_.relations(a.lane);
 
@@ -782,6 +832,7 @@ class Builder {
       a.interaction = best->ip;
       a.priority = best->priority;
       a.signalized = best->signalized;
+      a.participants = map_.lane(a.lane).participants;
       a.s_begin = 1e300;
       a.s_end = -1e300;
       for (const Candidate* c : members) {
@@ -817,9 +868,9 @@ class Builder {
   }
 
   // ------------------------------------------------------------------------------------------ cells
-  double step(double distance) const {
-    if (p_.cell_growth <= 0.0 || out_.horizon <= 0.0) return p_.cell_length;
-    return p_.cell_length * (1.0 + p_.cell_growth * std::abs(distance) / out_.horizon);
+  double step(double distance, double length) const {
+    if (p_.cell_growth <= 0.0 || out_.horizon <= 0.0) return length;
+    return length * (1.0 + p_.cell_growth * std::abs(distance) / out_.horizon);
   }
 
   /// Cell boundaries from `from` towards `to`: steps of step(distance), the last cell absorbing a remainder under
@@ -827,9 +878,10 @@ class Builder {
   void cut(const AoiLane& a, double from, double to, std::vector<double>& out) const {
     const double dir = to >= from ? 1.0 : -1.0;
     double cur = from;
+    const double length = (a.participants & kParticipantVehicle) ? p_.cell_length : p_.vru_cell_length_m;
     while (true) {
       const double rest = std::abs(to - cur);
-      const double st = step(a.distanceAt(cur));
+      const double st = step(a.distanceAt(cur), length);
       if (rest <= 1.5 * st) break;
       cur += dir * st;
       out.push_back(cur);

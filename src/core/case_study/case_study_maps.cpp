@@ -115,7 +115,7 @@ Polyline transition(const Point& p0, double yaw0, const Point& p3, double yaw3) 
   return out;
 }
 
-enum class LineKind { Virtual, Dashed, Solid, Curb };
+enum class LineKind { Virtual, Dashed, Solid, Curb, CurbLow, PedestrianMarking };
 
 /// Collects nodes, ways and lanelets; nodes are snapped to the millimetre and merged so that bounds meeting at a
 /// point share one node, which is how Lanelet2 detects successors.
@@ -133,20 +133,25 @@ class MapBuilder {
     return ways_.back().id;
   }
 
-  /// Adds a lanelet from existing way ids (both running in the driving direction).
-  void lanelet(int64_t id, int64_t left_way, int64_t right_way, int speed_kmh) {
+  /// Adds a lanelet from existing way ids (both running in the driving direction). A subtype other than road
+  /// (crosswalk, walkway, bicycle_lane) writes no one_way and no speed_limit tag: Lanelet2's rules decide (a
+  /// crosswalk or walkway is walked both ways, a cycle lane is one way).
+  void lanelet(int64_t id, int64_t left_way, int64_t right_way, int speed_kmh, const std::string& subtype = "road") {
     for (const Lanelet& existing : lanelets_) {
       if (existing.id == id) throw Error("case study map: duplicate lanelet id " + std::to_string(id));
     }
-    lanelets_.push_back(Lanelet{id, left_way, right_way, speed_kmh});
+    lanelets_.push_back(Lanelet{id, left_way, right_way, speed_kmh, subtype});
   }
+
+  /// Adds a Lanelet2 area (multipolygon relation) with one closed outer way.
+  void area(int64_t id, int64_t outer_way, const std::string& subtype) { areas_.push_back({id, outer_way, subtype}); }
 
   /// Adds a lanelet together with two new bound ways.
   void lanelet(int64_t id, const Polyline& left, LineKind left_kind, const Polyline& right, LineKind right_kind,
-               int speed_kmh) {
+               int speed_kmh, const std::string& subtype = "road") {
     const int64_t left_way = line(left, left_kind);
     const int64_t right_way = line(right, right_kind);
-    lanelet(id, left_way, right_way, speed_kmh);
+    lanelet(id, left_way, right_way, speed_kmh, subtype);
   }
 
   std::string toXml() const {
@@ -197,6 +202,13 @@ class MapBuilder {
           addTag(xml, "type", "curbstone");
           addTag(xml, "subtype", "high");
           break;
+        case LineKind::CurbLow:
+          addTag(xml, "type", "curbstone");
+          addTag(xml, "subtype", "low");
+          break;
+        case LineKind::PedestrianMarking:
+          addTag(xml, "type", "pedestrian_marking");
+          break;
       }
     }
     for (const Lanelet& lanelet : lanelets_) {
@@ -205,10 +217,20 @@ class MapBuilder {
       addMember(xml, lanelet.left_way, "left");
       addMember(xml, lanelet.right_way, "right");
       addTag(xml, "type", "lanelet");
-      addTag(xml, "subtype", "road");
+      addTag(xml, "subtype", lanelet.subtype);
       addTag(xml, "location", "urban");
-      addTag(xml, "one_way", "yes");
-      addTag(xml, "speed_limit", std::to_string(lanelet.speed_kmh));
+      if (lanelet.subtype == "road") {
+        addTag(xml, "one_way", "yes");
+        addTag(xml, "speed_limit", std::to_string(lanelet.speed_kmh));
+      }
+    }
+    for (const Area& area : areas_) {
+      pugi::xml_node xml = osm.append_child("relation");
+      xml.append_attribute("id") = std::to_string(area.id).c_str();
+      addMember(xml, area.outer_way, "outer");
+      addTag(xml, "type", "multipolygon");
+      addTag(xml, "subtype", area.subtype);
+      addTag(xml, "location", "urban");
     }
 
     std::ostringstream out;
@@ -232,6 +254,12 @@ class MapBuilder {
     int64_t left_way;
     int64_t right_way;
     int speed_kmh;
+    std::string subtype;
+  };
+  struct Area {
+    int64_t id;
+    int64_t outer_way;
+    std::string subtype;
   };
 
   int64_t nodeAt(const Point& p) {
@@ -286,6 +314,7 @@ class MapBuilder {
   std::map<std::pair<int64_t, int64_t>, int64_t> index_;
   std::vector<Way> ways_;
   std::vector<Lanelet> lanelets_;
+  std::vector<Area> areas_;
 };
 
 std::string buildTIntersection() {
@@ -414,10 +443,84 @@ std::string buildRoundabout() {
   return b.toXml();
 }
 
+std::string buildUrbanCrossing() {
+  namespace ids = case_study::urban_crossing;
+  const double w = kCaseStudyLaneWidth;
+  const double west = -100.0, east = 150.0;
+  const double cross_x0 = 0.0, cross_x1 = 4.0;      // crosswalk
+  const double split = 20.0;                        // lanelets split east of the crosswalk
+  const double junction0 = 36.0, junction1 = 51.0;  // the side street's mouth
+  const double side_w = 40.0, side_c = 43.5, side_e = 47.0, side_edge = -12.0, side_end = -80.0;
+  const double cycle = -5.0;  // the cycle lane's outer (south) edge; inner edge y = -w
+  const double cross_south = cycle, cross_north = w + 2.0;
+  const double north = kHalfPi, south = -kHalfPi, eastward = 0.0;
+  MapBuilder b;
+
+  // Street. Eastbound right bounds are shared with the cycle lane's left bounds (the painted line between them);
+  // the side street opens the kerb between junction0 and junction1.
+  const int64_t edge_w = b.line(straight({west, -w}, {split, -w}), LineKind::Solid);
+  const int64_t edge_m = b.line(straight({split, -w}, {junction0, -w}), LineKind::Solid);
+  const int64_t edge_j = b.line(straight({junction0, -w}, {junction1, -w}), LineKind::Dashed);
+  const int64_t edge_e = b.line(straight({junction1, -w}, {east, -w}), LineKind::Solid);
+  b.lanelet(ids::kEastboundWest, b.line(straight({west, 0}, {split, 0}), LineKind::Solid), edge_w, kSlowSpeedKmh);
+  b.lanelet(ids::kEastboundBeforeJunction, b.line(straight({split, 0}, {junction0, 0}), LineKind::Solid), edge_m,
+            kSlowSpeedKmh);
+  b.lanelet(ids::kEastboundJunction, b.line(straight({junction0, 0}, {junction1, 0}), LineKind::Dashed), edge_j,
+            kSlowSpeedKmh);
+  b.lanelet(ids::kEastboundEast, b.line(straight({junction1, 0}, {east, 0}), LineKind::Solid), edge_e, kSlowSpeedKmh);
+  b.lanelet(ids::kWestboundEast, straight({east, 0}, {junction1, 0}), LineKind::Solid,
+            straight({east, w}, {junction1, w}), LineKind::Curb, kSlowSpeedKmh);
+  b.lanelet(ids::kWestboundJunction, straight({junction1, 0}, {junction0, 0}), LineKind::Dashed,
+            straight({junction1, w}, {junction0, w}), LineKind::Curb, kSlowSpeedKmh);
+  b.lanelet(ids::kWestboundBeforeCrossing, straight({junction0, 0}, {split, 0}), LineKind::Solid,
+            straight({junction0, w}, {split, w}), LineKind::Curb, kSlowSpeedKmh);
+  b.lanelet(ids::kWestboundWest, straight({split, 0}, {west, 0}), LineKind::Solid, straight({split, w}, {west, w}),
+            LineKind::Curb, kSlowSpeedKmh);
+
+  // Side street (southbound lane on its west half) and the two right turns, both across the cycle lane.
+  b.lanelet(ids::kSideStreetSouthbound, straight({side_c, side_edge}, {side_c, side_end}), LineKind::Solid,
+            straight({side_w, side_edge}, {side_w, side_end}), LineKind::Curb, kSlowSpeedKmh);
+  b.lanelet(ids::kSideStreetNorthbound, straight({side_c, side_end}, {side_c, side_edge}), LineKind::Solid,
+            straight({side_e, side_end}, {side_e, side_edge}), LineKind::Curb, kSlowSpeedKmh);
+  b.lanelet(ids::kRightTurn, transition({junction0, 0}, eastward, {side_c, side_edge}, south), LineKind::Virtual,
+            transition({junction0, -w}, eastward, {side_w, side_edge}, south), LineKind::Curb, kSlowSpeedKmh);
+  b.lanelet(ids::kSideStreetRightTurn, transition({side_c, side_edge}, north, {junction1, 0}, eastward),
+            LineKind::Virtual, transition({side_e, side_edge}, north, {junction1, -w}, eastward), LineKind::Curb,
+            kSlowSpeedKmh);
+
+  // Cycle lane (one way, eastbound), its outer edge a low kerb, painted (dashed) across the side street.
+  b.lanelet(ids::kCycleWest, edge_w, b.line(straight({west, cycle}, {split, cycle}), LineKind::CurbLow), kSlowSpeedKmh,
+            "bicycle_lane");
+  b.lanelet(ids::kCycleBeforeJunction, edge_m, b.line(straight({split, cycle}, {junction0, cycle}), LineKind::CurbLow),
+            kSlowSpeedKmh, "bicycle_lane");
+  b.lanelet(ids::kCycleJunction, edge_j, b.line(straight({junction0, cycle}, {junction1, cycle}), LineKind::Dashed),
+            kSlowSpeedKmh, "bicycle_lane");
+  b.lanelet(ids::kCycleEast, edge_e, b.line(straight({junction1, cycle}, {east, cycle}), LineKind::CurbLow),
+            kSlowSpeedKmh, "bicycle_lane");
+
+  // Crosswalk south -> north (left bound west), with a walkway ramp at each end sharing its end nodes.
+  b.lanelet(ids::kWalkwaySouth, straight({cross_x0, cross_south - 4.0}, {cross_x0, cross_south}), LineKind::CurbLow,
+            straight({cross_x1, cross_south - 4.0}, {cross_x1, cross_south}), LineKind::CurbLow, kSlowSpeedKmh,
+            "walkway");
+  b.lanelet(ids::kCrosswalk, straight({cross_x0, cross_south}, {cross_x0, cross_north}), LineKind::PedestrianMarking,
+            straight({cross_x1, cross_south}, {cross_x1, cross_north}), LineKind::PedestrianMarking, kSlowSpeedKmh,
+            "crosswalk");
+  b.lanelet(ids::kWalkwayNorth, straight({cross_x0, cross_north}, {cross_x0, cross_north + 4.0}), LineKind::CurbLow,
+            straight({cross_x1, cross_north}, {cross_x1, cross_north + 4.0}), LineKind::CurbLow, kSlowSpeedKmh,
+            "walkway");
+
+  // Parking lay-by south of the cycle lane, ending 2 m before the crosswalk's west edge.
+  b.area(ids::kLayBy,
+         b.line({{-22.0, cycle}, {-2.0, cycle}, {-2.0, cycle - 2.5}, {-22.0, cycle - 2.5}, {-22.0, cycle}},
+                LineKind::CurbLow),
+         "parking");
+  return b.toXml();
+}
+
 }  // namespace
 
 std::vector<CaseStudy> allCaseStudies() {
-  return {CaseStudy::TIntersection, CaseStudy::Overtaking, CaseStudy::Roundabout};
+  return {CaseStudy::TIntersection, CaseStudy::Overtaking, CaseStudy::Roundabout, CaseStudy::UrbanCrossing};
 }
 
 std::string caseStudyName(CaseStudy which) {
@@ -428,6 +531,8 @@ std::string caseStudyName(CaseStudy which) {
       return "overtaking";
     case CaseStudy::Roundabout:
       return "roundabout";
+    case CaseStudy::UrbanCrossing:
+      return "urban_crossing";
   }
   throw InvalidArgument("unknown case study " + std::to_string(static_cast<int>(which)));
 }
@@ -442,6 +547,8 @@ std::string caseStudyMapXml(CaseStudy which) {
       return buildOvertaking();
     case CaseStudy::Roundabout:
       return buildRoundabout();
+    case CaseStudy::UrbanCrossing:
+      return buildUrbanCrossing();
   }
   throw InvalidArgument("unknown case study " + std::to_string(static_cast<int>(which)));
 }
@@ -460,6 +567,11 @@ CaseStudyDemo caseStudyDemo(CaseStudy which) {
       return {lateral, -(case_study::roundabout::kOuterRadius + 40.0), kHalfPi, case_study::roundabout::kArmEntry[3],
               case_study::roundabout::kArmExit[1]};
     }
+    case CaseStudy::UrbanCrossing:
+      // 60 m before the crosswalk on the eastbound street; route: straight over the crosswalk, right turn across
+      // the cycle lane into the side street.
+      return {-60.0, -kCaseStudyLaneWidth / 2.0, 0.0, case_study::urban_crossing::kEastboundWest,
+              case_study::urban_crossing::kSideStreetSouthbound};
   }
   throw InvalidArgument("unknown case study " + std::to_string(static_cast<int>(which)));
 }

@@ -34,10 +34,24 @@ const char* toString(LaneSubtype s) {
       return "walkway";
     case LaneSubtype::Stairs:
       return "stairs";
+    case LaneSubtype::SharedWalkway:
+      return "shared_walkway";
     case LaneSubtype::Other:
       return "other";
   }
   return "other";
+}
+
+std::string participantsName(uint8_t participants) {
+  std::string out;
+  for (const auto& b :
+       {std::make_pair(kParticipantVehicle, "vehicle"), std::make_pair(kParticipantPedestrian, "pedestrian"),
+        std::make_pair(kParticipantBicycle, "bicycle")}) {
+    if ((participants & b.first) == 0) continue;
+    if (!out.empty()) out += '+';
+    out += b.second;
+  }
+  return out;
 }
 
 const char* toString(ConflictType t) {
@@ -220,6 +234,8 @@ LaneMap::LaneMap(std::vector<Lane> lanes, LoadReport report, const LaneGraphOpti
   }
   relations_.resize(lanes_.size());
   buildGraph(options);
+  buildVruGraph(options);
+  indexVruConflicts();
 }
 
 LaneMap::LaneMap(std::vector<Lane> lanes, std::vector<LaneRelations> relations, LoadReport report)
@@ -233,6 +249,25 @@ LaneMap::LaneMap(std::vector<Lane> lanes, std::vector<LaneRelations> relations, 
       throw InvalidArgument("duplicate lane id " + std::to_string(lanes_[i].id));
     }
   }
+  indexVruConflicts();
+}
+
+void LaneMap::indexVruConflicts() {
+  vru_by_vehicle_.clear();
+  for (std::size_t i = 0; i < lanes_.size(); ++i) {
+    if (!lanes_[i].vru()) continue;
+    const std::vector<Conflict>& cs = relations_[i].conflicts;
+    for (std::size_t k = 0; k < cs.size(); ++k) {
+      const Lane* other = find(cs[k].other);
+      if (other != nullptr && other->vehicle) vru_by_vehicle_[cs[k].other].push_back({lanes_[i].id, k});
+    }
+  }
+}
+
+const std::vector<LaneMap::VruConflictRef>& LaneMap::vruConflicts(LaneId vehicle_lane) const {
+  static const std::vector<VruConflictRef> kNone;
+  auto it = vru_by_vehicle_.find(vehicle_lane);
+  return it == vru_by_vehicle_.end() ? kNone : it->second;
 }
 
 const Lane* LaneMap::find(LaneId id) const {
@@ -349,6 +384,39 @@ void forEachNearbyPair(const std::vector<Box2>& boxes, const std::vector<bool>& 
   }
 }
 
+// Calls fn(a, b) for every two lanes (both with use[]) of different lanelets where a's end edge meets b's start edge
+// (both bound points within tol), a's lanes in index order, through a hash of the start edges.
+template <typename Fn>
+void forEachJoin(const std::vector<Lane>& lanes, const std::vector<bool>& use, double tol, Fn fn) {
+  const double cell = std::max(1.0, 4.0 * tol);
+  auto key = [cell](const Point2& p) {
+    return std::make_pair(static_cast<int64_t>(std::floor(p.x() / cell)),
+                          static_cast<int64_t>(std::floor(p.y() / cell)));
+  };
+  std::map<std::pair<int64_t, int64_t>, std::vector<std::size_t>> starts;
+  for (std::size_t i = 0; i < lanes.size(); ++i) {
+    if (use[i]) starts[key(0.5 * (lanes[i].left.line.front() + lanes[i].right.line.front()))].push_back(i);
+  }
+  for (std::size_t a = 0; a < lanes.size(); ++a) {
+    const Lane& la = lanes[a];
+    if (!use[a]) continue;
+    const auto k = key(0.5 * (la.left.line.back() + la.right.line.back()));
+    for (int64_t dx = -1; dx <= 1; ++dx) {
+      for (int64_t dy = -1; dy <= 1; ++dy) {
+        auto it = starts.find({k.first + dx, k.second + dy});
+        if (it == starts.end()) continue;
+        for (std::size_t b : it->second) {
+          const Lane& lb = lanes[b];
+          if (b == a || lb.lanelet_id == la.lanelet_id) continue;
+          if (near(la.left.line.back(), lb.left.line.front(), tol) &&
+              near(la.right.line.back(), lb.right.line.front(), tol))
+            fn(a, b);
+        }
+      }
+    }
+  }
+}
+
 // Elevation of a bound at arc length s [m], interpolated between its vertices.
 double zAt(const LaneBound& b, double s) {
   const auto& st = b.line.stations();
@@ -454,38 +522,13 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
   const double tol = options.connect_tolerance;
   const std::size_t n = lanes_.size();
 
-  // Successors: a lane's end edge equals the next lane's start edge (both bound points). Hash the start edges.
-  const double cell = std::max(1.0, 4.0 * tol);
-  auto key = [cell](const Point2& p) {
-    return std::make_pair(static_cast<int64_t>(std::floor(p.x() / cell)),
-                          static_cast<int64_t>(std::floor(p.y() / cell)));
-  };
-  std::map<std::pair<int64_t, int64_t>, std::vector<std::size_t>> starts;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!lanes_[i].vehicle) continue;
-    starts[key(0.5 * (lanes_[i].left.line.front() + lanes_[i].right.line.front()))].push_back(i);
-  }
-  for (std::size_t a = 0; a < n; ++a) {
-    const Lane& la = lanes_[a];
-    if (!la.vehicle) continue;
-    const Point2 end = 0.5 * (la.left.line.back() + la.right.line.back());
-    const auto k = key(end);
-    for (int64_t dx = -1; dx <= 1; ++dx) {
-      for (int64_t dy = -1; dy <= 1; ++dy) {
-        auto it = starts.find({k.first + dx, k.second + dy});
-        if (it == starts.end()) continue;
-        for (std::size_t b : it->second) {
-          const Lane& lb = lanes_[b];
-          if (b == a || lb.lanelet_id == la.lanelet_id) continue;
-          if (near(la.left.line.back(), lb.left.line.front(), tol) &&
-              near(la.right.line.back(), lb.right.line.front(), tol)) {
-            relations_[a].successors.push_back(lb.id);
-            relations_[b].predecessors.push_back(la.id);
-          }
-        }
-      }
-    }
-  }
+  // Successors: a lane's end edge equals the next lane's start edge (both bound points).
+  std::vector<bool> vehicle_lane(n);
+  for (std::size_t i = 0; i < n; ++i) vehicle_lane[i] = lanes_[i].vehicle;
+  forEachJoin(lanes_, vehicle_lane, tol, [this](std::size_t a, std::size_t b) {
+    relations_[a].successors.push_back(lanes_[b].id);
+    relations_[b].predecessors.push_back(lanes_[a].id);
+  });
 
   std::vector<Box2> boxes(n);
   std::vector<bool> vehicle(n);
@@ -625,6 +668,105 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
     cb.priority_carried = ca.priority_carried;
     relations_[a].conflicts.push_back(ca);
     relations_[b].conflicts.push_back(cb);
+  }
+}
+
+void LaneMap::buildVruGraph(const LaneGraphOptions& options) {
+  const double tol = options.connect_tolerance;
+  const std::size_t n = lanes_.size();
+  std::vector<bool> vru(n), any(n);
+  bool has_vru = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    vru[i] = lanes_[i].vru();
+    any[i] = vru[i] || lanes_[i].vehicle;
+    has_vru = has_vru || vru[i];
+  }
+  if (!has_vru) return;
+
+  // End edge -> start edge, as for vehicles (both bound points within connect_tolerance): among VRU lanes that share
+  // a participant it is the VRU graph; across kinds (a cycle lane ending where a road lane starts) it only types the
+  // conflicts below.
+  std::vector<std::vector<std::size_t>> joins_to(n), joins_from(n);  // every kind
+  forEachJoin(lanes_, any, tol, [&](std::size_t a, std::size_t b) {
+    joins_to[a].push_back(b);
+    joins_from[b].push_back(a);
+    const Lane &la = lanes_[a], &lb = lanes_[b];
+    if (vru[a] && vru[b] && (la.participants & lb.participants & kParticipantsVru) != 0) {
+      relations_[a].successors.push_back(lb.id);
+      relations_[b].predecessors.push_back(la.id);
+    }
+  });
+  for (std::size_t a = 0; a < n; ++a) {
+    if (!vru[a] || lanes_[a].id == 0) continue;
+    if (const auto it = index_.find(-lanes_[a].id); it != index_.end() && vru[it->second]) {
+      relations_[a].reverse = -lanes_[a].id;
+    }
+  }
+
+  // Conflicts of VRU lanes with vehicle lanes (stored on the VRU lane only; see Conflict).
+  geos::Context ctx;
+  std::vector<geos::Geometry> polys(n);
+  auto poly = [&](std::size_t i) -> const geos::Geometry& {
+    if (!polys[i]) {
+      polys[i] = geos::makePolygon(ctx, lanes_[i].polygon);
+      if (!geos::isValid(ctx, polys[i])) polys[i] = geos::makeValid(ctx, polys[i]);
+    }
+    return polys[i];
+  };
+  auto shareIdx = [](const std::vector<std::size_t>& x, const std::vector<std::size_t>& y) {
+    for (std::size_t v : x)
+      if (std::find(y.begin(), y.end(), v) != y.end()) return true;
+    return false;
+  };
+  std::vector<Box2> boxes(n);
+  for (std::size_t i = 0; i < n; ++i) boxes[i] = lanes_[i].bbox;
+  forEachNearbyPair(boxes, any, 0.0, [&](std::size_t i, std::size_t j) {
+    if (vru[i] == vru[j]) return;                              // VRU x vehicle pairs only
+    const std::size_t a = vru[i] ? i : j, b = vru[i] ? j : i;  // a: the VRU lane, b: the vehicle lane
+    const Lane &la = lanes_[a], &lb = lanes_[b];
+    if (la.lanelet_id == lb.lanelet_id || !la.bbox.intersects(lb.bbox)) return;
+    if (std::find(joins_to[a].begin(), joins_to[a].end(), b) != joins_to[a].end() ||
+        std::find(joins_from[a].begin(), joins_from[a].end(), b) != joins_from[a].end())
+      return;  // consecutive by construction: they touch, they do not share space
+    geos::Geometry inter;
+    double area = 0.0;
+    try {
+      inter = geos::intersection(ctx, poly(a), poly(b));
+      area = geos::area(ctx, inter);
+    } catch (const GeometryError& e) {
+      report_.issues.push_back({LoadIssue::Severity::Warning, "lanelet", la.lanelet_id,
+                                "overlap with lane " + std::to_string(lb.id) + " not computed: " + e.what()});
+      return;
+    }
+    if (area < options.conflict_min_area) return;
+    const std::vector<Point2> verts = geos::vertices(ctx, inter);
+    double dz_min = std::numeric_limits<double>::infinity();
+    for (const Point2& v : verts) dz_min = std::min(dz_min, std::abs(laneZ(la, v) - laneZ(lb, v)));
+    if (dz_min > options.conflict_max_height_difference) return;  // a footbridge over the road
+    ConflictType type = ConflictType::Crossing;
+    if (shareIdx(joins_to[a], joins_to[b])) {
+      type = ConflictType::Merging;
+    } else if (shareIdx(joins_from[a], joins_from[b])) {
+      type = ConflictType::Diverging;
+    }
+    Conflict c{lb.id, type, area, 1e300, -1e300, 1e300, -1e300};
+    const auto rule = priorityOf(la.regulatory, lb.regulatory);
+    c.priority = rule.first;
+    c.signalized = rule.second;
+    for (const Point2& v : verts) {
+      const double sa = la.centerline.project(v).s, sb = lb.centerline.project(v).s;
+      c.s_begin = std::min(c.s_begin, sa);
+      c.s_end = std::max(c.s_end, sa);
+      c.other_s_begin = std::min(c.other_s_begin, sb);
+      c.other_s_end = std::max(c.other_s_end, sb);
+    }
+    relations_[a].conflicts.push_back(c);
+  });
+  // Deterministic order whatever the spatial grid's visiting order: by the vehicle lane's id.
+  for (std::size_t a = 0; a < n; ++a) {
+    if (!vru[a]) continue;
+    auto& cs = relations_[a].conflicts;
+    std::sort(cs.begin(), cs.end(), [](const Conflict& x, const Conflict& y) { return x.other < y.other; });
   }
 }
 

@@ -144,9 +144,42 @@ LaneSubtype subtypeOf(const std::string& s) {
                                                        {"crosswalk", LaneSubtype::Crosswalk},
                                                        {"walkway", LaneSubtype::Walkway},
                                                        {"stairs", LaneSubtype::Stairs},
+                                                       {"shared_walkway", LaneSubtype::SharedWalkway},
                                                        {"", LaneSubtype::Road}};
   auto it = kMap.find(s);
   return it == kMap.end() ? LaneSubtype::Other : it->second;
+}
+
+// Lanelet2's GenericTrafficRules::canPass(subtype) table (lanelet2_traffic_rules 1.2.3): who may use a lanelet of
+// this subtype when no participant:* tag says otherwise. The raw tag: a lanelet without subtype is for vehicles only.
+bool subtypeAllows(const std::string& subtype, const std::string& participant) {
+  static const std::map<std::string, std::set<std::string>> kTable{
+      {"", {"vehicle"}},
+      {"road", {"vehicle", "bicycle"}},
+      {"highway", {"vehicle"}},
+      {"bicycle_lane", {"bicycle"}},
+      {"play_street", {"pedestrian", "bicycle", "vehicle"}},
+      {"exit", {"pedestrian", "bicycle", "vehicle"}},
+      {"walkway", {"pedestrian"}},
+      {"crosswalk", {"pedestrian"}},
+      {"stairs", {"pedestrian"}},
+      {"shared_walkway", {"pedestrian", "bicycle"}}};
+  auto it = kTable.find(subtype);
+  return it != kTable.end() && it->second.count(participant) != 0;
+}
+
+// Lanelet2's canPass for a participant: participant:* tags, when any, are an exclusive list; else the subtype.
+bool canPass(const std::map<std::string, std::string>& tags, const std::string& participant) {
+  if (hasOverride(tags, "participant"))
+    return overrideOf(tags, "participant", "participant:" + participant).value_or(false);
+  return subtypeAllows(tagOr(tags, "subtype"), participant);
+}
+
+// Lanelet2's isDrivingDir for the lanelet inverted: one_way, else one_way:<participant>, else pedestrians only.
+bool passableInverted(const std::map<std::string, std::string>& tags, const std::string& participant) {
+  if (const auto ow = parseBool(tagOr(tags, "one_way", "?"))) return !*ow;
+  if (hasOverride(tags, "one_way")) return !overrideOf(tags, "one_way", "one_way:" + participant).value_or(true);
+  return participant == "pedestrian";
 }
 
 class Loader {
@@ -644,6 +677,22 @@ class Loader {
         one_way = overrideOf(tags, "one_way", "one_way:vehicle").value_or(true);
       }
 
+      // Vulnerable road users' lanes (issue 17): not for vehicles, for pedestrians and/or bicycles by the same rules;
+      // the lane against the bounds carries the participants that may use it that way (a crosswalk is walked both
+      // ways). Vehicle lanes keep their graph alone (participants = vehicle).
+      uint8_t vru_fwd = 0, vru_back = 0;
+      if (!vehicle) {
+        for (const auto& p :
+             {std::make_pair(kParticipantPedestrian, "pedestrian"), std::make_pair(kParticipantBicycle, "bicycle")}) {
+          if (!canPass(tags, p.second)) continue;
+          vru_fwd |= p.first;
+          // A crosswalk is a crossing from either kerb whatever its one_way tag (Autoware's tools write one_way=yes
+          // on every lanelet; Lanelet2 would then walk it one way only: the comparison lists it as explained).
+          const bool crosswalk = subtype == LaneSubtype::Crosswalk && p.first == kParticipantPedestrian;
+          if (crosswalk || passableInverted(tags, p.second)) vru_back |= p.first;
+        }
+      }
+
       auto build = [&](LaneId lane_id, LaneBound l, LaneBound r) -> bool {
         Lane lane;
         try {
@@ -687,6 +736,10 @@ class Loader {
         lane.location = tagOr(tags, "location");
         lane.vehicle = vehicle;
         lane.one_way = one_way;
+        if (!vehicle) {
+          lane.participants = lane_id < 0 ? vru_back : vru_fwd;
+          lane.one_way = vru_back == 0;
+        }
         // Lanelet2's order: a speed_limit regulatory element, then the lanelet's speed_limit tag (Autoware, km/h),
         // then the default of the location and subtype (Lanelet2's Germany rules; the agreement test compares).
         const std::string tag_value = tagOr(tags, "speed_limit");
@@ -716,6 +769,7 @@ class Loader {
       if (!build(id, left, right)) continue;
       // A two-way vehicle lanelet is also driven backwards: its second lane swaps and reverses the bounds.
       if (!one_way && vehicle) build(-id, inverted(right), inverted(left));
+      if (!vehicle && vru_back != 0) build(-id, inverted(right), inverted(left));
     }
     return lanes;
   }

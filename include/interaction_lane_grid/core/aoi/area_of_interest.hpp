@@ -85,6 +85,26 @@ struct AoiParams {
   double max_heading_error = M_PI / 3.0;
   bool compute_cells = true;  ///< false: lanes and ranges only (cells empty)
 
+  /// Vulnerable road users (issue 17): VRU lanes (crosswalks, walkways, cycle lanes; Lane::vru()) whose conflict
+  /// with a path lane lies on the pruned path become AOI(1) lanes, typed by the conflict (crossing; merging for a
+  /// cycle lane that shares a successor with the path lane). Their span upstream of the interaction point is the
+  /// distance the fastest of their users covers in the ego's time to the conflict:
+  /// clamp(distance / max(ego speed, vru_min_ego_speed_mps), 0, vru_max_time_s) * speed, at least
+  /// vru_min_upstream_m, at most the vehicle interaction span; their range also covers the shared space (the cells
+  /// of a crosswalk over the path lane). They have no secondary lanes (a crosswalk over a lane that merges into the
+  /// path is met by that lane's traffic first).
+  bool vru = true;
+  double pedestrian_speed_mps = 1.4;  ///< a walking pedestrian [m/s], >= 0
+  /// A jogger [m/s], >= 0: pedestrian lanes use max(pedestrian_speed_mps, jogger_speed_mps) (0 = walkers only).
+  double jogger_speed_mps = 3.0;
+  double cyclist_speed_mps = 7.0;  ///< a cyclist, for bicycle lanes [m/s], >= 0
+  /// Floor of the ego speed in the time to the conflict (a stopped ego would make it infinite) [m/s], > 0.
+  double vru_min_ego_speed_mps = 1.0;
+  double vru_max_time_s = 10.0;     ///< cap of the time to the conflict [s], >= 0
+  double vru_min_upstream_m = 3.0;  ///< shortest span upstream of a VRU lane's interaction point [m], >= 0
+  /// Cell length along a VRU lane [m], > 0 (1 m along a crosswalk; one cell spans the lane's whole width, see README).
+  double vru_cell_length_m = 1.0;
+
   /// @throws InvalidArgument naming the first bad field (negative or non-finite distance, cell_length <= 0, ...).
   void validate() const;
 };
@@ -131,8 +151,11 @@ struct AoiLane {
   /// OtherLane (the oncoming traffic has it). Other types: Unknown.
   ConflictPriority priority = ConflictPriority::Unknown;
   bool signalized = false;  ///< both are controlled by traffic lights (the signal decides)
-  double s_begin = 0.0;     ///< start of the pruned range on the lane [m]; one contiguous range per lane
-  double s_end = 0.0;       ///< end of the pruned range [m]
+  /// Road users the lane is for (Lane::participants): kParticipantVehicle, or the pedestrian / bicycle bits of a
+  /// VRU lane.
+  uint8_t participants = kParticipantVehicle;
+  double s_begin = 0.0;  ///< start of the pruned range on the lane [m]; one contiguous range per lane
+  double s_end = 0.0;    ///< end of the pruned range [m]
   /// Distance to the ego at station s is distance_ref + distance_slope * (s - distance_ref_s) [m]: slope +1 for
   /// path and lane-change lanes (increasing downstream), -1 for merging/crossing lanes (increasing upstream).
   double distance_ref_s = 0.0;  ///< reference station of the distance function [m]

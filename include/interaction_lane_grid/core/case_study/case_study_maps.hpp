@@ -1,7 +1,8 @@
 #pragma once
 
 /// @file
-/// Generator of the Lanelet2 maps of the paper's case studies (T-intersection, overtaking) plus a roundabout.
+/// Generator of the Lanelet2 maps of the paper's case studies (T-intersection, overtaking) plus a roundabout and an
+/// urban crossing with vulnerable road users' lanes (crosswalk, walkways, cycle lane; issue 17).
 ///
 /// All geometry is built in a local metric frame (x east, y north, metres) whose origin is georeferenced at
 /// (kCaseStudyOriginLat, kCaseStudyOriginLon) in Compiègne. The maps follow the Lanelet2 OSM conventions: both bounds
@@ -28,7 +29,7 @@ constexpr int64_t kCaseStudyFirstWayId = 200000;
 constexpr double kCaseStudyLaneWidth = 3.5;
 
 /// The case-study maps the generator knows.
-enum class CaseStudy { TIntersection, Overtaking, Roundabout };
+enum class CaseStudy { TIntersection, Overtaking, Roundabout, UrbanCrossing };
 
 /// Suggested ego start pose and goal for demos, in the map's local frame.
 struct CaseStudyDemo {
@@ -102,12 +103,43 @@ constexpr std::array<int64_t, kArmCount> kEntryConnector = {3041, 3042, 3043, 30
 constexpr std::array<int64_t, kArmCount> kExitConnector = {3051, 3052, 3053, 3054};
 }  // namespace roundabout
 
+/// Lanelet ids of the urban crossing (issue 17; scenarios depend on them: keep them stable). A street east-west,
+/// eastbound y in [-3.5, 0], westbound y in [0, 3.5], x -100 -> 150; a one-way cycle lane (eastbound) along its south
+/// side, y in [-5, -3.5]; a zebra crosswalk over street and cycle lane at x in [0, 4], y -5 -> 5.5, with a walkway
+/// ramp at each end; a parking lay-by (a Lanelet2 parking area) on the south side just before the crosswalk,
+/// x in [-22, -2], y in [-7.5, -5] (a parked van there hides the south ramp); a side street to the south at x in
+/// [40, 47] into which the eastbound street turns right, across the cycle lane (the right hook). Right-hand traffic.
+namespace urban_crossing {
+constexpr int64_t kEastboundWest = 4001;            ///< Eastbound, x -100 -> 20; the crosswalk crosses it (ego start).
+constexpr int64_t kEastboundBeforeJunction = 4002;  ///< Eastbound, x 20 -> 36.
+constexpr int64_t kEastboundJunction = 4003;        ///< Eastbound straight past the side street, x 36 -> 51.
+constexpr int64_t kEastboundEast = 4004;            ///< Eastbound, x 51 -> 150.
+constexpr int64_t kWestboundEast = 4011;            ///< Westbound, x 150 -> 51.
+constexpr int64_t kWestboundJunction = 4012;        ///< Westbound past the side street, x 51 -> 36.
+constexpr int64_t kWestboundBeforeCrossing = 4013;  ///< Westbound, x 36 -> 20.
+constexpr int64_t kWestboundWest = 4014;            ///< Westbound, x 20 -> -100; the crosswalk crosses it.
+constexpr int64_t kRightTurn = 4021;                ///< kEastboundBeforeJunction -> kSideStreetSouthbound, across 4033.
+constexpr int64_t kSideStreetSouthbound = 4022;     ///< Side street southbound, x in [40, 43.5], y -12 -> -80 (goal).
+constexpr int64_t kSideStreetNorthbound = 4023;     ///< Side street northbound, x in [43.5, 47], y -80 -> -12.
+constexpr int64_t kSideStreetRightTurn = 4024;      ///< kSideStreetNorthbound -> kEastboundEast, across 4033.
+constexpr int64_t kCycleWest = 4031;                ///< Cycle lane (bicycle_lane, eastbound), x -100 -> 20.
+constexpr int64_t kCycleBeforeJunction = 4032;      ///< Cycle lane, x 20 -> 36.
+constexpr int64_t kCycleJunction = 4033;            ///< Cycle lane across the side street's mouth, x 36 -> 51.
+constexpr int64_t kCycleEast = 4034;                ///< Cycle lane, x 51 -> 150.
+/// Crosswalk (subtype crosswalk), x in [0, 4], y -5 -> 5.5 (over the cycle lane and both street lanes); walked
+/// north as lane 4041, south as lane -4041.
+constexpr int64_t kCrosswalk = 4041;
+constexpr int64_t kWalkwaySouth = 4042;  ///< Walkway ramp onto the crosswalk from the south, x in [0, 4], y -9 -> -5.
+constexpr int64_t kWalkwayNorth = 4043;  ///< Walkway ramp off the crosswalk to the north, x in [0, 4], y 5.5 -> 9.5.
+constexpr int64_t kLayBy = 4051;         ///< Parking lay-by: a multipolygon area (subtype parking), not a lanelet.
+}  // namespace urban_crossing
+
 }  // namespace case_study
 
 /// All case studies, in enum order.
 std::vector<CaseStudy> allCaseStudies();
 
-/// Short name of a case study ("t_intersection", "overtaking", "roundabout").
+/// Short name of a case study ("t_intersection", "overtaking", "roundabout", "urban_crossing").
 std::string caseStudyName(CaseStudy which);
 
 /// File name the map is written to by writeCaseStudyMaps ("t_intersection.osm", ...).
@@ -121,7 +153,7 @@ std::string caseStudyMapXml(CaseStudy which);
 /// @throws core::InvalidArgument for an unknown enum value.
 CaseStudyDemo caseStudyDemo(CaseStudy which);
 
-/// Writes the three maps as `directory/<caseStudyFileName>`, creating the directory (and its parents) if needed.
+/// Writes every case-study map as `directory/<caseStudyFileName>`, creating the directory (and its parents) if needed.
 /// @throws core::Error naming the path when the directory cannot be created or a file cannot be written.
 void writeCaseStudyMaps(const std::string& directory);
 

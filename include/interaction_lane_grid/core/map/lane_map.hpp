@@ -27,8 +27,18 @@ enum class LaneSubtype : uint8_t {
   Crosswalk,
   Walkway,
   Stairs,
+  SharedWalkway,  ///< Lanelet2 `shared_walkway`: pedestrians and bicycles
   Other
 };
+
+/// Road users, as a bit mask (Lane::participants): Lanelet2's participants `vehicle`, `pedestrian`, `bicycle`.
+constexpr uint8_t kParticipantVehicle = 1;
+constexpr uint8_t kParticipantPedestrian = 2;
+constexpr uint8_t kParticipantBicycle = 4;
+/// The vulnerable road users' bits of a mask.
+constexpr uint8_t kParticipantsVru = kParticipantPedestrian | kParticipantBicycle;
+/// "vehicle", "pedestrian", "bicycle", "pedestrian+bicycle", "" (none): the bits of a mask joined by '+'.
+std::string participantsName(uint8_t participants);
 
 /// How two overlapping lanes share space (section III-A: merging and crossing are interactions, diverging is not).
 enum class ConflictType : uint8_t { Merging = 0, Diverging = 1, Crossing = 2 };
@@ -76,7 +86,13 @@ struct Lane {
   LaneSubtype subtype = LaneSubtype::Road;
   std::string subtype_name;
   std::string location;  ///< urban / nonurban / ""
-  bool vehicle = true;   ///< vehicles may drive it (drives the lane graph); crosswalks etc. are kept but not routed
+  bool vehicle = true;   ///< vehicles may drive it (the vehicle lane graph)
+  /// Road users whose graph the lane is in (Participant bits). Vehicle lanes: kParticipantVehicle (cyclists that
+  /// Lanelet2 lets ride on roads are road traffic here). A VRU lane (vehicle false): the pedestrian and/or bicycle
+  /// bits Lanelet2's German rules give it in this direction (participant:* tags, else the subtype; a lane against
+  /// the bounds only for the participants that may use it that way: pedestrians unless one_way says otherwise,
+  /// bicycles only with one_way=no / one_way:bicycle=no). 0: nobody (an unknown subtype, a bus lane): no graph.
+  uint8_t participants = kParticipantVehicle;
   bool one_way = true;
   LaneBound left, right;
   Polyline centerline;           ///< resampled at centerline_step [m]
@@ -100,6 +116,9 @@ struct Lane {
 
   // Normalised bound parameter t in [0,1] at every centerline vertex (built with the centerline).
   std::vector<double> t_at_vertex;
+
+  /// A vulnerable road users' lane: not a vehicle lane, and pedestrians or bicycles may use it.
+  bool vru() const { return !vehicle && (participants & kParticipantsVru) != 0; }
 };
 
 /// A same-direction neighbour sharing a bound.
@@ -108,7 +127,12 @@ struct Neighbour {
   bool lane_change_allowed = false;  ///< from this lane into the neighbour
 };
 
-/// Overlap of two lanes' polygons.
+/// Overlap of two lanes' polygons. Between vehicle lanes it is stored on both lanes. A VRU lane's conflict with a
+/// vehicle lane (a crosswalk over a road lane, a cycle lane the road crosses or merges with) is stored on the VRU
+/// lane only (other = the vehicle lane; s_* = the overlap's station interval on the VRU lane, other_s_* on the
+/// vehicle lane), so that the vehicle lanes' relations are those of the vehicle graph alone;
+/// LaneMap::vruConflicts(vehicle lane) finds them from the vehicle side. Type: Merging / Diverging when the two lanes
+/// share a successor / predecessor through their bounds' ends (whoever may use them), else Crossing.
 struct Conflict {
   LaneId other = 0;
   ConflictType type = ConflictType::Crossing;
@@ -215,6 +239,14 @@ class LaneMap {
   /// Can a vehicle change from `from` into its neighbour `to` (same direction, shared bound, bound permits it)?
   bool laneChangeAllowed(LaneId from, LaneId to) const;
 
+  /// A VRU lane's conflict with a vehicle lane, seen from the vehicle lane.
+  struct VruConflictRef {
+    LaneId vru_lane = 0;       ///< the VRU lane
+    std::size_t conflict = 0;  ///< index into relations(vru_lane).conflicts (whose `other` is the vehicle lane)
+  };
+  /// The VRU lanes' conflicts with vehicle lane `vehicle_lane`, by VRU lane id (empty for an unknown id).
+  const std::vector<VruConflictRef>& vruConflicts(LaneId vehicle_lane) const;
+
   /// Vehicle lanes whose polygon contains p.
   std::vector<LaneId> lanesContaining(const Point2& p) const;
 
@@ -233,6 +265,11 @@ class LaneMap {
   void buildGraph(const LaneGraphOptions& options);
   /// Every lane's regulatory roles after carrying them to unnamed successors (LaneGraphOptions).
   std::vector<std::vector<RegulatoryRole>> carriedRoles(double carry_distance) const;
+  /// The VRU lanes' graph: successors among VRU lanes sharing a participant, reverse lanes, conflicts with vehicle
+  /// lanes. Leaves every vehicle lane's relations untouched.
+  void buildVruGraph(const LaneGraphOptions& options);
+  void indexVruConflicts();
+  std::unordered_map<LaneId, std::vector<VruConflictRef>> vru_by_vehicle_;
   std::vector<Lane> lanes_;
   std::vector<LaneRelations> relations_;
   std::unordered_map<LaneId, std::size_t> index_;
