@@ -156,7 +156,8 @@ BENCHMARK_CAPTURE(aoiAlongRoute, highway_4_lanes, kHighway, 196LL, 3002172LL)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 
-// VRU lanes (issue 17): vm03's signalised intersection (crosswalks, cycle lanes), kashiwanoha (crosswalks), the
+// VRU lanes (issue 17): vm03's signalised intersection (crosswalks, cycle lanes), kashiwanoha (crosswalks), Karlsruhe
+// (the lane most VRU lanes cross: crosswalks, cycle lanes, shared paths), the
 // generated urban crossing (crosswalk, right turn across a cycle lane); each with and without the VRU lanes.
 BENCHMARK_CAPTURE(aoiVru, vm03_crosswalks, kVm03, true)
     ->Unit(benchmark::kMicrosecond)
@@ -171,6 +172,14 @@ BENCHMARK_CAPTURE(aoiVru, kashiwanoha_crosswalks, kKashiwanoha, true)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 BENCHMARK_CAPTURE(aoiVru, kashiwanoha_crosswalks_no_vru, kKashiwanoha, false)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(aoiVru, karlsruhe_crosswalks, kKarlsruhe, true)
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+BENCHMARK_CAPTURE(aoiVru, karlsruhe_crosswalks_no_vru, kKarlsruhe, false)
     ->Unit(benchmark::kMicrosecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);

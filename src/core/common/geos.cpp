@@ -83,10 +83,28 @@ Geometry intersection(Context& ctx, const Geometry& a, const Geometry& b) {
   return Geometry(ctx, r);
 }
 
+Geometry clipByBox(Context& ctx, const Geometry& g, const Box2& box) {
+  GEOSGeometry* r = GEOSClipByRect_r(ctx.handle(), g.get(), box.min.x(), box.min.y(), box.max.x(), box.max.y());
+  if (r == nullptr) fail(ctx, "clip by rectangle");
+  return Geometry(ctx, r);
+}
+
 double intersectionArea(Context& ctx, const Geometry& a, const Geometry& b) {
   if (GEOSIntersects_r(ctx.handle(), a.get(), b.get()) != 1) return 0.0;
   Geometry i = intersection(ctx, a, b);
   return area(ctx, i);
+}
+
+Prepared::Prepared(Context& ctx, const Geometry& g) : ctx_(&ctx), p_(GEOSPrepare_r(ctx.handle(), g.get())) {
+  if (p_ == nullptr) fail(ctx, "prepare");
+}
+
+Prepared::~Prepared() { GEOSPreparedGeom_destroy_r(ctx_->handle(), p_); }
+
+bool Prepared::intersects(const Geometry& other) const {
+  const char r = GEOSPreparedIntersects_r(ctx_->handle(), p_, other.get());
+  if (r == 2) fail(*ctx_, "prepared intersects");
+  return r == 1;
 }
 
 std::vector<Point2> vertices(Context& ctx, const Geometry& g) {

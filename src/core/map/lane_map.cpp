@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <string>
 #include <unordered_map>
@@ -225,6 +226,13 @@ LaneChangeType laneChangeType(const LaneBound& bound) {
 
 // ------------------------------------------------------------------------------------------------ LaneMap
 
+/// The lanes' GEOS polygons (repaired where the loader kept a tiny self-intersection), built by the vehicle pass and
+/// reused by the VRU pass.
+struct GraphScratch {
+  geos::Context ctx;
+  std::vector<geos::Geometry> polys;
+};
+
 LaneMap::LaneMap(std::vector<Lane> lanes, LoadReport report, const LaneGraphOptions& options)
     : lanes_(std::move(lanes)), report_(std::move(report)) {
   for (std::size_t i = 0; i < lanes_.size(); ++i) {
@@ -233,8 +241,9 @@ LaneMap::LaneMap(std::vector<Lane> lanes, LoadReport report, const LaneGraphOpti
     }
   }
   relations_.resize(lanes_.size());
-  buildGraph(options);
-  buildVruGraph(options);
+  GraphScratch scratch;
+  buildGraph(options, scratch);
+  buildVruGraph(options, scratch);
   indexVruConflicts();
 }
 
@@ -518,7 +527,7 @@ std::vector<std::vector<RegulatoryRole>> LaneMap::carriedRoles(double carry_dist
   return roles;
 }
 
-void LaneMap::buildGraph(const LaneGraphOptions& options) {
+void LaneMap::buildGraph(const LaneGraphOptions& options, GraphScratch& scratch) {
   const double tol = options.connect_tolerance;
   const std::size_t n = lanes_.size();
 
@@ -598,8 +607,9 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
 
   // Conflicts: polygon overlaps above a sliver threshold, excluding lanes that merely touch by construction and
   // lanes at different heights (an overpass).
-  geos::Context ctx;
-  std::vector<geos::Geometry> polys(n);
+  geos::Context& ctx = scratch.ctx;
+  std::vector<geos::Geometry>& polys = scratch.polys;
+  polys.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     if (!lanes_[i].vehicle) continue;
     polys[i] = geos::makePolygon(ctx, lanes_[i].polygon);
@@ -671,7 +681,7 @@ void LaneMap::buildGraph(const LaneGraphOptions& options) {
   }
 }
 
-void LaneMap::buildVruGraph(const LaneGraphOptions& options) {
+void LaneMap::buildVruGraph(const LaneGraphOptions& options, GraphScratch& scratch) {
   const double tol = options.connect_tolerance;
   const std::size_t n = lanes_.size();
   std::vector<bool> vru(n), any(n);
@@ -704,8 +714,9 @@ void LaneMap::buildVruGraph(const LaneGraphOptions& options) {
   }
 
   // Conflicts of VRU lanes with vehicle lanes (stored on the VRU lane only; see Conflict).
-  geos::Context ctx;
-  std::vector<geos::Geometry> polys(n);
+  geos::Context& ctx = scratch.ctx;
+  std::vector<geos::Geometry>& polys = scratch.polys;  // the vehicle lanes' are built
+  polys.resize(n);
   auto poly = [&](std::size_t i) -> const geos::Geometry& {
     if (!polys[i]) {
       polys[i] = geos::makePolygon(ctx, lanes_[i].polygon);
@@ -718,6 +729,15 @@ void LaneMap::buildVruGraph(const LaneGraphOptions& options) {
       if (std::find(y.begin(), y.end(), v) != y.end()) return true;
     return false;
   };
+  struct Overlap {
+    LaneId lane = 0;  // the VRU lane the stations are on
+    double length = 0.0;
+    bool conflict = false;  // above conflict_min_area and not a footbridge
+    double area = 0.0;
+    double s_lo = 1e300, s_hi = -1e300, other_lo = 1e300, other_hi = -1e300;
+  };
+  std::map<std::pair<int64_t, std::size_t>, Overlap> overlaps;            // (VRU lanelet, vehicle lane) -> its overlap
+  std::unordered_map<int64_t, std::unique_ptr<geos::Prepared>> prepared;  // VRU lanelet -> its prepared polygon
   std::vector<Box2> boxes(n);
   for (std::size_t i = 0; i < n; ++i) boxes[i] = lanes_[i].bbox;
   forEachNearbyPair(boxes, any, 0.0, [&](std::size_t i, std::size_t j) {
@@ -728,38 +748,68 @@ void LaneMap::buildVruGraph(const LaneGraphOptions& options) {
     if (std::find(joins_to[a].begin(), joins_to[a].end(), b) != joins_to[a].end() ||
         std::find(joins_from[a].begin(), joins_from[a].end(), b) != joins_from[a].end())
       return;  // consecutive by construction: they touch, they do not share space
-    geos::Geometry inter;
-    double area = 0.0;
-    try {
-      inter = geos::intersection(ctx, poly(a), poly(b));
-      area = geos::area(ctx, inter);
-    } catch (const GeometryError& e) {
-      report_.issues.push_back({LoadIssue::Severity::Warning, "lanelet", la.lanelet_id,
-                                "overlap with lane " + std::to_string(lb.id) + " not computed: " + e.what()});
-      return;
+    // Side by side on a shared way (a cycle lane along the road's edge line): they touch, as neighbours do.
+    for (int64_t w : {la.left.way_id, la.right.way_id}) {
+      if (w != 0 && (w == lb.left.way_id || w == lb.right.way_id)) return;
     }
-    if (area < options.conflict_min_area) return;
-    const std::vector<Point2> verts = geos::vertices(ctx, inter);
-    double dz_min = std::numeric_limits<double>::infinity();
-    for (const Point2& v : verts) dz_min = std::min(dz_min, std::abs(laneZ(la, v) - laneZ(lb, v)));
-    if (dz_min > options.conflict_max_height_difference) return;  // a footbridge over the road
+    // A VRU lanelet's two directions share the overlap: computed once, the stations mirrored for the other one
+    // (its centerline is the same one reversed).
+    const double len = la.length();
+    Overlap o;
+    auto cached = overlaps.find({la.lanelet_id, b});
+    if (cached != overlaps.end() && std::abs(cached->second.length - len) < 1e-9) {
+      o = cached->second;
+      if (o.lane != la.id) {
+        o = {la.id, len, o.conflict, o.area, len - o.s_hi, len - o.s_lo, o.other_lo, o.other_hi};
+      }
+    } else {
+      o.lane = la.id;
+      o.length = len;
+      geos::Geometry inter;
+      try {
+        // Most VRU x vehicle pairs whose boxes meet are apart (long paths beside the roads): the indexed predicate
+        // on the prepared VRU polygon rejects them before the costly overlay.
+        auto& prep = prepared[la.lanelet_id];
+        if (!prep) prep = std::make_unique<geos::Prepared>(ctx, poly(a));
+        if (!prep->intersects(poly(b))) {
+          overlaps[{la.lanelet_id, b}] = o;  // not a conflict
+          return;
+        }
+        // A long path overlaps a road lane over a few metres: the overlay runs on its part in the lane's box (exact:
+        // the overlap lies inside it).
+        inter = geos::intersection(ctx, geos::clipByBox(ctx, poly(a), lb.bbox), poly(b));
+        o.area = geos::area(ctx, inter);
+      } catch (const GeometryError& e) {
+        report_.issues.push_back({LoadIssue::Severity::Warning, "lanelet", la.lanelet_id,
+                                  "overlap with lane " + std::to_string(lb.id) + " not computed: " + e.what()});
+        return;
+      }
+      if (o.area >= options.conflict_min_area) {
+        const std::vector<Point2> verts = geos::vertices(ctx, inter);
+        double dz_min = std::numeric_limits<double>::infinity();
+        for (const Point2& v : verts) {
+          dz_min = std::min(dz_min, std::abs(laneZ(la, v) - laneZ(lb, v)));
+          const double sa = la.centerline.project(v).s, sb = lb.centerline.project(v).s;
+          o.s_lo = std::min(o.s_lo, sa);
+          o.s_hi = std::max(o.s_hi, sa);
+          o.other_lo = std::min(o.other_lo, sb);
+          o.other_hi = std::max(o.other_hi, sb);
+        }
+        o.conflict = dz_min <= options.conflict_max_height_difference;  // else a footbridge over the road
+      }
+      overlaps[{la.lanelet_id, b}] = o;
+    }
+    if (!o.conflict) return;
     ConflictType type = ConflictType::Crossing;
     if (shareIdx(joins_to[a], joins_to[b])) {
       type = ConflictType::Merging;
     } else if (shareIdx(joins_from[a], joins_from[b])) {
       type = ConflictType::Diverging;
     }
-    Conflict c{lb.id, type, area, 1e300, -1e300, 1e300, -1e300};
+    Conflict c{lb.id, type, o.area, o.s_lo, o.s_hi, o.other_lo, o.other_hi};
     const auto rule = priorityOf(la.regulatory, lb.regulatory);
     c.priority = rule.first;
     c.signalized = rule.second;
-    for (const Point2& v : verts) {
-      const double sa = la.centerline.project(v).s, sb = lb.centerline.project(v).s;
-      c.s_begin = std::min(c.s_begin, sa);
-      c.s_end = std::max(c.s_end, sa);
-      c.other_s_begin = std::min(c.other_s_begin, sb);
-      c.other_s_end = std::max(c.other_s_end, sb);
-    }
     relations_[a].conflicts.push_back(c);
   });
   // Deterministic order whatever the spatial grid's visiting order: by the vehicle lane's id.

@@ -69,10 +69,30 @@ Geometry makeValid(Context& ctx, const Geometry& g);
 double area(Context& ctx, const Geometry& g);
 /// Intersection geometry. @throws GeometryError on a GEOS failure.
 Geometry intersection(Context& ctx, const Geometry& a, const Geometry& b);
+/// The part of g inside the box (GEOSClipByRect: fast, exact for the intersection with anything inside the box).
+/// @throws GeometryError on a GEOS failure.
+Geometry clipByBox(Context& ctx, const Geometry& g, const Box2& box);
 /// Area of the intersection [m^2]; 0 for disjoint inputs.
 double intersectionArea(Context& ctx, const Geometry& a, const Geometry& b);
 /// Every vertex of the geometry's polygons/lines (used to locate an overlap along a centerline).
 std::vector<Point2> vertices(Context& ctx, const Geometry& g);
+
+/// A geometry prepared for repeated predicates against many others (GEOS's indexed PreparedGeometry); it refers to
+/// `g`, which must outlive it.
+class Prepared {
+ public:
+  /// @throws GeometryError if GEOS cannot prepare it.
+  Prepared(Context& ctx, const Geometry& g);
+  ~Prepared();
+  Prepared(const Prepared&) = delete;
+  Prepared& operator=(const Prepared&) = delete;
+  /// Do the two geometries share any point (touching counts)? @throws GeometryError on a GEOS failure.
+  bool intersects(const Geometry& other) const;
+
+ private:
+  Context* ctx_;
+  const GEOSPreparedGeometry* p_;
+};
 
 }  // namespace geos
 }  // namespace core

@@ -214,6 +214,8 @@ struct LaneGraphOptions {
   double priority_carry_distance = 40.0;
 };
 
+struct GraphScratch;  // GEOS state shared by the vehicle and VRU graph passes (lane_map.cpp)
+
 /// The HD map's lanes and their graph (successors, neighbours, conflicts), built once per map.
 class LaneMap {
  public:
@@ -262,12 +264,12 @@ class LaneMap {
   std::optional<Match> matchPose(const Point2& p, double yaw, double max_heading_error = M_PI / 3) const;
 
  private:
-  void buildGraph(const LaneGraphOptions& options);
+  void buildGraph(const LaneGraphOptions& options, GraphScratch& scratch);
   /// Every lane's regulatory roles after carrying them to unnamed successors (LaneGraphOptions).
   std::vector<std::vector<RegulatoryRole>> carriedRoles(double carry_distance) const;
   /// The VRU lanes' graph: successors among VRU lanes sharing a participant, reverse lanes, conflicts with vehicle
   /// lanes. Leaves every vehicle lane's relations untouched.
-  void buildVruGraph(const LaneGraphOptions& options);
+  void buildVruGraph(const LaneGraphOptions& options, GraphScratch& scratch);
   void indexVruConflicts();
   std::unordered_map<LaneId, std::vector<VruConflictRef>> vru_by_vehicle_;
   std::vector<Lane> lanes_;
