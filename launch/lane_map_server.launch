@@ -1,6 +1,6 @@
 <!-- The lane-map server in a nodelet manager (its own, or an existing one via manager:=NAME, start_manager:=false). -->
 <launch>
-  <arg name="map" default="builtin:t_intersection" doc="Lanelet2 OSM file, or builtin:t_intersection|overtaking|roundabout"/>
+  <arg name="map" default="builtin:t_intersection" doc="Lanelet2 OSM file, or builtin:t_intersection|overtaking|roundabout|urban_crossing"/>
   <arg name="origin_lat" default="" doc="origin of the local frame [deg]; empty: the map's geoReference, else its first node"/>
   <arg name="origin_lon" default=""/>
   <arg name="projection" default="auto" doc="auto | latlon | local_xy"/>
