@@ -1408,3 +1408,26 @@ TEST(VruLanes, UrbanCrossingCaseStudy) {
   EXPECT_EQ(m.find(u::kLayBy), nullptr) << "the lay-by is an area";
   expectSymmetric(m);
 }
+
+// A cycle lane that ends where the road lane beside it continues (cyclists join the road): it merges with that
+// road lane, which shares the successor; typed MERGING through the bounds' ends although the graphs are apart.
+TEST(VruLanes, CycleLaneJoiningTheRoadMerges) {
+  OsmBuilder b;
+  const int64_t c30 = b.node(30, 0), s30 = b.node(30, -3.5);
+  b.lanelet(50, b.way({b.node(0, 0), c30}), b.way({b.node(0, -3.5), s30}));
+  b.lanelet(51, b.way({c30, b.node(60, 0)}), b.way({s30, b.node(60, -3.5)}));
+  // The cycle lane tapers from y in [-5, -3.5] at x = 0 onto the road's full width at x = 30.
+  b.lanelet(52, b.way({b.node(0, -3.5), c30}, "line_thin", "dashed"), b.way({b.node(0, -5), s30}, "curbstone", "low"),
+            "", "bicycle_lane");
+  const core::LaneMap m = core::loadLaneMapFromString(b.xml());
+  EXPECT_TRUE(m.lane(52).vru());
+  EXPECT_TRUE(m.relations(52).successors.empty()) << "no road lane in the cycle lane's graph";
+  EXPECT_EQ(m.relations(50).successors, std::vector<LaneId>{51});
+  EXPECT_EQ(m.relations(51).predecessors, std::vector<LaneId>{50}) << "the vehicle graph is the vehicles' alone";
+  const core::Conflict* c = conflict(m, 52, 50);
+  ASSERT_NE(c, nullptr);
+  EXPECT_EQ(c->type, core::ConflictType::Merging);
+  EXPECT_NEAR(c->area, 0.5 * 30 * 3.5, 1e-6);
+  EXPECT_EQ(conflict(m, 52, 51), nullptr) << "consecutive: they only touch";
+  expectSymmetric(m);
+}
