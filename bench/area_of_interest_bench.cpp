@@ -140,13 +140,16 @@ const char* const kVm03 = "autoware_core_vm03_right_hand_intersection.osm";
 const char* const kKashiwanoha = "kashiwanoha_lanelet2_map.osm";
 const char* const kUrbanCrossing = "builtin:urban_crossing";
 
-// Karlsruhe roundabout: from the north arm into the ring, merging with the circulating traffic, out to the west.
-BENCHMARK_CAPTURE(aoiAlongRoute, karlsruhe_roundabout, kKarlsruhe, 3372255899520750209LL, 7697222576222483732LL)
+// Karlsruhe mini roundabout (the map's one ring of lanes, 45308..45336, 40 m around): the karlsruhe scenario's
+// route, in at 45334, merging with the circulating traffic, out at 45320. (The north-arm route this case had,
+// 3372255899520750209 -> 7697222576222483732, has no route since the graph follows Lanelet2: that ring is open.)
+BENCHMARK_CAPTURE(aoiAlongRoute, karlsruhe_roundabout, kKarlsruhe, -45370LL, 45320LL)
     ->Unit(benchmark::kMicrosecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
 // Karlsruhe big intersection: west approach (lane change right) straight through, about 30 crossing lanes.
-BENCHMARK_CAPTURE(aoiAlongRoute, karlsruhe_intersection, kKarlsruhe, 44966LL, 45112LL)
+// (Goal 45164, the exit lane straight ahead: 45112 is no longer reachable from 44966 in the Lanelet2 graph.)
+BENCHMARK_CAPTURE(aoiAlongRoute, karlsruhe_intersection, kKarlsruhe, 44966LL, 45164LL)
     ->Unit(benchmark::kMicrosecond)
     ->Repetitions(5)
     ->ReportAggregatesOnly(true);
