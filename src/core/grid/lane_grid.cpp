@@ -539,8 +539,8 @@ double markSafety(const LaneMap& map, const LaneIndex& lane_index, const Tracked
                   const LaneGridResult& r, const CharacterizerParams& params, CellMarks& safety) {
   if (!m.moving) return 0.0;
   const bool fast_walker = o.cls == ObjectClass::Pedestrian && o.speed() > params.pedestrian_max_speed;
-  const ClassSafetyParams safety = safetyParamsOf(fast_walker ? ObjectClass::TwoWheeler : o.cls, params);
-  const double d = o.speed() * o.speed() / (2.0 * std::abs(safety.deceleration));
+  const ClassSafetyParams numbers = safetyParamsOf(fast_walker ? ObjectClass::TwoWheeler : o.cls, params);
+  const double d = o.speed() * o.speed() / (2.0 * std::abs(numbers.deceleration));
   const LaneId start = r.lanes[m.lane_index].lane;
   std::vector<std::pair<LaneId, std::pair<double, double>>> stack{{start, {m.s + 0.5 * o.box.length, d}}};
   std::unordered_set<LaneId> seen;
