@@ -70,7 +70,7 @@ catkin_package(
 # ---------------------------------------------------------------- core (no ROS)
 # What runs on the car, in layer folders (docs/architecture.md): common/ map/ aoi/ perception/ grid/.
 file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS src/core/common/*.cpp src/core/map/*.cpp src/core/aoi/*.cpp
-     src/core/perception/*.cpp src/core/grid/*.cpp)
+     src/core/perception/*.cpp src/core/grid/*.cpp src/core/pipeline/*.cpp)
 add_library(interaction_lane_grid_core ${ILG_CORE_SOURCES})
 # No ROS by construction: not even the generated messages' folder that gencpp adds to the whole directory
 # (directory-wide include_directories() are avoided below for the same reason: they reach existing targets too).
@@ -144,6 +144,8 @@ foreach(tool_src ${ILG_TOOL_SOURCES})
 endforeach()
 target_link_libraries(lane_map_tool nlohmann_json::nlohmann_json)
 target_link_libraries(lane_grid_report interaction_lane_grid_eval)
+# Reads the nodelets' parameter files (YAML) without a ROS master.
+target_link_libraries(offline_lane_grid yaml-cpp)
 
 # RViz display plugin (listed in rviz_plugins.xml). Qt's moc runs for this target only.
 find_package(rviz REQUIRED)

@@ -7,6 +7,7 @@
 #   which overrides the tools' RUNPATH: a tool of one build with the libraries of another may not match their ABI).
 #   Exits non-zero when any message differs.
 # For a speed change that must not change results (issue 20): copy build/ws/devel/lib before it, rebuild, run this.
+# NEW_ARGS: extra arguments for this checkout's offline_lane_grid only (e.g. NEW_ARGS="--hand-off core").
 set -euo pipefail
 here="$(cd "$(dirname "$0")/.." && pwd)"
 base="${1:?usage: $0 BASE_LIB [scenario ...]}"
@@ -37,7 +38,8 @@ for c in "${cases[@]}"; do
   "$tools/simulate_scenario" - "$here/scenarios/$name.yaml" "$work/$name.bag" >/dev/null
   LD_LIBRARY_PATH="$base" "$base/interaction_lane_grid/offline_lane_grid" "$work/$name.bag" "$work/$name.base.bag" --map "$map" \
     --goal "$goal" >/dev/null
-  "$tools/offline_lane_grid" "$work/$name.bag" "$work/$name.new.bag" --map "$map" --goal "$goal" >/dev/null
+  # shellcheck disable=SC2086
+  "$tools/offline_lane_grid" "$work/$name.bag" "$work/$name.new.bag" --map "$map" --goal "$goal" ${NEW_ARGS:-} >/dev/null
   PATH=/usr/bin:$PATH python3 - "$name" "$work/$name.base.bag" "$work/$name.new.bag" <<'PY' || fail=1
 import sys
 import rosbag

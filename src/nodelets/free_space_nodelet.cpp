@@ -17,33 +17,26 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
-#include "interaction_lane_grid/core/perception/free_space.hpp"
-#include "interaction_lane_grid/core/perception/lidar_spec.hpp"
+#include "interaction_lane_grid/core/pipeline/stages.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
-#include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
+#include "interaction_lane_grid/ros/stage_params.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
 
 class FreeSpaceNodelet : public nodelet::Nodelet {
  public:
-  struct Params {
-    std::string fixed_frame = "map";
-    double tf_timeout_s = 0.05;
-    double expected_rate_hz = 10.0;
-    double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // clouds stamped further from the clock: dropped [s]
-    core::FreeSpaceParams core;
-  };
+  using Params = ros_glue::FreeSpaceNodeletParams;  // ros/stage_params.hpp
 
  private:
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try {
-      params_ = loadParams(pnh);
-      estimator_ = std::make_unique<core::FreeSpaceEstimator>(params_.core);
+      params_ = ros_glue::loadFreeSpaceParams(pnh);
+      stage_ = std::make_unique<core::FreeSpaceStage>(params_.stage);
     } catch (const std::exception& e) {
       NODELET_ERROR("free_space not started: %s", e.what());
       return;
@@ -55,65 +48,6 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     common_->addFrameStats("free space", params_.expected_rate_hz);
     ground_sub_ = nh.subscribe("points_ground", 2, &FreeSpaceNodelet::onGround, this);
     obstacle_sub_ = nh.subscribe("points_nonground", 2, &FreeSpaceNodelet::onObstacles, this);
-  }
-
-  static Params loadParams(const ros::NodeHandle& pnh) {
-    Params p;
-    p.fixed_frame = ros_glue::param(pnh, "fixed_frame", p.fixed_frame);
-    ros_glue::requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
-    p.tf_timeout_s = ros_glue::param(pnh, "tf_timeout", p.tf_timeout_s);
-    ros_glue::requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
-    p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
-    p.expected_rate_hz = ros_glue::param(pnh, "expected_rate", p.expected_rate_hz);
-    core::FreeSpaceParams& c = p.core;
-    c.window_size_x_m = ros_glue::param(pnh, "window_size_x", c.window_size_x_m);
-    c.window_size_y_m = ros_glue::param(pnh, "window_size_y", c.window_size_y_m);
-    c.resolution_m = ros_glue::param(pnh, "resolution", c.resolution_m);
-    const double step_deg = ros_glue::param(pnh, "azimuth_step_deg", c.azimuth_step_rad * 180.0 / M_PI);
-    c.azimuth_step_rad = step_deg * M_PI / 180.0;
-    c.min_obstacle_height_m = ros_glue::param(pnh, "min_obstacle_height", c.min_obstacle_height_m);
-    c.max_obstacle_height_m = ros_glue::param(pnh, "max_obstacle_height", c.max_obstacle_height_m);
-    c.fallback_sensor_height_m = ros_glue::param(pnh, "sensor_height", c.fallback_sensor_height_m);
-    c.min_range_m = ros_glue::param(pnh, "min_range", c.min_range_m);
-    c.max_range_m = ros_glue::param(pnh, "max_range", c.max_range_m);
-    c.beam_elevations_rad = loadBeamTable(pnh);
-    c.min_road_user_height_m = ros_glue::param(pnh, "min_road_user_height", c.min_road_user_height_m);
-    ros_glue::requireInRange(pnh, "min_road_user_height", c.min_road_user_height_m, 0.0, 10.0);
-    std::vector<double> blind = ros_glue::param(pnh, "blind_sectors_deg", std::vector<double>{});
-    if (blind.size() % 2 != 0) {
-      throw ros_glue::ParamError("parameter " + pnh.resolveName("blind_sectors_deg") +
-                                 " needs pairs [start, end, start, end, ...] in degrees");
-    }
-    for (std::size_t i = 0; i + 1 < blind.size(); i += 2) {
-      c.blind_sectors.push_back({blind[i] * M_PI / 180.0, blind[i + 1] * M_PI / 180.0});
-    }
-    c.speckle_kernel_cells = ros_glue::param(pnh, "speckle_kernel", c.speckle_kernel_cells);
-    c.temporal_fusion = ros_glue::param(pnh, "temporal_fusion", c.temporal_fusion);
-    c.fusion_decay_time_s = ros_glue::param(pnh, "fusion_decay_time", c.fusion_decay_time_s);
-    ros_glue::validateCore(pnh, c);
-    return p;
-  }
-
-  /// The field of view's beam table [rad]: ~beam_elevations_deg if set, else the table of ~sensor_model.
-  static std::vector<double> loadBeamTable(const ros::NodeHandle& pnh) {
-    const std::string model = ros_glue::param(pnh, "sensor_model", std::string("vlp32c"));
-    const std::vector<double> deg = ros_glue::param(pnh, "beam_elevations_deg", std::vector<double>{});
-    if (!deg.empty()) {
-      std::vector<double> rad;
-      for (std::size_t i = 0; i < deg.size(); ++i) {
-        if (!(std::isfinite(deg[i]) && std::fabs(deg[i]) < 90.0)) {
-          throw ros_glue::ParamError("parameter " + pnh.resolveName("beam_elevations_deg") + "[" + std::to_string(i) +
-                                     "] = " + std::to_string(deg[i]) + " must be finite in (-90, 90) deg");
-        }
-        rad.push_back(deg[i] * M_PI / 180.0);
-      }
-      return rad;
-    }
-    if (model == "vlp32c") return core::LidarSpec::vlp32c().elevations_rad;
-    if (model == "vlp16") return core::LidarSpec::vlp16().elevations_rad;
-    if (model == "hdl64e") return core::LidarSpec::hdl64e().elevations_rad;
-    throw ros_glue::ParamError("parameter " + pnh.resolveName("sensor_model") + " = '" + model +
-                               "' must be vlp32c, vlp16 or hdl64e (or set beam_elevations_deg)");
   }
 
   // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
@@ -166,7 +100,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     }
     if (const auto back = common_->wentBack(ground.header.stamp)) {
       NODELET_WARN("clouds went back in time by %.3f s (bag loop?): temporal state reset", *back);
-      estimator_->reset();
+      stage_->reset();
     }
     const auto T = ros_glue::lookupIsometry(common_->tf(), params_.fixed_frame, ground.header.frame_id,
                                             ground.header.stamp, params_.tf_timeout_s, &why);
@@ -177,16 +111,16 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     }
     const Eigen::Isometry3d& sensor_in_map = *T;
     try {
-      estimator_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()));
+      stage_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()));
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "scan dropped: %s", e.what());
       common_->stats().dropped(e.what());
       return;
     }
-    const core::FieldOfViewLimits& fov = estimator_->stats().fov;
+    const core::FieldOfViewLimits& fov = stage_->estimator().stats().fov;
     NODELET_INFO_ONCE("field of view: sensor %.2f m above the local ground, near limit %.2f m, far limit %.1f m",
-                      fov.sensor_height_m, estimator_->nearLimit(), fov.far_m);
-    const core::LocalOccupancyGrid& g = estimator_->grid();
+                      fov.sensor_height_m, stage_->estimator().nearLimit(), fov.far_m);
+    const core::LocalOccupancyGrid& g = stage_->estimator().grid();
     auto grid = boost::make_shared<nav_msgs::OccupancyGrid>();
     grid->header.stamp = ground.header.stamp;
     grid->header.frame_id = params_.fixed_frame;
@@ -200,9 +134,9 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     grid->data.assign(g.cells.begin(), g.cells.end());
     // The polygons first: the grid triggers the characterizer, which takes the latest field of view (after a gap
     // the previous one is too old, and a grid arriving first would be characterized without one).
-    free_pub_.publish(polygon(estimator_->freeSpacePolygon(), ground.header.stamp));
+    free_pub_.publish(polygon(stage_->estimator().freeSpacePolygon(), ground.header.stamp));
     // One ring, even-odd: the near disc and the blind sectors are outside it (FreeSpaceEstimator::fieldOfView()).
-    fov_pub_.publish(polygon(estimator_->fieldOfView(), ground.header.stamp));
+    fov_pub_.publish(polygon(stage_->estimator().fieldOfView(), ground.header.stamp));
     common_->addresses().log("published", grid_pub_.getTopic(), grid->header.stamp, grid.get());
     grid_pub_.publish(nav_msgs::OccupancyGrid::ConstPtr(grid));
     common_->stats().processed((ros::WallTime::now() - start).toSec() * 1e3);
@@ -224,7 +158,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
   }
 
   Params params_;
-  std::unique_ptr<core::FreeSpaceEstimator> estimator_;
+  std::unique_ptr<core::FreeSpaceStage> stage_;
   sensor_msgs::PointCloud2::ConstPtr ground_, obstacles_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported

@@ -26,35 +26,24 @@
 #include "interaction_lane_grid/LaneMap.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/common/errors.hpp"
-#include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/grid/scan_assembler.hpp"
+#include "interaction_lane_grid/core/pipeline/stages.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
-#include "interaction_lane_grid/ros/params.hpp"
+#include "interaction_lane_grid/ros/stage_params.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
 
 class GridCharacterizerNodelet : public nodelet::Nodelet {
  public:
-  struct Params {
-    double input_tolerance_s = 0.25;  // inputs older than this relative to the grid's stamp are missing [s]
-    bool require_objects = false;     // without objects the grid is still characterized (status DEGRADED)
-    double marker_alpha = 0.8;
-    // Without grids for this long, a LaneGrid with status NO_OUTPUT says the grid is missing [s] (0: off).
-    double grid_timeout_s = 0.3;
-    double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // inputs stamped further from the clock are dropped
-    // A grid waits up to this long (wall time) for the objects and field of view of its own scan [s] (0: no wait).
-    double max_input_wait_s = 0.15;
-    // Wait for equal stamps at all: true when objects and field of view come from this stack's nodelets on the same
-    // cloud; false for a detector at its own rate (its nearest objects are then predicted to the grid's stamp).
-    bool wait_for_same_scan = true;
-    core::CharacterizerParams core;
-  };
+  // Markers, timeouts, waiting for the scan's inputs (ROS side); the stage's input tolerance, require_objects and
+  // the characterizer's parameters (ros/stage_params.hpp).
+  using Params = ros_glue::GridCharacterizerNodeletParams;
 
  private:
   // Pairs each grid with its own scan's area of interest, objects and field of view (inputs kAoi, kObjects, kFov).
@@ -66,8 +55,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try {
-      params_ = loadParams(pnh);
-      characterizer_ = std::make_unique<core::LaneGridCharacterizer>(params_.core);
+      params_ = ros_glue::loadGridCharacterizerParams(pnh);
+      stage_ = std::make_unique<core::CharacterizerStage>(params_.stage);
       core::ScanAssemblerParams ap;
       ap.max_wait_ns = static_cast<int64_t>(params_.max_input_wait_s * 1e9);
       assembler_ = std::make_unique<Assembler>(ap);
@@ -97,64 +86,6 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     }
   }
 
-  static Params loadParams(const ros::NodeHandle& pnh) {
-    Params p;
-    p.input_tolerance_s = ros_glue::param(pnh, "input_tolerance", p.input_tolerance_s);
-    ros_glue::requireInRange(pnh, "input_tolerance", p.input_tolerance_s, 0.0, 10.0);
-    p.require_objects = ros_glue::param(pnh, "require_objects", p.require_objects);
-    p.marker_alpha = ros_glue::param(pnh, "marker_alpha", p.marker_alpha);
-    p.grid_timeout_s = ros_glue::param(pnh, "grid_timeout", p.grid_timeout_s);
-    ros_glue::requireInRange(pnh, "grid_timeout", p.grid_timeout_s, 0.0, 60.0);
-    ros_glue::requireInRange(pnh, "marker_alpha", p.marker_alpha, 0.0, 1.0);
-    p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
-    p.max_input_wait_s = ros_glue::param(pnh, "max_input_wait", p.max_input_wait_s);
-    ros_glue::requireInRange(pnh, "max_input_wait", p.max_input_wait_s, 0.0, 1.0);
-    p.wait_for_same_scan = ros_glue::param(pnh, "wait_for_same_scan", p.wait_for_same_scan);
-    core::CharacterizerParams& c = p.core;
-    c.occupied_threshold = static_cast<int8_t>(ros_glue::param(pnh, "occupied_threshold", int{c.occupied_threshold}));
-    c.free_threshold = static_cast<int8_t>(ros_glue::param(pnh, "free_threshold", int{c.free_threshold}));
-    c.occupied_min_grid_cells = ros_glue::param(pnh, "occupied_min_grid_cells", c.occupied_min_grid_cells);
-    c.free_fraction = ros_glue::param(pnh, "free_fraction", c.free_fraction);
-    c.deceleration = ros_glue::param(pnh, "deceleration", c.deceleration);
-    const std::string moving_source = ros_glue::param(pnh, "moving_source", std::string("flag"));
-    if (moving_source == "flag") {
-      c.moving_source = core::MovingSource::Flag;
-    } else if (moving_source == "speed") {
-      c.moving_source = core::MovingSource::Speed;
-    } else {
-      throw ros_glue::ParamError("parameter " + pnh.resolveName("moving_source") + " = '" + moving_source +
-                                 "' must be 'flag' (TrackedObject.moving) or 'speed' (speed > moving_speed)");
-    }
-    c.moving_speed = ros_glue::param(pnh, "moving_speed", c.moving_speed);
-    c.lane_match_margin = ros_glue::param(pnh, "lane_match_margin", c.lane_match_margin);
-    c.lane_match_heading = ros_glue::param(pnh, "lane_match_heading", c.lane_match_heading);
-    c.protect_with_primary_stopped =
-        ros_glue::param(pnh, "protect_with_primary_stopped", c.protect_with_primary_stopped);
-    c.blocker_min_stationary_s = ros_glue::param(pnh, "blocker_min_stationary", c.blocker_min_stationary_s);
-    c.min_passing_width = ros_glue::param(pnh, "min_passing_width", c.min_passing_width);
-    c.blocker_min_overlap_area = ros_glue::param(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area);
-    ros_glue::requireInRange(pnh, "blocker_min_stationary", c.blocker_min_stationary_s, 0.0, 60.0);
-    ros_glue::requireInRange(pnh, "min_passing_width", c.min_passing_width, 0.1, 5.0);
-    ros_glue::requireInRange(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area, 0.01, 20.0);
-    c.occupied_from_objects = ros_glue::param(pnh, "occupied_from_objects", c.occupied_from_objects);
-    c.default_speed_limit = ros_glue::param(pnh, "default_speed_limit", c.default_speed_limit);
-    // Hidden space tracked over frames (issue 16).
-    core::HiddenSpaceParams& h = c.hidden_space;
-    c.track_hidden_space = ros_glue::param(pnh, "track_hidden_space", c.track_hidden_space);
-    auto ranged = [&](const char* name, double& v, double lo, double hi) {
-      v = ros_glue::param(pnh, name, v);
-      ros_glue::requireInRange(pnh, name, v, lo, hi);
-    };
-    ranged("hidden_speed_factor", h.speed_factor, 1.0, 3.0);
-    ranged("hidden_bin_length", h.bin_length_m, 0.05, 5.0);
-    ranged("hidden_max_frame_gap", h.max_frame_gap_s, 0.01, 60.0);
-    ranged("hidden_max_ego_jump", h.max_ego_jump_m, 0.1, 1000.0);
-    ranged("hidden_scan_duration", h.scan_duration_s, 0.0, 1.0);
-    ranged("hidden_free_margin", h.free_margin_m, 0.0, 10.0);
-    ros_glue::validateCore(pnh, c);
-    return p;
-  }
-
   void onMap(const LaneMap::ConstPtr& msg) {
     if (msg->status == LaneMap::FAILED) {
       NODELET_WARN("lane map from %s is unusable: %s", msg->source.c_str(), msg->status_message.c_str());
@@ -169,7 +100,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       auto m = std::make_shared<const core::LaneMap>(ros_glue::fromMsg(*msg));
       std::lock_guard<std::mutex> lock(mutex_);
       map_ = std::move(m);
-      characterizer_->mapChanged();  // the hidden space restarts on the new map
+      stage_->mapChanged();  // the hidden space restarts on the new map
       NODELET_INFO("lane map %s: %zu lanes", msg->source.c_str(), map_->size());
     } catch (const std::exception& e) {
       NODELET_ERROR("lane map %s rejected (the previous one is kept): %s", msg->source.c_str(), e.what());
@@ -214,7 +145,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   bool fresh(const M& msg, const ros::Time& stamp, double* age) const {
     if (!msg) return false;
     *age = ros_glue::secondsBetween(stamp, msg->header.stamp);
-    return std::abs(*age) <= params_.input_tolerance_s;
+    return std::abs(*age) <= params_.stage.input_tolerance_s;
   }
 
   void onGrid(const nav_msgs::OccupancyGrid::ConstPtr& grid) {
@@ -302,7 +233,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     out->fov_age = fov_age;
     out->objects_age = obj_age;
     out->missing = missing;
-    if (!map_ || !have_aoi || (params_.require_objects && !have_objects)) {
+    if (!map_ || !have_aoi || (params_.stage.require_objects && !have_objects)) {
       out->status = LaneGrid::NO_OUTPUT;
       out->status_message = "missing: " + join(missing);
       NODELET_WARN_THROTTLE(5.0, "lane grid not computed, %s", out->status_message.c_str());
@@ -341,7 +272,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     const core::AreaOfInterest aoi = ros_glue::fromMsg(*aoi_msg);
     try {
       const core::LaneGridResult r =
-          characterizer_->characterize(*map_, aoi, view, fov, objects, static_cast<int64_t>(stamp.toNSec()));
+          stage_->characterize(*map_, aoi, view, fov, objects, static_cast<int64_t>(stamp.toNSec()));
       ros_glue::toMsg(r, aoi, *out);
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "characterization of the grid on %s failed, frame dropped: %s",
@@ -439,7 +370,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   }
 
   Params params_;
-  std::unique_ptr<core::LaneGridCharacterizer> characterizer_;
+  std::unique_ptr<core::CharacterizerStage> stage_;
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   AreaOfInterest::ConstPtr aoi_msg_;

@@ -16,46 +16,29 @@
 #include <boost/make_shared.hpp>
 #include <pluginlib/class_list_macros.hpp>
 
-#include "interaction_lane_grid/core/perception/deskew.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
-#include "interaction_lane_grid/core/perception/ground_segmentation.hpp"
+#include "interaction_lane_grid/core/pipeline/stages.hpp"
 #include "interaction_lane_grid/ros/deskew_cloud.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
-#include "interaction_lane_grid/ros/params.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
+#include "interaction_lane_grid/ros/stage_params.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
 
 class GroundSegmentationNodelet : public nodelet::Nodelet {
  public:
-  struct Params {
-    std::string base_frame = "base_link";
-    bool use_tf = true;              // gravity and mounting from tf; false: the mount parameters below
-    double tf_timeout_s = 0.05;      // wait for the cloud's transform [s]
-    bool publish_labelled = false;   // also ~points_labelled (fields + uint8 label: 0 invalid, 1 ground, 2 other)
-    double expected_rate_hz = 10.0;  // for diagnostics
-    double max_stamp_skew_s = ros_glue::kDefaultMaxStampSkewS;  // clouds stamped further from the clock: dropped [s]
-    // Motion compensation (core/perception/deskew.hpp): clouds with a per-point time field are deskewed to their stamp with the
-    // sensor's pose in fixed_frame from tf, sampled every deskew_pose_step_s over the sweep.
-    // Off by default: deskewing corrects only the sensor's own motion, so traffic moving with the ego is placed
-    // where it was when swept (docs/deskew.md, measured regressions); on once road users' motion is compensated.
-    bool deskew = false;
-    std::string fixed_frame = "map";   // odom or map: the frame the sensor's motion is taken in
-    double deskew_pose_step_s = 0.01;  // [s], [0.001, 0.1]: spacing of the tf samples over the sweep
-    core::DeskewParams deskew_core;    // max_time_span_s [s], (0, 2]; time_step_s [s], (0, 0.01]
-    core::GroundSegmentationParams core;
-  };
+  // Frames, tf timeout, rates (ROS side) and the stage's: use_tf, deskew, the segmenter (ros/stage_params.hpp).
+  using Params = ros_glue::GroundSegmentationNodeletParams;
 
  private:
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try {
-      params_ = loadParams(pnh);
-      segmenter_ = std::make_unique<core::GroundSegmenter>(params_.core);
-      deskewer_ = std::make_unique<core::Deskewer>(params_.deskew_core);
+      params_ = ros_glue::loadGroundSegmentationParams(pnh);
+      stage_ = std::make_unique<core::GroundStage>(params_.stage);
     } catch (const std::exception& e) {
       NODELET_ERROR("ground_segmentation not started: %s", e.what());
       return;
@@ -67,42 +50,6 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     common_->addFrameStats("ground segmentation", params_.expected_rate_hz);
     common_->diagnostics().add("deskew", this, &GroundSegmentationNodelet::diagnoseDeskew);
     sub_ = nh.subscribe("velodyne_points", 2, &GroundSegmentationNodelet::onCloud, this);
-  }
-
-  static Params loadParams(const ros::NodeHandle& pnh) {
-    Params p;
-    p.base_frame = ros_glue::param(pnh, "base_frame", p.base_frame);
-    ros_glue::requireNonEmpty(pnh, "base_frame", p.base_frame);
-    p.use_tf = ros_glue::param(pnh, "use_tf", p.use_tf);
-    p.tf_timeout_s = ros_glue::param(pnh, "tf_timeout", p.tf_timeout_s);
-    ros_glue::requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
-    p.publish_labelled = ros_glue::param(pnh, "publish_labelled", p.publish_labelled);
-    p.expected_rate_hz = ros_glue::param(pnh, "expected_rate", p.expected_rate_hz);
-    p.max_stamp_skew_s = ros_glue::loadMaxStampSkew(pnh);
-    p.deskew = ros_glue::param(pnh, "deskew", p.deskew);
-    p.fixed_frame = ros_glue::param(pnh, "fixed_frame", p.fixed_frame);
-    ros_glue::requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
-    p.deskew_pose_step_s = ros_glue::param(pnh, "deskew_pose_step", p.deskew_pose_step_s);
-    ros_glue::requireInRange(pnh, "deskew_pose_step", p.deskew_pose_step_s, 0.001, 0.1);
-    p.deskew_core.max_time_span_s = ros_glue::param(pnh, "deskew_max_time_span", p.deskew_core.max_time_span_s);
-    ros_glue::requireInRange(pnh, "deskew_max_time_span", p.deskew_core.max_time_span_s, 0.01, 2.0);
-    p.deskew_core.time_step_s = ros_glue::param(pnh, "deskew_time_step", p.deskew_core.time_step_s);
-    ros_glue::requireInRange(pnh, "deskew_time_step", p.deskew_core.time_step_s, 1e-5, 0.01);
-    core::GroundSegmentationParams& c = p.core;
-    c.sensor_x_m = ros_glue::param(pnh, "mount/x", c.sensor_x_m);
-    c.sensor_y_m = ros_glue::param(pnh, "mount/y", c.sensor_y_m);
-    c.sensor_height_m = ros_glue::param(pnh, "mount/height", c.sensor_height_m);
-    c.sensor_roll_rad = ros_glue::param(pnh, "mount/roll", c.sensor_roll_rad);
-    c.sensor_pitch_rad = ros_glue::param(pnh, "mount/pitch", c.sensor_pitch_rad);
-    c.sensor_yaw_rad = ros_glue::param(pnh, "mount/yaw", c.sensor_yaw_rad);
-    c.min_range_m = ros_glue::param(pnh, "min_range", c.min_range_m);
-    c.max_range_m = ros_glue::param(pnh, "max_range", c.max_range_m);
-    c.sectors = ros_glue::param(pnh, "sectors", c.sectors);
-    c.ground_threshold_m = ros_glue::param(pnh, "ground_threshold", c.ground_threshold_m);
-    c.max_slope = ros_glue::param(pnh, "max_slope", c.max_slope);
-    c.pillar_step_m = ros_glue::param(pnh, "pillar_step", c.pillar_step_m);
-    ros_glue::validateCore(pnh, c);
-    return p;
   }
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
@@ -131,7 +78,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     // Deskewed once here: free space and objects receive the deskewed clouds and use the pose at the stamp.
     sensor_msgs::PointCloud2::ConstPtr input = cloud;
     std::optional<core::PointCloudView> deskewed_view;
-    if (params_.deskew) {
+    if (params_.stage.deskew) {
       auto deskewed = boost::make_shared<sensor_msgs::PointCloud2>();
       if (!deskew(*cloud, *deskewed)) return;
       if (deskew_.status == ros_glue::DeskewOutcome::Status::kDeskewed) {
@@ -140,41 +87,41 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
       }
     }
     const core::PointCloudView& points = deskewed_view ? *deskewed_view : *view;
-    Eigen::Isometry3d sensor_to_base = params_.core.sensorToBase();
-    if (params_.use_tf) {
-      const auto T = ros_glue::lookupIsometry(common_->tf(), params_.base_frame, cloud->header.frame_id,
-                                              cloud->header.stamp, params_.tf_timeout_s, &why);
-      if (!T) {
+    std::optional<Eigen::Isometry3d> from_tf;
+    if (params_.stage.use_tf) {
+      from_tf = ros_glue::lookupIsometry(common_->tf(), params_.base_frame, cloud->header.frame_id, cloud->header.stamp,
+                                         params_.tf_timeout_s, &why);
+      if (!from_tf) {
         NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
         common_->stats().dropped("no transform");
         return;
       }
-      sensor_to_base = *T;
     }
     try {
-      segmenter_->segment(points, sensor_to_base, labels_);
+      stage_->segment(points, stage_->sensorToBase(from_tf ? &*from_tf : nullptr));
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), e.what());
       common_->stats().dropped(e.what());
       return;
     }
     if (view->count == 0) NODELET_WARN_THROTTLE(5.0, "empty cloud on %s", sub_.getTopic().c_str());
-    const auto& st = segmenter_->stats();
+    const auto& st = stage_->stats();
     if (st.non_finite > 0) {
       NODELET_WARN_THROTTLE(10.0, "%zu of %zu points on %s have NaN/inf coordinates and are left out", st.non_finite,
                             view->count, sub_.getTopic().c_str());
     }
     auto ground = boost::make_shared<sensor_msgs::PointCloud2>();
     auto nonground = boost::make_shared<sensor_msgs::PointCloud2>();
-    ros_glue::selectPoints(*input, labels_, static_cast<uint8_t>(core::GroundLabel::kGround), *ground);
-    ros_glue::selectPoints(*input, labels_, static_cast<uint8_t>(core::GroundLabel::kNonGround), *nonground);
+    const std::vector<uint8_t>& labels = stage_->labels();
+    ros_glue::selectPoints(*input, labels, static_cast<uint8_t>(core::GroundLabel::kGround), *ground);
+    ros_glue::selectPoints(*input, labels, static_cast<uint8_t>(core::GroundLabel::kNonGround), *nonground);
     common_->addresses().log("published", ground_pub_.getTopic(), ground->header.stamp, ground.get());
     common_->addresses().log("published", nonground_pub_.getTopic(), nonground->header.stamp, nonground.get());
     ground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(ground));
     nonground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(nonground));
     if (params_.publish_labelled && labelled_pub_.getNumSubscribers() > 0) {
       auto labelled = boost::make_shared<sensor_msgs::PointCloud2>();
-      ros_glue::labelledCloud(*input, labels_, *labelled);
+      ros_glue::labelledCloud(*input, labels, *labelled);
       labelled_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(labelled));
     }
     common_->stats().processed((ros::WallTime::now() - start).toSec() * 1e3);
@@ -189,8 +136,8 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
       common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, latest,
                                  ros::Duration(params_.tf_timeout_s));
     };
-    deskew_ = ros_glue::deskewCloud(cloud, common_->tf(), params_.fixed_frame, params_.deskew_pose_step_s, *deskewer_,
-                                    out, wait);
+    deskew_ = ros_glue::deskewCloud(cloud, common_->tf(), params_.fixed_frame, params_.stage.deskew_pose_step_s,
+                                    stage_->deskewer(), out, wait);
     const std::string& topic = sub_.getTopic();
     switch (deskew_.status) {
       case Status::kDeskewed:
@@ -225,13 +172,13 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
 
   void diagnoseDeskew(diagnostic_updater::DiagnosticStatusWrapper& s) {
     using Status = ros_glue::DeskewOutcome::Status;
-    s.add("enabled", params_.deskew);
+    s.add("enabled", params_.stage.deskew);
     s.add("fixed frame", params_.fixed_frame);
     s.add("time field", deskew_.time_field.empty() ? std::string("no cloud yet") : deskew_.time_field);
     s.add("frames deskewed", deskewed_frames_);
     s.add("frames without time field", untimed_frames_);
     s.add("frames rejected", rejected_frames_);
-    if (!params_.deskew) {
+    if (!params_.stage.deskew) {
       s.summary(diagnostic_msgs::DiagnosticStatus::OK, "deskew off (~deskew false)");
       return;
     }
@@ -252,12 +199,10 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
   }
 
   Params params_;
-  std::unique_ptr<core::GroundSegmenter> segmenter_;
-  std::unique_ptr<core::Deskewer> deskewer_;
+  std::unique_ptr<core::GroundStage> stage_;
   ros_glue::DeskewOutcome deskew_;  // of the last cloud
   std::size_t deskewed_frames_ = 0, untimed_frames_ = 0, rejected_frames_ = 0;
   bool warned_untimed_ = false;
-  std::vector<uint8_t> labels_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported
   ros::Publisher ground_pub_, nonground_pub_, labelled_pub_;

@@ -20,57 +20,36 @@
 #include <tf2_geometry_msgs/tf2_geometry_msgs.h>
 #include <visualization_msgs/Marker.h>
 #include <visualization_msgs/MarkerArray.h>
-#include <xmlrpcpp/XmlRpcValue.h>
 #include <boost/make_shared.hpp>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "interaction_lane_grid/AreaOfInterest.h"
 #include "interaction_lane_grid/IntendedPath.h"
 #include "interaction_lane_grid/LaneMap.h"
-#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
-#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
-#include "interaction_lane_grid/core/common/parse_number.hpp"
-#include "interaction_lane_grid/core/map/route_follower.hpp"
-#include "interaction_lane_grid/core/map/routing.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/pipeline/stages.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
-#include "interaction_lane_grid/ros/params.hpp"
+#include "interaction_lane_grid/ros/pipeline_hand_off.hpp"
+#include "interaction_lane_grid/ros/stage_params.hpp"
 
 namespace interaction_lane_grid {
 
 class LaneMapServerNodelet : public nodelet::Nodelet {
  public:
-  struct Params {
-    std::string map_path;                                              // file path or builtin:NAME
-    double origin_lat_deg = std::numeric_limits<double>::quiet_NaN();  // NaN: the map's default origin
-    double origin_lon_deg = std::numeric_limits<double>::quiet_NaN();
-    std::string projection = "auto";  // auto | latlon | local_xy
-    std::string frame = "local";      // local | utm | mgrs: metric frame of lat/lon maps
-    int utm_zone = 0;                 // 1..60; 0: the origin's zone
-    double centerline_step_m = 0.5;
-    int64_t goal_lanelet = 0;  // lane id (64-bit); 0: no goal until one arrives on ~goal or a route on ~route
-    double route_update_rate_hz = 10.0;
-    std::string map_frame = "map";
-    std::string base_frame = "base_link";
-    double lane_change_penalty_m = 30.0;
-    double oncoming_lane_change_penalty_m = -1.0;  // lane change against traffic (overtaking) [m]; < 0: never
-    double max_heading_error_deg = 60.0;           // ego yaw vs lane direction when matching the ego to a lane
-    double ego_lane_hysteresis_m = 1.0;            // the ego keeps its lane while within this of it [m]
-    bool marker_lane_ids = false;
-    core::AoiParams aoi;           // horizon, spans and cell size [m]; see config/lane_map_server.yaml
-    bool aoi_cell_borders = true;  // draw cell borders in the AOI markers
-    std::string sync_topic;        // non-empty: the AOI is computed at the stamp of each cloud on this topic
-  };
+  // Map loading, frames, rates, markers (ROS side); the route stage's goal, routing, ego matching and AOI
+  // (ros/stage_params.hpp).
+  using Params = ros_glue::LaneMapServerNodeletParams;
 
  private:
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try {
-      params_ = loadParams(pnh);
+      params_ = ros_glue::loadLaneMapServerParams(pnh);
     } catch (const ros_glue::ParamError& e) {
       NODELET_ERROR("lane_map_server not started: %s", e.what());
       return;
@@ -84,13 +63,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ego_marker_pub_ = nh.advertise<visualization_msgs::Marker>("ego_marker", 1);
 
     common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "lane_map_server");
-    core::RouteFollowerParams rp;
-    rp.routing = routingOptions();
-    rp.ego.max_heading_error = params_.max_heading_error_deg * M_PI / 180.0;
-    rp.ego.hysteresis = params_.ego_lane_hysteresis_m;
-    follower_ = core::RouteFollower(rp);  // the ranges were checked by loadParams
+    stage_ = std::make_unique<core::RouteStage>(params_.stage);  // the ranges were checked by the loader
     loadMap();
-    if (params_.goal_lanelet != 0) follower_.setGoal(params_.goal_lanelet);
 
     common_->diagnostics().add("lane map", this, &LaneMapServerNodelet::diagnoseMap);
     common_->diagnostics().add("intended path", this, &LaneMapServerNodelet::diagnosePath);
@@ -104,118 +78,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     timer_ = nh.createTimer(ros::Duration(1.0 / params_.route_update_rate_hz), &LaneMapServerNodelet::onTimer, this);
   }
 
-  // Lane ids are 64-bit (real maps use 19-digit ids) and XmlRpc ints are 32-bit: the id may also be given as a
-  // string ("8230290393821926464") or an integral double below 2^53.
-  static int64_t laneIdParam(const ros::NodeHandle& pnh, const std::string& name) {
-    XmlRpc::XmlRpcValue v;
-    if (!pnh.getParam(name, v)) return 0;
-    const std::string full = pnh.resolveName(name);
-    switch (v.getType()) {
-      case XmlRpc::XmlRpcValue::TypeInt:
-        return static_cast<int>(v);
-      case XmlRpc::XmlRpcValue::TypeDouble: {
-        const double d = static_cast<double>(v);
-        if (std::isfinite(d) && d == std::floor(d) && std::abs(d) < 9007199254740992.0) return static_cast<int64_t>(d);
-        throw ros_glue::ParamError("parameter " + full + " = " + std::to_string(d) +
-                                   " is not an exact lane id (give large ids as a string)");
-      }
-      case XmlRpc::XmlRpcValue::TypeString: {
-        const std::string text = static_cast<std::string>(v);
-        const auto id = core::parseInt64(text);
-        if (!id)
-          throw ros_glue::ParamError("parameter " + full + " = '" + text + "' is not a lane id (64-bit integer)");
-        return *id;
-      }
-      default:
-        throw ros_glue::ParamError("parameter " + full + " must be a lane id (integer or string)");
-    }
-  }
-
-  static Params loadParams(const ros::NodeHandle& pnh) {
-    Params p;
-    p.map_path = ros_glue::param<std::string>(pnh, "map_path", "");
-    ros_glue::requireNonEmpty(pnh, "map_path", p.map_path);
-    p.origin_lat_deg = ros_glue::param(pnh, "origin_lat", p.origin_lat_deg);
-    p.origin_lon_deg = ros_glue::param(pnh, "origin_lon", p.origin_lon_deg);
-    if (std::isfinite(p.origin_lat_deg) != std::isfinite(p.origin_lon_deg)) {
-      throw ros_glue::ParamError("parameters " + pnh.resolveName("origin_lat") + " and " +
-                                 pnh.resolveName("origin_lon") + " must be given together");
-    }
-    if (std::isfinite(p.origin_lat_deg)) {
-      ros_glue::requireInRange(pnh, "origin_lat", p.origin_lat_deg, -90.0, 90.0);
-      ros_glue::requireInRange(pnh, "origin_lon", p.origin_lon_deg, -180.0, 180.0);
-    }
-    p.frame = ros_glue::param<std::string>(pnh, "frame", p.frame);
-    if (p.frame != "local" && p.frame != "utm" && p.frame != "mgrs") {
-      throw ros_glue::ParamError("parameter " + pnh.resolveName("frame") + " = '" + p.frame +
-                                 "' must be local, utm or mgrs");
-    }
-    p.utm_zone = ros_glue::param(pnh, "utm_zone", p.utm_zone);
-    if (p.utm_zone < 0 || p.utm_zone > 60) {
-      throw ros_glue::ParamError("parameter " + pnh.resolveName("utm_zone") + " = " + std::to_string(p.utm_zone) +
-                                 " must be in [0, 60]");
-    }
-    p.projection = ros_glue::param<std::string>(pnh, "projection", p.projection);
-    if (p.projection != "auto" && p.projection != "latlon" && p.projection != "local_xy") {
-      throw ros_glue::ParamError("parameter " + pnh.resolveName("projection") + " = '" + p.projection +
-                                 "' must be auto, latlon or local_xy");
-    }
-    p.centerline_step_m = ros_glue::param(pnh, "centerline_step", p.centerline_step_m);
-    ros_glue::requireInRange(pnh, "centerline_step", p.centerline_step_m, 0.05, 10.0);
-    p.goal_lanelet = laneIdParam(pnh, "goal_lanelet");
-    p.route_update_rate_hz = ros_glue::param(pnh, "route_update_rate", p.route_update_rate_hz);
-    ros_glue::requireInRange(pnh, "route_update_rate", p.route_update_rate_hz, 0.1, 100.0);
-    p.map_frame = ros_glue::param(pnh, "map_frame", p.map_frame);
-    ros_glue::requireNonEmpty(pnh, "map_frame", p.map_frame);
-    p.base_frame = ros_glue::param(pnh, "base_frame", p.base_frame);
-    ros_glue::requireNonEmpty(pnh, "base_frame", p.base_frame);
-    p.lane_change_penalty_m = ros_glue::param(pnh, "lane_change_penalty", p.lane_change_penalty_m);
-    ros_glue::requireNonNegative(pnh, "lane_change_penalty", p.lane_change_penalty_m);
-    p.oncoming_lane_change_penalty_m =
-        ros_glue::param(pnh, "oncoming_lane_change_penalty", p.oncoming_lane_change_penalty_m);
-    ros_glue::requireInRange(pnh, "oncoming_lane_change_penalty", p.oncoming_lane_change_penalty_m, -1.0, 1e9);
-    p.max_heading_error_deg = ros_glue::param(pnh, "max_heading_error_deg", p.max_heading_error_deg);
-    ros_glue::requireInRange(pnh, "max_heading_error_deg", p.max_heading_error_deg, 1.0, 180.0);
-    p.ego_lane_hysteresis_m = ros_glue::param(pnh, "ego_lane_hysteresis", p.ego_lane_hysteresis_m);
-    ros_glue::requireInRange(pnh, "ego_lane_hysteresis", p.ego_lane_hysteresis_m, 0.0, core::kMaxEgoLaneHysteresis);
-    p.marker_lane_ids = ros_glue::param(pnh, "marker_lane_ids", p.marker_lane_ids);
-    core::AoiParams& a = p.aoi;
-    a.horizon = ros_glue::param(pnh, "aoi/horizon", a.horizon);
-    a.behind = ros_glue::param(pnh, "aoi/behind", a.behind);
-    a.horizon_time = ros_glue::param(pnh, "aoi/horizon_time", a.horizon_time);
-    a.lane_change_rear = ros_glue::param(pnh, "aoi/lane_change_rear", a.lane_change_rear);
-    const double upstream = ros_glue::param(pnh, "aoi/interaction_upstream", -1.0);
-    if (upstream >= 0.0) a.interaction_upstream = upstream;
-    a.secondary_upstream = ros_glue::param(pnh, "aoi/secondary_upstream", a.secondary_upstream);
-    a.include_forbidden_lane_changes =
-        ros_glue::param(pnh, "aoi/include_forbidden_lane_changes", a.include_forbidden_lane_changes);
-    a.lane_change_neighbours_primary =
-        ros_glue::param(pnh, "aoi/lane_change_neighbours_primary", a.lane_change_neighbours_primary);
-    a.cell_length = ros_glue::param(pnh, "aoi/cell_length", a.cell_length);
-    a.cell_growth = ros_glue::param(pnh, "aoi/cell_growth", a.cell_growth);
-    a.max_heading_error = p.max_heading_error_deg * M_PI / 180.0;
-    try {
-      a.validate();
-    } catch (const core::InvalidArgument& e) {
-      throw ros_glue::ParamError(std::string("parameter ") + pnh.resolveName("aoi") + ": " + e.what());
-    }
-    p.aoi_cell_borders = ros_glue::param(pnh, "aoi/cell_borders", p.aoi_cell_borders);
-    p.sync_topic = ros_glue::param(pnh, "sync_topic", p.sync_topic);
-    return p;
-  }
-
   void loadMap() {
-    core::LaneMapOptions opt;
-    if (std::isfinite(params_.origin_lat_deg))
-      opt.origin = core::GeoOrigin{params_.origin_lat_deg, params_.origin_lon_deg};
-    opt.frame = params_.frame == "utm"    ? core::MapFrame::Utm
-                : params_.frame == "mgrs" ? core::MapFrame::Mgrs
-                                          : core::MapFrame::LocalTangent;
-    opt.utm_zone = params_.utm_zone;
-    opt.projection = params_.projection == "latlon"     ? core::Projection::LatLon
-                     : params_.projection == "local_xy" ? core::Projection::LocalXY
-                                                        : core::Projection::Auto;
-    opt.centerline_step = params_.centerline_step_m;
+    const core::LaneMapOptions opt = ros_glue::mapOptions(params_);
     auto msg = boost::make_shared<LaneMap>();
     msg->header.stamp = ros::Time::now();
     msg->header.frame_id = params_.map_frame;
@@ -276,7 +140,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       }
       m = core::LaneMap::Match{lanes.front(), 0.0, 0.0, 0.0};
     }
-    follower_.setGoal(m->lane);
+    stage_->setGoal(m->lane);
     NODELET_INFO("new goal: lane %lld", static_cast<long long>(m->lane));
   }
 
@@ -290,24 +154,16 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
     const std::vector<core::LaneId> lanes(msg->data.begin(), msg->data.end());
     core::RouteFailure why;
-    auto route = core::routeFromLanes(*map_, lanes, routingOptions(), 0.0, &why);
+    auto route = stage_->routeFromLanes(*map_, lanes, &why);
     if (!route) {
       NODELET_ERROR_THROTTLE(1.0, "route on %s refused: %s", route_sub_.getTopic().c_str(), why.reason.c_str());
       return;
     }
     const std::size_t n = route->steps.size();
     // The ego may be anywhere along it: the next update drops the passed steps.
-    follower_.setRoute(std::move(*route));
+    stage_->setRoute(std::move(*route));
     route_fresh_ = true;
-    NODELET_INFO("new route of %zu lanes to lane %lld", n, static_cast<long long>(*follower_.goal()));
-  }
-
-  core::RoutingOptions routingOptions() const {
-    core::RoutingOptions ro;
-    ro.lane_change_penalty = params_.lane_change_penalty_m;
-    if (params_.oncoming_lane_change_penalty_m >= 0.0)
-      ro.oncoming_lane_change_penalty = params_.oncoming_lane_change_penalty_m;
-    return ro;
+    NODELET_INFO("new route of %zu lanes to lane %lld", n, static_cast<long long>(*stage_->follower().goal()));
   }
 
   void onTimer(const ros::TimerEvent&) {
@@ -331,7 +187,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     auto out = boost::make_shared<IntendedPath>();
     out->header.frame_id = params_.map_frame;
     out->header.stamp = ros::Time::now();
-    out->goal_lane = follower_.goal().value_or(0);
+    out->goal_lane = stage_->follower().goal().value_or(0);
     updatePath(*out, at);
     path_status_ = out->status;
     path_message_ = out->status_message;
@@ -363,24 +219,14 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     out.ego_pose.position.y = tf.transform.translation.y;
     out.ego_pose.position.z = tf.transform.translation.z;
     out.ego_pose.orientation = tf.transform.rotation;
-    const core::Point2 ego(tf.transform.translation.x, tf.transform.translation.y);
-    const double yaw = tf2::getYaw(tf.transform.rotation);
-    // Ego speed from successive poses: only the AOI's optional time horizon uses it.
-    const double t = tf.header.stamp.toSec();
-    if (have_ego_ && t > ego_stamp_ + 1e-3) {
-      ego_speed_ = (ego - ego_xy_).norm() / (t - ego_stamp_);
-    } else if (have_ego_ && t < ego_stamp_) {
-      ego_speed_ = 0.0;  // time went backwards (bag loop)
-    }
-    have_ego_ = true;
-    ego_xy_ = ego;
-    ego_yaw_ = yaw;
-    ego_stamp_ = t;
+    core::Point2 ego;
+    double yaw = 0.0;
+    ros_glue::egoPose(tf, ego, yaw);
     publishEgo(out.header.stamp);
-    // The ego's lane (route lanes first, with hysteresis), the passed steps dropped, re-planned when it left the
-    // route: the same core::RouteFollower as offline_lane_grid.
-    const bool had_route = follower_.route().has_value();
-    const core::RouteFollower::Result r = follower_.update(*map_, ego, yaw);
+    // The ego's speed and lane (route lanes first, with hysteresis), the passed steps dropped, re-planned when it
+    // left the route: the route stage, as offline_lane_grid's pipeline runs it.
+    const bool had_route = stage_->follower().route().has_value();
+    const core::RouteFollower::Result r = stage_->update(*map_, ego, yaw, tf.header.stamp.toSec());
     switch (r.status) {
       case core::RouteFollower::Status::NoGoal:
         out.status = IntendedPath::NO_GOAL;
@@ -404,8 +250,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       route_fresh_ = false;
       publishCenterline(out.header);
     }
-    ros_glue::toMsg(*follower_.route(), out);
-    out.goal_lane = *follower_.goal();
+    ros_glue::toMsg(*stage_->follower().route(), out);
+    out.goal_lane = *stage_->follower().goal();
     out.status = IntendedPath::OK;
     out.status_message = r.message;
   }
@@ -420,11 +266,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       return;
     }
     // Without a route the AOI still covers the lanes ahead of the ego (best effort, status NO_ROUTE).
-    static const core::Route kNoRoute;
-    const auto& route = follower_.route();
-    const auto& lane = follower_.egoLane();
-    const core::AreaOfInterest aoi = core::computeAreaOfInterest(*map_, route ? *route : kNoRoute, ego_xy_, ego_yaw_,
-                                                                 ego_speed_, params_.aoi, lane ? &*lane : nullptr);
+    const core::AreaOfInterest aoi = stage_->areaOfInterest(*map_);
     ros_glue::toMsg(aoi, *msg);
     aoi_status_ = aoi.message;
     aoi_pub_.publish(msg);
@@ -459,7 +301,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
 
   void publishCenterline(const std_msgs::Header& header) {
     auto path = boost::make_shared<nav_msgs::Path>();
-    ros_glue::routeToPath(*map_, *follower_.route(), header, *path);
+    ros_glue::routeToPath(*map_, *stage_->follower().route(), header, *path);
     nav_path_pub_.publish(path);
   }
 
@@ -489,13 +331,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   std::string map_error_;
-  core::RouteFollower follower_;  // goal, route and the ego's lane
-  bool route_fresh_ = false;      // a route just arrived on ~route and its centerline is not published yet
+  std::unique_ptr<core::RouteStage> stage_;  // goal, route, the ego's lane and speed, the AOI
+  bool route_fresh_ = false;                 // a route just arrived on ~route and its centerline is not published yet
   uint8_t path_status_ = IntendedPath::NO_MAP;
   std::string aoi_status_ = "none yet";
-  bool have_ego_ = false;
-  core::Point2 ego_xy_{0.0, 0.0};
-  double ego_yaw_ = 0.0, ego_stamp_ = 0.0, ego_speed_ = 0.0;
   std::string path_message_ = "starting";
   std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_, ego_marker_pub_;

@@ -7,7 +7,7 @@
 namespace interaction_lane_grid {
 namespace ros_glue {
 
-void loadEgoFootprint(const ros::NodeHandle& pnh, core::ClusteringParams& c) {
+void loadEgoFootprint(const ParamSource& pnh, core::ClusteringParams& c) {
   c.ego_min_x = param(pnh, "ego_min_x", c.ego_min_x);
   c.ego_max_x = param(pnh, "ego_max_x", c.ego_max_x);
   c.ego_half_width = param(pnh, "ego_half_width", c.ego_half_width);

@@ -59,7 +59,7 @@ std::string idx(const std::string& field, std::size_t i) { return field + "[" + 
 
 }  // namespace
 
-double loadMaxStampSkew(const ros::NodeHandle& pnh) {
+double loadMaxStampSkew(const ParamSource& pnh) {
   const double v = param(pnh, "max_stamp_skew", kDefaultMaxStampSkewS);
   requireInRange(pnh, "max_stamp_skew", v, 0.0, 1e7);
   return v;

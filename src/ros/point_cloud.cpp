@@ -1,6 +1,9 @@
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 
+#include <algorithm>
 #include <cstring>
+
+#include "interaction_lane_grid/core/pipeline/stages.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {
@@ -131,15 +134,12 @@ void selectPoints(const sensor_msgs::PointCloud2& in, const std::vector<uint8_t>
   out.is_bigendian = in.is_bigendian;
   out.point_step = in.point_step;
   out.is_dense = in.is_dense;
-  std::size_t k = 0;
-  for (uint8_t l : labels) k += l == wanted ? 1 : 0;
-  out.data.resize(k * in.point_step);
-  uint8_t* dst = out.data.data();
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] != wanted) continue;
-    std::memcpy(dst, in.data.data() + i * in.point_step, in.point_step);
-    dst += in.point_step;
-  }
+  // The same bytes as the offline pipeline's (core::selectPoints): every field of each selected point, in order.
+  core::PointCloudView all;
+  all.data = in.data.data();
+  all.count = std::min<std::size_t>(labels.size(), in.data.size() / std::max<std::size_t>(in.point_step, 1));
+  all.stride = in.point_step;
+  const std::size_t k = core::selectPoints(all, labels, wanted, out.data).count;
   out.height = 1;
   out.width = static_cast<uint32_t>(k);
   out.row_step = out.width * out.point_step;

@@ -3,7 +3,7 @@
 // The ego body filter's footprint from ROS parameters (Objects nodelet): the car's own mirrors and roof rack are
 // dropped before clustering. Defaults: the Renault ZOE (core::ClusteringParams).
 
-#include <ros/node_handle.h>
+#include "interaction_lane_grid/ros/params.hpp"
 
 #include "interaction_lane_grid/core/perception/clustering.hpp"
 
@@ -15,7 +15,7 @@ namespace ros_glue {
 /// [0, kMaxEgoHalfWidth]), ego_min_x <= ego_max_x. A footprint that does not contain base_frame's origin is allowed
 /// (a base_link off the body is odd but legal).
 /// @throws ParamError naming the parameter, its value and the rule.
-void loadEgoFootprint(const ros::NodeHandle& pnh, core::ClusteringParams& c);
+void loadEgoFootprint(const ParamSource& pnh, core::ClusteringParams& c);
 
 constexpr double kMaxEgoReach = 30.0;     ///< |ego_min_x|, |ego_max_x| bound [m]: a truck with a trailer fits
 constexpr double kMaxEgoHalfWidth = 3.0;  ///< ego_half_width bound [m]: wider drops a neighbouring lane's cars

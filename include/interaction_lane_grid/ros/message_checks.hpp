@@ -20,6 +20,7 @@
 #include "interaction_lane_grid/AreaOfInterest.h"
 #include "interaction_lane_grid/LaneMap.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
+#include "interaction_lane_grid/ros/params.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {
@@ -29,7 +30,7 @@ constexpr double kDefaultMaxStampSkewS = 60.0;
 
 /// Loads and range-checks ~max_stamp_skew [s] (0 disables the check).
 /// @throws ParamError naming the parameter when it is not in [0, 1e7].
-double loadMaxStampSkew(const ros::NodeHandle& pnh);
+double loadMaxStampSkew(const ParamSource& pnh);
 
 /// a - b [s] without ros::Duration (which throws beyond its 32-bit range).
 inline double secondsBetween(const ros::Time& a, const ros::Time& b) { return a.toSec() - b.toSec(); }

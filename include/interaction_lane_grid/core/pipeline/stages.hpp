@@ -1,0 +1,201 @@
+#pragma once
+
+/// @file
+/// The stages of the lane-grid pipeline, one per nodelet, with core types in and out: what each nodelet does with
+/// its inputs once they are checked and its poses are looked up, and the parameters that shape it. The nodelets wrap
+/// one stage each (message checks, tf, topics, diagnostics); core::Pipeline (pipeline.hpp) runs all five in order
+/// for one scan, as offline_lane_grid does. Adding a parameter to a stage: a field in its Params here (or in the core
+/// Params struct it holds) and one line in its loader (src/ros/stage_params.cpp), which the nodelet and the offline
+/// tool share. Units: metres, radians, seconds, nanoseconds for stamps.
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/grid/lane_grid.hpp"
+#include "interaction_lane_grid/core/map/route_follower.hpp"
+#include "interaction_lane_grid/core/perception/clustering.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
+#include "interaction_lane_grid/core/perception/free_space.hpp"
+#include "interaction_lane_grid/core/perception/ground_segmentation.hpp"
+#include "interaction_lane_grid/core/perception/point_cloud_view.hpp"
+#include "interaction_lane_grid/core/perception/tracking.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+// ---------------------------------------------------------------- ground segmentation (GroundSegmentation nodelet)
+
+/// Parameters of the ground-segmentation stage.
+struct GroundStageParams {
+  bool use_tf = true;  ///< gravity and mounting from tf; false: core.sensorToBase() (the mount parameters)
+  /// Motion compensation (core/perception/deskew.hpp) of clouds with a per-point time field, to their stamp, with the
+  /// sensor's pose in the fixed frame sampled every deskew_pose_step_s over the sweep. Off by default: it corrects
+  /// only the sensor's own motion (docs/deskew.md).
+  bool deskew = false;
+  double deskew_pose_step_s = 0.01;  ///< [s], [0.001, 0.1]
+  DeskewParams deskew_core;          ///< max_time_span_s [s], (0, 2]; time_step_s [s], (0, 0.01]
+  GroundSegmentationParams core;
+  /// @throws InvalidArgument naming the bad field.
+  void validate() const;
+};
+
+/// Splits a (deskewed) cloud into ground and non-ground points.
+class GroundStage {
+ public:
+  /// @throws InvalidArgument for invalid params.
+  explicit GroundStage(const GroundStageParams& params = {});
+  const GroundStageParams& params() const { return params_; }
+  /// The sensor's pose in the base frame: @p from_tf when use_tf (it must then be given), else the mount's.
+  /// @throws InvalidArgument when use_tf and @p from_tf is null.
+  Eigen::Isometry3d sensorToBase(const Eigen::Isometry3d* from_tf) const;
+  /// One label per point of @p cloud (GroundLabel). @throws core::Error on bad input (GroundSegmenter::segment).
+  const std::vector<uint8_t>& segment(const PointCloudView& cloud, const Eigen::Isometry3d& sensor_to_base);
+  const std::vector<uint8_t>& labels() const { return labels_; }
+  const GroundSegmentationStats& stats() const { return segmenter_.stats(); }
+  Deskewer& deskewer() { return deskewer_; }
+
+ private:
+  GroundStageParams params_;
+  GroundSegmenter segmenter_;
+  Deskewer deskewer_;
+  std::vector<uint8_t> labels_;
+};
+
+/// The points of @p cloud whose label is @p wanted, copied whole (every field, in order) into @p bytes: a view with
+/// @p cloud's layout over @p bytes (which must outlive it). The ground-segmentation nodelet publishes the same bytes.
+PointCloudView selectPoints(const PointCloudView& cloud, const std::vector<uint8_t>& labels, uint8_t wanted,
+                            std::vector<uint8_t>& bytes);
+
+// ---------------------------------------------------------------- free space (FreeSpace nodelet)
+
+/// Parameters of the free-space stage.
+struct FreeSpaceStageParams {
+  FreeSpaceParams core;
+  /// @throws InvalidArgument naming the bad field.
+  void validate() const { core.validate(); }
+};
+
+/// The occupancy grid, free-space polygon and field of view of one scan's ground / non-ground clouds.
+class FreeSpaceStage {
+ public:
+  explicit FreeSpaceStage(const FreeSpaceStageParams& params = {});
+  const FreeSpaceStageParams& params() const { return params_; }
+  /// @throws core::Error on bad input (FreeSpaceEstimator::update).
+  void update(const PointCloudView& obstacles, const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_fixed,
+              int64_t stamp_ns) {
+    estimator_.update(obstacles, ground, sensor_in_fixed, stamp_ns);
+  }
+  /// Time went back (a bag looping): the temporal state restarts.
+  void reset() { estimator_.reset(); }
+  const FreeSpaceEstimator& estimator() const { return estimator_; }
+  /// The grid as the characterizer reads it (cells, size, resolution, origin; valid until the next update()).
+  GridView gridView() const;
+
+ private:
+  FreeSpaceStageParams params_;
+  FreeSpaceEstimator estimator_;
+};
+
+// ---------------------------------------------------------------- objects (Objects nodelet)
+
+/// Parameters of the objects stage.
+struct ObjectsStageParams {
+  ClusteringParams clustering;
+  TrackingParams tracking;
+  /// @throws InvalidArgument naming the bad field.
+  void validate() const {
+    clustering.validate();
+    tracking.validate();
+  }
+};
+
+/// Clusters one scan's non-ground points into road users and tracks them.
+class ObjectsStage {
+ public:
+  explicit ObjectsStage(const ObjectsStageParams& params = {});
+  const ObjectsStageParams& params() const { return params_; }
+  /// @throws core::Error on bad input.
+  TrackerReport update(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns);
+  const std::vector<TrackedObject>& objects() const { return tracker_.objects(); }
+
+ private:
+  ObjectsStageParams params_;
+  Clusterer clusterer_;
+  Tracker tracker_;
+};
+
+// ---------------------------------------------------------------- route and area of interest (LaneMapServer nodelet)
+
+/// Parameters of the route stage: route following (routing, matching the ego to a lane) and the area of interest.
+struct RouteStageParams {
+  LaneId goal_lane = 0;  ///< 0: no goal until setGoal() / setRoute()
+  RouteFollowerParams follower;
+  AoiParams aoi;
+  /// @throws InvalidArgument naming the bad field.
+  void validate() const {
+    follower.validate();
+    aoi.validate();
+  }
+};
+
+/// The ego's route to its goal, followed pose by pose, and the area of interest around it.
+class RouteStage {
+ public:
+  explicit RouteStage(const RouteStageParams& params = {});
+  const RouteStageParams& params() const { return params_; }
+  void setGoal(LaneId lane) { follower_.setGoal(lane); }
+  void setRoute(Route route) { follower_.setRoute(std::move(route)); }
+  /// A mission planner's route (lane ids in driving order) checked for connectivity with this stage's routing.
+  std::optional<Route> routeFromLanes(const LaneMap& map, const std::vector<LaneId>& lanes, RouteFailure* why) const;
+  /// The ego at @p ego [m] with heading @p yaw [rad] at @p stamp_s [s]: its speed from the previous pose (for the
+  /// AOI's time horizon), its lane, the passed route steps dropped, re-planned when it left the route.
+  RouteFollower::Result update(const LaneMap& map, const Point2& ego, double yaw, double stamp_s);
+  /// The area of interest at the last update()'s pose (without a route: the lanes ahead, status NO_ROUTE).
+  AreaOfInterest areaOfInterest(const LaneMap& map) const;
+  const RouteFollower& follower() const { return follower_; }
+  double egoSpeed() const { return ego_speed_; }
+
+ private:
+  RouteStageParams params_;
+  RouteFollower follower_;
+  bool have_ego_ = false;
+  Point2 ego_xy_{0.0, 0.0};
+  double ego_yaw_ = 0.0, ego_stamp_s_ = 0.0, ego_speed_ = 0.0;
+};
+
+// ---------------------------------------------------------------- characterizer (GridCharacterizer nodelet)
+
+/// Parameters of the characterizer stage.
+struct CharacterizerStageParams {
+  double input_tolerance_s = 0.25;  ///< inputs older than this relative to the grid's stamp are missing [s]
+  bool require_objects = false;     ///< without objects the grid is still characterized (status DEGRADED)
+  CharacterizerParams core;
+  /// @throws InvalidArgument naming the bad field.
+  void validate() const { core.validate(); }
+};
+
+/// Characterizes the AOI's cells from one scan's grid, field of view and objects.
+class CharacterizerStage {
+ public:
+  explicit CharacterizerStage(const CharacterizerStageParams& params = {});
+  const CharacterizerStageParams& params() const { return params_; }
+  /// @throws core::Error on bad input (LaneGridCharacterizer::characterize).
+  LaneGridResult characterize(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
+                              const std::vector<TrackedObject>& objects, int64_t stamp_ns) {
+    return characterizer_.characterize(map, aoi, grid, fov, objects, stamp_ns);
+  }
+  /// A new map: the hidden space restarts.
+  void mapChanged() { characterizer_.mapChanged(); }
+  const LaneGridCharacterizer& characterizer() const { return characterizer_; }
+
+ private:
+  CharacterizerStageParams params_;
+  LaneGridCharacterizer characterizer_;
+};
+
+}  // namespace core
+}  // namespace interaction_lane_grid

@@ -1,0 +1,108 @@
+#include "interaction_lane_grid/core/pipeline/stages.hpp"
+
+#include <cstring>
+#include <string>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+
+namespace interaction_lane_grid {
+namespace core {
+
+void GroundStageParams::validate() const {
+  if (!(deskew_pose_step_s >= 0.001 && deskew_pose_step_s <= 0.1)) {
+    throw InvalidArgument("GroundStageParams.deskew_pose_step_s = " + std::to_string(deskew_pose_step_s) +
+                          " must be in [0.001, 0.1] s");
+  }
+  deskew_core.validate();
+  core.validate();
+}
+
+GroundStage::GroundStage(const GroundStageParams& params)
+    : params_((params.validate(), params)), segmenter_(params.core), deskewer_(params.deskew_core) {}
+
+Eigen::Isometry3d GroundStage::sensorToBase(const Eigen::Isometry3d* from_tf) const {
+  if (!params_.use_tf) return params_.core.sensorToBase();
+  if (from_tf == nullptr) throw InvalidArgument("GroundStage::sensorToBase: use_tf is set but no transform was given");
+  return *from_tf;
+}
+
+const std::vector<uint8_t>& GroundStage::segment(const PointCloudView& cloud, const Eigen::Isometry3d& sensor_to_base) {
+  segmenter_.segment(cloud, sensor_to_base, labels_);
+  return labels_;
+}
+
+PointCloudView selectPoints(const PointCloudView& cloud, const std::vector<uint8_t>& labels, uint8_t wanted,
+                            std::vector<uint8_t>& bytes) {
+  std::size_t k = 0;
+  for (uint8_t l : labels) k += l == wanted ? 1 : 0;
+  bytes.resize(k * cloud.stride);
+  uint8_t* dst = bytes.data();
+  for (std::size_t i = 0; i < labels.size() && i < cloud.count; ++i) {
+    if (labels[i] != wanted) continue;
+    std::memcpy(dst, cloud.data + i * cloud.stride, cloud.stride);
+    dst += cloud.stride;
+  }
+  PointCloudView out = cloud;
+  out.data = bytes.data();
+  out.count = k;
+  return out;
+}
+
+FreeSpaceStage::FreeSpaceStage(const FreeSpaceStageParams& params) : params_(params), estimator_(params.core) {}
+
+GridView FreeSpaceStage::gridView() const {
+  const LocalOccupancyGrid& g = estimator_.grid();
+  GridView v;
+  v.data = g.cells.data();
+  v.width = static_cast<int>(g.width);
+  v.height = static_cast<int>(g.height);
+  v.resolution = g.resolution_m;
+  v.origin = Point2(g.origin_x_m, g.origin_y_m);
+  return v;
+}
+
+ObjectsStage::ObjectsStage(const ObjectsStageParams& params)
+    : params_(params), clusterer_(params.clustering), tracker_(params.tracking) {}
+
+TrackerReport ObjectsStage::update(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns) {
+  const ClusteringResult& r = clusterer_.cluster(nonground, pose);
+  return tracker_.update(stamp_ns, r.objects);
+}
+
+RouteStage::RouteStage(const RouteStageParams& params)
+    : params_((params.validate(), params)), follower_(params.follower) {
+  if (params_.goal_lane != 0) follower_.setGoal(params_.goal_lane);
+}
+
+std::optional<Route> RouteStage::routeFromLanes(const LaneMap& map, const std::vector<LaneId>& lanes,
+                                                RouteFailure* why) const {
+  return core::routeFromLanes(map, lanes, params_.follower.routing, 0.0, why);
+}
+
+RouteFollower::Result RouteStage::update(const LaneMap& map, const Point2& ego, double yaw, double stamp_s) {
+  // Ego speed from successive poses: only the AOI's optional time horizon uses it.
+  if (have_ego_ && stamp_s > ego_stamp_s_ + 1e-3) {
+    ego_speed_ = (ego - ego_xy_).norm() / (stamp_s - ego_stamp_s_);
+  } else if (have_ego_ && stamp_s < ego_stamp_s_) {
+    ego_speed_ = 0.0;  // time went backwards (bag loop)
+  }
+  have_ego_ = true;
+  ego_xy_ = ego;
+  ego_yaw_ = yaw;
+  ego_stamp_s_ = stamp_s;
+  return follower_.update(map, ego, yaw);
+}
+
+AreaOfInterest RouteStage::areaOfInterest(const LaneMap& map) const {
+  static const Route kNoRoute;
+  const auto& route = follower_.route();
+  const auto& lane = follower_.egoLane();
+  return computeAreaOfInterest(map, route ? *route : kNoRoute, ego_xy_, ego_yaw_, ego_speed_, params_.aoi,
+                               lane ? &*lane : nullptr);
+}
+
+CharacterizerStage::CharacterizerStage(const CharacterizerStageParams& params)
+    : params_(params), characterizer_(params.core) {}
+
+}  // namespace core
+}  // namespace interaction_lane_grid

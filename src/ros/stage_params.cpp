@@ -1,0 +1,333 @@
+#include "interaction_lane_grid/ros/stage_params.hpp"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <xmlrpcpp/XmlRpcValue.h>
+
+#include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/parse_number.hpp"
+#include "interaction_lane_grid/core/perception/lidar_spec.hpp"
+#include "interaction_lane_grid/ros/ego_footprint.hpp"
+
+namespace interaction_lane_grid {
+namespace ros_glue {
+
+GroundSegmentationNodeletParams loadGroundSegmentationParams(const ParamSource& pnh) {
+  GroundSegmentationNodeletParams p;
+  core::GroundStageParams& s = p.stage;
+  p.base_frame = param(pnh, "base_frame", p.base_frame);
+  requireNonEmpty(pnh, "base_frame", p.base_frame);
+  s.use_tf = param(pnh, "use_tf", s.use_tf);
+  p.tf_timeout_s = param(pnh, "tf_timeout", p.tf_timeout_s);
+  requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
+  p.publish_labelled = param(pnh, "publish_labelled", p.publish_labelled);
+  p.expected_rate_hz = param(pnh, "expected_rate", p.expected_rate_hz);
+  p.max_stamp_skew_s = loadMaxStampSkew(pnh);
+  s.deskew = param(pnh, "deskew", s.deskew);
+  p.fixed_frame = param(pnh, "fixed_frame", p.fixed_frame);
+  requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
+  s.deskew_pose_step_s = param(pnh, "deskew_pose_step", s.deskew_pose_step_s);
+  requireInRange(pnh, "deskew_pose_step", s.deskew_pose_step_s, 0.001, 0.1);
+  s.deskew_core.max_time_span_s = param(pnh, "deskew_max_time_span", s.deskew_core.max_time_span_s);
+  requireInRange(pnh, "deskew_max_time_span", s.deskew_core.max_time_span_s, 0.01, 2.0);
+  s.deskew_core.time_step_s = param(pnh, "deskew_time_step", s.deskew_core.time_step_s);
+  requireInRange(pnh, "deskew_time_step", s.deskew_core.time_step_s, 1e-5, 0.01);
+  core::GroundSegmentationParams& c = s.core;
+  c.sensor_x_m = param(pnh, "mount/x", c.sensor_x_m);
+  c.sensor_y_m = param(pnh, "mount/y", c.sensor_y_m);
+  c.sensor_height_m = param(pnh, "mount/height", c.sensor_height_m);
+  c.sensor_roll_rad = param(pnh, "mount/roll", c.sensor_roll_rad);
+  c.sensor_pitch_rad = param(pnh, "mount/pitch", c.sensor_pitch_rad);
+  c.sensor_yaw_rad = param(pnh, "mount/yaw", c.sensor_yaw_rad);
+  c.min_range_m = param(pnh, "min_range", c.min_range_m);
+  c.max_range_m = param(pnh, "max_range", c.max_range_m);
+  c.sectors = param(pnh, "sectors", c.sectors);
+  c.ground_threshold_m = param(pnh, "ground_threshold", c.ground_threshold_m);
+  c.max_slope = param(pnh, "max_slope", c.max_slope);
+  c.pillar_step_m = param(pnh, "pillar_step", c.pillar_step_m);
+  validateCore(pnh, c);
+  return p;
+}
+
+namespace {
+
+/// The field of view's beam table [rad]: ~beam_elevations_deg if set, else the table of ~sensor_model.
+std::vector<double> loadBeamTable(const ParamSource& pnh) {
+  const std::string model = param(pnh, "sensor_model", std::string("vlp32c"));
+  const std::vector<double> deg = param(pnh, "beam_elevations_deg", std::vector<double>{});
+  if (!deg.empty()) {
+    std::vector<double> rad;
+    for (std::size_t i = 0; i < deg.size(); ++i) {
+      if (!(std::isfinite(deg[i]) && std::fabs(deg[i]) < 90.0)) {
+        throw ParamError("parameter " + pnh.resolveName("beam_elevations_deg") + "[" + std::to_string(i) +
+                         "] = " + std::to_string(deg[i]) + " must be finite in (-90, 90) deg");
+      }
+      rad.push_back(deg[i] * M_PI / 180.0);
+    }
+    return rad;
+  }
+  if (model == "vlp32c") return core::LidarSpec::vlp32c().elevations_rad;
+  if (model == "vlp16") return core::LidarSpec::vlp16().elevations_rad;
+  if (model == "hdl64e") return core::LidarSpec::hdl64e().elevations_rad;
+  throw ParamError("parameter " + pnh.resolveName("sensor_model") + " = '" + model +
+                   "' must be vlp32c, vlp16 or hdl64e (or set beam_elevations_deg)");
+}
+
+}  // namespace
+
+FreeSpaceNodeletParams loadFreeSpaceParams(const ParamSource& pnh) {
+  FreeSpaceNodeletParams p;
+  p.fixed_frame = param(pnh, "fixed_frame", p.fixed_frame);
+  requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
+  p.tf_timeout_s = param(pnh, "tf_timeout", p.tf_timeout_s);
+  requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
+  p.max_stamp_skew_s = loadMaxStampSkew(pnh);
+  p.expected_rate_hz = param(pnh, "expected_rate", p.expected_rate_hz);
+  core::FreeSpaceParams& c = p.stage.core;
+  c.window_size_x_m = param(pnh, "window_size_x", c.window_size_x_m);
+  c.window_size_y_m = param(pnh, "window_size_y", c.window_size_y_m);
+  c.resolution_m = param(pnh, "resolution", c.resolution_m);
+  const double step_deg = param(pnh, "azimuth_step_deg", c.azimuth_step_rad * 180.0 / M_PI);
+  c.azimuth_step_rad = step_deg * M_PI / 180.0;
+  c.min_obstacle_height_m = param(pnh, "min_obstacle_height", c.min_obstacle_height_m);
+  c.max_obstacle_height_m = param(pnh, "max_obstacle_height", c.max_obstacle_height_m);
+  c.fallback_sensor_height_m = param(pnh, "sensor_height", c.fallback_sensor_height_m);
+  c.min_range_m = param(pnh, "min_range", c.min_range_m);
+  c.max_range_m = param(pnh, "max_range", c.max_range_m);
+  c.beam_elevations_rad = loadBeamTable(pnh);
+  c.min_road_user_height_m = param(pnh, "min_road_user_height", c.min_road_user_height_m);
+  requireInRange(pnh, "min_road_user_height", c.min_road_user_height_m, 0.0, 10.0);
+  std::vector<double> blind = param(pnh, "blind_sectors_deg", std::vector<double>{});
+  if (blind.size() % 2 != 0) {
+    throw ParamError("parameter " + pnh.resolveName("blind_sectors_deg") +
+                     " needs pairs [start, end, start, end, ...] in degrees");
+  }
+  for (std::size_t i = 0; i + 1 < blind.size(); i += 2) {
+    c.blind_sectors.push_back({blind[i] * M_PI / 180.0, blind[i + 1] * M_PI / 180.0});
+  }
+  c.speckle_kernel_cells = param(pnh, "speckle_kernel", c.speckle_kernel_cells);
+  c.temporal_fusion = param(pnh, "temporal_fusion", c.temporal_fusion);
+  c.fusion_decay_time_s = param(pnh, "fusion_decay_time", c.fusion_decay_time_s);
+  validateCore(pnh, c);
+  return p;
+}
+
+ObjectsNodeletParams loadObjectsParams(const ParamSource& pnh) {
+  ObjectsNodeletParams p;
+  p.fixed_frame = param(pnh, "fixed_frame", p.fixed_frame);
+  p.base_frame = param(pnh, "base_frame", p.base_frame);
+  requireNonEmpty(pnh, "fixed_frame", p.fixed_frame);
+  requireNonEmpty(pnh, "base_frame", p.base_frame);
+  p.tf_timeout_s = param(pnh, "tf_timeout", p.tf_timeout_s);
+  requireInRange(pnh, "tf_timeout", p.tf_timeout_s, 0.0, 1.0);
+  p.max_stamp_skew_s = loadMaxStampSkew(pnh);
+  core::ClusteringParams& c = p.stage.clustering;
+  c.cell_size = param(pnh, "cell_size", c.cell_size);
+  c.min_height = param(pnh, "min_height", c.min_height);
+  c.max_height = param(pnh, "max_height", c.max_height);
+  c.max_range = param(pnh, "max_range", c.max_range);
+  c.max_length = param(pnh, "max_length", c.max_length);
+  c.max_width = param(pnh, "max_width", c.max_width);
+  loadEgoFootprint(pnh, c);
+  core::TrackingParams& t = p.stage.tracking;
+  t.birth_hits = static_cast<uint32_t>(param(pnh, "birth_hits", static_cast<int>(t.birth_hits)));
+  t.max_misses = static_cast<uint32_t>(param(pnh, "max_misses", static_cast<int>(t.max_misses)));
+  t.moving_speed = param(pnh, "moving_speed", t.moving_speed);
+  t.stopped_speed = param(pnh, "stopped_speed", t.stopped_speed);
+  t.max_gate_distance = param(pnh, "max_gate_distance", t.max_gate_distance);
+  // Priors of a vehicle's unseen part [m], and the view that shows an axis whole [deg in the parameter].
+  t.car_length = param(pnh, "car_length", t.car_length);
+  t.car_width = param(pnh, "car_width", t.car_width);
+  t.truck_length = param(pnh, "truck_length", t.truck_length);
+  t.truck_width = param(pnh, "truck_width", t.truck_width);
+  requireInRange(pnh, "car_length", t.car_length, 0.5, 30.0);
+  requireInRange(pnh, "car_width", t.car_width, 0.5, 5.0);
+  requireInRange(pnh, "truck_length", t.truck_length, 0.5, 30.0);
+  requireInRange(pnh, "truck_width", t.truck_width, 0.5, 5.0);
+  const double closing_deg = param(pnh, "closing_view_angle_deg", t.closing_view_angle * 180.0 / M_PI);
+  requireInRange(pnh, "closing_view_angle_deg", closing_deg, 0.1, 45.0);
+  t.closing_view_angle = closing_deg * M_PI / 180.0;
+  const double gap = param(pnh, "max_time_gap", static_cast<double>(t.max_time_gap_ns) * 1e-9);
+  t.max_time_gap_ns = static_cast<int64_t>(gap * 1e9);
+  validateCore(pnh, c);
+  validateCore(pnh, t);
+  return p;
+}
+
+int64_t laneIdParam(const ParamSource& pnh, const std::string& name) {
+  XmlRpc::XmlRpcValue v;
+  if (!pnh.get(name, v)) return 0;
+  const std::string full = pnh.resolveName(name);
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeInt:
+      return static_cast<int>(v);
+    case XmlRpc::XmlRpcValue::TypeDouble: {
+      const double d = static_cast<double>(v);
+      if (std::isfinite(d) && d == std::floor(d) && std::abs(d) < 9007199254740992.0) return static_cast<int64_t>(d);
+      throw ParamError("parameter " + full + " = " + std::to_string(d) +
+                       " is not an exact lane id (give large ids as a string)");
+    }
+    case XmlRpc::XmlRpcValue::TypeString: {
+      const std::string text = static_cast<std::string>(v);
+      const auto id = core::parseInt64(text);
+      if (!id) throw ParamError("parameter " + full + " = '" + text + "' is not a lane id (64-bit integer)");
+      return *id;
+    }
+    default:
+      throw ParamError("parameter " + full + " must be a lane id (integer or string)");
+  }
+}
+
+LaneMapServerNodeletParams loadLaneMapServerParams(const ParamSource& pnh, bool require_map_path) {
+  LaneMapServerNodeletParams p;
+  core::RouteStageParams& s = p.stage;
+  p.map_path = param<std::string>(pnh, "map_path", "");
+  if (require_map_path) requireNonEmpty(pnh, "map_path", p.map_path);
+  p.origin_lat_deg = param(pnh, "origin_lat", p.origin_lat_deg);
+  p.origin_lon_deg = param(pnh, "origin_lon", p.origin_lon_deg);
+  if (std::isfinite(p.origin_lat_deg) != std::isfinite(p.origin_lon_deg)) {
+    throw ParamError("parameters " + pnh.resolveName("origin_lat") + " and " + pnh.resolveName("origin_lon") +
+                     " must be given together");
+  }
+  if (std::isfinite(p.origin_lat_deg)) {
+    requireInRange(pnh, "origin_lat", p.origin_lat_deg, -90.0, 90.0);
+    requireInRange(pnh, "origin_lon", p.origin_lon_deg, -180.0, 180.0);
+  }
+  p.frame = param<std::string>(pnh, "frame", p.frame);
+  if (p.frame != "local" && p.frame != "utm" && p.frame != "mgrs") {
+    throw ParamError("parameter " + pnh.resolveName("frame") + " = '" + p.frame + "' must be local, utm or mgrs");
+  }
+  p.utm_zone = param(pnh, "utm_zone", p.utm_zone);
+  if (p.utm_zone < 0 || p.utm_zone > 60) {
+    throw ParamError("parameter " + pnh.resolveName("utm_zone") + " = " + std::to_string(p.utm_zone) +
+                     " must be in [0, 60]");
+  }
+  p.projection = param<std::string>(pnh, "projection", p.projection);
+  if (p.projection != "auto" && p.projection != "latlon" && p.projection != "local_xy") {
+    throw ParamError("parameter " + pnh.resolveName("projection") + " = '" + p.projection +
+                     "' must be auto, latlon or local_xy");
+  }
+  p.centerline_step_m = param(pnh, "centerline_step", p.centerline_step_m);
+  requireInRange(pnh, "centerline_step", p.centerline_step_m, 0.05, 10.0);
+  s.goal_lane = laneIdParam(pnh, "goal_lanelet");
+  p.route_update_rate_hz = param(pnh, "route_update_rate", p.route_update_rate_hz);
+  requireInRange(pnh, "route_update_rate", p.route_update_rate_hz, 0.1, 100.0);
+  p.map_frame = param(pnh, "map_frame", p.map_frame);
+  requireNonEmpty(pnh, "map_frame", p.map_frame);
+  p.base_frame = param(pnh, "base_frame", p.base_frame);
+  requireNonEmpty(pnh, "base_frame", p.base_frame);
+  // Routing: the routes the follower plans and those a mission planner hands over on ~route.
+  core::RoutingOptions& ro = s.follower.routing;
+  ro.lane_change_penalty = param(pnh, "lane_change_penalty", ro.lane_change_penalty);
+  requireNonNegative(pnh, "lane_change_penalty", ro.lane_change_penalty);
+  // Lane change against traffic (overtaking) [m]; < 0: never.
+  const double oncoming = param(pnh, "oncoming_lane_change_penalty", -1.0);
+  requireInRange(pnh, "oncoming_lane_change_penalty", oncoming, -1.0, 1e9);
+  if (oncoming >= 0.0) ro.oncoming_lane_change_penalty = oncoming;
+  // Ego yaw vs lane direction when matching the ego to a lane [deg in the parameter].
+  const double heading_deg = param(pnh, "max_heading_error_deg", 60.0);
+  requireInRange(pnh, "max_heading_error_deg", heading_deg, 1.0, 180.0);
+  s.follower.ego.max_heading_error = heading_deg * M_PI / 180.0;
+  // The ego keeps its lane while within this of it [m].
+  s.follower.ego.hysteresis = param(pnh, "ego_lane_hysteresis", 1.0);
+  requireInRange(pnh, "ego_lane_hysteresis", s.follower.ego.hysteresis, 0.0, core::kMaxEgoLaneHysteresis);
+  p.marker_lane_ids = param(pnh, "marker_lane_ids", p.marker_lane_ids);
+  core::AoiParams& a = s.aoi;
+  a.horizon = param(pnh, "aoi/horizon", a.horizon);
+  a.behind = param(pnh, "aoi/behind", a.behind);
+  a.horizon_time = param(pnh, "aoi/horizon_time", a.horizon_time);
+  a.lane_change_rear = param(pnh, "aoi/lane_change_rear", a.lane_change_rear);
+  const double upstream = param(pnh, "aoi/interaction_upstream", -1.0);
+  if (upstream >= 0.0) a.interaction_upstream = upstream;
+  a.secondary_upstream = param(pnh, "aoi/secondary_upstream", a.secondary_upstream);
+  a.include_forbidden_lane_changes = param(pnh, "aoi/include_forbidden_lane_changes", a.include_forbidden_lane_changes);
+  a.lane_change_neighbours_primary = param(pnh, "aoi/lane_change_neighbours_primary", a.lane_change_neighbours_primary);
+  a.cell_length = param(pnh, "aoi/cell_length", a.cell_length);
+  a.cell_growth = param(pnh, "aoi/cell_growth", a.cell_growth);
+  a.max_heading_error = s.follower.ego.max_heading_error;
+  try {
+    a.validate();
+  } catch (const core::InvalidArgument& e) {
+    throw ParamError(std::string("parameter ") + pnh.resolveName("aoi") + ": " + e.what());
+  }
+  p.aoi_cell_borders = param(pnh, "aoi/cell_borders", p.aoi_cell_borders);
+  p.sync_topic = param(pnh, "sync_topic", p.sync_topic);
+  return p;
+}
+
+core::LaneMapOptions mapOptions(const LaneMapServerNodeletParams& p) {
+  core::LaneMapOptions opt;
+  if (std::isfinite(p.origin_lat_deg)) opt.origin = core::GeoOrigin{p.origin_lat_deg, p.origin_lon_deg};
+  opt.frame = p.frame == "utm"    ? core::MapFrame::Utm
+              : p.frame == "mgrs" ? core::MapFrame::Mgrs
+                                  : core::MapFrame::LocalTangent;
+  opt.utm_zone = p.utm_zone;
+  opt.projection = p.projection == "latlon"     ? core::Projection::LatLon
+                   : p.projection == "local_xy" ? core::Projection::LocalXY
+                                                : core::Projection::Auto;
+  opt.centerline_step = p.centerline_step_m;
+  return opt;
+}
+
+GridCharacterizerNodeletParams loadGridCharacterizerParams(const ParamSource& pnh) {
+  GridCharacterizerNodeletParams p;
+  core::CharacterizerStageParams& s = p.stage;
+  s.input_tolerance_s = param(pnh, "input_tolerance", s.input_tolerance_s);
+  requireInRange(pnh, "input_tolerance", s.input_tolerance_s, 0.0, 10.0);
+  s.require_objects = param(pnh, "require_objects", s.require_objects);
+  p.marker_alpha = param(pnh, "marker_alpha", p.marker_alpha);
+  p.grid_timeout_s = param(pnh, "grid_timeout", p.grid_timeout_s);
+  requireInRange(pnh, "grid_timeout", p.grid_timeout_s, 0.0, 60.0);
+  requireInRange(pnh, "marker_alpha", p.marker_alpha, 0.0, 1.0);
+  p.max_stamp_skew_s = loadMaxStampSkew(pnh);
+  p.max_input_wait_s = param(pnh, "max_input_wait", p.max_input_wait_s);
+  requireInRange(pnh, "max_input_wait", p.max_input_wait_s, 0.0, 1.0);
+  p.wait_for_same_scan = param(pnh, "wait_for_same_scan", p.wait_for_same_scan);
+  core::CharacterizerParams& c = s.core;
+  c.occupied_threshold = static_cast<int8_t>(param(pnh, "occupied_threshold", int{c.occupied_threshold}));
+  c.free_threshold = static_cast<int8_t>(param(pnh, "free_threshold", int{c.free_threshold}));
+  c.occupied_min_grid_cells = param(pnh, "occupied_min_grid_cells", c.occupied_min_grid_cells);
+  c.free_fraction = param(pnh, "free_fraction", c.free_fraction);
+  c.deceleration = param(pnh, "deceleration", c.deceleration);
+  const std::string moving_source = param(pnh, "moving_source", std::string("flag"));
+  if (moving_source == "flag") {
+    c.moving_source = core::MovingSource::Flag;
+  } else if (moving_source == "speed") {
+    c.moving_source = core::MovingSource::Speed;
+  } else {
+    throw ParamError("parameter " + pnh.resolveName("moving_source") + " = '" + moving_source +
+                     "' must be 'flag' (TrackedObject.moving) or 'speed' (speed > moving_speed)");
+  }
+  c.moving_speed = param(pnh, "moving_speed", c.moving_speed);
+  c.lane_match_margin = param(pnh, "lane_match_margin", c.lane_match_margin);
+  c.lane_match_heading = param(pnh, "lane_match_heading", c.lane_match_heading);
+  c.protect_with_primary_stopped = param(pnh, "protect_with_primary_stopped", c.protect_with_primary_stopped);
+  c.blocker_min_stationary_s = param(pnh, "blocker_min_stationary", c.blocker_min_stationary_s);
+  c.min_passing_width = param(pnh, "min_passing_width", c.min_passing_width);
+  c.blocker_min_overlap_area = param(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area);
+  requireInRange(pnh, "blocker_min_stationary", c.blocker_min_stationary_s, 0.0, 60.0);
+  requireInRange(pnh, "min_passing_width", c.min_passing_width, 0.1, 5.0);
+  requireInRange(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area, 0.01, 20.0);
+  c.occupied_from_objects = param(pnh, "occupied_from_objects", c.occupied_from_objects);
+  c.default_speed_limit = param(pnh, "default_speed_limit", c.default_speed_limit);
+  // Hidden space tracked over frames (issue 16).
+  core::HiddenSpaceParams& h = c.hidden_space;
+  c.track_hidden_space = param(pnh, "track_hidden_space", c.track_hidden_space);
+  auto ranged = [&](const char* name, double& v, double lo, double hi) {
+    v = param(pnh, name, v);
+    requireInRange(pnh, name, v, lo, hi);
+  };
+  ranged("hidden_speed_factor", h.speed_factor, 1.0, 3.0);
+  ranged("hidden_bin_length", h.bin_length_m, 0.05, 5.0);
+  ranged("hidden_max_frame_gap", h.max_frame_gap_s, 0.01, 60.0);
+  ranged("hidden_max_ego_jump", h.max_ego_jump_m, 0.1, 1000.0);
+  ranged("hidden_scan_duration", h.scan_duration_s, 0.0, 1.0);
+  ranged("hidden_free_margin", h.free_margin_m, 0.0, 10.0);
+  validateCore(pnh, c);
+  return p;
+}
+
+}  // namespace ros_glue
+}  // namespace interaction_lane_grid
