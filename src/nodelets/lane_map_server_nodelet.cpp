@@ -50,7 +50,8 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ros::NodeHandle& pnh = getPrivateNodeHandle();
     try {
       params_ = ros_glue::loadLaneMapServerParams(pnh);
-    } catch (const ros_glue::ParamError& e) {
+      stage_ = std::make_unique<core::RouteStage>(params_.stage);  // the ranges were checked by the loader
+    } catch (const std::exception& e) {  // ParamError; InvalidArgument from the stage's validate()
       NODELET_ERROR("lane_map_server not started: %s", e.what());
       return;
     }
@@ -63,7 +64,6 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     ego_marker_pub_ = nh.advertise<visualization_msgs::Marker>("ego_marker", 1);
 
     common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "lane_map_server");
-    stage_ = std::make_unique<core::RouteStage>(params_.stage);  // the ranges were checked by the loader
     loadMap();
 
     common_->diagnostics().add("lane map", this, &LaneMapServerNodelet::diagnoseMap);
