@@ -184,6 +184,11 @@ TEST(PipelineEquivalence, StackAndOfflineGiveTheSameLaneGrids) {
                               offline_bag.string() + " --params " + params.string() + " > " +
                               (dir / "offline.log").string() + " 2>&1";
   ASSERT_EQ(std::system(offline.c_str()), 0) << offline << "\n(parameters in " << params << ")";
+  {
+    std::ifstream log(dir / "offline.log");
+    for (std::string line; std::getline(log, line);)
+      if (line.rfind("offline_lane_grid:", 0) == 0) std::printf("[ report ] %s\n", line.c_str());
+  }
   std::map<uint64_t, ilg::LaneGrid::ConstPtr> off;
   {
     rosbag::Bag b(offline_bag.string());
