@@ -68,7 +68,7 @@ catkin_package(
   DEPENDS ILG_CORE_DEPS)
 
 # ---------------------------------------------------------------- core (no ROS)
-# What runs on the car, in layer folders (docs/architecture.md): common/ map/ aoi/ perception/ grid/.
+# What runs on the car, in layer folders (docs/architecture.md): common/ map/ aoi/ perception/ grid/ pipeline/.
 file(GLOB ILG_CORE_SOURCES CONFIGURE_DEPENDS src/core/common/*.cpp src/core/map/*.cpp src/core/aoi/*.cpp
      src/core/perception/*.cpp src/core/grid/*.cpp src/core/pipeline/*.cpp)
 add_library(interaction_lane_grid_core ${ILG_CORE_SOURCES})
