@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cstring>
 
-#include "interaction_lane_grid/core/pipeline/stages.hpp"
 
 namespace interaction_lane_grid {
 namespace ros_glue {

@@ -26,11 +26,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
-#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -77,6 +77,30 @@ int usage(const std::string& why) {
 const std::vector<std::string> kNodelets{"ground_segmentation", "free_space", "objects", "lane_map_server",
                                          "grid_characterizer"};
 
+bool isInteger(const std::string& t) {
+  const std::size_t a = !t.empty() && (t[0] == '-' || t[0] == '+') ? 1 : 0;
+  if (a >= t.size()) return false;
+  for (std::size_t i = a; i < t.size(); ++i)
+    if (!std::isdigit(static_cast<unsigned char>(t[i]))) return false;
+  return true;
+}
+
+// [-+]digits[.digits][e[-+]digits] (at least one digit before the exponent), read whole by strtod.
+bool isDecimal(const std::string& t) {
+  bool digit = false;
+  for (char c : t) {
+    if (std::isdigit(static_cast<unsigned char>(c))) {
+      digit = true;
+    } else if (c != '-' && c != '+' && c != '.' && c != 'e' && c != 'E') {
+      return false;
+    }
+  }
+  if (!digit) return false;
+  char* end = nullptr;
+  std::strtod(t.c_str(), &end);
+  return end == t.c_str() + t.size();
+}
+
 /// A YAML value as rosparam loads it into the parameter server: maps to structs, sequences to arrays, plain scalars
 /// to bool (YAML 1.1 words), int (32-bit, as XmlRpc's; wider: double), double or string; quoted ones stay strings.
 /// Nulls are absent (false).
@@ -106,8 +130,6 @@ bool toXmlRpc(const YAML::Node& n, XmlRpc::XmlRpcValue& out) {
     out = text;
     return true;
   }
-  static const std::regex kInt("[-+]?[0-9]+"), kFloat("[-+]?(\\.[0-9]+|[0-9]+(\\.[0-9]*)?)([eE][-+]?[0-9]+)?"),
-      kInf("[-+]?\\.(inf|Inf|INF)"), kNan("\\.(nan|NaN|NAN)");
   std::string lower = text;
   std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return std::tolower(c); });
   if (lower == "~" || lower == "null" || text.empty()) return false;
@@ -115,18 +137,18 @@ bool toXmlRpc(const YAML::Node& n, XmlRpc::XmlRpcValue& out) {
     out = true;
   } else if (lower == "false" || lower == "no" || lower == "off") {
     out = false;
-  } else if (std::regex_match(text, kInt)) {
+  } else if (isInteger(text)) {
     const double d = std::stod(text);
     if (d >= -2147483648.0 && d <= 2147483647.0) {
       out = static_cast<int>(d);
     } else {
       out = text;  // a 64-bit lane id: laneIdParam reads it from a string
     }
-  } else if (std::regex_match(text, kFloat)) {
+  } else if (isDecimal(text)) {
     out = std::stod(text);
-  } else if (std::regex_match(text, kInf)) {
+  } else if (lower == ".inf" || lower == "+.inf" || lower == "-.inf") {
     out = text[0] == '-' ? -HUGE_VAL : HUGE_VAL;
-  } else if (std::regex_match(text, kNan)) {
+  } else if (lower == ".nan") {
     out = std::nan("");
   } else {
     out = text;

@@ -1,6 +1,5 @@
 #include "interaction_lane_grid/core/pipeline/stages.hpp"
 
-#include <cstring>
 #include <string>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
@@ -29,23 +28,6 @@ Eigen::Isometry3d GroundStage::sensorToBase(const Eigen::Isometry3d* from_tf) co
 const std::vector<uint8_t>& GroundStage::segment(const PointCloudView& cloud, const Eigen::Isometry3d& sensor_to_base) {
   segmenter_.segment(cloud, sensor_to_base, labels_);
   return labels_;
-}
-
-PointCloudView selectPoints(const PointCloudView& cloud, const std::vector<uint8_t>& labels, uint8_t wanted,
-                            std::vector<uint8_t>& bytes) {
-  std::size_t k = 0;
-  for (uint8_t l : labels) k += l == wanted ? 1 : 0;
-  bytes.resize(k * cloud.stride);
-  uint8_t* dst = bytes.data();
-  for (std::size_t i = 0; i < labels.size() && i < cloud.count; ++i) {
-    if (labels[i] != wanted) continue;
-    std::memcpy(dst, cloud.data + i * cloud.stride, cloud.stride);
-    dst += cloud.stride;
-  }
-  PointCloudView out = cloud;
-  out.data = bytes.data();
-  out.count = k;
-  return out;
 }
 
 FreeSpaceStage::FreeSpaceStage(const FreeSpaceStageParams& params) : params_(params), estimator_(params.core) {}

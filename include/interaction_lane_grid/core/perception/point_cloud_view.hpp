@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <vector>
 
 namespace interaction_lane_grid {
 namespace core {
@@ -77,6 +78,26 @@ struct PointCloudView {
     return v;
   }
 };
+
+/// The points of @p cloud whose label is @p wanted, copied whole (every field, in order) into @p bytes: a view with
+/// @p cloud's layout over @p bytes (which must outlive it). The ground-segmentation nodelet publishes the same bytes
+/// (ros_glue::selectPoints), core::Pipeline hands them to free space and objects.
+inline PointCloudView selectPoints(const PointCloudView& cloud, const std::vector<uint8_t>& labels, uint8_t wanted,
+                                   std::vector<uint8_t>& bytes) {
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < labels.size() && i < cloud.count; ++i) k += labels[i] == wanted ? 1 : 0;
+  bytes.resize(k * cloud.stride);
+  uint8_t* dst = bytes.data();
+  for (std::size_t i = 0; i < labels.size() && i < cloud.count; ++i) {
+    if (labels[i] != wanted) continue;
+    std::memcpy(dst, cloud.data + i * cloud.stride, cloud.stride);
+    dst += cloud.stride;
+  }
+  PointCloudView out = cloud;
+  out.data = bytes.data();
+  out.count = k;
+  return out;
+}
 
 }  // namespace core
 }  // namespace interaction_lane_grid

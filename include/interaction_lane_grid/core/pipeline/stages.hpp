@@ -65,11 +65,6 @@ class GroundStage {
   std::vector<uint8_t> labels_;
 };
 
-/// The points of @p cloud whose label is @p wanted, copied whole (every field, in order) into @p bytes: a view with
-/// @p cloud's layout over @p bytes (which must outlive it). The ground-segmentation nodelet publishes the same bytes.
-PointCloudView selectPoints(const PointCloudView& cloud, const std::vector<uint8_t>& labels, uint8_t wanted,
-                            std::vector<uint8_t>& bytes);
-
 // ---------------------------------------------------------------- free space (FreeSpace nodelet)
 
 /// Parameters of the free-space stage.
