@@ -128,7 +128,7 @@ const std::regex kSimInclude(
 
 TEST(Layers, TheProductCoreIncludesNoSimulatorTruthOrCaseStudy) {
   std::vector<std::string> files;
-  for (const char* layer : {"common", "map", "aoi", "perception", "grid"}) {
+  for (const char* layer : {"common", "map", "aoi", "perception", "grid", "pipeline"}) {
     for (const char* root : {"/include/interaction_lane_grid/core/", "/src/core/"}) {
       const auto f = listFiles(kSource + root + layer, {".hpp", ".cpp"});
       files.insert(files.end(), f.begin(), f.end());

@@ -589,26 +589,33 @@ TEST(LoaderBadInput, BadLaneletsAreSkippedAndNamedTheRestLoads) {
   EXPECT_EQ(regelem_warnings, 1) << "one warning per unknown regulatory element kind; traffic lights are known";
 }
 
+namespace {
+
+// Two lanelets on eight nodes; node 6 (the right bound of lanelet 101) has latitude `bad_lat`.
+std::string mapWithNode6Lat(const std::string& bad_lat) {
+  std::ostringstream o;
+  o << "<osm><geoReference lat=\"49.0\" lon=\"8.4\"/>";
+  const double lats[] = {49.0, 49.0, 49.00003, 49.00003, 49.0001, 49.0001, 49.00013, 49.00013};
+  const double lons[] = {8.4, 8.401, 8.4, 8.401, 8.4, 8.401, 8.4, 8.401};
+  for (int i = 0; i < 8; ++i) {
+    o << "<node id=\"" << i + 1 << "\" lat=\"" << (i == 5 ? bad_lat : std::to_string(lats[i])) << "\" lon=\"" << lons[i]
+      << "\"/>";
+  }
+  o << "<way id=\"10\"><nd ref=\"3\"/><nd ref=\"4\"/></way><way id=\"11\"><nd ref=\"1\"/><nd ref=\"2\"/></way>"
+       "<way id=\"12\"><nd ref=\"7\"/><nd ref=\"8\"/></way><way id=\"13\"><nd ref=\"5\"/><nd ref=\"6\"/></way>"
+       "<relation id=\"100\"><member type=\"way\" ref=\"10\" role=\"left\"/><member type=\"way\" ref=\"11\" "
+       "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation>"
+       "<relation id=\"101\"><member type=\"way\" ref=\"12\" role=\"left\"/><member type=\"way\" ref=\"13\" "
+       "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation></osm>";
+  return o.str();
+}
+
+}  // namespace
+
 // Numbers are parsed strictly, and a node far from the rest of the map is reported by id and skipped with what
 // uses it, instead of making lanes thousands of kilometres long.
 TEST(LoaderBadInput, MistypedCoordinatesAreNamedAndSkipped) {
-  auto map_with = [](const std::string& bad_lat) {
-    std::ostringstream o;
-    o << "<osm><geoReference lat=\"49.0\" lon=\"8.4\"/>";
-    const double lats[] = {49.0, 49.0, 49.00003, 49.00003, 49.0001, 49.0001, 49.00013, 49.00013};
-    const double lons[] = {8.4, 8.401, 8.4, 8.401, 8.4, 8.401, 8.4, 8.401};
-    for (int i = 0; i < 8; ++i) {
-      o << "<node id=\"" << i + 1 << "\" lat=\"" << (i == 5 ? bad_lat : std::to_string(lats[i])) << "\" lon=\""
-        << lons[i] << "\"/>";
-    }
-    o << "<way id=\"10\"><nd ref=\"3\"/><nd ref=\"4\"/></way><way id=\"11\"><nd ref=\"1\"/><nd ref=\"2\"/></way>"
-         "<way id=\"12\"><nd ref=\"7\"/><nd ref=\"8\"/></way><way id=\"13\"><nd ref=\"5\"/><nd ref=\"6\"/></way>"
-         "<relation id=\"100\"><member type=\"way\" ref=\"10\" role=\"left\"/><member type=\"way\" ref=\"11\" "
-         "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation>"
-         "<relation id=\"101\"><member type=\"way\" ref=\"12\" role=\"left\"/><member type=\"way\" ref=\"13\" "
-         "role=\"right\"/><tag k=\"type\" v=\"lanelet\"/></relation></osm>";
-    return o.str();
-  };
+  const auto map_with = mapWithNode6Lat;
   for (const std::string bad : {"12", "1,5", "12abc", "0", "-1", "nan", ""}) {
     SCOPED_TRACE("lat=\"" + bad + "\"");
     const core::LaneMap m = core::loadLaneMapFromString(map_with(bad));
@@ -621,6 +628,31 @@ TEST(LoaderBadInput, MistypedCoordinatesAreNamedAndSkipped) {
     EXPECT_LT(m.lane(100).length(), 100.0);
     EXPECT_GT(m.report().count(core::LoadIssue::Severity::Error), 0u) << "not reported clean";
   }
+}
+
+// A digit changed in one latitude moves its node 55-111 km: within max_node_distance, but the way's step to its
+// neighbour is far beyond max_way_segment, so the way and its lanelet are skipped, named with both nodes, instead of
+// a lanelet a hundred kilometres long (resampled every 0.5 m: seconds and hundreds of MB; found by make fuzz).
+TEST(LoaderBadInput, AWayStepLongerThanMaxWaySegmentIsNamedAndSkipped) {
+  const auto map_with = mapWithNode6Lat;
+  for (const std::string bad : {"50.0001", "49.5001", "49.0201"}) {  // 111 km, 55 km, 2.2 km off
+    SCOPED_TRACE("lat=\"" + bad + "\"");
+    const core::LaneMap m = core::loadLaneMapFromString(map_with(bad));
+    ASSERT_NE(m.find(100), nullptr) << "the good lanelet loads";
+    EXPECT_EQ(m.find(101), nullptr) << "the lanelet whose right bound jumps is skipped";
+    bool named = false;
+    for (const auto& i : m.report().issues) {
+      named |= i.element == "lanelet" && i.id == 101 && i.message.find("nodes 5 and 6") != std::string::npos &&
+               i.message.find("max_way_segment") != std::string::npos;
+    }
+    EXPECT_TRUE(named) << "lanelet 101 is reported with the way's two nodes and the limit";
+  }
+  // Within the limit the lanelet loads (a long straight step is legal): 0.0051 deg = 567 m.
+  const core::LaneMap ok = core::loadLaneMapFromString(map_with("49.0052"));
+  EXPECT_NE(ok.find(101), nullptr);
+  core::LaneMapOptions strict;
+  strict.max_way_segment = 100.0;  // the limit is an option
+  EXPECT_EQ(core::loadLaneMapFromString(map_with("49.0052"), strict).find(101), nullptr);
 }
 
 TEST(LoaderBadInput, DirectoryDeviceAndOversizedFilesFailClearly) {
@@ -1274,7 +1306,9 @@ TEST(VruLanes, GraphAmongVruLanesOfTheSameKind) {
   for (const core::Lane& l : m.lanes()) {
     for (LaneId s : m.relations(l.id).successors) {
       EXPECT_EQ(l.vru(), m.lane(s).vru()) << l.id << " -> " << s;
-      if (l.vru()) EXPECT_NE(l.participants & m.lane(s).participants & core::kParticipantsVru, 0) << l.id;
+      if (l.vru()) {
+        EXPECT_NE(l.participants & m.lane(s).participants & core::kParticipantsVru, 0) << l.id;
+      }
     }
   }
   // The cycle lane touches the street (shared bound): no conflict, no neighbour.

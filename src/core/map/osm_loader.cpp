@@ -460,9 +460,13 @@ class Loader {
           break;
         }
         // Drop consecutive duplicates (same node or same position), which carry no geometry.
-        if (!r.nodes.empty() &&
-            (r.nodes.back() == ref || (nodes_.at(r.nodes.back()).xy - it->second.xy).norm() < 1e-6)) {
-          continue;
+        const double step = r.nodes.empty() ? 0.0 : (nodes_.at(r.nodes.back()).xy - it->second.xy).norm();
+        if (!r.nodes.empty() && (r.nodes.back() == ref || step < 1e-6)) continue;
+        if (step > opt_.max_way_segment) {
+          r.problem = "has nodes " + std::to_string(r.nodes.back()) + " and " + std::to_string(ref) + " " +
+                      std::to_string(static_cast<long long>(step)) + " m apart (limit max_way_segment " +
+                      std::to_string(static_cast<long long>(opt_.max_way_segment)) + " m): a mistyped coordinate?";
+          break;
         }
         r.nodes.push_back(ref);
       }

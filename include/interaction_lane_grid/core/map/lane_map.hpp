@@ -287,6 +287,10 @@ struct LaneMapOptions {
   double centerline_step = 0.5;              ///< centerline resampling step [m]
   /// Nodes farther than this from the map's median position are reported and skipped (a mistyped coordinate) [m].
   double max_node_distance = 200e3;
+  /// Consecutive nodes of a way farther apart than this make the way unusable, reported with both node ids, and so
+  /// is every lanelet using it [m]: one node mistyped by a digit stays within max_node_distance yet makes a lanelet
+  /// a hundred kilometres long (the shared maps' longest step between two nodes is 217 m).
+  double max_way_segment = 1000.0;
   /// Map files larger than this are refused (and devices are not read past it) [bytes].
   std::size_t max_file_bytes = std::size_t{512} << 20;
   LaneGraphOptions graph;
