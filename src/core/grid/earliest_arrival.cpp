@@ -7,6 +7,7 @@
 #include <string>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/param_checks.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/perception/objects.hpp"
 
@@ -19,27 +20,17 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // not exactly parallel; as in the hidden space).
 constexpr double kLateralSlackM = 1.0;
 
-void requireIn(const char* name, double v, double lo, double hi, bool lo_open, const char* unit) {
-  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
-  if (!ok) {
-    char buf[200];
-    std::snprintf(buf, sizeof(buf), "ArrivalParams.%s must be in %s%g, %g] %s, got %g", name, lo_open ? "(" : "[", lo,
-                  hi, unit, v);
-    throw InvalidArgument(buf);
-  }
-}
-
 }  // namespace
 
 void ArrivalParams::validate() const {
-  requireIn("max_acceleration_mps2", max_acceleration_mps2, 0.0, 15.0, true, "m/s^2");
-  requireIn("speed_factor", speed_factor, 1.0, 3.0, false, "");
-  requireIn("position_margin_m", position_margin_m, 0.0, 10.0, false, "m");
-  requireIn("ego_acceleration_mps2", ego_acceleration_mps2, 0.0, 5.0, true, "m/s^2");
-  requireIn("ego_max_speed_mps", ego_max_speed_mps, 0.0, 40.0, true, "m/s");
-  requireIn("ego_rear_overhang_m", ego_rear_overhang_m, 0.0, 20.0, false, "m");
-  requireIn("conflict_half_length_m", conflict_half_length_m, 0.0, 50.0, false, "m");
-  requireIn("min_margin_s", min_margin_s, 0.0, 10.0, false, "s");
+  requireParamIn("ArrivalParams", "max_acceleration_mps2", max_acceleration_mps2, 0.0, 15.0, true, "m/s^2");
+  requireParamIn("ArrivalParams", "speed_factor", speed_factor, 1.0, 3.0, false, "");
+  requireParamIn("ArrivalParams", "position_margin_m", position_margin_m, 0.0, 10.0, false, "m");
+  requireParamIn("ArrivalParams", "ego_acceleration_mps2", ego_acceleration_mps2, 0.0, 5.0, true, "m/s^2");
+  requireParamIn("ArrivalParams", "ego_max_speed_mps", ego_max_speed_mps, 0.0, 40.0, true, "m/s");
+  requireParamIn("ArrivalParams", "ego_rear_overhang_m", ego_rear_overhang_m, 0.0, 20.0, false, "m");
+  requireParamIn("ArrivalParams", "conflict_half_length_m", conflict_half_length_m, 0.0, 50.0, false, "m");
+  requireParamIn("ArrivalParams", "min_margin_s", min_margin_s, 0.0, 10.0, false, "s");
 }
 
 double timeToCover(double distance, double v0, double accel, double v_cap) {

@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/param_checks.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -23,14 +24,6 @@ std::string num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%g", v);
   return buf;
-}
-
-void requireIn(const char* name, double v, double lo, double hi, bool lo_open, const char* unit) {
-  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
-  if (!ok) {
-    throw InvalidArgument(std::string("HiddenSpaceParams.") + name + " must be in " + (lo_open ? "(" : "[") + num(lo) +
-                          ", " + num(hi) + "] " + unit + ", got " + num(v));
-  }
 }
 
 // Sorted, merged copy of the ranges.
@@ -50,13 +43,13 @@ std::vector<StationInterval> merged(std::vector<StationInterval> v) {
 }  // namespace
 
 void HiddenSpaceParams::validate() const {
-  requireIn("bin_length_m", bin_length_m, 0.05, 5.0, false, "m");
-  requireIn("speed_factor", speed_factor, 1.0, 3.0, false, "");
-  requireIn("default_speed_limit_mps", default_speed_limit_mps, 0.0, 70.0, true, "m/s");
-  requireIn("max_frame_gap_s", max_frame_gap_s, 0.0, 60.0, true, "s");
-  requireIn("max_ego_jump_m", max_ego_jump_m, 0.0, 1000.0, true, "m");
-  requireIn("scan_duration_s", scan_duration_s, 0.0, 1.0, false, "s");
-  requireIn("free_margin_m", free_margin_m, 0.0, 10.0, false, "m");
+  requireParamIn("HiddenSpaceParams", "bin_length_m", bin_length_m, 0.05, 5.0, false, "m");
+  requireParamIn("HiddenSpaceParams", "speed_factor", speed_factor, 1.0, 3.0, false, "");
+  requireParamIn("HiddenSpaceParams", "default_speed_limit_mps", default_speed_limit_mps, 0.0, 70.0, true, "m/s");
+  requireParamIn("HiddenSpaceParams", "max_frame_gap_s", max_frame_gap_s, 0.0, 60.0, true, "s");
+  requireParamIn("HiddenSpaceParams", "max_ego_jump_m", max_ego_jump_m, 0.0, 1000.0, true, "m");
+  requireParamIn("HiddenSpaceParams", "scan_duration_s", scan_duration_s, 0.0, 1.0, false, "s");
+  requireParamIn("HiddenSpaceParams", "free_margin_m", free_margin_m, 0.0, 10.0, false, "m");
 }
 
 HiddenSpaceTracker::HiddenSpaceTracker(const HiddenSpaceParams& params) : params_(params) { params_.validate(); }
