@@ -2,9 +2,11 @@
 """Compares the ground labels of two builds, case by case: BEFORE and AFTER are folders written by
 `ground_segmentation_bench --dump_labels=DIR` (one GroundLabel byte per point: 0 invalid, 1 ground, 2 non-ground;
 CASE.model: the ground model's cells; CASE.truth: the simulator's PointLabel, 1 = ground). Prints per case the
-points whose label differs, whether the ground model is bit for bit the same and, where the truth is known, precision and recall of the ground label before and after (points with a truth label only).
+points whose label differs, whether the ground model is bit for bit the same (if not: how many cells changed state
+and the largest change of a plane's coefficients) and, where the truth is known, precision and recall of the ground label before and after (points with a truth label only).
 Usage: ground_labels_compare.py BEFORE AFTER. Exits 1 when a label or the model differs or a case is missing, 0 otherwise."""
 import os
+import struct
 import sys
 
 
@@ -20,6 +22,20 @@ def quality(labels, truth):
     precision = tp / (tp + fp) if tp + fp else 0.0
     recall = tp / (tp + fn) if tp + fn else 0.0
     return precision, recall
+
+
+def model_difference(a, b):
+    """Cells whose state differs, and the largest |change| of a, b (slopes) and c (offset, m) over the cells."""
+    if len(a) != len(b) or len(a) % 13:
+        return None
+    states = 0
+    worst = [0.0, 0.0, 0.0]
+    for k in range(0, len(a), 13):
+        pa, pb = struct.unpack_from("<3f", a, k), struct.unpack_from("<3f", b, k)
+        states += a[k + 12] != b[k + 12]
+        for i in range(3):
+            worst[i] = max(worst[i], abs(pa[i] - pb[i]))
+    return states, worst
 
 
 def main():
@@ -47,8 +63,13 @@ def main():
         ma_path, mb_path = os.path.join(before, name + ".model"), os.path.join(after, name + ".model")
         model_same = None
         if os.path.exists(ma_path) and os.path.exists(mb_path):
-            model_same = open(ma_path, "rb").read() == open(mb_path, "rb").read()
+            ma, mb = open(ma_path, "rb").read(), open(mb_path, "rb").read()
+            model_same = ma == mb
             line += "; ground model " + ("identical" if model_same else "DIFFERS")
+            diff = None if model_same else model_difference(ma, mb)
+            if diff is not None:
+                states, (da, db, dc) = diff
+                line += f" ({states} cell states, max |da| {da:.2g}, |db| {db:.2g}, |dc| {dc:.2g} m)"
         print(line)
         bad += differ != 0 or model_same is False
     print(f"{len(names)} cases, {bad} with differences")

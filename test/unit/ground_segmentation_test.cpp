@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -22,8 +23,8 @@
 #include <unordered_set>
 #include <vector>
 
-#include "interaction_lane_grid/core/perception/cloud_io.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/perception/cloud_io.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
@@ -545,6 +546,46 @@ TEST(GroundSegmenter, ReuseAcrossScansKeepsNoStateAndNoReallocation) {
   reused.segment(viewOf(a), labels);
   EXPECT_EQ(labels.data(), data);  // resized to the same size: no reallocation
   EXPECT_EQ(labels, a_labels);
+}
+
+TEST(GroundSegmenter, Avx2AndSse2BinningGiveTheSameLabelsAndModel) {
+  // The binning pass has an AVX2 path (taken when the CPU has AVX2) and the SSE2 one; both must give the same cells,
+  // pillars and so the same labels and ground model, bit for bit. ILG_GROUND_SEGMENTATION_NO_AVX2 forces SSE2 (on a
+  // CPU without AVX2 this compares SSE2 with itself).
+  const auto bitsOf = [](const GroundSegmenter& g) {
+    std::vector<std::uint8_t> bytes;
+    for (const ilg::GroundCell& c : g.cells()) {
+      const auto* p = reinterpret_cast<const std::uint8_t*>(&c);
+      bytes.insert(bytes.end(), p, p + 3 * sizeof(float));
+      bytes.push_back(static_cast<std::uint8_t>(c.state));
+    }
+    return bytes;
+  };
+  const std::vector<Scene> scenes = simulatedScenes();
+  for (std::size_t k = 0; k < scenes.size(); ++k) {
+    std::vector<LidarPoint> pts = scanOf(scenes[k], k % 2 == 1);  // every other scene organised (NaN misses)
+    pts.resize(pts.size() - 5);  // not a multiple of 8: the tail goes through the SSE2 / scalar code
+    pts[3].z = std::numeric_limits<float>::infinity();
+    pts[9].x = 0.1f;  // too near
+    pts[9].y = 0.0f;
+    pts[9].z = 0.0f;
+    for (bool ring : {false, true}) {
+      GroundSegmenter avx2(paramsFor(scenes[k].mount)), sse2(paramsFor(scenes[k].mount));
+      std::vector<std::uint8_t> a, b;
+      const ilg::GroundSegmentationStats sa = avx2.segment(viewOf(pts, ring), a);
+      ::setenv("ILG_GROUND_SEGMENTATION_NO_AVX2", "1", 1);
+      const ilg::GroundSegmentationStats sb = sse2.segment(viewOf(pts, ring), b);
+      ::unsetenv("ILG_GROUND_SEGMENTATION_NO_AVX2");
+      EXPECT_EQ(a, b) << scenes[k].name;
+      EXPECT_EQ(bitsOf(avx2), bitsOf(sse2)) << scenes[k].name;
+      EXPECT_EQ(sa.non_finite, sb.non_finite) << scenes[k].name;
+      EXPECT_EQ(sa.out_of_range, sb.out_of_range) << scenes[k].name;
+      EXPECT_GE(sa.non_finite, 1u) << scenes[k].name;
+      EXPECT_GE(sa.out_of_range, 1u) << scenes[k].name;
+      EXPECT_EQ(sa.ground_per_ring, sb.ground_per_ring) << scenes[k].name;
+      EXPECT_GT(sa.ground, 1000u) << scenes[k].name;
+    }
+  }
 }
 
 // ---------------------------------------------------------------- accuracy on simulated scans

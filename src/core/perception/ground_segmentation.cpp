@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -12,6 +13,10 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define ILG_GROUND_AVX2 1
 #endif
 
 namespace interaction_lane_grid {
@@ -115,6 +120,155 @@ inline float readFloat(const std::uint8_t* p) {
   return v;
 }
 
+#if defined(ILG_GROUND_AVX2)
+/// _mm_movelh_ps / _mm_movehl_ps per 128-bit lane (for the 4 x 4 transposes in each half).
+__attribute__((target("avx2"))) inline __m256 movelh256(__m256 a, __m256 b) {
+  return _mm256_shuffle_ps(a, b, _MM_SHUFFLE(1, 0, 1, 0));
+}
+__attribute__((target("avx2"))) inline __m256 movehl256(__m256 a, __m256 b) {
+  return _mm256_shuffle_ps(b, a, _MM_SHUFFLE(3, 2, 3, 2));
+}
+
+/// What the binning pass needs besides the cloud: the transform, the grid tables and the outputs.
+struct BinningJob {
+  TransformF t;
+  float ox, oy, sector_scale, min2, max2, lut_inv_step, lut_last, s_max, subsectors, subsectors_last, pillar_inv;
+  int s_count;
+  const std::uint16_t* lut;  ///< range bin per lut step, padded by one entry
+  const float* bin_inner;
+  const float* bin_rows_last;
+  const std::uint8_t* data;
+  std::size_t stride;
+  std::uint8_t* labels;
+  std::uint32_t* point_cell;
+  std::uint32_t* counts;
+  void* points;  ///< BinnedPoint records (16 bytes: x, y, z, pillar)
+};
+
+/// The binning pass for points [0, n) with n a multiple of 8 and x, y, z packed at the record's start (stride >= 16),
+/// eight at a time: the same float operations in the same order as the SSE2 path (no FMA: the target is avx2
+/// alone), so the same cells, pillars and records. Returns the invalid points' counts.
+__attribute__((target("avx2"))) void binPointsAvx2(const BinningJob& job, std::size_t n, std::size_t* non_finite,
+                                                   std::size_t* out_of_range) {
+  const TransformF& t = job.t;
+  const __m256 r00 = _mm256_set1_ps(t.r00), r01 = _mm256_set1_ps(t.r01), r02 = _mm256_set1_ps(t.r02);
+  const __m256 r10 = _mm256_set1_ps(t.r10), r11 = _mm256_set1_ps(t.r11), r12 = _mm256_set1_ps(t.r12);
+  const __m256 r20 = _mm256_set1_ps(t.r20), r21 = _mm256_set1_ps(t.r21), r22 = _mm256_set1_ps(t.r22);
+  const __m256 tx = _mm256_set1_ps(t.tx), ty = _mm256_set1_ps(t.ty), tz = _mm256_set1_ps(t.tz);
+  const __m256 vox = _mm256_set1_ps(job.ox), voy = _mm256_set1_ps(job.oy), vscale = _mm256_set1_ps(job.sector_scale);
+  const __m256 sign = _mm256_set1_ps(-0.0f), tiny = _mm256_set1_ps(1e-30f), zero = _mm256_setzero_ps();
+  const __m256 pi = _mm256_set1_ps(kPiF), half_pi = _mm256_set1_ps(0.5f * kPiF);
+  const __m256 c3 = _mm256_set1_ps(-0.0464964749f), c2 = _mm256_set1_ps(0.15931422f),
+               c1 = _mm256_set1_ps(-0.327622764f);
+  const __m256 v_min2 = _mm256_set1_ps(job.min2), v_max2 = _mm256_set1_ps(job.max2);
+  const __m256 v_fmax = _mm256_set1_ps(std::numeric_limits<float>::max());
+  const __m256 v_lut_inv = _mm256_set1_ps(job.lut_inv_step), v_lut_last = _mm256_set1_ps(job.lut_last);
+  const __m256 v_s_max = _mm256_set1_ps(job.s_max);
+  const __m256 v_subs = _mm256_set1_ps(job.subsectors), v_subs_last = _mm256_set1_ps(job.subsectors_last);
+  const __m256 v_pillar_inv = _mm256_set1_ps(job.pillar_inv);
+  const __m256i v_s_count = _mm256_set1_epi32(job.s_count), v_low16 = _mm256_set1_epi32(0xffff);
+  const __m256i v_no_cell = _mm256_set1_epi32(-1);  // kNoCell
+  const int* const lut = reinterpret_cast<const int*>(job.lut);
+  std::uint32_t* const counts = job.counts;
+  float* const points = static_cast<float*>(job.points);
+  std::size_t bad_finite = 0, bad_range = 0;
+  for (std::size_t i = 0; i < n; i += 8) {
+    const std::uint8_t* p = job.data + i * job.stride;
+    const std::size_t st = job.stride;
+    // Records 0-3 in the low lanes, 4-7 in the high lanes; transposed to x, y, z (w unused).
+    __m256 p0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p))),
+                                     _mm_loadu_ps(reinterpret_cast<const float*>(p + 4 * st)), 1);
+    __m256 p1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p + st))),
+                                     _mm_loadu_ps(reinterpret_cast<const float*>(p + 5 * st)), 1);
+    __m256 p2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p + 2 * st))),
+                                     _mm_loadu_ps(reinterpret_cast<const float*>(p + 6 * st)), 1);
+    __m256 p3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(reinterpret_cast<const float*>(p + 3 * st))),
+                                     _mm_loadu_ps(reinterpret_cast<const float*>(p + 7 * st)), 1);
+    const __m256 t0 = _mm256_unpacklo_ps(p0, p1), t1 = _mm256_unpackhi_ps(p0, p1);
+    const __m256 t2 = _mm256_unpacklo_ps(p2, p3), t3 = _mm256_unpackhi_ps(p2, p3);
+    const __m256 x = movelh256(t0, t2), y = movehl256(t2, t0);
+    const __m256 z = movelh256(t1, t3);
+    // Base frame, range and azimuth (transformBlock's operations).
+    const __m256 xb = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r00, x), _mm256_mul_ps(r01, y)),
+                                    _mm256_add_ps(_mm256_mul_ps(r02, z), tx));
+    const __m256 yb = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r10, x), _mm256_mul_ps(r11, y)),
+                                    _mm256_add_ps(_mm256_mul_ps(r12, z), ty));
+    const __m256 zb = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(r20, x), _mm256_mul_ps(r21, y)),
+                                    _mm256_add_ps(_mm256_mul_ps(r22, z), tz));
+    const __m256 dx = _mm256_sub_ps(xb, vox), dy = _mm256_sub_ps(yb, voy);
+    const __m256 r = _mm256_sqrt_ps(_mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)));
+    const __m256 ax = _mm256_andnot_ps(sign, dx), ay = _mm256_andnot_ps(sign, dy);
+    const __m256 a = _mm256_div_ps(_mm256_min_ps(ax, ay), _mm256_add_ps(_mm256_max_ps(ax, ay), tiny));
+    const __m256 s = _mm256_mul_ps(a, a);
+    __m256 at = _mm256_add_ps(
+        _mm256_mul_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_add_ps(_mm256_mul_ps(c3, s), c2), s), c1), s),
+                      a),
+        a);
+    at = _mm256_blendv_ps(at, _mm256_sub_ps(half_pi, at), _mm256_cmp_ps(ay, ax, _CMP_GT_OQ));
+    at = _mm256_blendv_ps(at, _mm256_sub_ps(pi, at), _mm256_cmp_ps(dx, zero, _CMP_LT_OQ));
+    at = _mm256_or_ps(at, _mm256_and_ps(sign, dy));
+    const __m256 az = _mm256_mul_ps(_mm256_add_ps(at, pi), vscale);
+    // Validity (sensor frame), as in the SSE2 path.
+    const __m256 finite = _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(_mm256_andnot_ps(sign, x), v_fmax, _CMP_LE_OQ),
+                                                      _mm256_cmp_ps(_mm256_andnot_ps(sign, y), v_fmax, _CMP_LE_OQ)),
+                                        _mm256_cmp_ps(_mm256_andnot_ps(sign, z), v_fmax, _CMP_LE_OQ));
+    const __m256 rr = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)), _mm256_mul_ps(z, z));
+    const __m256 valid = _mm256_and_ps(
+        finite, _mm256_and_ps(_mm256_cmp_ps(rr, v_min2, _CMP_GE_OQ), _mm256_cmp_ps(rr, v_max2, _CMP_LE_OQ)));
+    const unsigned finite_bits = static_cast<unsigned>(_mm256_movemask_ps(finite));
+    const unsigned valid_bits = static_cast<unsigned>(_mm256_movemask_ps(valid));
+    bad_finite += static_cast<std::size_t>(__builtin_popcount(~finite_bits & 0xffu));
+    bad_range += static_cast<std::size_t>(__builtin_popcount(finite_bits & ~valid_bits));
+    // Cell and pillar: clamped in float, then truncated (minps / maxps return the bound on NaN).
+    const __m256i li = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_mul_ps(r, v_lut_inv), v_lut_last));
+    const __m256i s_i = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(az, zero), v_s_max));
+    const __m256i bin = _mm256_and_si256(_mm256_i32gather_epi32(lut, li, 2), v_low16);
+    const __m256 inner = _mm256_i32gather_ps(job.bin_inner, bin, 4);
+    const __m256 rows_last = _mm256_i32gather_ps(job.bin_rows_last, bin, 4);
+    const __m256i row = _mm256_cvttps_epi32(
+        _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(r, inner), v_pillar_inv), zero), rows_last));
+    const __m256i sub = _mm256_cvttps_epi32(_mm256_min_ps(
+        _mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(az, _mm256_cvtepi32_ps(s_i)), v_subs), zero), v_subs_last));
+    const __m256 pillar = _mm256_castsi256_ps(
+        _mm256_cvttps_epi32(_mm256_add_ps(_mm256_mul_ps(_mm256_cvtepi32_ps(row), v_subs), _mm256_cvtepi32_ps(sub))));
+    const __m256i cell = _mm256_blendv_epi8(v_no_cell, _mm256_add_epi32(_mm256_mullo_epi32(bin, v_s_count), s_i),
+                                            _mm256_castps_si256(valid));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(job.point_cell + i), cell);
+    // Records: transpose xb, yb, zb, pillar back to four floats per point.
+    const __m256 u0 = _mm256_unpacklo_ps(xb, yb), u1 = _mm256_unpackhi_ps(xb, yb);
+    const __m256 u2 = _mm256_unpacklo_ps(zb, pillar), u3 = _mm256_unpackhi_ps(zb, pillar);
+    const __m256 q0 = movelh256(u0, u2), q1 = movehl256(u2, u0);
+    const __m256 q2 = movelh256(u1, u3), q3 = movehl256(u3, u1);
+    float* const out = points + 4 * i;  // records i..i+7: q0 = {0, 4}, q1 = {1, 5}, q2 = {2, 6}, q3 = {3, 7}
+    _mm256_storeu_ps(out, _mm256_permute2f128_ps(q0, q1, 0x20));
+    _mm256_storeu_ps(out + 8, _mm256_permute2f128_ps(q2, q3, 0x20));
+    _mm256_storeu_ps(out + 16, _mm256_permute2f128_ps(q0, q1, 0x31));
+    _mm256_storeu_ps(out + 24, _mm256_permute2f128_ps(q2, q3, 0x31));
+    std::memset(job.labels + i, static_cast<int>(GroundLabel::kInvalid), 8);
+    alignas(32) std::uint32_t cs[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(cs), cell);
+    if (valid_bits == 0xffu) {
+      for (int k = 0; k < 8; ++k) ++counts[cs[k]];
+    } else {
+      for (int k = 0; k < 8; ++k) {
+        if (valid_bits >> k & 1u) ++counts[cs[k]];
+      }
+    }
+  }
+  *non_finite += bad_finite;
+  *out_of_range += bad_range;
+}
+#endif
+
+#if defined(ILG_GROUND_AVX2)
+/// The AVX2 binning when the CPU has it, unless ILG_GROUND_SEGMENTATION_NO_AVX2 is set (the tests compare both
+/// paths; read per scan so that a test can switch in one process).
+bool useAvx2() {
+  static const bool kCpuHasAvx2 = __builtin_cpu_supports("avx2");
+  return kCpuHasAvx2 && std::getenv("ILG_GROUND_SEGMENTATION_NO_AVX2") == nullptr;
+}
+#endif
+
 }  // namespace
 
 // ---------------------------------------------------------------- params
@@ -172,18 +326,86 @@ Eigen::Isometry3d GroundSegmentationParams::sensorToBase() const {
 struct GroundSegmenter::Moments {
   double n = 0, su = 0, sv = 0, sd = 0, suu = 0, suv = 0, svv = 0, sud = 0, svd = 0;
 
-  void add(double u, double v, double d) {
-    n += 1.0;
-    su += u;
-    sv += v;
-    sd += d;
-    suu += u * u;
-    suv += u * v;
-    svv += v * v;
-    sud += u * d;
-    svd += v * d;
+  /// Adds the candidates j < m with d[j] <= level. u, v, d must be readable (and padded with u = v = 0, d = +inf) up
+  /// to the next multiple of four.
+  void addSeeds(const float* u, const float* v, const float* d, std::size_t m, float level) {
+#if defined(__SSE2__)
+    const __m128 vl = _mm_set1_ps(level);
+    accumulate(u, v, d, m, [vl](__m128, __m128, __m128 dj) { return _mm_cmple_ps(dj, vl); });
+#else
+    accumulate(u, v, d, m, [level](float, float, float dj) { return dj <= level; });
+#endif
+  }
+  /// Adds the candidates j < m within band of the plane d = f0 + fa * u + fb * v (padding as in addSeeds()).
+  void addInliers(const float* u, const float* v, const float* d, std::size_t m, float f0, float fa, float fb,
+                  float band) {
+#if defined(__SSE2__)
+    const __m128 v0 = _mm_set1_ps(f0), va = _mm_set1_ps(fa), vb = _mm_set1_ps(fb), vband = _mm_set1_ps(band);
+    const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    accumulate(u, v, d, m, [=](__m128 uj, __m128 vj, __m128 dj) {
+      const __m128 r = _mm_sub_ps(dj, _mm_add_ps(_mm_add_ps(v0, _mm_mul_ps(va, uj)), _mm_mul_ps(vb, vj)));
+      return _mm_cmple_ps(_mm_and_ps(r, abs_mask), vband);
+    });
+#else
+    accumulate(u, v, d, m,
+               [=](float uj, float vj, float dj) { return std::fabs(dj - (f0 + fa * uj + fb * vj)) <= band; });
+#endif
   }
 
+ private:
+  /// The sums are taken in float in four interleaved partial sums (j mod 4, one SSE lane each), then added in
+  /// double: u, v are centred on the cell (|u|, |v| of a few metres) and d is a residual to the prior, so float's ~7
+  /// digits are far more than the solve needs (the ridge term outweighs any smaller spread).
+  template <typename Keep>
+  void accumulate(const float* u, const float* v, const float* d, std::size_t m, Keep keep) {
+    alignas(16) float acc[9][4] = {};
+    const std::size_t m4 = (m + 3) & ~static_cast<std::size_t>(3);
+#if defined(__SSE2__)
+    __m128 an = _mm_setzero_ps(), au = an, av = an, ad = an, auu = an, auv = an, avv = an, aud = an, avd = an;
+    const __m128 one = _mm_set1_ps(1.0f);
+    for (std::size_t j = 0; j < m4; j += 4) {
+      const __m128 uj = _mm_loadu_ps(u + j), vj = _mm_loadu_ps(v + j), dj = _mm_loadu_ps(d + j);
+      const __m128 k = keep(uj, vj, dj);
+      // Masked, not weighted: the padding's d = +inf times 0 would be NaN.
+      const __m128 wu = _mm_and_ps(k, uj), wv = _mm_and_ps(k, vj), wd = _mm_and_ps(k, dj);
+      an = _mm_add_ps(an, _mm_and_ps(k, one));
+      au = _mm_add_ps(au, wu);
+      av = _mm_add_ps(av, wv);
+      ad = _mm_add_ps(ad, wd);
+      auu = _mm_add_ps(auu, _mm_mul_ps(wu, wu));
+      auv = _mm_add_ps(auv, _mm_mul_ps(wu, wv));
+      avv = _mm_add_ps(avv, _mm_mul_ps(wv, wv));
+      aud = _mm_add_ps(aud, _mm_mul_ps(wu, wd));
+      avd = _mm_add_ps(avd, _mm_mul_ps(wv, wd));
+    }
+    const __m128 all[9] = {an, au, av, ad, auu, auv, avv, aud, avd};
+    for (int k = 0; k < 9; ++k) _mm_store_ps(acc[k], all[k]);
+#else
+    for (std::size_t j = 0; j < m4; j += 4) {
+      for (std::size_t l = 0; l < 4; ++l) {
+        const float uj = u[j + l], vj = v[j + l], dj = d[j + l];
+        if (!keep(uj, vj, dj)) continue;
+        const float w[9] = {1.0f, uj, vj, dj, uj * uj, uj * vj, vj * vj, uj * dj, vj * dj};
+        for (int k = 0; k < 9; ++k) acc[k][l] += w[k];
+      }
+    }
+#endif
+    double tot[9];
+    for (int k = 0; k < 9; ++k) {
+      tot[k] = (static_cast<double>(acc[k][0]) + acc[k][1]) + (static_cast<double>(acc[k][2]) + acc[k][3]);
+    }
+    n += tot[0];
+    su += tot[1];
+    sv += tot[2];
+    sd += tot[3];
+    suu += tot[4];
+    suv += tot[5];
+    svv += tot[6];
+    sud += tot[7];
+    svd += tot[8];
+  }
+
+ public:
   /// Ridge solution: the slope (a, b) is pulled to 0 (the prior's slope) with weight n * ridge2, so a direction in
   /// which the points spread much less than sqrt(ridge2) (one ring, a wall foot) keeps the prior's slope.
   void solve(double ridge2, double* a, double* b, double* mu, double* mv, double* md) const {
@@ -227,7 +449,8 @@ void GroundSegmenter::buildGrid() {
   }
   const std::size_t bins = range_edges_.size() - 1;
   const std::size_t lut_size = static_cast<std::size_t>(std::ceil(range_edges_.back() / kLutStep)) + 1;
-  range_lut_.assign(lut_size, 0);
+  // One entry more than the table: the AVX2 binning gathers 32 bits at the last entry (its low 16 are the entry).
+  range_lut_.assign(lut_size + 1, static_cast<std::uint16_t>(bins - 1));
   for (std::size_t i = 0; i < lut_size; ++i) {
     const double r = (static_cast<double>(i) + 0.5) * kLutStep;
     const auto it = std::upper_bound(range_edges_.begin(), range_edges_.end(), r);
@@ -277,7 +500,7 @@ void GroundSegmenter::buildGrid() {
 
 std::size_t GroundSegmenter::cellOf(float dx, float dy) const {
   const float r = std::sqrt(dx * dx + dy * dy);
-  const std::size_t li = std::min(static_cast<std::size_t>(r * lut_inv_step_), range_lut_.size() - 1);
+  const std::size_t li = std::min(static_cast<std::size_t>(r * lut_inv_step_), range_lut_.size() - 2);
   const int s_max = params_.sectors - 1;
   const int s = std::min(static_cast<int>((fastAtan2(dy, dx) + kPiF) * sector_scale_), s_max);
   return static_cast<std::size_t>(range_lut_[li]) * sectors() + static_cast<std::size_t>(std::max(s, 0));
@@ -343,9 +566,9 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
     point_ring_.resize(n);
     sorted_index_.resize(n);
     sorted_.resize(n);
-    du_.resize(n);
-    dv_.resize(n);
-    dd_.resize(n);
+    du_.resize(n + 4);  // + padding to a multiple of four (fitCell)
+    dv_.resize(n + 4);
+    dd_.resize(n + 4);
   }
 
   // --- Pass 1: validity, base frame, cell, per-cell counts.
@@ -360,7 +583,7 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   const bool has_ring = cloud.hasRing();
   const std::size_t s_count = sectors();
   const int s_max = params_.sectors - 1;
-  const std::size_t lut_last = range_lut_.size() - 1;
+  const std::size_t lut_last = range_lut_.size() - 2;  // the last entry is padding
   const int subsectors = params_.pillar_subsectors;
   const float subsectors_f = static_cast<float>(subsectors);
   std::fill(cell_begin_.begin(), cell_begin_.end(), 0u);
@@ -388,7 +611,45 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   // x, y, z packed at the record's start with room for a 16-byte load: one load and a transpose per four points.
   const bool packed_xyz = x_off == 0 && y_off == 4 && z_off == 8 && stride >= 16;
   const float* const bin_rows_last = bin_rows_last_.data();
-  for (std::size_t b0 = 0; b0 < n; b0 += kBlock) {
+  std::size_t start = 0;  // points before this went through the AVX2 path
+#if defined(ILG_GROUND_AVX2)
+  if (packed_xyz && useAvx2()) {
+    const BinningJob job{xf,
+                         ox,
+                         oy,
+                         sector_scale,
+                         min2,
+                         max2,
+                         lut_inv_step,
+                         static_cast<float>(lut_last),
+                         static_cast<float>(s_max),
+                         subsectors_f,
+                         static_cast<float>(subsectors - 1),
+                         pillar_inv_length,
+                         static_cast<int>(s_count),
+                         lut,
+                         bin_inner,
+                         bin_rows_last,
+                         data,
+                         stride,
+                         out,
+                         point_cell,
+                         counts,
+                         points};
+    start = n & ~static_cast<std::size_t>(7);
+    binPointsAvx2(job, start, &non_finite, &out_of_range);
+    if (has_ring) {
+      for (std::size_t i = 0; i < start; ++i) {
+        if (point_cell[i] == kNoCell) continue;
+        std::uint16_t ring;
+        std::memcpy(&ring, data + i * stride + ring_off, sizeof(ring));
+        point_ring[i] = ring;
+        max_ring = std::max(max_ring, ring);
+      }
+    }
+  }
+#endif
+  for (std::size_t b0 = start; b0 < n; b0 += kBlock) {
     const std::size_t m = std::min(kBlock, n - b0);
     std::size_t j = 0;
 #if defined(__SSE2__)
@@ -797,11 +1058,7 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
   float* const dv = dv_.data();
   float* const dd = dd_.data();
   float worst = std::numeric_limits<float>::infinity();  // the largest kept lowest once k_lowest are kept
-  const auto candidate = [&](float d, float u, float v) {
-    du[m] = u;
-    dv[m] = v;
-    dd[m] = d;
-    ++m;
+  const auto insertLowest = [&](float d) {
     if (d < worst) {  // a new lowest one: rare after the first few
       int j = n_lowest < k_lowest ? n_lowest++ : n_lowest - 1;
       while (j > 0 && lowest[j - 1] > d) {
@@ -811,6 +1068,13 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
       lowest[j] = d;
       if (n_lowest == k_lowest) worst = lowest[n_lowest - 1];
     }
+  };
+  const auto candidate = [&](float d, float u, float v) {
+    du[m] = u;
+    dv[m] = v;
+    dd[m] = d;
+    ++m;
+    insertLowest(d);
   };
   const BinnedPoint* q = first;
 #if defined(__SSE2__)
@@ -832,18 +1096,29 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
       const __m128 keep = _mm_and_ps(_mm_and_ps(_mm_cmple_ps(d, vhi), _mm_cmpge_ps(d, vlo)), no_foot);
       const int bits = _mm_movemask_ps(keep);
       if (bits == 0) continue;
-      if (bits == 15 && _mm_movemask_ps(_mm_cmplt_ps(d, _mm_set1_ps(worst))) == 0) {
+      const int low_bits = bits & _mm_movemask_ps(_mm_cmplt_ps(d, _mm_set1_ps(worst)));
+      if (bits == 15) {
         _mm_storeu_ps(du + m, u);
         _mm_storeu_ps(dv + m, v);
         _mm_storeu_ps(dd + m, d);
         m += 4;
-        continue;
+      } else {
+        // Kept lanes appended in order without a branch per lane (du, dv, dd have room for 3 more entries).
+        _mm_store_ps(tu, u);
+        _mm_store_ps(tv, v);
+        _mm_store_ps(td, d);
+        for (int k = 0; k < 4; ++k) {
+          du[m] = tu[k];
+          dv[m] = tv[k];
+          dd[m] = td[k];
+          m += static_cast<std::size_t>(bits >> k & 1);
+        }
       }
-      _mm_store_ps(tu, u);
-      _mm_store_ps(tv, v);
-      _mm_store_ps(td, d);
-      for (int k = 0; k < 4; ++k) {
-        if (bits >> k & 1) candidate(td[k], tu[k], tv[k]);
+      if (low_bits != 0) {  // the lowest few, in the same order as one point at a time
+        _mm_store_ps(td, d);
+        for (int k = 0; k < 4; ++k) {
+          if (low_bits >> k & 1) insertLowest(td[k]);
+        }
       }
     }
   }
@@ -859,10 +1134,14 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
   seed_level = seed_level / static_cast<float>(n_lowest) + static_cast<float>(params_.seed_band_m);
 
   const double ridge2 = params_.regularization_m * params_.regularization_m;
-  Moments seeds;
-  for (std::size_t j = 0; j < m; ++j) {
-    if (dd[j] <= seed_level) seeds.add(du[j], dv[j], dd[j]);
+  // Padding after the last candidate (up to a multiple of four): d = +inf fails both the seed and the inlier test.
+  for (std::size_t j = m; j < m + 3; ++j) {
+    du[j] = 0.0f;
+    dv[j] = 0.0f;
+    dd[j] = std::numeric_limits<float>::infinity();
   }
+  Moments seeds;
+  seeds.addSeeds(du, dv, dd, m, seed_level);
   double a, b, mu, mv, md;
   seeds.solve(ridge2, &a, &b, &mu, &mv, &md);
 
@@ -872,9 +1151,7 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
   const float fa = static_cast<float>(a), fb = static_cast<float>(b);
   const float f0 = static_cast<float>(md - a * mu - b * mv);
   Moments inliers;
-  for (std::size_t j = 0; j < m; ++j) {
-    if (std::fabs(dd[j] - (f0 + fa * du[j] + fb * dv[j])) <= band) inliers.add(du[j], dv[j], dd[j]);
-  }
+  inliers.addInliers(du, dv, dd, m, f0, fa, fb, band);
   if (inliers.n < static_cast<double>(min_points)) return false;
   inliers.solve(ridge2, &a, &b, &mu, &mv, &md);
 
