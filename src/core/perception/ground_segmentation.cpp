@@ -142,14 +142,18 @@ struct BinningJob {
   std::uint8_t* labels;
   std::uint32_t* point_cell;
   std::uint32_t* counts;
-  void* points;  ///< BinnedPoint records (16 bytes: x, y, z, pillar)
+  void* points;         ///< BinnedPoint records (16 bytes: x, y, z, pillar)
+  std::uint16_t* ring;  ///< ring per point (valid ones), or null when the cloud has none
+  std::size_t ring_offset;
 };
 
 /// The binning pass for points [0, n) with n a multiple of 8 and x, y, z packed at the record's start (stride >= 16),
 /// eight at a time: the same float operations in the same order as the SSE2 path (no FMA: the target is avx2
-/// alone), so the same cells, pillars and records. Returns the invalid points' counts.
+/// alone), so the same cells, pillars and records, and the rings when job.ring is set. Adds the invalid points'
+/// counts and raises *max_ring_out to the largest ring.
 __attribute__((target("avx2"))) void binPointsAvx2(const BinningJob& job, std::size_t n, std::size_t* non_finite,
-                                                   std::size_t* out_of_range) {
+                                                   std::size_t* out_of_range, std::uint16_t* max_ring_out) {
+  std::uint16_t max_ring = 0;
   const TransformF& t = job.t;
   const __m256 r00 = _mm256_set1_ps(t.r00), r01 = _mm256_set1_ps(t.r01), r02 = _mm256_set1_ps(t.r02);
   const __m256 r10 = _mm256_set1_ps(t.r10), r11 = _mm256_set1_ps(t.r11), r12 = _mm256_set1_ps(t.r12);
@@ -254,9 +258,19 @@ __attribute__((target("avx2"))) void binPointsAvx2(const BinningJob& job, std::s
         if (valid_bits >> k & 1u) ++counts[cs[k]];
       }
     }
+    if (job.ring != nullptr) {  // while the records are in cache (a second pass would read the cloud again)
+      for (int k = 0; k < 8; ++k) {
+        if ((valid_bits >> k & 1u) == 0) continue;
+        std::uint16_t ring;
+        std::memcpy(&ring, p + k * st + job.ring_offset, sizeof(ring));
+        job.ring[i + k] = ring;
+        max_ring = std::max(max_ring, ring);
+      }
+    }
   }
   *non_finite += bad_finite;
   *out_of_range += bad_range;
+  *max_ring_out = std::max(*max_ring_out, max_ring);
 }
 #endif
 
@@ -635,18 +649,11 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
                          out,
                          point_cell,
                          counts,
-                         points};
+                         points,
+                         has_ring ? point_ring : nullptr,
+                         ring_off};
     start = n & ~static_cast<std::size_t>(7);
-    binPointsAvx2(job, start, &non_finite, &out_of_range);
-    if (has_ring) {
-      for (std::size_t i = 0; i < start; ++i) {
-        if (point_cell[i] == kNoCell) continue;
-        std::uint16_t ring;
-        std::memcpy(&ring, data + i * stride + ring_off, sizeof(ring));
-        point_ring[i] = ring;
-        max_ring = std::max(max_ring, ring);
-      }
-    }
+    binPointsAvx2(job, start, &non_finite, &out_of_range, &max_ring);
   }
 #endif
   for (std::size_t b0 = start; b0 < n; b0 += kBlock) {
