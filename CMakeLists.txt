@@ -10,7 +10,7 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 
 set(ILG_ROS_DEPS
   roscpp nodelet pluginlib std_msgs geometry_msgs nav_msgs sensor_msgs visualization_msgs diagnostic_msgs
-  diagnostic_updater tf2 tf2_ros tf2_geometry_msgs tf2_eigen tf2_msgs rosbag)
+  diagnostic_updater tf2 tf2_ros tf2_geometry_msgs tf2_eigen tf2_msgs rosbag dynamic_reconfigure)
 
 find_package(catkin REQUIRED COMPONENTS ${ILG_ROS_DEPS} message_generation)
 find_package(Eigen3 REQUIRED)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "interaction_lane_grid/core/perception/deskew.hpp"
+#include "interaction_lane_grid/core/perception/road_user_motion.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
@@ -114,7 +115,33 @@ static void BM_DeskewVlp32cNanosecondTime(benchmark::State& state) {
   v.time_scale = 1e-9;
   runDeskew(state, records, v, organisedSweep(), false);
 }
+// The road users' own motion (road_user_motion.hpp) on the whole dense sweep (the objects stage sees only its
+// non-ground part): the 16 cars of the world all tracked as moving at 10 m/s, the worst case of one test per car.
+static void BM_RoadUserMotionVlp32cDense16Tracks(benchmark::State& state) {
+  static const Sweep sweep = simulatedSweep(false);
+  const ilg::PointCloudView view = floatTimeView(sweep);
+  std::vector<ilg::TrackedObject> tracks;
+  for (int i = 0; i < 16; ++i) {
+    ilg::TrackedObject o;
+    o.box.centre = {-40.0 + 5.5 * i, i % 2 == 0 ? 3.5 : -3.5};
+    o.box.length = 4.5;
+    o.box.width = 1.8;
+    o.velocity = {10.0, 0.0};
+    o.moving = true;
+    tracks.push_back(o);
+  }
+  std::vector<uint8_t> bytes;
+  ilg::RoadUserMotionStats stats;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        ilg::compensateRoadUserMotion(view, tracks, sweep.start, ilg::RoadUserMotionParams(), bytes, &stats).data);
+  }
+  state.counters["points"] = static_cast<double>(view.count);
+  state.counters["moved"] = static_cast<double>(stats.points);
+}
+
 BENCHMARK(BM_DeskewVlp32cOrganised)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RoadUserMotionVlp32cDense16Tracks)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DeskewVlp32cOrganisedWithCopy)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DeskewVlp32cDense)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_DeskewVlp32cNanosecondTime)->Unit(benchmark::kMicrosecond);

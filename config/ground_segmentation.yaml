@@ -6,7 +6,7 @@ publish_labelled: false
 # Motion compensation, once for every consumer (docs/deskew.md): clouds with a per-point time field (Velodyne `time`
 # float32 s, Ouster `t` uint32 ns, Hesai `timestamp` float64 s) are deskewed to their stamp with the sensor's motion
 # from tf. Clouds without one are processed as they are (one warning).
-deskew: false             # off until road users' own motion is compensated too (docs/deskew.md)
+deskew: true              # the road users' own motion is compensated by the objects nodelet (docs/deskew.md)
 fixed_frame: map          # odom or map: the frame the sensor's motion over the sweep is taken in
 deskew_pose_step: 0.01    # tf sampled at most this far apart over the sweep [s], [0.001, 0.1]
 deskew_max_time_span: 0.5 # point times spanning more (or further from the stamp): the cloud is rejected [s], [0.01, 2]

@@ -37,3 +37,8 @@ car_width: 1.8          # prior width of a car [m], in [0.5, 5]
 truck_length: 10.0      # prior length of a truck or bus [m], in [0.5, 30]
 truck_width: 2.5        # prior width of a truck or bus [m], in [0.5, 5]
 closing_view_angle_deg: 10.0  # a side seen with its far end at least this grazing angle shows the length whole [deg], in [0.1, 45]
+# Road users' own motion during the sweep (docs/deskew.md): the points of tracks that move are moved to the stamp
+# (p - v t, v from the previous scan's track) before clustering, and published on points_nonground_compensated for
+# the free space.
+road_user_motion: true
+road_user_motion_margin: 0.3  # a point belongs to a moving track inside its box grown by this [m], in [0, 2]

@@ -35,6 +35,8 @@
     <arg name="cloud_topic" value="$(arg cloud_topic)"/>
     <arg name="fixed_frame" value="$(arg map_frame)"/>
     <arg name="base_frame" value="$(arg base_frame)"/>
+    <arg name="obstacles_topic"
+         value="$(eval 'points_nonground_compensated' if arg('tracker') else 'points_nonground')"/>
   </include>
   <node if="$(arg tracker)" pkg="nodelet" type="nodelet" name="objects"
         args="load interaction_lane_grid/Objects $(arg manager)" output="screen">

@@ -18,6 +18,7 @@
 
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/pipeline/stages.hpp"
+#include "interaction_lane_grid/ros/live_params.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -48,6 +49,21 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     common_->addFrameStats("free space", params_.expected_rate_hz);
     ground_sub_ = nh.subscribe("points_ground", 2, &FreeSpaceNodelet::onGround, this);
     obstacle_sub_ = nh.subscribe("points_nonground", 2, &FreeSpaceNodelet::onObstacles, this);
+    // Live tuning (dynamic_reconfigure), checked by the start-up loader; the temporal fusion restarts. The
+    // nodelet's callbacks share one single-threaded queue, so a reconfigure never runs during a scan.
+    live_ = std::make_unique<ros_glue::LiveParams>(
+        pnh,
+        std::vector<ros_glue::LiveParam>{
+            {"min_obstacle_height", ros_glue::LiveParam::Type::kDouble, "lowest obstacle point above the ground [m]",
+             [this] { return params_.stage.core.min_obstacle_height_m; }},
+            {"max_obstacle_height", ros_glue::LiveParam::Type::kDouble, "highest obstacle point above the ground [m]",
+             [this] { return params_.stage.core.max_obstacle_height_m; }}},
+        [this](const ros_glue::ParamSource& src) {
+          Params p = ros_glue::loadFreeSpaceParams(src);
+          auto stage = std::make_unique<core::FreeSpaceStage>(p.stage);
+          params_ = p;
+          stage_ = std::move(stage);
+        });
   }
 
   // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
@@ -159,6 +175,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
 
   Params params_;
   std::unique_ptr<core::FreeSpaceStage> stage_;
+  std::unique_ptr<ros_glue::LiveParams> live_;
   sensor_msgs::PointCloud2::ConstPtr ground_, obstacles_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported

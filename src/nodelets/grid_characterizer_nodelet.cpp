@@ -31,6 +31,7 @@
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_grid_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
+#include "interaction_lane_grid/ros/live_params.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
@@ -73,6 +74,33 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     fov_sub_ = nh.subscribe("field_of_view", 2, &GridCharacterizerNodelet::onFov, this);
     objects_sub_ = nh.subscribe("objects", 2, &GridCharacterizerNodelet::onObjects, this);
     grid_sub_ = nh.subscribe("occupancy_grid", 2, &GridCharacterizerNodelet::onGrid, this);
+    // Live tuning (dynamic_reconfigure), checked by the start-up loader; the hidden space restarts as on a new map.
+    // The nodelet's callbacks and timers share one single-threaded queue, so a reconfigure never runs during a grid.
+    live_ = std::make_unique<ros_glue::LiveParams>(
+        pnh,
+        std::vector<ros_glue::LiveParam>{
+            {"occupied_threshold", ros_glue::LiveParam::Type::kInt,
+             "grid values >= this are occupied evidence (0..100)",
+             [this] { return static_cast<double>(params_.stage.core.occupied_threshold); }},
+            {"free_threshold", ros_glue::LiveParam::Type::kInt, "grid values <= this are free evidence (0..100)",
+             [this] { return static_cast<double>(params_.stage.core.free_threshold); }},
+            {"occupied_min_grid_cells", ros_glue::LiveParam::Type::kDouble,
+             "occupied area that makes a cell Occupied [grid cells]",
+             [this] { return params_.stage.core.occupied_min_grid_cells; }},
+            {"free_fraction", ros_glue::LiveParam::Type::kDouble, "free share that makes a cell Free",
+             [this] { return params_.stage.core.free_fraction; }},
+            {"deceleration", ros_glue::LiveParam::Type::kDouble,
+             "road users' braking deceleration for the Safety area [m/s^2]",
+             [this] { return params_.stage.core.deceleration; }},
+            {"moving_speed", ros_glue::LiveParam::Type::kDouble,
+             "speed above which a road user moves (moving_source speed) [m/s]",
+             [this] { return params_.stage.core.moving_speed; }}},
+        [this](const ros_glue::ParamSource& src) {
+          Params p = ros_glue::loadGridCharacterizerParams(src);
+          auto stage = std::make_unique<core::CharacterizerStage>(p.stage);
+          params_.stage = p.stage;  // the stage's parameters only: the timers and the assembler keep theirs
+          stage_ = std::move(stage);
+        });
     if (params_.grid_timeout_s > 0.0) {
       // Wall time: with simulated time a dead player stops /clock too, and a ROS-time timer would never fire.
       // Checked six times per timeout, so the status comes at most 1/6 of a timeout late.
@@ -371,6 +399,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
 
   Params params_;
   std::unique_ptr<core::CharacterizerStage> stage_;
+  std::unique_ptr<ros_glue::LiveParams> live_;
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   AreaOfInterest::ConstPtr aoi_msg_;

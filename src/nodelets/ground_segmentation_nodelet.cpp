@@ -19,6 +19,7 @@
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/pipeline/stages.hpp"
 #include "interaction_lane_grid/ros/deskew_cloud.hpp"
+#include "interaction_lane_grid/ros/live_params.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
@@ -50,6 +51,22 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     common_->addFrameStats("ground segmentation", params_.expected_rate_hz);
     common_->diagnostics().add("deskew", this, &GroundSegmentationNodelet::diagnoseDeskew);
     sub_ = nh.subscribe("velodyne_points", 2, &GroundSegmentationNodelet::onCloud, this);
+    // Live tuning (dynamic_reconfigure), checked by the start-up loader. The nodelet's callbacks share one
+    // single-threaded queue, so a reconfigure never runs during a cloud.
+    live_ = std::make_unique<ros_glue::LiveParams>(
+        pnh,
+        std::vector<ros_glue::LiveParam>{
+            {"ground_threshold", ros_glue::LiveParam::Type::kDouble,
+             "height above the local ground that is still ground [m]",
+             [this] { return params_.stage.core.ground_threshold_m; }},
+            {"max_slope", ros_glue::LiveParam::Type::kDouble, "steepest ground [rise / run]",
+             [this] { return params_.stage.core.max_slope; }}},
+        [this](const ros_glue::ParamSource& src) {
+          Params p = ros_glue::loadGroundSegmentationParams(src);
+          auto stage = std::make_unique<core::GroundStage>(p.stage);
+          params_ = p;
+          stage_ = std::move(stage);
+        });
   }
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
@@ -200,6 +217,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
 
   Params params_;
   std::unique_ptr<core::GroundStage> stage_;
+  std::unique_ptr<ros_glue::LiveParams> live_;
   ros_glue::DeskewOutcome deskew_;  // of the last cloud
   std::size_t deskewed_frames_ = 0, untimed_frames_ = 0, rejected_frames_ = 0;
   bool warned_untimed_ = false;

@@ -17,6 +17,7 @@
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/pipeline/stages.hpp"
+#include "interaction_lane_grid/ros/live_params.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
@@ -45,7 +46,30 @@ class ObjectsNodelet : public nodelet::Nodelet {
     markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("objects_markers", 1);
     common_ = std::make_unique<ros_glue::NodeletCommon>(nh, pnh, getName(), "objects");
     common_->addFrameStats("objects", params_.expected_rate_hz);
+    // The non-ground cloud with the moving road users' points at the stamp, for the free space (docs/deskew.md).
+    compensated_pub_ = nh.advertise<sensor_msgs::PointCloud2>("points_nonground_compensated", 2);
     sub_ = nh.subscribe("points_nonground", 2, &ObjectsNodelet::onCloud, this);
+    // Live tuning of the tracker's gates (dynamic_reconfigure), checked by the start-up loader; the tracks are kept.
+    // The nodelet's callbacks share one single-threaded queue, so a reconfigure never runs during a cloud.
+    live_ = std::make_unique<ros_glue::LiveParams>(
+        pnh,
+        std::vector<ros_glue::LiveParam>{
+            {"max_gate_distance", ros_glue::LiveParam::Type::kDouble,
+             "farthest a detection may be from a track's prediction [m]",
+             [this] { return params_.stage.tracking.max_gate_distance; }},
+            {"moving_speed", ros_glue::LiveParam::Type::kDouble, "a track starts moving above this speed [m/s]",
+             [this] { return params_.stage.tracking.moving_speed; }},
+            {"stopped_speed", ros_glue::LiveParam::Type::kDouble, "a moving track stops below this speed [m/s]",
+             [this] { return params_.stage.tracking.stopped_speed; }},
+            {"birth_hits", ros_glue::LiveParam::Type::kInt, "detections before a track is confirmed",
+             [this] { return static_cast<double>(params_.stage.tracking.birth_hits); }},
+            {"max_misses", ros_glue::LiveParam::Type::kInt, "missed scans before a track is deleted",
+             [this] { return static_cast<double>(params_.stage.tracking.max_misses); }}},
+        [this](const ros_glue::ParamSource& src) {
+          Params p = ros_glue::loadObjectsParams(src);
+          stage_->setParams(p.stage);
+          params_ = p;
+        });
   }
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
@@ -92,6 +116,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
       common_->stats().dropped(e.what());
       return;
     }
+    publishCompensated(cloud);
     auto out = boost::make_shared<TrackedObjectArray>();
     out->header.stamp = cloud->header.stamp;
     out->header.frame_id = params_.fixed_frame;
@@ -109,11 +134,34 @@ class ObjectsNodelet : public nodelet::Nodelet {
     common_->diagnostics().update();
   }
 
+  // The received cloud itself when no point moved (zero-copy), else a new message with the stage's compensated bytes.
+  void publishCompensated(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
+    const core::PointCloudView& c = stage_->compensated();
+    if (c.data == cloud->data.data()) {
+      common_->addresses().log("published", compensated_pub_.getTopic(), cloud->header.stamp, cloud.get());
+      compensated_pub_.publish(cloud);
+      return;
+    }
+    auto out = boost::make_shared<sensor_msgs::PointCloud2>();
+    out->header = cloud->header;
+    out->height = cloud->height;
+    out->width = cloud->width;
+    out->fields = cloud->fields;
+    out->is_bigendian = cloud->is_bigendian;
+    out->point_step = cloud->point_step;
+    out->row_step = cloud->row_step;
+    out->is_dense = cloud->is_dense;
+    out->data.assign(c.data, c.data + cloud->data.size());
+    common_->addresses().log("published", compensated_pub_.getTopic(), out->header.stamp, out.get());
+    compensated_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(out));
+  }
+
   Params params_;
   std::unique_ptr<core::ObjectsStage> stage_;
+  std::unique_ptr<ros_glue::LiveParams> live_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;
   ros_glue::LogThrottle log_throttle_;  // per topic and problem: each different problem is reported
-  ros::Publisher objects_pub_, markers_pub_;
+  ros::Publisher objects_pub_, markers_pub_, compensated_pub_;
   ros::Subscriber sub_;
 };
 

@@ -233,6 +233,11 @@ ObjectsNodeletParams loadObjectsParams(const ParamSource& pnh) {
   t.closing_view_angle = closing_deg * M_PI / 180.0;
   const double gap = param(pnh, "max_time_gap", static_cast<double>(t.max_time_gap_ns) * 1e-9);
   t.max_time_gap_ns = static_cast<int64_t>(gap * 1e9);
+  // Road users' own motion during the sweep (docs/deskew.md).
+  core::RoadUserMotionParams& m = p.stage.road_user_motion;
+  m.enabled = param(pnh, "road_user_motion", m.enabled);
+  m.box_margin_m = param(pnh, "road_user_motion_margin", m.box_margin_m);
+  requireInRange(pnh, "road_user_motion_margin", m.box_margin_m, 0.0, 2.0);
   validateCore(pnh, c);
   validateCore(pnh, t);
   return p;

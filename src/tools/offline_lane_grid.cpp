@@ -16,8 +16,9 @@
 // --route hands the route over as a mission planner does on the lane-map server's ~route (lane ids in driving
 // order, checked for connectivity; its goal is its last lane); the route is re-planned to that goal if the ego
 // leaves it.
-// --deskew: clouds with a per-point time field are deskewed to their stamp first (map -> sensor from the bag's tf
-// over the sweep, as the ground-segmentation nodelet does with ~deskew); off by default, as there (docs/deskew.md).
+// --deskew (the default, as the ground-segmentation nodelet's ~deskew): clouds with a per-point time field are
+// deskewed to their stamp first (map -> sensor from the bag's tf over the sweep); --no-deskew: used as they are
+// (docs/deskew.md).
 // Exit codes: 0 done, 1 nothing usable (map, parameters, goal lane not in the map or never reachable, a broken route,
 // cloud topic not in the bag, no scan characterized), 2 usage. Progress on stderr when it is a terminal.
 
@@ -452,7 +453,7 @@ int main(int argc, char** argv) {
     }
     std::filesystem::rename(partial, out_path);
     if (!gs.stage.deskew) {
-      std::printf("offline_lane_grid: deskew off (the default; --deskew turns it on)\n");
+      std::printf("offline_lane_grid: deskew off (--no-deskew or deskew: false)\n");
     } else {
       std::printf("offline_lane_grid: %zu of %d clouds deskewed (time field %s)\n", deskewed_clouds, clouds,
                   time_field.c_str());

@@ -74,8 +74,8 @@ TEST(ZeroCopy, ConsumersInTheManagerReceiveThePublishedObject) {
   for (const auto& [k, v] : matched)
     std::printf("[ report ] %s: %d messages received as the published object\n", k.c_str(), v);
   std::printf("[ report ] /velodyne_points: %d scans shared by every consumer, %d not\n", cloud_shared, cloud_split);
-  for (const char* k : {"free_space /points_ground", "free_space /points_nonground", "objects /points_nonground",
-                        "grid_characterizer /occupancy_grid"}) {
+  for (const char* k : {"free_space /points_ground", "free_space /points_nonground_compensated",
+                        "objects /points_nonground", "grid_characterizer /occupancy_grid"}) {
     EXPECT_GE(matched[k], 25) << k << ": 4 s of scans at 10 Hz";
     EXPECT_EQ(mismatched[k], 0) << k << ": received a different object than was published";
   }

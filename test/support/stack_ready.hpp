@@ -47,8 +47,9 @@ inline std::set<std::string> connectedInputs(const std::string& node) {
 
 /// The topics the nodelets of stack.launch pass to each other (launch/stack.launch's default names).
 inline std::vector<std::string> stackInternalTopics() {
-  return {"/points_ground", "/points_nonground", "/occupancy_grid", "/field_of_view",
-          "/objects",       "/area_of_interest", "/lane_map"};
+  return {"/points_ground",    "/points_nonground", "/points_nonground_compensated",
+          "/occupancy_grid",   "/field_of_view",    "/objects",
+          "/area_of_interest", "/lane_map"};
 }
 
 /// Waits (wall time) until `node` has incoming connections on every topic; false and the missing ones on timeout.

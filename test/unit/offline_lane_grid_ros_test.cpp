@@ -42,7 +42,11 @@ void runCase(const Case& c) {
   if (map.empty()) map = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
   const std::string off =
       std::string(ILG_TOOL_DIR) + "/offline_lane_grid " + (dir / "in.bag").string() + " " + (dir / "out.bag").string() +
-      " --map " + map + (c.route != nullptr ? std::string(" --route ") + c.route : " --goal " + std::to_string(c.goal));
+      " --map " + map +
+      (c.route != nullptr ? std::string(" --route ") + c.route : " --goal " + std::to_string(c.goal)) +
+      // Extra options to measure a variant with the same binary (e.g. ILG_OFFLINE_ARGS=--no-deskew): never set by
+      // the suite.
+      (std::getenv("ILG_OFFLINE_ARGS") != nullptr ? std::string(" ") + std::getenv("ILG_OFFLINE_ARGS") : "");
   ASSERT_EQ(std::system(off.c_str()), 0) << off;
   EXPECT_FALSE(fs::exists(dir / "out.bag.partial"));
   std::map<uint64_t, ilg::LaneGrid::ConstPtr> truth, out;
@@ -126,11 +130,15 @@ TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
 }
 
 TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
-  // Measured: agreement 99.38 %, unsafe 0.034 %; recall 99.6 95.1 - 93.4 99.9 99.9; precision 100 100 - 96.6 90.7
-  // 100. Deskew is off by default (docs/deskew.md): deskewed, this scenario reads agreement 98.59 %, unsafe 0.578 %,
-  // Occupied recall 85.5 % (both cars drive at about the ego's speed and are placed where they were when swept).
+  // Measured (issue 15, deskew and road users' own motion on, the default): agreement 99.08 %, unsafe 0.417 % (60
+  // truth-Unknown and 30 truth-Hidden cells called Free, the first frames' 5 Occupied before the tracks move);
+  // recall 99.6 98.1 - 95.3 97.6 98.3; precision 99.4 100 - 99.0 91.3 100. Raw cloud (--no-deskew, same day): 99.37 %,
+  // 0.036 %; recall 99.6 95.4 - 93.4 99.9 100. Ego's motion only (before issue 15): Occupied recall 85.5 % (both
+  // cars drive at about the ego's speed and were placed where they were when swept).
+  // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
+  // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
   runCase({"overtaking_moving", "builtin:overtaking", 2015,
-           bounds(0.975, 0.003, {0.97, 0.90, 0.9, 0.88, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.92, 0.80, 0.97})});
+           bounds(0.975, 0.008, {0.97, 0.96, 0.9, 0.92, 0.95, 0.96}, {0.97, 0.97, 0.9, 0.95, 0.80, 0.97})});
 }
 
 // Issue 14's scenes the shipped scenarios did not exercise (branch scenarios, measured on it: bounds are the figures
@@ -138,9 +146,14 @@ TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
 TEST(OfflineLaneGrid, HighwayLaneChangeWithFastCarsBehind) {
   // Measured: agreement 97.41 %, unsafe 0.446 % (133 truth-Hidden cells called Free); recall 98.1 89.9 - 92.2 95.9
   // 99.5; precision 99.3 93.9 - 95.5 87.1 99.6. The scenario's route (the lane change in 2012): the planner would
-  // change lanes elsewhere at equal cost, and the AOI would not be the truth's.
+  // change lanes elsewhere at equal cost, and the AOI would not be the truth's. Issue 15 (deskew and road users'
+  // motion on): agreement 98.20 %, unsafe 0.614 % (97 truth-Unknown, 53 truth-Hidden cells called Free); recall 99.3
+  // 97.4 - 95.2 97.0 95.9; precision 99.1 98.3 - 98.1 88.1 100. Raw cloud, same day: 98.00 %, 0.375 %; recall 99.2
+  // 88.7 - 93.0 94.4 99.4.
+  // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
+  // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
   runCase({"highway_lane_change", "builtin:overtaking", 2024,
-           bounds(0.955, 0.009, {0.96, 0.85, 0.9, 0.88, 0.92, 0.97}, {0.97, 0.90, 0.9, 0.92, 0.82, 0.97}),
+           bounds(0.955, 0.009, {0.96, 0.95, 0.9, 0.92, 0.95, 0.94}, {0.97, 0.95, 0.9, 0.95, 0.82, 0.97}),
            "2011,2012,2022,2023,2024"});
 }
 
@@ -159,9 +172,14 @@ TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
   // recall 99.5 71.1 - - 96.4 100; precision 99.4 99.1 - - 87.8 95.6. Occupied misses: 205 cells called Hidden, 153
   // Unknown (the far cars' cells beyond the field of view that the truth knows from their faces). Before the merges,
   // on the larger AOI: 97.11 %, unsafe 0.546 %, Occupied recall 76.8 %. No Protected cell on either side now (the
-  // car across the lane line leaves room to pass: it blocks nothing).
+  // car across the lane line leaves room to pass: it blocks nothing). Issue 15 (deskew and road users' motion on):
+  // agreement 98.03 %, unsafe 0.653 % (67 truth-Unknown, 55 truth-Hidden cells called Free); recall 99.5 89.4 - -
+  // 97.1 96.5; precision 99.0 100 - - 93.9 96.2 (the parked cars' cells no longer smeared into Hidden). Raw cloud,
+  // same day: 97.33 %, 0.401 %; recall 99.5 70.5 - - 96.4 100.
+  // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
+  // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
   runCase({"parked_half_off", "builtin:overtaking", 2023,
-           bounds(0.955, 0.008, {0.97, 0.68, 0.48, 0.9, 0.93, 0.98}, {0.97, 0.93, 0.95, 0.9, 0.86, 0.90})});
+           bounds(0.955, 0.008, {0.97, 0.87, 0.48, 0.9, 0.95, 0.95}, {0.97, 0.97, 0.95, 0.9, 0.90, 0.93})});
 }
 
 TEST(OfflineLaneGrid, ARoadUserDrivesInFromBeyondTheHorizon) {
@@ -177,14 +195,21 @@ TEST(OfflineLaneGrid, LongVehiclesOnAoiLanes) {
   // A 12 m bus on the left lane overtaken by the ego: seen from behind, at an angle, from the side. Measured:
   // agreement 99.19 %, unsafe 0.034 %; recall 99.8 98.4 - 79.1 99.0 99.9; precision 100 98.1 - 97.6 89.2 100. With
   // the bus tracked as a 4.5 m car, then a 10 m truck (before branch extents): hidden recall 96.3, safety precision
-  // 92.1 (its shadow and safety area misplaced), which the bounds on those two reject.
+  // 92.1 (its shadow and safety area misplaced), which the bounds on those two reject. Issue 15 (deskew and road
+  // users' motion on): agreement 98.87 %, unsafe 0.735 % (235 truth-Unknown cells called Free; 5 truth-Occupied);
+  // recall 99.9 99.3 - 90.2 99.2 95.9; precision 99.0 98.4 - 99.1 94.8 100. Raw cloud, same day: 99.16 %, 0.036 %;
+  // recall 99.8 98.4 - 79.1 99.0 99.9.
+  // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
+  // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
   runCase({"bus_overtaking", "builtin:overtaking", 2015,
-           bounds(0.975, 0.001, {0.97, 0.96, 0.9, 0.75, 0.98, 0.97}, {0.97, 0.95, 0.9, 0.95, 0.85, 0.97})});
+           bounds(0.975, 0.015, {0.97, 0.97, 0.9, 0.87, 0.98, 0.94}, {0.97, 0.96, 0.9, 0.97, 0.90, 0.97})});
   // A 9 m truck stopped on the right lane, passed by the ego. Measured: agreement 99.13 %, unsafe 0.209 %; recall
   // 99.5 96.7 - 96.1 94.9 99.8; precision 99.7 93.8 - 97.2 93.7 99.8. Before branch extents (a 4.5 m car, then a
   // 10 m box drifting at 0.2-0.8 m/s): occupied recall 94.0, hidden precision 92.1, rejected by those two bounds.
+  // Issue 15 (deskew and road users' motion on): agreement 99.32 %, unsafe 0.262 %; recall 99.7 99.2 - 98.1 98.1
+  // 98.2; precision 99.6 97.5 - 99.5 95.4 99.8.
   runCase({"truck_parked", "builtin:overtaking", 2015,
-           bounds(0.975, 0.004, {0.97, 0.955, 0.9, 0.9, 0.93, 0.97}, {0.97, 0.92, 0.9, 0.93, 0.925, 0.97})});
+           bounds(0.975, 0.005, {0.97, 0.97, 0.9, 0.95, 0.95, 0.96}, {0.97, 0.95, 0.9, 0.97, 0.93, 0.97})});
 }
 
 TEST(OfflineLaneGrid, FailsOnAMissingInputBag) {

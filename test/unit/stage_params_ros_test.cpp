@@ -27,8 +27,8 @@ XmlRpc::XmlRpcValue tree() {
   t["aoi"]["horizon"] = 120.5;  // nested: aoi/horizon
   t["aoi"]["cell_length"] = 2.0;
   t["max_heading_error_deg"] = 45;
-  t["deskew"] = true;
-  t["use_tf"] = 1;  // not a bool: the default stays, as with roscpp
+  t["deskew"] = false;  // not the default (true)
+  t["use_tf"] = 1;      // not a bool: the default stays, as with roscpp
   return t;
 }
 
@@ -51,7 +51,7 @@ TEST(StageParams, LoadersReadATreeWithRoscppsConversions) {
   EXPECT_EQ(l.stage.aoi.max_heading_error, l.stage.follower.ego.max_heading_error);
   EXPECT_EQ(l.stage.goal_lane, 0);
   const rg::GroundSegmentationNodeletParams g = rg::loadGroundSegmentationParams(rg::ParamSource(tree(), "/gs"));
-  EXPECT_TRUE(g.stage.deskew);
+  EXPECT_FALSE(g.stage.deskew);
   EXPECT_TRUE(g.stage.use_tf);  // 1 is not a bool
 }
 

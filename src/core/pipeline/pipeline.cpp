@@ -42,12 +42,14 @@ const ScanResult& Pipeline::run(const ScanInput& scan) {
       selectPoints(scan.cloud, labels, static_cast<uint8_t>(GroundLabel::kGround), ground_bytes_);
   const PointCloudView nonground =
       selectPoints(scan.cloud, labels, static_cast<uint8_t>(GroundLabel::kNonGround), nonground_bytes_);
-  // Free space (FreeSpace) and objects (Objects), both on the same scan's clouds.
-  free_space_.update(nonground, ground, scan.sensor_in_fixed, scan.stamp_ns);
+  // Objects (Objects), then free space (FreeSpace) on the same scan's ground cloud and the objects stage's non-ground
+  // cloud with the moving road users' points at the stamp (ObjectsStage::compensated(), the Objects nodelet's
+  // points_nonground_compensated).
   SweepPose pose;
   pose.sensor_in_base = scan.sensor_in_base;
   pose.sensor_in_fixed = scan.sensor_in_fixed;
   objects_.update(nonground, pose, scan.stamp_ns);
+  free_space_.update(objects_.compensated(), ground, scan.sensor_in_fixed, scan.stamp_ns);
   // Intended path and AOI at the scan's ego pose (LaneMapServer with ~sync_topic on the cloud).
   // Seconds as ros::Time::toSec() gives them (the nodelet's ego speed is from those).
   const double stamp_s =

@@ -1,6 +1,7 @@
 #include "interaction_lane_grid/core/pipeline/stages.hpp"
 
 #include <string>
+#include <utility>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
 
@@ -44,11 +45,33 @@ GridView FreeSpaceStage::gridView() const {
 }
 
 ObjectsStage::ObjectsStage(const ObjectsStageParams& params)
-    : params_(params), clusterer_(params.clustering), tracker_(params.tracking) {}
+    : params_((params.validate(), params)), clusterer_(params.clustering), tracker_(params.tracking) {}
+
+void ObjectsStage::setParams(const ObjectsStageParams& params) {
+  params.validate();
+  Clusterer clusterer(params.clustering);
+  tracker_.setParams(params.tracking);
+  clusterer_ = std::move(clusterer);
+  params_ = params;
+}
 
 TrackerReport ObjectsStage::update(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns) {
-  const ClusteringResult& r = clusterer_.cluster(nonground, pose);
-  return tracker_.update(stamp_ns, r.objects);
+  // The tracks of the previous scan, predicted to this stamp, move their road users' points to it; the tracker resets
+  // on a step back in time or a gap (then nothing is compensated).
+  compensated_ = nonground;
+  motion_stats_ = RoadUserMotionStats();
+  const int64_t dt_ns = stamp_ns - last_stamp_ns_;
+  if (has_stamp_ && dt_ns >= 0 && dt_ns <= params_.tracking.max_time_gap_ns) {
+    predicted_ = tracker_.objects();
+    predictObjects(predicted_, 1e-9 * static_cast<double>(dt_ns));
+    compensated_ = compensateRoadUserMotion(nonground, predicted_, pose.sensor_in_fixed, params_.road_user_motion,
+                                            compensated_bytes_, &motion_stats_);
+  }
+  const ClusteringResult& r = clusterer_.cluster(compensated_, pose);
+  const TrackerReport report = tracker_.update(stamp_ns, r.objects);
+  has_stamp_ = true;
+  last_stamp_ns_ = stamp_ns;
+  return report;
 }
 
 RouteStage::RouteStage(const RouteStageParams& params)

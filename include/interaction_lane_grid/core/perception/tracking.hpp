@@ -114,6 +114,11 @@ class Tracker {
   explicit Tracker(const TrackingParams& params = TrackingParams());
 
   const TrackingParams& params() const { return params_; }
+  /// New parameters for the next update(), the tracks kept (live tuning). @throws InvalidArgument if invalid.
+  void setParams(const TrackingParams& params) {
+    params.validate();
+    params_ = params;
+  }
 
   /// Predicts every track to @p stamp_ns, associates @p detections (fixed frame, from one scan whose stamp is
   /// @p stamp_ns) and updates, creates and deletes tracks. An empty list just ages the tracks. Time going backwards

@@ -22,6 +22,7 @@
 #include "interaction_lane_grid/core/perception/free_space.hpp"
 #include "interaction_lane_grid/core/perception/ground_segmentation.hpp"
 #include "interaction_lane_grid/core/perception/point_cloud_view.hpp"
+#include "interaction_lane_grid/core/perception/road_user_motion.hpp"
 #include "interaction_lane_grid/core/perception/tracking.hpp"
 
 namespace interaction_lane_grid {
@@ -33,9 +34,9 @@ namespace core {
 struct GroundStageParams {
   bool use_tf = true;  ///< gravity and mounting from tf; false: core.sensorToBase() (the mount parameters)
   /// Motion compensation (core/perception/deskew.hpp) of clouds with a per-point time field, to their stamp, with the
-  /// sensor's pose in the fixed frame sampled every deskew_pose_step_s over the sweep. Off by default: it corrects
-  /// only the sensor's own motion (docs/deskew.md).
-  bool deskew = false;
+  /// sensor's pose in the fixed frame sampled every deskew_pose_step_s over the sweep; the road users' own motion is
+  /// compensated by the objects stage (ObjectsStageParams::road_user_motion, docs/deskew.md).
+  bool deskew = true;
   double deskew_pose_step_s = 0.01;  ///< [s], [0.001, 0.1]
   DeskewParams deskew_core;          ///< max_time_span_s [s], (0, 2]; time_step_s [s], (0, 0.01]
   GroundSegmentationParams core;
@@ -101,26 +102,44 @@ class FreeSpaceStage {
 struct ObjectsStageParams {
   ClusteringParams clustering;
   TrackingParams tracking;
+  /// Road users' own motion during the sweep (road_user_motion.hpp): the points of moving tracks are moved to the
+  /// stamp before clustering, and the free space takes the compensated cloud (compensated()).
+  RoadUserMotionParams road_user_motion;
   /// @throws InvalidArgument naming the bad field.
   void validate() const {
     clustering.validate();
     tracking.validate();
+    road_user_motion.validate();
   }
 };
 
-/// Clusters one scan's non-ground points into road users and tracks them.
+/// Clusters one scan's non-ground points into road users and tracks them. With a per-point time field the points
+/// of the road users that moved at the previous scan are first moved back to the stamp with their tracks' velocity
+/// (predicted to this stamp): the cloud the free space takes (compensated()).
 class ObjectsStage {
  public:
   explicit ObjectsStage(const ObjectsStageParams& params = {});
   const ObjectsStageParams& params() const { return params_; }
+  /// New parameters from the next update() on, the tracks kept (live tuning). @throws InvalidArgument if invalid.
+  void setParams(const ObjectsStageParams& params);
   /// @throws core::Error on bad input.
   TrackerReport update(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns);
   const std::vector<TrackedObject>& objects() const { return tracker_.objects(); }
+  /// The last update()'s non-ground cloud with the moving road users' points at the stamp: a view of this stage's
+  /// copy when a point moved, else the update's input itself (valid while that is).
+  const PointCloudView& compensated() const { return compensated_; }
+  const RoadUserMotionStats& motionStats() const { return motion_stats_; }
 
  private:
   ObjectsStageParams params_;
   Clusterer clusterer_;
   Tracker tracker_;
+  PointCloudView compensated_;
+  RoadUserMotionStats motion_stats_;
+  std::vector<TrackedObject> predicted_;
+  std::vector<uint8_t> compensated_bytes_;
+  bool has_stamp_ = false;
+  int64_t last_stamp_ns_ = 0;
 };
 
 // ---------------------------------------------------------------- route and area of interest (LaneMapServer nodelet)
