@@ -69,13 +69,25 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
   // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
   void onGround(const sensor_msgs::PointCloud2::ConstPtr& c) {
     common_->addresses().log("received", ground_sub_.getTopic(), c->header.stamp, c.get());
+    if (badStamp(*c, ground_sub_.getTopic())) return;
     ground_ = c;
     tryProcess();
   }
   void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& c) {
     common_->addresses().log("received", obstacle_sub_.getTopic(), c->header.stamp, c.get());
+    if (badStamp(*c, obstacle_sub_.getTopic())) return;
     obstacles_ = c;
     tryProcess();
+  }
+  // A cloud stamped far from the clock is dropped on arrival, naming its own topic: its pair may never come (the
+  // non-ground cloud passes the Objects nodelet first, which drops such a cloud itself).
+  bool badStamp(const sensor_msgs::PointCloud2& c, const std::string& topic) {
+    const auto bad = ros_glue::checkStamp(c.header.stamp, ros::Time::now(), params_.max_stamp_skew_s);
+    if (!bad) return false;
+    if (log_throttle_.allow(topic, *bad)) NODELET_ERROR("cloud on %s dropped: %s", topic.c_str(), bad->c_str());
+    common_->stats().received();
+    common_->stats().dropped("stamp far from the clock");
+    return true;
   }
 
   void tryProcess() {
