@@ -8,6 +8,7 @@ PACKAGES=(
   ros-core-dev ros-base-dev libroscpp-dev libnodelet-dev libnodeletlib-dev libnodeletlib-tools pluginlib-dev
   ros-message-generation ros-message-runtime libstd-msgs-dev libsensor-msgs-dev libnav-msgs-dev
   libgeometry-msgs-dev libvisualization-msgs-dev libdiagnostic-msgs-dev libdiagnostic-updater-dev libdynamic-reconfigure-config-init-mutex-dev
+  python3-dynamic-reconfigure
   libtf2-dev libtf2-ros-dev libtf2-geometry-msgs-dev libtf2-msgs-dev libtf2-eigen-dev libtf2-sensor-msgs-dev
   librosbag-dev python3-rosbag python3-rostest python3-roslaunch python3-rostopic python3-rosnode rosout rosbash
   python3-std-msgs python3-geometry-msgs python3-sensor-msgs python3-nav-msgs python3-visualization-msgs
