@@ -20,6 +20,7 @@
 #include "interaction_lane_grid/LaneMap.h"
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/map/local_map.hpp"
 #include "interaction_lane_grid/core/map/route_follower.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
@@ -196,6 +197,35 @@ void BM_EgoMatchAndAoi(benchmark::State& state) {  // per scan on the lane-map s
   setLanelets(state, map);
 }
 BENCHMARK(BM_EgoMatchAndAoi)->Arg(1)->Arg(81)->Unit(benchmark::kMillisecond);
+
+// A re-cut of lane_map_local (issue 20: what a consumer gets instead of the whole map) around a lane of the first
+// copy: the server's cut and message, and the characterizer's rebuild of it. Arg: the window's radius [m].
+void BM_LocalMapCut(benchmark::State& state) {
+  if (!haveData(state)) return;
+  const core::LaneMap& map = tiledMap(81);
+  const Drive d = drive(map);
+  if (d.start == 0) {
+    state.SkipWithError("no drivable route found");
+    return;
+  }
+  const core::Point2 centre = map.lane(d.start).centerline.pointAt(0.5 * map.lane(d.start).length());
+  const double radius = static_cast<double>(state.range(0));
+  std::size_t lanes = 0;
+  double mb = 0.0;
+  for (auto _ : state) {
+    const core::LaneMap local = core::extractLocalMap(map, centre, radius);
+    interaction_lane_grid::LaneMap msg;
+    interaction_lane_grid::ros_glue::toMsg(local, msg);
+    const core::LaneMap rebuilt = interaction_lane_grid::ros_glue::fromMsg(msg);
+    lanes = rebuilt.size();
+    mb = ros::serialization::serializationLength(msg) / 1e6;
+    benchmark::DoNotOptimize(lanes);
+  }
+  state.counters["local_lanes"] = static_cast<double>(lanes);
+  state.counters["MB"] = mb;
+  setLanelets(state, map);
+}
+BENCHMARK(BM_LocalMapCut)->Arg(500)->Arg(1000)->Arg(2000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -5,6 +5,10 @@ lane_change_penalty: 30.0     # routing cost of one lane change [m]
 max_heading_error_deg: 60.0   # ego yaw vs lane direction when matching the ego to a lane [deg]
 ego_lane_hysteresis: 1.0      # keep the ego's last lane while it is within this of it [m], in [0, 5]
 marker_lane_ids: false        # label every lane with its id in the map markers
+local_map_radius: 1000.0      # lane_map_local: lanes within this of its centre (+ two rings of relations) [m],
+                              # in [50, 1e5]; 0: not published (consumers then need the whole lane_map)
+local_map_recentre_margin: 200.0  # re-cut lane_map_local around the ego when an AOI lane comes this close to its
+                              # edge [m], in (0, local_map_radius / 2]
 aoi:                          # area of interest (section III-B)
   horizon: 100.0              # path length of interest ahead of the ego [m] (the paper's value)
   behind: 20.0                # path kept behind the ego [m]

@@ -9,6 +9,9 @@
   <arg name="base_frame" default="base_link"/>
   <arg name="manager" default="ilg_manager"/>
   <arg name="start_manager" default="true"/>
+  <arg name="local_map_radius" default="1000.0"
+       doc="lane_map_local: the lanes within this of the ego (+ two rings of relations), re-cut as it drives [m]; 0: not published"/>
+  <arg name="local_map_recentre_margin" default="200.0" doc="re-cut when an AOI lane comes this close to its edge [m]"/>
   <arg name="sync_topic" default="" doc="also compute the AOI at the stamp of every message on this topic (the cloud)"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
@@ -23,6 +26,8 @@
     <param name="map_frame" value="$(arg map_frame)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
     <param name="sync_topic" value="$(arg sync_topic)"/>
+    <param name="local_map_radius" value="$(arg local_map_radius)" type="double"/>
+    <param name="local_map_recentre_margin" value="$(arg local_map_recentre_margin)" type="double"/>
     <remap from="goal" to="/move_base_simple/goal"/>
   </node>
 </launch>

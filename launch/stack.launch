@@ -11,6 +11,9 @@
   <arg name="objects_topic" default="objects" doc="TrackedObjectArray the characterizer uses (any detector)"/>
   <arg name="tracker" default="true" doc="run the LiDAR objects nodelet (publishes 'objects')"/>
   <arg name="manager" default="ilg_manager"/>
+  <arg name="local_map_radius" default="1000.0"
+       doc="the characterizer takes lane_map_local, the map within this of the ego [m]; 0: the whole lane_map"/>
+  <arg name="local_map_recentre_margin" default="200.0" doc="lane_map_local is re-cut when the AOI comes this close to its edge [m]"/>
   <arg name="manager_threads" default="4"/>
   <arg name="grid_timeout" default="0.3"
        doc="wall time without a grid before the characterizer publishes NO_OUTPUT [s]; a bag played at rate r wants 0.3 / r"/>
@@ -28,6 +31,8 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="start_manager" value="false"/>
     <arg name="sync_topic" value="$(arg cloud_topic)"/>
+    <arg name="local_map_radius" value="$(arg local_map_radius)"/>
+    <arg name="local_map_recentre_margin" value="$(arg local_map_recentre_margin)"/>
   </include>
   <include file="$(find interaction_lane_grid)/launch/perception.launch">
     <arg name="manager" value="$(arg manager)"/>
@@ -47,5 +52,6 @@
     <rosparam command="load" file="$(find interaction_lane_grid)/config/grid_characterizer.yaml"/>
     <param name="grid_timeout" value="$(arg grid_timeout)"/>
     <remap from="objects" to="$(arg objects_topic)"/>
+    <remap if="$(eval float(local_map_radius) > 0)" from="lane_map" to="lane_map_local"/>
   </node>
 </launch>

@@ -14,3 +14,10 @@ string projection           # latlon or local_xy
 int64[] skipped_lanelets
 string[] issues             # load report: "ERROR lanelet 12: ..." / "warning way 5: ..."
 Lane[] lanes
+# One load of the map (the server's wall time at the load [ns]): a local map of the same load_id is the same map,
+# cut around another place (a consumer keeps its state); another load_id is a new map.
+uint64 load_id
+# A local map (lane_map_local, issue 20): the lanes whose bounding box meets the disc of local_radius [m] around
+# local_centre (map frame) and two rings of the lanes they refer to (core::extractLocalMap); 0: the whole map.
+float64 local_radius
+geometry_msgs/Point local_centre

@@ -99,9 +99,19 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     try {
       auto m = std::make_shared<const core::LaneMap>(ros_glue::fromMsg(*msg));
       std::lock_guard<std::mutex> lock(mutex_);
+      // A local map cut from the same load around another place (lane_map_local) is the same map where the AOI is:
+      // the hidden space keeps its state. Any other map restarts it.
+      const bool same_load = map_ && msg->load_id != 0 && msg->load_id == map_load_id_ && msg->source == map_source_;
       map_ = std::move(m);
-      stage_->mapChanged();  // the hidden space restarts on the new map
-      NODELET_INFO("lane map %s: %zu lanes", msg->source.c_str(), map_->size());
+      map_load_id_ = msg->load_id;
+      map_source_ = msg->source;
+      if (!same_load) stage_->mapChanged();
+      if (msg->local_radius > 0.0) {
+        NODELET_INFO_THROTTLE(30.0, "lane map %s around (%.1f, %.1f): %zu lanes", msg->source.c_str(),
+                              msg->local_centre.x, msg->local_centre.y, map_->size());
+      } else {
+        NODELET_INFO("lane map %s: %zu lanes", msg->source.c_str(), map_->size());
+      }
     } catch (const std::exception& e) {
       NODELET_ERROR("lane map %s rejected (the previous one is kept): %s", msg->source.c_str(), e.what());
     }
@@ -280,9 +290,15 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
       ++dropped_;
       return;
     }
-    out->status = out->missing.empty() ? LaneGrid::OK : LaneGrid::DEGRADED;
+    const bool covers_path = core::CharacterizerStage::coversPath(aoi);
+    out->status = out->missing.empty() && covers_path ? LaneGrid::OK : LaneGrid::DEGRADED;
     out->status_message = out->missing.empty() ? "ok" : "degraded, missing: " + join(out->missing);
-    if (!out->missing.empty()) NODELET_WARN_THROTTLE(5.0, "lane grid %s", out->status_message.c_str());
+    if (!covers_path) {
+      // A best-effort AOI (no route, the ego off it, ...): the grid does not cover the intended path.
+      out->status_message = (out->missing.empty() ? std::string("degraded") : out->status_message) +
+                            ", area of interest " + core::toString(aoi.status) + ": " + aoi.message;
+    }
+    if (out->status != LaneGrid::OK) NODELET_WARN_THROTTLE(5.0, "lane grid %s", out->status_message.c_str());
     publish(out, start);
   }
 
@@ -373,6 +389,8 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   std::unique_ptr<core::CharacterizerStage> stage_;
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
+  uint64_t map_load_id_ = 0;  // LaneMap::load_id of map_
+  std::string map_source_;
   AreaOfInterest::ConstPtr aoi_msg_;
   std::unique_ptr<Assembler> assembler_;
   ros::WallTime last_aoi_wall_, last_objects_wall_, last_fov_wall_;  // wall time each input last arrived

@@ -28,6 +28,7 @@
 #include "interaction_lane_grid/LaneMap.h"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/map/local_map.hpp"
 #include "interaction_lane_grid/core/pipeline/stages.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
 #include "interaction_lane_grid/ros/lane_map_conversions.hpp"
@@ -51,11 +52,15 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     try {
       params_ = ros_glue::loadLaneMapServerParams(pnh);
       stage_ = std::make_unique<core::RouteStage>(params_.stage);  // the ranges were checked by the loader
+      if (params_.local_map_radius_m > 0.0) {
+        window_.emplace(core::LocalMapParams{params_.local_map_radius_m, params_.local_map_recentre_margin_m});
+      }
     } catch (const std::exception& e) {  // ParamError; InvalidArgument from the stage's validate()
       NODELET_ERROR("lane_map_server not started: %s", e.what());
       return;
     }
     map_pub_ = nh.advertise<LaneMap>("lane_map", 1, true);
+    if (window_) local_pub_ = nh.advertise<LaneMap>("lane_map_local", 1, true);
     markers_pub_ = nh.advertise<visualization_msgs::MarkerArray>("lane_map_markers", 1, true);
     path_pub_ = nh.advertise<IntendedPath>("intended_path", 5);
     nav_path_pub_ = nh.advertise<nav_msgs::Path>("intended_path_centerline", 1, true);
@@ -83,6 +88,9 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     auto msg = boost::make_shared<LaneMap>();
     msg->header.stamp = ros::Time::now();
     msg->header.frame_id = params_.map_frame;
+    msg->load_id = static_cast<uint64_t>(ros::WallTime::now().toNSec());
+    load_id_ = msg->load_id;
+    if (window_) window_->reset();
     try {
       map_ = std::make_shared<const core::LaneMap>(core::loadMapSource(params_.map_path, opt));
       ros_glue::toMsg(*map_, *msg);
@@ -267,6 +275,9 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     }
     // Without a route the AOI still covers the lanes ahead of the ego (best effort, status NO_ROUTE).
     const core::AreaOfInterest aoi = stage_->areaOfInterest(*map_);
+    // The local map first, so that it is on its way before an AOI that needs it (the old one still holds this AOI:
+    // see LocalMapParams::recentre_margin_m).
+    if (window_) updateLocalMap(aoi, path);
     ros_glue::toMsg(aoi, *msg);
     aoi_status_ = aoi.message;
     aoi_pub_.publish(msg);
@@ -274,6 +285,43 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       aoi_markers_pub_.publish(boost::make_shared<visualization_msgs::MarkerArray>(
           ros_glue::aoiMarkers(*map_, aoi, path.header, params_.aoi_cell_borders)));
     }
+  }
+
+  // Re-cut lane_map_local around the ego when the AOI nears its edge (issue 20: a consumer gets the map around the
+  // ego, not a city).
+  void updateLocalMap(const core::AreaOfInterest& aoi, const IntendedPath& path) {
+    if (!window_->needsRecentre(*map_, aoi)) return;
+    const core::Point2 ego(path.ego_pose.position.x, path.ego_pose.position.y);
+    if (window_->centre() && (ego - *window_->centre()).norm() < 0.5 * params_.local_map_recentre_margin_m) {
+      // Cut around (nearly) this place and still not enough: the AOI is wider than the window. Re-cutting every
+      // frame would not help; the window still holds the AOI's lanes unless it is far too small.
+      NODELET_WARN_THROTTLE(10.0,
+                            "the area of interest reaches beyond local_map_radius - local_map_recentre_margin "
+                            "(%.0f - %.0f m) from the ego: raise ~local_map_radius",
+                            params_.local_map_radius_m, params_.local_map_recentre_margin_m);
+      return;
+    }
+    const ros::WallTime t0 = ros::WallTime::now();
+    std::shared_ptr<const core::LaneMap> local = window_->recentre(*map_, ego);
+    auto msg = boost::make_shared<LaneMap>();
+    ros_glue::toMsg(*local, *msg);
+    msg->header.stamp = path.header.stamp;
+    msg->header.frame_id = params_.map_frame;
+    msg->load_id = load_id_;
+    msg->local_radius = params_.local_map_radius_m;
+    msg->local_centre.x = ego.x();
+    msg->local_centre.y = ego.y();
+    // The load report stays on lane_map (it may be long); this message says what it is.
+    msg->issues.clear();
+    msg->skipped_lanelets.clear();
+    msg->status_message = "local map: " + std::to_string(local->size()) + " of " + std::to_string(map_->size()) +
+                          " lanes (the load report is on lane_map)";
+    local_pub_.publish(msg);
+    const core::LocalMapStats& s = window_->lastStats();
+    NODELET_INFO(
+        "lane_map_local %zu: %zu of %zu lanes (%zu within %.0f m of (%.1f, %.1f), %zu related), cut in %.1f ms",
+        window_->recentres(), local->size(), map_->size(), s.core_lanes, params_.local_map_radius_m, ego.x(), ego.y(),
+        s.ring_lanes, (ros::WallTime::now() - t0).toSec() * 1e3);
   }
 
   // The ego drawn in blue (the paper's figures), a ZOE-sized box on base_link.
@@ -318,6 +366,10 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
     s.add("lanelets skipped", r.lanelets_skipped.size());
     s.add("load errors", r.count(core::LoadIssue::Severity::Error));
     s.add("load warnings", r.count(core::LoadIssue::Severity::Warning));
+    if (window_) {
+      s.add("local map cuts", window_->recentres());
+      s.add("local map lanes", window_->lastStats().core_lanes + window_->lastStats().ring_lanes);
+    }
   }
 
   void diagnosePath(diagnostic_updater::DiagnosticStatusWrapper& s) {
@@ -331,13 +383,16 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
   std::mutex mutex_;
   std::shared_ptr<const core::LaneMap> map_;
   std::string map_error_;
-  std::unique_ptr<core::RouteStage> stage_;  // goal, route, the ego's lane and speed, the AOI
-  bool route_fresh_ = false;                 // a route just arrived on ~route and its centerline is not published yet
+  std::unique_ptr<core::RouteStage> stage_;     // goal, route, the ego's lane and speed, the AOI
+  std::optional<core::LocalMapWindow> window_;  // lane_map_local; none with ~local_map_radius 0
+  uint64_t load_id_ = 0;
+  bool route_fresh_ = false;  // a route just arrived on ~route and its centerline is not published yet
   uint8_t path_status_ = IntendedPath::NO_MAP;
   std::string aoi_status_ = "none yet";
   std::string path_message_ = "starting";
   std::unique_ptr<ros_glue::NodeletCommon> common_;
-  ros::Publisher map_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_, ego_marker_pub_;
+  ros::Publisher map_pub_, local_pub_, markers_pub_, path_pub_, nav_path_pub_, aoi_pub_, aoi_markers_pub_,
+      ego_marker_pub_;
   ros::Subscriber goal_sub_, route_sub_, sync_sub_;
   ros::WallTime last_sync_;
   ros::Timer timer_;

@@ -9,6 +9,7 @@
 
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/common/parse_number.hpp"
+#include "interaction_lane_grid/core/map/local_map.hpp"
 #include "interaction_lane_grid/core/perception/lidar_spec.hpp"
 #include "interaction_lane_grid/ros/ego_footprint.hpp"
 
@@ -345,6 +346,17 @@ LaneMapServerNodeletParams loadLaneMapServerParams(const ParamSource& pnh, bool 
   }
   p.aoi_cell_borders = param(pnh, "aoi/cell_borders", p.aoi_cell_borders);
   p.sync_topic = param(pnh, "sync_topic", p.sync_topic);
+  // The map around the ego for the characterizer (lane_map_local); 0: not published.
+  p.local_map_radius_m = param(pnh, "local_map_radius", p.local_map_radius_m);
+  p.local_map_recentre_margin_m = param(pnh, "local_map_recentre_margin", p.local_map_recentre_margin_m);
+  if (p.local_map_radius_m != 0.0) {
+    try {
+      core::LocalMapParams{p.local_map_radius_m, p.local_map_recentre_margin_m}.validate();
+    } catch (const core::InvalidArgument& e) {
+      throw ParamError("parameters " + pnh.resolveName("local_map_radius") + " / " +
+                       pnh.resolveName("local_map_recentre_margin") + " (0 radius: off): " + e.what());
+    }
+  }
   return p;
 }
 

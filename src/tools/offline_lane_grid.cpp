@@ -411,7 +411,7 @@ int main(int argc, char** argv) {
         ilg::LaneGrid lg;
         lg.header.stamp = cloud->header.stamp;
         lg.header.frame_id = map_frame;
-        lg.status = r.aoi.ok() ? ilg::LaneGrid::OK : ilg::LaneGrid::DEGRADED;
+        lg.status = core::CharacterizerStage::coversPath(r.aoi) ? ilg::LaneGrid::OK : ilg::LaneGrid::DEGRADED;
         lg.status_message = "offline; AOI: " + r.aoi.message;
         ilg::ros_glue::toMsg(r.lane_grid, r.aoi, lg);
         out.write("/lane_grid", m.getTime(), lg);

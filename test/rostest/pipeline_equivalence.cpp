@@ -27,6 +27,7 @@
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
+#include "interaction_lane_grid/LaneMap.h"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -133,6 +134,15 @@ TEST(PipelineEquivalence, StackAndOfflineGiveTheSameLaneGrids) {
   ros::NodeHandle nh, pnh("~");
   std::string scenario;
   ASSERT_TRUE(pnh.getParam("scenario", scenario));
+  // The scenario's map path is relative to its real folder, not to the workspace's link to it.
+  if (fs::exists(scenario)) scenario = fs::canonical(scenario).string();
+  // With the characterizer on lane_map_local (the map around the ego, re-cut as it drives: issue 20), at least this
+  // many cuts must have been published, so that the comparison covers a re-cut.
+  const int min_local_maps = pnh.param("min_local_maps", 0);
+  std::string needs_file;
+  if (pnh.getParam("skip_without", needs_file) && !fs::exists(needs_file)) {
+    GTEST_SKIP() << "shared data not present: " << needs_file;
+  }
   const fs::path dir = fs::temp_directory_path() / ("ilg_pipeline_eq_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path bag = dir / "scenario.bag";
@@ -154,6 +164,16 @@ TEST(PipelineEquivalence, StackAndOfflineGiveTheSameLaneGrids) {
     // The watchdog's NO_OUTPUT grids (no grid for a while) are stamped with the clock, not a scan.
     if (g->status == ilg::LaneGrid::NO_OUTPUT && g->missing == std::vector<std::string>{"occupancy_grid"}) return;
     stack[g->header.stamp.toNSec()] = g;
+  });
+  std::vector<ilg::LaneMap::ConstPtr> local_maps;
+  std::size_t whole_map_lanes = 0;
+  auto map_sub = nh.subscribe<ilg::LaneMap>("/lane_map", 1, [&](const ilg::LaneMap::ConstPtr& lm) {
+    std::lock_guard<std::mutex> l(m);
+    whole_map_lanes = lm->lanes.size();
+  });
+  auto local_sub = nh.subscribe<ilg::LaneMap>("/lane_map_local", 10, [&](const ilg::LaneMap::ConstPtr& lm) {
+    std::lock_guard<std::mutex> l(m);
+    local_maps.push_back(lm);
   });
   ros::AsyncSpinner spinner(2);
   spinner.start();
@@ -240,6 +260,19 @@ TEST(PipelineEquivalence, StackAndOfflineGiveTheSameLaneGrids) {
   EXPECT_EQ(stack.size(), clouds) << "the stack characterized every scan of the bag (else it dropped inputs)";
   EXPECT_EQ(identical, compared);
   EXPECT_GT(cells, 1000u);
+  if (min_local_maps > 0) {
+    std::size_t smaller = 0;
+    for (const auto& lm : local_maps) {
+      std::printf("[ report ] lane_map_local around (%.1f, %.1f), radius %.0f m: %s\n", lm->local_centre.x,
+                  lm->local_centre.y, lm->local_radius, lm->status_message.c_str());
+      if (whole_map_lanes > 0 && lm->lanes.size() < whole_map_lanes) ++smaller;
+    }
+    EXPECT_GE(static_cast<int>(local_maps.size()), min_local_maps) << "lane_map_local was not re-cut as the ego drove";
+    if (pnh.param("local_maps_partial", false)) {
+      EXPECT_EQ(smaller, local_maps.size())
+          << "every local map leaves lanes of the " << whole_map_lanes << "-lane map out";
+    }
+  }
 
   // The comparison can see a difference: with the stages handing core types over as they are (no float32 rounding
   // of the messages), offline_lane_grid's grids differ from the stack's in the last bits.

@@ -45,10 +45,11 @@ inline std::set<std::string> connectedInputs(const std::string& node) {
   return topics;
 }
 
-/// The topics the nodelets of stack.launch pass to each other (launch/stack.launch's default names).
+/// The topics the nodelets of stack.launch pass to each other (launch/stack.launch's default names; the characterizer
+/// takes the map around the ego, lane_map_local).
 inline std::vector<std::string> stackInternalTopics() {
   return {"/points_ground", "/points_nonground", "/occupancy_grid", "/field_of_view",
-          "/objects",       "/area_of_interest", "/lane_map"};
+          "/objects",       "/area_of_interest", "/lane_map_local"};
 }
 
 /// Waits (wall time) until `node` has incoming connections on every topic; false and the missing ones on timeout.

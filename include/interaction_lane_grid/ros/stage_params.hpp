@@ -65,6 +65,9 @@ struct LaneMapServerNodeletParams {
   bool marker_lane_ids = false;
   bool aoi_cell_borders = true;  // draw cell borders in the AOI markers
   std::string sync_topic;        // non-empty: the AOI is computed at the stamp of each cloud on this topic
+  // lane_map_local (issue 20): the map around the ego, re-cut when the AOI nears its edge; radius 0: not published.
+  double local_map_radius_m = 1000.0;
+  double local_map_recentre_margin_m = 200.0;
   // goal_lanelet (0: none until ~goal or ~route), lane_change_penalty, oncoming_lane_change_penalty,
   // max_heading_error_deg, ego_lane_hysteresis, aoi/*: the route stage's.
   core::RouteStageParams stage;

@@ -186,6 +186,13 @@ class CharacterizerStage {
   /// A new map: the hidden space restarts.
   void mapChanged() { characterizer_.mapChanged(); }
   const LaneGridCharacterizer& characterizer() const { return characterizer_; }
+  /// Whether a LaneGrid made on `aoi` covers the intended path, so that it may be OK: the AOI is Ok, or the path
+  /// stops before the horizon because the route does (the goal is near). Otherwise the AOI is best effort (no
+  /// route, the ego off the route or off the map, a route lane not in the map, a degenerate lane) and the LaneGrid
+  /// is DEGRADED: the one rule of the nodelet and of offline_lane_grid.
+  static bool coversPath(const AreaOfInterest& aoi) {
+    return aoi.status == AoiStatus::Ok || aoi.status == AoiStatus::RouteShorterThanHorizon;
+  }
 
  private:
   CharacterizerStageParams params_;
