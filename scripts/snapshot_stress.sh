@@ -4,8 +4,10 @@
 # (pictures, roslaunch output, the nodes' logs, the test's output) is kept in build/snapshot_stress/run_I/; the last
 # line says "snapshot stress: G/N green" with the date and the CPU. Exits 1 when any run fails.
 #   scripts/snapshot_stress.sh [N [HOGS]]
-# ILG_GUARD=1: the view runs with test/support/small_alloc_guard.c preloaded (built here into build/guard/): Mesa's
-# small allocations sit before guard pages, so a write past one or into a freed one faults on the writer's stack.
+# ILG_GUARD=1: the view runs with test/support/small_alloc_guard.c preloaded (built here into build/guard/): small
+# allocations (ILG_GUARD_SIZES, default 17-24 bytes) end before PROT_NONE guard pages, so a write past one or into a
+# freed one faults on the writer's stack (raise vm.max_map_count for wide ranges). SNAPSHOT_STRESS_OUT: the runs'
+# folder (default build/snapshot_stress), so that two loops can run side by side.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 N="${1:-20}"; HOGS="${2:-2}"
@@ -18,10 +20,12 @@ source "$ROOT/build/ws/devel/setup.bash"
 set -u
 if [ "${ILG_GUARD:-0}" = "1" ]; then
   mkdir -p "$ROOT/build/guard"
-  cc -shared -fPIC -O2 -o "$ROOT/build/guard/small_alloc_guard.so" "$ROOT/test/support/small_alloc_guard.c" -ldl
+  # Built aside and moved: a second loop may be preloading it.
+  cc -shared -fPIC -O2 -o "$ROOT/build/guard/small_alloc_guard.so.$$" "$ROOT/test/support/small_alloc_guard.c" -ldl -lpthread
+  mv "$ROOT/build/guard/small_alloc_guard.so.$$" "$ROOT/build/guard/small_alloc_guard.so"
   export ILG_VIEW_PREFIX="env LD_PRELOAD=$ROOT/build/guard/small_alloc_guard.so"
 fi
-OUT="$ROOT/build/snapshot_stress"
+OUT="${SNAPSHOT_STRESS_OUT:-$ROOT/build/snapshot_stress}"
 rm -rf "$OUT"
 mkdir -p "$OUT"
 
