@@ -8,7 +8,9 @@
 #   scripts/snapshot_startup_stress.sh [N [HOGS [SECONDS]]]
 # Environment: STARTUP_STRESS_CAPTURE (1: keep a screenshot of every start-up), ILG_VIEW_PREFIX (a command before
 # four_panel_view, e.g. "env LD_PRELOAD=..."), ILG_GALLIUM_DRIVER (softpipe) and ILG_XVFB_SHM as in scripts/snapshot.sh,
-# STARTUP_STRESS_PORT (master port, 12311).
+# STARTUP_STRESS_PORT (master port, 12311), STARTUP_STRESS_CLICKS (1: while the view is up, xdotool goes round the four
+# views pressing `s` (Select tool: RViz re-creates its picking textures at 512 x 512), clicking a point, pressing `m`
+# (Move Camera: 1 x 1 again) and moving the pointer (hover picks): the selection click's path, many times a start-up).
 set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 N="${1:-20}"; HOGS="${2:-2}"; SECONDS_UP="${3:-8}"
@@ -69,7 +71,24 @@ for i in $(seq "$N"); do
   (cd "$dir" && ulimit -c unlimited && exec ${ILG_VIEW_PREFIX:-} "$VIEW" "$ROOT"/rviz/four_panel_{1_operational,2_tactical,3_strategic,4_lane_grid}.rviz \
     __name:=four_panel_view > view.out 2>&1) &
   vpid=$!
+  cpid=""
+  if [ "${STARTUP_STRESS_CLICKS:-0}" = "1" ]; then
+    (
+      sleep 6  # the views load and start drawing
+      while kill -0 "$vpid" 2> /dev/null; do
+        for v in "0 0" "700 0" "0 450" "700 450"; do
+          set -- $v
+          xdotool mousemove $(($1 + 350)) $(($2 + 40)) sleep 0.2 key s sleep 0.3 \
+            mousemove $(($1 + RANDOM % 600 + 20)) $(($2 + RANDOM % 380 + 40)) sleep 0.2 click 1 sleep 0.4 \
+            mousemove $(($1 + RANDOM % 600 + 20)) $(($2 + RANDOM % 380 + 40)) sleep 0.2 key m sleep 0.2 \
+            > /dev/null 2>&1 || true
+        done
+      done
+    ) &
+    cpid=$!
+  fi
   sleep "$SECONDS_UP"
+  if [ -n "$cpid" ]; then kill "$cpid" 2> /dev/null || true; fi
   # STARTUP_STRESS_CAPTURE=1: the screen just before the stop, kept in the run's folder (to see that it drew).
   if [ -n "${STARTUP_STRESS_CAPTURE:-}" ]; then import -window root "$dir/screen.png" 2> /dev/null || true; fi
   kill -INT "$vpid" 2> /dev/null || true

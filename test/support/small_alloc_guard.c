@@ -217,7 +217,7 @@ static void give_slot(size_t slot) {
 }
 
 static void* guarded_alloc(size_t size, size_t align, void* caller) {
-  if (align < min_align) align = min_align;
+  if (align < min_align) align = min_align; /* malloc passes min_align: 16, or 8 with ILG_GUARD_ALIGN=8 */
   if (align > PAGE / 4) return NULL;
   long slot = take_slot();
   if (slot < 0) {
@@ -279,7 +279,7 @@ static void guarded_free(void* p) {
 void* malloc(size_t size) {
   void* caller = __builtin_return_address(0);
   if (wants(size, caller)) {
-    void* p = guarded_alloc(size, 16, caller);
+    void* p = guarded_alloc(size, min_align, caller);
     if (p != NULL) return p;
   }
   return __libc_malloc(size);
@@ -288,7 +288,7 @@ void* malloc(size_t size) {
 void* calloc(size_t n, size_t size) {
   void* caller = __builtin_return_address(0);
   if (size != 0 && n <= (PAGE / 2) / size && wants(n * size, caller)) {
-    void* p = guarded_alloc(n * size, 16, caller);
+    void* p = guarded_alloc(n * size, min_align, caller);
     if (p != NULL) {
       memset(p, 0, n * size);
       return p;
@@ -314,7 +314,7 @@ void* realloc(void* p, size_t size) {
     /* glibc block into a guarded one: copy what glibc says is there, at most the new size */
     static size_t (*usable)(void*);
     if (usable == NULL) usable = (size_t(*)(void*))dlsym(RTLD_NEXT, "malloc_usable_size");
-    void* q = guarded_alloc(size, 16, caller);
+    void* q = guarded_alloc(size, min_align, caller);
     if (q == NULL) return __libc_realloc(p, size);
     size_t old = usable(p);
     memcpy(q, p, old < size ? old : size);
@@ -326,7 +326,7 @@ void* realloc(void* p, size_t size) {
     return NULL;
   }
   size_t old = meta_of(p)->size;
-  void* q = wants(size, caller) ? guarded_alloc(size, 16, caller) : NULL;
+  void* q = wants(size, caller) ? guarded_alloc(size, min_align, caller) : NULL;
   if (q == NULL) q = __libc_malloc(size);
   if (q == NULL) return NULL;
   memcpy(q, p, old < size ? old : size);
