@@ -24,7 +24,8 @@
  * (__libc_malloc & co., no dlsym at start-up). free/realloc/malloc_usable_size tell the shim's pointers by the
  * arena's address range.
  *
- * Built by scripts/snapshot_stress.sh when ILG_GUARD=1 (cc -shared -fPIC -O2 -o ... small_alloc_guard.c -ldl -lpthread). */
+ * Built by scripts/snapshot_stress.sh when ILG_GUARD=1 (cc -shared -fPIC -O2 -o ... small_alloc_guard.c -ldl
+ * -lpthread). */
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <execinfo.h>
@@ -69,8 +70,8 @@ static size_t quarantine = 50000;
 static size_t max_live = 20000;
 static int want_bt;
 static size_t align_cap = PAGE / 4; /* ILG_GUARD_ALIGN_CAP */
-static int log_aligned; /* ILG_GUARD_LOG_ALIGNED */
-static atomic_int init_state; /* 0 none, 1 in progress, 2 done */
+static int log_aligned;             /* ILG_GUARD_LOG_ALIGNED */
+static atomic_int init_state;       /* 0 none, 1 in progress, 2 done */
 static __thread int in_guard;
 static atomic_uintptr_t lib_lo, lib_hi;
 static int lib_filter;
@@ -135,9 +136,11 @@ static void init(void) {
   }
   char msg[400];
   int off = snprintf(msg, sizeof(msg), "small_alloc_guard[%d]: sizes", (int)getpid());
-  for (int i = 0; i < n_ranges && off < 300; ++i) off += snprintf(msg + off, sizeof(msg) - off, " %zu-%zu", ranges[i][0], ranges[i][1]);
-  snprintf(msg + off, sizeof(msg) - off, ", align %zu, quarantine %zu, at most %zu live (max_map_count %ld)%s, arena %p\n",
-           min_align, quarantine, max_live, map_count, lib_filter ? ", caller filter" : "", (void*)arena);
+  for (int i = 0; i < n_ranges && off < 300; ++i)
+    off += snprintf(msg + off, sizeof(msg) - off, " %zu-%zu", ranges[i][0], ranges[i][1]);
+  snprintf(msg + off, sizeof(msg) - off,
+           ", align %zu, quarantine %zu, at most %zu live (max_map_count %ld)%s, arena %p\n", min_align, quarantine,
+           max_live, map_count, lib_filter ? ", caller filter" : "", (void*)arena);
   say(msg);
   in_guard = 0;
   atomic_store(&init_state, 2);
@@ -264,7 +267,8 @@ static void guarded_free(void* p) {
   for (size_t k = meta->size; k < meta->rounded; ++k, ++c) {
     if (*c != CANARY) {
       char msg[200];
-      snprintf(msg, sizeof(msg), "small_alloc_guard: %zu-byte block %p (allocated from %p) written past its end at byte %zu\n",
+      snprintf(msg, sizeof(msg),
+               "small_alloc_guard: %zu-byte block %p (allocated from %p) written past its end at byte %zu\n",
                (size_t)meta->size, p, meta->caller, k);
       say(msg);
       abort();
@@ -376,7 +380,8 @@ size_t malloc_usable_size(void* p) {
 __attribute__((destructor)) static void report(void) {
   char msg[240];
   snprintf(msg, sizeof(msg),
-           "small_alloc_guard[%d]: %lu allocations guarded, %lu freed, %lu fell back to glibc (live limit), %zu slots used\n",
+           "small_alloc_guard[%d]: %lu allocations guarded, %lu freed, %lu fell back to glibc (live limit), %zu slots "
+           "used\n",
            (int)getpid(), (unsigned long)atomic_load(&n_guarded), (unsigned long)atomic_load(&n_freed),
            (unsigned long)atomic_load(&n_fallback), next_fresh);
   say(msg);
