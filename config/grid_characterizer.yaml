@@ -28,6 +28,8 @@ default_speed_limit: 13.9     # worst-case arrival speed when a lane has no limi
 # Hidden space tracked over frames (issue 16): LaneGridCell.earliest_arrival and provably_empty.
 track_hidden_space: true      # off: earliest_arrival 0 and provably_empty false everywhere
 hidden_speed_factor: 1.6      # an unseen road user drives at most the lane's limit times this, 1..3 (80 in a 50 km/h street)
+hidden_pedestrian_speed: 3.0  # [m/s] unseen pedestrians on walkways and crosswalks (a jogger; not the street's limit), (0, 15]
+hidden_cyclist_speed: 7.0     # [m/s] unseen cyclists on cycle lanes, (0, 25]
 hidden_bin_length: 0.5        # station resolution of the hidden-space set [m], 0.05..5
 hidden_max_frame_gap: 1.0     # a longer gap between grids (or time going back) restarts it [s], 0.01..60
 hidden_max_ego_jump: 15.0     # the ego moving farther between grids (a relocalization) restarts it [m], 0.1..1000

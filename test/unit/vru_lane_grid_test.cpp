@@ -279,3 +279,48 @@ TEST(VruLaneGrid, APedestrianOccupiesCellsTheGridCallsFreeACarDoesNot) {
   EXPECT_LE(by[2], 3);
   EXPECT_EQ(by[3], 0) << "a car's footprint does not overrule the grid's free space";
 }
+
+TEST(VruLaneGrid, AHiddenRampGivesAPedestriansWorstCaseArrivalAtItsOwnSpeed) {
+  // The urban crossing with the ego 60 m before the crosswalk: everything seen free except the south walkway ramp
+  // (behind the parked van of the scenario). The crosswalk walked north (4041) meets the ego's lane 1.5 m after its
+  // start (the cycle lane lies between): an unseen pedestrian on the ramp reaches the ego's path after 1.5 m at a
+  // jogger's 3 m/s, not at the street's speed limit the crosswalk's lanelet carries (30 km/h, 0.18 s: the figure
+  // before issue 17's VRU speeds).
+  namespace uc = core::case_study::urban_crossing;
+  const core::CaseStudyDemo demo = core::caseStudyDemo(core::CaseStudy::UrbanCrossing);
+  const Case c = makeCase(core::CaseStudy::UrbanCrossing, demo.x, demo.y, demo.yaw, demo.goal_lanelet_id);
+  ASSERT_NE(c.aoi.find(uc::kCrosswalk), nullptr);
+  ASSERT_NE(c.aoi.find(uc::kWalkwaySouth), nullptr);
+  std::vector<int8_t> data(1000000, 0);
+  core::GridView g;
+  g.resolution = 0.2;
+  g.width = g.height = 1000;
+  g.origin = Point2(-100.0, -100.0);
+  g.data = data.data();
+  // The ramp (x 0..4, y -9..-5) and a margin around it unknown.
+  for (int iy = 0; iy < 1000; ++iy) {
+    for (int ix = 0; ix < 1000; ++ix) {
+      const double x = -100.0 + 0.2 * (ix + 0.5), y = -100.0 + 0.2 * (iy + 0.5);
+      if (x > -0.5 && x < 4.5 && y > -9.5 && y < -5.0) data[static_cast<std::size_t>(iy) * 1000 + ix] = -1;
+    }
+  }
+  core::Ring2 fov;
+  for (int k = 0; k < 360; ++k) fov.emplace_back(-59.0 + 80 * std::cos(k * M_PI / 180), 80 * std::sin(k * M_PI / 180));
+  auto arrival = [&](double pedestrian_speed) {
+    core::CharacterizerParams p;
+    p.hidden_space.pedestrian_speed_mps = pedestrian_speed;
+    core::LaneGridCharacterizer ch(p);
+    const core::LaneGridResult r = ch.characterize(c.map, c.aoi, g, fov, {});
+    // The summary of the ramp (the crosswalk's upstream continuation, from the same interaction point): the
+    // crosswalk itself is seen free up to the conflict.
+    const core::GridLane* x = r.find(uc::kWalkwaySouth);
+    EXPECT_NE(x, nullptr);
+    return x != nullptr ? x->worst_case_arrival : -1.0;
+  };
+  const double jogger = arrival(3.0), walker = arrival(1.4);
+  EXPECT_NEAR(jogger, 1.5 / 3.0, 0.5 / 3.0) << "1.5 m (within half a 1 m cell) at 3 m/s";
+  EXPECT_NEAR(walker / jogger, 3.0 / 1.4, 1e-6) << "at the pedestrian's own speed";
+  core::CharacterizerParams bad;
+  bad.hidden_space.pedestrian_speed_mps = 0.0;
+  EXPECT_THROW(core::LaneGridCharacterizer{bad}, core::InvalidArgument);
+}

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <iostream>
 #include <map>
 #include <random>
 #include <string>
@@ -286,4 +287,65 @@ TEST(VruTracking, APedestrianSizedTrackFasterThanARunnerIsATwoWheeler) {
   } catch (const ilg::InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("vru_stopped_speed"), std::string::npos) << e.what();
   }
+}
+
+namespace {
+
+/// A wall (static): from @p a to @p b, 0.3 m thick, @p height tall.
+void addWall(ilg::LidarWorld& world, const Eigen::Vector2d& a, const Eigen::Vector2d& b, double height, int32_t id) {
+  ilg::BoxObstacle wall;
+  wall.center_xy = 0.5 * (a + b);
+  wall.yaw_rad = std::atan2(b.y() - a.y(), b.x() - a.x());
+  wall.length_m = (b - a).norm();
+  wall.width_m = 0.3;
+  wall.height_m = height;
+  wall.label = ilg::PointLabel::kStatic;
+  wall.object_id = id;
+  world.addBox(wall);
+}
+
+}  // namespace
+
+TEST(VruClustering, APedestrianBesideAWallIsAClusterOfItsOwn) {
+  // A person standing 0.3 to 0.7 m (the side of its 0.6 m envelope, arms included, to the wall's face) in front of
+  // a 12 m wall along the street, 2 m and 3 m tall (a garden wall, a facade's ground floor), at two ranges and
+  // several offsets against the grid. The grid parts them, but the wall, 12 m long, reads as a truck, and the
+  // clusterer took the person in as a fragment of it (as it does a car's pieces either side of a pole's shadow):
+  // before the fix every case was one "truck" and no pedestrian. Now the person is never absorbed (deep enough to
+  // be a body, the gap to the wall in view) and is classed a pedestrian where it stands.
+  int cases = 0;
+  for (double gap : {0.3, 0.4, 0.5, 0.7}) {
+    for (double range : {6.0, 10.0}) {
+      for (double height : {2.0, 3.0}) {
+        for (int k = 0; k < 3; ++k) {
+          // The wall runs along x at y = wall_y (the kerb side of a street), the person in front of it.
+          const double wall_y = -range;
+          const Eigen::Vector2d ped(3.0 + 0.37 * k, wall_y + 0.15 + gap + 0.3 + 0.031 * k);
+          ilg::LidarWorld world;
+          addPedestrian(world, ped, 0.0, 1, 0.7 * k);  // walking along the wall, its torso's 0.48 m across it
+          addWall(world, {ped.x() - 6.0, wall_y}, {ped.x() + 6.0, wall_y}, height, 1001);
+          const Scan scan = scanOf(world, 31 + k);
+          {
+            Clusterer clusterer;
+            const ilg::ClusteringResult& res = clusterer.cluster(scan.view(), scan.pose);
+            bool together = false;
+            for (const auto& ids : idsOf(scan, res)) together |= ids.count(1) > 0 && ids.count(1001) > 0;
+            ++cases;
+            const std::string where = "gap " + std::to_string(gap) + " range " + std::to_string(range) + " height " +
+                                      std::to_string(height) + " offset " + std::to_string(k);
+            EXPECT_FALSE(together) << where;
+            int pedestrians = 0;
+            for (const Detection& d : res.objects) {
+              if (d.cls != ObjectClass::Pedestrian) continue;
+              ++pedestrians;
+              EXPECT_NEAR(d.observed.centre.x(), ped.x(), 0.3) << where;
+              EXPECT_NEAR(d.observed.centre.y(), ped.y(), 0.3) << where;
+            }
+            EXPECT_EQ(pedestrians, 1) << where;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 48);
 }

@@ -46,10 +46,20 @@ void HiddenSpaceParams::validate() const {
   requireParamIn("HiddenSpaceParams", "bin_length_m", bin_length_m, 0.05, 5.0, false, "m");
   requireParamIn("HiddenSpaceParams", "speed_factor", speed_factor, 1.0, 3.0, false, "");
   requireParamIn("HiddenSpaceParams", "default_speed_limit_mps", default_speed_limit_mps, 0.0, 70.0, true, "m/s");
+  requireParamIn("HiddenSpaceParams", "pedestrian_speed_mps", pedestrian_speed_mps, 0.0, 15.0, true, "m/s");
+  requireParamIn("HiddenSpaceParams", "cyclist_speed_mps", cyclist_speed_mps, 0.0, 25.0, true, "m/s");
   requireParamIn("HiddenSpaceParams", "max_frame_gap_s", max_frame_gap_s, 0.0, 60.0, true, "s");
   requireParamIn("HiddenSpaceParams", "max_ego_jump_m", max_ego_jump_m, 0.0, 1000.0, true, "m");
   requireParamIn("HiddenSpaceParams", "scan_duration_s", scan_duration_s, 0.0, 1.0, false, "s");
   requireParamIn("HiddenSpaceParams", "free_margin_m", free_margin_m, 0.0, 10.0, false, "m");
+}
+
+double worstCaseSpeedMps(const Lane& lane, const HiddenSpaceParams& params) {
+  if (!lane.vru()) return lane.speed_limit_mps.value_or(params.default_speed_limit_mps);
+  double v = 0.0;
+  if (lane.participants & kParticipantPedestrian) v = params.pedestrian_speed_mps;
+  if (lane.participants & kParticipantBicycle) v = std::max(v, params.cyclist_speed_mps);
+  return v;
 }
 
 HiddenSpaceTracker::HiddenSpaceTracker(const HiddenSpaceParams& params) : params_(params) { params_.validate(); }
@@ -185,7 +195,7 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     LaneState l;
     l.id = o.lane;
     l.length = lane.length();
-    l.vmax = params_.speed_factor * lane.speed_limit_mps.value_or(params_.default_speed_limit_mps);
+    l.vmax = (lane.vru() ? 1.0 : params_.speed_factor) * worstCaseSpeedMps(lane, params_);
     l.set = {{0.0, l.length}};
     next.emplace(o.lane, std::move(l));
   }

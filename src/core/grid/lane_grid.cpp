@@ -355,7 +355,8 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
     gl.type = al.type;
     gl.interaction_distance = al.interaction.distance;
     const Lane* lane = map.find(al.lane);
-    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params.default_speed_limit;
+    // A VRU lane's own worst case (a jogger on a crosswalk, not the street's limit): worstCaseSpeedMps.
+    gl.speed_limit = lane != nullptr ? worstCaseSpeedMps(*lane, params.hidden_space) : params.default_speed_limit;
     gl.cells.resize(al.cells.size());
     // The lane's cells in stretches (at most kBatchCells cells, kBatchLength m): neighbours share rows and columns,
     // so one set of per-row class counts serves the stretch and each cell costs only its edges. Longer stretches

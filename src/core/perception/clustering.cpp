@@ -22,6 +22,9 @@ constexpr double kShowsLength = 2.6;
 // line of sight [m].
 constexpr double kEndFaceMaxDepth = 0.6;
 constexpr double kEndFaceMaxWidth = 3.0;
+// A person beside a vehicle or a wall is no fragment of it when at least this deep [m] (a body; a strip of a vehicle's
+// face cut out by a shadow has no depth) and the gap between them is seen.
+constexpr double kPersonMinDepth = 0.2;
 // Truck or bus from the height of its points: cars are under 2 m; the height band (ClusteringParams::max_height)
 // cuts a truck's points at 2.5 m, so its points span ~2.3 m [m]. A footprint this wide at least is required, so a
 // pole or a sign post in the band is not a truck [m].
@@ -454,18 +457,7 @@ bool Clusterer::splitCompact(uint32_t first, uint32_t count) {
     my += w * pts[run[k]].y;
   }
   const int32_t component = cell_cluster_[pts[run[0]].cell];
-  const double sx = sensor_to_fixed_(0, 3), sy = sensor_to_fixed_(1, 3);
-  const double gap_range = std::hypot(mx - sx, my - sy);
-  const int steps = static_cast<int>(gap_range / (0.5 * params_.cell_size));
-  const double inv_cell = 1.0 / params_.cell_size, origin = params_.max_range * inv_cell + 1.0;
-  for (int i = 1; i < steps; ++i) {
-    const double f = static_cast<double>(i) / steps;
-    const int ix = std::clamp(static_cast<int>(f * (mx - sx) * inv_cell + origin), 1, grid_side_ - 2);
-    const int iy = std::clamp(static_cast<int>(f * (my - sy) * inv_cell + origin), 1, grid_side_ - 2);
-    const int32_t other =
-        grid_[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid_side_) + static_cast<std::size_t>(ix)];
-    if (other >= 0 && cell_cluster_[static_cast<std::size_t>(other)] != component) return false;
-  }
+  if (!gapSeen(mx, my, component, component)) return false;
   // Counting sort of the run by piece; pieces below min_points go last and are dropped as noise.
   std::vector<uint32_t>& start = fine_stack_;
   start.assign(static_cast<std::size_t>(pieces) + 1, 0);
@@ -516,6 +508,40 @@ Point2 Clusterer::viewpointOf(uint32_t /*point*/) const {
   return Point2(sensor_to_fixed_(0, 3), sensor_to_fixed_(1, 3));
 }
 
+bool Clusterer::gapSeen(double mx, double my, int32_t a, int32_t b) const {
+  // The line of sight to (mx, my) crosses no cell of a component other than a and b: a gap there is seen, not the
+  // shadow of something nearer.
+  const double sx = sensor_to_fixed_(0, 3), sy = sensor_to_fixed_(1, 3);
+  const double gap_range = std::hypot(mx - sx, my - sy);
+  const int steps = static_cast<int>(gap_range / (0.5 * params_.cell_size));
+  const double inv_cell = 1.0 / params_.cell_size, origin = params_.max_range * inv_cell + 1.0;
+  for (int i = 1; i < steps; ++i) {
+    const double f = static_cast<double>(i) / steps;
+    const int ix = std::clamp(static_cast<int>(f * (mx - sx) * inv_cell + origin), 1, grid_side_ - 2);
+    const int iy = std::clamp(static_cast<int>(f * (my - sy) * inv_cell + origin), 1, grid_side_ - 2);
+    const int32_t other =
+        grid_[static_cast<std::size_t>(iy) * static_cast<std::size_t>(grid_side_) + static_cast<std::size_t>(ix)];
+    if (other < 0) continue;
+    const int32_t c = cell_cluster_[static_cast<std::size_t>(other)];
+    if (c != a && c != b) return false;
+  }
+  return true;
+}
+
+bool Clusterer::gapSeenBetween(const Fit& host, const Fit& piece) const {
+  // The gap: halfway from the piece's centre to the host's nearest point.
+  const Point2 c = piece.det.observed.centre;
+  double best = std::numeric_limits<double>::infinity();
+  Point2 g = c;
+  for (uint32_t k = 0; k < host.count; ++k) {
+    const KeptPoint& p = points_[order_[host.first + k]];
+    const double d = std::hypot(p.x - c.x(), p.y - c.y());
+    if (d < best) best = d, g = Point2(p.x, p.y);
+  }
+  return gapSeen(0.5 * (c.x() + g.x()), 0.5 * (c.y() + g.y()), cell_cluster_[points_[order_[host.first]].cell],
+                 cell_cluster_[points_[order_[piece.first]].cell]);
+}
+
 void Clusterer::absorbFragments() {
   // Sparse roof rows, the parts of a car either side of an occluder, a bumper behind a pole: pieces of one vehicle
   // that the grid does not connect. A piece is taken as part of a bigger car or truck when one box of that class's
@@ -553,6 +579,13 @@ void Clusterer::absorbFragments() {
         pv_lo = std::min(pv_lo, v), pv_hi = std::max(pv_hi, v);
       }
       if (pu_hi - pu_lo > max_u || pv_hi - pv_lo > max_v) continue;
+      // A person beside a parked van or a wall (12 m of wall reads as a truck) is no fragment of it: a piece of a
+      // vehicle shaped like a person is cut off by the shadow of something nearer, a person stands apart in view.
+      if (piece.det.cls == ObjectClass::Pedestrian &&
+          std::min(piece.det.observed.length, piece.det.observed.width) >= kPersonMinDepth &&
+          gapSeenBetween(host, piece)) {
+        continue;
+      }
       // Later pieces must fit together with this one.
       u_lo = pu_lo, u_hi = pu_hi, v_lo = pv_lo, v_hi = pv_hi;
       piece.host = static_cast<int32_t>(i);

@@ -38,7 +38,13 @@ struct HiddenSpaceParams {
   /// v_max = speed limit x this, in [1, 3]: 1.6 covers 80 km/h in a 50 km/h street (a shipped scenario has 79 km/h)
   double speed_factor = 1.6;
   double default_speed_limit_mps = 16.7;  ///< for lanes without a limit [m/s], in (0, 70]
-  double max_frame_gap_s = 1.0;           ///< a longer gap between frames (or time going back) resets [s], in (0, 60]
+  /// Unseen road users on a VRU lane (Lane::vru(), issue 17) move at their own worst case, not at the map's limit (a
+  /// crosswalk's lanelet carries the street's): pedestrians (walkways, crosswalks) at pedestrian_speed_mps [m/s], in
+  /// (0, 15] (a jogger, the AOI's jogger_speed_mps), bicycles at cyclist_speed_mps [m/s], in (0, 25] (the AOI's);
+  /// speed_factor does not apply to them (they are worst cases already).
+  double pedestrian_speed_mps = 3.0;
+  double cyclist_speed_mps = 7.0;
+  double max_frame_gap_s = 1.0;  ///< a longer gap between frames (or time going back) resets [s], in (0, 60]
   double max_ego_jump_m = 15.0;  ///< the ego moving farther between frames (a teleport) resets [m], in (0, 1000]
   /// The observations of a frame span this long after its stamp [s], in [0, 1] (a LiDAR sweep: 0.1 s): a range seen
   /// free loses v_max times this at its downstream end (a road user there at the stamp may have left it before
@@ -50,6 +56,11 @@ struct HiddenSpaceParams {
   /// @throws InvalidArgument naming the first parameter out of its range.
   void validate() const;
 };
+
+/// Worst-case speed of a road user on @p lane [m/s] for arrival times: a VRU lane's own (the faster of its
+/// participants': pedestrian_speed_mps, cyclist_speed_mps), else the lane's speed limit (default_speed_limit_mps
+/// without one). The hidden-space tracker multiplies a vehicle lane's by speed_factor.
+double worstCaseSpeedMps(const Lane& lane, const HiddenSpaceParams& params);
 
 /// A station range on a lane [m], begin <= end.
 struct StationInterval {

@@ -206,6 +206,10 @@ class Clusterer {
   bool splitCompact(uint32_t first, uint32_t count);
   Point2 viewpointOf(uint32_t point) const;
   void absorbFragments();
+  /// Whether the line of sight to (mx, my) in the fixed frame crosses no cell of a component other than a and b.
+  bool gapSeen(double mx, double my, int32_t a, int32_t b) const;
+  /// Whether the gap between @p piece and the nearest point of @p host is seen (gapSeen).
+  bool gapSeenBetween(const Fit& host, const Fit& piece) const;
   /// Fits one cluster given as indices into points_; fills @p det (without first_point).
   FitKind fitCluster(const uint32_t* idx, uint32_t count, const Point2& viewpoint, Detection& det);
   /// Zhang's closeness score of the fit sample on the axes (c, s) = (cos, sin) of a heading.
