@@ -337,14 +337,17 @@ bool sharedMapPresent(const std::string& name) {
 
 // Bounds: the figures measured on branch vru_e2e (2026-12-18; offline, deterministic) less a margin (agreement about
 // 1.5 points, recall / precision 2-4 points, unsafe about twice); order free, occupied, protected, safety, hidden,
-// unknown; -1 not judged (classes under 50 cells are not judged anyway). docs/vru.md has the figures and causes.
+// unknown; -1 not judged (classes under 50 cells are not judged anyway). docs/vru.md has the figures and causes. The
+// VRU rule (max_miss 1) failed on every vm03 scenario before VRU footprints were grown by their position uncertainty
+// (longest misses 41, 2 and 3 scans); the urban van scenario had a longest miss of 1 already.
 TEST(VruEndToEnd, PedestrianFromBehindAParkedVanOntoTheCrosswalk) {
-  // Measured: agreement 98.18 %, unsafe 1.155 % (240 truth-Hidden cells called Free: not investigated); recall 98.8
-  // 98.4 - - 87.5 99.9; precision 97.7 97.9 - - 92.9 100. VRUs: 96 of 98 scans fully Occupied, longest miss 1 scan
-  // (the rule holds). Worst-case arrival on the hidden ramp 4042: 0.50-0.83 s (1.5 m at 3 m/s), before the
-  // pedestrians' own speed it was the crosswalk lanelet's 30 km/h limit (0.18 s).
+  // Measured: agreement 97.92 %, unsafe 1.145 % (240 truth-Hidden cells called Free: not investigated); recall 98.2
+  // 99.0 - - 87.5 99.9; precision 97.7 85.5 - - 92.9 100 (Occupied precision was 97.9 % before the VRU footprint
+  // was grown by its position uncertainty: the cells beside a person, on the safe side). VRUs: 98 of 98 scans
+  // fully Occupied, longest miss 0. Worst-case arrival on the hidden ramp 4042: 0.50 s (1.5 m at 3 m/s); before
+  // the pedestrians' own speed it was the crosswalk lanelet's 30 km/h limit (0.18 s).
   judge("urban_crossing_van_crosswalk",
-        {bounds(0.965, 0.02, {0.97, 0.95, -1, -1, 0.85, 0.98}, {0.96, 0.95, -1, -1, 0.90, 0.98}),
+        {bounds(0.965, 0.02, {0.97, 0.95, -1, -1, 0.85, 0.98}, {0.96, 0.82, -1, -1, 0.90, 0.98}),
          {1, 2},
          20,
          1,
@@ -353,13 +356,13 @@ TEST(VruEndToEnd, PedestrianFromBehindAParkedVanOntoTheCrosswalk) {
 }
 
 TEST(VruEndToEnd, RightHookAcrossTheCycleLane) {
-  // Measured: agreement 95.05 %, unsafe 0.169 %; recall 95.2 94.4 - 35.8(53) 89.9 98.2; precision 99.8 72.2 -
-  // 79.2(24) 35.5 96.8; the first frame's AOI has the north ramp -4043 in the stack only (its VRU horizon from
-  // the ego's speed estimate at the start). VRUs: 68 of 82 scans fully Occupied, longest miss 2 scans: the
+  // Measured: agreement 94.90 %, unsafe 0.155 %; recall 95.1 94.8 - 28.3(53) 88.7 98.2; precision 99.8 67.1 -
+  // 75.0(20) 35.3 96.9; the first frame's AOI has the north ramp -4043 in the stack only (its VRU horizon from
+  // the ego's speed estimate at the start). VRUs: 69 of 82 scans fully Occupied, longest miss 2 scans: the
   // issue's rule is MISSED here (docs/vru.md: the cyclist seen side-on beside the ego is a car's end face to the
   // clusterer, its track is born again and lags 0.5-1 m behind, the front edge of its footprint is missed). The
   // bound is today's 2, not the rule's 1. Cyclist 2 stays outside the AOI's cycle-lane reach.
-  ilg::eval::ClassBounds b = bounds(0.935, 0.004, {0.93, 0.91, -1, 0.30, 0.87, 0.96}, {0.98, 0.68, -1, -1, 0.32, 0.95});
+  ilg::eval::ClassBounds b = bounds(0.935, 0.004, {0.93, 0.91, -1, 0.25, 0.86, 0.96}, {0.98, 0.63, -1, -1, 0.32, 0.95});
   b.max_lane_mismatch_frames = 1;
   judge("urban_crossing_right_hook", {b, {1}, 20, 2});
 }
@@ -368,21 +371,20 @@ TEST(VruEndToEnd, Vm03GroupCrossingAtTheSignalisedIntersection) {
   if (!sharedMapPresent("vm03_crosswalk_group"))
     GTEST_SKIP() << "the shared vm03 map (../shared/data/maps/autoware_core_vm03_right_hand_intersection.osm) is "
                     "absent: scenario not run";
-  // Measured: agreement 94.85 %. VRUs: 56 of 98 scans with all seven fully Occupied (545 of 604 VRU-scans, 90.2 %),
-  // longest miss 41 scans (person 5: slivers of 0.02-0.06 of cells of the vehicle lanes 2263 / 2269 beside the
-  // crosswalk that its footprint's edge covers and its track, 0.15-0.2 m off, does not): the rule is MISSED.
-  judge("vm03_crosswalk_group", {bounds(0.93, -1, {-1, -1, -1, -1, -1, -1}, {-1, -1, -1, -1, -1, -1}), {}, 20, 41});
+  // Measured: agreement 94.72 %. VRUs: 97 of 98 scans with all seven fully Occupied (603 of 604 VRU-scans), longest
+  // miss 1. Before the footprint growth: 56 of 98 (545 of 604), longest miss 41 (person 5: slivers of 0.02-0.06 of
+  // cells of the vehicle lanes 2263 / 2269 beside the crosswalk under its footprint's edge, its track 0.15-0.2 m off).
+  judge("vm03_crosswalk_group", {bounds(0.93, -1, {-1, -1, -1, -1, -1, -1}, {-1, -1, -1, -1, -1, -1}), {}, 20, 1});
 }
 
 TEST(VruEndToEnd, Vm03PedestrianFromBehindAVanAndRightHook) {
   if (!sharedMapPresent("vm03_van_crosswalk"))
     GTEST_SKIP() << "the shared vm03 map (../shared/data/maps/autoware_core_vm03_right_hand_intersection.osm) is "
                     "absent: scenarios not run";
-  // Measured: agreement 98.15 %, unsafe 0.463 %; recall 99.2 42.6 - - 61.2 100; precision 99.5 46.9 - - 45.9 99.6.
-  // VRUs: 44 of 53 scans fully Occupied, longest miss 2 (rule missed).
+  // Measured: agreement 98.10 %, unsafe 0.447 %; recall 99.1 43.6 - - 60.6 100; precision 99.5 44.5 - - 45.8 99.6.
+  // VRUs: 53 of 53 scans fully Occupied, longest miss 0 (before the footprint growth: 44 of 53, longest 2).
   judge("vm03_van_crosswalk",
-        {bounds(0.965, 0.01, {0.975, 0.38, -1, -1, 0.57, 0.98}, {0.98, 0.43, -1, -1, 0.42, 0.98}), {1}, 10, 2});
-  // Measured: agreement 99.32 %. VRUs: 73 of 98 scans fully Occupied, longest miss 3 (the pedestrian on 2291; rule
-  // missed).
-  judge("vm03_right_hook", {bounds(0.98, -1, {-1, -1, -1, -1, -1, -1}, {-1, -1, -1, -1, -1, -1}), {2}, 10, 3});
+        {bounds(0.965, 0.01, {0.975, 0.38, -1, -1, 0.57, 0.98}, {0.98, 0.41, -1, -1, 0.42, 0.98}), {1}, 10, 1});
+  // VRUs: 110 of 110 VRU-scans fully Occupied, longest miss 0 (before: 85 of 110, longest 3, the pedestrian on 2291).
+  judge("vm03_right_hook", {bounds(0.98, -1, {-1, -1, -1, -1, -1, -1}, {-1, -1, -1, -1, -1, -1}), {2}, 10, 1});
 }

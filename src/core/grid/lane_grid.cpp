@@ -509,7 +509,17 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
   // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
   // as in the precedence; except with over_free (pedestrians, cyclists: a person's few returns leave the ground
   // beside the body seen, so the grid calls the edge of its footprint free).
-  const Ring2 corners = o.box.corners();
+  // A pedestrian's or cyclist's box is off by about its position uncertainty, and its footprint's edge covers slivers
+  // of the cells beside it: grown by two sigma of its position (at most 0.3 m), its footprint covers them, on the
+  // safe side (issue 17: the edge cells of a person beside a crosswalk were missed scan after scan).
+  OrientedBox2 box = o.box;
+  if (over_free) {
+    const double sigma = std::sqrt(std::max(0.0, std::max(o.covariance(0, 0), o.covariance(1, 1))));
+    const double grow = std::min(0.3, 2.0 * (std::isfinite(sigma) ? sigma : 0.0));
+    box.length += 2.0 * grow;
+    box.width += 2.0 * grow;
+  }
+  const Ring2 corners = box.corners();
   const Box2 footprint = footprintBox(corners);
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
     GridLane& gl = out.lanes[li];
@@ -524,7 +534,7 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
       // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
       if (!footprint.contains(al.cells[ci].center, cell_reach[li])) continue;
       if (c.base_state == CellState::Occupied) {
-        if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+        if (overlaps(box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
         continue;
       }
       const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a, clip_b);
