@@ -355,7 +355,8 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
     gl.type = al.type;
     gl.interaction_distance = al.interaction.distance;
     const Lane* lane = map.find(al.lane);
-    gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params.default_speed_limit;
+    // A VRU lane's own worst case (a jogger on a crosswalk, not the street's limit): worstCaseSpeedMps.
+    gl.speed_limit = lane != nullptr ? worstCaseSpeedMps(*lane, params.hidden_space) : params.default_speed_limit;
     gl.cells.resize(al.cells.size());
     // The lane's cells in stretches (at most kBatchCells cells, kBatchLength m): neighbours share rows and columns,
     // so one set of per-row class counts serves the stretch and each cell costs only its edges. Longer stretches
@@ -508,7 +509,17 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
   // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
   // as in the precedence; except with over_free (pedestrians, cyclists: a person's few returns leave the ground
   // beside the body seen, so the grid calls the edge of its footprint free).
-  const Ring2 corners = o.box.corners();
+  // A pedestrian's or cyclist's box is off by about its position uncertainty, and its footprint's edge covers slivers
+  // of the cells beside it: grown by two sigma of its position (at most 0.3 m), its footprint covers them, on the
+  // safe side (issue 17: the edge cells of a person beside a crosswalk were missed scan after scan).
+  OrientedBox2 box = o.box;
+  if (over_free) {
+    const double sigma = std::sqrt(std::max(0.0, std::max(o.covariance(0, 0), o.covariance(1, 1))));
+    const double grow = std::min(0.3, 2.0 * (std::isfinite(sigma) ? sigma : 0.0));
+    box.length += 2.0 * grow;
+    box.width += 2.0 * grow;
+  }
+  const Ring2 corners = box.corners();
   const Box2 footprint = footprintBox(corners);
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
     GridLane& gl = out.lanes[li];
@@ -523,7 +534,7 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
       // A cell can touch the footprint only if its centre lies within its lane's reach of the footprint's box.
       if (!footprint.contains(al.cells[ci].center, cell_reach[li])) continue;
       if (c.base_state == CellState::Occupied) {
-        if (overlaps(o.box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
+        if (overlaps(box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
         continue;
       }
       const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a, clip_b);
