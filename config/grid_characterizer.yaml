@@ -33,6 +33,7 @@ hidden_max_frame_gap: 1.0     # a longer gap between grids (or time going back) 
 hidden_max_ego_jump: 15.0     # the ego moving farther between grids (a relocalization) restarts it [m], 0.1..1000
 hidden_scan_duration: 0.1     # a scan's observations span this long after its stamp [s], 0..1
 hidden_free_margin: 1.5       # a stretch seen free loses this at both ends (sweep motion, raster) [m], 0..10
+hidden_probe_length: 150.0    # stations without a cell (past the AOI cut, lanes overlapping it) probed so far [m], 0..500
 # Tracked road users' earliest arrival (min with the hidden space's) and go / no-go per conflict (issue 16).
 arrival_max_acceleration: 3.0      # a tracked road user speeds up at most this [m/s^2], 0.1..15 (a stopped one too)
 arrival_position_margin: 1.0       # the true road user may reach this far beyond its tracked box [m], 0..10

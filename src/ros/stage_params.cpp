@@ -422,6 +422,7 @@ GridCharacterizerNodeletParams loadGridCharacterizerParams(const ParamSource& pn
   ranged("hidden_max_ego_jump", h.max_ego_jump_m, 0.1, 1000.0);
   ranged("hidden_scan_duration", h.scan_duration_s, 0.0, 1.0);
   ranged("hidden_free_margin", h.free_margin_m, 0.0, 10.0);
+  ranged("hidden_probe_length", h.probe_length_m, 0.0, 500.0);
   // Tracked road users' earliest arrival and the go / no-go per conflict (issue 16).
   core::ArrivalParams& arrival = c.arrival;
   ranged("arrival_max_acceleration", arrival.max_acceleration_mps2, 0.1, 15.0);

@@ -105,7 +105,7 @@ TEST(EarliestArrival, ALaneChangeIsPossibleAtOnceWhateverThePermission) {
   EXPECT_EQ(r.distanceTo(2, 10, 18), kInf);
 }
 
-TEST(EarliestArrival, OnACrossingLaneItIsOnTheOverlapOfBoth) {
+TEST(EarliestArrival, OnACrossingLaneItIsOnTheOverlapOfBothButDrivesOnAlongItsOwn) {
   MapBuilder m;
   const auto a = m.add(straight(1, {0, 0}, {100, 0}));
   const auto b = m.add(straight(2, {50, -50}, {50, 50}));
@@ -123,8 +123,22 @@ TEST(EarliestArrival, OnACrossingLaneItIsOnTheOverlapOfBoth) {
   r.compute(map, all(m), 1, 20.0, 25.0);
   EXPECT_DOUBLE_EQ(r.distanceTo(2, 48.25, 49.25), 23.25);  // its front at the overlap's start: 48.25 - 25
   EXPECT_DOUBLE_EQ(r.distanceTo(2, 51.0, 52.0), 23.25) << "the whole overlap stretch at once";
-  EXPECT_DOUBLE_EQ(r.distanceTo(2, 60.0, 61.0), 23.25 + 60.0 - 51.75) << "and on downstream";
+  EXPECT_EQ(r.distanceTo(2, 60.0, 61.0), kInf) << "it crosses: it does not drive on along the crossed lane";
   EXPECT_EQ(r.distanceTo(2, 10, 20), kInf);
+  EXPECT_DOUBLE_EQ(r.distanceTo(1, 60.0, 61.0), 35.0) << "it drives on along its own";
+  // A merge (or a diverge) is driven on: the two lanes go the same way.
+  MapBuilder mm;
+  const auto ma = mm.add(straight(1, {0, 0}, {100, 0}));
+  const auto mb = mm.add(straight(2, {0, 1}, {100, 1}));
+  c.type = core::ConflictType::Merging;
+  c.other = 2;
+  mm.rel[ma].conflicts.push_back(c);
+  c.other = 1;
+  mm.rel[mb].conflicts.push_back(c);
+  const core::LaneMap merge = mm.build();
+  r.compute(merge, all(mm), 1, 20.0, 25.0);
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 51.0, 52.0), 23.25);
+  EXPECT_DOUBLE_EQ(r.distanceTo(2, 60.0, 61.0), 23.25 + 60.0 - 51.75) << "and on downstream";
 }
 
 // A grid of one lane with 1 m cells on [0, 100], arrival from the hidden space +infinity everywhere.

@@ -155,6 +155,107 @@ TEST(HiddenSpace, RangesSeenFreeLoseTheMarginAtBothEndsAndTheSweepDownstream) {
   EXPECT_TRUE(h.provablyEmpty(1, 10.5, 88.5));
 }
 
+TEST(HiddenSpace, AStretchSeenFreeIntoEverySuccessorIsTrimmedAtItsFarEndOnly) {
+  // Lane 1 (50 m) branches into lanes 2 and 3 (50 m each); v_max 10 m/s, sweep 0.1 s, margin 1.5 m: a stretch loses
+  // 1.5 m upstream and 1.5 + 1 = 2.5 m downstream, but not where it runs on seen free across a lane boundary.
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {50, 0}));
+  const auto b = m.add(straight(2, {50, 0}, {100, 0}));
+  const auto c = m.add(straight(3, {50, 0}, {90, 30}));
+  m.link(a, b);
+  m.link(a, c);
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceParams p = exactParams();
+  p.scan_duration_s = 0.1;
+  p.free_margin_m = 1.5;
+  {
+    core::HiddenSpaceTracker h(p);
+    h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 50}}), seen(2, {{0, 50}}), seen(3, {{0, 50}})});
+    expectSet(h, 1, {{0, 1.5}});    // the map's edge upstream: the margin; downstream it runs on into both
+    expectSet(h, 2, {{47.5, 50}});  // its start runs on from lane 1's 50 m: no margin
+    expectSet(h, 3, {{47.5, 50}});
+  }
+  {
+    // Lane 3 seen free only over its first metre: the road user at lane 1's end may leave into it, 1 m of the
+    // 2.5 m is seen beyond the boundary, so lane 1 loses 1.5 m; lane 3's short stretch runs on from lane 1 upstream
+    // (no margin there) and loses its own 2.5 m downstream (nothing of it is left).
+    core::HiddenSpaceTracker h(p);
+    h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 50}}), seen(2, {{0, 50}}), seen(3, {{0, 1}})});
+    expectSet(h, 1, {{0, 1.5}, {48.5, 50}});
+    expectSet(h, 2, {{47.5, 50}});
+    expectSet(h, 3, {{0, map.lane(3).length()}});
+  }
+  {
+    // Lane 3 not tracked: nothing is known beyond lane 1's end on that side.
+    core::HiddenSpaceTracker h(p);
+    h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 50}}), seen(2, {{0, 50}})});
+    expectSet(h, 1, {{0, 1.5}, {47.5, 50}});
+    expectSet(h, 2, {{47.5, 50}});
+  }
+}
+
+TEST(HiddenSpace, StationsWithoutCellsAreProbedWhereTheSetIsOrWhereTheTrimsReach) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceParams p = exactParams();
+  p.scan_duration_s = 0.1;
+  p.free_margin_m = 1.5;
+  core::HiddenSpaceTracker h(p);
+  int calls = 0;
+  // The grid sees [50, 80] free (cells cover [0, 50] only).
+  const core::ProbeFree probe = [&](LaneId lane, double s0, double s1) {
+    EXPECT_EQ(lane, 1);
+    EXPECT_NEAR(s1 - s0, 1.0, 1e-9) << "1 m slabs on a fixed raster";
+    ++calls;
+    return s0 >= 50.0 - 1e-9 && s1 <= 80.0 + 1e-9;
+  };
+  core::LaneObservation o{1, {{0, 50}}, {{50, 100}}, {}};
+  h.update(map, 1, 0, {0, 0}, {o}, probe);
+  expectSet(h, 1, {{0, 1.5}, {77.5, 100}});  // one stretch [0, 80]: the margin upstream, 2.5 m downstream
+  // The whole lane is in the set at first: the probe range is walked from both ends, each way until 3 slabs in a
+  // row are not free: 50..79 free and 80..82 from below, 99..97 from above.
+  EXPECT_EQ(calls, 36);
+  // 0.1 s later the set is [0, 2.5] and [77.5, 100] (+1 m of growth is at the lane's end): only the slabs within
+  // the trims' reach (1.5 + 1 + 1 = 3.5 m) of [77.5, 100] are probed, from 74 m: 74..79 free and 80..82 from below,
+  // 99..97 from above.
+  calls = 0;
+  h.update(map, 1, kSecond / 10, {0, 0}, {o}, probe);
+  expectSet(h, 1, {{0, 1.5}, {77.5, 100}});
+  EXPECT_EQ(calls, 12);
+  // Without a probe function the probe ranges are not seen.
+  core::HiddenSpaceTracker q(p);
+  q.update(map, 1, 0, {0, 0}, {o});
+  expectSet(q, 1, {{0, 1.5}, {47.5, 100}});
+}
+
+TEST(HiddenSpace, AStretchExplainedByATrackedRoadUserLeavesTheSetUntilItIsLost) {
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  core::HiddenSpaceParams p = exactParams();
+  p.scan_duration_s = 0.1;
+  p.free_margin_m = 1.5;
+  core::HiddenSpaceTracker h(p);
+  // A tracked car over [40, 45], seen free before and after it: one stretch with the free ranges.
+  const core::LaneObservation tracked{1, {{0, 40}, {45, 100}}, {}, {{40, 45}}};
+  h.update(map, 1, 0, {0, 0}, {tracked});
+  expectSet(h, 1, {{0, 1.5}, {97.5, 100}});
+  EXPECT_TRUE(h.provablyEmpty(1, 40, 45)) << "no unseen road user there: the one there is tracked";
+  // Without it, the free ranges are trimmed on either side of the car.
+  core::HiddenSpaceTracker q(p);
+  q.update(map, 1, 0, {0, 0}, {{1, {{0, 40}, {45, 100}}, {}, {}}});
+  expectSet(q, 1, {{0, 1.5}, {37.5, 46.5}, {97.5, 100}});
+  // Still tracked 0.1 s later: its stretch is put back, grows 1 m, and leaves again.
+  h.update(map, 1, kSecond / 10, {0, 0}, {tracked});
+  expectSet(h, 1, {{0, 1.5}, {97.5, 100}});
+  // Lost from tracking (its cells hidden, [38, 50]): where it was is in the set again, grown 1 m ([40, 46]); what
+  // was seen free around it stays out.
+  h.update(map, 1, 2 * kSecond / 10, {0, 0}, {{1, {{0, 38}, {50, 100}}, {}, {}}});
+  expectSet(h, 1, {{0, 1.5}, {40, 46}, {97.5, 100}});
+  EXPECT_FALSE(h.provablyEmpty(1, 45, 46)) << "the car may be there, unseen";
+}
+
 TEST(HiddenSpace, AnUntrackedNeighbourMayChangeInAnywhere) {
   MapBuilder m;
   const auto l = m.add(straight(1, {0, 0}, {100, 0}));
@@ -169,7 +270,7 @@ TEST(HiddenSpace, AnUntrackedNeighbourMayChangeInAnywhere) {
   expectSet(h, 1, {{30, 100}});  // not the 1 m front of the open start alone
 }
 
-TEST(HiddenSpace, ARoadUserOnACrossingLaneIsOnTheOverlapOfBoth) {
+TEST(HiddenSpace, ARoadUserOnACrossingLaneStandsOnTheOverlapOfBothAndDrivesOnAlongItsOwn) {
   MapBuilder m;
   const auto a = m.add(straight(1, {0, 0}, {100, 0}));
   const auto b = m.add(straight(2, {50, -50}, {50, 50}));
@@ -195,14 +296,20 @@ TEST(HiddenSpace, ARoadUserOnACrossingLaneIsOnTheOverlapOfBoth) {
     EXPECT_TRUE(h.provablyEmpty(1, 48.5, 51.5)) << "seen free now";
     EXPECT_DOUBLE_EQ(h.earliestArrival(1, 49, 50), 0.0);
     h.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, 40}, {60, 100}}), seen(2)});
-    expectSet(h, 1, {{48.25, 51.75}});
+    expectSet(h, 1, {});  // not a source on lane 1: a road user crossing drives on along lane 2
+    EXPECT_FALSE(h.provablyEmpty(1, 48.5, 51.5)) << "one of lane 2 may stand on the crossing";
+    EXPECT_DOUBLE_EQ(h.earliestArrival(1, 49, 50), 0.0);
+    EXPECT_TRUE(h.provablyEmpty(1, 52, 60));
+    EXPECT_GT(h.earliestArrival(1, 55, 56), 5.0) << "from lane 1's own start only, not from the crossing";
   }
   {
     core::HiddenSpaceTracker h(exactParams());  // lane 2 untracked: anything may be on the crossing at once
     h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}})});
     EXPECT_DOUBLE_EQ(h.earliestArrival(1, 49, 50), 0.0);
     h.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, 40}, {60, 100}})});
-    expectSet(h, 1, {{48.25, 51.75}});
+    expectSet(h, 1, {});
+    EXPECT_FALSE(h.provablyEmpty(1, 48.5, 51.5));
+    EXPECT_TRUE(h.provablyEmpty(1, 52, 60));
   }
 }
 

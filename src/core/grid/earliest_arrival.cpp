@@ -68,6 +68,7 @@ void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& la
     auto it = entries_.find(l);
     if (it == entries_.end()) return false;
     for (const Entry& x : it->second) {
+      if (x.terminal && (!e.terminal || x.hi < e.hi - 1e-9)) continue;  // a crossing's stretch covers no more
       if (x.lo <= e.lo + 1e-9 && x.d <= e.d + 1e-9 && x.d - x.front <= e.d - e.front + 1e-9) return true;
     }
     return false;
@@ -86,6 +87,7 @@ void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& la
     queue.pop();
     if (dominated(it.lane, it.e)) continue;
     entries_[it.lane].push_back(it.e);
+    if (it.e.terminal) continue;  // on a crossing's stretch: it drives on along its own lane, not this one
     const Lane& ln = map.lane(it.lane);
     const LaneRelations& rel = map.relations(it.lane);
     const double len = ln.length();
@@ -115,7 +117,12 @@ void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& la
       const double a = std::min(c.s_begin, c.s_end), b = std::max(c.s_begin, c.s_end);
       if (b <= e.lo || c.other == it.via) continue;
       const double oa = std::min(c.other_s_begin, c.other_s_end), ob = std::max(c.other_s_begin, c.other_s_end);
-      push(c.other, {oa, ob, e.d + std::max(0.0, a - e.front)}, it.lane);
+      Entry on{oa, ob, e.d + std::max(0.0, a - e.front)};
+      if (c.type == ConflictType::Crossing) {
+        on.hi = ob;
+        on.terminal = true;
+      }
+      push(c.other, on, it.lane);
     }
   }
 }
@@ -125,7 +132,7 @@ double LaneReach::distanceTo(LaneId lane, double s0, double s1) const {
   if (it == entries_.end()) return kInf;
   double best = kInf;
   for (const Entry& e : it->second) {
-    if (s1 <= e.lo) continue;  // the range lies wholly before where it can be
+    if (s1 <= e.lo || s0 >= e.hi) continue;  // the range lies wholly before (or past) where it can be
     best = std::min(best, e.d + std::max(0.0, s0 - e.front));
   }
   return best;

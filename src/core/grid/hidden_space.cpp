@@ -19,6 +19,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Neighbour stations are matched by projecting the centerline; the match is moved this far upstream [m] so that
 // a lane change is never placed later than it could happen (neighbour centerlines are not exactly parallel).
 constexpr double kLateralSlackM = 1.0;
+// Seen-free stretches closer than this to a lane's end count as reaching it [m] (cell edges are the lane's stations).
+constexpr double kJoinSlackM = 1e-3;
+// Joined stretches are followed through at most this many lane boundaries (a cycle of short lanes ends there).
+constexpr int kMaxJoinDepth = 8;
+// Probed slabs [m]: the raster of HiddenSpaceTracker::accounted().
+constexpr double kProbeStepM = 1.0;
+// Probing a range stops this many slabs in a row not free after (from either end).
+constexpr int kProbeMisses = 3;
 
 std::string num(double v) {
   char buf[32];
@@ -40,6 +48,22 @@ std::vector<StationInterval> merged(std::vector<StationInterval> v) {
   return out;
 }
 
+// The parts of sorted disjoint `set` outside every range of `cut` (sorted, disjoint).
+std::vector<StationInterval> subtract(const std::vector<StationInterval>& set,
+                                      const std::vector<StationInterval>& cut) {
+  std::vector<StationInterval> rest;
+  for (StationInterval piece : set) {
+    for (const StationInterval& f : cut) {
+      if (f.end <= piece.begin || f.begin >= piece.end) continue;
+      if (f.begin > piece.begin) rest.push_back({piece.begin, f.begin});
+      piece.begin = std::max(piece.begin, f.end);
+      if (piece.begin >= piece.end) break;
+    }
+    if (piece.end - piece.begin > 1e-9) rest.push_back(piece);
+  }
+  return rest;
+}
+
 }  // namespace
 
 void HiddenSpaceParams::validate() const {
@@ -50,12 +74,14 @@ void HiddenSpaceParams::validate() const {
   requireParamIn("HiddenSpaceParams", "max_ego_jump_m", max_ego_jump_m, 0.0, 1000.0, true, "m");
   requireParamIn("HiddenSpaceParams", "scan_duration_s", scan_duration_s, 0.0, 1.0, false, "s");
   requireParamIn("HiddenSpaceParams", "free_margin_m", free_margin_m, 0.0, 10.0, false, "m");
+  requireParamIn("HiddenSpaceParams", "probe_length_m", probe_length_m, 0.0, 500.0, false, "m");
 }
 
 HiddenSpaceTracker::HiddenSpaceTracker(const HiddenSpaceParams& params) : params_(params) { params_.validate(); }
 
 void HiddenSpaceTracker::reset() {
   lanes_.clear();
+  free_.clear();
   last_stamp_ns_.reset();
 }
 
@@ -98,7 +124,8 @@ std::vector<HiddenSpaceTracker::Overlap> HiddenSpaceTracker::overlaps(const Lane
   for (const Conflict& c : map.relations(lane).conflicts) {
     out.push_back({{std::min(c.s_begin, c.s_end), std::max(c.s_begin, c.s_end)},
                    c.other,
-                   {std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)}});
+                   {std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)},
+                   c.type == ConflictType::Crossing});
   }
   return out;
 }
@@ -109,6 +136,7 @@ void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map) {
     bool changed = false;
     for (auto& [id, l] : lanes_) {
       for (const Overlap& o : overlaps(map, id)) {
+        if (o.crossing) continue;  // occupancy only: coupleCrossings()
         auto it = lanes_.find(o.other);
         bool reached = it == lanes_.end();
         if (!reached) {
@@ -128,8 +156,25 @@ void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map) {
   }
 }
 
+void HiddenSpaceTracker::coupleCrossings(const LaneMap& map) {
+  for (auto& [id, l] : lanes_) {
+    std::vector<StationInterval> coupled;
+    for (const Overlap& o : overlaps(map, id)) {
+      if (!o.crossing) continue;
+      auto it = lanes_.find(o.other);
+      bool reached = it == lanes_.end();  // an untracked crossing lane: anything may stand on it
+      if (!reached) {
+        for (const StationInterval& q : it->second.set)
+          reached = reached || (q.begin < o.there.end && q.end > o.there.begin);
+      }
+      if (reached) coupled.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
+    }
+    l.coupled = merged(std::move(coupled));
+  }
+}
+
 void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int64_t stamp_ns, const Point2& ego_xy,
-                                const std::vector<LaneObservation>& observed) {
+                                const std::vector<LaneObservation>& observed, const ProbeFree& probe_free) {
   // Inputs first: nothing changes when they are bad.
   std::unordered_set<LaneId> seen;
   for (const LaneObservation& o : observed) {
@@ -139,10 +184,14 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     if (!seen.insert(o.lane).second) {
       throw InvalidArgument("hidden space: lane " + std::to_string(o.lane) + " observed twice in one frame");
     }
-    for (const StationInterval& i : o.seen_free) {
-      if (!std::isfinite(i.begin) || !std::isfinite(i.end)) {
-        throw InvalidArgument("hidden space: lane " + std::to_string(o.lane) + " has a seen-free range [" +
-                              num(i.begin) + ", " + num(i.end) + "] that is not finite");
+    for (const auto* ranges : {&o.seen_free, &o.probe, &o.explained}) {
+      for (const StationInterval& i : *ranges) {
+        if (!std::isfinite(i.begin) || !std::isfinite(i.end)) {
+          throw InvalidArgument("hidden space: lane " + std::to_string(o.lane) +
+                                " has a seen-free, probe or explained "
+                                "range [" +
+                                num(i.begin) + ", " + num(i.end) + "] that is not finite");
+        }
       }
     }
   }
@@ -190,35 +239,155 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     next.emplace(o.lane, std::move(l));
   }
   lanes_ = std::move(next);
+  // Last frame's explained stretches go back into the set before it grows: the road users there are seen again
+  // (explained now) or unseen now, somewhere they could have driven to.
+  for (auto& [id, l] : lanes_) {
+    if (l.explained.empty()) continue;
+    l.set.insert(l.set.end(), l.explained.begin(), l.explained.end());
+    l.set = merged(std::move(l.set));
+    l.explained.clear();
+  }
   if (dt > 0.0) grow(map, dt);
 
-  // What is seen free now leaves the set.
+  // What is seen free (or explained by a tracked road user) now leaves the set. The stretches of every lane first
+  // (they are joined across lane boundaries), then their ends trimmed: the sweep's duration and the pose error.
+  free_.clear();
+  double vmax_all = 0.0;
+  for (const LaneObservation& o : observed) vmax_all = std::max(vmax_all, lanes_.at(o.lane).vmax);
+  // A piece of the set near a lane's end (start) makes the start of its successors (the end of its predecessors)
+  // worth probing: that decides whether the stretch joins across the boundary.
+  std::unordered_map<LaneId, std::vector<StationInterval>> near;
+  const double reach_all = params_.free_margin_m + vmax_all * params_.scan_duration_s + kProbeStepM;
+  for (const auto& [id, l] : lanes_) {
+    if (l.set.empty()) continue;
+    const LaneRelations& rel = map.relations(id);
+    if (l.set.back().end >= l.length - reach_all) {
+      for (LaneId s : rel.successors) near[s].push_back({0.0, reach_all});
+    }
+    if (l.set.front().begin <= reach_all) {
+      for (LaneId p : rel.predecessors) {
+        auto it = lanes_.find(p);
+        if (it != lanes_.end()) near[p].push_back({it->second.length - reach_all, it->second.length});
+      }
+    }
+  }
+  static const std::vector<StationInterval> kNone;
+  for (const LaneObservation& o : observed) {
+    auto it = near.find(o.lane);
+    // A lane open everywhere is whole in the set again at the next frame, and at 0 everywhere now: not probed.
+    static const ProbeFree kNoProbe;
+    const ProbeFree& probe = openEverywhere(map, o.lane) ? kNoProbe : probe_free;
+    free_[o.lane] = accounted(o, lanes_.at(o.lane), it == near.end() ? kNone : it->second, probe);
+  }
+  std::unordered_map<LaneId, std::vector<StationInterval>> trimmed;  // what leaves the set, per lane
   for (const LaneObservation& o : observed) {
     LaneState& l = lanes_.at(o.lane);
-    // Contiguous ranges first, then their ends trimmed (the sweep's duration and the pose error; see the params).
+    const double tail = params_.free_margin_m + l.vmax * params_.scan_duration_s;
+    // Across a lane boundary the road user may drive on at the fastest tracked lane's v_max.
+    const double tail_all = params_.free_margin_m + vmax_all * params_.scan_duration_s;
     std::vector<StationInterval> free;
-    for (StationInterval f : merged(o.seen_free)) {
-      f.begin += params_.free_margin_m;
-      f.end -= params_.free_margin_m + l.vmax * params_.scan_duration_s;
+    for (StationInterval f : free_.at(o.lane)) {
+      double lose_begin = params_.free_margin_m, lose_end = tail;
+      if (f.begin <= kJoinSlackM) {
+        const LaneRelations& rel = map.relations(o.lane);
+        double up = rel.predecessors.empty() ? 0.0 : kInf;
+        for (LaneId p : rel.predecessors) up = std::min(up, freeUpstream(map, p, params_.free_margin_m, 0));
+        lose_begin = std::max(0.0, params_.free_margin_m - up);
+      }
+      if (f.end >= l.length - kJoinSlackM) {
+        const LaneRelations& rel = map.relations(o.lane);
+        double down = rel.successors.empty() ? 0.0 : kInf;
+        for (LaneId sc : rel.successors) down = std::min(down, freeDownstream(map, sc, tail_all, 0));
+        if (down > 0.0) lose_end = std::max(0.0, tail_all - down);
+      }
+      f.begin += lose_begin;
+      f.end -= lose_end;
       if (f.end > f.begin) free.push_back(f);
     }
-    std::vector<StationInterval> rest;
-    for (StationInterval piece : l.set) {
-      for (const StationInterval& f : free) {
-        if (f.end <= piece.begin || f.begin >= piece.end) continue;
-        if (f.begin > piece.begin) rest.push_back({piece.begin, f.begin});
-        piece.begin = std::max(piece.begin, f.end);
-        if (piece.begin >= piece.end) break;
-      }
-      if (piece.end - piece.begin > 1e-9) rest.push_back(piece);
-    }
-    l.set = std::move(rest);
+    free = merged(std::move(free));
+    l.set = subtract(l.set, free);
+    l.explained = merged(o.explained);
+    trimmed[o.lane] = std::move(free);
   }
+  // Crossing occupancy from the other lanes' sets now, less what this lane sees free itself.
+  coupleCrossings(map);
+  for (auto& [id, l] : lanes_) l.coupled = subtract(l.coupled, trimmed[id]);
 
   map_generation_ = map_generation;  // before computeArrivals(): its cache is keyed on it
   computeArrivals(map);
   last_stamp_ns_ = stamp_ns;
   last_ego_ = ego_xy;
+}
+
+std::vector<StationInterval> HiddenSpaceTracker::accounted(const LaneObservation& o, const LaneState& l,
+                                                           const std::vector<StationInterval>& near,
+                                                           const ProbeFree& probe_free) const {
+  std::vector<StationInterval> f = o.seen_free;
+  f.insert(f.end(), o.explained.begin(), o.explained.end());
+  if (probe_free && !o.probe.empty()) {
+    // Slabs on a fixed raster of kProbeStepM, where the set is and as far around it as the trims reach (what lies
+    // beyond a piece of the set decides how much of it the trims take).
+    const double around = params_.free_margin_m + l.vmax * params_.scan_duration_s + kProbeStepM;
+    std::vector<StationInterval> wanted = near;  // what the neighbouring lanes' trims reach into this one
+    for (const StationInterval& r : l.set) wanted.push_back({r.begin - around, r.end + around});
+    wanted = merged(std::move(wanted));
+    for (const StationInterval& p : merged(o.probe)) {
+      const double p0 = std::max(0.0, p.begin), p1 = std::min(l.length, p.end);
+      for (const StationInterval& w : wanted) {
+        const double a = std::max(p0, w.begin), b = std::min(p1, w.end);
+        if (!(b > a)) continue;
+        // From both ends inward, each way until kProbeMisses slabs in a row are not free: a stretch the grid does
+        // not see costs a few probes per frame, not one per metre (what lies beyond stays in the set: safe).
+        const long k_lo = static_cast<long>(std::floor(a / kProbeStepM));
+        const long k_hi = static_cast<long>(std::ceil(b / kProbeStepM)) - 1;
+        auto probe_at = [&](long k) {
+          const double s0 = std::max(p0, k * kProbeStepM), s1 = std::min(p1, (k + 1) * kProbeStepM);
+          if (!(s1 - s0 > kJoinSlackM)) return true;
+          if (!probe_free(o.lane, s0, s1)) return false;
+          f.push_back({s0, s1});
+          return true;
+        };
+        long up = k_lo;
+        for (int misses = 0; up <= k_hi && misses < kProbeMisses; ++up) misses = probe_at(up) ? 0 : misses + 1;
+        for (long k = k_hi, misses = 0; k >= up && misses < kProbeMisses; --k) misses = probe_at(k) ? 0 : misses + 1;
+      }
+    }
+  }
+  // Ends within kJoinSlackM of the lane's ends reach them (cell and slab edges are stations of the lane, up to
+  // rounding; the trims take far more than this wherever a stretch does not join the next lane's).
+  for (StationInterval& i : f) {
+    if (i.begin <= kJoinSlackM) i.begin = 0.0;
+    if (i.end >= l.length - kJoinSlackM) i.end = l.length;
+  }
+  return merged(std::move(f));
+}
+
+double HiddenSpaceTracker::freeDownstream(const LaneMap& map, LaneId lane, double need, int depth) const {
+  auto it = free_.find(lane);
+  if (!(need > 0.0) || it == free_.end() || it->second.empty() || it->second.front().begin > kJoinSlackM) return 0.0;
+  const double run = it->second.front().end;
+  const double length = lanes_.at(lane).length;
+  if (run >= need || run < length - kJoinSlackM || depth >= kMaxJoinDepth) return std::min(run, need);
+  const LaneRelations& rel = map.relations(lane);
+  if (rel.successors.empty()) return run;  // the map's end: nothing beyond it is seen
+  double more = kInf;
+  for (LaneId s : rel.successors) more = std::min(more, freeDownstream(map, s, need - run, depth + 1));
+  return run + more;
+}
+
+double HiddenSpaceTracker::freeUpstream(const LaneMap& map, LaneId lane, double need, int depth) const {
+  auto it = free_.find(lane);
+  if (!(need > 0.0) || it == free_.end() || it->second.empty()) return 0.0;
+  const double length = lanes_.at(lane).length;
+  const StationInterval last = it->second.back();
+  if (last.end < length - kJoinSlackM) return 0.0;
+  const double run = length - last.begin;
+  if (run >= need || last.begin > kJoinSlackM || depth >= kMaxJoinDepth) return std::min(run, need);
+  const LaneRelations& rel = map.relations(lane);
+  if (rel.predecessors.empty()) return run;
+  double more = kInf;
+  for (LaneId p : rel.predecessors) more = std::min(more, freeUpstream(map, p, need - run, depth + 1));
+  return run + more;
 }
 
 void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
@@ -351,6 +520,7 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
   for (std::size_t i = 0; i < order.size(); ++i) {
     const LaneState& l = *order[i];
     for (const Overlap& o : overlaps(map, l.id)) {
+      if (o.crossing) continue;  // occupancy only: after the search, below
       const auto first = static_cast<std::size_t>(binOf(std::max(0.0, o.here.begin), l));
       const auto last = static_cast<std::size_t>(binOf(std::max(0.0, o.here.end - 1e-9), l));
       auto it = index.find(o.other);
@@ -437,6 +607,32 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
     l.arrival.resize(in_set[i].size());
     for (std::size_t k = 0; k < in_set[i].size(); ++k) l.arrival[k] = in_set[i][k] ? 0.0 : t[offset[i] + k];
   }
+  // Crossings: this lane's stretch is occupied as soon as the other lane's is (its earliest arrival over the
+  // stretch); an untracked other lane or one whose set is there now is in `coupled` (arrival 0, not empty). From
+  // the arrivals along the lanes alone: crossing occupancy does not chain.
+  std::vector<std::vector<double>> along(order.size());
+  for (std::size_t i = 0; i < order.size(); ++i) along[i] = order[i]->arrival;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    LaneState& l = *order[i];
+    for (const Overlap& o : overlaps(map, l.id)) {
+      if (!o.crossing) continue;
+      auto it = index.find(o.other);
+      double first_there = 0.0;  // an untracked crossing lane: one may be on it at any moment
+      if (it != index.end()) {
+        const LaneState& m = *order[it->second];
+        first_there = kInf;
+        const int b0 = binOf(std::max(0.0, o.there.begin), m), b1 = binOf(std::max(0.0, o.there.end - 1e-9), m);
+        for (int b = b0; b <= b1; ++b) {
+          first_there = std::min(first_there, along[it->second][static_cast<std::size_t>(b)]);
+        }
+      }
+      const int k0 = binOf(std::max(0.0, o.here.begin), l), k1 = binOf(std::max(0.0, o.here.end - 1e-9), l);
+      for (int k = k0; k <= k1; ++k) {
+        double& a = l.arrival[static_cast<std::size_t>(k)];
+        a = std::min(a, first_there);
+      }
+    }
+  }
 }
 
 std::vector<StationInterval> HiddenSpaceTracker::reachable(LaneId lane) const {
@@ -447,8 +643,10 @@ std::vector<StationInterval> HiddenSpaceTracker::reachable(LaneId lane) const {
 bool HiddenSpaceTracker::provablyEmpty(LaneId lane, double s0, double s1) const {
   auto it = lanes_.find(lane);
   if (it == lanes_.end() || !(s0 <= s1)) return false;
-  for (const StationInterval& r : it->second.set) {
-    if (r.begin < s1 && r.end > s0) return false;
+  for (const auto* ranges : {&it->second.set, &it->second.coupled}) {
+    for (const StationInterval& r : *ranges) {
+      if (r.begin < s1 && r.end > s0) return false;
+    }
   }
   return true;
 }

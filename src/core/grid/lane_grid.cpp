@@ -820,7 +820,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
   LaneGridResult out = run(map, aoi, grid, fov, objects, stationary);
   // 7. Hidden space over time (issue 16).
   if (params_.track_hidden_space) {
-    detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, hidden_, out);
+    detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, grid, params_.free_threshold, hidden_, out);
     // 8. Tracked road users' arrivals; 9. go / no-go per conflict (core/grid/earliest_arrival.hpp).
     trackedArrivals(map, objects, params_.arrival, params_.default_speed_limit, out);
     decideConflicts(map, aoi, params_.arrival, out);

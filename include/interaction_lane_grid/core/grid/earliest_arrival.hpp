@@ -73,9 +73,12 @@ class LaneReach {
   bool reaches(LaneId lane) const { return entries_.count(lane) != 0; }
 
  private:
-  // The road user is on [lo, +inf) of a lane, its front at station `front` reached after `d` metres (lo <= front).
+  // The road user is on [lo, hi) of a lane, its front at station `front` reached after `d` metres (lo <= front).
+  // A crossing's stretch (terminal): it stands on it while it crosses, and drives on along its own lane only.
   struct Entry {
     double lo, front, d;
+    double hi = std::numeric_limits<double>::infinity();
+    bool terminal = false;
   };
   std::unordered_map<LaneId, std::vector<Entry>> entries_;
 };

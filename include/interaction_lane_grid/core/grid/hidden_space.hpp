@@ -21,6 +21,7 @@
 // placed up to a metre early, so arrivals err only on the early (safe) side.
 
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -47,6 +48,11 @@ struct HiddenSpaceParams {
   /// A range seen free loses this much at both ends [m], in [0, 10]: points placed with the sweep-start pose are off
   /// by the ego's motion over the sweep (about 1.4 m at 50 km/h) and by the cell raster.
   double free_margin_m = 1.5;
+  /// Stations of a tracked lane that have no grid cell (an AOI lane beyond its pruned stretch, a lane the AOI left
+  /// out that overlaps an AOI lane) are probed directly in the occupancy grid this far beyond the gridded stretch
+  /// (or upstream of the overlap) [m], in [0, 500]; 0 = off (they stay in the set for ever). Only stations that are
+  /// in the set, or within the trims of it, are probed.
+  double probe_length_m = 150.0;
   /// @throws InvalidArgument naming the first parameter out of its range.
   void validate() const;
 };
@@ -63,7 +69,18 @@ struct LaneObservation {
   /// Station ranges seen free of road users in this frame (any order, may overlap); a bin leaves the hidden-space
   /// set only when a range covers it entirely.
   std::vector<StationInterval> seen_free;
+  /// Station ranges without a grid cell that the tracker may probe (HiddenSpaceTracker::update's probe_free): a
+  /// probed slab found entirely free counts as seen free.
+  std::vector<StationInterval> probe;
+  /// Station ranges explained by a tracked road user (its cells observed entirely, nothing unseen in them, the
+  /// occupied evidence under its box): no unseen road user is there now (the tracked prediction covers the one that
+  /// is). They leave the set like seen-free ranges, with them as one stretch (the trims apply at its far ends only),
+  /// and are put back into the set at the next frame before it grows (the road user may be lost from tracking).
+  std::vector<StationInterval> explained;
 };
+
+/// Says whether the slab [s0, s1] of a lane is entirely seen free in this frame (the occupancy grid's evidence).
+using ProbeFree = std::function<bool(LaneId lane, double s0, double s1)>;
 
 /// Per-lane reachable set of unseen road users, kept over frames. Not thread-safe; one per characterizer.
 class HiddenSpaceTracker {
@@ -74,8 +91,12 @@ class HiddenSpaceTracker {
   /// `observed` saw free. The tracked lanes are those of `observed` (a lane absent from it is not tracked this
   /// frame, and its state is dropped). `map_generation` changes whenever the map does (a new map resets).
   /// @throws InvalidArgument when a lane is not in `map`, appears twice, or a range is not finite.
+  /// `probe_free` (optional) tests the stations of LaneObservation::probe that the set holds (or that border it).
+  /// A seen-free stretch loses free_margin_m at its upstream end and free_margin_m + v_max x scan_duration_s at its
+  /// downstream end; where it runs on seen free into every successor (predecessor), the loss is taken at the far end
+  /// of the joined stretch instead.
   void update(const LaneMap& map, uint64_t map_generation, int64_t stamp_ns, const Point2& ego_xy,
-              const std::vector<LaneObservation>& observed);
+              const std::vector<LaneObservation>& observed, const ProbeFree& probe_free = {});
 
   /// Forgets everything: the next update starts from "anything unseen may be occupied".
   void reset();
@@ -98,10 +119,21 @@ class HiddenSpaceTracker {
   struct LaneState {
     LaneId id = 0;
     double length = 0.0;
-    double vmax = 0.0;                 // [m/s]
-    std::vector<StationInterval> set;  // sorted, disjoint, each of positive length
-    std::vector<double> arrival;       // per bin: earliest arrival from the current set [s]
+    double vmax = 0.0;                       // [m/s]
+    std::vector<StationInterval> set;        // sorted, disjoint, each of positive length
+    std::vector<double> arrival;             // per bin: earliest arrival from the current set [s]
+    std::vector<StationInterval> explained;  // last frame's explained ranges (put back before growing)
+    std::vector<StationInterval> coupled;    // crossing occupancy now (not a source of growth)
   };
+  // This frame's seen-free (and explained) stretches per lane, sorted and merged, before the trims.
+  // `near`: ranges to probe beyond those around the set (the neighbouring lanes' trims reach into them).
+  std::vector<StationInterval> accounted(const LaneObservation& o, const LaneState& l,
+                                         const std::vector<StationInterval>& near, const ProbeFree& probe_free) const;
+  // Free length joined to a lane's start downstream (its first stretch from station 0, on into every successor), and
+  // to its end upstream, up to `need` [m].
+  double freeDownstream(const LaneMap& map, LaneId lane, double need, int depth) const;
+  double freeUpstream(const LaneMap& map, LaneId lane, double need, int depth) const;
+  std::unordered_map<LaneId, std::vector<StationInterval>> free_;
   int bins(double length) const;
   int binOf(double s, const LaneState& l) const;
   // Lanes whose start takes road users from outside the tracked set (a predecessor not tracked, or none).
@@ -113,10 +145,15 @@ class HiddenSpaceTracker {
     StationInterval here;
     LaneId other = 0;
     StationInterval there;
+    bool crossing = false;  // a Crossing conflict: occupancy only (see coupleCrossings())
   };
   std::vector<Overlap> overlaps(const LaneMap& map, LaneId lane) const;
   // Adds every lane's overlap stretches that the other lane's set may reach (or that an untracked lane overlaps).
   void coupleOverlaps(const LaneMap& map);
+  // Crossings couple occupancy only: a road user of the other lane on its stretch of a crossing stands on this
+  // lane's stretch too, but drives on along its own lane, not along this one (road users follow the lane graph).
+  // Recomputes every lane's `coupled` from the other lanes' sets.
+  void coupleCrossings(const LaneMap& map);
   // The set after dt [s] of driving: along lanes into successors, in at open starts, across to neighbours.
   void grow(const LaneMap& map, double dt);
   // Earliest arrival of every tracked bin from the current set and the open lane starts (multi-source Dijkstra).

@@ -109,9 +109,11 @@ void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, cons
 /// Step 7 (issue 16, stamped frames only): feeds `tracker` this frame's seen-free stations of every AOI lane (cells
 /// whose base state is Free, observed, and entirely free: free share >= 1 - 1e-6) at the AOI's ego position, then
 /// fills every cell's earliest_arrival and provably_empty (state Hidden or Unknown and no station of it in the set).
+/// Stations without a cell (of AOI lanes, and of the vehicle lanes outside the AOI that overlap one) are probed in
+/// `grid`: a slab every grid cell of which is free evidence (0..free_threshold) counts as seen free.
 /// AOI lanes not in `map` are left out (their cells keep the defaults: arrival 0, not provably empty).
 void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
-                      HiddenSpaceTracker& tracker, LaneGridResult& out);
+                      const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out);
 
 }  // namespace detail
 }  // namespace core
