@@ -71,7 +71,10 @@ TEST_F(HiddenSpaceInTheCharacterizer, SeenFreeThenOccludedIsProvablyEmptyAndStay
   const Counts then = count(r);
   EXPECT_EQ(then.hidden, first.hidden) << "the state is still Hidden";
   EXPECT_GT(then.proven, 5) << "seen free 0.1 s ago and in the van's shadow since";
-  EXPECT_LT(then.proven, then.hidden) << "the shadow's ends are reachable from what the van hides for good";
+  // Every stretch around the shadow is seen free in both frames, joined across the lane boundaries (1011 -> 1012):
+  // nothing is left in the set next to it to get in (before the cross-boundary join the last 3.7 m of 1011 stayed
+  // in the set and reached the shadow's end).
+  EXPECT_EQ(then.proven, then.hidden);
   EXPECT_EQ(then.proven_not_hidden, 0);
   EXPECT_GT(then.free_with_arrival, 100) << "what is seen free gets an arrival time";
   EXPECT_EQ(ch.hiddenSpace().lastReset(), "");
