@@ -71,7 +71,7 @@ core::Lane laneAlong(core::LaneId id, Centre centre, int samples) {
 
 // Every lane of the map in the AOI, cut into 1 m cells: the first a path lane, the others crossing lanes whose
 // interaction point is their downstream end (so the per-lane summaries are computed too).
-void buildAoi(Scene& sc) {
+void buildAoi(Scene& sc, double offset = 0.0) {
   for (const core::Lane& lane : sc.map.lanes()) {
     core::AoiLane a;
     a.lane = lane.id;
@@ -90,8 +90,8 @@ void buildAoi(Scene& sc) {
       core::AoiCell c;
       c.lane = lane.id;
       c.index = a.cells.size();
-      c.s_begin = s;
-      c.s_end = std::min(lane.length(), s + kCellLength);
+      c.s_begin = s == 0.0 ? 0.0 : s - offset;
+      c.s_end = std::min(lane.length(), s + kCellLength - offset);
       c.polygon = lane.slicePolygon(c.s_begin, c.s_end);
       c.center = lane.centerline.pointAt(0.5 * (c.s_begin + c.s_end));
       c.distance = a.distanceAt(0.5 * (c.s_begin + c.s_end));
@@ -192,6 +192,11 @@ void run(benchmark::State& state, Scene& sc) {
   core::LaneGridCharacterizer ch;
   const core::GridView view = sc.view();
   std::size_t cells = 0;
+  // The AOI stays from scan to scan (as it does while the ego waits or between its updates): the first frames plan
+  // the coverage (CoverageBuffers::kPlanAfterFrames), the timed ones use the plans (BM_FrontEnd2000CellsAngleNewCellsEachFrame times the other case).
+  for (int k = 0; k <= core::detail::CoverageBuffers::kPlanAfterFrames; ++k) {
+    ch.characterize(sc.map, sc.aoi, view, sc.fov, sc.objects);
+  }
   for (auto _ : state) {
     core::LaneGridResult r = ch.characterize(sc.map, sc.aoi, view, sc.fov, sc.objects);
     cells = r.cellCount();
@@ -203,6 +208,29 @@ void run(benchmark::State& state, Scene& sc) {
       static_cast<double>(cells) * 1e-6, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetComplexityN(static_cast<int64_t>(cells));
 }
+
+// The same with the cells cut elsewhere in every other frame (the ego-anchored cells of path lanes move with the
+// ego): nothing planned can be kept (issue 20: the characterizer keeps its coverage plans while the AOI's cells stay).
+void BM_FrontEnd2000CellsAngleNewCellsEachFrame(benchmark::State& state) {
+  Scene sc = straightLanes(10, 200.0, static_cast<double>(state.range(0)));
+  core::AreaOfInterest other = sc.aoi;
+  std::swap(sc.aoi, other);
+  sc.aoi.lanes.clear();
+  buildAoi(sc, 0.5);
+  std::swap(sc.aoi, other);
+  core::LaneGridCharacterizer ch;
+  const core::GridView view = sc.view();
+  std::size_t cells = 0, frame = 0;
+  for (auto _ : state) {
+    core::LaneGridResult r = ch.characterize(sc.map, ++frame % 2 ? other : sc.aoi, view, sc.fov, sc.objects);
+    cells = r.cellCount();
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["cells"] = static_cast<double>(cells);
+  state.counters["us_per_cell"] = benchmark::Counter(
+      static_cast<double>(cells) * 1e-6, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_FrontEnd2000CellsAngleNewCellsEachFrame)->ArgName("deg")->Arg(30)->Unit(benchmark::kMillisecond);
 
 // 2,000 cells: ten 200 m lanes of 1 m cells at 0, 30 and 45 degrees.
 void BM_FrontEnd2000CellsAngle(benchmark::State& state) {

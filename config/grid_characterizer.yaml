@@ -6,7 +6,9 @@ require_objects: false        # without objects: characterize anyway, status DEG
 grid_timeout: 0.3             # no grid for this long: publish status NO_OUTPUT, missing occupancy_grid [s]; 0: off
 occupied_threshold: 65        # grid values >= this are occupied evidence
 free_threshold: 25            # grid values in [0, this] are free evidence
-occupied_min_grid_cells: 0.25 # Occupied when this many grid cells' worth of the cell is occupied ("any")
+occupied_min_grid_cells: 0.25 # a tracked footprint makes an unseen cell Occupied from this many grid cells' area
+occupied_min_area: 0.04      # Occupied from the grid's evidence: this much occupied area in the cell [m^2], 0..2;
+                              # less (but some) keeps the cell from being Free (Hidden / Unknown)
 free_fraction: 0.9            # Free when this share of the cell is free
 deceleration: -6.0            # safety distance d = V^2 / (2 |a|) [m/s^2] (the paper's value)
 moving_source: flag           # what makes an object moving: flag (TrackedObject.moving, the tracker's 2-sigma

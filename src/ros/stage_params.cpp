@@ -380,6 +380,7 @@ GridCharacterizerNodeletParams loadGridCharacterizerParams(const ParamSource& pn
   c.occupied_threshold = static_cast<int8_t>(param(pnh, "occupied_threshold", int{c.occupied_threshold}));
   c.free_threshold = static_cast<int8_t>(param(pnh, "free_threshold", int{c.free_threshold}));
   c.occupied_min_grid_cells = param(pnh, "occupied_min_grid_cells", c.occupied_min_grid_cells);
+  c.occupied_min_area = param(pnh, "occupied_min_area", c.occupied_min_area);  // [m^2], validate() checks it
   c.free_fraction = param(pnh, "free_fraction", c.free_fraction);
   c.deceleration = param(pnh, "deceleration", c.deceleration);
   const std::string moving_source = param(pnh, "moving_source", std::string("flag"));

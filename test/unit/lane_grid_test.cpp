@@ -1,6 +1,7 @@
 // Grid characterizer: exact coverage against GEOS, and the paper's case studies on constructed inputs.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -187,6 +188,28 @@ TEST(GridCoverage, StateFractionsWithinTwoPercentOfGeos) {
 }
 
 namespace {
+// A strip of `n` slices like a lane's cells (they share their cuts) around (20, 15) m from the grid's origin, at any
+// angle; trial % 4 == 0: cuts within 1e-9 rad of the grid's y axis; trial % 3 == 1: a kinked bound; with
+// `clockwise_some`, trial % 5 == 2: clockwise rings. At most 15 m long: inside a 40 x 30 m grid.
+std::vector<core::Ring2> stripOfSlices(const core::GridView& g, int trial, int n, std::mt19937_64& rng,
+                                       bool clockwise_some) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double angle = trial % 4 == 0 ? 1e-9 * u(rng) : M_PI * u(rng);
+  const Point2 f(std::cos(angle), std::sin(angle)), l(-f.y(), f.x());
+  const double w = 2.5 + u(rng), len = 0.2 + 0.15 * (1 + u(rng));
+  const Point2 p0 = g.origin + Point2(20 + 3 * u(rng), 15 + 3 * u(rng)) - 0.5 * n * len * f;
+  std::vector<core::Ring2> polys;
+  for (int i = 0; i < n; ++i) {
+    const Point2 a = p0 + i * len * f, b = p0 + (i + 1) * len * f;
+    core::Ring2 poly{a - 0.5 * w * l, b - 0.5 * w * l, b + 0.5 * w * l};
+    if (trial % 3 == 1) poly.push_back(0.5 * (a + b) + (0.5 * w + 0.1 * u(rng)) * l);  // a kinked bound
+    poly.push_back(a + 0.5 * w * l);
+    if (clockwise_some && trial % 5 == 2) std::reverse(poly.begin(), poly.end());
+    polys.push_back(poly);
+  }
+  return polys;
+}
+
 // Class areas the slow way: every grid cell's covered area times its class.
 core::ClassAreaIntegrator::Areas classAreasByCell(const core::GridView& g, const core::Ring2& poly,
                                                   const std::vector<uint8_t>& cls, double* total) {
@@ -219,20 +242,8 @@ TEST(GridCoverage, ClassAreasFromEdgesMatchPerCellCoverage) {
     g.data = dummy.data();
     std::vector<uint8_t> cls(dummy.size());
     for (auto& k : cls) k = static_cast<uint8_t>(pick(rng));
-    // A strip of `n` slices from p0 along f, width w; trial % 4 == 0: cuts within 1e-9 rad of the grid's y axis.
-    const double angle = trial % 4 == 0 ? 1e-9 * u(rng) : M_PI * u(rng);
-    const Point2 f(std::cos(angle), std::sin(angle)), l(-f.y(), f.x());
     const int n = 30;
-    const double w = 2.5 + u(rng), len = 0.2 + 0.15 * (1 + u(rng));  // at most 15 m long: inside the grid
-    const Point2 p0 = g.origin + Point2(20 + 3 * u(rng), 15 + 3 * u(rng)) - 0.5 * n * len * f;
-    std::vector<core::Ring2> polys;
-    for (int i = 0; i < n; ++i) {
-      const Point2 a = p0 + i * len * f, b = p0 + (i + 1) * len * f;
-      core::Ring2 poly{a - 0.5 * w * l, b - 0.5 * w * l, b + 0.5 * w * l};
-      if (trial % 3 == 1) poly.push_back(0.5 * (a + b) + (0.5 * w + 0.1 * u(rng)) * l);  // a kinked bound
-      poly.push_back(a + 0.5 * w * l);
-      polys.push_back(poly);
-    }
+    const std::vector<core::Ring2> polys = stripOfSlices(g, trial, n, rng, false);
     integrator.begin(g);
     std::vector<int> ids;
     for (const auto& p : polys) ids.push_back(integrator.add(p));
@@ -375,6 +386,134 @@ TEST(GridCoverage, ClassAreaIntegratorRefusesWhatItCannotAnswer) {
   EXPECT_NEAR(a[0] + a[2], 0.0, 1e-12);
 }
 
+TEST(GridCoverage, PlannedClassAreasMatchPerCellCoverageOnMovedWindows) {
+  // ClassAreaPlan (issue 20): a batch of strip slices planned once on a grid's lattice, then evaluated on windows of
+  // other positions (origins whole grid cells apart, other values each time), with runs of columns in one class
+  // table or the other; against the per-cell coverage of that window.
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 3), shift(-60, 60);
+  core::ClassAreaPlan plan;
+  core::ClassCountTables tables;
+  core::ClassCountScratch scratch;
+  std::array<uint8_t, 256> identity{}, none{};
+  for (int v = 0; v < 256; ++v) {
+    identity[static_cast<std::size_t>(v)] = static_cast<uint8_t>(v < 3 ? v : 3);
+    none[static_cast<std::size_t>(v)] = 3;
+  }
+  tables.set(0, identity);
+  tables.set(1, none);  // out of "view": nothing counted
+  int compared = 0, moved = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    core::GridView g;
+    g.resolution = 0.1 + 0.15 * (1.0 + u(rng));
+    g.width = static_cast<int>(std::ceil(40.0 / g.resolution));
+    g.height = static_cast<int>(std::ceil(30.0 / g.resolution));
+    g.origin = Point2(10 * u(rng), 10 * u(rng));
+    const int n = 30;
+    const std::vector<core::Ring2> polys = stripOfSlices(g, trial, n, rng, true);
+    std::vector<const core::Ring2*> ptrs;
+    for (const auto& p : polys) ptrs.push_back(&p);
+    ASSERT_TRUE(plan.plan(g, ptrs.data(), ptrs.size()));
+    ASSERT_EQ(plan.size(), polys.size());
+    for (int frame = 0; frame < 3; ++frame) {
+      core::GridView h = g;
+      const int dc = frame == 0 ? 0 : shift(rng), dr = frame == 0 ? 0 : shift(rng);
+      h.origin = g.origin + Point2(dc * g.resolution, dr * g.resolution);
+      std::vector<int8_t> values(static_cast<std::size_t>(h.width) * h.height);
+      for (auto& v : values) v = static_cast<int8_t>(pick(rng));
+      h.data = values.data();
+      // A column split per row: left of it table 0, right of it table 1 (nothing counted).
+      const int split = h.width / 2 + shift(rng);
+      std::vector<uint8_t> cls(values.size());
+      for (int r = 0; r < h.height; ++r) {
+        for (int c = 0; c < h.width; ++c) {
+          const std::size_t k = static_cast<std::size_t>(r) * h.width + c;
+          cls[k] = c < split ? static_cast<uint8_t>(values[k]) : 3;
+        }
+      }
+      if (!plan.fits(h)) {
+        // The window must then miss some grid cell of the batch: the per-cell coverage says so.
+        double total = 0.0;
+        std::vector<core::CellCoverage> cov;
+        bool outside = false;
+        for (const auto& p : polys) {
+          total = core::gridCoverage(h, p, cov);
+          double in = 0.0;
+          for (const auto& c : cov) in += c.area;
+          outside = outside || in < total - 1e-9;
+        }
+        EXPECT_TRUE(outside) << "trial " << trial << " frame " << frame;
+        continue;
+      }
+      moved += frame > 0;
+      plan.build(h, tables, scratch, [&](int, int lo, int hi, auto&& count) {
+        count(lo, std::min(hi, split - 1), 0);
+        count(std::max(lo, split), hi, 1);
+      });
+      for (int i = 0; i < n; ++i) {
+        core::ClassAreaPlan::Areas fast;
+        const double total = plan.areas(static_cast<std::size_t>(i), fast);
+        double slow_total = 0.0;
+        const auto slow = classAreasByCell(h, polys[static_cast<std::size_t>(i)], cls, &slow_total);
+        ASSERT_NEAR(total, slow_total, 1e-9) << "trial " << trial << " slice " << i;
+        for (int k = 0; k < 3; ++k) ASSERT_NEAR(fast[k], slow[k], 1e-9) << "trial " << trial << " slice " << i;
+        ++compared;
+      }
+    }
+    // Off the lattice (a fraction of a grid cell away) or at another resolution: not usable, so planned again.
+    core::GridView off = g;
+    off.origin.x() += 0.5 * g.resolution;
+    EXPECT_FALSE(plan.onLattice(off));
+    EXPECT_FALSE(plan.fits(off));
+    off = g;
+    off.resolution *= 1.5;
+    EXPECT_FALSE(plan.onLattice(off));
+  }
+  EXPECT_GT(compared, 40 * 30);
+  EXPECT_GT(moved, 20);
+}
+
+TEST(GridCoverage, ClassAreaPlanRefusesWhatItCannotAnswer) {
+  core::GridView g;
+  g.width = g.height = 100;
+  g.resolution = 0.2;
+  std::vector<int8_t> data(10000, 0);
+  g.data = data.data();
+  core::ClassAreaPlan plan;
+  const core::Ring2 ok{Point2(1, 1), Point2(3, 1), Point2(3, 3)}, nan{Point2(1, 1), Point2(NAN, 1), Point2(3, 3)};
+  const core::Ring2 two{Point2(1, 1), Point2(3, 1)}, huge{Point2(1, 1), Point2(1e6, 1), Point2(1e6, 3)};
+  for (const core::Ring2* bad : {&nan, &two, &huge}) {
+    const core::Ring2* polys[2] = {&ok, bad};
+    EXPECT_FALSE(plan.plan(g, polys, 2));
+    EXPECT_EQ(plan.size(), 0u);
+    EXPECT_FALSE(plan.fits(g));
+  }
+  const core::Ring2* polys[1] = {&ok};
+  ASSERT_TRUE(plan.plan(g, polys, 1));
+  core::ClassAreaPlan::Areas a;
+  EXPECT_THROW(plan.areas(0, a), core::InvalidArgument) << "not built";
+  ASSERT_TRUE(plan.fits(g));
+  core::ClassCountTables tables;
+  core::ClassCountScratch scratch;
+  EXPECT_THROW(tables.set(2, {}), core::InvalidArgument);
+  EXPECT_THROW(plan.build(g, tables, scratch, [](int, int lo, int hi, auto&& count) { count(lo + 1, hi, 0); }),
+               core::InvalidArgument);
+  EXPECT_THROW(plan.build(g, tables, scratch, [](int, int lo, int hi, auto&& count) { count(lo, hi, 2); }),
+               core::InvalidArgument);
+  EXPECT_THROW(plan.build(g, tables, scratch, [](int, int lo, int hi, auto&& count) { count(lo, hi - 1, 0); }),
+               core::InvalidArgument);
+  plan.build(g, tables, scratch, [](int, int lo, int hi, auto&& count) { count(lo, hi, 0); });
+  EXPECT_NEAR(plan.areas(0, a), 2.0, 1e-12);
+  core::ClassAreaPlan other;
+  ASSERT_TRUE(other.plan(g, polys, 1));
+  ASSERT_TRUE(other.fits(g));
+  other.build(g, tables, scratch, [](int, int lo, int hi, auto&& count) { count(lo, hi, 0); });
+  EXPECT_THROW(plan.areas(0, a), core::InvalidArgument) << "its counts were overwritten by another plan";
+  EXPECT_NEAR(other.areas(0, a), 2.0, 1e-12);
+  EXPECT_THROW(plan.areas(1, a), core::InvalidArgument);
+}
+
 TEST(GridCoverage, ConvexClipAreaMatchesGeos) {
   // Lane-cell-like rings (some with a dent, so non-convex) against rotated boxes, both orientations.
   std::mt19937_64 rng(31);
@@ -489,6 +628,50 @@ TEST(LaneGrid, TIntersectionBlockersProtectTheMergingLane) {
     EXPECT_LE(junction->visible_distance, 16.3 - overlap_start + 1e-6);
   }
   EXPECT_GT(countState(*junction, CellState::Occupied), 0);
+}
+
+TEST(LaneGrid, PlansKeptAcrossFramesGiveTheResultsOfFreshOnes) {
+  // The coverage plans are kept while the AOI's cells and the grid's lattice stay (issue 20): a characterizer that
+  // has seen other frames (another window position, another AOI) must give what a fresh one gives, on a window
+  // moved by whole grid cells, one moved by a fraction of a cell (planned again), and a changed AOI.
+  const TBlockers b = tIntersectionBlockers();
+  const Case& c = b.c;
+  core::LaneGridCharacterizer kept;
+  auto same = [&](const core::AreaOfInterest& aoi, const core::GridView& g, const std::string& what) {
+    core::LaneGridCharacterizer fresh;
+    // Planned from the third frame with the same cells (CoverageBuffers::kPlanAfterFrames): seen that often here.
+    for (int k = 0; k < core::detail::CoverageBuffers::kPlanAfterFrames; ++k) {
+      kept.characterize(c.map, aoi, g, b.g.fov, b.objects);
+    }
+    const core::LaneGridResult x = kept.characterize(c.map, aoi, g, b.g.fov, b.objects);
+    const core::LaneGridResult y = fresh.characterize(c.map, aoi, g, b.g.fov, b.objects);
+    ASSERT_EQ(x.lanes.size(), y.lanes.size()) << what;
+    std::size_t cells = 0;
+    for (std::size_t li = 0; li < x.lanes.size(); ++li) {
+      ASSERT_EQ(x.lanes[li].cells.size(), y.lanes[li].cells.size()) << what;
+      for (std::size_t ci = 0; ci < x.lanes[li].cells.size(); ++ci, ++cells) {
+        const core::GridCell& p = x.lanes[li].cells[ci];
+        const core::GridCell& q = y.lanes[li].cells[ci];
+        EXPECT_EQ(p.state, q.state) << what << " lane " << x.lanes[li].lane << " cell " << ci;
+        EXPECT_NEAR(p.free, q.free, 1e-12) << what;
+        EXPECT_NEAR(p.occupied, q.occupied, 1e-12) << what;
+        EXPECT_NEAR(p.hidden, q.hidden, 1e-12) << what;
+        EXPECT_NEAR(p.unknown, q.unknown, 1e-12) << what;
+      }
+    }
+    EXPECT_GT(cells, 100u) << what;
+  };
+  same(c.aoi, b.g.view, "first frame");
+  same(c.aoi, b.g.view, "the same frame again");
+  core::GridView moved = b.g.view;
+  moved.origin += Point2(7 * moved.resolution, -3 * moved.resolution);  // the same values 1.4 m east, 0.6 m south
+  same(c.aoi, moved, "window moved by whole grid cells");
+  core::GridView off = b.g.view;
+  off.origin += Point2(0.37 * off.resolution, 0.0);
+  same(c.aoi, off, "window moved by a fraction of a grid cell");
+  core::AreaOfInterest other = core::computeAreaOfInterest(c.map, c.route, Point2(3.5, -20.0), M_PI / 2, 0.0);
+  same(other, b.g.view, "the ego 2 m further: other cells");
+  same(c.aoi, b.g.view, "back to the first AOI");
 }
 
 TEST(LaneGrid, TIntersectionWithoutBlockersIsFreeThenUnknownOutOfRange) {
@@ -1429,4 +1612,121 @@ TEST(LaneGridProtected, TIntersectionProtectionHoldsWhenTheTurnLanesLineIsDashed
   core::LaneGridCharacterizer ch;
   const core::LaneGridResult r = settled(ch, b.c, b.g, b.objects);
   EXPECT_GT(countState(*r.find(t::kEastboundWest), CellState::Protected), 20);
+}
+
+TEST(LaneGrid, ATrucksSideReturnsDoNotOccupyTheNextLaneButACarInTheLaneAlwaysDoes) {
+  // Issue 15, the sliver rule: a truck on the right lane whose side returns straddle the lane line put a strip of
+  // occupied grid cells 0.03 m into the middle lane (0.03 m^2 per metre of it, under 1 % of a cell); a car in the middle
+  // lane ahead of the ego shows its rear face (a 0.2 m band, 0.36 m^2) and hides its body. Over eleven positions of
+  // the car, 0.1 m apart across a cell boundary: no middle-lane cell beside the truck is Occupied (nor Free: occupied
+  // evidence below occupied_min_area keeps a cell from being Free), while every cell the car's footprint covers is
+  // Occupied (its face from the grid, the rest from its tracked box), and without tracking the face's cells are
+  // Occupied or Hidden, never Free. The old rule (0.01 m^2, a quarter of a grid cell) made the truck's neighbours
+  // Occupied.
+  namespace o = core::case_study::overtaking;
+  UniformScene s = uniformScene(0);
+  const core::Lane& right = s.c.map.lane(o::kRightLane[1]);
+  const double y_line = right.left.line.points().front().y();  // the line between the right and the middle lane
+  ASSERT_NEAR(right.left.line.points().back().y(), y_line, 1e-5) << "a straight road along x (projected map)";
+  // Grid rows at y_line + 0.03 + 0.2 k: the truck's side row [y_line - 0.17, y_line + 0.03] spills 0.03 m over the
+  // line.
+  s.g.origin = Point2(-100.0, y_line + 0.03 - 100.0);
+  const double res = s.g.resolution;
+  auto cellOf = [&](const Point2& p) {
+    return std::make_pair(static_cast<int>(std::floor((p.x() - s.g.origin.x()) / res)),
+                          static_cast<int>(std::floor((p.y() - s.g.origin.y()) / res)));
+  };
+  auto set = [&](int col, int row, int8_t v) {
+    s.data[static_cast<std::size_t>(row) * static_cast<std::size_t>(s.g.width) + col] = v;
+  };
+  const auto truck_at = onLane(s.c.map, o::kRightLane[1], 25.0);
+  core::TrackedObject truck = car(1, truck_at.first + Point2(0.0, (y_line - 0.05 - 1.25) - truck_at.first.y()), 0.0,
+                                  8.0);  // its left side 0.05 m inside the right lane
+  truck.cls = core::ObjectClass::Truck;
+  truck.box.length = 10.0;
+  truck.box.width = 2.5;
+  const int side_row = cellOf(Point2(0.0, y_line)).second;
+  const int truck_c0 = cellOf(truck.box.centre - Point2(5.0, 0.0)).first;
+  const int truck_c1 = cellOf(truck.box.centre + Point2(5.0, 0.0)).first;
+  for (int col = truck_c0; col <= truck_c1; ++col) set(col, side_row, 100);
+  const std::vector<int8_t> with_truck = s.data;
+  const core::AoiLane* middle = s.c.aoi.find(o::kMiddleLane[1]);
+  ASSERT_NE(middle, nullptr);
+  int positions = 0;
+  for (int k = 0; k <= 10; ++k) {
+    s.data = with_truck;
+    s.g.data = s.data.data();
+    // The car 40 m ahead on the middle lane; its rear face the grid columns of a 0.2 m band at its rear, its body
+    // unseen.
+    const auto at = onLane(s.c.map, o::kMiddleLane[1], 40.0 + 0.1 * k);
+    const core::TrackedObject c = car(2, at.first, at.second, 0.0);
+    const double rear = c.box.centre.x() - 0.5 * c.box.length;
+    for (int col = cellOf(Point2(rear, 0.0)).first; col <= cellOf(Point2(rear + c.box.length, 0.0)).first; ++col) {
+      for (int row = cellOf(Point2(0.0, -0.9)).second; row <= cellOf(Point2(0.0, 0.9)).second; ++row) {
+        // Returns off the face land in the grid cells the face passes through (a 0.2 m band from it).
+        const double x0 = s.g.origin.x() + col * res, y = s.g.origin.y() + (row + 0.5) * res;
+        if (std::abs(y - c.box.centre.y()) > 0.5 * c.box.width) continue;
+        if (x0 < rear + 0.2 && x0 + res > rear) {
+          set(col, row, 100);
+        } else if (c.box.contains(Point2(x0 + 0.5 * res, y))) {
+          set(col, row, -1);
+        }
+      }
+    }
+    // Its shadow: the middle of the lane unseen for 20 m behind its face.
+    for (int col = cellOf(Point2(rear + 0.2, 0.0)).first; col <= cellOf(Point2(rear + 20.0, 0.0)).first; ++col) {
+      for (int row = cellOf(Point2(0.0, -1.2)).second; row <= cellOf(Point2(0.0, 1.2)).second; ++row) {
+        const double x = s.g.origin.x() + (col + 0.5) * res;
+        if (x >= rear + 0.2) set(col, row, -1);
+      }
+    }
+    for (const double min_area : {0.01, core::CharacterizerParams().occupied_min_area}) {
+      for (const bool tracked : {true, false}) {
+        core::CharacterizerParams p;
+        p.occupied_min_area = min_area;
+        p.occupied_from_objects = tracked;
+        core::LaneGridCharacterizer ch(p);
+        const core::LaneGridResult r = ch.characterize(s.c.map, s.c.aoi, s.g, s.fov, {truck, c});
+        const core::GridLane* gl = r.find(o::kMiddleLane[1]);
+        ASSERT_NE(gl, nullptr);
+        int beside_truck_occupied = 0, beside_truck = 0, car_cells = 0;
+        for (std::size_t ci = 0; ci < gl->cells.size(); ++ci) {
+          const core::GridCell& cell = gl->cells[ci];
+          const core::Ring2& poly = middle->cells[ci].polygon;
+          const double under_car = core::convexClipArea(poly, c.box.corners());
+          const double beside = std::min(cell.s_end, truck.box.centre.x() + 5.0) -
+                                std::max(cell.s_begin, truck.box.centre.x() - 5.0);  // stations are x here
+          if (beside > 0.5) {
+            ++beside_truck;
+            beside_truck_occupied += cell.state == CellState::Occupied ? 1 : 0;
+            if (min_area > 0.01) EXPECT_NE(cell.state, CellState::Free) << "occupied evidence is not free";
+          }
+          if (under_car < 0.01) continue;
+          ++car_cells;
+          if (tracked) {
+            EXPECT_EQ(cell.state, CellState::Occupied)
+                << "car at +" << 0.1 * k << " m, cell " << ci << " under it " << under_car << " m^2, min " << min_area;
+          } else {
+            EXPECT_NE(cell.state, CellState::Free) << "car at +" << 0.1 * k << " m, cell " << ci;
+          }
+        }
+        EXPECT_GE(beside_truck, 8);
+        EXPECT_GE(car_cells, 5);
+        if (min_area > 0.01) {
+          EXPECT_EQ(beside_truck_occupied, 0) << "the truck's side returns made its neighbours Occupied";
+        } else {
+          EXPECT_GE(beside_truck_occupied, 8) << "the old rule: any quarter of a grid cell";
+        }
+      }
+    }
+    ++positions;
+  }
+  EXPECT_EQ(positions, 11);
+  core::CharacterizerParams bad;
+  bad.occupied_min_area = -0.1;
+  EXPECT_THROW(bad.validate(), core::InvalidArgument);
+  bad.occupied_min_area = 2.5;
+  EXPECT_THROW(bad.validate(), core::InvalidArgument);
+  bad.occupied_min_area = NAN;
+  EXPECT_THROW(bad.validate(), core::InvalidArgument);
 }

@@ -1,6 +1,8 @@
 #include "interaction_lane_grid/core/grid/grid_coverage.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
 
 #if defined(__SSE2__)
@@ -193,6 +195,200 @@ double ClassAreaIntegrator::areas(int index, Areas& out) {
   const double sign = sum[3] > 0.0 ? 1.0 : -1.0;
   for (int c = 0; c < kClasses; ++c) out[static_cast<std::size_t>(c)] = std::max(0.0, sign * sum[c]) * cell_area;
   return std::abs(sum[3]) * cell_area;
+}
+
+namespace detail {
+void throwBadRun(const char* who, int row, int c0, int c1, int table, int next) {
+  throw InvalidArgument(std::string(who) + ": run [" + std::to_string(c0) + ", " + std::to_string(c1) + "] table " +
+                        std::to_string(table) + " of row " + std::to_string(row) +
+                        " does not continue its span at column " + std::to_string(next) +
+                        ", names no table or the runs end before the span");
+}
+}  // namespace detail
+
+void ClassCountTables::set(int table, const std::array<uint8_t, 256>& classes) {
+  if (table < 0 || table >= kTables) {
+    throw InvalidArgument("ClassCountTables::set: table " + std::to_string(table) + " is not in [0, " +
+                          std::to_string(kTables) + ")");
+  }
+  for (std::size_t v = 0; v < 256; ++v) {
+    const int k = classes[v];
+    increments[static_cast<std::size_t>(table)][v] = Counts{{k == 0 ? 1 : 0, k == 1 ? 1 : 0, k == 2 ? 1 : 0, 0}};
+  }
+}
+
+bool ClassAreaPlan::plan(const GridView& lattice, const Ring2* const* polygons, std::size_t n) {
+  lo_.clear();
+  hi_.clear();
+  offset_.clear();
+  count_size_ = 0;
+  scratch_ = nullptr;
+  index_.clear();
+  weight_.clear();
+  starts_.assign(1, 0);
+  areas_.clear();
+  built_ = false;
+  resolution_ = lattice.resolution;
+  origin_ = lattice.origin;
+  shift_r_ = shift_c_ = 0;
+  if (n == 0 || !(resolution_ > 0.0) || !std::isfinite(resolution_) || !origin_.allFinite()) return false;
+  // The polygons in grid units of the lattice, one after the other.
+  points_.clear();
+  piece_starts_.assign(1, 0);  // polygon starts in points_ first, pieces later
+  std::vector<uint32_t>& point_starts = touched_starts_;
+  point_starts.assign(1, 0);
+  Box2 box;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Ring2& p = *polygons[i];
+    if (p.size() < 3) return false;
+    const std::size_t first = points_.size();
+    points_.resize(first + p.size());
+    const Box2 b = detail::toGridUnits(lattice, p, points_.data() + first);
+    box.extend(b.min);
+    box.extend(b.max);
+    point_starts.push_back(static_cast<uint32_t>(points_.size()));
+  }
+  if (!std::all_of(points_.begin(), points_.end(), [](const Point2& p) { return p.allFinite(); })) return false;
+  if (!(box.max.x() - box.min.x() <= kMaxCoverageSpanCells && box.max.y() - box.min.y() <= kMaxCoverageSpanCells) ||
+      !(std::abs(box.min.x()) < 1e9 && std::abs(box.min.y()) < 1e9 && std::abs(box.max.x()) < 1e9 &&
+        std::abs(box.max.y()) < 1e9)) {
+    return false;
+  }
+  row0_ = detail::floorInt(box.min.y());
+  col0_ = detail::floorInt(box.min.x());
+  const int rows = detail::floorInt(box.max.y()) - row0_ + 1, cols = detail::floorInt(box.max.x()) - col0_ + 1;
+  const Point2 base(col0_, row0_);
+  for (Point2& p : points_) p -= base;
+  // Every polygon's edge pieces (forEachCellCoverage's): per row, the columns they fall in set the span of counts.
+  lo_.assign(static_cast<std::size_t>(rows), std::numeric_limits<int>::max());
+  hi_.assign(static_cast<std::size_t>(rows), std::numeric_limits<int>::min());
+  pieces_.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Point2* poly = points_.data() + point_starts[i];
+    const std::size_t m = point_starts[i + 1] - point_starts[i];
+    for (std::size_t e = 0; e < m; ++e) {
+      detail::walkEdge(poly[e], poly[(e + 1) % m], 0, rows - 1, 0.0, cols, [&](int r, int k, double dy, double xm) {
+        const double a = dy * (static_cast<double>(k + 1) - xm);
+        pieces_.push_back(Piece{r, k, a, dy - a});
+        int& lo = lo_[static_cast<std::size_t>(r)];
+        int& hi = hi_[static_cast<std::size_t>(r)];
+        lo = std::min(lo, k);
+        hi = std::max(hi, k);
+      });
+    }
+    piece_starts_.push_back(static_cast<uint32_t>(pieces_.size()));
+  }
+  // Row r's counts: offset_[r] + j holds the counts of columns [lo, lo + j), j = 0 .. hi - lo + 1.
+  offset_.resize(static_cast<std::size_t>(rows));
+  int32_t total = 0;
+  first_row_ = rows;
+  last_row_ = -1;
+  lo_min_ = std::numeric_limits<int>::max();
+  hi_max_ = std::numeric_limits<int>::min();
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t ri = static_cast<std::size_t>(r);
+    offset_[ri] = total;
+    if (lo_[ri] > hi_[ri]) continue;
+    total += hi_[ri] - lo_[ri] + 2;
+    first_row_ = std::min(first_row_, r);
+    last_row_ = r;
+    lo_min_ = std::min(lo_min_, lo_[ri]);
+    hi_max_ = std::max(hi_max_, hi_[ri]);
+  }
+  if (last_row_ < 0) return false;
+  count_size_ = total;
+  // Per polygon, its pieces' weights merged per count; the count of every cell left of column k is k - lo, which
+  // gives the signed area (the orientation) from the geometry alone.
+  dense_.assign(static_cast<std::size_t>(total), 0.0);
+  seen_.assign(static_cast<std::size_t>(total), 0);
+  const double cell_area = resolution_ * resolution_;
+  for (std::size_t i = 0; i < n; ++i) {
+    touched_.clear();
+    double all = 0.0;
+    auto add = [&](int32_t idx, double w) {
+      if (!seen_[static_cast<std::size_t>(idx)]) {
+        seen_[static_cast<std::size_t>(idx)] = 1;
+        touched_.push_back(idx);
+      }
+      dense_[static_cast<std::size_t>(idx)] += w;
+    };
+    for (uint32_t j = piece_starts_[i]; j < piece_starts_[i + 1]; ++j) {
+      const Piece& p = pieces_[j];
+      const std::size_t ri = static_cast<std::size_t>(p.row);
+      const int32_t idx = offset_[ri] + (p.col - lo_[ri]);
+      add(idx, p.a);
+      add(idx + 1, p.b);
+      all += p.a * static_cast<double>(p.col - lo_[ri]) + p.b * static_cast<double>(p.col + 1 - lo_[ri]);
+    }
+    // Counter-clockwise rings accumulate negative coverage: the all-cells sum gives the orientation.
+    const double sign = all > 0.0 ? 1.0 : -1.0;
+    for (const int32_t idx : touched_) {
+      const std::size_t k = static_cast<std::size_t>(idx);
+      if (dense_[k] != 0.0) {
+        index_.push_back(idx);
+        weight_.push_back(sign * dense_[k] * cell_area);
+      }
+      dense_[k] = 0.0;
+      seen_[k] = 0;
+    }
+    starts_.push_back(static_cast<uint32_t>(index_.size()));
+    areas_.push_back(std::abs(all) * cell_area);
+  }
+  return true;
+}
+
+bool ClassAreaPlan::fits(const GridView& grid) {
+  built_ = false;
+  if (areas_.empty() || grid.data == nullptr || grid.width <= 0 || grid.height <= 0) return false;
+  if (grid.resolution != resolution_) return false;
+  const double fr = (grid.origin.y() - origin_.y()) / resolution_, fc = (grid.origin.x() - origin_.x()) / resolution_;
+  if (!(std::abs(fr) < 1e9 && std::abs(fc) < 1e9)) return false;
+  const double rr = std::round(fr), rc = std::round(fc);
+  // Whole grid cells apart (the free-space window snaps its origin to its lattice): the planned weights hold.
+  if (std::abs(fr - rr) > 1e-9 || std::abs(fc - rc) > 1e-9) return false;
+  shift_r_ = static_cast<int>(rr);
+  shift_c_ = static_cast<int>(rc);
+  return row0_ + first_row_ - shift_r_ >= 0 && row0_ + last_row_ - shift_r_ < grid.height &&
+         col0_ + lo_min_ - shift_c_ >= 0 && col0_ + hi_max_ - shift_c_ < grid.width;
+}
+
+bool ClassAreaPlan::onLattice(const GridView& grid) const {
+  if (grid.resolution != resolution_ || !(resolution_ > 0.0)) return false;
+  const double fr = (grid.origin.y() - origin_.y()) / resolution_, fc = (grid.origin.x() - origin_.x()) / resolution_;
+  if (!(std::abs(fr) < 1e9 && std::abs(fc) < 1e9)) return false;
+  return std::abs(fr - std::round(fr)) <= 1e-9 && std::abs(fc - std::round(fc)) <= 1e-9;
+}
+
+double ClassAreaPlan::areas(std::size_t i, Areas& out) const {
+  if (i >= areas_.size() || !built_ || scratch_ == nullptr || scratch_->owner != this) {
+    throw InvalidArgument("ClassAreaPlan::areas: polygon " + std::to_string(i) +
+                          (i >= areas_.size() ? " is not in this plan"
+                                              : ": build() has not run since fits(), or its counts were overwritten"));
+  }
+  const Counts* counts = scratch_->counts.data();
+  const int32_t* idx = index_.data();
+  const double* w = weight_.data();
+  const uint32_t b = starts_[i], e = starts_[i + 1];
+#if defined(__SSE2__)
+  __m128d s01 = _mm_setzero_pd(), s2 = _mm_setzero_pd();
+  for (uint32_t j = b; j < e; ++j) {
+    const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j]));
+    const __m128d wj = _mm_set1_pd(w[j]);
+    // int32 -> double is exact.
+    s01 = _mm_add_pd(s01, _mm_mul_pd(wj, _mm_cvtepi32_pd(c)));
+    s2 = _mm_add_pd(s2, _mm_mul_pd(wj, _mm_cvtepi32_pd(_mm_unpackhi_epi64(c, c))));
+  }
+  double s[4];
+  _mm_storeu_pd(s, s01);
+  _mm_storeu_pd(s + 2, s2);
+#else
+  double s[3] = {0.0, 0.0, 0.0};
+  for (uint32_t j = b; j < e; ++j) {
+    for (int c = 0; c < 3; ++c) s[c] += w[j] * static_cast<double>(counts[idx[j]].n[c]);
+  }
+#endif
+  for (int c = 0; c < kClasses; ++c) out[static_cast<std::size_t>(c)] = std::max(0.0, s[c]);
+  return areas_[i];
 }
 
 }  // namespace core

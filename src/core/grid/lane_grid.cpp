@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <string>
@@ -44,6 +45,9 @@ void CharacterizerParams::validate() const {
     bad("free_threshold", free_threshold, "must be in [0, occupied_threshold)");
   }
   if (!(occupied_min_grid_cells >= 0.0)) bad("occupied_min_grid_cells", occupied_min_grid_cells, "must be >= 0");
+  if (!(occupied_min_area >= 0.0 && occupied_min_area <= 2.0)) {
+    bad("occupied_min_area", occupied_min_area, "must be in [0, 2] [m^2]");
+  }
   if (!(free_fraction > 0.0 && free_fraction <= 1.0)) bad("free_fraction", free_fraction, "must be in (0, 1]");
   if (!(deceleration < 0.0) || !std::isfinite(deceleration)) bad("deceleration", deceleration, "must be < 0");
   if (!(moving_speed >= 0.0)) bad("moving_speed", moving_speed, "must be >= 0");
@@ -105,6 +109,8 @@ void CoverageBuffers::setThresholds(const CharacterizerParams& p) {
   // The integrator's tables: unknown in view is class 2 (hidden), out of view 3 (not counted).
   std::array<uint8_t, 256> out_of_view = value_class;
   for (uint8_t& k : out_of_view) k = k == 2 ? 3 : k;
+  tables.set(0, value_class);
+  tables.set(1, out_of_view);
   integrator.setClassTable(0, value_class);
   integrator.setClassTable(1, out_of_view);
 }
@@ -337,15 +343,123 @@ void CellMarks::mark(const LaneGridResult& r, std::size_t li, double s0, double 
   }
 }
 
+bool CoverageBuffers::LanePlan::sameCells(const AoiLane& al) const {
+  if (al.cells.size() != sizes.size()) return false;
+  // The cells' polygons and centres bit for bit (the AOI is recomputed per pose, often to the same cells).
+  std::size_t at = 0;
+  for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+    const Ring2& p = al.cells[ci].polygon;
+    if (p.size() != sizes[ci] || at + p.size() > points.size() ||
+        (!p.empty() && std::memcmp(p.data(), points.data() + at, p.size() * sizeof(Point2)) != 0)) {
+      return false;
+    }
+    at += p.size();
+  }
+  if (at + al.cells.size() != points.size()) return false;
+  for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+    if (std::memcmp(&al.cells[ci].center, points.data() + at + ci, sizeof(Point2)) != 0) return false;
+  }
+  return true;
+}
+
+void CoverageBuffers::LanePlan::remember(const AoiLane& al) {
+  points.clear();
+  sizes.clear();
+  for (const AoiCell& c : al.cells) {
+    points.insert(points.end(), c.polygon.begin(), c.polygon.end());
+    sizes.push_back(c.polygon.size());
+  }
+  double r2 = 0.0;
+  for (const AoiCell& c : al.cells) {
+    points.push_back(c.center);
+    for (const Point2& p : c.polygon) r2 = std::max(r2, (p - c.center).squaredNorm());
+  }
+  reach = std::sqrt(r2);
+  constexpr std::size_t k = CellChunks::kChunkCells;
+  chunk_boxes.assign((al.cells.size() + k - 1) / k, Box2{});
+  for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+    for (const Point2& p : al.cells[ci].polygon) chunk_boxes[ci / k].extend(p);
+  }
+  resolution = 0.0;  // no plan for these cells yet
+  batch_begin.clear();
+  planned.clear();
+  same_frames = 0;
+}
+
+void CoverageBuffers::LanePlan::stretches(const AoiLane& al, std::vector<std::size_t>& out) {
+  // Neighbours share rows and columns, so one set of per-row class counts serves a stretch and each cell costs only
+  // its edges. Longer stretches waste less at their ends, shorter ones less where a lane curves (a row's span covers
+  // the stretch's width there).
+  constexpr double kBatchLength = 40.0;  // [m]
+  out.assign(1, 0);
+  for (std::size_t b0 = 0, b1 = 0; b0 < al.cells.size(); b0 = b1) {
+    for (double length = 0.0; b1 < al.cells.size() && b1 - b0 < kBatchCells && length < kBatchLength; ++b1) {
+      length += al.cells[b1].s_end - al.cells[b1].s_begin;
+    }
+    out.push_back(b1);
+  }
+}
+
+bool CoverageBuffers::LanePlan::onLattice(const GridView& grid) const {
+  if (!(grid.resolution == resolution) || !(resolution > 0.0)) return false;
+  const double fr = (grid.origin.y() - origin.y()) / resolution, fc = (grid.origin.x() - origin.x()) / resolution;
+  if (!(std::abs(fr) < 1e9 && std::abs(fc) < 1e9)) return false;
+  return std::abs(fr - std::round(fr)) <= 1e-9 && std::abs(fc - std::round(fc)) <= 1e-9;
+}
+
+void CoverageBuffers::LanePlan::replan(const AoiLane& al, const GridView& grid) {
+  resolution = grid.resolution;
+  origin = grid.origin;
+  stretches(al, batch_begin);
+  const std::size_t n = batch_begin.size() - 1;
+  if (batches.size() < n) batches.resize(n);
+  planned.assign(n, 0);
+  std::vector<const Ring2*> polys;
+  for (std::size_t b = 0; b < n; ++b) {
+    polys.clear();
+    for (std::size_t ci = batch_begin[b]; ci < batch_begin[b + 1]; ++ci) polys.push_back(&al.cells[ci].polygon);
+    planned[b] = batches[b].plan(grid, polys.data(), polys.size()) ? 1 : 0;
+  }
+}
+
 void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const GridView& grid, const Ring2& fov,
                           const CharacterizerParams& params, CoverageBuffers& buf, LaneGridResult& out,
                           LaneIndex& lane_index) {
   out.lanes.resize(aoi.lanes.size());
-  const double grid_cell_area = grid.resolution * grid.resolution;
-  const double occupied_min = params.occupied_min_grid_cells * grid_cell_area;
+  const double occupied_min = params.occupied_min_area;
+  // Less than this is no occupied evidence at all (a grid cell's corner inside the cell's border).
+  const double evidence_min = params.occupied_min_grid_cells * grid.resolution * grid.resolution;
   const bool have_grid = grid.data != nullptr && grid.width > 0 && grid.height > 0;
   FovRows fov_rows(fov, grid, buf.fov_xs, buf.fov_start);
-  constexpr std::size_t kBatchCells = CoverageBuffers::kBatchCells;
+  if (buf.plans.size() < aoi.lanes.size()) buf.plans.resize(aoi.lanes.size());
+  buf.chunks.boxes.resize(aoi.lanes.size());
+  buf.reach.resize(aoi.lanes.size());
+  // A cell's fractions and base state from its areas per class [m^2]; `covered`: its area inside the grid window.
+  auto finish = [&](const AoiCell& ac, GridCell& c, double area, double free_a, double occ_a, double hid_a,
+                    double unk_a, double covered) {
+    // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
+    const double rest = area - covered;
+    if (rest > 1e-6 * area) (fov_rows.inside(ac.center) ? hid_a : unk_a) += rest;
+    const double inv = area > 0.0 ? 1.0 / area : 0.0;
+    c.free = free_a * inv;
+    c.occupied = occ_a * inv;
+    c.hidden = hid_a * inv;
+    c.unknown = unk_a * inv;
+    // Occupied from occupied_min_area of occupied evidence; less of it (a few stray returns) is not enough to call
+    // the cell occupied, nor to call it free (issue 15's sliver rule).
+    const bool evidence = occ_a > 0.0 && occ_a >= evidence_min;
+    if (evidence && occ_a >= occupied_min) {
+      c.base_state = CellState::Occupied;
+    } else if (!evidence && c.free >= params.free_fraction) {
+      c.base_state = CellState::Free;
+    } else if (hid_a >= unk_a) {
+      c.base_state = CellState::Hidden;
+    } else {
+      c.base_state = CellState::Unknown;
+    }
+    c.state = c.base_state;
+    c.observed = c.base_state == CellState::Free || c.base_state == CellState::Occupied;
+  };
   for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
     const AoiLane& al = aoi.lanes[li];
     GridLane& gl = out.lanes[li];
@@ -357,77 +471,78 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
     const Lane* lane = map.find(al.lane);
     gl.speed_limit = lane != nullptr && lane->speed_limit_mps ? *lane->speed_limit_mps : params.default_speed_limit;
     gl.cells.resize(al.cells.size());
-    // The lane's cells in stretches (at most kBatchCells cells, kBatchLength m): neighbours share rows and columns,
-    // so one set of per-row class counts serves the stretch and each cell costs only its edges. Longer stretches
-    // waste less at their ends, shorter ones less where a lane curves (a row's span covers the stretch's width
-    // there). Cells reaching outside the grid take the per-grid-cell path.
-    constexpr double kBatchLength = 40.0;  // [m]
-    for (std::size_t b0 = 0, b1 = 0; b0 < al.cells.size(); b0 = b1) {
-      for (double length = 0.0; b1 < al.cells.size() && b1 - b0 < kBatchCells && length < kBatchLength; ++b1) {
-        length += al.cells[b1].s_end - al.cells[b1].s_begin;
+    for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+      const AoiCell& ac = al.cells[ci];
+      GridCell& c = gl.cells[ci];
+      c.index = ac.index;
+      c.s_begin = ac.s_begin;
+      c.s_end = ac.s_end;
+      c.distance = ac.distance;
+    }
+    CoverageBuffers::LanePlan& lp = buf.plans[li];
+    if (!lp.sameCells(al)) {
+      lp.remember(al);
+    } else if (lp.same_frames < CoverageBuffers::kPlanAfterFrames) {
+      ++lp.same_frames;
+    }
+    buf.reach[li] = lp.reach;
+    buf.chunks.boxes[li] = lp.chunk_boxes;  // a copy of a few boxes: the plans stay per position
+    if (!have_grid) {
+      for (std::size_t ci = 0; ci < al.cells.size(); ++ci) {
+        const double area = std::abs(signedArea(al.cells[ci].polygon));
+        finish(al.cells[ci], gl.cells[ci], area, 0.0, 0.0, 0.0, 0.0, 0.0);
       }
-      if (have_grid) {
+      continue;
+    }
+    // The lane's planned stretches of cells (kept while its cells and the grid's lattice stay the same): per frame
+    // only the prefix counts and one weighted read per planned entry. Stretches reaching outside the grid window
+    // take the per-grid-cell path.
+    const bool planning = lp.same_frames >= CoverageBuffers::kPlanAfterFrames;
+    if (planning && !lp.onLattice(grid)) lp.replan(al, grid);
+    std::vector<std::size_t>& stretch = planning ? lp.batch_begin : buf.batch_scratch;
+    if (!planning) CoverageBuffers::LanePlan::stretches(al, stretch);
+    for (std::size_t b = 0; b + 1 < stretch.size(); ++b) {
+      const std::size_t b0 = stretch[b], b1 = stretch[b + 1];
+      if (!planning) {
+        // Not planned (yet): the integrator walks the cells' edges over this frame's counts.
         buf.integrator.begin(grid);
         for (std::size_t ci = b0; ci < b1; ++ci) buf.in_batch[ci - b0] = buf.integrator.add(al.cells[ci].polygon);
+        buf.integrator.buildFromGrid([&](int row, int lo, int hi, auto&& count) {
+          fov_rows.forEachRun(row, lo, hi, [&](int c0, int c1, bool in_view) { count(c0, c1, in_view ? 0 : 1); });
+        });
+      }
+      ClassAreaPlan* plan = planning ? &lp.batches[b] : nullptr;
+      const bool use_plan = plan != nullptr && lp.planned[b] && plan->fits(grid);
+      if (use_plan) {
         // Classes free 0, occupied 1, hidden 2 (unknown in view) and 3 (unknown out of view, not counted).
         // Class table 0 in view, 1 out of view (setThresholds).
-        buf.integrator.buildFromGrid([&](int row, int lo, int hi, auto&& count) {
+        plan->build(grid, buf.tables, buf.counts, [&](int row, int lo, int hi, auto&& count) {
           fov_rows.forEachRun(row, lo, hi, [&](int c0, int c1, bool in_view) { count(c0, c1, in_view ? 0 : 1); });
         });
       }
       for (std::size_t ci = b0; ci < b1; ++ci) {
         const AoiCell& ac = al.cells[ci];
         GridCell& c = gl.cells[ci];
-        c.index = ac.index;
-        c.s_begin = ac.s_begin;
-        c.s_end = ac.s_end;
-        c.distance = ac.distance;
-        double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unk_a = 0.0, covered = 0.0;
-        double area = 0.0;
-        if (have_grid && buf.in_batch[ci - b0] >= 0) {
-          ClassAreaIntegrator::Areas a;
-          area = buf.integrator.areas(buf.in_batch[ci - b0], a);
-          free_a = a[0];
-          occ_a = a[1];
-          hid_a = std::min(a[2], std::max(0.0, area - free_a - occ_a));
-          unk_a = std::max(0.0, area - free_a - occ_a - hid_a);
-          covered = area;
-        } else if (have_grid) {
-          // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
-          double unknown_a = 0.0;
-          area = forEachCellCoverage(grid, ac.polygon, buf.scratch, [&](int col, int row, double a) {
-            const uint8_t k = buf.value_class[static_cast<uint8_t>(grid.at(col, row))];
-            free_a += k == 0 ? a : 0.0;
-            occ_a += k == 1 ? a : 0.0;
-            if (k == 2) {
-              unknown_a += a;
-              if (fov_rows.inside(col, row)) hid_a += a;
-            }
-          });
-          unk_a = unknown_a - hid_a;
-          covered = free_a + occ_a + unknown_a;
-        } else {
-          area = std::abs(signedArea(ac.polygon));
+        if (use_plan || (!planning && buf.in_batch[ci - b0] >= 0)) {
+          ClassAreaPlan::Areas a;
+          const double area =
+              use_plan ? plan->areas(ci - b0, a) : buf.integrator.areas(buf.in_batch[ci - b0], a);
+          const double hid_a = std::min(a[2], std::max(0.0, area - a[0] - a[1]));
+          finish(ac, c, area, a[0], a[1], hid_a, std::max(0.0, area - a[0] - a[1] - hid_a), area);
+          continue;
         }
-        // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
-        const double rest = area - covered;
-        if (rest > 1e-6 * area) (fov_rows.inside(ac.center) ? hid_a : unk_a) += rest;
-        const double inv = area > 0.0 ? 1.0 / area : 0.0;
-        c.free = free_a * inv;
-        c.occupied = occ_a * inv;
-        c.hidden = hid_a * inv;
-        c.unknown = unk_a * inv;
-        if (occ_a >= occupied_min && occ_a > 0.0) {
-          c.base_state = CellState::Occupied;
-        } else if (c.free >= params.free_fraction) {
-          c.base_state = CellState::Free;
-        } else if (hid_a >= unk_a) {
-          c.base_state = CellState::Hidden;
-        } else {
-          c.base_state = CellState::Unknown;
-        }
-        c.state = c.base_state;
-        c.observed = c.base_state == CellState::Free || c.base_state == CellState::Occupied;
+        // Accumulators in registers, selected without branches; each grid cell is classified as it is covered.
+        double free_a = 0.0, occ_a = 0.0, hid_a = 0.0, unknown_a = 0.0;
+        const double area = forEachCellCoverage(grid, ac.polygon, buf.scratch, [&](int col, int row, double a) {
+          const uint8_t k = buf.value_class[static_cast<uint8_t>(grid.at(col, row))];
+          free_a += k == 0 ? a : 0.0;
+          occ_a += k == 1 ? a : 0.0;
+          if (k == 2) {
+            unknown_a += a;
+            if (fov_rows.inside(col, row)) hid_a += a;
+          }
+        });
+        finish(ac, c, area, free_a, occ_a, hid_a, unknown_a - hid_a, free_a + occ_a + unknown_a);
       }
     }
   }
@@ -502,7 +617,7 @@ Box2 footprintBox(const Ring2& corners) {
 
 void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
                           const std::vector<double>& cell_reach, double occupied_min, bool from_objects, Ring2& clip_a,
-                          Ring2& clip_b, LaneGridResult& out, bool over_free) {
+                          Ring2& clip_b, LaneGridResult& out, bool over_free, const CellChunks* chunks) {
   // An Occupied cell gets the object's id. A Hidden or Unknown cell the footprint covers as much as the occupied
   // evidence threshold becomes Occupied: the road user is there even where the grid cannot see it (its own far side,
   // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
@@ -515,7 +630,14 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
     const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
     const Lane* lane = map.find(gl.lane);
     if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
+    const std::vector<Box2>* runs =
+        chunks != nullptr && li < chunks->boxes.size() ? &chunks->boxes[li] : nullptr;
+    constexpr std::size_t kRun = CellChunks::kChunkCells;
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
+      if (runs != nullptr && ci % kRun == 0 && ci / kRun < runs->size() && !(*runs)[ci / kRun].intersects(footprint)) {
+        ci += kRun - 1;  // the whole run lies away from the footprint
+        continue;
+      }
       GridCell& c = gl.cells[ci];
       const bool unseen = c.base_state == CellState::Hidden || c.base_state == CellState::Unknown ||
                           (over_free && c.base_state == CellState::Free);
@@ -842,7 +964,7 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
   detail::CellMarks safety, protect;
   safety.reset(out);
   protect.reset(out);
-  const std::vector<double> cell_reach = objects.empty() ? std::vector<double>{} : detail::cellReach(aoi);
+  const std::vector<double>& cell_reach = coverage_.reach;  // cellReach(aoi), kept with the coverage plans
   const double occupied_min = params_.occupied_min_grid_cells * grid.resolution * grid.resolution;
   std::vector<detail::Blocker> blockers;
   std::vector<std::size_t> blocker_use;  // index in out.objects of each blocker
@@ -853,7 +975,7 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
       // A pedestrian or cyclist off the lanes' directions (crossing a road) still occupies the cells it stands on.
       if (!detail::isVulnerable(o.cls)) continue;
       detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_,
-                                   clip_b_, out, true);
+                                   clip_b_, out, true, &coverage_.chunks);
       ObjectUse use;
       use.id = o.id;
       use.moving = detail::isMoving(o, params_);
@@ -866,7 +988,7 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
     use.s = m->s;
     use.moving = m->moving;
     detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
-                                 out, detail::isVulnerable(o.cls));
+                                 out, detail::isVulnerable(o.cls), &coverage_.chunks);
     use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
     if (detail::mayBlock(*m, stationary_s[i], aoi, params_)) {
       blockers.push_back({&o, *m});

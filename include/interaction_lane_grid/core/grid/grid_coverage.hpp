@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -138,9 +139,96 @@ class ClassAreaIntegrator {
   int row_min_ = 0, row_max_ = -1;
 };
 
+/// The per-grid-value increments of the prefix counts of ClassAreaPlan, in two class tables (e.g. one in the field
+/// of view, one out of it): grid value (as uint8) -> class 0..2 counted, anything else not.
+struct ClassCountTables {
+  struct Counts {
+    int32_t n[4];  ///< classes 0, 1, 2; the fourth is unused (kept for the SSE2 vector width)
+  };
+  static constexpr int kTables = 2;
+  std::array<std::array<Counts, 256>, kTables> increments{};
+  /// @throws InvalidArgument if `table` is out of range.
+  void set(int table, const std::array<uint8_t, 256>& classes);
+};
+
+/// The prefix counts of one ClassAreaPlan at a time, shared by the plans of a caller: the batch evaluated is the one
+/// built last, and its counts stay in the caches (one buffer per plan would stream megabytes per frame).
+struct ClassCountScratch {
+  std::vector<ClassCountTables::Counts> counts;
+  const void* owner = nullptr;  ///< the plan that built them
+};
+
+/// ClassAreaIntegrator split in its two halves (issue 20): what depends on the polygons' geometry alone is planned
+/// once and kept across frames, what depends on the grid's values is computed per frame. plan() walks the edges of a
+/// batch of nearby polygons on a grid lattice (resolution, origin) and keeps, per polygon, the weights of the prefix
+/// counts it reads (the edge pieces of forEachCellCoverage, merged per count); build() makes the prefix counts from
+/// a grid on that lattice, at any window position (origins a whole number of grid cells apart: the free-space
+/// window snaps to its lattice), and areas() is then one weighted read per planned entry. The same areas as
+/// ClassAreaIntegrator and forEachCellCoverage up to rounding (the sums are taken in another order).
+class ClassAreaPlan {
+ public:
+  static constexpr int kClasses = 3;
+  using Areas = std::array<double, kClasses>;
+  /// Plans polygons[0, n) on the lattice of `lattice` (its resolution and origin; its size does not matter).
+  /// Returns false (an empty plan) when a polygon has fewer than 3 vertices or one not finite, or the batch spans
+  /// more than kMaxCoverageSpanCells grid cells on a side.
+  bool plan(const GridView& lattice, const Ring2* const* polygons, std::size_t n);
+  std::size_t size() const { return areas_.size(); }
+  /// Whether `grid` is on the planned lattice (same resolution, origin a whole number of grid cells from the
+  /// planned one) and holds every grid cell the batch touches. Sets the window position build() reads.
+  bool fits(const GridView& grid);
+  /// Whether `grid` is on the planned lattice (whatever the window position and size).
+  bool onLattice(const GridView& grid) const;
+  /// The prefix counts from `grid`'s values (the grid of the last fits() that returned true): classify_runs(row,
+  /// first_col, last_col, count) as ClassAreaIntegrator::buildFromGrid (rows and columns of `grid`), its runs
+  /// counted with tables.increments[table].
+  /// @throws InvalidArgument when the runs do not cover a span in order or name a table out of range.
+  /// The counts are written to `scratch`, where areas() reads them until another plan builds there.
+  template <typename ClassifyRuns>
+  void build(const GridView& grid, const ClassCountTables& tables, ClassCountScratch& scratch,
+             ClassifyRuns&& classify_runs);
+  /// Area [m^2] of polygon `i` in each class (after build(), its scratch not built on since); returns its total area
+  /// [m^2].
+  /// @throws InvalidArgument if `i` is not a polygon of the plan or its counts are not in the scratch.
+  double areas(std::size_t i, Areas& out) const;
+  /// The polygon's total area [m^2] (from the geometry alone).
+  double area(std::size_t i) const { return areas_[i]; }
+
+ private:
+  using Counts = ClassCountTables::Counts;
+  double resolution_ = 0.0;
+  Point2 origin_{0.0, 0.0};  // the planned lattice's origin [m]
+  int row0_ = 0, col0_ = 0;  // the batch's first grid row and column, relative to origin_
+  int shift_r_ = 0, shift_c_ = 0;  // of the grid of the last fits(): its cell (0, 0) is planned cell (shift_r, shift_c)
+  std::vector<int> lo_, hi_;        // per batch row: columns [lo, hi] (relative to col0_) the counts span
+  std::vector<int32_t> offset_;     // per batch row: index of the count of no cell (left of lo)
+  int32_t count_size_ = 0;          // per batch row, hi - lo + 2 prefix counts of the three classes ...
+  ClassCountScratch* scratch_ = nullptr;  // ... in the scratch of the last build()
+  std::vector<int32_t> index_;      // the entries: a prefix count ...
+  std::vector<double> weight_;      // ... and its weight [m^2 per cell counted], sign and cell area folded in
+  std::vector<uint32_t> starts_;    // polygon i's entries are [starts_[i], starts_[i + 1])
+  std::vector<double> areas_;       // per polygon [m^2]
+  // Plan-time scratch.
+  struct Piece {
+    int32_t row, col;
+    double a, b;  // weights of the counts at col and col + 1
+  };
+  std::vector<Piece> pieces_;
+  std::vector<uint32_t> piece_starts_;
+  std::vector<Point2> points_;
+  std::vector<double> dense_;
+  std::vector<int32_t> touched_;
+  std::vector<uint8_t> seen_;
+  std::vector<uint32_t> touched_starts_;
+  int first_row_ = 0, last_row_ = -1;                 // batch rows with counts
+  int lo_min_ = 0, hi_max_ = -1;                      // and their columns
+  bool built_ = false;
+};
+
 // ------------------------------------------------------------------------------------------------ implementation
 
 namespace detail {
+[[noreturn]] void throwBadRun(const char* who, int row, int c0, int c1, int table, int next);
 // floor() without the libm call: this runs a few hundred times per AOI cell.
 inline int floorInt(double x) {
   const int i = static_cast<int>(x);
@@ -294,7 +382,20 @@ struct RowCounter {
     const __m128i* inc = static_cast<const __m128i*>(increments);
     __m128i* o = static_cast<__m128i*>(out);
     __m128i a = acc;
-    for (int j = 0; j < n; ++j) {
+    int j = 0;
+    for (; j + 4 <= n; j += 4) {  // unrolled: the adds chain, the loads and stores do not
+      const __m128i i0 = _mm_loadu_si128(inc + keys[j]), i1 = _mm_loadu_si128(inc + keys[j + 1]);
+      const __m128i i2 = _mm_loadu_si128(inc + keys[j + 2]), i3 = _mm_loadu_si128(inc + keys[j + 3]);
+      a = _mm_add_epi32(a, i0);
+      _mm_storeu_si128(o + j, a);
+      a = _mm_add_epi32(a, i1);
+      _mm_storeu_si128(o + j + 1, a);
+      a = _mm_add_epi32(a, i2);
+      _mm_storeu_si128(o + j + 2, a);
+      a = _mm_add_epi32(a, i3);
+      _mm_storeu_si128(o + j + 3, a);
+    }
+    for (; j < n; ++j) {
       a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j]));
       _mm_storeu_si128(o + j, a);
     }
@@ -359,6 +460,43 @@ void ClassAreaIntegrator::buildFromGrid(ClassifyRuns&& classify_runs) {
                             " end at column " + std::to_string(next - 1) + ", not " + std::to_string(hi));
     }
   });
+}
+
+template <typename ClassifyRuns>
+void ClassAreaPlan::build(const GridView& grid, const ClassCountTables& tables, ClassCountScratch& scratch,
+                          ClassifyRuns&& classify_runs) {
+  if (scratch.counts.size() < static_cast<std::size_t>(count_size_)) {
+    scratch.counts.resize(static_cast<std::size_t>(count_size_));
+  }
+  scratch.owner = nullptr;  // until built whole
+  scratch_ = &scratch;
+  const int rows = static_cast<int>(lo_.size());
+  for (int r = 0; r < rows; ++r) {
+    const int lo = lo_[static_cast<std::size_t>(r)], hi = hi_[static_cast<std::size_t>(r)];
+    if (lo > hi) continue;
+    Counts* out = scratch.counts.data() + offset_[static_cast<std::size_t>(r)];
+    out[0] = Counts{{0, 0, 0, 0}};
+    ++out;
+    // fits() keeps every row and column of the batch inside the grid.
+    const int gr = row0_ + r - shift_r_;
+    const int glo = col0_ + lo - shift_c_, ghi = col0_ + hi - shift_c_;
+    const uint8_t* values = reinterpret_cast<const uint8_t*>(grid.data + static_cast<std::size_t>(gr) *
+                                                                             static_cast<std::size_t>(grid.width));
+    detail::RowCounter counter;
+    int next = glo;
+    classify_runs(gr, glo, ghi, [&](int c0, int c1, int table) {
+      if (c1 < c0) return;
+      if (c0 != next || c1 > ghi || table < 0 || table >= ClassCountTables::kTables) {
+        detail::throwBadRun("ClassAreaPlan::build", gr, c0, c1, table, next);
+      }
+      counter.run(values + c0, c1 - c0 + 1, tables.increments[static_cast<std::size_t>(table)].data(),
+                  out + (c0 - glo));
+      next = c1 + 1;
+    });
+    if (next != ghi + 1) detail::throwBadRun("ClassAreaPlan::build", gr, next, ghi, -1, next);
+  }
+  scratch.owner = this;
+  built_ = true;
 }
 
 }  // namespace core

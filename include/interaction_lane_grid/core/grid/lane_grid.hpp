@@ -40,9 +40,17 @@ struct ClassSafetyParams {
 struct CharacterizerParams {
   int8_t occupied_threshold = 65;  ///< grid values >= this are occupied evidence (0..100)
   int8_t free_threshold = 25;      ///< grid values in [0, this] are free evidence
-  /// Occupied when the occupied area passes this fraction of one grid cell's area: default a quarter of one
-  /// grid cell, i.e. "any occupied grid cell inside" while ignoring a sliver touching the border.
+  /// A tracked road user's footprint makes a Hidden or Unknown cell Occupied from this fraction of one grid cell's
+  /// area under it (occupied_from_objects; default a quarter of one 0.2 m grid cell, 0.01 m^2, the truth's "any").
   double occupied_min_grid_cells = 0.25;
+  /// Occupied from the grid's own evidence (issue 15): at least this much of the cell's area [m^2] is occupied grid
+  /// cells, in [0, 2]. An area, not a number of grid cells: a few stray returns (the side returns of a truck on the
+  /// next lane, a smeared corner) stay below it whatever the grid's resolution, a road user's face in the lane does
+  /// not. Less occupied evidence than this (but at least occupied_min_grid_cells grid cells' area) keeps the cell
+  /// from being Free: it is Hidden (or Unknown), so that a tracked footprint still fills it and nothing is called
+  /// free on a few returns. 0.04 m^2: one whole 0.2 m grid cell (docs/ground_truth.md "The sliver rule" has the
+  /// measurements over the shipped scenarios: 0.12 cost up to 10 points of Occupied recall).
+  double occupied_min_area = 0.04;
   double free_fraction = 0.9;  ///< Free when the free share of the cell passes this [0..1]
   double deceleration = -6.0;  ///< emergency braking of the safety distance d = V^2 / (2|a|) [m/s^2] (< 0)
   /// What makes a road user moving (a Safety area ahead; its heading from its velocity; not a stopped blocker).
@@ -164,15 +172,55 @@ struct LaneGridResult {
 };
 
 namespace detail {
+/// Per AOI lane, the boxes of its cells in runs of kChunkCells (a footprint's box skips a run at a time).
+struct CellChunks {
+  static constexpr std::size_t kChunkCells = 16;
+  std::vector<std::vector<Box2>> boxes;  ///< [lane][run]: the box of the run's cell polygons [m]
+};
+
 /// Scratch buffers of the coverage step, reused across frames.
 struct CoverageBuffers {
   static constexpr std::size_t kBatchCells = 128;  ///< cells of a lane sharing one set of class counts
+  /// A lane's cells are planned (LanePlan) once they have stayed the same over this many frames after the one that
+  /// brought them: cells that change every frame or every other one (the ego-anchored cells of a moving ego's path
+  /// lanes, an AOI updated at half the scan rate) would pay for a plan they use once; they take the integrator.
+  static constexpr int kPlanAfterFrames = 2;
   CoverageScratch scratch;
-  ClassAreaIntegrator integrator;
+  ClassAreaIntegrator integrator;           ///< for cells not planned (yet)
   std::array<int, kBatchCells> in_batch{};  ///< each cell's index in the integrator's batch (-1: not held)
-  std::array<uint8_t, 256> value_class{};   ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
-  std::vector<double> fov_xs;               ///< field-of-view row spans, reused across frames
+  std::vector<std::size_t> batch_scratch;   ///< stretches of a lane not planned
+  std::array<uint8_t, 256> value_class{};  ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
+  ClassCountTables tables;                 ///< table 0: in the field of view, 1: out of it (unknown not counted)
+  ClassCountScratch counts;                ///< the prefix counts of the stretch being evaluated
+  std::vector<double> fov_xs;              ///< field-of-view row spans, reused across frames
   std::vector<int> fov_start;
+  /// One AOI lane's cells planned on the grid's lattice (issue 20): kept across frames while the lane's cell
+  /// polygons stay the same bit for bit and the grid stays on the lattice (same resolution, origin moved by whole
+  /// grid cells), so a frame costs only the prefix counts and the planned reads.
+  struct LanePlan {
+    std::vector<Point2> points;  ///< the cells' polygons one after the other, then their centres (the key) ...
+    std::vector<std::size_t> sizes;  ///< ... and the polygons' sizes
+    double reach = 0.0;              ///< cellReach() of the lane [m]
+    std::vector<Box2> chunk_boxes;   ///< CellChunks of the lane
+    double resolution = 0.0;         ///< the lattice planned on [m]
+    Point2 origin{0.0, 0.0};
+    std::vector<std::size_t> batch_begin;  ///< stretch b holds cells [batch_begin[b], batch_begin[b + 1])
+    std::vector<ClassAreaPlan> batches;
+    std::vector<uint8_t> planned;  ///< per stretch: its plan exists (else the per-grid-cell path)
+    int same_frames = 0;           ///< frames since remember() with these cells
+    /// The same cells (polygons and centres, bit for bit) as when remember() last ran.
+    bool sameCells(const AoiLane& al) const;
+    /// Keeps the cells as the key, their reach and chunk boxes; forgets the plans.
+    void remember(const AoiLane& al);
+    /// Planned on `grid`'s lattice.
+    bool onLattice(const GridView& grid) const;
+    void replan(const AoiLane& al, const GridView& grid);
+    /// The lane's cells in stretches (at most kBatchCells cells, 40 m): stretch b is [out[b], out[b + 1]).
+    static void stretches(const AoiLane& al, std::vector<std::size_t>& out);
+  };
+  std::vector<LanePlan> plans;  ///< per AOI lane, by position
+  CellChunks chunks;            ///< of the last frame's AOI
+  std::vector<double> reach;    ///< cellReach() of the last frame's AOI [m]
   /// Fills value_class from the thresholds.
   void setThresholds(const CharacterizerParams& p);
 };
