@@ -27,8 +27,8 @@
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
-#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/case_study/map_source.hpp"
+#include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/sim/scenario.hpp"
 #include "interaction_lane_grid/core/sim/simulator.hpp"
 #include "interaction_lane_grid/ros/aoi_conversions.hpp"
@@ -270,6 +270,19 @@ int main(int argc, char** argv) {
         sensor.elevations_rad = sim.lidarSpec().elevations_rad;
         sensor.max_range = sim.lidarSpec().max_range_m;
         sensor.min_range = sim.lidarSpec().min_range_m;
+        // The observer follows the sweep (docs/ground_truth.md, 2026-12-18): the sensor's exact poses every 10 ms.
+        const core::LidarSpec& spec = sim.lidarSpec();
+        sensor.sweep_period_s = spec.sweepPeriod();
+        sensor.start_azimuth_rad = spec.start_azimuth_rad;
+        sensor.clockwise = spec.clockwise;
+        const int poses = std::max(2, static_cast<int>(std::ceil(spec.sweepPeriod() / 0.01)) + 1);
+        for (int j = 0; j < poses; ++j) {
+          const double dt = spec.sweepPeriod() * j / (poses - 1);
+          const Eigen::Isometry3d p = sim.sensorAt(frame.t_s + dt);
+          const Eigen::Vector3d x = p.rotation().col(0);
+          sensor.sweep.push_back(
+              {dt, core::Point2(p.translation().x(), p.translation().y()), std::atan2(x.y(), x.x())});
+        }
         const ilg::truth::TruthGrid g =
             truth.compute(map, aoi, sensor, frame.world, frame.truth, static_cast<int64_t>(stamp.toNSec()));
         ilg::LaneGrid grid;

@@ -208,6 +208,7 @@ void TruthParams::validate() const {
     bad("min_passing_width", min_passing_width, "must be > 0");
   if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area))
     bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0");
+  if (!(sweep_sectors >= 4 && sweep_sectors <= 3600)) bad("sweep_sectors", sweep_sectors, "must be in [4, 3600]");
 }
 
 const char* toString(TruthState s) {
@@ -295,6 +296,7 @@ struct Occluder {
   Ring2 outline;
   double bottom = 0.0, top = 0.0;  // above the ground at the footprint [m]
   int32_t road_user = -1;          // truth id when it is a road user's box
+  Point2 velocity{0.0, 0.0};       // during the sweep, map frame [m/s] (a road user's box)
 };
 
 constexpr double kOutlineStep = 0.05;  // sampling of a road user's outline for the ideal observer [m]
@@ -339,10 +341,11 @@ void segmentInside(const Point2& p, const Point2& q, const Ring2& poly, std::vec
   }
 }
 
-bool inBlindSector(const TruthSensor& s, const Point2& p) {
-  if (s.blind_sectors.empty()) return false;
-  const double a = std::atan2(p.y() - s.position.y(), p.x() - s.position.x()) - s.yaw;
-  for (const auto& [from, to] : s.blind_sectors) {
+bool inBlindSector(const Point2& position, double yaw, const std::vector<std::pair<double, double>>& blind,
+                   const Point2& p) {
+  if (blind.empty()) return false;
+  const double a = std::atan2(p.y() - position.y(), p.x() - position.x()) - yaw;
+  for (const auto& [from, to] : blind) {
     const double span = std::fmod(std::fmod(to - from, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
     const double rel = std::fmod(std::fmod(a - from, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
     if (rel <= span) return true;
@@ -394,6 +397,18 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
   for (const auto& [a, b] : sensor.blind_sectors) {
     if (!std::isfinite(a) || !std::isfinite(b)) throw InvalidArgument("truth sensor: blind sector not finite");
   }
+  if (sensor.sweep.size() >= 2) {
+    if (!(sensor.sweep_period_s > 0.0) || !std::isfinite(sensor.sweep_period_s) ||
+        !std::isfinite(sensor.start_azimuth_rad))
+      throw InvalidArgument("truth sensor: sweep period must be > 0 and the start azimuth finite");
+    for (std::size_t i = 0; i < sensor.sweep.size(); ++i) {
+      const auto& p = sensor.sweep[i];
+      if (!finite(p.position) || !std::isfinite(p.yaw) || !std::isfinite(p.t_s) ||
+          (i > 0 && !(p.t_s > sensor.sweep[i - 1].t_s)))
+        throw InvalidArgument("truth sensor: sweep pose " + std::to_string(i) +
+                              " not finite or not after the one before");
+    }
+  }
   for (const auto& l : aoi.lanes) {
     for (const auto& c : l.cells) {
       if (c.polygon.size() < 3 || !std::all_of(c.polygon.begin(), c.polygon.end(), finite) ||
@@ -415,48 +430,25 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
   out.r_far = farLimit(sensor.elevations_rad, sensor.height, sensor.max_range);
   out.r_near = nearLimit(sensor.elevations_rad, sensor.height, sensor.min_range, params_.min_road_user_height);
   const double step = params_.arc_step;
-  auto circle = [&](double r, double from, double to) {  // arc points from angle `from` to `to` (ccw), both ends
+  // Arc points about c of radius r from angle `from` to `to` (ccw), both ends.
+  auto circleAt = [&](const Point2& c, double r, double from, double to) {
     Ring2 pts;
     const int n = std::max(1, static_cast<int>(std::ceil((to - from) / step)));
     for (int i = 0; i <= n; ++i) {
       const double a = from + (to - from) * i / n;
-      pts.emplace_back(s.x() + r * std::cos(a), s.y() + r * std::sin(a));
+      pts.emplace_back(c.x() + r * std::cos(a), c.y() + r * std::sin(a));
     }
     return pts;
   };
 
-  // ---- Field of view: the annulus, minus blind sectors. The circles are polygons whose edges lie outside the true
-  // circle of radius r (vertices at r / cos(step / 2)) for r_far and inside it for r_near: a conservative error
-  // below r (1 / cos(step / 2) - 1) (3 mm at 100 m with the default step).
-  {
-    Ring2 outer = circle(out.r_far / std::cos(0.5 * step), 0.0, 2.0 * M_PI);
-    outer.pop_back();
-    G fov = g.polygon(outer);
-    if (out.r_near > 0.0 && std::isfinite(out.r_near)) {
-      Ring2 inner = circle(out.r_near, 0.0, 2.0 * M_PI);
-      inner.pop_back();
-      fov = g.minus(fov, g.polygon(inner));
-    } else if (!std::isfinite(out.r_near)) {
-      fov = g.empty();
-    }
-    const double big = 2.0 * out.r_far + 10.0;
-    for (const auto& [from, to] : sensor.blind_sectors) {
-      double span = std::fmod(std::fmod(to - from, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
-      Ring2 wedge{s};
-      for (const Point2& p : circle(big, sensor.yaw + from, sensor.yaw + from + span)) wedge.push_back(p);
-      fov = g.minus(fov, g.polygon(wedge));
-    }
-    g.fov = std::move(fov);
-  }
-
-  // ---- Occluders in the blocking band, and their shadows.
+  // ---- Occluders in the blocking band (at the scan start; road users' boxes move with their velocity).
   std::vector<Occluder> occluders;
-  auto addOccluder = [&](Ring2 outline, double z_bottom, double height, int32_t road_user) {
+  auto addOccluder = [&](Ring2 outline, double z_bottom, double height, int32_t road_user, Point2 velocity) {
     Point2 c(0.0, 0.0);
     for (const auto& p : outline) c += p;
     c /= static_cast<double>(outline.size());
     const double ground = world.groundHeight(c.x(), c.y());
-    Occluder o{std::move(outline), z_bottom - ground, z_bottom + height - ground, road_user};
+    Occluder o{std::move(outline), z_bottom - ground, z_bottom + height - ground, road_user, velocity};
     if (o.top < params_.occluder_min_top || o.bottom >= sensor.height) return;
     occluders.push_back(std::move(o));
   };
@@ -465,66 +457,201 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
   for (const auto& b : world.boxes()) {
     const core::OrientedBox2 box{Point2(b.center_xy.x(), b.center_xy.y()), b.yaw_rad, b.length_m, b.width_m};
     const bool user = b.label == core::PointLabel::kRoadUser && truth_ids.count(b.object_id) > 0;
-    addOccluder(box.corners(), b.z_bottom_m, b.height_m, user ? b.object_id : -1);
+    addOccluder(box.corners(), b.z_bottom_m, b.height_m, user ? b.object_id : -1,
+                Point2(b.velocity_xy.x(), b.velocity_xy.y()));
   }
   for (const auto& p : world.prisms()) {
     Ring2 ring;
     for (const auto& v : p.ring) ring.emplace_back(v.x(), v.y());
     if (ring.size() > 3 && (ring.front() - ring.back()).norm() < 1e-9) ring.pop_back();
     if (ring.size() < 3) continue;
-    addOccluder(std::move(ring), p.z_bottom_m, p.height_m, -1);
+    addOccluder(std::move(ring), p.z_bottom_m, p.height_m, -1, Point2(0.0, 0.0));
   }
+  const double H = sensor.height;
+
+  // ---- The observer's poses. Static: one, at the scan start, seeing every azimuth. Sweep: N sectors of equal
+  // duration T / N; sector i spans the beam's world azimuth from theta(t_i) to theta(t_i+1), theta(t) = yaw(t) +
+  // start_azimuth -/+ 2 pi t / T, between the boundary rays cast from the poses at those times (so neighbouring
+  // sectors share their boundary exactly and tile the plane), and is seen from the pose at its middle time.
+  struct View {
+    double t = 0.0;      // [s] after the scan start
+    Point2 s{0.0, 0.0};  // sensor position
+    double yaw = 0.0;    // sensor heading
+    double lo = 0.0;     // ccw world azimuth interval [lo, lo + span] of the sector [rad]
+    double span = 2.0 * M_PI;
+    Point2 b_lo{0.0, 0.0}, b_hi{0.0, 0.0};  // apexes of the boundary rays at lo and lo + span
+  };
+  std::vector<View> views;
+  const bool sweeping = sensor.sweep.size() >= 2;
+  if (!sweeping) {
+    views.push_back(View{0.0, s, sensor.yaw, 0.0, 2.0 * M_PI, s, s});
+  } else {
+    const double T = sensor.sweep_period_s;
+    auto poseAt = [&](double t, Point2* p, double* yaw) {
+      const auto& sw = sensor.sweep;
+      std::size_t j = 1;
+      while (j + 1 < sw.size() && sw[j].t_s < t) ++j;
+      const auto &a = sw[j - 1], &b = sw[j];
+      const double dt = b.t_s - a.t_s, u = dt > 0.0 ? (t - a.t_s) / dt : 0.0;  // beyond the ends: extrapolated
+      *p = a.position + u * (b.position - a.position);
+      *yaw = a.yaw + u * std::remainder(b.yaw - a.yaw, 2.0 * M_PI);
+    };
+    const double sense = sensor.clockwise ? -1.0 : 1.0, omega = 2.0 * M_PI / T;
+    auto beamAt = [&](double t, Point2* p) {
+      double yaw = 0.0;
+      poseAt(t, p, &yaw);
+      return yaw + sensor.start_azimuth_rad + sense * omega * t;
+    };
+    const int n = params_.sweep_sectors;
+    for (int i = 0; i < n; ++i) {
+      const double t0 = T * i / n, t1 = T * (i + 1) / n, tm = 0.5 * (t0 + t1);
+      View v;
+      v.t = tm;
+      poseAt(tm, &v.s, &v.yaw);
+      Point2 p0, p1;
+      const double th0 = beamAt(t0, &p0), th1 = beamAt(t1, &p1);
+      if (sense < 0.0) {  // the beam turns clockwise: the sector is ccw from th1 to th0
+        v.lo = th1;
+        v.span = th0 - th1;
+        v.b_lo = p1;
+        v.b_hi = p0;
+      } else {
+        v.lo = th0;
+        v.span = th1 - th0;
+        v.b_lo = p0;
+        v.b_hi = p1;
+      }
+      if (!(v.span > 0.0)) continue;  // a yaw rate faster than the head: never the case on a road
+      views.push_back(v);
+    }
+  }
+  auto movedRing = [](const Occluder& o, double t) {
+    Ring2 r = o.outline;
+    if (o.velocity.x() != 0.0 || o.velocity.y() != 0.0)
+      for (auto& p : r) p += t * o.velocity;
+    return r;
+  };
+  // The occluder's outline overlaps the sector's azimuths seen from v.s (a shadow keeps its outline's azimuths).
+  auto inSector = [&](const View& v, const Ring2& ring) {
+    if (v.span >= 2.0 * M_PI - 1e-12) return true;
+    if (core::pointInRing(ring, v.s)) return true;
+    const double mid = v.lo + 0.5 * v.span, half = 0.5 * v.span + 1e-6;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const auto& p : ring) {
+      if ((p - v.s).norm() < 1e-6) return true;
+      const double d = std::remainder(std::atan2(p.y() - v.s.y(), p.x() - v.s.x()) - mid, 2.0 * M_PI);
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+    return hi >= -half && lo <= half;
+  };
+  // The view of the point x (a point of a road user at the scan start, moving at `vel`): the sector whose azimuths
+  // contain it when the beam sweeps there (nullptr: the beam never points at it, at the seam of a turning ego).
+  auto viewOf = [&](const Point2& x, const Point2& vel) -> const View* {
+    for (const View& v : views) {
+      if (v.span >= 2.0 * M_PI - 1e-12) return &v;
+      const Point2 p = x + v.t * vel;
+      const double rel = std::fmod(
+          std::fmod(std::atan2(p.y() - v.s.y(), p.x() - v.s.x()) - v.lo, 2.0 * M_PI) + 2.0 * M_PI, 2.0 * M_PI);
+      if (rel <= v.span) return &v;
+    }
+    return nullptr;
+  };
+
+  // ---- Field of view and visible region of each view, united. FOV: the annulus about the view's sensor position,
+  // minus blind sectors (sensor frame, turned by the view's yaw). The circles are polygons whose edges lie outside
+  // the true circle of radius r (vertices at r / cos(step / 2)) for r_far and inside it for r_near: a conservative
+  // error below r (1 / cos(step / 2) - 1) (3 mm at 100 m with the default step).
   // The ground shadow of a vertical face over the edge (a, b), spanning heights [bottom, top] above the (planar)
   // ground: the rays from the sensor over its bottom and top meet the ground at the edge scaled about s by
   // H / (H - bottom) and H / (H - top) (a homothety: exact for a planar ground, heights measured from it). A face
   // reaching the sensor's height or higher shadows everything behind it, out beyond the field of view.
-  const double H = sensor.height;
-  std::vector<G> shadows;
-  shadows.reserve(occluders.size());
-  for (const Occluder& o : occluders) {
-    if (core::pointInRing(o.outline, s)) {  // the sensor inside an obstacle sees nothing
-      shadows.push_back(g.clone(g.fov));
-      continue;
-    }
-    const double k_near = H / (H - std::max(0.0, o.bottom));
-    double reach = out.r_far;  // the far arc must lie beyond the field of view and beyond the shadow's near side
-    for (const auto& p : o.outline) reach = std::max(reach, k_near * (p - s).norm());
-    const double far = (reach + 1.0) / std::cos(0.5 * step);
-    const bool endless = o.top >= H;
-    const double k_far = endless ? 0.0 : H / (H - o.top);
-    std::vector<G> parts;
-    const std::size_t n = o.outline.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      Point2 a = o.outline[i], b = o.outline[(i + 1) % n];
-      const Point2 da = a - s, db = b - s;
-      double cross = da.x() * db.y() - da.y() * db.x();
-      if (std::abs(cross) <= 1e-12 * da.norm() * db.norm()) continue;  // an edge seen end-on: no area
-      if (cross < 0.0) std::swap(a, b);                                // a to b counter-clockwise around s
-      const Point2 a0 = s + k_near * (a - s), b0 = s + k_near * (b - s);
-      Ring2 ring{a0, b0};
-      if (endless) {
-        const double ta = std::atan2(a.y() - s.y(), a.x() - s.x());
-        double tb = std::atan2(b.y() - s.y(), b.x() - s.x());
-        while (tb < ta) tb += 2.0 * M_PI;
-        Ring2 arc = circle(far, ta, tb);
-        for (auto it = arc.rbegin(); it != arc.rend(); ++it) ring.push_back(*it);
-      } else {
-        ring.push_back(s + k_far * (b - s));
-        ring.push_back(s + k_far * (a - s));
+  std::vector<G> fov_parts, visible_parts;
+  for (const View& v : views) {
+    const Point2 c = v.s;
+    const bool whole = v.span >= 2.0 * M_PI - 1e-12;
+    G fov;
+    if (!std::isfinite(out.r_near)) {
+      fov = g.empty();
+    } else if (whole) {
+      Ring2 outer = circleAt(c, out.r_far / std::cos(0.5 * step), 0.0, 2.0 * M_PI);
+      outer.pop_back();
+      fov = g.polygon(outer);
+      if (out.r_near > 0.0) {
+        Ring2 inner = circleAt(c, out.r_near, 0.0, 2.0 * M_PI);
+        inner.pop_back();
+        fov = g.minus(fov, g.polygon(inner));
       }
-      parts.push_back(g.polygon(ring));
+    } else {
+      // The annulus over the sector's azimuths (a margin of one step), clipped to the sector between its boundary
+      // rays.
+      const double a0 = v.lo - step, a1 = v.lo + v.span + step;
+      Ring2 ring = circleAt(c, out.r_far / std::cos(0.5 * step), a0, a1);
+      if (out.r_near > 0.0) {
+        Ring2 inner = circleAt(c, out.r_near, a0, a1);
+        for (auto it = inner.rbegin(); it != inner.rend(); ++it) ring.push_back(*it);
+      } else {
+        ring.push_back(c);
+      }
+      const double big = 2.0 * out.r_far + 10.0;
+      Ring2 clip{v.b_lo, v.b_lo + big * Point2(std::cos(v.lo), std::sin(v.lo))};
+      for (const Point2& p : circleAt(c, big, v.lo, v.lo + v.span)) clip.push_back(p);
+      clip.push_back(v.b_hi + big * Point2(std::cos(v.lo + v.span), std::sin(v.lo + v.span)));
+      clip.push_back(v.b_hi);
+      fov = g.meet(g.polygon(ring), g.polygon(clip));
     }
-    parts.push_back(g.polygon(o.outline));
-    shadows.push_back(g.unite(parts));
+    const double big = 2.0 * out.r_far + 10.0;
+    for (const auto& [from, to] : sensor.blind_sectors) {
+      double span = std::fmod(std::fmod(to - from, 2 * M_PI) + 2 * M_PI, 2 * M_PI);
+      Ring2 wedge{c};
+      for (const Point2& p : circleAt(c, big, v.yaw + from, v.yaw + from + span)) wedge.push_back(p);
+      fov = g.minus(fov, g.polygon(wedge));
+    }
+    std::vector<G> shadows;
+    for (const Occluder& o : occluders) {
+      const Ring2 outline = movedRing(o, v.t);
+      if (!inSector(v, outline)) continue;
+      if (core::pointInRing(outline, c)) {  // the sensor inside an obstacle sees nothing
+        shadows.push_back(g.clone(fov));
+        continue;
+      }
+      const double k_near = H / (H - std::max(0.0, o.bottom));
+      double reach = out.r_far;  // the far arc must lie beyond the field of view and beyond the shadow's near side
+      for (const auto& p : outline) reach = std::max(reach, k_near * (p - c).norm());
+      const double far = (reach + 1.0) / std::cos(0.5 * step);
+      const bool endless = o.top >= H;
+      const double k_far = endless ? 0.0 : H / (H - o.top);
+      std::vector<G> parts;
+      const std::size_t n = outline.size();
+      for (std::size_t i = 0; i < n; ++i) {
+        Point2 a = outline[i], b = outline[(i + 1) % n];
+        const Point2 da = a - c, db = b - c;
+        double cross = da.x() * db.y() - da.y() * db.x();
+        if (std::abs(cross) <= 1e-12 * da.norm() * db.norm()) continue;  // an edge seen end-on: no area
+        if (cross < 0.0) std::swap(a, b);                                // a to b counter-clockwise around c
+        const Point2 a0 = c + k_near * (a - c), b0 = c + k_near * (b - c);
+        Ring2 ring{a0, b0};
+        if (endless) {
+          const double ta = std::atan2(a.y() - c.y(), a.x() - c.x());
+          double tb = std::atan2(b.y() - c.y(), b.x() - c.x());
+          while (tb < ta) tb += 2.0 * M_PI;
+          Ring2 arc = circleAt(c, far, ta, tb);
+          for (auto it = arc.rbegin(); it != arc.rend(); ++it) ring.push_back(*it);
+        } else {
+          ring.push_back(c + k_far * (b - c));
+          ring.push_back(c + k_far * (a - c));
+        }
+        parts.push_back(g.polygon(ring));
+      }
+      parts.push_back(g.polygon(outline));
+      shadows.push_back(g.unite(parts));
+    }
+    G shadow = g.unite(shadows);
+    visible_parts.push_back(g.minus(fov, shadow));
+    fov_parts.push_back(std::move(fov));
   }
-
-  // ---- Visible region V.
-  {
-    std::vector<G> all;
-    for (const auto& sh : shadows) all.push_back(g.clone(sh));
-    G shadow = g.unite(all);
-    g.visible = g.minus(g.fov, shadow);
-  }
+  g.fov = fov_parts.size() == 1 ? std::move(fov_parts.front()) : g.unite(fov_parts);
+  g.visible = visible_parts.size() == 1 ? std::move(visible_parts.front()) : g.unite(visible_parts);
   g.prepared_fov = std::make_unique<Impl::Prepared>();
   g.prepared_fov->h = g.h;
   g.prepared_fov->p = GEOSPrepare_r(g.h, g.fov.g);
@@ -533,7 +660,9 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
   g.prepared_visible->p = GEOSPrepare_r(g.h, g.visible.g);
   if (g.prepared_fov->p == nullptr || g.prepared_visible->p == nullptr) g.fail("prepare");
 
-  // ---- The ideal observer: which road users are known.
+  // ---- The ideal observer: which road users are known. Each point of an outline (the box at the scan start,
+  // moving with its velocity) is judged from the view whose beam sweeps over it, against the other occluders where
+  // they are at that view's time.
   out.objects.resize(road_users.size());
   std::vector<G> known_feet;
   std::vector<std::size_t> known_index;
@@ -555,32 +684,35 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     std::vector<std::pair<double, double>> inside;  // parameter intervals of the ray s -> x inside an occluder
     std::vector<const Occluder*> crossed;
     for (std::size_t i = 0; i < outline.size(); ++i) {
-      const Point2 a = outline[i], b = outline[(i + 1) % outline.size()];
+      const Point2 a0 = outline[i], b0 = outline[(i + 1) % outline.size()];
       // The corners are counter-clockwise: the outward normal of a -> b is (dy, -dx).
-      const Point2 n((b - a).y(), -(b - a).x());
-      if (n.dot(s - 0.5 * (a + b)) <= 0.0) continue;  // faces away from the sensor
-      const double len = (b - a).norm();
+      const Point2 n((b0 - a0).y(), -(b0 - a0).x());
+      const double len = (b0 - a0).norm();
       const int m = std::max(1, static_cast<int>(std::ceil(len / kOutlineStep)));
       for (int t = 0; t < m; ++t) {
-        const Point2 x = a + (b - a) * ((t + 0.5) / m);
-        if (inBlindSector(sensor, x)) continue;
+        const Point2 x0 = a0 + (b0 - a0) * ((t + 0.5) / m);
+        const View* v = viewOf(x0, o.velocity);
+        if (v == nullptr) continue;
+        const Point2 x = x0 + v->t * o.velocity, sv = v->s;
+        if (n.dot(sv - (0.5 * (a0 + b0) + v->t * o.velocity)) <= 0.0) continue;  // the face turns away
+        if (inBlindSector(sv, v->yaw, sensor.blind_sectors, x)) continue;
         inside.clear();
         crossed.clear();
         for (const Occluder* j : others) {
           const std::size_t before = inside.size();
-          segmentInside(s, x, j->outline, inside);
-          for (std::size_t k = before; k < inside.size(); ++k) crossed.push_back(j);
+          segmentInside(sv, x, movedRing(*j, v->t), inside);
+          for (std::size_t q = before; q < inside.size(); ++q) crossed.push_back(j);
         }
-        const double d = (x - s).norm();
+        const double d = (x - sv).norm();
         bool hit = false;
         for (double e : sensor.elevations_rad) {
           const double z = H + d * std::tan(e), slant = d / std::cos(e);
           if (z < bottom || z > top || slant < sensor.min_range || slant > sensor.max_range) continue;
           // The beam's height over the ground along the ray is linear in the parameter u: H + u (z - H).
           bool blocked = false;
-          for (std::size_t k = 0; k < inside.size() && !blocked; ++k) {
-            const double z0 = H + inside[k].first * (z - H), z1 = H + inside[k].second * (z - H);
-            blocked = std::max(z0, z1) >= crossed[k]->bottom && std::min(z0, z1) <= crossed[k]->top;
+          for (std::size_t q = 0; q < inside.size() && !blocked; ++q) {
+            const double z0 = H + inside[q].first * (z - H), z1 = H + inside[q].second * (z - H);
+            blocked = std::max(z0, z1) >= crossed[q]->bottom && std::min(z0, z1) <= crossed[q]->top;
           }
           if (!blocked) {
             hit = true;

@@ -487,3 +487,103 @@ TEST(LaneGridTruth, ProtectionStopsAtAPredecessorThatAlsoLeadsIntoTheAoi) {
     EXPECT_EQ(cell(g, 9, 20).state, c_in_aoi ? truth::TruthState::Unknown : truth::TruthState::Protected) << c_in_aoi;
   }
 }
+
+// ------------------------------------------------------------------------------------------------ the sweep
+namespace {
+// The sensor of sensorAt() driving along +x at 20 m/s during a 0.1 s sweep, from (0, 0) to (2, 0), spinning
+// clockwise from the seam behind it (the simulator's convention): the beam's world azimuth is
+// theta(t) = pi - 2 pi t / 0.1, so it points to the right (-y) at t = 0.075 s, from x = 1.5.
+truth::TruthSensor sweepingSensor() {
+  truth::TruthSensor s = sensorAt({0, 0});
+  s.sweep_period_s = 0.1;
+  s.start_azimuth_rad = M_PI;
+  s.clockwise = true;
+  for (int j = 0; j <= 10; ++j) s.sweep.push_back({0.01 * j, Point2(0.2 * j, 0.0), 0.0});
+  return s;
+}
+}  // namespace
+
+TEST(LaneGridTruth, TheObserverFollowsTheSweep) {
+  // A 3 m high wall (endless shadow: H = 2 m) along y = -5 (0.2 m thick), from x = -50 to its end at x = 1, and a
+  // lane along y = -20 (cells x in [k, k + 1] at index k + 50, y in [-21.75, -18.25]). The shadow's edge is the ray
+  // from the sensor past the wall's end. From the start pose (0, 0) it meets the lane's near edge at
+  // x = 18.25 / 4.9 = 3.72: cells x in [0, 3] are hidden whole. The beam sweeps the lane there at t = 0.0766 s
+  // (theta = atan2(-5.1, 1 - 20 t)), from x = 1.53: the edge is then at 1.53 - 0.53 * 18.25 / 5.1 = -0.37 (near
+  // edge) .. -0.74 (far edge), so cells x in [0, 3] are seen during the sweep: Free. Cell x in [-1, 0] is 44.5 %
+  // in that shadow (Hidden), although the sensor's pose at the END of the sweep, (2, 0), sees it whole (edge at
+  // -1.58 .. -2.26): the beam pointed there earlier, from x = 1.53, not from (2, 0). Cell x in [-3, -2] needs a
+  // sensor at x >= 2.23 at that azimuth, a pose the sweep never had: Hidden, though a sensor at (2.5, 0) sees it.
+  Scene s = scene({{straight(1, {-50, -20}, {50, -20}), {1, core::InteractionType::Keeping}}});
+  core::LidarWorld world;
+  world.addPrism(core::PrismObstacle::wall({-50, -5}, {1, -5}, 0.2, 3.0));
+  truth::LaneGridTruth t;
+  const truth::TruthGrid still = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, {});
+  for (int x = 0; x < 3; ++x) {
+    EXPECT_EQ(cell(still, 1, x + 50).state, truth::TruthState::Hidden) << x;
+    EXPECT_NEAR(cell(still, 1, x + 50).hidden, 1.0, 1e-6) << x;
+  }
+  const truth::TruthGrid end = t.compute(s.map, s.aoi, sensorAt({2, 0}), world, {});
+  EXPECT_EQ(cell(end, 1, 49).state, truth::TruthState::Free);
+  const truth::TruthGrid beyond = t.compute(s.map, s.aoi, sensorAt({2.5, 0}), world, {});
+  EXPECT_EQ(cell(beyond, 1, 47).state, truth::TruthState::Free);
+
+  const truth::TruthGrid swept = t.compute(s.map, s.aoi, sweepingSensor(), world, {});
+  for (int x = 0; x < 3; ++x) {
+    EXPECT_EQ(cell(swept, 1, x + 50).state, truth::TruthState::Free) << x;
+    EXPECT_NEAR(cell(swept, 1, x + 50).free, 1.0, 1e-3) << x;
+  }
+  EXPECT_EQ(cell(swept, 1, 49).state, truth::TruthState::Hidden);
+  // The sector of that azimuth (theta in [-100, -95] deg) is seen from its middle time, x = 1.542 instead of 1.533:
+  // within the bound v T / (2 N) = 1.4 cm, which moves the edge on the lane by up to 1.4 cm x (20 / 5 - 1) = 4.6 cm
+  // (0.046 of the cell).
+  EXPECT_NEAR(cell(swept, 1, 49).hidden, 0.445, 0.046);
+  EXPECT_EQ(cell(swept, 1, 47).state, truth::TruthState::Hidden);
+  EXPECT_NEAR(cell(swept, 1, 47).hidden, 1.0, 1e-6);
+  // Past the wall's end the ground is seen whole (the sectors' union leaves no sliver between them), behind the
+  // wall's middle it stays hidden.
+  for (int i : {55, 60, 75, 90}) EXPECT_NEAR(cell(swept, 1, i).free, 1.0, 1e-6) << i;
+  for (int i : {10, 30, 45}) EXPECT_NEAR(cell(swept, 1, i).hidden, 1.0, 1e-6) << i;
+  // The field of view moved with the sensor: the far limit ahead (r_far = 57.27 m about x = 0 .. 2) reaches
+  // sqrt(57.27^2 - 20^2) = 53.7 m from x = 0 along the lane's centre; seen from x about 1.5 when the beam points
+  // there (theta = -20 deg, t = 0.0556 s, x = 1.11): to x = 54.8.
+  EXPECT_GT(t.fieldOfViewArea({{54.0, -20.1}, {54.5, -20.1}, {54.5, -19.9}, {54.0, -19.9}}), 0.099);
+  EXPECT_LT(still.r_far, 57.3);
+}
+
+TEST(LaneGridTruth, ARoadUserSeenOnlyLaterInTheSweepIsKnown) {
+  // The wall of the test above and a parked car (4.5 x 1.8 m, 1.5 m high) centred at (1.5, -20): its near face
+  // (y = -19.1, x in [-0.75, 3.75]) lies in the start pose's shadow (edge at x = 19.1 / 4.9 = 3.9) and its end face
+  // turns away from (0, 0): unknown to a still observer. During the sweep the beam reaches it from x = 1.53 (edge at
+  // -0.46; both end faces turn away from there): 4.2 m of the near face are seen, and the car is known, its cells
+  // Occupied.
+  Scene s = scene({{straight(1, {-50, -20}, {50, -20}), {1, core::InteractionType::Keeping}}});
+  const std::vector<core::TrackedObject> users{car(1, {1.5, -20}, 0.0, 0.0)};
+  core::LidarWorld world;
+  world.addPrism(core::PrismObstacle::wall({-50, -5}, {1, -5}, 0.2, 3.0));
+  addRoadUsers(world, users);
+  truth::LaneGridTruth t;
+  const truth::TruthGrid still = t.compute(s.map, s.aoi, sensorAt({0, 0}), world, users);
+  EXPECT_FALSE(still.objects[0].known);
+  EXPECT_NE(cell(still, 1, 51).state, truth::TruthState::Occupied);
+  const truth::TruthGrid swept = t.compute(s.map, s.aoi, sweepingSensor(), world, users);
+  EXPECT_TRUE(swept.objects[0].known);
+  EXPECT_NEAR(swept.objects[0].visible_outline, 4.21, 0.1);
+  EXPECT_EQ(cell(swept, 1, 51).state, truth::TruthState::Occupied);
+}
+
+TEST(LaneGridTruth, ABadSweepThrows) {
+  Scene s = scene({{straight(1, {0, 0}, {50, 0}), {1, core::InteractionType::Keeping}}});
+  truth::LaneGridTruth t;
+  truth::TruthSensor bad = sweepingSensor();
+  std::swap(bad.sweep[3], bad.sweep[4]);
+  EXPECT_THROW(t.compute(s.map, s.aoi, bad, core::LidarWorld(), {}), core::InvalidArgument);
+  bad = sweepingSensor();
+  bad.sweep_period_s = 0.0;
+  EXPECT_THROW(t.compute(s.map, s.aoi, bad, core::LidarWorld(), {}), core::InvalidArgument);
+  bad = sweepingSensor();
+  bad.sweep[2].position.x() = std::nan("");
+  EXPECT_THROW(t.compute(s.map, s.aoi, bad, core::LidarWorld(), {}), core::InvalidArgument);
+  truth::TruthParams p;
+  p.sweep_sectors = 2;
+  EXPECT_THROW(truth::LaneGridTruth{p}, core::InvalidArgument);
+}

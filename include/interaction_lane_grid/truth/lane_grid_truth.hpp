@@ -90,6 +90,20 @@ struct TruthSensor {
   /// Azimuth intervals [from, to] the sensor does not see, counter-clockwise from `from` to `to`, in the sensor
   /// frame [rad] (empty: none).
   std::vector<std::pair<double, double>> blind_sectors;
+
+  /// The sweep (docs/ground_truth.md, addition of 2026-12-18): with at least two poses the observer follows the
+  /// spinning sensor instead of standing at `position`: the revolution is split into TruthParams::sweep_sectors
+  /// azimuth sectors of equal duration, each seen from the sensor pose at its middle time. Empty: a sensor that does
+  /// not move during the sweep (the observer at `position`, `yaw`).
+  struct Pose {
+    double t_s = 0.0;           ///< after the scan start [s], ascending, covering [0, sweep_period_s]
+    Point2 position{0.0, 0.0};  ///< 2D, map frame [m]
+    double yaw = 0.0;           ///< heading of the sensor's x axis [rad]
+  };
+  std::vector<Pose> sweep;          ///< sensor poses during the sweep (interpolated linearly between them)
+  double sweep_period_s = 0.1;      ///< one revolution [s], > 0 (LidarSpec::sweepPeriod())
+  double start_azimuth_rad = M_PI;  ///< sensor-frame azimuth of the first beam column [rad] (LidarSpec)
+  bool clockwise = true;            ///< the head spins clockwise seen from above (azimuth decreases) (LidarSpec)
 };
 
 /// Numbers of the rules (the same values as the stack's parameters may be passed in; the code is separate).
@@ -115,6 +129,9 @@ struct TruthParams {
   double min_passing_width = 1.0;             ///< a gap this wide beside a blocker lets a road user pass [m], > 0
   double blocker_min_overlap_area = 0.5;      ///< a blocker covers this much of the lane's cells [m^2], > 0
   double arc_step = 0.25 * M_PI / 180.0;      ///< angular step of the FOV's circles and the shadows' far arcs [rad]
+  /// Azimuth sectors of a sweep (TruthSensor::sweep), each seen from the pose at its middle time, in [4, 3600]. A
+  /// point is judged from a pose at most v T / (2 N) from the true firing pose: 1.4 cm at 20 m/s, 10 Hz, N = 72.
+  int sweep_sectors = 72;
   /// @throws core::InvalidArgument naming the field.
   void validate() const;
 };
