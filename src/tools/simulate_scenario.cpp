@@ -168,7 +168,7 @@ void truthToMsg(const ilg::truth::TruthGrid& t, const core::AreaOfInterest& aoi,
 
 int usage() {
   std::fprintf(stderr,
-               "usage: simulate_scenario MAP SCENARIO.yaml OUT.bag [--no-truth-grid]\n"
+               "usage: simulate_scenario MAP SCENARIO.yaml OUT.bag [--no-truth-grid] [--sweep-observer]\n"
                "  MAP  Lanelet2 file, builtin:NAME, or - for the scenario's own map\n");
   return 2;
 }
@@ -178,10 +178,12 @@ int usage() {
 int main(int argc, char** argv) {
   if (argc < 4) return usage();
   const std::string map_arg = argv[1], scenario_path = argv[2], out_path = argv[3];
-  bool truth_grid = true;
+  bool truth_grid = true, sweep_observer = false;
   for (int i = 4; i < argc; ++i) {
     if (std::string(argv[i]) == "--no-truth-grid") {
       truth_grid = false;
+    } else if (std::string(argv[i]) == "--sweep-observer") {
+      sweep_observer = true;
     } else {
       std::fprintf(stderr, "simulate_scenario: unknown option %s\n", argv[i]);
       return usage();
@@ -270,18 +272,21 @@ int main(int argc, char** argv) {
         sensor.elevations_rad = sim.lidarSpec().elevations_rad;
         sensor.max_range = sim.lidarSpec().max_range_m;
         sensor.min_range = sim.lidarSpec().min_range_m;
-        // The observer follows the sweep (docs/ground_truth.md, 2026-12-18): the sensor's exact poses every 10 ms.
-        const core::LidarSpec& spec = sim.lidarSpec();
-        sensor.sweep_period_s = spec.sweepPeriod();
-        sensor.start_azimuth_rad = spec.start_azimuth_rad;
-        sensor.clockwise = spec.clockwise;
-        const int poses = std::max(2, static_cast<int>(std::ceil(spec.sweepPeriod() / 0.01)) + 1);
-        for (int j = 0; j < poses; ++j) {
-          const double dt = spec.sweepPeriod() * j / (poses - 1);
-          const Eigen::Isometry3d p = sim.sensorAt(frame.t_s + dt);
-          const Eigen::Vector3d x = p.rotation().col(0);
-          sensor.sweep.push_back(
-              {dt, core::Point2(p.translation().x(), p.translation().y()), std::atan2(x.y(), x.x())});
+        // --sweep-observer: the observer follows the sweep (docs/ground_truth.md, 2026-12-18): the sensor's exact
+        // poses every 10 ms. Not the default until the stack's field of view follows the sweep too (see there).
+        if (sweep_observer) {
+          const core::LidarSpec& spec = sim.lidarSpec();
+          sensor.sweep_period_s = spec.sweepPeriod();
+          sensor.start_azimuth_rad = spec.start_azimuth_rad;
+          sensor.clockwise = spec.clockwise;
+          const int poses = std::max(2, static_cast<int>(std::ceil(spec.sweepPeriod() / 0.01)) + 1);
+          for (int j = 0; j < poses; ++j) {
+            const double dt = spec.sweepPeriod() * j / (poses - 1);
+            const Eigen::Isometry3d p = sim.sensorAt(frame.t_s + dt);
+            const Eigen::Vector3d x = p.rotation().col(0);
+            sensor.sweep.push_back(
+                {dt, core::Point2(p.translation().x(), p.translation().y()), std::atan2(x.y(), x.x())});
+          }
         }
         const ilg::truth::TruthGrid g =
             truth.compute(map, aoi, sensor, frame.world, frame.truth, static_cast<int64_t>(stamp.toNSec()));

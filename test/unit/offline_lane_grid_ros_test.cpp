@@ -35,8 +35,10 @@ void runCase(const Case& c) {
   const fs::path dir = fs::temp_directory_path() / ("ilg_offline_" + std::to_string(::getpid()) + "_" + c.scenario);
   fs::create_directories(dir);
   const std::string yaml = std::string(ILG_SOURCE_DIR) + "/scenarios/" + c.scenario + ".yaml";
+  // Extra options to measure a variant of the truth (e.g. ILG_SIM_ARGS=--sweep-observer): never set by the suite.
   const std::string sim =
-      std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + yaml + " " + (dir / "in.bag").string() + " > /dev/null";
+      std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + yaml + " " + (dir / "in.bag").string() +
+      (std::getenv("ILG_SIM_ARGS") != nullptr ? std::string(" ") + std::getenv("ILG_SIM_ARGS") : "") + " > /dev/null";
   ASSERT_EQ(std::system(sim.c_str()), 0) << sim;
   std::string map = c.map;
   if (map.empty()) map = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
@@ -137,6 +139,9 @@ TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
   // cars drive at about the ego's speed and were placed where they were when swept).
   // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
   // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
+  // With the truth's observer following the sweep (ILG_SIM_ARGS=--sweep-observer, branch sweeptruth): agreement
+  // 98.90 %, unsafe 0.488 %: that effect is gone (48 cells left elsewhere), but 60 cells 3-4 m ahead of the sensor
+  // are the stack's scan-start near ring (docs/ground_truth.md): the bounds stay until its FOV follows the sweep.
   runCase({"overtaking_moving", "builtin:overtaking", 2015,
            bounds(0.975, 0.008, {0.97, 0.96, 0.9, 0.92, 0.95, 0.96}, {0.97, 0.97, 0.9, 0.95, 0.80, 0.97})});
 }
@@ -152,6 +157,10 @@ TEST(OfflineLaneGrid, HighwayLaneChangeWithFastCarsBehind) {
   // 88.7 - 93.0 94.4 99.4.
   // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
   // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
+  // With the truth's observer following the sweep (ILG_SIM_ARGS=--sweep-observer, branch sweeptruth): agreement
+  // 96.70 %, unsafe 1.491 %: that effect 150 -> 41 cells, but the stack's scan-start field of view claims 125 cells
+  // of the near ring ahead and 118 of the seam behind (heading change in the lane change) that no beam swept
+  // (docs/ground_truth.md): the bounds stay (not loosened) until its FOV follows the sweep.
   runCase({"highway_lane_change", "builtin:overtaking", 2024,
            bounds(0.955, 0.009, {0.96, 0.95, 0.9, 0.92, 0.95, 0.94}, {0.97, 0.95, 0.9, 0.95, 0.82, 0.97}),
            "2011,2012,2022,2023,2024"});
@@ -178,6 +187,9 @@ TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
   // same day: 97.33 %, 0.401 %; recall 99.5 70.5 - - 96.4 100.
   // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
   // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
+  // With the truth's observer following the sweep (ILG_SIM_ARGS=--sweep-observer, branch sweeptruth): agreement
+  // 97.48 %, unsafe 1.022 %: that effect 122 -> 57 cells, but 134 cells of the stack's scan-start near ring ahead
+  // (docs/ground_truth.md): the bounds stay (not loosened) until its FOV follows the sweep.
   runCase({"parked_half_off", "builtin:overtaking", 2023,
            bounds(0.955, 0.008, {0.97, 0.87, 0.48, 0.9, 0.95, 0.95}, {0.97, 0.97, 0.95, 0.9, 0.90, 0.93})});
 }
@@ -201,6 +213,9 @@ TEST(OfflineLaneGrid, LongVehiclesOnAoiLanes) {
   // recall 99.8 98.4 - 79.1 99.0 99.9.
   // With deskew on, the truth's ideal observer at the scan-start pose and the deskewed cloud's ground seen up to
   // v_ego x 0.1 s further along the sweep disagree: truth Unknown, output Free (counted unsafe; docs/deskew.md).
+  // With the truth's observer following the sweep (ILG_SIM_ARGS=--sweep-observer, branch sweeptruth): agreement
+  // 98.84 %, unsafe 0.521 %: that effect 235 -> 10 cells, but 160 cells of the stack's scan-start near ring ahead
+  // (docs/ground_truth.md); unknown recall 97.1: the bounds stay until its FOV follows the sweep.
   runCase({"bus_overtaking", "builtin:overtaking", 2015,
            bounds(0.975, 0.015, {0.97, 0.97, 0.9, 0.87, 0.98, 0.94}, {0.97, 0.96, 0.9, 0.97, 0.90, 0.97})});
   // A 9 m truck stopped on the right lane, passed by the ego. Measured: agreement 99.13 %, unsafe 0.209 %; recall
