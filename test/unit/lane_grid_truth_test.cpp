@@ -587,3 +587,21 @@ TEST(LaneGridTruth, ABadSweepThrows) {
   p.sweep_sectors = 2;
   EXPECT_THROW(truth::LaneGridTruth{p}, core::InvalidArgument);
 }
+
+TEST(LaneGridTruth, ATurningSensorLeavesTheSeamWedgeUnswept) {
+  // A sensor standing at the origin but turning left at 1 rad/s while its head spins clockwise from behind
+  // (theta(t) = yaw(t) + pi - 2 pi t / 0.1): in the world the head turns 2 pi - 0.1 rad in one sweep, and the wedge
+  // between the first column's azimuth (180 deg) and the last one's (180 deg + 0.1 rad = 185.7 deg) is never swept.
+  Scene s = scene({{straight(1, {-60, 0}, {60, 0}), {1, core::InteractionType::Keeping}}});
+  truth::TruthSensor turning = sensorAt({0, 0});
+  for (int j = 0; j <= 10; ++j) turning.sweep.push_back({0.01 * j, Point2(0, 0), 0.1 * j * 0.1});
+  truth::LaneGridTruth t;
+  t.compute(s.map, s.aoi, turning, core::LidarWorld(), {});
+  const core::Ring2 swept{{-30.2, 1.4}, {-29.8, 1.4}, {-29.8, 1.6}, {-30.2, 1.6}};        // 177.1 deg
+  const core::Ring2 unswept{{-30.2, -1.6}, {-29.8, -1.6}, {-29.8, -1.4}, {-30.2, -1.4}};  // 182.9 deg
+  EXPECT_NEAR(t.fieldOfViewArea(swept), 0.08, 1e-6);
+  EXPECT_NEAR(t.fieldOfViewArea(unswept), 0.0, 1e-9);
+  // Standing still and not turning, the same spot is seen.
+  t.compute(s.map, s.aoi, sensorAt({0, 0}), core::LidarWorld(), {});
+  EXPECT_NEAR(t.fieldOfViewArea(unswept), 0.08, 1e-6);
+}
