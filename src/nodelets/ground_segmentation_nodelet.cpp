@@ -148,10 +148,16 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
   /// Deskews @p cloud into @p out (see deskew_.status); false when the frame must be dropped (logged, counted).
   bool deskew(const sensor_msgs::PointCloud2& cloud, sensor_msgs::PointCloud2& out) {
     using Status = ros_glue::DeskewOutcome::Status;
-    // The sweep's last pose may arrive just after the cloud (a start-stamped cloud needs stamp + 0.1 s): wait for it.
+    // The sweep's last pose may arrive just after the cloud (a start-stamped cloud needs stamp + 0.1 s): wait for it,
+    // in wall time. tf2's own timeout runs on the ROS clock: with simulated time it could run out while the pose
+    // waited in the tf callback queue of a busy manager (the pose was then extrapolated, and the same bag gave
+    // LaneGrids a few bits apart from run to run).
     auto wait = [&](const ros::Time& latest) {
-      common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, latest,
-                                 ros::Duration(params_.tf_timeout_s));
+      const ros::WallTime until = ros::WallTime::now() + ros::WallDuration(params_.tf_timeout_s);
+      while (!common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, latest) &&
+             ros::WallTime::now() < until && ros::ok()) {
+        ros::WallDuration(0.001).sleep();
+      }
     };
     deskew_ = ros_glue::deskewCloud(cloud, common_->tf(), params_.fixed_frame, params_.stage.deskew_pose_step_s,
                                     stage_->deskewer(), out, wait);

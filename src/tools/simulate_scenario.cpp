@@ -226,14 +226,18 @@ int main(int argc, char** argv) {
     }
     ilg::ros_glue::Progress progress("simulate_scenario", static_cast<std::size_t>(scans), "scans");
     int64_t next_tf = 0;
+    // A driver publishes a cloud when its sweep is complete: a cloud stamped at its sweep's start is recorded one
+    // sweep later, after the poses of its sweep (as a car's tf has them by then), so that a player hands the stack
+    // what a car would.
+    const int64_t sweep_ns = std::llround(sim.lidarSpec().sweepPeriod() * 1e9);
     core::Frame frame;
     std::size_t points = 0;
     for (int64_t k = 0; k < scans; ++k) {
       progress.update(static_cast<std::size_t>(k));
       sim.frame(k, &frame);
       const ros::Time stamp = rosTime(frame.stamp_ns);
-      // tf up to and including this scan's start (the sweep's poses follow before the next scan).
-      for (; next_tf < tfs && sim.stampAt(sim.tfTime(next_tf)) <= frame.stamp_ns + 100000000LL; ++next_tf) {
+      // tf up to and including this scan's end, before the cloud.
+      for (; next_tf < tfs && sim.stampAt(sim.tfTime(next_tf)) <= frame.stamp_ns + sweep_ns; ++next_tf) {
         const core::EgoPose e = sim.egoAt(sim.tfTime(next_tf));
         tf2_msgs::TFMessage tf;
         tf.transforms.push_back(transform(e.base_in_world, "map", "base_link", rosTime(e.stamp_ns)));
@@ -245,7 +249,7 @@ int main(int argc, char** argv) {
       cloud.header.seq = labelled.header.seq = static_cast<uint32_t>(k);
       toCloud(frame.points, false, cloud);
       toCloud(frame.points, true, labelled);
-      bag.write("/velodyne_points", stamp, cloud);
+      bag.write("/velodyne_points", rosTime(frame.stamp_ns + sweep_ns), cloud);
       bag.write("/ground_truth/labelled_points", stamp, labelled);
       points += frame.points.size();
 
