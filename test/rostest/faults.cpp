@@ -457,6 +457,7 @@ TEST_F(Faults, KilledPlayerTfOutageAndMapReloadShowAndRecover) {
     return restartPlay(g) && g.stamp >= start_ + kTfBegin + kFaultBound && g.stamp < start_ + kTfEnd &&
            g.status == ilg::LaneGrid::OK;
   });
+  for (const Grid& g : ok_in_gap) std::printf("[ report ]   OK without tf at %.2f s\n", g.stamp - start_);
   EXPECT_TRUE(ok_in_gap.empty()) << "OK without tf";
   const double tf_scan = firstScanFrom(start_ + kTfEnd, killed);
   const double tf_ok = firstOkFrom(tf_scan, killed);

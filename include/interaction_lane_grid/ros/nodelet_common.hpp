@@ -25,7 +25,7 @@ class NodeletCommon {
   /// @param name   the nodelet's name (getName()), for the diagnostics
   /// @param stage  the stage, as the diagnostics' hardware id (e.g. "free_space")
   NodeletCommon(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name, const std::string& stage)
-      : tf_feed_(tf_buffer_, nh), diagnostics_(nh, pnh, name) {
+      : tf_feed_(tf_buffer_, nh, maxTfGap(pnh)), diagnostics_(nh, pnh, name) {
     diagnostics_.setHardwareID(stage);
     addresses_.init(pnh);
   }
@@ -51,6 +51,18 @@ class NodeletCommon {
   diagnostic_updater::Updater& diagnostics() { return diagnostics_; }
   AddressLog& addresses() { return addresses_; }
   FrameStats& stats() { return *stats_; }  ///< after addFrameStats()
+
+  /// ~tf_max_gap [s], in [0, 60] (0: off; TfFeed): a bad value is reported and the default used.
+  static double maxTfGap(const ros::NodeHandle& pnh) {
+    double v = TfFeed::kDefaultMaxGapS;
+    pnh.param("tf_max_gap", v, v);
+    if (!(v >= 0.0 && v <= 60.0)) {
+      ROS_ERROR("parameter %s = %g must be in [0, 60] s; %g used", pnh.resolveName("tf_max_gap").c_str(), v,
+                TfFeed::kDefaultMaxGapS);
+      v = TfFeed::kDefaultMaxGapS;
+    }
+    return v;
+  }
 
  private:
   tf2_ros::Buffer tf_buffer_;  // before the feed, which fills it

@@ -6,9 +6,13 @@
 // ros::Time::now() with its last update when a message arrives: when the first /tf of a loop comes before the
 // /clock that jumps back, it keeps that transform and clears it with the next one, and the loop's first scan has no
 // transform (found by make soak: every loop lost its first scan). Static transforms survive a clear.
+// It also clears the buffer when a dynamic transform comes back after a silence longer than `max_gap_s`: tf2 would
+// interpolate a pose across the gap (a scan stamped near its end got a pose interpolated over 2 s of missing
+// localisation, found by faults.test), where the poses in between are not known.
 
 #include <mutex>
 #include <string>
+#include <unordered_map>
 
 #include <ros/callback_queue.h>
 #include <ros/node_handle.h>
@@ -24,7 +28,11 @@ class TfFeed {
   /// A transform stamped this much before the newest one seen starts a new timeline [s].
   static constexpr double kJumpBackS = 1.0;
 
-  TfFeed(tf2_ros::Buffer& buffer, const ros::NodeHandle& nh) : buffer_(buffer), nh_(nh), spinner_(1, &queue_) {
+  /// A dynamic transform silent for longer than this is not interpolated across the silence [s] (0: off).
+  static constexpr double kDefaultMaxGapS = 1.0;
+
+  TfFeed(tf2_ros::Buffer& buffer, const ros::NodeHandle& nh, double max_gap_s = kDefaultMaxGapS)
+      : buffer_(buffer), nh_(nh), spinner_(1, &queue_), max_gap_s_(max_gap_s) {
     buffer_.setUsingDedicatedThread(true);  // lookups may wait: this feed runs on its own thread
     nh_.setCallbackQueue(&queue_);
     const auto hints = ros::TransportHints().tcpNoDelay();
@@ -53,8 +61,23 @@ class TfFeed {
           ROS_WARN("tf jumped back in time by %.3f s (bag loop?): tf buffer cleared", newest_ - stamp);
           buffer_.clear();
           newest_ = stamp;
+          last_by_child_.clear();
         }
         if (stamp > newest_) newest_ = stamp;
+        if (last_by_child_.size() > 1000) last_by_child_.clear();  // bounded: frame names come from messages
+        auto it = last_by_child_.find(t.child_frame_id);
+        if (it != last_by_child_.end() && max_gap_s_ > 0.0 && stamp > it->second + max_gap_s_) {
+          ROS_WARN(
+              "tf %s -> %s was silent for %.3f s (more than ~tf_max_gap = %.3f s): tf buffer cleared, no pose is "
+              "interpolated across the gap",
+              t.header.frame_id.c_str(), t.child_frame_id.c_str(), stamp - it->second, max_gap_s_);
+          buffer_.clear();
+        }
+        if (it == last_by_child_.end()) {
+          last_by_child_.emplace(t.child_frame_id, stamp);
+        } else if (stamp > it->second) {
+          it->second = stamp;
+        }
       }
       try {
         buffer_.setTransform(t, "tf_feed", is_static);
@@ -72,6 +95,8 @@ class TfFeed {
   ros::Subscriber tf_sub_, static_sub_;
   std::mutex mutex_;
   double newest_ = 0.0;  // newest dynamic transform stamp [s]
+  double max_gap_s_;
+  std::unordered_map<std::string, double> last_by_child_;  // newest stamp per dynamic child frame [s]
 };
 
 }  // namespace ros_glue
