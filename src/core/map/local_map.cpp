@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -47,9 +48,12 @@ LaneMap extractLocalMap(const LaneMap& map, const Point2& centre, double radius_
   const std::vector<Lane>& lanes = map.lanes();
   // 0: left out; 1: core; 2: ring 1; 3: ring 2 (its references to lanes left out are dropped).
   std::vector<uint8_t> level(lanes.size(), 0);
-  std::unordered_map<LaneId, std::size_t> index;
-  index.reserve(lanes.size());
-  for (std::size_t i = 0; i < lanes.size(); ++i) index.emplace(lanes[i].id, i);
+  // The map's own index: a lane's position in lanes() from LaneMap::find.
+  auto position = [&](LaneId id) -> std::optional<std::size_t> {
+    const Lane* l = map.find(id);
+    if (l == nullptr) return std::nullopt;
+    return static_cast<std::size_t>(l - lanes.data());
+  };
   std::vector<std::size_t> frontier;
   for (std::size_t i = 0; i < lanes.size(); ++i) {
     if (distanceToBox(lanes[i].bbox, centre) <= radius_m) {
@@ -63,10 +67,10 @@ LaneMap extractLocalMap(const LaneMap& map, const Point2& centre, double radius_
     std::vector<std::size_t> next;
     for (std::size_t i : frontier) {
       forEachReference(map.relations(lanes[i].id), [&](LaneId id) {
-        auto it = index.find(id);
-        if (it == index.end() || level[it->second] != 0) return;  // a dangling reference stays as the map has it
-        level[it->second] = ring;
-        next.push_back(it->second);
+        const auto at = position(id);
+        if (!at || level[*at] != 0) return;  // a dangling reference stays as the map has it
+        level[*at] = ring;
+        next.push_back(*at);
       });
     }
     s.ring_lanes += next.size();
@@ -74,8 +78,8 @@ LaneMap extractLocalMap(const LaneMap& map, const Point2& centre, double radius_
   }
 
   auto kept = [&](LaneId id) {
-    auto it = index.find(id);
-    return it != index.end() && level[it->second] != 0;
+    const auto at = position(id);
+    return at && level[*at] != 0;
   };
   std::vector<Lane> out_lanes;
   std::vector<LaneRelations> out_relations;
