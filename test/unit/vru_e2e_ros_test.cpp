@@ -355,6 +355,14 @@ TEST(VruEndToEnd, PedestrianFromBehindAParkedVanOntoTheCrosswalk) {
          1});
 }
 
+TEST(VruEndToEnd, PeopleShoulderToShoulderOnTheCrosswalk) {
+  // A pair and a group of three walking 0.5 m apart (centres): one cluster each on the grid (and the fine split),
+  // parted between their heads (Clusterer, docs/vru.md). Before that each group was one object of no class, whose
+  // cells could stay Free.
+  judge("urban_crossing_pairs_crosswalk",
+        {bounds(0.9, -1, {-1, -1, -1, -1, -1, -1}, {-1, -1, -1, -1, -1, -1}), {1, 2, 3, 4, 5}, 20, 1});
+}
+
 TEST(VruEndToEnd, RightHookAcrossTheCycleLane) {
   // Measured: agreement 94.90 %, unsafe 0.155 %; recall 95.1 94.8 - 28.3(53) 88.7 98.2; precision 99.8 67.1 -
   // 75.0(20) 35.3 96.9; the first frame's AOI has the north ramp -4043 in the stack only (its VRU horizon from
@@ -364,7 +372,7 @@ TEST(VruEndToEnd, RightHookAcrossTheCycleLane) {
   // bound is today's 2, not the rule's 1. Cyclist 2 stays outside the AOI's cycle-lane reach.
   ilg::eval::ClassBounds b = bounds(0.935, 0.004, {0.93, 0.91, -1, 0.25, 0.86, 0.96}, {0.98, 0.63, -1, -1, 0.32, 0.95});
   b.max_lane_mismatch_frames = 1;
-  judge("urban_crossing_right_hook", {b, {1}, 20, 2});
+  judge("urban_crossing_right_hook", {b, {1}, 20, 1});
 }
 
 TEST(VruEndToEnd, Vm03GroupCrossingAtTheSignalisedIntersection) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <iostream>
 #include <map>
 #include <random>
@@ -348,4 +349,205 @@ TEST(VruClustering, APedestrianBesideAWallIsAClusterOfItsOwn) {
     }
   }
   EXPECT_EQ(cases, 48);
+}
+
+namespace {
+
+/// A car built of parts (fixture in code): a body from 0.25 m to its belt line over the whole footprint and a cabin
+/// (greenhouse) above it, narrower and shorter, to its roof. The simulator's cars are boxes; a real car's end face
+/// is lower at its corners than at its middle, the nearest a car comes to a two-wheeler's profile.
+void addShapedCar(ilg::LidarWorld& world, const Eigen::Vector2d& c, double yaw, double length, double width,
+                  double belt, double roof, int32_t id) {
+  ilg::BoxObstacle body;
+  body.center_xy = c;
+  body.yaw_rad = yaw;
+  body.length_m = length;
+  body.width_m = width;
+  body.z_bottom_m = 0.25;
+  body.height_m = belt - 0.25;
+  body.object_id = id;
+  world.addBox(body);
+  ilg::BoxObstacle cabin = body;
+  cabin.center_xy = c - 0.05 * length * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+  cabin.length_m = 0.55 * length;
+  cabin.width_m = width - 0.3;  // the roof's edges 0.15 m in from the body's sides
+  cabin.z_bottom_m = belt;
+  cabin.height_m = roof - belt;
+  world.addBox(cabin);
+}
+
+void addCyclist(ilg::LidarWorld& world, const Eigen::Vector2d& c, double yaw, int32_t id) {
+  for (const auto& part :
+       ilg::roadUserParts(ilg::RoadUserShape::kCyclist, envelope(c, yaw, ObjectClass::TwoWheeler, id)))
+    world.addBox(part);
+}
+
+}  // namespace
+
+TEST(VruClustering, SideOnAndEndOnCyclistsAndCarEndFacesOfTheirLength) {
+  // A cyclist seen side-on shows a face 1.8 m long, a car's width: read as the end face of something whose length
+  // runs along the line of sight, it was a car (before the profile test: 161 of the 192 side-on cases, every one from
+  // 6 m on, the right hook's cyclist beside the ego). Swept over ranges, bearings and headings (side-on: across the
+  // line of sight, up to 25 deg off), against cars' end faces of that length: a box car, a car built with a
+  // narrower cabin (its corners lower than its middle) and a small car.
+  const double deg = kPi / 180.0;
+  struct Tally {
+    int cases = 0, vru = 0, two_wheeler = 0, car = 0;
+  };
+  std::map<std::string, Tally> tally;
+  int side_on_yaw_off = 0;  // side-on cases from 6 m whose box is more than 10 deg off the bicycle's axis
+  for (double range : {4.0, 6.0, 9.0, 13.0, 18.0, 25.0}) {
+    for (double bearing_deg : {0.0, 35.0, 90.0, 140.0, 180.0, 235.0, 270.0, 320.0}) {
+      const double bearing = bearing_deg * deg;
+      // The sensor is 1 m ahead of base_link's origin (the ZOE roof mount).
+      const Eigen::Vector2d at =
+          Eigen::Vector2d(1.0, 0.0) + range * Eigen::Vector2d(std::cos(bearing), std::sin(bearing));
+      for (double off_deg : {-25.0, -10.0, 0.0, 15.0}) {
+        for (const std::string kind :
+             {"cyclist side-on", "cyclist end-on", "car end face", "shaped car end face", "small car end face"}) {
+          ilg::LidarWorld world;
+          double yaw = bearing + off_deg * deg;
+          const Eigen::Vector2d ahead(std::cos(yaw), std::sin(yaw));
+          if (kind == "cyclist side-on") {
+            yaw += 0.5 * kPi;
+            addCyclist(world, at, yaw, 1);
+          } else if (kind == "cyclist end-on") {
+            addCyclist(world, at, yaw, 1);
+          } else if (kind == "car end face") {
+            ilg::BoxObstacle car;
+            car.center_xy = at + 2.25 * ahead;
+            car.yaw_rad = yaw;
+            car.length_m = 4.5;
+            car.width_m = 1.8;
+            car.height_m = 1.5;
+            car.object_id = 1;
+            world.addBox(car);
+          } else if (kind == "shaped car end face") {
+            addShapedCar(world, at + 2.25 * ahead, yaw, 4.5, 1.8, 0.95, 1.45, 1);
+          } else {
+            addShapedCar(world, at + 1.9 * ahead, yaw, 3.8, 1.6, 0.85, 1.4, 1);
+          }
+          const Scan scan = scanOf(world, 300 + static_cast<uint64_t>(range * 10 + bearing_deg));
+          Clusterer clusterer;
+          const ilg::ClusteringResult& res = clusterer.cluster(scan.view(), scan.pose);
+          Tally& t = tally[kind];
+          ++t.cases;
+          const Detection* d = nullptr;
+          for (const Detection& o : res.objects)
+            if (d == nullptr || o.num_points > d->num_points) d = &o;
+          const ObjectClass cls = d != nullptr ? d->cls : ObjectClass::Unknown;
+          const bool vru = cls == ObjectClass::TwoWheeler || cls == ObjectClass::Pedestrian;
+          t.vru += vru ? 1 : 0;
+          t.two_wheeler += cls == ObjectClass::TwoWheeler ? 1 : 0;
+          t.car += cls == ObjectClass::Car ? 1 : 0;
+          const std::string where = kind + " at " + std::to_string(range) + " m, bearing " +
+                                    std::to_string(bearing_deg) + " deg, heading off " + std::to_string(off_deg);
+          if (kind.rfind("cyclist", 0) != 0) {
+            EXPECT_FALSE(vru) << where;  // no car taken for a two-wheeler
+            continue;
+          }
+          if (kind == "cyclist end-on") {
+            EXPECT_TRUE(vru) << where;
+            continue;
+          }
+          // Side-on from 6 m: a two-wheeler, its length along the bicycle, the box on it. At 4 m the wheels lie in
+          // the VLP-32C's gap between its -25 and -15.6 deg beams: the rider alone is seen (a pedestrian mostly;
+          // the tracker keeps the class seen before, its extents on the track's axes).
+          if (range < 5.0) continue;
+          ASSERT_NE(d, nullptr) << where;
+          EXPECT_EQ(res.objects.size(), 1u) << where;
+          EXPECT_EQ(cls, ObjectClass::TwoWheeler) << where;
+          // The L-shape fit of a thin face with a rider on it: most within 10 deg, none beyond 22.
+          const double yaw_error = std::abs(std::remainder(d->box.yaw - yaw, kPi));
+          EXPECT_LT(yaw_error, 22.0 * deg) << where;
+          side_on_yaw_off += yaw_error > 10.0 * deg ? 1 : 0;
+          EXPECT_LT((d->box.centre - at).norm(), 0.5) << where;
+        }
+      }
+    }
+  }
+  for (const auto& [kind, t] : tally)
+    std::printf("[ report ] %s: %d cases, %d VRU (%d two-wheeler), %d car\n", kind.c_str(), t.cases, t.vru,
+                t.two_wheeler, t.car);
+  std::printf("[ report ] side-on from 6 m: %d of 160 boxes more than 10 deg off the bicycle's axis\n",
+              side_on_yaw_off);
+  EXPECT_LE(side_on_yaw_off, 16);
+  EXPECT_GE(tally["cyclist side-on"].two_wheeler, 160);
+  for (const char* car : {"car end face", "shaped car end face", "small car end face"})
+    EXPECT_GE(tally[car].car, 185) << car;
+}
+
+namespace {
+
+/// Per person id, the detections holding most of its points, and their classes.
+struct GroupOutcome {
+  bool mixed = false;    // a detection with most points of two people
+  int people_apart = 0;  // people who are the main id of a detection of their own, classed a pedestrian
+};
+
+GroupOutcome groupOutcome(const Scan& scan, const ilg::ClusteringResult& res, int people) {
+  GroupOutcome g;
+  const auto ids = idsOf(scan, res);
+  std::map<int32_t, int> own;
+  for (std::size_t i = 0; i < res.objects.size(); ++i) {
+    std::size_t total = 0, best = 0, second = 0;
+    int32_t main = 0;
+    for (const auto& [id, n] : ids[i]) {
+      total += n;
+      if (n > best)
+        second = best, best = n, main = id;
+      else if (n > second)
+        second = n;
+    }
+    if (second >= 4 && second * 4 >= total) g.mixed = true;  // a quarter of its points from another person
+    if (main >= 1 && main <= people && res.objects[i].cls == ObjectClass::Pedestrian) ++own[main];
+  }
+  for (const auto& [id, n] : own) g.people_apart += n == 1 ? 1 : 0;
+  return g;
+}
+
+}  // namespace
+
+TEST(VruClustering, PeopleShoulderToShoulderArePeopleNotOneObject) {
+  // Two or three people side by side, 0.5 m apart (centres; 0.02 m between their 0.48 m torsos with the arms):
+  // closer than the fine split parts, one cluster of about 1 or 1.5 m across that was one object of no class (wider
+  // than a person) before the cut between heads. At ranges 5-20 m, bearings all round, the row across the line of
+  // sight or turned 30 deg; facing the sensor or walking across it.
+  const double deg = kPi / 180.0;
+  int cases = 0, apart = 0, merged_without = 0;
+  for (int people : {2, 3}) {
+    for (double range : {5.0, 8.0, 12.0, 16.0, 20.0}) {
+      for (double bearing_deg : {0.0, 60.0, 150.0, 210.0, 300.0}) {
+        for (double turn_deg : {0.0, 30.0}) {
+          const double bearing = bearing_deg * deg;
+          const Eigen::Vector2d centre =
+              Eigen::Vector2d(1.0, 0.0) + range * Eigen::Vector2d(std::cos(bearing), std::sin(bearing));
+          const double row = bearing + 0.5 * kPi + turn_deg * deg;  // the row's direction
+          const Eigen::Vector2d along(std::cos(row), std::sin(row));
+          ilg::LidarWorld world;
+          for (int k = 0; k < people; ++k) {
+            const double facing = k % 2 == 0 ? row - 0.5 * kPi : row;  // towards the sensor, or along the row
+            addPedestrian(world, centre + (k - 0.5 * (people - 1)) * 0.5 * along, facing, k + 1, 0.8 * k);
+          }
+          const Scan scan = scanOf(world, 700 + static_cast<uint64_t>(cases));
+          const std::string where = std::to_string(people) + " people at " + std::to_string(range) + " m, bearing " +
+                                    std::to_string(bearing_deg) + ", turned " + std::to_string(turn_deg);
+          Clusterer clusterer;
+          const GroupOutcome g = groupOutcome(scan, clusterer.cluster(scan.view(), scan.pose), people);
+          ++cases;
+          apart += g.people_apart == people ? 1 : 0;
+          EXPECT_FALSE(g.mixed) << where;
+          EXPECT_EQ(g.people_apart, people) << where;
+          ClusteringParams off;
+          off.vru_split = false;
+          Clusterer unsplit(off);
+          merged_without += groupOutcome(scan, unsplit.cluster(scan.view(), scan.pose), people).mixed ? 1 : 0;
+        }
+      }
+    }
+  }
+  std::printf("[ report ] people shoulder to shoulder: %d of %d cases parted into people (%d one object unsplit)\n",
+              apart, cases, merged_without);
+  EXPECT_EQ(cases, 100);
+  EXPECT_GT(merged_without, 90) << "the grid alone parts them: this test proves nothing";
 }

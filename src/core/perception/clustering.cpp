@@ -1,6 +1,7 @@
 #include "interaction_lane_grid/core/perception/clustering.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -30,6 +31,106 @@ constexpr double kPersonMinDepth = 0.2;
 // pole or a sign post in the band is not a truck [m].
 constexpr double kTruckMinHeight = 2.0;
 constexpr double kTruckMinFootprint = 1.5;
+
+// A two-wheeler seen side-on shows a face as long as a car is wide (1.0 to 2.6 m). Its profile along the face is
+// its own: wheels at both ends, lower than kWheelMaxHeight and than kWheelMaxShare of the rider, who stands at least
+// kRiderMinHeight tall in the middle half. A car's end face is about as tall at its corners as at its middle (the
+// body to the belt line, the roof's edges 0.1-0.3 m in from the sides). The wheel zones are the outer
+// kWheelZoneShare of the face at either end (a wheel's radius is a fifth of a bicycle's length; the handlebar and
+// the rider's arms reach over the front wheel's inner half).
+constexpr double kTwoWheelerMinFace = 1.0;
+constexpr double kTwoWheelerMaxDepth = 0.8;
+constexpr double kWheelZoneShare = 0.15;
+constexpr double kWheelMaxHeight = 1.0;
+constexpr double kWheelMaxShare = 0.55;
+constexpr double kRiderMinHeight = 1.2;
+// People shoulder to shoulder (closer than the fine split parts): a person-high cluster no wider than
+// kGroupMaxFace, no deeper than kGroupMaxDepth, is cut between heads: bins of its face's profile (the highest point
+// per bin) at least kHeadMinHeight high, each the highest within kHeadRadius, at least kHeadMinSpacing apart, with a
+// dip of kHeadMinDip or more between them (the shoulders, or the legs where the torsos part). A gap without any point
+// between them parts them only when it is seen (Clusterer::gapSeen: not the shadow of something nearer cutting a
+// car's face in two). A car's roof is flat, a two-wheeler's rider has one head.
+constexpr double kGroupMinFace = 0.75;
+constexpr double kGroupMaxFace = 2.6;
+constexpr double kGroupMaxDepth = 0.8;
+constexpr double kHeadMinHeight = 1.2;
+constexpr double kHeadRadius = 0.2;
+constexpr double kHeadMinSpacing = 0.2;
+constexpr double kHeadMinDip = 0.12;
+
+/// The side-on two-wheeler profile (above) of the points idx[0, count) of a face centred on @p centre along the unit
+/// vector @p face_dir, @p face long [m]. P: the clusterer's kept point (x, y in the fixed frame, h above ground).
+template <class P>
+bool sideOnTwoWheeler(const P* pts, const uint32_t* idx, uint32_t count, const Point2& centre, const Point2& face_dir,
+                      double face) {
+  const double end = (0.5 - kWheelZoneShare) * face, mid = 0.25 * face;
+  float ends = 0.0f, rider = 0.0f;
+  for (uint32_t k = 0; k < count; ++k) {
+    const P& p = pts[idx[k]];
+    const double u = std::abs((p.x - centre.x()) * face_dir.x() + (p.y - centre.y()) * face_dir.y());
+    if (u >= end) {
+      ends = std::max(ends, p.h);
+    } else if (u <= mid) {
+      rider = std::max(rider, p.h);
+    }
+  }
+  return rider >= kRiderMinHeight && ends <= std::min(kWheelMaxHeight, kWheelMaxShare * rider);
+}
+
+/// Positions along a face (from its centre, increasing) where people shoulder to shoulder part.
+struct HeadCuts {
+  std::array<float, 8> at{};  // a 2.6 m face holds at most 8 heads kHeadMinSpacing apart
+  std::array<bool, 8> gap{};  // no point at all between the heads there
+  std::size_t n = 0;
+  const float* begin() const { return at.data(); }
+  const float* end() const { return at.data() + n; }
+};
+
+/// Where people shoulder to shoulder part (above), from @p centre along @p face_dir: between heads; none when the
+/// face shows fewer than two. @p bin [m] follows the returns' spacing. @p profile (scratch) is left holding the
+/// highest point per bin.
+template <class P>
+HeadCuts headCuts(const P* pts, const uint32_t* idx, uint32_t count, const Point2& centre, const Point2& face_dir,
+                  double face, double bin, std::vector<float>& profile) {
+  HeadCuts cuts;
+  const int n = static_cast<int>(std::ceil(face / bin)) + 1;
+  profile.assign(static_cast<std::size_t>(n), -1.0f);  // -1: an empty bin
+  const double lo = -0.5 * face;
+  for (uint32_t k = 0; k < count; ++k) {
+    const P& p = pts[idx[k]];
+    const double u = (p.x - centre.x()) * face_dir.x() + (p.y - centre.y()) * face_dir.y();
+    const int b = std::clamp(static_cast<int>((u - lo) / bin), 0, n - 1);
+    profile[static_cast<std::size_t>(b)] = std::max(profile[static_cast<std::size_t>(b)], p.h);
+  }
+  const int radius = std::max(1, static_cast<int>(std::lround(kHeadRadius / bin)));
+  int prev = -1;
+  for (int i = 0; i < n; ++i) {
+    const float hi = profile[static_cast<std::size_t>(i)];
+    if (hi < kHeadMinHeight) continue;
+    bool head = true;
+    for (int j = std::max(0, i - radius); j <= std::min(n - 1, i + radius) && head; ++j) {
+      head = profile[static_cast<std::size_t>(j)] <= hi;
+    }
+    if (!head) continue;
+    if (prev >= 0) {
+      int dip = prev + 1;
+      for (int j = prev + 1; j < i; ++j) {
+        if (profile[static_cast<std::size_t>(j)] < profile[static_cast<std::size_t>(dip)]) dip = j;
+      }
+      const float lower = std::min(hi, profile[static_cast<std::size_t>(prev)]);
+      const float d = profile[static_cast<std::size_t>(dip)];
+      if ((i - prev) * bin >= kHeadMinSpacing && dip < i && d <= lower - kHeadMinDip) {
+        if (cuts.n == cuts.at.size()) break;
+        cuts.gap[cuts.n] = d < 0.0f;
+        cuts.at[cuts.n++] = static_cast<float>(lo + (dip + 0.5) * bin);
+      } else if (hi <= profile[static_cast<std::size_t>(prev)]) {
+        continue;  // the same head (or a lower bump beside it): keep the taller
+      }
+    }
+    prev = i;
+  }
+  return cuts;
+}
 
 void requireField(bool ok, const char* field, const std::string& rule) {
   if (!ok) throw InvalidArgument(std::string("ClusteringParams.") + field + " " + rule);
@@ -264,6 +365,59 @@ const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const Sw
     order_[cluster_size_[static_cast<std::size_t>(cell_cluster_[kept[k].cell])]++] = k;
   }
   fits_.clear();
+  // People shoulder to shoulder, one piece even on the fine grid: cut between their heads (headCuts). Replaces piece
+  // pi of pieces_ by the group's first person and appends the others; false (nothing changed) when it is not a group.
+  const float person_top = static_cast<float>(params_.max_height - kPedestrianBandTopMargin);
+  auto splitGroup = [&](const Detection& det, std::size_t pi) {
+    const OrientedBox2& o = det.observed;
+    const double face = std::max(o.length, o.width), depth = std::min(o.length, o.width);
+    if (det.cls == ObjectClass::Truck || det.cls == ObjectClass::TwoWheeler || face < kGroupMinFace ||
+        face >= kGroupMaxFace || depth > kGroupMaxDepth || det.height < 1.0) {
+      return false;
+    }
+    const auto [pf, pc] = pieces_[pi];
+    uint32_t* const piece_run = &order_[pf];
+    const Point2 along =
+        o.length >= o.width ? Point2(std::cos(o.yaw), std::sin(o.yaw)) : Point2(-std::sin(o.yaw), std::cos(o.yaw));
+    const double range = (o.centre - det.viewpoint).norm();
+    const double bin = std::max(params_.vru_split_cell, params_.vru_split_cell_per_m * range);
+    HeadCuts cuts = headCuts(points_.data(), piece_run, pc, o.centre, along, face, bin, fine_z_);
+    // A gap with no point in it must be seen, not a shadow: a cut there is dropped otherwise.
+    const int32_t component = cell_cluster_[points_[piece_run[0]].cell];
+    std::size_t kept_cuts = 0;
+    for (std::size_t k = 0; k < cuts.n; ++k) {
+      const Point2 at = o.centre + static_cast<double>(cuts.at[k]) * along;
+      if (!cuts.gap[k] || gapSeen(at.x(), at.y(), component, component)) cuts.at[kept_cuts++] = cuts.at[k];
+    }
+    cuts.n = kept_cuts;
+    if (cuts.n == 0) return false;
+    for (float h : fine_z_) {
+      if (h >= person_top) return false;  // a pole or a post stands in it: not only people
+    }
+    // Counting sort of the piece's run by person (the cuts are increasing along the face).
+    const std::size_t people = cuts.n + 1;
+    fine_size_.assign(people + 1, 0);
+    fine_cell_of_.resize(pc);
+    for (uint32_t k = 0; k < pc; ++k) {
+      const KeptPoint& p = points_[piece_run[k]];
+      const float u = static_cast<float>((p.x - o.centre.x()) * along.x() + (p.y - o.centre.y()) * along.y());
+      const uint32_t who = static_cast<uint32_t>(std::upper_bound(cuts.begin(), cuts.end(), u) - cuts.begin());
+      fine_cell_of_[k] = who;
+      ++fine_size_[who + 1];
+    }
+    for (std::size_t q = 1; q <= people; ++q) {
+      if (fine_size_[q] < params_.min_points) return false;
+      fine_size_[q] += fine_size_[q - 1];
+    }
+    split_buf_.resize(pc);
+    for (uint32_t k = 0; k < pc; ++k) split_buf_[fine_size_[fine_cell_of_[k]]++] = piece_run[k];
+    std::copy(split_buf_.begin(), split_buf_.begin() + pc, piece_run);
+    // fine_size_[q] is now the end of person q's run.
+    pieces_[pi] = {pf, fine_size_[0]};
+    for (std::size_t q = 1; q < people; ++q)
+      pieces_.push_back({pf + fine_size_[q - 1], fine_size_[q] - fine_size_[q - 1]});
+    return true;
+  };
   for (std::size_t c = 0; c < components; ++c) {
     const uint32_t first = cluster_start_[c];
     const uint32_t count = cluster_size_[c] - first;
@@ -272,13 +426,19 @@ const ClusteringResult& Clusterer::cluster(const PointCloudView& cloud, const Sw
       continue;
     }
     pieces_.clear();
-    const bool split = params_.vru_split && splitCompact(first, count);
+    bool split = params_.vru_split && splitCompact(first, count);
     if (!split) pieces_.push_back({first, count});
-    for (const auto& [piece_first, piece_count] : pieces_) {
+    for (std::size_t pi = 0; pi < pieces_.size(); ++pi) {
+      const auto [piece_first, piece_count] = pieces_[pi];
       Fit fit;
       fit.first = piece_first;
       fit.count = piece_count;
       fit.kind = fitCluster(&order_[piece_first], piece_count, viewpointOf(order_[piece_first]), fit.det);
+      if (params_.vru_split && fit.kind == FitKind::Object && splitGroup(fit.det, pi)) {
+        split = true;
+        --pi;  // the piece is now the group's first person: fitted again (unsigned wrap-around, then ++)
+        continue;
+      }
       bool under_structure = false;
       if (fit.kind == FitKind::Object && structures) {
         if (!split) {
@@ -694,19 +854,33 @@ Clusterer::FitKind Clusterer::fitCluster(const uint32_t* idx, uint32_t count, co
   const double shorter = std::min(det.observed.length, det.observed.width);
   const bool is_static = count > params_.max_points || longer > params_.max_length || shorter > params_.max_width;
   const bool end_face = shorter < kEndFaceMaxDepth && longer < kEndFaceMaxWidth;
-  if ((longer >= kShowsLength && !end_face) || is_static) {
+  const bool length_seen = (longer >= kShowsLength && !end_face) || is_static;
+  if (length_seen) {
     if (det.observed.width > det.observed.length) det.observed = alignBoxAxes(det.observed, best_yaw + kHalfPi);
   } else {
     // The length has not been seen: it runs along the line of sight.
     const Point2 los = det.observed.centre - viewpoint;
     det.observed = alignBoxAxes(det.observed, std::atan2(los.y(), los.x()));
   }
+  if (!is_static) det.cls = classifyBySize(det.observed.length, det.observed.width, det.height);
+  // A two-wheeler seen side-on: a face as long as a car is wide, read as the end of something long along the line of
+  // sight, unless its profile is a two-wheeler's (low wheels at both ends, a rider in the middle): then its length
+  // runs along the face.
+  if (!length_seen &&
+      (det.cls == ObjectClass::Car || det.cls == ObjectClass::Unknown || det.cls == ObjectClass::Pedestrian)) {
+    const double face = det.observed.width, depth = det.observed.length;
+    const Point2 across(-std::sin(det.observed.yaw), std::cos(det.observed.yaw));
+    if (face >= kTwoWheelerMinFace && depth <= kTwoWheelerMaxDepth &&
+        sideOnTwoWheeler(points_.data(), idx, count, det.observed.centre, across, face)) {
+      det.observed = alignBoxAxes(det.observed, det.observed.yaw + kHalfPi);
+      det.cls = ObjectClass::TwoWheeler;
+    }
+  }
   // Heading is known modulo pi only; keep it in (-pi/2, pi/2] so equal footprints have equal yaws.
   if (det.observed.yaw > kHalfPi) det.observed.yaw -= M_PI;
   if (det.observed.yaw <= -kHalfPi) det.observed.yaw += M_PI;
   det.box = det.observed;
   if (is_static) return FitKind::Static;
-  det.cls = classifyBySize(det.observed.length, det.observed.width, det.height);
   // Reaching the top of the height band: taller than a person (a pole, a post, a trunk cut by the band).
   if (det.cls == ObjectClass::Pedestrian && h_max >= params_.max_height - kPedestrianBandTopMargin) {
     det.cls = ObjectClass::Unknown;
