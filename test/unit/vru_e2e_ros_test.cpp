@@ -357,19 +357,27 @@ TEST(VruEndToEnd, PedestrianFromBehindAParkedVanOntoTheCrosswalk) {
 
 TEST(VruEndToEnd, PeopleShoulderToShoulderOnTheCrosswalk) {
   // A pair and a group of three walking 0.5 m apart (centres): one cluster each on the grid (and the fine split),
-  // parted between their heads (Clusterer, docs/vru.md). Before that each group was one object of no class, whose
-  // cells could stay Free.
+  // parted between their heads (Clusterer, docs/vru.md). Before that (main at d7bdd1d) the rule was missed: longest
+  // miss 2 (the trio a car track 2 m off the people), 91 of 98 scans fully Occupied. Measured (branch vru2):
+  // agreement 97.71 %, unsafe 0.808 % (148 truth-Hidden cells called Free, as in the van scenario: not analysed);
+  // recall 97.2 99.4 - - 88.1 99.7; precision 98.4 82.3 - - 84.3 100. VRUs: 96 of 98 scans fully Occupied
+  // (322 of 324 VRU-scans), longest miss 1.
   judge("urban_crossing_pairs_crosswalk",
-        {bounds(0.9, -1, {-1, -1, -1, -1, -1, -1}, {-1, -1, -1, -1, -1, -1}), {1, 2, 3, 4, 5}, 20, 1});
+        {bounds(0.96, 0.016, {0.95, 0.96, -1, -1, 0.85, 0.97}, {0.96, 0.79, -1, -1, 0.81, 0.98}),
+         {1, 2, 3, 4, 5},
+         20,
+         1});
 }
 
 TEST(VruEndToEnd, RightHookAcrossTheCycleLane) {
-  // Measured: agreement 94.90 %, unsafe 0.155 %; recall 95.1 94.8 - 28.3(53) 88.7 98.2; precision 99.8 67.1 -
-  // 75.0(20) 35.3 96.9; the first frame's AOI has the north ramp -4043 in the stack only (its VRU horizon from
-  // the ego's speed estimate at the start). VRUs: 69 of 82 scans fully Occupied, longest miss 2 scans: the
-  // issue's rule is MISSED here (docs/vru.md: the cyclist seen side-on beside the ego is a car's end face to the
-  // clusterer, its track is born again and lags 0.5-1 m behind, the front edge of its footprint is missed). The
-  // bound is today's 2, not the rule's 1. Cyclist 2 stays outside the AOI's cycle-lane reach.
+  // Measured (branch vru2): agreement 95.32 %, unsafe 0.071 %; recall 95.3 98.4 - 35.8(53) 93.5 98.4; precision
+  // 99.9 74.6 - 70.4(27) 36.9 97.7; the first frame's AOI has the north ramp -4043 in the stack only (its VRU
+  // horizon from the ego's speed estimate at the start). VRUs: 79 of 82 scans fully Occupied, longest miss 1 (edge
+  // slivers, 0.02-0.08 of a cell). On branch vru_e2e the rule was missed here (69 of 82, longest miss 2: the
+  // cyclist seen side-on beside the ego read as a car's end face, its track born again); main after session 7's
+  // motion compensation already had 1, and the clusterer now classes side-on two-wheelers by their height profile
+  // (VruClustering.SideOnAndEndOnCyclistsAndCarEndFacesOfTheirLength). Cyclist 2 stays outside the AOI's
+  // cycle-lane reach.
   ilg::eval::ClassBounds b = bounds(0.935, 0.004, {0.93, 0.91, -1, 0.25, 0.86, 0.96}, {0.98, 0.63, -1, -1, 0.32, 0.95});
   b.max_lane_mismatch_frames = 1;
   judge("urban_crossing_right_hook", {b, {1}, 20, 1});

@@ -864,9 +864,9 @@ Clusterer::FitKind Clusterer::fitCluster(const uint32_t* idx, uint32_t count, co
   }
   if (!is_static) det.cls = classifyBySize(det.observed.length, det.observed.width, det.height);
   // A two-wheeler seen side-on: a face as long as a car is wide, read as the end of something long along the line of
-  // sight, unless its profile is a two-wheeler's (low wheels at both ends, a rider in the middle): then its length
-  // runs along the face.
-  if (!length_seen &&
+  // sight, unless its profile is a two-wheeler's (low wheels at both ends, a rider in the middle, no taller than a
+  // person: a post between two low things is none): then its length runs along the face.
+  if (!length_seen && h_max < params_.max_height - kPedestrianBandTopMargin &&
       (det.cls == ObjectClass::Car || det.cls == ObjectClass::Unknown || det.cls == ObjectClass::Pedestrian)) {
     const double face = det.observed.width, depth = det.observed.length;
     const Point2 across(-std::sin(det.observed.yaw), std::cos(det.observed.yaw));

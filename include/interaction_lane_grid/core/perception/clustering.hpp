@@ -8,7 +8,8 @@
 ///  2. 2D Euclidean clustering: connected components (8-neighbours) of the occupied cells of a grid;
 ///  3. an L-shape box fit per cluster: a search over headings maximising the closeness criterion of Zhang et al.,
 ///     "Efficient L-Shape Fitting for Vehicle Detection Using Laser Scanners", IV 2017;
-///  4. class from size; pieces of one vehicle that the grid split (sparse roof rows, occlusion) are merged back;
+///  4. class from size (and, for a two-wheeler seen side-on, its height profile); pieces of one vehicle that the grid
+///     split (sparse roof rows, occlusion) are merged back; people the grid joined are parted (vru_split);
 ///     clusters too large for a road user, or standing under a tall structure, are reported as static;
 ///  5. the box grown to its class's size away from the sensor when only part of the object was seen.
 ///
@@ -74,7 +75,12 @@ struct ClusteringParams {
   /// both that tall and stay one cluster) and the gap between the two largest of them is seen (no other cluster's
   /// cell on the line of sight to it: a car's rear cut in two by the shadow of the car in front stays whole); the
   /// structure check then looks at each piece's own cells. Beyond the
-  /// range where the fine cell reaches cell_size nothing is split. vru_split = false: off.
+  /// range where the fine cell reaches cell_size nothing is split. People shoulder to shoulder (0.5 m apart, no
+  /// gap the fine grid parts) are then cut between their heads: a person-high piece (no point within
+  /// kPedestrianBandTopMargin of max_height) with a face 0.75 to 2.6 m long and at most 0.8 m deep is cut where its
+  /// height profile along the face (the highest point per bin of the fine cell) dips 0.12 m or more between two
+  /// peaks at least 1.2 m high (heads); a dip with no point at all is cut only when it is seen (gapSeen: a shadow
+  /// cutting a car's face is no gap). vru_split = false: off (both).
   bool vru_split = true;
   double vru_split_max_extent = 2.5;
   double vru_split_cell = 0.1;
@@ -112,7 +118,8 @@ struct Detection {
   /// Footprint in the fixed frame, grown to at least defaultSize(cls) away from the sensor so that the sides seen
   /// stay put (not grown for Unknown and statics). yaw is the length axis, known modulo pi (no front/back), in
   /// (-pi/2, pi/2]. When the length was not seen (longer side < 2.6 m, or a single face under 3 m wide and 0.6 m
-  /// deep: a truck's rear) it is taken along the line of sight.
+  /// deep: a truck's rear) it is taken along the line of sight, unless the face has a side-on two-wheeler's height
+  /// profile (classifyBySize): then it runs along the face.
   OrientedBox2 box;
   /// Tight box around the points, same axes as box [m].
   OrientedBox2 observed;
@@ -152,7 +159,11 @@ OrientedBox2 expandBoxFromViewpoint(const OrientedBox2& observed, const Point2& 
 /// with its longer side at least kPedestrianMinExtent and height 1.0..kPedestrianMaxHeight (a post is thinner, and
 /// spans the whole height band: 0.2 to 2.5 m); otherwise unknown. The clusterer adds that a cluster whose points
 /// reach within kPedestrianBandTopMargin of ClusteringParams::max_height is taller than a person (a pole, a post, a
-/// trunk): not a pedestrian; the tracker adds speed (TrackingParams::max_pedestrian_speed).
+/// trunk): not a pedestrian; and that a face 1.0 to 2.6 m long whose length was not seen (read as the end of
+/// something long along the line of sight: a car's rear, or no class) is a two-wheeler seen side-on, its length
+/// along the face, when its height profile is one's: the outer 15 % at both ends (the wheels) no higher than 1.0 m
+/// and 0.55 of the middle half's top, which is at least 1.2 m (the rider). The tracker adds speed
+/// (TrackingParams::max_pedestrian_speed).
 ObjectClass classifyBySize(double length, double width, double height);
 /// Narrowest a pedestrian's points are on their longer side [m]: a torso seen from the side is 0.25 m deep and
 /// 0.45 m wide with the arms; a pole or a post is thinner.
