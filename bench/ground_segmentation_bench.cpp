@@ -10,7 +10,8 @@
 // GroundLabel byte per point; DIR/CASE.model, the ground model's cells; DIR/CASE.truth, the simulator's PointLabel
 // per point, for simulated cases):
 // scripts/ground_labels_compare.py compares two such folders (a speed change must not change the labels).
-// `--repeat=N [--case=SUBSTRING]` segments the cases N times untimed, for a profiler or an instruction count.
+// `--repeat=N [--case=SUBSTRING]` segments the cases N times untimed, for a profiler or an instruction count;
+// --case also limits --dump_labels and the timed run to the matching cases (the others are not even simulated).
 #include <benchmark/benchmark.h>
 
 #include <dirent.h>
@@ -115,20 +116,23 @@ std::vector<std::string> kittiFiles() {
   return files;
 }
 
-/// Every case: simulated ones always, KITTI ones when the data is there (names of the missing ones in *missing).
-std::vector<Case> makeCases(std::string* missing) {
+/// Every case whose name contains @p filter (all when empty): simulated ones always, KITTI ones when the data is there
+/// (names of the missing ones in *missing). Cases left out are not even simulated (a profiler run stays short).
+std::vector<Case> makeCases(const std::string& filter, std::string* missing) {
   std::vector<Case> cases;
-  const auto simulated = [&](const std::string& name, std::vector<ilg::LidarPoint> points) {
+  const auto wanted = [&](const std::string& name) { return name.find(filter) != std::string::npos; };
+  const auto simulated = [&](const std::string& name, const std::function<std::vector<ilg::LidarPoint>()>& points) {
+    if (!wanted(name)) return;
     Case c;
     c.name = name;
-    c.sim = std::move(points);
+    c.sim = points();
     cases.push_back(std::move(c));  // ZOE roof mount: the defaults
   };
-  simulated("Vlp16Street", simulatedScan(ilg::LidarSpec::vlp16(), false));
-  simulated("Vlp32cStreet", simulatedScan(ilg::LidarSpec::vlp32c(), false));
-  simulated("Vlp32cStreetOrganized", simulatedScan(ilg::LidarSpec::vlp32c(), true));
-  simulated("Hdl64eStreet", simulatedScan(ilg::LidarSpec::hdl64e(), false));
-  {
+  simulated("Vlp16Street", [] { return simulatedScan(ilg::LidarSpec::vlp16(), false); });
+  simulated("Vlp32cStreet", [] { return simulatedScan(ilg::LidarSpec::vlp32c(), false); });
+  simulated("Vlp32cStreetOrganized", [] { return simulatedScan(ilg::LidarSpec::vlp32c(), true); });
+  simulated("Hdl64eStreet", [] { return simulatedScan(ilg::LidarSpec::hdl64e(), false); });
+  simulated("Hdl64eStreetTwoMerged", [] {
     // Two sweeps 1 m apart (10 m/s at 10 Hz), the second moved into the first's sensor frame: a fused cloud.
     std::vector<ilg::LidarPoint> a = simulatedScan(ilg::LidarSpec::hdl64e(), false, 0.0, 7);
     const std::vector<ilg::LidarPoint> b = simulatedScan(ilg::LidarSpec::hdl64e(), false, 1.0, 8);
@@ -136,13 +140,14 @@ std::vector<Case> makeCases(std::string* missing) {
       p.x += 1.0f;  // the mount is untilted: sensor frames differ by the base's translation alone
       a.push_back(p);
     }
-    simulated("Hdl64eStreetTwoMerged", std::move(a));
-  }
+    return a;
+  });
   const std::vector<std::string> files = kittiFiles();
   if (files.empty()) *missing = "no kitti_*.bin in " + dataDir();
   for (const std::string& file : files) {
     Case c;
     c.name = "KittiHdl64e/" + file.substr(0, file.size() - 4);
+    if (!wanted(c.name)) continue;
     c.real = ilg::readKittiBin(dataDir() + "/" + file);
     c.params = kittiParams();
     cases.push_back(std::move(c));
@@ -150,12 +155,14 @@ std::vector<Case> makeCases(std::string* missing) {
   if (files.size() >= 2) {
     Case c;
     c.name = "KittiHdl64eTwoMerged/" + files[0].substr(0, files[0].size() - 4) + "+1";
-    c.real = ilg::readKittiBin(dataDir() + "/" + files[0]);
-    const ilg::LoadedCloud second = ilg::readKittiBin(dataDir() + "/" + files[1]);
-    c.real.points.insert(c.real.points.end(), second.points.begin(), second.points.end());
-    c.real.width = c.real.points.size();
-    c.params = kittiParams();
-    cases.push_back(std::move(c));
+    if (wanted(c.name)) {
+      c.real = ilg::readKittiBin(dataDir() + "/" + files[0]);
+      const ilg::LoadedCloud second = ilg::readKittiBin(dataDir() + "/" + files[1]);
+      c.real.points.insert(c.real.points.end(), second.points.begin(), second.points.end());
+      c.real.width = c.real.points.size();
+      c.params = kittiParams();
+      cases.push_back(std::move(c));
+    }
   }
   return cases;
 }
@@ -219,10 +226,9 @@ int dumpLabels(const std::string& dir, const std::vector<Case>& cases) {
 
 /// --repeat=N [--case=SUBSTRING]: segments each (matching) case N times, untimed: a fixed workload for a profiler or
 /// an instruction count (valgrind --tool=callgrind), which a timed benchmark's varying iteration count is not.
-int repeat(int times, const std::string& filter, const std::vector<Case>& cases) {
+int repeat(int times, const std::vector<Case>& cases) {
   std::size_t ground = 0;
   for (const Case& c : cases) {
-    if (c.name.find(filter) == std::string::npos) continue;
     ilg::GroundSegmenter segmenter(c.params);
     std::vector<std::uint8_t> labels;
     for (int k = 0; k < times; ++k) ground += segmenter.segment(c.view(), labels).ground;
@@ -236,16 +242,24 @@ int repeat(int times, const std::string& filter, const std::vector<Case>& cases)
 int main(int argc, char** argv) {
   std::string dump_dir, filter;
   int times = 0;
+  int kept = 1;  // this tool's own flags are taken out of argv before the benchmark library reads it
   for (int i = 1; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--dump_labels=", 14) == 0) dump_dir = argv[i] + 14;
-    if (std::strncmp(argv[i], "--repeat=", 9) == 0) times = std::atoi(argv[i] + 9);
-    if (std::strncmp(argv[i], "--case=", 7) == 0) filter = argv[i] + 7;
+    if (std::strncmp(argv[i], "--dump_labels=", 14) == 0) {
+      dump_dir = argv[i] + 14;
+    } else if (std::strncmp(argv[i], "--repeat=", 9) == 0) {
+      times = std::atoi(argv[i] + 9);
+    } else if (std::strncmp(argv[i], "--case=", 7) == 0) {
+      filter = argv[i] + 7;
+    } else {
+      argv[kept++] = argv[i];
+    }
   }
+  argc = kept;
   std::string missing;
-  static const std::vector<Case> cases = makeCases(&missing);
+  static const std::vector<Case> cases = makeCases(filter, &missing);
   if (!missing.empty()) std::fprintf(stderr, "ground_segmentation_bench: KITTI cases skipped: %s\n", missing.c_str());
   if (!dump_dir.empty()) return dumpLabels(dump_dir, cases);
-  if (times > 0) return repeat(times, filter, cases);
+  if (times > 0) return repeat(times, cases);
   for (const Case& c : cases) {
     benchmark::RegisterBenchmark(("BM_" + c.name).c_str(), [&c](benchmark::State& s) {
       runSegmenter(s, c);

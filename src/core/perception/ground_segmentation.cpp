@@ -34,6 +34,8 @@ constexpr int kMaxLowest = 16;
 constexpr float kFootMargin = 0.06f;
 /// Weight of a new observation in a sector's smoothed radial slope [-].
 constexpr float kSlopeGain = 0.5f;
+/// Bits set in a 4-bit mask (no popcnt instruction in baseline x86-64).
+constexpr std::uint8_t kBitCount4[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
 
 void require(bool ok, const char* field, const std::string& domain) {
   if (!ok) throw InvalidArgument(std::string("GroundSegmentationParams.") + field + " must be " + domain);
@@ -283,6 +285,58 @@ bool useAvx2() {
 }
 #endif
 
+/// The k (kK, or k_runtime when kK is 0) smallest of d[0, m), ascending, into out[0, k) (+inf where m < k). d must be
+/// readable and padded with +inf up to the next multiple of four. Each value goes through a min / max chain of k
+/// sorted slots, so no branch depends on the data (an insertion that stops at its place mispredicted once or twice per
+/// value); the result is the same k smallest values whatever the method.
+template <int kK>
+void lowestFew(const float* d, std::size_t m, int k_runtime, float* out) {
+  const int k = kK > 0 ? kK : k_runtime;
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const auto insert = [&](float* slots, float v) {
+    for (int j = 0; j < k; ++j) {
+      const float kept = std::min(slots[j], v);
+      v = std::max(slots[j], v);
+      slots[j] = kept;
+    }
+  };
+  for (int j = 0; j < k; ++j) out[j] = kInf;
+#if defined(__SSE2__)
+  if (m > 4) {
+    // Four lanes, each its own sorted slots, then merged in two steps (lane l with l ^ 2, then with l ^ 1): every
+    // lane then holds the k smallest of all.
+    __m128 low[kMaxLowest];
+    for (int j = 0; j < k; ++j) low[j] = _mm_set1_ps(kInf);
+    for (std::size_t i = 0; i < m; i += 4) {
+      __m128 t = _mm_loadu_ps(d + i);
+      for (int j = 0; j < k; ++j) {
+        const __m128 kept = _mm_min_ps(low[j], t);
+        t = _mm_max_ps(low[j], t);
+        low[j] = kept;
+      }
+    }
+    for (int step = 0; step < 2; ++step) {
+      __m128 other[kMaxLowest];
+      for (int j = 0; j < k; ++j) {
+        other[j] = step == 0 ? _mm_shuffle_ps(low[j], low[j], _MM_SHUFFLE(1, 0, 3, 2))
+                             : _mm_shuffle_ps(low[j], low[j], _MM_SHUFFLE(2, 3, 0, 1));
+      }
+      for (int i = 0; i < k; ++i) {
+        __m128 t = other[i];
+        for (int j = i; j < k; ++j) {  // the other lane's i-th smallest cannot land before slot i
+          const __m128 kept = _mm_min_ps(low[j], t);
+          t = _mm_max_ps(low[j], t);
+          low[j] = kept;
+        }
+      }
+    }
+    for (int j = 0; j < k; ++j) out[j] = _mm_cvtss_f32(low[j]);
+    return;
+  }
+#endif
+  for (std::size_t i = 0; i < m; ++i) insert(out, d[i]);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------- params
@@ -485,8 +539,8 @@ void GroundSegmenter::buildGrid() {
   }
   pillar_inv_length_ = static_cast<float>(1.0 / params_.pillar_length_m);
   pillar_min_.assign(max_pillars, 0.0f);
-  pillar_top_.assign(max_pillars, 0.0f);
   pillar_front_.assign(max_pillars, 0.0f);
+  raised_pillars_.assign(max_pillars, 0);
 
   const std::size_t s_count = sectors();
   sector_scale_ = static_cast<float>(static_cast<double>(s_count) / (2.0 * kPi));
@@ -579,8 +633,8 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
     points_.resize(n);
     point_ring_.resize(n);
     sorted_index_.resize(n);
-    sorted_.resize(n);
-    du_.resize(n + 4);  // + padding to a multiple of four (fitCell)
+    sorted_.resize(n + 3);  // + padding: fitCell reads a cell's points in groups of four
+    du_.resize(n + 4);      // + padding to a multiple of four (fitCell)
     dv_.resize(n + 4);
     dd_.resize(n + 4);
   }
@@ -701,10 +755,8 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
         const __m128 in_range = _mm_and_ps(_mm_cmpge_ps(rr, v_min2), _mm_cmple_ps(rr, v_max2));
         const int finite_bits = _mm_movemask_ps(finite);
         const int valid_bits = _mm_movemask_ps(_mm_and_ps(finite, in_range));
-        // Bits set in a 4-bit mask (no popcnt instruction in baseline x86-64).
-        constexpr std::uint8_t kBits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
-        non_finite += kBits[~finite_bits & 15];
-        out_of_range += kBits[finite_bits & ~valid_bits];
+        non_finite += kBitCount4[~finite_bits & 15];
+        out_of_range += kBitCount4[finite_bits & ~valid_bits];
         // Clamped in float, then truncated: the same integers as truncating and clamping (the bounds are integers),
         // and an invalid lane's NaN becomes a bound (minps / maxps return their second operand on NaN), so every
         // table index below is in range.
@@ -821,36 +873,100 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   std::fill(support_range_.begin(), support_range_.end(), 0.0f);
   std::fill(sector_height_.begin(), sector_height_.end(), 0.0f);
   std::fill(sector_slope_.begin(), sector_slope_.end(), 0.0f);
-  if (has_ring) stats_.ground_per_ring.assign(static_cast<std::size_t>(max_ring) + 1, 0u);
   for (std::size_t bin = 0; bin < rangeBins(); ++bin) {
     fitRangeBin(bin);
-    classifyRangeBin(bin, out, has_ring);  // while the bin's points are still in cache
+    classifyRangeBin(bin, out);  // while the bin's points are still in cache
+  }
+  if (has_ring) {
+    // Ground points per ring, in input order, into four interleaved histograms: consecutive points share a ring, and
+    // one histogram would chain every increment on the last one through memory. Points that are not ground (invalid
+    // ones included, whose ring slot is stale) add 0 to ring 0.
+    const std::size_t rings = static_cast<std::size_t>(max_ring) + 1;
+    ring_hist_.assign(4 * rings, 0u);
+    std::uint32_t* const h = ring_hist_.data();
+    const std::uint8_t* const lab = out;
+    std::size_t i = 0;
+    const auto add = [&](std::size_t j, std::size_t copy) {
+      const std::uint32_t is_ground = lab[j] == static_cast<std::uint8_t>(GroundLabel::kGround) ? 1u : 0u;
+      h[copy * rings + (point_ring[j] & (0u - is_ground))] += is_ground;
+    };
+#if defined(__SSE2__)
+    // Sixteen labels at a time; a block without ground (most of a street scan's walls and cars) is skipped.
+    for (; i + 16 <= n; i += 16) {
+      const __m128i block = _mm_loadu_si128(reinterpret_cast<const __m128i*>(lab + i));
+      const __m128i is_ground = _mm_cmpeq_epi8(block, _mm_set1_epi8(static_cast<char>(GroundLabel::kGround)));
+      if (_mm_movemask_epi8(is_ground) == 0) continue;
+      for (std::size_t l = 0; l < 16; ++l) add(i + l, l & 3);
+    }
+#endif
+    for (; i + 4 <= n; i += 4) {
+      for (std::size_t l = 0; l < 4; ++l) add(i + l, l);
+    }
+    for (; i < n; ++i) add(i, 0);
+    stats_.ground_per_ring.assign(rings, 0u);
+    for (std::size_t r = 0; r < rings; ++r) {
+      stats_.ground_per_ring[r] = h[r] + h[rings + r] + h[2 * rings + r] + h[3 * rings + r];
+    }
   }
   stats_.non_ground = n - non_finite - out_of_range - stats_.ground;
   stats_.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return stats_;
 }
 
-void GroundSegmenter::classifyRangeBin(std::size_t bin, std::uint8_t* labels, bool has_ring) {
+void GroundSegmenter::classifyRangeBin(std::size_t bin, std::uint8_t* labels) {
   const float threshold = static_cast<float>(params_.ground_threshold_m);
   const BinnedPoint* const sorted = sorted_.data();
   const std::uint32_t* const sorted_index = sorted_index_.data();
   const std::uint32_t* const begins = cell_begin_.data();
-  const std::uint16_t* const point_ring = point_ring_.data();
-  std::uint32_t* const per_ring = has_ring ? stats_.ground_per_ring.data() : nullptr;
   std::size_t ground = 0;
+  static_assert(static_cast<int>(GroundLabel::kNonGround) - 1 == static_cast<int>(GroundLabel::kGround),
+                "a label is kNonGround less is-ground");
+  constexpr int kNonGround = static_cast<int>(GroundLabel::kNonGround);
   for (std::size_t c = bin * sectors(), c_end = c + sectors(); c < c_end; ++c) {
     const GroundCell g = cells_[c];
     if (g.state == GroundCellState::kGround) ++stats_.cells_ground;
     if (g.state == GroundCellState::kNoGround) ++stats_.cells_no_ground;
-    for (std::uint32_t k = begins[c], end = begins[c + 1]; k < end; ++k) {
-      const BinnedPoint& q = sorted[k];
-      const bool is_ground = q.foot == 0 && q.z - (g.a * q.x + g.b * q.y + g.c) <= threshold;
-      const std::uint32_t i = sorted_index[k];
-      labels[i] = static_cast<std::uint8_t>(is_ground ? GroundLabel::kGround : GroundLabel::kNonGround);
-      ground += is_ground ? 1 : 0;
-      if (per_ring != nullptr && is_ground) ++per_ring[point_ring[i]];
+    std::uint32_t k = begins[c];
+    const std::uint32_t end = begins[c + 1];
+#if defined(__SSE2__)
+    // Four points at a time, the same float operations as below; the last group may read up to three records past
+    // the cell (sorted_ is padded) and stores only the cell's labels. No branch depends on a point.
+    const __m128 va = _mm_set1_ps(g.a), vb = _mm_set1_ps(g.b), vc = _mm_set1_ps(g.c);
+    const __m128 vthr = _mm_set1_ps(threshold);
+    const __m128i foot_mask = _mm_set1_epi32(0xff << 16);  // BinnedPoint::foot, the third byte of the fourth float
+    for (; k < end; k += 4) {
+      __m128 x = _mm_loadu_ps(&sorted[k].x), y = _mm_loadu_ps(&sorted[k + 1].x), z = _mm_loadu_ps(&sorted[k + 2].x);
+      __m128 meta = _mm_loadu_ps(&sorted[k + 3].x);
+      _MM_TRANSPOSE4_PS(x, y, z, meta);
+      const __m128 d = _mm_sub_ps(z, _mm_add_ps(_mm_add_ps(_mm_mul_ps(va, x), _mm_mul_ps(vb, y)), vc));
+      const __m128 no_foot =
+          _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(meta), foot_mask), _mm_setzero_si128()));
+      const int bits = _mm_movemask_ps(_mm_and_ps(_mm_cmple_ps(d, vthr), no_foot));
+      const auto label = [&](std::uint32_t kk, unsigned l) {
+        labels[sorted_index[kk]] = static_cast<std::uint8_t>(kNonGround - (bits >> l & 1));
+      };
+      if (k + 4 <= end) {
+        ground += kBitCount4[bits];
+        label(k, 0);
+        label(k + 1, 1);
+        label(k + 2, 2);
+        label(k + 3, 3);
+      } else {
+        for (unsigned l = 0; l < end - k; ++l) {
+          label(k + l, l);
+          ground += static_cast<std::size_t>(bits >> l & 1);
+        }
+      }
     }
+#else
+    for (; k < end; ++k) {
+      const BinnedPoint& q = sorted[k];
+      const bool is_ground = (q.foot == 0) & (q.z - (g.a * q.x + g.b * q.y + g.c) <= threshold);
+      const std::uint32_t i = sorted_index[k];
+      labels[i] = static_cast<std::uint8_t>(kNonGround - static_cast<int>(is_ground));
+      ground += is_ground ? 1 : 0;
+    }
+#endif
   }
   stats_.ground += ground;
 }
@@ -977,13 +1093,17 @@ void GroundSegmenter::markVerticalStructures(std::size_t cell) {
   // A far cell has up to ~200 pillars and often a few dozen points: then only the points' pillars are initialised.
   const bool sparse = count < pillars;
   float* const lowest = pillar_min_.data();
-  float* const top = pillar_top_.data();
   float* const front = pillar_front_.data();
+  std::uint16_t* const raised = raised_pillars_.data();
   constexpr float kInf = std::numeric_limits<float>::infinity();
   if (sparse) {
-    for (const BinnedPoint* q = first; q != last; ++q) lowest[q->pillar] = kInf;
+    for (const BinnedPoint* q = first; q != last; ++q) {
+      lowest[q->pillar] = kInf;
+      front[q->pillar] = kInf;
+    }
   } else {
     std::fill(lowest, lowest + pillars, kInf);
+    std::fill(front, front + pillars, kInf);
   }
   float cell_lo = kInf, cell_hi = -kInf;
   for (const BinnedPoint* q = first; q != last; ++q) {
@@ -993,51 +1113,35 @@ void GroundSegmenter::markVerticalStructures(std::size_t cell) {
   }
   const float step = static_cast<float>(params_.pillar_step_m);
   if (cell_hi - cell_lo <= step) return;  // no pillar can rise; foot flags are still 0 from the binning
-  // One pass for the rise and the face: a pillar's rise counts only points up to the cap above its lowest one
-  // (ground under a tree keeps its canopy out, a wall or a vehicle side rises continuously from its foot), and its
-  // face is the nearest horizontal range of a raised point (above the step, up to the cap). Both are taken for every
-  // pillar; only a pillar that rises more than the step (top - lowest > step) keeps its face.
+  // A pillar rises when it has a raised point: above the step over its lowest one, up to the cap (ground under a tree
+  // keeps its canopy out, a wall or a vehicle side rises continuously from its foot); its face is the nearest
+  // horizontal range of such a point. A point no higher than the step over the cell's lowest is nobody's raised
+  // point (every pillar's lowest is at least the cell's): most ground points are dropped by that one test.
   const float cap = static_cast<float>(params_.pillar_cap_m);
   const float ox = origin_x_, oy = origin_y_;
-  if (sparse) {
-    for (const BinnedPoint* q = first; q != last; ++q) {
-      top[q->pillar] = -kInf;
-      front[q->pillar] = kInf;
-    }
-  } else {
-    std::fill(top, top + pillars, -kInf);
-    std::fill(front, front + pillars, kInf);
-  }
-  bool any = false;  // a raised point exists: then some pillar rises
+  const float gate = cell_lo + step;
+  std::size_t n_raised = 0;
   for (const BinnedPoint* q = first; q != last; ++q) {
+    if (q->z <= gate) continue;
     const std::uint16_t p = q->pillar;
     const float lo = lowest[p];
-    if (q->z > lo + cap) continue;
-    top[p] = std::max(top[p], q->z);
-    if (q->z <= lo + step) continue;
-    any = true;
+    if (q->z > lo + cap || q->z <= lo + step) continue;
     const float dx = q->x - ox, dy = q->y - oy;
-    front[p] = std::min(front[p], dx * dx + dy * dy);
+    const float r2 = dx * dx + dy * dy;
+    if (front[p] == kInf) raised[n_raised++] = p;
+    front[p] = std::min(front[p], r2);
   }
-  if (!any) return;  // foot flags stay 0
+  if (n_raised == 0) return;  // foot flags stay 0
   // In a rising pillar the structure starts at its face less a margin (range noise): lower points in front of it
-  // are the ground before a wall or a car side, the rest is its foot.
-  const auto faceSquared = [&](std::size_t p) {
-    float f = top[p] - lowest[p] > step ? front[p] : kInf;
-    if (f < kInf) f = std::max(std::sqrt(f) - kFootMargin, 0.0f);
-    return f * f;
-  };
-  if (sparse) {
-    for (BinnedPoint* q = first; q != last; ++q) {
-      const float dx = q->x - ox, dy = q->y - oy;
-      q->foot = dx * dx + dy * dy >= faceSquared(q->pillar) ? 1 : 0;
-    }
-  } else {
-    for (std::size_t p = 0; p < pillars; ++p) front[p] = faceSquared(p);
-    for (BinnedPoint* q = first; q != last; ++q) {
-      const float dx = q->x - ox, dy = q->y - oy;
-      q->foot = dx * dx + dy * dy >= front[q->pillar] ? 1 : 0;
-    }
+  // are the ground before a wall or a car side, the rest is its foot. Other pillars keep an infinite face.
+  for (std::size_t k = 0; k < n_raised; ++k) {
+    const std::uint16_t p = raised[k];
+    const float f = std::max(std::sqrt(front[p]) - kFootMargin, 0.0f);
+    front[p] = f * f;
+  }
+  for (BinnedPoint* q = first; q != last; ++q) {
+    const float dx = q->x - ox, dy = q->y - oy;
+    q->foot = dx * dx + dy * dy >= front[q->pillar] ? 1 : 0;
   }
 }
 
@@ -1054,45 +1158,23 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
   const float hi = static_cast<float>(params_.band_above_m) + widen;
   const float lo = -static_cast<float>(params_.band_below_m) - widen;
 
-  // Candidates: residuals to the prior within the band; the lowest few kept sorted for the seed level.
-  const int k_lowest = params_.lowest_points;
-  float lowest[kMaxLowest];
-  int n_lowest = 0;
+  // Candidates: residuals to the prior within the band, appended to du, dv, dd.
   std::size_t m = 0;
   const BinnedPoint* const first = sorted_.data() + begin;
   const BinnedPoint* const last = sorted_.data() + end;
   float* const du = du_.data();
   float* const dv = dv_.data();
   float* const dd = dd_.data();
-  float worst = std::numeric_limits<float>::infinity();  // the largest kept lowest once k_lowest are kept
-  const auto insertLowest = [&](float d) {
-    if (d < worst) {  // a new lowest one: rare after the first few
-      int j = n_lowest < k_lowest ? n_lowest++ : n_lowest - 1;
-      while (j > 0 && lowest[j - 1] > d) {
-        lowest[j] = lowest[j - 1];
-        --j;
-      }
-      lowest[j] = d;
-      if (n_lowest == k_lowest) worst = lowest[n_lowest - 1];
-    }
-  };
-  const auto candidate = [&](float d, float u, float v) {
-    du[m] = u;
-    dv[m] = v;
-    dd[m] = d;
-    ++m;
-    insertLowest(d);
-  };
   const BinnedPoint* q = first;
 #if defined(__SSE2__)
-  // Four points at a time, the same float operations as below. Which points are candidates is data-dependent (it
-  // mispredicts in cells that mix ground and obstacle): decided per four, with a fast path when all four or none are.
+  // Four points at a time, the same float operations as one at a time; the last group reads up to three records past
+  // the cell (sorted_ is padded), which a lane mask drops.
   {
     const __m128 va = _mm_set1_ps(prior.a), vb = _mm_set1_ps(prior.b), vc = _mm_set1_ps(prior.c);
     const __m128 vhi = _mm_set1_ps(hi), vlo = _mm_set1_ps(lo), vcx = _mm_set1_ps(cx), vcy = _mm_set1_ps(cy);
     const __m128i foot_mask = _mm_set1_epi32(0xff << 16);  // BinnedPoint::foot, the third byte of the fourth float
     alignas(16) float tu[4], tv[4], td[4];
-    for (; q + 4 <= last; q += 4) {
+    const auto group = [&](__m128 in_cell) {
       __m128 x = _mm_loadu_ps(&q[0].x), y = _mm_loadu_ps(&q[1].x), z = _mm_loadu_ps(&q[2].x);
       __m128 meta = _mm_loadu_ps(&q[3].x);
       _MM_TRANSPOSE4_PS(x, y, z, meta);
@@ -1100,10 +1182,9 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
       const __m128 u = _mm_sub_ps(x, vcx), v = _mm_sub_ps(y, vcy);
       const __m128 no_foot =
           _mm_castsi128_ps(_mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(meta), foot_mask), _mm_setzero_si128()));
-      const __m128 keep = _mm_and_ps(_mm_and_ps(_mm_cmple_ps(d, vhi), _mm_cmpge_ps(d, vlo)), no_foot);
+      const __m128 keep =
+          _mm_and_ps(_mm_and_ps(_mm_cmple_ps(d, vhi), _mm_cmpge_ps(d, vlo)), _mm_and_ps(no_foot, in_cell));
       const int bits = _mm_movemask_ps(keep);
-      if (bits == 0) continue;
-      const int low_bits = bits & _mm_movemask_ps(_mm_cmplt_ps(d, _mm_set1_ps(worst)));
       if (bits == 15) {
         _mm_storeu_ps(du + m, u);
         _mm_storeu_ps(dv + m, v);
@@ -1114,39 +1195,53 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
         _mm_store_ps(tu, u);
         _mm_store_ps(tv, v);
         _mm_store_ps(td, d);
-        for (int k = 0; k < 4; ++k) {
-          du[m] = tu[k];
-          dv[m] = tv[k];
-          dd[m] = td[k];
-          m += static_cast<std::size_t>(bits >> k & 1);
+        for (int l = 0; l < 4; ++l) {
+          du[m] = tu[l];
+          dv[m] = tv[l];
+          dd[m] = td[l];
+          m += static_cast<std::size_t>(bits >> l & 1);
         }
       }
-      if (low_bits != 0) {  // the lowest few, in the same order as one point at a time
-        _mm_store_ps(td, d);
-        for (int k = 0; k < 4; ++k) {
-          if (low_bits >> k & 1) insertLowest(td[k]);
-        }
-      }
+    };
+    for (; q + 4 <= last; q += 4) group(_mm_castsi128_ps(_mm_set1_epi32(-1)));
+    if (q < last) {
+      const __m128i lane = _mm_setr_epi32(0, 1, 2, 3);
+      group(_mm_castsi128_ps(_mm_cmplt_epi32(lane, _mm_set1_epi32(static_cast<int>(last - q)))));
     }
   }
-#endif
+#else
   for (; q != last; ++q) {
     const float d = q->z - (prior.a * q->x + prior.b * q->y + prior.c);
     if (d > hi || d < lo || q->foot != 0) continue;
-    candidate(d, q->x - cx, q->y - cy);
+    du[m] = q->x - cx;
+    dv[m] = q->y - cy;
+    dd[m] = d;
+    ++m;
   }
+#endif
   if (m < min_points) return false;
-  float seed_level = 0.0f;
-  for (int j = 0; j < n_lowest; ++j) seed_level += lowest[j];
-  seed_level = seed_level / static_cast<float>(n_lowest) + static_cast<float>(params_.seed_band_m);
-
-  const double ridge2 = params_.regularization_m * params_.regularization_m;
-  // Padding after the last candidate (up to a multiple of four): d = +inf fails both the seed and the inlier test.
+  // Padding after the last candidate (up to a multiple of four): d = +inf fails both the seed and the inlier test,
+  // and is never one of the lowest.
   for (std::size_t j = m; j < m + 3; ++j) {
     du[j] = 0.0f;
     dv[j] = 0.0f;
     dd[j] = std::numeric_limits<float>::infinity();
   }
+  // Seed level: the mean of the lowest few candidates (the candidates are finite, so the first min(m, k) of the k
+  // smallest values are theirs), plus the band.
+  const int k_lowest = params_.lowest_points;
+  float lowest[kMaxLowest];
+  if (k_lowest == 3) {
+    lowestFew<3>(dd, m, k_lowest, lowest);
+  } else {
+    lowestFew<0>(dd, m, k_lowest, lowest);
+  }
+  const int n_lowest = static_cast<int>(std::min<std::size_t>(m, static_cast<std::size_t>(k_lowest)));
+  float seed_level = 0.0f;
+  for (int j = 0; j < n_lowest; ++j) seed_level += lowest[j];
+  seed_level = seed_level / static_cast<float>(n_lowest) + static_cast<float>(params_.seed_band_m);
+
+  const double ridge2 = params_.regularization_m * params_.regularization_m;
   Moments seeds;
   seeds.addSeeds(du, dv, dd, m, seed_level);
   double a, b, mu, mv, md;

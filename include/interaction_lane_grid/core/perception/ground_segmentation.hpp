@@ -186,7 +186,7 @@ class GroundSegmenter {
   void markVerticalStructures(std::size_t cell);
   void fitRangeBin(std::size_t bin);
   void updateSector(std::size_t sector, float r_mid, const GroundCell& plane);
-  void classifyRangeBin(std::size_t bin, std::uint8_t* labels, bool has_ring);
+  void classifyRangeBin(std::size_t bin, std::uint8_t* labels);
   bool fitCell(std::size_t cell, const GroundCell& prior, double gap_m, GroundCell* out);
 
   GroundSegmentationParams params_;
@@ -231,8 +231,10 @@ class GroundSegmenter {
   std::vector<std::uint32_t> cell_cursor_;  ///< Write position per cell during the sort.
   std::vector<std::uint32_t> sorted_index_;
   std::vector<BinnedPoint> sorted_;
-  // Per-pillar scratch of one cell.
-  std::vector<float> pillar_min_, pillar_top_, pillar_front_;
+  // Per-pillar scratch of one cell: lowest point, face (nearest raised point's squared range) and the rising ones.
+  std::vector<float> pillar_min_, pillar_front_;
+  std::vector<std::uint16_t> raised_pillars_;
+  std::vector<std::uint32_t> ring_hist_;  ///< Ground points per ring, four interleaved copies.
   // Per-cell scratch: residuals of one cell's points to the prior.
   std::vector<float> du_, dv_, dd_;
 };
