@@ -8,10 +8,14 @@
   <arg name="goal_lanelet" default="1013"/>
   <arg name="mode" default="transport" doc="transport | in_manager"/>
   <arg name="scans" default="300" doc="in_manager: clouds to publish (the bag is looped)"/>
+  <arg name="timeline" default="false" doc="in_manager: also report where each scan's time goes, stage by stage"/>
+  <arg name="timeline_csv" default="" doc="in_manager: every stage timeline entry into this CSV file"/>
+  <arg name="manager_threads" default="4"/>
   <param name="use_sim_time" value="false"/>
   <include file="$(find interaction_lane_grid)/launch/stack.launch">
     <arg name="map" value="$(arg map)"/>
     <arg name="goal_lanelet" value="$(arg goal_lanelet)"/>
+    <arg name="manager_threads" value="$(arg manager_threads)"/>
   </include>
   <group if="$(eval mode == 'transport')">
     <node pkg="interaction_lane_grid" type="latency_bench" name="latency_bench" output="screen" required="true">
@@ -23,6 +27,8 @@
           args="load interaction_lane_grid/LatencyPlayer ilg_manager" output="screen">
       <param name="bag" value="$(arg bag)"/>
       <param name="scans" value="$(arg scans)"/>
+      <param name="timeline" value="$(arg timeline)"/>
+      <param name="timeline_csv" value="$(arg timeline_csv)"/>
     </node>
     <node pkg="interaction_lane_grid" type="latency_bench" name="latency_bench" output="screen" required="true">
       <param name="in_manager" value="true"/>

@@ -23,6 +23,7 @@
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 #include "interaction_lane_grid/ros/stage_params.hpp"
+#include "interaction_lane_grid/ros/stage_timeline.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
@@ -68,12 +69,14 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
 
   // Both clouds of one scan carry the scan's stamp: process when the pair is complete.
   void onGround(const sensor_msgs::PointCloud2::ConstPtr& c) {
+    ros_glue::StageTimer("free_space.ground in", c->header.stamp).stop();
     common_->addresses().log("received", ground_sub_.getTopic(), c->header.stamp, c.get());
     if (badStamp(*c, ground_sub_.getTopic())) return;
     ground_ = c;
     tryProcess();
   }
   void onObstacles(const sensor_msgs::PointCloud2::ConstPtr& c) {
+    ros_glue::StageTimer("free_space.obstacles in", c->header.stamp).stop();
     common_->addresses().log("received", obstacle_sub_.getTopic(), c->header.stamp, c.get());
     if (badStamp(*c, obstacle_sub_.getTopic())) return;
     obstacles_ = c;
@@ -100,6 +103,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
 
   void process(const sensor_msgs::PointCloud2& ground, const sensor_msgs::PointCloud2& obstacles) {
     const ros::WallTime start = ros::WallTime::now();
+    ros_glue::StageTimer timer("free_space", ground.header.stamp);
     common_->stats().received();
     if (const auto bad = ros_glue::checkStamp(ground.header.stamp, ros::Time::now(), params_.max_stamp_skew_s)) {
       if (log_throttle_.allow(ground_sub_.getTopic(), *bad)) {
@@ -138,6 +142,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       return;
     }
     const Eigen::Isometry3d& sensor_in_map = *T;
+    ros_glue::StageTimer update_timer("free_space.update", ground.header.stamp);
     try {
       stage_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()));
     } catch (const core::Error& e) {
@@ -145,6 +150,8 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       common_->stats().dropped(e.what());
       return;
     }
+    update_timer.stop();
+    ros_glue::StageTimer publish_timer("free_space.grid, polygons and publish", ground.header.stamp);
     const core::FieldOfViewLimits& fov = stage_->estimator().stats().fov;
     NODELET_INFO_ONCE("field of view: sensor %.2f m above the local ground, near limit %.2f m, far limit %.1f m",
                       fov.sensor_height_m, stage_->estimator().nearLimit(), fov.far_m);

@@ -36,6 +36,7 @@
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/stage_params.hpp"
+#include "interaction_lane_grid/ros/stage_timeline.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
@@ -145,6 +146,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     }
   }
   void onAoi(const AreaOfInterest::ConstPtr& msg) {
+    ros_glue::StageTimer("characterizer.aoi in", msg->header.stamp).stop();
     if (!usable(*msg, aoi_sub_, ros_glue::checkAreaOfInterest(*msg))) return;
     std::lock_guard<std::mutex> lock(mutex_);
     last_aoi_wall_ = ros::WallTime::now();
@@ -153,12 +155,14 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     process(assembler_->add<kAoi>(static_cast<int64_t>(msg->header.stamp.toNSec()), msg, wallNs()));
   }
   void onFov(const geometry_msgs::PolygonStamped::ConstPtr& msg) {
+    ros_glue::StageTimer("characterizer.fov in", msg->header.stamp).stop();
     if (!usable(*msg, fov_sub_, ros_glue::checkPolygon(msg->polygon, "polygon"))) return;
     std::lock_guard<std::mutex> lock(mutex_);
     last_fov_wall_ = ros::WallTime::now();
     process(assembler_->add<kFov>(static_cast<int64_t>(msg->header.stamp.toNSec()), msg, wallNs()));
   }
   void onObjects(const TrackedObjectArray::ConstPtr& msg) {
+    ros_glue::StageTimer("characterizer.objects in", msg->header.stamp).stop();
     if (!usable(*msg, objects_sub_, ros_glue::checkObjects(*msg))) return;
     std::lock_guard<std::mutex> lock(mutex_);
     last_objects_wall_ = ros::WallTime::now();
@@ -187,6 +191,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   }
 
   void onGrid(const nav_msgs::OccupancyGrid::ConstPtr& grid) {
+    ros_glue::StageTimer("characterizer.grid in", grid->header.stamp).stop();
     common_->addresses().log("received", grid_sub_.getTopic(), grid->header.stamp, grid.get());
     // Bad grids are dropped with a reason; nothing already received is lost.
     auto bad = ros_glue::checkOccupancyGrid(*grid);
@@ -242,6 +247,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   void characterize(const Assembler::Scan& scan) {
     const ros::WallTime start = ros::WallTime::now();
     const nav_msgs::OccupancyGrid::ConstPtr& grid = scan.grid;
+    ros_glue::StageTimer timer("characterizer", grid->header.stamp);
     const auto& aoi_in = std::get<kAoi>(scan.inputs);
     const auto& objects_in = std::get<kObjects>(scan.inputs);
     const auto& fov_in = std::get<kFov>(scan.inputs);

@@ -3,6 +3,8 @@
 // non-ground clouds (same header and fields, deskewed x y z), with gravity from tf (cloud frame -> base frame).
 // Operational level of the paper, section III-C.
 
+#include <algorithm>
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <string>
@@ -24,6 +26,7 @@
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 #include "interaction_lane_grid/ros/stage_params.hpp"
+#include "interaction_lane_grid/ros/stage_timeline.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
@@ -71,6 +74,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     const ros::WallTime start = ros::WallTime::now();
+    ros_glue::StageTimer timer("ground", cloud->header.stamp);
     common_->stats().received();
     common_->addresses().log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
     if (const auto bad = ros_glue::checkStamp(cloud->header.stamp, ros::Time::now(), params_.max_stamp_skew_s)) {
@@ -92,14 +96,15 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     if (const auto back = common_->wentBack(cloud->header.stamp)) {
       NODELET_WARN("cloud on %s went back in time (%.3f s); continuing (bag loop?)", sub_.getTopic().c_str(), *back);
     }
-    // Deskewed once here: free space and objects receive the deskewed clouds and use the pose at the stamp.
-    sensor_msgs::PointCloud2::ConstPtr input = cloud;
+    // Deskewed once here: free space and objects receive the deskewed clouds and use the pose at the stamp. Into a
+    // member reused from scan to scan (its buffer stays allocated): only the selected points are published.
+    const sensor_msgs::PointCloud2* input = cloud.get();
     std::optional<core::PointCloudView> deskewed_view;
     if (params_.stage.deskew) {
-      auto deskewed = boost::make_shared<sensor_msgs::PointCloud2>();
-      if (!deskew(*cloud, *deskewed)) return;
+      ros_glue::StageTimer deskew_timer("ground.deskew", cloud->header.stamp);
+      if (!deskew(*cloud, deskewed_)) return;
       if (deskew_.status == ros_glue::DeskewOutcome::Status::kDeskewed) {
-        input = deskewed;
+        input = &deskewed_;
         deskewed_view = ros_glue::makeView(*input, &why);
       }
     }
@@ -114,6 +119,7 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
         return;
       }
     }
+    ros_glue::StageTimer segment_timer("ground.segment", cloud->header.stamp);
     try {
       stage_->segment(points, stage_->sensorToBase(from_tf ? &*from_tf : nullptr));
     } catch (const core::Error& e) {
@@ -127,15 +133,19 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
       NODELET_WARN_THROTTLE(10.0, "%zu of %zu points on %s have NaN/inf coordinates and are left out", st.non_finite,
                             view->count, sub_.getTopic().c_str());
     }
-    auto ground = boost::make_shared<sensor_msgs::PointCloud2>();
-    auto nonground = boost::make_shared<sensor_msgs::PointCloud2>();
+    segment_timer.stop();
+    ros_glue::StageTimer select_timer("ground.select and publish", cloud->header.stamp);
+    // The non-ground cloud first: the Objects nodelet starts on it (its compensated cloud goes on to the free space)
+    // while this one selects the ground points.
     const std::vector<uint8_t>& labels = stage_->labels();
-    ros_glue::selectPoints(*input, labels, static_cast<uint8_t>(core::GroundLabel::kGround), *ground);
+    auto nonground = boost::make_shared<sensor_msgs::PointCloud2>();
     ros_glue::selectPoints(*input, labels, static_cast<uint8_t>(core::GroundLabel::kNonGround), *nonground);
-    common_->addresses().log("published", ground_pub_.getTopic(), ground->header.stamp, ground.get());
     common_->addresses().log("published", nonground_pub_.getTopic(), nonground->header.stamp, nonground.get());
-    ground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(ground));
     nonground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(nonground));
+    auto ground = boost::make_shared<sensor_msgs::PointCloud2>();
+    ros_glue::selectPoints(*input, labels, static_cast<uint8_t>(core::GroundLabel::kGround), *ground);
+    common_->addresses().log("published", ground_pub_.getTopic(), ground->header.stamp, ground.get());
+    ground_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(ground));
     if (params_.publish_labelled && labelled_pub_.getNumSubscribers() > 0) {
       auto labelled = boost::make_shared<sensor_msgs::PointCloud2>();
       ros_glue::labelledCloud(*input, labels, *labelled);
@@ -152,11 +162,19 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     // in wall time. tf2's own timeout runs on the ROS clock: with simulated time it could run out while the pose
     // waited in the tf callback queue of a busy manager (the pose was then extrapolated, and the same bag gave
     // LaneGrids a few bits apart from run to run).
+    // Woken by the tf feed's next message (not a 1 ms poll: the pose usually comes within microseconds).
     auto wait = [&](const ros::Time& latest) {
-      const ros::WallTime until = ros::WallTime::now() + ros::WallDuration(params_.tf_timeout_s);
-      while (!common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, latest) &&
-             ros::WallTime::now() < until && ros::ok()) {
-        ros::WallDuration(0.001).sleep();
+      ros_glue::StageTimer wait_timer("ground.deskew.wait for the sweep's last pose", cloud.header.stamp);
+      using Clock = std::chrono::steady_clock;
+      const Clock::time_point until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                         std::chrono::duration<double>(params_.tf_timeout_s));
+      const ros_glue::TfFeed& feed = common_->tfFeed();
+      while (ros::ok()) {
+        const uint64_t seen = feed.version();
+        if (common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, latest)) return;
+        const Clock::time_point now = Clock::now();
+        if (now >= until) return;
+        feed.waitForNewer(seen, std::min(until, now + std::chrono::milliseconds(10)));  // ros::ok() at least at 100 Hz
       }
     };
     deskew_ = ros_glue::deskewCloud(cloud, common_->tf(), params_.fixed_frame, params_.stage.deskew_pose_step_s,
@@ -224,7 +242,8 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
   Params params_;
   std::unique_ptr<core::GroundStage> stage_;
   std::unique_ptr<ros_glue::LiveParams> live_;
-  ros_glue::DeskewOutcome deskew_;  // of the last cloud
+  ros_glue::DeskewOutcome deskew_;     // of the last cloud
+  sensor_msgs::PointCloud2 deskewed_;  // the last cloud deskewed (onCloud's scratch)
   std::size_t deskewed_frames_ = 0, untimed_frames_ = 0, rejected_frames_ = 0;
   bool warned_untimed_ = false;
   std::unique_ptr<ros_glue::NodeletCommon> common_;

@@ -36,6 +36,7 @@
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
 #include "interaction_lane_grid/ros/pipeline_hand_off.hpp"
 #include "interaction_lane_grid/ros/stage_params.hpp"
+#include "interaction_lane_grid/ros/stage_timeline.hpp"
 
 namespace interaction_lane_grid {
 
@@ -182,6 +183,7 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
 
   void onSync(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     last_sync_ = ros::WallTime::now();
+    ros_glue::StageTimer timer("aoi", cloud->header.stamp);
     common_->addresses().log("received", sync_sub_.getTopic(), cloud->header.stamp, cloud.get());
     if (const auto bad = ros_glue::checkStamp(cloud->header.stamp, ros::Time::now(), ros_glue::kDefaultMaxStampSkewS)) {
       NODELET_ERROR_THROTTLE(2.0, "scan on %s ignored for the AOI: %s", sync_sub_.getTopic().c_str(), bad->c_str());

@@ -4,6 +4,9 @@
 // each cloud from publishing to receiving its LaneGrid and publishes one report on ~report (std_msgs/String,
 // latched): p50, p99, p99.9 and max of the latency and the manager process's CPU over the run, with and without the
 // player's own thread. `latency_bench --in-manager` prints it (launch/latency.launch mode:=in_manager).
+// With ~timeline true it also records the stack's stage timeline (ros/stage_timeline.hpp) and reports, per stage,
+// when it began after the cloud was published and how long it ran (p50 / p99 over the scans), so that waits show as
+// gaps between stages; ~timeline_csv PATH writes every entry (stage, stamp, begin and end after publishing, ms).
 
 #include <time.h>
 #include <unistd.h>
@@ -34,6 +37,7 @@
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/ros/latency_stats.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
+#include "interaction_lane_grid/ros/stage_timeline.hpp"
 
 namespace interaction_lane_grid {
 
@@ -45,6 +49,8 @@ class LatencyPlayerNodelet : public nodelet::Nodelet {
     double start_delay_s = 3.0;                    ///< wall time before the first cloud (the stack starts) [s]
     std::string cloud_topic = "/velodyne_points";  ///< where the clouds go
     std::string lane_grid_topic = "lane_grid";     ///< where their LaneGrids come back
+    bool timeline = false;                         ///< report where each scan's time goes, stage by stage
+    std::string timeline_csv;                      ///< every stage timeline entry into this file ("": none)
   };
 
   ~LatencyPlayerNodelet() override {
@@ -75,6 +81,9 @@ class LatencyPlayerNodelet : public nodelet::Nodelet {
       ros_glue::requireNonEmpty(pnh, "cloud_topic", params_.cloud_topic);
       params_.lane_grid_topic = ros_glue::param(pnh, "lane_grid_topic", params_.lane_grid_topic);
       ros_glue::requireNonEmpty(pnh, "lane_grid_topic", params_.lane_grid_topic);
+      params_.timeline = ros_glue::param(pnh, "timeline", params_.timeline);
+      params_.timeline_csv = ros_glue::param(pnh, "timeline_csv", params_.timeline_csv);
+      params_.timeline = params_.timeline || !params_.timeline_csv.empty();
       readBag();
     } catch (const std::exception& e) {
       NODELET_ERROR("latency_player not started: %s", e.what());
@@ -127,6 +136,9 @@ class LatencyPlayerNodelet : public nodelet::Nodelet {
     const auto it = sent_.find(g->header.stamp.toNSec());
     if (it == sent_.end() || g->status == LaneGrid::NO_OUTPUT) return;
     latency_ms_.push_back(std::chrono::duration<double, std::milli>(now - it->second).count());
+    if (params_.timeline) {
+      received_ns_[it->first] = std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count();
+    }
     sent_.erase(it);
   }
 
@@ -146,6 +158,7 @@ class LatencyPlayerNodelet : public nodelet::Nodelet {
                                           std::chrono::duration<double>(params_.start_delay_s));
     if (!sleepUntil(start)) return;
     const ros::Time t0 = ros::Time::now();
+    if (params_.timeline) ros_glue::StageTimeline::instance().enable(true);
     const double cpu0 = ros_glue::processCpuSeconds(), own0 = threadCpuSeconds();
     int clouds = 0;
     bool static_sent = false;
@@ -163,7 +176,12 @@ class LatencyPlayerNodelet : public nodelet::Nodelet {
           out->header.stamp = t0 + offset + (e.cloud->header.stamp - bag_begin_);
           {
             std::lock_guard<std::mutex> lock(mutex_);
-            sent_[out->header.stamp.toNSec()] = Clock::now();
+            const auto now = Clock::now();
+            sent_[out->header.stamp.toNSec()] = now;
+            if (params_.timeline) {
+              published_ns_[out->header.stamp.toNSec()] =
+                  std::chrono::duration_cast<std::chrono::nanoseconds>(now.time_since_epoch()).count();
+            }
           }
           cloud_pub_.publish(out);
           ++clouds;
@@ -196,8 +214,62 @@ class LatencyPlayerNodelet : public nodelet::Nodelet {
                   ros_glue::percentile(latency, 0.999),
                   latency.empty() ? 0.0 : *std::max_element(latency.begin(), latency.end()), mean, 100.0 * cpu / wall,
                   wall, 100.0 * (cpu - own) / wall);
-    NODELET_INFO("%s", text);
-    publishReport(text);
+    std::string report = text;
+    if (params_.timeline) {
+      ros_glue::StageTimeline::instance().enable(false);
+      report += timelineReport(ros_glue::StageTimeline::instance().take());
+    }
+    NODELET_INFO("%s", report.c_str());
+    publishReport(report);
+  }
+
+  // Per stage: when it began after its cloud was published and how long it ran, p50 / p99 over the scans whose
+  // LaneGrid came back; the LaneGrid's arrival at this player last.
+  std::string timelineReport(const std::vector<ros_glue::StageTimeline::Entry>& entries) {
+    std::map<uint64_t, int64_t> published, received;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      published = published_ns_;
+      received = received_ns_;
+    }
+    std::FILE* csv = params_.timeline_csv.empty() ? nullptr : std::fopen(params_.timeline_csv.c_str(), "w");
+    if (csv != nullptr) std::fprintf(csv, "stage,stamp_ns,begin_ms,end_ms,cpu_ms\n");
+    struct Sample {
+      std::vector<double> begin, duration, cpu;  // [ms]
+    };
+    std::vector<std::string> order;  // stages in the order first seen
+    std::map<std::string, Sample> by_stage;
+    auto add = [&](const std::string& stage, uint64_t stamp, int64_t begin, int64_t end, int64_t cpu) {
+      const auto p = published.find(stamp);
+      if (p == published.end() || received.count(stamp) == 0) return;  // a scan without its LaneGrid
+      const double b = 1e-6 * static_cast<double>(begin - p->second), e = 1e-6 * static_cast<double>(end - p->second);
+      if (by_stage.count(stage) == 0) order.push_back(stage);
+      Sample& s = by_stage[stage];
+      s.begin.push_back(b);
+      s.duration.push_back(e - b);
+      s.cpu.push_back(1e-6 * static_cast<double>(cpu));
+      if (csv != nullptr) {
+        std::fprintf(csv, "%s,%llu,%.4f,%.4f,%.4f\n", stage.c_str(), static_cast<unsigned long long>(stamp), b, e,
+                     1e-6 * static_cast<double>(cpu));
+      }
+    };
+    for (const auto& e : entries) add(e.stage, e.stamp_ns, e.begin_ns, e.end_ns, e.cpu_ns);
+    for (const auto& r : received) add("lane_grid received by the player", r.first, r.second, r.second, 0);
+    if (csv != nullptr) std::fclose(csv);
+    std::string out =
+        "\n  stage timeline [ms after the cloud was published]: begin p50 / p99, duration p50 / p99, CPU p50 / mean";
+    char line[256];
+    for (const auto& stage : order) {
+      const Sample& v = by_stage[stage];
+      double cpu_mean = 0.0;
+      for (double c : v.cpu) cpu_mean += c / static_cast<double>(v.cpu.size());
+      std::snprintf(line, sizeof(line), "\n    %-42s %7.3f / %7.3f  %7.3f / %7.3f  %6.3f / %6.3f  (%zu)", stage.c_str(),
+                    ros_glue::percentile(v.begin, 0.5), ros_glue::percentile(v.begin, 0.99),
+                    ros_glue::percentile(v.duration, 0.5), ros_glue::percentile(v.duration, 0.99),
+                    ros_glue::percentile(v.cpu, 0.5), cpu_mean, v.begin.size());
+      out += line;
+    }
+    return out;
   }
 
   void publishReport(const std::string& text) {
@@ -215,6 +287,7 @@ class LatencyPlayerNodelet : public nodelet::Nodelet {
   std::mutex mutex_;
   std::map<std::uint64_t, std::chrono::steady_clock::time_point> sent_;
   std::vector<double> latency_ms_;
+  std::map<std::uint64_t, int64_t> published_ns_, received_ns_;  // per stamp, steady clock (~timeline)
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };

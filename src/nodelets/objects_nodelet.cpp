@@ -23,6 +23,7 @@
 #include "interaction_lane_grid/ros/object_conversions.hpp"
 #include "interaction_lane_grid/ros/point_cloud.hpp"
 #include "interaction_lane_grid/ros/stage_params.hpp"
+#include "interaction_lane_grid/ros/stage_timeline.hpp"
 #include "interaction_lane_grid/ros/tf_lookup.hpp"
 
 namespace interaction_lane_grid {
@@ -74,6 +75,7 @@ class ObjectsNodelet : public nodelet::Nodelet {
 
   void onCloud(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     const ros::WallTime start = ros::WallTime::now();
+    ros_glue::StageTimer timer("objects", cloud->header.stamp);
     common_->stats().received();
     common_->addresses().log("received", sub_.getTopic(), cloud->header.stamp, cloud.get());
     if (const auto bad = ros_glue::checkStamp(cloud->header.stamp, ros::Time::now(), params_.max_stamp_skew_s)) {
@@ -106,8 +108,23 @@ class ObjectsNodelet : public nodelet::Nodelet {
     core::SweepPose pose;
     pose.sensor_in_base = *in_base;
     pose.sensor_in_fixed = *in_fixed;
+    const int64_t stamp_ns = static_cast<int64_t>(cloud->header.stamp.toNSec());
+    // The compensated cloud goes out before the clustering: the free space, which takes it, then runs on another of
+    // the manager's threads while this one clusters and tracks (the compensation needs only the previous scan's
+    // tracks). The message holds the stage's compensated bytes, which the clustering goes on reading.
+    sensor_msgs::PointCloud2::ConstPtr compensated;
     try {
-      const core::TrackerReport rep = stage_->update(*view, pose, static_cast<int64_t>(cloud->header.stamp.toNSec()));
+      ros_glue::StageTimer t("objects.compensate and publish", cloud->header.stamp);
+      stage_->compensate(*view, pose, stamp_ns);
+      compensated = publishCompensated(cloud);
+    } catch (const core::Error& e) {
+      NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), e.what());
+      common_->stats().dropped(e.what());
+      return;
+    }
+    try {
+      ros_glue::StageTimer t("objects.cluster and track", cloud->header.stamp);
+      const core::TrackerReport rep = stage_->track(pose, stamp_ns);
       if (rep.status == core::TrackerStatus::ResetTimeBackwards || rep.status == core::TrackerStatus::ResetTimeGap) {
         NODELET_WARN("tracks reset (%s): %zu cleared", core::toString(rep.status), rep.cleared_tracks);
       }
@@ -116,7 +133,6 @@ class ObjectsNodelet : public nodelet::Nodelet {
       common_->stats().dropped(e.what());
       return;
     }
-    publishCompensated(cloud);
     auto out = boost::make_shared<TrackedObjectArray>();
     out->header.stamp = cloud->header.stamp;
     out->header.frame_id = params_.fixed_frame;
@@ -134,13 +150,14 @@ class ObjectsNodelet : public nodelet::Nodelet {
     common_->diagnostics().update();
   }
 
-  // The received cloud itself when no point moved (zero-copy), else a new message with the stage's compensated bytes.
-  void publishCompensated(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
+  // The received cloud itself when no point moved (zero-copy), else a new message that takes the stage's compensated
+  // bytes (no copy: the stage's view of them stays valid while the message lives). Returns what was published.
+  sensor_msgs::PointCloud2::ConstPtr publishCompensated(const sensor_msgs::PointCloud2::ConstPtr& cloud) {
     const core::PointCloudView& c = stage_->compensated();
     if (c.data == cloud->data.data()) {
       common_->addresses().log("published", compensated_pub_.getTopic(), cloud->header.stamp, cloud.get());
       compensated_pub_.publish(cloud);
-      return;
+      return cloud;
     }
     auto out = boost::make_shared<sensor_msgs::PointCloud2>();
     out->header = cloud->header;
@@ -151,9 +168,10 @@ class ObjectsNodelet : public nodelet::Nodelet {
     out->point_step = cloud->point_step;
     out->row_step = cloud->row_step;
     out->is_dense = cloud->is_dense;
-    out->data.assign(c.data, c.data + cloud->data.size());
+    out->data = stage_->releaseCompensatedBytes();  // count * stride bytes: the cloud's size (makeView checked it)
     common_->addresses().log("published", compensated_pub_.getTopic(), out->header.stamp, out.get());
     compensated_pub_.publish(sensor_msgs::PointCloud2::ConstPtr(out));
+    return out;
   }
 
   Params params_;

@@ -3,6 +3,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <type_traits>
 
 #include "interaction_lane_grid/core/common/input_checks.hpp"
 #include "interaction_lane_grid/ros/params.hpp"
@@ -20,37 +21,53 @@ std::string num(double v) {
   return buf;
 }
 
+// A field's name is a string or a lambda that spells it, called only for the message of a problem found: the checks
+// run on every message, and naming every vertex of a thousand-vertex polygon would build thousands of strings.
+template <typename F>
+std::string spell(const F& field) {
+  if constexpr (std::is_invocable_v<const F&>) {
+    return field();
+  } else {
+    return std::string(field);
+  }
+}
+
 // A coordinate (finite, within the core's limit).
-Problem coordinate(double v, const std::string& field) {
+template <typename F>
+Problem coordinate(double v, const F& field) {
   if (core::usableCoordinate(v)) return std::nullopt;
-  return field + " = " + num(v) + " is not finite or beyond " + num(core::kMaxCoordinateM) + " m";
+  return spell(field) + " = " + num(v) + " is not finite or beyond " + num(core::kMaxCoordinateM) + " m";
 }
 
 // A finite value in [lo, hi].
-Problem inRange(double v, double lo, double hi, const std::string& field) {
+template <typename F>
+Problem inRange(double v, double lo, double hi, const F& field) {
   if (v >= lo && v <= hi) return std::nullopt;
-  return field + " = " + num(v) + " is not in [" + num(lo) + ", " + num(hi) + "]";
+  return spell(field) + " = " + num(v) + " is not in [" + num(lo) + ", " + num(hi) + "]";
 }
 
-Problem finite(double v, const std::string& field) {
+template <typename F>
+Problem finite(double v, const F& field) {
   if (std::isfinite(v)) return std::nullopt;
-  return field + " = " + num(v) + " is not finite";
+  return spell(field) + " = " + num(v) + " is not finite";
 }
 
-template <typename P>
-Problem point(const P& p, const std::string& field) {
-  if (auto e = coordinate(p.x, field + ".x")) return e;
-  if (auto e = coordinate(p.y, field + ".y")) return e;
-  return coordinate(p.z, field + ".z");
+template <typename P, typename F>
+Problem point(const P& p, const F& field) {
+  if (core::usableCoordinate(p.x) && core::usableCoordinate(p.y) && core::usableCoordinate(p.z)) return std::nullopt;
+  if (auto e = coordinate(p.x, [&] { return spell(field) + ".x"; })) return e;
+  if (auto e = coordinate(p.y, [&] { return spell(field) + ".y"; })) return e;
+  return coordinate(p.z, [&] { return spell(field) + ".z"; });
 }
 
-template <typename Points>
-Problem points(const Points& ps, const std::string& field) {
+template <typename Points, typename F>
+Problem points(const Points& ps, const F& field) {
   if (ps.size() > core::kMaxPolygonVertices) {
-    return field + ": " + std::to_string(ps.size()) + " points, more than " + std::to_string(core::kMaxPolygonVertices);
+    return spell(field) + ": " + std::to_string(ps.size()) + " points, more than " +
+           std::to_string(core::kMaxPolygonVertices);
   }
   for (std::size_t i = 0; i < ps.size(); ++i) {
-    if (auto e = point(ps[i], field + "[" + std::to_string(i) + "]")) return e;
+    if (auto e = point(ps[i], [&] { return spell(field) + "[" + std::to_string(i) + "]"; })) return e;
   }
   return std::nullopt;
 }
@@ -117,21 +134,21 @@ std::optional<std::string> checkOccupancyGrid(const nav_msgs::OccupancyGrid& gri
 std::optional<std::string> checkObjects(const TrackedObjectArray& objects) {
   for (std::size_t i = 0; i < objects.objects.size(); ++i) {
     const TrackedObject& o = objects.objects[i];
-    const std::string f = idx("objects", i) + " (id " + std::to_string(o.id) + ")";
-    if (auto e = checkPose(o.pose, f + ".pose")) return e;
-    if (auto e = inRange(o.dimensions.x, 0.0, core::kMaxObjectSizeM, f + ".dimensions.x")) return e;
-    if (auto e = inRange(o.dimensions.y, 0.0, core::kMaxObjectSizeM, f + ".dimensions.y")) return e;
-    if (auto e = inRange(o.dimensions.z, 0.0, core::kMaxObjectSizeM, f + ".dimensions.z")) return e;
+    const auto f = [&] { return idx("objects", i) + " (id " + std::to_string(o.id) + ")"; };
+    if (auto e = checkPose(o.pose, f() + ".pose")) return e;
+    if (auto e = inRange(o.dimensions.x, 0.0, core::kMaxObjectSizeM, [&] { return f() + ".dimensions.x"; })) return e;
+    if (auto e = inRange(o.dimensions.y, 0.0, core::kMaxObjectSizeM, [&] { return f() + ".dimensions.y"; })) return e;
+    if (auto e = inRange(o.dimensions.z, 0.0, core::kMaxObjectSizeM, [&] { return f() + ".dimensions.z"; })) return e;
     const double lim = core::kMaxObjectSpeedMps;
-    if (auto e = inRange(o.velocity.x, -lim, lim, f + ".velocity.x")) return e;
-    if (auto e = inRange(o.velocity.y, -lim, lim, f + ".velocity.y")) return e;
-    if (auto e = inRange(o.velocity.z, -lim, lim, f + ".velocity.z")) return e;
-    if (auto e = inRange(o.speed, 0.0, 2.0 * lim, f + ".speed")) return e;
-    if (auto e = finite(o.yaw_rate, f + ".yaw_rate")) return e;
-    if (auto e = finite(o.age, f + ".age")) return e;
-    if (auto e = finite(o.quality, f + ".quality")) return e;
+    if (auto e = inRange(o.velocity.x, -lim, lim, [&] { return f() + ".velocity.x"; })) return e;
+    if (auto e = inRange(o.velocity.y, -lim, lim, [&] { return f() + ".velocity.y"; })) return e;
+    if (auto e = inRange(o.velocity.z, -lim, lim, [&] { return f() + ".velocity.z"; })) return e;
+    if (auto e = inRange(o.speed, 0.0, 2.0 * lim, [&] { return f() + ".speed"; })) return e;
+    if (auto e = finite(o.yaw_rate, [&] { return f() + ".yaw_rate"; })) return e;
+    if (auto e = finite(o.age, [&] { return f() + ".age"; })) return e;
+    if (auto e = finite(o.quality, [&] { return f() + ".quality"; })) return e;
     for (std::size_t k = 0; k < o.covariance.size(); ++k) {
-      if (auto e = finite(o.covariance[k], idx(f + ".covariance", k))) return e;
+      if (auto e = finite(o.covariance[k], [&] { return idx(f() + ".covariance", k); })) return e;
     }
   }
   return std::nullopt;
@@ -148,23 +165,23 @@ std::optional<std::string> checkAreaOfInterest(const AreaOfInterest& aoi) {
            " path_lanes";
   }
   for (std::size_t i = 0; i < aoi.path_lanes.size(); ++i) {
-    if (auto e = finite(aoi.path_s_begin[i], idx("path_s_begin", i))) return e;
-    if (auto e = finite(aoi.path_s_end[i], idx("path_s_end", i))) return e;
+    if (auto e = finite(aoi.path_s_begin[i], [&] { return idx("path_s_begin", i); })) return e;
+    if (auto e = finite(aoi.path_s_end[i], [&] { return idx("path_s_end", i); })) return e;
   }
   for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
     const AoiLane& l = aoi.lanes[li];
-    const std::string f = idx("lanes", li) + " (lane " + std::to_string(l.lane) + ")";
+    const auto f = [&] { return idx("lanes", li) + " (lane " + std::to_string(l.lane) + ")"; };
     for (double v : {l.interaction_s, l.interaction_other_s, l.interaction_distance, l.s_begin, l.s_end}) {
-      if (auto e = finite(v, f + " station or distance")) return e;
+      if (auto e = finite(v, [&] { return f() + " station or distance"; })) return e;
     }
     for (std::size_t ci = 0; ci < l.cells.size(); ++ci) {
       const AoiCell& c = l.cells[ci];
-      const std::string fc = f + "." + idx("cells", ci);
+      const auto fc = [&] { return f() + "." + idx("cells", ci); };
       for (double v : {c.s_begin, c.s_end, c.distance}) {
-        if (auto e = finite(v, fc + " station or distance")) return e;
+        if (auto e = finite(v, [&] { return fc() + " station or distance"; })) return e;
       }
-      if (auto e = point(c.center, fc + ".center")) return e;
-      if (auto e = points(c.polygon, fc + ".polygon")) return e;
+      if (auto e = point(c.center, [&] { return fc() + ".center"; })) return e;
+      if (auto e = points(c.polygon, [&] { return fc() + ".polygon"; })) return e;
     }
   }
   return std::nullopt;
@@ -173,20 +190,20 @@ std::optional<std::string> checkAreaOfInterest(const AreaOfInterest& aoi) {
 std::optional<std::string> checkLaneMap(const LaneMap& map) {
   for (std::size_t li = 0; li < map.lanes.size(); ++li) {
     const Lane& l = map.lanes[li];
-    const std::string f = idx("lanes", li) + " (lane " + std::to_string(l.id) + ")";
-    if (auto e = inRange(l.length, 0.0, 2.0 * core::kMaxCoordinateM, f + ".length")) return e;
-    if (auto e = inRange(l.speed_limit, 0.0, 1000.0, f + ".speed_limit")) return e;
-    if (auto e = points(l.left_bound, f + ".left_bound")) return e;
-    if (auto e = points(l.right_bound, f + ".right_bound")) return e;
-    if (auto e = points(l.centerline, f + ".centerline")) return e;
-    if (auto e = inRange(l.centerline_step, 0.01, 10.0, f + ".centerline_step")) return e;
+    const auto f = [&] { return idx("lanes", li) + " (lane " + std::to_string(l.id) + ")"; };
+    if (auto e = inRange(l.length, 0.0, 2.0 * core::kMaxCoordinateM, [&] { return f() + ".length"; })) return e;
+    if (auto e = inRange(l.speed_limit, 0.0, 1000.0, [&] { return f() + ".speed_limit"; })) return e;
+    if (auto e = points(l.left_bound, [&] { return f() + ".left_bound"; })) return e;
+    if (auto e = points(l.right_bound, [&] { return f() + ".right_bound"; })) return e;
+    if (auto e = points(l.centerline, [&] { return f() + ".centerline"; })) return e;
+    if (auto e = inRange(l.centerline_step, 0.01, 10.0, [&] { return f() + ".centerline_step"; })) return e;
     for (std::size_t k = 0; k < l.width.size(); ++k) {
-      if (auto e = inRange(l.width[k], 0.0, core::kMaxObjectSizeM, idx(f + ".width", k))) return e;
+      if (auto e = inRange(l.width[k], 0.0, core::kMaxObjectSizeM, [&] { return idx(f() + ".width", k); })) return e;
     }
     for (std::size_t k = 0; k < l.conflicts.size(); ++k) {
       const LaneConflict& c = l.conflicts[k];
       for (double v : {c.area, c.s_begin, c.s_end, c.other_s_begin, c.other_s_end}) {
-        if (auto e = finite(v, idx(f + ".conflicts", k))) return e;
+        if (auto e = finite(v, [&] { return idx(f() + ".conflicts", k); })) return e;
       }
     }
   }

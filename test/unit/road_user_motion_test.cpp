@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <random>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -182,4 +183,90 @@ TEST(RoadUserMotion, BadInputThrows) {
   Eigen::Isometry3d nan_pose = Eigen::Isometry3d::Identity();
   nan_pose.translation().x() = NAN;
   EXPECT_THROW(ilg::compensateRoadUserMotion(viewOf(pts), {}, nan_pose, {}, bytes), ilg::InvalidArgument);
+}
+
+// The boxes are binned in a coarse grid so that a point meets only the boxes near it: the result must be the plain
+// rule's (each point moved by the first moving box in track order that holds it at the stamp), here spelled out
+// point by point against every box, on many boxes that overlap, spread far apart (large cells) and points near
+// the boxes' edges, with a turned sensor away from the origin.
+TEST(RoadUserMotion, ManyBoxesSameAsEveryPointAgainstEveryBox) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    const double spread = trial < 3 ? 40.0 : 600.0;  // [m]: cells of 2 m, then cells of 600 / 64 m
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.translate(Eigen::Vector3d(1200.0 * u(rng), -800.0 * u(rng), 1.8));
+    pose.rotate(Eigen::AngleAxisd(2.0 * M_PI * u(rng), Eigen::Vector3d::UnitZ()));
+    pose.rotate(Eigen::AngleAxisd(0.03, Eigen::Vector3d::UnitY()));
+    const Eigen::Vector2d origin = pose.translation().head<2>();
+    std::vector<ilg::TrackedObject> tracks;
+    for (int k = 0; k < 30; ++k) {
+      ilg::TrackedObject o;
+      o.id = k + 1;
+      o.box.centre = origin + Eigen::Vector2d(spread * (u(rng) - 0.5), spread * (u(rng) - 0.5));
+      if (k % 5 == 4) o.box.centre = tracks[k - 1].box.centre + Eigen::Vector2d(1.0, 0.5);  // overlapping boxes
+      o.box.yaw = 2.0 * M_PI * u(rng);
+      o.box.length = 1.0 + 10.0 * u(rng);
+      o.box.width = 0.6 + 2.0 * u(rng);
+      o.velocity = Eigen::Vector2d(30.0 * (u(rng) - 0.5), 30.0 * (u(rng) - 0.5));
+      o.moving = k % 7 != 3;
+      tracks.push_back(o);
+    }
+    // Points around the boxes (inside, on and just beyond the edges) and anywhere, swept at their own times.
+    std::vector<Pt> pts;
+    for (int i = 0; i < 20000; ++i) {
+      const double t = -0.1 + 0.1 * u(rng);
+      Eigen::Vector2d p;
+      if (i % 4 == 3) {
+        p = origin + Eigen::Vector2d(spread * (u(rng) - 0.5), spread * (u(rng) - 0.5));
+      } else {
+        const ilg::TrackedObject& o = tracks[static_cast<std::size_t>(i) % tracks.size()];
+        const Eigen::Vector2d axis(std::cos(o.box.yaw), std::sin(o.box.yaw)), side(-axis.y(), axis.x());
+        const double along = (u(rng) - 0.5) * (o.box.length + 1.0), across = (u(rng) - 0.5) * (o.box.width + 1.0);
+        p = o.box.centre + along * axis + across * side + t * o.velocity;
+      }
+      const Eigen::Vector3d s = pose.inverse() * Eigen::Vector3d(p.x(), p.y(), 0.2 + u(rng));
+      pts.push_back({static_cast<float>(s.x()), static_cast<float>(s.y()), static_cast<float>(s.z()),
+                     i % 97 == 0 ? 0.0f : static_cast<float>(t)});
+    }
+    pts.push_back({NAN, 1.0f, 1.0f, -0.05f});
+    ilg::RoadUserMotionParams params;
+    std::vector<uint8_t> bytes;
+    ilg::RoadUserMotionStats st;
+    const auto out = ilg::compensateRoadUserMotion(viewOf(pts), tracks, pose, params, bytes, &st);
+    // The rule, point by point against every box in order.
+    std::vector<Pt> expected = pts;
+    std::size_t moved = 0;
+    const Eigen::Matrix3d r = pose.linear();
+    for (Pt& q : expected) {
+      if (!std::isfinite(q.x) || q.time == 0.0f) continue;
+      const double t = q.time;
+      const Eigen::Vector3d f = pose * Eigen::Vector3d(q.x, q.y, q.z);
+      for (const ilg::TrackedObject& o : tracks) {
+        if (!o.moving) continue;
+        const Eigen::Vector2d d = f.head<2>() - t * o.velocity - o.box.centre;
+        const double hl = 0.5 * o.box.length + params.box_margin_m, hw = 0.5 * o.box.width + params.box_margin_m;
+        const double along = d.x() * std::cos(o.box.yaw) + d.y() * std::sin(o.box.yaw);
+        const double across = std::cos(o.box.yaw) * d.y() - std::sin(o.box.yaw) * d.x();
+        if (std::abs(along) > hl || std::abs(across) > hw) continue;
+        const Eigen::Vector3f shift =
+            (r.transpose() * Eigen::Vector3d(o.velocity.x(), o.velocity.y(), 0.0)).cast<float>();
+        const Eigen::Vector3f m = Eigen::Vector3f(q.x, q.y, q.z) - static_cast<float>(t) * shift;
+        q = {m.x(), m.y(), m.z(), 0.0f};
+        ++moved;
+        break;
+      }
+    }
+    ASSERT_GT(moved, 1000u) << trial;
+    EXPECT_EQ(st.points, moved) << trial;
+    ASSERT_EQ(out.data, bytes.data());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const bool same = (std::isnan(expected[i].x) && std::isnan(out.x(i))) ||
+                        (out.x(i) == expected[i].x && out.y(i) == expected[i].y && out.z(i) == expected[i].z &&
+                         static_cast<float>(out.time(i)) == expected[i].time);
+      differ += same ? 0 : 1;
+    }
+    EXPECT_EQ(differ, 0u) << trial;
+  }
 }

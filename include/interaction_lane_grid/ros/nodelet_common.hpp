@@ -48,6 +48,7 @@ class NodeletCommon {
   }
 
   tf2_ros::Buffer& tf() { return tf_buffer_; }
+  const TfFeed& tfFeed() const { return tf_feed_; }
   diagnostic_updater::Updater& diagnostics() { return diagnostics_; }
   AddressLog& addresses() { return addresses_; }
   FrameStats& stats() { return *stats_; }  ///< after addFrameStats()

@@ -9,7 +9,12 @@
 // It also clears the buffer when a dynamic transform comes back after a silence longer than `max_gap_s`: tf2 would
 // interpolate a pose across the gap (a scan stamped near its end got a pose interpolated over 2 s of missing
 // localisation, found by faults.test), where the poses in between are not known.
+// A nodelet that must wait for a transform still to come (the ground segmentation's sweep end) sleeps on
+// waitForNewer() and is woken by the next message, instead of polling the buffer every millisecond.
 
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
 #include <mutex>
 #include <string>
 #include <unordered_map>
@@ -45,6 +50,17 @@ class TfFeed {
   }
   TfFeed(const TfFeed&) = delete;
   TfFeed& operator=(const TfFeed&) = delete;
+
+  /// Messages taken into the buffer so far: read it before checking the buffer, then waitForNewer() it.
+  uint64_t version() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return version_;
+  }
+  /// Blocks until a message newer than @p seen (a version()) is in the buffer, or until @p until.
+  void waitForNewer(uint64_t seen, std::chrono::steady_clock::time_point until) const {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_until(lock, until, [&] { return version_ != seen; });
+  }
   ~TfFeed() {
     spinner_.stop();
     tf_sub_.shutdown();
@@ -53,7 +69,16 @@ class TfFeed {
 
  private:
   void add(const tf2_msgs::TFMessage& msg, bool is_static) {
-    std::lock_guard<std::mutex> lock(mutex_);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      addLocked(msg, is_static);
+      ++version_;
+    }
+    changed_.notify_all();
+  }
+
+  // Caller holds mutex_.
+  void addLocked(const tf2_msgs::TFMessage& msg, bool is_static) {
     for (const auto& t : msg.transforms) {
       if (!is_static) {
         const double stamp = t.header.stamp.toSec();  // no ros::Duration: it throws on far stamps
@@ -93,8 +118,10 @@ class TfFeed {
   ros::CallbackQueue queue_;
   ros::AsyncSpinner spinner_;
   ros::Subscriber tf_sub_, static_sub_;
-  std::mutex mutex_;
-  double newest_ = 0.0;  // newest dynamic transform stamp [s]
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;  // a message went into the buffer
+  uint64_t version_ = 0;                     // messages taken so far
+  double newest_ = 0.0;                      // newest dynamic transform stamp [s]
   double max_gap_s_;
   std::unordered_map<std::string, double> last_by_child_;  // newest stamp per dynamic child frame [s]
 };

@@ -78,27 +78,47 @@ template <typename Raw>
 PointTimeSpan measureLoop(const PointCloudView& cloud) {
   using Arith = typename std::conditional<std::is_same<Raw, double>::value, double, float>::type;
   constexpr Arith kInf = std::numeric_limits<Arith>::infinity();
-  Arith lo = kInf, hi = -kInf;
-  std::size_t timed = 0, bad = 0;
+  // Four independent accumulators, points i, i + 1, i + 2, i + 3 in each: with one, the loop would run at the
+  // latency of its min / max chain per point rather than at the loads' pace. Min, max and counts do not depend on the
+  // order, so the result is the one-accumulator loop's.
+  constexpr std::size_t kLanes = 4;
+  Arith lo[kLanes], hi[kLanes];
+  std::size_t timed[kLanes], bad[kLanes];
+  for (std::size_t k = 0; k < kLanes; ++k) {
+    lo[k] = kInf;
+    hi[k] = -kInf;
+    timed[k] = bad[k] = 0;
+  }
   const Records r(cloud);
-  for (std::size_t i = 0; i < r.n; ++i) {
+  auto take = [&](std::size_t i, std::size_t k) {
     float x, y, z;
     Raw raw;
     r.read(i, x, y, z, raw);
     const Arith t = static_cast<Arith>(raw);
     const bool valid = std::isfinite(x + y + z);
     const bool ok = valid && std::isfinite(t);
-    timed += ok ? 1 : 0;
-    bad += valid && !ok ? 1 : 0;
-    lo = std::min(lo, ok ? t : kInf);
-    hi = std::max(hi, ok ? t : -kInf);
+    timed[k] += ok ? 1 : 0;
+    bad[k] += valid && !ok ? 1 : 0;
+    lo[k] = std::min(lo[k], ok ? t : kInf);
+    hi[k] = std::max(hi[k], ok ? t : -kInf);
+  };
+  std::size_t i = 0;
+  for (; i + kLanes <= r.n; i += kLanes) {
+    for (std::size_t k = 0; k < kLanes; ++k) take(i + k, k);
+  }
+  for (; i < r.n; ++i) take(i, 0);
+  for (std::size_t k = 1; k < kLanes; ++k) {
+    lo[0] = std::min(lo[0], lo[k]);
+    hi[0] = std::max(hi[0], hi[k]);
+    timed[0] += timed[k];
+    bad[0] += bad[k];
   }
   PointTimeSpan s;
-  s.timed = timed;
-  s.bad = bad;
-  if (timed > 0) {
-    s.min_s = static_cast<double>(lo) * cloud.time_scale - cloud.time_origin_s;
-    s.max_s = static_cast<double>(hi) * cloud.time_scale - cloud.time_origin_s;
+  s.timed = timed[0];
+  s.bad = bad[0];
+  if (s.timed > 0) {
+    s.min_s = static_cast<double>(lo[0]) * cloud.time_scale - cloud.time_origin_s;
+    s.max_s = static_cast<double>(hi[0]) * cloud.time_scale - cloud.time_origin_s;
   }
   return s;
 }

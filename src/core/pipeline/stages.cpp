@@ -55,7 +55,8 @@ void ObjectsStage::setParams(const ObjectsStageParams& params) {
   params_ = params;
 }
 
-TrackerReport ObjectsStage::update(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns) {
+const PointCloudView& ObjectsStage::compensate(const PointCloudView& nonground, const SweepPose& pose,
+                                               int64_t stamp_ns) {
   // The tracks of the previous scan, predicted to this stamp, move their road users' points to it; the tracker resets
   // on a step back in time or a gap (then nothing is compensated).
   compensated_ = nonground;
@@ -67,6 +68,10 @@ TrackerReport ObjectsStage::update(const PointCloudView& nonground, const SweepP
     compensated_ = compensateRoadUserMotion(nonground, predicted_, pose.sensor_in_fixed, params_.road_user_motion,
                                             compensated_bytes_, &motion_stats_);
   }
+  return compensated_;
+}
+
+TrackerReport ObjectsStage::track(const SweepPose& pose, int64_t stamp_ns) {
   const ClusteringResult& r = clusterer_.cluster(compensated_, pose);
   const TrackerReport report = tracker_.update(stamp_ns, r.objects);
   has_stamp_ = true;

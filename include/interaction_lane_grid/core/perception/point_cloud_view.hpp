@@ -3,6 +3,7 @@
 // A non-owning, strided view of point records, so the core can read a sensor_msgs/PointCloud2 buffer (or any
 // array of structs) in place: no copy, no conversion, no ROS types.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -84,14 +85,21 @@ struct PointCloudView {
 /// (ros_glue::selectPoints), core::Pipeline hands them to free space and objects.
 inline PointCloudView selectPoints(const PointCloudView& cloud, const std::vector<uint8_t>& labels, uint8_t wanted,
                                    std::vector<uint8_t>& bytes) {
+  const std::size_t n = std::min(labels.size(), cloud.count);
   std::size_t k = 0;
-  for (std::size_t i = 0; i < labels.size() && i < cloud.count; ++i) k += labels[i] == wanted ? 1 : 0;
-  bytes.resize(k * cloud.stride);
-  uint8_t* dst = bytes.data();
-  for (std::size_t i = 0; i < labels.size() && i < cloud.count; ++i) {
-    if (labels[i] != wanted) continue;
-    std::memcpy(dst, cloud.data + i * cloud.stride, cloud.stride);
-    dst += cloud.stride;
+  for (std::size_t i = 0; i < n; ++i) k += labels[i] == wanted ? 1 : 0;
+  // Runs of consecutive selected points, one copy each, appended into the reserved bytes (no zero fill first).
+  bytes.clear();
+  bytes.reserve(k * cloud.stride);
+  for (std::size_t i = 0; i < n;) {
+    if (labels[i] != wanted) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i + 1;
+    while (j < n && labels[j] == wanted) ++j;
+    bytes.insert(bytes.end(), cloud.data + i * cloud.stride, cloud.data + j * cloud.stride);
+    i = j;
   }
   PointCloudView out = cloud;
   out.data = bytes.data();

@@ -122,8 +122,25 @@ class ObjectsStage {
   const ObjectsStageParams& params() const { return params_; }
   /// New parameters from the next update() on, the tracks kept (live tuning). @throws InvalidArgument if invalid.
   void setParams(const ObjectsStageParams& params);
+  /// compensate() then track(). @throws core::Error on bad input.
+  TrackerReport update(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns) {
+    compensate(nonground, pose, stamp_ns);
+    return track(pose, stamp_ns);
+  }
+  /// The first half of update(): the moving road users' points of @p nonground moved to the stamp (compensated()).
+  /// It needs only the previous scan's tracks, so the free space can take the result while track() runs.
   /// @throws core::Error on bad input.
-  TrackerReport update(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns);
+  const PointCloudView& compensate(const PointCloudView& nonground, const SweepPose& pose, int64_t stamp_ns);
+  /// The second half: clusters compensated() and tracks the clusters. @throws core::Error on bad input.
+  TrackerReport track(const SweepPose& pose, int64_t stamp_ns);
+  /// Moves the compensated copy out (empty when no point moved, compensated() then views the input), for a
+  /// message that must outlive the next compensate(): compensated() goes on viewing the same bytes, now the caller's,
+  /// which must keep them, unchanged, until track() has run.
+  std::vector<uint8_t> releaseCompensatedBytes() {
+    std::vector<uint8_t> out;
+    if (compensated_.data == compensated_bytes_.data() && !compensated_bytes_.empty()) out.swap(compensated_bytes_);
+    return out;
+  }
   const std::vector<TrackedObject>& objects() const { return tracker_.objects(); }
   /// The last update()'s non-ground cloud with the moving road users' points at the stamp: a view of this stage's
   /// copy when a point moved, else the update's input itself (valid while that is).
