@@ -50,6 +50,21 @@ def msgs(path):
 ma, mb = msgs(a), msgs(b)
 diff = sum(1 for x, y in zip(ma, mb) if x != y) + abs(len(ma) - len(mb))
 print('%s: %d and %d /lane_grid messages, %d bytes, %d differ' % (name, len(ma), len(mb), sum(len(m[1]) for m in ma), diff))
+if diff:
+    # What differs: cells whose state or base state differ, and the largest fraction difference (float32 fields).
+    def cells(path):
+        with rosbag.Bag(path) as bag:
+            return [[c for l in m.lanes for c in l.cells] for _, m, _ in bag.read_messages(topics=['/lane_grid'])]
+    ca, cb = cells(a), cells(b)
+    n = states = 0
+    worst = 0.0
+    for x, y in zip(ca, cb):
+        for p, q in zip(x, y):
+            n += 1
+            states += (p.state, p.base_state) != (q.state, q.base_state)
+            worst = max(worst, *(abs(getattr(p, f) - getattr(q, f)) for f in
+                                 ('free_fraction', 'occupied_fraction', 'hidden_fraction', 'unknown_fraction')))
+    print('%s: %d cells, %d with another state or base state, largest fraction difference %.3g' % (name, n, states, worst))
 sys.exit(1 if diff or not ma else 0)
 PY
 done

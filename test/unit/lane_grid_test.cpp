@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <iostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -472,6 +473,75 @@ TEST(GridCoverage, PlannedClassAreasMatchPerCellCoverageOnMovedWindows) {
   }
   EXPECT_GT(compared, 40 * 30);
   EXPECT_GT(moved, 20);
+}
+
+TEST(GridCoverage, PlannedClassAreasMatchGeos) {
+  // ClassAreaPlan (the characterizer's coverage once its cells are planned, issue 20) against GEOS alone: each
+  // slice's area in each class is the sum of its GEOS intersections with the grid squares of that class. Strips of
+  // slices like a lane's cells (shared cuts, read once per pair), at any angle, kinked bounds, both orientations.
+  std::mt19937_64 rng(61);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, 3);
+  core::geos::Context ctx;
+  core::ClassAreaPlan plan;
+  core::ClassCountTables tables;
+  core::ClassCountScratch scratch;
+  std::array<uint8_t, 256> identity{};
+  for (int v = 0; v < 256; ++v) identity[static_cast<std::size_t>(v)] = static_cast<uint8_t>(v < 3 ? v : 3);
+  tables.set(0, identity);
+  double worst = 0.0;
+  int compared = 0;
+  for (int trial = 0; trial < 8; ++trial) {
+    core::GridView g;
+    g.resolution = 0.2;
+    g.width = 200;
+    g.height = 150;
+    g.origin = Point2(10 * u(rng), 10 * u(rng));
+    std::vector<int8_t> values(static_cast<std::size_t>(g.width) * g.height);
+    for (auto& v : values) v = static_cast<int8_t>(pick(rng));  // class 3 is not counted
+    g.data = values.data();
+    const int n = 20;
+    const std::vector<core::Ring2> polys = stripOfSlices(g, trial, n, rng, true);
+    std::vector<const core::Ring2*> ptrs;
+    for (const auto& p : polys) ptrs.push_back(&p);
+    ASSERT_TRUE(plan.plan(g, ptrs.data(), ptrs.size()));
+    ASSERT_TRUE(plan.fits(g));
+    plan.build(g, tables, scratch, [](int, int lo, int hi, auto&& count) { count(lo, hi, 0); });
+    for (int i = 0; i < n; ++i) {
+      const core::Ring2& poly = polys[static_cast<std::size_t>(i)];
+      core::geos::Geometry gp = core::geos::makePolygon(ctx, poly);
+      core::Box2 bb;
+      for (const auto& p : poly) bb.extend(p);
+      std::array<double, 3> truth{0.0, 0.0, 0.0};
+      const int c0 = static_cast<int>(std::floor((bb.min.x() - g.origin.x()) / g.resolution));
+      const int c1 = static_cast<int>(std::floor((bb.max.x() - g.origin.x()) / g.resolution));
+      const int r0 = static_cast<int>(std::floor((bb.min.y() - g.origin.y()) / g.resolution));
+      const int r1 = static_cast<int>(std::floor((bb.max.y() - g.origin.y()) / g.resolution));
+      for (int r = r0; r <= r1; ++r) {
+        for (int c = c0; c <= c1; ++c) {
+          const int k = g.at(c, r);
+          if (k > 2) continue;
+          const Point2 o = g.origin + Point2(c * g.resolution, r * g.resolution);
+          const double res = g.resolution;
+          core::geos::Geometry sq =
+              core::geos::makePolygon(ctx, {o, o + Point2(res, 0), o + Point2(res, res), o + Point2(0, res)});
+          truth[static_cast<std::size_t>(k)] += core::geos::intersectionArea(ctx, gp, sq);
+        }
+      }
+      core::ClassAreaPlan::Areas fast;
+      const double total = plan.areas(static_cast<std::size_t>(i), fast);
+      ASSERT_NEAR(total, core::geos::area(ctx, gp), 1e-9) << "trial " << trial << " slice " << i;
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_NEAR(fast[static_cast<std::size_t>(k)], truth[static_cast<std::size_t>(k)], 1e-9)
+            << "trial " << trial << " slice " << i << " class " << k;
+        worst = std::max(worst, std::abs(fast[static_cast<std::size_t>(k)] - truth[static_cast<std::size_t>(k)]));
+      }
+      ++compared;
+    }
+  }
+  EXPECT_EQ(compared, 8 * 20);
+  std::cout << "planned class areas against GEOS: largest difference " << worst << " m^2 over " << compared
+            << " slices\n";
 }
 
 TEST(GridCoverage, ClassAreaPlanRefusesWhatItCannotAnswer) {

@@ -7,6 +7,7 @@
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
+#include <immintrin.h>
 #endif
 
 #include "interaction_lane_grid/core/common/errors.hpp"
@@ -225,8 +226,11 @@ bool ClassAreaPlan::plan(const GridView& lattice, const Ring2* const* polygons, 
   scratch_ = nullptr;
   index_.clear();
   weight_.clear();
+  edge_starts_.assign(1, 0);
+  refs_.clear();
   starts_.assign(1, 0);
   areas_.clear();
+  sums_.clear();
   built_ = false;
   resolution_ = lattice.resolution;
   origin_ = lattice.origin;
@@ -234,7 +238,6 @@ bool ClassAreaPlan::plan(const GridView& lattice, const Ring2* const* polygons, 
   if (n == 0 || !(resolution_ > 0.0) || !std::isfinite(resolution_) || !origin_.allFinite()) return false;
   // The polygons in grid units of the lattice, one after the other.
   points_.clear();
-  piece_starts_.assign(1, 0);  // polygon starts in points_ first, pieces later
   std::vector<uint32_t>& point_starts = touched_starts_;
   point_starts.assign(1, 0);
   Box2 box;
@@ -259,24 +262,46 @@ bool ClassAreaPlan::plan(const GridView& lattice, const Ring2* const* polygons, 
   const int rows = detail::floorInt(box.max.y()) - row0_ + 1, cols = detail::floorInt(box.max.x()) - col0_ + 1;
   const Point2 base(col0_, row0_);
   for (Point2& p : points_) p -= base;
-  // Every polygon's edge pieces (forEachCellCoverage's): per row, the columns they fall in set the span of counts.
+  // Every edge's pieces (forEachCellCoverage's), an edge shared with the polygon before (the other way round) once:
+  // its pieces are the same with the opposite sign. Per row, the columns they fall in set the span of counts.
   lo_.assign(static_cast<std::size_t>(rows), std::numeric_limits<int>::max());
   hi_.assign(static_cast<std::size_t>(rows), std::numeric_limits<int>::min());
   pieces_.clear();
+  piece_starts_.assign(1, 0);              // per edge
+  std::size_t prev_first = 0, prev_n = 0;  // the previous polygon's edges: refs_[prev_first, prev_first + prev_n)
+  int32_t edges = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const Point2* poly = points_.data() + point_starts[i];
     const std::size_t m = point_starts[i + 1] - point_starts[i];
+    const Point2* prev = i > 0 ? points_.data() + point_starts[i - 1] : nullptr;
+    const std::size_t first_ref = refs_.size();
     for (std::size_t e = 0; e < m; ++e) {
-      detail::walkEdge(poly[e], poly[(e + 1) % m], 0, rows - 1, 0.0, cols, [&](int r, int k, double dy, double xm) {
-        const double a = dy * (static_cast<double>(k + 1) - xm);
-        pieces_.push_back(Piece{r, k, a, dy - a});
-        int& lo = lo_[static_cast<std::size_t>(r)];
-        int& hi = hi_[static_cast<std::size_t>(r)];
-        lo = std::min(lo, k);
-        hi = std::max(hi, k);
-      });
+      const Point2& a = poly[e];
+      const Point2& b = poly[(e + 1) % m];
+      int32_t ref = 0;
+      for (std::size_t k = 0; k < prev_n && prev != nullptr; ++k) {
+        if (prev[k] == b && prev[(k + 1) % prev_n] == a) {
+          ref = -refs_[prev_first + k];
+          break;
+        }
+      }
+      if (ref == 0) {
+        detail::walkEdge(a, b, 0, rows - 1, 0.0, cols, [&](int r, int k, double dy, double xm) {
+          const double wa = dy * (static_cast<double>(k + 1) - xm);
+          pieces_.push_back(Piece{r, k, wa, dy - wa});
+          int& lo = lo_[static_cast<std::size_t>(r)];
+          int& hi = hi_[static_cast<std::size_t>(r)];
+          lo = std::min(lo, k);
+          hi = std::max(hi, k);
+        });
+        piece_starts_.push_back(static_cast<uint32_t>(pieces_.size()));
+        ref = ++edges;
+      }
+      refs_.push_back(ref);
     }
-    piece_starts_.push_back(static_cast<uint32_t>(pieces_.size()));
+    prev_first = first_ref;
+    prev_n = m;
+    starts_.push_back(static_cast<uint32_t>(refs_.size()));
   }
   // Row r's counts: offset_[r] + j holds the counts of columns [lo, lo + j), j = 0 .. hi - lo + 1.
   offset_.resize(static_cast<std::size_t>(rows));
@@ -295,14 +320,21 @@ bool ClassAreaPlan::plan(const GridView& lattice, const Ring2* const* polygons, 
     lo_min_ = std::min(lo_min_, lo_[ri]);
     hi_max_ = std::max(hi_max_, hi_[ri]);
   }
-  if (last_row_ < 0) return false;
+  if (last_row_ < 0) {
+    starts_.assign(1, 0);
+    refs_.clear();
+    return false;
+  }
   count_size_ = total;
-  // Per polygon, its pieces' weights merged per count; the count of every cell left of column k is k - lo, which
-  // gives the signed area (the orientation) from the geometry alone.
+
+  // Per edge, its pieces' weights merged per count; the count of every cell left of column k is k - lo, which gives
+  // its share of the signed area from the geometry alone.
   dense_.assign(static_cast<std::size_t>(total), 0.0);
   seen_.assign(static_cast<std::size_t>(total), 0);
   const double cell_area = resolution_ * resolution_;
-  for (std::size_t i = 0; i < n; ++i) {
+  std::vector<double>& edge_all = sums_;  // scratch until the first build
+  edge_all.assign(static_cast<std::size_t>(edges), 0.0);
+  for (int32_t e = 0; e < edges; ++e) {
     touched_.clear();
     double all = 0.0;
     auto add = [&](int32_t idx, double w) {
@@ -312,7 +344,8 @@ bool ClassAreaPlan::plan(const GridView& lattice, const Ring2* const* polygons, 
       }
       dense_[static_cast<std::size_t>(idx)] += w;
     };
-    for (uint32_t j = piece_starts_[i]; j < piece_starts_[i + 1]; ++j) {
+    for (uint32_t j = piece_starts_[static_cast<std::size_t>(e)]; j < piece_starts_[static_cast<std::size_t>(e) + 1];
+         ++j) {
       const Piece& p = pieces_[j];
       const std::size_t ri = static_cast<std::size_t>(p.row);
       const int32_t idx = offset_[ri] + (p.col - lo_[ri]);
@@ -320,21 +353,192 @@ bool ClassAreaPlan::plan(const GridView& lattice, const Ring2* const* polygons, 
       add(idx + 1, p.b);
       all += p.a * static_cast<double>(p.col - lo_[ri]) + p.b * static_cast<double>(p.col + 1 - lo_[ri]);
     }
-    // Counter-clockwise rings accumulate negative coverage: the all-cells sum gives the orientation.
-    const double sign = all > 0.0 ? 1.0 : -1.0;
     for (const int32_t idx : touched_) {
       const std::size_t k = static_cast<std::size_t>(idx);
       if (dense_[k] != 0.0) {
         index_.push_back(idx);
-        weight_.push_back(sign * dense_[k] * cell_area);
+        weight_.push_back(dense_[k] * cell_area);
       }
       dense_[k] = 0.0;
       seen_[k] = 0;
     }
-    starts_.push_back(static_cast<uint32_t>(index_.size()));
+    edge_starts_.push_back(static_cast<uint32_t>(index_.size()));
+    edge_all[static_cast<std::size_t>(e)] = all;
+  }
+  // Per polygon, its signed area from its edges; counter-clockwise rings accumulate negative coverage, so the sign
+  // is folded into the polygon's references.
+  for (std::size_t i = 0; i < n; ++i) {
+    double all = 0.0;
+    for (uint32_t j = starts_[i]; j < starts_[i + 1]; ++j) {
+      const int32_t ref = refs_[j];
+      all += ref > 0 ? edge_all[static_cast<std::size_t>(ref - 1)] : -edge_all[static_cast<std::size_t>(-ref - 1)];
+    }
+    if (!(all > 0.0)) {
+      for (uint32_t j = starts_[i]; j < starts_[i + 1]; ++j) refs_[j] = -refs_[j];
+    }
     areas_.push_back(std::abs(all) * cell_area);
   }
+  sums_.assign(4 * static_cast<std::size_t>(edges), 0.0);
   return true;
+}
+
+namespace {
+// Each edge's class sums: the weighted reads of its entries, in two chains (even and odd entries) so that the adds
+// do not wait on each other, added at the end. The AVX2 version takes the same steps in each lane (a multiply, then
+// an add: no fused multiply-add), so both give the same sums to the last bit.
+#if defined(__SSE2__)
+void evaluateEdgesSse2(const ClassCountTables::Counts* counts, const int32_t* idx, const double* w,
+                       const uint32_t* starts, std::size_t edges, double* sums) {
+  for (std::size_t e = 0; e < edges; ++e) {
+    __m128d a01 = _mm_setzero_pd(), a23 = _mm_setzero_pd(), b01 = _mm_setzero_pd(), b23 = _mm_setzero_pd();
+    uint32_t j = starts[e];
+    const uint32_t end = starts[e + 1];
+    for (; j + 2 <= end; j += 2) {
+      const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j]));
+      const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j + 1]));
+      const __m128d wc = _mm_set1_pd(w[j]), wd = _mm_set1_pd(w[j + 1]);
+      a01 = _mm_add_pd(a01, _mm_mul_pd(wc, _mm_cvtepi32_pd(c)));
+      a23 = _mm_add_pd(a23, _mm_mul_pd(wc, _mm_cvtepi32_pd(_mm_unpackhi_epi64(c, c))));
+      b01 = _mm_add_pd(b01, _mm_mul_pd(wd, _mm_cvtepi32_pd(d)));
+      b23 = _mm_add_pd(b23, _mm_mul_pd(wd, _mm_cvtepi32_pd(_mm_unpackhi_epi64(d, d))));
+    }
+    if (j < end) {
+      const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j]));
+      const __m128d wc = _mm_set1_pd(w[j]);
+      a01 = _mm_add_pd(a01, _mm_mul_pd(wc, _mm_cvtepi32_pd(c)));
+      a23 = _mm_add_pd(a23, _mm_mul_pd(wc, _mm_cvtepi32_pd(_mm_unpackhi_epi64(c, c))));
+    }
+    _mm_storeu_pd(sums + 4 * e, _mm_add_pd(a01, b01));
+    _mm_storeu_pd(sums + 4 * e + 2, _mm_add_pd(a23, b23));
+  }
+}
+#else
+void evaluateEdgesScalar(const ClassCountTables::Counts* counts, const int32_t* idx, const double* w,
+                         const uint32_t* starts, std::size_t edges, double* sums) {
+  for (std::size_t e = 0; e < edges; ++e) {
+    double a[4] = {0.0, 0.0, 0.0, 0.0}, b[4] = {0.0, 0.0, 0.0, 0.0};
+    uint32_t j = starts[e];
+    const uint32_t end = starts[e + 1];
+    for (; j + 2 <= end; j += 2) {
+      for (int c = 0; c < 4; ++c) {
+        a[c] += w[j] * static_cast<double>(counts[idx[j]].n[c]);
+        b[c] += w[j + 1] * static_cast<double>(counts[idx[j + 1]].n[c]);
+      }
+    }
+    if (j < end) {
+      for (int c = 0; c < 4; ++c) a[c] += w[j] * static_cast<double>(counts[idx[j]].n[c]);
+    }
+    for (int c = 0; c < 4; ++c) sums[4 * e + static_cast<std::size_t>(c)] = a[c] + b[c];
+  }
+}
+#endif
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) void evaluateEdgesAvx2(const ClassCountTables::Counts* counts, const int32_t* idx,
+                                                       const double* w, const uint32_t* starts, std::size_t edges,
+                                                       double* sums) {
+  for (std::size_t e = 0; e < edges; ++e) {
+    __m256d a = _mm256_setzero_pd(), b = _mm256_setzero_pd();
+    uint32_t j = starts[e];
+    const uint32_t end = starts[e + 1];
+    for (; j + 2 <= end; j += 2) {
+      const __m256d c = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j])));
+      const __m256d d = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j + 1])));
+      a = _mm256_add_pd(a, _mm256_mul_pd(_mm256_broadcast_sd(w + j), c));
+      b = _mm256_add_pd(b, _mm256_mul_pd(_mm256_broadcast_sd(w + j + 1), d));
+    }
+    if (j < end) {
+      const __m256d c = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j])));
+      a = _mm256_add_pd(a, _mm256_mul_pd(_mm256_broadcast_sd(w + j), c));
+    }
+    _mm256_storeu_pd(sums + 4 * e, _mm256_add_pd(a, b));
+  }
+}
+const bool kHaveAvx2 = __builtin_cpu_supports("avx2");
+#else
+constexpr bool kHaveAvx2 = false;
+#endif
+}  // namespace
+
+namespace {
+// The counts of one run (RowCounter::run): out[j] = acc + the increments of keys[0..j]; returns the running counts.
+// The AVX2 build takes the same integer steps in VEX encoding (an add may then read its increment unaligned from
+// memory: one instruction fewer per grid cell); the counts are exact integers either way.
+#if defined(__SSE2__)
+inline __attribute__((always_inline)) __m128i countRun(const uint8_t* keys, int32_t n, const __m128i* inc, __m128i* o,
+                                                       __m128i a) {
+  int32_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j]));
+    _mm_storeu_si128(o + j, a);
+    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j + 1]));
+    _mm_storeu_si128(o + j + 1, a);
+    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j + 2]));
+    _mm_storeu_si128(o + j + 2, a);
+    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j + 3]));
+    _mm_storeu_si128(o + j + 3, a);
+  }
+  for (; j < n; ++j) {
+    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j]));
+    _mm_storeu_si128(o + j, a);
+  }
+  return a;
+}
+__m128i countRunSse2(const uint8_t* keys, int32_t n, const __m128i* inc, __m128i* o, __m128i a) {
+  return countRun(keys, n, inc, o, a);
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2"))) __m128i countRunAvx2(const uint8_t* keys, int32_t n, const __m128i* inc, __m128i* o,
+                                                     __m128i a) {
+  return countRun(keys, n, inc, o, a);
+}
+#endif
+#endif
+}  // namespace
+
+void ClassAreaPlan::countRuns(const ClassCountTables& tables) {
+  Counts* counts = scratch_->counts.data();
+#if defined(__SSE2__)
+  auto count = countRunSse2;
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (__builtin_cpu_supports("avx2")) count = countRunAvx2;
+#endif
+  __m128i acc = _mm_setzero_si128();
+  for (const Run& run : runs_) {
+    if (run.row_start) {
+      acc = _mm_setzero_si128();
+      counts[run.out - 1] = Counts{{0, 0, 0, 0}};
+    }
+    acc = count(run.values, run.n,
+                reinterpret_cast<const __m128i*>(tables.increments[static_cast<std::size_t>(run.table)].data()),
+                reinterpret_cast<__m128i*>(counts + run.out), acc);
+  }
+#else
+  detail::RowCounter counter;
+  for (const Run& run : runs_) {
+    if (run.row_start) {
+      counter = detail::RowCounter{};
+      counts[run.out - 1] = Counts{{0, 0, 0, 0}};
+    }
+    counter.run(run.values, run.n, tables.increments[static_cast<std::size_t>(run.table)].data(), counts + run.out);
+  }
+#endif
+}
+
+void ClassAreaPlan::evaluateEdges() {
+  const std::size_t edges = edge_starts_.size() - 1;
+  const ClassCountTables::Counts* counts = scratch_->counts.data();
+#if defined(__x86_64__) && defined(__GNUC__)
+  if (kHaveAvx2) {
+    evaluateEdgesAvx2(counts, index_.data(), weight_.data(), edge_starts_.data(), edges, sums_.data());
+    return;
+  }
+#endif
+#if defined(__SSE2__)
+  evaluateEdgesSse2(counts, index_.data(), weight_.data(), edge_starts_.data(), edges, sums_.data());
+#else
+  evaluateEdgesScalar(counts, index_.data(), weight_.data(), edge_starts_.data(), edges, sums_.data());
+#endif
 }
 
 bool ClassAreaPlan::fits(const GridView& grid) {
@@ -365,28 +569,16 @@ double ClassAreaPlan::areas(std::size_t i, Areas& out) const {
                           (i >= areas_.size() ? " is not in this plan"
                                               : ": build() has not run since fits(), or its counts were overwritten"));
   }
-  const Counts* counts = scratch_->counts.data();
-  const int32_t* idx = index_.data();
-  const double* w = weight_.data();
-  const uint32_t b = starts_[i], e = starts_[i + 1];
-#if defined(__SSE2__)
-  __m128d s01 = _mm_setzero_pd(), s2 = _mm_setzero_pd();
-  for (uint32_t j = b; j < e; ++j) {
-    const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j]));
-    const __m128d wj = _mm_set1_pd(w[j]);
-    // int32 -> double is exact.
-    s01 = _mm_add_pd(s01, _mm_mul_pd(wj, _mm_cvtepi32_pd(c)));
-    s2 = _mm_add_pd(s2, _mm_mul_pd(wj, _mm_cvtepi32_pd(_mm_unpackhi_epi64(c, c))));
-  }
-  double s[4];
-  _mm_storeu_pd(s, s01);
-  _mm_storeu_pd(s + 2, s2);
-#else
   double s[3] = {0.0, 0.0, 0.0};
-  for (uint32_t j = b; j < e; ++j) {
-    for (int c = 0; c < 3; ++c) s[c] += w[j] * static_cast<double>(counts[idx[j]].n[c]);
+  for (uint32_t j = starts_[i]; j < starts_[i + 1]; ++j) {
+    const int32_t ref = refs_[j];
+    const double* e = sums_.data() + 4 * static_cast<std::size_t>(ref > 0 ? ref - 1 : -ref - 1);
+    if (ref > 0) {
+      for (int c = 0; c < 3; ++c) s[c] += e[c];
+    } else {
+      for (int c = 0; c < 3; ++c) s[c] -= e[c];
+    }
   }
-#endif
   for (int c = 0; c < kClasses; ++c) out[static_cast<std::size_t>(c)] = std::max(0.0, s[c]);
   return areas_[i];
 }

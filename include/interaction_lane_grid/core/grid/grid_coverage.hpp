@@ -160,11 +160,13 @@ struct ClassCountScratch {
 
 /// ClassAreaIntegrator split in its two halves (issue 20): what depends on the polygons' geometry alone is planned
 /// once and kept across frames, what depends on the grid's values is computed per frame. plan() walks the edges of a
-/// batch of nearby polygons on a grid lattice (resolution, origin) and keeps, per polygon, the weights of the prefix
-/// counts it reads (the edge pieces of forEachCellCoverage, merged per count); build() makes the prefix counts from
-/// a grid on that lattice, at any window position (origins a whole number of grid cells apart: the free-space
-/// window snaps to its lattice), and areas() is then one weighted read per planned entry. The same areas as
-/// ClassAreaIntegrator and forEachCellCoverage up to rounding (the sums are taken in another order).
+/// batch of nearby polygons on a grid lattice (resolution, origin) and keeps, per edge, the weights of the prefix
+/// counts it reads (the edge pieces of forEachCellCoverage, merged per count); an edge a polygon shares with the
+/// one before it (the cut between neighbouring lane cells) is kept once and read by both. build() makes the prefix
+/// counts from a grid on that lattice, at any window position (origins a whole number of grid cells apart: the
+/// free-space window snaps to its lattice), and each edge's class sums with one weighted read per planned entry;
+/// areas() adds a polygon's edges. The same areas as ClassAreaIntegrator and forEachCellCoverage up to rounding
+/// (the sums are taken in another order).
 class ClassAreaPlan {
  public:
   static constexpr int kClasses = 3;
@@ -181,9 +183,9 @@ class ClassAreaPlan {
   bool onLattice(const GridView& grid) const;
   /// The prefix counts from `grid`'s values (the grid of the last fits() that returned true): classify_runs(row,
   /// first_col, last_col, count) as ClassAreaIntegrator::buildFromGrid (rows and columns of `grid`), its runs
-  /// counted with tables.increments[table].
+  /// counted with tables.increments[table]; then every planned edge's class sums.
   /// @throws InvalidArgument when the runs do not cover a span in order or name a table out of range.
-  /// The counts are written to `scratch`, where areas() reads them until another plan builds there.
+  /// The counts are written to `scratch`; areas() answers until another plan builds there.
   template <typename ClassifyRuns>
   void build(const GridView& grid, const ClassCountTables& tables, ClassCountScratch& scratch,
              ClassifyRuns&& classify_runs);
@@ -197,17 +199,31 @@ class ClassAreaPlan {
  private:
   using Counts = ClassCountTables::Counts;
   double resolution_ = 0.0;
-  Point2 origin_{0.0, 0.0};  // the planned lattice's origin [m]
-  int row0_ = 0, col0_ = 0;  // the batch's first grid row and column, relative to origin_
+  Point2 origin_{0.0, 0.0};        // the planned lattice's origin [m]
+  int row0_ = 0, col0_ = 0;        // the batch's first grid row and column, relative to origin_
   int shift_r_ = 0, shift_c_ = 0;  // of the grid of the last fits(): its cell (0, 0) is planned cell (shift_r, shift_c)
-  std::vector<int> lo_, hi_;        // per batch row: columns [lo, hi] (relative to col0_) the counts span
-  std::vector<int32_t> offset_;     // per batch row: index of the count of no cell (left of lo)
-  int32_t count_size_ = 0;          // per batch row, hi - lo + 2 prefix counts of the three classes ...
+  std::vector<int> lo_, hi_;       // per batch row: columns [lo, hi] (relative to col0_) the counts span
+  std::vector<int32_t> offset_;    // per batch row: index of the count of no cell (left of lo)
+  int32_t count_size_ = 0;         // per batch row, hi - lo + 2 prefix counts of the three classes ...
   ClassCountScratch* scratch_ = nullptr;  // ... in the scratch of the last build()
-  std::vector<int32_t> index_;      // the entries: a prefix count ...
-  std::vector<double> weight_;      // ... and its weight [m^2 per cell counted], sign and cell area folded in
-  std::vector<uint32_t> starts_;    // polygon i's entries are [starts_[i], starts_[i + 1])
-  std::vector<double> areas_;       // per polygon [m^2]
+  std::vector<int32_t> index_;            // the edges' entries: a prefix count ...
+  std::vector<double> weight_;            // ... and its weight [m^2 per cell counted], the cell area folded in
+  std::vector<uint32_t> edge_starts_;     // edge e's entries are [edge_starts_[e], edge_starts_[e + 1])
+  std::vector<int32_t> refs_;     // polygon i's edges: e + 1 added, -(e + 1) subtracted (orientation folded in) ...
+  std::vector<uint32_t> starts_;  // ... are refs_[starts_[i], starts_[i + 1])
+  std::vector<double> areas_;     // per polygon [m^2]
+  std::vector<double> sums_;      // per edge, its class sums of the last build() (4 per edge, the fourth unused)
+  void evaluateEdges();           // sums_ from the scratch's counts
+  // A run of one row's grid values counted with one class table (build()).
+  struct Run {
+    const uint8_t* values;  // the run's first grid value
+    int32_t out;            // index of its first cell's counts in the scratch
+    int32_t n;              // cells
+    int16_t table;
+    int16_t row_start;  // the first run of its row: the row's counts start at zero
+  };
+  std::vector<Run> runs_;
+  void countRuns(const ClassCountTables& tables);  // the scratch's prefix counts from runs_
   // Plan-time scratch.
   struct Piece {
     int32_t row, col;
@@ -220,8 +236,8 @@ class ClassAreaPlan {
   std::vector<int32_t> touched_;
   std::vector<uint8_t> seen_;
   std::vector<uint32_t> touched_starts_;
-  int first_row_ = 0, last_row_ = -1;                 // batch rows with counts
-  int lo_min_ = 0, hi_max_ = -1;                      // and their columns
+  int first_row_ = 0, last_row_ = -1;  // batch rows with counts
+  int lo_min_ = 0, hi_max_ = -1;       // and their columns
   bool built_ = false;
 };
 
@@ -470,31 +486,32 @@ void ClassAreaPlan::build(const GridView& grid, const ClassCountTables& tables, 
   }
   scratch.owner = nullptr;  // until built whole
   scratch_ = &scratch;
+  // The runs first (checked), then counted in one pass (countRuns()).
+  runs_.clear();
   const int rows = static_cast<int>(lo_.size());
   for (int r = 0; r < rows; ++r) {
     const int lo = lo_[static_cast<std::size_t>(r)], hi = hi_[static_cast<std::size_t>(r)];
     if (lo > hi) continue;
-    Counts* out = scratch.counts.data() + offset_[static_cast<std::size_t>(r)];
-    out[0] = Counts{{0, 0, 0, 0}};
-    ++out;
+    const int32_t out = offset_[static_cast<std::size_t>(r)] + 1;
     // fits() keeps every row and column of the batch inside the grid.
     const int gr = row0_ + r - shift_r_;
     const int glo = col0_ + lo - shift_c_, ghi = col0_ + hi - shift_c_;
     const uint8_t* values = reinterpret_cast<const uint8_t*>(grid.data + static_cast<std::size_t>(gr) *
                                                                              static_cast<std::size_t>(grid.width));
-    detail::RowCounter counter;
     int next = glo;
     classify_runs(gr, glo, ghi, [&](int c0, int c1, int table) {
       if (c1 < c0) return;
       if (c0 != next || c1 > ghi || table < 0 || table >= ClassCountTables::kTables) {
         detail::throwBadRun("ClassAreaPlan::build", gr, c0, c1, table, next);
       }
-      counter.run(values + c0, c1 - c0 + 1, tables.increments[static_cast<std::size_t>(table)].data(),
-                  out + (c0 - glo));
+      runs_.push_back(Run{values + c0, out + (c0 - glo), c1 - c0 + 1, static_cast<int16_t>(table),
+                          static_cast<int16_t>(c0 == glo)});
       next = c1 + 1;
     });
     if (next != ghi + 1) detail::throwBadRun("ClassAreaPlan::build", gr, next, ghi, -1, next);
   }
+  countRuns(tables);
+  evaluateEdges();
   scratch.owner = this;
   built_ = true;
 }
