@@ -440,6 +440,10 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
     // Area outside the grid window is unknown; whether it is in view is judged at the cell's centre.
     const double rest = area - covered;
     if (rest > 1e-6 * area) (fov_rows.inside(ac.center) ? hid_a : unk_a) += rest;
+    // Shares under 1e-9 of the cell are rounding (the exact areas cancel to about 1e-14 of it): zero, so that no
+    // state is chosen by the order of a sum (a cell all free and occupied was Hidden or Unknown by 1e-16 of either).
+    const double noise = 1e-9 * area;
+    for (double* a : {&free_a, &occ_a, &hid_a, &unk_a}) *a = *a < noise ? 0.0 : *a;
     const double inv = area > 0.0 ? 1.0 / area : 0.0;
     c.free = free_a * inv;
     c.occupied = occ_a * inv;
