@@ -5,7 +5,11 @@
 # latency percentiles). Fails on memory growth over 5 % within a rate's phase (after a warm-up), on any dropped frame
 # at 2x, or on a dead nodelet (a stage silent while clouds arrive, or the manager gone). Not part of make test.
 # Output: build/soak/soak.log and build/soak/samples.csv. Own ROS master on SOAK_MASTER_PORT (default 11611).
+# SOAK_NICE (default empty: none): the stack (roslaunch and every process it starts, the manager included) runs at
+# this nice value, e.g. -10, as a car runs its perception above best-effort work on a shared machine (a negative
+# value needs root); the bag player and the monitor stay at the caller's priority. docs/soak.md.
 #   SOAK_SECONDS=3600 make soak        SOAK_SCENARIO=scenarios/roundabout.yaml SOAK_MAP=builtin:roundabout SOAK_GOAL=3032
+#   SOAK_NICE=-10 SOAK_SECONDS=3600 make soak
 set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BIN="$ROOT/build/ws/devel/lib/interaction_lane_grid"
@@ -15,6 +19,7 @@ MAP="${SOAK_MAP:-builtin:t_intersection}"
 GOAL="${SOAK_GOAL:-1013}"
 RATES="${SOAK_RATES:-2 5}"
 PORT="${SOAK_MASTER_PORT:-11611}"
+NICE="${SOAK_NICE:-}"
 OUT="$ROOT/build/soak"
 mkdir -p "$OUT"
 rm -f "$OUT/samples.csv"
@@ -25,6 +30,17 @@ source "$ROOT/build/ws/devel/setup.bash"
 exec > >(tee "$OUT/soak.log") 2>&1
 echo "soak: $TOTAL s at rates ${RATES}x of $SCENARIO ($MAP, goal $GOAL); $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "soak: started $(date -u '+%Y-%m-%d %H:%M:%S UTC'), commit $(git -C "$ROOT" rev-parse --short HEAD)"
+# Another master on the port would mix another run's nodes (or a helper's test) into this one: refuse.
+if rosnode list > /dev/null 2>&1; then
+  echo "soak: FAIL: a ROS master already answers on $ROS_MASTER_URI (set SOAK_MASTER_PORT)"
+  exit 1
+fi
+prio=()
+if [ -n "$NICE" ]; then
+  [[ "$NICE" =~ ^-?[0-9]+$ ]] || { echo "soak: FAIL: SOAK_NICE=$NICE is not an integer"; exit 1; }
+  prio=(nice -n "$NICE")
+  echo "soak: the stack runs at nice $NICE"
+fi
 "$BIN/simulate_scenario" - "$SCENARIO" "$OUT/scenario.bag" --no-truth-grid
 
 pids=()
@@ -37,7 +53,7 @@ roscore -p "$PORT" > "$OUT/roscore.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do rosparam list > /dev/null 2>&1 && break; sleep 0.2; done
 rosparam set use_sim_time true
-roslaunch -p "$PORT" interaction_lane_grid stack.launch map:="$MAP" goal_lanelet:="$GOAL" > "$OUT/stack.log" 2>&1 &
+"${prio[@]}" roslaunch -p "$PORT" interaction_lane_grid stack.launch map:="$MAP" goal_lanelet:="$GOAL" > "$OUT/stack.log" 2>&1 &
 pids+=($!)
 manager_pid=""
 for _ in $(seq 150); do
@@ -46,7 +62,7 @@ for _ in $(seq 150); do
   sleep 0.2
 done
 [ -n "$manager_pid" ] || { echo "soak: FAIL: no nodelet manager"; exit 1; }
-echo "soak: manager pid $manager_pid"
+echo "soak: manager pid $manager_pid, nice $(ps -o ni= -p "$manager_pid" | tr -d ' ')"
 
 # The player binary itself: `rosbag play` is a Python wrapper whose child would outlive a kill of the wrapper.
 PLAY="$(catkin_find --first-only --libexec rosbag play)"

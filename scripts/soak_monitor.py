@@ -38,6 +38,15 @@ def rss_kib(pid):
     return None
 
 
+def load1():
+    """The machine's 1-minute load average (the soak's conditions, with every sample)."""
+    try:
+        with open("/proc/loadavg") as f:
+            return float(f.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+
+
 def percentile(values, p):
     if not values:
         return float("nan")
@@ -105,11 +114,11 @@ def main():
             snap = collections.Counter(counts)
         rates = {t: (snap[t] - last[t]) / window for t in ["/velodyne_points"] + list(STAGES)}
         last = snap
-        row = {"t_s": round(now - start, 1), "rss_kib": rss}
+        row = {"t_s": round(now - start, 1), "rss_kib": rss, "load1": load1()}
         row.update({t.strip("/") + "_hz": round(r, 2) for t, r in rates.items()})
         rows.append(row)
         print(f"[{args.label}] t={row['t_s']:7.1f} s  RSS {rss} KiB  cloud {rates['/velodyne_points']:.1f} Hz  "
-              f"lane_grid {rates['/lane_grid']:.1f} Hz", flush=True)
+              f"lane_grid {rates['/lane_grid']:.1f} Hz  load {row['load1']}", flush=True)
         if rss is None:
             dead.append(f"t={row['t_s']} s: the manager process {args.pid} is gone")
             break
@@ -188,6 +197,10 @@ def main():
           f"p50 {percentile(lat, 50):.1f} p90 {percentile(lat, 90):.1f} p99 {percentile(lat, 99):.1f} "
           f"max {max(lat) if lat else float('nan'):.1f}; RSS after warm-up {baseline} KiB, at the end {final} KiB "
           f"({growth * 100:+.2f} %)", flush=True)
+    loads = [r["load1"] for r in rows if r["load1"] is not None]
+    if loads:
+        print(f"[{args.label}] load average (1 min) over the phase: min {min(loads):.2f}, "
+              f"mean {sum(loads) / len(loads):.2f}, max {max(loads):.2f}", flush=True)
     if where:
         print(f"[{args.label}] drops by position in the bag [s: count]: "
               + ", ".join(f"{t:.1f}: {n}" for t, n in sorted(where.items())), flush=True)
