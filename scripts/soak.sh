@@ -5,9 +5,13 @@
 # latency percentiles). Fails on memory growth over 5 % within a rate's phase (after a warm-up), on any dropped frame
 # at 2x, or on a dead nodelet (a stage silent while clouds arrive, or the manager gone). Not part of make test.
 # Output: build/soak/soak.log and build/soak/samples.csv. Own ROS master on SOAK_MASTER_PORT (default 11611).
-# SOAK_NICE (default empty: none): the stack (roslaunch and every process it starts, the manager included) runs at
-# this nice value, e.g. -10, as a car runs its perception above best-effort work on a shared machine (a negative
-# value needs root); the bag player and the monitor stay at the caller's priority. docs/soak.md.
+# SOAK_NICE (default empty: none): the soak's processes run at this nice value, e.g. -10, as a car runs its perception
+# above best-effort work on a shared machine (a negative value needs root): the stack (roslaunch and every process
+# it starts, the manager included), the master, the bag player (the sensors and localization: starved, it left the
+# tf silent for over 1 s) and the monitor (the instrument: starved, its queues lose grids and it counts false drops).
+# SOAK_LOOP_GAP (default 0.5 s of bag time; 0: none): the player pauses this long between loops
+# (scripts/soak_loop_gap.py), so that the last cloud of a loop is not in flight when the next loop's first /tf, 8 s
+# back in time, clears the stack's tf buffers (a jump a car never sees). docs/soak.md.
 #   SOAK_SECONDS=3600 make soak        SOAK_SCENARIO=scenarios/roundabout.yaml SOAK_MAP=builtin:roundabout SOAK_GOAL=3032
 #   SOAK_NICE=-10 SOAK_SECONDS=3600 make soak
 set -eo pipefail
@@ -20,6 +24,7 @@ GOAL="${SOAK_GOAL:-1013}"
 RATES="${SOAK_RATES:-2 5}"
 PORT="${SOAK_MASTER_PORT:-11611}"
 NICE="${SOAK_NICE:-}"
+GAP="${SOAK_LOOP_GAP:-0.5}"
 OUT="$ROOT/build/soak"
 mkdir -p "$OUT"
 rm -f "$OUT/samples.csv"
@@ -39,9 +44,10 @@ prio=()
 if [ -n "$NICE" ]; then
   [[ "$NICE" =~ ^-?[0-9]+$ ]] || { echo "soak: FAIL: SOAK_NICE=$NICE is not an integer"; exit 1; }
   prio=(nice -n "$NICE")
-  echo "soak: the stack runs at nice $NICE"
+  echo "soak: the stack, the master, the player and the monitor run at nice $NICE"
 fi
 "$BIN/simulate_scenario" - "$SCENARIO" "$OUT/scenario.bag" --no-truth-grid
+if [ "$GAP" != "0" ]; then python3 "$ROOT/scripts/soak_loop_gap.py" "$OUT/scenario.bag" "$GAP"; fi
 
 pids=()
 cleanup() {
@@ -49,7 +55,7 @@ cleanup() {
   for p in "${pids[@]}"; do wait "$p" 2> /dev/null || true; done
 }
 trap cleanup EXIT
-roscore -p "$PORT" > "$OUT/roscore.log" 2>&1 &
+"${prio[@]}" roscore -p "$PORT" > "$OUT/roscore.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do rosparam list > /dev/null 2>&1 && break; sleep 0.2; done
 rosparam set use_sim_time true
@@ -71,12 +77,12 @@ per=$((TOTAL / n))
 warmup=$((per / 5 < 60 ? per / 5 : 60))
 failed=0
 for r in $RATES; do
-  "$PLAY" --clock -l -q -r "$r" "$OUT/scenario.bag" > "$OUT/play_${r}x.log" 2>&1 &
+  "${prio[@]}" "$PLAY" --clock -l -q -r "$r" "$OUT/scenario.bag" > "$OUT/play_${r}x.log" 2>&1 &
   player=$!
   pids+=("$player")
   drops=""
   [ "$r" = 2 ] && drops="--no-drops"
-  if ! python3 "$ROOT/scripts/soak_monitor.py" --pid "$manager_pid" --seconds "$per" --label "${r}x" \
+  if ! "${prio[@]}" python3 "$ROOT/scripts/soak_monitor.py" --pid "$manager_pid" --seconds "$per" --label "${r}x" \
     --csv "$OUT/samples.csv" --warmup "$warmup" $drops; then
     failed=1
   fi

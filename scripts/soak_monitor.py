@@ -9,6 +9,7 @@ import argparse
 import collections
 import csv
 import os
+import signal
 import struct
 import sys
 import threading
@@ -69,6 +70,10 @@ def main():
     args = ap.parse_args()
 
     rospy.init_node("soak_monitor_" + args.label, anonymous=True, disable_signals=True)
+    # SIGTERM or SIGINT ends the phase early, with its summary and samples (a stopped soak still reports).
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
     lock = threading.Lock()
     counts = collections.Counter()
     events = []  # (wall, kind, stamp ns, status): clouds and lane grids, matched at the end
@@ -102,8 +107,11 @@ def main():
     last = collections.Counter()
     next_sample = start + 10.0
     end = start + args.seconds
-    while time.monotonic() < end:
-        time.sleep(max(0.0, min(next_sample, end) - time.monotonic()))
+    while time.monotonic() < end and not stop.is_set():
+        stop.wait(max(0.0, min(next_sample, end) - time.monotonic()))
+        if stop.is_set():
+            print(f"[{args.label}] stopped after {time.monotonic() - start:.0f} s", flush=True)
+            break
         now = time.monotonic()
         if now < next_sample and now < end:
             continue
@@ -179,12 +187,20 @@ def main():
         for r in rows:
             w.writerow(dict(phase=args.label, **r))
 
+    # Growth: the median RSS of the last minute's samples over that of the first minute after the warm-up. RSS
+    # swings by +-3 % from sample to sample (allocator arenas, message queues), so two single samples measure that
+    # swing; a leak moves the medians as well.
     base = [r["rss_kib"] for r in rows if r["t_s"] >= args.warmup and r["rss_kib"]]
-    baseline = base[0] if base else (rows[0]["rss_kib"] if rows else None)
-    final = rows[-1]["rss_kib"] if rows and rows[-1]["rss_kib"] else None
+    if not base:
+        base = [r["rss_kib"] for r in rows if r["rss_kib"]]
+    k = min(6, max(1, len(base) // 2))
+    baseline = percentile(base[:k], 50) if base else None
+    final = percentile(base[-k:], 50) if base else None
     growth = (final - baseline) / baseline if baseline and final else float("nan")
-    cloud_rate = sum(1 for e in evs if e[1] == "cloud") / args.seconds
-    grid_rate = sum(v for k, v in statuses.items() if k != LaneGrid.NO_OUTPUT) / args.seconds
+    first_last = (base[0], base[-1]) if base else (None, None)
+    ran = max(1e-9, min(time.monotonic(), end) - start)
+    cloud_rate = sum(1 for e in evs if e[1] == "cloud") / ran
+    grid_rate = sum(v for k, v in statuses.items() if k != LaneGrid.NO_OUTPUT) / ran
     fails = list(dead)
     if not (growth <= args.max_growth):
         fails.append(f"memory grew {growth * 100:.2f} % (> {args.max_growth * 100:.0f} %) from {baseline} to {final} KiB")
@@ -192,11 +208,12 @@ def main():
         fails.append(f"{len(dropped)} of {considered} clouds without their LaneGrid")
     if not considered:
         fails.append("no clouds arrived")
-    print(f"[{args.label}] summary: {args.seconds:.0f} s, {considered} clouds ({cloud_rate:.1f} Hz), "
+    print(f"[{args.label}] summary: {ran:.0f} s, {considered} clouds ({cloud_rate:.1f} Hz), "
           f"lane grids {grid_rate:.1f} Hz (statuses {st}), dropped {len(dropped)}, latency ms "
           f"p50 {percentile(lat, 50):.1f} p90 {percentile(lat, 90):.1f} p99 {percentile(lat, 99):.1f} "
-          f"max {max(lat) if lat else float('nan'):.1f}; RSS after warm-up {baseline} KiB, at the end {final} KiB "
-          f"({growth * 100:+.2f} %)", flush=True)
+          f"max {max(lat) if lat else float('nan'):.1f}; RSS median of the first minute after warm-up {baseline} KiB, "
+          f"of the last minute {final} KiB ({growth * 100:+.2f} %); first / last sample {first_last[0]} / "
+          f"{first_last[1]} KiB, min {min(base) if base else None}, max {max(base) if base else None}", flush=True)
     loads = [r["load1"] for r in rows if r["load1"] is not None]
     if loads:
         print(f"[{args.label}] load average (1 min) over the phase: min {min(loads):.2f}, "
