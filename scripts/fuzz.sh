@@ -8,8 +8,8 @@
 #
 # Environment:
 #   FUZZ_SECONDS=300        run time of each target [s]
-#   FUZZ_TARGETS="..."      targets to run (default: osm_loader point_cloud scenario characterizer)
-#   FUZZ_UNIT_TESTS=1       0: skip the sanitized unit tests
+#   FUZZ_TARGETS="..."      targets to run (default: osm_loader point_cloud scenario characterizer local_map)
+#   FUZZ_UNIT_TESTS=1       0: skip the sanitized unit tests (and their build: only the targets are built)
 #   FUZZ_STORE=DIR          where found inputs go (default test/fuzz/regressions)
 #   FUZZ_MINIMIZE_SECONDS=30  time to shrink each distinct crash input before storing it (0: store as found)
 #   JOBS=1                  build jobs (the machine is shared)
@@ -19,7 +19,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="$ROOT/build/fuzz"
 OBJ="$OUT/obj"
 FUZZ_SECONDS="${FUZZ_SECONDS:-300}"
-FUZZ_TARGETS="${FUZZ_TARGETS:-osm_loader point_cloud scenario characterizer}"
+FUZZ_TARGETS="${FUZZ_TARGETS:-osm_loader point_cloud scenario characterizer local_map}"
 FUZZ_UNIT_TESTS="${FUZZ_UNIT_TESTS:-1}"
 FUZZ_STORE="${FUZZ_STORE:-$ROOT/test/fuzz/regressions}"
 FUZZ_MINIMIZE_SECONDS="${FUZZ_MINIMIZE_SECONDS:-30}"
@@ -31,10 +31,10 @@ SHARED_MAPS="$ROOT/../shared/data/maps"
 
 # Per target: the longest input, the time one input may take [s], the memory it may use [MB]. A map piece or a
 # cloud of a few thousand points is enough to reach every branch; a timeout at 10 s is a hang at 10 Hz.
-declare -A MAX_LEN=([osm_loader]=65536 [point_cloud]=65536 [scenario]=16384 [characterizer]=8192)
-declare -A TIMEOUT=([osm_loader]=10 [point_cloud]=10 [scenario]=10 [characterizer]=10)
-declare -A RSS_MB=([osm_loader]=2048 [point_cloud]=2048 [scenario]=2048 [characterizer]=2048)
-declare -A DICT=([osm_loader]=osm.dict [scenario]=scenario.dict)
+declare -A MAX_LEN=([osm_loader]=65536 [point_cloud]=65536 [scenario]=16384 [characterizer]=8192 [local_map]=65536)
+declare -A TIMEOUT=([osm_loader]=10 [point_cloud]=10 [scenario]=10 [characterizer]=10 [local_map]=10)
+declare -A RSS_MB=([osm_loader]=2048 [point_cloud]=2048 [scenario]=2048 [characterizer]=2048 [local_map]=2048)
+declare -A DICT=([osm_loader]=osm.dict [scenario]=scenario.dict [local_map]=osm.dict)
 
 mkdir -p "$OBJ"
 LAUNCHER=()
@@ -43,8 +43,14 @@ if command -v ccache > /dev/null 2>&1; then
   LAUNCHER=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
 echo "fuzz: building (clang, ASan + UBSan + libFuzzer) in $OBJ"
+# Without the sanitized unit tests only the targets (and the seed writer) are built: the tests are most of the build.
+MAKE_TARGETS=()
+if [ "$FUZZ_UNIT_TESTS" = "0" ]; then
+  for target in $FUZZ_TARGETS; do MAKE_TARGETS+=("fuzz_$target"); done
+  MAKE_TARGETS+=(fuzz_write_seeds)
+fi
 if ! (cd "$OBJ" && cmake "$ROOT/test/fuzz" -DCMAKE_CXX_COMPILER=clang++ "${LAUNCHER[@]}" > "$OUT/configure.log" 2>&1 &&
-  make -j"$JOBS" > "$OUT/build.log" 2>&1); then
+  make -j"$JOBS" "${MAKE_TARGETS[@]}" > "$OUT/build.log" 2>&1); then
   tail -n 40 "$OUT/configure.log" "$OUT/build.log"
   echo "fuzz: build failed (logs in $OUT)"
   exit 1
@@ -108,6 +114,8 @@ if ls "$SHARED_MAPS"/*.osm > /dev/null 2>&1; then
 else
   echo "fuzz: $SHARED_MAPS not found: OSM seeds are the built-in maps and test/fuzz/seeds only"
 fi
+# The OSM seeds again as local-map inputs whose map goes through the loader.
+"$OBJ/fuzz_write_seeds" --wrap-local-map "$SEEDS/osm_loader" "$SEEDS/local_map" || exit 1
 
 # Name of a found input: function-file_line of the first stack frame in the project's core / ROS glue sources, else
 # in the fuzz target itself (an InvariantViolation's throw site), else the first symbolised one; for a UBSan report

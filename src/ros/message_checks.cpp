@@ -171,6 +171,9 @@ std::optional<std::string> checkAreaOfInterest(const AreaOfInterest& aoi) {
 }
 
 std::optional<std::string> checkLaneMap(const LaneMap& map) {
+  // A local map's disc (lane_map_local, issue 20): radius 0 for the whole map, finite like every other field.
+  if (auto e = inRange(map.local_radius, 0.0, 2.0 * core::kMaxCoordinateM, "local_radius")) return e;
+  if (auto e = point(map.local_centre, "local_centre")) return e;
   for (std::size_t li = 0; li < map.lanes.size(); ++li) {
     const Lane& l = map.lanes[li];
     const std::string f = idx("lanes", li) + " (lane " + std::to_string(l.id) + ")";

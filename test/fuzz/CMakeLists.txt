@@ -39,7 +39,7 @@ target_include_directories(ilg_core_sanitized SYSTEM PRIVATE ${OpenCV_INCLUDE_DI
 target_link_libraries(ilg_core_sanitized PUBLIC GEOS::geos_c pugixml::pugixml yaml-cpp ${GeographicLib_LIBRARY}
                       opencv_core opencv_imgproc)
 
-set(ILG_FUZZ_TARGETS osm_loader point_cloud scenario characterizer)
+set(ILG_FUZZ_TARGETS osm_loader point_cloud scenario characterizer local_map)
 foreach(target ${ILG_FUZZ_TARGETS})
   add_executable(fuzz_${target} ${target}_fuzz.cpp)
   target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)

@@ -1,7 +1,9 @@
 // Fuzz target: the grid characterizer's message inputs, decoded into the core types the nodelet hands over: the
 // occupancy grid (origin, resolution, width, height, data: the nodelet casts the message's uint32 sizes to int), the
-// field-of-view polygon, the tracked objects and the characterizer parameters. The AOI comes from a built-in
-// case-study map at its demo pose (the map and AOI are fixed per input: the lane-map side is the OSM target's).
+// field-of-view polygon, the tracked objects and the characterizer parameters (occupied_min_area and the blockers'
+// and road-user classes' numbers at the input's end), in one unstamped frame or up to three stamped ones. The AOI comes
+// from a built-in case-study map at its demo pose (the map and AOI are fixed per input: the lane-map side is the OSM
+// target's).
 
 #include <cmath>
 #include <memory>
@@ -77,6 +79,34 @@ core::CharacterizerParams decodeParams(ByteReader& in) {
   return p;
 }
 
+// Parameters added after the encoding above was fixed, and the stamped (hidden-space) mode: read from what is left
+// after the objects, so that the committed inputs still decode as they did; absent, the defaults and one unstamped
+// frame. occupied_min_area (issue 15) over slightly more than its range [0, 2] m^2, the rest over theirs.
+struct Extras {
+  bool stamped = false;
+  int frames = 1;
+};
+
+Extras decodeExtras(ByteReader& in, core::CharacterizerParams& p) {
+  Extras e;
+  if (in.remaining() == 0) return e;
+  p.occupied_min_area = in.real(-0.1, 2.1);
+  if (!in.boolean()) return e;
+  p.moving_source = in.boolean() ? core::MovingSource::Speed : core::MovingSource::Flag;
+  p.pedestrian.deceleration = in.real(-8.0, 0.0);
+  p.pedestrian.moving_speed = in.real(0.0, 3.0);
+  p.two_wheeler.deceleration = in.real(-8.0, 0.0);
+  p.two_wheeler.moving_speed = in.real(0.0, 3.0);
+  p.pedestrian_max_speed = in.real(0.0, 10.0);
+  p.blocker_min_stationary_s = in.real(0.0, 3.0);
+  p.min_passing_width = in.real(0.0, 4.0);
+  p.blocker_min_overlap_area = in.real(0.0, 4.0);
+  p.track_hidden_space = in.boolean();
+  e.stamped = in.boolean();
+  e.frames = 1 + static_cast<int>(in.below(3));
+  return e;
+}
+
 std::vector<int8_t> decodeCells(ByteReader& in, std::size_t n) {
   std::vector<int8_t> cells(n, -1);
   switch (in.below(3)) {
@@ -128,7 +158,7 @@ int characterizer(const uint8_t* data, std::size_t size) {
   const core::AreaOfInterest& aoi = c.aoi[in.below(kAoiVariants)];
   const double ex = c.ego.x(), ey = c.ego.y();
   try {
-    core::LaneGridCharacterizer characterizer(decodeParams(in));
+    core::CharacterizerParams params = decodeParams(in);
     // The grid.
     core::GridView grid;
     grid.width = gridSize(in);
@@ -165,9 +195,18 @@ int characterizer(const uint8_t* data, std::size_t size) {
       o.moving = in.boolean();
       o.quality = in.real(0.0, 1.0);
     }
-    const core::LaneGridResult r = characterizer.characterize(c.map, aoi, grid, fov, objects);
-    ++reach().grids_characterized;
-    checkResult(r, aoi);
+    const Extras extras = decodeExtras(in, params);
+    core::LaneGridCharacterizer characterizer(params);
+    for (int k = 0; k < extras.frames; ++k) {
+      // Frames 0.1 s apart, the road users moved along their velocity (the hidden space and the blockers' history
+      // carry over).
+      const core::LaneGridResult r =
+          extras.stamped ? characterizer.characterize(c.map, aoi, grid, fov, objects, 1'000'000'000 + k * 100'000'000LL)
+                         : characterizer.characterize(c.map, aoi, grid, fov, objects);
+      checkResult(r, aoi);
+      for (core::TrackedObject& o : objects) o.box.centre += 0.1 * core::Point2(o.velocity.x(), o.velocity.y());
+    }
+    ++reach().grids_characterized;  // per input
   } catch (const core::Error&) {
     // InvalidArgument naming the parameter (CharacterizerParams::validate).
   }
@@ -222,6 +261,24 @@ std::vector<Seed> characterizerSeeds() {
         w.real(8.0 * std::sin(yaw));
         w.boolean(true);
         w.real(1.0);
+      }
+      if (variant >= 1) {  // the extras: occupied_min_area, then (variant 2) stamped frames
+        w.real(variant == 1 ? 0.04 : 0.12);
+        w.boolean(variant == 2);
+        if (variant == 2) {
+          w.boolean(false);
+          w.real(-1.5);
+          w.real(0.3);
+          w.real(-6.0);
+          w.real(0.5);
+          w.real(3.0);
+          w.real(0.2);
+          w.real(1.0);
+          w.real(0.5);
+          w.boolean(true);
+          w.boolean(true);
+          w.below(2);
+        }
       }
       seeds.push_back({std::string(kNames[which]) + "_" + std::to_string(variant), w.data()});
     }

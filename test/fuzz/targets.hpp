@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "fuzz_input.hpp"
@@ -23,18 +24,24 @@ int scenarioParser(const uint8_t* data, std::size_t size);
 /// Occupancy grid (origin, resolution, size, data), FOV polygon, objects and characterizer parameters ->
 /// LaneGridCharacterizer::characterize on an AOI of a built-in case-study map.
 int characterizer(const uint8_t* data, std::size_t size);
+/// A built-in map or OSM XML bytes -> extractLocalMap / LocalMapWindow around a fuzzed ego and radius, checked
+/// against the cut's documented contents; then the characterizer on the cut and on the whole map, which must agree
+/// bit for bit (hidden space tracked over frames, a re-cut of the same load between them).
+int localMap(const uint8_t* data, std::size_t size);
 
 /// How far inputs got, counted per process: the replay test checks that the generated seeds reach the code behind
 /// the parsers (a seed that stops at the first check fuzzes nothing).
 struct Reach {
-  std::size_t maps_loaded = 0;          ///< osmLoader: a map loaded
-  std::size_t routes_planned = 0;       ///< osmLoader: a route and an AOI on the loaded graph
-  std::size_t views_made = 0;           ///< pointCloud: makeView accepted the message
-  std::size_t clouds_segmented = 0;     ///< pointCloud: GroundSegmenter::segment returned
-  std::size_t clouds_clustered = 0;     ///< pointCloud: the clusterer ran
-  std::size_t scenarios_parsed = 0;     ///< scenarioParser: parseScenario returned
-  std::size_t simulators_built = 0;     ///< scenarioParser: the scenario fits its built-in map
-  std::size_t grids_characterized = 0;  ///< characterizer: characterize returned
+  std::size_t maps_loaded = 0;           ///< osmLoader: a map loaded
+  std::size_t routes_planned = 0;        ///< osmLoader: a route and an AOI on the loaded graph
+  std::size_t views_made = 0;            ///< pointCloud: makeView accepted the message
+  std::size_t clouds_segmented = 0;      ///< pointCloud: GroundSegmenter::segment returned
+  std::size_t clouds_clustered = 0;      ///< pointCloud: the clusterer ran
+  std::size_t scenarios_parsed = 0;      ///< scenarioParser: parseScenario returned
+  std::size_t simulators_built = 0;      ///< scenarioParser: the scenario fits its built-in map
+  std::size_t grids_characterized = 0;   ///< characterizer: characterize returned
+  std::size_t local_maps_cut = 0;        ///< localMap: extractLocalMap returned
+  std::size_t local_grids_compared = 0;  ///< localMap: a frame characterized on the cut and on the whole map
 };
 inline Reach& reach() {
   static Reach r;
@@ -44,6 +51,9 @@ inline Reach& reach() {
 /// Seeds in the targets' binary encodings (the text targets take their seeds from maps and scenario files).
 std::vector<Seed> pointCloudSeeds();
 std::vector<Seed> characterizerSeeds();
+std::vector<Seed> localMapSeeds();
+/// A local-map input whose map is the OSM text `xml` (scripts/fuzz.sh wraps the OSM seeds in it).
+std::vector<uint8_t> localMapSeedFromXml(const std::string& xml, uint32_t variant);
 
 }  // namespace ilg_fuzz
 

@@ -116,6 +116,15 @@ TEST(FuzzRegressions, Characterizer) {
   replay("characterizer", ilg_fuzz::characterizer, ilg_fuzz::characterizerSeeds());
 }
 
+TEST(FuzzRegressions, LocalMap) {
+  // The built-in maps through the loader too (as scripts/fuzz.sh wraps the OSM seeds).
+  std::vector<ilg_fuzz::Seed> extra = ilg_fuzz::localMapSeeds();
+  for (const ilg_fuzz::Seed& m : builtinMaps()) {
+    extra.push_back({"wrapped " + m.name, ilg_fuzz::localMapSeedFromXml(std::string(m.data.begin(), m.data.end()), 2)});
+  }
+  replay("local_map", ilg_fuzz::localMap, extra);
+}
+
 // The generated seeds (what scripts/fuzz.sh starts from) decode into inputs that reach the code behind the
 // decoders: a seed stopped by the first check would leave the deep code unfuzzed.
 TEST(FuzzSeeds, PointCloudSeedsReachTheConsumers) {
@@ -138,6 +147,17 @@ TEST(FuzzSeeds, CharacterizerSeedsAreCharacterized) {
   ASSERT_FALSE(seeds.empty());
   for (const ilg_fuzz::Seed& s : seeds) run(ilg_fuzz::characterizer, s.data, s.name);
   EXPECT_EQ(ilg_fuzz::reach().grids_characterized - before, seeds.size());
+}
+
+TEST(FuzzSeeds, LocalMapSeedsAreCutAndCompared) {
+  const ilg_fuzz::Reach before = ilg_fuzz::reach();
+  const std::vector<ilg_fuzz::Seed> seeds = ilg_fuzz::localMapSeeds();
+  ASSERT_FALSE(seeds.empty());
+  for (const ilg_fuzz::Seed& s : seeds) run(ilg_fuzz::localMap, s.data, s.name);
+  EXPECT_EQ(ilg_fuzz::reach().local_maps_cut - before.local_maps_cut, seeds.size()) << "a seed's cut was refused";
+  // Each seed whose AOI lies within its disc compares three frames; the small radii (30 m) may not hold the AOI.
+  EXPECT_GE(ilg_fuzz::reach().local_grids_compared - before.local_grids_compared, 3u * seeds.size() / 2)
+      << "too few seeds reach the comparison of the cut's grids with the whole map's";
 }
 
 }  // namespace

@@ -109,6 +109,17 @@ TEST(MessageChecks, PolygonsObjectsAoiAndLaneMapsNameTheElement) {
   EXPECT_FALSE(rg::checkLaneMap(map));
   map.lanes[0].centerline[1].z = kNaN;
   expectNames(rg::checkLaneMap(map), "lanes[0] (lane 42).centerline[1].z");
+  map.lanes[0].centerline[1].z = 0.0;
+  // The local map's disc (issue 20's new fields): NaN or negative is refused, naming the field.
+  map.local_radius = kNaN;
+  expectNames(rg::checkLaneMap(map), "local_radius");
+  map.local_radius = -1.0;
+  expectNames(rg::checkLaneMap(map), "local_radius");
+  map.local_radius = 1000.0;
+  map.local_centre.y = std::numeric_limits<double>::infinity();
+  expectNames(rg::checkLaneMap(map), "local_centre.y");
+  map.local_centre.y = 12.0;
+  EXPECT_FALSE(rg::checkLaneMap(map));
 }
 
 TEST(MessageChecks, LogThrottleReportsEachKindOfProblemOncePerPeriod) {
