@@ -5,7 +5,15 @@
 # latency percentiles). Fails on memory growth over 5 % within a rate's phase (after a warm-up), on any dropped frame
 # at 2x, or on a dead nodelet (a stage silent while clouds arrive, or the manager gone). Not part of make test.
 # Output: build/soak/soak.log and build/soak/samples.csv. Own ROS master on SOAK_MASTER_PORT (default 11611).
+# SOAK_NICE (default empty: none): the soak's processes run at this nice value, e.g. -10, as a car runs its perception
+# above best-effort work on a shared machine (a negative value needs root): the stack (roslaunch and every process
+# it starts, the manager included), the master, the bag player (the sensors and localization: starved, it left the
+# tf silent for over 1 s) and the monitor (the instrument: starved, its queues lose grids and it counts false drops).
+# SOAK_LOOP_GAP (default 0.5 s of bag time; 0: none): the player pauses this long between loops
+# (scripts/soak_loop_gap.py), so that the last cloud of a loop is not in flight when the next loop's first /tf, 8 s
+# back in time, clears the stack's tf buffers (a jump a car never sees). docs/soak.md.
 #   SOAK_SECONDS=3600 make soak        SOAK_SCENARIO=scenarios/roundabout.yaml SOAK_MAP=builtin:roundabout SOAK_GOAL=3032
+#   SOAK_NICE=-10 SOAK_SECONDS=3600 make soak
 set -eo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BIN="$ROOT/build/ws/devel/lib/interaction_lane_grid"
@@ -15,6 +23,8 @@ MAP="${SOAK_MAP:-builtin:t_intersection}"
 GOAL="${SOAK_GOAL:-1013}"
 RATES="${SOAK_RATES:-2 5}"
 PORT="${SOAK_MASTER_PORT:-11611}"
+NICE="${SOAK_NICE:-}"
+GAP="${SOAK_LOOP_GAP:-0.5}"
 OUT="$ROOT/build/soak"
 mkdir -p "$OUT"
 rm -f "$OUT/samples.csv"
@@ -25,7 +35,19 @@ source "$ROOT/build/ws/devel/setup.bash"
 exec > >(tee "$OUT/soak.log") 2>&1
 echo "soak: $TOTAL s at rates ${RATES}x of $SCENARIO ($MAP, goal $GOAL); $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "soak: started $(date -u '+%Y-%m-%d %H:%M:%S UTC'), commit $(git -C "$ROOT" rev-parse --short HEAD)"
+# Another master on the port would mix another run's nodes (or a helper's test) into this one: refuse.
+if rosnode list > /dev/null 2>&1; then
+  echo "soak: FAIL: a ROS master already answers on $ROS_MASTER_URI (set SOAK_MASTER_PORT)"
+  exit 1
+fi
+prio=()
+if [ -n "$NICE" ]; then
+  [[ "$NICE" =~ ^-?[0-9]+$ ]] || { echo "soak: FAIL: SOAK_NICE=$NICE is not an integer"; exit 1; }
+  prio=(nice -n "$NICE")
+  echo "soak: the stack, the master, the player and the monitor run at nice $NICE"
+fi
 "$BIN/simulate_scenario" - "$SCENARIO" "$OUT/scenario.bag" --no-truth-grid
+if [ "$GAP" != "0" ]; then python3 "$ROOT/scripts/soak_loop_gap.py" "$OUT/scenario.bag" "$GAP"; fi
 
 pids=()
 cleanup() {
@@ -33,11 +55,11 @@ cleanup() {
   for p in "${pids[@]}"; do wait "$p" 2> /dev/null || true; done
 }
 trap cleanup EXIT
-roscore -p "$PORT" > "$OUT/roscore.log" 2>&1 &
+"${prio[@]}" roscore -p "$PORT" > "$OUT/roscore.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 100); do rosparam list > /dev/null 2>&1 && break; sleep 0.2; done
 rosparam set use_sim_time true
-roslaunch -p "$PORT" interaction_lane_grid stack.launch map:="$MAP" goal_lanelet:="$GOAL" > "$OUT/stack.log" 2>&1 &
+"${prio[@]}" roslaunch -p "$PORT" interaction_lane_grid stack.launch map:="$MAP" goal_lanelet:="$GOAL" > "$OUT/stack.log" 2>&1 &
 pids+=($!)
 manager_pid=""
 for _ in $(seq 150); do
@@ -46,7 +68,7 @@ for _ in $(seq 150); do
   sleep 0.2
 done
 [ -n "$manager_pid" ] || { echo "soak: FAIL: no nodelet manager"; exit 1; }
-echo "soak: manager pid $manager_pid"
+echo "soak: manager pid $manager_pid, nice $(ps -o ni= -p "$manager_pid" | tr -d ' ')"
 
 # The player binary itself: `rosbag play` is a Python wrapper whose child would outlive a kill of the wrapper.
 PLAY="$(catkin_find --first-only --libexec rosbag play)"
@@ -55,12 +77,12 @@ per=$((TOTAL / n))
 warmup=$((per / 5 < 60 ? per / 5 : 60))
 failed=0
 for r in $RATES; do
-  "$PLAY" --clock -l -q -r "$r" "$OUT/scenario.bag" > "$OUT/play_${r}x.log" 2>&1 &
+  "${prio[@]}" "$PLAY" --clock -l -q -r "$r" "$OUT/scenario.bag" > "$OUT/play_${r}x.log" 2>&1 &
   player=$!
   pids+=("$player")
   drops=""
   [ "$r" = 2 ] && drops="--no-drops"
-  if ! python3 "$ROOT/scripts/soak_monitor.py" --pid "$manager_pid" --seconds "$per" --label "${r}x" \
+  if ! "${prio[@]}" python3 "$ROOT/scripts/soak_monitor.py" --pid "$manager_pid" --seconds "$per" --label "${r}x" \
     --csv "$OUT/samples.csv" --warmup "$warmup" $drops; then
     failed=1
   fi
