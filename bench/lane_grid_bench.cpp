@@ -159,11 +159,12 @@ void BM_TrackedArrivals2000Cells20ObjectsWorst(benchmark::State& state) {
   core::LaneGridCharacterizer ch;
   core::LaneGridResult r = ch.characterize(sc.map, sc.aoi, sc.visibility.view, sc.visibility.fov, sc.objects, 0);
   const core::ArrivalParams params;
+  const std::vector<core::SealedStretch> stream = core::egoStream(sc.aoi);  // the decision view's reach too
   std::size_t finite = 0;
   for (auto _ : state) {
     for (auto& l : r.lanes)
-      for (auto& c : l.cells) c.earliest_arrival = std::numeric_limits<double>::infinity();
-    core::trackedArrivals(sc.map, sc.objects, params, 13.9, r);
+      for (auto& c : l.cells) c.earliest_arrival = c.decision_arrival = std::numeric_limits<double>::infinity();
+    core::trackedArrivals(sc.map, sc.objects, params, 13.9, r, stream);
     core::decideConflicts(sc.map, sc.aoi, params, r);
     benchmark::DoNotOptimize(r);
   }

@@ -22,10 +22,14 @@ LaneGridCell[] cells
 # Go / no-go at the conflict (issue 16): AOI(1) lanes that give way (merging, crossing, oncoming) and hold their own
 # interaction point, when the hidden space is tracked; conflict_evaluated false (and the rest 0) otherwise.
 bool conflict_evaluated
-float64 conflict_arrival          # earliest time from the stamp any road user (tracked or unseen) could be in the
-                                  # conflict area [s]; -1 = none can ever reach it
+float64 conflict_arrival          # earliest time from the stamp any road user (tracked or unseen) outside the ego's
+                                  # own stream (not ahead of the ego on its path: lead vehicles) could be in the
+                                  # conflict area [s]; -1 = none can ever reach it. go is decided on it.
 float64 ego_clear_time            # the ego's time to leave the conflict area behind it (from its speed, at a
                                   # comfortable acceleration up to a top speed: the characterizer's arrival_* params) [s]
 float64 decision_margin           # conflict_arrival - ego_clear_time [s]; 0 when conflict_arrival is -1
 bool go                           # the conflict stays clear for the whole manoeuvre: decision_margin >= the
                                   # characterizer's arrival_min_margin (or nothing can come)
+float64 conflict_arrival_all      # as conflict_arrival, of any road user, the ego's lead vehicles included [s]; -1 never
+float64 conflict_s_begin          # the conflict area on this lane: its cells over these stations [m]
+float64 conflict_s_end

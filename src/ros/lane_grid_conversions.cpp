@@ -40,6 +40,9 @@ void toMsg(const core::LaneGridResult& grid, const core::AreaOfInterest& aoi, La
       m.ego_clear_time = gl.ego_clear_time;
       m.decision_margin = never ? 0.0 : gl.decision_margin;
       m.go = gl.go;
+      m.conflict_arrival_all = std::isfinite(gl.conflict_arrival_all) ? gl.conflict_arrival_all : -1.0;
+      m.conflict_s_begin = gl.conflict_s_begin;
+      m.conflict_s_end = gl.conflict_s_end;
     }
     m.cells.reserve(gl.cells.size());
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {

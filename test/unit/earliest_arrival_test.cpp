@@ -153,6 +153,7 @@ core::LaneGridResult oneLane(LaneId id) {
     c.s_end = k + 1;
     c.distance = k;
     c.earliest_arrival = kInf;
+    c.decision_arrival = kInf;
     gl.cells.push_back(c);
   }
   out.lanes.push_back(gl);
@@ -237,18 +238,27 @@ TEST(EarliestArrival, EgoClearTimeAndGoNoGo) {
   al.interaction.distance = 10.0;
   aoi.lanes.push_back(al);
   core::LaneGridResult out = oneLane(1);
-  out.lanes[0].cells[47].earliest_arrival = 2.0;  // outside [48, 52]: not the conflict area
-  out.lanes[0].cells[49].earliest_arrival = 6.0;
-  out.lanes[0].cells[51].earliest_arrival = 5.5;
+  auto at = [&](int k, double t) {
+    out.lanes[0].cells[static_cast<std::size_t>(k)].earliest_arrival = t;
+    out.lanes[0].cells[static_cast<std::size_t>(k)].decision_arrival = t;
+  };
+  at(47, 2.0);  // outside [48, 52]: not the conflict area
+  at(49, 6.0);
+  at(51, 5.5);
+  out.lanes[0].cells[50].earliest_arrival = 0.3;  // a lead vehicle of the ego's: not in the decision (6 s there)
+  out.lanes[0].cells[50].decision_arrival = 6.0;
   core::decideConflicts(map, aoi, p, out);
   const core::GridLane& gl = out.lanes[0];
   ASSERT_TRUE(gl.conflict_evaluated);
   EXPECT_DOUBLE_EQ(gl.conflict_arrival, 5.5);
+  EXPECT_DOUBLE_EQ(gl.conflict_arrival_all, 0.3);
+  EXPECT_DOUBLE_EQ(gl.conflict_s_begin, 48.0);
+  EXPECT_DOUBLE_EQ(gl.conflict_s_end, 52.0);
   const double clear = std::sqrt(2.0 * (10.0 + 2.0 + 1.0) / 1.5);  // to the point, past it 2 m, the rear 1 m: 4.16 s
   EXPECT_DOUBLE_EQ(gl.ego_clear_time, clear);
   EXPECT_DOUBLE_EQ(gl.decision_margin, 5.5 - clear);
   EXPECT_TRUE(gl.go);  // margin 1.34 s >= 0.5 s
-  out.lanes[0].cells[50].earliest_arrival = 4.5;
+  at(50, 4.5);
   core::decideConflicts(map, aoi, p, out);
   EXPECT_FALSE(out.lanes[0].go) << "margin 0.34 s < 0.5 s";
   // An upstream continuation of an interacting lane is not evaluated itself (its road users reach the conflict
@@ -263,6 +273,75 @@ TEST(EarliestArrival, EgoClearTimeAndGoNoGo) {
   core::LaneGridResult keep = oneLane(1);
   core::decideConflicts(map, aoi, p, keep);
   EXPECT_FALSE(keep.lanes[0].conflict_evaluated);
+}
+
+TEST(EarliestArrival, TheEgosStreamIsItsPathAheadOfItsRear) {
+  core::AreaOfInterest aoi;
+  aoi.ego_lane = 2;
+  aoi.ego_s = 10.0;
+  auto piece = [](LaneId lane, core::Transition via, bool behind, double s0) {
+    core::PathPiece p;
+    p.lane = lane;
+    p.via = via;
+    p.behind = behind;
+    p.s_begin = s0;
+    return p;
+  };
+  aoi.path = {piece(1, core::Transition::Follow, true, 0.0), piece(2, core::Transition::Start, false, 0.0),
+              piece(3, core::Transition::Follow, false, 0.0), piece(4, core::Transition::ChangeLeft, false, 7.0),
+              piece(5, core::Transition::ChangeOncoming, false, 0.0)};
+  const auto z = core::egoStream(aoi);
+  ASSERT_EQ(z.size(), 3u);  // not the lane behind, not the one driven against its direction
+  EXPECT_EQ(z[0].lane, 2);
+  EXPECT_DOUBLE_EQ(z[0].from, 0.0);  // the whole ego lane
+  EXPECT_EQ(z[1].lane, 3);
+  EXPECT_DOUBLE_EQ(z[1].from, 0.0);
+  EXPECT_EQ(z[2].lane, 4);
+  EXPECT_DOUBLE_EQ(z[2].from, 7.0);  // entered by a lane change there
+  // As the AOI message has it (no transitions): the same stretches but the one driven against (no AOI type here).
+  for (auto& p : aoi.path) {
+    p.via = core::Transition::Follow;
+    p.behind = false;
+  }
+  const auto w = core::egoStream(aoi);
+  ASSERT_EQ(w.size(), 4u);
+  EXPECT_EQ(w[0].lane, 2);
+  EXPECT_DOUBLE_EQ(w[0].from, 0.0);
+  EXPECT_DOUBLE_EQ(w[2].from, 7.0);
+  aoi.ego_lane = 9;  // the ego lane not on the path: nothing sealed
+  EXPECT_TRUE(core::egoStream(aoi).empty());
+}
+
+TEST(EarliestArrival, ALeadVehicleOnAMergeWithThePathDoesNotStandOnTheOtherLaneForTheDecision) {
+  // Lane 1 (the ego's path from 40 m) and lane 2 merge over their last 10 m into lane 3; lane 5 branches off lane 1.
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto b = m.add(straight(2, {0, -20}, {100, 0}));
+  const auto c = m.add(straight(3, {100, 0}, {200, 0}));
+  const auto e = m.add(straight(5, {100, 0}, {150, 30}));
+  m.link(a, c);
+  m.link(b, c);
+  m.link(a, e);
+  const double len_b = std::hypot(100.0, 20.0);
+  core::Conflict k;
+  k.type = core::ConflictType::Merging;
+  k.s_begin = 90.0, k.s_end = 100.0, k.other_s_begin = len_b - 10.0, k.other_s_end = len_b;
+  k.other = 2;
+  m.rel[a].conflicts.push_back(k);
+  std::swap(k.s_begin, k.other_s_begin);
+  std::swap(k.s_end, k.other_s_end);
+  k.other = 1;
+  m.rel[b].conflicts.push_back(k);
+  const core::LaneMap map = m.build();
+  const std::unordered_set<LaneId> lanes = {1, 2, 3, 5};
+  const std::vector<core::SealedStretch> stream = {{1, 40.0}, {3, 0.0}};
+  core::LaneReach all, decision;
+  all.compute(map, lanes, 1, 48.0, 52.0);  // a car ahead of the ego, its front at 52 m
+  decision.compute(map, lanes, 1, 48.0, 52.0, &stream);
+  EXPECT_DOUBLE_EQ(all.distanceTo(2, len_b - 5.0, len_b - 4.0), 38.0);  // to the merge at 90 m: on lane 2 there
+  EXPECT_TRUE(std::isinf(decision.distanceTo(2, len_b - 5.0, len_b - 4.0)));
+  EXPECT_DOUBLE_EQ(decision.distanceTo(5, 0.0, 1.0), 48.0);  // it may leave the path
+  EXPECT_DOUBLE_EQ(decision.distanceTo(3, 10.0, 11.0), 58.0);
 }
 
 TEST(EarliestArrival, BadInputIsRefused) {

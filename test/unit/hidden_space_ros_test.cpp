@@ -92,6 +92,10 @@ struct Figures {
   double min_slack = 1e9;              // the least time between a cell's earliest arrival and a true entry [s]
   // Go / no-go per conflict: frames evaluated, go with and without the temporal reasoning, margins [s].
   std::size_t decisions = 0, go = 0, go_without = 0;
+  // Go checked on the truth: go lane-frames, their conflict cells later entered by a true road user (the check could
+  // fail), and true road users in a go's conflict area before its conflict_arrival (go was wrong).
+  std::size_t go_entered = 0, go_violations = 0;
+  double go_min_slack = 1e9;
   double margin_sum = 0.0, margin_without_sum = 0.0, margin_min = 1e9, margin_without_min = 1e9;
   std::vector<std::string> examples;
 };
@@ -207,7 +211,54 @@ Figures runCase(const Case& c, const Geos& geos) {
           }
         }
       }
-      // Go / no-go (reported).
+      // Go / no-go (reported), and every go checked: no true road user at all (lead vehicles included, stricter than
+      // the decision's own claim) in the conflict area's cells before the stamp plus conflict_arrival.
+      if (lane.conflict_evaluated && lane.go) {
+        const double horizon = lane.conflict_arrival < 0.0 ? 1e300 : lane.conflict_arrival;
+        double first = 1e300;  // the first true entry into the conflict area [s after the stamp]
+        for (const auto& cell : lane.cells) {
+          if (cell.s_end <= lane.conflict_s_begin || cell.s_begin >= lane.conflict_s_end || cell.polygon.size() < 3) {
+            continue;
+          }
+          std::vector<std::pair<double, double>> ring;
+          for (const auto& p : cell.polygon) ring.emplace_back(p.x, p.y);
+          const Box cb = boxOf(ring);
+          const Geos::Geom poly = geos.polygon(ring);
+          for (auto it = footprints.lower_bound(stamp); it != footprints.end(); ++it) {
+            const double dt = 1e-9 * static_cast<double>(it->first - stamp);
+            if (dt >= first) break;
+            bool in = false;
+            for (const Footprint& fp : it->second) {
+              if (!fp.box.meets(cb)) continue;
+              const double a = geos.overlapArea(poly.get(), fp.poly.get());
+              EXPECT_FALSE(std::isnan(a)) << c.scenario << ": GEOS failed";
+              in = in || a >= 0.01;
+            }
+            if (in) {
+              first = dt;
+              break;
+            }
+          }
+        }
+        if (first < 1e299) {
+          ++f.go_entered;
+          if (first >= horizon) {
+            f.go_min_slack = std::min(f.go_min_slack, first - horizon);
+          } else {
+            ++f.go_violations;
+            if (f.examples.size() < 10) {
+              char buf[200];
+              std::snprintf(buf, sizeof(buf),
+                            "t=%.1f s lane %lld: go (conflict arrival %.2f s, ego clears in %.2f s) but a true road "
+                            "user is in the conflict area [%.1f, %.1f] after %.2f s",
+                            1e-9 * static_cast<double>(stamp - t0), static_cast<long long>(lane.lane),
+                            lane.conflict_arrival, lane.ego_clear_time, lane.conflict_s_begin, lane.conflict_s_end,
+                            first);
+              f.examples.push_back(buf);
+            }
+          }
+        }
+      }
       if (lane.conflict_evaluated) {
         ++f.decisions;
         f.go += lane.go ? 1 : 0;
@@ -300,6 +351,7 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
       {"waiting_behind_truck", "builtin:t_intersection", "1004,1031,1013"},
       {"blocker_drives_away", "builtin:t_intersection", "1004,1031,1013"},
       {"side_lane_entry", "builtin:t_intersection", "1004,1031,1013"},
+      {"clear_right_turn", "builtin:t_intersection", "1001,1002,1004,1031,1013"},
   };
   // The real map (its AOI may differ from the truth's in some frames: the footprint check does not need it).
   const std::string karlsruhe = std::string(ILG_SHARED_DATA_DIR) + "/maps/lanelet2_mapping_example_karlsruhe.osm";
@@ -309,7 +361,7 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
     std::printf("[ report ] hidden space karlsruhe: skipped, shared data not present: %s\n", karlsruhe.c_str());
   }
   Geos geos;
-  std::size_t proven = 0, promised = 0;
+  std::size_t proven = 0, promised = 0, go = 0, go_entered = 0;
   for (const Case& c : cases) {
     const Figures f = runCase(c, geos);
     std::printf(
@@ -330,7 +382,14 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
           "s; without (per-frame worst case) go %zu, margin mean %.2f s min %.2f s\n",
           c.scenario.c_str(), f.decisions, f.go, f.margin_sum / f.decisions, f.margin_min, f.go_without,
           f.margin_without_sum / f.decisions, f.margin_without_min);
+      std::printf(
+          "[ report ] go checked %s: %zu go lane-frames, %zu of them with a true road user in the conflict area "
+          "later (least slack %.2f s after the conflict arrival), wrong go %zu\n",
+          c.scenario.c_str(), f.go, f.go_entered, f.go_entered ? f.go_min_slack : 0.0, f.go_violations);
     }
+    EXPECT_EQ(f.go_violations, 0u) << c.scenario;
+    go += f.go;
+    go_entered += f.go_entered;
     EXPECT_EQ(f.truth_violations, 0u) << c.scenario;
     EXPECT_EQ(f.object_violations, 0u) << c.scenario;
     EXPECT_EQ(f.arrival_violations, 0u) << c.scenario;
@@ -341,4 +400,7 @@ TEST(HiddenSpaceProof, NoProvablyEmptyCellHoldsARoadUser) {
   // Not vacuous: the scenarios do prove cells empty.
   EXPECT_GT(proven, 0u);
   EXPECT_GT(promised, 0u) << "the arrival check bites: true road users do enter cells that had an arrival > 0";
+  // A go / no-go that never says go is useless: clear_right_turn is made for go near the junction.
+  EXPECT_GT(go, 0u) << "no scenario said go";
+  EXPECT_GT(go_entered, 0u) << "the go check bites: a true road user does reach a go's conflict area later";
 }

@@ -313,6 +313,67 @@ TEST(HiddenSpace, ARoadUserOnACrossingLaneStandsOnTheOverlapOfBothAndDrivesOnAlo
   }
 }
 
+TEST(HiddenSpace, TheDecisionViewLeavesOutLeadVehiclesOnAMergeButNotWhereTheyLeaveThePath) {
+  // The ego on lane 1 at 50 m (its rear at 49 m); lanes 1 and 2 merge over their last 10 m into lane 3, the ego's
+  // path; lane 5 branches off lane 1 (off the path). An unseen road user may be at [55, 60] ahead of the ego (its
+  // blind zone) and at [30, 35] behind it.
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto b = m.add(straight(2, {0, -20}, {100, 0}));
+  const auto c = m.add(straight(3, {100, 0}, {200, 0}));
+  const auto e = m.add(straight(5, {100, 0}, {150, 30}));
+  m.link(a, c);
+  m.link(b, c);
+  m.link(a, e);
+  const double len_b = std::hypot(100.0, 20.0);
+  core::Conflict k;
+  k.type = core::ConflictType::Merging;
+  k.s_begin = 90.0, k.s_end = 100.0, k.other_s_begin = len_b - 10.0, k.other_s_end = len_b;
+  k.other = 2;
+  m.rel[a].conflicts.push_back(k);
+  std::swap(k.s_begin, k.other_s_begin);
+  std::swap(k.s_end, k.other_s_end);
+  k.other = 1;
+  m.rel[b].conflicts.push_back(k);
+  const core::LaneMap map = m.build();
+  const std::vector<core::SealedStretch> stream = {{1, 49.0}, {3, 0.0}};
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {50, 0},
+           {seen(1, {{0, 30}, {35, 55}, {60, 100}}), seen(2, {{0, len_b}}), seen(3, {{0, 100}}),
+            seen(5, {{0, map.lane(5).length()}})},
+           {}, stream);
+  // Published: the one ahead of the ego reaches the merge (lane 1 at 90 m) after 3 s and stands on lane 2's stretch.
+  EXPECT_NEAR(h.earliestArrival(2, len_b - 9.5, len_b - 9.0), 3.0, 1e-9);
+  // Decision: lane 2's stretch only from lane 2's own open start, at 10 m/s to the 0.5 m bin boundary at 92 m.
+  const double own = std::floor((len_b - 9.5) / 0.5) * 0.5 / 10.0;
+  EXPECT_NEAR(h.decisionArrival(2, len_b - 9.5, len_b - 9.0), own, 1e-9);
+  EXPECT_GT(h.decisionArrival(2, len_b - 9.5, len_b - 9.0), h.earliestArrival(2, len_b - 9.5, len_b - 9.0));
+  // Upstream of the merge the views agree (nothing of the ego's stream gets there).
+  EXPECT_NEAR(h.decisionArrival(2, 50, 51), h.earliestArrival(2, 50, 51), 1e-9);
+  // It may leave the path: into lane 5 after 4 s along lane 1 in the decision view. The published arrival is earlier:
+  // at the merge after 3 s it is on the whole overlap at once (both lanes' stretches), so at lane 1's last bin
+  // boundary (99.5 m) at 3 s and at lane 5 0.05 s later.
+  EXPECT_NEAR(h.earliestArrival(5, 0, 1), 3.05, 1e-9);
+  EXPECT_NEAR(h.decisionArrival(5, 0, 1), 4.0, 1e-9);
+  // In the ego's stream the decision view reports nobody (the ego follows what is there).
+  EXPECT_TRUE(std::isinf(h.decisionArrival(1, 60, 61)));
+  EXPECT_EQ(h.earliestArrival(1, 60, 61), 0.0);
+  // Kept over frames: 0.5 s later, nothing seen, the views still differ on the merge.
+  h.update(map, 1, kSecond / 2, {50, 0}, {seen(1), seen(2), seen(3), seen(5)}, {}, stream);
+  EXPECT_NEAR(h.earliestArrival(2, len_b - 9.5, len_b - 9.0), 2.5, 1e-9);        // the one ahead, now at 65 m
+  EXPECT_NEAR(h.decisionArrival(2, len_b - 9.5, len_b - 9.0), own - 0.5, 1e-9);  // lane 2's front, now at 5 m
+  // The ego further on, its stream from 10 m: an unseen road user on [0, 95] of lane 1 (most of it behind the
+  // ego) is on the merge's stretch only in the published view.
+  core::HiddenSpaceTracker g(exactParams());
+  g.update(map, 1, 0, {10, 0},
+           {seen(1, {{95, 100}}), seen(2, {{0, len_b}}), seen(3, {{0, 100}}), seen(5, {{0, map.lane(5).length()}})}, {},
+           {{1, 10.0}, {3, 0.0}});
+  EXPECT_EQ(g.earliestArrival(2, len_b - 9.5, len_b - 9.0), 0.0);
+  EXPECT_NEAR(g.decisionArrival(2, len_b - 9.5, len_b - 9.0), own, 1e-9);
+  // A bad stream station is refused.
+  EXPECT_THROW(h.update(map, 1, kSecond, {50, 0}, {seen(1)}, {}, {{1, std::nan("")}}), core::InvalidArgument);
+}
+
 TEST(HiddenSpace, ResetsOnTimeGoingBackAGapAJumpOrANewMap) {
   MapBuilder m;
   m.add(straight(1, {0, 0}, {100, 0}));

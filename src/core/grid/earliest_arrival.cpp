@@ -46,7 +46,7 @@ double timeToCover(double distance, double v0, double accel, double v_cap) {
 }
 
 void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& lanes, LaneId lane, double s_rear,
-                        double s_front) {
+                        double s_front, const std::vector<SealedStretch>* sealed) {
   if (map.find(lane) == nullptr || lanes.count(lane) == 0) {
     throw InvalidArgument("lane reach: lane " + std::to_string(lane) + " is not in the map or the lane set");
   }
@@ -112,10 +112,18 @@ void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& la
     for (LaneId w : whole) {
       if (map.find(w) != nullptr && w != it.via) push(w, {0.0, map.lane(w).length(), e.d}, it.lane);
     }
-    // Overlaps: where its reach meets the overlap stretch, it is on the other lane's stretch too.
+    // Overlaps: where its reach meets the overlap stretch, it is on the other lane's stretch too (in the ego's
+    // stream, for a decision, only where it may leave the path: a diverging lane).
+    double sealed_from = kInf;
+    if (sealed != nullptr) {
+      for (const SealedStretch& z : *sealed) {
+        if (z.lane == it.lane) sealed_from = std::min(sealed_from, z.from);
+      }
+    }
     for (const Conflict& c : rel.conflicts) {
       const double a = std::min(c.s_begin, c.s_end), b = std::max(c.s_begin, c.s_end);
       if (b <= e.lo || c.other == it.via) continue;
+      if (c.type != ConflictType::Diverging && a >= sealed_from - 1e-9) continue;
       const double oa = std::min(c.other_s_begin, c.other_s_end), ob = std::max(c.other_s_begin, c.other_s_end);
       Entry on{oa, ob, e.d + std::max(0.0, a - e.front)};
       if (c.type == ConflictType::Crossing) {
@@ -138,39 +146,83 @@ double LaneReach::distanceTo(LaneId lane, double s0, double s1) const {
   return best;
 }
 
+std::vector<SealedStretch> egoStream(const AreaOfInterest& aoi) {
+  // From what the AOI message keeps too (the characterizer nodelet gets the AOI as a message): the path lanes in
+  // driving order with their station ranges, the ego lane and station; pieces not found, nothing sealed.
+  std::vector<SealedStretch> out;
+  bool ahead = false;  // the pieces from the ego lane on
+  for (const PathPiece& p : aoi.path) {
+    if (!ahead && p.lane == aoi.ego_lane && !p.behind) {
+      ahead = true;
+      // The whole ego lane: whoever is on it is ahead of the ego, beside it (passing in its stream) or behind it (a
+      // follower reaches any conflict ahead after the ego, or passes it and is ahead).
+      if (!drivenAgainst(p.via)) out.push_back({p.lane, 0.0});
+      continue;
+    }
+    if (!ahead || p.behind || drivenAgainst(p.via)) continue;
+    const AoiLane* al = aoi.find(p.lane);
+    if (al != nullptr && al->type == InteractionType::ChangingOncoming) continue;  // driven against its direction
+    // A lane entered at its start is followed into; one entered further on is changed into there (traffic behind
+    // the entry comes from behind the ego: not its stream).
+    out.push_back({p.lane, p.s_begin > 1e-6 ? p.s_begin : 0.0});
+  }
+  return out;
+}
+
 void trackedArrivals(const LaneMap& map, const std::vector<TrackedObject>& objects, const ArrivalParams& params,
-                     double default_speed_limit_mps, LaneGridResult& out) {
+                     double default_speed_limit_mps, LaneGridResult& out, const std::vector<SealedStretch>& sealed) {
   if (out.objects.empty()) return;
   std::unordered_set<LaneId> lanes;
   double fastest = 0.0;
   bool any_open = false;  // a cell that no unseen road user reaches now (arrival > 0): only those can change
-  for (const GridLane& gl : out.lanes) {
+  // The stream's own lanes: their decision arrival is nobody's (+infinity) and no decision reads it.
+  auto in_stream = [&](LaneId id) {
+    return std::any_of(sealed.begin(), sealed.end(), [&](const SealedStretch& z) { return z.lane == id; });
+  };
+  std::vector<uint8_t> decide(out.lanes.size(), 0);
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    const GridLane& gl = out.lanes[li];
     const Lane* l = map.find(gl.lane);
     if (l == nullptr) continue;
     lanes.insert(gl.lane);
     fastest = std::max(fastest, l->speed_limit_mps.value_or(default_speed_limit_mps));
-    for (const GridCell& c : gl.cells) any_open = any_open || c.earliest_arrival > 0.0;
+    decide[li] = in_stream(gl.lane) ? 0 : 1;
+    for (const GridCell& c : gl.cells) {
+      any_open = any_open || c.earliest_arrival > 0.0 || (decide[li] && c.decision_arrival > 0.0);
+    }
   }
   if (!any_open) return;
   std::unordered_map<int32_t, const TrackedObject*> by_id;
   for (const TrackedObject& o : objects) by_id.emplace(o.id, &o);
-  LaneReach reach;
+  LaneReach reach, reach_d;
   for (const ObjectUse& use : out.objects) {
     auto ob = by_id.find(use.id);
     if (ob == by_id.end() || lanes.count(use.lane) == 0) continue;
     const TrackedObject& o = *ob->second;
+
     // Its extent along the lane: half its diagonal either way (heading on the lane is not assumed), plus the margin.
     const double half = 0.5 * std::hypot(o.box.length, o.box.width) + params.position_margin_m;
     reach.compute(map, lanes, use.lane, use.s - half, use.s + half);
+    // The decision view's reach differs only where it gets into the ego's stream.
+    bool into_stream = false;
+    for (const SealedStretch& z : sealed) into_stream = into_stream || reach.reaches(z.lane);
+    if (into_stream) reach_d.compute(map, lanes, use.lane, use.s - half, use.s + half, &sealed);
+    const LaneReach& rd = into_stream ? reach_d : reach;
     const double v0 = o.speed();
     const double v_cap = std::max(v0, params.speed_factor * fastest);
-    for (GridLane& gl : out.lanes) {
+    for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+      GridLane& gl = out.lanes[li];
       if (!reach.reaches(gl.lane)) continue;  // most lanes are upstream of, or beside, a given road user
       for (GridCell& c : gl.cells) {
-        if (!(c.earliest_arrival > 0.0)) continue;
+        if (!(c.earliest_arrival > 0.0) && !(decide[li] && c.decision_arrival > 0.0)) continue;
         const double d = reach.distanceTo(gl.lane, c.s_begin, c.s_end);
         if (!std::isfinite(d)) continue;
         c.earliest_arrival = std::min(c.earliest_arrival, timeToCover(d, v0, params.max_acceleration_mps2, v_cap));
+        if (!decide[li]) continue;
+        const double dd = into_stream ? rd.distanceTo(gl.lane, c.s_begin, c.s_end) : d;
+        if (std::isfinite(dd)) {
+          c.decision_arrival = std::min(c.decision_arrival, timeToCover(dd, v0, params.max_acceleration_mps2, v_cap));
+        }
       }
     }
   }
@@ -211,7 +263,7 @@ void decideConflicts(const LaneMap& map, const AreaOfInterest& aoi, const Arriva
         beyond = std::max(0.0, std::max(c.other_s_begin, c.other_s_end) - al.interaction.other_s);
       }
     }
-    double arrival = kInf;
+    double arrival = kInf, arrival_all = kInf;
     const GridCell* closest = nullptr;
     bool any = false;
     for (const GridCell& c : gl.cells) {
@@ -221,11 +273,20 @@ void decideConflicts(const LaneMap& map, const AreaOfInterest& aoi, const Arriva
       }
       if (c.s_end <= lo || c.s_begin >= hi) continue;
       any = true;
-      arrival = std::min(arrival, c.earliest_arrival);
+      arrival = std::min(arrival, c.decision_arrival);
+      arrival_all = std::min(arrival_all, c.earliest_arrival);
     }
-    if (!any) arrival = closest->earliest_arrival;  // the AOI pruned the stretch: the cell nearest the point
+    if (!any) {  // the AOI pruned the stretch: the cell nearest the point
+      arrival = closest->decision_arrival;
+      arrival_all = closest->earliest_arrival;
+      lo = closest->s_begin;
+      hi = closest->s_end;
+    }
     gl.conflict_evaluated = true;
     gl.conflict_arrival = arrival;
+    gl.conflict_arrival_all = arrival_all;
+    gl.conflict_s_begin = lo;
+    gl.conflict_s_end = hi;
     gl.ego_clear_time =
         egoClearTime(al.interaction.distance + beyond + params.ego_rear_overhang_m, aoi.ego_speed, params);
     gl.decision_margin = arrival - gl.ego_clear_time;

@@ -87,7 +87,21 @@ double worstCaseSpeedMps(const Lane& lane, const HiddenSpaceParams& params) {
   return v;
 }
 
+const HiddenSpaceTracker::View HiddenSpaceTracker::kAll{&LaneState::set, &LaneState::coupled, &LaneState::arrival,
+                                                        false};
+const HiddenSpaceTracker::View HiddenSpaceTracker::kDecision{&LaneState::set_d, &LaneState::coupled_d,
+                                                             &LaneState::arrival_d, true};
+
 HiddenSpaceTracker::HiddenSpaceTracker(const HiddenSpaceParams& params) : params_(params) { params_.validate(); }
+
+bool HiddenSpaceTracker::meets(const View& view, const LaneState& l, double a, double b, bool no_sealed) const {
+  if (no_sealed && view.decision) b = std::min(b, l.sealed_from);
+  if (!(b > a)) return false;
+  for (const StationInterval& q : l.*view.set) {
+    if (q.begin < b && q.end > a) return true;
+  }
+  return false;
+}
 
 void HiddenSpaceTracker::reset() {
   lanes_.clear();
@@ -135,12 +149,13 @@ std::vector<HiddenSpaceTracker::Overlap> HiddenSpaceTracker::overlaps(const Lane
     out.push_back({{std::min(c.s_begin, c.s_end), std::max(c.s_begin, c.s_end)},
                    c.other,
                    {std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)},
-                   c.type == ConflictType::Crossing});
+                   c.type == ConflictType::Crossing,
+                   c.type == ConflictType::Merging});
   }
   return out;
 }
 
-void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map) {
+void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map, const View& view) {
   // Repeated until nothing grows: a stretch added on one lane may overlap a third lane's.
   for (std::size_t round = 0; round < lanes_.size() + 2; ++round) {
     bool changed = false;
@@ -148,17 +163,16 @@ void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map) {
       for (const Overlap& o : overlaps(map, id)) {
         if (o.crossing) continue;  // occupancy only: coupleCrossings()
         auto it = lanes_.find(o.other);
-        bool reached = it == lanes_.end();
-        if (!reached) {
-          for (const StationInterval& q : it->second.set)
-            reached = reached || (q.begin < o.there.end && q.end > o.there.begin);
-        }
+        // A lead vehicle on the path's stretch of a merge drives on along the path ahead of the ego: in the
+        // decision view it does not stand on this lane.
+        const bool reached = it == lanes_.end() || meets(view, it->second, o.there.begin, o.there.end, o.merging);
         if (!reached) continue;
+        std::vector<StationInterval>& set = l.*view.set;
         bool covered = false;
-        for (const StationInterval& q : l.set) covered = covered || (q.begin <= o.here.begin && q.end >= o.here.end);
+        for (const StationInterval& q : set) covered = covered || (q.begin <= o.here.begin && q.end >= o.here.end);
         if (covered) continue;
-        l.set.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
-        l.set = merged(std::move(l.set));
+        set.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
+        set = merged(std::move(set));
         changed = true;
       }
     }
@@ -166,25 +180,24 @@ void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map) {
   }
 }
 
-void HiddenSpaceTracker::coupleCrossings(const LaneMap& map) {
+void HiddenSpaceTracker::coupleCrossings(const LaneMap& map, const View& view) {
   for (auto& [id, l] : lanes_) {
     std::vector<StationInterval> coupled;
     for (const Overlap& o : overlaps(map, id)) {
       if (!o.crossing) continue;
       auto it = lanes_.find(o.other);
-      bool reached = it == lanes_.end();  // an untracked crossing lane: anything may stand on it
-      if (!reached) {
-        for (const StationInterval& q : it->second.set)
-          reached = reached || (q.begin < o.there.end && q.end > o.there.begin);
-      }
+      // An untracked crossing lane: anything may stand on it. A lead vehicle crossing on the path drives on along
+      // it ahead of the ego: not in the decision view.
+      const bool reached = it == lanes_.end() || meets(view, it->second, o.there.begin, o.there.end, true);
       if (reached) coupled.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
     }
-    l.coupled = merged(std::move(coupled));
+    l.*view.coupled = merged(std::move(coupled));
   }
 }
 
 void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int64_t stamp_ns, const Point2& ego_xy,
-                                const std::vector<LaneObservation>& observed, const ProbeFree& probe_free) {
+                                const std::vector<LaneObservation>& observed, const ProbeFree& probe_free,
+                                const std::vector<SealedStretch>& sealed) {
   // Inputs first: nothing changes when they are bad.
   std::unordered_set<LaneId> seen;
   for (const LaneObservation& o : observed) {
@@ -207,6 +220,12 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
   }
   if (!std::isfinite(ego_xy.x()) || !std::isfinite(ego_xy.y())) {
     throw InvalidArgument("hidden space: the ego position is not finite");
+  }
+  for (const SealedStretch& z : sealed) {
+    if (!std::isfinite(z.from)) {
+      throw InvalidArgument("hidden space: the ego's stream on lane " + std::to_string(z.lane) + " starts at " +
+                            num(z.from) + ", not a finite station");
+    }
   }
 
   // Continue from the last frame, or start afresh (and say why).
@@ -246,18 +265,43 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     l.length = lane.length();
     l.vmax = (lane.vru() ? 1.0 : params_.speed_factor) * worstCaseSpeedMps(lane, params_);
     l.set = {{0.0, l.length}};
+    l.set_d = l.set;
     next.emplace(o.lane, std::move(l));
   }
   lanes_ = std::move(next);
+  // This frame's ego stream (the decision view).
+  for (auto& [id, l] : lanes_) l.sealed_from = kInf;
+  for (const SealedStretch& z : sealed) {
+    auto it = lanes_.find(z.lane);
+    if (it != lanes_.end()) it->second.sealed_from = std::min(it->second.sealed_from, std::max(0.0, z.from));
+  }
+  // The decision view differs only where the stream has a merge or a crossing; elsewhere it is the set itself (a
+  // superset of the decision view's own: conservative), and is not computed twice.
+  bool decision_differs = false;
+  for (const auto& [id, l] : lanes_) {
+    if (!(l.sealed_from < l.length)) continue;
+    for (const Overlap& o : overlaps(map, id)) {
+      decision_differs = decision_differs || ((o.merging || o.crossing) && o.here.end > l.sealed_from);
+    }
+  }
   // Last frame's explained stretches go back into the set before it grows: the road users there are seen again
   // (explained now) or unseen now, somewhere they could have driven to.
   for (auto& [id, l] : lanes_) {
-    if (l.explained.empty()) continue;
-    l.set.insert(l.set.end(), l.explained.begin(), l.explained.end());
-    l.set = merged(std::move(l.set));
-    l.explained.clear();
+    if (!l.explained.empty()) {
+      l.set.insert(l.set.end(), l.explained.begin(), l.explained.end());
+      l.set = merged(std::move(l.set));
+      l.explained.clear();
+    }
+    if (!l.explained_d.empty()) {
+      l.set_d.insert(l.set_d.end(), l.explained_d.begin(), l.explained_d.end());
+      l.set_d = merged(std::move(l.set_d));
+      l.explained_d.clear();
+    }
   }
-  if (dt > 0.0) grow(map, dt);
+  if (dt > 0.0) {
+    grow(map, dt, kAll);
+    if (decision_differs) grow(map, dt, kDecision);
+  }
 
   // What is seen free (or explained by a tracked road user) now leaves the set. The stretches of every lane first
   // (they are joined across lane boundaries), then their ends trimmed: the sweep's duration and the pose error.
@@ -316,15 +360,31 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     }
     free = merged(std::move(free));
     l.set = subtract(l.set, free);
+    l.set_d = subtract(l.set_d, free);
     l.explained = merged(o.explained);
+    l.explained_d = l.explained;
     trimmed[o.lane] = std::move(free);
   }
   // Crossing occupancy from the other lanes' sets now, less what this lane sees free itself.
-  coupleCrossings(map);
-  for (auto& [id, l] : lanes_) l.coupled = subtract(l.coupled, trimmed[id]);
+  coupleCrossings(map, kAll);
+  if (decision_differs) coupleCrossings(map, kDecision);
+  for (auto& [id, l] : lanes_) {
+    l.coupled = subtract(l.coupled, trimmed[id]);
+    l.coupled_d = subtract(l.coupled_d, trimmed[id]);
+  }
 
   map_generation_ = map_generation;  // before computeArrivals(): its cache is keyed on it
-  computeArrivals(map);
+  computeArrivals(map, kAll);
+  if (decision_differs) {
+    computeArrivals(map, kDecision);
+  } else {
+    for (auto& [id, l] : lanes_) {
+      l.set_d = l.set;
+      l.explained_d = l.explained;
+      l.coupled_d = l.coupled;
+      l.arrival_d = l.arrival;
+    }
+  }
   last_stamp_ns_ = stamp_ns;
   last_ego_ = ego_xy;
 }
@@ -400,7 +460,7 @@ double HiddenSpaceTracker::freeUpstream(const LaneMap& map, LaneId lane, double 
   return run + more;
 }
 
-void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
+void HiddenSpaceTracker::grow(const LaneMap& map, double dt, const View& view) {
   // Along each lane: every range's downstream end moves v_max * dt; what passes the lane's end enters its tracked
   // successors with the time left; an open start lets road users in from station 0.
   std::vector<std::pair<LaneId, double>> inflow;  // (lane, time left at its start) [s]
@@ -410,8 +470,9 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
     }
   };
   for (auto& [id, l] : lanes_) {
+    std::vector<StationInterval>& set = l.*view.set;
     std::vector<StationInterval> grown;
-    for (const StationInterval& r : l.set) {
+    for (const StationInterval& r : set) {
       const double end = r.end + l.vmax * dt;
       if (end > l.length) overflow(id, dt - (l.length - r.end) / l.vmax);
       grown.push_back({r.begin, std::min(l.length, end)});
@@ -421,17 +482,18 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
       if (end > l.length) overflow(id, dt - l.length / l.vmax);
       grown.push_back({0.0, std::min(l.length, end)});
     }
-    l.set = merged(std::move(grown));
+    set = merged(std::move(grown));
   }
   while (!inflow.empty()) {  // ends: each hop uses up a lane's length of the time left
     const auto [id, time_left] = inflow.back();
     inflow.pop_back();
     if (!(time_left > 0.0)) continue;
     LaneState& l = lanes_.at(id);
+    std::vector<StationInterval>& set = l.*view.set;
     const double end = l.vmax * time_left;
     if (end > l.length) overflow(id, time_left - l.length / l.vmax);
-    l.set.push_back({0.0, std::min(l.length, end)});
-    l.set = merged(std::move(l.set));
+    set.push_back({0.0, std::min(l.length, end)});
+    set = merged(std::move(set));
   }
 
   // Across: a road user may change into a same-direction neighbour anywhere it may be; one that is faster there
@@ -446,9 +508,10 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
         auto it = lanes_.find(n->id);
         if (it == lanes_.end()) continue;
         LaneState& m = it->second;
+        std::vector<StationInterval>& mset = m.*view.set;
         const Lane& other = map.lane(m.id);
         const double gain = std::max(0.0, m.vmax - l.vmax) * dt;
-        for (const StationInterval& r : l.set) {
+        for (const StationInterval& r : l.*view.set) {
           double a = other.centerline.project(lane.centerline.pointAt(r.begin)).s;
           double b = other.centerline.project(lane.centerline.pointAt(r.end)).s;
           if (a > b) std::swap(a, b);
@@ -456,10 +519,10 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
           a = std::max(0.0, a);
           if (b - a <= 1e-9) continue;
           bool covered = false;
-          for (const StationInterval& q : m.set) covered = covered || (q.begin <= a + 1e-3 && q.end >= b - 1e-3);
+          for (const StationInterval& q : mset) covered = covered || (q.begin <= a + 1e-3 && q.end >= b - 1e-3);
           if (covered) continue;
-          m.set.push_back({a, b});
-          m.set = merged(std::move(m.set));
+          mset.push_back({a, b});
+          mset = merged(std::move(mset));
           changed = true;
         }
       }
@@ -468,12 +531,12 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt) {
   }
 
   for (auto& [id, l] : lanes_) {
-    if (openEverywhere(map, id)) l.set = {{0.0, l.length}};
+    if (openEverywhere(map, id)) l.*view.set = {{0.0, l.length}};
   }
-  coupleOverlaps(map);
+  coupleOverlaps(map, view);
 }
 
-void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
+void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
   // Nodes: the bin boundaries of every tracked lane (n bins: boundaries 0..n). A boundary's time is when the
   // front of the set can pass it; bin k is reached when boundary k is, or at once when the set overlaps it.
   std::vector<LaneState*> order;
@@ -508,7 +571,7 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
   };
   for (std::size_t i = 0; i < order.size(); ++i) {
     const LaneState& l = *order[i];
-    for (const StationInterval& r : l.set) {
+    for (const StationInterval& r : l.*view.set) {
       const int k0 = binOf(r.begin, l), k1 = binOf(r.end - 1e-9, l);
       for (int k = k0; k <= k1; ++k) in_set[i][static_cast<std::size_t>(k)] = 1;
       const auto next = static_cast<std::size_t>(k1) + 1;  // the front, from the range's exact end
@@ -539,8 +602,9 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
         continue;
       }
       const LaneState& m = *order[it->second];
-      bool inside = false;  // the other lane's set is in its stretch now
-      for (const StationInterval& q : m.set) inside = inside || (q.begin < o.there.end && q.end > o.there.begin);
+      // The other lane's set is in its stretch now (in the decision view, a merge's stretch of the path takes no
+      // lead vehicle across: coupleOverlaps()).
+      const bool inside = meets(view, m, o.there.begin, o.there.end, o.merging);
       if (inside) {
         for (std::size_t k = first; k <= last; ++k) relax(offset[i] + k, 0.0);
         continue;
@@ -548,7 +612,10 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
       // The front may enter the other stretch anywhere (a lane change into it): from each of its boundaries.
       const auto b0 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.begin), m));
       const auto b1 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.end - 1e-9), m)) + 1;
-      for (std::size_t b = b0; b <= b1; ++b) coupling[offset[it->second] + b].push_back({i, first, last});
+      for (std::size_t b = b0; b <= b1; ++b) {
+        if (view.decision && o.merging && boundary(m, b) >= m.sealed_from - 1e-9) break;  // the ego's stream
+        coupling[offset[it->second] + b].push_back({i, first, last});
+      }
     }
   }
 
@@ -614,14 +681,15 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
 
   for (std::size_t i = 0; i < order.size(); ++i) {
     LaneState& l = *order[i];
-    l.arrival.resize(in_set[i].size());
-    for (std::size_t k = 0; k < in_set[i].size(); ++k) l.arrival[k] = in_set[i][k] ? 0.0 : t[offset[i] + k];
+    std::vector<double>& arrival = l.*view.arrival;
+    arrival.resize(in_set[i].size());
+    for (std::size_t k = 0; k < in_set[i].size(); ++k) arrival[k] = in_set[i][k] ? 0.0 : t[offset[i] + k];
   }
   // Crossings: this lane's stretch is occupied as soon as the other lane's is (its earliest arrival over the
   // stretch); an untracked other lane or one whose set is there now is in `coupled` (arrival 0, not empty). From
   // the arrivals along the lanes alone: crossing occupancy does not chain.
   std::vector<std::vector<double>> along(order.size());
-  for (std::size_t i = 0; i < order.size(); ++i) along[i] = order[i]->arrival;
+  for (std::size_t i = 0; i < order.size(); ++i) along[i] = order[i]->*view.arrival;
   for (std::size_t i = 0; i < order.size(); ++i) {
     LaneState& l = *order[i];
     for (const Overlap& o : overlaps(map, l.id)) {
@@ -633,12 +701,14 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map) {
         first_there = kInf;
         const int b0 = binOf(std::max(0.0, o.there.begin), m), b1 = binOf(std::max(0.0, o.there.end - 1e-9), m);
         for (int b = b0; b <= b1; ++b) {
+          // A lead vehicle crossing on the path drives on ahead of the ego: not in the decision view.
+          if (view.decision && boundary(m, static_cast<std::size_t>(b)) >= m.sealed_from - 1e-9) break;
           first_there = std::min(first_there, along[it->second][static_cast<std::size_t>(b)]);
         }
       }
       const int k0 = binOf(std::max(0.0, o.here.begin), l), k1 = binOf(std::max(0.0, o.here.end - 1e-9), l);
       for (int k = k0; k <= k1; ++k) {
-        double& a = l.arrival[static_cast<std::size_t>(k)];
+        double& a = (l.*view.arrival)[static_cast<std::size_t>(k)];
         a = std::min(a, first_there);
       }
     }
@@ -650,10 +720,10 @@ std::vector<StationInterval> HiddenSpaceTracker::reachable(LaneId lane) const {
   return it == lanes_.end() ? std::vector<StationInterval>{} : it->second.set;
 }
 
-bool HiddenSpaceTracker::provablyEmpty(LaneId lane, double s0, double s1) const {
+bool HiddenSpaceTracker::emptyIn(const View& view, LaneId lane, double s0, double s1) const {
   auto it = lanes_.find(lane);
   if (it == lanes_.end() || !(s0 <= s1)) return false;
-  for (const auto* ranges : {&it->second.set, &it->second.coupled}) {
+  for (const auto* ranges : {&(it->second.*view.set), &(it->second.*view.coupled)}) {
     for (const StationInterval& r : *ranges) {
       if (r.begin < s1 && r.end > s0) return false;
     }
@@ -661,14 +731,32 @@ bool HiddenSpaceTracker::provablyEmpty(LaneId lane, double s0, double s1) const 
   return true;
 }
 
-double HiddenSpaceTracker::earliestArrival(LaneId lane, double s0, double s1) const {
+double HiddenSpaceTracker::arrivalIn(const View& view, LaneId lane, double s0, double s1) const {
   auto it = lanes_.find(lane);
-  if (it == lanes_.end() || !(s0 <= s1) || !provablyEmpty(lane, s0, s1)) return 0.0;
+  if (it == lanes_.end() || !(s0 <= s1)) return 0.0;
   const LaneState& l = it->second;
+  if (view.decision && l.sealed_from < l.length) {  // the ego follows what is in its stream
+    if (s0 >= l.sealed_from - 1e-9) return kInf;
+    s1 = std::min(s1, l.sealed_from);
+  }
+  if (!emptyIn(view, lane, s0, s1)) return 0.0;
+  const std::vector<double>& arrival = l.*view.arrival;
   double best = kInf;
   const int k1 = binOf(s1 > s0 ? s1 - 1e-9 : s1, l);
-  for (int k = binOf(s0, l); k <= k1; ++k) best = std::min(best, l.arrival[static_cast<std::size_t>(k)]);
+  for (int k = binOf(s0, l); k <= k1; ++k) best = std::min(best, arrival[static_cast<std::size_t>(k)]);
   return best;
+}
+
+bool HiddenSpaceTracker::provablyEmpty(LaneId lane, double s0, double s1) const { return emptyIn(kAll, lane, s0, s1); }
+
+double HiddenSpaceTracker::earliestArrival(LaneId lane, double s0, double s1) const {
+  return arrivalIn(kAll, lane, s0, s1);
+}
+
+double HiddenSpaceTracker::decisionArrival(LaneId lane, double s0, double s1) const {
+  // Never earlier than the published arrival (the decision view's set is a subset of the set, kept so by the same
+  // growth less what is sealed); the max only guards that invariant against rounding.
+  return std::max(arrivalIn(kDecision, lane, s0, s1), arrivalIn(kAll, lane, s0, s1));
 }
 
 }  // namespace core

@@ -22,7 +22,8 @@ constexpr double kSuccessorProbeM = 10.0;
 }  // namespace
 
 void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
-                      const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out) {
+                      const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out,
+                      const std::vector<SealedStretch>& sealed) {
   const double probe_length = tracker.params().probe_length_m;
   std::vector<LaneObservation> observed;
   std::unordered_map<LaneId, std::size_t> at;  // a lane listed twice by the AOI is one observation
@@ -90,10 +91,11 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
     });
     return free && area > 0.0 && inside >= area * (1.0 - 1e-9);  // all of it on the grid, every grid cell free
   };
-  tracker.update(map, map_generation, stamp_ns, aoi.ego_xy, observed, probe_free);
+  tracker.update(map, map_generation, stamp_ns, aoi.ego_xy, observed, probe_free, sealed);
   for (GridLane& gl : out.lanes) {
     for (GridCell& c : gl.cells) {
       c.earliest_arrival = tracker.earliestArrival(gl.lane, c.s_begin, c.s_end);
+      c.decision_arrival = tracker.decisionArrival(gl.lane, c.s_begin, c.s_end);
       c.provably_empty = (c.state == CellState::Hidden || c.state == CellState::Unknown) &&
                          tracker.provablyEmpty(gl.lane, c.s_begin, c.s_end);
     }

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
+#include "interaction_lane_grid/core/grid/hidden_space.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
 
 namespace interaction_lane_grid {
@@ -64,8 +65,11 @@ class LaneReach {
  public:
   /// From a road user on `lane` whose rear is at station `s_rear` and front at `s_front` [m] (s_rear <= s_front),
   /// over the lanes in `lanes` (it must hold `lane`). Lanes outside it are not entered.
+  /// `sealed` (optional): the ego's own stream; from an entry there it does not stand on the other lane of a merge
+  /// or a crossing (the decision view: it drives on ahead of the ego, HiddenSpaceTracker::decisionArrival()).
   /// @throws InvalidArgument when `lane` is not in `map` or not in `lanes`, or a station is not finite.
-  void compute(const LaneMap& map, const std::unordered_set<LaneId>& lanes, LaneId lane, double s_rear, double s_front);
+  void compute(const LaneMap& map, const std::unordered_set<LaneId>& lanes, LaneId lane, double s_rear, double s_front,
+               const std::vector<SealedStretch>* sealed = nullptr);
   /// Distance its front must drive to be in [s0, s1] of `lane` [m]: 0 when it is there now (its box overlaps),
   /// +infinity when it cannot get there through the lanes.
   double distanceTo(LaneId lane, double s0, double s1) const;
@@ -83,19 +87,30 @@ class LaneReach {
   std::unordered_map<LaneId, std::vector<Entry>> entries_;
 };
 
+/// The ego's own stream (SealedStretch): the ego lane whole (whoever is on it is ahead of the ego, beside it, passing
+/// in its stream, or behind it: a follower reaches a conflict ahead after the ego, or passes it and is ahead), and
+/// every path lane after it that it drives in its direction (a lane entered by a lane change from the station where
+/// the path enters it: traffic behind the entry is not the ego's). Lanes driven against their direction (overtaking:
+/// a transition driven against, or an AOI lane typed ChangingOncoming) are not in it; nothing is when the ego lane is
+/// not on the path.
+std::vector<SealedStretch> egoStream(const AreaOfInterest& aoi);
+
 /// Step 8 of the characterizer (issue 16, stamped frames): every cell's earliest_arrival becomes the minimum of the
 /// hidden space's (already in it) and every matched tracked road user's (out.objects says on which lane and station
-/// each stands); cells with an arrival of 0 are left as they are.
+/// each stands); cells with an arrival of 0 are left as they are. The same for decision_arrival, with the tracked road
+/// users' reach through the ego's own stream `sealed` as the decision view has it (LaneReach::compute's `sealed`).
 void trackedArrivals(const LaneMap& map, const std::vector<TrackedObject>& objects, const ArrivalParams& params,
-                     double default_speed_limit_mps, LaneGridResult& out);
+                     double default_speed_limit_mps, LaneGridResult& out,
+                     const std::vector<SealedStretch>& sealed = {});
 
 /// The ego's time to clear `distance_m` [m] from its current speed `speed_mps` (params: acceleration, top speed) [s].
 double egoClearTime(double distance_m, double speed_mps, const ArrivalParams& params);
 
 /// Step 9: per AOI(1) lane that gives way (merging, crossing, oncoming) and is its own interaction lane: the earliest
 /// arrival at the conflict area (the cells of the lane over the map's overlap with the path lane, or within
-/// conflict_half_length_m of the interaction point), the ego's time to clear the conflict and go / no-go with the
-/// margin (GridLane::conflict_*).
+/// conflict_half_length_m of the interaction point) of the road users outside the ego's own stream (the cells'
+/// decision_arrival), and of any road user (earliest_arrival), the ego's time to clear the conflict and go / no-go
+/// with the margin (GridLane::conflict_*).
 void decideConflicts(const LaneMap& map, const AreaOfInterest& aoi, const ArrivalParams& params, LaneGridResult& out);
 
 }  // namespace core

@@ -90,6 +90,16 @@ struct LaneObservation {
   std::vector<StationInterval> explained;
 };
 
+/// The ego's own stream on one lane (HiddenSpaceTracker::update's `sealed`): stations [from, the lane's end] of the
+/// ego lane or a path lane ahead (egoStream()). Whoever is there is a lead vehicle of the ego's, which the planner
+/// follows, or a follower. The decision view (decisionArrival()) does not count it where it stands on another lane
+/// through a merge or a crossing with the path (it drives on along the path ahead of the ego), but keeps it
+/// wherever it may leave the path (a successor or a diverging lane off the path, a lane change).
+struct SealedStretch {
+  LaneId lane = 0;
+  double from = 0.0;  ///< [m]
+};
+
 /// Says whether the slab [s0, s1] of a lane is entirely seen free in this frame (the occupancy grid's evidence).
 using ProbeFree = std::function<bool(LaneId lane, double s0, double s1)>;
 
@@ -106,8 +116,11 @@ class HiddenSpaceTracker {
   /// A seen-free stretch loses free_margin_m at its upstream end and free_margin_m + v_max x scan_duration_s at its
   /// downstream end; where it runs on seen free into every successor (predecessor), the loss is taken at the far end
   /// of the joined stretch instead.
+  /// `sealed`: the ego's own stream this frame (SealedStretch), for the decision view only; stretches of untracked
+  /// lanes are ignored.
   void update(const LaneMap& map, uint64_t map_generation, int64_t stamp_ns, const Point2& ego_xy,
-              const std::vector<LaneObservation>& observed, const ProbeFree& probe_free = {});
+              const std::vector<LaneObservation>& observed, const ProbeFree& probe_free = {},
+              const std::vector<SealedStretch>& sealed = {});
 
   /// Forgets everything: the next update starts from "anything unseen may be occupied".
   void reset();
@@ -123,6 +136,12 @@ class HiddenSpaceTracker {
   /// Earliest time from now [s] at which an unseen road user could be in [s0, s1] of `lane`: 0 when it may be
   /// there already (or the lane is not tracked), +infinity when none can ever reach it through tracked lanes.
   double earliestArrival(LaneId lane, double s0, double s1) const;
+  /// The decision view (go / no-go): earliestArrival() without the ego's lead vehicles. Kept over frames as the set
+  /// is, with one difference: a road user in a sealed stretch (SealedStretch) does not stand on the other lane of a
+  /// merge or a crossing there (nor does the crossing's or merge's stretch of the other lane take its arrival); it
+  /// still leaves the path wherever the lanes let it. Never earlier than earliestArrival(); +infinity inside a
+  /// sealed stretch (the ego follows what is there).
+  double decisionArrival(LaneId lane, double s0, double s1) const;
 
   const HiddenSpaceParams& params() const { return params_; }
 
@@ -135,7 +154,23 @@ class HiddenSpaceTracker {
     std::vector<double> arrival;             // per bin: earliest arrival from the current set [s]
     std::vector<StationInterval> explained;  // last frame's explained ranges (put back before growing)
     std::vector<StationInterval> coupled;    // crossing occupancy now (not a source of growth)
+    // The decision view (decisionArrival()): the same, without the lead vehicles on merges and crossings.
+    std::vector<StationInterval> set_d, explained_d, coupled_d;
+    std::vector<double> arrival_d;
+    double sealed_from = std::numeric_limits<double>::infinity();  // this frame's sealed stretch [m]
   };
+  // Which of the two kept sets an operation works on: the published one (every unseen road user) or the decision
+  // view's (what is in a sealed stretch does not couple through merges and crossings).
+  struct View {
+    std::vector<StationInterval> LaneState::*set;
+    std::vector<StationInterval> LaneState::*coupled;
+    std::vector<double> LaneState::*arrival;
+    bool decision;
+  };
+  static const View kAll;
+  static const View kDecision;
+  // Whether `view`'s set of `l` reaches into [a, b], what lies in l's sealed stretch left out when `no_sealed`.
+  bool meets(const View& view, const LaneState& l, double a, double b, bool no_sealed) const;
   // This frame's seen-free (and explained) stretches per lane, sorted and merged, before the trims.
   // `near`: ranges to probe beyond those around the set (the neighbouring lanes' trims reach into them).
   std::vector<StationInterval> accounted(const LaneObservation& o, const LaneState& l,
@@ -157,18 +192,21 @@ class HiddenSpaceTracker {
     LaneId other = 0;
     StationInterval there;
     bool crossing = false;  // a Crossing conflict: occupancy only (see coupleCrossings())
+    bool merging = false;   // a Merging conflict (both lanes lead into the same lane)
   };
   std::vector<Overlap> overlaps(const LaneMap& map, LaneId lane) const;
   // Adds every lane's overlap stretches that the other lane's set may reach (or that an untracked lane overlaps).
-  void coupleOverlaps(const LaneMap& map);
+  void coupleOverlaps(const LaneMap& map, const View& view);
   // Crossings couple occupancy only: a road user of the other lane on its stretch of a crossing stands on this
   // lane's stretch too, but drives on along its own lane, not along this one (road users follow the lane graph).
   // Recomputes every lane's `coupled` from the other lanes' sets.
-  void coupleCrossings(const LaneMap& map);
+  void coupleCrossings(const LaneMap& map, const View& view);
   // The set after dt [s] of driving: along lanes into successors, in at open starts, across to neighbours.
-  void grow(const LaneMap& map, double dt);
+  void grow(const LaneMap& map, double dt, const View& view);
   // Earliest arrival of every tracked bin from the current set and the open lane starts (multi-source Dijkstra).
-  void computeArrivals(const LaneMap& map);
+  void computeArrivals(const LaneMap& map, const View& view);
+  double arrivalIn(const View& view, LaneId lane, double s0, double s1) const;
+  bool emptyIn(const View& view, LaneId lane, double s0, double s1) const;
 
   // computeArrivals()'s lateral moves (boundary k of lane i to a boundary of neighbour to_lane), cached while the
   // map (generation and object) and the tracked lanes (sorted ids) stay the same.

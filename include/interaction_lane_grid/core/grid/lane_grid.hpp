@@ -121,6 +121,10 @@ struct GridCell {
   /// (unseen ones) and the tracked ones' prediction (earliest_arrival.hpp); 0 when one may be there already (Occupied,
   /// unseen, or no tracking: unstamped characterize(), track_hidden_space off), +infinity when none can reach it.
   double earliest_arrival = 0.0;
+  /// As earliest_arrival, of the road users outside the ego's own stream only (HiddenSpaceTracker::decisionArrival,
+  /// egoStream(): its lead vehicles and followers); >= earliest_arrival, +infinity on the stream's own lanes. Go /
+  /// no-go is decided on it.
+  double decision_arrival = 0.0;
   /// Hidden or Unknown now, yet no road user can have reached it since it was last seen free (state unchanged).
   bool provably_empty = false;
 };
@@ -146,9 +150,13 @@ struct GridLane {
   // Go / no-go at the conflict (issue 16, decideConflicts()): give-way AOI(1) lanes that are their own interaction
   // lane, stamped frames with the hidden space tracked; otherwise conflict_evaluated is false.
   bool conflict_evaluated = false;
-  /// Earliest time from the stamp at which any road user could be in the conflict area [s]; +infinity: never.
+  /// Earliest time from the stamp at which a road user outside the ego's own stream (GridCell::decision_arrival)
+  /// could be in the conflict area [s]; +infinity: never. Go / no-go is decided on it.
   double conflict_arrival = 0.0;
-  double ego_clear_time = 0.0;   ///< the ego's time to leave the conflict area behind it [s]
+  /// The same for any road user, the ego's lead vehicles included (GridCell::earliest_arrival) [s].
+  double conflict_arrival_all = 0.0;
+  double conflict_s_begin = 0.0, conflict_s_end = 0.0;  ///< the conflict area on this lane: stations [m]
+  double ego_clear_time = 0.0;                          ///< the ego's time to leave the conflict area behind it [s]
   double decision_margin = 0.0;  ///< conflict_arrival - ego_clear_time [s] (+infinity when nothing can come)
   bool go = false;               ///< decision_margin >= ArrivalParams::min_margin_s
   std::vector<GridCell> cells;

@@ -114,8 +114,10 @@ void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, cons
 /// Stations without a cell (of AOI lanes, and of the vehicle lanes outside the AOI that overlap one) are probed in
 /// `grid`: a slab every grid cell of which is free evidence (0..free_threshold) counts as seen free.
 /// AOI lanes not in `map` are left out (their cells keep the defaults: arrival 0, not provably empty).
+/// `sealed`: the ego's own stream (egoStream()); the cells' decision_arrival is the tracker's decision view.
 void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
-                      const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out);
+                      const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out,
+                      const std::vector<SealedStretch>& sealed = {});
 
 }  // namespace detail
 }  // namespace core
