@@ -4,6 +4,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -113,6 +114,33 @@ void BM_FreeSpaceFusion200m(benchmark::State& state) {
   runUpdates(state, streetScan(), p);
 }
 
+/// The field of view along the sweep (issue 15): the street scan's points with their firing times and the poses of
+/// a sensor at 20 m/s turning at 0.5 rad/s over the sweep (knots every 10 ms), as deskewed clouds come.
+void BM_FreeSpaceSweep200m(benchmark::State& state) {
+  const Scene& s = streetScan();
+  ilg::FreeSpaceEstimator fs;
+  ilg::PointCloudView obstacles = ilg::PointCloudView::of(s.obstacles.data(), s.obstacles.size());
+  ilg::PointCloudView ground = ilg::PointCloudView::of(s.ground.data(), s.ground.size());
+  obstacles.time_offset = ground.time_offset = static_cast<int>(offsetof(ilg::LidarPoint, time));
+  std::vector<ilg::PoseKnot> knots;
+  for (int j = 0; j <= 10; ++j) {
+    const double t = 0.01 * j;
+    Eigen::Isometry3d p = s.sensor_in_map;
+    p.translation().x() += 20.0 * t;
+    p.linear() = Eigen::AngleAxisd(0.5 * t, Eigen::Vector3d::UnitZ()).toRotationMatrix() * p.linear();
+    knots.push_back({t, p});
+  }
+  std::int64_t stamp = 0;
+  for (auto _ : state) {
+    fs.update(obstacles, ground, s.sensor_in_map, stamp, knots);
+    stamp += 100000000;
+    benchmark::DoNotOptimize(fs.grid().cells.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["unswept_bins"] = static_cast<double>(fs.stats().bins_unswept);
+  state.counters["followed"] = fs.stats().sweep_followed ? 1.0 : 0.0;
+}
+
 /// The window's side [m] as the benchmark's argument (issue 20: 100, 200 and 400 m; 0.2 m cells, street scan).
 void BM_FreeSpaceWindow(benchmark::State& state) {
   ilg::FreeSpaceParams p;
@@ -127,6 +155,7 @@ BENCHMARK(BM_FreeSpaceOpenField200m)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreeSpaceNoCleanUp200m)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreeSpaceBlindRear200m)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreeSpaceFusion200m)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FreeSpaceSweep200m)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FreeSpaceWindow)->ArgName("m")->Arg(100)->Arg(200)->Arg(400)->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

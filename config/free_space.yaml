@@ -20,3 +20,5 @@ blind_sectors_deg: []     # [start, end, ...] sensor-frame azimuths the sensor c
 speckle_kernel: 3         # morphological closing of unknown speckles [cells]; 0: off
 temporal_fusion: false    # the paper's characterization is instantaneous
 fusion_decay_time: 1.0    # [s]
+fov_follows_sweep: true   # the field of view along the sweep (deskewed clouds; false when the ground nodelet's deskew is off)
+sweep_pose_step: 0.01     # the sweep's poses from tf at most this far apart [s], [0.001, 0.1]

@@ -18,6 +18,7 @@
 
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/pipeline/stages.hpp"
+#include "interaction_lane_grid/ros/deskew_cloud.hpp"
 #include "interaction_lane_grid/ros/live_params.hpp"
 #include "interaction_lane_grid/ros/message_checks.hpp"
 #include "interaction_lane_grid/ros/nodelet_common.hpp"
@@ -139,7 +140,18 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
     }
     const Eigen::Isometry3d& sensor_in_map = *T;
     try {
-      stage_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()));
+      // The field of view follows the sweep of a deskewed cloud: the sensor's poses over its ground points' times,
+      // looked up as the deskew and offline_lane_grid do (else the FOV about the stamp pose).
+      sweep_.clear();
+      const std::vector<double> times = stage_->sweepPoseTimes(*gv);
+      if (!times.empty()) {
+        if (const auto no = ros_glue::lookupSweepPoses(common_->tf(), params_.fixed_frame, ground.header.frame_id,
+                                                       ground.header.stamp, times, sweep_)) {
+          NODELET_WARN_THROTTLE(2.0, "field of view about the stamp pose only: %s", no->c_str());
+          sweep_.clear();
+        }
+      }
+      stage_->update(*ov, *gv, sensor_in_map, static_cast<int64_t>(ground.header.stamp.toNSec()), sweep_);
     } catch (const core::Error& e) {
       NODELET_ERROR_THROTTLE(2.0, "scan dropped: %s", e.what());
       common_->stats().dropped(e.what());
@@ -187,6 +199,7 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
 
   Params params_;
   std::unique_ptr<core::FreeSpaceStage> stage_;
+  std::vector<core::PoseKnot> sweep_;
   std::unique_ptr<ros_glue::LiveParams> live_;
   sensor_msgs::PointCloud2::ConstPtr ground_, obstacles_;
   std::unique_ptr<ros_glue::NodeletCommon> common_;

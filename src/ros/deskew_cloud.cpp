@@ -4,6 +4,7 @@
 #include <cmath>
 #include <exception>
 #include <stdexcept>
+#include <utility>
 
 #include <tf2_eigen/tf2_eigen.h>
 
@@ -26,6 +27,58 @@ std::optional<ros::Time> offsetStamp(const ros::Time& stamp, double t_s) {
 }
 
 }  // namespace
+
+std::optional<std::string> lookupSweepPoses(const tf2::BufferCore& tf, const std::string& fixed_frame,
+                                            const std::string& frame_id, const ros::Time& stamp,
+                                            const std::vector<double>& times_s, std::vector<core::PoseKnot>& knots,
+                                            double* extrapolated_s) {
+  knots.clear();
+  double extrapolated = 0.0;
+  // The newest pose tf has (0: a static chain, any time works). Knots after it are extrapolated at the velocity of
+  // its last kVelocityWindowS, up to kMaxExtrapolationS: a cloud stamped at the sweep start arrives before the
+  // odometry has the sweep's end.
+  ros::Time newest;
+  try {
+    newest = tf.lookupTransform(fixed_frame, frame_id, ros::Time(0)).header.stamp;
+  } catch (const std::exception&) {
+    newest = ros::Time(0);  // reported by the lookups below
+  }
+  std::optional<Eigen::Isometry3d> newest_pose, before_newest;
+  for (const double t : times_s) {
+    const auto at = offsetStamp(stamp, t);
+    if (!at) return "stamp " + std::to_string(stamp.toSec()) + " + " + std::to_string(t) + " s is out of range";
+    try {
+      if (!newest.isZero() && *at > newest) {
+        const double ahead = (*at - newest).toSec();
+        if (ahead > kMaxExtrapolationS) {
+          throw std::runtime_error("the newest pose is " + std::to_string(ahead) + " s older (more than " +
+                                   std::to_string(kMaxExtrapolationS) + " s to extrapolate)");
+        }
+        if (!newest_pose) {
+          newest_pose = tf2::transformToEigen(tf.lookupTransform(fixed_frame, frame_id, newest));
+          before_newest =
+              tf2::transformToEigen(tf.lookupTransform(fixed_frame, frame_id, newest - ros::Duration(kVelocityWindowS)));
+        }
+        // Constant velocity: the motion of the last window, scaled.
+        const double f = ahead / kVelocityWindowS;
+        const Eigen::Isometry3d step = before_newest->inverse() * *newest_pose;
+        const Eigen::AngleAxisd turn(step.rotation());
+        Eigen::Isometry3d pose = *newest_pose;
+        pose.translation() += f * (newest_pose->translation() - before_newest->translation());
+        pose.linear() = newest_pose->rotation() * Eigen::AngleAxisd(f * turn.angle(), turn.axis()).toRotationMatrix();
+        knots.push_back({t, pose});
+        extrapolated = std::max(extrapolated, ahead);
+        continue;
+      }
+      knots.push_back({t, tf2::transformToEigen(tf.lookupTransform(fixed_frame, frame_id, *at))});
+    } catch (const std::exception& e) {  // tf2's, and ros::Time's on an out-of-range stamp
+      return "no transform " + frame_id + " -> " + fixed_frame + " at stamp " + (t >= 0.0 ? "+ " : "- ") +
+             std::to_string(std::abs(t)) + " s (sensor motion over the sweep): " + e.what();
+    }
+  }
+  if (extrapolated_s != nullptr) *extrapolated_s = extrapolated;
+  return std::nullopt;
+}
 
 DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferCore& tf, const std::string& fixed_frame,
                           double pose_step_s, core::Deskewer& deskewer, sensor_msgs::PointCloud2& out,
@@ -54,55 +107,12 @@ DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferC
   if (wait_for) {
     if (const auto latest = offsetStamp(in.header.stamp, times.back())) wait_for(*latest);
   }
-  // The newest pose tf has (0: a static chain, any time works). Knots after it are extrapolated at the velocity of
-  // its last kVelocityWindowS, up to kMaxExtrapolationS: a cloud stamped at the sweep start arrives before the
-  // odometry has the sweep's end.
-  ros::Time newest;
-  try {
-    newest = tf.lookupTransform(fixed_frame, in.header.frame_id, ros::Time(0)).header.stamp;
-  } catch (const std::exception&) {
-    newest = ros::Time(0);  // reported by the lookups below
-  }
-  std::optional<Eigen::Isometry3d> newest_pose, before_newest;
   std::vector<core::PoseKnot> knots;
-  for (const double t : times) {
-    const auto at = offsetStamp(in.header.stamp, t);
-    if (!at) {
-      r.status = Status::kNoTransform;
-      r.message = "stamp " + std::to_string(in.header.stamp.toSec()) + " + " + std::to_string(t) + " s is out of range";
-      return r;
-    }
-    try {
-      if (!newest.isZero() && *at > newest) {
-        const double ahead = (*at - newest).toSec();
-        if (ahead > kMaxExtrapolationS) {
-          throw std::runtime_error("the newest pose is " + std::to_string(ahead) + " s older (more than " +
-                                   std::to_string(kMaxExtrapolationS) + " s to extrapolate)");
-        }
-        if (!newest_pose) {
-          newest_pose = tf2::transformToEigen(tf.lookupTransform(fixed_frame, in.header.frame_id, newest));
-          before_newest = tf2::transformToEigen(
-              tf.lookupTransform(fixed_frame, in.header.frame_id, newest - ros::Duration(kVelocityWindowS)));
-        }
-        // Constant velocity: the motion of the last window, scaled.
-        const double f = ahead / kVelocityWindowS;
-        const Eigen::Isometry3d step = before_newest->inverse() * *newest_pose;
-        const Eigen::AngleAxisd turn(step.rotation());
-        Eigen::Isometry3d pose = *newest_pose;
-        pose.translation() += f * (newest_pose->translation() - before_newest->translation());
-        pose.linear() = newest_pose->rotation() * Eigen::AngleAxisd(f * turn.angle(), turn.axis()).toRotationMatrix();
-        knots.push_back({t, pose});
-        r.extrapolated_s = std::max(r.extrapolated_s, ahead);
-        continue;
-      }
-      knots.push_back({t, tf2::transformToEigen(tf.lookupTransform(fixed_frame, in.header.frame_id, *at))});
-    } catch (const std::exception& e) {  // tf2's, and ros::Time's on an out-of-range stamp
-      r.status = Status::kNoTransform;
-      r.message = "no transform " + in.header.frame_id + " -> " + fixed_frame + " at stamp " +
-                  (t >= 0.0 ? "+ " : "- ") + std::to_string(std::abs(t)) +
-                  " s (sensor motion over the sweep): " + e.what();
-      return r;
-    }
+  if (auto why = lookupSweepPoses(tf, fixed_frame, in.header.frame_id, in.header.stamp, times, knots,
+                                  &r.extrapolated_s)) {
+    r.status = Status::kNoTransform;
+    r.message = std::move(*why);
+    return r;
   }
   out = in;  // same header, layout and time field; the deskewer rewrites x, y, z in place
   try {

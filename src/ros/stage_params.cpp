@@ -184,6 +184,9 @@ FreeSpaceNodeletParams loadFreeSpaceParams(const ParamSource& pnh) {
   c.temporal_fusion = param(pnh, "temporal_fusion", c.temporal_fusion);
   c.fusion_decay_time_s = param(pnh, "fusion_decay_time", c.fusion_decay_time_s);
   validateCore(pnh, c);
+  p.stage.fov_follows_sweep = param(pnh, "fov_follows_sweep", p.stage.fov_follows_sweep);
+  p.stage.sweep_pose_step_s = param(pnh, "sweep_pose_step", p.stage.sweep_pose_step_s);
+  requireInRange(pnh, "sweep_pose_step", p.stage.sweep_pose_step_s, 0.001, 0.1);
   return p;
 }
 

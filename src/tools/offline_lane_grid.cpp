@@ -397,6 +397,11 @@ int main(int argc, char** argv) {
       }
       scan.cloud = *view;
       scan.stamp_ns = static_cast<int64_t>(cloud->header.stamp.toNSec());
+      // The free space's field of view along the sweep: poses from the bag's tf, looked up as the nodelet does.
+      scan.sweep_poses = [&tf, &map_frame, frame = cloud->header.frame_id, stamp = cloud->header.stamp](
+                             const std::vector<double>& times, std::vector<core::PoseKnot>& knots) {
+        return !ilg::ros_glue::lookupSweepPoses(tf, map_frame, frame, stamp, times, knots);
+      };
       try {
         const core::ScanResult& r = pipeline.run(scan);
         routed += r.route.status == core::RouteFollower::Status::Ok ? 1 : 0;

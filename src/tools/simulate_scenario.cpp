@@ -168,8 +168,9 @@ void truthToMsg(const ilg::truth::TruthGrid& t, const core::AreaOfInterest& aoi,
 
 int usage() {
   std::fprintf(stderr,
-               "usage: simulate_scenario MAP SCENARIO.yaml OUT.bag [--no-truth-grid] [--sweep-observer]\n"
-               "  MAP  Lanelet2 file, builtin:NAME, or - for the scenario's own map\n");
+               "usage: simulate_scenario MAP SCENARIO.yaml OUT.bag [--no-truth-grid] [--stamp-observer]\n"
+               "  MAP  Lanelet2 file, builtin:NAME, or - for the scenario's own map\n"
+               "  --stamp-observer  the truth's observer at the scan-start pose (default: along the sweep)\n");
   return 2;
 }
 
@@ -178,11 +179,13 @@ int usage() {
 int main(int argc, char** argv) {
   if (argc < 4) return usage();
   const std::string map_arg = argv[1], scenario_path = argv[2], out_path = argv[3];
-  bool truth_grid = true, sweep_observer = false;
+  bool truth_grid = true, sweep_observer = true;
   for (int i = 4; i < argc; ++i) {
     if (std::string(argv[i]) == "--no-truth-grid") {
       truth_grid = false;
-    } else if (std::string(argv[i]) == "--sweep-observer") {
+    } else if (std::string(argv[i]) == "--stamp-observer") {
+      sweep_observer = false;
+    } else if (std::string(argv[i]) == "--sweep-observer") {  // the default; kept for older scripts
       sweep_observer = true;
     } else {
       std::fprintf(stderr, "simulate_scenario: unknown option %s\n", argv[i]);
@@ -276,8 +279,8 @@ int main(int argc, char** argv) {
         sensor.elevations_rad = sim.lidarSpec().elevations_rad;
         sensor.max_range = sim.lidarSpec().max_range_m;
         sensor.min_range = sim.lidarSpec().min_range_m;
-        // --sweep-observer: the observer follows the sweep (docs/ground_truth.md, 2026-12-18): the sensor's exact
-        // poses every 10 ms. Not the default until the stack's field of view follows the sweep too (see there).
+        // The observer follows the sweep (docs/ground_truth.md; the default since the stack's field of view follows
+        // it too, issue 15): the sensor's exact poses every 10 ms. --stamp-observer: the scan-start pose only.
         if (sweep_observer) {
           const core::LidarSpec& spec = sim.lidarSpec();
           sensor.sweep_period_s = spec.sweepPeriod();

@@ -146,8 +146,10 @@ TEST(PipelineEquivalence, StackAndOfflineGiveTheSameLaneGrids) {
   const fs::path dir = fs::temp_directory_path() / ("ilg_pipeline_eq_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path bag = dir / "scenario.bag";
-  const std::string gen = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + bag.string() + " > " +
-                          (dir / "simulate.log").string();
+  // No truth LaneGrid: this test compares the stack with the offline tool, and the truth's sweep observer (the
+  // default) costs 15-20 times the scan itself.
+  const std::string gen = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + bag.string() +
+                          " --no-truth-grid > " + (dir / "simulate.log").string();
   ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
   std::size_t clouds = 0;
   {

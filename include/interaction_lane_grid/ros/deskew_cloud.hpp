@@ -37,6 +37,16 @@ struct DeskewOutcome {
   double extrapolated_s = 0.0;
 };
 
+/// The pose of @p frame_id in @p fixed_frame from @p tf at @p stamp + each of @p times_s (sorted; e.g.
+/// core::poseKnotTimes), as deskewCloud() samples the sweep: poses after tf's newest one are extrapolated at the
+/// velocity of its last 20 ms, up to 0.15 s (the largest extrapolation in @p extrapolated_s when given). Also the
+/// FreeSpace nodelet's and offline_lane_grid's poses for the field of view along the sweep. Returns why it failed
+/// (then @p knots is incomplete), or nothing.
+std::optional<std::string> lookupSweepPoses(const tf2::BufferCore& tf, const std::string& fixed_frame,
+                                            const std::string& frame_id, const ros::Time& stamp,
+                                            const std::vector<double>& times_s, std::vector<core::PoseKnot>& knots,
+                                            double* extrapolated_s = nullptr);
+
 /// Moves every point of @p in into the sensor frame at in.header.stamp (core::Deskewer), with the sensor pose in
 /// @p fixed_frame from @p tf at the stamp and at times at most @p pose_step_s apart over the sweep
 /// (core::poseKnotTimes; tf interpolates between its own samples). @p out becomes a copy of @p in (header, fields,

@@ -387,6 +387,17 @@ FreeSpaceEstimator::FreeSpaceEstimator(const FreeSpaceParams& params) : params_(
   free_hi_q_.assign(bins_, 0);
   far_limit_.assign(bins_, 0.0f);
   far_q_.assign(bins_, 0);
+  near_lo_.assign(bins_, static_cast<float>(near_limit_));
+  near_lo_q_.assign(bins_, free_lo_q_);
+  ring_end_bin_.assign(bins_, 0.0f);
+  far_base_.assign(bins_, 0.0f);
+  unswept_.assign(bins_, 0);
+  center_cos_.resize(bins_);
+  center_sin_.resize(bins_);
+  for (std::size_t b = 0; b < bins_; ++b) {
+    center_cos_[b] = std::cos(binAzimuth(b));
+    center_sin_[b] = std::sin(binAzimuth(b));
+  }
   slice_sum_.assign(bins_ * slices_, 0.0f);
   slice_count_.assign(bins_ * slices_, 0);
   slice_bits_.assign(bins_, 0);
@@ -481,7 +492,8 @@ void FreeSpaceEstimator::reset() {
 }
 
 void FreeSpaceEstimator::update(const PointCloudView& obstacles, const PointCloudView& ground,
-                                const Eigen::Isometry3d& sensor_in_map, std::int64_t stamp_ns) {
+                                const Eigen::Isometry3d& sensor_in_map, std::int64_t stamp_ns,
+                                const std::vector<PoseKnot>& sweep) {
   if (!sensor_in_map.matrix().allFinite()) throw InvalidArgument("FreeSpaceEstimator::update: non-finite pose");
   // The window origin is a cell index computed from the position: a far one overflows it.
   if (!usableCoordinate(sensor_in_map.translation().x()) || !usableCoordinate(sensor_in_map.translation().y())) {
@@ -491,9 +503,14 @@ void FreeSpaceEstimator::update(const PointCloudView& obstacles, const PointClou
   if ((obstacles.count > 0 && obstacles.data == nullptr) || (ground.count > 0 && ground.data == nullptr)) {
     throw InvalidArgument("FreeSpaceEstimator::update: a point cloud view has points but no data");
   }
+  for (const PoseKnot& k : sweep) {
+    if (!std::isfinite(k.t_s) || !k.sensor_in_fixed.matrix().allFinite()) {
+      throw InvalidArgument("FreeSpaceEstimator::update: non-finite sweep pose");
+    }
+  }
   prepareFrame(sensor_in_map);
-  binGround(ground, sensor_in_map);
-  computeLimits(sensor_in_map);
+  binGround(ground, sensor_in_map, sweep);
+  computeLimits(sensor_in_map, sweep);
   binObstacles(obstacles, sensor_in_map);
   finishBins();
   classifyCells();
@@ -540,7 +557,16 @@ void FreeSpaceEstimator::prepareFrame(const Eigen::Isometry3d& sensor_in_map) {
   occupied_count_ = 0;
 }
 
-void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map) {
+void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map,
+                                   const std::vector<PoseKnot>& sweep) {
+  // Along the sweep: the first and last ground returns and the one nearest a quarter of the sweep place its start,
+  // end and spin (followSweep). Ground only: the objects stage sets the time of moved road users' points to 0.
+  const bool timed = !sweep.empty() && ground.hasTime();
+  first_ = SweepMark{kInf, 0.0f, 0.0f};
+  last_ = SweepMark{-kInf, 0.0f, 0.0f};
+  quarter_ = SweepMark{kInf, 0.0f, 0.0f};
+  const double quarter_t = timed ? sweep.front().t_s + 0.25 * (sweep.back().t_s - sweep.front().t_s) : 0.0;
+  double quarter_gap = kInf;
   const XyzReader in(ground);
   const PointTransform tf(sensor_in_map, polar_origin_);
   const float inv_slice = static_cast<float>(inv_ground_slice_);
@@ -564,6 +590,15 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
     }
     ++used;
     ground_range[b] = std::max(ground_range[b], range);
+    if (timed) {
+      const double t = ground.time(i);  // NaN fails every comparison
+      if (t < first_.t) first_ = SweepMark{t, dx, dy};
+      if (t > last_.t) last_ = SweepMark{t, dx, dy};
+      if (std::fabs(t - quarter_t) < quarter_gap) {
+        quarter_gap = std::fabs(t - quarter_t);
+        quarter_ = SweepMark{t, dx, dy};
+      }
+    }
     if (estimate) {
       const std::size_t s = std::min(last_slice, static_cast<std::size_t>(range * inv_slice));
       const std::size_t k = b * slices + s;
@@ -587,7 +622,7 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
   ground_under_sensor_z_ = under_count > 0 ? under_sum / static_cast<double>(under_count) : fallback_ground_z_;
 }
 
-void FreeSpaceEstimator::computeLimits(const Eigen::Isometry3d& sensor_in_map) {
+void FreeSpaceEstimator::computeLimits(const Eigen::Isometry3d& sensor_in_map, const std::vector<PoseKnot>& sweep) {
   // H from tf's sensor z over the local ground under the sensor: the ground function there, else the mean of the
   // ground returns within under_radius_ (the steepest beams' ring, the road around the car: the 15 m disc of the
   // fallback ground also holds raised sidewalks), else the 15 m mean, else the configured height.
@@ -600,16 +635,25 @@ void FreeSpaceEstimator::computeLimits(const Eigen::Isometry3d& sensor_in_map) {
   near_limit_ = l.near_m;
   ring_end_ = l.ring_end_m;
   free_lo_q_ = static_cast<std::uint16_t>(std::min(65535L, std::lround(near_limit_ / range_quantum_)));
+  sweep_followed_ = followSweep(sweep, l);
+  stats_.sweep_followed = sweep_followed_;
+  if (!sweep_followed_) {
+    std::fill(near_lo_.begin(), near_lo_.end(), static_cast<float>(near_limit_));
+    std::fill(near_lo_q_.begin(), near_lo_q_.end(), free_lo_q_);
+    std::fill(ring_end_bin_.begin(), ring_end_bin_.end(), static_cast<float>(ring_end_));
+    std::fill(unswept_.begin(), unswept_.end(), 0);
+    near_floor_min_ = std::max(near_limit_, params_.resolution_m);
+  }
   // Per bin: r_far, raised to a ground return more than a cell beyond it (the road is seen there: ground falling
   // away). A cell's margin keeps range noise at r_far from turning the FOV into a fine staircase.
   const float far = static_cast<float>(std::max(l.far_m, l.near_m));
-  const float raise_above = far + static_cast<float>(params_.resolution_m);
+  const float res = static_cast<float>(params_.resolution_m);
   const float max_r = static_cast<float>(params_.max_range_m);
   for (std::size_t b = 0; b < bins_; ++b) {
     float f = 0.0f;
-    if (blind_[b] == 0) {
-      f = far;
-      if (ground_range_[b] > raise_above) {
+    if (blind_[b] == 0 && unswept_[b] == 0) {
+      f = sweep_followed_ ? far_base_[b] : far;
+      if (ground_range_[b] > f + res) {
         f = std::min(max_r, ground_range_[b]);
         ++stats_.bins_far_raised;
       }
@@ -617,6 +661,101 @@ void FreeSpaceEstimator::computeLimits(const Eigen::Isometry3d& sensor_in_map) {
     far_limit_[b] = f;
     far_q_[b] = static_cast<std::uint16_t>(std::min(65535L, std::lround(f / range_quantum_)));
   }
+}
+
+bool FreeSpaceEstimator::followSweep(const std::vector<PoseKnot>& sweep, const FieldOfViewLimits& l) {
+  if (sweep.empty() || !(first_.t < last_.t) || !std::isfinite(quarter_.t)) return false;
+  const double t0 = first_.t, span = last_.t - first_.t;
+  const double quarter = (quarter_.t - t0) / span;
+  if (!(quarter > 0.05 && quarter < 0.45)) return false;  // no return near a quarter of the sweep: no spin
+  // The sensor's offset from its stamp position at kSamples + 1 times over the ground returns' span (the disc
+  // centres, about the polar origin as the stamp's near disc), linear in between.
+  constexpr int kSamples = 72;
+  const Eigen::Vector3d ref = interpolatePose(sweep, 0.0).translation();
+  double cx[kSamples + 1], cy[kSamples + 1];
+  double travel = 0.0;
+  for (int j = 0; j <= kSamples; ++j) {
+    const Eigen::Vector3d c = interpolatePose(sweep, t0 + span * j / kSamples).translation() - ref;
+    cx[j] = c.x();
+    cy[j] = c.y();
+    travel = std::max(travel, std::hypot(c.x(), c.y()));
+  }
+  auto yawOf = [](const Eigen::Isometry3d& p) { return std::atan2(p.linear()(1, 0), p.linear()(0, 0)); };
+  auto wrap = [](double a) { return positiveAngle(a + kPi) - kPi; };
+  const double turn = wrap(yawOf(interpolatePose(sweep, last_.t)) - yawOf(interpolatePose(sweep, t0)));
+  // A still sensor (tf's interpolation of a constant pose may jitter in the last bits): the FOV about the stamp
+  // pose, unchanged. A micrometre and a microradian move no cell (0.2 m) and no bin (3.5 mrad).
+  if (travel < 1e-6 && std::fabs(turn) < 1e-6) return false;
+  stats_.sweep_travel_m = travel;
+  // The beam's fixed-frame direction at a mark's time: from the sensor then to the return.
+  auto direction = [&](const SweepMark& m) {
+    const Eigen::Vector3d c = interpolatePose(sweep, m.t).translation();
+    return std::atan2(m.dy - (c.y() - polar_origin_.y()), m.dx - (c.x() - polar_origin_.x()));
+  };
+  const double start = direction(first_);
+  const double spin = wrap(direction(quarter_) - start) > 0.0 ? 1.0 : -1.0;  // counter-clockwise: +1
+  // Azimuth swept from the first to the last return in the spin's direction: a revolution less one column, plus
+  // the ego's turn with the spin (more than 2 pi when it turns with it).
+  double swept = positiveAngle(spin * (direction(last_) - start));
+  const double expected = kTwoPi + spin * turn;
+  if (std::fabs(swept + kTwoPi - expected) < std::fabs(swept - expected)) swept += kTwoPi;
+  if (!(swept > 0.0)) return false;
+  // Turning against the spin, the beam covers 2 pi - |turn| in the fixed frame: the wedge just before the start
+  // (in the spin's direction) is not swept in this scan. Its sides are the start ray from the sensor at the first
+  // return and the end ray from it at the last, but bins are about the polar origin: each side is placed where it
+  // crosses r_far / 2, so that it is within the sensor's offset from the origin (< 0.15 m) of the true side all the
+  // way to r_far. Unswept: the swept angle, signed about the start, in (wedge_lo, wedge_hi).
+  const double r_near = near_limit_, r_ring = ring_end_, r_far = std::max(l.far_m, l.near_m);
+  const double against = -spin * turn;
+  double wedge_lo = 0.0, wedge_hi = 0.0;
+  if (against > 0.0) {
+    auto side = [&](double t, double azimuth) {
+      const Eigen::Vector3d c = interpolatePose(sweep, t).translation();
+      const double x = c.x() - polar_origin_.x() + 0.5 * r_far * std::cos(azimuth);
+      const double y = c.y() - polar_origin_.y() + 0.5 * r_far * std::sin(azimuth);
+      return wrap(spin * (std::atan2(y, x) - start));
+    };
+    wedge_hi = side(t0, start);
+    wedge_lo = side(last_.t, start - spin * against);
+  }
+  const double res = params_.resolution_m;
+  near_floor_min_ = kInf;
+  double a = positiveAngle(spin * (binAzimuth(0) - start));  // swept angle at bin b's centre
+  for (std::size_t b = 0; b < bins_; ++b) {
+    double lo = r_near, ring = r_ring, far = 0.0;
+    const double signed_a = a > kPi ? a - kTwoPi : a;
+    unswept_[b] = signed_a > wedge_lo && signed_a < wedge_hi ? 1 : 0;
+    if (unswept_[b] != 0) {
+      ++stats_.bins_unswept;
+    } else {
+      lo = ring = kInf;
+      // Each pass of the beam over the bin (two where the turn is with the spin): where the bin's ray from the
+      // polar origin leaves the circles about the sensor then; the union of what the passes saw counts.
+      const double ux = center_cos_[b], uy = center_sin_[b];
+      for (double ai = a;; ai += kTwoPi) {
+        const double f = std::min(1.0, ai / swept) * kSamples;
+        const int j = std::min(kSamples - 1, static_cast<int>(f));
+        const double w = f - j;
+        const double x = cx[j] + w * (cx[j + 1] - cx[j]), y = cy[j] + w * (cy[j + 1] - cy[j]);
+        const double along = x * ux + y * uy, q = along * along - (x * x + y * y);
+        auto leave = [&](double r) { return along + std::sqrt(std::max(0.0, r * r + q)); };
+        lo = std::min(lo, leave(r_near));
+        ring = std::min(ring, leave(r_ring));
+        far = std::max(far, leave(r_far));
+        if (ai + kTwoPi > swept) break;
+      }
+      lo = std::max(0.0, lo);
+    }
+    near_lo_[b] = static_cast<float>(lo);
+    near_lo_q_[b] = static_cast<std::uint16_t>(std::min(65535L, std::lround(lo / range_quantum_)));
+    ring_end_bin_[b] = static_cast<float>(std::max(lo, ring));
+    far_base_[b] = static_cast<float>(std::max(lo, far));
+    near_floor_min_ = std::min(near_floor_min_, std::max(lo, res));
+    a += spin * bin_step_;
+    if (a >= kTwoPi) a -= kTwoPi;
+    if (a < 0.0) a += kTwoPi;
+  }
+  return true;
 }
 
 float FreeSpaceEstimator::localGround(std::size_t bin, float range_m, double x_m, double y_m) const {
@@ -694,6 +833,11 @@ void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eig
 }
 
 void FreeSpaceEstimator::finishBins() {
+  // What the sweep never pointed at is out of the FOV like a blind sector (its points were binned all the same:
+  // obstacles are Occupied wherever their points fall).
+  if (sweep_followed_) {
+    for (std::size_t b = 0; b < bins_; ++b) blind_[b] |= static_cast<std::uint8_t>(unswept_[b] << 1);
+  }
   // Free range per bin; -1 marks "no return" until gaps are filled.
   for (std::size_t b = 0; b < bins_; ++b) {
     float fe = -1.0f;
@@ -710,10 +854,9 @@ void FreeSpaceEstimator::finishBins() {
   }
   // Near ring: a bin with returns and no obstacle in it is free through the ring where no ground is seen (a road
   // user taller than min_road_user_height_m there would have been hit). Before gap filling, so filled bins inherit.
-  const float ring_end = static_cast<float>(ring_end_);
   for (std::size_t b = 0; b < bins_; ++b) {
     if (free_range_[b] > 0.0f && !std::isfinite(obstacle_range_[b]))
-      free_range_[b] = std::max(free_range_[b], ring_end);
+      free_range_[b] = std::max(free_range_[b], ring_end_bin_[b]);
   }
   if (params_.fill_single_bin_gaps) {
     // A filled bin has two neighbours with returns, so it is never the neighbour of another gap: in place is safe.
@@ -739,22 +882,23 @@ void FreeSpaceEstimator::finishBins() {
 }
 
 void FreeSpaceEstimator::classifyCells() {
-  const std::uint32_t lo = free_lo_q_;
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const PolarBlock& b = blocks_[k];
     std::uint8_t state = kBlockMixed;
     if (b.bin_count != 0) {
-      std::uint32_t h_min = 0xFFFFu, h_max = 0;
+      std::uint32_t h_min = 0xFFFFu, h_max = 0, lo_min = 0xFFFFu, lo_max = 0;
       std::size_t bin = b.bin_lo;
       for (std::uint32_t j = 0; j < b.bin_count; ++j) {
-        const std::uint32_t h = free_hi_q_[bin];
+        const std::uint32_t h = free_hi_q_[bin], lo = near_lo_q_[bin];
         h_min = std::min(h_min, h);
         h_max = std::max(h_max, h);
+        lo_min = std::min(lo_min, lo);
+        lo_max = std::max(lo_max, lo);
         if (++bin == bins_) bin = 0;
       }
-      if (b.r_min_q >= h_max || b.r_max_q < lo) {
+      if (b.r_min_q >= h_max || b.r_max_q < lo_min) {
         state = kBlockUnknown;
-      } else if (b.r_min_q >= lo && b.r_max_q < h_min) {
+      } else if (b.r_min_q >= lo_max && b.r_max_q < h_min) {
         state = kBlockFree;
       }
     }
@@ -767,7 +911,7 @@ void FreeSpaceEstimator::classifyCells() {
 
 void FreeSpaceEstimator::classifyBlockRow(std::uint32_t block_row) {
   const std::uint16_t* hi = free_hi_q_.data();
-  const std::uint32_t lo = free_lo_q_;
+  const std::uint16_t* lo = near_lo_q_.data();
   const std::uint8_t* states = block_state_.data() + static_cast<std::size_t>(block_row) * bnx_;
   const std::uint32_t y0 = block_row * kBlock, y1 = std::min(ny_, y0 + kBlock);
   for (std::uint32_t y = y0; y < y1; ++y) {
@@ -789,7 +933,7 @@ void FreeSpaceEstimator::classifyBlockRow(std::uint32_t block_row) {
         for (std::uint32_t x = x0; x < x1; ++x) {
           const std::uint32_t v = table[x];
           const std::uint32_t r = v >> 16;
-          const bool free = r >= lo && r < hi[v & 0xFFFFu];
+          const bool free = r >= lo[v & 0xFFFFu] && r < hi[v & 0xFFFFu];
           row[x] = free ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown;
         }
       }
@@ -829,14 +973,15 @@ bool FreeSpaceEstimator::cellInFieldOfView(std::size_t index) const {
   if (index >= polar_.size()) return false;
   const std::uint32_t v = polar_[index];
   const std::uint32_t r = v >> 16;
-  return blind_[v & 0xFFFFu] == 0 && r >= free_lo_q_ && r <= far_q_[v & 0xFFFFu];
+  return blind_[v & 0xFFFFu] == 0 && r >= near_lo_q_[v & 0xFFFFu] && r <= far_q_[v & 0xFFFFu];
 }
 
 bool FreeSpaceEstimator::inFieldOfView(const Point2& p) const {
   const Point2 d = p - polar_origin_;
   const double r = d.norm();
   const std::size_t bin = binOf(std::atan2(d.y(), d.x()));
-  return blind_[bin] == 0 && r >= near_limit_ && r <= static_cast<double>(far_limit_[bin]);
+  const double near = sweep_followed_ ? static_cast<double>(near_lo_[bin]) : near_limit_;
+  return blind_[bin] == 0 && r >= near && r <= static_cast<double>(far_limit_[bin]);
 }
 
 void FreeSpaceEstimator::shiftLogOdds(long long dx_cells, long long dy_cells) {
@@ -891,7 +1036,8 @@ void FreeSpaceEstimator::buildFieldOfView() {
   fov_outer_.clear();
   fov_hole_.clear();
   const double ox = polar_origin_.x(), oy = polar_origin_.y();
-  const double floor_r = std::max(near_limit_, params_.resolution_m);
+  // Blind runs come down to the smallest near floor (the stamp's near circle unless the FOV follows the sweep).
+  const double floor_r = sweep_followed_ ? near_floor_min_ : std::max(near_limit_, params_.resolution_m);
   const std::size_t k =
       std::max<std::size_t>(1, static_cast<std::size_t>(std::floor(params_.fov_vertex_step_rad / bin_step_)));
   // Chords spanning at most k bins lie outside the circle when the vertices are pushed out by 1/cos(half span).
@@ -901,8 +1047,16 @@ void FreeSpaceEstimator::buildFieldOfView() {
     edge %= bins_;
     ring.emplace_back(ox + radius * edge_cos_[edge], oy + radius * edge_sin_[edge]);
   };
+  // The near boundary at a vertex edge: the stamp's near circle, or along the sweep the largest near limit of the
+  // bins its two chords span, pushed out (the unswept near region stays outside the FOV).
+  auto nearRadius = [&](std::size_t edge) {
+    if (!sweep_followed_) return near_limit_;
+    float r = 0.0f;
+    for (std::size_t j = 0; j < 2 * k; ++j) r = std::max(r, near_lo_[(edge + bins_ - k + j) % bins_]);
+    return static_cast<double>(r) * out;
+  };
   if (near_limit_ > 0.0) {
-    for (std::size_t e = bins_; e > 0; e -= std::min(e, k)) emit(fov_hole_, e, near_limit_);
+    for (std::size_t e = bins_; e > 0; e -= std::min(e, k)) emit(fov_hole_, e, nearRadius(e));
   }
   // Largest far limit of bins [e, e + len) (modulo bins_), pushed out.
   auto chunkRadius = [&](std::size_t e, std::size_t len) {
@@ -995,30 +1149,41 @@ void FreeSpaceEstimator::buildFieldOfView() {
     }
   }
   const bool full = start == bins_;
-  auto nearPoint = [&](double a) { return Point2(ox + near_limit_ * std::cos(a), oy + near_limit_ * std::sin(a)); };
+  auto nearPoint = [&](double a, std::size_t edge) {
+    const double r = nearRadius(edge);
+    return Point2(ox + r * std::cos(a), oy + r * std::sin(a));
+  };
   std::vector<Point2>& anchors = fov_anchors_;
   anchors.clear();
   for (const auto& [e, len] : runs) {
     const double a0 = -kPi + static_cast<double>(e) * bin_step_ - kFovAngleMargin;
     const double a1 = -kPi + static_cast<double>((e + len) % bins_) * bin_step_ + kFovAngleMargin;
     const std::size_t first = fov_ring_.size();
+    // Along the sweep the near boundary is not a circle, and a chord between two loops' anchors could leave it:
+    // the bridges then run through the polar origin (radial segments of the star-shaped near region).
+    if (sweep_followed_ && first > 0) fov_ring_.emplace_back(ox, oy);
+    const std::size_t anchor = fov_ring_.size();
     if (full) {
-      emit(fov_ring_, e, near_limit_);
+      emit(fov_ring_, e, nearRadius(e));
     } else {
-      fov_ring_.push_back(nearPoint(a0));
+      fov_ring_.push_back(nearPoint(a0, e));
     }
     emitVisible(fov_ring_, e, len, !full, a0, a1, true);
     if (full) {
-      emit(fov_ring_, e + len, near_limit_);  // the anchor again: the way in and out share the ray
+      emit(fov_ring_, e + len, nearRadius(e + len));  // the anchor again: the way in and out share the ray
     } else {
-      fov_ring_.push_back(nearPoint(a1));
+      fov_ring_.push_back(nearPoint(a1, e + len));
     }
-    for (std::size_t j = (len - 1) / k * k; j > 0; j -= k) emit(fov_ring_, e + j, near_limit_);
-    anchors.push_back(fov_ring_[first]);
-    fov_ring_.push_back(fov_ring_[first]);  // back at the anchor: the loop is closed
+    for (std::size_t j = (len - 1) / k * k; j > 0; j -= k) emit(fov_ring_, e + j, nearRadius(e + j));
+    anchors.push_back(fov_ring_[anchor]);
+    fov_ring_.push_back(fov_ring_[anchor]);  // back at the anchor: the loop is closed
   }
   if (!anchors.empty()) {
-    for (std::size_t j = anchors.size() - 1; j-- > 1;) fov_ring_.push_back(anchors[j]);  // bridges back
+    for (std::size_t j = anchors.size() - 1; j-- > 1;) {  // bridges back
+      if (sweep_followed_) fov_ring_.emplace_back(ox, oy);
+      fov_ring_.push_back(anchors[j]);
+    }
+    if (sweep_followed_ && anchors.size() > 1) fov_ring_.emplace_back(ox, oy);
     if (anchors.size() == 1) fov_ring_.pop_back();  // the ring closes on its first vertex anyway
   }
 }
@@ -1044,7 +1209,12 @@ void FreeSpaceEstimator::buildFreePolygon() {
   const double floor_r = std::max(near_limit_, params_.resolution_m);
   const double half_tol = 0.5 * params_.free_polygon_tolerance_m;
   // Free ranges never pass the bin's far limit (finishBins), so the polygon stays inside fieldOfViewOuter().
+  // Along the sweep the floor is the bin's own near limit (blind bins: the outer ring's smallest floor).
   auto radius = [&](std::size_t b) {
+    if (sweep_followed_) {
+      const double fl = std::max(static_cast<double>(near_lo_[b]), params_.resolution_m);
+      return blind_[b] != 0 ? near_floor_min_ : std::max(fl, static_cast<double>(free_range_[b]));
+    }
     return blind_[b] != 0 ? floor_r : std::max(floor_r, static_cast<double>(free_range_[b]));
   };
   std::size_t runs = 0;

@@ -49,7 +49,14 @@ const ScanResult& Pipeline::run(const ScanInput& scan) {
   pose.sensor_in_base = scan.sensor_in_base;
   pose.sensor_in_fixed = scan.sensor_in_fixed;
   objects_.update(nonground, pose, scan.stamp_ns);
-  free_space_.update(objects_.compensated(), ground, scan.sensor_in_fixed, scan.stamp_ns);
+  // The free space's field of view follows the sweep of a deskewed cloud: the sensor's poses at the times the
+  // stage asks for (its ground cloud's span), looked up by the caller as the FreeSpace nodelet looks them up in tf.
+  sweep_.clear();
+  if (params_.ground.deskew && scan.sweep_poses) {
+    const std::vector<double> times = free_space_.sweepPoseTimes(ground);
+    if (!times.empty() && !scan.sweep_poses(times, sweep_)) sweep_.clear();
+  }
+  free_space_.update(objects_.compensated(), ground, scan.sensor_in_fixed, scan.stamp_ns, sweep_);
   // Intended path and AOI at the scan's ego pose (LaneMapServer with ~sync_topic on the cloud).
   // Seconds as ros::Time::toSec() gives them (the nodelet's ego speed is from those).
   const double stamp_s =

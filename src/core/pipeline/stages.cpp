@@ -31,7 +31,24 @@ const std::vector<uint8_t>& GroundStage::segment(const PointCloudView& cloud, co
   return labels_;
 }
 
-FreeSpaceStage::FreeSpaceStage(const FreeSpaceStageParams& params) : params_(params), estimator_(params.core) {}
+void FreeSpaceStageParams::validate() const {
+  core.validate();
+  if (!(sweep_pose_step_s >= 0.001 && sweep_pose_step_s <= 0.1)) {
+    throw InvalidArgument("FreeSpaceStageParams.sweep_pose_step_s must be in [0.001, 0.1] s, got " +
+                          std::to_string(sweep_pose_step_s));
+  }
+}
+
+FreeSpaceStage::FreeSpaceStage(const FreeSpaceStageParams& params) : params_(params), estimator_(params.core) {
+  params_.validate();
+}
+
+std::vector<double> FreeSpaceStage::sweepPoseTimes(const PointCloudView& ground) const {
+  if (!params_.fov_follows_sweep || !ground.hasTime() || ground.count == 0) return {};
+  const PointTimeSpan span = measurePointTimes(ground);
+  if (span.timed == 0 || checkPointTimes(span, DeskewParams())) return {};
+  return poseKnotTimes(span, params_.sweep_pose_step_s);
+}
 
 GridView FreeSpaceStage::gridView() const {
   const LocalOccupancyGrid& g = estimator_.grid();

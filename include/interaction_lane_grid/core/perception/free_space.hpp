@@ -42,6 +42,15 @@
 /// reach beyond it, so every unknown cell inside it is unknown because something (an obstacle, the terrain)
 /// blocks the view: Hidden; outside it: Unknown.
 ///
+/// Along the sweep (update() with the sensor's poses over the sweep, a deskewed cloud): a spinning sensor looks at
+/// each azimuth from the pose it has when its beam points there, so the near disc, the near ring's end and the far
+/// circle of a bin are those about the sensor at the bin's sweep time (each bin's limits are where its ray from the
+/// polar origin leaves the circles about the sensor's offset at that time: the near disc moves ahead of a fast ego),
+/// and a yawing ego that turns against the spin leaves a wedge of |yaw change| unswept just before the sweep's
+/// first azimuth (out of the FOV; a turn with the spin sweeps a wedge twice: the union counts). The bin's sweep time
+/// is linear in the azimuth swept from the first to the last ground return (their directions from the sensor at
+/// their own times give the sweep's start, end and spin); docs/field_of_view.md.
+///
 /// Obstacle height band: a point of the obstacle cloud is an obstacle if its height above the local ground is in
 /// [min_obstacle_height_m, max_obstacle_height_m]. The local ground is the mean z of the ground returns of the same
 /// bin in the nearest range slice in front of the point (ground_slice_m), or a GroundHeightFn if one is set.
@@ -59,6 +68,7 @@
 #include <Eigen/Geometry>
 
 #include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/perception/deskew.hpp"
 #include "interaction_lane_grid/core/perception/point_cloud_view.hpp"
 
 namespace interaction_lane_grid {
@@ -199,6 +209,9 @@ struct FreeSpaceStats {
   bool fusion_reset = false;        ///< The stamp went backwards: the fused grid was reset.
   FieldOfViewLimits fov;            ///< Limits of this frame (flat ground at the estimated sensor height).
   std::size_t bins_far_raised = 0;  ///< Bins whose far limit was raised to a farther ground return.
+  bool sweep_followed = false;      ///< The FOV followed the sweep (poses given, a moving sensor, timed ground).
+  std::size_t bins_unswept = 0;     ///< Bins the sweep never pointed at (a yawing ego): out of the FOV.
+  double sweep_travel_m = 0.0;      ///< Largest offset of the sensor from its stamp position over the sweep [m].
 };
 
 /// Ground height [m] at fixed-frame (x_m, y_m) [m], e.g. from a map; replaces the per-bin ground estimate.
@@ -225,9 +238,14 @@ class FreeSpaceEstimator {
   /// Processes one scan. @p obstacles and @p ground are the segmented points in the sensor frame (either may be
   /// empty; non-finite points are skipped); @p sensor_in_map maps sensor to fixed frame; @p stamp_ns [ns] is used by
   /// temporal fusion only (a stamp earlier than the previous one resets it).
+  /// @p sweep: the sensor's poses in the fixed frame over the sweep (times in s after the stamp, strictly
+  /// increasing, as for Deskewer::deskew, covering the ground points' times; e.g. at poseKnotTimes() of the ground
+  /// cloud's span), for deskewed clouds whose ground points carry their firing time: the field of view then follows
+  /// the sweep (file comment). Empty, a sensor that did not move, or a ground cloud without times: the FOV about
+  /// the stamp pose, bit for bit as without it.
   /// @throws InvalidArgument for a non-finite pose or a view with points but no data.
   void update(const PointCloudView& obstacles, const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map,
-              std::int64_t stamp_ns = 0);
+              std::int64_t stamp_ns = 0, const std::vector<PoseKnot>& sweep = std::vector<PoseKnot>());
 
   /// Forgets the fused history (the next update starts afresh). No-op without temporal fusion.
   void reset();
@@ -261,8 +279,13 @@ class FreeSpaceEstimator {
   bool inFieldOfView(const Point2& p) const;
   /// True if the centre of grid cell @p index is in the field of view of the last update.
   bool cellInFieldOfView(std::size_t index) const;
-  /// Near limit of the last update [m]: max(min_range_m, r_near).
+  /// Near limit of the last update [m]: max(min_range_m, r_near), about the sensor.
   double nearLimit() const { return near_limit_; }
+  /// Near limit of every bin in the last update, from the polar origin [m]: nearLimit(), or where the bin's ray
+  /// leaves the near disc about the sensor at the bin's sweep time (stats().sweep_followed).
+  const std::vector<float>& binNearLimit() const { return near_lo_; }
+  /// Bins the last update's sweep never pointed at (1) or not (0), indexed like binAzimuth().
+  const std::vector<std::uint8_t>& binUnswept() const { return unswept_; }
   /// Far limit of every bin in the last update [m] (0 for blind bins), indexed like binAzimuth().
   const std::vector<float>& binFarLimit() const { return far_limit_; }
 
@@ -292,7 +315,8 @@ class FreeSpaceEstimator {
   struct BinCache;  // bin of consecutive points without an atan per point (free_space.cpp)
   float localGround(std::size_t bin, float range_m, double x_m, double y_m) const;
   void prepareFrame(const Eigen::Isometry3d& sensor_in_map);
-  void binGround(const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map);
+  void binGround(const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_map,
+                 const std::vector<PoseKnot>& sweep);
   void binObstacles(const PointCloudView& obstacles, const Eigen::Isometry3d& sensor_in_map);
   void finishBins();
   void classifyCells();
@@ -300,7 +324,8 @@ class FreeSpaceEstimator {
   void cleanUp();
   void fuse(std::int64_t stamp_ns);
   void shiftLogOdds(long long dx_cells, long long dy_cells);
-  void computeLimits(const Eigen::Isometry3d& sensor_in_map);
+  void computeLimits(const Eigen::Isometry3d& sensor_in_map, const std::vector<PoseKnot>& sweep);
+  bool followSweep(const std::vector<PoseKnot>& sweep, const FieldOfViewLimits& l);
   void buildFieldOfView();
   void buildFreePolygon();
   double removalKey(std::uint32_t v) const;
@@ -333,6 +358,20 @@ class FreeSpaceEstimator {
   std::vector<std::uint16_t> far_q_;  // the same, quantised
   double near_limit_ = 0.0;           // [m]
   double ring_end_ = 0.0;             // end of the near ring [m]
+  // Along the sweep (followSweep): per bin the near limit [m] and quantised, the near ring's end and the far
+  // circle from the polar origin [m], and whether the sweep missed the bin; the first, last and quarter-time
+  // ground returns (time [s], offset from the polar origin [m]) that place the sweep.
+  std::vector<float> near_lo_, ring_end_bin_, far_base_;
+  std::vector<std::uint16_t> near_lo_q_;
+  std::vector<std::uint8_t> unswept_;
+  std::vector<double> center_cos_, center_sin_;  // bin centres
+  struct SweepMark {
+    double t = 0.0;
+    float dx = 0.0f, dy = 0.0f;
+  };
+  SweepMark first_, last_, quarter_;
+  bool sweep_followed_ = false;
+  double near_floor_min_ = 0.0;  // smallest per-bin near floor of the frame [m] (blind runs of the rings)
   std::vector<float> slice_sum_;      // per bin and range slice: sum of ground z
   std::vector<std::uint16_t> slice_count_;
   std::vector<std::uint64_t> slice_bits_;  // per bin: bit s set when slice s holds ground returns

@@ -6,6 +6,7 @@
 /// (docs/architecture.md). offline_lane_grid runs it scan by scan; the nodelets wrap its stages one each.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -57,6 +58,10 @@ struct ScanInput {
   /// (ros_glue::egoPose: the yaw from the quaternion, which the rotation matrix may give a last bit apart).
   Point2 ego_xy{0.0, 0.0};
   double ego_yaw = 0.0;
+  /// The sensor's poses in the fixed frame at the given times [s after the stamp] (the free space's field of view
+  /// along the sweep, FreeSpaceStage::sweepPoseTimes; the FreeSpace nodelet looks them up in tf the same way);
+  /// false when they are not known. Unset: the field of view about the stamp pose.
+  std::function<bool(const std::vector<double>& times_s, std::vector<PoseKnot>& knots)> sweep_poses;
 };
 
 /// What Pipeline::run() made of one scan (valid until the next run()).
@@ -98,6 +103,7 @@ class Pipeline {
   RouteStage route_;
   CharacterizerStage characterizer_;
   std::vector<uint8_t> ground_bytes_, nonground_bytes_;
+  std::vector<PoseKnot> sweep_;
   ScanResult result_;
 };
 

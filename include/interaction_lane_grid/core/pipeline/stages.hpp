@@ -71,8 +71,13 @@ class GroundStage {
 /// Parameters of the free-space stage.
 struct FreeSpaceStageParams {
   FreeSpaceParams core;
+  /// The field of view follows the sweep (FreeSpaceEstimator::update with the sensor's poses over the sweep,
+  /// docs/field_of_view.md): for deskewed clouds only (GroundStageParams::deskew; a raw cloud's rays all start at
+  /// the stamp pose).
+  bool fov_follows_sweep = true;
+  double sweep_pose_step_s = 0.01;  ///< The sweep's poses at most this far apart [s], [0.001, 0.1] (as deskew's).
   /// @throws InvalidArgument naming the bad field.
-  void validate() const { core.validate(); }
+  void validate() const;
 };
 
 /// The occupancy grid, free-space polygon and field of view of one scan's ground / non-ground clouds.
@@ -80,10 +85,15 @@ class FreeSpaceStage {
  public:
   explicit FreeSpaceStage(const FreeSpaceStageParams& params = {});
   const FreeSpaceStageParams& params() const { return params_; }
+  /// The times [s after the stamp] at which update() wants the sensor's pose for @p ground (poseKnotTimes of its
+  /// points' span, sweep_pose_step_s apart); empty when the FOV does not follow the sweep (off, no time field,
+  /// unusable times): then update() takes no poses.
+  std::vector<double> sweepPoseTimes(const PointCloudView& ground) const;
+  /// @p sweep: the sensor's poses at sweepPoseTimes(ground) (empty: the FOV about the stamp pose).
   /// @throws core::Error on bad input (FreeSpaceEstimator::update).
   void update(const PointCloudView& obstacles, const PointCloudView& ground, const Eigen::Isometry3d& sensor_in_fixed,
-              int64_t stamp_ns) {
-    estimator_.update(obstacles, ground, sensor_in_fixed, stamp_ns);
+              int64_t stamp_ns, const std::vector<PoseKnot>& sweep = {}) {
+    estimator_.update(obstacles, ground, sensor_in_fixed, stamp_ns, sweep);
   }
   /// Time went back (a bag looping): the temporal state restarts.
   void reset() { estimator_.reset(); }
