@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include <opencv2/core.hpp>
@@ -886,15 +887,26 @@ void FreeSpaceEstimator::classifyCells() {
     const PolarBlock& b = blocks_[k];
     std::uint8_t state = kBlockMixed;
     if (b.bin_count != 0) {
-      std::uint32_t h_min = 0xFFFFu, h_max = 0, lo_min = 0xFFFFu, lo_max = 0;
+      std::uint32_t h_min = 0xFFFFu, h_max = 0, lo_min = free_lo_q_, lo_max = free_lo_q_;
       std::size_t bin = b.bin_lo;
-      for (std::uint32_t j = 0; j < b.bin_count; ++j) {
-        const std::uint32_t h = free_hi_q_[bin], lo = near_lo_q_[bin];
-        h_min = std::min(h_min, h);
-        h_max = std::max(h_max, h);
-        lo_min = std::min(lo_min, lo);
-        lo_max = std::max(lo_max, lo);
-        if (++bin == bins_) bin = 0;
+      if (sweep_followed_) {  // per-bin near limits
+        lo_min = 0xFFFFu;
+        lo_max = 0;
+        for (std::uint32_t j = 0; j < b.bin_count; ++j) {
+          const std::uint32_t h = free_hi_q_[bin], lo = near_lo_q_[bin];
+          h_min = std::min(h_min, h);
+          h_max = std::max(h_max, h);
+          lo_min = std::min(lo_min, lo);
+          lo_max = std::max(lo_max, lo);
+          if (++bin == bins_) bin = 0;
+        }
+      } else {
+        for (std::uint32_t j = 0; j < b.bin_count; ++j) {
+          const std::uint32_t h = free_hi_q_[bin];
+          h_min = std::min(h_min, h);
+          h_max = std::max(h_max, h);
+          if (++bin == bins_) bin = 0;
+        }
       }
       if (b.r_min_q >= h_max || b.r_max_q < lo_min) {
         state = kBlockUnknown;
@@ -910,35 +922,47 @@ void FreeSpaceEstimator::classifyCells() {
 }
 
 void FreeSpaceEstimator::classifyBlockRow(std::uint32_t block_row) {
-  const std::uint16_t* hi = free_hi_q_.data();
-  const std::uint16_t* lo = near_lo_q_.data();
-  const std::uint8_t* states = block_state_.data() + static_cast<std::size_t>(block_row) * bnx_;
-  const std::uint32_t y0 = block_row * kBlock, y1 = std::min(ny_, y0 + kBlock);
-  for (std::uint32_t y = y0; y < y1; ++y) {
-    std::int8_t* row = grid_.cells.data() + static_cast<std::size_t>(y) * nx_;
-    const std::uint32_t* table = polar_.data() + static_cast<std::size_t>(y) * nx_;
-    std::uint32_t bx = 0;
-    while (bx < bnx_) {
-      const std::uint8_t state = states[bx];
-      std::uint32_t end = bx + 1;
-      const std::uint32_t x0 = bx * kBlock;
-      if (state != kBlockMixed) {
-        // Whole blocks, merged into runs: far from the free border a row is a few memsets.
-        while (end < bnx_ && states[end] == state) ++end;
-        const std::uint32_t x1 = std::min(nx_, end * kBlock);
-        std::memset(row + x0, state == kBlockFree ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown, x1 - x0);
-      } else {
-        // One table word, one bin lookup (L1-resident) and one byte store per cell.
-        const std::uint32_t x1 = std::min(nx_, x0 + kBlock);
-        for (std::uint32_t x = x0; x < x1; ++x) {
-          const std::uint32_t v = table[x];
-          const std::uint32_t r = v >> 16;
-          const bool free = r >= lo[v & 0xFFFFu] && r < hi[v & 0xFFFFu];
-          row[x] = free ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown;
+  // The near limit per bin along the sweep, else the frame's one (one load less per cell: the static path).
+  auto run = [this, block_row](auto per_bin) {
+    constexpr bool kPerBin = decltype(per_bin)::value;
+    const std::uint16_t* hi = free_hi_q_.data();
+    const std::uint16_t* lo = near_lo_q_.data();
+    const std::uint32_t lo_frame = free_lo_q_;
+    const std::uint8_t* states = block_state_.data() + static_cast<std::size_t>(block_row) * bnx_;
+    const std::uint32_t y0 = block_row * kBlock, y1 = std::min(ny_, y0 + kBlock);
+    for (std::uint32_t y = y0; y < y1; ++y) {
+      std::int8_t* row = grid_.cells.data() + static_cast<std::size_t>(y) * nx_;
+      const std::uint32_t* table = polar_.data() + static_cast<std::size_t>(y) * nx_;
+      std::uint32_t bx = 0;
+      while (bx < bnx_) {
+        const std::uint8_t state = states[bx];
+        std::uint32_t end = bx + 1;
+        const std::uint32_t x0 = bx * kBlock;
+        if (state != kBlockMixed) {
+          // Whole blocks, merged into runs: far from the free border a row is a few memsets.
+          while (end < bnx_ && states[end] == state) ++end;
+          const std::uint32_t x1 = std::min(nx_, end * kBlock);
+          std::memset(row + x0, state == kBlockFree ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown,
+                      x1 - x0);
+        } else {
+          // One table word, one bin lookup (L1-resident) and one byte store per cell.
+          const std::uint32_t x1 = std::min(nx_, x0 + kBlock);
+          for (std::uint32_t x = x0; x < x1; ++x) {
+            const std::uint32_t v = table[x];
+            const std::uint32_t r = v >> 16;
+            const std::uint32_t near = kPerBin ? lo[v & 0xFFFFu] : lo_frame;
+            const bool free = r >= near && r < hi[v & 0xFFFFu];
+            row[x] = free ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown;
+          }
         }
+        bx = end;
       }
-      bx = end;
     }
+  };
+  if (sweep_followed_) {
+    run(std::true_type{});
+  } else {
+    run(std::false_type{});
   }
 }
 
