@@ -142,8 +142,12 @@ TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
   // With the truth's observer following the sweep (ILG_SIM_ARGS=--sweep-observer, branch sweeptruth): agreement
   // 98.90 %, unsafe 0.488 %: that effect is gone (48 cells left elsewhere), but 60 cells 3-4 m ahead of the sensor
   // are the stack's scan-start near ring (docs/ground_truth.md): the bounds stay until its FOV follows the sweep.
+  // The stack's field of view along the sweep (branch sweepfov) and the sweep observer the default: agreement
+  // 99.46 %, unsafe 0.210 % (33 truth-Hidden, 5 truth-Unknown, 10 Safety, 5 Occupied cells called Free); recall
+  // 99.8 98.1 - 95.3 97.5 99.7; precision 99.7 100 - 99.0 94.5 100. Unsafe and Unknown recall back to their bounds
+  // before issue 15 (0.3 %: 0.09 points over the figure; 0.97: 2.7 points under it).
   runCase({"overtaking_moving", "builtin:overtaking", 2015,
-           bounds(0.975, 0.008, {0.97, 0.96, 0.9, 0.92, 0.95, 0.96}, {0.97, 0.97, 0.9, 0.95, 0.80, 0.97})});
+           bounds(0.975, 0.003, {0.97, 0.96, 0.9, 0.92, 0.95, 0.97}, {0.97, 0.97, 0.9, 0.95, 0.80, 0.97})});
 }
 
 // Issue 14's scenes the shipped scenarios did not exercise (branch scenarios, measured on it: bounds are the figures
@@ -161,8 +165,12 @@ TEST(OfflineLaneGrid, HighwayLaneChangeWithFastCarsBehind) {
   // 96.70 %, unsafe 1.491 %: that effect 150 -> 41 cells, but the stack's scan-start field of view claims 125 cells
   // of the near ring ahead and 118 of the seam behind (heading change in the lane change) that no beam swept
   // (docs/ground_truth.md): the bounds stay (not loosened) until its FOV follows the sweep.
+  // The stack's field of view along the sweep (branch sweepfov) and the sweep observer the default: agreement
+  // 98.41 %, unsafe 0.506 % (90 truth-Hidden, 29 Safety, 5 Unknown, 3 Occupied cells called Free); recall 99.5 97.4 -
+  // 94.0 95.3 98.6; precision 99.2 98.7 - 98.3 90.5 99.3. Unknown recall back to its bound before issue 15 (0.97: 1.6
+  // points under the figure).
   runCase({"highway_lane_change", "builtin:overtaking", 2024,
-           bounds(0.955, 0.009, {0.96, 0.95, 0.9, 0.92, 0.95, 0.94}, {0.97, 0.95, 0.9, 0.95, 0.82, 0.97}),
+           bounds(0.955, 0.009, {0.96, 0.95, 0.9, 0.92, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.95, 0.82, 0.97}),
            "2011,2012,2022,2023,2024"});
 }
 
@@ -190,8 +198,11 @@ TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
   // With the truth's observer following the sweep (ILG_SIM_ARGS=--sweep-observer, branch sweeptruth): agreement
   // 97.48 %, unsafe 1.022 %: that effect 122 -> 57 cells, but 134 cells of the stack's scan-start near ring ahead
   // (docs/ground_truth.md): the bounds stay (not loosened) until its FOV follows the sweep.
+  // The stack's field of view along the sweep (branch sweepfov) and the sweep observer the default: agreement
+  // 98.50 %, unsafe 0.412 % (57 truth-Hidden, 20 truth-Unknown cells called Free); recall 99.4 89.4 - - 97.1 99.4;
+  // precision 99.4 100 - - 96.1 96.3. Unknown recall back to its bound before issue 15 (0.98: 1.4 points under).
   runCase({"parked_half_off", "builtin:overtaking", 2023,
-           bounds(0.955, 0.008, {0.97, 0.87, 0.48, 0.9, 0.95, 0.95}, {0.97, 0.97, 0.95, 0.9, 0.90, 0.93})});
+           bounds(0.955, 0.008, {0.97, 0.87, 0.48, 0.9, 0.95, 0.98}, {0.97, 0.97, 0.95, 0.9, 0.90, 0.93})});
 }
 
 TEST(OfflineLaneGrid, ARoadUserDrivesInFromBeyondTheHorizon) {
