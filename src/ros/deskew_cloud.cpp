@@ -56,8 +56,8 @@ std::optional<std::string> lookupSweepPoses(const tf2::BufferCore& tf, const std
         }
         if (!newest_pose) {
           newest_pose = tf2::transformToEigen(tf.lookupTransform(fixed_frame, frame_id, newest));
-          before_newest =
-              tf2::transformToEigen(tf.lookupTransform(fixed_frame, frame_id, newest - ros::Duration(kVelocityWindowS)));
+          before_newest = tf2::transformToEigen(
+              tf.lookupTransform(fixed_frame, frame_id, newest - ros::Duration(kVelocityWindowS)));
         }
         // Constant velocity: the motion of the last window, scaled.
         const double f = ahead / kVelocityWindowS;
@@ -108,8 +108,8 @@ DeskewOutcome deskewCloud(const sensor_msgs::PointCloud2& in, const tf2::BufferC
     if (const auto latest = offsetStamp(in.header.stamp, times.back())) wait_for(*latest);
   }
   std::vector<core::PoseKnot> knots;
-  if (auto why = lookupSweepPoses(tf, fixed_frame, in.header.frame_id, in.header.stamp, times, knots,
-                                  &r.extrapolated_s)) {
+  if (auto why =
+          lookupSweepPoses(tf, fixed_frame, in.header.frame_id, in.header.stamp, times, knots, &r.extrapolated_s)) {
     r.status = Status::kNoTransform;
     r.message = std::move(*why);
     return r;

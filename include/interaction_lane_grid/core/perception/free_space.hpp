@@ -371,8 +371,8 @@ class FreeSpaceEstimator {
   };
   SweepMark first_, last_, quarter_;
   bool sweep_followed_ = false;
-  double near_floor_min_ = 0.0;  // smallest per-bin near floor of the frame [m] (blind runs of the rings)
-  std::vector<float> slice_sum_;      // per bin and range slice: sum of ground z
+  double near_floor_min_ = 0.0;   // smallest per-bin near floor of the frame [m] (blind runs of the rings)
+  std::vector<float> slice_sum_;  // per bin and range slice: sum of ground z
   std::vector<std::uint16_t> slice_count_;
   std::vector<std::uint64_t> slice_bits_;  // per bin: bit s set when slice s holds ground returns
   double near_ground_sum_ = 0.0;
