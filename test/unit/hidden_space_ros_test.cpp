@@ -123,8 +123,12 @@ Figures runCase(const Case& c, const Geos& geos) {
   const fs::path dir = fs::temp_directory_path() / ("ilg_hidden_" + std::to_string(::getpid()) + "_" + c.scenario);
   fs::create_directories(dir);
   const std::string yaml = std::string(ILG_SOURCE_DIR) + "/scenarios/" + c.scenario + ".yaml";
-  const std::string sim =
-      std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + yaml + " " + (dir / "in.bag").string() + " > /dev/null";
+  // The stamp-pose observer (about 15 x cheaper than the sweep observer, simulate_scenario's default; with it this
+  // test took 14 minutes): the checks that decide soundness here are against every true road user's footprint (GEOS,
+  // below), which no observer changes; the truth grid only adds "a provably empty cell is not OCCUPIED by a known
+  // road user".
+  const std::string sim = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + yaml + " " +
+                          (dir / "in.bag").string() + " --stamp-observer > /dev/null";
   EXPECT_EQ(std::system(sim.c_str()), 0) << sim;
   const std::string off = std::string(ILG_TOOL_DIR) + "/offline_lane_grid " + (dir / "in.bag").string() + " " +
                           (dir / "out.bag").string() + " --map " + c.map +
