@@ -42,6 +42,19 @@ const char* typeName(uint8_t t) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A ROS node waits for its master: say what it does before that, so --help never hangs.
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: rosrun interaction_lane_grid lane_grid_report [_output:=FILE] [_period:=SECONDS]\n"
+          "  a ROS node: listens to /lane_grid (and /ground_truth/lane_grid) and writes its report at shutdown\n"
+          "  ~output  report file (default: stdout only)\n"
+          "  ~period  seconds between report rows (default 1.0, in (0, 3600])\n"
+          "  exit codes: 0 report written, 1 no LaneGrid received or output not writable, 2 bad parameter\n");
+      return 0;
+    }
+  }
   ros::init(argc, argv, "lane_grid_report");
   ros::NodeHandle nh, pnh("~");
   const std::string output = pnh.param<std::string>("output", "");
