@@ -25,6 +25,7 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 using interaction_lane_grid::test_support::MapBuilder;
+using interaction_lane_grid::test_support::mergeWithBranchMap;
 using interaction_lane_grid::test_support::straight;
 
 std::unordered_set<LaneId> all(const MapBuilder& m) {
@@ -314,25 +315,8 @@ TEST(EarliestArrival, TheEgosStreamIsItsPathAheadOfItsRear) {
 
 TEST(EarliestArrival, ALeadVehicleOnAMergeWithThePathDoesNotStandOnTheOtherLaneForTheDecision) {
   // Lane 1 (the ego's path from 40 m) and lane 2 merge over their last 10 m into lane 3; lane 5 branches off lane 1.
-  MapBuilder m;
-  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
-  const auto b = m.add(straight(2, {0, -20}, {100, 0}));
-  const auto c = m.add(straight(3, {100, 0}, {200, 0}));
-  const auto e = m.add(straight(5, {100, 0}, {150, 30}));
-  m.link(a, c);
-  m.link(b, c);
-  m.link(a, e);
-  const double len_b = std::hypot(100.0, 20.0);
-  core::Conflict k;
-  k.type = core::ConflictType::Merging;
-  k.s_begin = 90.0, k.s_end = 100.0, k.other_s_begin = len_b - 10.0, k.other_s_end = len_b;
-  k.other = 2;
-  m.rel[a].conflicts.push_back(k);
-  std::swap(k.s_begin, k.other_s_begin);
-  std::swap(k.s_end, k.other_s_end);
-  k.other = 1;
-  m.rel[b].conflicts.push_back(k);
-  const core::LaneMap map = m.build();
+  const core::LaneMap map = mergeWithBranchMap();
+  const double len_b = std::hypot(100.0, 20.0);  // lane 2's length
   const std::unordered_set<LaneId> lanes = {1, 2, 3, 5};
   const std::vector<core::SealedStretch> stream = {{1, 40.0}, {3, 0.0}};
   core::LaneReach all, decision;

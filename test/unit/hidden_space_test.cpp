@@ -24,6 +24,7 @@ namespace {
 constexpr int64_t kSecond = 1000000000;
 
 using interaction_lane_grid::test_support::MapBuilder;
+using interaction_lane_grid::test_support::mergeWithBranchMap;
 using interaction_lane_grid::test_support::straight;
 
 core::HiddenSpaceParams exactParams() {
@@ -317,25 +318,8 @@ TEST(HiddenSpace, TheDecisionViewLeavesOutLeadVehiclesOnAMergeButNotWhereTheyLea
   // The ego on lane 1 at 50 m (its rear at 49 m); lanes 1 and 2 merge over their last 10 m into lane 3, the ego's
   // path; lane 5 branches off lane 1 (off the path). An unseen road user may be at [55, 60] ahead of the ego (its
   // blind zone) and at [30, 35] behind it.
-  MapBuilder m;
-  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
-  const auto b = m.add(straight(2, {0, -20}, {100, 0}));
-  const auto c = m.add(straight(3, {100, 0}, {200, 0}));
-  const auto e = m.add(straight(5, {100, 0}, {150, 30}));
-  m.link(a, c);
-  m.link(b, c);
-  m.link(a, e);
-  const double len_b = std::hypot(100.0, 20.0);
-  core::Conflict k;
-  k.type = core::ConflictType::Merging;
-  k.s_begin = 90.0, k.s_end = 100.0, k.other_s_begin = len_b - 10.0, k.other_s_end = len_b;
-  k.other = 2;
-  m.rel[a].conflicts.push_back(k);
-  std::swap(k.s_begin, k.other_s_begin);
-  std::swap(k.s_end, k.other_s_end);
-  k.other = 1;
-  m.rel[b].conflicts.push_back(k);
-  const core::LaneMap map = m.build();
+  const core::LaneMap map = mergeWithBranchMap();
+  const double len_b = std::hypot(100.0, 20.0);  // lane 2's length
   const std::vector<core::SealedStretch> stream = {{1, 49.0}, {3, 0.0}};
   core::HiddenSpaceTracker h(exactParams());
   h.update(map, 1, 0, {50, 0},
