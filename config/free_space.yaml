@@ -17,7 +17,7 @@ min_road_user_height: 0.5 # smallest road user the near limit must still see [m]
 min_range: 0.0            # the near limit is at least this [m]
 max_range: 100.0          # VLP-32C range [m] (HDL-64E: 120)
 blind_sectors_deg: []     # [start, end, ...] sensor-frame azimuths the sensor cannot see [deg]
-speckle_kernel: 3         # morphological closing of unknown speckles [cells]; 0: off
+speckle_kernel: 3         # morphological closing of unknown speckles [cells], never behind an obstacle; 0: off
 temporal_fusion: false    # the paper's characterization is instantaneous
 fusion_decay_time: 1.0    # [s]
 fov_follows_sweep: true   # the field of view along the sweep (deskewed clouds; false when the ground nodelet's deskew is off)

@@ -687,6 +687,41 @@ TEST(FreeSpace, ClosingFillsIsolatedUnknownCellsButKeepsOccupiedOnes) {
   EXPECT_THROW(ilg::closeUnknownSpeckles(g, -1), ilg::InvalidArgument);
 }
 
+TEST(FreeSpace, ClosingNeverFillsTheNarrowShadowOfAPoleOrAPedestrian) {
+  // A post 0.25 m wide 25 m ahead: its shadow is 0.3-0.5 m wide at 30-50 m, 1.5-2.5 cells, as narrow as the
+  // speckles the closing is for. It is hidden space all the same: the closing must leave it unknown (it made
+  // truth-Hidden cells behind people on a crosswalk Free: urban_crossing_pairs_crosswalk, before the fix).
+  ilg::LidarWorld world;
+  ilg::BoxObstacle post;
+  post.center_xy = {25.0, 0.0};
+  post.length_m = 0.25;
+  post.width_m = 0.25;
+  post.height_m = 1.8;
+  world.addBox(post);
+  const SegmentedScan s = simulate(world, -1.0, 0.0, 0.0);
+  FreeSpaceParams p = smallWindow();
+  p.speckle_kernel_cells = 0;
+  FreeSpaceEstimator raw(p);
+  run(raw, s);
+  p.speckle_kernel_cells = 3;
+  FreeSpaceEstimator closed(p);
+  run(closed, s);
+  std::size_t shadow = 0, refilled = 0;
+  const LocalOccupancyGrid& g = raw.grid();
+  for (std::uint32_t r = 0; r < g.height; ++r) {
+    for (std::uint32_t c = 0; c < g.width; ++c) {
+      const Point2 q = g.cellCenter(c, r);
+      // Well inside the shadow's cone from the sensor (at x = 0): |y| / x < 0.125 / 25.
+      if (q.x() < 27.0 || q.x() > 48.0 || std::abs(q.y()) > 0.6 * 0.005 * q.x()) continue;
+      if (g.at(c, r) != kUnknown || !raw.cellInFieldOfView(g.index(c, r))) continue;
+      ++shadow;
+      if (closed.grid().at(c, r) != kUnknown) ++refilled;
+    }
+  }
+  EXPECT_GT(shadow, 40u) << "the post's shadow must be in the field of view and unknown without the closing";
+  EXPECT_EQ(refilled, 0u) << "of " << shadow << " shadow cells";
+}
+
 TEST(FreeSpace, EstimatorClosingFillsBinGapsAndKeepsObstacles) {
   // Bins twice as fine as the sensor's columns, gap filling off: every other bin is empty, which leaves radial
   // unknown stripes narrower than a cell near the sensor.

@@ -13,15 +13,15 @@
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 #include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
-#include "interaction_lane_grid/core/perception/free_space.hpp"
 #include "interaction_lane_grid/core/common/geos.hpp"
 #include "interaction_lane_grid/core/grid/grid_coverage.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid_steps.hpp"
-#include "interaction_lane_grid/core/sim/lidar_model.hpp"
-#include "interaction_lane_grid/core/case_study/map_source.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
+#include "interaction_lane_grid/core/perception/free_space.hpp"
+#include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;
@@ -1686,12 +1686,12 @@ TEST(LaneGridProtected, TIntersectionProtectionHoldsWhenTheTurnLanesLineIsDashed
 
 TEST(LaneGrid, ATrucksSideReturnsDoNotOccupyTheNextLaneButACarInTheLaneAlwaysDoes) {
   // Issue 15, the sliver rule: a truck on the right lane whose side returns straddle the lane line put a strip of
-  // occupied grid cells 0.03 m into the middle lane (0.03 m^2 per metre of it, under 1 % of a cell); a car in the middle
-  // lane ahead of the ego shows its rear face (a 0.2 m band, 0.36 m^2) and hides its body. Over eleven positions of
-  // the car, 0.1 m apart across a cell boundary: no middle-lane cell beside the truck is Occupied (nor Free: occupied
-  // evidence below occupied_min_area keeps a cell from being Free), while every cell the car's footprint covers is
-  // Occupied (its face from the grid, the rest from its tracked box), and without tracking the face's cells are
-  // Occupied or Hidden, never Free. The old rule (0.01 m^2, a quarter of a grid cell) made the truck's neighbours
+  // occupied grid cells 0.03 m into the middle lane (0.03 m^2 per metre of it, under 1 % of a cell); a car in the
+  // middle lane ahead of the ego shows its rear face (a 0.2 m band, 0.36 m^2) and hides its body. Over eleven positions
+  // of the car, 0.1 m apart across a cell boundary: no middle-lane cell beside the truck is Occupied (nor Free:
+  // occupied evidence below occupied_min_area keeps a cell from being Free), while every cell the car's footprint
+  // covers is Occupied (its face from the grid, the rest from its tracked box), and without tracking the face's cells
+  // are Occupied or Hidden, never Free. The old rule (0.01 m^2, a quarter of a grid cell) made the truck's neighbours
   // Occupied.
   namespace o = core::case_study::overtaking;
   UniformScene s = uniformScene(0);
@@ -1769,7 +1769,9 @@ TEST(LaneGrid, ATrucksSideReturnsDoNotOccupyTheNextLaneButACarInTheLaneAlwaysDoe
           if (beside > 0.5) {
             ++beside_truck;
             beside_truck_occupied += cell.state == CellState::Occupied ? 1 : 0;
-            if (min_area > 0.01) EXPECT_NE(cell.state, CellState::Free) << "occupied evidence is not free";
+            if (min_area > 0.01) {
+              EXPECT_NE(cell.state, CellState::Free) << "occupied evidence is not free";
+            }
           }
           if (under_car < 0.01) continue;
           ++car_cells;

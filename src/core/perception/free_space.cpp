@@ -386,6 +386,8 @@ FreeSpaceEstimator::FreeSpaceEstimator(const FreeSpaceParams& params) : params_(
   ground_range_.assign(bins_, kNoGround);
   free_range_.assign(bins_, 0.0f);
   free_hi_q_.assign(bins_, 0);
+  fill_limit_q_.assign(bins_, 0xFFFFu);
+  shadowed_.assign(bins_, 0);
   far_limit_.assign(bins_, 0.0f);
   far_q_.assign(bins_, 0);
   near_lo_.assign(bins_, static_cast<float>(near_limit_));
@@ -842,10 +844,12 @@ void FreeSpaceEstimator::finishBins() {
   // Free range per bin; -1 marks "no return" until gaps are filled.
   for (std::size_t b = 0; b < bins_; ++b) {
     float fe = -1.0f;
+    shadowed_[b] = 0;
     if (blind_[b] != 0) {
       fe = 0.0f;
     } else if (std::isfinite(obstacle_range_[b])) {
       fe = obstacle_range_[b];
+      shadowed_[b] = 1;
       ++stats_.bins_with_obstacle;
     } else if (ground_range_[b] != kNoGround) {
       fe = ground_range_[b];
@@ -867,6 +871,7 @@ void FreeSpaceEstimator::finishBins() {
       const float prev = free_range_[(b + bins_ - 1) % bins_], next = free_range_[(b + 1) % bins_];
       if (prev > 0.0f && next > 0.0f) {
         free_range_[b] = std::min(prev, next);
+        shadowed_[b] = 1;  // the shorter neighbour may end at an obstacle: no closing beyond it either
         ++stats_.bins_gap_filled;
       }
     }
@@ -879,6 +884,7 @@ void FreeSpaceEstimator::finishBins() {
     // Nothing free beyond the field of view: there it is Unknown, not Free (nor Hidden).
     free_range_[b] = std::min(free_range_[b], far_limit_[b]);
     free_hi_q_[b] = static_cast<std::uint16_t>(std::min(65535L, std::lround(free_range_[b] / range_quantum_)));
+    fill_limit_q_[b] = shadowed_[b] != 0 ? free_hi_q_[b] : static_cast<std::uint16_t>(0xFFFFu);
   }
 }
 
@@ -988,9 +994,12 @@ void FreeSpaceEstimator::cleanUp() {
   const long x1 = std::min(static_cast<long>(nx_), static_cast<long>((bx1 + 1) * kBlock) + margin);
   const long y1 = std::min(static_cast<long>(ny_), static_cast<long>((by1 + 1) * kBlock) + margin);
   const cv::Rect roi(static_cast<int>(x0), static_cast<int>(y0), static_cast<int>(x1 - x0), static_cast<int>(y1 - y0));
-  // Restricted to the FOV so that the closing cannot fill the apex of a blind sector near the sensor.
-  stats_.speckle_cells_filled = closeSpeckles(grid_, k, roi, mask_a_.data(), mask_b_.data(),
-                                              [this](std::size_t i) { return cellInFieldOfView(i); });
+  // Restricted to the FOV so that the closing cannot fill the apex of a blind sector near the sensor, and never
+  // behind an obstacle of the cell's own bin: the shadow of a pedestrian or a pole far away is a few cells wide,
+  // as narrow as a speckle, but it is hidden space, and calling it Free is the unsafe error.
+  stats_.speckle_cells_filled = closeSpeckles(grid_, k, roi, mask_a_.data(), mask_b_.data(), [this](std::size_t i) {
+    return cellInFieldOfView(i) && (polar_[i] >> 16) < fill_limit_q_[polar_[i] & 0xFFFFu];
+  });
 }
 
 bool FreeSpaceEstimator::cellInFieldOfView(std::size_t index) const {

@@ -17,8 +17,9 @@
 ///     16 x 16 cells whose range and bin bounds decide them are written whole, so only the cells along the free
 ///     border are looked up one by one. Cells holding an in-band obstacle point are then marked occupied.
 ///  4. Optional clean-up closes speckles of unknown cells inside free areas (morphological closing of the free
-///     mask, OpenCV, on the bounding box of the free cells); optional temporal fusion (log-odds with exponential
-///     decay) runs on top.
+///     mask, OpenCV, on the bounding box of the free cells), never behind an obstacle of the cell's own bin (a
+///     narrow shadow is hidden space, not a speckle); optional temporal fusion (log-odds with exponential decay)
+///     runs on top.
 ///  5. The free polygon follows the per-bin free ranges (simplified inwards only); the field of view follows the
 ///     sensor model (below).
 ///
@@ -353,6 +354,10 @@ class FreeSpaceEstimator {
   std::vector<std::uint8_t> blind_;
   std::vector<float> obstacle_range_, ground_range_, free_range_;
   std::vector<std::uint16_t> free_hi_q_;
+  // Per bin: the closing fills no cell at or beyond this quantised range (the bin's free range when it ends at an
+  // obstacle, or was filled from a neighbour that may; else 0xFFFF).
+  std::vector<std::uint16_t> fill_limit_q_;
+  std::vector<std::uint8_t> shadowed_;
   std::uint16_t free_lo_q_ = 0;       // near limit of the frame, quantised
   std::vector<float> far_limit_;      // per bin: far limit of the frame [m] (0: blind)
   std::vector<std::uint16_t> far_q_;  // the same, quantised
