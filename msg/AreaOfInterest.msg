@@ -20,3 +20,9 @@ int64[] path_lanes                # the pruned path, in driving order
 float64[] path_s_begin            # station range of each path lane [m]
 float64[] path_s_end
 AoiLane[] lanes
+# How the path enters each path lane (issue 16), one per path_lanes entry (empty from a sender that predates them):
+# 0 start (the first piece), 1 follow (entered at its start), 2 / 3 a lane change left / right at path_s_begin (an
+# overtaking in the own direction: out and back), 4 into the oncoming lane, 5 on along it against its direction,
+# 6 back from it (core::Transition).
+uint8[] path_via
+bool[] path_behind                # the piece lies entirely behind the ego (the ego lane's predecessors)

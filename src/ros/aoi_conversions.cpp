@@ -61,10 +61,14 @@ void toMsg(const core::AreaOfInterest& aoi, AreaOfInterest& msg) {
   msg.path_lanes.clear();
   msg.path_s_begin.clear();
   msg.path_s_end.clear();
+  msg.path_via.clear();
+  msg.path_behind.clear();
   for (const auto& p : aoi.path) {
     msg.path_lanes.push_back(p.lane);
     msg.path_s_begin.push_back(p.s_begin);
     msg.path_s_end.push_back(p.s_end);
+    msg.path_via.push_back(static_cast<uint8_t>(p.via));
+    msg.path_behind.push_back(p.behind ? 1 : 0);
   }
   msg.lanes.clear();
   msg.lanes.reserve(aoi.lanes.size());
@@ -116,6 +120,11 @@ core::AreaOfInterest fromMsg(const AreaOfInterest& msg) {
     p.lane = msg.path_lanes[i];
     p.s_begin = i < msg.path_s_begin.size() ? msg.path_s_begin[i] : 0.0;
     p.s_end = i < msg.path_s_end.size() ? msg.path_s_end[i] : 0.0;
+    // A sender without the transitions (older): every piece followed, none behind, as before they were sent.
+    if (i < msg.path_via.size() && msg.path_via[i] <= static_cast<uint8_t>(core::Transition::ReturnFromOncoming)) {
+      p.via = static_cast<core::Transition>(msg.path_via[i]);
+    }
+    p.behind = i < msg.path_behind.size() && msg.path_behind[i] != 0;
     a.path.push_back(p);
   }
   a.lanes.reserve(msg.lanes.size());

@@ -168,6 +168,19 @@ std::optional<std::string> checkAreaOfInterest(const AreaOfInterest& aoi) {
     if (auto e = finite(aoi.path_s_begin[i], [&] { return idx("path_s_begin", i); })) return e;
     if (auto e = finite(aoi.path_s_end[i], [&] { return idx("path_s_end", i); })) return e;
   }
+  // The transitions are optional (empty: an older sender), but one per path lane when sent.
+  for (const auto& [name, n] : {std::pair<const char*, std::size_t>{"path_via", aoi.path_via.size()},
+                                {"path_behind", aoi.path_behind.size()}}) {
+    if (n != 0 && n != aoi.path_lanes.size()) {
+      return std::string(name) + " has " + std::to_string(n) + " entries for " + std::to_string(aoi.path_lanes.size()) +
+             " path_lanes";
+    }
+  }
+  for (std::size_t i = 0; i < aoi.path_via.size(); ++i) {
+    if (aoi.path_via[i] > 6) {
+      return idx("path_via", i) + " is " + std::to_string(aoi.path_via[i]) + ", not a transition (0..6)";
+    }
+  }
   for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
     const AoiLane& l = aoi.lanes[li];
     const auto f = [&] { return idx("lanes", li) + " (lane " + std::to_string(l.lane) + ")"; };

@@ -12,6 +12,7 @@
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 #include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/grid/earliest_arrival.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
@@ -190,6 +191,8 @@ void expectAoiEq(const core::AreaOfInterest& a, const core::AreaOfInterest& b) {
     EXPECT_EQ(a.path[i].lane, b.path[i].lane);
     EXPECT_DOUBLE_EQ(a.path[i].s_begin, b.path[i].s_begin);
     EXPECT_DOUBLE_EQ(a.path[i].s_end, b.path[i].s_end);
+    EXPECT_EQ(a.path[i].via, b.path[i].via) << "path piece " << i;
+    EXPECT_EQ(a.path[i].behind, b.path[i].behind) << "path piece " << i;
   }
   ASSERT_EQ(a.lanes.size(), b.lanes.size());
   for (std::size_t i = 0; i < a.lanes.size(); ++i) {
@@ -278,6 +281,56 @@ TEST(AoiConversion, EveryStatusAndTypeComesBack) {
       EXPECT_EQ(b.lanes[i].participants, a.lanes[i].participants);
     }
   }
+}
+
+// The path's transitions (issue 16): the characterizer nodelet gets the AOI as a message, and its decision view
+// (core::egoStream) must be the core's own: a lane driven against its direction is not the ego's stream, a piece
+// behind the ego is not either. Without path_via / path_behind (an older sender) the pieces are followed.
+TEST(AoiConversion, ThePathsTransitionsComeBackAndTheEgoStreamIsTheCoresOwn) {
+  core::AreaOfInterest a;
+  a.ego_lane = 2;
+  a.ego_s = 10.0;
+  auto piece = [](core::LaneId lane, core::Transition via, bool behind, double s0) {
+    core::PathPiece p;
+    p.lane = lane;
+    p.via = via;
+    p.behind = behind;
+    p.s_begin = s0;
+    p.s_end = s0 + 10.0;
+    return p;
+  };
+  a.path = {piece(2, core::Transition::Follow, true, 0.0),
+            piece(2, core::Transition::Start, false, 0.0),
+            piece(4, core::Transition::ChangeLeft, false, 7.0),
+            piece(5, core::Transition::ChangeOncoming, false, 0.0),
+            piece(6, core::Transition::FollowOncoming, false, 0.0),
+            piece(7, core::Transition::ReturnFromOncoming, false, 3.0),
+            piece(8, core::Transition::ChangeRight, false, 2.5)};
+  ilg::AreaOfInterest msg;
+  rg::toMsg(a, msg);
+  EXPECT_EQ(rg::checkAreaOfInterest(msg), std::nullopt);
+  ASSERT_EQ(msg.path_via.size(), a.path.size());
+  EXPECT_EQ(msg.path_via[2], 2);  // the lane change left, at path_s_begin 7 m
+  const core::AreaOfInterest b = rg::fromMsg(msg);
+  ASSERT_EQ(b.path.size(), a.path.size());
+  for (std::size_t i = 0; i < a.path.size(); ++i) {
+    EXPECT_EQ(b.path[i].via, a.path[i].via) << i;
+    EXPECT_EQ(b.path[i].behind, a.path[i].behind) << i;
+  }
+  const auto want = core::egoStream(a), got = core::egoStream(b);
+  ASSERT_EQ(got.size(), want.size());
+  ASSERT_EQ(want.size(), 4u);  // 2 whole (the ego lane, not the piece behind), 4 from 7 m, 7 from 3 m, 8 from 2.5 m
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(got[i].lane, want[i].lane);
+    EXPECT_DOUBLE_EQ(got[i].from, want[i].from);
+  }
+  // An older sender: no transitions, every piece followed.
+  msg.path_via.clear();
+  msg.path_behind.clear();
+  EXPECT_EQ(rg::checkAreaOfInterest(msg), std::nullopt);
+  const core::AreaOfInterest c = rg::fromMsg(msg);
+  EXPECT_EQ(c.path[3].via, core::Transition::Follow);
+  EXPECT_FALSE(c.path[0].behind);
 }
 
 TEST(RouteConversion, StepsAndTotalsGoIntoTheIntendedPath) {

@@ -334,10 +334,11 @@ TEST(HiddenSpace, TheDecisionViewLeavesOutLeadVehiclesOnAMergeButNotWhereTheyLea
   EXPECT_GT(h.decisionArrival(2, len_b - 9.5, len_b - 9.0), h.earliestArrival(2, len_b - 9.5, len_b - 9.0));
   // Upstream of the merge the views agree (nothing of the ego's stream gets there).
   EXPECT_NEAR(h.decisionArrival(2, 50, 51), h.earliestArrival(2, 50, 51), 1e-9);
-  // It may leave the path: into lane 5 after 4 s along lane 1 in the decision view. The published arrival is earlier:
-  // at the merge after 3 s it is on the whole overlap at once (both lanes' stretches), so at lane 1's last bin
-  // boundary (99.5 m) at 3 s and at lane 5 0.05 s later.
-  EXPECT_NEAR(h.earliestArrival(5, 0, 1), 3.05, 1e-9);
+  // It may leave the path: into lane 5 after 4 s along lane 1, in both views. (Coupled over the merge's whole
+  // stretch, the published arrival was 3.05 s: at the merge after 3 s the road user stood on both lanes' whole
+  // stretches at once, so at lane 1's last bin boundary at 3 s. By the sub-stretch it stands on lane 2 only where
+  // its slabs overlap lane 2, and does not come back from there into lane 1 ahead of where it is.)
+  EXPECT_NEAR(h.earliestArrival(5, 0, 1), 4.0, 1e-9);
   EXPECT_NEAR(h.decisionArrival(5, 0, 1), 4.0, 1e-9);
   // In the ego's stream the decision view reports nobody (the ego follows what is there).
   EXPECT_TRUE(std::isinf(h.decisionArrival(1, 60, 61)));
@@ -356,6 +357,92 @@ TEST(HiddenSpace, TheDecisionViewLeavesOutLeadVehiclesOnAMergeButNotWhereTheyLea
   EXPECT_NEAR(g.decisionArrival(2, len_b - 9.5, len_b - 9.0), own, 1e-9);
   // A bad stream station is refused.
   EXPECT_THROW(h.update(map, 1, kSecond, {50, 0}, {seen(1)}, {}, {{1, std::nan("")}}), core::InvalidArgument);
+}
+
+// Overlap coupling by sub-stretch (issue 16): two lanes that overlap along their whole length (a lane drawn beside
+// another, 0.75 m of shared width) couple only where the slabs overlap, not over the whole stretch.
+core::LaneMap besideMap(core::ConflictType type) {
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {100, 0}));        // y in [-1.75, 1.75]
+  const auto b = m.add(straight(2, {0, 2.75}, {100, 2.75}));  // y in [1, 4.5]
+  core::Conflict c;
+  c.type = type;
+  c.s_begin = 0.0, c.s_end = 100.0, c.other_s_begin = 0.0, c.other_s_end = 100.0;
+  c.other = 2;
+  m.rel[a].conflicts.push_back(c);
+  c.other = 1;
+  m.rel[b].conflicts.push_back(c);
+  return m.build();
+}
+
+TEST(HiddenSpace, OverlapStationsAreWhereTheSlabMeetsTheOtherLane) {
+  const core::LaneMap beside = besideMap(core::ConflictType::Crossing);
+  const core::Conflict& c = beside.relations(1).conflicts[0];
+  auto r = core::overlapStations(beside, 1, c, 40.0, 40.5);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_NEAR(r->begin, 39.9, 1e-9);  // the slab's own stations, 0.1 m wider at both ends
+  EXPECT_NEAR(r->end, 40.6, 1e-9);
+  // A slanted lane (the merge fixture's lane 2, from (0, -20) to (100, 0)) over lane 1's slab [95, 95.5]: the cut is
+  // lane 1's x in [95, 95.5], y from -1.75 up to lane 2's upper bound (y = -20 + 0.2 x + 1.75 / cos(atan 0.2)).
+  const core::LaneMap merge = mergeWithBranchMap();
+  const core::Conflict& k = merge.relations(1).conflicts[0];
+  r = core::overlapStations(merge, 1, k, 95.0, 95.5);
+  ASSERT_TRUE(r.has_value());
+  const double norm = std::hypot(100.0, 20.0), half = 1.75 * norm / 100.0;
+  auto station = [&](double x, double y) { return (100.0 * x + 20.0 * (y + 20.0)) / norm; };
+  EXPECT_NEAR(r->begin, station(95.0, -1.75) - 0.1, 1e-6);
+  EXPECT_NEAR(r->end, station(95.5, -20.0 + 0.2 * 95.5 + half) - 0.0 + 0.1, 1e-6);
+  // Lane 2 is 18 m below lane 1 at x = 10: no overlap.
+  EXPECT_FALSE(core::overlapStations(merge, 1, k, 10.0, 10.5).has_value());
+  EXPECT_THROW(core::overlapStations(merge, 1, k, 10.0, 10.0), core::InvalidArgument);
+  EXPECT_THROW(core::overlapStations(merge, 7, k, 10.0, 11.0), core::InvalidArgument);
+}
+
+TEST(HiddenSpace, ALaneBesideAnotherIsOccupiedOnlyWhereItsOverlapCanHoldOne) {
+  const core::LaneMap map = besideMap(core::ConflictType::Crossing);
+  core::HiddenSpaceTracker h(exactParams());
+  // Lane 2 hidden over [40, 45] only: one of its road users there stands on lane 1's bins whose slabs overlap it.
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}}), seen(2, {{0, 40}, {45, 100}})});
+  // Lane 1 at [60, 60.5] overlaps lane 2's [59.9, 60.6]: lane 2's front (45 m) reaches its bin boundary at 59.5 m
+  // after 1.45 s. Coupled over the whole stretch, it was 0 (lane 2's set is on the stretch).
+  EXPECT_NEAR(h.earliestArrival(1, 60, 60.5), 1.45, 1e-9);
+  // Lane 1 at [20, 20.5] overlaps lane 2's [19.9, 20.6]: lane 2's own front from its open start passes 19.5 m after
+  // 1.95 s (lane 1's own front gets there after 2 s).
+  EXPECT_NEAR(h.earliestArrival(1, 20, 20.5), 1.95, 1e-9);
+  h.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, 35}, {50, 100}}), seen(2, {{0, 35}, {50, 100}})});
+  expectSet(h, 2, {{40, 46}});
+  expectSet(h, 1, {});  // a crossing: occupancy only
+  EXPECT_FALSE(h.provablyEmpty(1, 44, 45));
+  EXPECT_FALSE(h.provablyEmpty(1, 46, 46.5)) << "lane 1's bin [46, 46.5] overlaps lane 2's [45.9, 46.6]";
+  EXPECT_TRUE(h.provablyEmpty(1, 46.5, 50)) << "the whole stretch was held while lane 2's set was on any of it";
+  EXPECT_TRUE(h.provablyEmpty(1, 35, 39.5));
+  // Lane 1 at [48, 48.5] overlaps lane 2's [47.9, 48.6]: lane 2's front (46 m) at its boundary 47.5 m after 0.15 s.
+  EXPECT_NEAR(h.earliestArrival(1, 48, 48.5), 0.15, 1e-9);
+}
+
+TEST(HiddenSpace, AMergeCouplesMotionOnlyOverTheSubStretchAndNotBackAndForth) {
+  const core::LaneMap map = besideMap(core::ConflictType::Merging);
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}}), seen(2, {{0, 40}, {45, 100}})});
+  // Lane 1 at [60, 60.5] overlaps lane 2's [59.9, 60.6]: a road user of lane 2 with its front at 45 m is there
+  // after 1.49 s at the earliest. Each hop between the lanes may gain the 0.1 m slack (0.01 s), no more: over the
+  // 15 m, at least 1.3 s. Coupled over the whole stretch it was 0 (lane 2's set is on the stretch).
+  const double t = h.earliestArrival(1, 60, 60.5);
+  EXPECT_LE(t, 1.49 + 1e-9);
+  EXPECT_GE(t, 1.3);
+  EXPECT_GT(h.earliestArrival(1, 90, 90.5), 4.0);
+  EXPECT_DOUBLE_EQ(h.earliestArrival(1, 44, 44.5), 0.0);  // over lane 2's set now
+  // 0.5 s later, [30, 60] of both lanes unseen: lane 2's set grows to [40, 50]; lane 1 takes the bins whose slabs
+  // overlap it, [39.5, 50.5] (not the whole stretch; and that road user does not come back into lane 2 from there).
+  h.update(map, 1, kSecond / 2, {0, 0}, {seen(1, {{0, 30}, {60, 100}}), seen(2, {{0, 30}, {60, 100}})});
+  expectSet(h, 2, {{40, 50}});
+  expectSet(h, 1, {{39.5, 50.5}});
+  EXPECT_TRUE(h.provablyEmpty(1, 51, 60));
+  // An untracked other lane still holds the whole stretch.
+  core::HiddenSpaceTracker g(exactParams());
+  g.update(map, 1, 0, {0, 0}, {seen(1, {{0, 100}})});
+  g.update(map, 1, kSecond / 10, {0, 0}, {seen(1, {{0, 30}, {60, 100}})});
+  expectSet(g, 1, {{30, 60}});
 }
 
 TEST(HiddenSpace, ResetsOnTimeGoingBackAGapAJumpOrANewMap) {

@@ -9,9 +9,9 @@
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
 #include "interaction_lane_grid/core/case_study/case_study_maps.hpp"
+#include "interaction_lane_grid/core/case_study/map_source.hpp"
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid.hpp"
-#include "interaction_lane_grid/core/case_study/map_source.hpp"
 #include "interaction_lane_grid/core/map/routing.hpp"
 #include "support/visibility_grid.hpp"
 
@@ -101,6 +101,51 @@ TEST_F(HiddenSpaceInTheCharacterizer, NoProofWithoutAStampAfterARestartOrWithTra
   p.track_hidden_space = true;
   p.hidden_space.free_margin_m = -1.0;
   EXPECT_THROW(core::LaneGridCharacterizer{p}, core::InvalidArgument);
+}
+
+// Rule 4 (issue 16): the cells a tracked road user explains (observed entirely, Occupied by it, nothing but free
+// evidence outside its box) leave the hidden space with the cells seen free; without the tracked road user (or with
+// it unmatched) they stay in it. Fed by the characterizer's own matching (out.objects), no separate path.
+TEST_F(HiddenSpaceInTheCharacterizer, CellsATrackedRoadUserExplainsLeaveTheHiddenSpace) {
+  // A stopped car on the far half of a lane beside the ego (its shadow falls beyond the lane's far bound).
+  const core::AoiLane* al = nullptr;
+  for (const auto& l : aoi.lanes) {
+    if (l.lane != aoi.ego_lane && l.cells.size() >= 30 && (!al || l.cells.size() > al->cells.size())) al = &l;
+  }
+  ASSERT_NE(al, nullptr);
+  const core::Lane& lane = map.lane(al->lane);
+  const std::size_t mid = al->cells.size() / 3;
+  const double s = 0.5 * (al->cells[mid].s_begin + al->cells[mid].s_end);
+  const Point2 p = lane.centerline.pointAt(s);
+  const double h = lane.centerline.headingAt(s);
+  const Point2 n(-std::sin(h), std::cos(h));
+  const double side = n.dot(p - sensor) > 0.0 ? 1.0 : -1.0;
+  core::TrackedObject car;
+  car.id = 7;
+  car.cls = core::ObjectClass::Car;
+  car.box = core::OrientedBox2{p + side * 0.8 * n, h, 4.5, 1.8};
+  car.height = 1.5;
+  car.hits = 20;
+  car.age = 5.0;
+  const test_support::VisibilityGrid g = test_support::visibilityGrid(sensor, 100.0, {car.box});
+  auto held = [&](const std::vector<core::TrackedObject>& objects) {
+    core::LaneGridCharacterizer ch;
+    const core::LaneGridResult r = ch.characterize(map, aoi, g.view, g.fov, objects, 0);
+    double len = 0.0;
+    for (const auto& q : ch.hiddenSpace().reachable(al->lane)) {
+      len += std::max(0.0, std::min(q.end, s + 4.0) - std::max(q.begin, s - 4.0));
+    }
+    int occupied = 0;
+    for (const auto& l : r.lanes) {
+      for (const auto& c : l.cells) occupied += l.lane == al->lane && c.occupying_object == 7 ? 1 : 0;
+    }
+    return std::make_pair(len, occupied);
+  };
+  const auto without = held({});
+  const auto with = held({car});
+  EXPECT_GT(with.second, 0) << "the car occupies cells of lane " << al->lane;
+  EXPECT_GT(without.first, 4.0) << "its cells stay in the set when nothing explains them";
+  EXPECT_LT(with.first, without.first - 1.0) << "cells it explains leave the set";
 }
 
 }  // namespace

@@ -99,6 +99,22 @@ TEST(MessageChecks, PolygonsObjectsAoiAndLaneMapsNameTheElement) {
   aoi.lanes[0].cells[1].polygon[0].x = 0.0f;
   aoi.path_lanes = {1, 2};
   expectNames(rg::checkAreaOfInterest(aoi), "path_s_begin / path_s_end");
+  aoi.path_s_begin = {0.0, 0.0};
+  aoi.path_s_end = {1.0, 1.0};
+  EXPECT_FALSE(rg::checkAreaOfInterest(aoi));  // no transitions: an older sender
+  aoi.path_via = {1};
+  expectNames(rg::checkAreaOfInterest(aoi), "path_via has 1 entries for 2 path_lanes");
+  aoi.path_via = {1, 9};
+  expectNames(rg::checkAreaOfInterest(aoi), "path_via[1] is 9");
+  aoi.path_via = {0, 6};
+  aoi.path_behind = {1, 0, 0};
+  expectNames(rg::checkAreaOfInterest(aoi), "path_behind has 3 entries");
+  aoi.path_behind = {};
+  EXPECT_FALSE(rg::checkAreaOfInterest(aoi));
+  aoi.path_lanes.clear();
+  aoi.path_s_begin.clear();
+  aoi.path_s_end.clear();
+  aoi.path_via.clear();
 
   ilg::LaneMap map;
   map.lanes.resize(1);

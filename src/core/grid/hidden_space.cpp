@@ -9,6 +9,7 @@
 #include <unordered_set>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
+#include "interaction_lane_grid/core/common/geos.hpp"
 #include "interaction_lane_grid/core/common/param_checks.hpp"
 
 namespace interaction_lane_grid {
@@ -27,6 +28,13 @@ constexpr int kMaxJoinDepth = 8;
 constexpr double kProbeStepM = 1.0;
 // Probing a range stops this many slabs in a row not free after (from either end).
 constexpr int kProbeMisses = 3;
+// The other lane's stations a slab overlaps are widened by this much at both ends [m]: they are the projections of
+// the overlap's vertices, and a point between two vertices may project a little beyond both on a curved centerline.
+constexpr double kSlabSlackM = 0.1;
+// The other lane's polygon is cut this far around its overlap stretch before a slab is intersected with it [m].
+constexpr double kSlabCutM = 5.0;
+// Overlap stretches longer than this many bins are coupled whole (see HiddenSpaceTracker::slabs()).
+constexpr double kMaxSlabBins = 4000.0;
 
 std::string num(double v) {
   char buf[32];
@@ -87,6 +95,59 @@ double worstCaseSpeedMps(const Lane& lane, const HiddenSpaceParams& params) {
   return v;
 }
 
+namespace {
+
+// overlapStations() with a caller's GEOS context: the slab [s0, s1] of `lane` cut with the other lane's polygon
+// around where the slab projects (within its overlap stretch `there`, kSlabCutM around it).
+std::optional<StationInterval> slabStations(geos::Context& ctx, const Lane& lane, const Lane& other,
+                                            const StationInterval& there, double s0, double s1) {
+  const Ring2 ring = lane.slicePolygon(s0, s1);
+  double p0 = kInf, p1 = -kInf;
+  for (const Point2& p : ring) {
+    const double s = other.centerline.project(p).s;
+    p0 = std::min(p0, s);
+    p1 = std::max(p1, s);
+  }
+  double c0 = std::max({0.0, there.begin - kSlabCutM, p0 - kSlabCutM});
+  double c1 = std::min({other.length(), there.end + kSlabCutM, p1 + kSlabCutM});
+  if (!(c1 > c0)) {  // the slab projects away from the stretch (a lane curving back): the whole stretch
+    c0 = std::max(0.0, there.begin - kSlabCutM);
+    c1 = std::min(other.length(), there.end + kSlabCutM);
+  }
+  const geos::Geometry slab = geos::makePolygon(ctx, ring);
+  const geos::Geometry cut = geos::makePolygon(ctx, c1 > c0 ? other.slicePolygon(c0, c1) : other.polygon);
+  const geos::Geometry both = geos::intersection(ctx, slab, cut);
+  double lo = kInf, hi = -kInf;
+  for (const Point2& p : geos::vertices(ctx, both)) {
+    const double s = other.centerline.project(p).s;
+    lo = std::min(lo, s);
+    hi = std::max(hi, s);
+  }
+  if (!(lo <= hi)) return std::nullopt;  // the slab does not touch the other lane
+  return StationInterval{std::max(0.0, lo - kSlabSlackM), std::min(other.length(), hi + kSlabSlackM)};
+}
+
+}  // namespace
+
+std::optional<StationInterval> overlapStations(const LaneMap& map, LaneId lane, const Conflict& c, double s0,
+                                               double s1) {
+  const Lane* here = map.find(lane);
+  const Lane* other = map.find(c.other);
+  if (here == nullptr || other == nullptr) {
+    throw InvalidArgument("overlap stations: lane " + std::to_string(here == nullptr ? lane : c.other) +
+                          " is not in the map");
+  }
+  if (!std::isfinite(s0) || !std::isfinite(s1) || !(s1 > s0)) {
+    throw InvalidArgument("overlap stations: the slab [" + num(s0) + ", " + num(s1) + "] of lane " +
+                          std::to_string(lane) + " is not a finite range of positive length");
+  }
+  geos::Context ctx;
+  const StationInterval there{std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)};
+  const double a = std::max(0.0, s0), b = std::min(here->length(), s1);
+  if (!(b > a)) return std::nullopt;
+  return slabStations(ctx, *here, *other, there, a, b);
+}
+
 const HiddenSpaceTracker::View HiddenSpaceTracker::kAll{&LaneState::set, &LaneState::coupled, &LaneState::arrival,
                                                         false};
 const HiddenSpaceTracker::View HiddenSpaceTracker::kDecision{&LaneState::set_d, &LaneState::coupled_d,
@@ -145,38 +206,134 @@ bool HiddenSpaceTracker::openEverywhere(const LaneMap& map, LaneId lane) const {
 
 std::vector<HiddenSpaceTracker::Overlap> HiddenSpaceTracker::overlaps(const LaneMap& map, LaneId lane) const {
   std::vector<Overlap> out;
-  for (const Conflict& c : map.relations(lane).conflicts) {
-    out.push_back({{std::min(c.s_begin, c.s_end), std::max(c.s_begin, c.s_end)},
-                   c.other,
-                   {std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)},
-                   c.type == ConflictType::Crossing,
-                   c.type == ConflictType::Merging});
+  const std::vector<Conflict>& conflicts = map.relations(lane).conflicts;
+  for (std::size_t ci = 0; ci < conflicts.size(); ++ci) {
+    const Conflict& c = conflicts[ci];
+    Overlap o{{std::min(c.s_begin, c.s_end), std::max(c.s_begin, c.s_end)},
+              c.other,
+              {std::min(c.other_s_begin, c.other_s_end), std::max(c.other_s_begin, c.other_s_end)},
+              c.type == ConflictType::Crossing,
+              c.type == ConflictType::Merging,
+              nullptr};
+    if (lanes_.count(lane) != 0 && lanes_.count(c.other) != 0) o.slabs = &slabs(map, lane, ci, o);
+    out.push_back(o);
   }
   return out;
 }
 
+const HiddenSpaceTracker::OverlapSlabs& HiddenSpaceTracker::slabs(const LaneMap& map, LaneId lane, std::size_t ci,
+                                                                  const Overlap& o) const {
+  auto [it, fresh] = slabs_.try_emplace({lane, ci});
+  OverlapSlabs& out = it->second;
+  if (!fresh) return out;
+  // Per bin of this lane over its stretch: the part of the bin in the stretch, and the other lane's stations its
+  // slab overlaps (geometry: the slab cut with the other lane's polygon). Where GEOS cannot tell, the whole of the
+  // other lane's stretch (what every bin was coupled to before).
+  const Lane& here = map.lane(lane);
+  const Lane& other = map.lane(o.other);
+  // One bin beyond the stretch at both ends: the stretch is where the overlap's vertices project, and a point
+  // between two of them may project a little beyond (a slab that does not touch the other lane couples nothing).
+  const double bin = params_.bin_length_m;
+  const double a = std::max(0.0, o.here.begin - bin), b = std::min(here.length(), o.here.end + bin);
+  out.first_bin = std::min(static_cast<int>(std::floor(a / bin)), bins(here.length()) - 1);
+  // A stretch of kilometres (two lanes drawn over each other) keeps the whole-stretch coupling: the geometry per
+  // bin would cost seconds once, for lanes that cover each other anyway.
+  const bool geometry = (b - a) / bin <= kMaxSlabBins;
+  geos::Context ctx;
+  for (int k = out.first_bin;; ++k) {
+    const double s0 = std::max(a, k * bin), s1 = std::min(b, (k + 1) * bin);
+    if (k > out.first_bin && !(s1 > s0)) break;
+    out.here.push_back({s0, std::max(s0, s1)});
+    std::optional<StationInterval> there = o.there;
+    if (geometry && s1 - s0 > 1e-6) {
+      try {
+        there = slabStations(ctx, here, other, o.there, s0, s1);
+      } catch (const Error&) {
+        there = o.there;
+      }
+    }
+    // None: the slab does not touch the other lane (begin > end never meets a range).
+    out.there.push_back(there ? *there : StationInterval{kInf, -kInf});
+    if (!(s1 < b)) break;
+  }
+  return out;
+}
+
+namespace {
+// Whether any of the sorted ranges `set` reaches into [a, b].
+bool anyIn(const std::vector<StationInterval>& set, double a, double b) {
+  if (!(b > a)) return false;
+  for (const StationInterval& q : set) {
+    if (q.begin < b && q.end > a) return true;
+  }
+  return false;
+}
+}  // namespace
+
 void HiddenSpaceTracker::coupleOverlaps(const LaneMap& map, const View& view) {
-  // Repeated until nothing grows: a stretch added on one lane may overlap a third lane's.
-  for (std::size_t round = 0; round < lanes_.size() + 2; ++round) {
-    bool changed = false;
+  // Per bin of an overlap stretch: the bin is added where the other lane's set meets the stations the bin's slab
+  // overlaps (an untracked other lane: the whole stretch). A piece added from lane M stands for a road user of M's
+  // set standing on both lanes: it does not couple back into M (that would walk it along the overlap bin by bin in
+  // no time), only on into third lanes. Repeated until nothing grows.
+  struct Piece {
+    StationInterval r;
+    LaneId via;  // the lane it came from (0: the lane's own set)
+  };
+  std::unordered_map<LaneId, std::vector<Piece>> added, fresh;
+  for (auto& [id, l] : lanes_) {
+    for (const StationInterval& r : l.*view.set) fresh[id].push_back({r, 0});
+  }
+  const std::unordered_map<LaneId, std::vector<StationInterval>> own = [&] {
+    std::unordered_map<LaneId, std::vector<StationInterval>> m;
+    for (auto& [id, l] : lanes_) m[id] = l.*view.set;
+    return m;
+  }();
+  for (std::size_t round = 0; round < 2 * lanes_.size() + 2 && !fresh.empty(); ++round) {
+    std::unordered_map<LaneId, std::vector<Piece>> next;
     for (auto& [id, l] : lanes_) {
       for (const Overlap& o : overlaps(map, id)) {
         if (o.crossing) continue;  // occupancy only: coupleCrossings()
+        std::vector<Piece> candidates;
         auto it = lanes_.find(o.other);
-        // A lead vehicle on the path's stretch of a merge drives on along the path ahead of the ego: in the
-        // decision view it does not stand on this lane.
-        const bool reached = it == lanes_.end() || meets(view, it->second, o.there.begin, o.there.end, o.merging);
-        if (!reached) continue;
-        std::vector<StationInterval>& set = l.*view.set;
-        bool covered = false;
-        for (const StationInterval& q : set) covered = covered || (q.begin <= o.here.begin && q.end >= o.here.end);
-        if (covered) continue;
-        set.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
-        set = merged(std::move(set));
-        changed = true;
+        if (it == lanes_.end()) {
+          if (round == 0)
+            candidates.push_back({{std::max(0.0, o.here.begin), std::min(l.length, o.here.end)}, o.other});
+        } else {
+          auto src = fresh.find(o.other);
+          if (src == fresh.end()) continue;
+          // A lead vehicle on the path's stretch of a merge drives on along the path ahead of the ego: in the
+          // decision view it does not stand on this lane.
+          const double cut = view.decision && o.merging ? it->second.sealed_from : kInf;
+          std::vector<StationInterval> from;
+          for (const Piece& p : src->second) {
+            if (p.via != id) from.push_back({p.r.begin, std::min(p.r.end, cut)});
+          }
+          if (from.empty()) continue;
+          for (std::size_t k = 0; k < o.slabs->here.size(); ++k) {
+            const StationInterval& t = o.slabs->there[k];
+            if (anyIn(from, t.begin, t.end)) candidates.push_back({o.slabs->here[k], o.other});
+          }
+        }
+        for (const Piece& c : candidates) {
+          if (!(c.r.end > c.r.begin)) continue;
+          auto covers = [&](const StationInterval& q) { return q.begin <= c.r.begin && q.end >= c.r.end; };
+          const auto& mine = own.at(id);
+          if (std::any_of(mine.begin(), mine.end(), covers)) continue;
+          auto& done = added[id];
+          if (std::any_of(done.begin(), done.end(), [&](const Piece& p) { return p.via == c.via && covers(p.r); })) {
+            continue;
+          }
+          done.push_back(c);
+          next[id].push_back(c);
+        }
       }
     }
-    if (!changed) break;
+    fresh = std::move(next);
+  }
+  for (auto& [id, pieces] : added) {
+    std::vector<StationInterval>& set = lanes_.at(id).*view.set;
+    for (const Piece& p : pieces) set.push_back(p.r);
+    set = merged(std::move(set));
   }
 }
 
@@ -186,10 +343,21 @@ void HiddenSpaceTracker::coupleCrossings(const LaneMap& map, const View& view) {
     for (const Overlap& o : overlaps(map, id)) {
       if (!o.crossing) continue;
       auto it = lanes_.find(o.other);
-      // An untracked crossing lane: anything may stand on it. A lead vehicle crossing on the path drives on along
-      // it ahead of the ego: not in the decision view.
-      const bool reached = it == lanes_.end() || meets(view, it->second, o.there.begin, o.there.end, true);
-      if (reached) coupled.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
+      // An untracked crossing lane: anything may stand on it.
+      if (it == lanes_.end()) {
+        coupled.push_back({std::max(0.0, o.here.begin), std::min(l.length, o.here.end)});
+        continue;
+      }
+      // Per bin: where the other lane's set meets the stations the bin's slab overlaps. A lead vehicle crossing on
+      // the path drives on along it ahead of the ego: not in the decision view.
+      const LaneState& m = it->second;
+      const double cut = view.decision ? m.sealed_from : kInf;
+      for (std::size_t k = 0; k < o.slabs->here.size(); ++k) {
+        const StationInterval& t = o.slabs->there[k];
+        if (anyIn(m.*view.set, t.begin, std::min(t.end, cut)) && o.slabs->here[k].end > o.slabs->here[k].begin) {
+          coupled.push_back(o.slabs->here[k]);
+        }
+      }
     }
     l.*view.coupled = merged(std::move(coupled));
   }
@@ -228,6 +396,12 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     }
   }
 
+  // The overlaps' geometry per bin (slabs()) holds while the map does.
+  if (slabs_generation_ != map_generation || slabs_map_ != &map) {
+    slabs_.clear();
+    slabs_generation_ = map_generation;
+    slabs_map_ = &map;
+  }
   // Continue from the last frame, or start afresh (and say why).
   last_reset_.clear();
   double dt = 0.0;
@@ -553,19 +727,46 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
   const double bin = params_.bin_length_m;
   auto boundary = [&](const LaneState& l, std::size_t k) { return std::min(l.length, static_cast<double>(k) * bin); };
   std::vector<double> t(offset.back(), kInf);
-  using Item = std::pair<double, std::size_t>;
+  // A second layer of times: a node reached by an overlap's coupling from lane `via` (an index) stands for a road
+  // user of that lane standing on both; it moves on like any other but does not couple straight back into `via`.
+  std::vector<double> tc(offset.back(), kInf);
+  std::vector<std::size_t> via(offset.back(), 0);
+  struct Item {
+    double time;
+    std::size_t node;
+    bool coupled;
+    bool operator>(const Item& o) const { return time > o.time; }
+  };
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
   // Nodes reached at time 0 (the set itself, open lanes, what they reach at no cost) go on a plain stack, taken
   // before the heap: 0 is the least time, so the order stays Dijkstra's, without a heap push and pop for each of
   // the thousands of boundaries of lanes open everywhere.
-  std::vector<std::size_t> zero;
+  std::vector<std::pair<std::size_t, bool>> zero;
   auto relax = [&](std::size_t node, double time) {
     if (time < t[node]) {
       t[node] = time;
       if (time <= 0.0) {
-        zero.push_back(node);
+        zero.emplace_back(node, false);
       } else {
-        queue.push({time, node});
+        queue.push({time, node, false});
+      }
+    }
+  };
+  // Coupled from lane index `from`; a node already coupled from another lane takes it in the plain layer (which
+  // couples everywhere: only ever earlier).
+  auto relaxCoupled = [&](std::size_t node, double time, std::size_t from) {
+    if (!(time < t[node])) return;
+    if (tc[node] < kInf && via[node] != from) {
+      relax(node, time);
+      return;
+    }
+    if (time < tc[node]) {
+      tc[node] = time;
+      via[node] = from;
+      if (time <= 0.0) {
+        zero.emplace_back(node, true);
+      } else {
+        queue.push({time, node, true});
       }
     }
   };
@@ -583,41 +784,112 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     }
   }
 
-  // Overlaps: the other lane's front entering its overlap stretch puts one on this lane's stretch at once (an
-  // untracked other lane: now). Per lane: (node of the other lane's boundary at its stretch's start, this lane's
-  // boundaries of the stretch).
+  // Overlaps, per bin of the stretch (OverlapSlabs): the other lane's front at station y puts one on every bin of
+  // this lane's stretch whose slab overlaps the other lane before y, with its front at the last such bin's end (an
+  // untracked other lane: the whole stretch now). Per node of the other lane: (this lane, its bins first..last,
+  // the front's station).
   struct Coupling {
     std::size_t to_lane, first, last;
+    double front;
   };
   std::vector<std::vector<Coupling>> coupling(offset.back());
+  // Per lane, per lane it overlaps (merging, diverging): the last boundary of its stretches with it. A road user
+  // coupled in from that lane stays "the same one" (couples not back into it) while it drives along this lane's
+  // stretch, if it is no faster here than there: where it stands on the other lane, that lane's own front (as fast,
+  // from where it stood) gets as far.
+  std::vector<std::unordered_map<std::size_t, std::size_t>> same_until(order.size());
+  std::vector<std::pair<std::size_t, std::size_t>> coupled_now;  // (node, from lane index) reached at once
   for (std::size_t i = 0; i < order.size(); ++i) {
     const LaneState& l = *order[i];
     for (const Overlap& o : overlaps(map, l.id)) {
       if (o.crossing) continue;  // occupancy only: after the search, below
-      const auto first = static_cast<std::size_t>(binOf(std::max(0.0, o.here.begin), l));
-      const auto last = static_cast<std::size_t>(binOf(std::max(0.0, o.here.end - 1e-9), l));
       auto it = index.find(o.other);
       if (it == index.end()) {
+        const auto first = static_cast<std::size_t>(binOf(std::max(0.0, o.here.begin), l));
+        const auto last = static_cast<std::size_t>(binOf(std::max(0.0, o.here.end - 1e-9), l));
         for (std::size_t k = first; k <= last; ++k) relax(offset[i] + k, 0.0);
         continue;
       }
-      const LaneState& m = *order[it->second];
-      // The other lane's set is in its stretch now (in the decision view, a merge's stretch of the path takes no
-      // lead vehicle across: coupleOverlaps()).
-      const bool inside = meets(view, m, o.there.begin, o.there.end, o.merging);
-      if (inside) {
-        for (std::size_t k = first; k <= last; ++k) relax(offset[i] + k, 0.0);
+      const std::size_t j = it->second;
+      const LaneState& m = *order[j];
+      const OverlapSlabs& sl = *o.slabs;
+      if (l.vmax <= m.vmax + 1e-9) {
+        const auto end = static_cast<std::size_t>(binOf(std::max(0.0, sl.here.back().end - 1e-9), l)) + 1;
+        std::size_t& until = same_until[i][j];
+        until = std::max(until, end);
+      }
+      const double cut = view.decision && o.merging ? m.sealed_from : kInf;  // the ego's stream: no lead vehicle
+      // The other lane's set is on a bin's stations now: that bin at once (a merge's stretch of the path takes no
+      // lead vehicle across in the decision view: coupleOverlaps()).
+      for (std::size_t k = 0; k < sl.here.size(); ++k) {
+        const StationInterval& q = sl.there[k];
+        if (anyIn(m.*view.set, q.begin, std::min(q.end, cut))) {
+          coupled_now.emplace_back(offset[i] + static_cast<std::size_t>(sl.first_bin) + k, j);
+        }
+      }
+      // The front may enter the other stretch anywhere (a lane change into it): from each of its boundaries. The
+      // other lane's front at its boundary b has just passed its bin b - 1, whose slab overlaps this lane's stations
+      // q (the reverse conflict's slabs): this lane's bins over q at once, its front at the farthest station so far
+      // (the bins before b-1 were coupled when the front passed them; 0.1 m of slack per bin is all it gains).
+      const OverlapSlabs* rs = nullptr;
+      const std::vector<Conflict>& back = map.relations(m.id).conflicts;
+      for (std::size_t ci = 0; ci < back.size() && rs == nullptr; ++ci) {
+        const Conflict& c = back[ci];
+        const double c0 = std::min(c.s_begin, c.s_end), c1 = std::max(c.s_begin, c.s_end);
+        if (c.other != l.id || std::abs(c0 - o.there.begin) > 1e-6 || std::abs(c1 - o.there.end) > 1e-6) continue;
+        rs = &slabs(map, m.id, ci, {o.there, l.id, o.here, o.crossing, o.merging, nullptr});
+      }
+      const auto fb = static_cast<std::size_t>(sl.first_bin);
+      if (rs != nullptr) {
+        double x_hi = -kInf;
+        const auto rb = static_cast<std::size_t>(rs->first_bin);
+        for (std::size_t b = rb + 1; b <= rb + rs->here.size(); ++b) {
+          if (boundary(m, b) >= cut - 1e-9) break;
+          const StationInterval& q = rs->there[b - 1 - rb];
+          double x_lo = kInf;
+          if (q.begin <= q.end) {
+            x_hi = std::max(x_hi, q.end);
+            x_lo = q.begin;
+          }
+          if (x_hi == -kInf) continue;
+          const double a0 = std::max(0.0, std::min(x_lo, x_hi)), a1 = std::min(l.length, x_hi);
+          coupling[offset[j] + b].push_back(
+              {i, static_cast<std::size_t>(binOf(a0, l)), static_cast<std::size_t>(binOf(a1, l)), a1});
+        }
         continue;
       }
-      // The front may enter the other stretch anywhere (a lane change into it): from each of its boundaries.
-      const auto b0 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.begin), m));
-      const auto b1 = static_cast<std::size_t>(binOf(std::max(0.0, o.there.end - 1e-9), m)) + 1;
+      // No reverse conflict (a VRU lane's, stored on it only): by this lane's own slabs, the front at the end of
+      // the last bin whose stations on the other lane begin before the other lane's front.
+      double lo = kInf, hi = -kInf;
+      for (const StationInterval& q : sl.there) {
+        lo = std::min(lo, q.begin);
+        hi = std::max(hi, q.end);
+      }
+      if (!(lo <= hi)) continue;
+      const auto b0 = static_cast<std::size_t>(binOf(std::max(0.0, lo), m));
+      const auto b1 = static_cast<std::size_t>(binOf(std::max(0.0, hi - 1e-9), m)) + 1;
+      // This lane's bins by where their stations on the other lane begin: the front at y reaches those that begin
+      // before y (first..last: their hull, never fewer).
+      std::vector<std::size_t> by_begin;
+      for (std::size_t k = 0; k < sl.here.size(); ++k) {
+        if (sl.there[k].begin <= sl.there[k].end) by_begin.push_back(k);
+      }
+      std::sort(by_begin.begin(), by_begin.end(),
+                [&](std::size_t x, std::size_t z) { return sl.there[x].begin < sl.there[z].begin; });
+      std::size_t first = sl.here.size(), last = 0, taken = 0;
       for (std::size_t b = b0; b <= b1; ++b) {
-        if (view.decision && o.merging && boundary(m, b) >= m.sealed_from - 1e-9) break;  // the ego's stream
-        coupling[offset[it->second] + b].push_back({i, first, last});
+        const double y = boundary(m, b);
+        if (y >= cut - 1e-9) break;
+        for (; taken < by_begin.size() && sl.there[by_begin[taken]].begin < y + 1e-9; ++taken) {
+          first = std::min(first, by_begin[taken]);
+          last = std::max(last, by_begin[taken]);
+        }
+        if (first > last) continue;
+        coupling[offset[j] + b].push_back({i, fb + first, fb + last, sl.here[last].end});
       }
     }
   }
+  for (const auto& [node, from] : coupled_now) relaxCoupled(node, 0.0, from);
 
   // Lateral moves: boundary k of a lane to the boundary at or before its projection on each tracked neighbour,
   // kLateralSlackM earlier still. Geometry only: kept while the map and the tracked lanes stay (a projection per
@@ -652,21 +924,30 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
   while (!zero.empty() || !queue.empty()) {
     std::size_t node;
     double time;
+    bool in_coupled;
     if (!zero.empty()) {
-      node = zero.back();
+      std::tie(node, in_coupled) = zero.back();
       zero.pop_back();
       time = 0.0;
     } else {
-      std::tie(time, node) = queue.top();
+      const Item top = queue.top();
       queue.pop();
+      std::tie(time, node, in_coupled) = std::make_tuple(top.time, top.node, top.coupled);
     }
-    if (time > t[node]) continue;
+    if (time > (in_coupled ? tc[node] : t[node])) continue;
+    if (in_coupled && t[node] <= time) continue;  // the plain layer got there as soon: it does all this one does
     const std::size_t i =
         static_cast<std::size_t>(std::upper_bound(offset.begin(), offset.end(), node) - offset.begin()) - 1;
     const LaneState& l = *order[i];
     const std::size_t k = node - offset[i];
     if (k < in_set[i].size()) {
-      relax(node + 1, time + (boundary(l, k + 1) - boundary(l, k)) / l.vmax);
+      const double next = time + (boundary(l, k + 1) - boundary(l, k)) / l.vmax;
+      auto same = in_coupled ? same_until[i].find(via[node]) : same_until[i].end();
+      if (same != same_until[i].end() && k + 1 <= same->second) {
+        relaxCoupled(node + 1, next, via[node]);
+      } else {
+        relax(node + 1, next);
+      }
     } else {
       for (LaneId s : map.relations(l.id).successors) {
         auto it = index.find(s);
@@ -675,7 +956,14 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     }
     for (const Lateral& lat : lateral[i]) relax(offset[lat.to_lane] + lat.to_boundary[k], time);
     for (const Coupling& c : coupling[node]) {
-      for (std::size_t b = c.first; b <= c.last; ++b) relax(offset[c.to_lane] + b, time);
+      if (in_coupled && c.to_lane == via[node]) continue;  // the same road user, back where it came from
+      for (std::size_t b = c.first; b <= c.last; ++b) relaxCoupled(offset[c.to_lane] + b, time, i);
+      // Its front on this lane at `front`: the next boundary after the time to get there.
+      const LaneState& to = *order[c.to_lane];
+      const std::size_t nb = c.last + 1;
+      if (nb <= in_set[c.to_lane].size()) {
+        relaxCoupled(offset[c.to_lane] + nb, time + std::max(0.0, boundary(to, nb) - c.front) / to.vmax, i);
+      }
     }
   }
 
@@ -683,11 +971,13 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     LaneState& l = *order[i];
     std::vector<double>& arrival = l.*view.arrival;
     arrival.resize(in_set[i].size());
-    for (std::size_t k = 0; k < in_set[i].size(); ++k) arrival[k] = in_set[i][k] ? 0.0 : t[offset[i] + k];
+    for (std::size_t k = 0; k < in_set[i].size(); ++k) {
+      arrival[k] = in_set[i][k] ? 0.0 : std::min(t[offset[i] + k], tc[offset[i] + k]);
+    }
   }
-  // Crossings: this lane's stretch is occupied as soon as the other lane's is (its earliest arrival over the
-  // stretch); an untracked other lane or one whose set is there now is in `coupled` (arrival 0, not empty). From
-  // the arrivals along the lanes alone: crossing occupancy does not chain.
+  // Crossings: a bin of this lane's stretch is occupied as soon as the other lane's stations its slab overlaps are
+  // (their earliest arrival); an untracked other lane or one whose set is there now is in `coupled` (arrival 0, not
+  // empty). From the arrivals along the lanes alone: crossing occupancy does not chain.
   std::vector<std::vector<double>> along(order.size());
   for (std::size_t i = 0; i < order.size(); ++i) along[i] = order[i]->*view.arrival;
   for (std::size_t i = 0; i < order.size(); ++i) {
@@ -695,20 +985,24 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     for (const Overlap& o : overlaps(map, l.id)) {
       if (!o.crossing) continue;
       auto it = index.find(o.other);
-      double first_there = 0.0;  // an untracked crossing lane: one may be on it at any moment
-      if (it != index.end()) {
-        const LaneState& m = *order[it->second];
-        first_there = kInf;
-        const int b0 = binOf(std::max(0.0, o.there.begin), m), b1 = binOf(std::max(0.0, o.there.end - 1e-9), m);
+      if (it == index.end()) {  // an untracked crossing lane: one may be on it at any moment
+        const int k0 = binOf(std::max(0.0, o.here.begin), l), k1 = binOf(std::max(0.0, o.here.end - 1e-9), l);
+        for (int k = k0; k <= k1; ++k) (l.*view.arrival)[static_cast<std::size_t>(k)] = 0.0;
+        continue;
+      }
+      const LaneState& m = *order[it->second];
+      const OverlapSlabs& sl = *o.slabs;
+      for (std::size_t k = 0; k < sl.here.size(); ++k) {
+        const StationInterval& q = sl.there[k];
+        if (!(q.begin <= q.end)) continue;  // the slab does not touch the other lane
+        double first_there = kInf;
+        const int b0 = binOf(std::max(0.0, q.begin), m), b1 = binOf(std::max(0.0, q.end - 1e-9), m);
         for (int b = b0; b <= b1; ++b) {
           // A lead vehicle crossing on the path drives on ahead of the ego: not in the decision view.
           if (view.decision && boundary(m, static_cast<std::size_t>(b)) >= m.sealed_from - 1e-9) break;
           first_there = std::min(first_there, along[it->second][static_cast<std::size_t>(b)]);
         }
-      }
-      const int k0 = binOf(std::max(0.0, o.here.begin), l), k1 = binOf(std::max(0.0, o.here.end - 1e-9), l);
-      for (int k = k0; k <= k1; ++k) {
-        double& a = (l.*view.arrival)[static_cast<std::size_t>(k)];
+        double& a = (l.*view.arrival)[static_cast<std::size_t>(sl.first_bin) + k];
         a = std::min(a, first_there);
       }
     }

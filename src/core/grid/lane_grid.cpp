@@ -960,7 +960,8 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     // The ego's own stream (its lane and path ahead): its lead vehicles and followers do not count for go / no-go
     // where the path merges with or crosses a lane (they still do wherever they may leave the path).
     const std::vector<SealedStretch> stream = egoStream(aoi);
-    detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, grid, params_.free_threshold, hidden_, out, stream);
+    detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, grid, params_.free_threshold, hidden_, out, stream,
+                             &objects);
     // 8. Tracked road users' arrivals; 9. go / no-go per conflict (core/grid/earliest_arrival.hpp).
     trackedArrivals(map, objects, params_.arrival, params_.default_speed_limit, out, stream);
     decideConflicts(map, aoi, params_.arrival, out);

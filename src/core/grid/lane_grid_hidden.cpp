@@ -9,6 +9,7 @@
 
 #include "interaction_lane_grid/core/grid/grid_coverage.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid_steps.hpp"
+#include "interaction_lane_grid/core/perception/objects.hpp"
 
 namespace interaction_lane_grid {
 namespace core {
@@ -23,12 +24,24 @@ constexpr double kSuccessorProbeM = 10.0;
 
 void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
                       const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out,
-                      const std::vector<SealedStretch>& sealed) {
+                      const std::vector<SealedStretch>& sealed, const std::vector<TrackedObject>* objects) {
   const double probe_length = tracker.params().probe_length_m;
+  // The tracked road users by id, with the lane each is matched to (rule 4: cells they explain).
+  std::unordered_map<int32_t, std::pair<const TrackedObject*, LaneId>> tracked;
+  if (objects != nullptr) {
+    std::unordered_map<int32_t, const TrackedObject*> by_id;
+    for (const TrackedObject& o : *objects) by_id.emplace(o.id, &o);
+    for (const ObjectUse& use : out.objects) {
+      auto it = by_id.find(use.id);
+      if (it != by_id.end() && use.lane != 0) tracked.emplace(use.id, std::make_pair(it->second, use.lane));
+    }
+  }
+  Ring2 clip_a, clip_b;
   std::vector<LaneObservation> observed;
   std::unordered_map<LaneId, std::size_t> at;  // a lane listed twice by the AOI is one observation
   observed.reserve(out.lanes.size());
-  for (const GridLane& gl : out.lanes) {
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    const GridLane& gl = out.lanes[li];
     // An AOI lane the map does not have (an AOI of the previous map) cannot be tracked: its cells keep "may be
     // there already" (the characterizer tolerates such lanes; the tracker would refuse the frame).
     if (map.find(gl.lane) == nullptr) continue;
@@ -36,12 +49,27 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
     if (fresh) observed.push_back({gl.lane, {}, {}, {}});
     LaneObservation& o = observed[it->second];
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (const GridCell& c : gl.cells) {
+    for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
+      const GridCell& c = gl.cells[ci];
       lo = std::min(lo, c.s_begin);
       hi = std::max(hi, c.s_end);
       // Entirely free only: a cell 90 % free (Free) may hide a road user's corner in the rest.
       if (c.observed && c.base_state == CellState::Free && c.free >= kEntirelyFree) {
         o.seen_free.push_back({c.s_begin, c.s_end});
+        continue;
+      }
+      // Explained by a tracked road user (see the header): what is not free in it is that road user, seen.
+      if (!c.observed || c.base_state != CellState::Occupied || c.hidden + c.unknown > 1.0 - kEntirelyFree) continue;
+      auto t = tracked.find(c.occupying_object);
+      if (t == tracked.end() || t->second.second != gl.lane || li >= aoi.lanes.size()) continue;
+      const Ring2& cell = aoi.lanes[li].cells[ci].polygon;  // out.lanes follows aoi.lanes
+      const double area = std::abs(signedArea(cell));
+      OrientedBox2 box = t->second.first->box;
+      box.length += 2.0 * kExplainedBoxMarginM;
+      box.width += 2.0 * kExplainedBoxMarginM;
+      const double inside = convexClipArea(cell, box.corners(), clip_a, clip_b);
+      if (area > 0.0 && (1.0 - c.free) * area <= inside + (1.0 - kEntirelyFree) * area) {
+        o.explained.push_back({c.s_begin, c.s_end});
       }
     }
     // The lane's stations the AOI did not cut into cells (beyond its horizon, past the interaction point) are

@@ -10,8 +10,10 @@
 //   set whole, but for what is seen free now);
 // - a lane that wrong-way traffic may use (the reverse of a two-way lanelet, an oncoming neighbour from which a change
 //   is permitted: overtaking) is in the set whole, but for what is seen free now (the model drives downstream only);
-// - a road user on a lane whose area overlaps another's (a conflict: crossing, merging, diverging) is on both: where
-//   a lane's overlap with another lane could hold one, its own overlap stretch could (an untracked other lane: always);
+// - a road user on a lane whose area overlaps another's (a conflict: crossing, merging, diverging) is on both, over
+//   the sub-stretch where they overlap: a bin of one lane's overlap stretch may hold one where the other lane's set
+//   meets the stations that the bin's slab overlaps (overlapStations(); an untracked other lane: the whole stretch,
+//   always); such a road user does not couple straight back into the lane it came from (it is the same one);
 // - it may enter a tracked lane wherever that lane's start is not fed only by tracked lanes (a predecessor outside
 //   the tracked set, or none: the map's edge), and it may be anywhere on a lane or a stretch that has just become
 //   tracked (its history is unknown);
@@ -23,6 +25,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -99,6 +102,13 @@ struct SealedStretch {
   LaneId lane = 0;
   double from = 0.0;  ///< [m]
 };
+
+/// The stations of `c.other` that the slab [s0, s1] of `lane` overlaps (c is one of `lane`'s conflicts) [m]: the
+/// projections onto the other lane's centerline of the vertices of the slab cut with the other lane's polygon,
+/// widened by 0.1 m at both ends (a curved centerline); nullopt when the slab does not touch the other lane.
+/// @throws InvalidArgument when a lane is not in `map` or [s0, s1] is not a finite range of positive length.
+std::optional<StationInterval> overlapStations(const LaneMap& map, LaneId lane, const Conflict& c, double s0,
+                                               double s1);
 
 /// Says whether the slab [s0, s1] of a lane is entirely seen free in this frame (the occupancy grid's evidence).
 using ProbeFree = std::function<bool(LaneId lane, double s0, double s1)>;
@@ -186,15 +196,27 @@ class HiddenSpaceTracker {
   bool openStart(const LaneMap& map, LaneId lane) const;
   // Lanes a road user may enter anywhere at any time, from outside the model (see the file comment).
   bool openEverywhere(const LaneMap& map, LaneId lane) const;
+  // An overlap per bin of this lane's stretch (from bin first_bin on): the part of the bin in the stretch, and the
+  // other lane's stations its slab overlaps (overlapStations(); begin > end: none).
+  struct OverlapSlabs {
+    int first_bin = 0;
+    std::vector<StationInterval> here, there;
+  };
   // Conflict stretches: per tracked lane, (its range, the other lane, the other lane's range) of every overlap.
   struct Overlap {
     StationInterval here;
     LaneId other = 0;
     StationInterval there;
-    bool crossing = false;  // a Crossing conflict: occupancy only (see coupleCrossings())
-    bool merging = false;   // a Merging conflict (both lanes lead into the same lane)
+    bool crossing = false;                // a Crossing conflict: occupancy only (see coupleCrossings())
+    bool merging = false;                 // a Merging conflict (both lanes lead into the same lane)
+    const OverlapSlabs* slabs = nullptr;  // when both lanes are tracked
   };
   std::vector<Overlap> overlaps(const LaneMap& map, LaneId lane) const;
+  // The per-bin geometry of conflict `ci` of `lane` (computed once per map: slabs_).
+  const OverlapSlabs& slabs(const LaneMap& map, LaneId lane, std::size_t ci, const Overlap& o) const;
+  mutable std::map<std::pair<LaneId, std::size_t>, OverlapSlabs> slabs_;
+  uint64_t slabs_generation_ = ~uint64_t{0};
+  const LaneMap* slabs_map_ = nullptr;
   // Adds every lane's overlap stretches that the other lane's set may reach (or that an untracked lane overlaps).
   void coupleOverlaps(const LaneMap& map, const View& view);
   // Crossings couple occupancy only: a road user of the other lane on its stretch of a crossing stands on this

@@ -115,9 +115,17 @@ void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, cons
 /// `grid`: a slab every grid cell of which is free evidence (0..free_threshold) counts as seen free.
 /// AOI lanes not in `map` are left out (their cells keep the defaults: arrival 0, not provably empty).
 /// `sealed`: the ego's own stream (egoStream()); the cells' decision_arrival is the tracker's decision view.
+/// `objects` (the frame's tracked road users, optional): a cell explained by one of them (LaneObservation::explained)
+/// is one the grid observed entirely (no hidden or unknown share), Occupied by its own evidence with the object's
+/// id (GridCell::occupying_object), the object matched to the cell's lane (out.objects), and whose share that is not
+/// free evidence lies inside the object's box grown by kExplainedBoxMarginM: no unseen road user is there now.
 void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
                       const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out,
-                      const std::vector<SealedStretch>& sealed = {});
+                      const std::vector<SealedStretch>& sealed = {},
+                      const std::vector<TrackedObject>* objects = nullptr);
+/// How far around a tracked road user's box the occupied evidence of a cell it explains may lie [m] (the grid's
+/// raster and the box's fit).
+constexpr double kExplainedBoxMarginM = 0.5;
 
 }  // namespace detail
 }  // namespace core
