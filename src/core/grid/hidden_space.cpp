@@ -72,6 +72,18 @@ std::vector<StationInterval> subtract(const std::vector<StationInterval>& set,
   return rest;
 }
 
+// The parts of sorted disjoint `a` inside sorted disjoint `b`.
+std::vector<StationInterval> intersect(const std::vector<StationInterval>& a, const std::vector<StationInterval>& b) {
+  std::vector<StationInterval> out;
+  for (const StationInterval& x : a) {
+    for (const StationInterval& y : b) {
+      const double lo = std::max(x.begin, y.begin), hi = std::min(x.end, y.end);
+      if (hi - lo > 1e-9) out.push_back({lo, hi});
+    }
+  }
+  return merged(std::move(out));
+}
+
 }  // namespace
 
 void HiddenSpaceParams::validate() const {
@@ -533,10 +545,13 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
       if (f.end > f.begin) free.push_back(f);
     }
     free = merged(std::move(free));
+    // What an explained stretch takes out of the set goes back at the next frame (the road user may be lost from
+    // tracking); only what it took: a tracked road user that drove into stretches seen free is not in the set (no
+    // unseen one could be there), and putting its cells in would start a hidden front behind it.
+    l.explained = intersect(merged(o.explained), l.set);
+    l.explained_d = intersect(merged(o.explained), l.set_d);
     l.set = subtract(l.set, free);
     l.set_d = subtract(l.set_d, free);
-    l.explained = merged(o.explained);
-    l.explained_d = l.explained;
     trimmed[o.lane] = std::move(free);
   }
   // Crossing occupancy from the other lanes' sets now, less what this lane sees free itself.

@@ -89,7 +89,9 @@ struct LaneObservation {
   /// Station ranges explained by a tracked road user (its cells observed entirely, nothing unseen in them, the
   /// occupied evidence under its box): no unseen road user is there now (the tracked prediction covers the one that
   /// is). They leave the set like seen-free ranges, with them as one stretch (the trims apply at its far ends only),
-  /// and are put back into the set at the next frame before it grows (the road user may be lost from tracking).
+  /// and what they took out of the set is put back at the next frame before it grows (the road user may be lost
+  /// from tracking; a tracked road user's cells that were not in the set, where it drove into stretches seen free,
+  /// are not put in).
   std::vector<StationInterval> explained;
 };
 
