@@ -81,10 +81,7 @@ struct LaneGridTruth::Impl {
     GEOSContext_setErrorMessageHandler_r(h, &onGeosError, &error);
   }
   ~Impl() {
-    prepared_fov.reset();
-    prepared_visible.reset();
-    fov = G();
-    visible = G();
+    pieces.clear();
     GEOS_finish_r(h);
   }
 
@@ -168,9 +165,47 @@ struct LaneGridTruth::Impl {
     }
   }
 
-  // The last frame's regions.
-  G fov, visible;
-  std::unique_ptr<Prepared> prepared_fov, prepared_visible;
+  // The last frame's field of view and visible region V, as pieces with disjoint interiors (one per sweep sector, or
+  // one for a still observer): FOV = union of the pieces' `fov`, V = union of their `visible`, so an area in either is
+  // the sum of the pieces' areas. They are never united: GEOS's union of 72 wedges that share their boundary rays
+  // loses large areas (hundreds of m^2, docs/ground_truth.md "Pieces, not a union"), and it was most of the cost.
+  struct Piece {
+    G fov, visible;
+    Prepared prepared_fov, prepared_visible;
+    core::Box2 box;  // envelope of `fov` (visible lies inside it)
+  };
+  std::vector<std::unique_ptr<Piece>> pieces;
+
+  // Area of a cell (bounding box bb, area cell_area) in the FOV (fov = true) or in V, summed over the pieces.
+  double piecesArea(const G& cell, const core::Box2& bb, double cell_area, bool fov) {
+    double sum = 0.0;
+    for (const auto& pc : pieces) {
+      if (!pc->box.intersects(bb)) continue;
+      sum += fov ? preparedArea(pc->prepared_fov, pc->fov, cell, cell_area)
+                 : preparedArea(pc->prepared_visible, pc->visible, cell, cell_area);
+    }
+    return std::min(sum, cell_area);
+  }
+  // Area of any geometry in the FOV (or V), summed over the pieces.
+  double piecesMeetArea(const G& geom, bool fov) {
+    const core::Box2 bb = envelope(geom);
+    double sum = 0.0;
+    for (const auto& pc : pieces) {
+      if (pc->box.intersects(bb)) sum += meetArea(geom, fov ? pc->fov : pc->visible);
+    }
+    return sum;
+  }
+  core::Box2 envelope(const G& geom) {
+    core::Box2 b;
+    if (isEmpty(geom)) return b;
+    double x0 = 0.0, y0 = 0.0, x1 = 0.0, y1 = 0.0;
+    if (GEOSGeom_getXMin_r(h, geom.g, &x0) == 0 || GEOSGeom_getYMin_r(h, geom.g, &y0) == 0 ||
+        GEOSGeom_getXMax_r(h, geom.g, &x1) == 0 || GEOSGeom_getYMax_r(h, geom.g, &y1) == 0)
+      fail("envelope");
+    b.extend(Point2(x0, y0));
+    b.extend(Point2(x1, y1));
+    return b;
+  }
 };
 
 // ------------------------------------------------------------------------------------------------ parameters
@@ -279,15 +314,15 @@ LaneGridTruth::LaneGridTruth(const TruthParams& params) : params_(params) {
 LaneGridTruth::~LaneGridTruth() = default;
 
 double LaneGridTruth::visibleArea(const Ring2& ring) const {
-  if (!impl_->visible.g) return 0.0;
+  if (impl_->pieces.empty()) return 0.0;
   Impl::G p = impl_->polygon(ring);
-  return impl_->meetArea(p, impl_->visible);
+  return impl_->piecesMeetArea(p, false);
 }
 
 double LaneGridTruth::fieldOfViewArea(const Ring2& ring) const {
-  if (!impl_->fov.g) return 0.0;
+  if (impl_->pieces.empty()) return 0.0;
   Impl::G p = impl_->polygon(ring);
-  return impl_->meetArea(p, impl_->fov);
+  return impl_->piecesMeetArea(p, true);
 }
 
 namespace {
@@ -389,8 +424,7 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
                                       const std::unordered_map<int32_t, int64_t>& still_since, int64_t now_ns) {
   Impl& g = *impl_;
   using G = Impl::G;
-  g.prepared_fov.reset();  // they point into the last frame's regions
-  g.prepared_visible.reset();
+  g.pieces.clear();  // the last frame's regions
   checkSensorNumbers(sensor.elevations_rad, sensor.height, sensor.max_range, sensor.min_range);
   const Point2 s = sensor.position;
   if (!finite(s) || !std::isfinite(sensor.yaw)) throw InvalidArgument("truth sensor: position or yaw not finite");
@@ -430,6 +464,21 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
   out.r_far = farLimit(sensor.elevations_rad, sensor.height, sensor.max_range);
   out.r_near = nearLimit(sensor.elevations_rad, sensor.height, sensor.min_range, params_.min_road_user_height);
   const double step = params_.arc_step;
+  // The circles' vertices are at the angles 2 pi k / n_arc (k integer) of one grid for the whole circle of a still
+  // observer and for every sweep sector's arc (gridArc): the sectors of a still sensor cut exactly the still
+  // observer's polygon, whatever the seam's azimuth, the spin and the sector count.
+  const int n_arc = static_cast<int>(std::ceil(2.0 * M_PI / step - 1e-9));
+  auto gridArc = [&](const Point2& c, double r, double from, double to) {
+    Ring2 pts;
+    const long k0 = static_cast<long>(std::floor(from * n_arc / (2.0 * M_PI)));
+    const long k1 = static_cast<long>(std::ceil(to * n_arc / (2.0 * M_PI)));
+    for (long k = k0; k <= k1; ++k) {
+      const long m = ((k % n_arc) + n_arc) % n_arc;  // the whole circle's vertex of the same angle, bit for bit
+      const double a = 2.0 * M_PI * static_cast<double>(m) / n_arc;
+      pts.emplace_back(c.x() + r * std::cos(a), c.y() + r * std::sin(a));
+    }
+    return pts;
+  };
   // Arc points about c of radius r from angle `from` to `to` (ccw), both ends.
   auto circleAt = [&](const Point2& c, double r, double from, double to) {
     Ring2 pts;
@@ -532,10 +581,25 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     return r;
   };
   // The occluder's outline overlaps the sector's azimuths seen from v.s (a shadow keeps its outline's azimuths).
+  // The sector's boundary rays start at the poses of its end times (b_lo, b_hi), not at v.s: seen from v.s, a point
+  // of the sector at distance d is at most asin(|b - v.s| / d) outside [lo, lo + span] (law of sines), so the test
+  // widens the interval by that much for the outline's nearest point.
   auto inSector = [&](const View& v, const Ring2& ring) {
     if (v.span >= 2.0 * M_PI - 1e-12) return true;
     if (core::pointInRing(ring, v.s)) return true;
-    const double mid = v.lo + 0.5 * v.span, half = 0.5 * v.span + 1e-6;
+    const double off = std::max((v.b_lo - v.s).norm(), (v.b_hi - v.s).norm());
+    double margin = 1e-6;
+    if (off > 0.0) {
+      double near = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0, n = ring.size(); i < n; ++i) {
+        const Point2 a = ring[i], e = ring[(i + 1) % n] - a;
+        const double u = e.squaredNorm() > 0.0 ? std::clamp((v.s - a).dot(e) / e.squaredNorm(), 0.0, 1.0) : 0.0;
+        near = std::min(near, (a + u * e - v.s).norm());
+      }
+      if (off >= near) return true;
+      margin += std::asin(off / near);
+    }
+    const double mid = v.lo + 0.5 * v.span, half = 0.5 * v.span + margin;
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (const auto& p : ring) {
       if ((p - v.s).norm() < 1e-6) return true;
@@ -558,14 +622,16 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     return nullptr;
   };
 
-  // ---- Field of view and visible region of each view, united. FOV: the annulus about the view's sensor position,
-  // minus blind sectors (sensor frame, turned by the view's yaw). The circles are polygons whose edges lie outside
-  // the true circle of radius r (vertices at r / cos(step / 2)) for r_far and inside it for r_near: a conservative
-  // error below r (1 / cos(step / 2) - 1) (3 mm at 100 m with the default step).
+  // ---- Field of view and visible region of each view, kept as pieces (Impl::pieces, never united). FOV: the
+  // annulus about the view's sensor position, minus blind sectors (sensor frame, turned by the view's yaw). The
+  // circles are polygons whose edges lie outside the true circle of radius r (vertices at r / cos(pi / n_arc)) for
+  // r_far and inside it for r_near: a conservative error below r (1 / cos(step / 2) - 1) (3 mm at 100 m with the
+  // default step).
   // The ground shadow of a vertical face over the edge (a, b), spanning heights [bottom, top] above the (planar)
   // ground: the rays from the sensor over its bottom and top meet the ground at the edge scaled about s by
   // H / (H - bottom) and H / (H - top) (a homothety: exact for a planar ground, heights measured from it). A face
   // reaching the sensor's height or higher shadows everything behind it, out beyond the field of view.
+  const double r_out = out.r_far / std::cos(M_PI / n_arc);
   std::vector<G> fov_parts, visible_parts;
   for (const View& v : views) {
     const Point2 c = v.s;
@@ -574,11 +640,11 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     if (!std::isfinite(out.r_near)) {
       fov = g.empty();
     } else if (whole) {
-      Ring2 outer = circleAt(c, out.r_far / std::cos(0.5 * step), 0.0, 2.0 * M_PI);
+      Ring2 outer = gridArc(c, r_out, 0.0, 2.0 * M_PI);
       outer.pop_back();
       fov = g.polygon(outer);
       if (out.r_near > 0.0) {
-        Ring2 inner = circleAt(c, out.r_near, 0.0, 2.0 * M_PI);
+        Ring2 inner = gridArc(c, out.r_near, 0.0, 2.0 * M_PI);
         inner.pop_back();
         fov = g.minus(fov, g.polygon(inner));
       }
@@ -586,9 +652,9 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
       // The annulus over the sector's azimuths (a margin of one step), clipped to the sector between its boundary
       // rays.
       const double a0 = v.lo - step, a1 = v.lo + v.span + step;
-      Ring2 ring = circleAt(c, out.r_far / std::cos(0.5 * step), a0, a1);
+      Ring2 ring = gridArc(c, r_out, a0, a1);
       if (out.r_near > 0.0) {
-        Ring2 inner = circleAt(c, out.r_near, a0, a1);
+        Ring2 inner = gridArc(c, out.r_near, a0, a1);
         for (auto it = inner.rbegin(); it != inner.rend(); ++it) ring.push_back(*it);
       } else {
         ring.push_back(c);
@@ -650,15 +716,52 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
     visible_parts.push_back(g.minus(fov, shadow));
     fov_parts.push_back(std::move(fov));
   }
-  g.fov = fov_parts.size() == 1 ? std::move(fov_parts.front()) : g.unite(fov_parts);
-  g.visible = visible_parts.size() == 1 ? std::move(visible_parts.front()) : g.unite(visible_parts);
-  g.prepared_fov = std::make_unique<Impl::Prepared>();
-  g.prepared_fov->h = g.h;
-  g.prepared_fov->p = GEOSPrepare_r(g.h, g.fov.g);
-  g.prepared_visible = std::make_unique<Impl::Prepared>();
-  g.prepared_visible->h = g.h;
-  g.prepared_visible->p = GEOSPrepare_r(g.h, g.visible.g);
-  if (g.prepared_fov->p == nullptr || g.prepared_visible->p == nullptr) g.fail("prepare");
+  // The sectors tile the plane: adjacent ones share their boundary ray exactly, so FOV and V are the sums of the
+  // pieces. Only at the seam can the first sectors' wedges and the last ones' overlap (a sensor turning against the
+  // spin sweeps more than 2 pi; a sideways move shifts the last boundary ray off the first): there a point seen from
+  // either view is seen, and the later piece keeps only what the earlier ones do not have (V_j minus V_i, FOV_j minus
+  // FOV_i), so the pieces stay disjoint. Which pairs overlap is decided on the wedges' FOV pieces (an overlap below
+  // kSeamOverlapM2 counts as none: a still sensor's first and last rays coincide to rounding).
+  constexpr double kSeamOverlapM2 = 1e-10;
+  const std::size_t nv = views.size();
+  // Only sectors whose azimuth intervals meet, widened by the parallax of the sweep's travel seen from r_near (no
+  // piece is nearer its pose), can overlap.
+  double travel = 0.0;
+  for (std::size_t k = 1; k < sensor.sweep.size(); ++k)
+    travel += (sensor.sweep[k].position - sensor.sweep[k - 1].position).norm();
+  const double parallax = out.r_near > 0.0 ? std::asin(std::min(1.0, travel / out.r_near)) + 1e-9 : M_PI;
+  auto holds = [&](const View& v, double a) {  // v's azimuth interval, widened by the parallax, holds a
+    const double rel = std::fmod(std::fmod(a - v.lo + parallax, 2.0 * M_PI) + 2.0 * M_PI, 2.0 * M_PI);
+    return rel <= v.span + 2.0 * parallax;
+  };
+  for (std::size_t j = 2; j < nv; ++j) {
+    for (std::size_t i = 0; i + 1 < j; ++i) {
+      if (!holds(views[i], views[j].lo) && !holds(views[j], views[i].lo)) continue;
+      if (g.isEmpty(fov_parts[i]) || g.isEmpty(fov_parts[j]) ||
+          GEOSIntersects_r(g.h, fov_parts[i].g, fov_parts[j].g) != 1)
+        continue;
+      if (g.area(g.meet(fov_parts[i], fov_parts[j])) <= kSeamOverlapM2) continue;
+      visible_parts[j] = g.minus(visible_parts[j], visible_parts[i]);
+      fov_parts[j] = g.minus(fov_parts[j], fov_parts[i]);
+    }
+  }
+  for (std::size_t i = 0; i < nv; ++i) {
+    auto pc = std::make_unique<Impl::Piece>();
+    pc->fov = std::move(fov_parts[i]);
+    pc->visible = std::move(visible_parts[i]);
+    if (g.isEmpty(pc->fov) && g.isEmpty(pc->visible)) continue;
+    pc->box = g.envelope(pc->fov);
+    if (!g.isEmpty(pc->visible)) {  // after a seam subtraction V_j need not lie inside FOV_j
+      const core::Box2 vb = g.envelope(pc->visible);
+      pc->box.extend(vb.min);
+      pc->box.extend(vb.max);
+    }
+    pc->prepared_fov.h = pc->prepared_visible.h = g.h;
+    pc->prepared_fov.p = GEOSPrepare_r(g.h, pc->fov.g);
+    pc->prepared_visible.p = GEOSPrepare_r(g.h, pc->visible.g);
+    if (pc->prepared_fov.p == nullptr || pc->prepared_visible.p == nullptr) g.fail("prepare");
+    g.pieces.push_back(std::move(pc));
+  }
 
   // ---- The ideal observer: which road users are known. Each point of an outline (the box at the scan start,
   // moving with its velocity) is judged from the view whose beam sweeps over it, against the other occluders where
@@ -759,9 +862,9 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
       const double area = g.area(cell);
       c.area = area;
       const double occ = g.meetArea(cell, known_union);
-      const double occ_in = occ > 0.0 ? g.meetArea(g.meet(cell, known_union), g.fov) : 0.0;
-      const double vis = g.preparedArea(*g.prepared_visible, g.visible, cell, area);
-      const double in_fov = g.preparedArea(*g.prepared_fov, g.fov, cell, area);
+      const double occ_in = occ > 0.0 ? g.piecesMeetArea(g.meet(cell, known_union), true) : 0.0;
+      const double vis = g.piecesArea(cell, bb, area, false);
+      const double in_fov = g.piecesArea(cell, bb, area, true);
       const double hid = std::max(0.0, in_fov - vis - occ_in);
       const double outside = std::max(0.0, area - in_fov - (occ - occ_in));
       const double inv = area > 0.0 ? 1.0 / area : 0.0;

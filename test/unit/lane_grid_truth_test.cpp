@@ -605,3 +605,196 @@ TEST(LaneGridTruth, ATurningSensorLeavesTheSeamWedgeUnswept) {
   t.compute(s.map, s.aoi, sensorAt({0, 0}), core::LidarWorld(), {});
   EXPECT_NEAR(t.fieldOfViewArea(unswept), 0.08, 1e-6);
 }
+
+// ------------------------------------------------------------------------------------------------ sweep = still
+namespace {
+// A sensor that does not move during the sweep: its 11 poses all at p, yaw.
+truth::TruthSensor stillSweep(truth::TruthSensor s, double start_azimuth, bool clockwise) {
+  s.sweep_period_s = 0.1;
+  s.start_azimuth_rad = start_azimuth;
+  s.clockwise = clockwise;
+  s.sweep.clear();
+  for (int j = 0; j <= 10; ++j) s.sweep.push_back({0.01 * j, s.position, s.yaw});
+  return s;
+}
+
+// Every cell's fractions of two truths agree to tol.
+void expectSameCells(const truth::TruthGrid& a, const truth::TruthGrid& b, double tol, const std::string& what) {
+  ASSERT_EQ(a.lanes.size(), b.lanes.size());
+  int bad = 0;
+  for (std::size_t l = 0; l < a.lanes.size(); ++l) {
+    ASSERT_EQ(a.lanes[l].cells.size(), b.lanes[l].cells.size());
+    for (std::size_t c = 0; c < a.lanes[l].cells.size(); ++c) {
+      const truth::TruthCell &x = a.lanes[l].cells[c], &y = b.lanes[l].cells[c];
+      const double d = std::max({std::abs(x.free - y.free), std::abs(x.hidden - y.hidden),
+                                 std::abs(x.out_of_view - y.out_of_view), std::abs(x.occupied - y.occupied)});
+      if ((d > tol || x.state != y.state) && ++bad <= 5) {
+        ADD_FAILURE() << what << ": lane " << a.lanes[l].lane << " cell " << x.index << ": free " << x.free << " / "
+                      << y.free << ", hidden " << x.hidden << " / " << y.hidden << ", out of view " << x.out_of_view
+                      << " / " << y.out_of_view << ", state " << truth::toString(x.state) << " / "
+                      << truth::toString(y.state);
+      }
+    }
+  }
+  EXPECT_EQ(bad, 0) << what << ": cells that differ";
+}
+
+// The VLP-32C 1.85 m over the ground standing at (-29, -1.75) on the eastbound lane of urban_crossing, 31 m before
+// the crosswalk, five pedestrians on it (their legs, torsos and heads as the simulator builds them, at t = 8 s of
+// urban_crossing_pairs_crosswalk, here standing still), the lane it stands on (1 m cells from x = -80) and the
+// crosswalk's lane.
+struct Crosswalk {
+  Scene s;
+  core::LidarWorld world;
+  truth::TruthSensor sensor;
+};
+Crosswalk crosswalk() {
+  Crosswalk c;
+  c.s = scene({{straight(4001, {-80, -1.75}, {20, -1.75}), {1, core::InteractionType::Keeping}},
+               {straight(4041, {2, -20}, {2, 20}), {1, core::InteractionType::Crossing}}});
+  struct Part {
+    double x, y, yaw, l, w, h, z;
+  };
+  const std::vector<Part> parts{
+      {2.130, 1.246, 1.571, 0.15, 0.15, 0.875, 0},       {2.370, 0.954, 1.571, 0.15, 0.15, 0.875, 0},
+      {2.250, 1.100, 1.571, 0.24, 0.48, 0.595, 0.875},   {2.250, 1.100, 1.571, 0.18, 0.18, 0.28, 1.47},
+      {1.630, 1.246, 1.571, 0.15, 0.15, 0.875, 0},       {1.870, 0.954, 1.571, 0.15, 0.15, 0.875, 0},
+      {1.750, 1.100, 1.571, 0.24, 0.48, 0.595, 0.875},   {1.750, 1.100, 1.571, 0.18, 0.18, 0.28, 1.47},
+      {1.620, -0.617, -1.571, 0.15, 0.15, 0.875, 0},     {1.380, -0.383, -1.571, 0.15, 0.15, 0.875, 0},
+      {1.500, -0.500, -1.571, 0.24, 0.48, 0.595, 0.875}, {1.500, -0.500, -1.571, 0.18, 0.18, 0.28, 1.47},
+      {2.120, -0.617, -1.571, 0.15, 0.15, 0.875, 0},     {1.880, -0.383, -1.571, 0.15, 0.15, 0.875, 0},
+      {2.000, -0.500, -1.571, 0.24, 0.48, 0.595, 0.875}, {2.000, -0.500, -1.571, 0.18, 0.18, 0.28, 1.47},
+      {2.620, -0.617, -1.571, 0.15, 0.15, 0.875, 0},     {2.380, -0.383, -1.571, 0.15, 0.15, 0.875, 0},
+      {2.500, -0.500, -1.571, 0.24, 0.48, 0.595, 0.875}, {2.500, -0.500, -1.571, 0.18, 0.18, 0.28, 1.47}};
+  for (const Part& p : parts) {
+    core::BoxObstacle b;
+    b.center_xy = Point2(p.x, p.y);
+    b.yaw_rad = p.yaw;
+    b.length_m = p.l;
+    b.width_m = p.w;
+    b.height_m = p.h;
+    b.z_bottom_m = p.z;
+    b.label = core::PointLabel::kStatic;
+    c.world.addBox(b);
+  }
+  const core::LidarSpec vlp = core::LidarSpec::vlp32c();
+  c.sensor.position = Point2(-29.0, -1.75);
+  c.sensor.yaw = 0.0;
+  c.sensor.height = 1.85;
+  c.sensor.elevations_rad = vlp.elevations_rad;
+  c.sensor.max_range = vlp.max_range_m;
+  c.sensor.min_range = vlp.min_range_m;
+  return c;
+}
+}  // namespace
+
+TEST(LaneGridTruth, AStillSensorsSweepSeesWhatTheStillObserverSeesAtTheCrosswalk) {
+  // Issue 14/15: the ego stopped before the crosswalk of urban_crossing_pairs_crosswalk. The sweep observer called
+  // lane 4001 0-15 m behind it Hidden (hidden_fraction up to 0.33) where the still observer sees it whole: GEOS's
+  // union of the 72 sector wedges, which share their boundary rays, lost 2,200 m^2 of V (and 1,900 of the FOV). A
+  // sensor that does not move sees what the still observer sees, in every cell, for every seam and sector count.
+  Crosswalk c = crosswalk();
+  truth::LaneGridTruth still;
+  const truth::TruthGrid ref = still.compute(c.s.map, c.s.aoi, c.sensor, c.world, {});
+  EXPECT_NEAR(cell(ref, 4001, 40).free, 1.0, 1e-9);  // x = -40 .. -39, 10 m behind: seen whole
+  for (int sectors : {24, 72, 360}) {
+    truth::TruthParams p;
+    p.sweep_sectors = sectors;
+    truth::LaneGridTruth t(p);
+    const truth::TruthGrid swept = t.compute(c.s.map, c.s.aoi, stillSweep(c.sensor, M_PI, true), c.world, {});
+    expectSameCells(swept, ref, 1e-6, "seam behind, clockwise, " + std::to_string(sectors) + " sectors");
+    const core::Ring2 around{{-120, -100}, {100, -100}, {100, 100}, {-120, 100}};
+    EXPECT_NEAR(t.visibleArea(around), still.visibleArea(around), 1e-6) << sectors;
+    EXPECT_NEAR(t.fieldOfViewArea(around), still.fieldOfViewArea(around), 1e-6) << sectors;
+  }
+}
+
+TEST(LaneGridTruth, AStillSensorsSweepSeesWhatTheStillObserverSeesForEverySeamAndSpin) {
+  // The scenes of the tests above (a wall, a parked car beside and a truck before the lane) seen by a sensor that
+  // stands still, turned by 0.7 rad, its seam anywhere, spinning either way, cut into 24, 72 or 360 sectors.
+  Scene s = scene({{straight(1, {-50, -20}, {50, -20}), {1, core::InteractionType::Keeping}},
+                   {straight(2, {-60, 0}, {60, 0}), {1, core::InteractionType::Keeping}},
+                   {straight(3, {10, -50}, {10, 50}), {1, core::InteractionType::Crossing}}});
+  const std::vector<core::TrackedObject> users{car(1, {1.5, -20}, 0.0, 0.0), car(2, {25, 0.2}, 0.0, 0.0),
+                                               car(3, {-18, 3.5}, 0.3, 0.0, 10.0, 2.5, 3.5)};
+  core::LidarWorld world;
+  world.addPrism(core::PrismObstacle::wall({-50, -5}, {1, -5}, 0.2, 3.0));
+  addRoadUsers(world, users);
+  truth::TruthSensor sensor = sensorAt({0.3, -1.2});
+  sensor.yaw = 0.7;
+  truth::LaneGridTruth still;
+  const truth::TruthGrid ref = still.compute(s.map, s.aoi, sensor, world, users);
+  for (int sectors : {24, 72, 360}) {
+    truth::TruthParams p;
+    p.sweep_sectors = sectors;
+    truth::LaneGridTruth t(p);
+    for (double seam : {M_PI, 0.4, -2.0, 1.5 * M_PI}) {
+      for (bool cw : {true, false}) {
+        const truth::TruthGrid swept = t.compute(s.map, s.aoi, stillSweep(sensor, seam, cw), world, users);
+        expectSameCells(swept, ref, 1e-6,
+                        std::to_string(sectors) + " sectors, seam " + std::to_string(seam) + (cw ? " cw" : " ccw"));
+        for (std::size_t k = 0; k < users.size(); ++k)
+          EXPECT_EQ(swept.objects[k].known, ref.objects[k].known) << sectors << " " << seam << " " << k;
+      }
+    }
+  }
+}
+
+TEST(LaneGridTruth, AMovingSensorsSweepHidesNothingNoOccluderShadows) {
+  // Driving along +x at 20 m/s, straight or yawing either way at 0.5 rad/s, past a truck 30 m ahead: behind the
+  // sensor nothing casts a shadow, so there every point of the field of view is visible (Hidden 0), and the ground
+  // swept twice at the seam of a right turn (clockwise spin) counts once.
+  Scene s = scene({{straight(1, {-60, 0}, {60, 0}), {1, core::InteractionType::Keeping}},
+                   {straight(2, {-60, 3.5}, {60, 3.5}), {2, core::InteractionType::Keeping}}});
+  const std::vector<core::TrackedObject> users{car(1, {30, 0}, 0.0, 0.0, 10.0, 2.5, 3.5)};
+  core::LidarWorld world;
+  addRoadUsers(world, users);
+  for (double yaw_rate : {0.0, 0.5, -0.5}) {
+    for (int sectors : {24, 72, 360}) {
+      truth::TruthParams p;
+      p.sweep_sectors = sectors;
+      truth::LaneGridTruth t(p);
+      truth::TruthSensor moving = sensorAt({0, 0});
+      for (int j = 0; j <= 10; ++j) {
+        const double tt = 0.01 * j, yaw = yaw_rate * tt;
+        // An arc of radius 20 / yaw_rate (a straight line when not turning).
+        const Point2 pos = yaw_rate == 0.0
+                               ? Point2(20.0 * tt, 0.0)
+                               : Point2(20.0 / yaw_rate * std::sin(yaw), 20.0 / yaw_rate * (1.0 - std::cos(yaw)));
+        moving.sweep.push_back({tt, pos, yaw});
+      }
+      const truth::TruthGrid g = t.compute(s.map, s.aoi, moving, world, users);
+      const std::string what = "yaw rate " + std::to_string(yaw_rate) + ", " + std::to_string(sectors) + " sectors";
+      for (core::LaneId lane : {1, 2}) {
+        for (int i = 5; i < 58; ++i) {  // x = -55 .. -2
+          EXPECT_LT(cell(g, lane, i).hidden, 1e-9) << what << " lane " << lane << " cell " << i;
+          EXPECT_LE(cell(g, lane, i).free + cell(g, lane, i).out_of_view, 1.0 + 1e-9) << what;
+        }
+      }
+      const core::Ring2 behind{{-50, -10}, {-3, -10}, {-3, 10}, {-50, 10}};
+      EXPECT_NEAR(t.visibleArea(behind), t.fieldOfViewArea(behind), 1e-6) << what;
+      EXPECT_LE(t.fieldOfViewArea(behind), 47.0 * 20.0 + 1e-6) << what;
+      // Straight behind (the seam): a 0.4 x 0.2 m patch 30 m back is in the field of view once, however it was swept.
+      const core::Ring2 seam{{-30.2, -0.1}, {-29.8, -0.1}, {-29.8, 0.1}, {-30.2, 0.1}};
+      EXPECT_LE(t.fieldOfViewArea(seam), 0.08 + 1e-9) << what;
+    }
+  }
+}
+
+TEST(LaneGridTruth, GroundSweptTwiceAtTheSeamCountsOnce) {
+  // The mirror of ATurningSensorLeavesTheSeamWedgeUnswept: turning right at 1 rad/s while the head spins clockwise
+  // from behind, the head turns 2 pi + 0.1 rad in the world; the wedge from 180 deg to 174.3 deg is swept at the
+  // start and again at the end. Its ground is in the field of view once (the sectors' pieces are disjoint).
+  Scene s = scene({{straight(1, {-60, 0}, {60, 0}), {1, core::InteractionType::Keeping}}});
+  truth::TruthSensor turning = sensorAt({0, 0});
+  for (int j = 0; j <= 10; ++j) turning.sweep.push_back({0.01 * j, Point2(0, 0), -0.1 * j * 0.1});
+  truth::LaneGridTruth t;
+  const truth::TruthGrid g = t.compute(s.map, s.aoi, turning, core::LidarWorld(), {});
+  const core::Ring2 twice{{-30.2, 1.4}, {-29.8, 1.4}, {-29.8, 1.6}, {-30.2, 1.6}};  // 177.1 deg
+  EXPECT_NEAR(t.fieldOfViewArea(twice), 0.08, 1e-9);
+  EXPECT_NEAR(t.visibleArea(twice), 0.08, 1e-9);
+  for (int i = 5; i < 55; ++i) {
+    EXPECT_NEAR(cell(g, 1, i).free, 1.0, 1e-9) << i;
+    EXPECT_NEAR(cell(g, 1, i).free + cell(g, 1, i).hidden + cell(g, 1, i).out_of_view, 1.0, 1e-9) << i;
+  }
+}
