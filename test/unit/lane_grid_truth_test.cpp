@@ -798,3 +798,65 @@ TEST(LaneGridTruth, GroundSweptTwiceAtTheSeamCountsOnce) {
     EXPECT_NEAR(cell(g, 1, i).free + cell(g, 1, i).hidden + cell(g, 1, i).out_of_view, 1.0, 1e-9) << i;
   }
 }
+
+TEST(LaneGridTruth, ProtectedDoesNotDependOnTheSectorCount) {
+  // The blocker scene of ABlockerOnASecondaryLaneProtectsThePrimaryLaneUpstream (a car standing across A at x = 30,
+  // another parked beside A at x = 55), seen by a VLP-32C 1.85 m high standing at (20, 4) on A's upstream part
+  // looking east, and by one driving east at 5 m/s: Protected (and every base state) must not depend on how the
+  // sweep is cut. Upstream of the blocker A is seen Free except under the sensor's near disc (2 cells Protected).
+  // Before the fix the union of the sectors lost visible ground, which then counted as Hidden, so Protected,
+  // upstream of the blocker: 2 / 15 / 17 cells with 24 / 72 / 360 sectors standing still (t_intersection: 72 vs 24
+  // sectors differed by 1,255 cells Free -> Protected). Standing still, every sector count gives the still
+  // observer's grid. Moving, a sector is seen from a pose at most v T / (2 N) = 1 cm (N = 24) from where its beam
+  // fired: a cell may change only where its free share lies within 0.02 of free_fraction (0.9) in one of the cuts.
+  Scene s = scene({{straight(10, {0, 0}, {100, 0}), {1, core::InteractionType::Merging}},
+                   {straight(20, {30, -50}, {30, 50}), {2, core::InteractionType::Crossing}}});
+  const std::vector<core::TrackedObject> users{car(5, {30, 0}, M_PI / 2, 0.0), car(6, {55, -3.5}, 0.0, 0.0)};
+  core::LidarWorld world;
+  addRoadUsers(world, users);
+  const core::LidarSpec vlp = core::LidarSpec::vlp32c();
+  truth::TruthSensor still = sensorAt({20, 4});
+  still.yaw = 0.0;
+  still.height = 1.85;
+  still.elevations_rad = vlp.elevations_rad;
+  still.max_range = vlp.max_range_m;
+  still.min_range = vlp.min_range_m;
+  truth::TruthSensor moving = still;
+  for (int j = 0; j <= 10; ++j) moving.sweep.push_back({0.01 * j, Point2(20.0 + 0.05 * j, 4.0), 0.0});
+  auto run = [&](const truth::TruthSensor& sensor, int sectors) {
+    truth::TruthParams p;
+    p.sweep_sectors = sectors;
+    truth::LaneGridTruth t(p);
+    t.compute(s.map, s.aoi, sensor, world, users, 0);
+    return t.compute(s.map, s.aoi, sensor, world, users, 1'000'000'000);  // the blocker has stood still 1 s
+  };
+  auto protectedCells = [](const truth::TruthGrid& g) {
+    int n = 0;
+    for (const auto& l : g.lanes)
+      for (const auto& c : l.cells) n += c.state == truth::TruthState::Protected;
+    return n;
+  };
+  const truth::TruthGrid ref = run(still, 72);  // no sweep poses: the still observer
+  ASSERT_EQ(ref.objects[0].blocks.size(), 1u);
+  const int protected_still = protectedCells(ref);
+  EXPECT_EQ(protected_still, 2);
+  std::vector<truth::TruthGrid> cuts;
+  for (int sectors : {24, 72, 360}) {
+    const truth::TruthGrid g = run(stillSweep(still, M_PI, true), sectors);
+    expectSameCells(g, ref, 1e-6, "standing, " + std::to_string(sectors) + " sectors");
+    EXPECT_EQ(protectedCells(g), protected_still) << sectors;
+    cuts.push_back(run(moving, sectors));
+    ASSERT_EQ(cuts.back().objects[0].blocks.size(), 1u) << sectors;
+  }
+  for (std::size_t k = 1; k < cuts.size(); ++k) {
+    for (std::size_t l = 0; l < ref.lanes.size(); ++l) {
+      for (std::size_t c = 0; c < ref.lanes[l].cells.size(); ++c) {
+        const truth::TruthCell &a = cuts[0].lanes[l].cells[c], &b = cuts[k].lanes[l].cells[c];
+        if (a.state == b.state) continue;
+        EXPECT_TRUE(std::abs(a.free - 0.9) < 0.02 || std::abs(b.free - 0.9) < 0.02)
+            << "moving, cut " << k << ": lane " << ref.lanes[l].lane << " cell " << c << " " << truth::toString(a.state)
+            << " (free " << a.free << ") vs " << truth::toString(b.state) << " (free " << b.free << ")";
+      }
+    }
+  }
+}

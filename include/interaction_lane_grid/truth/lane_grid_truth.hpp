@@ -22,9 +22,11 @@
 /// measured from it); a face as high as the sensor or higher hides everything behind it out beyond the field of view.
 /// So a 1.5 m car 10 m away hides the road from 10 to 52.9 m behind it (H = 1.85 m), not to the horizon.
 /// Sweep (TruthSensor::sweep given; docs/ground_truth.md, 2026-12-18): the FOV and V above are built per azimuth
-/// sector of the revolution from the sensor pose at the sector's middle time (road users' boxes moved to it) and
-/// united; the ideal observer below judges each outline point from the sector whose beam sweeps over it. Footprints
-/// (Occupied, safety areas, blockers) stay at the scan start, the grid's stamp.
+/// sector of the revolution from the sensor pose at the sector's middle time (road users' boxes moved to it); their
+/// union is kept as disjoint per-sector pieces whose areas are summed per cell (never a GEOS union, which loses area
+/// on wedges that share their boundary rays: docs/ground_truth.md "Pieces, not a union"); the ideal observer below
+/// judges each outline point from the sector whose beam sweeps over it. Footprints (Occupied, safety areas, blockers)
+/// stay at the scan start, the grid's stamp.
 ///
 /// Ideal observer: a road user is KNOWN when at least `min_visible_outline` metres of the part of its outline that
 /// faces the sensor are hit by a beam: for a point x of that outline at horizontal distance d, some beam e has its
