@@ -352,8 +352,17 @@ TEST(VruEndToEnd, PedestrianFromBehindAParkedVanOntoTheCrosswalk) {
   // cells) though the ego is nearly stopped, where the two observers should differ little: **a defect of the truth or
   // the stack, not analysed; the bounds below were re-measured to it (agreement 0.965 -> 0.95, unsafe 0.02 -> 0.03,
   // free precision 0.96 -> 0.93, hidden recall 0.85 -> 0.74) and must be tightened again once it is found.**
+  // Session 9 (branch truth): it was the truth's. GEOS's union of the sweep sectors lost visible ground (cells
+  // Hidden behind the stopped ego); the truth now sums disjoint sector pieces (docs/ground_truth.md "Pieces, not a
+  // union"). Measured: agreement 98.26 %, unsafe 0.114 % (24 cells); recall 96.8 98.2 - - 98.8 100; precision 99.8
+  // 84.4 - - 87.9 99.9. The four bounds above are back (unsafe tighter: 0.005). Free recall 0.97 -> 0.95 and
+  // hidden precision 0.90 -> 0.86 are the STACK's change b50ec2d (the speckle closing no longer fills a cell behind
+  // an obstacle of its bin): 254 truth-Free cells it calls Hidden (the safe side; mostly cells whose free share is
+  // 0.9-0.99 in the truth and 0.8-0.9 in the stack, lanes 4001/4002 at t = 6-9 s), the same against the stamp
+  // observer (259 cells, free recall 96.8 %, hidden precision 87.7 %); the stack of 3a5ec78 on the same bag: free
+  // recall 97.9 %, hidden precision 92.3 %, but unsafe 0.865 %.
   judge("urban_crossing_van_crosswalk",
-        {bounds(0.95, 0.03, {0.97, 0.95, -1, -1, 0.74, 0.98}, {0.93, 0.82, -1, -1, 0.90, 0.98}),
+        {bounds(0.965, 0.005, {0.95, 0.95, -1, -1, 0.85, 0.98}, {0.96, 0.82, -1, -1, 0.86, 0.98}),
          {1, 2},
          20,
          1,
@@ -368,6 +377,9 @@ TEST(VruEndToEnd, PeopleShoulderToShoulderOnTheCrosswalk) {
   // agreement 97.71 %, unsafe 0.808 % (148 truth-Hidden cells called Free, as in the van scenario: not analysed);
   // recall 97.2 99.4 - - 88.1 99.7; precision 98.4 82.3 - - 84.3 100. VRUs: 96 of 98 scans fully Occupied
   // (322 of 324 VRU-scans), longest miss 1.
+  // Session 9 (branch truth, the sweep observer's union fixed, docs/ground_truth.md "Pieces, not a union"; main's
+  // b50ec2d stack): agreement 97.90 %, unsafe 0.238 % (50 cells; 391 before, most of them the truth's Hidden behind
+  // the stopped ego).
   judge("urban_crossing_pairs_crosswalk",
         {bounds(0.96, 0.016, {0.95, 0.96, -1, -1, 0.85, 0.97}, {0.96, 0.79, -1, -1, 0.81, 0.98}),
          {1, 2, 3, 4, 5},
