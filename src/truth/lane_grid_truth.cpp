@@ -172,7 +172,7 @@ struct LaneGridTruth::Impl {
   struct Piece {
     G fov, visible;
     Prepared prepared_fov, prepared_visible;
-    core::Box2 box;  // envelope of `fov` (visible lies inside it)
+    core::Box2 box;  // envelope of `fov` and `visible`
   };
   std::vector<std::unique_ptr<Piece>> pieces;
 
