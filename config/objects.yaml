@@ -30,6 +30,7 @@ vru_stopped_speed: 0.2      # ... stopped again below this [m/s]
 max_pedestrian_speed: 4.0   # a pedestrian-sized track surely faster than this is a two-wheeler seen end-on [m/s]
 vru_merge_distance: 0.4     # two pedestrian / two-wheeler tracks are one only when closer than this [m]
 max_time_gap: 1.0       # a longer gap between scans resets the tracks [s]
+azimuth_sigma_deg: 0.2  # cross-range noise of a track's measured centre per metre of range: the LiDAR's azimuth step [deg], in [0, 5]
 # Extents (issue 15): a track's box is the largest seen, and at least its class's prior (the unseen part, grown
 # away from the sensor); a truck's or bus's length prior is dropped once its length has been seen end to end.
 car_length: 4.5         # prior length of a car [m], in [0.5, 30]

@@ -235,6 +235,10 @@ ObjectsNodeletParams loadObjectsParams(const ParamSource& pnh) {
   const double closing_deg = param(pnh, "closing_view_angle_deg", t.closing_view_angle * 180.0 / M_PI);
   requireInRange(pnh, "closing_view_angle_deg", closing_deg, 0.1, 45.0);
   t.closing_view_angle = closing_deg * M_PI / 180.0;
+  // Cross-range noise of a measured centre: the LiDAR's azimuth step [deg in the parameter].
+  const double azimuth_deg = param(pnh, "azimuth_sigma_deg", t.azimuth_sigma * 180.0 / M_PI);
+  requireInRange(pnh, "azimuth_sigma_deg", azimuth_deg, 0.0, 5.0);
+  t.azimuth_sigma = azimuth_deg * M_PI / 180.0;
   const double gap = param(pnh, "max_time_gap", static_cast<double>(t.max_time_gap_ns) * 1e-9);
   t.max_time_gap_ns = static_cast<int64_t>(gap * 1e9);
   // Road users' own motion during the sweep (docs/deskew.md).

@@ -592,3 +592,63 @@ TEST(Tracking, WalkingPedestrianHeadsWhereItWalks) {
   EXPECT_NEAR(o.speed(), 1.5, 0.1);
   EXPECT_NEAR(ilg::wrapAngle(o.box.yaw - 0.5 * kPi), 0.0, 5.0 * kDeg);
 }
+
+namespace {
+
+/// The rear face of a car 95 m ahead of an ego closing at 10 m/s, as a VLP-32C sees it there (returns 0.33 m apart):
+/// a 0.1 m deep face whose seen part slides across the line of sight as returns come and go (issue 15's
+/// parked_half_off: 0.6 to 1.2 m wide, its centre 0.45 m to the right in 0.4 s), or moving across it at @p speed.
+std::vector<Detection> farFace(int scans, double speed, bool jitter) {
+  const double slide[] = {0.19, 0.11, 0.02, -0.17, -0.25, -0.1, 0.05, 0.15, -0.05, -0.2};
+  std::vector<Detection> out;
+  for (int k = 0; k < scans; ++k) {
+    Detection d;
+    d.observed.centre = {25.0, 1.4 + (jitter ? slide[k % 10] : 0.0) + 0.1 * speed * k};
+    d.observed.yaw = 0.0;
+    d.observed.length = 0.1;
+    d.observed.width = 1.0 + 0.02 * (k % 10);
+    d.box = d.observed;
+    d.viewpoint = {-70.0 + k, 3.5};
+    d.height = 1.4;
+    d.cls = ilg::ObjectClass::Unknown;
+    d.num_points = 12;
+    out.push_back(d);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Tracking, AFarFaceWhoseReturnsComeAndGoIsNotMovingSideways) {
+  // The centre of a face 95 m away is known across the line of sight only to the returns' spacing (range x azimuth
+  // step): with that noise (azimuth_sigma, 0.2 deg) the slide is no motion; without it (azimuth_sigma 0, the tracker
+  // before issue 15's fix) the parked car's track was flagged moving sideways and drifted out of its lane.
+  auto run = [](const TrackingParams& p, double speed, bool jitter, int* first_moving) {
+    Tracker tracker(p);
+    const std::vector<Detection> faces = farFace(20, speed, jitter);
+    double top = 0.0;
+    *first_moving = -1;
+    for (int k = 0; k < 20; ++k) {
+      tracker.update(k * kScanNs, {faces[static_cast<std::size_t>(k)]});
+      for (const TrackedObject& o : tracker.objects()) {
+        if (o.moving && *first_moving < 0) *first_moving = k;
+        top = std::max(top, o.speed());
+      }
+    }
+    return top;
+  };
+  int first = -1;
+  TrackingParams before;
+  before.azimuth_sigma = 0.0;
+  run(before, 0.0, true, &first);
+  EXPECT_GE(first, 0) << "the cause: without cross-range noise the slide is motion";
+  const double top = run(TrackingParams(), 0.0, true, &first);
+  EXPECT_EQ(first, -1) << "flagged moving at scan " << first << " (top speed " << top << " m/s)";
+  // A car really crossing the line of sight there at 5 m/s still becomes moving, within a second.
+  run(TrackingParams(), 5.0, true, &first);
+  EXPECT_GE(first, 0);
+  EXPECT_LE(first, 10);
+  TrackingParams bad;
+  bad.azimuth_sigma = -0.1;
+  EXPECT_THROW(bad.validate(), ilg::InvalidArgument);
+}

@@ -61,6 +61,8 @@ void TrackingParams::validate() const {
   requireField(positive(position_sigma), "position_sigma", "must be > 0 [m]");
   requireField(std::isfinite(unseen_sigma_per_m) && unseen_sigma_per_m >= 0.0, "unseen_sigma_per_m",
                "must be >= 0 [m/m]");
+  requireField(std::isfinite(azimuth_sigma) && azimuth_sigma >= 0.0 && azimuth_sigma <= 0.1, "azimuth_sigma",
+               "must be in [0, 0.1] [rad]");
   requireField(positive(init_velocity_sigma), "init_velocity_sigma", "must be > 0 [m/s]");
   requireField(positive(gate_chi2), "gate_chi2", "must be > 0");
   requireField(positive(max_gate_distance), "max_gate_distance", "must be > 0 [m]");
@@ -230,6 +232,14 @@ Tracker::Measurement Tracker::measure(const Track& t, const Detection& d) const 
   Eigen::Matrix2d rot;
   rot << c, -s, s, c;
   m.r = rot * Eigen::Vector2d(sa * sa, sb * sb).asDiagonal() * rot.transpose();
+  // Across the line of sight the returns are range x azimuth step apart: a far face's ends, and so its centre, move
+  // by that much as returns come and go (a car's rear at 95 m seen 0.6, then 1.2 m wide).
+  const double range = v.norm();
+  if (range > 1e-6 && params_.azimuth_sigma > 0.0) {
+    const Point2 across(-v.y() / range, v.x() / range);
+    const double sc = range * params_.azimuth_sigma;
+    m.r += sc * sc * across * across.transpose();
+  }
   return m;
 }
 

@@ -41,6 +41,12 @@ struct TrackingParams {
   double position_sigma = 0.15;  ///< noise of a measured box centre when the whole box was seen [m], > 0
   /// Extra centre noise per metre of box grown beyond the points (unseen sides are guessed) [m/m], >= 0.
   double unseen_sigma_per_m = 0.25;
+  /// Cross-range noise of a measured centre per metre of range [rad], >= 0: across the line of sight a face's ends
+  /// are known only to the returns' spacing, range x the LiDAR's azimuth step (0.2 deg: a VLP-32C or an HDL-64 at
+  /// 10 Hz; 0.33 m at 95 m). Added (in quadrature) to position_sigma across the line of sight, so that a far face
+  /// whose returns come and go does not read as sideways motion (a parked car's first track flagged moving at
+  /// 1.3 m/s, issue 15).
+  double azimuth_sigma = 0.2 * M_PI / 180.0;
   double init_velocity_sigma = 15.0;     ///< velocity prior of a new track [m/s], > 0 (covers an unknown speed)
   double gate_chi2 = 9.21;               ///< Mahalanobis gate on the centre innovation (2 dof: 9.21 = 99 %), > 0
   double max_gate_distance = 5.0;        ///< no association beyond this centre distance [m], > 0
