@@ -195,7 +195,7 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${test_name} interaction_lane_grid_truth)
     endif()
     if(test_name STREQUAL "offline_lane_grid_ros_test" OR test_name STREQUAL "deskew_scenario_ros_test" OR
-       test_name STREQUAL "vru_e2e_ros_test")
+       test_name STREQUAL "vru_e2e_ros_test" OR test_name STREQUAL "lane_grid_compare_ros_test")
       target_link_libraries(${test_name} interaction_lane_grid_eval)
     endif()
     # *_ros_test.cpp: unit tests of the ROS glue and tools (no roscore either), with the ROS libraries.

@@ -1,12 +1,84 @@
 #include "interaction_lane_grid/eval/lane_grid_compare.hpp"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <unordered_map>
 #include <unordered_set>
 
 namespace interaction_lane_grid {
 namespace eval {
+
+namespace {
+
+struct P2 {
+  double x, y;
+};
+
+double segmentDistance(const P2& p, const P2& a, const P2& b) {
+  const double dx = b.x - a.x, dy = b.y - a.y, l2 = dx * dx + dy * dy;
+  const double u = l2 > 0.0 ? std::clamp(((p.x - a.x) * dx + (p.y - a.y) * dy) / l2, 0.0, 1.0) : 0.0;
+  return std::hypot(p.x - (a.x + u * dx), p.y - (a.y + u * dy));
+}
+
+// Inside a convex ring of either orientation (on the border counts).
+bool insideConvex(const P2& p, const std::vector<P2>& ring) {
+  bool pos = false, neg = false;
+  for (std::size_t i = 0; i < ring.size(); ++i) {
+    const P2& a = ring[i];
+    const P2& b = ring[(i + 1) % ring.size()];
+    const double c = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+    pos = pos || c > 0.0;
+    neg = neg || c < 0.0;
+  }
+  return !(pos && neg);
+}
+
+// Distance between two convex rings [m], 0 when they meet. Written apart from the stack's geometry (core::) on
+// purpose: the judge shares no code with what it judges.
+double convexDistance(const std::vector<P2>& a, const std::vector<P2>& b) {
+  if (a.size() < 3 || b.size() < 3) return std::numeric_limits<double>::infinity();
+  if (insideConvex(a[0], b) || insideConvex(b[0], a)) return 0.0;
+  double d = std::numeric_limits<double>::infinity();
+  for (int pass = 0; pass < 2; ++pass) {
+    const std::vector<P2>& p = pass == 0 ? a : b;
+    const std::vector<P2>& q = pass == 0 ? b : a;
+    for (const P2& v : p) {
+      for (std::size_t i = 0; i < q.size(); ++i) d = std::min(d, segmentDistance(v, q[i], q[(i + 1) % q.size()]));
+    }
+  }
+  // Crossing edges with no vertex inside the other ring (a cross shape).
+  auto cross = [](const P2& o, const P2& a, const P2& b) {
+    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+  };
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const P2 &a0 = a[i], &a1 = a[(i + 1) % a.size()];
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      const P2 &b0 = b[j], &b1 = b[(j + 1) % b.size()];
+      if (cross(a0, a1, b0) * cross(a0, a1, b1) < 0.0 && cross(b0, b1, a0) * cross(b0, b1, a1) < 0.0) return 0.0;
+    }
+  }
+  return d;
+}
+
+// A road user's footprint: its box (pose = footprint centre, yaw about z; dimensions x = length, y = width).
+std::vector<P2> footprint(const TrackedObject& o) {
+  const auto& q = o.pose.orientation;
+  const double yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+  const double c = std::cos(yaw), s = std::sin(yaw), hl = 0.5 * o.dimensions.x, hw = 0.5 * o.dimensions.y;
+  const double x = o.pose.position.x, y = o.pose.position.y;
+  std::vector<P2> r;
+  for (const auto& [a, b] : std::array<std::pair<double, double>, 4>{{{hl, hw}, {-hl, hw}, {-hl, -hw}, {hl, -hw}}})
+    r.push_back({x + a * c - b * s, y + a * s + b * c});
+  return r;
+}
+
+GridAgreement compareImpl(const LaneGrid& output, const LaneGrid& truth, const TrackedObjectArray* road_users,
+                          double reach);
+
+}  // namespace
 
 const char* stateName(int state) {
   static const char* names[6] = {"free", "occupied", "protected", "safety", "hidden", "unknown"};
@@ -51,6 +123,8 @@ void GridAgreement::add(const GridAgreement& o) {
     for (int s = 0; s < 6; ++s) confusion[t][s] += o.confusion[t][s];
   unsafe.insert(unsafe.end(), o.unsafe.begin(), o.unsafe.end());
   lane_mismatches.insert(lane_mismatches.end(), o.lane_mismatches.begin(), o.lane_mismatches.end());
+  neighbour_checked = neighbour_checked || o.neighbour_checked;
+  neighbour_occupied.insert(neighbour_occupied.end(), o.neighbour_occupied.begin(), o.neighbour_occupied.end());
 }
 
 std::string GridAgreement::table() const {
@@ -90,6 +164,13 @@ std::string GridAgreement::classes() const {
                 100.0 * rate(), static_cast<unsigned long long>(compared), unsafe.size(), 100.0 * unsafeFraction(),
                 lane_mismatches.size(), laneMismatchFrames(), static_cast<unsigned long long>(unmatched));
   out += buf;
+  if (neighbour_checked) {
+    std::snprintf(buf, sizeof(buf),
+                  "neighbour-lane Occupied (output occupied, truth not, beside a road user with no truth cell on "
+                  "that lane) %zu\n",
+                  neighbour_occupied.size());
+    out += buf;
+  }
   return out;
 }
 
@@ -127,6 +208,23 @@ std::vector<std::string> GridAgreement::violations(const ClassBounds& b, uint64_
     }
     if (unsafe.size() > max_listed) v.push_back("  ... " + std::to_string(unsafe.size() - max_listed) + " more");
   }
+  if (b.max_neighbour_occupied >= 0 &&
+      (!neighbour_checked || neighbour_occupied.size() > static_cast<std::size_t>(b.max_neighbour_occupied))) {
+    v.push_back(neighbour_checked
+                    ? "neighbour-lane Occupied cells " + std::to_string(neighbour_occupied.size()) + " > " +
+                          std::to_string(b.max_neighbour_occupied) + ":"
+                    : std::string("neighbour-lane Occupied cells bounded but not counted (no road users)"));
+    for (std::size_t i = 0; i < neighbour_occupied.size() && i < max_listed; ++i) {
+      const NeighbourOccupiedCell& n = neighbour_occupied[i];
+      std::snprintf(buf, sizeof(buf),
+                    "  t = %6.2f s lane %lld cell %u (s %.1f..%.1f m): truth %s, road user %d %.2f m away",
+                    seconds(n.stamp_ns), static_cast<long long>(n.lane), n.index, n.s_begin, n.s_end,
+                    stateName(n.truth), n.road_user, n.gap);
+      v.push_back(buf);
+    }
+    if (neighbour_occupied.size() > max_listed)
+      v.push_back("  ... " + std::to_string(neighbour_occupied.size() - max_listed) + " more");
+  }
   if (b.lanes_must_match && laneMismatchFrames() > b.max_lane_mismatch_frames) {
     v.push_back(std::to_string(lane_mismatches.size()) + " lanes present on one side only, in " +
                 std::to_string(laneMismatchFrames()) +
@@ -142,9 +240,26 @@ std::vector<std::string> GridAgreement::violations(const ClassBounds& b, uint64_
 }
 
 GridAgreement compare(const LaneGrid& output, const LaneGrid& truth) {
+  return compareImpl(output, truth, nullptr, 0.0);
+}
+
+GridAgreement compare(const LaneGrid& output, const LaneGrid& truth, const TrackedObjectArray& truth_road_users,
+                      double reach) {
+  return compareImpl(output, truth, &truth_road_users, reach);
+}
+
+namespace {
+
+GridAgreement compareImpl(const LaneGrid& output, const LaneGrid& truth, const TrackedObjectArray* road_users,
+                          double reach) {
   GridAgreement g;
   const uint64_t stamp = output.header.stamp.toNSec();
   g.frames = 1;
+  g.neighbour_checked = road_users != nullptr;
+  std::vector<std::vector<P2>> feet;
+  if (road_users != nullptr) {
+    for (const auto& o : road_users->objects) feet.push_back(footprint(o));
+  }
   if (output.status == LaneGrid::NO_OUTPUT && output.lanes.empty()) {
     g.no_output_frames = 1;
     return g;
@@ -183,6 +298,27 @@ GridAgreement compare(const LaneGrid& output, const LaneGrid& truth) {
                              best->state == LaneGridCell::HIDDEN || best->state == LaneGridCell::UNKNOWN;
       if (said_clear && not_clear)
         g.unsafe.push_back({stamp, l.lane, c.index, c.s_begin, c.s_end, best->state, c.state});
+      if (road_users != nullptr && c.state == LaneGridCell::OCCUPIED && best->state != LaneGridCell::OCCUPIED) {
+        // Whose is it? The true road user nearest the cell; a neighbour's when that one has no truth cell here.
+        std::vector<P2> cell;
+        for (const auto& p : c.polygon) cell.push_back({p.x, p.y});
+        std::size_t nearest = feet.size();
+        double gap = reach;
+        for (std::size_t k = 0; k < feet.size(); ++k) {
+          const double d = convexDistance(cell, feet[k]);
+          if (d <= gap) {
+            gap = d;
+            nearest = k;
+          }
+        }
+        if (nearest == feet.size()) continue;
+        const int32_t id = road_users->objects[nearest].id;
+        bool on_this_lane = false;
+        for (const auto& t : tc)
+          on_this_lane = on_this_lane || (t.state == LaneGridCell::OCCUPIED && t.occupying_object == id);
+        if (!on_this_lane)
+          g.neighbour_occupied.push_back({stamp, l.lane, c.index, c.s_begin, c.s_end, best->state, id, gap});
+      }
     }
   }
   for (const auto& l : truth.lanes) {
@@ -190,6 +326,8 @@ GridAgreement compare(const LaneGrid& output, const LaneGrid& truth) {
   }
   return g;
 }
+
+}  // namespace
 
 }  // namespace eval
 }  // namespace interaction_lane_grid

@@ -15,6 +15,7 @@
 #include <rosbag/view.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
+#include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/eval/lane_grid_compare.hpp"
 
 namespace fs = std::filesystem;
@@ -61,11 +62,23 @@ void runCase(const Case& c) {
   };
   read(dir / "in.bag", "/ground_truth/lane_grid", truth);
   read(dir / "out.bag", "/lane_grid", out);
+  // The true road users of each scan, for the neighbour-lane check (issue 15).
+  std::map<uint64_t, ilg::TrackedObjectArray::ConstPtr> road_users;
+  {
+    rosbag::Bag b((dir / "in.bag").string());
+    for (const auto& m : rosbag::View(b, rosbag::TopicQuery("/ground_truth/objects"))) {
+      auto a = m.instantiate<ilg::TrackedObjectArray>();
+      road_users[a->header.stamp.toNSec()] = a;
+    }
+  }
   EXPECT_EQ(out.size(), truth.size()) << "one LaneGrid per scan";
   ilg::eval::GridAgreement total;
   for (const auto& [stamp, t] : truth) {
     auto it = out.find(stamp);
-    if (it != out.end()) total.add(ilg::eval::compare(*it->second, *t));
+    if (it == out.end()) continue;
+    auto ru = road_users.find(stamp);
+    total.add(ru != road_users.end() ? ilg::eval::compare(*it->second, *t, *ru->second)
+                                     : ilg::eval::compare(*it->second, *t));
   }
   std::printf("[ report ] offline %s: %zu frames, %llu cells, agreement %.4f\n%s%s", c.scenario, out.size(),
               static_cast<unsigned long long>(total.compared), total.rate(), total.table().c_str(),
@@ -81,9 +94,13 @@ void runCase(const Case& c) {
 // about twice the measured share); the issue's targets are stated there, with how far each scenario is from them.
 // Order of the classes: free, occupied, protected, safety, hidden, unknown; -1: not judged (a class is judged only
 // over at least 50 cells anyway).
+// Neighbour-lane Occupied cells (issue 15: an output Occupied cell on a lane where the truth has none, beside a true
+// road user that occupies no truth cell of that lane): 0 allowed unless a case says otherwise with its measured count.
 ilg::eval::ClassBounds bounds(double agreement, double max_unsafe, std::array<double, 6> recall,
-                              std::array<double, 6> precision, std::size_t lane_mismatch_frames = 0) {
+                              std::array<double, 6> precision, std::size_t lane_mismatch_frames = 0,
+                              int64_t max_neighbour_occupied = 0) {
   ilg::eval::ClassBounds b;
+  b.max_neighbour_occupied = max_neighbour_occupied;
   b.agreement = agreement;
   b.max_unsafe_fraction = max_unsafe;
   b.recall = recall;
@@ -108,8 +125,11 @@ TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
            bounds(0.975, 0.003, {0.97, 0.85, 0.9, 0.50, 0.95, 0.97}, {0.97, 0.90, 0.9, 0.75, 0.78, 0.97})});
   // Measured: agreement 98.33 %, unsafe 0.583 %; recall 99.8 95.2 - 80.8 96.0 93.5; precision 99.2 96.4 - 84.0 74.0
   // 100 (the per-bin far limit on cambered ground differs from the truth's flat-ground rule: docs/field_of_view.md).
+  // Branch occ15 (road users on no AOI lane occupy the cells under them; cross-range noise in the tracker):
+  // agreement 98.24 %, unsafe 0.417 %; recall 99.4 98.2 - 88.5 95.7 93.9; precision 99.5 100 - 83.6 77.5 97.1; no
+  // neighbour-lane Occupied cell. Occupied recall 0.90 -> 0.96.
   runCase({"ground_camber_kerbs", "builtin:overtaking", 2012,
-           bounds(0.965, 0.01, {0.97, 0.90, 0.9, 0.70, 0.90, 0.88}, {0.96, 0.90, 0.9, 0.75, 0.65, 0.97})});
+           bounds(0.965, 0.01, {0.97, 0.96, 0.9, 0.70, 0.90, 0.88}, {0.96, 0.90, 0.9, 0.75, 0.65, 0.97})});
 }
 
 TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
@@ -123,16 +143,26 @@ TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
   // Protected cells are there (t 11.2-11.9 s, merging lanes 45274..45306 upstream of the roundabout), where the
   // truth has no Protected cell (118 Unknown, 21 Hidden): the stack's Protected rule against the truth's (branch
   // protect changes it), not judged here until it is merged; they count in the unsafe share, which is bounded.
+  // Branch occ15: road users the characterizer matched to no AOI lane (across a lane line, in the roundabout) now
+  // occupy the unseen cells under them: agreement 98.49 %, unsafe 0.117 %; recall 98.5 97.6 - 85.7(14) 96.3 99.7;
+  // precision 99.8 90.1 - 36.4(22) 89.5 99.6; Occupied recall 91.6 -> 97.6 % (bound 0.86 -> 0.95). Neighbour-lane
+  // Occupied cells: 30 (target 0, an open defect): at lane starts in the junctions (cell 0 of 45314, -45356..-45368,
+  // ...), the tracked box or its returns 0.0-0.5 m beyond the true footprint (26 of 30 within 0.35 m) on a lane the
+  // road user does not touch; 18 of them with no occupied grid evidence (a tracked footprint's edge, matched to a
+  // lane or, since this branch, on none: not measured apart), 12 with some; bounded at the measured count.
   runCase({"karlsruhe", "", 45320,
-           bounds(0.965, 0.007, {0.96, 0.86, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97})});
+           bounds(0.965, 0.007, {0.96, 0.95, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97}, 0, 30)});
 }
 
 TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
   // The lane from the left lies behind a corner building (issue 14's new scene): the truth calls it Hidden, not
   // Free, and the stack must too. Measured: agreement 99.79 %, unsafe 0.012 %; recall free 99.8 hidden 99.8 unknown
   // 99.9 (occupied 12 cells, not judged); precision free 100 hidden 99.8 unknown 99.0.
+  // Branch occ15: agreement 99.73 %, unsafe 0.020 %; occupied 17 truth cells (29.4 %, not judged). Neighbour-lane
+  // Occupied cells: 3 (lane 1011 cell 2 at t = 7.4-7.6 s, under road user 3's footprint edge where the truth has no
+  // Occupied cell: it does not know that road user yet, too little of its outline seen); bounded at the count.
   runCase({"t_intersection_building", "builtin:t_intersection", 1013,
-           bounds(0.98, 0.002, {0.97, 0.9, 0.9, 0.9, 0.95, 0.97}, {0.97, 0.9, 0.9, 0.5, 0.95, 0.97})});
+           bounds(0.98, 0.002, {0.97, 0.9, 0.9, 0.9, 0.95, 0.97}, {0.97, 0.9, 0.9, 0.5, 0.95, 0.97}, 0, 3)});
 }
 
 TEST(OfflineLaneGrid, MatchesTheTruthOfASimulatedBag) {
@@ -183,8 +213,13 @@ TEST(OfflineLaneGrid, LeftTurnWithAWaitingBusHidingAnOncomingCar) {
   // Occupied recall is the 12 m bus, tracked as a short box today (550 of its 720 truth-Occupied cells called
   // Hidden): the long-vehicle extents fix (branch extents) should raise it; the bound is today's figure less a margin.
   // The hidden oncoming car is unknown to the truth too: its lane reads Hidden on both sides.
+  // Branch occ15: the bus was tracked right (12.0 x 2.6 m, centre within 0.05 m) but stands on the connector 1032,
+  // no AOI lane, so the characterizer dropped it and its cells on 1034 and 1012 stayed Hidden (560 of 720). A road
+  // user on no AOI lane now occupies the unseen cells under it: agreement 97.74 -> 99.81 %, unsafe 0.076 %; recall
+  // 99.9 97.9 - - 99.8 99.9; precision 99.8 100 - - 99.6 99.8 (Occupied recall 22.2 -> 97.9 %, Hidden precision
+  // 89.5 -> 99.6 %); no neighbour-lane Occupied cell.
   runCase({"left_turn_bus", "builtin:t_intersection", 1006,
-           bounds(0.96, 0.001, {0.97, 0.20, 0.9, 0.9, 0.97, 0.98}, {0.98, 0.80, 0.9, 0.9, 0.85, 0.98})});
+           bounds(0.985, 0.001, {0.97, 0.96, 0.9, 0.9, 0.97, 0.98}, {0.98, 0.97, 0.9, 0.9, 0.97, 0.98})});
 }
 
 TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
@@ -205,8 +240,14 @@ TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
   // The stack's field of view along the sweep (branch sweepfov) and the sweep observer the default: agreement
   // 98.50 %, unsafe 0.412 % (57 truth-Hidden, 20 truth-Unknown cells called Free); recall 99.4 89.4 - - 97.1 99.4;
   // precision 99.4 100 - - 96.1 96.3. Unknown recall back to its bound before issue 15 (0.98: 1.4 points under).
+  // Branch occ15: agreement 98.64 %, unsafe 0.412 %; recall 99.4 91.5 - - 97.1 99.4; precision 99.4 100 - - 96.2
+  // 97.0; no neighbour-lane Occupied cell. Occupied recall 89.4 -> 91.5 % (bound 0.87 -> 0.90), still under the
+  // 95 % target: 100 of the 107 missed cells are car 1003's, 95 m ahead, at t = 0-1.0 s: no track in the first two
+  // scans (birth after 3 hits), then a track whose measured centre slides sideways with the seen part of its rear
+  // face (y 1.59 -> 1.00 m in 0.6 s, the true centre at 1.4), flagged moving at 1.0-1.4 m/s across its lane and
+  // replaced by a new track at 1.1 s. Cause of the slide (clusterer, range 85-95 m) not found.
   runCase({"parked_half_off", "builtin:overtaking", 2023,
-           bounds(0.955, 0.008, {0.97, 0.87, 0.48, 0.9, 0.95, 0.98}, {0.97, 0.97, 0.95, 0.9, 0.90, 0.93})});
+           bounds(0.955, 0.008, {0.97, 0.90, 0.48, 0.9, 0.95, 0.98}, {0.97, 0.97, 0.95, 0.9, 0.90, 0.93})});
 }
 
 TEST(OfflineLaneGrid, ARoadUserDrivesInFromBeyondTheHorizon) {
@@ -217,8 +258,17 @@ TEST(OfflineLaneGrid, ARoadUserDrivesInFromBeyondTheHorizon) {
   // 88.6 - 61.9 99.1 100; precision 99.9 95.6 - 100 90.9 98.3. Against the stamp-pose truth the same stack meets the
   // bounds above (0.013 % unsafe): the sweep observer knows the fast car at other scans (Safety 97 truth cells, 17 of
   // them Unknown to the stack). Safety recall 0.65 -> 0.58 and Hidden precision 0.93 -> 0.88 re-measured for it.
+  // Branch occ15 (cross-range noise in the tracker, azimuth_sigma 0.2 deg): the fast car's first track, seen head-on
+  // at 90 m, read the sliding lateral centre of its front face as -1.9..-2.6 m/s sideways and stayed a 2.0 x 0.8 m
+  // two-wheeler box (front right, rear 2.5 m short) until t = 7.3 s; with the noise its lateral speed stays under
+  // 0.5 m/s and it is a 4.5 x 1.8 m car from 6.6 s. Agreement 99.67 %, unsafe 0.048 %; recall 99.8 94.5 - 63.9 99.1
+  // 100; precision 99.9 97.7 - 100 91.2 98.6; no neighbour-lane Occupied cell. Occupied recall 88.6 -> 94.5 % (bound
+  // 0.78 -> 0.93), Safety 61.9 -> 63.9 % (0.58 -> 0.62). The Safety misses left (35 of 97): 18 in the car's first
+  // frame in view (no track before 3 hits), 13 Free cells just ahead of a moving car that the sweep observer calls
+  // 13-37 % Hidden (the car at its swept time shadows them; the stack's free space sees them at the stamp), 4
+  // Occupied by grid evidence ahead of the car's box (0.04-0.28 m2 of its front smeared before its track moves).
   runCase({"beyond_horizon", "builtin:t_intersection", 1013,
-           bounds(0.98, 0.0015, {0.97, 0.78, 0.9, 0.58, 0.86, 0.98}, {0.98, 0.80, 0.9, 0.93, 0.88, 0.95})});
+           bounds(0.98, 0.0015, {0.97, 0.93, 0.9, 0.62, 0.86, 0.98}, {0.98, 0.95, 0.9, 0.93, 0.88, 0.95})});
 }
 
 // Issue 14 section 3 / issue 15 "Object extents": trucks and buses on AOI lanes (branch extents).
@@ -252,6 +302,10 @@ TEST(OfflineLaneGrid, LongVehiclesOnAoiLanes) {
   // 0.97). Safety recall 0.95 -> 0.92 (LOWERED, for the lead to judge): 93.6 % against the sweep observer, which
   // the truth now uses (branch sweeptruth measured 93.4 % with it and the stamp-pose FOV: the truth's change, not
   // this branch's); not investigated further.
+  // Branch occ15: unchanged (agreement 99.54 %, Safety recall 93.6 %, no neighbour-lane Occupied cell). The 29
+  // Safety misses: 8 in the first two frames (no track yet), 21 Free cells 1.3-2 m ahead of the moving car that the
+  // sweep observer calls 10-21 % Hidden (the car's shadow at its swept time; the stack's free space at the stamp
+  // sees 2-9 %): the truth's sweep-time shadow against the stack's stamp-time free space, not an object error.
   runCase({"truck_parked", "builtin:overtaking", 2015,
            bounds(0.975, 0.004, {0.97, 0.97, 0.9, 0.92, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.97, 0.93, 0.97})});
 }
