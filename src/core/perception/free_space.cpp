@@ -11,6 +11,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/common/input_checks.hpp"
 #include "interaction_lane_grid/core/perception/lidar_spec.hpp"
@@ -51,13 +55,32 @@ inline float fastAtan2(float y, float x) {
   return y < 0.0f ? -r : r;
 }
 
+/// Bin of an azimuth [rad] in [-pi, pi] (FreeSpaceEstimator::binOf): bins of @p bins_ per revolution from -pi.
+struct AzimuthBins {
+  double inv_step;  // bins per radian
+  std::size_t bins;
+  std::size_t of(double azimuth_rad) const {
+    const auto b = static_cast<long>((azimuth_rad + kPi) * inv_step);
+    if (b < 0) return 0;
+    return static_cast<std::size_t>(b) >= bins ? static_cast<std::size_t>(b) - bins : static_cast<std::size_t>(b);
+  }
+};
+
 /// The x, y, z fields of a view, copied out of it: the view's data is bytes, which may alias anything, so the
 /// compiler would otherwise reload the view's fields after every store in the loops.
 struct XyzReader {
   const std::uint8_t* data;
   std::size_t stride, xo, yo, zo;
+  /// x, y, z are consecutive floats and 16 bytes from x stay inside the point's record: four points load as four
+  /// 16-byte words (the Velodyne / LidarPoint layouts).
+  bool packed;
   explicit XyzReader(const PointCloudView& v)
-      : data(v.data), stride(v.stride), xo(v.x_offset), yo(v.y_offset), zo(v.z_offset) {}
+      : data(v.data),
+        stride(v.stride),
+        xo(v.x_offset),
+        yo(v.y_offset),
+        zo(v.z_offset),
+        packed(v.y_offset == v.x_offset + 4 && v.z_offset == v.x_offset + 8 && v.stride >= v.x_offset + 16) {}
   void read(std::size_t i, float* x, float* y, float* z) const {
     const std::uint8_t* p = data + i * stride;
     std::memcpy(x, p + xo, sizeof(float));
@@ -65,6 +88,64 @@ struct XyzReader {
     std::memcpy(z, p + zo, sizeof(float));
   }
 };
+
+/// A run of points moved to the fixed frame (PointTransform::applyRun): offsets from the polar origin, height and
+/// horizontal range [m], and whether to use them (finite, range within [min_range, max_range]). Small enough to
+/// stay in L1 between the vector pass that fills it and the scalar pass that bins it.
+struct PointRun {
+  static constexpr std::size_t kSize = 256;
+  static constexpr std::uint32_t kOutside = 0xFFFFFFFFu;
+  alignas(16) float dx[kSize], dy[kSize], pz[kSize], range[kSize];
+  alignas(16) std::uint32_t cell[kSize];      // with a CellMap: grid index of the point's cell, kOutside off the grid
+  alignas(16) std::uint32_t atan_bin[kSize];  // bin of fastAtan2(dy, dx)
+  alignas(16) std::uint8_t valid[kSize];
+};
+
+/// Cells of the grid from offsets to the polar origin (the window centre) [m]: column = dx * inv_res + half_x.
+struct CellMap {
+  float inv_res, half_x, half_y, nx, ny;
+  std::uint32_t row_cells;
+  /// The same float operations as the vector pass; truncation is floor for the non-negative values kept
+  /// (std::floor is a libm call without SSE4.1).
+  std::uint32_t cellOf(float dx, float dy) const {
+    const float cx = dx * inv_res + half_x, cy = dy * inv_res + half_y;
+    if (!(cx >= 0.0f && cy >= 0.0f && cx < nx && cy < ny)) return PointRun::kOutside;
+    return static_cast<std::uint32_t>(cy) * row_cells + static_cast<std::uint32_t>(cx);
+  }
+};
+
+#if defined(__SSE2__)
+/// bins.of(fastAtan2(dy, dx)) of four points: the scalar operations lane by lane, in the same order (the
+/// branches as selects), so the same bits.
+inline void atanBins(__m128 x, __m128 y, const AzimuthBins& bins, std::uint32_t* out) {
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  const __m128 ax = _mm_andnot_ps(sign, x), ay = _mm_andnot_ps(sign, y);
+  const __m128 x_wider = _mm_cmpgt_ps(ax, ay);
+  const __m128 mx = _mm_or_ps(_mm_and_ps(x_wider, ax), _mm_andnot_ps(x_wider, ay));
+  const __m128 mn = _mm_or_ps(_mm_and_ps(x_wider, ay), _mm_andnot_ps(x_wider, ax));
+  const __m128 a = _mm_div_ps(mn, mx), s = _mm_mul_ps(a, a);
+  __m128 t = _mm_add_ps(_mm_set1_ps(0.05265332f), _mm_mul_ps(s, _mm_set1_ps(-0.01172120f)));
+  t = _mm_add_ps(_mm_set1_ps(-0.11643287f), _mm_mul_ps(s, t));
+  t = _mm_add_ps(_mm_set1_ps(0.19354346f), _mm_mul_ps(s, t));
+  t = _mm_add_ps(_mm_set1_ps(-0.33262347f), _mm_mul_ps(s, t));
+  t = _mm_add_ps(_mm_set1_ps(0.99997726f), _mm_mul_ps(s, t));
+  __m128 r = _mm_mul_ps(a, t);
+  const __m128 y_wider = _mm_cmpgt_ps(ay, ax);
+  r = _mm_or_ps(_mm_and_ps(y_wider, _mm_sub_ps(_mm_set1_ps(1.57079633f), r)), _mm_andnot_ps(y_wider, r));
+  const __m128 x_neg = _mm_cmplt_ps(x, _mm_setzero_ps());
+  r = _mm_or_ps(_mm_and_ps(x_neg, _mm_sub_ps(_mm_set1_ps(3.14159265f), r)), _mm_andnot_ps(x_neg, r));
+  r = _mm_xor_ps(r, _mm_and_ps(_mm_cmplt_ps(y, _mm_setzero_ps()), sign));  // y < 0: -r
+  r = _mm_andnot_ps(_mm_cmpeq_ps(mx, _mm_setzero_ps()), r);                // mx == 0: 0
+  const __m128d pi = _mm_set1_pd(kPi), inv = _mm_set1_pd(bins.inv_step);
+  const __m128i b01 = _mm_cvttpd_epi32(_mm_mul_pd(_mm_add_pd(_mm_cvtps_pd(r), pi), inv));
+  const __m128i b23 = _mm_cvttpd_epi32(_mm_mul_pd(_mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(r, r)), pi), inv));
+  __m128i b = _mm_unpacklo_epi64(b01, b23);
+  b = _mm_andnot_si128(_mm_cmpgt_epi32(_mm_setzero_si128(), b), b);  // < 0: 0
+  const __m128i n = _mm_set1_epi32(static_cast<std::int32_t>(bins.bins));
+  b = _mm_sub_epi32(b, _mm_and_si128(_mm_cmpgt_epi32(b, _mm_sub_epi32(n, _mm_set1_epi32(1))), n));  // >= n: - n
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(out), b);
+}
+#endif
 
 /// Sensor-to-map transform for the per-point loops, in float and relative to the polar origin: float keeps the
 /// loops short, and relative coordinates are small (< 150 m), so float is exact to ~10 um even at UTM offsets.
@@ -89,6 +170,86 @@ struct PointTransform {
     *dy = r[3] * x + r[4] * y + r[5] * z + ty;
     *pz = r[6] * x + r[7] * y + r[8] * z + tz;
     return true;
+  }
+  /// Points [i, i + n) of @p in (n <= PointRun::kSize) moved, with their ranges and validity. Packed points four
+  /// at a time with SSE2: the same float operations in the same order as apply() (no FMA), so the same bits.
+  /// With @p cells also the cell of every point.
+  /// With @p cells also the cell of every point. Every point's bin by fastAtan2, @p bins (vector lanes: the same
+  /// float and double operations, so the same bins).
+  void applyRun(const XyzReader& in, std::size_t i, std::size_t n, float min_r, float max_r, const AzimuthBins& bins,
+                PointRun* out, const CellMap* cells = nullptr) const {
+    std::size_t j = 0;
+#if defined(__SSE2__)
+    if (in.packed) {
+      const __m128i exp = _mm_set1_epi32(0x7f800000);
+      const __m128 lo = _mm_set1_ps(min_r), hi = _mm_set1_ps(max_r);
+      const __m128 r0 = _mm_set1_ps(r[0]), r1 = _mm_set1_ps(r[1]), r2 = _mm_set1_ps(r[2]);
+      const __m128 r3 = _mm_set1_ps(r[3]), r4 = _mm_set1_ps(r[4]), r5 = _mm_set1_ps(r[5]);
+      const __m128 r6 = _mm_set1_ps(r[6]), r7 = _mm_set1_ps(r[7]), r8 = _mm_set1_ps(r[8]);
+      const __m128 vtx = _mm_set1_ps(tx), vty = _mm_set1_ps(ty), vtz = _mm_set1_ps(tz);
+      // Cell constants out of the loop (the stores to *out may alias *cells for the compiler).
+      const CellMap cm = cells != nullptr ? *cells : CellMap{0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0};
+      const __m128 c_inv = _mm_set1_ps(cm.inv_res), c_hx = _mm_set1_ps(cm.half_x), c_hy = _mm_set1_ps(cm.half_y);
+      const __m128 c_nx = _mm_set1_ps(cm.nx), c_ny = _mm_set1_ps(cm.ny);
+      const __m128i c_rc = _mm_set1_epi32(static_cast<std::int32_t>(cm.row_cells));
+      const AzimuthBins ab = bins;
+      // Byte j of kValid[m]: bit j of the 4-bit mask m.
+      static constexpr std::uint32_t kValid[16] = {
+          0x00000000, 0x00000001, 0x00000100, 0x00000101, 0x00010000, 0x00010001, 0x00010100, 0x00010101,
+          0x01000000, 0x01000001, 0x01000100, 0x01000101, 0x01010000, 0x01010001, 0x01010100, 0x01010101};
+      const std::uint8_t* p = in.data + i * in.stride + in.xo;
+      for (; j + 4 <= n; j += 4, p += 4 * in.stride) {
+        __m128 x = _mm_loadu_ps(reinterpret_cast<const float*>(p));
+        __m128 y = _mm_loadu_ps(reinterpret_cast<const float*>(p + in.stride));
+        __m128 z = _mm_loadu_ps(reinterpret_cast<const float*>(p + 2 * in.stride));
+        __m128 w = _mm_loadu_ps(reinterpret_cast<const float*>(p + 3 * in.stride));
+        _MM_TRANSPOSE4_PS(x, y, z, w);  // x, y, z: the four points' coordinates
+        // Finite: exponent bits not all set, in all three coordinates.
+        const __m128i nf = _mm_or_si128(_mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(x), exp), exp),
+                                        _mm_or_si128(_mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(y), exp), exp),
+                                                     _mm_cmpeq_epi32(_mm_and_si128(_mm_castps_si128(z), exp), exp)));
+        const __m128 dx =
+            _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(r0, x), _mm_mul_ps(r1, y)), _mm_mul_ps(r2, z)), vtx);
+        const __m128 dy =
+            _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(r3, x), _mm_mul_ps(r4, y)), _mm_mul_ps(r5, z)), vty);
+        const __m128 pz =
+            _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(r6, x), _mm_mul_ps(r7, y)), _mm_mul_ps(r8, z)), vtz);
+        const __m128 range = _mm_sqrt_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)));
+        const __m128 ok =
+            _mm_andnot_ps(_mm_castsi128_ps(nf), _mm_and_ps(_mm_cmpge_ps(range, lo), _mm_cmple_ps(range, hi)));
+        _mm_store_ps(out->dx + j, dx);
+        _mm_store_ps(out->dy + j, dy);
+        _mm_store_ps(out->pz + j, pz);
+        _mm_store_ps(out->range + j, range);
+        std::memcpy(out->valid + j, &kValid[_mm_movemask_ps(ok)], 4);
+        atanBins(dx, dy, ab, out->atan_bin + j);
+        if (cells != nullptr) {
+          const __m128 cx = _mm_add_ps(_mm_mul_ps(dx, c_inv), c_hx);
+          const __m128 cy = _mm_add_ps(_mm_mul_ps(dy, c_inv), c_hy);
+          const __m128 zero = _mm_setzero_ps();
+          const __m128i inside =
+              _mm_castps_si128(_mm_and_ps(_mm_and_ps(_mm_cmpge_ps(cx, zero), _mm_cmpge_ps(cy, zero)),
+                                          _mm_and_ps(_mm_cmplt_ps(cx, c_nx), _mm_cmplt_ps(cy, c_ny))));
+          // row * row_cells + column in uint32 (SSE2 multiplies lanes 0, 2 and 1, 3 into 64 bits).
+          const __m128i row = _mm_cvttps_epi32(cy), col = _mm_cvttps_epi32(cx);
+          const __m128i p02 = _mm_shuffle_epi32(_mm_mul_epu32(row, c_rc), _MM_SHUFFLE(0, 0, 2, 0));
+          const __m128i p13 = _mm_shuffle_epi32(_mm_mul_epu32(_mm_srli_si128(row, 4), c_rc), _MM_SHUFFLE(0, 0, 2, 0));
+          const __m128i index = _mm_add_epi32(_mm_unpacklo_epi32(p02, p13), col);
+          // Off the grid: all bits set (kOutside).
+          _mm_storeu_si128(reinterpret_cast<__m128i*>(out->cell + j),
+                           _mm_or_si128(index, _mm_andnot_si128(inside, _mm_set1_epi32(-1))));
+        }
+      }
+    }
+#endif
+    for (; j < n; ++j) {
+      out->valid[j] = 0;
+      if (!apply(in, i + j, &out->dx[j], &out->dy[j], &out->pz[j])) continue;
+      out->range[j] = std::sqrt(out->dx[j] * out->dx[j] + out->dy[j] * out->dy[j]);
+      out->valid[j] = out->range[j] >= min_r && out->range[j] <= max_r ? 1 : 0;
+      out->atan_bin[j] = static_cast<std::uint32_t>(bins.of(fastAtan2(out->dy[j], out->dx[j])));
+      if (cells != nullptr) out->cell[j] = cells->cellOf(out->dx[j], out->dy[j]);
+    }
   }
 };
 
@@ -446,21 +607,21 @@ struct FreeSpaceEstimator::BinCache {
         blind(e.blind_.data()),
         min_r(static_cast<float>(e.params_.min_range_m)),
         max_r(static_cast<float>(e.params_.max_range_m)) {}
-  /// Point i from the polar origin: offsets, height, horizontal range [m] and bin. False when it has no finite
-  /// transform, lies outside [min_range, max_range] or in a blind bin: the caller ignores it.
-  bool locate(const XyzReader& in, const PointTransform& tf, std::size_t i, float* dx, float* dy, float* pz,
-              float* range, std::size_t* bin) {
-    if (!tf.apply(in, i, dx, dy, pz)) return false;
-    *range = std::sqrt(*dx * *dx + *dy * *dy);
-    if (!(*range >= min_r && *range <= max_r)) return false;
-    *bin = binOf(*dx, *dy);
+  /// Bin of point j of @p run (PointTransform::applyRun), in scan order (the cache follows the scan). False when
+  /// the point is not to be used: no finite transform, outside [min_range, max_range] or in a blind bin.
+  bool locate(const PointRun& run, std::size_t j, std::size_t* bin) {
+    if (run.valid[j] == 0) return false;
+    *bin = binOf(run.dx[j], run.dy[j], run.atan_bin[j]);
     return blind[*bin] == 0;
   }
-  std::size_t binOf(float dx, float dy) {
+  /// The point's bin: `last` while the point is within its edges, else the bin by fastAtan2 (@p atan_bin). When
+  /// that is `last` anyway the edge test cannot change the answer and is skipped (most points).
+  std::size_t binOf(float dx, float dy, std::size_t atan_bin) {
+    if (atan_bin == last) return last;
     const bool same = static_cast<double>(dy) * cos_lo - static_cast<double>(dx) * sin_lo >= 0.0 &&
                       static_cast<double>(dy) * cos_hi - static_cast<double>(dx) * sin_hi < 0.0;
     if (same) return last;
-    last = est.binOf(fastAtan2(dy, dx));
+    last = atan_bin;
     const std::size_t hi = last + 1 == est.bins_ ? 0 : last + 1;
     cos_lo = est.edge_cos_[last];
     sin_lo = est.edge_sin_[last];
@@ -476,9 +637,7 @@ struct FreeSpaceEstimator::BinCache {
 };
 
 std::size_t FreeSpaceEstimator::binOf(double azimuth_rad) const {
-  const auto b = static_cast<long>((azimuth_rad + kPi) * inv_bin_step_);
-  if (b < 0) return 0;
-  return static_cast<std::size_t>(b) >= bins_ ? static_cast<std::size_t>(b) - bins_ : static_cast<std::size_t>(b);
+  return AzimuthBins{inv_bin_step_, bins_}.of(azimuth_rad);
 }
 
 double FreeSpaceEstimator::groundShadowRadius(double lowest_elevation_rad, double sensor_height_m) {
@@ -584,37 +743,44 @@ void FreeSpaceEstimator::binGround(const PointCloudView& ground, const Eigen::Is
   BinCache bin_cache(*this);
   double near_sum = 0.0, under_sum = 0.0;
   const float under_r = static_cast<float>(under_radius_);
-  for (std::size_t i = 0; i < ground.count; ++i) {
-    float dx = 0.0f, dy = 0.0f, pz = 0.0f, range = 0.0f;
-    std::size_t b = 0;
-    if (!bin_cache.locate(in, tf, i, &dx, &dy, &pz, &range, &b)) {
-      ++ignored;
-      continue;
-    }
-    ++used;
-    ground_range[b] = std::max(ground_range[b], range);
-    if (timed) {
-      const double t = ground.time(i);  // NaN fails every comparison
-      if (t < first_.t) first_ = SweepMark{t, dx, dy};
-      if (t > last_.t) last_ = SweepMark{t, dx, dy};
-      if (std::fabs(t - quarter_t) < quarter_gap) {
-        quarter_gap = std::fabs(t - quarter_t);
-        quarter_ = SweepMark{t, dx, dy};
+  const AzimuthBins azimuth_bins{inv_bin_step_, bins_};
+  PointRun run;
+  for (std::size_t i0 = 0; i0 < ground.count; i0 += PointRun::kSize) {
+    const std::size_t n = std::min(PointRun::kSize, ground.count - i0);
+    tf.applyRun(in, i0, n, bin_cache.min_r, bin_cache.max_r, azimuth_bins, &run);
+    for (std::size_t j = 0; j < n; ++j) {
+      std::size_t b = 0;
+      if (!bin_cache.locate(run, j, &b)) {
+        ++ignored;
+        continue;
       }
-    }
-    if (estimate) {
-      const std::size_t s = std::min(last_slice, static_cast<std::size_t>(range * inv_slice));
-      const std::size_t k = b * slices + s;
-      slice_sum[k] += pz;
-      if (slice_count[k] < 65535) ++slice_count[k];
-      slice_bits[b] |= std::uint64_t{1} << s;
-      if (range < near_r) {
-        near_sum += pz;
-        ++near_count;
+      const std::size_t i = i0 + j;
+      const float dx = run.dx[j], dy = run.dy[j], pz = run.pz[j], range = run.range[j];
+      ++used;
+      ground_range[b] = std::max(ground_range[b], range);
+      if (timed) {
+        const double t = ground.time(i);  // NaN fails every comparison
+        if (t < first_.t) first_ = SweepMark{t, dx, dy};
+        if (t > last_.t) last_ = SweepMark{t, dx, dy};
+        if (std::fabs(t - quarter_t) < quarter_gap) {
+          quarter_gap = std::fabs(t - quarter_t);
+          quarter_ = SweepMark{t, dx, dy};
+        }
       }
-      if (range < under_r) {
-        under_sum += pz;
-        ++under_count;
+      if (estimate) {
+        const std::size_t s = std::min(last_slice, static_cast<std::size_t>(range * inv_slice));
+        const std::size_t k = b * slices + s;
+        slice_sum[k] += pz;
+        if (slice_count[k] < 65535) ++slice_count[k];
+        slice_bits[b] |= std::uint64_t{1} << s;
+        if (range < near_r) {
+          near_sum += pz;
+          ++near_count;
+        }
+        if (range < under_r) {
+          under_sum += pz;
+          ++under_count;
+        }
       }
     }
   }
@@ -784,7 +950,7 @@ void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eig
   // Cell coordinates from the polar origin: it is the window centre.
   const float half_x = 0.5f * static_cast<float>(nx_), half_y = 0.5f * static_cast<float>(ny_);
   const float nx = static_cast<float>(nx_), ny = static_cast<float>(ny_);
-  const std::uint32_t row_cells = nx_;
+  const CellMap cell_map{inv_res, half_x, half_y, nx, ny, nx_};
   const double ox = polar_origin_.x(), oy = polar_origin_.y();
   const float inv_slice = static_cast<float>(inv_ground_slice_);
   const bool by_function = static_cast<bool>(ground_height_);
@@ -797,35 +963,37 @@ void FreeSpaceEstimator::binObstacles(const PointCloudView& obstacles, const Eig
   std::size_t cached_bin = bins_;
   std::uint32_t cached_slice = kNoKey;
   float cached_ground = 0.0f;
-  for (std::size_t i = 0; i < obstacles.count; ++i) {
-    float dx = 0.0f, dy = 0.0f, pz = 0.0f, range = 0.0f;
-    std::size_t b = 0;
-    if (!bin_cache.locate(in, tf, i, &dx, &dy, &pz, &range, &b)) {
-      ++ignored;
-      continue;
-    }
-    // Consecutive points are mostly one column on one surface: same bin and slice, same ground.
-    const auto slice = static_cast<std::uint32_t>(range * inv_slice);
-    if (b != cached_bin || slice != cached_slice) {
-      cached_ground = localGround(b, range, ox + dx, oy + dy);
-      cached_bin = b;
-      cached_slice = by_function ? kNoKey : slice;  // a ground function depends on x, y: no caching
-    }
-    const float h = pz - cached_ground;
-    if (h < min_h) {
-      ++below;
-      continue;
-    }
-    if (h > max_h) {
-      ++above;
-      continue;
-    }
-    ++in_band;
-    obstacle_range[b] = std::min(obstacle_range[b], range);
-    // Truncation is floor for the non-negative values kept (std::floor is a libm call without SSE4.1).
-    const float cx = dx * inv_res + half_x, cy = dy * inv_res + half_y;
-    if (cx >= 0.0f && cy >= 0.0f && cx < nx && cy < ny) {
-      occupied[n_occupied++] = static_cast<std::uint32_t>(cy) * row_cells + static_cast<std::uint32_t>(cx);
+  const AzimuthBins azimuth_bins{inv_bin_step_, bins_};
+  PointRun run;
+  for (std::size_t i0 = 0; i0 < obstacles.count; i0 += PointRun::kSize) {
+    const std::size_t n = std::min(PointRun::kSize, obstacles.count - i0);
+    tf.applyRun(in, i0, n, bin_cache.min_r, bin_cache.max_r, azimuth_bins, &run, &cell_map);
+    for (std::size_t j = 0; j < n; ++j) {
+      std::size_t b = 0;
+      if (!bin_cache.locate(run, j, &b)) {
+        ++ignored;
+        continue;
+      }
+      const float dx = run.dx[j], dy = run.dy[j], range = run.range[j];
+      // Consecutive points are mostly one column on one surface: same bin and slice, same ground.
+      const auto slice = static_cast<std::uint32_t>(range * inv_slice);
+      if (b != cached_bin || slice != cached_slice) {
+        cached_ground = localGround(b, range, ox + dx, oy + dy);
+        cached_bin = b;
+        cached_slice = by_function ? kNoKey : slice;  // a ground function depends on x, y: no caching
+      }
+      const float h = run.pz[j] - cached_ground;
+      if (h < min_h) {
+        ++below;
+        continue;
+      }
+      if (h > max_h) {
+        ++above;
+        continue;
+      }
+      ++in_band;
+      obstacle_range[b] = std::min(obstacle_range[b], range);
+      if (run.cell[j] != PointRun::kOutside) occupied[n_occupied++] = run.cell[j];
     }
   }
   occupied_count_ = n_occupied;
@@ -888,32 +1056,65 @@ void FreeSpaceEstimator::finishBins() {
   }
 }
 
+namespace {
+
+/// Minimum and maximum of a circular array over intervals of bins in O(1) (a sparse table: level k holds the min /
+/// max of the 2^k values from each position, over the array written twice so that no interval wraps). Exact, like
+/// the scan it replaces: a block's bins span up to half a revolution, so scanning them cost ~1 M instructions per
+/// frame on the default grid. Thread-local scratch: the estimator keeps no state in it between calls.
+class RangeMinMax {
+ public:
+  /// @p values: n entries; intervals up to @p max_len long (<= n) are queried.
+  void build(const std::uint16_t* values, std::size_t n, std::size_t max_len) {
+    n_ = n;
+    levels_ = 1;
+    while ((std::size_t{1} << levels_) <= max_len) ++levels_;
+    const std::size_t width = 2 * n;
+    min_.resize(levels_ * width);
+    max_.resize(levels_ * width);
+    for (std::size_t i = 0; i < width; ++i) min_[i] = max_[i] = values[i < n ? i : i - n];
+    for (std::size_t k = 1; k < levels_; ++k) {
+      const std::size_t half = std::size_t{1} << (k - 1);
+      const std::uint16_t* pmin = min_.data() + (k - 1) * width;
+      const std::uint16_t* pmax = max_.data() + (k - 1) * width;
+      std::uint16_t* qmin = min_.data() + k * width;
+      std::uint16_t* qmax = max_.data() + k * width;
+      const std::size_t end = width - half;
+      for (std::size_t i = 0; i < end; ++i) {
+        qmin[i] = std::min(pmin[i], pmin[i + half]);
+        qmax[i] = std::max(pmax[i], pmax[i + half]);
+      }
+    }
+  }
+  /// Min and max over the @p len (>= 1, <= max_len) values from @p first (< n) on, wrapping.
+  void query(std::size_t first, std::size_t len, std::uint32_t* lo, std::uint32_t* hi) const {
+    const std::size_t k = static_cast<std::size_t>(63 - __builtin_clzll(static_cast<unsigned long long>(len)));
+    const std::size_t width = 2 * n_;
+    const std::size_t a = k * width + first, b = k * width + first + len - (std::size_t{1} << k);
+    *lo = std::min(min_[a], min_[b]);
+    *hi = std::max(max_[a], max_[b]);
+  }
+
+ private:
+  std::size_t n_ = 0, levels_ = 0;
+  std::vector<std::uint16_t> min_, max_;
+};
+
+}  // namespace
+
 void FreeSpaceEstimator::classifyCells() {
+  // The bins of a block are one counter-clockwise interval of at most half a revolution (constructor).
+  thread_local RangeMinMax hi_range, lo_range;
+  const std::size_t max_len = std::min(bins_, bins_ / 2 + 1);
+  hi_range.build(free_hi_q_.data(), bins_, max_len);
+  if (sweep_followed_) lo_range.build(near_lo_q_.data(), bins_, max_len);
   for (std::size_t k = 0; k < blocks_.size(); ++k) {
     const PolarBlock& b = blocks_[k];
     std::uint8_t state = kBlockMixed;
     if (b.bin_count != 0) {
-      std::uint32_t h_min = 0xFFFFu, h_max = 0, lo_min = free_lo_q_, lo_max = free_lo_q_;
-      std::size_t bin = b.bin_lo;
-      if (sweep_followed_) {  // per-bin near limits
-        lo_min = 0xFFFFu;
-        lo_max = 0;
-        for (std::uint32_t j = 0; j < b.bin_count; ++j) {
-          const std::uint32_t h = free_hi_q_[bin], lo = near_lo_q_[bin];
-          h_min = std::min(h_min, h);
-          h_max = std::max(h_max, h);
-          lo_min = std::min(lo_min, lo);
-          lo_max = std::max(lo_max, lo);
-          if (++bin == bins_) bin = 0;
-        }
-      } else {
-        for (std::uint32_t j = 0; j < b.bin_count; ++j) {
-          const std::uint32_t h = free_hi_q_[bin];
-          h_min = std::min(h_min, h);
-          h_max = std::max(h_max, h);
-          if (++bin == bins_) bin = 0;
-        }
-      }
+      std::uint32_t h_min = 0, h_max = 0, lo_min = free_lo_q_, lo_max = free_lo_q_;
+      hi_range.query(b.bin_lo, b.bin_count, &h_min, &h_max);
+      if (sweep_followed_) lo_range.query(b.bin_lo, b.bin_count, &lo_min, &lo_max);  // per-bin near limits
       if (b.r_min_q >= h_max || b.r_max_q < lo_min) {
         state = kBlockUnknown;
       } else if (b.r_min_q >= lo_max && b.r_max_q < h_min) {
@@ -928,47 +1129,53 @@ void FreeSpaceEstimator::classifyCells() {
 }
 
 void FreeSpaceEstimator::classifyBlockRow(std::uint32_t block_row) {
+  // Runs of blocks of one state, found once for the block row's 16 cell rows: far from the free border a row is a
+  // few memsets; mixed runs are classified cell by cell.
+  struct Run {
+    std::uint32_t x0, x1;
+    std::uint8_t state;
+  };
+  thread_local std::vector<Run> runs_of_thread;
+  std::vector<Run>& runs = runs_of_thread;  // one TLS lookup (a call in a shared library), not one per use
+  runs.clear();
+  const std::uint8_t* states = block_state_.data() + static_cast<std::size_t>(block_row) * bnx_;
+  for (std::uint32_t bx = 0; bx < bnx_;) {
+    std::uint32_t end = bx + 1;
+    while (end < bnx_ && states[end] == states[bx]) ++end;
+    runs.push_back(Run{bx * kBlock, std::min(nx_, end * kBlock), states[bx]});
+    bx = end;
+  }
   // The near limit per bin along the sweep, else the frame's one (one load less per cell: the static path).
-  auto run = [this, block_row](auto per_bin) {
+  auto classify = [this, block_row, &runs](auto per_bin) {
     constexpr bool kPerBin = decltype(per_bin)::value;
     const std::uint16_t* hi = free_hi_q_.data();
     const std::uint16_t* lo = near_lo_q_.data();
     const std::uint32_t lo_frame = free_lo_q_;
-    const std::uint8_t* states = block_state_.data() + static_cast<std::size_t>(block_row) * bnx_;
     const std::uint32_t y0 = block_row * kBlock, y1 = std::min(ny_, y0 + kBlock);
     for (std::uint32_t y = y0; y < y1; ++y) {
       std::int8_t* row = grid_.cells.data() + static_cast<std::size_t>(y) * nx_;
       const std::uint32_t* table = polar_.data() + static_cast<std::size_t>(y) * nx_;
-      std::uint32_t bx = 0;
-      while (bx < bnx_) {
-        const std::uint8_t state = states[bx];
-        std::uint32_t end = bx + 1;
-        const std::uint32_t x0 = bx * kBlock;
-        if (state != kBlockMixed) {
-          // Whole blocks, merged into runs: far from the free border a row is a few memsets.
-          while (end < bnx_ && states[end] == state) ++end;
-          const std::uint32_t x1 = std::min(nx_, end * kBlock);
-          std::memset(row + x0, state == kBlockFree ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown,
-                      x1 - x0);
-        } else {
-          // One table word, one bin lookup (L1-resident) and one byte store per cell.
-          const std::uint32_t x1 = std::min(nx_, x0 + kBlock);
-          for (std::uint32_t x = x0; x < x1; ++x) {
-            const std::uint32_t v = table[x];
-            const std::uint32_t r = v >> 16;
-            const std::uint32_t near = kPerBin ? lo[v & 0xFFFFu] : lo_frame;
-            const bool free = r >= near && r < hi[v & 0xFFFFu];
-            row[x] = free ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown;
-          }
+      for (const Run& r : runs) {
+        if (r.state != kBlockMixed) {
+          std::memset(row + r.x0, r.state == kBlockFree ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown,
+                      r.x1 - r.x0);
+          continue;
         }
-        bx = end;
+        // One table word, one bin lookup (L1-resident) and one byte store per cell.
+        for (std::uint32_t x = r.x0; x < r.x1; ++x) {
+          const std::uint32_t v = table[x];
+          const std::uint32_t range = v >> 16;
+          const std::uint32_t near = kPerBin ? lo[v & 0xFFFFu] : lo_frame;
+          const bool free = range >= near && range < hi[v & 0xFFFFu];
+          row[x] = free ? LocalOccupancyGrid::kFree : LocalOccupancyGrid::kUnknown;
+        }
       }
     }
   };
   if (sweep_followed_) {
-    run(std::true_type{});
+    classify(std::true_type{});
   } else {
-    run(std::false_type{});
+    classify(std::false_type{});
   }
 }
 
