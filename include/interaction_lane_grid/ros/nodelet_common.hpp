@@ -1,6 +1,7 @@
 #pragma once
 
-// The plumbing every nodelet of the stack sets up the same way in onInit: a tf buffer with its feed (TfFeed), a
+// The plumbing every nodelet of the stack sets up the same way in onInit: the process's tf buffer with its feed
+// (sharedTf(): one per manager, not one per nodelet), a
 // diagnostic updater named after the stage, the opt-in address log (~log_addresses) and, for per-frame stages, the
 // frame statistics it publishes. One object per nodelet, built in onInit once the parameters are valid.
 
@@ -15,6 +16,7 @@
 
 #include "interaction_lane_grid/ros/address_log.hpp"
 #include "interaction_lane_grid/ros/frame_stats.hpp"
+#include "interaction_lane_grid/ros/shared_tf.hpp"
 #include "interaction_lane_grid/ros/tf_feed.hpp"
 
 namespace interaction_lane_grid {
@@ -25,7 +27,7 @@ class NodeletCommon {
   /// @param name   the nodelet's name (getName()), for the diagnostics
   /// @param stage  the stage, as the diagnostics' hardware id (e.g. "free_space")
   NodeletCommon(ros::NodeHandle& nh, ros::NodeHandle& pnh, const std::string& name, const std::string& stage)
-      : tf_feed_(tf_buffer_, nh, maxTfGap(pnh)), diagnostics_(nh, pnh, name) {
+      : tf_(sharedTf(nh, maxTfGap(pnh))), diagnostics_(nh, pnh, name) {
     diagnostics_.setHardwareID(stage);
     addresses_.init(pnh);
   }
@@ -47,8 +49,8 @@ class NodeletCommon {
     return back;
   }
 
-  tf2_ros::Buffer& tf() { return tf_buffer_; }
-  const TfFeed& tfFeed() const { return tf_feed_; }
+  tf2_ros::Buffer& tf() { return tf_->buffer(); }
+  const TfFeed& tfFeed() const { return tf_->feed(); }
   diagnostic_updater::Updater& diagnostics() { return diagnostics_; }
   AddressLog& addresses() { return addresses_; }
   FrameStats& stats() { return *stats_; }  ///< after addFrameStats()
@@ -66,8 +68,7 @@ class NodeletCommon {
   }
 
  private:
-  tf2_ros::Buffer tf_buffer_;  // before the feed, which fills it
-  TfFeed tf_feed_;
+  std::shared_ptr<SharedTf> tf_;
   diagnostic_updater::Updater diagnostics_;
   AddressLog addresses_;
   std::unique_ptr<FrameStats> stats_;
