@@ -225,8 +225,8 @@ void closeUnknownSpeckles(LocalOccupancyGrid& grid, int kernel_cells);
 
 /// Computes free space, occupancy grid and field of view from segmented scans. Construct once (it allocates the
 /// grid, the polar table and every scratch buffer, ~10 MB and ~0.1 s for the default grid), then update() per scan
-/// without allocating (except OpenCV's small row buffers, and once if an obstacle cloud exceeds 131072 points).
-/// Not thread-safe.
+/// without allocating (except OpenCV's small row buffers, once if an obstacle cloud exceeds 131072 points, and a
+/// thread's first update: its ~0.3 MB of thread-local scratch for the block pass). Not thread-safe.
 class FreeSpaceEstimator {
  public:
   /// @throws InvalidArgument (from params.validate()).
