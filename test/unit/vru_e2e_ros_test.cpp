@@ -360,7 +360,10 @@ TEST(VruEndToEnd, PedestrianFromBehindAParkedVanOntoTheCrosswalk) {
   // an obstacle of its bin): 254 truth-Free cells it calls Hidden (the safe side; mostly cells whose free share is
   // 0.9-0.99 in the truth and 0.8-0.9 in the stack, lanes 4001/4002 at t = 6-9 s), the same against the stamp
   // observer (259 cells, free recall 96.8 %, hidden precision 87.7 %); the stack of 3a5ec78 on the same bag: free
-  // recall 97.9 %, hidden precision 92.3 %, but unsafe 0.865 %.
+  // recall 97.9 %, hidden precision 92.3 %, but unsafe 0.865 %. Why the stack's shadows are wider: a bin is shadowed
+  // behind any obstacle return in it, so a shadow's edges are rounded outward to the 0.2 deg bins (0.26 m at 75 m,
+  // e.g. lane 4003 at x = 40-49 m at t = 8 s: hidden share 0.17 in the stack, 0.05-0.10 in the truth); the closing
+  // used to shave that rounding off, and the narrow shadows with it.
   judge("urban_crossing_van_crosswalk",
         {bounds(0.965, 0.005, {0.95, 0.95, -1, -1, 0.85, 0.98}, {0.96, 0.82, -1, -1, 0.86, 0.98}),
          {1, 2},
