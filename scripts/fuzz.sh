@@ -61,28 +61,9 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 status=0
 
 # ---------------------------------------------------------------- the core's unit tests under the sanitizers
+# scripts/sanitize.sh in this build (its tests are built above: make is a no-op there).
 if [ "$FUZZ_UNIT_TESTS" != "0" ]; then
-  passed=0
-  failed=()
-  mkdir -p "$OUT/unit"
-  for t in "$OBJ"/asan_*_test; do
-    name="$(basename "$t")"
-    opts="$ASAN_OPTIONS"
-    # test/support/allocation_counter.hpp replaces operator new/delete but not the nothrow new that
-    # std::get_temporary_buffer uses: ASan's nothrow new then meets the replaced delete (a mismatch of the
-    # counter, not of the code under test).
-    if grep -q "support/allocation_counter.hpp" "$ROOT/test/unit/${name#asan_}.cpp"; then
-      opts="$opts:alloc_dealloc_mismatch=0"
-    fi
-    if (cd "$OUT/unit" && ASAN_OPTIONS="$opts" "$t" > "$OUT/unit/$name.log" 2>&1); then
-      passed=$((passed + 1))
-    else
-      failed+=("$name")
-      grep -E "ERROR: AddressSanitizer|runtime error|LeakSanitizer|\[  FAILED  \]" "$OUT/unit/$name.log" | head -n 5
-    fi
-  done
-  echo "fuzz: sanitized unit tests: $passed passed, ${#failed[@]} failed ${failed[*]:-} (logs in $OUT/unit)"
-  [ ${#failed[@]} -eq 0 ] || status=1
+  SANITIZE_BUILD="$OBJ" JOBS="$JOBS" "$ROOT/scripts/sanitize.sh" || status=1
 fi
 
 # ---------------------------------------------------------------- regression inputs under the sanitizers

@@ -9,9 +9,9 @@
 # above best-effort work on a shared machine (a negative value needs root): the stack (roslaunch and every process
 # it starts, the manager included), the master, the bag player (the sensors and localization: starved, it left the
 # tf silent for over 1 s) and the monitor (the instrument: starved, its queues lose grids and it counts false drops).
-# SOAK_LOOP_GAP (default 0.5 s of bag time; 0: none): the player pauses this long between loops
-# (scripts/soak_loop_gap.py), so that the last cloud of a loop is not in flight when the next loop's first /tf, 8 s
-# back in time, clears the stack's tf buffers (a jump a car never sees). docs/soak.md.
+# SOAK_LOOP_GAP (default 0: none; e.g. 0.5 s of bag time): the player pauses this long between loops
+# (scripts/soak_loop_gap.py). It kept the last cloud of a loop out of flight when the next loop's first /tf, 8 s back
+# in time, cleared the stack's tf buffers (docs/soak.md); the tf feeds now keep the pre-jump transforms for it.
 #   SOAK_SECONDS=3600 make soak        SOAK_SCENARIO=scenarios/roundabout.yaml SOAK_MAP=builtin:roundabout SOAK_GOAL=3032
 #   SOAK_NICE=-10 SOAK_SECONDS=3600 make soak
 set -eo pipefail
@@ -24,7 +24,7 @@ GOAL="${SOAK_GOAL:-1013}"
 RATES="${SOAK_RATES:-2 5}"
 PORT="${SOAK_MASTER_PORT:-11611}"
 NICE="${SOAK_NICE:-}"
-GAP="${SOAK_LOOP_GAP:-0.5}"
+GAP="${SOAK_LOOP_GAP:-0}"
 OUT="$ROOT/build/soak"
 mkdir -p "$OUT"
 rm -f "$OUT/samples.csv"

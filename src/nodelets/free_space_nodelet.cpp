@@ -135,8 +135,8 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       NODELET_WARN("clouds went back in time by %.3f s (bag loop?): temporal state reset", *back);
       stage_->reset();
     }
-    const auto T = ros_glue::lookupIsometry(common_->tf(), params_.fixed_frame, ground.header.frame_id,
-                                            ground.header.stamp, params_.tf_timeout_s, &why);
+    const auto T =
+        common_->lookup(params_.fixed_frame, ground.header.frame_id, ground.header.stamp, params_.tf_timeout_s, &why);
     if (!T) {
       NODELET_ERROR_THROTTLE(2.0, "scan dropped: %s", why.c_str());
       common_->stats().dropped("no transform");
@@ -150,8 +150,8 @@ class FreeSpaceNodelet : public nodelet::Nodelet {
       sweep_.clear();
       const std::vector<double> times = stage_->sweepPoseTimes(*gv);
       if (!times.empty()) {
-        if (const auto no = ros_glue::lookupSweepPoses(common_->tf(), params_.fixed_frame, ground.header.frame_id,
-                                                       ground.header.stamp, times, sweep_)) {
+        if (const auto no = ros_glue::lookupSweepPoses(*common_->tfAt(ground.header.stamp), params_.fixed_frame,
+                                                       ground.header.frame_id, ground.header.stamp, times, sweep_)) {
           NODELET_WARN_THROTTLE(2.0, "field of view about the stamp pose only: %s", no->c_str());
           sweep_.clear();
         }

@@ -373,8 +373,7 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   bool lookup(const std::string& target, const std_msgs::Header& h, Eigen::Isometry3d* T) {
     // No frame: take it as the target frame (detectors that leave it empty).
     std::string why;
-    const auto found =
-        ros_glue::lookupIsometry(common_->tf(), target, h.frame_id.empty() ? target : h.frame_id, h.stamp, 0.05, &why);
+    const auto found = common_->lookup(target, h.frame_id.empty() ? target : h.frame_id, h.stamp, 0.05, &why);
     if (!found) {
       NODELET_WARN_THROTTLE(2.0, "%s", why.c_str());
       return false;

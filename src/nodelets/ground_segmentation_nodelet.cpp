@@ -111,8 +111,8 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     const core::PointCloudView& points = deskewed_view ? *deskewed_view : *view;
     std::optional<Eigen::Isometry3d> from_tf;
     if (params_.stage.use_tf) {
-      from_tf = ros_glue::lookupIsometry(common_->tf(), params_.base_frame, cloud->header.frame_id, cloud->header.stamp,
-                                         params_.tf_timeout_s, &why);
+      from_tf =
+          common_->lookup(params_.base_frame, cloud->header.frame_id, cloud->header.stamp, params_.tf_timeout_s, &why);
       if (!from_tf) {
         NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
         common_->stats().dropped("no transform");
@@ -163,22 +163,38 @@ class GroundSegmentationNodelet : public nodelet::Nodelet {
     // waited in the tf callback queue of a busy manager (the pose was then extrapolated, and the same bag gave
     // LaneGrids a few bits apart from run to run).
     // Woken by the tf feed's next message (not a 1 ms poll: the pose usually comes within microseconds).
+    // In the buffer of the cloud's timeline (the pre-jump transforms for a cloud in flight across a bag loop). When
+    // tf jumps back during the deskew, once more in the transforms kept from before the jump.
+    const ros_glue::TfFeed& feed = common_->tfFeed();
+    const uint64_t timeline = feed.timeline();
+    std::shared_ptr<const tf2_ros::Buffer> tf = common_->tfAt(cloud.header.stamp);
     auto wait = [&](const ros::Time& latest) {
       ros_glue::StageTimer wait_timer("ground.deskew.wait for the sweep's last pose", cloud.header.stamp);
       using Clock = std::chrono::steady_clock;
       const Clock::time_point until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                          std::chrono::duration<double>(params_.tf_timeout_s));
-      const ros_glue::TfFeed& feed = common_->tfFeed();
       while (ros::ok()) {
         const uint64_t seen = feed.version();
-        if (common_->tf().canTransform(params_.fixed_frame, cloud.header.frame_id, latest)) return;
+        if (tf->canTransform(params_.fixed_frame, cloud.header.frame_id, latest)) return;
+        if (feed.timeline() != timeline) return;  // tf jumped back: the buffer waited on was cleared (retried below)
         const Clock::time_point now = Clock::now();
         if (now >= until) return;
         feed.waitForNewer(seen, std::min(until, now + std::chrono::milliseconds(10)));  // ros::ok() at least at 100 Hz
       }
     };
-    deskew_ = ros_glue::deskewCloud(cloud, common_->tf(), params_.fixed_frame, params_.stage.deskew_pose_step_s,
+    deskew_ = ros_glue::deskewCloud(cloud, *tf, params_.fixed_frame, params_.stage.deskew_pose_step_s,
                                     stage_->deskewer(), out, wait);
+    if (deskew_.status == Status::kNoTransform && feed.timeline() != timeline) {
+      tf = common_->tfAt(cloud.header.stamp);
+      deskew_ = ros_glue::deskewCloud(cloud, *tf, params_.fixed_frame, params_.stage.deskew_pose_step_s,
+                                      stage_->deskewer(), out);
+      if (deskew_.status == Status::kNoTransform) {
+        deskew_.message =
+            "in flight when tf jumped back in time (bag loop?), and the transforms kept from before the "
+            "jump lack it: " +
+            deskew_.message;
+      }
+    }
     const std::string& topic = sub_.getTopic();
     switch (deskew_.status) {
       case Status::kDeskewed:

@@ -213,17 +213,17 @@ class LaneMapServerNodelet : public nodelet::Nodelet {
       out.status_message = "no lane map: " + map_error_;
       return;
     }
-    geometry_msgs::TransformStamped tf;
-    try {
-      // At a scan's stamp when following scans (the pose may arrive a little later), else the latest.
-      tf = common_->tf().lookupTransform(params_.map_frame, params_.base_frame, at,
-                                         at.isZero() ? ros::Duration(0) : ros::Duration(0.05));
-    } catch (const std::runtime_error& e) {  // tf2's exceptions, and ros::Time's on an out-of-range stamp
+    // At a scan's stamp when following scans (the pose may arrive a little later), else the latest.
+    std::string why;
+    const auto found =
+        common_->lookupStamped(params_.map_frame, params_.base_frame, at, at.isZero() ? 0.0 : 0.05, &why);
+    if (!found) {
       out.status = IntendedPath::NO_EGO_POSE;
-      out.status_message = "no transform " + params_.map_frame + " -> " + params_.base_frame + ": " + e.what();
+      out.status_message = why;
       NODELET_WARN_THROTTLE(5.0, "%s", out.status_message.c_str());
       return;
     }
+    const geometry_msgs::TransformStamped& tf = *found;
     out.header.stamp = tf.header.stamp;
     out.ego_pose.position.x = tf.transform.translation.x;
     out.ego_pose.position.y = tf.transform.translation.y;

@@ -95,11 +95,9 @@ class ObjectsNodelet : public nodelet::Nodelet {
       return;
     }
     const auto& h = cloud->header;
-    const auto in_base =
-        ros_glue::lookupIsometry(common_->tf(), params_.base_frame, h.frame_id, h.stamp, params_.tf_timeout_s, &why);
-    const auto in_fixed = in_base ? ros_glue::lookupIsometry(common_->tf(), params_.fixed_frame, h.frame_id, h.stamp,
-                                                             params_.tf_timeout_s, &why)
-                                  : std::nullopt;
+    const auto in_base = common_->lookup(params_.base_frame, h.frame_id, h.stamp, params_.tf_timeout_s, &why);
+    const auto in_fixed =
+        in_base ? common_->lookup(params_.fixed_frame, h.frame_id, h.stamp, params_.tf_timeout_s, &why) : std::nullopt;
     if (!in_fixed) {
       NODELET_ERROR_THROTTLE(2.0, "cloud on %s dropped: %s", sub_.getTopic().c_str(), why.c_str());
       common_->stats().dropped("no transform");

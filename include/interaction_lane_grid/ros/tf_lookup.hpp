@@ -1,26 +1,27 @@
 #pragma once
 
-// tf lookups as the nodelets need them: an Eigen isometry, or std::nullopt with a message naming both frames. No
-// exception leaves: tf2's own and the std::runtime_error of ros::Time arithmetic on an out-of-range stamp.
+// A tf lookup as the nodelets need it: the transform, or std::nullopt with a message naming both frames. No exception
+// leaves: tf2's own and the std::runtime_error of ros::Time arithmetic on an out-of-range stamp. Waiting for a
+// transform (in wall time, across a jump back in time) is NodeletCommon::lookupStamped's.
 
 #include <exception>
 #include <optional>
 #include <string>
 
-#include <tf2_eigen/tf2_eigen.h>
+#include <geometry_msgs/TransformStamped.h>
 #include <tf2_ros/buffer.h>
-#include <Eigen/Geometry>
 
 namespace interaction_lane_grid {
 namespace ros_glue {
 
-/// Transform taking points from `source` into `target` at `stamp` (waiting up to `timeout_s` [s]).
-inline std::optional<Eigen::Isometry3d> lookupIsometry(const tf2_ros::Buffer& tf, const std::string& target,
-                                                       const std::string& source, const ros::Time& stamp,
-                                                       double timeout_s, std::string* error) {
-  if (source == target) return Eigen::Isometry3d::Identity();
+/// The transform taking points from `source` into `target` at `stamp`, as tf2 stamps it (no waiting).
+inline std::optional<geometry_msgs::TransformStamped> lookupTransformStamped(const tf2_ros::Buffer& tf,
+                                                                             const std::string& target,
+                                                                             const std::string& source,
+                                                                             const ros::Time& stamp,
+                                                                             std::string* error) {
   try {
-    return tf2::transformToEigen(tf.lookupTransform(target, source, stamp, ros::Duration(timeout_s)));
+    return tf.lookupTransform(target, source, stamp);
   } catch (const tf2::TransformException& e) {
     if (error != nullptr) *error = "no transform " + source + " -> " + target + ": " + e.what();
     return std::nullopt;
