@@ -12,12 +12,13 @@
 #   FUZZ_UNIT_TESTS=1       0: skip the sanitized unit tests (and their build: only the targets are built)
 #   FUZZ_STORE=DIR          where found inputs go (default test/fuzz/regressions)
 #   FUZZ_MINIMIZE_SECONDS=30  time to shrink each distinct crash input before storing it (0: store as found)
+#   FUZZ_BUILD=DIR          build directory (default build/fuzz/obj; build/sanitize reuses sanitize.sh's build)
 #   JOBS=1                  build jobs (the machine is shared)
 # Exit status: non-zero when the build fails, a sanitized unit test fails or a target found anything.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="$ROOT/build/fuzz"
-OBJ="$OUT/obj"
+OBJ="${FUZZ_BUILD:-$OUT/obj}"  # FUZZ_BUILD=build/sanitize shares scripts/sanitize.sh's instrumented core
 FUZZ_SECONDS="${FUZZ_SECONDS:-300}"
 FUZZ_TARGETS="${FUZZ_TARGETS:-osm_loader point_cloud scenario characterizer local_map}"
 FUZZ_UNIT_TESTS="${FUZZ_UNIT_TESTS:-1}"

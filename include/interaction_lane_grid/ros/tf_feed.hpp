@@ -47,6 +47,10 @@ class TfFeed {
   static constexpr double kKeepS = 5.0;
   /// ... and at most this many (bounded whatever the tf rate).
   static constexpr std::size_t kKeepMax = 20000;
+  /// The previous timeline's buffer serves this long after the jump [s, wall time]: a cloud in flight is in a
+  /// nodelet's queue or being processed then. Later, a stamp far ahead of the current tf is the current timeline's
+  /// with tf missing (faults.test stops tf for 2 s), which must not get the previous timeline's poses.
+  static constexpr double kPreviousWallS = 2.0;
 
   TfFeed(tf2_ros::Buffer& buffer, const ros::NodeHandle& nh, double max_gap_s = kDefaultMaxGapS)
       : buffer_(buffer), nh_(nh), spinner_(1, &queue_), max_gap_s_(max_gap_s) {
@@ -80,13 +84,15 @@ class TfFeed {
   }
 
   /// The buffer holding the transforms of @p stamp's timeline: the previous timeline's (pre-jump) buffer for a stamp
-  /// more than kJumpBackS ahead of the current timeline's newest transform and within the previous one, else the
-  /// fed buffer. Hold the pointer for the lookup: a later jump replaces the previous buffer.
+  /// more than kJumpBackS ahead of the current timeline's newest transform and within the previous one, up to
+  /// kPreviousWallS after the jump; else the fed buffer. Hold the pointer for the lookup: a later jump replaces the
+  /// previous buffer.
   std::shared_ptr<const tf2_ros::Buffer> bufferAt(const ros::Time& stamp) const {
     const double s = stamp.toSec();  // no ros::Duration: it throws on far stamps
     std::lock_guard<std::mutex> lock(mutex_);
     if (previous_ && s > newest_ + kJumpBackS && s >= previous_oldest_ - kJumpBackS &&
-        s <= previous_newest_ + kJumpBackS) {
+        s <= previous_newest_ + kJumpBackS &&
+        std::chrono::steady_clock::now() - previous_since_ < std::chrono::duration<double>(kPreviousWallS)) {
       return previous_;
     }
     return std::shared_ptr<const tf2_ros::Buffer>(std::shared_ptr<const tf2_ros::Buffer>(), &buffer_);  // not owned
@@ -127,6 +133,9 @@ class TfFeed {
           ++timeline_;
         }
         if (stamp > newest_) newest_ = stamp;
+        // The new timeline has come within kJumpBackS of the previous one's end: its clouds can no longer be told
+        // from the previous one's by their stamps (which have long been processed).
+        if (previous_ && newest_ + kJumpBackS >= previous_newest_) previous_.reset();
         recent_.push_back(t);
         while (!recent_.empty() &&
                (recent_.size() > kKeepMax || recent_.front().header.stamp.toSec() < newest_ - kKeepS)) {
@@ -176,6 +185,7 @@ class TfFeed {
     previous_oldest_ = recent_.empty() ? newest_ : recent_.front().header.stamp.toSec();
     previous_newest_ = newest_;
     previous_ = std::move(previous);
+    previous_since_ = std::chrono::steady_clock::now();
   }
 
   tf2_ros::Buffer& buffer_;
@@ -193,6 +203,7 @@ class TfFeed {
   std::unordered_map<std::string, geometry_msgs::TransformStamped> statics_;  // by child frame
   std::shared_ptr<const tf2_ros::Buffer> previous_;       // the previous timeline's transforms (nullptr: no jump yet)
   double previous_oldest_ = 0.0, previous_newest_ = 0.0;  // its stamps [s]
+  std::chrono::steady_clock::time_point previous_since_;  // when it was kept
   uint64_t timeline_ = 0;                                 // jumps back so far
 };
 
