@@ -21,9 +21,12 @@ LOG="${SNAPSHOT_LOG:-$ROOT/build/snapshot/$SCENARIO.log}"
 mkdir -p "$ROOT/build/snapshot" "$(dirname "$OUT")" "$(dirname "$LOG")"
 BAG="$ROOT/build/snapshot/$SCENARIO.bag"
 if [ ! -f "$BAG" ] || [ "$ROOT/scenarios/$SCENARIO.yaml" -nt "$BAG" ]; then
-  # Written aside and moved, so a snapshot running beside this one never reads half a bag.
-  "$ROOT/build/ws/devel/lib/interaction_lane_grid/simulate_scenario" - "$ROOT/scenarios/$SCENARIO.yaml" "${BAG%.bag}.tmp.bag"
-  mv "${BAG%.bag}.tmp.bag" "$BAG"
+  # Written aside (a name of this process's own: two snapshots may generate at once) and moved, so a snapshot running
+  # beside this one never reads half a bag. No truth grid: the view shows none, and the sweep observer's truth took
+  # 5 minutes under load (the snapshot test, which waits 3, timed out on a fresh build and left it writing).
+  "$ROOT/build/ws/devel/lib/interaction_lane_grid/simulate_scenario" - "$ROOT/scenarios/$SCENARIO.yaml" \
+    "${BAG%.bag}.tmp.$$.bag" --no-truth-grid
+  mv "${BAG%.bag}.tmp.$$.bag" "$BAG"
 fi
 
 XPID=""; LPID=""; DISPLAY_FILE=""

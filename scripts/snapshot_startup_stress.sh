@@ -25,8 +25,9 @@ mkdir -p "$OUT"
 BAG="$ROOT/build/snapshot/t_intersection.bag"
 if [ ! -f "$BAG" ]; then
   mkdir -p "$(dirname "$BAG")"
-  "$ROOT/build/ws/devel/lib/interaction_lane_grid/simulate_scenario" - "$ROOT/scenarios/t_intersection.yaml" "${BAG%.bag}.tmp.bag"
-  mv "${BAG%.bag}.tmp.bag" "$BAG"
+  "$ROOT/build/ws/devel/lib/interaction_lane_grid/simulate_scenario" - "$ROOT/scenarios/t_intersection.yaml" \
+    "${BAG%.bag}.tmp.$$.bag" --no-truth-grid  # as scripts/snapshot.sh
+  mv "${BAG%.bag}.tmp.$$.bag" "$BAG"
 fi
 
 PIDS=()
