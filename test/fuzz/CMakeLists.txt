@@ -66,10 +66,9 @@ list(FILTER ILG_UNIT_TESTS EXCLUDE REGEX "/(lane_map_tool|lanelet2_agreement)_te
 foreach(test_src ${ILG_UNIT_TESTS})
   get_filename_component(test_name ${test_src} NAME_WE)
   add_executable(asan_${test_name} ${test_src})
-  target_link_libraries(asan_${test_name} ilg_core_sanitized GTest::gtest_main)
-  if(test_name STREQUAL "lane_grid_truth_test")
-    target_link_libraries(asan_${test_name} ilg_truth_sanitized)
-  endif()
+  # Every test may use the truth (vru_simulator_test does as well as lane_grid_truth_test): a static library links
+  # only what a test uses.
+  target_link_libraries(asan_${test_name} ilg_truth_sanitized ilg_core_sanitized GTest::gtest_main)
   target_include_directories(asan_${test_name} PRIVATE ${ILG_REPO}/test)
   target_compile_definitions(asan_${test_name} PRIVATE ILG_SHARED_DATA_DIR="${ILG_SHARED_DATA_DIR}"
                              ILG_SOURCE_DIR="${ILG_REPO}" ILG_TOOL_DIR="${CMAKE_CURRENT_BINARY_DIR}")
