@@ -37,7 +37,8 @@ declare -A TIMEOUT=([osm_loader]=10 [point_cloud]=10 [scenario]=10 [characterize
 declare -A RSS_MB=([osm_loader]=2048 [point_cloud]=2048 [scenario]=2048 [characterizer]=2048 [local_map]=2048)
 declare -A DICT=([osm_loader]=osm.dict [scenario]=scenario.dict [local_map]=osm.dict)
 
-mkdir -p "$OBJ"
+mkdir -p "$OBJ" "$OUT"
+OBJ="$(cd "$OBJ" && pwd)"  # absolute: the steps below run in other folders
 LAUNCHER=()
 if command -v ccache > /dev/null 2>&1; then
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$ROOT")}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
