@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -25,6 +26,14 @@
 namespace interaction_lane_grid {
 namespace core {
 namespace {
+
+// A distance for a message, rounded to a whole number: never a cast to an integer, which is undefined for a
+// coordinate mistyped by many orders of magnitude (a node 2e76 m away: found by the osm_loader fuzz target).
+std::string wholeNumber(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof(buf), std::abs(v) < 1e15 ? "%.0f" : "%.3g", v);
+  return buf;
+}
 
 struct RawNode {
   double lat = 0.0, lon = 0.0;
@@ -288,9 +297,8 @@ class Loader {
       const double d = (xy_of(r) - c).norm();
       if (d > opt_.max_node_distance) {
         issue(LoadIssue::Severity::Error, "node", id,
-              std::string("is ") + std::to_string(static_cast<long long>(d / 1000.0)) + " km from the map's median " +
-                  what + " position (limit max_node_distance " +
-                  std::to_string(static_cast<long long>(opt_.max_node_distance)) +
+              std::string("is ") + wholeNumber(d / 1000.0) + " km from the map's median " + what +
+                  " position (limit max_node_distance " + wholeNumber(opt_.max_node_distance) +
                   " m): a mistyped coordinate? Elements using this node are skipped");
         r.far = true;
       }
@@ -464,8 +472,8 @@ class Loader {
         if (!r.nodes.empty() && (r.nodes.back() == ref || step < 1e-6)) continue;
         if (step > opt_.max_way_segment) {
           r.problem = "has nodes " + std::to_string(r.nodes.back()) + " and " + std::to_string(ref) + " " +
-                      std::to_string(static_cast<long long>(step)) + " m apart (limit max_way_segment " +
-                      std::to_string(static_cast<long long>(opt_.max_way_segment)) + " m): a mistyped coordinate?";
+                      wholeNumber(step) + " m apart (limit max_way_segment " + wholeNumber(opt_.max_way_segment) +
+                      " m): a mistyped coordinate?";
           break;
         }
         r.nodes.push_back(ref);
