@@ -12,12 +12,13 @@
 #   FUZZ_UNIT_TESTS=1       0: skip the sanitized unit tests (and their build: only the targets are built)
 #   FUZZ_STORE=DIR          where found inputs go (default test/fuzz/regressions)
 #   FUZZ_MINIMIZE_SECONDS=30  time to shrink each distinct crash input before storing it (0: store as found)
+#   FUZZ_BUILD=DIR          build directory (default build/fuzz/obj; build/sanitize reuses sanitize.sh's build)
 #   JOBS=1                  build jobs (the machine is shared)
 # Exit status: non-zero when the build fails, a sanitized unit test fails or a target found anything.
 set -uo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 OUT="$ROOT/build/fuzz"
-OBJ="$OUT/obj"
+OBJ="${FUZZ_BUILD:-$OUT/obj}"  # FUZZ_BUILD=build/sanitize shares scripts/sanitize.sh's instrumented core
 FUZZ_SECONDS="${FUZZ_SECONDS:-300}"
 FUZZ_TARGETS="${FUZZ_TARGETS:-osm_loader point_cloud scenario characterizer local_map}"
 FUZZ_UNIT_TESTS="${FUZZ_UNIT_TESTS:-1}"
@@ -36,7 +37,8 @@ declare -A TIMEOUT=([osm_loader]=10 [point_cloud]=10 [scenario]=10 [characterize
 declare -A RSS_MB=([osm_loader]=2048 [point_cloud]=2048 [scenario]=2048 [characterizer]=2048 [local_map]=2048)
 declare -A DICT=([osm_loader]=osm.dict [scenario]=scenario.dict [local_map]=osm.dict)
 
-mkdir -p "$OBJ"
+mkdir -p "$OBJ" "$OUT"
+OBJ="$(cd "$OBJ" && pwd)"  # absolute: the steps below run in other folders
 LAUNCHER=()
 if command -v ccache > /dev/null 2>&1; then
   export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$(dirname "$ROOT")}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
@@ -61,28 +63,9 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 status=0
 
 # ---------------------------------------------------------------- the core's unit tests under the sanitizers
+# scripts/sanitize.sh in this build (its tests are built above: make is a no-op there).
 if [ "$FUZZ_UNIT_TESTS" != "0" ]; then
-  passed=0
-  failed=()
-  mkdir -p "$OUT/unit"
-  for t in "$OBJ"/asan_*_test; do
-    name="$(basename "$t")"
-    opts="$ASAN_OPTIONS"
-    # test/support/allocation_counter.hpp replaces operator new/delete but not the nothrow new that
-    # std::get_temporary_buffer uses: ASan's nothrow new then meets the replaced delete (a mismatch of the
-    # counter, not of the code under test).
-    if grep -q "support/allocation_counter.hpp" "$ROOT/test/unit/${name#asan_}.cpp"; then
-      opts="$opts:alloc_dealloc_mismatch=0"
-    fi
-    if (cd "$OUT/unit" && ASAN_OPTIONS="$opts" "$t" > "$OUT/unit/$name.log" 2>&1); then
-      passed=$((passed + 1))
-    else
-      failed+=("$name")
-      grep -E "ERROR: AddressSanitizer|runtime error|LeakSanitizer|\[  FAILED  \]" "$OUT/unit/$name.log" | head -n 5
-    fi
-  done
-  echo "fuzz: sanitized unit tests: $passed passed, ${#failed[@]} failed ${failed[*]:-} (logs in $OUT/unit)"
-  [ ${#failed[@]} -eq 0 ] || status=1
+  SANITIZE_BUILD="$OBJ" JOBS="$JOBS" "$ROOT/scripts/sanitize.sh" || status=1
 fi
 
 # ---------------------------------------------------------------- regression inputs under the sanitizers
