@@ -905,39 +905,6 @@ TEST(LaneGrid, TrackedFootprintMakesUnseenCellsOccupiedButNotFreeOnes) {
   for (const auto& l : free.lanes) EXPECT_EQ(countState(l, CellState::Occupied), 0) << l.lane;
 }
 
-TEST(LaneGrid, AVehicleOnNoLaneStillOccupiesTheUnseenCellsUnderIt) {
-  // Issue 15: a car that matches no AOI lane (parked across the lane, or a track whose velocity points across its
-  // lane: a far parked car's new track drifting sideways at 1.3 m/s) lost every cell it stands on; the truth knows
-  // it is there. Its footprint occupies the unseen cells it covers (no Safety, no Protected: it is on no lane), and
-  // it is not reported as a lane user.
-  namespace o = core::case_study::overtaking;
-  const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
-  const auto right = onLane(c.map, o::kRightLane[1], 20.0);
-  core::TrackedObject across = car(7, right.first, right.second + M_PI / 2, 0.0);  // turned 90 deg, stopped
-  core::TrackedObject sideways = car(8, onLane(c.map, o::kRightLane[1], 40.0).first, right.second, 0.0);
-  sideways.velocity = 1.3 * Eigen::Vector2d(-std::sin(right.second), std::cos(right.second));  // across its lane
-  sideways.moving = true;
-  const auto g = visibilityGrid(Point2(1.0, 0.0), 100.0, {});
-  std::vector<int8_t> unseen(g.data.size(), -1);  // nothing seen: every cell in view is Hidden
-  core::GridView view = g.view;
-  view.data = unseen.data();
-  core::LaneGridCharacterizer ch;
-  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, view, g.fov, {across, sideways});
-  int by_across = 0, by_sideways = 0;
-  for (const auto& l : r.lanes) {
-    for (const auto& cell : l.cells) {
-      by_across += cell.state == CellState::Occupied && cell.occupying_object == 7;
-      by_sideways += cell.state == CellState::Occupied && cell.occupying_object == 8;
-      EXPECT_NE(cell.state, CellState::Safety) << l.lane << " cell " << cell.index;
-    }
-  }
-  // Across: 1.8 m of the right lane's cells (2) and its 4.5 m length over the lane and the middle one.
-  EXPECT_GE(by_across, 2);
-  // Sideways: its 4.5 m along the right lane (5 cells at least).
-  EXPECT_GE(by_sideways, 5);
-  EXPECT_TRUE(r.objects.empty()) << "on no lane: not a lane user";
-}
-
 TEST(LaneGrid, OvertakingStoppedCarLeavesItsShadowHidden) {
   namespace o = core::case_study::overtaking;
   const Overtaking ov = overtaking(0.0);

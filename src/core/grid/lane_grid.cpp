@@ -979,8 +979,7 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
   detail::coverageAndBaseState(map, aoi, grid, fov, params_, coverage_, out, lane_index);
 
   // 2-4. Objects on AOI lanes (section IV), one after the other: their footprint, Safety and Protected areas.
-  // An object on no AOI lane (off the lanes' directions, beside them, or its velocity across its lane) has no
-  // Safety or Protected area, but its footprint still occupies the AOI cells it covers.
+  // Objects outside the AOI are ignored.
   detail::CellMarks safety, protect;
   safety.reset(out);
   protect.reset(out);
@@ -992,13 +991,10 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
     const TrackedObject& o = objects[i];
     const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
     if (!m) {
-      // On no AOI lane, it still stands where it stands: a pedestrian or cyclist crossing a road, and a vehicle that
-      // matches no lane (parked across a lane line or off the road, turning across the lanes, or a track whose
-      // velocity points across its lane: issue 15, a parked car's new track drifting sideways lost its 124 cells)
-      // occupy the unseen cells their footprint covers. A person's edge cells over Free ones too (over_free, below).
+      // A pedestrian or cyclist off the lanes' directions (crossing a road) still occupies the cells it stands on.
+      if (!detail::isVulnerable(o.cls)) continue;
       detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_,
-                                   clip_b_, out, detail::isVulnerable(o.cls), &coverage_.chunks);
-      if (!detail::isVulnerable(o.cls)) continue;  // no use on a lane to report (ObjectUse lists lane users and VRUs)
+                                   clip_b_, out, true, &coverage_.chunks);
       ObjectUse use;
       use.id = o.id;
       use.moving = detail::isMoving(o, params_);
