@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -687,6 +688,21 @@ TEST(FreeSpace, ClosingFillsIsolatedUnknownCellsButKeepsOccupiedOnes) {
   EXPECT_THROW(ilg::closeUnknownSpeckles(g, -1), ilg::InvalidArgument);
 }
 
+/// The same scan through the estimator without (raw) and with the 3-cell speckle closing.
+struct RawAndClosed {
+  std::unique_ptr<FreeSpaceEstimator> raw, closed;
+};
+RawAndClosed runRawAndClosed(FreeSpaceParams p, const SegmentedScan& s) {
+  RawAndClosed rc;
+  p.speckle_kernel_cells = 0;
+  rc.raw = std::make_unique<FreeSpaceEstimator>(p);
+  run(*rc.raw, s);
+  p.speckle_kernel_cells = 3;
+  rc.closed = std::make_unique<FreeSpaceEstimator>(p);
+  run(*rc.closed, s);
+  return rc;
+}
+
 TEST(FreeSpace, ClosingNeverFillsTheNarrowShadowOfAPoleOrAPedestrian) {
   // A post 0.25 m wide 25 m ahead: its shadow is 0.3-0.5 m wide at 30-50 m, 1.5-2.5 cells, as narrow as the
   // speckles the closing is for. It is hidden space all the same: the closing must leave it unknown (it made
@@ -699,13 +715,8 @@ TEST(FreeSpace, ClosingNeverFillsTheNarrowShadowOfAPoleOrAPedestrian) {
   post.height_m = 1.8;
   world.addBox(post);
   const SegmentedScan s = simulate(world, -1.0, 0.0, 0.0);
-  FreeSpaceParams p = smallWindow();
-  p.speckle_kernel_cells = 0;
-  FreeSpaceEstimator raw(p);
-  run(raw, s);
-  p.speckle_kernel_cells = 3;
-  FreeSpaceEstimator closed(p);
-  run(closed, s);
+  const RawAndClosed rc = runRawAndClosed(smallWindow(), s);
+  const FreeSpaceEstimator &raw = *rc.raw, &closed = *rc.closed;
   std::size_t shadow = 0, refilled = 0;
   const LocalOccupancyGrid& g = raw.grid();
   for (std::uint32_t r = 0; r < g.height; ++r) {
@@ -730,12 +741,8 @@ TEST(FreeSpace, EstimatorClosingFillsBinGapsAndKeepsObstacles) {
   FreeSpaceParams p = smallWindow();
   p.azimuth_step_rad = 0.1 * kDeg;
   p.fill_single_bin_gaps = false;
-  p.speckle_kernel_cells = 0;
-  FreeSpaceEstimator raw(p);
-  run(raw, s);
-  p.speckle_kernel_cells = 3;
-  FreeSpaceEstimator closed(p);
-  run(closed, s);
+  const RawAndClosed rc = runRawAndClosed(p, s);
+  const FreeSpaceEstimator &raw = *rc.raw, &closed = *rc.closed;
   EXPECT_GT(closed.stats().speckle_cells_filled, 1000u);
   EXPECT_EQ(countValue(raw.grid(), kFree) + closed.stats().speckle_cells_filled, countValue(closed.grid(), kFree));
   EXPECT_EQ(countValue(raw.grid(), kOccupied), countValue(closed.grid(), kOccupied));

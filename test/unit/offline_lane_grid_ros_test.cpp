@@ -128,6 +128,10 @@ TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
   // Branch occ15 (road users on no AOI lane occupy the cells under them; cross-range noise in the tracker):
   // agreement 98.24 %, unsafe 0.417 %; recall 99.4 98.2 - 88.5 95.7 93.9; precision 99.5 100 - 83.6 77.5 97.1; no
   // neighbour-lane Occupied cell. Occupied recall 0.90 -> 0.96.
+  // Session 9: the rule "a road user on no AOI lane occupies the unseen cells under it" (occ15's 59363bf) was
+  // reverted before merging (it made a parked van's 10 m truck-prior box Occupied over the crosswalk ramp where a
+  // pedestrian may come out: vru_e2e urban_crossing_van_crosswalk, 318 truth-Hidden cells Occupied); measured without
+  // it: Occupied recall 98.2 % (the tracker's cross-range noise did it), bound 0.96 kept.
   runCase({"ground_camber_kerbs", "builtin:overtaking", 2012,
            bounds(0.965, 0.01, {0.97, 0.96, 0.9, 0.70, 0.90, 0.88}, {0.96, 0.90, 0.9, 0.75, 0.65, 0.97})});
 }
@@ -150,8 +154,12 @@ TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
   // ...), the tracked box or its returns 0.0-0.5 m beyond the true footprint (26 of 30 within 0.35 m) on a lane the
   // road user does not touch; 18 of them with no occupied grid evidence (a tracked footprint's edge, matched to a
   // lane or, since this branch, on none: not measured apart), 12 with some; bounded at the measured count.
+  // Session 9: the rule "a road user on no AOI lane occupies the unseen cells under it" (occ15's 59363bf) was
+  // reverted before merging (it made a parked van's 10 m truck-prior box Occupied over the crosswalk ramp where a
+  // pedestrian may come out: vru_e2e urban_crossing_van_crosswalk, 318 truth-Hidden cells Occupied); measured without
+  // it: Occupied recall 95.6 % (bound 0.93), 29 neighbour-lane Occupied cells (bounded at 29).
   runCase({"karlsruhe", "", 45320,
-           bounds(0.965, 0.007, {0.96, 0.95, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97}, 0, 30)});
+           bounds(0.965, 0.007, {0.96, 0.93, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97}, 0, 29)});
 }
 
 TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
@@ -218,8 +226,13 @@ TEST(OfflineLaneGrid, LeftTurnWithAWaitingBusHidingAnOncomingCar) {
   // user on no AOI lane now occupies the unseen cells under it: agreement 97.74 -> 99.81 %, unsafe 0.076 %; recall
   // 99.9 97.9 - - 99.8 99.9; precision 99.8 100 - - 99.6 99.8 (Occupied recall 22.2 -> 97.9 %, Hidden precision
   // 89.5 -> 99.6 %); no neighbour-lane Occupied cell.
+  // Session 9: the rule "a road user on no AOI lane occupies the unseen cells under it" (occ15's 59363bf) was
+  // reverted before merging (it made a parked van's 10 m truck-prior box Occupied over the crosswalk ramp where a
+  // pedestrian may come out: vru_e2e urban_crossing_van_crosswalk, 318 truth-Hidden cells Occupied); the bounds are
+  // back at session 8's (the bus's cells Hidden again: an open defect until the tracker says which part of a box it has
+  // seen).
   runCase({"left_turn_bus", "builtin:t_intersection", 1006,
-           bounds(0.985, 0.001, {0.97, 0.96, 0.9, 0.9, 0.97, 0.98}, {0.98, 0.97, 0.9, 0.9, 0.97, 0.98})});
+           bounds(0.96, 0.001, {0.97, 0.20, 0.9, 0.9, 0.97, 0.98}, {0.98, 0.80, 0.9, 0.9, 0.85, 0.98})});
 }
 
 TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
@@ -246,6 +259,10 @@ TEST(OfflineLaneGrid, CarsParkedHalfOffTheirLane) {
   // scans (birth after 3 hits), then a track whose measured centre slides sideways with the seen part of its rear
   // face (y 1.59 -> 1.00 m in 0.6 s, the true centre at 1.4), flagged moving at 1.0-1.4 m/s across its lane and
   // replaced by a new track at 1.1 s. Cause of the slide (clusterer, range 85-95 m) not found.
+  // Session 9: the rule "a road user on no AOI lane occupies the unseen cells under it" (occ15's 59363bf) was
+  // reverted before merging (it made a parked van's 10 m truck-prior box Occupied over the crosswalk ramp where a
+  // pedestrian may come out: vru_e2e urban_crossing_van_crosswalk, 318 truth-Hidden cells Occupied); measured without
+  // it: Occupied recall 91.5 % (the same: the tracker's noise did it), bound 0.90 kept.
   runCase({"parked_half_off", "builtin:overtaking", 2023,
            bounds(0.955, 0.008, {0.97, 0.90, 0.48, 0.9, 0.95, 0.98}, {0.97, 0.97, 0.95, 0.9, 0.90, 0.93})});
 }
