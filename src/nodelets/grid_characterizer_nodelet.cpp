@@ -214,10 +214,17 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
     last_grid_stamp_ = grid->header.stamp;
     remember(recent_grid_stamps_, grid->header.stamp);
     // Wait only for inputs that someone produces now, so that a stack without objects is not slowed down; for the
-    // AOI only when the lane-map server follows the scans (its stamps are the scans'), not on its own timer.
+    // AOI only when the lane-map server follows the scans (its stamps are the scans'), not on its own timer. A
+    // connected publisher that has sent nothing yet is waited for in the first kStartupWaitS after the first grid:
+    // at start-up the stages' first scans race each other (the free space and the objects run side by side), and
+    // the first grid often comes before the first objects; later only a live one is, so that a publisher that
+    // never sends does not hold every grid.
     const ros::WallTime now = ros::WallTime::now();
+    if (first_grid_wall_.isZero()) first_grid_wall_ = now;
     auto alive = [&](const ros::Subscriber& sub, const ros::WallTime& last) {
-      return params_.wait_for_same_scan && sub.getNumPublishers() > 0 && !last.isZero() && (now - last).toSec() < 2.0;
+      if (!params_.wait_for_same_scan || sub.getNumPublishers() == 0) return false;
+      if (last.isZero()) return (now - first_grid_wall_).toSec() < kStartupWaitS;
+      return (now - last).toSec() < 2.0;
     };
     bool aoi_follows_scans = false;
     for (const auto& a : recent_aoi_stamps_)
@@ -428,7 +435,9 @@ class GridCharacterizerNodelet : public nodelet::Nodelet {
   AreaOfInterest::ConstPtr aoi_msg_;
   std::unique_ptr<Assembler> assembler_;
   ros::WallTime last_aoi_wall_, last_objects_wall_, last_fov_wall_;  // wall time each input last arrived
-  std::deque<ros::Time> recent_aoi_stamps_, recent_grid_stamps_;     // does the AOI follow the scans?
+  ros::WallTime first_grid_wall_;                                    // wall time of the first grid
+  static constexpr double kStartupWaitS = 2.0;  // [s] of wall time: inputs never seen yet are waited for
+  std::deque<ros::Time> recent_aoi_stamps_, recent_grid_stamps_;  // does the AOI follow the scans?
   ros::Time last_grid_stamp_;
   ros::WallTimer wait_timer_;
   std::string last_status_ = "no grid yet";
