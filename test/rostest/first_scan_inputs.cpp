@@ -105,8 +105,7 @@ TEST(FirstScanInputs, TheFirstGridWaitsForInputsThatComeAfterItButNotForever) {
     }
   }
 
-  // A second characterizer input stream that never sends after the start-up window: the grids do not wait for it.
-  // Here: only grids (objects and the FOV stop) once the window has passed; their input_wait stays near zero.
+  // Objects and FOV stop; once the start-up window has passed, a grid does not wait for them (input_wait near 0).
   std::this_thread::sleep_for(std::chrono::milliseconds(2500));
   const ros::Time t2 = ros::Time::now();
   grid_pub.publish(grid(t2));
