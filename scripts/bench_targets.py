@@ -4,6 +4,7 @@ output in DIR) and says which are missed. Usage: bench_targets.py bench/targets.
 test (nothing in `make test` depends on timing); exits 2 when a figure is missing."""
 import json
 import os
+import re
 import sys
 
 TO_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
@@ -18,7 +19,8 @@ def medians(directory):
             data = json.load(f)
         for b in data.get("benchmarks", []):
             if b.get("aggregate_name") == "median" or b.get("run_type") == "iteration" and "run_name" in b:
-                key = (name[:-5], b.get("run_name", b["name"]))
+                # A benchmark that sets its own repetitions has "/repeats:N" in its run name; the targets do not.
+                key = (name[:-5], re.sub(r"/repeats:\d+$", "", b.get("run_name", b["name"])))
                 if b.get("aggregate_name") == "median" or key not in out:
                     out[key] = b["cpu_time"] * TO_MS[b.get("time_unit", "ns")]
     return out
