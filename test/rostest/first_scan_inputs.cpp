@@ -84,7 +84,7 @@ TEST(FirstScanInputs, TheFirstGridWaitsForInputsThatComeAfterItButNotForever) {
   // The characterizer learns of our publishers when it gets the master's update; give it that.
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
 
-  // The first scan: its grid first, its objects and field of view 50 ms later (well inside max_input_wait).
+  // The first scan: its grid first, its objects and field of view 50 ms later (max_input_wait is 1 s here).
   const ros::Time t1 = ros::Time::now();
   grid_pub.publish(grid(t1));
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
