@@ -19,6 +19,7 @@
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
 #include "interaction_lane_grid/eval/lane_grid_compare.hpp"
+#include "support/scenario_bag.hpp"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -64,11 +65,9 @@ TEST(EndToEnd, StackAgreesWithGroundTruth) {
   ros::NodeHandle nh, pnh("~");
   std::string scenario;
   ASSERT_TRUE(pnh.getParam("scenario", scenario));
-  const fs::path dir = fs::temp_directory_path() / ("ilg_e2e_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = ilg_test::runFolder("ilg_e2e_");
   const fs::path bag = dir / "scenario.bag";
-  const std::string gen = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + bag.string();
-  ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
+  ASSERT_TRUE(ilg_test::simulateScenario(scenario, bag, /*truth_grid=*/true));
 
   Collector col;
   auto keep = [&col](auto& where) {

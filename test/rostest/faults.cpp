@@ -39,6 +39,7 @@
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/LaneMap.h"
 #include "interaction_lane_grid/TrackedObjectArray.h"
+#include "support/scenario_bag.hpp"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -158,13 +159,10 @@ class Faults : public ::testing::Test {
     ros::NodeHandle pnh("~");
     std::string scenario;
     ASSERT_TRUE(pnh.getParam("scenario", scenario));
-    dir_ = fs::temp_directory_path() / ("ilg_faults_" + std::to_string(::getpid()));
-    fs::create_directories(dir_);
+    dir_ = ilg_test::runFolder("ilg_faults_");
     clean_ = dir_ / "clean.bag";
     no_tf_ = dir_ / "no_tf.bag";
-    const std::string gen =
-        std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + clean_.string() + " --no-truth-grid";
-    ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
+    ASSERT_TRUE(ilg_test::simulateScenario(scenario, clean_));
     rosbag::Bag in(clean_.string()), out(no_tf_.string(), rosbag::bagmode::Write);
     rosbag::View view(in, rosbag::TopicQuery(std::vector<std::string>{"/velodyne_points", "/tf", "/tf_static"}));
     start_ = view.getBeginTime().toSec();
@@ -208,10 +206,7 @@ class Faults : public ::testing::Test {
     subs_.clear();
   }
 
-  static bool managerAlive() {
-    ros::V_string nodes;
-    return ros::master::getNodes(nodes) && std::find(nodes.begin(), nodes.end(), "/ilg_manager") != nodes.end();
-  }
+  static bool managerAlive() { return ilg_test::nodeAlive("/ilg_manager"); }
   // The first OK lane grid stamped at or after `t` [s] and received after `wall` (this play), or +inf.
   double firstOkFrom(double t, double wall) {
     double best = std::numeric_limits<double>::infinity();

@@ -28,6 +28,7 @@
 
 #include "interaction_lane_grid/LaneGrid.h"
 #include "interaction_lane_grid/LaneMap.h"
+#include "support/scenario_bag.hpp"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -143,14 +144,10 @@ TEST(PipelineEquivalence, StackAndOfflineGiveTheSameLaneGrids) {
   if (pnh.getParam("skip_without", needs_file) && !fs::exists(needs_file)) {
     GTEST_SKIP() << "shared data not present: " << needs_file;
   }
-  const fs::path dir = fs::temp_directory_path() / ("ilg_pipeline_eq_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = ilg_test::runFolder("ilg_pipeline_eq_");
   const fs::path bag = dir / "scenario.bag";
-  // No truth LaneGrid: this test compares the stack with the offline tool, and the truth's sweep observer (the
-  // default) costs 15-20 times the scan itself.
-  const std::string gen = std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + bag.string() +
-                          " --no-truth-grid > " + (dir / "simulate.log").string();
-  ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
+  // No truth LaneGrid: this test compares the stack with the offline tool.
+  ASSERT_TRUE(ilg_test::simulateScenario(scenario, bag, /*truth_grid=*/false, dir / "simulate.log"));
   std::size_t clouds = 0;
   {
     rosbag::Bag b(bag.string());

@@ -17,6 +17,7 @@
 #include <sensor_msgs/PointCloud2.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
+#include "support/scenario_bag.hpp"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -32,6 +33,7 @@ struct Grid {
   uint8_t status;
   std::vector<std::string> missing;
   int play;  // 0 or 1
+  std::string message;
 };
 }  // namespace
 
@@ -39,12 +41,9 @@ TEST(Robustness, StackSurvivesAndRecovers) {
   ros::NodeHandle nh, pnh("~");
   std::string scenario;
   ASSERT_TRUE(pnh.getParam("scenario", scenario));
-  const fs::path dir = fs::temp_directory_path() / ("ilg_rb_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = ilg_test::runFolder("ilg_rb_");
   const fs::path clean = dir / "clean.bag", bad = dir / "perturbed.bag";
-  const std::string gen =
-      std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + clean.string() + " --no-truth-grid";
-  ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
+  ASSERT_TRUE(ilg_test::simulateScenario(scenario, clean));
 
   // ---- The perturbed bag.
   std::vector<double> scans;  // cloud stamps kept, relative [s]
@@ -85,14 +84,18 @@ TEST(Robustness, StackSurvivesAndRecovers) {
   int play = 0;
   auto sub = nh.subscribe<ilg::LaneGrid>("/lane_grid", 100, [&](const ilg::LaneGrid::ConstPtr& g) {
     std::lock_guard<std::mutex> l(mu);
-    grids.push_back({(g->header.stamp - start).toSec(), g->status, g->missing, play});
+    grids.push_back({(g->header.stamp - start).toSec(), g->status, g->missing, play, g->status_message});
   });
   ros::AsyncSpinner spinner(1);
   spinner.start();
   std::string missing;  // the stack wired up before the first scan (on a loaded machine the master takes seconds)
   ASSERT_TRUE(ilg_test::waitForStackConnections("/ilg_manager", ilg_test::stackInternalTopics(), 60.0, &missing))
       << "the stack's nodelets are not connected on: " << missing;
-  const std::string cmd = "rosbag play --clock -q " + bad.string() + " >> " + (dir / "play.log").string() + " 2>&1";
+  // Each play is a new player node: without a wait the stack's subscribers (on a loaded machine) connect to it
+  // seconds late, and the lost first scans (up to 0.9 s of the second play, 1 run in 6 at load 6) read as a slow
+  // recovery from the jump back in time.
+  const std::string cmd = "rosbag play --clock -q -d 2 --wait-for-subscribers " + bad.string() + " >> " +
+                          (dir / "play.log").string() + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   {
     std::lock_guard<std::mutex> l(mu);
@@ -131,6 +134,12 @@ TEST(Robustness, StackSurvivesAndRecovers) {
     }
     std::printf("[ report ] play %d: %d OK lane grids, %d 'occupancy_grid missing' statuses in the gap\n", p, ok,
                 missing_grid);
+    // The play's first second, where a time jump or the stack's start-up may cost frames.
+    for (const auto& g : grids) {
+      if (g.play == p && g.t < 1.0 && g.status != ilg::LaneGrid::OK) {
+        std::printf("[ report ]   play %d start: %.2f s status %d: %s\n", p, g.t, g.status, g.message.c_str());
+      }
+    }
     EXPECT_TRUE(nan_frame_ok) << "play " << p << ": the scan with NaN points is characterized";
     EXPECT_GE(missing_grid, 5) << "play " << p << ": during the cloud gap the status says the grid is missing";
     EXPECT_GE(tf_window_status, 2) << "play " << p << ": while tf is missing a status says what is missing";
@@ -141,12 +150,16 @@ TEST(Robustness, StackSurvivesAndRecovers) {
       const double okt = firstOkAfter(p, scan);
       std::printf("[ report ] play %d: first scan after %.1f s at %.2f s, first OK lane grid at %.2f s\n", p, from,
                   scan, okt);
+      // What came instead, so that a slow recovery names its input.
+      for (const auto& g : grids) {
+        if (g.play == p && g.t >= scan - 1e-3 && g.t < okt && g.status != ilg::LaneGrid::OK) {
+          std::printf("[ report ]   play %d: %.2f s status %d: %s\n", p, g.t, g.status, g.message.c_str());
+        }
+      }
       EXPECT_LE(okt - scan, 0.2 + 1e-3) << "play " << p << ": recovery after the disturbance ending at " << from;
     }
   }
-  ros::V_string nodes;
-  ASSERT_TRUE(ros::master::getNodes(nodes));
-  EXPECT_NE(std::find(nodes.begin(), nodes.end(), "/ilg_manager"), nodes.end()) << "the manager died";
+  EXPECT_TRUE(ilg_test::nodeAlive("/ilg_manager")) << "the manager died";
   fs::remove_all(dir);
 }
 

@@ -25,6 +25,7 @@
 #include <sensor_msgs/PointCloud2.h>
 
 #include "interaction_lane_grid/LaneGrid.h"
+#include "support/scenario_bag.hpp"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -45,12 +46,9 @@ TEST(TfLoop, InFlightCloudsKeepTheirTransformsAndLoopsResume) {
   ros::NodeHandle nh, pnh("~");
   std::string scenario;
   ASSERT_TRUE(pnh.getParam("scenario", scenario));
-  const fs::path dir = fs::temp_directory_path() / ("ilg_tfloop_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = ilg_test::runFolder("ilg_tfloop_");
   const fs::path full = dir / "full.bag", cut = dir / "cut.bag";
-  const std::string gen =
-      std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + full.string() + " --no-truth-grid";
-  ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
+  ASSERT_TRUE(ilg_test::simulateScenario(scenario, full));
 
   // ---- The loop: every message up to the first cloud at kCutS or later, that cloud the last message.
   std::vector<double> scans;  // cloud stamps, relative [s]
@@ -155,9 +153,7 @@ TEST(TfLoop, InFlightCloudsKeepTheirTransformsAndLoopsResume) {
     std::printf("[ report ] loop %d: first scan at %.2f s, first OK LaneGrid at %.2f s\n", k, scans.front(), first_ok);
     EXPECT_LE(first_ok - scans.front(), 0.2 + 1e-3) << "loop " << k << ": LaneGrids resume within 2 frames";
   }
-  ros::V_string nodes;
-  ASSERT_TRUE(ros::master::getNodes(nodes));
-  EXPECT_NE(std::find(nodes.begin(), nodes.end(), "/ilg_manager"), nodes.end()) << "the manager died";
+  EXPECT_TRUE(ilg_test::nodeAlive("/ilg_manager")) << "the manager died";
   fs::remove_all(dir);
 }
 

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <ros/ros.h>
 #include <std_msgs/String.h>
+#include "support/scenario_bag.hpp"
 #include "support/stack_ready.hpp"
 
 namespace fs = std::filesystem;
@@ -22,12 +23,9 @@ TEST(ZeroCopy, ConsumersInTheManagerReceiveThePublishedObject) {
   ros::NodeHandle nh, pnh("~");
   std::string scenario;
   ASSERT_TRUE(pnh.getParam("scenario", scenario));
-  const fs::path dir = fs::temp_directory_path() / ("ilg_zc_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const fs::path dir = ilg_test::runFolder("ilg_zc_");
   const fs::path bag = dir / "scenario.bag";
-  const std::string gen =
-      std::string(ILG_TOOL_DIR) + "/simulate_scenario - " + scenario + " " + bag.string() + " --no-truth-grid";
-  ASSERT_EQ(std::system(gen.c_str()), 0) << gen;
+  ASSERT_TRUE(ilg_test::simulateScenario(scenario, bag));
 
   std::mutex m;
   std::map<std::pair<std::string, std::string>, std::string> published;                  // (topic, stamp) -> address
