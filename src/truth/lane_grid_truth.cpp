@@ -673,14 +673,9 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
       for (const Point2& p : circleAt(c, big, v.yaw + from, v.yaw + from + span)) wedge.push_back(p);
       fov = g.minus(fov, g.polygon(wedge));
     }
-    std::vector<G> shadows;
-    for (const Occluder& o : occluders) {
-      const Ring2 outline = movedRing(o, v.t);
-      if (!inSector(v, outline)) continue;
-      if (core::pointInRing(outline, c)) {  // the sensor inside an obstacle sees nothing
-        shadows.push_back(g.clone(fov));
-        continue;
-      }
+    // The ground shadow of occluder o with the outline `outline`, seen from c: its footprint and, over every edge,
+    // the ground the face hides.
+    auto shadowOf = [&](const Occluder& o, const Ring2& outline) {
       const double k_near = H / (H - std::max(0.0, o.bottom));
       double reach = out.r_far;  // the far arc must lie beyond the field of view and beyond the shadow's near side
       for (const auto& p : outline) reach = std::max(reach, k_near * (p - c).norm());
@@ -710,7 +705,39 @@ TruthGrid LaneGridTruth::computeFrame(const core::LaneMap& map, const core::Area
         parts.push_back(g.polygon(ring));
       }
       parts.push_back(g.polygon(outline));
-      shadows.push_back(g.unite(parts));
+      return g.unite(parts);
+    };
+    std::vector<G> shadows;
+    for (const Occluder& o : occluders) {
+      const Ring2 outline = movedRing(o, v.t);
+      if (!inSector(v, outline)) continue;
+      if (core::pointInRing(outline, c)) {  // the sensor inside an obstacle sees nothing
+        shadows.push_back(g.clone(fov));
+        continue;
+      }
+      G shadow_o = shadowOf(o, outline);
+      // A road user moving onto ground during the sweep (the strip its box covers at the view's time and not at the
+      // scan start) does not hide that ground from the grid stamped at the scan start, where the strip lay in view
+      // of this road user: at the stamp it was empty (whatever stood there would still stand there when the road
+      // user's box covered it), and the road user's own footprint there is not at the stamp. Only its body's strip,
+      // not its shadow beyond: another road user may stand there (issue 15: the cells just ahead of a car coming
+      // towards the sensor, Hidden under the sweep observer though empty at the stamp, which the stack, its points
+      // moved to the stamp, sees Free).
+      // (A union of the shadow's nearly collinear parts may come out invalid, "hole lies outside shell", which a
+      // difference refuses: made valid first.)
+      if (o.road_user >= 0 && v.t > 0.0 && (o.velocity.x() != 0.0 || o.velocity.y() != 0.0) &&
+          !core::pointInRing(o.outline, c)) {
+        auto valid = [&](G x) {
+          if (GEOSisValid_r(g.h, x.g) != 1) x = g.check(GEOSMakeValid_r(g.h, x.g), "make-valid");
+          return x;
+        };
+        G strip = valid(g.minus(g.polygon(outline), g.polygon(o.outline)));
+        if (!g.isEmpty(strip)) {
+          strip = valid(g.minus(strip, valid(shadowOf(o, o.outline))));
+          if (!g.isEmpty(strip)) shadow_o = g.minus(valid(std::move(shadow_o)), strip);
+        }
+      }
+      shadows.push_back(std::move(shadow_o));
     }
     G shadow = g.unite(shadows);
     visible_parts.push_back(g.minus(fov, shadow));

@@ -860,3 +860,44 @@ TEST(LaneGridTruth, ProtectedDoesNotDependOnTheSectorCount) {
     }
   }
 }
+
+TEST(LaneGridTruth, GroundARoadUserCoversOnlyDuringTheSweepIsNotHiddenByIt) {
+  // Issue 15 (beyond_horizon, truck_parked): a car coming towards a still sensor at 20 m/s. The lane along
+  // y = -3.5 from x = 0; the car (4.5 x 1.8 m, yaw pi) from x = 18 to 22.5 at the scan start. The beam, turning
+  // clockwise from +y (theta(t) = pi / 2 - 2 pi t / 0.1), sweeps its front (azimuth -11 deg) at t = 28 ms, when the
+  // front is at x = 17.44: cell 17 (x in [17, 18]) is under the car then over 0.56 x 1.8 m (29 % of its 3.5 m2).
+  // At the stamp nothing stood there (whatever did would have stood there still when the car covered it), and the
+  // car was behind it: the cell was Free at the grid's stamp, and the stack, whose free space takes the car's points
+  // moved to the stamp, says so. Before the fix the truth called it 29 % hidden, so Safety (in the car's 33 m).
+  // Going away from the sensor (yaw 0, from x = 13.5 to 18) the car covers x in [18, 18.56] at 28 ms: that ground
+  // lay in its own shadow at the stamp too (behind its left side, between the rays through (18, -2.6) and
+  // (13.5, -4.4)), and stays Hidden: cell 18's hidden share lies between that shadow's, y in [-5.25, -2.6 x / 18]
+  // over x in [18, 19], 2.578 / 3.5 = 0.737, and the shadow of the car where it is at 27 ms, through (18.55, -2.6):
+  // 0.759 (before the fix 0.753, the sectors' times; after it 0.747: the sliver of the strip between y = -2.6 and
+  // the stamp shadow's edge, 0.02 m2, lay in view at the stamp).
+  Scene s = scene({{straight(1, {0, -3.5}, {60, -3.5}), {1, core::InteractionType::Keeping}}});
+  truth::LaneGridTruth t;
+  auto run = [&](const core::TrackedObject& o) {
+    core::LidarWorld world;
+    addRoadUsers(world, {o});
+    core::LidarWorld moving;
+    for (core::BoxObstacle b : world.boxes()) {
+      b.velocity_xy = o.velocity;
+      moving.addBox(b);
+    }
+    return t.compute(s.map, s.aoi, stillSweep(sensorAt({0, 0}), M_PI / 2, true), moving, {o});
+  };
+  const truth::TruthGrid towards = run(car(1, {20.25, -3.5}, M_PI, 20.0));
+  ASSERT_TRUE(towards.objects[0].known);
+  EXPECT_EQ(cell(towards, 1, 17).state, truth::TruthState::Free);
+  // Less the sector's step: the strip is cut at the sector's middle time, 1.4 ms x 20 m/s = 2.8 cm off (0.014).
+  EXPECT_NEAR(cell(towards, 1, 17).free, 1.0, 0.015);
+  EXPECT_EQ(cell(towards, 1, 18).state, truth::TruthState::Occupied);
+  EXPECT_EQ(cell(towards, 1, 10).state, truth::TruthState::Free);  // ahead: seen
+  const truth::TruthGrid away = run(car(1, {15.75, -3.5}, 0.0, 20.0));
+  ASSERT_TRUE(away.objects[0].known);
+  EXPECT_EQ(cell(away, 1, 17).state, truth::TruthState::Occupied);
+  EXPECT_GT(cell(away, 1, 18).hidden, 0.737 - 0.005);
+  EXPECT_LT(cell(away, 1, 18).hidden, 0.759 + 0.005);
+  EXPECT_EQ(cell(away, 1, 18).state, truth::TruthState::Safety);
+}

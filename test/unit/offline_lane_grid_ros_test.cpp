@@ -121,8 +121,15 @@ TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
   // 98.65 %, unsafe 0.060 %; recall 99.3 92.9 - 70.0 99.5 97.2; precision 99.9 100 - 93.3 81.1 98.6. Hidden precision
   // fell from 90.7 to 81.1 % with the stack's change (80.0 % against the stamp-pose truth too): cells the stack calls
   // Hidden where the truth has Unknown (40) or Free (25), the safe side; its bound re-measured, not yet explained.
+  // Branch safety15 (issue 15): the car ahead, seen from behind, is flagged moving from its confirmation (scan 3)
+  // instead of its sixth scan (the tracker's guessed length counted as centre noise in every scan: velocity sigma
+  // 7.6 m/s at confirmation). Agreement 98.65 -> 98.81 %, unsafe 0.036 %; recall 99.3 94.6 - 88.3 99.5 97.2;
+  // precision 100 100 - 94.6 83.1 98.6. Safety recall 68.3 -> 88.3 % (bound 0.50 -> 0.85), Occupied 92.9 -> 94.6 %
+  // (0.85 -> 0.93). Left: the run's first two scans (6 Safety, 3 Occupied cells: no track before 3 hits) and one
+  // Safety and three Occupied cells a scan at the car's front: its box 0.06 m behind the truth's, the nearest of
+  // the rear face's noisy returns (their mean is the true face to 5 mm).
   runCase({"ground_slope", "builtin:overtaking", 2013,
-           bounds(0.975, 0.003, {0.97, 0.85, 0.9, 0.50, 0.95, 0.97}, {0.97, 0.90, 0.9, 0.75, 0.78, 0.97})});
+           bounds(0.975, 0.003, {0.97, 0.93, 0.9, 0.85, 0.95, 0.97}, {0.97, 0.90, 0.9, 0.75, 0.78, 0.97})});
   // Measured: agreement 98.33 %, unsafe 0.583 %; recall 99.8 95.2 - 80.8 96.0 93.5; precision 99.2 96.4 - 84.0 74.0
   // 100 (the per-bin far limit on cambered ground differs from the truth's flat-ground rule: docs/field_of_view.md).
   // Branch occ15 (road users on no AOI lane occupy the cells under them; cross-range noise in the tracker):
@@ -132,6 +139,8 @@ TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
   // reverted before merging (it made a parked van's 10 m truck-prior box Occupied over the crosswalk ramp where a
   // pedestrian may come out: vru_e2e urban_crossing_van_crosswalk, 318 truth-Hidden cells Occupied); measured without
   // it: Occupied recall 98.2 % (the tracker's cross-range noise did it), bound 0.96 kept.
+  // Branch safety15: unchanged (agreement 98.24 %, Safety recall 88.5 % over 52 cells: 5 in the run's first two
+  // scans, no track yet; 1 a scan at the far end of the car's Safety area, its box 0.06 m behind the truth's).
   runCase({"ground_camber_kerbs", "builtin:overtaking", 2012,
            bounds(0.965, 0.01, {0.97, 0.96, 0.9, 0.70, 0.90, 0.88}, {0.96, 0.90, 0.9, 0.75, 0.65, 0.97})});
 }
@@ -158,6 +167,12 @@ TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
   // reverted before merging (it made a parked van's 10 m truck-prior box Occupied over the crosswalk ramp where a
   // pedestrian may come out: vru_e2e urban_crossing_van_crosswalk, 318 truth-Hidden cells Occupied); measured without
   // it: Occupied recall 95.6 % (bound 0.93), 29 neighbour-lane Occupied cells (bounded at 29).
+  // Branch safety15: agreement 98.44 %; Occupied recall 95.6 -> 94.2 % (bound 0.93 kept): 26 cells of road user 2
+  // (5 m/s) at t = 0.2-0.5 s, Occupied before, Hidden now. Its track is the same box at the same place; it is now
+  // flagged moving from its confirmation (before: from t = 0.6 s, its guessed length counted as noise), so its
+  // heading is its velocity's and not either way round: it no longer matches the opposite lane it matched while
+  // "stopped", and a road user matched to no AOI lane does not fill the unseen cells under it (session 9's reverted
+  // rule, to land with the seen part of a box, helper seen15). Safety recall 85.7 % (14 cells).
   runCase({"karlsruhe", "", 45320,
            bounds(0.965, 0.007, {0.96, 0.93, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97}, 0, 29)});
 }
@@ -211,8 +226,13 @@ TEST(OfflineLaneGrid, HighwayLaneChangeWithFastCarsBehind) {
   // 98.41 %, unsafe 0.506 % (90 truth-Hidden, 29 Safety, 5 Unknown, 3 Occupied cells called Free); recall 99.5 97.4 -
   // 94.0 95.3 98.6; precision 99.2 98.7 - 98.3 90.5 99.3. Unknown recall back to its bound before issue 15 (0.97: 1.6
   // points under the figure).
+  // Branch safety15 (the truth: ground a road user covers only during the sweep, in view of it at the stamp, is not
+  // hidden by it; the tracker's moving flag from confirmation): agreement 98.71 %, unsafe 0.395 % (90 truth-Hidden,
+  // 5 Unknown, 3 Occupied, 1 Safety cell called Free: the 29 Safety cells just ahead of the fast cars coming from
+  // behind were that strip); recall 99.4 97.1 - 97.4 95.3 98.6; precision 99.4 98.8 - 98.2 92.7 99.3. Safety
+  // recall 94.0 -> 97.4 % (bound 0.92 -> 0.95), unsafe 0.9 -> 0.6 %.
   runCase({"highway_lane_change", "builtin:overtaking", 2024,
-           bounds(0.955, 0.009, {0.96, 0.95, 0.9, 0.92, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.95, 0.82, 0.97}),
+           bounds(0.955, 0.006, {0.96, 0.95, 0.9, 0.95, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.95, 0.82, 0.97}),
            "2011,2012,2022,2023,2024"});
 }
 
@@ -284,8 +304,16 @@ TEST(OfflineLaneGrid, ARoadUserDrivesInFromBeyondTheHorizon) {
   // frame in view (no track before 3 hits), 13 Free cells just ahead of a moving car that the sweep observer calls
   // 13-37 % Hidden (the car at its swept time shadows them; the stack's free space sees them at the stamp), 4
   // Occupied by grid evidence ahead of the car's box (0.04-0.28 m2 of its front smeared before its track moves).
+  // Branch safety15: the 13 Free cells just ahead of the moving car were the strip its box covers only during the
+  // sweep (checked on the simulated cloud apart from the truth's code: the cells' hidden share was the share under
+  // the car's box at the time the beam swept them, 0.13-0.40, and 0 at the stamp); the truth no longer calls it hidden
+  // by that car (docs/ground_truth.md), so 83 truth-Safety cells instead of 97. Agreement 99.71 %, unsafe 0.000 %;
+  // recall 99.8 94.1 - 74.7 100 100; precision 100 97.6 - 100 91.2 98.5. Safety recall 63.9 -> 74.7 % (bound
+  // 0.62 -> 0.72), unsafe 0.048 -> 0 % (0.0015 -> 0.0005). The Safety misses left (21 of 83): 18 in the car's first
+  // frame the truth knows it (t = 6.1 s; its track has 2 hits, confirmed at 3: 17 Unknown, 1 Occupied by grid
+  // evidence), 3 Occupied by grid evidence ahead of its box. Occupied 94.5 -> 94.1 % (one cell; bound kept).
   runCase({"beyond_horizon", "builtin:t_intersection", 1013,
-           bounds(0.98, 0.0015, {0.97, 0.93, 0.9, 0.62, 0.86, 0.98}, {0.98, 0.95, 0.9, 0.93, 0.88, 0.95})});
+           bounds(0.98, 0.0005, {0.97, 0.93, 0.9, 0.72, 0.86, 0.98}, {0.98, 0.95, 0.9, 0.93, 0.88, 0.95})});
 }
 
 // Issue 14 section 3 / issue 15 "Object extents": trucks and buses on AOI lanes (branch extents).
@@ -306,8 +334,10 @@ TEST(OfflineLaneGrid, LongVehiclesOnAoiLanes) {
   // 99.50 %, unsafe 0.045 % (10 truth-Hidden, 5 truth-Occupied cells called Free); recall 99.8 98.3 - 90.2 99.0
   // 100; precision 99.9 98.4 - 98.5 94.5 99.9. Unsafe and Unknown recall back to their bounds before issue 15
   // (0.1 %: about twice the figure; 0.97).
+  // Branch safety15: agreement 99.53 %, unsafe 0.033 %; recall 99.8 98.5 - 91.3 99.1 100; precision 100 98.3 -
+  // 97.9 95.0 99.9. Safety recall 90.2 -> 91.3 % (bound 0.87 -> 0.89).
   runCase({"bus_overtaking", "builtin:overtaking", 2015,
-           bounds(0.975, 0.001, {0.97, 0.97, 0.9, 0.87, 0.98, 0.97}, {0.97, 0.96, 0.9, 0.97, 0.90, 0.97})});
+           bounds(0.975, 0.001, {0.97, 0.97, 0.9, 0.89, 0.98, 0.97}, {0.97, 0.96, 0.9, 0.97, 0.90, 0.97})});
   // A 9 m truck stopped on the right lane, passed by the ego. Measured: agreement 99.13 %, unsafe 0.209 %; recall
   // 99.5 96.7 - 96.1 94.9 99.8; precision 99.7 93.8 - 97.2 93.7 99.8. Before branch extents (a 4.5 m car, then a
   // 10 m box drifting at 0.2-0.8 m/s): occupied recall 94.0, hidden precision 92.1, rejected by those two bounds.
@@ -323,6 +353,12 @@ TEST(OfflineLaneGrid, LongVehiclesOnAoiLanes) {
   // Safety misses: 8 in the first two frames (no track yet), 21 Free cells 1.3-2 m ahead of the moving car that the
   // sweep observer calls 10-21 % Hidden (the car's shadow at its swept time; the stack's free space at the stamp
   // sees 2-9 %): the truth's sweep-time shadow against the stack's stamp-time free space, not an object error.
+  // Branch safety15: unchanged (Safety recall 93.6 %). The 21 Safety cells called Free are NOT the strip a road
+  // user covers during the sweep (the car overtakes away from the sensor): checked on the simulated cloud apart
+  // from the truth's code, 10-14 % of each lies in the overtaking car's shadow when the beam swept it (the truth's
+  // hidden share 11-21 %), 6-8 % in its shadow at the stamp (the stack's 4-7 %): the truth is right, the stack's
+  // free space claims ground in a road user's sweep-time shadow (it takes the road users' points moved to the
+  // stamp); for the free space's owner.
   runCase({"truck_parked", "builtin:overtaking", 2015,
            bounds(0.975, 0.004, {0.97, 0.97, 0.9, 0.92, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.97, 0.93, 0.97})});
 }

@@ -652,3 +652,63 @@ TEST(Tracking, AFarFaceWhoseReturnsComeAndGoIsNotMovingSideways) {
   bad.azimuth_sigma = -0.1;
   EXPECT_THROW(bad.validate(), ilg::InvalidArgument);
 }
+
+TEST(Tracking, ACarSeenOnlyFromBehindIsMovingFromItsConfirmation) {
+  // Issue 15 (ground_slope): a car 25 m ahead on the next lane at 6 m/s, the ego following at 8 m/s, seen from
+  // behind: its rear face (1.8 m) and 0.3 m of its side, the 4.2 m rest of its length guessed from the car prior.
+  // While the box grows from the same corner, the guess is an offset that stays, not noise: the speed is known from
+  // the rear face's motion. Before the fix the guess counted as 1.05 m of centre noise in every scan, the velocity
+  // sigma was 7.6 m/s when the track was confirmed and it was flagged moving only at its sixth scan (k = 5).
+  Tracker tracker;
+  const double jitter[] = {0.03, -0.04, 0.02, 0.0, -0.03, 0.04, -0.01, 0.02, -0.02, 0.01};
+  int first_moving = -1, confirmed = -1;
+  for (int k = 0; k < 12; ++k) {
+    const double t = 0.1 * k;
+    const double rear = 25.0 + 6.0 * t + jitter[k % 10];
+    Detection d;
+    d.observed.centre = {rear + 0.15, -3.5};
+    d.observed.yaw = 0.0;
+    d.observed.length = 0.3;
+    d.observed.width = 1.8;
+    d.box = d.observed;
+    d.viewpoint = {8.0 * t, 0.0};
+    d.height = 1.5;
+    d.cls = ilg::ObjectClass::Car;
+    d.num_points = 150;
+    tracker.update(k * kScanNs, {d});
+    if (tracker.objects().empty()) continue;
+    const TrackedObject& o = tracker.objects().at(0);
+    if (confirmed < 0) confirmed = k;
+    if (o.moving && first_moving < 0) first_moving = k;
+    EXPECT_NEAR(o.box.centre.x(), 25.0 + 6.0 * t + 2.25, 0.35) << "scan " << k;  // the box on the rear face
+  }
+  EXPECT_EQ(confirmed, 2);
+  EXPECT_GE(first_moving, 0);
+  EXPECT_LE(first_moving, 3) << "flagged moving only at scan " << first_moving;
+  EXPECT_NEAR(tracker.objects().at(0).speed(), 6.0, 0.3);
+}
+
+TEST(Tracking, ABoxGrownFromAnotherCornerEachScanKeepsItsGuessAsNoise) {
+  // The same car with the sensor alternately behind and ahead of it (the box grown from its rear, then its front):
+  // there the guessed length is an error of the centre that changes from scan to scan, and it must not read as
+  // motion (the track of a parked car stays stopped).
+  Tracker tracker;
+  bool moved = false;
+  for (int k = 0; k < 20; ++k) {
+    Detection d;
+    const bool behind = k % 2 == 0;
+    // A 4.0 m car (the prior says 4.5): the seen end face, 0.3 m of the side.
+    d.observed.centre = {behind ? 25.0 + 0.15 : 29.0 - 0.15, -3.5};
+    d.observed.yaw = 0.0;
+    d.observed.length = 0.3;
+    d.observed.width = 1.8;
+    d.box = d.observed;
+    d.viewpoint = {behind ? 0.0 : 54.0, 0.0};
+    d.height = 1.5;
+    d.cls = ilg::ObjectClass::Car;
+    d.num_points = 150;
+    tracker.update(k * kScanNs, {d});
+    for (const TrackedObject& o : tracker.objects()) moved = moved || o.moving;
+  }
+  EXPECT_FALSE(moved);
+}

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/common/geometry.hpp"
@@ -52,6 +54,14 @@ void updateHeading(double innovation, double variance, double& yaw, double& yaw_
   yaw_rate += k(1) * innovation;
   p -= k * p.row(0);
   p = 0.5 * (p + p.transpose()).eval();
+}
+
+/// The ends of the box's axes (along, across its yaw) that face the viewpoint (+1: the positive end, -1: the
+/// negative one): the corner a box grown from its seen faces is anchored at (expandBoxFromViewpoint).
+std::pair<int8_t, int8_t> anchorSides(const OrientedBox2& aligned, const Point2& viewpoint) {
+  const Point2 e1(std::cos(aligned.yaw), std::sin(aligned.yaw)), e2(-e1.y(), e1.x());
+  const Point2 v = viewpoint - aligned.centre;
+  return {static_cast<int8_t>(v.dot(e1) > 0.0 ? 1 : -1), static_cast<int8_t>(v.dot(e2) > 0.0 ? 1 : -1)};
 }
 
 }  // namespace
@@ -224,9 +234,18 @@ Tracker::Measurement Tracker::measure(const Track& t, const Detection& d) const 
     m.shift.setZero();
   }
   // The guessed part of the box makes the centre uncertain along the axis it was grown on; an axis seen end to end
-  // before has a known size, so only the seen edge's noise counts.
-  const double guess_a = t.length_closed ? 0.0 : std::max(0.0, size.x() - m.aligned.length);
-  const double guess_b = t.width_closed ? 0.0 : std::max(0.0, size.y() - m.aligned.width);
+  // before has a known size, so only the seen edge's noise counts. So does an axis grown from the same end as in the
+  // track's last update: the guessed part then moves with the seen face, an offset of the centre that stays from
+  // scan to scan (any change of the size is moved out of the state: shift), not noise; counting it as noise in
+  // every scan hid the motion of a car seen from behind (issue 15: a car 25 m ahead at 6 m/s, its length 4 m
+  // guessed, had a velocity sigma of 7.6 m/s when confirmed and was flagged moving only at its sixth scan, its
+  // Safety area missing meanwhile). Only a new anchor (a new track, the sensor past the box's end or side) moves
+  // the centre by the guess's error. A pedestrian's centre is not grown from a corner (above): its guess stays.
+  const std::pair<int8_t, int8_t> sides = anchorSides(m.aligned, d.viewpoint);
+  const bool corner = t.cls != ObjectClass::Pedestrian;
+  const bool same_a = corner && t.anchor_a == sides.first, same_b = corner && t.anchor_b == sides.second;
+  const double guess_a = t.length_closed || same_a ? 0.0 : std::max(0.0, size.x() - m.aligned.length);
+  const double guess_b = t.width_closed || same_b ? 0.0 : std::max(0.0, size.y() - m.aligned.width);
   const double sa = params_.position_sigma + params_.unseen_sigma_per_m * guess_a;
   const double sb = params_.position_sigma + params_.unseen_sigma_per_m * guess_b;
   Eigen::Matrix2d rot;
@@ -290,6 +309,7 @@ void Tracker::correct(Track& t, const Detection& d, const Measurement& m) const 
   // another centre, and every past centre moves with it. Shift the state rather than let the next update read the
   // step as motion.
   t.x.head<2>() += measure(t, d).z - m.z;
+  std::tie(t.anchor_a, t.anchor_b) = anchorSides(alignBoxAxes(d.observed, t.yaw), d.viewpoint);
   ++t.hits;
   t.misses = 0;
 }
@@ -360,6 +380,7 @@ void Tracker::startTrack(const Detection& d, int64_t stamp_ns) {
   const double yaw_sigma =
       std::max(d.observed.length, d.observed.width) >= kMinShapeForHeading ? params_.fit_heading_sigma : 0.5 * kHalfPi;
   t.yaw_p << yaw_sigma * yaw_sigma, 0.0, 0.0, kInitialYawRateVariance;
+  std::tie(t.anchor_a, t.anchor_b) = anchorSides(alignBoxAxes(d.observed, t.yaw), d.viewpoint);
   t.hits = 1;
   t.birth_ns = stamp_ns;
   tracks_.push_back(t);

@@ -153,6 +153,7 @@ class Tracker {
     Eigen::Matrix2d yaw_p = Eigen::Matrix2d::Identity();  // its covariance
     double seen_length = 0.0, seen_width = 0.0;           // largest extents seen along / across yaw, smoothed
     bool length_closed = false, width_closed = false;     // axis seen end to end (no length prior; known centre)
+    int8_t anchor_a = 0, anchor_b = 0;  // the axes' ends the box was grown from in the last update (+-1; 0: none)
     double z_bottom = 0.0, height = 0.0;
     ObjectClass cls = ObjectClass::Unknown;
     int32_t id = 0;  // 0 until confirmed
