@@ -123,9 +123,9 @@ TEST(OfflineLaneGrid, GroundScenariosMatchTheTruth) {
   // Hidden where the truth has Unknown (40) or Free (25), the safe side; its bound re-measured, not yet explained.
   // Branch safety15 (issue 15): the car ahead, seen from behind, is flagged moving from its confirmation (scan 3)
   // instead of its sixth scan (the tracker's guessed length counted as centre noise in every scan: velocity sigma
-  // 7.6 m/s at confirmation). Agreement 98.65 -> 98.81 %, unsafe 0.036 %; recall 99.3 94.6 - 88.3 99.5 97.2;
-  // precision 100 100 - 94.6 83.1 98.6. Safety recall 68.3 -> 88.3 % (bound 0.50 -> 0.85), Occupied 92.9 -> 94.6 %
-  // (0.85 -> 0.93). Left: the run's first two scans (6 Safety, 3 Occupied cells: no track before 3 hits) and one
+  // 7.6 m/s at confirmation). Agreement 98.65 -> 98.81 %, unsafe 0.060 -> 0.036 %; recall 99.3 94.6 - 88.3 99.5
+  // 97.2; precision 100 100 - 94.6 83.1 98.6. Safety recall 68.3 -> 88.3 % (bound 0.50 -> 0.85), Occupied 92.9 ->
+  // 94.6 % (0.85 -> 0.93). Left: the run's first two scans (6 Safety, 3 Occupied cells: no track before 3 hits) and one
   // Safety and three Occupied cells a scan at the car's front: its box 0.06 m behind the truth's, the nearest of
   // the rear face's noisy returns (their mean is the true face to 5 mm).
   runCase({"ground_slope", "builtin:overtaking", 2013,
@@ -228,8 +228,8 @@ TEST(OfflineLaneGrid, HighwayLaneChangeWithFastCarsBehind) {
   // points under the figure).
   // Branch safety15 (the truth: ground a road user covers only during the sweep, in view of it at the stamp, is not
   // hidden by it; the tracker's moving flag from confirmation): agreement 98.71 %, unsafe 0.395 % (90 truth-Hidden,
-  // 5 Unknown, 3 Occupied, 1 Safety cell called Free: the 29 Safety cells just ahead of the fast cars coming from
-  // behind were that strip); recall 99.4 97.1 - 97.4 95.3 98.6; precision 99.4 98.8 - 98.2 92.7 99.3. Safety
+  // 5 Unknown, 3 Occupied, 1 Safety cell called Free: 28 of the 29 Safety cells just ahead of the fast cars coming
+  // from behind were that strip); recall 99.4 97.1 - 97.4 95.3 98.6; precision 99.4 98.8 - 98.2 92.7 99.3. Safety
   // recall 94.0 -> 97.4 % (bound 0.92 -> 0.95), unsafe 0.9 -> 0.6 %.
   runCase({"highway_lane_change", "builtin:overtaking", 2024,
            bounds(0.955, 0.006, {0.96, 0.95, 0.9, 0.95, 0.95, 0.97}, {0.97, 0.95, 0.9, 0.95, 0.82, 0.97}),
