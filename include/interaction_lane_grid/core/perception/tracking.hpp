@@ -39,7 +39,9 @@ namespace core {
 struct TrackingParams {
   double accel_sigma = 1.5;      ///< white-acceleration noise of the constant-velocity model [m/s^2], > 0
   double position_sigma = 0.15;  ///< noise of a measured box centre when the whole box was seen [m], > 0
-  /// Extra centre noise per metre of box grown beyond the points (unseen sides are guessed) [m/m], >= 0.
+  /// Extra centre noise per metre of box grown beyond the points (unseen sides are guessed) [m/m], >= 0. Counted
+  /// when the box is grown from another corner than in the track's last update (a new track, the sensor past the
+  /// box's end or side); grown from the same corner the guess is an offset that stays, not noise.
   double unseen_sigma_per_m = 0.25;
   /// Cross-range noise of a measured centre per metre of range [rad], >= 0: across the line of sight a face's ends
   /// are known only to the returns' spacing, range x the LiDAR's azimuth step (0.2 deg: a VLP-32C or an HDL-64 at
