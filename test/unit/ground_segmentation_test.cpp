@@ -549,9 +549,10 @@ TEST(GroundSegmenter, ReuseAcrossScansKeepsNoStateAndNoReallocation) {
 }
 
 TEST(GroundSegmenter, Avx2AndSse2BinningGiveTheSameLabelsAndModel) {
-  // The binning pass has an AVX2 path (taken when the CPU has AVX2) and the SSE2 one; both must give the same cells,
-  // pillars and so the same labels and ground model, bit for bit. ILG_GROUND_SEGMENTATION_NO_AVX2 forces SSE2 (on a
-  // CPU without AVX2 this compares SSE2 with itself).
+  // The binning pass and the per-cell passes (z range, fit candidates, classification) have AVX2 paths (taken when
+  // the CPU has AVX2) and SSE2 ones; both must give the same cells, pillars, feet and so the same labels and ground
+  // model, bit for bit. ILG_GROUND_SEGMENTATION_NO_AVX2 forces SSE2 (on a CPU without AVX2 this compares SSE2 with
+  // itself). Cells of every size occur, so the eight-point groups' partial tails are covered.
   const auto bitsOf = [](const GroundSegmenter& g) {
     std::vector<std::uint8_t> bytes;
     for (const ilg::GroundCell& c : g.cells()) {

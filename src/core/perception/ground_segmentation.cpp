@@ -107,9 +107,10 @@ void transformBlock(const TransformF& t, float ox, float oy, float scale, const 
 #endif
   for (; j < m; ++j) {
     const float x = bx[j], y = by[j], z = bz[j];
-    gx[j] = t.r00 * x + t.r01 * y + t.r02 * z + t.tx;
-    gy[j] = t.r10 * x + t.r11 * y + t.r12 * z + t.ty;
-    gz[j] = t.r20 * x + t.r21 * y + t.r22 * z + t.tz;
+    // Grouped as in the SIMD paths, so a tilted mount gives the same coordinates whichever path a point takes.
+    gx[j] = (t.r00 * x + t.r01 * y) + (t.r02 * z + t.tx);
+    gy[j] = (t.r10 * x + t.r11 * y) + (t.r12 * z + t.ty);
+    gz[j] = (t.r20 * x + t.r21 * y) + (t.r22 * z + t.tz);
     const float dx = gx[j] - ox, dy = gy[j] - oy;
     gr[j] = std::sqrt(dx * dx + dy * dy);
     ga[j] = (fastAtan2(dy, dx) + kPiF) * scale;
@@ -136,9 +137,7 @@ struct BinningJob {
   TransformF t;
   float ox, oy, sector_scale, min2, max2, lut_inv_step, lut_last, s_max, subsectors, subsectors_last, pillar_inv;
   int s_count;
-  const std::uint16_t* lut;  ///< range bin per lut step, padded by one entry
-  const float* bin_inner;
-  const float* bin_rows_last;
+  const std::uint64_t* steps;  ///< per lut step: its bin's inner edge (float bits), bin << 32, last row << 48
   const std::uint8_t* data;
   std::size_t stride;
   std::uint8_t* labels;
@@ -174,7 +173,6 @@ __attribute__((target("avx2"))) void binPointsAvx2(const BinningJob& job, std::s
   const __m256 v_pillar_inv = _mm256_set1_ps(job.pillar_inv);
   const __m256i v_s_count = _mm256_set1_epi32(job.s_count), v_low16 = _mm256_set1_epi32(0xffff);
   const __m256i v_no_cell = _mm256_set1_epi32(-1);  // kNoCell
-  const int* const lut = reinterpret_cast<const int*>(job.lut);
   std::uint32_t* const counts = job.counts;
   float* const points = static_cast<float*>(job.points);
   std::size_t bad_finite = 0, bad_range = 0;
@@ -228,9 +226,21 @@ __attribute__((target("avx2"))) void binPointsAvx2(const BinningJob& job, std::s
     // Cell and pillar: clamped in float, then truncated (minps / maxps return the bound on NaN).
     const __m256i li = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_mul_ps(r, v_lut_inv), v_lut_last));
     const __m256i s_i = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(az, zero), v_s_max));
-    const __m256i bin = _mm256_and_si256(_mm256_i32gather_epi32(lut, li, 2), v_low16);
-    const __m256 inner = _mm256_i32gather_ps(job.bin_inner, bin, 4);
-    const __m256 rows_last = _mm256_i32gather_ps(job.bin_rows_last, bin, 4);
+    // The bin, its inner edge and last pillar row per point: eight 8-byte table loads (three AVX2 gathers of eight
+    // were a fifth of this pass on Zen 2), deinterleaved by two shuffles.
+    alignas(32) std::int32_t lis[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lis), li);
+    const auto pair = [&](int a, int b) {
+      return _mm_castpd_ps(
+          _mm_loadh_pd(_mm_castsi128_pd(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(job.steps + lis[a]))),
+                       reinterpret_cast<const double*>(job.steps + lis[b])));
+    };
+    const __m256 e0 = _mm256_insertf128_ps(_mm256_castps128_ps256(pair(0, 1)), pair(4, 5), 1);
+    const __m256 e1 = _mm256_insertf128_ps(_mm256_castps128_ps256(pair(2, 3)), pair(6, 7), 1);
+    const __m256 inner = _mm256_shuffle_ps(e0, e1, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m256i bin_row = _mm256_castps_si256(_mm256_shuffle_ps(e0, e1, _MM_SHUFFLE(3, 1, 3, 1)));
+    const __m256i bin = _mm256_and_si256(bin_row, v_low16);
+    const __m256 rows_last = _mm256_cvtepi32_ps(_mm256_srli_epi32(bin_row, 16));
     const __m256i row = _mm256_cvttps_epi32(
         _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(_mm256_sub_ps(r, inner), v_pillar_inv), zero), rows_last));
     const __m256i sub = _mm256_cvttps_epi32(_mm256_min_ps(
@@ -261,12 +271,13 @@ __attribute__((target("avx2"))) void binPointsAvx2(const BinningJob& job, std::s
       }
     }
     if (job.ring != nullptr) {  // while the records are in cache (a second pass would read the cloud again)
+      // Every lane's ring is copied (an invalid point's is never read: it is no ground point), without a branch on
+      // the validity (an organised cloud's misses are scattered); only the valid ones count towards the largest.
       for (int k = 0; k < 8; ++k) {
-        if ((valid_bits >> k & 1u) == 0) continue;
         std::uint16_t ring;
         std::memcpy(&ring, p + k * st + job.ring_offset, sizeof(ring));
         job.ring[i + k] = ring;
-        max_ring = std::max(max_ring, ring);
+        max_ring = std::max(max_ring, (valid_bits >> k & 1u) != 0 ? ring : std::uint16_t{0});
       }
     }
   }
@@ -282,6 +293,121 @@ __attribute__((target("avx2"))) void binPointsAvx2(const BinningJob& job, std::s
 bool useAvx2() {
   static const bool kCpuHasAvx2 = __builtin_cpu_supports("avx2");
   return kCpuHasAvx2 && std::getenv("ILG_GROUND_SEGMENTATION_NO_AVX2") == nullptr;
+}
+#endif
+
+#if defined(ILG_GROUND_AVX2)
+/// Eight 16-byte records (x, y, z, meta) from r, transposed so that lane l holds record l (records 0-3 in the low
+/// 128-bit lane, 4-7 in the high one: the order of the points is kept, which the compaction below relies on).
+__attribute__((target("avx2"))) inline void load8(const float* r, __m256* x, __m256* y, __m256* z, __m256* meta) {
+  const __m256 p0 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(r)), _mm_loadu_ps(r + 16), 1);
+  const __m256 p1 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(r + 4)), _mm_loadu_ps(r + 20), 1);
+  const __m256 p2 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(r + 8)), _mm_loadu_ps(r + 24), 1);
+  const __m256 p3 = _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(r + 12)), _mm_loadu_ps(r + 28), 1);
+  const __m256 t0 = _mm256_unpacklo_ps(p0, p1), t1 = _mm256_unpackhi_ps(p0, p1);
+  const __m256 t2 = _mm256_unpacklo_ps(p2, p3), t3 = _mm256_unpackhi_ps(p2, p3);
+  *x = movelh256(t0, t2);
+  *y = movehl256(t2, t0);
+  *z = movelh256(t1, t3);
+  *meta = movehl256(t3, t1);
+}
+
+/// Lane indices that move the set lanes of an 8-bit mask to the front, in order (one byte per lane).
+struct PackTable {
+  std::uint64_t lanes[256];
+  constexpr PackTable() : lanes() {
+    for (int bits = 0; bits < 256; ++bits) {
+      std::uint64_t v = 0;
+      int out = 0;
+      for (int l = 0; l < 8; ++l) {
+        if ((bits >> l & 1) != 0) v |= static_cast<std::uint64_t>(l) << (8 * out++);
+      }
+      lanes[bits] = v;
+    }
+  }
+};
+constexpr PackTable kPack;
+
+/// The fit's candidates of one cell (fitCell's SSE2 loop, eight points at a time, the same float operations): the
+/// records r[0, count) (readable up to 7 past the end) within [lo, hi] of the prior plane z = a x + b y + c and no
+/// structure's foot, as residuals u = x - cx, v = y - cy, d appended in order to du, dv, dd (room for 8 more).
+/// Returns their number.
+__attribute__((target("avx2"))) std::size_t candidatesAvx2(const float* r, std::size_t count, float a, float b, float c,
+                                                           float hi, float lo, float cx, float cy, float* du, float* dv,
+                                                           float* dd) {
+  const __m256 va = _mm256_set1_ps(a), vb = _mm256_set1_ps(b), vc = _mm256_set1_ps(c);
+  const __m256 vhi = _mm256_set1_ps(hi), vlo = _mm256_set1_ps(lo), vcx = _mm256_set1_ps(cx), vcy = _mm256_set1_ps(cy);
+  const __m256i foot_mask = _mm256_set1_epi32(0xff << 16);  // BinnedPoint::foot, the third byte of the fourth float
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  std::size_t m = 0;
+  for (std::size_t k = 0; k < count; k += 8, r += 32) {
+    __m256 x, y, z, meta;
+    load8(r, &x, &y, &z, &meta);
+    const __m256 d = _mm256_sub_ps(z, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(va, x), _mm256_mul_ps(vb, y)), vc));
+    const __m256 u = _mm256_sub_ps(x, vcx), v = _mm256_sub_ps(y, vcy);
+    const __m256i no_foot =
+        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_castps_si256(meta), foot_mask), _mm256_setzero_si256());
+    const __m256i in_cell = _mm256_cmpgt_epi32(_mm256_set1_epi32(static_cast<int>(count - k)), lane);
+    const __m256 keep =
+        _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(d, vhi, _CMP_LE_OQ), _mm256_cmp_ps(d, vlo, _CMP_GE_OQ)),
+                      _mm256_castsi256_ps(_mm256_and_si256(no_foot, in_cell)));
+    const unsigned bits = static_cast<unsigned>(_mm256_movemask_ps(keep));
+    const __m256i idx = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(&kPack.lanes[bits])));
+    _mm256_storeu_ps(du + m, _mm256_permutevar8x32_ps(u, idx));
+    _mm256_storeu_ps(dv + m, _mm256_permutevar8x32_ps(v, idx));
+    _mm256_storeu_ps(dd + m, _mm256_permutevar8x32_ps(d, idx));
+    m += static_cast<std::size_t>(__builtin_popcount(bits));
+  }
+  return m;
+}
+
+/// Labels of one cell's records r[0, count) (readable up to 7 past the end) against its plane (classifyRangeBin's
+/// SSE2 loop, eight at a time, the same float operations): labels[index[k]] for k < count. Returns the ground count.
+__attribute__((target("avx2"))) std::size_t classifyAvx2(const float* r, const std::uint32_t* index, std::size_t count,
+                                                         float a, float b, float c, float threshold,
+                                                         std::uint8_t* labels) {
+  const __m256 va = _mm256_set1_ps(a), vb = _mm256_set1_ps(b), vc = _mm256_set1_ps(c);
+  const __m256 vthr = _mm256_set1_ps(threshold);
+  const __m256i foot_mask = _mm256_set1_epi32(0xff << 16);
+  std::size_t ground = 0;
+  for (std::size_t k = 0; k < count; k += 8, r += 32) {
+    __m256 x, y, z, meta;
+    load8(r, &x, &y, &z, &meta);
+    const __m256 d = _mm256_sub_ps(z, _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(va, x), _mm256_mul_ps(vb, y)), vc));
+    const __m256i no_foot =
+        _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_castps_si256(meta), foot_mask), _mm256_setzero_si256());
+    unsigned bits = static_cast<unsigned>(
+        _mm256_movemask_ps(_mm256_and_ps(_mm256_cmp_ps(d, vthr, _CMP_LE_OQ), _mm256_castsi256_ps(no_foot))));
+    const std::size_t lanes = std::min<std::size_t>(8, count - k);
+    if (lanes < 8) bits &= (1u << lanes) - 1u;
+    ground += static_cast<std::size_t>(__builtin_popcount(bits));
+    // a label is kNonGround (2) less is-ground
+    for (std::size_t l = 0; l < lanes; ++l) labels[index[k + l]] = static_cast<std::uint8_t>(2u - (bits >> l & 1u));
+  }
+  return ground;
+}
+
+/// Lowest and highest z of records r[0, count) (count >= 1).
+__attribute__((target("avx2"))) void zRangeAvx2(const float* r, std::size_t count, float* lo, float* hi) {
+  // Two records per 256-bit load; lanes 2 and 6 are z (the other lanes' min / max are not read). A cell has at least
+  // one record; an odd one out is loaded alone.
+  __m256 vlo = _mm256_set1_ps(std::numeric_limits<float>::infinity());
+  __m256 vhi = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  std::size_t k = 0;
+  for (; k + 2 <= count; k += 2) {
+    const __m256 p = _mm256_loadu_ps(r + 4 * k);
+    vlo = _mm256_min_ps(p, vlo);
+    vhi = _mm256_max_ps(p, vhi);
+  }
+  __m128 l = _mm_min_ps(_mm256_castps256_ps128(vlo), _mm256_extractf128_ps(vlo, 1));
+  __m128 h = _mm_max_ps(_mm256_castps256_ps128(vhi), _mm256_extractf128_ps(vhi, 1));
+  if (k < count) {
+    const __m128 p = _mm_loadu_ps(r + 4 * k);
+    l = _mm_min_ps(p, l);
+    h = _mm_max_ps(p, h);
+  }
+  *lo = _mm_cvtss_f32(_mm_shuffle_ps(l, l, _MM_SHUFFLE(2, 2, 2, 2)));
+  *hi = _mm_cvtss_f32(_mm_shuffle_ps(h, h, _MM_SHUFFLE(2, 2, 2, 2)));
 }
 #endif
 
@@ -538,6 +664,14 @@ void GroundSegmenter::buildGrid() {
     max_pillars = std::max(max_pillars, static_cast<std::size_t>(bin_pillar_rows_[k]) * params_.pillar_subsectors);
   }
   pillar_inv_length_ = static_cast<float>(1.0 / params_.pillar_length_m);
+  range_steps_.resize(range_lut_.size());
+  for (std::size_t i = 0; i < range_lut_.size(); ++i) {
+    const std::uint16_t bin = range_lut_[i];
+    std::uint32_t inner_bits;
+    std::memcpy(&inner_bits, &bin_inner_[bin], sizeof(inner_bits));
+    range_steps_[i] = inner_bits | static_cast<std::uint64_t>(bin) << 32 |
+                      static_cast<std::uint64_t>(bin_pillar_rows_[bin] - 1) << 48;
+  }
   pillar_min_.assign(max_pillars, 0.0f);
   pillar_front_.assign(max_pillars, 0.0f);
   raised_pillars_.assign(max_pillars, 0);
@@ -623,6 +757,9 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   }
 
   const std::size_t cell_count = cells_.size();
+#if defined(ILG_GROUND_AVX2)
+  avx2_ = useAvx2();
+#endif
   stats_.points = n;
   stats_.non_finite = stats_.out_of_range = stats_.ground = stats_.non_ground = 0;
   stats_.cells_ground = stats_.cells_no_ground = 0;
@@ -633,10 +770,10 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
     points_.resize(n);
     point_ring_.resize(n);
     sorted_index_.resize(n);
-    sorted_.resize(n + 3);  // + padding: fitCell reads a cell's points in groups of four
-    du_.resize(n + 4);      // + padding to a multiple of four (fitCell)
-    dv_.resize(n + 4);
-    dd_.resize(n + 4);
+    sorted_.resize(n + 7);  // + padding: fitCell and the classification read a cell's points in groups of 4 or 8
+    du_.resize(n + 8);      // + padding: the candidates are stored in groups of 4 or 8 (fitCell)
+    dv_.resize(n + 8);
+    dd_.resize(n + 8);
   }
 
   // --- Pass 1: validity, base frame, cell, per-cell counts.
@@ -681,7 +818,7 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
   const float* const bin_rows_last = bin_rows_last_.data();
   std::size_t start = 0;  // points before this went through the AVX2 path
 #if defined(ILG_GROUND_AVX2)
-  if (packed_xyz && useAvx2()) {
+  if (packed_xyz && avx2_) {
     const BinningJob job{xf,
                          ox,
                          oy,
@@ -695,9 +832,7 @@ const GroundSegmentationStats& GroundSegmenter::segment(const PointCloudView& cl
                          static_cast<float>(subsectors - 1),
                          pillar_inv_length,
                          static_cast<int>(s_count),
-                         lut,
-                         bin_inner,
-                         bin_rows_last,
+                         range_steps_.data(),
                          data,
                          stride,
                          out,
@@ -928,6 +1063,12 @@ void GroundSegmenter::classifyRangeBin(std::size_t bin, std::uint8_t* labels) {
     if (g.state == GroundCellState::kNoGround) ++stats_.cells_no_ground;
     std::uint32_t k = begins[c];
     const std::uint32_t end = begins[c + 1];
+#if defined(ILG_GROUND_AVX2)
+    if (avx2_) {
+      ground += classifyAvx2(&sorted[k].x, sorted_index + k, end - k, g.a, g.b, g.c, threshold, labels);
+      continue;
+    }
+#endif
 #if defined(__SSE2__)
     // Four points at a time, the same float operations as below; the last group may read up to three records past
     // the cell (sorted_ is padded) and stores only the cell's labels. No branch depends on a point.
@@ -1096,6 +1237,22 @@ void GroundSegmenter::markVerticalStructures(std::size_t cell) {
   float* const front = pillar_front_.data();
   std::uint16_t* const raised = raised_pillars_.data();
   constexpr float kInf = std::numeric_limits<float>::infinity();
+  // The cell's z range first (whole records, no per-pillar work): in most cells nothing rises by the step, and then
+  // no pillar can (every pillar's lowest is at least the cell's).
+  float cell_lo = kInf, cell_hi = -kInf;
+#if defined(ILG_GROUND_AVX2)
+  if (avx2_) {
+    zRangeAvx2(&first->x, count, &cell_lo, &cell_hi);
+  } else
+#endif
+  {
+    for (const BinnedPoint* q = first; q != last; ++q) {
+      cell_lo = std::min(cell_lo, q->z);
+      cell_hi = std::max(cell_hi, q->z);
+    }
+  }
+  const float step = static_cast<float>(params_.pillar_step_m);
+  if (cell_hi - cell_lo <= step) return;  // no pillar can rise; foot flags are still 0 from the binning
   if (sparse) {
     for (const BinnedPoint* q = first; q != last; ++q) {
       lowest[q->pillar] = kInf;
@@ -1105,14 +1262,7 @@ void GroundSegmenter::markVerticalStructures(std::size_t cell) {
     std::fill(lowest, lowest + pillars, kInf);
     std::fill(front, front + pillars, kInf);
   }
-  float cell_lo = kInf, cell_hi = -kInf;
-  for (const BinnedPoint* q = first; q != last; ++q) {
-    lowest[q->pillar] = std::min(lowest[q->pillar], q->z);
-    cell_lo = std::min(cell_lo, q->z);
-    cell_hi = std::max(cell_hi, q->z);
-  }
-  const float step = static_cast<float>(params_.pillar_step_m);
-  if (cell_hi - cell_lo <= step) return;  // no pillar can rise; foot flags are still 0 from the binning
+  for (const BinnedPoint* q = first; q != last; ++q) lowest[q->pillar] = std::min(lowest[q->pillar], q->z);
   // A pillar rises when it has a raised point: above the step over its lowest one, up to the cap (ground under a tree
   // keeps its canopy out, a wall or a vehicle side rises continuously from its foot); its face is the nearest
   // horizontal range of such a point. A point no higher than the step over the cell's lowest is nobody's raised
@@ -1166,6 +1316,12 @@ bool GroundSegmenter::fitCell(std::size_t cell, const GroundCell& prior, double 
   float* const dv = dv_.data();
   float* const dd = dd_.data();
   const BinnedPoint* q = first;
+#if defined(ILG_GROUND_AVX2)
+  if (avx2_) {
+    m = candidatesAvx2(&first->x, end - begin, prior.a, prior.b, prior.c, hi, lo, cx, cy, du, dv, dd);
+    q = last;
+  }
+#endif
 #if defined(__SSE2__)
   // Four points at a time, the same float operations as one at a time; the last group reads up to three records past
   // the cell (sorted_ is padded), which a lane mask drops.

@@ -191,10 +191,12 @@ class GroundSegmenter {
 
   GroundSegmentationParams params_;
   GroundSegmentationStats stats_;
+  bool avx2_ = false;  ///< This scan takes the AVX2 paths (the CPU has AVX2, ILG_GROUND_SEGMENTATION_NO_AVX2 unset).
 
   // Grid geometry.
   std::vector<double> range_edges_;
-  std::vector<std::uint16_t> range_lut_;  ///< Range bin per lut step of horizontal range.
+  std::vector<std::uint16_t> range_lut_;    ///< Range bin per lut step of horizontal range.
+  std::vector<std::uint64_t> range_steps_;  ///< The same with the bin's inner edge and last pillar row (AVX2 binning).
   float lut_inv_step_ = 0.0f;
   std::vector<float> bin_inner_;                ///< Inner edge of each range bin [m] (float copy for the point loop).
   std::vector<std::uint16_t> bin_pillar_rows_;  ///< Radial pillars per cell of each range bin.
