@@ -1262,7 +1262,19 @@ void GroundSegmenter::markVerticalStructures(std::size_t cell) {
     std::fill(lowest, lowest + pillars, kInf);
     std::fill(front, front + pillars, kInf);
   }
-  for (const BinnedPoint* q = first; q != last; ++q) lowest[q->pillar] = std::min(lowest[q->pillar], q->z);
+  {
+    // Two halves of the cell interleaved: consecutive points usually share a pillar, and one stream chained every
+    // update through the store of the one before (the minimum does not depend on the order).
+    const std::size_t half = count / 2;
+    const BinnedPoint* const mid = first + half;
+    for (std::size_t k = 0; k < half; ++k) {
+      const BinnedPoint& qa = first[k];
+      const BinnedPoint& qb = mid[k];
+      lowest[qa.pillar] = std::min(lowest[qa.pillar], qa.z);
+      lowest[qb.pillar] = std::min(lowest[qb.pillar], qb.z);
+    }
+    for (const BinnedPoint* q = mid + half; q != last; ++q) lowest[q->pillar] = std::min(lowest[q->pillar], q->z);
+  }
   // A pillar rises when it has a raised point: above the step over its lowest one, up to the cap (ground under a tree
   // keeps its canopy out, a wall or a vehicle side rises continuously from its foot); its face is the nearest
   // horizontal range of such a point. A point no higher than the step over the cell's lowest is nobody's raised
