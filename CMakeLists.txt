@@ -208,6 +208,11 @@ if(CATKIN_ENABLE_TESTING)
       target_link_libraries(${test_name} ${rviz_LIBRARIES} Qt5::Widgets)
       add_dependencies(${test_name} interaction_lane_grid_nodelets interaction_lane_grid_rviz)
     endif()
+    # The AOI display's path transitions (src/rviz/path_transitions.cpp: no Ogre, compiled in).
+    if(test_name STREQUAL "path_transitions_ros_test")
+      target_sources(${test_name} PRIVATE src/rviz/path_transitions.cpp)
+      target_include_directories(${test_name} PRIVATE src/rviz)
+    endif()
     # Runs scripts/snapshot.sh (the whole stack and the four-panel view) and reads the picture.
     if(test_name STREQUAL "snapshot_ros_test")
       target_include_directories(${test_name} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -432,6 +432,15 @@ GridCharacterizerNodeletParams loadGridCharacterizerParams(const ParamSource& pn
   requireInRange(pnh, "blocker_min_stationary", c.blocker_min_stationary_s, 0.0, 60.0);
   requireInRange(pnh, "min_passing_width", c.min_passing_width, 0.1, 5.0);
   requireInRange(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area, 0.01, 20.0);
+  // The blocker hold (issue 16); CharacterizerParams::validate() names a bad one too.
+  c.blocker_max_acceleration_mps2 = param(pnh, "blocker_max_acceleration", c.blocker_max_acceleration_mps2);
+  c.blocker_moving_lag_s = param(pnh, "blocker_moving_lag", c.blocker_moving_lag_s);
+  c.blocker_start_delay_s = param(pnh, "blocker_start_delay", c.blocker_start_delay_s);
+  c.blocker_box_margin_m = param(pnh, "blocker_box_margin", c.blocker_box_margin_m);
+  requireInRange(pnh, "blocker_max_acceleration", c.blocker_max_acceleration_mps2, 0.01, 15.0);
+  requireInRange(pnh, "blocker_moving_lag", c.blocker_moving_lag_s, 0.0, 3.0);
+  requireInRange(pnh, "blocker_start_delay", c.blocker_start_delay_s, 0.0, 10.0);
+  requireInRange(pnh, "blocker_box_margin", c.blocker_box_margin_m, 0.0, 2.0);
   c.occupied_from_objects = param(pnh, "occupied_from_objects", c.occupied_from_objects);
   c.default_speed_limit = param(pnh, "default_speed_limit", c.default_speed_limit);
   // Hidden space tracked over frames (issue 16).

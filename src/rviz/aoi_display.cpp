@@ -16,6 +16,13 @@ AoiDisplay::AoiDisplay() {
                                          "Outline of the lanes of vulnerable road users (crosswalks, walkways, cycle "
                                          "lanes).",
                                          this, SLOT(updateStyle()));
+  transitions_ = new rviz::BoolProperty("Path transitions", true,
+                                        "Where the intended path changes lanes (AreaOfInterest.path_via): an arrow "
+                                        "from the cell left to the cell entered; a piece driven along an oncoming "
+                                        "lane outlined.",
+                                        this, SLOT(updateStyle()));
+  transitions_colour_ = new rviz::ColorProperty("Path transitions colour", QColor(255, 217, 0),
+                                                "Colour of the path's lane changes.", this, SLOT(updateStyle()));
 }
 
 AoiDisplay::~AoiDisplay() = default;
@@ -38,7 +45,9 @@ void AoiDisplay::processMessage(const interaction_lane_grid::AreaOfInterest::Con
             "Area of interest",
             QString::fromStdString(msg->status_message) + QString(" (%1 lanes)").arg(msg->lanes.size()));
   if (!visual_) visual_ = std::make_unique<AoiVisual>(context_->getSceneManager(), scene_node_);
-  visual_->setMessage(*msg, alpha_->getFloat(), borders_->getBool(), vru_outline_->getOgreColor());
+  Ogre::ColourValue transitions = transitions_colour_->getOgreColor();
+  transitions.a = transitions_->getBool() ? 1.0f : 0.0f;
+  visual_->setMessage(*msg, alpha_->getFloat(), borders_->getBool(), vru_outline_->getOgreColor(), transitions);
   visual_->setFramePosition(position);
   visual_->setFrameOrientation(orientation);
   last_ = msg;

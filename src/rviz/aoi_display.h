@@ -2,7 +2,7 @@
 
 // RViz display of AreaOfInterest messages: lanes coloured by interaction type and order (keeping blue, merging red,
 // crossing orange, changing cyan; secondary paler), optional cell borders, VRU lanes (crosswalks, cycle lanes)
-// outlined in their own colour.
+// outlined in their own colour, the intended path's lane changes (path_via) as arrows.
 
 #include <memory>
 
@@ -42,6 +42,8 @@ class AoiDisplay : public rviz::MessageFilterDisplay<interaction_lane_grid::Area
   rviz::FloatProperty* alpha_;
   rviz::BoolProperty* borders_;
   rviz::ColorProperty* vru_outline_;
+  rviz::BoolProperty* transitions_;
+  rviz::ColorProperty* transitions_colour_;
 };
 
 }  // namespace rviz_plugin

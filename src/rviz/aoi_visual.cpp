@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "lane_grid_visual.h"
+#include "path_transitions.h"
 
 namespace interaction_lane_grid {
 namespace rviz_plugin {
@@ -21,23 +22,28 @@ AoiVisual::AoiVisual(Ogre::SceneManager* scene_manager, Ogre::SceneNode* parent)
   borders_->setDynamic(true);
   outlines_ = scene_manager_->createManualObject();
   outlines_->setDynamic(true);
+  transitions_ = scene_manager_->createManualObject();
+  transitions_->setDynamic(true);
   node_->attachObject(fill_);
   node_->attachObject(borders_);
   node_->attachObject(outlines_);
+  node_->attachObject(transitions_);
 }
 
 AoiVisual::~AoiVisual() {
   scene_manager_->destroyManualObject(fill_);
   scene_manager_->destroyManualObject(borders_);
   scene_manager_->destroyManualObject(outlines_);
+  scene_manager_->destroyManualObject(transitions_);
   scene_manager_->destroySceneNode(node_);
 }
 
 void AoiVisual::setMessage(const AreaOfInterest& msg, float alpha, bool cell_borders,
-                           const Ogre::ColourValue& vru_outline) {
+                           const Ogre::ColourValue& vru_outline, const Ogre::ColourValue& transitions) {
   fill_->clear();
   borders_->clear();
   outlines_->clear();
+  transitions_->clear();
   fill_->begin(LaneGridVisual::materialName(), Ogre::RenderOperation::OT_TRIANGLE_LIST);
   // Secondary order first, so primary lanes are drawn over them where they overlap.
   for (int order : {2, 1}) {
@@ -96,6 +102,50 @@ void AoiVisual::setMessage(const AreaOfInterest& msg, float alpha, bool cell_bor
     }
   }
   outlines_->end();
+  // The path's lane changes, above everything: an arrow from the cell left to the cell entered (its head 1.5 m long),
+  // the cells entered outlined twice as thick as a line allows (a second ring 0.1 m inside); behind the ego paler.
+  if (transitions.a <= 0.0f) return;
+  transitions_->begin(LaneGridVisual::materialName(), Ogre::RenderOperation::OT_LINE_LIST);
+  auto line = [&](double x0, double y0, double x1, double y1, const Ogre::ColourValue& c) {
+    transitions_->position(x0, y0, 0.09f);
+    transitions_->colour(c);
+    transitions_->position(x1, y1, 0.09f);
+    transitions_->colour(c);
+  };
+  for (const PathTransition& t : pathTransitions(msg)) {
+    Ogre::ColourValue c = transitions;
+    if (t.behind) c.a *= 0.4f;
+    for (const AoiCell* cell : t.cells) {
+      const std::size_t n = cell->polygon.size();
+      for (double inset : {0.0, 0.1}) {
+        for (std::size_t k = 0; k < n; ++k) {
+          const auto& p = cell->polygon[k];
+          const auto& q = cell->polygon[(k + 1) % n];
+          auto in = [&](const geometry_msgs::Point32& v, double& x, double& y) {
+            const double dx = cell->center.x - v.x, dy = cell->center.y - v.y, d = std::hypot(dx, dy);
+            x = v.x + (d > inset ? inset * dx / d : 0.0);
+            y = v.y + (d > inset ? inset * dy / d : 0.0);
+          };
+          double px, py, qx, qy;
+          in(p, px, py);
+          in(q, qx, qy);
+          line(px, py, qx, qy, c);
+        }
+      }
+    }
+    if (t.via == 5) continue;
+    const double dx = t.to.x - t.from.x, dy = t.to.y - t.from.y, d = std::hypot(dx, dy);
+    if (!(d > 1e-3)) continue;
+    line(t.from.x, t.from.y, t.to.x, t.to.y, c);
+    const double ux = dx / d, uy = dy / d, head = std::min(1.5, 0.5 * d);
+    for (double side : {-1.0, 1.0}) {
+      // The head's sides at 30 degrees to the shaft.
+      const double hx = -ux * std::cos(M_PI / 6) - side * uy * std::sin(M_PI / 6);
+      const double hy = -uy * std::cos(M_PI / 6) + side * ux * std::sin(M_PI / 6);
+      line(t.to.x, t.to.y, t.to.x + head * hx, t.to.y + head * hy, c);
+    }
+  }
+  transitions_->end();
 }
 
 void AoiVisual::setFramePosition(const Ogre::Vector3& position) { node_->setPosition(position); }

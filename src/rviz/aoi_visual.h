@@ -1,7 +1,7 @@
 #pragma once
 
 // The Ogre objects of one AreaOfInterest message: lanes filled by interaction type and order, optional cell borders,
-// VRU lanes outlined in a colour of their own.
+// VRU lanes outlined in a colour of their own, the path's lane changes (path_via) as arrows.
 
 #include <OgreColourValue.h>
 #include <OgreVector3.h>
@@ -25,7 +25,10 @@ class AoiVisual {
   AoiVisual& operator=(const AoiVisual&) = delete;
 
   /// vru_outline: colour of the outline drawn around every VRU lane's cells (AoiLane.participants without VEHICLE).
-  void setMessage(const AreaOfInterest& msg, float alpha, bool cell_borders, const Ogre::ColourValue& vru_outline);
+  /// transitions: colour of the path's lane changes (AreaOfInterest.path_via: an arrow from the cell left to the
+  /// cell entered, which is outlined; a piece driven along an oncoming lane outlined whole); alpha 0: not drawn.
+  void setMessage(const AreaOfInterest& msg, float alpha, bool cell_borders, const Ogre::ColourValue& vru_outline,
+                  const Ogre::ColourValue& transitions = Ogre::ColourValue(1.0f, 0.85f, 0.0f, 0.0f));
   void setFramePosition(const Ogre::Vector3& position);
   void setFrameOrientation(const Ogre::Quaternion& orientation);
 
@@ -35,6 +38,7 @@ class AoiVisual {
   Ogre::ManualObject* fill_;
   Ogre::ManualObject* borders_;
   Ogre::ManualObject* outlines_;
+  Ogre::ManualObject* transitions_;
 };
 
 }  // namespace rviz_plugin

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -255,6 +256,71 @@ TEST(HiddenSpace, AStretchExplainedByATrackedRoadUserLeavesTheSetUntilItIsLost) 
   h.update(map, 1, 2 * kSecond / 10, {0, 0}, {{1, {{0, 38}, {50, 100}}, {}, {}}});
   expectSet(h, 1, {{0, 1.5}, {40, 46}, {97.5, 100}});
   EXPECT_FALSE(h.provablyEmpty(1, 45, 46)) << "the car may be there, unseen";
+}
+
+TEST(HiddenSpace, AStoppedBlockerHoldsBackWhatIsBehindItUntilItCouldHaveOpenedAGap) {
+  // Issue 16, the blocker hold: a blocker closes lane 1 over [40, 42] (LaneHold, released 2 s from the stamp); behind
+  // it the lane is unseen, ahead of it seen free.
+  MapBuilder m;
+  m.add(straight(1, {0, 0}, {100, 0}));
+  const core::LaneMap map = m.build();
+  auto frame = [](double release, std::vector<StationInterval> free) {
+    core::LaneObservation o{1, std::move(free), {}, {{40, 42}}};  // the blocker's stretch: nothing else there
+    o.hold = core::LaneHold{7, 40.0, 42.0, release};
+    return o;
+  };
+  core::HiddenSpaceTracker h(exactParams());
+  h.update(map, 1, 0, {0, 0}, {frame(2.0, {{42, 100}})});
+  expectSet(h, 1, {{0, 40}});
+  // A front at 40 m (the set's end, behind the blocker) passes 42 m at the release, 2 s, and is at 60 m 1.8 s later
+  // at 10 m/s: 3.8 s (without the hold 2.0 s). Into the blocker's stretch it comes at once: [41, 41.5] at 0.1 s.
+  EXPECT_NEAR(h.earliestArrival(1, 60, 60.5), 3.8, 1e-9);
+  EXPECT_NEAR(h.earliestArrival(1, 41, 41.5), 0.1, 1e-9);
+  core::HiddenSpaceTracker free_to_go(exactParams());
+  free_to_go.update(map, 1, 0, {0, 0}, {{1, {{42, 100}}, {}, {{40, 42}}}});
+  EXPECT_NEAR(free_to_go.earliestArrival(1, 60, 60.5), 2.0, 1e-9);
+
+  // 0.5 s later, the stretch 42-60 m now unseen (hidden behind something else), the blocker still there, its release
+  // now 1.5 s: the set grew 5 m but not past the blocker's far end, 42 m, and the stretch left the set again; what
+  // lies ahead of it is still provably empty. Release 1.5 s: 60 m at 1.5 + 1.8 = 3.3 s.
+  h.update(map, 1, kSecond / 2, {0, 0}, {frame(1.5, {{60, 100}})});
+  EXPECT_EQ(h.lastReset(), "");
+  expectSet(h, 1, {{0, 40}});
+  EXPECT_TRUE(h.provablyEmpty(1, 42, 60));
+  EXPECT_NEAR(h.earliestArrival(1, 60, 60.5), 3.3, 1e-9);
+
+  // A blocker that could have opened a gap between the frames (release 0.3 s < 0.5 s) holds nothing back: what its
+  // stretch took out is put back and the set grows through it, 5 m from 42 m.
+  core::HiddenSpaceTracker q(exactParams());
+  q.update(map, 1, 0, {0, 0}, {frame(0.3, {{42, 100}})});
+  q.update(map, 1, kSecond / 2, {0, 0}, {frame(0.3, {{60, 100}})});
+  expectSet(q, 1, {{0, 40}, {42, 47}});
+  // Nor does another blocker in its place (another id), nor none: the stretch it explained is put back and grows.
+  core::HiddenSpaceTracker other(exactParams());
+  other.update(map, 1, 0, {0, 0}, {frame(2.0, {{42, 100}})});
+  core::LaneObservation next = frame(2.0, {{60, 100}});
+  next.hold->id = 8;
+  other.update(map, 1, kSecond / 2, {0, 0}, {next});
+  expectSet(other, 1, {{0, 40}, {42, 47}});
+  core::HiddenSpaceTracker gone(exactParams());
+  gone.update(map, 1, 0, {0, 0}, {frame(2.0, {{42, 100}})});
+  gone.update(map, 1, kSecond / 2, {0, 0}, {{1, {{60, 100}}, {}, {}}});
+  expectSet(gone, 1, {{0, 47}});
+
+  // What the set holds in the stretch without having come from behind it (here: the whole lane at the first frame,
+  // the stretch not explained) may be a road user ahead of the blocker: not held.
+  core::HiddenSpaceTracker unclear(exactParams());
+  core::LaneObservation o = frame(2.0, {{50, 100}});
+  o.explained.clear();
+  unclear.update(map, 1, 0, {0, 0}, {o});
+  EXPECT_NEAR(unclear.earliestArrival(1, 60, 60.5), 1.0, 1e-9);
+
+  // A hold that is not a stretch, or has no finite release, is refused.
+  core::LaneObservation bad = frame(2.0, {});
+  bad.hold->s_end = 39.0;
+  EXPECT_THROW(h.update(map, 1, kSecond, {0, 0}, {bad}), core::InvalidArgument);
+  bad = frame(std::numeric_limits<double>::infinity(), {});
+  EXPECT_THROW(h.update(map, 1, kSecond, {0, 0}, {bad}), core::InvalidArgument);
 }
 
 TEST(HiddenSpace, AnUntrackedNeighbourMayChangeInAnywhere) {

@@ -22,6 +22,7 @@
 #include "interaction_lane_grid/core/map/routing.hpp"
 #include "interaction_lane_grid/core/perception/free_space.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "support/lane_fixtures.hpp"
 #include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;
@@ -1546,6 +1547,93 @@ TEST(LaneGridSteps, ProtectedAreaRunsUpstreamOfTheBlocker) {
       EXPECT_EQ(std::count(protect.flag[li].begin(), protect.flag[li].end(), 1), 0) << r.lanes[li].lane;
     }
   }
+}
+
+TEST(LaneGridSteps, TheBlockerHoldLastsUntilTheChainCouldOpenAGap) {
+  // Issue 16, the blocker hold: how far a stopped blocker must move before a gap of min_passing_width (1 m) could
+  // open, and how long that takes. Lane 1: y in [-1.75, 1.75].
+  const core::Lane lane = interaction_lane_grid::test_support::straight(1, {0, 0}, {100, 0});
+  const auto& left = lane.left.line.points();
+  const auto& right = lane.right.line.points();
+  // A car (4.5 x 1.8 m) straight across the lane, 0.5 m over either bound: to leave 1 m beside it on the right it
+  // must draw its 0.5 m back over the bound and 1 m more; less the 0.2 m its true box may be smaller.
+  const core::OrientedBox2 across{{50, 0}, M_PI / 2, 4.5, 1.8};
+  EXPECT_NEAR(detail::blockerBoundRelease(across, right, left, lane.polygon, 1.0, 0.2), 1.3, 1e-9);
+  EXPECT_NEAR(detail::blockerBoundRelease(across, left, right, lane.polygon, 1.0, 0.2), 1.3, 1e-9);
+  // One 2 m long inside the lane, 0.3 m from the right bound: 1 - 0.3 - 0.2 = 0.5 m.
+  const core::OrientedBox2 inside{{50, -0.45}, M_PI / 2, 2.0, 1.8};
+  EXPECT_NEAR(detail::blockerBoundRelease(inside, right, left, lane.polygon, 1.0, 0.2), 0.5, 1e-9);
+  // 1.3 m, started up to 0.3 s ago unnoticed at 3 m/s^2 (0.9 m/s now): (sqrt(0.9^2 + 2 x 3 x 1.3) - 0.9) / 3.
+  core::CharacterizerParams p;
+  EXPECT_NEAR(detail::blockerReleaseTime(1.3, p), (std::sqrt(8.61) - 0.9) / 3.0, 1e-9);
+  // From rest after a start delay of 1 s: 1 + sqrt(2 x 1.3 / 3).
+  p.blocker_moving_lag_s = 0.0;
+  p.blocker_start_delay_s = 1.0;
+  EXPECT_NEAR(detail::blockerReleaseTime(1.3, p), 1.0 + std::sqrt(2.6 / 3.0), 1e-9);
+  EXPECT_EQ(detail::blockerReleaseTime(0.0, p), 1.0);
+  for (auto set : std::vector<std::function<void(core::CharacterizerParams&)>>{
+           [](core::CharacterizerParams& q) { q.blocker_max_acceleration_mps2 = 0.0; },
+           [](core::CharacterizerParams& q) { q.blocker_moving_lag_s = -0.1; },
+           [](core::CharacterizerParams& q) { q.blocker_start_delay_s = std::nan(""); },
+           [](core::CharacterizerParams& q) { q.blocker_box_margin_m = 3.0; }}) {
+    core::CharacterizerParams q;
+    set(q);
+    EXPECT_THROW(q.validate(), core::InvalidArgument);
+  }
+
+  // The T-intersection's two left-turners close the eastbound lane together: the closed stretch is the cells they
+  // cover, and the chain's weakest link (the gap between them, both may move) decides the release.
+  namespace t = core::case_study::t_intersection;
+  const TBlockers b = tIntersectionBlockers();
+  core::CharacterizerParams d;
+  core::LaneGridResult r;
+  detail::LaneIndex index;
+  baseStates(b.c, b.g.view, b.g.fov, r, index);
+  detail::CellMarks protect;
+  protect.reset(r);
+  const auto reach = detail::cellReach(b.c.aoi);
+  const auto m0 = detail::matchObject(b.c.map, b.c.aoi, b.objects[0], d);
+  const auto m1 = detail::matchObject(b.c.map, b.c.aoi, b.objects[1], d);
+  ASSERT_TRUE(m0 && m1);
+  core::Ring2 ca, cb;
+  std::vector<std::vector<core::LaneId>> blocks;
+  std::vector<detail::ClosedLane> closed;
+  detail::markProtected(b.c.map, b.c.aoi, index, {{&b.objects[0], *m0}}, reach, d, r, protect, ca, cb, blocks, &closed);
+  EXPECT_TRUE(closed.empty()) << "one alone closes nothing";
+  detail::markProtected(b.c.map, b.c.aoi, index, {{&b.objects[0], *m0}, {&b.objects[1], *m1}}, reach, d, r, protect, ca,
+                        cb, blocks, &closed);
+  ASSERT_EQ(closed.size(), 1u);
+  const detail::ClosedLane& cl = closed[0];
+  EXPECT_EQ(b.c.aoi.lanes[cl.lane_index].lane, t::kEastboundJunction);
+  EXPECT_EQ(cl.boxes.size(), 2u);
+  double lo = 1e9, hi = -1e9;
+  for (const auto& ac : b.c.aoi.lanes[cl.lane_index].cells) {
+    for (const auto& o : b.objects) {
+      if (core::convexClipArea(ac.polygon, o.box.corners()) > 0.0) {
+        lo = std::min(lo, ac.s_begin);
+        hi = std::max(hi, ac.s_end);
+      }
+    }
+  }
+  EXPECT_DOUBLE_EQ(cl.s_begin, lo);
+  EXPECT_DOUBLE_EQ(cl.s_end, hi);
+  core::Ring2 c0 = b.objects[0].box.corners(), c1 = b.objects[1].box.corners();
+  // Their gap, by brute force over the edges (a check apart from the code's box distance).
+  double gap = 1e9;
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k < 4; ++k) {
+      for (int step = 0; step <= 100; ++step) {
+        const Point2 p0 = c0[i] + (c0[(i + 1) % 4] - c0[i]) * (step / 100.0);
+        for (int step2 = 0; step2 <= 100; ++step2) {
+          const Point2 p1 = c1[k] + (c1[(k + 1) % 4] - c1[k]) * (step2 / 100.0);
+          gap = std::min(gap, (p1 - p0).norm());
+        }
+      }
+    }
+  }
+  ASSERT_LT(gap, 1.0);
+  EXPECT_LE(cl.release_distance_m, std::max(0.0, 0.5 * (1.0 - gap) - 0.2) + 0.01);
+  EXPECT_NEAR(cl.release_s, detail::blockerReleaseTime(cl.release_distance_m, d), 1e-12);
 }
 
 // ------------------------------------------------------------------ Protected, corrected (issue 16)

@@ -397,6 +397,12 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
         }
       }
     }
+    if (o.hold && !(std::isfinite(o.hold->s_begin) && std::isfinite(o.hold->s_end) && o.hold->s_end > o.hold->s_begin &&
+                    std::isfinite(o.hold->release_s) && o.hold->release_s >= 0.0)) {
+      throw InvalidArgument("hidden space: lane " + std::to_string(o.lane) + " has a hold [" + num(o.hold->s_begin) +
+                            ", " + num(o.hold->s_end) + "] released at " + num(o.hold->release_s) +
+                            " s: not a finite stretch of positive length with a finite release >= 0");
+    }
   }
   if (!std::isfinite(ego_xy.x()) || !std::isfinite(ego_xy.y())) {
     throw InvalidArgument("hidden space: the ego position is not finite");
@@ -469,6 +475,29 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     for (const Overlap& o : overlaps(map, id)) {
       decision_differs = decision_differs || ((o.merging || o.crossing) && o.here.end > l.sealed_from);
     }
+  }
+  // Holds (LaneHold): one that continues (the same blocker closes the lane again, and it could not have opened a
+  // gap since the last frame) holds this frame's growth, and what its stretch took out stays out (it is the
+  // blocker's, still there). Then this frame's hold replaces the last.
+  for (const LaneObservation& o : observed) {
+    LaneState& l = lanes_.at(o.lane);
+    l.held_begin = kInf;
+    l.held_from = -kInf;
+    l.held_to = kInf;
+    const bool continues = dt > 0.0 && l.hold && o.hold && l.hold->id == o.hold->id && l.hold->release_s >= dt;
+    l.zone_added = false;
+    if (continues) {
+      // What the stretch's near trim leaves in the set (free_margin_m) is upstream of the blocker: its place carries
+      // the same pose error. All of what the set holds of the stretch, if that can only have come from upstream.
+      l.held_from = l.zone_upstream ? l.hold->s_end : l.hold->s_begin + params_.free_margin_m;
+      l.held_to = std::max(l.hold->s_end, o.hold->s_end);
+      l.held_begin = std::min(l.hold->s_begin, o.hold->s_begin);
+      const std::vector<StationInterval> zone{{l.hold->s_begin, l.hold->s_end}};
+      l.explained = subtract(merged(std::move(l.explained)), zone);
+      l.explained_d = subtract(merged(std::move(l.explained_d)), zone);
+    }
+    if (!continues) l.zone_upstream = false;
+    l.hold = o.hold;
   }
   // Last frame's explained stretches go back into the set before it grows: the road users there are seen again
   // (explained now) or unseen now, somewhere they could have driven to.
@@ -562,6 +591,15 @@ void HiddenSpaceTracker::update(const LaneMap& map, uint64_t map_generation, int
     l.coupled_d = subtract(l.coupled_d, trimmed[id]);
   }
 
+  // The holds' stretches: what the set holds of them is from upstream only if it was so and nothing else came in,
+  // or if nothing is there now (but what the near trim leaves: upstream, see above).
+  for (auto& [id, l] : lanes_) {
+    if (!l.hold) continue;
+    const bool kept = l.zone_upstream && std::isfinite(l.held_to) && !l.zone_added;
+    const std::vector<StationInterval> rest =
+        intersect(l.set, {{l.hold->s_begin + params_.free_margin_m, l.hold->s_end}});
+    l.zone_upstream = kept || rest.empty();
+  }
   map_generation_ = map_generation;  // before computeArrivals(): its cache is keyed on it
   computeArrivals(map, kAll);
   if (decision_differs) {
@@ -661,16 +699,18 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt, const View& view) {
   for (auto& [id, l] : lanes_) {
     std::vector<StationInterval>& set = l.*view.set;
     std::vector<StationInterval> grown;
-    for (const StationInterval& r : set) {
-      const double end = r.end + l.vmax * dt;
-      if (end > l.length) overflow(id, dt - (l.length - r.end) / l.vmax);
-      grown.push_back({r.begin, std::min(l.length, end)});
-    }
-    if (openStart(map, id)) {
-      const double end = l.vmax * dt;
-      if (end > l.length) overflow(id, dt - l.length / l.vmax);
-      grown.push_back({0.0, std::min(l.length, end)});
-    }
+    // A range wholly upstream of a held stretch stops at its far end (LaneHold): nothing passes the blocker.
+    auto extend = [&](double begin, double from, double time) {
+      const double end = from + l.vmax * time;
+      if (from <= l.held_from + 1e-9 && end > l.held_to) {
+        grown.push_back({begin, std::max(from, std::min(l.length, l.held_to))});
+        return;
+      }
+      if (end > l.length) overflow(id, time - (l.length - from) / l.vmax);
+      grown.push_back({begin, std::min(l.length, end)});
+    };
+    for (const StationInterval& r : set) extend(r.begin, r.end, dt);
+    if (openStart(map, id)) extend(0.0, 0.0, dt);
     set = merged(std::move(grown));
   }
   while (!inflow.empty()) {  // ends: each hop uses up a lane's length of the time left
@@ -680,11 +720,21 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt, const View& view) {
     LaneState& l = lanes_.at(id);
     std::vector<StationInterval>& set = l.*view.set;
     const double end = l.vmax * time_left;
-    if (end > l.length) overflow(id, time_left - l.length / l.vmax);
-    set.push_back({0.0, std::min(l.length, end)});
+    if (0.0 <= l.held_from + 1e-9 && end > l.held_to) {  // held at the far end of the blocker's stretch
+      set.push_back({0.0, std::min(l.length, l.held_to)});
+    } else {
+      if (end > l.length) overflow(id, time_left - l.length / l.vmax);
+      set.push_back({0.0, std::min(l.length, end)});
+    }
     set = merged(std::move(set));
   }
 
+  // What the held stretches hold after the growth along the lanes (anything that comes in sideways or through an
+  // overlap is not from upstream of them).
+  std::unordered_map<LaneId, std::vector<StationInterval>> zone_before;
+  for (auto& [id, l] : lanes_) {
+    if (std::isfinite(l.held_to)) zone_before[id] = intersect(l.*view.set, {{l.held_begin, l.held_to}});
+  }
   // Across: a road user may change into a same-direction neighbour anywhere it may be; one that is faster there
   // gains the difference over dt. Repeated until nothing grows (three lanes side by side take two rounds).
   for (std::size_t round = 0; round < 2 * lanes_.size() + 2; ++round) {
@@ -723,6 +773,10 @@ void HiddenSpaceTracker::grow(const LaneMap& map, double dt, const View& view) {
     if (openEverywhere(map, id)) l.*view.set = {{0.0, l.length}};
   }
   coupleOverlaps(map, view);
+  for (const auto& [id, before] : zone_before) {
+    LaneState& l = lanes_.at(id);
+    if (!subtract(intersect(l.*view.set, {{l.held_begin, l.held_to}}), before).empty()) l.zone_added = true;
+  }
 }
 
 void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
@@ -750,6 +804,7 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     double time;
     std::size_t node;
     bool coupled;
+    bool held = false;  // the hold layer (th, below)
     bool operator>(const Item& o) const { return time > o.time; }
   };
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
@@ -785,13 +840,63 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
       }
     }
   };
+  // Holds (LaneHold), per lane: a front known to be upstream of the held stretch (along the lane at a boundary
+  // up to hold_last; placed there by a lane change, kLateralSlackM early and as late, or by an overlap's bin, it
+  // is still before s_begin) passes the first boundary at or past s_end (hold_end) at the release at the earliest;
+  // on its way through the stretch it is in a third layer (th), which moves on along the lane only so, and
+  // sideways and through overlaps as any other. hold_last < 0: not held.
+  std::vector<long> hold_last(order.size(), -1);
+  std::vector<std::size_t> hold_end(order.size(), 0);
+  std::vector<double> release(order.size(), 0.0);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const LaneState& l = *order[i];
+    if (!l.hold) continue;
+    hold_last[i] = static_cast<long>(std::floor((l.hold->s_begin - 2.0 * kLateralSlackM) / bin)) - 1;
+    hold_end[i] =
+        std::min(in_set[i].size(),
+                 static_cast<std::size_t>(std::max(0.0, std::ceil(std::min(l.hold->s_end, l.length) / bin - 1e-9))));
+    release[i] = l.hold->release_s;
+    if (hold_last[i] < 0 || static_cast<long>(hold_end[i]) <= hold_last[i] + 1 || !(release[i] > 0.0)) {
+      hold_last[i] = -1;
+    }
+  }
+  std::vector<double> th(offset.back(), kInf);
+  auto relaxHeld = [&](std::size_t node, double time) {
+    if (time < th[node] && time < t[node]) {
+      th[node] = time;
+      queue.push({time, node, false, true});
+    }
+  };
+  // Along lane i from boundary k (node) to k + 1 at `next`, a front upstream of a held stretch (`held`, or at its
+  // last boundary before it) into it or past it.
+  auto alongHeld = [&](std::size_t i, std::size_t k, std::size_t node, double next, bool held) {
+    if (hold_last[i] < 0 || !(held || static_cast<long>(k) == hold_last[i])) return false;
+    if (k + 1 < hold_end[i]) {
+      relaxHeld(node + 1, next);
+    } else {
+      relax(node + 1, std::max(next, release[i]));
+    }
+    return true;
+  };
   for (std::size_t i = 0; i < order.size(); ++i) {
     const LaneState& l = *order[i];
     for (const StationInterval& r : l.*view.set) {
       const int k0 = binOf(r.begin, l), k1 = binOf(r.end - 1e-9, l);
       for (int k = k0; k <= k1; ++k) in_set[i][static_cast<std::size_t>(k)] = 1;
       const auto next = static_cast<std::size_t>(k1) + 1;  // the front, from the range's exact end
-      relax(offset[i] + next, std::max(0.0, boundary(l, next) - r.end) / l.vmax);
+      const double time = std::max(0.0, boundary(l, next) - r.end) / l.vmax;
+      const double upstream_to = l.zone_upstream ? l.hold->s_end : l.hold->s_begin + params_.free_margin_m;
+      if (hold_last[i] >= 0 && static_cast<long>(next) > hold_last[i] && r.end <= upstream_to + 1e-9) {
+        // A front upstream of the held stretch (what its near end's trim leaves in the set is: the blocker's own
+        // place carries the same pose error), its next boundary inside it or past it.
+        if (next < hold_end[i]) {
+          relaxHeld(offset[i] + next, time);
+        } else {
+          relax(offset[i] + next, std::max(time, release[i]));
+        }
+        continue;
+      }
+      relax(offset[i] + next, time);
     }
     if (openStart(map, l.id)) relax(offset[i], 0.0);
     if (openEverywhere(map, l.id)) {
@@ -939,7 +1044,7 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
   while (!zero.empty() || !queue.empty()) {
     std::size_t node;
     double time;
-    bool in_coupled;
+    bool in_coupled, in_held = false;
     if (!zero.empty()) {
       std::tie(node, in_coupled) = zero.back();
       zero.pop_back();
@@ -947,10 +1052,11 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     } else {
       const Item top = queue.top();
       queue.pop();
-      std::tie(time, node, in_coupled) = std::make_tuple(top.time, top.node, top.coupled);
+      std::tie(time, node, in_coupled, in_held) = std::make_tuple(top.time, top.node, top.coupled, top.held);
     }
-    if (time > (in_coupled ? tc[node] : t[node])) continue;
-    if (in_coupled && t[node] <= time) continue;  // the plain layer got there as soon: it does all this one does
+    if (time > (in_held ? th[node] : in_coupled ? tc[node] : t[node])) continue;
+    // The plain layer got there as soon: it does all the others do.
+    if ((in_coupled || in_held) && t[node] <= time) continue;
     const std::size_t i =
         static_cast<std::size_t>(std::upper_bound(offset.begin(), offset.end(), node) - offset.begin()) - 1;
     const LaneState& l = *order[i];
@@ -958,7 +1064,9 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     if (k < in_set[i].size()) {
       const double next = time + (boundary(l, k + 1) - boundary(l, k)) / l.vmax;
       auto same = in_coupled ? same_until[i].find(via[node]) : same_until[i].end();
-      if (same != same_until[i].end() && k + 1 <= same->second) {
+      if (alongHeld(i, k, node, next, in_held)) {
+        // held: on through the stretch in the hold layer, past it at the release
+      } else if (same != same_until[i].end() && k + 1 <= same->second) {
         relaxCoupled(node + 1, next, via[node]);
       } else {
         relax(node + 1, next);
@@ -987,7 +1095,7 @@ void HiddenSpaceTracker::computeArrivals(const LaneMap& map, const View& view) {
     std::vector<double>& arrival = l.*view.arrival;
     arrival.resize(in_set[i].size());
     for (std::size_t k = 0; k < in_set[i].size(); ++k) {
-      arrival[k] = in_set[i][k] ? 0.0 : std::min(t[offset[i] + k], tc[offset[i] + k]);
+      arrival[k] = in_set[i][k] ? 0.0 : std::min({t[offset[i] + k], tc[offset[i] + k], th[offset[i] + k]});
     }
   }
   // Crossings: a bin of this lane's stretch is occupied as soon as the other lane's stations its slab overlaps are

@@ -79,6 +79,18 @@ void CharacterizerParams::validate() const {
   if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area)) {
     bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0 [m^2]");
   }
+  if (!(blocker_max_acceleration_mps2 > 0.0 && blocker_max_acceleration_mps2 <= 15.0)) {
+    bad("blocker_max_acceleration_mps2", blocker_max_acceleration_mps2, "must be in (0, 15] [m/s^2]");
+  }
+  if (!(blocker_moving_lag_s >= 0.0 && blocker_moving_lag_s <= 3.0)) {
+    bad("blocker_moving_lag_s", blocker_moving_lag_s, "must be in [0, 3] [s]");
+  }
+  if (!(blocker_start_delay_s >= 0.0 && blocker_start_delay_s <= 10.0)) {
+    bad("blocker_start_delay_s", blocker_start_delay_s, "must be in [0, 10] [s]");
+  }
+  if (!(blocker_box_margin_m >= 0.0 && blocker_box_margin_m <= 2.0)) {
+    bad("blocker_box_margin_m", blocker_box_margin_m, "must be in [0, 2] [m]");
+  }
   HiddenSpaceParams h = hidden_space;  // its speed limit is ours
   h.default_speed_limit_mps = default_speed_limit;
   h.validate();
@@ -530,8 +542,7 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
         GridCell& c = gl.cells[ci];
         if (use_plan || (!planning && buf.in_batch[ci - b0] >= 0)) {
           ClassAreaPlan::Areas a;
-          const double area =
-              use_plan ? plan->areas(ci - b0, a) : buf.integrator.areas(buf.in_batch[ci - b0], a);
+          const double area = use_plan ? plan->areas(ci - b0, a) : buf.integrator.areas(buf.in_batch[ci - b0], a);
           const double hid_a = std::min(a[2], std::max(0.0, area - a[0] - a[1]));
           finish(ac, c, area, a[0], a[1], hid_a, std::max(0.0, area - a[0] - a[1] - hid_a), area);
           continue;
@@ -645,8 +656,7 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
     const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
     const Lane* lane = map.find(gl.lane);
     if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
-    const std::vector<Box2>* runs =
-        chunks != nullptr && li < chunks->boxes.size() ? &chunks->boxes[li] : nullptr;
+    const std::vector<Box2>* runs = chunks != nullptr && li < chunks->boxes.size() ? &chunks->boxes[li] : nullptr;
     constexpr std::size_t kRun = CellChunks::kChunkCells;
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
       if (runs != nullptr && ci % kRun == 0 && ci / kRun < runs->size() && !(*runs)[ci / kRun].intersects(footprint)) {
@@ -750,6 +760,38 @@ bool mayChangeLane(const LaneRelations& rel) {
 
 }  // namespace
 
+double blockerBoundRelease(const OrientedBox2& box, const std::vector<Point2>& bound,
+                           const std::vector<Point2>& other_bound, const Ring2& polygon, double w, double margin) {
+  const Ring2 corners = box.corners();
+  const double gap = boxLineDistance(box, corners, bound);
+  // Depth of the box on either side of the bound: a corner outside the lane nearer this bound than the other is
+  // beyond it; any other corner is on the lane's side of it.
+  double out = 0.0, in = 0.0;
+  for (const Point2& c : corners) {
+    double to_this = std::numeric_limits<double>::infinity(), to_other = to_this;
+    for (std::size_t i = 0; i + 1 < bound.size(); ++i) {
+      to_this = std::min(to_this, pointSegmentDistance(c, bound[i], bound[i + 1]));
+    }
+    for (std::size_t i = 0; i + 1 < other_bound.size(); ++i) {
+      to_other = std::min(to_other, pointSegmentDistance(c, other_bound[i], other_bound[i + 1]));
+    }
+    if (!pointInRing(polygon, c) && to_this <= to_other) {
+      out = std::max(out, to_this);
+    } else {
+      in = std::max(in, to_this);
+    }
+  }
+  const double need = (gap <= 0.0 && out > 0.0) ? w + std::min(out, in) : w - gap;
+  return std::max(0.0, need - margin);
+}
+
+double blockerReleaseTime(double distance_m, const CharacterizerParams& params) {
+  // From v0 = a x lag at a, no top speed (the distances are decimetres): v0 t + a t^2 / 2 = d.
+  const double a = params.blocker_max_acceleration_mps2, v0 = a * params.blocker_moving_lag_s;
+  const double d = std::max(0.0, distance_m);
+  return params.blocker_start_delay_s + (std::sqrt(v0 * v0 + 2.0 * a * d) - v0) / a;
+}
+
 bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest& aoi,
               const CharacterizerParams& params) {
   // Protected comes from vehicles only: a pedestrian or a cyclist steps aside, nobody waits behind them.
@@ -760,8 +802,9 @@ bool mayBlock(const MatchedObject& m, double stationary_s, const AreaOfInterest&
 void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
                    const std::vector<Blocker>& blockers, const std::vector<double>& cell_reach,
                    const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect, Ring2& clip_a,
-                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks) {
+                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks, std::vector<ClosedLane>* closed) {
   blocks.assign(blockers.size(), {});
+  if (closed != nullptr) closed->clear();
   if (blockers.empty()) return;
   std::vector<Ring2> corners(blockers.size());
   std::vector<Box2> boxes(blockers.size());
@@ -780,20 +823,22 @@ void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneInde
     if (mayChangeLane(map.relations(al.lane))) continue;
     // Members: blockers not on this lane standing on it, at least blocker_min_overlap_area of its cells under them.
     std::vector<std::size_t> members;
-    std::vector<double> first;
+    std::vector<double> first, last;
     for (std::size_t k = 0; k < blockers.size(); ++k) {
       if (blockers[k].match.lane_index == li || !lane->bbox.intersects(boxes[k])) continue;
-      double area = 0.0, lowest = std::numeric_limits<double>::infinity();
+      double area = 0.0, lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
       for (const AoiCell& ac : al.cells) {
         if (!boxes[k].contains(ac.center, cell_reach[li])) continue;
         const double a = convexClipArea(ac.polygon, corners[k], clip_a, clip_b);
         if (a <= 0.0) continue;
         area += a;
         lowest = std::min(lowest, ac.s_begin);
+        highest = std::max(highest, ac.s_end);
       }
       if (area >= params.blocker_min_overlap_area && std::isfinite(lowest)) {
         members.push_back(k);
         first.push_back(lowest);
+        last.push_back(highest);
       }
     }
     if (members.empty()) continue;
@@ -836,6 +881,38 @@ void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneInde
     if (al.leads_into == 0 && al.interaction.lane == al.lane && wall > al.interaction.s + 1e-6) continue;
     for (std::size_t i = 0; i < members.size(); ++i) {
       if (reached[i + 2]) blocks[members[i]].push_back(al.lane);
+    }
+    if (closed != nullptr) {
+      // The hold: how long the chain stays closed at least (blockerBoundRelease()'s doc: over every link of it).
+      ClosedLane cl;
+      cl.lane_index = li;
+      cl.cause = cause;
+      cl.s_begin = wall;
+      cl.s_end = -std::numeric_limits<double>::infinity();
+      double need = std::numeric_limits<double>::infinity();
+      const double margin = params.blocker_box_margin_m;
+      for (std::size_t y = 2; y < n; ++y) {
+        if (!reached[y]) continue;
+        const std::size_t ky = members[y - 2];
+        cl.boxes.push_back(blockers[ky].object->box);
+        cl.s_end = std::max(cl.s_end, last[y - 2]);
+        const OrientedBox2& by = blockers[ky].object->box;
+        for (std::size_t x = 0; x < y; ++x) {
+          if ((x >= 2 && !reached[x]) || !near(x, y)) continue;
+          if (x < 2) {
+            const auto& bound = (x == 0 ? lane->left : lane->right).line.points();
+            const auto& other = (x == 0 ? lane->right : lane->left).line.points();
+            need = std::min(need, blockerBoundRelease(by, bound, other, lane->polygon, w, margin));
+          } else {
+            const std::size_t kx = members[x - 2];
+            const double gap = boxDistance(blockers[kx].object->box, corners[kx], by, corners[ky]);
+            need = std::min(need, std::max(0.0, 0.5 * (w - gap) - margin));
+          }
+        }
+      }
+      cl.release_distance_m = std::isfinite(need) ? need : 0.0;
+      cl.release_s = blockerReleaseTime(cl.release_distance_m, params);
+      if (cl.s_end > cl.s_begin) closed->push_back(std::move(cl));
     }
     std::vector<std::pair<std::size_t, double>> stack{{li, wall}};
     std::unordered_set<std::size_t> seen;
@@ -961,7 +1038,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     // where the path merges with or crosses a lane (they still do wherever they may leave the path).
     const std::vector<SealedStretch> stream = egoStream(aoi);
     detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, grid, params_.free_threshold, hidden_, out, stream,
-                             &objects);
+                             &objects, &closed_, params_.min_passing_width);
     // 8. Tracked road users' arrivals; 9. go / no-go per conflict (core/grid/earliest_arrival.hpp).
     trackedArrivals(map, objects, params_.arrival, params_.default_speed_limit, out, stream);
     decideConflicts(map, aoi, params_.arrival, out);
@@ -1016,7 +1093,8 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
     out.objects.push_back(std::move(use));
   }
   std::vector<std::vector<LaneId>> blocks;
-  detail::markProtected(map, aoi, lane_index, blockers, cell_reach, params_, out, protect, clip_a_, clip_b_, blocks);
+  detail::markProtected(map, aoi, lane_index, blockers, cell_reach, params_, out, protect, clip_a_, clip_b_, blocks,
+                        &closed_);
   for (std::size_t k = 0; k < blockers.size(); ++k) out.objects[blocker_use[k]].blocks = std::move(blocks[k]);
 
   // 5. Final state by precedence; 6. the per-lane summary for the planner.

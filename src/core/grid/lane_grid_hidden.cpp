@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "interaction_lane_grid/core/grid/grid_coverage.hpp"
@@ -20,11 +21,79 @@ namespace {
 constexpr double kEntirelyFree = 1.0 - 1e-6;
 // How much of an untracked successor is probed [m]: more than the trims take (free margin + v_max x sweep, a few m).
 constexpr double kSuccessorProbeM = 10.0;
+// The blocker hold's lattice step along and across a lane [m].
+constexpr double kHoldLatticeM = 0.1;
+
+// Per kHoldLatticeM step of stations from the closed stretch's start to its end, the area of the lane there that is
+// neither under a member's box nor reachable from upstream of the chain [m^2]: a lattice across the lane (bound to
+// bound) over the stretch and 2 m either side, flooded from its upstream row through every point not within w (+ a
+// step) of a member (so that no gap under w, to a bound or between two members, lets the flood through: the
+// upstream side comes out smaller, what lies ahead larger: the safe side).
+std::vector<double> aheadOfChain(const Lane& lane, const ClosedLane& cl, double w) {
+  const double s_lo = std::max(0.0, cl.s_begin - 2.0), s_hi = std::min(lane.length(), cl.s_end + 2.0);
+  const int rows = std::max(1, static_cast<int>(std::ceil((s_hi - s_lo) / kHoldLatticeM)));
+  double width = 0.0;
+  for (double v : lane.width) width = std::max(width, v);
+  const int cols = std::max(1, static_cast<int>(std::ceil(width / kHoldLatticeM)));
+  std::vector<Point2> at(static_cast<std::size_t>(rows) * cols);
+  std::vector<uint8_t> wall(at.size(), 0), under(at.size(), 0), upstream(at.size(), 0);
+  std::vector<double> cell_area(static_cast<std::size_t>(rows), 0.0);
+  for (int r = 0; r < rows; ++r) {
+    const double s = s_lo + (r + 0.5) * kHoldLatticeM;
+    const Point2 c = lane.centerline.pointAt(s);
+    const Point2 right = lane.right.line.pointAt(lane.right.line.project(c).s);
+    const Point2 left = lane.left.line.pointAt(lane.left.line.project(c).s);
+    cell_area[static_cast<std::size_t>(r)] = kHoldLatticeM * (left - right).norm() / cols;
+    for (int q = 0; q < cols; ++q) {
+      const std::size_t i = static_cast<std::size_t>(r) * cols + q;
+      at[i] = right + ((q + 0.5) / cols) * (left - right);
+      for (const OrientedBox2& b : cl.boxes) {
+        wall[i] = wall[i] || b.contains(at[i], w + kHoldLatticeM);
+        under[i] = under[i] || b.contains(at[i], -kHoldLatticeM);
+      }
+    }
+  }
+  std::vector<std::size_t> todo;
+  for (int q = 0; q < cols; ++q) {
+    if (!wall[static_cast<std::size_t>(q)]) {
+      upstream[static_cast<std::size_t>(q)] = 1;
+      todo.push_back(static_cast<std::size_t>(q));
+    }
+  }
+  while (!todo.empty()) {
+    const std::size_t i = todo.back();
+    todo.pop_back();
+    const int r = static_cast<int>(i / cols), q = static_cast<int>(i % cols);
+    for (auto [dr, dq] : {std::pair<int, int>{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      const int r2 = r + dr, q2 = q + dq;
+      if (r2 < 0 || r2 >= rows || q2 < 0 || q2 >= cols) continue;
+      const std::size_t j = static_cast<std::size_t>(r2) * cols + q2;
+      if (wall[j] || upstream[j]) continue;
+      upstream[j] = 1;
+      todo.push_back(j);
+    }
+  }
+  // Per step of the closed stretch (from cl.s_begin).
+  const int steps = std::max(0, static_cast<int>(std::ceil((cl.s_end - cl.s_begin) / kHoldLatticeM)));
+  std::vector<double> ahead(static_cast<std::size_t>(steps), 0.0);
+  for (int r = 0; r < rows; ++r) {
+    const double s = s_lo + (r + 0.5) * kHoldLatticeM;
+    const long k = static_cast<long>(std::floor((s - cl.s_begin) / kHoldLatticeM));
+    if (k < 0 || k >= steps) continue;
+    for (int q = 0; q < cols; ++q) {
+      const std::size_t i = static_cast<std::size_t>(r) * cols + q;
+      if (!under[i] && !upstream[i]) ahead[static_cast<std::size_t>(k)] += cell_area[static_cast<std::size_t>(r)];
+    }
+  }
+  return ahead;
+}
+
 }  // namespace
 
 void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
                       const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out,
-                      const std::vector<SealedStretch>& sealed, const std::vector<TrackedObject>* objects) {
+                      const std::vector<SealedStretch>& sealed, const std::vector<TrackedObject>* objects,
+                      const std::vector<ClosedLane>* closed, double min_passing_width) {
   const double probe_length = tracker.params().probe_length_m;
   // The tracked road users by id, with the lane each is matched to (rule 4: cells they explain).
   std::unordered_map<int32_t, std::pair<const TrackedObject*, LaneId>> tracked;
@@ -46,7 +115,7 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
     // there already" (the characterizer tolerates such lanes; the tracker would refuse the frame).
     if (map.find(gl.lane) == nullptr) continue;
     auto [it, fresh] = at.emplace(gl.lane, observed.size());
-    if (fresh) observed.push_back({gl.lane, {}, {}, {}});
+    if (fresh) observed.push_back({gl.lane, {}, {}, {}, {}});
     LaneObservation& o = observed[it->second];
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
@@ -72,6 +141,38 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
         o.explained.push_back({c.s_begin, c.s_end});
       }
     }
+    // A lane closed by stopped blockers is held (LaneHold) when nothing but them can be in the closed stretch: every
+    // cell over it observed entirely, and free or what is not free in it inside one member's box (grown as above).
+    const ClosedLane* cl = nullptr;
+    if (closed != nullptr && !o.hold && li < aoi.lanes.size()) {
+      for (const ClosedLane& x : *closed) {
+        if (x.lane_index == li) cl = &x;
+      }
+    }
+    if (cl != nullptr) {
+      const std::vector<double> ahead = aheadOfChain(map.lane(gl.lane), *cl, min_passing_width);
+      bool clear = true;
+      for (std::size_t ci = 0; ci < gl.cells.size() && clear; ++ci) {
+        const GridCell& c = gl.cells[ci];
+        if (c.s_end <= cl->s_begin || c.s_begin >= cl->s_end || c.free >= kEntirelyFree) continue;
+        // All that is not free evidence may lie under the blockers or on the chain's upstream side; the part of the
+        // cell ahead of the chain is no larger than its free share.
+        const double area = std::abs(signedArea(aoi.lanes[li].cells[ci].polygon));
+        const double k0 = std::floor((c.s_begin - cl->s_begin) / kHoldLatticeM);
+        double in_ahead = 0.0;
+        for (long k = std::max(0L, static_cast<long>(k0)); k < static_cast<long>(ahead.size()); ++k) {
+          const double sk = cl->s_begin + (static_cast<double>(k) + 0.5) * kHoldLatticeM;
+          if (sk < c.s_begin) continue;
+          if (sk >= c.s_end) break;
+          in_ahead += ahead[static_cast<std::size_t>(k)];
+        }
+        clear = area > 0.0 && in_ahead <= c.free * area;
+      }
+      if (clear) {
+        o.explained.push_back({cl->s_begin, cl->s_end});
+        o.hold = LaneHold{cl->cause, cl->s_begin, cl->s_end, cl->release_s};
+      }
+    }
     // The lane's stations the AOI did not cut into cells (beyond its horizon, past the interaction point) are
     // probed in the grid, so that the set need not hold them for ever.
     if (probe_length > 0.0 && lo <= hi) {
@@ -92,7 +193,7 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
         at.emplace(c.other, observed.size());
         const double a = std::min(c.other_s_begin, c.other_s_end), b = std::max(c.other_s_begin, c.other_s_end);
         observed.push_back(
-            {c.other, {}, {{std::max(0.0, a - probe_length), std::min(other->length(), b + probe_length)}}, {}});
+            {c.other, {}, {{std::max(0.0, a - probe_length), std::min(other->length(), b + probe_length)}}, {}, {}});
       }
     }
     // The successors of all these that nothing else tracks: over their first metres only, so that a stretch seen
@@ -103,7 +204,7 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
         const Lane* next = map.find(s);
         if (next == nullptr || !next->vehicle || at.count(s) != 0) continue;
         at.emplace(s, observed.size());
-        observed.push_back({s, {}, {{0.0, std::min(next->length(), kSuccessorProbeM)}}, {}});
+        observed.push_back({s, {}, {{0.0, std::min(next->length(), kSuccessorProbeM)}}, {}, {}});
       }
     }
   }

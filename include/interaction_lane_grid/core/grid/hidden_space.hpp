@@ -17,7 +17,10 @@
 // - it may enter a tracked lane wherever that lane's start is not fed only by tracked lanes (a predecessor outside
 //   the tracked set, or none: the map's edge), and it may be anywhere on a lane or a stretch that has just become
 //   tracked (its history is unknown);
-// - only stations seen free in the current frame leave the set.
+// - only stations seen free in the current frame leave the set;
+// - a lane closed by stopped blockers (LaneHold, the characterizer's Protected chain) lets nobody from upstream of
+//   the chain pass it before the chain could have opened a gap (the hold's release): the set upstream grows no further
+//   than the chain's far end, and fronts from upstream pass it at the release at the earliest.
 // The set is kept exactly, as station ranges (growth by v_max * dt does not accumulate rounding from frame to
 // frame); arrival times are computed over bins of `bin_length_m` from the ranges' exact ends, and a lane change is
 // placed up to a metre early, so arrivals err only on the early (safe) side.
@@ -77,6 +80,24 @@ struct StationInterval {
   double end = 0.0;
 };
 
+/// A stretch of a lane closed by stopped blockers (the characterizer's Protected chain, markProtected()): nobody drives
+/// along the lane from upstream of `s_begin` past `s_end` before `release_s` from the frame's stamp (the earliest time
+/// the chain could have opened a gap; docs/earliest_arrival.md "Blocker hold"). Nothing may be in the stretch ahead of
+/// the chain (give the stretch as LaneObservation::explained too: a hold takes nothing out of the set itself). Over
+/// frames (HiddenSpaceTracker::update): while the same blocker (`id`) closes the lane again at the next frame and the
+/// release was at least that frame's gap, what the set holds upstream of the chain grows no further than `s_end` (of
+/// either frame), and what the stretch took out of the set is not put back (the blockers are still there). Held are
+/// the road users known to be upstream of the chain: of the set, what ends before `s_begin` (or up to free_margin_m
+/// past it: what the stretch's near trim leaves; the blockers' place has the same pose error), and what is in the
+/// stretch once it was out of the set and only held growth came in since; in the arrival search, fronts along the lane
+/// before it. What comes into the stretch sideways or through an overlap is not held.
+struct LaneHold {
+  int32_t id = 0;          ///< the blocker (tracked object id)
+  double s_begin = 0.0;    ///< [m]
+  double s_end = 0.0;      ///< [m], > s_begin
+  double release_s = 0.0;  ///< [s], finite, >= 0
+};
+
 /// What one frame saw of one tracked lane.
 struct LaneObservation {
   LaneId lane = 0;
@@ -93,6 +114,8 @@ struct LaneObservation {
   /// from tracking; a tracked road user's cells that were not in the set, where it drove into stretches seen free,
   /// are not put in).
   std::vector<StationInterval> explained;
+  /// The stretch a stopped blocker closes (LaneHold), if any.
+  std::optional<LaneHold> hold;
 };
 
 /// The ego's own stream on one lane (HiddenSpaceTracker::update's `sealed`): stations [from, the lane's end] of the
@@ -123,7 +146,8 @@ class HiddenSpaceTracker {
   /// One frame at `stamp_ns` (int64 ns): the set grows for the time since the last frame, then loses what
   /// `observed` saw free. The tracked lanes are those of `observed` (a lane absent from it is not tracked this
   /// frame, and its state is dropped). `map_generation` changes whenever the map does (a new map resets).
-  /// @throws InvalidArgument when a lane is not in `map`, appears twice, or a range is not finite.
+  /// @throws InvalidArgument when a lane is not in `map`, appears twice, or a range is not finite, or a hold is
+  /// not a finite stretch of positive length with a finite release >= 0.
   /// `probe_free` (optional) tests the stations of LaneObservation::probe that the set holds (or that border it).
   /// A seen-free stretch loses free_margin_m at its upstream end and free_margin_m + v_max x scan_duration_s at its
   /// downstream end; where it runs on seen free into every successor (predecessor), the loss is taken at the far end
@@ -170,6 +194,16 @@ class HiddenSpaceTracker {
     std::vector<StationInterval> set_d, explained_d, coupled_d;
     std::vector<double> arrival_d;
     double sealed_from = std::numeric_limits<double>::infinity();  // this frame's sealed stretch [m]
+    std::optional<LaneHold> hold;  // this frame's (LaneHold), kept for the next frame's growth
+    // This frame's growth is held (a hold that continues from the last frame): ranges ending at or before
+    // held_from grow no further than held_to [m] (+infinity: not held).
+    double held_begin = std::numeric_limits<double>::infinity();  // the held stretch's start (either frame's) [m]
+    double held_from = -std::numeric_limits<double>::infinity();
+    double held_to = std::numeric_limits<double>::infinity();
+    // What the set holds of the hold's stretch can only be road users from upstream of it (the stretch was out of
+    // the set, and since then only held growth from upstream came in): they are held too.
+    bool zone_upstream = false;
+    bool zone_added = false;  // this frame's growth brought something else into the stretch (sideways, overlaps)
   };
   // Which of the two kept sets an operation works on: the published one (every unseen road user) or the decision
   // view's (what is in a sealed stretch does not couple through merges and crossings).

@@ -86,6 +86,19 @@ struct CharacterizerParams {
   /// Footprint area on a lane's cells from which an object stands on the lane as a blocker [m^2], > 0: a box's noise
   /// or a sliver of a corner (0.01 m^2 counted before) blocks nothing.
   double blocker_min_overlap_area = 0.5;
+  /// The blocker hold (issue 16, docs/earliest_arrival.md "Blocker hold"): a lane closed by stopped blockers holds
+  /// back the hidden road users behind them only until the chain could have opened a gap of min_passing_width.
+  /// A blocker, from standstill, moves every point of its box at most at this acceleration [m/s^2], in (0, 15] ...
+  double blocker_max_acceleration_mps2 = 3.0;
+  /// ... and may have started this long before the frame without the tracker's moving flag showing it [s], in
+  /// [0, 3] (it moves at up to the acceleration times this already) ...
+  double blocker_moving_lag_s = 0.3;
+  /// ... after at least this start delay [s], in [0, 10] (0: a driver may release the brake at any instant; set more
+  /// only where blockers are known to need it) ...
+  double blocker_start_delay_s = 0.0;
+  /// ... and its true box may be this much smaller than the tracked one on each side [m], in [0, 2] (a gap is then
+  /// wider than it looks).
+  double blocker_box_margin_m = 0.2;
   /// Hidden or Unknown cells that an AOI road user's footprint covers by at least the occupied evidence threshold
   /// (occupied_min_grid_cells grid cells' area) are Occupied: the tracker knows the car is there where the grid
   /// cannot see (its far side; borders the scan hits only now and then). The fractions stay the grid's.
@@ -180,6 +193,19 @@ struct LaneGridResult {
 };
 
 namespace detail {
+/// A lane a chain of blockers closes (markProtected()), for the hidden space's blocker hold (LaneHold).
+struct ClosedLane {
+  std::size_t lane_index = 0;  ///< in aoi.lanes (and the result's lanes)
+  int32_t cause = -1;          ///< the member standing first
+  /// The stations of the lane's cells that the chain's members cover (the first cell's begin, the last one's end) [m].
+  double s_begin = 0.0, s_end = 0.0;
+  /// Least distance any point of a member must move before the chain could leave a gap of min_passing_width [m]
+  /// (blockerReleaseDistance()), and the time that takes (blockerReleaseTime()) [s].
+  double release_distance_m = 0.0;
+  double release_s = 0.0;
+  std::vector<OrientedBox2> boxes;  ///< the members' tracked boxes
+};
+
 /// Per AOI lane, the boxes of its cells in runs of kChunkCells (a footprint's box skips a run at a time).
 struct CellChunks {
   static constexpr std::size_t kChunkCells = 16;
@@ -197,16 +223,16 @@ struct CoverageBuffers {
   ClassAreaIntegrator integrator;           ///< for cells not planned (yet)
   std::array<int, kBatchCells> in_batch{};  ///< each cell's index in the integrator's batch (-1: not held)
   std::vector<std::size_t> batch_scratch;   ///< stretches of a lane not planned
-  std::array<uint8_t, 256> value_class{};  ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
-  ClassCountTables tables;                 ///< table 0: in the field of view, 1: out of it (unknown not counted)
-  ClassCountScratch counts;                ///< the prefix counts of the stretch being evaluated
-  std::vector<double> fov_xs;              ///< field-of-view row spans, reused across frames
+  std::array<uint8_t, 256> value_class{};   ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
+  ClassCountTables tables;                  ///< table 0: in the field of view, 1: out of it (unknown not counted)
+  ClassCountScratch counts;                 ///< the prefix counts of the stretch being evaluated
+  std::vector<double> fov_xs;               ///< field-of-view row spans, reused across frames
   std::vector<int> fov_start;
   /// One AOI lane's cells planned on the grid's lattice (issue 20): kept across frames while the lane's cell
   /// polygons stay the same bit for bit and the grid stays on the lattice (same resolution, origin moved by whole
   /// grid cells), so a frame costs only the prefix counts and the planned reads.
   struct LanePlan {
-    std::vector<Point2> points;  ///< the cells' polygons one after the other, then their centres (the key) ...
+    std::vector<Point2> points;      ///< the cells' polygons one after the other, then their centres (the key) ...
     std::vector<std::size_t> sizes;  ///< ... and the polygons' sizes
     double reach = 0.0;              ///< cellReach() of the lane [m]
     std::vector<Box2> chunk_boxes;   ///< CellChunks of the lane
@@ -271,6 +297,7 @@ class LaneGridCharacterizer {
   std::optional<int64_t> last_stamp_;                 // [ns]
   Ring2 clip_a_, clip_b_;                             // footprint clipping buffers
   HiddenSpaceTracker hidden_;
+  std::vector<detail::ClosedLane> closed_;  // this frame's lanes closed by blockers (markProtected)
   uint64_t map_generation_ = 0;
 };
 

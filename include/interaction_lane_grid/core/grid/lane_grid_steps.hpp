@@ -88,6 +88,19 @@ struct Blocker {
   MatchedObject match;
 };
 
+/// The blocker hold (issue 16): the least distance [m] that the points of a stopped blocker's `box` must move before
+/// its link to a lane bound (closer than w = min_passing_width) could become a gap of w: w - gap where the box does
+/// not cross the bound; where it does, w plus the box's shallower depth on either side of the bound line (it must
+/// get back over the line and w beyond, or all the way over it); less `margin` (blocker_box_margin_m: the true box
+/// may be smaller), at least 0. markProtected() takes the least over every link of a closing chain (a link between
+/// two members needs half of w - gap less the margin: both may move): no gap opens before one link breaks.
+/// `bound`: the link's bound, `other_bound`: the lane's other one, `polygon`: the lane's area (the side of a corner).
+double blockerBoundRelease(const OrientedBox2& box, const std::vector<Point2>& bound,
+                           const std::vector<Point2>& other_bound, const Ring2& polygon, double w, double margin);
+/// The earliest time [s] a blocker could have moved `distance_m` [m]: after blocker_start_delay_s, from up to
+/// blocker_max_acceleration_mps2 x blocker_moving_lag_s (started unnoticed) at blocker_max_acceleration_mps2.
+double blockerReleaseTime(double distance_m, const CharacterizerParams& params);
+
 /// Step 4 (IV-B): the Protected areas (docs/ground_truth.md rule 4). Per AOI(1) lane that is not a path lane and
 /// permits no lane change, its members are the blockers not on it that cover at least blocker_min_overlap_area of its
 /// cells; the lane is closed when a chain of members, each closer than min_passing_width to the next, runs from one
@@ -95,10 +108,11 @@ struct Blocker {
 /// closed lane is Protected before the chain's first station (if that lies before the lane's interaction point) and
 /// on through the AOI predecessors whose traffic must all go on into the protected lane (no other successor in the
 /// AOI, no lane change permitted); the cause is the member standing first. `blocks[k]`: the lanes blocker k closes.
+/// `closed` (optional): per closed lane, the chain's stretch and how long it stays closed at least (ClosedLane).
 void markProtected(const LaneMap& map, const AreaOfInterest& aoi, const LaneIndex& lane_index,
                    const std::vector<Blocker>& blockers, const std::vector<double>& cell_reach,
                    const CharacterizerParams& params, const LaneGridResult& r, CellMarks& protect, Ring2& clip_a,
-                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks);
+                   Ring2& clip_b, std::vector<std::vector<LaneId>>& blocks, std::vector<ClosedLane>* closed = nullptr);
 
 /// Step 5: the final state, Free > Occupied > Protected > Safety > Hidden > Unknown.
 void applyPrecedence(const CellMarks& protect, const CellMarks& safety, LaneGridResult& out);
@@ -119,10 +133,16 @@ void summarizeLanes(const AreaOfInterest& aoi, const LaneIndex& lane_index, cons
 /// is one the grid observed entirely (no hidden or unknown share), Occupied by its own evidence with the object's
 /// id (GridCell::occupying_object), the object matched to the cell's lane (out.objects), and whose share that is not
 /// free evidence lies inside the object's box grown by kExplainedBoxMarginM: no unseen road user is there now.
+/// `closed` (markProtected()'s): a lane a chain closes is held (LaneObservation::hold, released at
+/// ClosedLane::release_s) when no road user can be in the closed stretch ahead of the chain: in every cell over
+/// [s_begin, s_end] that is not entirely free, the part neither under a member's box nor on the chain's upstream
+/// side (a lattice flooded from upstream through every point farther than `min_passing_width` from a member: no gap
+/// under that width lets it through) is no larger than the cell's free share. The stretch is then explained too.
 void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t map_generation, int64_t stamp_ns,
                       const GridView& grid, int8_t free_threshold, HiddenSpaceTracker& tracker, LaneGridResult& out,
                       const std::vector<SealedStretch>& sealed = {},
-                      const std::vector<TrackedObject>* objects = nullptr);
+                      const std::vector<TrackedObject>* objects = nullptr,
+                      const std::vector<ClosedLane>* closed = nullptr, double min_passing_width = 1.0);
 /// How far around a tracked road user's box the occupied evidence of a cell it explains may lie [m] (the grid's
 /// raster and the box's fit).
 constexpr double kExplainedBoxMarginM = 0.5;
