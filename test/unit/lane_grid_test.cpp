@@ -1636,6 +1636,64 @@ TEST(LaneGridSteps, TheBlockerHoldLastsUntilTheChainCouldOpenAGap) {
   EXPECT_NEAR(cl.release_s, detail::blockerReleaseTime(cl.release_distance_m, d), 1e-12);
 }
 
+TEST(LaneGrid, TheBlockerHoldNeverMakesAnArrivalEarlierNorComesBeforeTheBlockerHasStoodStill) {
+  // Issue 16, the blocker hold in the characterizer: a truck (12 x 2.5 m) stopped on the left-turn connector across
+  // the eastbound lane, seen from the east along that lane. It closes the lane (Protected) with a release of 0.70 s,
+  // longer than a frame. Against the same frames with a release of nearly 0 (15 m/s^2, moving for 3 s unnoticed):
+  // no arrival is earlier, and before the truck has stood still for blocker_min_stationary_s (1 s) nothing differs.
+  // Measured, not asserted: the hold does not engage here (no arrival is later either): the truck stands obliquely
+  // (the closed stretch is 9 m of the lane), and in its middle cell 0.84 m^2 lie ahead of it that the grid does not
+  // see free (0.08 m^2 free), so the characterizer cannot rule out a road user ahead of it in its stretch (see
+  // docs/earliest_arrival.md "Blocker hold"); the hold itself is tested on the tracker (hidden_space_test).
+  namespace t = core::case_study::t_intersection;
+  const Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  const core::Conflict* across = nullptr;
+  for (const auto& k : c.map.relations(t::kLeftTurnConnector).conflicts) {
+    if (k.other == t::kEastboundJunction) across = &k;
+  }
+  ASSERT_NE(across, nullptr);
+  const auto at = onLane(c.map, t::kLeftTurnConnector, 0.5 * (across->s_begin + across->s_end));
+  core::TrackedObject bus = car(7, at.first, at.second, 0.0);
+  bus.cls = core::ObjectClass::Truck;
+  bus.box.length = 12.0;
+  bus.box.width = 2.5;
+  bus.height = 3.0;
+  const std::vector<core::TrackedObject> objects{bus};
+  const test_support::VisibilityGrid g = visibilityGrid(Point2(10.0, -1.75), 70.0, {bus.box});
+  core::CharacterizerParams fast;
+  fast.blocker_max_acceleration_mps2 = 15.0;
+  fast.blocker_moving_lag_s = 3.0;
+  core::LaneGridCharacterizer held, free_to_go(fast);
+  int later = 0, earlier = 0, before_differs = 0, blocks = 0;
+  double most = 0.0;
+  for (int k = 0; k <= 25; ++k) {
+    const int64_t stamp = k * 100'000'000LL;
+    const core::LaneGridResult ra = held.characterize(c.map, c.aoi, g.view, g.fov, objects, stamp);
+    const core::LaneGridResult rz = free_to_go.characterize(c.map, c.aoi, g.view, g.fov, objects, stamp);
+    ASSERT_EQ(ra.lanes.size(), rz.lanes.size());
+    for (const auto& u : ra.objects) {
+      blocks += std::count(u.blocks.begin(), u.blocks.end(), t::kEastboundJunction) > 0 ? 1 : 0;
+    }
+    for (std::size_t li = 0; li < ra.lanes.size(); ++li) {
+      for (std::size_t ci = 0; ci < ra.lanes[li].cells.size(); ++ci) {
+        const double x = ra.lanes[li].cells[ci].earliest_arrival, y = rz.lanes[li].cells[ci].earliest_arrival;
+        if (k < 10) {
+          before_differs += std::abs(x - y) > 1e-9 ? 1 : 0;
+          continue;
+        }
+        later += x > y + 1e-9 ? 1 : 0;
+        earlier += x < y - 1e-9 ? 1 : 0;
+        if (x > y + 1e-9) most = std::max(most, x - y);
+      }
+    }
+  }
+  EXPECT_GT(blocks, 0) << "the bus closes the eastbound lane";
+  EXPECT_EQ(before_differs, 0) << "newly stopped: no protection, no hold";
+  EXPECT_EQ(earlier, 0);
+  // Whenever it engages, by at most the release (here 0.70 s: the truck's weakest link is 1.36 m).
+  EXPECT_LE(most, 0.71) << later << " cells later";
+}
+
 // ------------------------------------------------------------------ Protected, corrected (issue 16)
 
 TEST(LaneGridProtected, ACarCrossingAtSpeedProtectsNothing) {

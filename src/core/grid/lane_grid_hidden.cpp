@@ -25,39 +25,52 @@ constexpr double kSuccessorProbeM = 10.0;
 constexpr double kHoldLatticeM = 0.1;
 
 // Per kHoldLatticeM step of stations from the closed stretch's start to its end, the area of the lane there that is
-// neither under a member's box nor reachable from upstream of the chain [m^2]: a lattice across the lane (bound to
-// bound) over the stretch and 2 m either side, flooded from its upstream row through every point not within w (+ a
-// step) of a member (so that no gap under w, to a bound or between two members, lets the flood through: the
-// upstream side comes out smaller, what lies ahead larger: the safe side).
-std::vector<double> aheadOfChain(const Lane& lane, const ClosedLane& cl, double w) {
+// neither under a member's box nor on the chain's upstream side [m^2]. A lattice across the lane (bound to bound)
+// over the stretch and 2 m either side. The upstream side: every point within r = w + a step of a disc centre, a
+// point at least r from every member and r / 2 from both bounds, connected to the lattice's upstream row through such
+// points. Such a disc touches no member and reaches past a gap under w (between two members, or a member and a
+// bound: the centre is then at least sqrt(r^2 - (w - r / 2)^2) before the chain) by under a lattice step. Distances are
+// 8-neighbour path lengths over the lattice points' own positions (two chamfer passes): never shorter than the
+// straight line, so the upstream side comes out smaller, what lies ahead larger (the safe side).
+// `seen` (second): the same, counting as under a member what lies within kExplainedBoxMarginM of its box (for a cell
+// seen entirely, whose occupied evidence may spill that far: the grid's raster and the box's fit).
+std::pair<std::vector<double>, std::vector<double>> aheadOfChain(const Lane& lane, const ClosedLane& cl, double w) {
+  const double r_open = w + kHoldLatticeM;
   const double s_lo = std::max(0.0, cl.s_begin - 2.0), s_hi = std::min(lane.length(), cl.s_end + 2.0);
   const int rows = std::max(1, static_cast<int>(std::ceil((s_hi - s_lo) / kHoldLatticeM)));
   double width = 0.0;
   for (double v : lane.width) width = std::max(width, v);
   const int cols = std::max(1, static_cast<int>(std::ceil(width / kHoldLatticeM)));
-  std::vector<Point2> at(static_cast<std::size_t>(rows) * cols);
-  std::vector<uint8_t> wall(at.size(), 0), under(at.size(), 0), upstream(at.size(), 0);
+  const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+  std::vector<Point2> at(n);
+  std::vector<uint8_t> wall(n, 0), under(n, 0), near(n, 0), inner(n, 0);
   std::vector<double> cell_area(static_cast<std::size_t>(rows), 0.0);
+  auto idx = [cols](int r, int q) { return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) + q; };
   for (int r = 0; r < rows; ++r) {
     const double s = s_lo + (r + 0.5) * kHoldLatticeM;
     const Point2 c = lane.centerline.pointAt(s);
     const Point2 right = lane.right.line.pointAt(lane.right.line.project(c).s);
     const Point2 left = lane.left.line.pointAt(lane.left.line.project(c).s);
-    cell_area[static_cast<std::size_t>(r)] = kHoldLatticeM * (left - right).norm() / cols;
+    const double across = (left - right).norm();
+    cell_area[static_cast<std::size_t>(r)] = kHoldLatticeM * across / cols;
     for (int q = 0; q < cols; ++q) {
-      const std::size_t i = static_cast<std::size_t>(r) * cols + q;
-      at[i] = right + ((q + 0.5) / cols) * (left - right);
+      const std::size_t i = idx(r, q);
+      const double u = (q + 0.5) / cols;
+      at[i] = right + u * (left - right);
+      wall[i] = std::min(u, 1.0 - u) * across < 0.5 * r_open;  // too near a bound for a disc centre (see above)
       for (const OrientedBox2& b : cl.boxes) {
-        wall[i] = wall[i] || b.contains(at[i], w + kHoldLatticeM);
+        wall[i] = wall[i] || b.contains(at[i], r_open);
         under[i] = under[i] || b.contains(at[i], -kHoldLatticeM);
+        near[i] = near[i] || b.contains(at[i], kExplainedBoxMarginM - kHoldLatticeM);
       }
     }
   }
+  // The disc centres: free of the walls, flooded from the upstream row.
   std::vector<std::size_t> todo;
   for (int q = 0; q < cols; ++q) {
-    if (!wall[static_cast<std::size_t>(q)]) {
-      upstream[static_cast<std::size_t>(q)] = 1;
-      todo.push_back(static_cast<std::size_t>(q));
+    if (!wall[idx(0, q)]) {
+      inner[idx(0, q)] = 1;
+      todo.push_back(idx(0, q));
     }
   }
   while (!todo.empty()) {
@@ -67,25 +80,55 @@ std::vector<double> aheadOfChain(const Lane& lane, const ClosedLane& cl, double 
     for (auto [dr, dq] : {std::pair<int, int>{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
       const int r2 = r + dr, q2 = q + dq;
       if (r2 < 0 || r2 >= rows || q2 < 0 || q2 >= cols) continue;
-      const std::size_t j = static_cast<std::size_t>(r2) * cols + q2;
-      if (wall[j] || upstream[j]) continue;
-      upstream[j] = 1;
+      const std::size_t j = idx(r2, q2);
+      if (wall[j] || inner[j]) continue;
+      inner[j] = 1;
       todo.push_back(j);
+    }
+  }
+  // Path length from the nearest disc centre, then within r_open of one: the upstream side.
+  std::vector<double> d(n, std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < n; ++i) {
+    if (inner[i]) d[i] = 0.0;
+  }
+  auto relax = [&](int r, int q, int r2, int q2) {
+    if (r2 < 0 || r2 >= rows || q2 < 0 || q2 >= cols) return;
+    const std::size_t i = idx(r, q), j = idx(r2, q2);
+    d[i] = std::min(d[i], d[j] + (at[i] - at[j]).norm());
+  };
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int r = 0; r < rows; ++r) {
+      for (int q = 0; q < cols; ++q) {
+        relax(r, q, r - 1, q - 1);
+        relax(r, q, r - 1, q);
+        relax(r, q, r - 1, q + 1);
+        relax(r, q, r, q - 1);
+      }
+    }
+    for (int r = rows - 1; r >= 0; --r) {
+      for (int q = cols - 1; q >= 0; --q) {
+        relax(r, q, r + 1, q + 1);
+        relax(r, q, r + 1, q);
+        relax(r, q, r + 1, q - 1);
+        relax(r, q, r, q + 1);
+      }
     }
   }
   // Per step of the closed stretch (from cl.s_begin).
   const int steps = std::max(0, static_cast<int>(std::ceil((cl.s_end - cl.s_begin) / kHoldLatticeM)));
-  std::vector<double> ahead(static_cast<std::size_t>(steps), 0.0);
+  std::vector<double> ahead(static_cast<std::size_t>(steps), 0.0), ahead_seen(ahead);
   for (int r = 0; r < rows; ++r) {
     const double s = s_lo + (r + 0.5) * kHoldLatticeM;
     const long k = static_cast<long>(std::floor((s - cl.s_begin) / kHoldLatticeM));
     if (k < 0 || k >= steps) continue;
     for (int q = 0; q < cols; ++q) {
-      const std::size_t i = static_cast<std::size_t>(r) * cols + q;
-      if (!under[i] && !upstream[i]) ahead[static_cast<std::size_t>(k)] += cell_area[static_cast<std::size_t>(r)];
+      const std::size_t i = idx(r, q);
+      if (d[i] <= r_open) continue;
+      if (!under[i]) ahead[static_cast<std::size_t>(k)] += cell_area[static_cast<std::size_t>(r)];
+      if (!near[i]) ahead_seen[static_cast<std::size_t>(k)] += cell_area[static_cast<std::size_t>(r)];
     }
   }
-  return ahead;
+  return {ahead, ahead_seen};
 }
 
 }  // namespace
@@ -141,8 +184,8 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
         o.explained.push_back({c.s_begin, c.s_end});
       }
     }
-    // A lane closed by stopped blockers is held (LaneHold) when nothing but them can be in the closed stretch: every
-    // cell over it observed entirely, and free or what is not free in it inside one member's box (grown as above).
+    // A lane closed by stopped blockers is held (LaneHold) when nobody can be in the closed stretch ahead of the chain
+    // (the header; aheadOfChain()).
     const ClosedLane* cl = nullptr;
     if (closed != nullptr && !o.hold && li < aoi.lanes.size()) {
       for (const ClosedLane& x : *closed) {
@@ -150,23 +193,25 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
       }
     }
     if (cl != nullptr) {
-      const std::vector<double> ahead = aheadOfChain(map.lane(gl.lane), *cl, min_passing_width);
+      const auto [ahead_any, ahead_seen] = aheadOfChain(map.lane(gl.lane), *cl, min_passing_width);
       bool clear = true;
       for (std::size_t ci = 0; ci < gl.cells.size() && clear; ++ci) {
         const GridCell& c = gl.cells[ci];
         if (c.s_end <= cl->s_begin || c.s_begin >= cl->s_end || c.free >= kEntirelyFree) continue;
-        // All that is not free evidence may lie under the blockers or on the chain's upstream side; the part of the
-        // cell ahead of the chain is no larger than its free share.
+        // Ahead of the chain the cell holds nobody: what lies there beyond the members' boxes (grown by
+        // kExplainedBoxMarginM, the occupied evidence's spill as for rule 4) is no more than its free share, and its
+        // unseen share fits into what is not ahead (under a box or on the chain's upstream side).
         const double area = std::abs(signedArea(aoi.lanes[li].cells[ci].polygon));
         const double k0 = std::floor((c.s_begin - cl->s_begin) / kHoldLatticeM);
-        double in_ahead = 0.0;
-        for (long k = std::max(0L, static_cast<long>(k0)); k < static_cast<long>(ahead.size()); ++k) {
+        double in_ahead = 0.0, in_ahead_seen = 0.0;
+        for (long k = std::max(0L, static_cast<long>(k0)); k < static_cast<long>(ahead_any.size()); ++k) {
           const double sk = cl->s_begin + (static_cast<double>(k) + 0.5) * kHoldLatticeM;
           if (sk < c.s_begin) continue;
           if (sk >= c.s_end) break;
-          in_ahead += ahead[static_cast<std::size_t>(k)];
+          in_ahead += ahead_any[static_cast<std::size_t>(k)];
+          in_ahead_seen += ahead_seen[static_cast<std::size_t>(k)];
         }
-        clear = area > 0.0 && in_ahead <= c.free * area;
+        clear = area > 0.0 && in_ahead_seen <= c.free * area && (c.hidden + c.unknown) * area <= area - in_ahead;
       }
       if (clear) {
         o.explained.push_back({cl->s_begin, cl->s_end});
