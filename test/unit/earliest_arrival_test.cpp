@@ -11,6 +11,7 @@
 
 #include "interaction_lane_grid/core/common/errors.hpp"
 #include "interaction_lane_grid/core/grid/earliest_arrival.hpp"
+#include "interaction_lane_grid/core/grid/hidden_space.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
 #include "interaction_lane_grid/core/perception/objects.hpp"
@@ -140,6 +141,47 @@ TEST(EarliestArrival, OnACrossingLaneItIsOnTheOverlapOfBothButDrivesOnAlongItsOw
   r.compute(merge, all(mm), 1, 20.0, 25.0);
   EXPECT_DOUBLE_EQ(r.distanceTo(2, 51.0, 52.0), 23.25);
   EXPECT_DOUBLE_EQ(r.distanceTo(2, 60.0, 61.0), 23.25 + 60.0 - 51.75) << "and on downstream";
+}
+
+TEST(EarliestArrival, ATrackedRoadUserStandsOnAnOverlappingLaneOnlyOverTheSubStretchItsBinsOverlap) {
+  // Issue 16: two lanes drawn 1 m apart (2.5 m of shared width), a merge conflict over their stations 30-60. A road
+  // user on lane 1 with its front at 25 m. Coupled whole (no tracker), its front 5 m from the stretch puts it on all of
+  // lane 2's stretch at once: 5 m to lane 2's [58, 59]. By the sub-stretch (the hidden space's bins, 0.5 m): when its
+  // front reaches a bin starting at h (after h - 25 m), it stands on lane 2's [h - 0.1, h + 0.6] and drives on from
+  // h + 0.6: 58 - (h + 0.6) more, 58 - 25 - 0.6 = 32.4 m whichever bin it crossed over at.
+  MapBuilder m;
+  const auto a = m.add(straight(1, {0, 0}, {100, 0}));
+  const auto b = m.add(straight(2, {0, 1}, {100, 1}));
+  core::Conflict c;
+  c.type = core::ConflictType::Merging;
+  c.other = 2;
+  c.s_begin = c.other_s_begin = 30.0;
+  c.s_end = c.other_s_end = 60.0;
+  m.rel[a].conflicts.push_back(c);
+  c.other = 1;
+  m.rel[b].conflicts.push_back(c);
+  const core::LaneMap map = m.build();
+  core::LaneReach whole, by_bins;
+  whole.compute(map, all(m), 1, 20.0, 25.0);
+  EXPECT_DOUBLE_EQ(whole.distanceTo(2, 58.0, 59.0), 5.0);
+  core::HiddenSpaceTracker h;
+  h.update(map, 1, 0, {0, 0}, {{1, {}}, {2, {}}});
+  ASSERT_NE(h.overlapSlabs(map, 1, 0), nullptr);
+  by_bins.compute(map, all(m), 1, 20.0, 25.0, nullptr, &h);
+  EXPECT_NEAR(by_bins.distanceTo(2, 58.0, 59.0), 32.4, 1e-6);
+  // The hidden space's bins reach a bin beyond the map's stretch (it is widened by one at both ends: [29.5, 30]),
+  // where the slab does overlap lane 2: after 4.5 m there; coupled whole, lane 2 begins at the stretch's 30 m.
+  EXPECT_NEAR(by_bins.distanceTo(2, 29.5, 30.0), 4.5, 1e-6);
+  EXPECT_EQ(whole.distanceTo(2, 29.5, 30.0), kInf);
+  // Along its own lane nothing changes.
+  EXPECT_DOUBLE_EQ(by_bins.distanceTo(1, 58.0, 59.0), whole.distanceTo(1, 58.0, 59.0));
+  // A tracker of another map, or one that tracks only lane 1: the whole stretch, as without one.
+  core::HiddenSpaceTracker one;
+  one.update(map, 1, 0, {0, 0}, {{1, {}}});
+  EXPECT_EQ(one.overlapSlabs(map, 1, 0), nullptr);
+  core::LaneReach with_one;
+  with_one.compute(map, all(m), 1, 20.0, 25.0, nullptr, &one);
+  EXPECT_DOUBLE_EQ(with_one.distanceTo(2, 58.0, 59.0), 5.0);
 }
 
 // A grid of one lane with 1 m cells on [0, 100], arrival from the hidden space +infinity everywhere.

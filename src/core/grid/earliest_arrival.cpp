@@ -46,7 +46,7 @@ double timeToCover(double distance, double v0, double accel, double v_cap) {
 }
 
 void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& lanes, LaneId lane, double s_rear,
-                        double s_front, const std::vector<SealedStretch>* sealed) {
+                        double s_front, const std::vector<SealedStretch>* sealed, const HiddenSpaceTracker* slabs) {
   if (map.find(lane) == nullptr || lanes.count(lane) == 0) {
     throw InvalidArgument("lane reach: lane " + std::to_string(lane) + " is not in the map or the lane set");
   }
@@ -82,6 +82,8 @@ void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& la
   push(lane, {std::min(s_rear, s_front), std::max(s_rear, s_front), 0.0}, 0);
   // Each lane keeps a handful of entries at most (dominance); the cap only guards against a pathological map.
   std::size_t budget = 64 * lanes.size() + 64;
+  std::size_t extra_budget = 0;
+  constexpr std::size_t kMaxExtraPops = 200000;
   while (!queue.empty() && budget-- > 0) {
     const Item it = queue.top();
     queue.pop();
@@ -120,13 +122,34 @@ void LaneReach::compute(const LaneMap& map, const std::unordered_set<LaneId>& la
         if (z.lane == it.lane) sealed_from = std::min(sealed_from, z.from);
       }
     }
-    for (const Conflict& c : rel.conflicts) {
+    for (std::size_t ci = 0; ci < rel.conflicts.size(); ++ci) {
+      const Conflict& c = rel.conflicts[ci];
       const double a = std::min(c.s_begin, c.s_end), b = std::max(c.s_begin, c.s_end);
       if (b <= e.lo || c.other == it.via) continue;
       if (c.type != ConflictType::Diverging && a >= sealed_from - 1e-9) continue;
+      const bool crossing = c.type == ConflictType::Crossing;
+      const HiddenSpaceTracker::OverlapSlabs* sl = slabs != nullptr ? slabs->overlapSlabs(map, it.lane, ci) : nullptr;
+      if (sl != nullptr && lanes.count(c.other) != 0) {
+        // By the sub-stretch: once its front reaches a bin of the stretch it may stand on the stations that bin's
+        // slab overlaps (a bin behind its rear, which it has left, does not count).
+        for (std::size_t k = 0; k < sl->here.size() && k < sl->there.size(); ++k) {
+          const StationInterval& h = sl->here[k];
+          const StationInterval& q = sl->there[k];
+          if (!(q.begin <= q.end) || h.end <= e.lo) continue;
+          if (c.type != ConflictType::Diverging && h.begin >= sealed_from - 1e-9) break;
+          Entry on{q.begin, q.end, e.d + std::max(0.0, h.begin - e.front)};
+          if (crossing) {
+            on.hi = q.end;
+            on.terminal = true;
+          }
+          if (extra_budget++ < kMaxExtraPops) ++budget;  // a stretch's bins, not the lanes, bound their entries
+          push(c.other, on, it.lane);
+        }
+        continue;
+      }
       const double oa = std::min(c.other_s_begin, c.other_s_end), ob = std::max(c.other_s_begin, c.other_s_end);
       Entry on{oa, ob, e.d + std::max(0.0, a - e.front)};
-      if (c.type == ConflictType::Crossing) {
+      if (crossing) {
         on.hi = ob;
         on.terminal = true;
       }
@@ -170,7 +193,8 @@ std::vector<SealedStretch> egoStream(const AreaOfInterest& aoi) {
 }
 
 void trackedArrivals(const LaneMap& map, const std::vector<TrackedObject>& objects, const ArrivalParams& params,
-                     double default_speed_limit_mps, LaneGridResult& out, const std::vector<SealedStretch>& sealed) {
+                     double default_speed_limit_mps, LaneGridResult& out, const std::vector<SealedStretch>& sealed,
+                     const HiddenSpaceTracker* slabs) {
   if (out.objects.empty()) return;
   std::unordered_set<LaneId> lanes;
   double fastest = 0.0;
@@ -202,11 +226,11 @@ void trackedArrivals(const LaneMap& map, const std::vector<TrackedObject>& objec
 
     // Its extent along the lane: half its diagonal either way (heading on the lane is not assumed), plus the margin.
     const double half = 0.5 * std::hypot(o.box.length, o.box.width) + params.position_margin_m;
-    reach.compute(map, lanes, use.lane, use.s - half, use.s + half);
+    reach.compute(map, lanes, use.lane, use.s - half, use.s + half, nullptr, slabs);
     // The decision view's reach differs only where it gets into the ego's stream.
     bool into_stream = false;
     for (const SealedStretch& z : sealed) into_stream = into_stream || reach.reaches(z.lane);
-    if (into_stream) reach_d.compute(map, lanes, use.lane, use.s - half, use.s + half, &sealed);
+    if (into_stream) reach_d.compute(map, lanes, use.lane, use.s - half, use.s + half, &sealed, slabs);
     const LaneReach& rd = into_stream ? reach_d : reach;
     const double v0 = o.speed();
     const double v_cap = std::max(v0, params.speed_factor * fastest);

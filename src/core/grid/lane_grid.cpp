@@ -1040,7 +1040,7 @@ LaneGridResult LaneGridCharacterizer::characterize(const LaneMap& map, const Are
     detail::trackHiddenSpace(map, aoi, map_generation_, stamp_ns, grid, params_.free_threshold, hidden_, out, stream,
                              &objects, &closed_, params_.min_passing_width);
     // 8. Tracked road users' arrivals; 9. go / no-go per conflict (core/grid/earliest_arrival.hpp).
-    trackedArrivals(map, objects, params_.arrival, params_.default_speed_limit, out, stream);
+    trackedArrivals(map, objects, params_.arrival, params_.default_speed_limit, out, stream, &hidden_);
     decideConflicts(map, aoi, params_.arrival, out);
   }
   return out;

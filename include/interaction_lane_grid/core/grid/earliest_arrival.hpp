@@ -68,8 +68,11 @@ class LaneReach {
   /// `sealed` (optional): the ego's own stream; from an entry there it does not stand on the other lane of a merge
   /// or a crossing (the decision view: it drives on ahead of the ego, HiddenSpaceTracker::decisionArrival()).
   /// @throws InvalidArgument when `lane` is not in `map` or not in `lanes`, or a station is not finite.
+  /// `slabs` (optional): where both lanes of an overlap are tracked by it, the road user stands on the other lane
+  /// only over the sub-stretch its bins' slabs overlap (HiddenSpaceTracker::overlapSlabs(), as the hidden space
+  /// couples), from when its front reaches each bin; otherwise (and without it) on the whole other stretch at once.
   void compute(const LaneMap& map, const std::unordered_set<LaneId>& lanes, LaneId lane, double s_rear, double s_front,
-               const std::vector<SealedStretch>* sealed = nullptr);
+               const std::vector<SealedStretch>* sealed = nullptr, const HiddenSpaceTracker* slabs = nullptr);
   /// Distance its front must drive to be in [s0, s1] of `lane` [m]: 0 when it is there now (its box overlaps),
   /// +infinity when it cannot get there through the lanes.
   double distanceTo(LaneId lane, double s0, double s1) const;
@@ -99,9 +102,10 @@ std::vector<SealedStretch> egoStream(const AreaOfInterest& aoi);
 /// hidden space's (already in it) and every matched tracked road user's (out.objects says on which lane and station
 /// each stands); cells with an arrival of 0 are left as they are. The same for decision_arrival, with the tracked road
 /// users' reach through the ego's own stream `sealed` as the decision view has it (LaneReach::compute's `sealed`).
+/// `slabs`: the characterizer's hidden-space tracker, for the overlaps' sub-stretches (LaneReach::compute()).
 void trackedArrivals(const LaneMap& map, const std::vector<TrackedObject>& objects, const ArrivalParams& params,
-                     double default_speed_limit_mps, LaneGridResult& out,
-                     const std::vector<SealedStretch>& sealed = {});
+                     double default_speed_limit_mps, LaneGridResult& out, const std::vector<SealedStretch>& sealed = {},
+                     const HiddenSpaceTracker* slabs = nullptr);
 
 /// The ego's time to clear `distance_m` [m] from its current speed `speed_mps` (params: acceleration, top speed) [s].
 double egoClearTime(double distance_m, double speed_mps, const ArrivalParams& params);

@@ -181,6 +181,21 @@ class HiddenSpaceTracker {
 
   const HiddenSpaceParams& params() const { return params_; }
 
+  /// An overlap per bin of a lane's stretch (from bin first_bin on): the part of the bin in the stretch [m], and the
+  /// other lane's stations its slab overlaps (overlapStations(); begin > end: none) [m].
+  struct OverlapSlabs {
+    int first_bin = 0;
+    std::vector<StationInterval> here, there;
+  };
+  /// The per-bin geometry of conflict `ci` of `lane` (map.relations(lane).conflicts[ci]) as the last update() coupled
+  /// it (computed once per map for every pair of tracked lanes), for LaneReach; nullptr when the last update() was
+  /// not on `map` or did not track both lanes.
+  const OverlapSlabs* overlapSlabs(const LaneMap& map, LaneId lane, std::size_t ci) const {
+    if (slabs_map_ != &map || slabs_generation_ != map_generation_) return nullptr;
+    auto it = slabs_.find({lane, ci});
+    return it == slabs_.end() ? nullptr : &it->second;
+  }
+
  private:
   struct LaneState {
     LaneId id = 0;
@@ -232,12 +247,6 @@ class HiddenSpaceTracker {
   bool openStart(const LaneMap& map, LaneId lane) const;
   // Lanes a road user may enter anywhere at any time, from outside the model (see the file comment).
   bool openEverywhere(const LaneMap& map, LaneId lane) const;
-  // An overlap per bin of this lane's stretch (from bin first_bin on): the part of the bin in the stretch, and the
-  // other lane's stations its slab overlaps (overlapStations(); begin > end: none).
-  struct OverlapSlabs {
-    int first_bin = 0;
-    std::vector<StationInterval> here, there;
-  };
   // Conflict stretches: per tracked lane, (its range, the other lane, the other lane's range) of every overlap.
   struct Overlap {
     StationInterval here;
