@@ -22,6 +22,7 @@
 #include "interaction_lane_grid/core/map/routing.hpp"
 #include "interaction_lane_grid/core/perception/free_space.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
+#include "support/lane_fixtures.hpp"
 #include "support/visibility_grid.hpp"
 
 namespace core = interaction_lane_grid::core;
@@ -1546,6 +1547,151 @@ TEST(LaneGridSteps, ProtectedAreaRunsUpstreamOfTheBlocker) {
       EXPECT_EQ(std::count(protect.flag[li].begin(), protect.flag[li].end(), 1), 0) << r.lanes[li].lane;
     }
   }
+}
+
+TEST(LaneGridSteps, TheBlockerHoldLastsUntilTheChainCouldOpenAGap) {
+  // Issue 16, the blocker hold: how far a stopped blocker must move before a gap of min_passing_width (1 m) could
+  // open, and how long that takes. Lane 1: y in [-1.75, 1.75].
+  const core::Lane lane = interaction_lane_grid::test_support::straight(1, {0, 0}, {100, 0});
+  const auto& left = lane.left.line.points();
+  const auto& right = lane.right.line.points();
+  // A car (4.5 x 1.8 m) straight across the lane, 0.5 m over either bound: to leave 1 m beside it on the right it
+  // must draw its 0.5 m back over the bound and 1 m more; less the 0.2 m its true box may be smaller.
+  const core::OrientedBox2 across{{50, 0}, M_PI / 2, 4.5, 1.8};
+  EXPECT_NEAR(detail::blockerBoundRelease(across, right, left, lane.polygon, 1.0, 0.2), 1.3, 1e-9);
+  EXPECT_NEAR(detail::blockerBoundRelease(across, left, right, lane.polygon, 1.0, 0.2), 1.3, 1e-9);
+  // One 2 m long inside the lane, 0.3 m from the right bound: 1 - 0.3 - 0.2 = 0.5 m.
+  const core::OrientedBox2 inside{{50, -0.45}, M_PI / 2, 2.0, 1.8};
+  EXPECT_NEAR(detail::blockerBoundRelease(inside, right, left, lane.polygon, 1.0, 0.2), 0.5, 1e-9);
+  // 1.3 m, started up to 0.3 s ago unnoticed at 3 m/s^2 (0.9 m/s now): (sqrt(0.9^2 + 2 x 3 x 1.3) - 0.9) / 3.
+  core::CharacterizerParams p;
+  EXPECT_NEAR(detail::blockerReleaseTime(1.3, p), (std::sqrt(8.61) - 0.9) / 3.0, 1e-9);
+  // From rest after a start delay of 1 s: 1 + sqrt(2 x 1.3 / 3).
+  p.blocker_moving_lag_s = 0.0;
+  p.blocker_start_delay_s = 1.0;
+  EXPECT_NEAR(detail::blockerReleaseTime(1.3, p), 1.0 + std::sqrt(2.6 / 3.0), 1e-9);
+  EXPECT_EQ(detail::blockerReleaseTime(0.0, p), 1.0);
+  for (auto set : std::vector<std::function<void(core::CharacterizerParams&)>>{
+           [](core::CharacterizerParams& q) { q.blocker_max_acceleration_mps2 = 0.0; },
+           [](core::CharacterizerParams& q) { q.blocker_moving_lag_s = -0.1; },
+           [](core::CharacterizerParams& q) { q.blocker_start_delay_s = std::nan(""); },
+           [](core::CharacterizerParams& q) { q.blocker_box_margin_m = 3.0; }}) {
+    core::CharacterizerParams q;
+    set(q);
+    EXPECT_THROW(q.validate(), core::InvalidArgument);
+  }
+
+  // The T-intersection's two left-turners close the eastbound lane together: the closed stretch is the cells they
+  // cover, and the chain's weakest link (the gap between them, both may move) decides the release.
+  namespace t = core::case_study::t_intersection;
+  const TBlockers b = tIntersectionBlockers();
+  core::CharacterizerParams d;
+  core::LaneGridResult r;
+  detail::LaneIndex index;
+  baseStates(b.c, b.g.view, b.g.fov, r, index);
+  detail::CellMarks protect;
+  protect.reset(r);
+  const auto reach = detail::cellReach(b.c.aoi);
+  const auto m0 = detail::matchObject(b.c.map, b.c.aoi, b.objects[0], d);
+  const auto m1 = detail::matchObject(b.c.map, b.c.aoi, b.objects[1], d);
+  ASSERT_TRUE(m0 && m1);
+  core::Ring2 ca, cb;
+  std::vector<std::vector<core::LaneId>> blocks;
+  std::vector<detail::ClosedLane> closed;
+  detail::markProtected(b.c.map, b.c.aoi, index, {{&b.objects[0], *m0}}, reach, d, r, protect, ca, cb, blocks, &closed);
+  EXPECT_TRUE(closed.empty()) << "one alone closes nothing";
+  detail::markProtected(b.c.map, b.c.aoi, index, {{&b.objects[0], *m0}, {&b.objects[1], *m1}}, reach, d, r, protect, ca,
+                        cb, blocks, &closed);
+  ASSERT_EQ(closed.size(), 1u);
+  const detail::ClosedLane& cl = closed[0];
+  EXPECT_EQ(b.c.aoi.lanes[cl.lane_index].lane, t::kEastboundJunction);
+  EXPECT_EQ(cl.boxes.size(), 2u);
+  double lo = 1e9, hi = -1e9;
+  for (const auto& ac : b.c.aoi.lanes[cl.lane_index].cells) {
+    for (const auto& o : b.objects) {
+      if (core::convexClipArea(ac.polygon, o.box.corners()) > 0.0) {
+        lo = std::min(lo, ac.s_begin);
+        hi = std::max(hi, ac.s_end);
+      }
+    }
+  }
+  EXPECT_DOUBLE_EQ(cl.s_begin, lo);
+  EXPECT_DOUBLE_EQ(cl.s_end, hi);
+  core::Ring2 c0 = b.objects[0].box.corners(), c1 = b.objects[1].box.corners();
+  // Their gap, by brute force over the edges (a check apart from the code's box distance).
+  double gap = 1e9;
+  for (int i = 0; i < 4; ++i) {
+    for (int k = 0; k < 4; ++k) {
+      for (int step = 0; step <= 100; ++step) {
+        const Point2 p0 = c0[i] + (c0[(i + 1) % 4] - c0[i]) * (step / 100.0);
+        for (int step2 = 0; step2 <= 100; ++step2) {
+          const Point2 p1 = c1[k] + (c1[(k + 1) % 4] - c1[k]) * (step2 / 100.0);
+          gap = std::min(gap, (p1 - p0).norm());
+        }
+      }
+    }
+  }
+  ASSERT_LT(gap, 1.0);
+  EXPECT_LE(cl.release_distance_m, std::max(0.0, 0.5 * (1.0 - gap) - 0.2) + 0.01);
+  EXPECT_NEAR(cl.release_s, detail::blockerReleaseTime(cl.release_distance_m, d), 1e-12);
+}
+
+TEST(LaneGrid, TheBlockerHoldNeverMakesAnArrivalEarlierNorComesBeforeTheBlockerHasStoodStill) {
+  // Issue 16, the blocker hold in the characterizer: a truck (12 x 2.5 m) stopped on the left-turn connector across
+  // the eastbound lane, seen from the east along that lane. It closes the lane (Protected) with a release of 0.70 s,
+  // longer than a frame. Against the same frames with a release of nearly 0 (15 m/s^2, moving for 3 s unnoticed):
+  // no arrival is earlier, and before the truck has stood still for blocker_min_stationary_s (1 s) nothing differs.
+  // Measured, not asserted: the hold does not engage here (no arrival is later either): the truck stands obliquely
+  // (the closed stretch is 9 m of the lane), and in its middle cell 0.84 m^2 lie ahead of it that the grid does not
+  // see free (0.08 m^2 free), so the characterizer cannot rule out a road user ahead of it in its stretch (see
+  // docs/earliest_arrival.md "Blocker hold"); the hold itself is tested on the tracker (hidden_space_test).
+  namespace t = core::case_study::t_intersection;
+  const Case c = makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, t::kEastboundEast);
+  const core::Conflict* across = nullptr;
+  for (const auto& k : c.map.relations(t::kLeftTurnConnector).conflicts) {
+    if (k.other == t::kEastboundJunction) across = &k;
+  }
+  ASSERT_NE(across, nullptr);
+  const auto at = onLane(c.map, t::kLeftTurnConnector, 0.5 * (across->s_begin + across->s_end));
+  core::TrackedObject bus = car(7, at.first, at.second, 0.0);
+  bus.cls = core::ObjectClass::Truck;
+  bus.box.length = 12.0;
+  bus.box.width = 2.5;
+  bus.height = 3.0;
+  const std::vector<core::TrackedObject> objects{bus};
+  const test_support::VisibilityGrid g = visibilityGrid(Point2(10.0, -1.75), 70.0, {bus.box});
+  core::CharacterizerParams fast;
+  fast.blocker_max_acceleration_mps2 = 15.0;
+  fast.blocker_moving_lag_s = 3.0;
+  core::LaneGridCharacterizer held, free_to_go(fast);
+  int later = 0, earlier = 0, before_differs = 0, blocks = 0;
+  double most = 0.0;
+  for (int k = 0; k <= 25; ++k) {
+    const int64_t stamp = k * 100'000'000LL;
+    const core::LaneGridResult ra = held.characterize(c.map, c.aoi, g.view, g.fov, objects, stamp);
+    const core::LaneGridResult rz = free_to_go.characterize(c.map, c.aoi, g.view, g.fov, objects, stamp);
+    ASSERT_EQ(ra.lanes.size(), rz.lanes.size());
+    for (const auto& u : ra.objects) {
+      blocks += std::count(u.blocks.begin(), u.blocks.end(), t::kEastboundJunction) > 0 ? 1 : 0;
+    }
+    for (std::size_t li = 0; li < ra.lanes.size(); ++li) {
+      for (std::size_t ci = 0; ci < ra.lanes[li].cells.size(); ++ci) {
+        const double x = ra.lanes[li].cells[ci].earliest_arrival, y = rz.lanes[li].cells[ci].earliest_arrival;
+        if (k < 10) {
+          before_differs += std::abs(x - y) > 1e-9 ? 1 : 0;
+          continue;
+        }
+        later += x > y + 1e-9 ? 1 : 0;
+        earlier += x < y - 1e-9 ? 1 : 0;
+        if (x > y + 1e-9) most = std::max(most, x - y);
+      }
+    }
+  }
+  EXPECT_GT(blocks, 0) << "the bus closes the eastbound lane";
+  EXPECT_EQ(before_differs, 0) << "newly stopped: no protection, no hold";
+  EXPECT_EQ(earlier, 0);
+  // Whenever it engages, by at most the release (here 0.70 s: the truck's weakest link is 1.36 m).
+  EXPECT_LE(most, 0.71) << later << " cells later";
 }
 
 // ------------------------------------------------------------------ Protected, corrected (issue 16)
