@@ -13,9 +13,9 @@
 #include <Eigen/Geometry>
 
 #include "interaction_lane_grid/core/aoi/area_of_interest.hpp"
-#include "interaction_lane_grid/core/perception/free_space.hpp"
 #include "interaction_lane_grid/core/grid/lane_grid.hpp"
 #include "interaction_lane_grid/core/map/lane_map.hpp"
+#include "interaction_lane_grid/core/perception/free_space.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/core/sim/lidar_world.hpp"
 
@@ -188,12 +188,20 @@ Scene ringLanes(int n) {
   return sc;
 }
 
+// The cells of the last frame and the time per cell.
+void cellCounters(benchmark::State& state, std::size_t cells) {
+  state.counters["cells"] = static_cast<double>(cells);
+  state.counters["us_per_cell"] = benchmark::Counter(
+      static_cast<double>(cells) * 1e-6, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
 void run(benchmark::State& state, Scene& sc) {
   core::LaneGridCharacterizer ch;
   const core::GridView view = sc.view();
   std::size_t cells = 0;
   // The AOI stays from scan to scan (as it does while the ego waits or between its updates): the first frames plan
-  // the coverage (CoverageBuffers::kPlanAfterFrames), the timed ones use the plans (BM_FrontEnd2000CellsAngleNewCellsEachFrame times the other case).
+  // the coverage (CoverageBuffers::kPlanAfterFrames), the timed ones use the plans
+  // (BM_FrontEnd2000CellsAngleNewCellsEachFrame times the other case).
   for (int k = 0; k <= core::detail::CoverageBuffers::kPlanAfterFrames; ++k) {
     ch.characterize(sc.map, sc.aoi, view, sc.fov, sc.objects);
   }
@@ -202,10 +210,8 @@ void run(benchmark::State& state, Scene& sc) {
     cells = r.cellCount();
     benchmark::DoNotOptimize(r);
   }
-  state.counters["cells"] = static_cast<double>(cells);
+  cellCounters(state, cells);
   state.counters["objects"] = static_cast<double>(sc.objects.size());
-  state.counters["us_per_cell"] = benchmark::Counter(
-      static_cast<double>(cells) * 1e-6, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetComplexityN(static_cast<int64_t>(cells));
 }
 
@@ -226,11 +232,40 @@ void BM_FrontEnd2000CellsAngleNewCellsEachFrame(benchmark::State& state) {
     cells = r.cellCount();
     benchmark::DoNotOptimize(r);
   }
-  state.counters["cells"] = static_cast<double>(cells);
-  state.counters["us_per_cell"] = benchmark::Counter(
-      static_cast<double>(cells) * 1e-6, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  cellCounters(state, cells);
 }
 BENCHMARK(BM_FrontEnd2000CellsAngleNewCellsEachFrame)->ArgName("deg")->Arg(30)->Unit(benchmark::kMillisecond);
+
+// A moving ego (issue 20): the path lane's cells are cut elsewhere in every frame (they are anchored to the ego)
+// while the other lanes' cells stay, and the grid window moves by one grid cell per frame with the free-space
+// message's float32 resolution: its origin snaps to multiples of the double step, so a moved window is off the
+// lattice of the one before by ~1.5e-8 of a cell per cell moved, and no plan made on one frame's lattice holds on the
+// next (CoverageBuffers::kPlanAfterFrames: such frames count as new cells).
+void BM_FrontEnd2000CellsAngleMovingEgo(benchmark::State& state) {
+  Scene sc = straightLanes(10, 200.0, static_cast<double>(state.range(0)));
+  core::AreaOfInterest moved = sc.aoi;
+  {
+    core::AreaOfInterest keep = sc.aoi;
+    sc.aoi.lanes.clear();
+    buildAoi(sc, 0.5);
+    moved.lanes[0] = sc.aoi.lanes[0];  // the path lane (lane 1), cut half a cell further on
+    sc.aoi = keep;
+  }
+  core::GridView view = sc.view();
+  view.resolution = static_cast<double>(static_cast<float>(sc.grid.resolution_m));  // as in the message
+  const core::Point2 origin = view.origin;
+  core::LaneGridCharacterizer ch;
+  std::size_t cells = 0, frame = 0;
+  for (auto _ : state) {
+    ++frame;
+    view.origin = origin + core::Point2((frame % 2) * sc.grid.resolution_m, 0.0);  // one grid cell on, and back
+    core::LaneGridResult r = ch.characterize(sc.map, frame % 2 ? moved : sc.aoi, view, sc.fov, sc.objects);
+    cells = r.cellCount();
+    benchmark::DoNotOptimize(r);
+  }
+  cellCounters(state, cells);
+}
+BENCHMARK(BM_FrontEnd2000CellsAngleMovingEgo)->ArgName("deg")->Arg(30)->Unit(benchmark::kMillisecond);
 
 // 2,000 cells: ten 200 m lanes of 1 m cells at 0, 30 and 45 degrees.
 void BM_FrontEnd2000CellsAngle(benchmark::State& state) {

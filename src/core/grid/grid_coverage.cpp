@@ -214,7 +214,8 @@ void ClassCountTables::set(int table, const std::array<uint8_t, 256>& classes) {
   }
   for (std::size_t v = 0; v < 256; ++v) {
     const int k = classes[v];
-    increments[static_cast<std::size_t>(table)][v] = Counts{{k == 0 ? 1 : 0, k == 1 ? 1 : 0, k == 2 ? 1 : 0, 0}};
+    increments[static_cast<std::size_t>(table)][v] =
+        Counts{{static_cast<int16_t>(k == 0), static_cast<int16_t>(k == 1), static_cast<int16_t>(k == 2), 0}};
   }
 }
 
@@ -387,6 +388,10 @@ namespace {
 // do not wait on each other, added at the end. The AVX2 version takes the same steps in each lane (a multiply, then
 // an add: no fused multiply-add), so both give the same sums to the last bit.
 #if defined(__SSE2__)
+// One entry's counts (4 x int16, all >= 0) widened to 4 x int32.
+inline __m128i loadCounts(const ClassCountTables::Counts* c) {
+  return _mm_unpacklo_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(c)), _mm_setzero_si128());
+}
 void evaluateEdgesSse2(const ClassCountTables::Counts* counts, const int32_t* idx, const double* w,
                        const uint32_t* starts, std::size_t edges, double* sums) {
   for (std::size_t e = 0; e < edges; ++e) {
@@ -394,8 +399,8 @@ void evaluateEdgesSse2(const ClassCountTables::Counts* counts, const int32_t* id
     uint32_t j = starts[e];
     const uint32_t end = starts[e + 1];
     for (; j + 2 <= end; j += 2) {
-      const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j]));
-      const __m128i d = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j + 1]));
+      const __m128i c = loadCounts(counts + idx[j]);
+      const __m128i d = loadCounts(counts + idx[j + 1]);
       const __m128d wc = _mm_set1_pd(w[j]), wd = _mm_set1_pd(w[j + 1]);
       a01 = _mm_add_pd(a01, _mm_mul_pd(wc, _mm_cvtepi32_pd(c)));
       a23 = _mm_add_pd(a23, _mm_mul_pd(wc, _mm_cvtepi32_pd(_mm_unpackhi_epi64(c, c))));
@@ -403,7 +408,7 @@ void evaluateEdgesSse2(const ClassCountTables::Counts* counts, const int32_t* id
       b23 = _mm_add_pd(b23, _mm_mul_pd(wd, _mm_cvtepi32_pd(_mm_unpackhi_epi64(d, d))));
     }
     if (j < end) {
-      const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j]));
+      const __m128i c = loadCounts(counts + idx[j]);
       const __m128d wc = _mm_set1_pd(w[j]);
       a01 = _mm_add_pd(a01, _mm_mul_pd(wc, _mm_cvtepi32_pd(c)));
       a23 = _mm_add_pd(a23, _mm_mul_pd(wc, _mm_cvtepi32_pd(_mm_unpackhi_epi64(c, c))));
@@ -442,13 +447,13 @@ __attribute__((target("avx2"))) void evaluateEdgesAvx2(const ClassCountTables::C
     uint32_t j = starts[e];
     const uint32_t end = starts[e + 1];
     for (; j + 2 <= end; j += 2) {
-      const __m256d c = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j])));
-      const __m256d d = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j + 1])));
+      const __m256d c = _mm256_cvtepi32_pd(loadCounts(counts + idx[j]));
+      const __m256d d = _mm256_cvtepi32_pd(loadCounts(counts + idx[j + 1]));
       a = _mm256_add_pd(a, _mm256_mul_pd(_mm256_broadcast_sd(w + j), c));
       b = _mm256_add_pd(b, _mm256_mul_pd(_mm256_broadcast_sd(w + j + 1), d));
     }
     if (j < end) {
-      const __m256d c = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(counts + idx[j])));
+      const __m256d c = _mm256_cvtepi32_pd(loadCounts(counts + idx[j]));
       a = _mm256_add_pd(a, _mm256_mul_pd(_mm256_broadcast_sd(w + j), c));
     }
     _mm256_storeu_pd(sums + 4 * e, _mm256_add_pd(a, b));
@@ -461,34 +466,39 @@ constexpr bool kHaveAvx2 = false;
 }  // namespace
 
 namespace {
-// The counts of one run (RowCounter::run): out[j] = acc + the increments of keys[0..j]; returns the running counts.
-// The AVX2 build takes the same integer steps in VEX encoding (an add may then read its increment unaligned from
-// memory: one instruction fewer per grid cell); the counts are exact integers either way.
+// The counts of one run: out[j] = acc + the increments of keys[0..j] (int16 lanes); returns the running counts.
+// The AVX2 build takes the same integer steps in VEX encoding; the counts are exact integers either way.
 #if defined(__SSE2__)
-inline __attribute__((always_inline)) __m128i countRun(const uint8_t* keys, int32_t n, const __m128i* inc, __m128i* o,
+inline __attribute__((always_inline)) __m128i countRun(const uint8_t* keys, int32_t n,
+                                                       const ClassCountTables::Counts* inc, ClassCountTables::Counts* o,
                                                        __m128i a) {
+  // 8-byte counts: the low half of the vector (the high half stays zero).
+  auto load = [inc](uint8_t k) { return _mm_loadl_epi64(reinterpret_cast<const __m128i*>(inc + k)); };
+  auto store = [o](int32_t j, __m128i v) { _mm_storel_epi64(reinterpret_cast<__m128i*>(o + j), v); };
   int32_t j = 0;
   for (; j + 4 <= n; j += 4) {
-    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j]));
-    _mm_storeu_si128(o + j, a);
-    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j + 1]));
-    _mm_storeu_si128(o + j + 1, a);
-    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j + 2]));
-    _mm_storeu_si128(o + j + 2, a);
-    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j + 3]));
-    _mm_storeu_si128(o + j + 3, a);
+    a = _mm_add_epi16(a, load(keys[j]));
+    store(j, a);
+    a = _mm_add_epi16(a, load(keys[j + 1]));
+    store(j + 1, a);
+    a = _mm_add_epi16(a, load(keys[j + 2]));
+    store(j + 2, a);
+    a = _mm_add_epi16(a, load(keys[j + 3]));
+    store(j + 3, a);
   }
   for (; j < n; ++j) {
-    a = _mm_add_epi32(a, _mm_loadu_si128(inc + keys[j]));
-    _mm_storeu_si128(o + j, a);
+    a = _mm_add_epi16(a, load(keys[j]));
+    store(j, a);
   }
   return a;
 }
-__m128i countRunSse2(const uint8_t* keys, int32_t n, const __m128i* inc, __m128i* o, __m128i a) {
+__m128i countRunSse2(const uint8_t* keys, int32_t n, const ClassCountTables::Counts* inc, ClassCountTables::Counts* o,
+                     __m128i a) {
   return countRun(keys, n, inc, o, a);
 }
 #if defined(__x86_64__) && defined(__GNUC__)
-__attribute__((target("avx2"))) __m128i countRunAvx2(const uint8_t* keys, int32_t n, const __m128i* inc, __m128i* o,
+__attribute__((target("avx2"))) __m128i countRunAvx2(const uint8_t* keys, int32_t n,
+                                                     const ClassCountTables::Counts* inc, ClassCountTables::Counts* o,
                                                      __m128i a) {
   return countRun(keys, n, inc, o, a);
 }
@@ -509,18 +519,21 @@ void ClassAreaPlan::countRuns(const ClassCountTables& tables) {
       acc = _mm_setzero_si128();
       counts[run.out - 1] = Counts{{0, 0, 0, 0}};
     }
-    acc = count(run.values, run.n,
-                reinterpret_cast<const __m128i*>(tables.increments[static_cast<std::size_t>(run.table)].data()),
-                reinterpret_cast<__m128i*>(counts + run.out), acc);
+    acc =
+        count(run.values, run.n, tables.increments[static_cast<std::size_t>(run.table)].data(), counts + run.out, acc);
   }
 #else
-  detail::RowCounter counter;
+  Counts acc{{0, 0, 0, 0}};
   for (const Run& run : runs_) {
     if (run.row_start) {
-      counter = detail::RowCounter{};
-      counts[run.out - 1] = Counts{{0, 0, 0, 0}};
+      acc = Counts{{0, 0, 0, 0}};
+      counts[run.out - 1] = acc;
     }
-    counter.run(run.values, run.n, tables.increments[static_cast<std::size_t>(run.table)].data(), counts + run.out);
+    const Counts* inc = tables.increments[static_cast<std::size_t>(run.table)].data();
+    for (int32_t j = 0; j < run.n; ++j) {
+      for (int c = 0; c < 4; ++c) acc.n[c] = static_cast<int16_t>(acc.n[c] + inc[run.values[j]].n[c]);
+      counts[run.out + j] = acc;
+    }
   }
 #endif
 }

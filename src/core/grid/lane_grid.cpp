@@ -296,8 +296,12 @@ void LaneGridCharacterizer::checkInputs(const GridView& grid, const Ring2& fov, 
   if (grid.data != nullptr || grid.width != 0 || grid.height != 0) checkGridView(grid);
   checkRing(fov, "field of view");
   // The cells' names are made only for a ring that fails (making them for every cell cost a few % of a frame).
+  // usablePoint without a branch per coordinate: |v| <= kMaxCoordinateM fails for NaN and infinity too.
+  static_assert(std::isfinite(kMaxCoordinateM), "the range test must reject infinity");
   auto usable = [](const Ring2& ring) {
-    return ring.size() <= kMaxPolygonVertices && std::all_of(ring.begin(), ring.end(), usablePoint);
+    bool ok = ring.size() <= kMaxPolygonVertices;
+    for (const Point2& p : ring) ok &= (std::abs(p.x()) <= kMaxCoordinateM) & (std::abs(p.y()) <= kMaxCoordinateM);
+    return ok;
   };
   for (const AoiLane& l : aoi.lanes) {
     for (const AoiCell& c : l.cells) {
@@ -400,11 +404,20 @@ void CoverageBuffers::LanePlan::stretches(const AoiLane& al, std::vector<std::si
   }
 }
 
-bool CoverageBuffers::LanePlan::onLattice(const GridView& grid) const {
+namespace {
+// `grid` on the lattice (resolution, origin): same resolution, origin a whole number of grid cells away.
+bool sameLattice(double resolution, const Point2& origin, const GridView& grid) {
   if (!(grid.resolution == resolution) || !(resolution > 0.0)) return false;
   const double fr = (grid.origin.y() - origin.y()) / resolution, fc = (grid.origin.x() - origin.x()) / resolution;
   if (!(std::abs(fr) < 1e9 && std::abs(fc) < 1e9)) return false;
   return std::abs(fr - std::round(fr)) <= 1e-9 && std::abs(fc - std::round(fc)) <= 1e-9;
+}
+}  // namespace
+
+bool CoverageBuffers::LanePlan::onLattice(const GridView& grid) const { return sameLattice(resolution, origin, grid); }
+
+bool CoverageBuffers::LanePlan::onSeenLattice(const GridView& grid) const {
+  return sameLattice(seen_resolution, seen_origin, grid);
 }
 
 void CoverageBuffers::LanePlan::replan(const AoiLane& al, const GridView& grid) {
@@ -487,8 +500,15 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
     CoverageBuffers::LanePlan& lp = buf.plans[li];
     if (!lp.sameCells(al)) {
       lp.remember(al);
+    } else if (have_grid && !lp.onSeenLattice(grid)) {
+      lp.same_frames = 0;  // the grid left the lattice: as new cells (kPlanAfterFrames), and the plan is of no use
+      lp.resolution = 0.0;
     } else if (lp.same_frames < CoverageBuffers::kPlanAfterFrames) {
       ++lp.same_frames;
+    }
+    if (have_grid) {
+      lp.seen_resolution = grid.resolution;
+      lp.seen_origin = grid.origin;
     }
     buf.reach[li] = lp.reach;
     buf.chunks.boxes[li] = lp.chunk_boxes;  // a copy of a few boxes: the plans stay per position
@@ -530,8 +550,7 @@ void coverageAndBaseState(const LaneMap& map, const AreaOfInterest& aoi, const G
         GridCell& c = gl.cells[ci];
         if (use_plan || (!planning && buf.in_batch[ci - b0] >= 0)) {
           ClassAreaPlan::Areas a;
-          const double area =
-              use_plan ? plan->areas(ci - b0, a) : buf.integrator.areas(buf.in_batch[ci - b0], a);
+          const double area = use_plan ? plan->areas(ci - b0, a) : buf.integrator.areas(buf.in_batch[ci - b0], a);
           const double hid_a = std::min(a[2], std::max(0.0, area - a[0] - a[1]));
           finish(ac, c, area, a[0], a[1], hid_a, std::max(0.0, area - a[0] - a[1] - hid_a), area);
           continue;
@@ -645,8 +664,7 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
     const AoiLane& al = aoi.lanes[li];  // out.lanes follows aoi.lanes
     const Lane* lane = map.find(gl.lane);
     if (lane != nullptr && !lane->bbox.intersects(footprint)) continue;  // its cells lie inside its box
-    const std::vector<Box2>* runs =
-        chunks != nullptr && li < chunks->boxes.size() ? &chunks->boxes[li] : nullptr;
+    const std::vector<Box2>* runs = chunks != nullptr && li < chunks->boxes.size() ? &chunks->boxes[li] : nullptr;
     constexpr std::size_t kRun = CellChunks::kChunkCells;
     for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
       if (runs != nullptr && ci % kRun == 0 && ci / kRun < runs->size() && !(*runs)[ci / kRun].intersects(footprint)) {

@@ -142,9 +142,12 @@ class ClassAreaIntegrator {
 /// The per-grid-value increments of the prefix counts of ClassAreaPlan, in two class tables (e.g. one in the field
 /// of view, one out of it): grid value (as uint8) -> class 0..2 counted, anything else not.
 struct ClassCountTables {
+  /// A run's counts fit int16: a plan's rows span at most kMaxCoverageSpanCells (1e4) columns. Half the bytes of
+  /// int32 counts: the stretch's counts stay in L1, and the counts are the same integers (issue 20).
   struct Counts {
-    int32_t n[4];  ///< classes 0, 1, 2; the fourth is unused (kept for the SSE2 vector width)
+    int16_t n[4];  ///< classes 0, 1, 2; the fourth is unused (kept for the vector width)
   };
+  static_assert(kMaxCoverageSpanCells + 2 < 32767, "a plan's row of counts must fit int16");
   static constexpr int kTables = 2;
   std::array<std::array<Counts, 256>, kTables> increments{};
   /// @throws InvalidArgument if `table` is out of range.
@@ -504,8 +507,14 @@ void ClassAreaPlan::build(const GridView& grid, const ClassCountTables& tables, 
       if (c0 != next || c1 > ghi || table < 0 || table >= ClassCountTables::kTables) {
         detail::throwBadRun("ClassAreaPlan::build", gr, c0, c1, table, next);
       }
-      runs_.push_back(Run{values + c0, out + (c0 - glo), c1 - c0 + 1, static_cast<int16_t>(table),
-                          static_cast<int16_t>(c0 == glo)});
+      // Written in place: a Run built on the stack and copied was read back by one 16-byte load from the
+      // narrower stores that wrote it (a store-forwarding stall per run).
+      Run& run = runs_.emplace_back();
+      run.values = values + c0;
+      run.out = out + (c0 - glo);
+      run.n = c1 - c0 + 1;
+      run.table = static_cast<int16_t>(table);
+      run.row_start = static_cast<int16_t>(c0 == glo);
       next = c1 + 1;
     });
     if (next != ghi + 1) detail::throwBadRun("ClassAreaPlan::build", gr, next, ghi, -1, next);

@@ -191,22 +191,25 @@ struct CoverageBuffers {
   static constexpr std::size_t kBatchCells = 128;  ///< cells of a lane sharing one set of class counts
   /// A lane's cells are planned (LanePlan) once they have stayed the same over this many frames after the one that
   /// brought them: cells that change every frame or every other one (the ego-anchored cells of a moving ego's path
-  /// lanes, an AOI updated at half the scan rate) would pay for a plan they use once; they take the integrator.
+  /// lanes, an AOI updated at half the scan rate) would pay for a plan they use once; they take the integrator. A
+  /// grid on another lattice than the frame before's counts as new cells: a window that moves off its lattice in
+  /// every frame (a moving ego; the free-space grid's float32 resolution is not the double step its origin snaps
+  /// to, so even whole-cell moves leave the lattice by ~1.5e-8 cells) would replan every lane in every frame.
   static constexpr int kPlanAfterFrames = 2;
   CoverageScratch scratch;
   ClassAreaIntegrator integrator;           ///< for cells not planned (yet)
   std::array<int, kBatchCells> in_batch{};  ///< each cell's index in the integrator's batch (-1: not held)
   std::vector<std::size_t> batch_scratch;   ///< stretches of a lane not planned
-  std::array<uint8_t, 256> value_class{};  ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
-  ClassCountTables tables;                 ///< table 0: in the field of view, 1: out of it (unknown not counted)
-  ClassCountScratch counts;                ///< the prefix counts of the stretch being evaluated
-  std::vector<double> fov_xs;              ///< field-of-view row spans, reused across frames
+  std::array<uint8_t, 256> value_class{};   ///< grid value (as uint8) -> 0 free, 1 occupied, 2 unknown
+  ClassCountTables tables;                  ///< table 0: in the field of view, 1: out of it (unknown not counted)
+  ClassCountScratch counts;                 ///< the prefix counts of the stretch being evaluated
+  std::vector<double> fov_xs;               ///< field-of-view row spans, reused across frames
   std::vector<int> fov_start;
   /// One AOI lane's cells planned on the grid's lattice (issue 20): kept across frames while the lane's cell
   /// polygons stay the same bit for bit and the grid stays on the lattice (same resolution, origin moved by whole
   /// grid cells), so a frame costs only the prefix counts and the planned reads.
   struct LanePlan {
-    std::vector<Point2> points;  ///< the cells' polygons one after the other, then their centres (the key) ...
+    std::vector<Point2> points;      ///< the cells' polygons one after the other, then their centres (the key) ...
     std::vector<std::size_t> sizes;  ///< ... and the polygons' sizes
     double reach = 0.0;              ///< cellReach() of the lane [m]
     std::vector<Box2> chunk_boxes;   ///< CellChunks of the lane
@@ -215,13 +218,17 @@ struct CoverageBuffers {
     std::vector<std::size_t> batch_begin;  ///< stretch b holds cells [batch_begin[b], batch_begin[b + 1])
     std::vector<ClassAreaPlan> batches;
     std::vector<uint8_t> planned;  ///< per stretch: its plan exists (else the per-grid-cell path)
-    int same_frames = 0;           ///< frames since remember() with these cells
+    int same_frames = 0;           ///< frames since remember() with these cells (and the grid on one lattice)
+    double seen_resolution = 0.0;  ///< the lattice of the last frame's grid (0: none yet) [m]
+    Point2 seen_origin{0.0, 0.0};
     /// The same cells (polygons and centres, bit for bit) as when remember() last ran.
     bool sameCells(const AoiLane& al) const;
     /// Keeps the cells as the key, their reach and chunk boxes; forgets the plans.
     void remember(const AoiLane& al);
     /// Planned on `grid`'s lattice.
     bool onLattice(const GridView& grid) const;
+    /// `grid` on the lattice of the last frame's grid (same resolution, origin whole grid cells away).
+    bool onSeenLattice(const GridView& grid) const;
     void replan(const AoiLane& al, const GridView& grid);
     /// The lane's cells in stretches (at most kBatchCells cells, 40 m): stretch b is [out[b], out[b + 1]).
     static void stretches(const AoiLane& al, std::vector<std::size_t>& out);
