@@ -1322,6 +1322,85 @@ TEST(LaneGridSteps, CoverageAndBaseStateReadTheGridAndTheFieldOfView) {
   }
 }
 
+TEST(LaneGridSteps, MatchReachPassesOverOnlyLanesNoCentreCanBeOn) {
+  // Issue 20: matchObject with prepareMatchReach() skips the projection onto lanes whose centreline is farther from
+  // an object's centre than their largest half width and the margin. The same answer as without it, for centres
+  // scattered over and beside the roads of two maps (the T-intersection's curved connectors), every heading,
+  // moving or not, and margins from 0 to 3 m; and the reach is recomputed when a lane's geometry changes.
+  std::mt19937 rng(20);
+  std::size_t matched = 0, total = 0;
+  namespace o = core::case_study::overtaking;
+  for (const bool t : {true, false}) {
+    const Case c = t ? makeCase(core::CaseStudy::TIntersection, 3.5, -22.0, M_PI / 2, 1013)
+                     : makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+    ASSERT_FALSE(c.aoi.lanes.empty());
+    std::vector<core::detail::CoverageBuffers::MatchReach> reach;
+    detail::prepareMatchReach(c.map, c.aoi, reach);
+    core::Box2 box;
+    for (const auto& l : c.aoi.lanes)
+      for (const auto& cell : l.cells)
+        for (const auto& v : cell.polygon) box.extend(v);
+    std::uniform_real_distribution<double> ux(box.min.x() - 10.0, box.max.x() + 10.0),
+        uy(box.min.y() - 10.0, box.max.y() + 10.0), uyaw(-M_PI, M_PI), umargin(0.0, 3.0);
+    for (int k = 0; k < 4000; ++k) {
+      core::CharacterizerParams p;
+      p.lane_match_margin = umargin(rng);
+      // Half of them on a lane's centreline, pushed sideways, so that the lateral test decides.
+      Point2 centre(ux(rng), uy(rng));
+      if (k % 2 == 0) {
+        const auto& al = c.aoi.lanes[static_cast<std::size_t>(k / 2) % c.aoi.lanes.size()];
+        const core::Lane* lane = c.map.find(al.lane);
+        ASSERT_NE(lane, nullptr);
+        const double s = std::uniform_real_distribution<double>(0.0, lane->length())(rng);
+        const double h = lane->centerline.headingAt(s);
+        const double side = std::uniform_real_distribution<double>(-5.0, 5.0)(rng);
+        centre = lane->centerline.pointAt(s) + side * Point2(-std::sin(h), std::cos(h));
+      }
+      const core::TrackedObject o = car(k, centre, uyaw(rng), k % 3 == 0 ? 0.0 : 5.0);
+      const auto plain = detail::matchObject(c.map, c.aoi, o, p);
+      const auto fast = detail::matchObject(c.map, c.aoi, o, p, &reach);
+      ++total;
+      ASSERT_EQ(plain.has_value(), fast.has_value()) << "object " << k;
+      if (!plain) continue;
+      ++matched;
+      EXPECT_EQ(plain->lane_index, fast->lane_index);
+      EXPECT_EQ(plain->s, fast->s);
+      EXPECT_EQ(plain->moving, fast->moving);
+    }
+  }
+  EXPECT_GT(matched, total / 10);  // the lateral test did decide many of them
+  // A lane moved sideways: its reach is recomputed (a stale one would pass over the new place).
+  Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+  std::vector<core::detail::CoverageBuffers::MatchReach> reach;
+  detail::prepareMatchReach(c.map, c.aoi, reach);
+  const auto right = onLane(c.map, o::kRightLane[1], 20.0);
+  core::CharacterizerParams p;
+  const core::TrackedObject ob = car(7, right.first, right.second, 5.0);
+  ASSERT_TRUE(detail::matchObject(c.map, c.aoi, ob, p, &reach).has_value());
+  std::vector<core::Lane> lanes = c.map.lanes();
+  std::vector<core::LaneRelations> rel;
+  for (const core::Lane& l : lanes) rel.push_back(c.map.relations(l.id));
+  for (core::Lane& l : lanes) {
+    auto shift = [](core::LaneBound& b) {
+      std::vector<Point2> pts = b.line.points();
+      for (Point2& q : pts) q += Point2(0.0, 50.0);
+      b.line = core::Polyline(std::move(pts));
+    };
+    shift(l.left);
+    shift(l.right);
+    l = core::makeLane(l.id, l.left, l.right);
+  }
+  const core::LaneMap moved(std::move(lanes), std::move(rel), core::LoadReport{});
+  core::TrackedObject there = ob;
+  there.box.centre += Point2(0.0, 50.0);
+  detail::prepareMatchReach(moved, c.aoi, reach);
+  const auto plain = detail::matchObject(moved, c.aoi, there, p);
+  const auto fast = detail::matchObject(moved, c.aoi, there, p, &reach);
+  ASSERT_EQ(plain.has_value(), fast.has_value());
+  ASSERT_TRUE(fast.has_value());
+  EXPECT_EQ(plain->lane_index, fast->lane_index);
+}
+
 TEST(LaneGridSteps, MatchObjectFindsTheLaneAlongWhichItDrives) {
   namespace o = core::case_study::overtaking;
   const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);

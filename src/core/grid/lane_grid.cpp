@@ -586,8 +586,93 @@ bool isMoving(const TrackedObject& o, const CharacterizerParams& params) {
   return params.moving_source == MovingSource::Flag ? o.moving : o.speed() > safetyParamsOf(o.cls, params).moving_speed;
 }
 
+namespace {
+// The lane's bounds and centreline, one after the other, as the key of its MatchReach.
+void matchKey(const Lane& lane, std::vector<Point2>& key, std::array<std::size_t, 3>& sizes) {
+  const std::vector<Point2>* parts[3] = {&lane.left.line.points(), &lane.right.line.points(),
+                                         &lane.centerline.points()};
+  key.clear();
+  for (int k = 0; k < 3; ++k) {
+    key.insert(key.end(), parts[k]->begin(), parts[k]->end());
+    sizes[static_cast<std::size_t>(k)] = parts[k]->size();
+  }
+}
+
+bool sameMatchKey(const Lane& lane, const CoverageBuffers::MatchReach& m) {
+  const std::vector<Point2>* parts[3] = {&lane.left.line.points(), &lane.right.line.points(),
+                                         &lane.centerline.points()};
+  std::size_t at = 0;
+  for (int k = 0; k < 3; ++k) {
+    const std::size_t n = parts[k]->size();
+    if (n != m.sizes[static_cast<std::size_t>(k)] || at + n > m.key.size() ||
+        (n > 0 && std::memcmp(parts[k]->data(), m.key.data() + at, n * sizeof(Point2)) != 0)) {
+      return false;
+    }
+    at += n;
+  }
+  return at == m.key.size();
+}
+
+// The largest half width boundsAt() gives anywhere on the lane: its bound points at parameter t are
+// left.pointAt(t |left|) and right.pointAt(t |right|), each linear in t between its own vertices, so their
+// difference is linear between the union of both bounds' vertex parameters and its length is convex there: the
+// largest value is at one of those parameters (or t = 0, 1).
+double largestHalfWidth(const Lane& lane) {
+  const Polyline& l = lane.left.line;
+  const Polyline& r = lane.right.line;
+  const double ll = l.length(), lr = r.length();
+  double d2 = 0.0;
+  auto at = [&](double t) { d2 = std::max(d2, (l.pointAt(t * ll) - r.pointAt(t * lr)).squaredNorm()); };
+  at(0.0);
+  at(1.0);
+  for (const double s : l.stations()) at(ll > 0.0 ? s / ll : 0.0);
+  for (const double s : r.stations()) at(lr > 0.0 ? s / lr : 0.0);
+  return 0.5 * std::sqrt(d2);
+}
+
+// Can an object centre at p be on the lane (|lateral| <= half width + margin)? Not when p lies outside every
+// centreline chunk's box grown by the largest half width and the margin: its distance to the centreline, which is
+// |lateral| of the projection, is then larger.
+bool mayBeOnLane(const CoverageBuffers::MatchReach& m, const Point2& p, double margin) {
+  if (!(m.half_width >= 0.0)) return true;
+  const double grow = m.half_width + margin + 1e-6 * (1.0 + m.half_width);  // beyond the sums' rounding
+  for (const Box2& b : m.chunks) {
+    if (b.contains(p, grow)) return true;
+  }
+  return false;
+}
+}  // namespace
+
+void prepareMatchReach(const LaneMap& map, const AreaOfInterest& aoi, std::vector<CoverageBuffers::MatchReach>& reach) {
+  reach.resize(aoi.lanes.size());
+  for (std::size_t li = 0; li < aoi.lanes.size(); ++li) {
+    CoverageBuffers::MatchReach& m = reach[li];
+    const Lane* lane = map.find(aoi.lanes[li].lane);
+    if (lane == nullptr || lane->centerline.size() < 2 || lane->left.line.size() < 1 || lane->right.line.size() < 1) {
+      m.key.clear();
+      m.sizes = {0, 0, 0};
+      m.half_width = -1.0;  // no test: matchObject projects
+      m.chunks.clear();
+      continue;
+    }
+    if (m.half_width >= 0.0 && sameMatchKey(*lane, m)) continue;
+    matchKey(*lane, m.key, m.sizes);
+    const double h = largestHalfWidth(*lane);
+    m.half_width = std::isfinite(h) ? h : -1.0;
+    m.chunks.clear();
+    const std::vector<Point2>& c = lane->centerline.points();
+    constexpr std::size_t k = CoverageBuffers::MatchReach::kChunkSegments;
+    for (std::size_t i = 0; i + 1 < c.size(); i += k) {
+      Box2 b;
+      for (std::size_t j = i; j <= std::min(i + k, c.size() - 1); ++j) b.extend(c[j]);
+      m.chunks.push_back(b);
+    }
+  }
+}
+
 std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
-                                         const CharacterizerParams& params) {
+                                         const CharacterizerParams& params,
+                                         const std::vector<CoverageBuffers::MatchReach>* reach) {
   if (!o.box.centre.allFinite() || !std::isfinite(o.box.yaw)) return std::nullopt;
   const bool moving = isMoving(o, params);
   // A moving object flagged with (almost) no velocity has no direction of motion: its box's heading then.
@@ -600,6 +685,9 @@ std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInteres
     const AoiLane& al = aoi.lanes[li];
     const Lane* lane = map.find(al.lane);
     if (lane == nullptr || !lane->bbox.contains(o.box.centre, 5.0)) continue;
+    if (reach != nullptr && li < reach->size() && !mayBeOnLane((*reach)[li], o.box.centre, params.lane_match_margin)) {
+      continue;  // the lateral test below would fail
+    }
     const PolylineProjection pr = lane->centerline.project(o.box.centre);
     if (pr.s < al.s_begin - 0.5 * o.box.length || pr.s > al.s_end + 0.5 * o.box.length) continue;
     const auto bounds = lane->boundsAt(pr.s);
@@ -1005,9 +1093,10 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
   const double occupied_min = params_.occupied_min_grid_cells * grid.resolution * grid.resolution;
   std::vector<detail::Blocker> blockers;
   std::vector<std::size_t> blocker_use;  // index in out.objects of each blocker
+  if (!objects.empty()) detail::prepareMatchReach(map, aoi, coverage_.match);
   for (std::size_t i = 0; i < objects.size(); ++i) {
     const TrackedObject& o = objects[i];
-    const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
+    const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_, &coverage_.match);
     if (!m) {
       // A pedestrian or cyclist off the lanes' directions (crossing a road) still occupies the cells it stands on.
       if (!detail::isVulnerable(o.cls)) continue;

@@ -234,8 +234,19 @@ struct CoverageBuffers {
     static void stretches(const AoiLane& al, std::vector<std::size_t>& out);
   };
   std::vector<LanePlan> plans;  ///< per AOI lane, by position
-  CellChunks chunks;            ///< of the last frame's AOI
-  std::vector<double> reach;    ///< cellReach() of the last frame's AOI [m]
+  /// Per AOI lane (by position), what object matching needs to pass over a lane no object centre can be on without
+  /// projecting the centre onto it (matchObject): kept while the map lane's bounds and centreline stay the same bit
+  /// for bit.
+  struct MatchReach {
+    std::vector<Point2> key;             ///< the lane's left bound, right bound and centreline points ...
+    std::array<std::size_t, 3> sizes{};  ///< ... and how many of each
+    double half_width = -1.0;            ///< the largest half width (Lane::boundsAt) anywhere on it [m]; < 0: none
+    std::vector<Box2> chunks;            ///< boxes of its centreline, kChunkSegments segments each [m]
+    static constexpr std::size_t kChunkSegments = 16;
+  };
+  std::vector<MatchReach> match;  ///< per AOI lane, by position (refreshed per frame with objects)
+  CellChunks chunks;              ///< of the last frame's AOI
+  std::vector<double> reach;      ///< cellReach() of the last frame's AOI [m]
   /// Fills value_class from the thresholds.
   void setThresholds(const CharacterizerParams& p);
 };

@@ -54,9 +54,14 @@ bool isMoving(const TrackedObject& o, const CharacterizerParams& params);
 
 /// Step 2a (IV): the AOI lane an object drives on: centre on the lane (within lane_match_margin), heading along it
 /// (lane_match_heading; either way round when it does not move), inside the lane's pruned range; the best score
-/// wins. Empty when it is on no AOI lane (it is then ignored).
+/// wins. Empty when it is on no AOI lane (it is then ignored). `reach` (prepareMatchReach() of this frame, optional)
+/// passes over the lanes whose centreline is farther from the object's centre than their largest half width and
+/// the margin, without projecting onto them (the same result).
 std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
-                                         const CharacterizerParams& params);
+                                         const CharacterizerParams& params,
+                                         const std::vector<CoverageBuffers::MatchReach>* reach = nullptr);
+/// One CoverageBuffers::MatchReach per AOI lane of `aoi`, recomputed for a lane whose map lane changed.
+void prepareMatchReach(const LaneMap& map, const AreaOfInterest& aoi, std::vector<CoverageBuffers::MatchReach>& reach);
 
 /// Per AOI lane, the farthest any cell's vertex lies from its centre [m] (cells grow with distance).
 std::vector<double> cellReach(const AreaOfInterest& aoi);
