@@ -217,7 +217,10 @@ struct CoverageBuffers {
   static constexpr std::size_t kBatchCells = 128;  ///< cells of a lane sharing one set of class counts
   /// A lane's cells are planned (LanePlan) once they have stayed the same over this many frames after the one that
   /// brought them: cells that change every frame or every other one (the ego-anchored cells of a moving ego's path
-  /// lanes, an AOI updated at half the scan rate) would pay for a plan they use once; they take the integrator.
+  /// lanes, an AOI updated at half the scan rate) would pay for a plan they use once; they take the integrator. A
+  /// grid on another lattice than the frame before's counts as new cells: a window that moves off its lattice in
+  /// every frame (a moving ego; the free-space grid's float32 resolution is not the double step its origin snaps
+  /// to, so even whole-cell moves leave the lattice by ~1.5e-8 cells) would replan every lane in every frame.
   static constexpr int kPlanAfterFrames = 2;
   CoverageScratch scratch;
   ClassAreaIntegrator integrator;           ///< for cells not planned (yet)
@@ -241,20 +244,35 @@ struct CoverageBuffers {
     std::vector<std::size_t> batch_begin;  ///< stretch b holds cells [batch_begin[b], batch_begin[b + 1])
     std::vector<ClassAreaPlan> batches;
     std::vector<uint8_t> planned;  ///< per stretch: its plan exists (else the per-grid-cell path)
-    int same_frames = 0;           ///< frames since remember() with these cells
+    int same_frames = 0;           ///< frames since remember() with these cells (and the grid on one lattice)
+    double seen_resolution = 0.0;  ///< the lattice of the last frame's grid (0: none yet) [m]
+    Point2 seen_origin{0.0, 0.0};
     /// The same cells (polygons and centres, bit for bit) as when remember() last ran.
     bool sameCells(const AoiLane& al) const;
     /// Keeps the cells as the key, their reach and chunk boxes; forgets the plans.
     void remember(const AoiLane& al);
     /// Planned on `grid`'s lattice.
     bool onLattice(const GridView& grid) const;
+    /// `grid` on the lattice of the last frame's grid (same resolution, origin whole grid cells away).
+    bool onSeenLattice(const GridView& grid) const;
     void replan(const AoiLane& al, const GridView& grid);
     /// The lane's cells in stretches (at most kBatchCells cells, 40 m): stretch b is [out[b], out[b + 1]).
     static void stretches(const AoiLane& al, std::vector<std::size_t>& out);
   };
   std::vector<LanePlan> plans;  ///< per AOI lane, by position
-  CellChunks chunks;            ///< of the last frame's AOI
-  std::vector<double> reach;    ///< cellReach() of the last frame's AOI [m]
+  /// Per AOI lane (by position), what object matching needs to pass over a lane no object centre can be on without
+  /// projecting the centre onto it (matchObject): kept while the map lane's bounds and centreline stay the same bit
+  /// for bit.
+  struct MatchReach {
+    std::vector<Point2> key;             ///< the lane's left bound, right bound and centreline points ...
+    std::array<std::size_t, 3> sizes{};  ///< ... and how many of each
+    double half_width = -1.0;            ///< the largest half width (Lane::boundsAt) anywhere on it [m]; < 0: none
+    std::vector<Box2> chunks;            ///< boxes of its centreline, kChunkSegments segments each [m]
+    static constexpr std::size_t kChunkSegments = 16;
+  };
+  std::vector<MatchReach> match;  ///< per AOI lane, by position (refreshed per frame with objects)
+  CellChunks chunks;              ///< of the last frame's AOI
+  std::vector<double> reach;      ///< cellReach() of the last frame's AOI [m]
   /// Fills value_class from the thresholds.
   void setThresholds(const CharacterizerParams& p);
 };
