@@ -26,6 +26,7 @@ blocker_min_stationary: 1.0   # a blocker must have stood still (moving flag off
 min_passing_width: 1.0        # a gap this wide beside a blocker lets a road user (a two-wheeler) pass [m], 0.1..5
 blocker_min_overlap_area: 0.5 # a blocker covers this much of the protected lane's cells [m^2], 0.01..20
 occupied_from_objects: true  # hidden/unknown cells under a tracked road user's footprint are occupied
+seen_margin: 0.5              # ... under the part of it its detector has seen (TrackedObject.seen_*), grown by this [m], 0..2
 default_speed_limit: 13.9     # worst-case arrival speed when a lane has no limit [m/s]
 # Hidden space tracked over frames (issue 16): LaneGridCell.earliest_arrival and provably_empty.
 track_hidden_space: true      # off: earliest_arrival 0 and provably_empty false everywhere

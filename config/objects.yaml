@@ -37,6 +37,12 @@ car_length: 4.5         # prior length of a car [m], in [0.5, 30]
 car_width: 1.8          # prior width of a car [m], in [0.5, 5]
 truck_length: 10.0      # prior length of a truck or bus [m], in [0.5, 30]
 truck_width: 2.5        # prior width of a truck or bus [m], in [0.5, 5]
+# A tall (truck-class) track whose width was seen whole and is at most van_max_width, and whose length seen so far is
+# at most van_max_length, is a van: van priors instead of the truck's (issue 15: a 5.4 m van is not a 10 m truck).
+van_length: 6.0         # prior length of a van [m], in [0.5, 30]
+van_width: 2.0          # prior width of a van [m], in [0.5, 5]
+van_max_width: 2.3      # widest seen width of a van [m], in [0.5, 5] (vans 1.9-2.1 m, trucks and buses 2.5-2.6 m)
+van_max_length: 7.0     # longest seen length of a van [m], in [0.5, 30]
 closing_view_angle_deg: 10.0  # a side seen with its far end at least this grazing angle shows the length whole [deg], in [0.1, 45]
 # Road users' own motion during the sweep (docs/deskew.md): the points of tracks that move are moved to the stamp
 # (p - v t, v from the previous scan's track) before clustering, and published on points_nonground_compensated for

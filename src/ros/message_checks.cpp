@@ -150,6 +150,11 @@ std::optional<std::string> checkObjects(const TrackedObjectArray& objects) {
     for (std::size_t k = 0; k < o.covariance.size(); ++k) {
       if (auto e = finite(o.covariance[k], [&] { return idx(f() + ".covariance", k); })) return e;
     }
+    if (auto e = inRange(o.seen_length, 0.0, core::kMaxObjectSizeM, [&] { return f() + ".seen_length"; })) return e;
+    if (auto e = inRange(o.seen_width, 0.0, core::kMaxObjectSizeM, [&] { return f() + ".seen_width"; })) return e;
+    const double off = core::kMaxObjectSizeM;
+    if (auto e = inRange(o.seen_offset_x, -off, off, [&] { return f() + ".seen_offset_x"; })) return e;
+    if (auto e = inRange(o.seen_offset_y, -off, off, [&] { return f() + ".seen_offset_y"; })) return e;
   }
   return std::nullopt;
 }

@@ -27,6 +27,10 @@ void toMsg(const core::TrackedObject& o, TrackedObject& m) {
   m.age = static_cast<float>(o.age);
   m.hits = o.hits;
   m.moving = o.moving;
+  m.seen_length = static_cast<float>(o.seen_length);
+  m.seen_width = static_cast<float>(o.seen_width);
+  m.seen_offset_x = static_cast<float>(o.seen_offset.x());
+  m.seen_offset_y = static_cast<float>(o.seen_offset.y());
 }
 
 core::TrackedObject fromMsg(const TrackedObject& m) {
@@ -48,6 +52,9 @@ core::TrackedObject fromMsg(const TrackedObject& m) {
   o.age = m.age;
   o.hits = m.hits;
   o.moving = m.moving;
+  o.seen_length = m.seen_length;
+  o.seen_width = m.seen_width;
+  o.seen_offset = Eigen::Vector2d(m.seen_offset_x, m.seen_offset_y);
   return o;
 }
 

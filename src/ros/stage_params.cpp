@@ -232,6 +232,15 @@ ObjectsNodeletParams loadObjectsParams(const ParamSource& pnh) {
   requireInRange(pnh, "car_width", t.car_width, 0.5, 5.0);
   requireInRange(pnh, "truck_length", t.truck_length, 0.5, 30.0);
   requireInRange(pnh, "truck_width", t.truck_width, 0.5, 5.0);
+  // A van's priors, and the seen sizes that make a tall track a van (issue 15).
+  t.van_length = param(pnh, "van_length", t.van_length);
+  t.van_width = param(pnh, "van_width", t.van_width);
+  t.van_max_width = param(pnh, "van_max_width", t.van_max_width);
+  t.van_max_length = param(pnh, "van_max_length", t.van_max_length);
+  requireInRange(pnh, "van_length", t.van_length, 0.5, 30.0);
+  requireInRange(pnh, "van_width", t.van_width, 0.5, 5.0);
+  requireInRange(pnh, "van_max_width", t.van_max_width, 0.5, 5.0);
+  requireInRange(pnh, "van_max_length", t.van_max_length, 0.5, 30.0);
   const double closing_deg = param(pnh, "closing_view_angle_deg", t.closing_view_angle * 180.0 / M_PI);
   requireInRange(pnh, "closing_view_angle_deg", closing_deg, 0.1, 45.0);
   t.closing_view_angle = closing_deg * M_PI / 180.0;
@@ -433,6 +442,8 @@ GridCharacterizerNodeletParams loadGridCharacterizerParams(const ParamSource& pn
   requireInRange(pnh, "min_passing_width", c.min_passing_width, 0.1, 5.0);
   requireInRange(pnh, "blocker_min_overlap_area", c.blocker_min_overlap_area, 0.01, 20.0);
   c.occupied_from_objects = param(pnh, "occupied_from_objects", c.occupied_from_objects);
+  c.seen_margin = param(pnh, "seen_margin", c.seen_margin);
+  requireInRange(pnh, "seen_margin", c.seen_margin, 0.0, 2.0);
   c.default_speed_limit = param(pnh, "default_speed_limit", c.default_speed_limit);
   // Hidden space tracked over frames (issue 16).
   core::HiddenSpaceParams& h = c.hidden_space;

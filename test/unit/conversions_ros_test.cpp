@@ -372,6 +372,10 @@ core::TrackedObject someObject(int32_t id) {
   o.age = 2.5;
   o.hits = 17;
   o.moving = id % 2 == 0;
+  // The seen part (issue 15): unknown (0, the whole box) for some, a part at either end for others.
+  o.seen_length = id % 3 == 0 ? 0.0 : 1.25 + 0.5 * (id % 3);
+  o.seen_width = id % 4 == 0 ? 0.0 : 1.5;
+  o.seen_offset = Eigen::Vector2d(id % 2 == 0 ? 0.75 : -1.5, 0.125);
   return o;
 }
 
@@ -405,6 +409,10 @@ TEST(ObjectConversion, EveryFieldComesBack) {
     EXPECT_DOUBLE_EQ(a.age, b.age);
     EXPECT_EQ(a.hits, b.hits);
     EXPECT_EQ(a.moving, b.moving);
+    EXPECT_DOUBLE_EQ(a.seen_length, b.seen_length);  // values chosen exact in float32
+    EXPECT_DOUBLE_EQ(a.seen_width, b.seen_width);
+    EXPECT_DOUBLE_EQ(a.seen_offset.x(), b.seen_offset.x());
+    EXPECT_DOUBLE_EQ(a.seen_offset.y(), b.seen_offset.y());
     EXPECT_NEAR(arr.objects[i].speed, a.speed(), 1e-6);
   }
 }

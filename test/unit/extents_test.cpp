@@ -13,12 +13,12 @@
 #include <string>
 #include <vector>
 
+#include "interaction_lane_grid/core/common/geometry.hpp"
 #include "interaction_lane_grid/core/perception/clustering.hpp"
 #include "interaction_lane_grid/core/perception/deskew.hpp"
-#include "interaction_lane_grid/core/common/geometry.hpp"
+#include "interaction_lane_grid/core/perception/tracking.hpp"
 #include "interaction_lane_grid/core/sim/lidar_model.hpp"
 #include "interaction_lane_grid/core/sim/lidar_world.hpp"
-#include "interaction_lane_grid/core/perception/tracking.hpp"
 
 namespace ilg = interaction_lane_grid::core;
 using ilg::ObjectClass;
@@ -185,6 +185,9 @@ TEST(LongVehicleExtents, SeenFromTheSide) {
       EXPECT_NEAR(o->box.width, v.width, 0.5) << length;
       EXPECT_LE(std::abs(axisError(o->box.yaw, v.yaw)), 3.0 * kDeg) << length;
       EXPECT_LE((o->box.centre - v.at(f.t)).norm(), 0.5) << length;
+      // Its length seen end to end: the whole box is vouched for.
+      EXPECT_NEAR(o->seenBox().length, o->box.length, 1e-6) << length;
+      EXPECT_NEAR((o->seenBox().centre - o->box.centre).norm(), 0.0, 1e-6) << length;
     }
   }
 }
@@ -214,6 +217,13 @@ TEST(LongVehicleExtents, SeenFromBehind) {
     const double rear = o->box.centre.x() - 0.5 * o->box.length * std::cos(o->box.yaw);
     EXPECT_NEAR(rear, v.at(f.t).x() - 0.5 * v.length, 0.3) << length;
     EXPECT_NEAR(o->speed(), v.speed, 0.5) << length;
+    // Issue 15: the part it vouches for is not the prior's 10 m but the rear it saw and the length every truck has
+    // (5.5 m: a tractor unit without its trailer; a truck-wide rear is no van's): the seen box starts at the box's
+    // rear, so the characterizer leaves the prior part beyond it Hidden.
+    const ilg::OrientedBox2 seen = o->seenBox();
+    EXPECT_NEAR(seen.length, 5.5, 0.01) << length;
+    EXPECT_NEAR(seen.width, o->box.width, 1e-9) << length << ": the width is whole";
+    EXPECT_NEAR(seen.centre.x() - 0.5 * seen.length, rear, 1e-6) << length << ": at the rear, facing the sensor";
   }
 }
 
@@ -295,6 +305,47 @@ TEST(LongVehicleExtents, ParkedTruckIsNotMoving) {
       ASSERT_NE(o, nullptr);
       EXPECT_NEAR(o->box.length, v.length, 0.5) << length;
       EXPECT_LE((o->box.centre - v.centre).norm(), 0.5) << length;
+    }
+  }
+}
+
+// Issue 15: a parked van (5.4 x 2.0 m, 2.5 m tall: classed a truck by its height) in the lay-by beside the ego's
+// lane, approached from 60 to 25 m behind it (its rear and left side in view, the side's far end never at the 10 deg
+// that closes the length: urban_crossing_van_crosswalk). Before, it kept the truck's 10 m prior (10.0 x 2.5 m, its
+// front 4.6 m beyond the van's, over the crosswalk ramp where a pedestrian came out). Its seen width (2.0 m, at most
+// TrackingParams::van_max_width) makes it a van: van priors, 6.0 x 2.0 m, and the seen part within the van.
+// With a person standing 2.5 m ahead of the van, on its far side (the gap between them in the van's shadow), as the
+// pedestrian who comes out from behind it: before, the clusterer joined the person to the truck-class van as a piece
+// of a truck up to 13.5 m long, and the track's box grew to 10 x 2.8 m, its length "seen whole".
+TEST(VanExtents, AParkedVanIsNotGivenATrucksLength) {
+  for (const double lateral : {-4.5, 4.5}) {
+    for (const bool person : {false, true}) {
+      Scene s;
+      s.ego_speed = 6.0;
+      Vehicle v{{60.0, lateral}, 0.0, 0.0, 5.4, 2.0, 2.5};
+      s.vehicles = {v};
+      if (person)
+        s.vehicles.push_back({{60.0 + 2.7 + 2.5, lateral + (lateral < 0.0 ? -0.6 : 0.6)}, 0.0, 0.0, 0.5, 0.5, 1.75});
+      const std::vector<Frame> frames = run(s, 60);  // the ego from 60 m to 25 m behind the van's centre
+      int checked = 0;
+      for (const Frame& f : frames) {
+        const TrackedObject* o = trackOf(f, v);
+        if (o == nullptr) continue;
+        if (std::getenv("ILG_EXTENTS_VERBOSE") != nullptr) print("van", f, o, v);
+        ++checked;
+        EXPECT_EQ(o->cls, ObjectClass::Truck) << lateral << " at t " << f.t << ": tall";
+        EXPECT_LE(o->box.length, 7.0) << lateral << " at t " << f.t << ": a van, not a 10 m truck";
+        EXPECT_GE(o->box.length, v.length - 0.5) << lateral << " at t " << f.t;
+        EXPECT_NEAR(o->box.width, v.width, 0.3) << lateral << " at t " << f.t;
+        // Neither the box nor its seen part reaches 1 m beyond the van's front.
+        const double front = o->box.centre.x() + 0.5 * o->box.length;
+        EXPECT_LE(front, v.centre.x() + 0.5 * v.length + 1.0) << lateral << " at t " << f.t;
+        const ilg::OrientedBox2 seen = o->seenBox();
+        EXPECT_LE(seen.centre.x() + 0.5 * seen.length, v.centre.x() + 0.5 * v.length + 0.3)
+            << lateral << " at t " << f.t;
+      }
+      print(person ? "van, person ahead" : "van", frames.back(), trackOf(frames.back(), v), v);
+      EXPECT_GT(checked, 40) << lateral;
     }
   }
 }

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -903,6 +905,170 @@ TEST(LaneGrid, TrackedFootprintMakesUnseenCellsOccupiedButNotFreeOnes) {
   std::fill(data.begin(), data.end(), 0);
   const core::LaneGridResult free = ch.characterize(c.map, c.aoi, g, fov, objects);
   for (const auto& l : free.lanes) EXPECT_EQ(countState(l, CellState::Occupied), 0) << l.lane;
+}
+
+TEST(TrackedObject, SeenBoxLiesInsideTheBoxAtItsSeenEnd) {
+  core::TrackedObject o;
+  o.box = core::OrientedBox2{Point2(10.0, 5.0), M_PI / 2, 10.0, 2.5};  // heading north
+  auto expectBox = [](const core::OrientedBox2& b, const Point2& c, double l, double w, const char* what) {
+    EXPECT_NEAR((b.centre - c).norm(), 0.0, 1e-12) << what;
+    EXPECT_NEAR(b.length, l, 1e-12) << what;
+    EXPECT_NEAR(b.width, w, 1e-12) << what;
+    EXPECT_EQ(b.yaw, M_PI / 2) << what;
+  };
+  expectBox(o.seenBox(), Point2(10.0, 5.0), 10.0, 2.5, "unknown (0): the whole box");
+  expectBox(o.seenBox(0.5), Point2(10.0, 5.0), 10.0, 2.5, "whole, grown: never beyond the box");
+  o.seen_length = 1.0;
+  o.seen_offset = Eigen::Vector2d(-4.5, 0.0);  // the rear metre
+  expectBox(o.seenBox(), Point2(10.0, 0.5), 1.0, 2.5, "the rear metre");
+  expectBox(o.seenBox(0.5), Point2(10.0, 0.75), 1.5, 2.5, "grown towards the front only (the rear is the box's)");
+  o.seen_offset = Eigen::Vector2d(-40.0, 3.0);  // beyond the box: clamped into it
+  expectBox(o.seenBox(), Point2(10.0, 0.5), 1.0, 2.5, "clamped");
+  o.seen_length = 12.0;  // longer than the box: the whole length
+  o.seen_width = 1.0;
+  o.seen_offset = Eigen::Vector2d(0.0, 0.75);  // the left metre (west, heading north)
+  expectBox(o.seenBox(), Point2(9.25, 5.0), 10.0, 1.0, "the left metre of the width");
+  o.seen_width = std::numeric_limits<double>::quiet_NaN();
+  expectBox(o.seenBox(), Point2(10.0, 5.0), 10.0, 2.5, "NaN: unknown");
+}
+
+namespace {
+// Cells of every lane Occupied by object @p id, and whether any cell is Safety.
+int occupiedBy(const core::LaneGridResult& r, int32_t id, bool* any_safety = nullptr) {
+  int n = 0;
+  for (const auto& l : r.lanes) {
+    for (const auto& cell : l.cells) {
+      n += cell.state == CellState::Occupied && cell.occupying_object == id;
+      if (any_safety != nullptr) *any_safety = *any_safety || cell.state == CellState::Safety;
+    }
+  }
+  return n;
+}
+}  // namespace
+
+TEST(LaneGrid, ATruckSeenOnlyFromBehindKeepsItsPriorPartHidden) {
+  // Issue 15: a truck seen only from behind (or a van taken for one) has a 10 m box of which the tracker saw the
+  // rear face (TrackedObject::seen_length 0.3 m at the rear end); the rest is the class prior's guess, and the road
+  // beyond a van's real front may hold a pedestrian (session 9: a parked van's 10 m prior made the crosswalk ramp
+  // behind it Occupied, 318 truth-Hidden cells). Unseen cells are Occupied only under the seen part and
+  // seen_margin; the prior part stays Hidden. Before: every cell under the 10 m box was Occupied.
+  namespace o = core::case_study::overtaking;
+  const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+  const auto right = onLane(c.map, o::kRightLane[1], 30.0);
+  core::TrackedObject truck = car(7, right.first, right.second, 0.0);
+  truck.cls = core::ObjectClass::Truck;
+  truck.box.length = 10.0;
+  truck.box.width = 2.5;
+  truck.height = 3.5;
+  truck.seen_length = 0.3;
+  truck.seen_offset = Eigen::Vector2d(-0.5 * (10.0 - 0.3), 0.0);  // the rear, facing the ego
+  const auto g = visibilityGrid(Point2(1.0, 0.0), 100.0, {});
+  std::vector<int8_t> unseen(g.data.size(), -1);  // nothing seen: every cell in view is Hidden
+  core::GridView view = g.view;
+  view.data = unseen.data();
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, view, g.fov, {truck});
+  // The box spans stations 25..35 of the right lane; the seen part 25..25.3, with the 0.5 m margin 25..25.8.
+  const core::GridLane* lane = r.find(o::kRightLane[1]);
+  ASSERT_NE(lane, nullptr);
+  int seen = 0, prior_hidden = 0;
+  for (const auto& cell : lane->cells) {
+    if (cell.s_end <= 25.0 || cell.s_begin >= 35.0) continue;
+    if (cell.s_begin < 25.8) {
+      EXPECT_EQ(cell.state, CellState::Occupied) << "seen part, cell " << cell.index;
+      seen += cell.state == CellState::Occupied;
+    } else {
+      EXPECT_EQ(cell.state, CellState::Hidden) << "prior part, cell " << cell.index;
+      prior_hidden += cell.state == CellState::Hidden;
+    }
+  }
+  EXPECT_GE(seen, 1);
+  EXPECT_GE(prior_hidden, 8);
+  // The same box seen whole (ground truth, or a length seen end to end): all of it Occupied.
+  truck.seen_length = 0.0;
+  const core::LaneGridResult whole = ch.characterize(c.map, c.aoi, view, g.fov, {truck});
+  int whole_cells = 0;
+  for (const auto& cell : whole.find(o::kRightLane[1])->cells)
+    whole_cells += cell.state == CellState::Occupied && cell.occupying_object == 7;
+  EXPECT_GE(whole_cells, 10);
+  EXPECT_GT(whole_cells, seen + 8);
+  // A margin of 0 keeps only what was seen.
+  core::CharacterizerParams exact;
+  exact.seen_margin = 0.0;
+  truck.seen_length = 0.3;
+  EXPECT_LE(occupiedBy(core::LaneGridCharacterizer(exact).characterize(c.map, c.aoi, view, g.fov, {truck}), 7), 1);
+  exact.seen_margin = -0.1;
+  EXPECT_THROW(core::LaneGridCharacterizer{exact}, core::InvalidArgument);
+}
+
+TEST(LaneGrid, AVehicleOnNoLaneStillOccupiesTheUnseenCellsUnderIt) {
+  // Issue 15 (occ15's 59363bf, landed with the seen part): a car that matches no AOI lane (parked across the lane,
+  // or a track whose velocity points across its lane: a far parked car's new track drifting sideways at 1.3 m/s)
+  // lost every cell it stands on; the truth knows it is there. Its footprint occupies the unseen cells it covers (no
+  // Safety, no Protected: it is on no lane), and it is not reported as a lane user.
+  namespace o = core::case_study::overtaking;
+  const Case c = makeCase(core::CaseStudy::Overtaking, 0.0, 0.0, 0.0, o::kMiddleLane[4]);
+  const auto right = onLane(c.map, o::kRightLane[1], 20.0);
+  core::TrackedObject across = car(7, right.first, right.second + M_PI / 2, 0.0);  // turned 90 deg, stopped
+  core::TrackedObject sideways = car(8, onLane(c.map, o::kRightLane[1], 40.0).first, right.second, 0.0);
+  sideways.velocity = 1.3 * Eigen::Vector2d(-std::sin(right.second), std::cos(right.second));  // across its lane
+  sideways.moving = true;
+  const auto g = visibilityGrid(Point2(1.0, 0.0), 100.0, {});
+  std::vector<int8_t> unseen(g.data.size(), -1);  // nothing seen: every cell in view is Hidden
+  core::GridView view = g.view;
+  view.data = unseen.data();
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, view, g.fov, {across, sideways});
+  bool safety = false;
+  // Across: 1.8 m of the right lane's cells (2) and its 4.5 m length over the lane and the middle one.
+  EXPECT_GE(occupiedBy(r, 7, &safety), 2);
+  // Sideways: its 4.5 m along the right lane (5 cells at least).
+  EXPECT_GE(occupiedBy(r, 8, &safety), 5);
+  EXPECT_FALSE(safety) << "on no lane: no Safety area";
+  EXPECT_TRUE(r.objects.empty()) << "on no lane: not a lane user";
+}
+
+TEST(LaneGrid, ABusOnAConnectorOccupiesItsSeenCells) {
+  // Issue 15, left_turn_bus: the ego waits to turn left from the westbound lane into the stem (1021 -> 1034); a 12 m
+  // bus waits on the stem's left-turn connector 1032, which is no AOI lane, and stands over the AOI lanes 1034 and
+  // 1012. It was dropped (only pedestrians and cyclists on no AOI lane were kept): 560 of its 720 cells Hidden. Its
+  // seen part occupies the unseen AOI cells under it: no Safety, no lane use. Seen only from behind (its rear 3 m),
+  // fewer cells.
+  namespace t = core::case_study::t_intersection;
+  const core::LaneMap m = core::loadLaneMapFromString(core::caseStudyMapXml(core::CaseStudy::TIntersection));
+  const auto ego = onLane(m, t::kWestboundEast, 100.0);  // x = 50 m, as in the scenario
+  const Case c = makeCase(core::CaseStudy::TIntersection, ego.first.x(), ego.first.y(), ego.second, t::kStemExit);
+  ASSERT_NE(c.aoi.find(t::kWestboundToStem), nullptr);
+  const auto at = onLane(c.map, t::kLeftTurnConnector, 6.5);  // as in the scenario
+  core::TrackedObject bus = car(3, at.first, at.second, 0.0);
+  bus.cls = core::ObjectClass::Truck;
+  bus.box.length = 12.0;
+  bus.box.width = 2.55;
+  bus.height = 3.2;
+  bus.seen_length = 12.0;  // seen end to end
+  if (const core::AoiLane* al = c.aoi.find(t::kLeftTurnConnector)) {
+    std::printf("  [bus on the connector] AOI keeps 1032 at s %.1f..%.1f (%zu cells)\n", al->s_begin, al->s_end,
+                al->cells.size());
+  }
+  const auto match = core::detail::matchObject(c.map, c.aoi, bus, core::CharacterizerParams());
+  ASSERT_FALSE(match.has_value()) << "the bus stands on no AOI lane (outside the connector's pruned stretch), not on "
+                                  << c.aoi.lanes[match->lane_index].lane << " at s " << match->s;
+  const auto g = visibilityGrid(ego.first, 100.0, {});
+  std::vector<int8_t> unseen(g.data.size(), -1);
+  core::GridView view = g.view;
+  view.data = unseen.data();
+  core::LaneGridCharacterizer ch;
+  const core::LaneGridResult r = ch.characterize(c.map, c.aoi, view, g.fov, {bus});
+  bool safety = false;
+  const int whole = occupiedBy(r, 3, &safety);
+  EXPECT_GE(whole, 8) << "the bus's cells on the AOI lanes it stands over";
+  EXPECT_FALSE(safety);
+  EXPECT_TRUE(r.objects.empty()) << "on no AOI lane: not a lane user";
+  bus.seen_length = 3.0;
+  bus.seen_offset = Eigen::Vector2d(-4.5, 0.0);
+  const int rear = occupiedBy(ch.characterize(c.map, c.aoi, view, g.fov, {bus}), 3);
+  EXPECT_LT(rear, whole) << "its prior part is not filled";
+  std::printf("  [bus on the connector] %d cells Occupied seen whole, %d seen from behind (rear 3 m)\n", whole, rear);
 }
 
 TEST(LaneGrid, OvertakingStoppedCarLeavesItsShadowHidden) {

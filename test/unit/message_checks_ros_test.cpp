@@ -86,6 +86,18 @@ TEST(MessageChecks, PolygonsObjectsAoiAndLaneMapsNameTheElement) {
   objects.objects[1].dimensions.y = 1.0;
   objects.objects[1].covariance[5] = std::numeric_limits<float>::quiet_NaN();
   expectNames(rg::checkObjects(objects), "covariance[5]");
+  objects.objects[1].covariance[5] = 0.0f;
+  // The seen part (issue 15): sizes >= 0, every field finite.
+  objects.objects[1].seen_length = -0.5f;
+  expectNames(rg::checkObjects(objects), "objects[1] (id 7).seen_length");
+  objects.objects[1].seen_length = 3.0f;
+  objects.objects[1].seen_offset_y = std::numeric_limits<float>::quiet_NaN();
+  expectNames(rg::checkObjects(objects), "objects[1] (id 7).seen_offset_y");
+  objects.objects[1].seen_offset_y = 0.0f;
+  objects.objects[1].seen_width = std::numeric_limits<float>::infinity();
+  expectNames(rg::checkObjects(objects), "objects[1] (id 7).seen_width");
+  objects.objects[1].seen_width = 0.0f;
+  EXPECT_FALSE(rg::checkObjects(objects));
 
   ilg::AreaOfInterest aoi;
   aoi.ego_pose.orientation.w = 1.0;

@@ -368,6 +368,14 @@ TEST(VruEndToEnd, PedestrianFromBehindAParkedVanOntoTheCrosswalk) {
   // 0.82 -> 0.80): 86 truth-Free cells Occupied, all beside the two pedestrians (49 and 37, before 37 and 33), whose
   // footprints grow by their position uncertainty, which now grows with range across the line of sight (the safe
   // side, as the footprint growth above).
+  // Session 10 (branch seen15: the seen part of a box, van priors; occ15's rule that a road user on no AOI lane fills
+  // the unseen cells under it landed on top): agreement 98.18 %, unsafe 0.081 %; recall 96.6 98.7 - - 99.0 100;
+  // precision 99.8 81.2 - - 87.8 99.9. The van is a 6.0 x 2.0 m van track now (it was a 10.0 x 2.5 m truck box, and
+  // 10.0 x 2.8 m with the pedestrian joined to it as a truck's far end), and fills no cell the truth does not call
+  // Occupied: with occ15's rule alone 318 truth-Hidden cells were. The 88 false Occupied cells are all the two
+  // pedestrians' (79 of them footprint fills over cells the grid saw entirely free: their boxes grown by two sigma of
+  // position, docs/vru.md; 9 with some occupied evidence); the 0.84 Occupied precision of before the cross-range noise
+  // is not back (it is not the van's). Bounds kept.
   judge("urban_crossing_van_crosswalk",
         {bounds(0.965, 0.005, {0.95, 0.95, -1, -1, 0.85, 0.98}, {0.96, 0.80, -1, -1, 0.86, 0.98}),
          {1, 2},

@@ -222,8 +222,11 @@ TEST(VruLaneGrid, APedestrianCrossingTheRoadOccupiesItsCells) {
   EXPECT_LE(occupiedBy(1), 2);
   EXPECT_GE(occupiedBy(2), 1) << "a cyclist standing across the lane";
   EXPECT_LE(occupiedBy(2), 2);
-  // A car crossing is matched to no lane and left out, as before (issue 17 changes nothing for vehicles).
-  EXPECT_EQ(occupiedBy(3), 0);
+  // A car crossing is matched to no lane: no Safety area, no lane use, but (issue 15: the truth calls every cell a
+  // known road user covers Occupied) the seen part of its footprint, here the whole 1.8 m wide box, occupies the
+  // unseen cells it crosses.
+  EXPECT_GE(occupiedBy(3), 2);
+  EXPECT_LE(occupiedBy(3), 3);
   ASSERT_NE(useOf(r, 1), nullptr);
   EXPECT_EQ(useOf(r, 1)->lane, 0) << "used for its footprint, on no lane";
   EXPECT_EQ(useOf(r, 1)->safety_length, 0.0);

@@ -79,6 +79,7 @@ void CharacterizerParams::validate() const {
   if (!(blocker_min_overlap_area > 0.0) || !std::isfinite(blocker_min_overlap_area)) {
     bad("blocker_min_overlap_area", blocker_min_overlap_area, "must be > 0 [m^2]");
   }
+  if (!(seen_margin >= 0.0 && seen_margin <= 2.0)) bad("seen_margin", seen_margin, "must be in [0, 2] [m]");
   HiddenSpaceParams h = hidden_space;  // its speed limit is ours
   h.default_speed_limit_mps = default_speed_limit;
   h.validate();
@@ -622,7 +623,8 @@ Box2 footprintBox(const Ring2& corners) {
 
 void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
                           const std::vector<double>& cell_reach, double occupied_min, bool from_objects, Ring2& clip_a,
-                          Ring2& clip_b, LaneGridResult& out, bool over_free, const CellChunks* chunks) {
+                          Ring2& clip_b, LaneGridResult& out, bool over_free, const CellChunks* chunks,
+                          double seen_margin) {
   // An Occupied cell gets the object's id. A Hidden or Unknown cell the footprint covers as much as the occupied
   // evidence threshold becomes Occupied: the road user is there even where the grid cannot see it (its own far side,
   // a border the scan hits only now and then). A Free cell stays Free: the grid's evidence of free space comes first,
@@ -631,14 +633,18 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
   // A pedestrian's or cyclist's box is off by about its position uncertainty, and its footprint's edge covers slivers
   // of the cells beside it: grown by two sigma of its position (at most 0.3 m), its footprint covers them, on the
   // safe side (issue 17: the edge cells of a person beside a crosswalk were missed scan after scan).
-  OrientedBox2 box = o.box;
+  // Unseen cells are filled only under the part of the box its detector vouches for (issue 15, seenBox(): not a
+  // truck prior's guessed length); grid-Occupied cells take the id under the whole box (that names, claims nothing).
+  OrientedBox2 box = o.box, fill = o.seenBox(seen_margin);
   if (over_free) {
     const double sigma = std::sqrt(std::max(0.0, std::max(o.covariance(0, 0), o.covariance(1, 1))));
     const double grow = std::min(0.3, 2.0 * (std::isfinite(sigma) ? sigma : 0.0));
-    box.length += 2.0 * grow;
-    box.width += 2.0 * grow;
+    for (OrientedBox2* b : {&box, &fill}) {
+      b->length += 2.0 * grow;
+      b->width += 2.0 * grow;
+    }
   }
-  const Ring2 corners = box.corners();
+  const Ring2 corners = box.corners(), fill_corners = fill.corners();
   const Box2 footprint = footprintBox(corners);
   for (std::size_t li = 0; li < out.lanes.size(); ++li) {
     GridLane& gl = out.lanes[li];
@@ -663,7 +669,7 @@ void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const T
         if (overlaps(box, corners, al.cells[ci].polygon)) c.occupying_object = o.id;
         continue;
       }
-      const double covered = convexClipArea(al.cells[ci].polygon, corners, clip_a, clip_b);
+      const double covered = convexClipArea(al.cells[ci].polygon, fill_corners, clip_a, clip_b);
       if (covered > 0.0 && covered >= occupied_min) {
         c.base_state = c.state = CellState::Occupied;
         c.occupying_object = o.id;
@@ -979,7 +985,8 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
   detail::coverageAndBaseState(map, aoi, grid, fov, params_, coverage_, out, lane_index);
 
   // 2-4. Objects on AOI lanes (section IV), one after the other: their footprint, Safety and Protected areas.
-  // Objects outside the AOI are ignored.
+  // An object on no AOI lane (off the lanes' directions, beside them, or its velocity across its lane) has no
+  // Safety or Protected area, but the seen part of its footprint still occupies the AOI cells it covers.
   detail::CellMarks safety, protect;
   safety.reset(out);
   protect.reset(out);
@@ -991,10 +998,15 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
     const TrackedObject& o = objects[i];
     const std::optional<detail::MatchedObject> m = detail::matchObject(map, aoi, o, params_);
     if (!m) {
-      // A pedestrian or cyclist off the lanes' directions (crossing a road) still occupies the cells it stands on.
-      if (!detail::isVulnerable(o.cls)) continue;
+      // On no AOI lane, it still stands where it stands: a pedestrian or cyclist crossing a road, and a vehicle that
+      // matches no lane (a bus waiting on a junction's connector, parked across a lane line or off the road, turning
+      // across the lanes, a track whose velocity points across its lane: issue 15, left_turn_bus lost 560 of its bus's
+      // 720 cells) occupy the unseen cells under the seen part of their footprint. A person's edge cells over Free
+      // ones too (over_free). Only the seen part: a parked van's 10 m truck prior reached over the crosswalk ramp a
+      // pedestrian came out of (session 9, 318 truth-Hidden cells Occupied).
       detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_,
-                                   clip_b_, out, true, &coverage_.chunks);
+                                   clip_b_, out, detail::isVulnerable(o.cls), &coverage_.chunks, params_.seen_margin);
+      if (!detail::isVulnerable(o.cls)) continue;  // no use on a lane to report (ObjectUse lists lane users and VRUs)
       ObjectUse use;
       use.id = o.id;
       use.moving = detail::isMoving(o, params_);
@@ -1007,7 +1019,7 @@ LaneGridResult LaneGridCharacterizer::run(const LaneMap& map, const AreaOfIntere
     use.s = m->s;
     use.moving = m->moving;
     detail::occupyUnderFootprint(map, aoi, o, cell_reach, occupied_min, params_.occupied_from_objects, clip_a_, clip_b_,
-                                 out, detail::isVulnerable(o.cls), &coverage_.chunks);
+                                 out, detail::isVulnerable(o.cls), &coverage_.chunks, params_.seen_margin);
     use.safety_length = detail::markSafety(map, lane_index, o, *m, out, params_, safety);
     if (detail::mayBlock(*m, stationary_s[i], aoi, params_)) {
       blockers.push_back({&o, *m});

@@ -711,6 +711,11 @@ void Clusterer::absorbFragments() {
   // A truck's or bus's side seen at a grazing angle has returns further apart than a grid cell near its far end: the
   // pieces there belong to it up to the longest rigid bus (13.5 m, EU), whatever the class's default length.
   constexpr double kLongestRigidVehicle = 13.5;
+  // A tall vehicle whose end face in view is a van's (1.5 to 2.3 m wide: vans 1.9-2.1 m, trucks and buses 2.5-2.6 m;
+  // TrackingParams::van_max_width) and whose seen length is a van's is no truck: pieces belong to it only up to the
+  // longest van. Before, a pedestrian stepping out 4 m ahead of a parked van (urban_crossing_van_crosswalk) was
+  // taken as the far end of a 10 m truck, and the track's box grew over the crosswalk ramp (issue 15).
+  constexpr double kVanMinEndFace = 1.5, kVanMaxWidth = 2.3, kVanMaxLength = 7.0;
   for (std::size_t k = 0; k < fits_.size(); ++k) fits_[k].rank = static_cast<uint32_t>(k);
   std::sort(fits_.begin(), fits_.end(), [](const Fit& a, const Fit& b) { return a.count > b.count; });
   bool any = false;
@@ -722,8 +727,16 @@ void Clusterer::absorbFragments() {
     }
     const OrientedBox2& o = host.det.observed;
     double max_u = std::max(host.det.box.length, o.length) + kMargin;
-    if (host.det.cls == ObjectClass::Truck) max_u = std::max(max_u, kLongestRigidVehicle);
+    // (Across, the truck's width: an end face seen alone is aligned to the line of sight, a few degrees off the
+    // vehicle's axis, and the sparse returns of its side drift across it.)
     const double max_v = std::max(host.det.box.width, o.width) + kMargin;
+    const bool van = host.det.cls == ObjectClass::Truck && o.width >= kVanMinEndFace && o.width <= kVanMaxWidth &&
+                     o.length <= kVanMaxLength;
+    if (van) {
+      max_u = kVanMaxLength + kMargin;
+    } else if (host.det.cls == ObjectClass::Truck) {
+      max_u = std::max(max_u, kLongestRigidVehicle);
+    }
     const Point2 e1(std::cos(o.yaw), std::sin(o.yaw)), e2(-e1.y(), e1.x());
     double u_lo = -0.5 * o.length, u_hi = 0.5 * o.length, v_lo = -0.5 * o.width, v_hi = 0.5 * o.width;
     for (std::size_t j = i + 1; j < fits_.size(); ++j) {

@@ -30,6 +30,10 @@ constexpr double kMinBoxSide = 0.1;  // [m]
 constexpr double kWholeViewTolerance = 0.3;
 // Gate of the L-shape heading innovation (1 dof, 99.7 %).
 constexpr double kHeadingGateChi2 = 9.0;
+// The shortest truck or bus there is [m]: a tractor unit without its trailer (cab-over, 5.7-6.2 m). A truck-class
+// track wider than a van (TrackingParams::van_max_width) is surely this long, seen or not; a van is not (vans start
+// at 4.4 m, and the road just beyond one is where a pedestrian steps out).
+constexpr double kTruckMinLength = 5.5;
 
 void requireField(bool ok, const char* field, const std::string& rule) {
   if (!ok) throw InvalidArgument(std::string("TrackingParams.") + field + " " + rule);
@@ -86,6 +90,10 @@ void TrackingParams::validate() const {
   requireField(inRange(car_width, 0.5, 5.0), "car_width", "must be in [0.5, 5] [m]");
   requireField(inRange(truck_length, 0.5, 30.0), "truck_length", "must be in [0.5, 30] [m]");
   requireField(inRange(truck_width, 0.5, 5.0), "truck_width", "must be in [0.5, 5] [m]");
+  requireField(inRange(van_length, 0.5, 30.0), "van_length", "must be in [0.5, 30] [m]");
+  requireField(inRange(van_width, 0.5, 5.0), "van_width", "must be in [0.5, 5] [m]");
+  requireField(inRange(van_max_width, 0.5, 5.0), "van_max_width", "must be in [0.5, 5] [m]");
+  requireField(inRange(van_max_length, 0.5, 30.0), "van_max_length", "must be in [0.5, 30] [m]");
   requireField(std::isfinite(closing_view_angle) && closing_view_angle > 0.0 && closing_view_angle <= 0.25 * M_PI,
                "closing_view_angle", "must be in (0, pi/4] [rad]");
   requireField(positive(vru_moving_speed), "vru_moving_speed", "must be > 0 [m/s]");
@@ -142,17 +150,29 @@ void Tracker::predict(Track& t, double dt) const {
   t.yaw_p = fy * t.yaw_p * fy.transpose() + qyaw;
 }
 
-Eigen::Vector2d Tracker::priorSize(ObjectClass c) const {
-  switch (c) {
+bool Tracker::isVan(const Track& t) const {
+  // Its width seen whole: a part of a truck's rear (the rest hidden) is no van.
+  return t.cls == ObjectClass::Truck && t.width_closed && t.seen_width <= params_.van_max_width &&
+         t.seen_length <= params_.van_max_length;
+}
+
+Eigen::Vector2d Tracker::priorSize(const Track& t) const {
+  switch (t.cls) {
     case ObjectClass::Car:
       return {params_.car_length, params_.car_width};
     case ObjectClass::Truck:
+      if (isVan(t)) return {params_.van_length, params_.van_width};
       return {params_.truck_length, params_.truck_width};
     case ObjectClass::Unknown:
       return {kMinBoxSide, kMinBoxSide};
     default:
-      return defaultSize(c).head<2>();
+      return defaultSize(t.cls).head<2>();
   }
+}
+
+void Tracker::nearEnds(Track& t, const Point2& viewpoint) {
+  const Point2 e1(std::cos(t.yaw), std::sin(t.yaw));
+  t.near_along = (viewpoint - t.x.head<2>()).dot(e1) >= 0.0 ? 1.0 : -1.0;
 }
 
 bool Tracker::dropsLengthPrior(const Track& t) { return t.length_closed && t.cls == ObjectClass::Truck; }
@@ -163,7 +183,7 @@ Eigen::Vector2d Tracker::boxSize(const Track& t) const {
   // to 18 m long). The other priors stay floors: widths vary little within a class (cars 1.6-2.0 m, trucks 2.5-2.6
   // m), cars' lengths little more (3.5-5.2 m), and at range a face's last returns end short of its edges, so a car
   // "seen whole" would be shorter than it is (Occupied cells lost at its ends).
-  const Eigen::Vector2d prior = priorSize(t.cls);
+  const Eigen::Vector2d prior = priorSize(t);
   if (!dropsLengthPrior(t)) size.x() = std::max(size.x(), prior.x());
   size.y() = std::max(size.y(), prior.y());
   return size;
@@ -290,6 +310,7 @@ void Tracker::correct(Track& t, const Detection& d, const Measurement& m) const 
   // another centre, and every past centre moves with it. Shift the state rather than let the next update read the
   // step as motion.
   t.x.head<2>() += measure(t, d).z - m.z;
+  nearEnds(t, d.viewpoint);
   ++t.hits;
   t.misses = 0;
 }
@@ -353,6 +374,7 @@ void Tracker::startTrack(const Detection& d, int64_t stamp_ns) {
   const double tau = d.time_offset;
   const double vv = params_.init_velocity_sigma * params_.init_velocity_sigma;
   t.x << m.z, 0.0, 0.0;
+  nearEnds(t, d.viewpoint);
   t.p.topLeftCorner<2, 2>() = m.r + tau * tau * vv * Eigen::Matrix2d::Identity();
   t.p.topRightCorner<2, 2>() = -tau * vv * Eigen::Matrix2d::Identity();
   t.p.bottomLeftCorner<2, 2>() = -tau * vv * Eigen::Matrix2d::Identity();
@@ -503,6 +525,17 @@ void Tracker::publish(int64_t stamp_ns) {
     o.age = 1e-9 * static_cast<double>(stamp_ns - t.birth_ns);
     o.hits = t.hits;
     o.moving = t.moving;
+    // The part vouched for: a truck's (van's, bus's) length not seen end to end is the length seen (a truck's at
+    // least the shortest truck's, kTruckMinLength), at the end the sensor saw; the prior beyond it is a guess that
+    // may be empty road (a van under a 10 m truck prior hid the crosswalk ramp a pedestrian came out of, issue 15).
+    // Widths and a car's length are floors of the class's sizes (cars 3.5-5.2 m, widths within 0.2-0.4 m): whole.
+    o.seen_length = size.x();
+    o.seen_width = size.y();
+    const double sure = isVan(t) ? t.seen_length : std::max(t.seen_length, kTruckMinLength);
+    if (t.cls == ObjectClass::Truck && !t.length_closed && sure < size.x()) {
+      o.seen_length = std::max(sure, kMinBoxSide);
+      o.seen_offset.x() = t.near_along * 0.5 * (size.x() - o.seen_length);
+    }
     objects_.push_back(o);
   }
 }

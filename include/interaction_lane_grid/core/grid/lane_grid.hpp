@@ -90,6 +90,15 @@ struct CharacterizerParams {
   /// (occupied_min_grid_cells grid cells' area) are Occupied: the tracker knows the car is there where the grid
   /// cannot see (its far side; borders the scan hits only now and then). The fractions stay the grid's.
   bool occupied_from_objects = true;
+  /// Only the part of a box its detector vouches for (TrackedObject::seen_length, seen_width, seen_offset; issue 15)
+  /// fills unseen cells: a truck's length prior beyond what was seen may be empty road (a parked van under a 10 m
+  /// truck prior made the crosswalk ramp behind it Occupied, where a pedestrian came out), and Occupied claims a
+  /// static occupant where a road user could be hidden. The seen part is grown by seen_margin [m], in [0, 2], at
+  /// each end towards the prior part: the returns at a face's far end fall short of its edge by up to one return
+  /// spacing (0.4 m along a side at a 10 deg grazing angle 20 m away). The full box still gives the Safety area (its
+  /// front: the farthest the road user may reach, the conservative side), lane matching and Protected (hold16's
+  /// rules), and the hidden-space explanation (it explains only cells the grid observed Occupied).
+  double seen_margin = 0.5;
   double default_speed_limit = 50.0 / 3.6;  ///< for the worst-case arrival when a lane has none [m/s]
   /// Hidden space tracked in time (issue 16, core/grid/hidden_space.hpp), with the stamped characterize() only: per AOI
   /// lane the stations where an unseen road user may be, kept over frames; it fills GridCell::earliest_arrival and

@@ -61,14 +61,15 @@ std::optional<MatchedObject> matchObject(const LaneMap& map, const AreaOfInteres
 /// Per AOI lane, the farthest any cell's vertex lies from its centre [m] (cells grow with distance).
 std::vector<double> cellReach(const AreaOfInterest& aoi);
 
-/// Step 2b: cells under an object's footprint (any lane). An Occupied cell gets the object's id; with
-/// occupied_from_objects a Hidden or Unknown cell covered by at least `occupied_min_area` [m^2] becomes Occupied, and
-/// with `over_free` (pedestrians and two-wheelers: the ground beside a person is seen) a Free one too. `chunks` (of
-/// this AOI, optional) skips the runs of cells away from the footprint.
+/// Step 2b: cells under an object's footprint (any lane). An Occupied cell under its box gets the object's id; with
+/// occupied_from_objects a Hidden or Unknown cell that the box's SEEN part (TrackedObject::seenBox(seen_margin),
+/// CharacterizerParams::seen_margin [m]) covers by at least `occupied_min_area` [m^2] becomes Occupied, and with
+/// `over_free` (pedestrians and two-wheelers: the ground beside a person is seen) a Free one too. `chunks` (of this
+/// AOI, optional) skips the runs of cells away from the footprint.
 void occupyUnderFootprint(const LaneMap& map, const AreaOfInterest& aoi, const TrackedObject& o,
                           const std::vector<double>& cell_reach, double occupied_min_area, bool from_objects,
                           Ring2& clip_a, Ring2& clip_b, LaneGridResult& out, bool over_free = false,
-                          const CellChunks* chunks = nullptr);
+                          const CellChunks* chunks = nullptr, double seen_margin = 0.0);
 
 /// Step 3 (IV-A): the Safety area d = V^2 / (2|a|) ahead of a moving object's front, along its lane and successors
 /// (a: its class's deceleration, safetyParamsOf()).

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -51,8 +52,40 @@ struct TrackedObject {
   double age = 0.0;                                      ///< [s]
   uint32_t hits = 0;
   bool moving = false;
+  /// The part of the box the detector vouches for (issue 15): seen in its points, or a size its class surely has.
+  /// A box on the box's axes, seen_length x seen_width [m], centred seen_offset from the box centre (x along the
+  /// heading, y to its left) [m]; the rest of the box is a prior's guess (a truck's or bus's length not yet seen end
+  /// to end). 0 on an axis (or a size >= the box's) = unknown = that whole axis counts as seen: ground truth, and
+  /// detectors that do not say. The characterizer fills unseen cells Occupied only under this part (seenBox()).
+  double seen_length = 0.0;
+  double seen_width = 0.0;
+  Eigen::Vector2d seen_offset{0.0, 0.0};
 
   double speed() const { return velocity.norm(); }
+
+  /// The seen part as a box inside `box`, each end grown by @p margin [m] (>= 0) towards the unseen part and never
+  /// beyond the box: the seen part's far edge is where the returns ended, short of the face's real end by up to a
+  /// return spacing.
+  OrientedBox2 seenBox(double margin = 0.0) const {
+    OrientedBox2 s = box;
+    // One axis: the seen interval [lo, hi] in box coordinates, grown and clamped to [-full/2, full/2].
+    auto axis = [margin](double full, double seen, double offset, double& size) {
+      if (!(seen > 0.0) || !(seen < full) || !std::isfinite(offset)) {
+        size = full;
+        return 0.0;
+      }
+      const double half = 0.5 * full;
+      const double mid = std::clamp(offset, -(half - 0.5 * seen), half - 0.5 * seen);
+      const double lo = std::max(-half, mid - 0.5 * seen - margin), hi = std::min(half, mid + 0.5 * seen + margin);
+      size = hi - lo;
+      return 0.5 * (lo + hi);
+    };
+    const double a = axis(box.length, seen_length, seen_offset.x(), s.length);
+    const double b = axis(box.width, seen_width, seen_offset.y(), s.width);
+    const Point2 f(std::cos(box.yaw), std::sin(box.yaw)), l(-f.y(), f.x());
+    s.centre = box.centre + a * f + b * l;
+    return s;
+  }
 };
 
 /// Moves every object by dt_s [s] at constant velocity and yaw rate: objects of another instant brought to this one

@@ -21,6 +21,11 @@
 /// Heading: the L-shape fit's axes and the velocity's direction (front/back once moving); the lane is not an input
 /// of the tracker (the Objects nodelet has no map), so an ambiguous one-face view takes the track's history, and for
 /// a new track the line of sight (Clusterer).
+/// Seen part (issue 15): each published object says which part of its box the tracker vouches for
+/// (TrackedObject::seen_length, seen_width, seen_offset): an axis seen end to end, or whose prior is a floor (widths,
+/// a car's length: they vary little within the class), is whole; a truck's (or van's, bus's) length not yet seen end
+/// to end is the length seen, at the end the sensor saw last, and the prior's part beyond it is a guess.
+/// Vans: a tall track with a van's seen width gets van priors (TrackingParams::van_length), not a truck's.
 /// Units: metres, radians, seconds; stamps int64 nanoseconds.
 
 #include <cstddef>
@@ -72,6 +77,17 @@ struct TrackingParams {
   double car_width = 1.8;
   double truck_length = 10.0;
   double truck_width = 2.5;
+  /// A van is not a 10 m truck (issue 15): a truck-class track (tall: its points span >= 2 m in height) whose width
+  /// has been seen end to end and is at most van_max_width, and whose length seen so far is at most van_max_length,
+  /// gets the van's priors, van_length x van_width, instead of the truck's. Vans (and minibuses) are 1.9-2.1 m wide
+  /// and 5-7 m long; trucks and buses 2.5-2.6 m wide. The width tells them apart, not the height: the clusterer's
+  /// height band (ClusteringParams::max_height, 2.5 m) cuts a 2.5 m van's points where it cuts a 3.5 m truck's. A
+  /// wider view later (the seen width only grows) or a longer seen length makes it a truck again. Lengths in
+  /// [0.5, 30], widths in [0.5, 5] [m].
+  double van_length = 6.0;
+  double van_width = 2.0;
+  double van_max_width = 2.3;
+  double van_max_length = 7.0;
   /// An axis is seen end to end when a face along it was in view with its far end at least this grazing angle
   /// [rad], in (0, pi/4], and the view showed no less of it than seen before: at 10 deg and 0.2 deg azimuth steps
   /// the returns are ~0.4 m apart along the face at 20 m (the side of a truck in the next lane: its far end within
@@ -153,6 +169,9 @@ class Tracker {
     Eigen::Matrix2d yaw_p = Eigen::Matrix2d::Identity();  // its covariance
     double seen_length = 0.0, seen_width = 0.0;           // largest extents seen along / across yaw, smoothed
     bool length_closed = false, width_closed = false;     // axis seen end to end (no length prior; known centre)
+    // The end of the box the sensor saw at the last matched view (+1: the front, -1: the rear): the seen part of a
+    // length not seen end to end lies there, its prior part beyond.
+    double near_along = 1.0;
     double z_bottom = 0.0, height = 0.0;
     ObjectClass cls = ObjectClass::Unknown;
     int32_t id = 0;  // 0 until confirmed
@@ -176,7 +195,11 @@ class Tracker {
 
   void predict(Track& t, double dt) const;
   Eigen::Vector2d boxSize(const Track& t) const;
-  Eigen::Vector2d priorSize(ObjectClass c) const;
+  Eigen::Vector2d priorSize(const Track& t) const;
+  /// A truck-class track with a van's seen width and length (TrackingParams::van_max_width, van_max_length).
+  bool isVan(const Track& t) const;
+  /// Which end of the box (along the track's heading) faces @p viewpoint.
+  static void nearEnds(Track& t, const Point2& viewpoint);
   /// A truck's (or bus's) length seen end to end replaces its prior; every other prior stays a floor.
   static bool dropsLengthPrior(const Track& t);
   /// Whether a detection's box on the track's axes shows its length / its width end to end.
