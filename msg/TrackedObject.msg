@@ -28,9 +28,9 @@ bool moving                       # the road user moves. SET IT: the characteriz
 # rest of the box is a prior's guess. The characterizer makes unseen cells (Hidden, Unknown) Occupied only under this
 # part (plus its seen_margin); Safety, lane matching and Protected use the whole box. An axis with 0 here (or a size
 # >= the box's) is unknown: the whole axis counts as seen. Ground truth and detectors that measure the whole box
-# leave them 0. The LiDAR tracker: a truck's, van's or bus's length not yet seen end to end is the length seen, at
-# the end it saw (the prior beyond it, e.g. a 10 m truck's seen from behind, is a guess); every width and a car's
-# length are whole (class floors).
+# leave them 0. The LiDAR tracker: a truck's, van's or bus's length not yet seen end to end is the length seen (a
+# truck's or bus's at least 5.5 m, the shortest truck), at the end it saw (the prior beyond it, e.g. of a 10 m truck
+# seen from behind, is a guess); every width and a car's length are whole (class floors).
 float32 seen_length               # along the heading [m], in [0, dimensions.x]; 0: the whole length
 float32 seen_width                # across it [m], in [0, dimensions.y]; 0: the whole width
 float32 seen_offset_x             # the seen part's centre from the box centre (pose), along the heading [m]

@@ -224,23 +224,19 @@ ObjectsNodeletParams loadObjectsParams(const ParamSource& pnh) {
   t.max_pedestrian_speed = param(pnh, "max_pedestrian_speed", t.max_pedestrian_speed);
   t.vru_merge_distance = param(pnh, "vru_merge_distance", t.vru_merge_distance);
   // Priors of a vehicle's unseen part [m], and the view that shows an axis whole [deg in the parameter].
-  t.car_length = param(pnh, "car_length", t.car_length);
-  t.car_width = param(pnh, "car_width", t.car_width);
-  t.truck_length = param(pnh, "truck_length", t.truck_length);
-  t.truck_width = param(pnh, "truck_width", t.truck_width);
-  requireInRange(pnh, "car_length", t.car_length, 0.5, 30.0);
-  requireInRange(pnh, "car_width", t.car_width, 0.5, 5.0);
-  requireInRange(pnh, "truck_length", t.truck_length, 0.5, 30.0);
-  requireInRange(pnh, "truck_width", t.truck_width, 0.5, 5.0);
+  auto prior = [&](const char* name, double& v, double hi) {
+    v = param(pnh, name, v);
+    requireInRange(pnh, name, v, 0.5, hi);
+  };
+  prior("car_length", t.car_length, 30.0);
+  prior("car_width", t.car_width, 5.0);
+  prior("truck_length", t.truck_length, 30.0);
+  prior("truck_width", t.truck_width, 5.0);
   // A van's priors, and the seen sizes that make a tall track a van (issue 15).
-  t.van_length = param(pnh, "van_length", t.van_length);
-  t.van_width = param(pnh, "van_width", t.van_width);
-  t.van_max_width = param(pnh, "van_max_width", t.van_max_width);
-  t.van_max_length = param(pnh, "van_max_length", t.van_max_length);
-  requireInRange(pnh, "van_length", t.van_length, 0.5, 30.0);
-  requireInRange(pnh, "van_width", t.van_width, 0.5, 5.0);
-  requireInRange(pnh, "van_max_width", t.van_max_width, 0.5, 5.0);
-  requireInRange(pnh, "van_max_length", t.van_max_length, 0.5, 30.0);
+  prior("van_length", t.van_length, 30.0);
+  prior("van_width", t.van_width, 5.0);
+  prior("van_max_width", t.van_max_width, 5.0);
+  prior("van_max_length", t.van_max_length, 30.0);
   const double closing_deg = param(pnh, "closing_view_angle_deg", t.closing_view_angle * 180.0 / M_PI);
   requireInRange(pnh, "closing_view_angle_deg", closing_deg, 0.1, 45.0);
   t.closing_view_angle = closing_deg * M_PI / 180.0;

@@ -24,7 +24,8 @@
 /// Seen part (issue 15): each published object says which part of its box the tracker vouches for
 /// (TrackedObject::seen_length, seen_width, seen_offset): an axis seen end to end, or whose prior is a floor (widths,
 /// a car's length: they vary little within the class), is whole; a truck's (or van's, bus's) length not yet seen end
-/// to end is the length seen, at the end the sensor saw last, and the prior's part beyond it is a guess.
+/// to end is the length seen (a truck's or bus's at least 5.5 m, the shortest truck: a tractor unit; a van's only
+/// what was seen), at the end the sensor saw last, and the prior's part beyond it is a guess.
 /// Vans: a tall track with a van's seen width gets van priors (TrackingParams::van_length), not a truck's.
 /// Units: metres, radians, seconds; stamps int64 nanoseconds.
 
