@@ -148,4 +148,61 @@ TEST_F(HiddenSpaceInTheCharacterizer, CellsATrackedRoadUserExplainsLeaveTheHidde
   EXPECT_LT(with.first, without.first - 1.0) << "cells it explains leave the set";
 }
 
+// The set holds unseen road users only: a tracked road user's cells are never provably empty, even where its box
+// falls just short of them (its fit: a face at the nearest noisy return, a guessed length), so the boxes count grown
+// by the rule-4 margin. Session 10: a car's front 0.09 m^2 into a Hidden cell proven empty (hidden_space_ros_test,
+// highway_lane_change).
+TEST_F(HiddenSpaceInTheCharacterizer, NoCellATrackedRoadUserMayReachIntoIsProvablyEmpty) {
+  core::LaneGridCharacterizer plain;  // as in SeenFreeThenOccludedIsProvablyEmptyAndStaysHidden
+  plain.characterize(map, aoi, occluded.view, occluded.fov, {}, 0);
+  plain.characterize(map, aoi, open.view, open.fov, {}, kTenth);
+  const core::LaneGridResult r = plain.characterize(map, aoi, occluded.view, occluded.fov, {}, 2 * kTenth);
+  // The last pair of proven cells one after the other on a lane: a car behind the van ends 0.2 m before the second.
+  std::size_t lane_index = 0, k = 0;
+  bool found = false;
+  for (std::size_t li = 0; li < r.lanes.size(); ++li) {
+    const auto& cells = r.lanes[li].cells;
+    for (std::size_t i = 0; i + 1 < cells.size(); ++i) {
+      // Cells run either way along a lane (the AOI lists them from the interaction point): adjacent in s.
+      const bool adjacent = std::abs(cells[i].s_end - cells[i + 1].s_begin) < 1e-6 ||
+                            std::abs(cells[i].s_begin - cells[i + 1].s_end) < 1e-6;
+      if (cells[i].provably_empty && cells[i + 1].provably_empty && adjacent) {
+        lane_index = li;
+        k = i;
+        found = true;
+      }
+    }
+  }
+  ASSERT_TRUE(found) << "the van's shadow has two proven cells in a row";
+  const core::Lane& lane = map.lane(r.lanes[lane_index].lane);
+  // A 4.5 m car in cell k and beyond it, away from cell k + 1, its end 0.2 m before their shared station.
+  const core::GridCell& a = r.lanes[lane_index].cells[k];
+  const core::GridCell& b = r.lanes[lane_index].cells[k + 1];
+  const double s = b.s_begin >= a.s_end - 1e-6 ? a.s_end - 0.2 - 2.25 : a.s_begin + 0.2 + 2.25;
+  core::TrackedObject car;
+  car.id = 9;
+  car.cls = core::ObjectClass::Car;
+  car.box = core::OrientedBox2{lane.centerline.pointAt(s), lane.centerline.headingAt(s), 4.5, 1.8};
+  car.height = 1.5;
+  car.hits = 20;
+  car.age = 5.0;
+  core::LaneGridCharacterizer ch;
+  ch.characterize(map, aoi, occluded.view, occluded.fov, {}, 0);
+  ch.characterize(map, aoi, open.view, open.fov, {}, kTenth);
+  const core::LaneGridResult with = ch.characterize(map, aoi, occluded.view, occluded.fov, {car}, 2 * kTenth);
+  ASSERT_EQ(with.lanes.size(), r.lanes.size());
+  const core::GridCell& next = with.lanes[lane_index].cells[k + 1];
+  EXPECT_EQ(next.state, CellState::Hidden) << "the box itself does not reach the cell";
+  EXPECT_FALSE(next.provably_empty) << "0.2 m beyond a tracked car's box: the car may be there";
+  int proven_before = 0, proven_with = 0;
+  for (const auto& l : r.lanes) {
+    for (const auto& c : l.cells) proven_before += c.provably_empty ? 1 : 0;
+  }
+  for (const auto& l : with.lanes) {
+    for (const auto& c : l.cells) proven_with += c.provably_empty ? 1 : 0;
+  }
+  EXPECT_GT(proven_with, 0) << "the rest of the shadow stays proven";
+  EXPECT_LT(proven_with, proven_before);
+}
+
 }  // namespace

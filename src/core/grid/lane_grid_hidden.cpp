@@ -266,12 +266,40 @@ void trackHiddenSpace(const LaneMap& map, const AreaOfInterest& aoi, uint64_t ma
     return free && area > 0.0 && inside >= area * (1.0 - 1e-9);  // all of it on the grid, every grid cell free
   };
   tracker.update(map, map_generation, stamp_ns, aoi.ego_xy, observed, probe_free, sealed);
-  for (GridLane& gl : out.lanes) {
-    for (GridCell& c : gl.cells) {
+  // The set holds unseen road users only: a tracked one's cells are never provably empty. Its box may fall short of
+  // it (a face at the nearest noisy return, a guessed length), so every box is grown by kExplainedBoxMarginM, the
+  // margin rule 4 allows its evidence (highway_lane_change, session 10: a car's front 0.09 m^2 into a Hidden cell
+  // proven empty once its track anchored the box at the seen corner).
+  std::vector<OrientedBox2> grown;
+  if (objects != nullptr) {
+    grown.reserve(objects->size());
+    for (const TrackedObject& o : *objects) {
+      OrientedBox2 box = o.box;
+      box.length += 2.0 * kExplainedBoxMarginM;
+      box.width += 2.0 * kExplainedBoxMarginM;
+      grown.push_back(box);
+    }
+  }
+  for (std::size_t li = 0; li < out.lanes.size(); ++li) {
+    GridLane& gl = out.lanes[li];
+    for (std::size_t ci = 0; ci < gl.cells.size(); ++ci) {
+      GridCell& c = gl.cells[ci];
       c.earliest_arrival = tracker.earliestArrival(gl.lane, c.s_begin, c.s_end);
       c.decision_arrival = tracker.decisionArrival(gl.lane, c.s_begin, c.s_end);
       c.provably_empty = (c.state == CellState::Hidden || c.state == CellState::Unknown) &&
                          tracker.provablyEmpty(gl.lane, c.s_begin, c.s_end);
+      if (!c.provably_empty || grown.empty()) continue;
+      if (li >= aoi.lanes.size() || ci >= aoi.lanes[li].cells.size()) {
+        c.provably_empty = false;  // no polygon to test against the boxes: not proven
+        continue;
+      }
+      const Ring2& cell = aoi.lanes[li].cells[ci].polygon;
+      for (const OrientedBox2& box : grown) {
+        if (convexClipArea(cell, box.corners(), clip_a, clip_b) > 0.0) {
+          c.provably_empty = false;
+          break;
+        }
+      }
     }
   }
 }
