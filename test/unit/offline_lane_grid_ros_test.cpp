@@ -179,8 +179,10 @@ TEST(OfflineLaneGrid, KarlsruheRealMapMatchesTheTruth) {
   // 99.6, occ15's figures to the digit. Occupied recall 95.6 -> 97.6 % (bound 0.93 -> 0.95). Neighbour-lane Occupied
   // cells 29 -> 30 (bound RAISED by one, for the lead to judge: occ15's measured 30; the one cell is a footprint edge
   // of a road user on no AOI lane, 0.0-0.5 m beyond its true footprint as the other 29; not found which one).
+  // Merged main (session 10, all five branches and the tracked-box proof fix): agreement 98.55 %, Occupied recall
+  // 97.6 %, Safety recall 85.7 % (14 cells), neighbour-lane Occupied cells 27 (bound 30 -> 28).
   runCase({"karlsruhe", "", 45320,
-           bounds(0.965, 0.007, {0.96, 0.95, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97}, 0, 30)});
+           bounds(0.965, 0.007, {0.96, 0.95, 0.9, 0.5, 0.91, 0.97}, {0.97, 0.87, -1, 0.5, 0.80, 0.97}, 0, 28)});
 }
 
 TEST(OfflineLaneGrid, ABuildingHidesTheLaneBehindIt) {
